@@ -1,0 +1,71 @@
+"""``auv-track``: the command-line interface.
+
+Each subcommand is a module in ``auv_mujoco/commands/`` exposing ``NAME``,
+``HELP``, ``add_arguments(parser)`` and ``main(args) -> int``; they are
+found by listing that package, so adding a command touches no other file.
+
+Exit codes: 0 completed, 2 bad input (no traceback), 3 a run stopped at a
+failure (its results are still saved).  See :mod:`auv_mujoco.errors`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from . import __version__
+from .errors import EXIT_BAD_INPUT, ScenarioError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own usage errors are bad input too: exit 2
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def commands():
+    from . import commands as pkg
+
+    found = []
+    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda i: i.name):
+        if info.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{pkg.__name__}.{info.name}")
+        if hasattr(module, "NAME"):
+            found.append(module)
+    order = {"run": 0}
+    return sorted(found, key=lambda m: (order.get(m.NAME, 1), m.NAME))
+
+
+def build_parser():
+    parser = _Parser(prog="auv-track", description="Event-triggered predefined-time H-infinity AUV tracking "
+                                                   "(analytic and MuJoCo plants).")
+    parser.add_argument("--version", action="version", version=f"auv-mujoco {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for module in commands():
+        p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
+        module.add_arguments(p)
+        p.set_defaults(_main=module.main)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "_main", None):
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    try:
+        return int(args._main(args) or 0)
+    except ScenarioError as err:
+        print(f"auv-track {args.command}: bad input: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

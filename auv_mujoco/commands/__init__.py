@@ -1,0 +1,1 @@
+"""Subcommands of ``auv-track``, one module each (see ``auv_mujoco.cli``)."""

@@ -1,0 +1,33 @@
+"""External disturbance omega(t) of Section V, in the five dynamic channels.
+
+With NOTES 5's reading of the garbled surge term (the printed
+``-0.3(0.3t)cos(0.8t)`` grows without bound, which Assumption 1 forbids):
+
+    w_u = 3 + 0.3 cos t cos 0.4t - 0.3 sin 0.3t cos 0.8t      (N)
+    w_v = 0.04 cos 0.1t,   w_w = 0.04 sin 0.1t                 (N)
+    w_q = 2 sin 0.8t cos 0.2t,   w_r = 2 sin 0.6t cos 0.4t     (N m)
+
+``phase`` shifts the time argument (Monte-Carlo draws random phases); a
+``scale`` multiplies all five channels.
+"""
+
+from __future__ import annotations
+
+
+def paper_disturbance(xp, t, scale=1.0, phase=0.0):
+    """omega = (w_u, w_v, w_w, w_q, w_r) at time t."""
+    s = t + phase
+    w_u = 3.0 + 0.3 * xp.cos(s) * xp.cos(0.4 * s) - 0.3 * xp.sin(0.3 * s) * xp.cos(0.8 * s)
+    w_v = 0.04 * xp.cos(0.1 * s)
+    w_w = 0.04 * xp.sin(0.1 * s)
+    w_q = 2.0 * xp.sin(0.8 * s) * xp.cos(0.2 * s)
+    w_r = 2.0 * xp.sin(0.6 * s) * xp.cos(0.4 * s)
+    return (scale * w_u, scale * w_v, scale * w_w, scale * w_q, scale * w_r)
+
+
+def no_disturbance(xp, t, scale=1.0, phase=0.0):
+    zero = 0.0 * t
+    return (zero, zero, zero, zero, zero)
+
+
+DISTURBANCES = {"paper": paper_disturbance, "none": no_disturbance}

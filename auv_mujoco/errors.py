@@ -1,0 +1,50 @@
+"""Exceptions that the CLI turns into clean messages and exit codes.
+
+Exit codes (documented in the README):
+
+* 0 -- the run completed;
+* 2 -- bad input (:class:`ScenarioError`): nothing was simulated;
+* 3 -- the run stopped at a failure (:class:`SimulationFailure`): a singular
+  transform, a singular LOS gain, a non-finite value, a MuJoCo warning; the
+  results up to that sample are still saved.
+"""
+
+from __future__ import annotations
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_RUN_FAILED = 3
+
+
+class ScenarioError(ValueError):
+    """A scenario field is missing, of the wrong type or out of range.
+
+    ``field`` is the dotted key (``controller.lambda1``), ``value`` the
+    offending value and ``allowed`` a human-readable description of the
+    allowed range or choices.
+    """
+
+    def __init__(self, field: str, value, allowed: str, source: str | None = None):
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        self.source = source
+        where = f" in {source}" if source else ""
+        super().__init__(f"{field} = {value!r}{where}: {allowed}")
+
+
+class SimulationFailure(Exception):
+    """A run stopped at a singular or non-finite quantity.
+
+    ``channel`` is ``"u"``, ``"q"``, ``"r"`` (the controlled channel whose
+    quantity failed) or ``"plant"``; ``time`` is filled in by the loop.
+    """
+
+    def __init__(self, channel: str, reason: str, time: float | None = None):
+        self.channel = channel
+        self.reason = reason
+        self.time = time
+        super().__init__(f"t = {time} s, channel {channel}: {reason}")
+
+    def as_dict(self) -> dict:
+        return {"time": self.time, "channel": self.channel, "reason": self.reason}

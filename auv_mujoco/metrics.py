@@ -1,0 +1,121 @@
+"""Summary metrics of one run (the JSON of ``auv-track run --json``).
+
+Errors are the *controlled* errors delta = (rho_e - rho_d, theta_e, phi_e)
+(with the paper's reading rho_d = 0 and delta is the LOS error itself).
+"After T_c" means t >= T_c.  No metric is ever NaN: one that cannot be
+computed (no sample after T_c, never settles) is null.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+KEYS = ("rho", "theta", "phi")
+CHANNELS = ("u", "q", "r")
+
+
+def _f(x):
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def settling_times(t, err, band):
+    """Per channel, the last time |err| is outside ``band`` (0.0 if never;
+    None if still outside at the last sample)."""
+    out = []
+    for i in range(err.shape[1]):
+        outside = np.abs(err[:, i]) > band[i]
+        if not outside.any():
+            out.append(0.0)
+        elif outside[-1]:
+            out.append(None)
+        else:
+            out.append(float(t[np.nonzero(outside)[0][-1]]))
+    return out
+
+
+def inter_event_times(t, fired):
+    instants = t[fired > 0.5]
+    return np.diff(instants)
+
+
+def path_turns(results):
+    """Net turns of the reference's horizontal heading over the run."""
+    ref = results["reference"]
+    if ref.shape[0] < 3:
+        return 0.0
+    heading = np.unwrap(np.arctan2(np.gradient(ref[:, 1]), np.gradient(ref[:, 0])))
+    return float((heading[-1] - heading[0]) / (2 * np.pi))
+
+
+def summarize(results) -> dict:
+    t = results.time
+    n = results.samples
+    Tc = results.Tc
+    delta = results["delta"] if "delta" in results.layout.names else results["los"]
+    bound = results["bound"] if "bound" in results.layout.names else None
+    after = t >= Tc - 1e-12
+    band = results.scenario.get("metrics", {}).get("settle_band", [0.1, 0.05, 0.05])
+    eta, nu = results["eta"], results["nu"]
+    pos = eta[:, :3]
+    ref = results["reference"]
+    dist = np.linalg.norm(pos - ref, axis=1) if n else np.zeros(0)
+    applied = results["applied"]
+    fired = results["triggered"]
+    dt = float(results.scenario["simulation"]["dt"])
+
+    def per_channel(values, keys=KEYS):
+        return {k: _f(v) for k, v in zip(keys, values)}
+
+    absd = np.abs(delta)
+    if n:
+        mean_abs = absd.mean(axis=0)
+        iae = absd.sum(axis=0) * dt
+        itae = (absd * t[:, None]).sum(axis=0) * dt
+        energy = (applied ** 2).sum(axis=0) * dt
+        tv = np.abs(np.diff(applied, axis=0)).sum(axis=0)
+    else:
+        mean_abs = iae = itae = energy = tv = [None] * 3
+    max_after = absd[after].max(axis=0) if after.any() else [None] * 3
+    violations = (absd >= bound).sum(axis=0) if bound is not None and n else np.zeros(3, int)
+    triggers = fired.sum(axis=0) if n else np.zeros(3)
+    iet = [inter_event_times(t, fired[:, i]) for i in range(3)]
+    summary = {
+        "completed": results.failure is None,
+        "failure": results.failure,
+        "samples": int(n),
+        "duration": _f(t[-1]) if n else 0.0,
+        "mean_abs_error": per_channel(mean_abs),
+        "max_abs_error_after_tc": per_channel(max_after),
+        "settling_time": per_channel(settling_times(t, delta, band) if n else [None] * 3),
+        "settle_band": per_channel(band),
+        "bound_violations": int(np.sum(violations)),
+        "bound_violations_per_channel": {k: int(v) for k, v in zip(KEYS, violations)},
+        "triggers": {k: int(v) for k, v in zip(CHANNELS, triggers)},
+        "saved": per_channel([1.0 - tr / n if n else None for tr in triggers], CHANNELS),
+        "saturated_fraction": per_channel(results["saturated"].mean(axis=0) if n else [None] * 3, CHANNELS),
+        "reverse_fraction_after_tc": _f((nu[after, 0] < 0).mean()) if after.any() else None,
+        "net_yaw_turns": _f((eta[-1, 4] - eta[0, 4]) / (2 * np.pi)) if n else 0.0,
+        "reference_turns": path_turns(results),
+        "distance_to_reference": {
+            "mean": _f(dist.mean()) if n else None,
+            "mean_after_tc": _f(dist[after].mean()) if after.any() else None,
+            "max_after_tc": _f(dist[after].max()) if after.any() else None,
+        },
+        "iae": per_channel(iae),
+        "itae": per_channel(itae),
+        "control_energy": per_channel(energy, CHANNELS),
+        "total_variation": per_channel(tv, CHANNELS),
+        "inter_event_time": {
+            ch: {"min": _f(x.min()) if x.size else None, "median": _f(np.median(x)) if x.size else None}
+            for ch, x in zip(CHANNELS, iet)
+        },
+        "Tc": Tc,
+        "wall_time_s": _f(results.wall_time_s),
+        "plant": results.plant,
+    }
+    return summary

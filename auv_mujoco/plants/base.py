@@ -1,0 +1,50 @@
+"""The plant interface shared by the analytic and the MuJoCo plants.
+
+A plant advances the vehicle over one sampling period with the applied
+torques held constant (zero-order hold), the disturbance omega(t) and the
+model uncertainty Delta of that period.  It reports its state; it knows
+nothing about controllers.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PlantState:
+    """Time (s), eta = (x, y, z, theta, psi) and nu = (u, v, w, q, r)."""
+
+    t: float
+    eta: tuple
+    nu: tuple
+
+
+class Plant(ABC):
+    """One sampling period at a time.
+
+    Subclasses are constructed as ``Plant(scenario, xp=SCALAR)``; ``dt`` is
+    the scenario's sampling period.  ``advance`` raises
+    :class:`~auv_mujoco.errors.SimulationFailure` (channel ``"plant"``) on a
+    non-finite state or a physics-engine warning.
+    """
+
+    dt: float
+
+    @abstractmethod
+    def reset(self, eta, nu, t: float = 0.0) -> PlantState:
+        """Set the state; return it."""
+
+    @abstractmethod
+    def advance(self, tau, delta) -> PlantState:
+        """Integrate one sampling period with ``tau = (tau_u, tau_q, tau_r)``
+        held and the 11 uncertainty values ``delta``; return the new state."""
+
+    @property
+    @abstractmethod
+    def state(self) -> PlantState:
+        """The current state."""
+
+    def close(self) -> None:
+        """Release resources (a renderer, a model)."""

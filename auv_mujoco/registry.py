@@ -1,0 +1,62 @@
+"""Component registry: controllers, triggers and plants found by name.
+
+Components are declared as entry points (groups ``auv_mujoco.controllers``,
+``auv_mujoco.triggers``, ``auv_mujoco.plants``), so another installed
+package adds one by declaring it in its own ``pyproject.toml``::
+
+    [project.entry-points."auv_mujoco.controllers"]
+    my-controller = "my_package.module:MyController"
+
+The built-in table below mirrors this project's own entry points so that a
+source checkout that was never installed still finds them; an installed
+entry point of the same name wins.
+"""
+
+from __future__ import annotations
+
+import importlib
+from importlib.metadata import entry_points
+
+from .errors import ScenarioError
+from .params import nearest
+
+GROUPS = {"controllers": "auv_mujoco.controllers", "triggers": "auv_mujoco.triggers",
+          "plants": "auv_mujoco.plants"}
+
+BUILTIN = {
+    "controllers": {
+        "paper": "auv_mujoco.controllers.paper:PaperController",
+    },
+    "triggers": {
+        "paper": "auv_mujoco.controllers.triggers:DynamicRelativeThresholdTrigger",
+        "periodic": "auv_mujoco.controllers.triggers:PeriodicTrigger",
+    },
+    "plants": {
+        "ode": "auv_mujoco.plants.ode:AnalyticPlant",
+    },
+}
+
+
+def _targets(kind: str) -> dict[str, str]:
+    targets = dict(BUILTIN[kind])
+    for ep in entry_points(group=GROUPS[kind]):
+        targets[ep.name] = ep.value
+    return targets
+
+
+def names(kind: str) -> list[str]:
+    return sorted(_targets(kind))
+
+
+def plant_names() -> list[str]:
+    return names("plants")
+
+
+def load(kind: str, name: str, field: str | None = None, source=None):
+    """The class registered as ``name`` in ``kind``; a clear error otherwise."""
+    targets = _targets(kind)
+    if name not in targets:
+        allowed = "one of " + ", ".join(sorted(targets)) + nearest(str(name), targets)
+        raise ScenarioError(field or kind, name, allowed, source)
+    module, _, attr = targets[name].partition(":")
+    return getattr(importlib.import_module(module), attr)

@@ -1,0 +1,349 @@
+"""Scenario files: frozen, validated dataclasses loaded from TOML.
+
+A scenario is one TOML file under ``models/`` (or anywhere): simulation
+settings, initial state, vehicle (Table 2), reference trajectory,
+uncertainty, disturbance, actuator limits, controller and trigger (Table 3),
+and summary-metric settings.  The ``[controller]`` and ``[trigger]`` tables
+are validated against the parameter dataclass of the component their
+``name`` selects from the registry, so a plugin brings its own parameters.
+
+Frames and units: NED (x north, y east, z depth positive down), metres,
+radians, seconds, newtons.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+
+from . import registry
+from .errors import ScenarioError
+from .params import from_table, param, reject_unknown, to_table
+from .reference import AxisSeries, Reference
+
+SECTIONS = ("simulation", "initial", "vehicle", "reference", "uncertainty", "disturbance",
+            "actuators", "controller", "trigger", "metrics", "plant")
+EMBEDDED = ("paper", "paper-random", "paper-literal")
+DEFAULT_SCENARIO = "paper"
+
+
+@dataclass(frozen=True)
+class SimulationParams:
+    duration: float = param(40.0, gt=0, doc="simulated time (s); Section V: 40 s")
+    dt: float = param(0.001, gt=0, doc="control sampling period (s); NOTES 14: 1 ms gives Table 5's 40001 samples")
+    seed: int = param(0, kind="int", ge=0, doc="seed of every random draw (uncertainty, Monte-Carlo)")
+    substeps: int = param(1, kind="int", ge=1, doc="plant integration steps per sampling period")
+
+    def check(self, prefix):
+        n = self.duration / self.dt
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            raise ScenarioError(f"{prefix}.duration", self.duration,
+                                f"an integer multiple of simulation.dt = {self.dt}")
+
+    @property
+    def n_steps(self) -> int:
+        """Sampling intervals; the run has n_steps + 1 samples (t = 0 ... duration)."""
+        return int(round(self.duration / self.dt))
+
+
+@dataclass(frozen=True)
+class InitialParams:
+    eta: tuple = param([1.5, 9.5, 9.5, 0.0, 0.0], kind="floats", length=5,
+                       doc="[x, y, z, theta, psi] (m, rad); Section V")
+    nu: tuple = param([0.0] * 5, kind="floats", length=5, doc="[u, v, w, q, r] (m/s, rad/s); Section V")
+
+    def check(self, prefix):
+        if not abs(self.eta[3]) < math.pi / 2:
+            raise ScenarioError(f"{prefix}.eta[3]", self.eta[3], "|theta(0)| < pi/2 (Assumption 4)")
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    m: tuple = param([25.0, 17.5, 30.0, 22.5, 15.0], kind="floats", length=5, gt=0,
+                     doc="[m11, m22, m33, m55, m66] (kg, kg m^2), rigid body plus added mass; Table 2")
+    d: tuple = param([30.0, 30.0, 30.0, 20.0, 20.0], kind="floats", length=5, ge=0,
+                     doc="[d11, d22, d33, d55, d66] linear damping; Table 2")
+    restoring: float = param(5.0, ge=0, doc="rho g Delta GM_L (N m): pitch restoring G = restoring sin(theta); Table 2")
+
+
+@dataclass(frozen=True)
+class UncertaintyParams:
+    mode: str = param("constant", kind="str", choices=("none", "constant", "random"),
+                      doc="NOTES 12: how the plant's parameters depart from the nominal model")
+    delta: float = param(0.1, ge=0, le=10, doc="constant Delta, or the upper end of U[0, delta] for random; Table 2: 0.1")
+
+
+@dataclass(frozen=True)
+class DisturbanceParams:
+    model: str = param("paper", kind="str", choices=("none", "paper"), doc="Section V disturbance (NOTES 5)")
+    scale: float = param(1.0, ge=0, doc="multiplies every disturbance channel")
+    phase: float = param(0.0, doc="time shift of the disturbance (s); Monte-Carlo draws it")
+
+
+@dataclass(frozen=True)
+class ActuatorParams:
+    limits: tuple = param([200.0, 240.0, 240.0], kind="floats", length=3, gt=0,
+                          doc="[tau_u (N), tau_q (N m), tau_r (N m)] symmetric saturation (6); Section V")
+
+
+@dataclass(frozen=True)
+class MetricsParams:
+    settle_band: tuple = param([0.1, 0.05, 0.05], kind="floats", length=3, gt=0,
+                               doc="[rho (m), theta, phi (rad)]: settling time is the last time |error| exceeds it")
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    name: str = param("ode", kind="str", doc="plant backend: 'ode' (analytic, Eqs 4-5) or 'mujoco'")
+    model: str = param("paper-5dof", kind="str", choices=("paper-5dof", "roll-constrained"),
+                       doc="'paper-5dof' is Eq. (5) (roll rate dropped); 'roll-constrained' is Fossen's "
+                           "6-DOF rigid body held at roll 0 (p = -r tan(theta) kept)")
+    m44: float = param(5.0, gt=0, doc="roll inertia incl. added mass (kg m^2), used only by 'roll-constrained' "
+                                      "(not in Table 2; of the order of m55 / 4 for a slender hull)")
+
+
+@dataclass(frozen=True)
+class Component:
+    """A registry component: its name and its validated parameters."""
+
+    name: str
+    params: object
+
+
+@dataclass(frozen=True)
+class Scenario:
+    simulation: SimulationParams
+    initial: InitialParams
+    vehicle: VehicleParams
+    reference: Reference
+    uncertainty: UncertaintyParams
+    disturbance: DisturbanceParams
+    actuators: ActuatorParams
+    controller: Component
+    trigger: Component
+    metrics: MetricsParams = field(default_factory=MetricsParams)
+    plant: PlantParams = field(default_factory=PlantParams)
+    source: str = "<defaults>"
+
+    def to_dict(self) -> dict:
+        out = {}
+        for name in SECTIONS:
+            value = getattr(self, name)
+            if name == "reference":
+                out[name] = {ax: {"offset": s.offset, "rate": s.rate, "terms": [list(t) for t in s.terms]}
+                             for ax, s in (("x", value.x), ("y", value.y), ("z", value.z))}
+            elif isinstance(value, Component):
+                out[name] = {"name": value.name, **to_table(value.params)}
+            else:
+                out[name] = to_table(value)
+        return out
+
+    def with_overrides(self, overrides) -> "Scenario":
+        raw = self.to_dict()
+        apply_overrides(raw, overrides)
+        return build_scenario(raw, source=self.source)
+
+
+def _axis(raw, name, source):
+    if not isinstance(raw, dict):
+        raise ScenarioError(name, raw, "a table {offset, rate, terms}", source)
+    reject_unknown(raw, ("offset", "rate", "terms"), name, source)
+    num = {"kind": "float", "gt": None, "ge": None, "lt": None, "le": None, "choices": None, "length": None}
+    from .params import coerce
+    offset = coerce(f"{name}.offset", raw.get("offset", 0.0), num, source)
+    rate = coerce(f"{name}.rate", raw.get("rate", 0.0), num, source)
+    terms = raw.get("terms", [])
+    if not isinstance(terms, list):
+        raise ScenarioError(f"{name}.terms", terms, "a list of [amplitude, omega, phase]", source)
+    parsed = []
+    for i, term in enumerate(terms):
+        if (not isinstance(term, list) or len(term) != 3
+                or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) for x in term)):
+            raise ScenarioError(f"{name}.terms[{i}]", term, "[amplitude, omega, phase], three finite numbers", source)
+        parsed.append(tuple(float(x) for x in term))
+    return AxisSeries(offset, rate, tuple(parsed))
+
+
+def _component(raw, section, kind, source):
+    raw = dict(raw or {})
+    if "name" not in raw:
+        raise ScenarioError(f"{section}.name", None, "required: one of " + ", ".join(registry.names(kind)), source)
+    name = raw.pop("name")
+    cls = registry.load(kind, name, field=f"{section}.name", source=source)
+    return Component(name, from_table(cls.Params, raw, section, source))
+
+
+def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
+    """Validate a raw scenario dict (as parsed from TOML) into a Scenario."""
+    if not isinstance(raw, dict):
+        raise ScenarioError("<scenario>", raw, "a TOML document", source)
+    reject_unknown(raw, SECTIONS, "", source)
+    ref_raw = raw.get("reference")
+    if not isinstance(ref_raw, dict):
+        raise ScenarioError("reference", ref_raw, "required: tables reference.x, reference.y, reference.z", source)
+    reject_unknown(ref_raw, ("x", "y", "z"), "reference", source)
+    for ax in "xyz":
+        if ax not in ref_raw:
+            raise ScenarioError(f"reference.{ax}", None, "required: a table {offset, rate, terms}", source)
+    reference = Reference(*(_axis(ref_raw[ax], f"reference.{ax}", source) for ax in "xyz"))
+    scenario = Scenario(
+        simulation=from_table(SimulationParams, raw.get("simulation"), "simulation", source),
+        initial=from_table(InitialParams, raw.get("initial"), "initial", source),
+        vehicle=from_table(VehicleParams, raw.get("vehicle"), "vehicle", source),
+        reference=reference,
+        uncertainty=from_table(UncertaintyParams, raw.get("uncertainty"), "uncertainty", source),
+        disturbance=from_table(DisturbanceParams, raw.get("disturbance"), "disturbance", source),
+        actuators=from_table(ActuatorParams, raw.get("actuators"), "actuators", source),
+        controller=_component(raw.get("controller"), "controller", "controllers", source),
+        trigger=_component(raw.get("trigger"), "trigger", "triggers", source),
+        metrics=from_table(MetricsParams, raw.get("metrics"), "metrics", source),
+        plant=from_table(PlantParams, raw.get("plant"), "plant", source),
+        source=source,
+    )
+    if scenario.plant.name not in registry.plant_names():
+        raise ScenarioError("plant.name", scenario.plant.name, "one of " + ", ".join(registry.plant_names()), source)
+    # Components may check themselves against the whole scenario (e.g. a
+    # trigger period that must be a multiple of dt).
+    for comp, section in ((scenario.controller, "controller"), (scenario.trigger, "trigger")):
+        check = getattr(comp.params, "check_scenario", None)
+        if check is not None:
+            check(scenario, section)
+    return scenario
+
+
+def parse_value(text: str):
+    """A --set value parsed as TOML; a bare word is taken as a string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        if text and all(c.isalnum() or c in "-_./" for c in text):
+            return text
+        raise ScenarioError("--set", text, "a TOML value (number, string, boolean, list)") from None
+
+
+def apply_overrides(raw: dict, overrides) -> dict:
+    """Apply ``section.key=value`` strings (or (key, value) pairs) in place."""
+    for item in overrides or ():
+        if isinstance(item, str):
+            if "=" not in item:
+                raise ScenarioError("--set", item, "section.key=value")
+            key, text = item.split("=", 1)
+            value = parse_value(text.strip())
+        else:
+            key, value = item
+        path = key.strip().split(".")
+        if len(path) < 2 or not all(path):
+            raise ScenarioError("--set", item, "section.key=value, e.g. controller.Tc=2")
+        if path[0] not in SECTIONS:
+            from .params import nearest
+            raise ScenarioError(key, value, "unknown section" + nearest(path[0], SECTIONS))
+        node = raw
+        for part in path[:-1]:
+            nxt = node.setdefault(part, {})
+            if not isinstance(nxt, dict):
+                raise ScenarioError(key, value, f"{part} is not a table")
+            node = nxt
+        node[path[-1]] = value
+    return raw
+
+
+def embedded_path(name: str):
+    return resources.files("auv_mujoco.models").joinpath(f"{name}.toml")
+
+
+def read_toml(source, depth: int = 0) -> tuple[dict, str]:
+    """Parse a scenario source: None (the default), an embedded name or a path."""
+    if source is None:
+        source = DEFAULT_SCENARIO
+    text_source = str(source)
+    path = Path(text_source)
+    if not path.exists() and text_source.removesuffix(".toml") in EMBEDDED:
+        ref = embedded_path(text_source.removesuffix(".toml"))
+        label = f"<embedded {text_source.removesuffix('.toml')}.toml>"
+        text = ref.read_text()
+    else:
+        if not path.exists():
+            raise ScenarioError("--scenario", text_source,
+                                "an existing TOML file or one of the embedded scenarios: " + ", ".join(EMBEDDED))
+        label = str(path)
+        text = path.read_text()
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError("<toml>", label, f"malformed TOML: {err}") from None
+    base = raw.pop("extends", None)
+    if base is not None:
+        # ``extends = "paper"``: start from that scenario (embedded name or a
+        # path relative to this file) and overlay this file's tables.
+        if not isinstance(base, str):
+            raise ScenarioError("extends", base, "the name or path of a base scenario", label)
+        if depth > 8:
+            raise ScenarioError("extends", base, "at most 8 levels of extends", label)
+        base_path = base if base.removesuffix(".toml") in EMBEDDED and not (path.parent / base).exists() \
+            else str(path.parent / base)
+        parent, _ = read_toml(base_path, depth + 1)
+        raw = deep_merge(parent, raw)
+    return raw, label
+
+
+def deep_merge(base: dict, top: dict) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in top.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def load_scenario(source=None, overrides=()) -> Scenario:
+    """Load, override and validate a scenario (None: the embedded default)."""
+    raw, label = read_toml(source)
+    raw = copy.deepcopy(raw)
+    apply_overrides(raw, overrides)
+    return build_scenario(raw, source=label)
+
+
+def dump_toml(data: dict) -> str:
+    """Serialise a scenario dict (tables of scalars and lists) as TOML."""
+
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, int):
+            return str(v)
+        if isinstance(v, float):
+            if math.isinf(v):
+                return "inf" if v > 0 else "-inf"
+            if math.isnan(v):
+                return "nan"
+            return repr(v)
+        if isinstance(v, str):
+            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        raise TypeError(type(v))
+
+    lines = []
+
+    def table(name, d):
+        scalars = {k: v for k, v in d.items() if not isinstance(v, dict)}
+        subs = {k: v for k, v in d.items() if isinstance(v, dict)}
+        if scalars or not subs:
+            lines.append(f"[{name}]")
+            lines.extend(f"{k} = {value(v)}" for k, v in scalars.items())
+            lines.append("")
+        for k, v in subs.items():
+            table(f"{name}.{k}", v)
+
+    for name, d in data.items():
+        table(name, d)
+    return "\n".join(lines)
+
+
+__all__ = ["Scenario", "Component", "load_scenario", "build_scenario", "apply_overrides", "dump_toml",
+           "read_toml", "replace"]

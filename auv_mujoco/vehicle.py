@@ -1,0 +1,51 @@
+"""The 5-DOF underactuated AUV of Section II: kinematics (4), dynamics (5).
+
+State ``(x, y, z, theta, psi, u, v, w, q, r)``, NED (z is depth, positive
+down), roll held at 0 (Remark 1).  Kinematics (4) is J(eta) nu for the ZY
+Euler sequence; dynamics (5) is Fossen's model with diagonal M and D, roll
+removed and the roll rate p set to 0 (NOTES, "Checked and consistent"):
+
+    m11 u' = tau_u + w_u + m22 v r - m33 w q - d11 u
+    m22 v' =         w_v - m11 u r - d22 v
+    m33 w' =         w_w + m11 u q - d33 w
+    m55 q' = tau_q + w_q - G sin(theta) - d55 q + (m33 - m11) u w
+    m66 r' = tau_r + w_r - d66 r + (m11 - m22) u v
+
+with the uncertain parameters m_j(1 + Dm_j), d_j(1 + Dd_j), G(1 + Dg) of
+Eq. (8) (``effective_parameters``).  Every function takes an array
+namespace ``xp`` (``auv_mujoco.xp``) so one code path serves single runs
+and batches.
+"""
+
+from __future__ import annotations
+
+
+def effective_parameters(m, d, restoring, delta):
+    """(m, d, G) of the uncertain plant, Eq. (8) / NOTES 12."""
+    m_eff = tuple(m[i] * (1.0 + delta[i]) for i in range(5))
+    d_eff = tuple(d[i] * (1.0 + delta[5 + i]) for i in range(5))
+    return m_eff, d_eff, restoring * (1.0 + delta[10])
+
+
+def kinematics(xp, theta, psi, u, v, w, q, r):
+    """eta' = J(eta) nu, Eq. (4)."""
+    ct = xp.cos(theta)
+    st = xp.sin(theta)
+    cp = xp.cos(psi)
+    sp = xp.sin(psi)
+    dx = u * cp * ct + w * st * cp - v * sp
+    dy = u * sp * ct + w * st * sp + v * cp
+    dz = -u * st + w * ct
+    return dx, dy, dz, q, r / ct
+
+
+def paper_dynamics(xp, theta, u, v, w, q, r, tau, omega, m, d, G):
+    """nu' from Eq. (5) for applied torques ``tau = (tau_u, tau_q, tau_r)``."""
+    m11, m22, m33, m55, m66 = m
+    d11, d22, d33, d55, d66 = d
+    du = (tau[0] + omega[0] + m22 * v * r - m33 * w * q - d11 * u) / m11
+    dv = (omega[1] - m11 * u * r - d22 * v) / m22
+    dw = (omega[2] + m11 * u * q - d33 * w) / m33
+    dq = (tau[1] + omega[3] - G * xp.sin(theta) - d55 * q + (m33 - m11) * u * w) / m55
+    dr = (tau[2] + omega[4] - d66 * r + (m11 - m22) * u * v) / m66
+    return du, dv, dw, dq, dr

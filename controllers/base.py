@@ -1,0 +1,108 @@
+"""Interfaces: a controller computes a command, a trigger decides when it is sent.
+
+Controllers and triggers are registered by name (entry-point groups
+``auv_mujoco.controllers`` and ``auv_mujoco.triggers``).  Each declares a
+frozen ``Params`` dataclass (built with :func:`auv_mujoco.params.param`)
+that the scenario's ``[controller]`` / ``[trigger]`` table is validated
+against, and is constructed as ``cls(params, scenario, xp)``.
+
+All per-sample arithmetic goes through the array namespace ``xp``
+(``auv_mujoco.xp``): with ``SCALAR`` a channel value is a float, with
+``ARRAY`` it is a numpy array over a batch of runs.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+from auv_mujoco.errors import SimulationFailure
+
+CHANNELS = ("u", "q", "r")
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """What a controller hands to the trigger at one sample.
+
+    ``command`` is the control law's torque (tau_au, tau_aq, tau_ar);
+    ``velocity_error`` is v_e per channel (the paper's trigger (48) needs
+    it); ``diagnostics`` holds one 3-tuple per name in the controller's
+    ``DIAGNOSTICS``, in that order; ``target`` is the LOS target point.
+    """
+
+    command: tuple
+    velocity_error: tuple
+    diagnostics: tuple
+    target: tuple
+
+
+class FailureCheck:
+    """Stops a single run at the first failure; records them per run in a batch.
+
+    In a single run (``SCALAR``) ``fail(bad, channel, reason)`` raises
+    :class:`SimulationFailure` when ``bad`` is true.  In a batch (``ARRAY``)
+    ``bad`` is a boolean array: the first failure of each run is kept in
+    ``failed`` / ``channel`` / ``reason`` and the batch goes on (a failed
+    run's later values are discarded by the batch loop).
+    """
+
+    def __init__(self, xp, n_runs: int | None = None):
+        self.batch = xp.name == "array"
+        if self.batch:
+            import numpy as np
+
+            self.failed = np.zeros(n_runs, dtype=bool)
+            self.channel = np.full(n_runs, "", dtype=object)
+            self.reason = np.full(n_runs, "", dtype=object)
+
+    def fail(self, bad, channel: str, reason: str):
+        if not self.batch:
+            if bad:
+                raise SimulationFailure(channel, reason)
+            return
+        new = bad & ~self.failed
+        if new.any():
+            self.failed |= new
+            self.channel[new] = channel
+            self.reason[new] = reason
+
+
+class Controller(ABC):
+    """Maps (time, state, reference, saturation flags) to a command."""
+
+    Params: type
+    DIAGNOSTICS: tuple[str, ...] = ()
+
+    @abstractmethod
+    def __init__(self, params, scenario, xp):
+        ...
+
+    @abstractmethod
+    def reset(self) -> None:
+        """Forget all internal state (filters, bounds)."""
+
+    @abstractmethod
+    def compute(self, t, eta, nu, reference, saturated) -> ControlOutput:
+        """One sample.  ``saturated`` flags, per channel, whether the command
+        applied over the previous sampling period was clipped by (6)."""
+
+
+class Trigger(ABC):
+    """Decides, per channel, when the held command tau_bar is updated."""
+
+    Params: type
+
+    @abstractmethod
+    def __init__(self, params, scenario, xp):
+        ...
+
+    @abstractmethod
+    def reset(self) -> None:
+        ...
+
+    @abstractmethod
+    def update(self, k: int, t, output: ControlOutput):
+        """Return (held, fired, internal): the held command tau_bar per
+        channel, whether each channel transmitted at this sample, and the
+        trigger's own per-channel value worth logging (mu for the paper's)."""

@@ -1,0 +1,222 @@
+"""The paper's controller: Fig. 2 wired from its blocks (Section III).
+
+    p_h ─> target_point ─> los_errors ─> delta ─> bound (23) ─> transform (24)
+                                                     ^ judgment: v_e while saturated
+           ─> virtual_control (36) ─> dsc_filter (38)-(40) ─> hinf_law (47) ─> command
+
+The trigger (48)-(51) and the saturation (6) follow in the simulation loop.
+Every reading the paper leaves open (NOTES.md) and every repair
+(``docs/diagnosis.md``) is a parameter below; their defaults are the
+paper's reading, and ``models/paper.toml`` selects the repaired set.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from auv_mujoco.errors import ScenarioError, SimulationFailure
+from auv_mujoco.params import param
+
+from .base import ControlOutput, Controller, FailureCheck
+from .dsc_filter import filter_rate
+from .guidance import target_point
+from .hinf import drift, hinf_law, input_inverse
+from .los import los_errors
+from .performance import lambda3_for_initial_bound, transient, widening
+from .predefined_time import PredefinedTimeTerm
+from .transform import transform
+from .virtual_control import virtual_control
+
+INF = math.inf
+_CH3 = dict(kind="floats", length=3)
+
+
+@dataclass(frozen=True)
+class PaperParams:
+    # Predefined-time term and H-infinity design (Table 3, NOTES 3, 6, 11)
+    Tc: float = param(5.0, gt=0, doc="predefined time T_c (s); Table 3")
+    theta: float = param(0.9, gt=0, doc="exponent theta of k(x); Table 3")
+    varphi: float = param(0.65, gt=0, lt=1, doc="exponent varphi of k(x); Table 3")
+    zeta: float = param(1.0, gt=0, doc="zeta of k(x); not in Table 3 (NOTES 11): 1 makes the gain "
+                                       "1/(theta (1-varphi) T_c) up to a power of 2")
+    ell: float = param(1.0, gt=0, doc="linear gain ell of (36); Table 3's row '1 | 1.00' (NOTES 11)")
+    lambda_z1: float = param(1.0, gt=0, doc="weight of xi in Z (32); not in Table 3 (NOTES 11): 1 meets "
+                                            "ell >= lambda_z1^2 / 2")
+    lambda_z2: float = param(1.0, gt=0, doc="weight of v_e in Z (32); Table 3's lambda_2")
+    upsilon: float = param(1.0, gt=0, doc="L2-gain level Upsilon of (45)-(47); not in Table 3 (NOTES 11)")
+    # Performance function (23), per channel [u, q, r]; Table 3, r shares q's column
+    lambda1: tuple = param([0.5, 0.85, 0.85], gt=0, lt=1, doc="lambda_v1 of (23); Table 3", **_CH3)
+    lambda2: tuple = param([0.9, 0.45, 0.45], gt=0, doc="lambda_v2 (1/s) of (23); Table 3", **_CH3)
+    lambda3: tuple = param([0.05, 0.05, 0.05], gt=0, doc="lambda_v3 of (23); Table 3", **_CH3)
+    lambda4: tuple = param([0.55, 0.55, 0.55], gt=0, lt=1, doc="lambda_v4 of (23); Table 3", **_CH3)
+    rho_inf: tuple = param([0.68, 0.68, 0.68], gt=0, doc="rho_v_inf of (23); Table 3", **_CH3)
+    kappa_c1: tuple = param([0.8, 0.8, 0.8], ge=0, doc="kappa_cv1 of (23); Table 3 (0: a fixed bound)", **_CH3)
+    kappa_c2: tuple = param([3.0, 3.0, 3.0], gt=0, doc="kappa_cv2 of (23); Table 3", **_CH3)
+    kappa_filter: tuple = param([0.1, 0.1, 0.1], gt=0, doc="filter constant kappa_vc (s) of (38); Table 3", **_CH3)
+    # Readings the paper leaves open (NOTES 7-10)
+    transform: str = param("symmetric", kind="str", choices=("symmetric", "literal"),
+                           doc="NOTES 8: |delta| < varpi with the odd transform, or (22)-(24) as printed")
+    velocity_error: str = param("filtered", kind="str", choices=("filtered", "raw"),
+                                doc="NOTES 7: v_e = v - alpha_c (DSC, as (42)/(47) differentiate it) or v - alpha")
+    release: str = param("instant", kind="str", choices=("instant", "decay"),
+                         doc="NOTES 9: how the widened bound returns when saturation ends")
+    release_tau: float = param(0.5, gt=0, doc="time constant (s) of release = 'decay'")
+    bound_rate: str = param("difference", kind="str", choices=("difference", "transient"),
+                            doc="NOTES 10: varpi' in (36): backward difference of varpi, or the exact "
+                                "derivative of its transient term")
+    # Repairs (docs/diagnosis.md); the defaults are the paper's reading
+    los_sign: str = param("paper", kind="str", choices=("paper", "target-ahead"),
+                          doc="e = R^T(p - p_t) as printed (10), or R^T(p_t - p)")
+    lookahead: float = param(0.0, ge=0, doc="distance (m) of the LOS target ahead of p_h on its tangent")
+    rho_d: float = param(0.0, ge=0, doc="regulated LOS range (m): delta_u = rho_e - rho_d")
+    alpha_limits: tuple = param([INF, INF, INF], gt=0,
+                                doc="|alpha_u| (m/s), |alpha_q|, |alpha_r| (rad/s) limits on the virtual control",
+                                **_CH3)
+    bound_init: str = param("table", kind="str", choices=("table", "scaled"),
+                            doc="lambda3 from Table 3, or per channel so that varpi(0) = ratio |delta(0)|")
+    bound_init_ratio: float = param(2.0, gt=1, doc="varpi(0) / |delta(0)| for bound_init = 'scaled'")
+
+    def check(self, prefix):
+        if self.ell < 0.5 * self.lambda_z1 ** 2:
+            raise ScenarioError(f"{prefix}.ell", self.ell,
+                                f"ell >= lambda_z1^2 / 2 = {0.5 * self.lambda_z1 ** 2:g} (Section IV, (52))")
+        if not 2.0 * self.theta * (1.0 - self.varphi) < 1.0:
+            raise ScenarioError(f"{prefix}.theta", self.theta,
+                                f"2 theta (1 - varphi) < 1 so that k(x) is continuous at 0 "
+                                f"(varphi = {self.varphi}: theta < {0.5 / (1 - self.varphi):.4g})")
+
+
+class PaperController(Controller):
+    """Event-triggered predefined-time H-infinity control with self-adjusting PPC."""
+
+    Params = PaperParams
+    DIAGNOSTICS = ("los", "delta", "bound", "bound_rate", "xi", "alpha", "alpha_c", "velocity_error",
+                   "widening", "los_gain")
+
+    def __init__(self, params: PaperParams, scenario, xp, n_runs=None):
+        self.p = params
+        self.xp = xp
+        self.n_runs = n_runs
+        self.dt = scenario.simulation.dt
+        self.m = scenario.vehicle.m
+        self.d = scenario.vehicle.d
+        self.restoring = scenario.vehicle.restoring
+        self.k_term = self.make_k_term(params)
+        self.sign = 1.0 if params.los_sign == "paper" else -1.0
+        self.symmetric = params.transform == "symmetric"
+        self.decay = math.exp(-self.dt / params.release_tau)
+        self.t_inverse = input_inverse(self.m)
+        self.reset()
+
+    @staticmethod
+    def make_k_term(params):
+        """The predefined-time term used by (36), (39) and (47)."""
+        return PredefinedTimeTerm(params.theta, params.varphi, params.zeta, params.Tc)
+
+    def reset(self):
+        self.k = 0
+        self.alpha_c = [None, None, None]
+        self.widened = [0.0, 0.0, 0.0]
+        self.prev_bound = [None, None, None]
+        self.prev_v_e = [0.0, 0.0, 0.0]
+        self.s0 = None
+        self.lambda3 = None
+        self.margin_sign = [None, None, None]
+        self.failures = FailureCheck(self.xp, self.n_runs)
+
+    def _initialise(self, delta):
+        """Quantities fixed by delta(0): sign(delta(0)), lambda3, the literal margin sign."""
+        xp, p = self.xp, self.p
+        if self.symmetric:
+            self.s0 = (1.0, 1.0, 1.0)
+        else:
+            self.s0 = tuple(xp.where(delta[i] >= 0, 1.0, -1.0) for i in range(3))
+        if p.bound_init == "scaled":
+            self.lambda3 = tuple(
+                self._scaled_lambda3(xp.abs(delta[i]), p.lambda1[i], p.lambda4[i], p.rho_inf[i]) for i in range(3))
+        else:
+            self.lambda3 = p.lambda3
+
+    def _scaled_lambda3(self, delta0_abs, lambda1, lambda4, rho_inf):
+        if self.xp.name == "array":
+            import numpy as np
+
+            return np.array([lambda3_for_initial_bound(float(a), self.p.bound_init_ratio, lambda1, lambda4, rho_inf)
+                             for a in np.atleast_1d(delta0_abs)])
+        return lambda3_for_initial_bound(delta0_abs, self.p.bound_init_ratio, lambda1, lambda4, rho_inf)
+
+    def compute(self, t, eta, nu, reference, saturated):
+        xp, p = self.xp, self.p
+        stage = "guidance"
+        try:
+            target, target_velocity, speed = target_point(xp, reference, p.lookahead)
+            stage = "LOS errors"
+            los, L, Phi = los_errors(xp, eta, nu, target, target_velocity, self.sign)
+        except (ArithmeticError, ValueError) as err:
+            raise SimulationFailure("u", f"{stage}: {type(err).__name__}: {err}") from None
+        delta = (los[0] - p.rho_d, los[1], los[2])
+        first = self.k == 0
+        if first:
+            self._initialise(delta)
+        P = drift(xp, eta[3], nu, self.m, self.d, self.restoring)
+        vel = (nu[0], nu[3], nu[4])
+        out = [[None] * 3 for _ in range(12)]
+        (o_bound, o_rate, o_xi, o_alpha, o_alpha_c, o_ve, o_tau, o_wid) = out[:8]
+        fail = self.failures.fail
+        for i, ch in enumerate("uqr"):
+            stage = "bound (23)"
+            try:
+                # Judgment mechanism: the bound widens with v_e only while saturated.
+                # (raw v_e needs this sample's alpha, so it uses the previous sample's v_e)
+                if first:
+                    v_judge = 0.0 * vel[i]
+                elif p.velocity_error == "filtered":
+                    v_judge = vel[i] - self.alpha_c[i]
+                else:
+                    v_judge = self.prev_v_e[i]
+                v_ve = xp.where(saturated[i], v_judge, 0.0 * v_judge)
+                w_target = widening(xp, v_ve, p.kappa_c1[i], p.kappa_c2[i])
+                if p.release == "decay":
+                    w = xp.maximum(w_target, self.widened[i] * self.decay)
+                else:
+                    w = w_target
+                trans, trans_rate = transient(xp, t, self.s0[i], p.lambda1[i], p.lambda2[i], self.lambda3[i])
+                bound = trans + p.lambda4[i] * p.rho_inf[i] + w
+                if p.bound_rate == "transient" or first:
+                    bound_rate = trans_rate
+                else:
+                    bound_rate = (bound - self.prev_bound[i]) / self.dt
+                stage = "transform (24)"
+                xi, gamma, s, margin = transform(xp, delta[i], bound, self.symmetric)
+                if first:  # the literal transform's valid side is the one delta(0) is on
+                    self.margin_sign[i] = xp.where(margin >= 0, 1.0, -1.0)
+                fail(margin * self.margin_sign[i] <= 0.0, ch,
+                     "transform (24) singular: the error reached the bound")
+                fail(xp.abs(L[i]) < 1e-9, ch, "LOS gain L_v = 0: virtual control (36) singular")
+                stage = "virtual control (36)"
+                alpha = virtual_control(xp, self.k_term, delta[i], bound, bound_rate, xi, gamma, s, L[i], Phi[i],
+                                        p.ell, p.alpha_limits[i])
+                if first:
+                    self.alpha_c[i] = alpha  # (38): alpha_c(0) = alpha(0)
+                alpha_c = self.alpha_c[i]
+                v_e = vel[i] - (alpha_c if p.velocity_error == "filtered" else alpha)
+                stage = "filter (38)-(40)"
+                alpha_c_rate = filter_rate(xp, self.k_term, alpha, alpha_c, p.kappa_filter[i])
+                stage = "H-infinity law (47)"
+                tau = hinf_law(xp, self.k_term, self.t_inverse[i], alpha_c_rate, P[i], gamma, xi, bound, L[i], v_e,
+                               p.lambda_z2, p.upsilon)
+                fail(~xp.isfinite(tau) if xp.name == "array" else not math.isfinite(tau), ch,
+                     "non-finite command from the H-infinity law (47)")
+            except (ArithmeticError, ValueError) as err:
+                raise SimulationFailure(ch, f"{stage}: {type(err).__name__}: {err}") from None
+            self.alpha_c[i] = alpha_c + self.dt * alpha_c_rate
+            self.widened[i] = w
+            self.prev_bound[i] = bound
+            self.prev_v_e[i] = v_e
+            o_bound[i], o_rate[i], o_xi[i], o_alpha[i] = bound, bound_rate, xi, alpha
+            o_alpha_c[i], o_ve[i], o_tau[i], o_wid[i] = alpha_c, v_e, tau, w
+        self.k += 1
+        diagnostics = (los, delta, tuple(o_bound), tuple(o_rate), tuple(o_xi), tuple(o_alpha), tuple(o_alpha_c),
+                       tuple(o_ve), tuple(o_wid), L)
+        return ControlOutput(tuple(o_tau), tuple(o_ve), diagnostics, target)

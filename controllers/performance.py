@@ -1,0 +1,44 @@
+"""Self-adjusting prescribed performance, Eq. (23), with the judgment mechanism.
+
+    varpi = (s0 + lambda1) / (exp(lambda2 t + lambda3) - 1) + lambda4 rho_inf + W,
+    W     = kappa_c1 (exp(kappa_c2 |v_ve|) - 1),   v_ve = v_e if saturated else 0
+
+Readings (NOTES 8-10), each a parameter:
+
+* ``s0``: 1 for the symmetric bound |delta| < varpi (``transform =
+  "symmetric"``), sign(delta(0)) as printed for the one-sided reading.
+* ``release``: when the actuator leaves saturation, W drops to 0 at once
+  (``"instant"``, the literal reading of the judgment mechanism) or decays,
+  W <- max(W_target, W e^{-dt/tau}) (``"decay"``).
+* ``rate``: varpi' used by the virtual control (36): the exact derivative of
+  the transient term only (``"transient"``) or a backward difference of the
+  whole varpi over one sample (``"difference"``).
+"""
+
+from __future__ import annotations
+
+import math
+
+
+def transient(xp, t, s0, lambda1, lambda2, lambda3):
+    """(value, exact time derivative) of the decaying term of (23)."""
+    e = xp.exp(lambda2 * t + lambda3)
+    num = s0 + lambda1
+    return num / (e - 1.0), -num * lambda2 * e / ((e - 1.0) * (e - 1.0))
+
+
+def widening(xp, v_ve, kappa1, kappa2):
+    """The self-adjusting term kappa_c1 (exp(kappa_c2 |v_ve|) - 1)."""
+    return kappa1 * (xp.exp(kappa2 * xp.abs(v_ve)) - 1.0)
+
+
+def lambda3_for_initial_bound(delta0_abs, ratio, lambda1, lambda4, rho_inf):
+    """lambda3 such that varpi(0) = max(ratio |delta(0)|, 2 lambda4 rho_inf).
+
+    The floor keeps the transient term positive when delta(0) is small.
+    Used by ``bound_init = "scaled"`` (a repair: Table 3's lambda3 = 0.05
+    gives varpi(0) ~ 29 for a 1.7 m error, whose steep decay drives the
+    start-up; docs/diagnosis.md).
+    """
+    target = max(ratio * delta0_abs, 2.0 * lambda4 * rho_inf)
+    return math.log1p((1.0 + lambda1) / (target - lambda4 * rho_inf))

@@ -1,0 +1,17 @@
+"""Predefined-time virtual control, Eq. (36) corrected (NOTES 2-3).
+
+    alpha = L^-1 [ -Phi + varpi^-2 ( delta s varpi' - Gamma^-1 ( k(xi) + ell xi ) ) ]
+
+(s = |delta| or delta, ``transform.py``), which makes
+xi' = Gamma varpi^2 L v_e - k(xi) - ell xi, i.e. V1' of (37).  The paper
+prints the varpi' term with the wrong sign and ell Gamma^-1 xi outside the
+bracket.  ``limit`` optionally clips alpha to a physical range (a repair,
+``docs/diagnosis.md``; infinite in the paper's reading).
+"""
+
+from __future__ import annotations
+
+
+def virtual_control(xp, k_term, delta, bound, bound_rate, xi, gamma, s, L, Phi, ell, limit):
+    alpha = (-Phi + (delta * s * bound_rate - (k_term(xp, xi) + ell * xi) / gamma) / (bound * bound)) / L
+    return xp.clip(alpha, -limit, limit)

@@ -1,0 +1,1 @@
+"""Scenario files (TOML) and the MJCF scene; installed as ``auv_mujoco.models``."""
