@@ -26,10 +26,15 @@ GROUPS = {"controllers": "auv_mujoco.controllers", "triggers": "auv_mujoco.trigg
 BUILTIN = {
     "controllers": {
         "paper": "auv_mujoco.controllers.paper:PaperController",
+        "fixed-time": "auv_mujoco.controllers.fixed_time:FixedTimeController",
+        "predefined-pi": "auv_mujoco.controllers.predefined_pi:PredefinedPiController",
     },
     "triggers": {
         "paper": "auv_mujoco.controllers.triggers:DynamicRelativeThresholdTrigger",
         "periodic": "auv_mujoco.controllers.triggers:PeriodicTrigger",
+        "fixed-threshold": "auv_mujoco.controllers.triggers:FixedThresholdTrigger",
+        "relative-threshold": "auv_mujoco.controllers.triggers:RelativeThresholdTrigger",
+        "dynamic-threshold": "auv_mujoco.controllers.triggers:DynamicThresholdTrigger",
     },
     "plants": {
         "ode": "auv_mujoco.plants.ode:AnalyticPlant",

@@ -15,6 +15,32 @@
   sampling instants, so inter-event times are whole samples (>= dt).
 * :class:`PeriodicTrigger`: time-triggered, tau_bar = tau every ``every``
   samples (``every = 1``: the untriggered controller).
+
+Baselines of the comparison study (Table 6, ``docs/baselines.md``); the
+reference list of the paper is not in our copy (NOTES 15), so these are
+the published forms of the families it names:
+
+* :class:`FixedThresholdTrigger` (Xing, Wen, Liu, Su and Cai, "Event-triggered
+  adaptive control for a class of uncertain nonlinear systems", IEEE TAC
+  62(4), 2017, fixed-threshold strategy):
+
+      w = tau - mbar s(v_e mbar),   s(x) = x / sqrt(x^2 + eps^2)
+      tau_bar = w(t_i),  t_{i+1} = inf { t : |w(t) - tau_bar| >= m },  mbar > m
+
+  (``mbar = 0`` sends tau itself: plain send-on-delta).
+* :class:`RelativeThresholdTrigger` (Xing et al. 2017, relative-threshold
+  strategy): the paper's (48)-(50) with a constant mu (d_mu = 0 in (51)).
+* :class:`DynamicThresholdTrigger` (Girard, "Dynamic triggering mechanisms
+  for event-triggered control", IEEE TAC 60(7), 2015): the fixed threshold's
+  w and an internal variable eta >= 0,
+
+      eta' = -lambda eta + (m - |e|),   e = w - tau_bar,   eta(0) = eta0
+      t_{i+1} = inf { t : eta + theta (m - |e|) <= 0 },  i.e. |e| >= m + eta / theta,
+
+  so the threshold is never below the static one (eta >= 0) and it grows,
+  up to m (1 + 1 / (lambda theta)), while the error stays small.
+  eta is advanced by forward Euler at the sampling instants and kept >= 0
+  (Girard's continuous-time eta never leaves [0, inf)).
 """
 
 from __future__ import annotations
@@ -112,3 +138,135 @@ class PeriodicTrigger(Trigger):
         zero = 0.0 * t
         flags = tuple(self.xp.abs(c) >= 0.0 if fire else self.xp.abs(c) < 0.0 for c in output.command)
         return self.held, flags, (zero, zero, zero)
+
+
+def _smooth_sign(xp, x, eps):
+    """x / sqrt(x^2 + eps^2): the paper's Lemma 3 stand-in for tanh(x / eps)."""
+    return x / xp.sqrt(x * x + eps * eps)
+
+
+_J = [2.5, 10.5, 10.5]
+_JBAR = [12.5, 20.5, 20.5]
+_EPS = [3.0, 3.0, 3.0]
+
+
+def _check_mbar(prefix, m, m_bar):
+    from auv_mujoco.errors import ScenarioError
+
+    for i, ch in enumerate("uqr"):
+        if m_bar[i] != 0.0 and not m_bar[i] > m[i]:
+            raise ScenarioError(f"{prefix}.m_bar[{i}]", m_bar[i],
+                                f"0 (send tau itself) or m_bar > m = {m[i]:g} in channel {ch} (Xing et al. 2017)")
+
+
+@dataclass(frozen=True)
+class FixedThresholdParams:
+    m: tuple = param(_J, kind="floats", length=3, gt=0,
+                     doc="threshold m (N, N m) per channel; default: Table 3's j, the absolute part of the "
+                         "paper's threshold, so that the two triggers differ only in the relative part")
+    m_bar: tuple = param(_JBAR, kind="floats", length=3, ge=0,
+                         doc="robustifying amplitude mbar > m (0: send tau); default: Table 3's jbar")
+    epsilon: tuple = param(_EPS, kind="floats", length=3, gt=0, doc="smoothing width eps; default: Table 3's")
+
+    def check(self, prefix):
+        _check_mbar(prefix, self.m, self.m_bar)
+
+
+class FixedThresholdTrigger(Trigger):
+    """Xing et al. (2017) fixed threshold: transmit w when |w - tau_bar| >= m."""
+
+    Params = FixedThresholdParams
+
+    def __init__(self, params, scenario, xp):
+        self.p = params
+        self.xp = xp
+        self.reset()
+
+    def reset(self):
+        self.held = [0.0, 0.0, 0.0]
+
+    def command(self, i, output):
+        """w of channel i: tau plus the robustifying term."""
+        p = self.p
+        tau = output.command[i]
+        if p.m_bar[i] == 0.0:
+            return tau
+        return tau - p.m_bar[i] * _smooth_sign(self.xp, output.velocity_error[i] * p.m_bar[i], p.epsilon[i])
+
+    def update(self, k, t, output):
+        xp, held = self.xp, self.held
+        fired = [None, None, None]
+        for i in range(3):
+            w = self.command(i, output)
+            fire = xp.abs(w) >= 0.0 if k == 0 else xp.abs(w - held[i]) >= self.p.m[i]
+            held[i] = xp.where(fire, w, held[i])
+            fired[i] = fire
+        zero = 0.0 * t
+        return tuple(held), tuple(fired), tuple(zero + m for m in self.p.m)
+
+
+@dataclass(frozen=True)
+class RelativeThresholdParams:
+    mu: tuple = param([0.02, 0.02, 0.02], kind="floats", length=3, gt=0, lt=1,
+                      doc="constant relative threshold mu; default: Table 3's mu0")
+    j: tuple = param(_J, kind="floats", length=3, gt=0, doc="absolute threshold j; default: Table 3's")
+    j_bar: tuple = param(_JBAR, kind="floats", length=3, gt=0, doc="jbar > j / (1 - mu); default: Table 3's")
+    epsilon: tuple = param(_EPS, kind="floats", length=3, gt=0, doc="smoothing width eps; default: Table 3's")
+
+    def check(self, prefix):
+        from auv_mujoco.errors import ScenarioError
+
+        for i, ch in enumerate("uqr"):
+            need = self.j[i] / (1.0 - self.mu[i])
+            if not self.j_bar[i] > need:
+                raise ScenarioError(f"{prefix}.j_bar[{i}]", self.j_bar[i],
+                                    f"j_bar > j / (1 - mu) = {need:.4g} in channel {ch}")
+
+
+class RelativeThresholdTrigger(DynamicRelativeThresholdTrigger):
+    """Xing et al. (2017) relative threshold: the paper's trigger with mu constant."""
+
+    Params = RelativeThresholdParams
+
+    def mu(self, t):
+        zero = 0.0 * t
+        return tuple(zero + mu for mu in self.p.mu)
+
+
+@dataclass(frozen=True)
+class DynamicThresholdParams(FixedThresholdParams):
+    lam: float = param(1.0, gt=0, doc="decay rate lambda (1/s) of eta; with theta = 1 s the threshold "
+                                      "can grow to 2 m while the error stays small")
+    theta: float = param(1.0, gt=0, doc="weight theta (s) of the static condition")
+    eta0: float = param(0.0, ge=0, doc="eta(0) (N s): 0 starts as the fixed threshold")
+
+
+class DynamicThresholdTrigger(FixedThresholdTrigger):
+    """Girard (2015) dynamic threshold on the fixed-threshold command w."""
+
+    Params = DynamicThresholdParams
+
+    def __init__(self, params, scenario, xp):
+        self.dt = scenario.simulation.dt
+        super().__init__(params, scenario, xp)
+
+    def reset(self):
+        super().reset()
+        self.eta = [self.p.eta0] * 3
+
+    def update(self, k, t, output):
+        xp, p, held, eta = self.xp, self.p, self.held, self.eta
+        fired = [None, None, None]
+        logged = [None, None, None]
+        for i in range(3):
+            w = self.command(i, output)
+            if k == 0:
+                fire = xp.abs(w) >= 0.0
+            else:
+                fire = eta[i] + p.theta * (p.m[i] - xp.abs(w - held[i])) <= 0.0
+            held[i] = xp.where(fire, w, held[i])
+            fired[i] = fire
+            logged[i] = eta[i] + 0.0 * t
+            slack = p.m[i] - xp.abs(w - held[i])  # after the decision: e = 0 if it fired
+            eta[i] = xp.maximum(eta[i] + self.dt * (slack - p.lam * eta[i]), 0.0 * slack)
+        return tuple(held), tuple(fired), tuple(logged)
