@@ -235,3 +235,13 @@ def test_fixed_bound_fails_cleanly_where_the_self_adjusting_bound_does_not(tmp_p
     rows = study.table_bounds(records).rows
     assert rows[0][1] == "completed, no singularity"
     assert rows[1][1:4] == ["failed", t_f, ch]
+
+
+@pytest.mark.parametrize("argv,field", [(["--only", "nonsense"], "--only"),
+                                        (["--set", "controller.nonsense=1"], "controller.nonsense"),
+                                        (["--workers", "0"], "--workers")])
+def test_bad_input_exits_2_before_running(tmp_path, capsys, argv, field):
+    code = cli.main(["reproduce", "--out", str(tmp_path / "s"), "--no-progress"] + argv)
+    assert code == 2
+    assert field in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()  # nothing simulated, nothing written

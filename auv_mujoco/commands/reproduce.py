@@ -37,7 +37,6 @@ def add_arguments(p):
 
 def main(args) -> int:
     from .. import study
-    from ..scenario import apply_overrides
 
     runs = study.RUNS
     if args.only:
@@ -48,13 +47,7 @@ def main(args) -> int:
         runs = tuple(r for r in runs if r.name in args.only)
     if args.workers < 1:
         raise ScenarioError("--workers", args.workers, "an integer >= 1")
-    overrides = []
-    apply_overrides({}, args.overrides)  # reject malformed --set before anything runs
-    for item in args.overrides:
-        key, text = item.split("=", 1)
-        from ..scenario import parse_value
-
-        overrides.append((key.strip(), parse_value(text.strip())))
+    overrides = list(args.overrides)
     for run in runs:  # a bad scenario or override is bad input, caught before the pool starts
         study.run_scenario(run, args.plant, overrides)
     out = Path(args.out)
@@ -66,7 +59,7 @@ def main(args) -> int:
     tables = study.build_tables(records)
     figures = "skipped (--no-figures)" if args.no_figures else study.write_figures(out, records)
     study.write_outputs(out, records, tables, extra={"plant": args.plant or "scenario default",
-                                                     "overrides": [list(o) for o in overrides],
+                                                     "overrides": overrides,
                                                      "wall_time_s": wall, "figures": figures})
     for t in tables:
         print(t.markdown())
