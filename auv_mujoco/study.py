@@ -31,7 +31,7 @@ import json
 import math
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -125,14 +125,24 @@ def run_scenario(run: StudyRun, plant: str | None = None, overrides=()):
     return build_scenario(raw, source=label)
 
 
+_PROGRESS_QUEUE = None  # set in each worker process by _init_worker
+
+
+def _init_worker(queue):
+    global _PROGRESS_QUEUE
+    _PROGRESS_QUEUE = queue
+
+
 def _execute(run: StudyRun, plant, overrides, out_dir) -> dict:
     """One run in a worker: simulate, save, summarise (never raises)."""
     from .simulation import simulate
 
     start = time.perf_counter()
+    queue = _PROGRESS_QUEUE
+    report = None if queue is None else (lambda done, total: queue.put((run.name, done / total)))
     try:
         scenario = run_scenario(run, plant, overrides)
-        results = simulate(scenario)
+        results = simulate(scenario, progress=report)
         folder = Path(out_dir) / "runs" / run.name
         results.save(folder)
         summary = results.summary()
@@ -162,20 +172,51 @@ def run_study(out_dir, plant: str | None = None, overrides=(), runs=RUNS, worker
         for i, run in enumerate(runs):
             records[run.name] = _execute(run, plant, overrides, out_dir)
             if progress is not None:
-                progress(i + 1, total, run.name)
+                progress(i + 1, total, f"{i + 1}/{total} runs")
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(_execute, run, plant, overrides, out_dir): run for run in runs}
-            for i, fut in enumerate(as_completed(futures)):
-                rec = fut.result()
-                records[rec["name"]] = rec
-                if progress is not None:
-                    progress(i + 1, total, rec["name"])
+        _run_pool(runs, plant, overrides, out_dir, workers, records, progress)
     by_name = {run.name: run for run in runs}
     for name, rec in records.items():
         run = by_name[name]
         rec.update(label=run.label, scenario=run.scenario, spec=asdict(run))
     return {run.name: records[run.name] for run in runs}
+
+
+def _run_pool(runs, plant, overrides, out_dir, workers, records, progress):
+    """The runs in ``workers`` processes; each reports its fraction done
+    through a queue, so the bar moves within runs, not only between them."""
+    import multiprocessing
+    import queue as queue_module
+
+    total = len(runs)
+    fraction = {run.name: 0.0 for run in runs}
+    manager = multiprocessing.Manager() if progress is not None else None
+    q = manager.Queue() if manager is not None else None
+    try:
+        with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(q,)) as pool:
+            pending = {pool.submit(_execute, run, plant, overrides, out_dir) for run in runs}
+            while pending:
+                done = {f for f in pending if f.done()}
+                for fut in done:
+                    rec = fut.result()
+                    records[rec["name"]] = rec
+                    fraction[rec["name"]] = 1.0
+                pending -= done
+                if q is not None:
+                    try:
+                        while True:
+                            name, frac = q.get_nowait()
+                            if fraction[name] < 1.0:
+                                fraction[name] = frac
+                    except queue_module.Empty:
+                        pass
+                    # per-mille steps so the bar redraws only when it moves
+                    progress(int(1000 * sum(fraction.values())), 1000 * total, f"{len(records)}/{total} runs")
+                if pending:
+                    time.sleep(0.1)
+    finally:
+        if manager is not None:
+            manager.shutdown()
 
 
 # ---------------------------------------------------------------------------- tables
@@ -341,13 +382,18 @@ def table_random(records) -> Table:
     cols = ["Run", "Status"]
     for e, sym in zip(ERRORS, ("ρ_e (m)", "θ_e (rad)", "φ_e (rad)")):
         cols += [f"mean {sym} ours", f"mean {sym} paper"]
-    t = Table("random", "Random Δ study (Figs 7-9) — proposed method, Δ ~ U[0, 1] redrawn every sample",
-              cols, formats={c: ".6f" for c in cols[2:]})
+    cols += [f"saved τ_{ch} ours" for ch in CHANNELS] + [f"saturated τ_{ch} ours" for ch in CHANNELS]
+    fmt = {c: ".6f" for c in cols[2:8]}
+    fmt.update({c: ".2%" for c in cols[8:]})
+    t = Table("random", "Random Δ study (Figs 7-12) — proposed method, Δ ~ U[0, 1] redrawn every sample",
+              cols, formats=fmt)
     if "random" in records:
         rec = records["random"]
         row = [rec["label"], _status(rec)]
         for i, e in enumerate(ERRORS):
             row += [_value(rec, "mean_abs_error", e), PAPER["random"][i]]
+        row += [_value(rec, "saved", ch) for ch in CHANNELS]
+        row += [_value(rec, "saturated_fraction", ch) for ch in CHANNELS]
         t.rows.append(row)
     t.notes = _notes(records, ("random",))
     return t
