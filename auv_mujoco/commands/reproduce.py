@@ -52,6 +52,8 @@ def main(args) -> int:
         study.run_scenario(run, args.plant, overrides)
     out = Path(args.out)
     progress = None if args.no_progress else ProgressBar("study runs")
+    if progress is not None and not progress.enabled:  # not a terminal: no bar, no progress queue
+        progress = None
     start = time.perf_counter()
     records = study.run_study(out, plant=args.plant, overrides=overrides, runs=runs,
                               workers=args.workers, progress=progress)
