@@ -245,3 +245,22 @@ def test_bad_input_exits_2_before_running(tmp_path, capsys, argv, field):
     assert code == 2
     assert field in capsys.readouterr().err
     assert not (tmp_path / "s").exists()  # nothing simulated, nothing written
+
+
+def test_figures_hook_gets_every_saved_run(short_study, tmp_path, monkeypatch):
+    import sys
+    import types
+
+    _, _, doc = short_study
+    seen = {}
+    fake = types.ModuleType("auv_mujoco.figures")
+    fake.write_study_figures = lambda runs, out_dir: seen.update(runs=runs, out_dir=out_dir)
+    monkeypatch.setitem(sys.modules, "auv_mujoco.figures", fake)
+    status = study.write_figures(tmp_path, doc["runs"])
+    assert status.startswith("written")
+    # one loaded Results per run, keyed by the study's run names, as saved
+    assert list(seen["runs"]) == list(doc["runs"])
+    assert all(seen["runs"][n].samples == doc["runs"][n]["summary"]["samples"] for n in doc["runs"])
+    # a failing figure writer is reported, not raised: the tables are already safe
+    fake.write_study_figures = lambda runs, out_dir: 1 / 0
+    assert study.write_figures(tmp_path, doc["runs"]).startswith("failed: ZeroDivisionError")
