@@ -1,9 +1,9 @@
 """The LOS target point: the reference itself or a lookahead point on its tangent.
 
-The paper aims the LOS at p_h.  With ``lookahead = L > 0`` the target is
+The paper aims the LOS at p_h.  With a lookahead distance L(t) > 0 the target is
 
     p_t  = p_h + L t,                    t = p_h' / |p_h'|
-    p_t' = p_h' + L (I - t t^T) p_h'' / |p_h'|
+    p_t' = p_h' + L' t + L (I - t t^T) p_h'' / |p_h'|
 
 (the derivative uses p_h'', bounded by Assumption 3).  Regulating rho_e to
 rho_d = L then makes (L, 0, 0) mean "on p_h, heading along the path"
@@ -13,18 +13,35 @@ away from 0).  Singular where the reference stops (|p_h'| = 0).
 
 from __future__ import annotations
 
+import math
 
-def target_point(xp, reference, lookahead):
-    """(p_t, p_t', |p_h'|) for a lookahead distance (0: the reference)."""
+
+def lookahead_distance(t, initial, final, tau):
+    """L(t) = final + (initial - final) exp(-t / tau) and L'(t).
+
+    A lookahead that shrinks once the LOS errors have settled: the pursuit
+    of a point L ahead closes the remaining offset from p_h with time
+    constant ~ L / |p_h'| (docs/diagnosis.md), so a long L at start-up
+    (robust capture) and a short one later (close tracking) gets both.
+    ``tau = inf`` keeps L constant.
+    """
+    if tau == float("inf") or initial == final:
+        return initial, 0.0
+    e = math.exp(-t / tau)
+    return final + (initial - final) * e, -(initial - final) * e / tau
+
+
+def target_point(xp, reference, lookahead, lookahead_rate=0.0):
+    """(p_t, p_t', |p_h'|) for a lookahead distance L and its rate (L = 0: p_h)."""
     p, dp, ddp = reference.p, reference.dp, reference.ddp
     speed = xp.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
-    if lookahead == 0:
+    if lookahead == 0 and lookahead_rate == 0:
         return p, dp, speed
     tx, ty, tz = dp[0] / speed, dp[1] / speed, dp[2] / speed
     along = tx * ddp[0] + ty * ddp[1] + tz * ddp[2]
     g = lookahead / speed
     target = (p[0] + lookahead * tx, p[1] + lookahead * ty, p[2] + lookahead * tz)
-    velocity = (dp[0] + g * (ddp[0] - along * tx),
-                dp[1] + g * (ddp[1] - along * ty),
-                dp[2] + g * (ddp[2] - along * tz))
+    velocity = (dp[0] + lookahead_rate * tx + g * (ddp[0] - along * tx),
+                dp[1] + lookahead_rate * ty + g * (ddp[1] - along * ty),
+                dp[2] + lookahead_rate * tz + g * (ddp[2] - along * tz))
     return target, velocity, speed

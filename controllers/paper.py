@@ -20,13 +20,13 @@ from auv_mujoco.params import param
 
 from .base import ControlOutput, Controller, FailureCheck
 from .dsc_filter import filter_rate
-from .guidance import target_point
+from .guidance import lookahead_distance, target_point
 from .hinf import drift, hinf_law, input_inverse
 from .los import los_errors
 from .performance import lambda3_for_initial_bound, transient, widening
 from .predefined_time import PredefinedTimeTerm
 from .transform import transform
-from .virtual_control import virtual_control
+from .virtual_control import pitch_guard, virtual_control
 
 INF = math.inf
 _CH3 = dict(kind="floats", length=3)
@@ -68,8 +68,19 @@ class PaperParams:
     # Repairs (docs/diagnosis.md); the defaults are the paper's reading
     los_sign: str = param("paper", kind="str", choices=("paper", "target-ahead"),
                           doc="e = R^T(p - p_t) as printed (10), or R^T(p_t - p)")
-    lookahead: float = param(0.0, ge=0, doc="distance (m) of the LOS target ahead of p_h on its tangent")
-    rho_d: float = param(0.0, ge=0, doc="regulated LOS range (m): delta_u = rho_e - rho_d")
+    lookahead: float = param(0.0, ge=0, doc="distance L(0) (m) of the LOS target ahead of p_h on its tangent")
+    lookahead_final: float = param(0.0, ge=0, doc="L(inf) (m) of a shrinking lookahead (used when lookahead_tau "
+                                                  "is finite)")
+    lookahead_tau: float = param(INF, gt=0, doc="time constant (s) of L(t) = L_final + (L0 - L_final) e^(-t/tau); "
+                                                "inf: constant L")
+    range_reference: str = param("constant", kind="str", choices=("constant", "lookahead"),
+                                 doc="regulate rho_e to the constant rho_d, or to rho_d(t) = L(t)")
+    rho_d: float = param(0.0, ge=0, doc="regulated LOS range (m) for range_reference = 'constant': "
+                                        "delta_u = rho_e - rho_d")
+    pitch_limit: float = param(INF, gt=0,
+                               doc="pitch guard (rad, Assumption 4): alpha_q is kept within "
+                                   "[-g (limit + theta), g (limit - theta)]; inf: off")
+    pitch_guard_gain: float = param(2.0, gt=0, doc="g (1/s) of the pitch guard")
     alpha_limits: tuple = param([INF, INF, INF], gt=0,
                                 doc="|alpha_u| (m/s), |alpha_q|, |alpha_r| (rad/s) limits on the virtual control",
                                 **_CH3)
@@ -78,6 +89,8 @@ class PaperParams:
     bound_init_ratio: float = param(2.0, gt=1, doc="varpi(0) / |delta(0)| for bound_init = 'scaled'")
 
     def check(self, prefix):
+        if math.isfinite(self.pitch_limit) and not self.pitch_limit < math.pi / 2:
+            raise ScenarioError(f"{prefix}.pitch_limit", self.pitch_limit, "0 < pitch_limit < pi/2, or inf (off)")
         if self.ell < 0.5 * self.lambda_z1 ** 2:
             raise ScenarioError(f"{prefix}.ell", self.ell,
                                 f"ell >= lambda_z1^2 / 2 = {0.5 * self.lambda_z1 ** 2:g} (Section IV, (52))")
@@ -107,6 +120,7 @@ class PaperController(Controller):
         self.symmetric = params.transform == "symmetric"
         self.decay = math.exp(-self.dt / params.release_tau)
         self.t_inverse = input_inverse(self.m)
+        self.pitch_guard = math.isfinite(params.pitch_limit)
         self.reset()
 
     @staticmethod
@@ -150,12 +164,18 @@ class PaperController(Controller):
         xp, p = self.xp, self.p
         stage = "guidance"
         try:
-            target, target_velocity, speed = target_point(xp, reference, p.lookahead)
+            look, look_rate = lookahead_distance(t, p.lookahead, p.lookahead_final, p.lookahead_tau)
+            target, target_velocity, speed = target_point(xp, reference, look, look_rate)
             stage = "LOS errors"
             los, L, Phi = los_errors(xp, eta, nu, target, target_velocity, self.sign)
         except (ArithmeticError, ValueError) as err:
             raise SimulationFailure("u", f"{stage}: {type(err).__name__}: {err}") from None
-        delta = (los[0] - p.rho_d, los[1], los[2])
+        if p.range_reference == "lookahead":
+            # delta_u = rho_e - L(t): its derivative carries -L'(t) in the drift Phi_u
+            delta = (los[0] - look, los[1], los[2])
+            Phi = (Phi[0] - look_rate, Phi[1], Phi[2])
+        else:
+            delta = (los[0] - p.rho_d, los[1], los[2])
         first = self.k == 0
         if first:
             self._initialise(delta)
@@ -190,13 +210,15 @@ class PaperController(Controller):
                 stage = "transform (24)"
                 xi, gamma, s, margin = transform(xp, delta[i], bound, self.symmetric)
                 if first:  # the literal transform's valid side is the one delta(0) is on
-                    self.margin_sign[i] = xp.where(margin >= 0, 1.0, -1.0)
+                    self.margin_sign[i] = 1.0 if self.symmetric else xp.where(margin >= 0, 1.0, -1.0)
                 fail(margin * self.margin_sign[i] <= 0.0, ch,
                      "transform (24) singular: the error reached the bound")
                 fail(xp.abs(L[i]) < 1e-9, ch, "LOS gain L_v = 0: virtual control (36) singular")
                 stage = "virtual control (36)"
                 alpha = virtual_control(xp, self.k_term, delta[i], bound, bound_rate, xi, gamma, s, L[i], Phi[i],
                                         p.ell, p.alpha_limits[i])
+                if i == 1 and self.pitch_guard:
+                    alpha = pitch_guard(xp, alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
                 if first:
                     self.alpha_c[i] = alpha  # (38): alpha_c(0) = alpha(0)
                 alpha_c = self.alpha_c[i]

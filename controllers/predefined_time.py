@@ -24,20 +24,19 @@ class PredefinedTimeTerm:
     zeta: float
     Tc: float
 
-    @property
-    def gain(self) -> float:
+    def __post_init__(self):
+        # Constants of the per-sample call, computed once (k is called 9 times a sample).
         th, vp = self.theta, self.varphi
-        return 2.0 ** (th - th * vp - 1.0) / (th * self.zeta * (1.0 - vp) * self.Tc)
-
-    @property
-    def inner_exponent(self) -> float:
-        return 2.0 * self.theta * self.varphi - 2.0 * self.theta + 1.0
+        object.__setattr__(self, "gain", 2.0 ** (th - th * vp - 1.0) / (th * self.zeta * (1.0 - vp) * self.Tc))
+        object.__setattr__(self, "inner_exponent", 2.0 * th * vp - 2.0 * th + 1.0)
+        object.__setattr__(self, "_two_theta", 2.0 * th)
+        object.__setattr__(self, "_inv_2_theta", 2.0 ** -th)
+        object.__setattr__(self, "_outer", 2.0 - vp)
 
     def __call__(self, xp, x):
         ax = xp.abs(x)
-        th = self.theta
         return xp.copysign(
-            self.gain * ax ** self.inner_exponent * (ax ** (2.0 * th) / 2.0 ** th + self.zeta) ** (2.0 - self.varphi),
+            self.gain * ax ** self.inner_exponent * (ax ** self._two_theta * self._inv_2_theta + self.zeta) ** self._outer,
             x,
         )
 

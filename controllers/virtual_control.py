@@ -15,3 +15,14 @@ from __future__ import annotations
 def virtual_control(xp, k_term, delta, bound, bound_rate, xi, gamma, s, L, Phi, ell, limit):
     alpha = (-Phi + (delta * s * bound_rate - (k_term(xp, xi) + ell * xi) / gamma) / (bound * bound)) / L
     return xp.clip(alpha, -limit, limit)
+
+
+def pitch_guard(xp, alpha_q, theta, limit, gain):
+    """Keep the pitch-rate command inside [-g (limit + theta), g (limit - theta)].
+
+    Assumption 4 takes |theta| < pi/2 for granted; a start with the target
+    behind and below (L_q = cos(phi_e) < 0) can pitch the vehicle through
+    it (docs/diagnosis.md).  Since theta' = q (4), this bounds theta by
+    +-limit once q follows alpha_q.
+    """
+    return xp.clip(alpha_q, -gain * (limit + theta), gain * (limit - theta))

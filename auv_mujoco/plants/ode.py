@@ -32,9 +32,17 @@ def make_rhs(xp, scenario):
         def dynamics(theta, u, v, w, q, r, tau, omega, m, d, G):
             return paper_dynamics(xp, theta, u, v, w, q, r, tau, omega, m, d, G)
 
+    # RK4's two mid-point stages, and one step's end and the next one's start,
+    # share a time: a one-entry cache halves the disturbance evaluations.
+    cache = [None, None]
+
     def rhs(t, s, tau, m, d, G):
         x, y, z, theta, psi, u, v, w, q, r = s
-        omega = disturbance(xp, t, scale, phase)
+        if cache[0] is t or cache[0] == t:
+            omega = cache[1]
+        else:
+            omega = disturbance(xp, t, scale, phase)
+            cache[0], cache[1] = t, omega
         return kinematics(xp, theta, psi, u, v, w, q, r) + dynamics(theta, u, v, w, q, r, tau, omega, m, d, G)
 
     return rhs
