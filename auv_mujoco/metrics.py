@@ -38,6 +38,16 @@ def settling_times(t, err, band):
     return out
 
 
+def bound_violations(results, delta, bound):
+    """Samples outside the bound, per channel, in the run's own reading of (22):
+    |delta| >= varpi for the symmetric transform; for the one-sided literal
+    one, delta on the far side of varpi from where delta(0) started."""
+    if results.scenario.get("controller", {}).get("transform") == "literal":
+        side = np.where(bound[0] - delta[0] >= 0, 1.0, -1.0)
+        return ((bound - delta) * side <= 0).sum(axis=0)
+    return (np.abs(delta) >= bound).sum(axis=0)
+
+
 def inter_event_times(t, fired):
     instants = t[fired > 0.5]
     return np.diff(instants)
@@ -81,7 +91,7 @@ def summarize(results) -> dict:
     else:
         mean_abs = iae = itae = energy = tv = [None] * 3
     max_after = absd[after].max(axis=0) if after.any() else [None] * 3
-    violations = (absd >= bound).sum(axis=0) if bound is not None and n else np.zeros(3, int)
+    violations = bound_violations(results, delta, bound) if bound is not None and n else np.zeros(3, int)
     triggers = fired.sum(axis=0) if n else np.zeros(3)
     iet = [inter_event_times(t, fired[:, i]) for i in range(3)]
     summary = {

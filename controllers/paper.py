@@ -121,6 +121,16 @@ class PaperController(Controller):
         self.decay = math.exp(-self.dt / params.release_tau)
         self.t_inverse = input_inverse(self.m)
         self.pitch_guard = math.isfinite(params.pitch_limit)
+        self.filtered = params.velocity_error == "filtered"
+        self.decay_release = params.release == "decay"
+        self.transient_rate = params.bound_rate == "transient"
+        self.scalar = xp.name == "scalar"
+        # Per-channel constants of the per-sample loop, looked up once.
+        p = params
+        self.channels = tuple(
+            (ch, p.kappa_c1[i], p.kappa_c2[i], p.lambda1[i], p.lambda2[i], p.lambda4[i] * p.rho_inf[i],
+             p.kappa_filter[i], p.alpha_limits[i], self.t_inverse[i])
+            for i, ch in enumerate("uqr"))
         self.reset()
 
     @staticmethod
@@ -181,54 +191,52 @@ class PaperController(Controller):
             self._initialise(delta)
         P = drift(xp, eta[3], nu, self.m, self.d, self.restoring)
         vel = (nu[0], nu[3], nu[4])
-        out = [[None] * 3 for _ in range(12)]
-        (o_bound, o_rate, o_xi, o_alpha, o_alpha_c, o_ve, o_tau, o_wid) = out[:8]
+        o_bound, o_rate, o_xi, o_alpha, o_alpha_c, o_ve, o_tau, o_wid = ([None] * 3 for _ in range(8))
         fail = self.failures.fail
-        for i, ch in enumerate("uqr"):
+        k_term = self.k_term
+        filtered = self.filtered
+        for i, (ch, kappa1, kappa2, lambda1, lambda2, floor, kappa_f, limit, t_inv) in enumerate(self.channels):
             stage = "bound (23)"
             try:
-                # Judgment mechanism: the bound widens with v_e only while saturated.
-                # (raw v_e needs this sample's alpha, so it uses the previous sample's v_e)
+                # Judgment mechanism: the bound widens with v_e only while saturated
+                # (raw v_e needs this sample's alpha, so it uses the previous sample's v_e).
                 if first:
                     v_judge = 0.0 * vel[i]
-                elif p.velocity_error == "filtered":
+                elif filtered:
                     v_judge = vel[i] - self.alpha_c[i]
                 else:
                     v_judge = self.prev_v_e[i]
-                v_ve = xp.where(saturated[i], v_judge, 0.0 * v_judge)
-                w_target = widening(xp, v_ve, p.kappa_c1[i], p.kappa_c2[i])
-                if p.release == "decay":
-                    w = xp.maximum(w_target, self.widened[i] * self.decay)
-                else:
-                    w = w_target
-                trans, trans_rate = transient(xp, t, self.s0[i], p.lambda1[i], p.lambda2[i], self.lambda3[i])
-                bound = trans + p.lambda4[i] * p.rho_inf[i] + w
-                if p.bound_rate == "transient" or first:
+                w = widening(xp, xp.where(saturated[i], v_judge, 0.0 * v_judge), kappa1, kappa2)
+                if self.decay_release:
+                    w = xp.maximum(w, self.widened[i] * self.decay)
+                trans, trans_rate = transient(xp, t, self.s0[i], lambda1, lambda2, self.lambda3[i])
+                bound = trans + floor + w
+                if self.transient_rate or first:
                     bound_rate = trans_rate
                 else:
                     bound_rate = (bound - self.prev_bound[i]) / self.dt
                 stage = "transform (24)"
-                xi, gamma, s, margin = transform(xp, delta[i], bound, self.symmetric)
+                d_i = delta[i]
+                xi, gamma, s, margin = transform(xp, d_i, bound, self.symmetric)
                 if first:  # the literal transform's valid side is the one delta(0) is on
                     self.margin_sign[i] = 1.0 if self.symmetric else xp.where(margin >= 0, 1.0, -1.0)
-                fail(margin * self.margin_sign[i] <= 0.0, ch,
-                     "transform (24) singular: the error reached the bound")
-                fail(xp.abs(L[i]) < 1e-9, ch, "LOS gain L_v = 0: virtual control (36) singular")
+                fail(margin * self.margin_sign[i] <= 0.0, ch, "transform (24) singular: the error reached the bound")
+                L_i = L[i]
+                fail(xp.abs(L_i) < 1e-9, ch, "LOS gain L_v = 0: virtual control (36) singular")
                 stage = "virtual control (36)"
-                alpha = virtual_control(xp, self.k_term, delta[i], bound, bound_rate, xi, gamma, s, L[i], Phi[i],
-                                        p.ell, p.alpha_limits[i])
+                alpha = virtual_control(xp, k_term, d_i, bound, bound_rate, xi, gamma, s, L_i, Phi[i], p.ell, limit)
                 if i == 1 and self.pitch_guard:
                     alpha = pitch_guard(xp, alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
                 if first:
                     self.alpha_c[i] = alpha  # (38): alpha_c(0) = alpha(0)
                 alpha_c = self.alpha_c[i]
-                v_e = vel[i] - (alpha_c if p.velocity_error == "filtered" else alpha)
+                v_e = vel[i] - (alpha_c if filtered else alpha)
                 stage = "filter (38)-(40)"
-                alpha_c_rate = filter_rate(xp, self.k_term, alpha, alpha_c, p.kappa_filter[i])
+                alpha_c_rate = filter_rate(xp, k_term, alpha, alpha_c, kappa_f)
                 stage = "H-infinity law (47)"
-                tau = hinf_law(xp, self.k_term, self.t_inverse[i], alpha_c_rate, P[i], gamma, xi, bound, L[i], v_e,
+                tau = hinf_law(xp, k_term, t_inv, alpha_c_rate, P[i], gamma, xi, bound, L_i, v_e,
                                p.lambda_z2, p.upsilon)
-                fail(~xp.isfinite(tau) if xp.name == "array" else not math.isfinite(tau), ch,
+                fail(not (tau - tau == 0.0) if self.scalar else ~xp.isfinite(tau), ch,
                      "non-finite command from the H-infinity law (47)")
             except (ArithmeticError, ValueError) as err:
                 raise SimulationFailure(ch, f"{stage}: {type(err).__name__}: {err}") from None

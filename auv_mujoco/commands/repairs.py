@@ -1,0 +1,57 @@
+"""``auv-track repairs``: the ablation of the repairs (docs/diagnosis.md)."""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+import sys
+from pathlib import Path
+
+from ._common import ProgressBar, print_json
+
+NAME = "repairs"
+HELP = "measure each repair of the paper's controller alone and left out (the table in docs/diagnosis.md)"
+
+
+def add_arguments(p):
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override applied to every run (e.g. simulation.duration=20)")
+    p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--out", metavar="FILE.md", help="also write the tables to this Markdown file")
+    p.add_argument("--json", action="store_true", help="print every run's summary as JSON")
+    p.add_argument("--varied", type=int, default=0, metavar="N",
+                   help="also run the leave-one-out ablation on 3N + 2 varied starts (acceptance.varied_cases)")
+    p.add_argument("--figures", metavar="DIR", help="also write the diagnosis figures (docs/diagnosis.md) here")
+
+
+def main(args) -> int:
+    from ..repairs import ablation, leave_one_out_varied, markdown, repairs_markdown, varied_markdown
+    from ..scenario import parse_value
+
+    overrides = []
+    for item in args.overrides:
+        key, _, text = item.partition("=")
+        overrides.append((key, parse_value(text)))
+    progress = None if args.json else ProgressBar("ablation")
+    ex = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
+    try:
+        rows = ablation(overrides, executor=ex, progress=progress)
+        text = ("## Repairs\n\n" + repairs_markdown() + "\n\n## Ablation on the paper scenario\n\n"
+                + markdown(rows) + "\n")
+        if args.varied:
+            varied = leave_one_out_varied(args.varied, executor=ex, progress=ProgressBar("varied starts"))
+            text += ("\n## Leave-one-out on varied starts (20 s runs)\n\n" + varied_markdown(varied) + "\n")
+    finally:
+        if ex is not None:
+            ex.shutdown()
+    if args.out:
+        Path(args.out).write_text(text)
+    if args.figures:
+        from ..diagnosis import write_figures
+
+        for path in write_figures(args.figures):
+            print(f"wrote {path}", file=sys.stderr)
+    if args.json:
+        print_json({label: s for label, s in rows})
+    else:
+        print(text)
+    return 0
