@@ -45,8 +45,9 @@ ERRORS = ("rho", "theta", "phi")
 class StudyRun:
     """One run of the study: an embedded scenario and what this run changes.
 
-    ``controller`` replaces the controller's registry name and keeps the
-    scenario's ``[controller]`` table (the baselines subclass the paper's
+    ``controller_from`` takes the whole ``[controller]`` table from another
+    embedded scenario; ``controller`` replaces the controller's registry name
+    and keeps the ``[controller]`` table (the baselines subclass the paper's
     parameters); ``trigger`` replaces the ``[trigger]`` table by that
     trigger with thresholds matched to the scenario's (see
     :func:`matched_trigger_table`); ``overrides`` are ``(key, value)`` pairs.
@@ -58,7 +59,13 @@ class StudyRun:
     controller: str | None = None
     trigger: str | None = None
     overrides: tuple = ()
+    controller_from: str | None = None  # take the [controller] table of this scenario
 
+
+# The NOTES 8-10 readings of the open choices (not repairs): symmetric bound
+# and odd transform, varpi' from the transient term, a decaying release.
+READINGS = (("controller.transform", "symmetric"), ("controller.bound_rate", "transient"),
+            ("controller.release", "decay"))
 
 RUNS = (
     StudyRun("proposed", "paper", "Proposed method"),
@@ -71,6 +78,14 @@ RUNS = (
     StudyRun("random", "paper-random", "Proposed, random Δ (self-adjusting bound)"),
     StudyRun("random-fixed-bound", "paper-random", "Random Δ, fixed bound (κ_c1 = 0)",
              overrides=(("controller.kappa_c1", [0.0, 0.0, 0.0]),)),
+    # The same pair with the paper's controller as printed (paper-literal's table),
+    # read with the NOTES 8-10 readings but none of the repairs: it saturates as
+    # the paper's does, so the bound matters (Figs 9-10).
+    StudyRun("random-reading", "paper-random", "Random Δ, paper's controller (NOTES 8-10 readings)",
+             controller_from="paper-literal", overrides=READINGS),
+    StudyRun("random-reading-fixed-bound", "paper-random",
+             "Random Δ, paper's controller (NOTES 8-10 readings), fixed bound (κ_c1 = 0)",
+             controller_from="paper-literal", overrides=READINGS + (("controller.kappa_c1", [0.0, 0.0, 0.0]),)),
     StudyRun("literal", "paper-literal", "Paper-literal configuration"),
 )
 
@@ -115,6 +130,10 @@ def run_scenario(run: StudyRun, plant: str | None = None, overrides=()):
     """The validated scenario of one study run."""
     raw, label = read_toml(run.scenario)
     raw = copy.deepcopy(raw)
+    if run.controller_from is not None:
+        other, other_label = read_toml(run.controller_from)
+        raw["controller"] = copy.deepcopy(other["controller"])
+        label = f"{label} with the [controller] of {other_label}"
     if run.controller is not None:
         raw.setdefault("controller", {})["name"] = run.controller
     if run.trigger is not None:
@@ -399,17 +418,28 @@ def table_random(records) -> Table:
     return t
 
 
+BOUND_ROWS = (("random", "repaired default (paper.toml)", "self-adjusting", PAPER["random_bound"]),
+              ("random-fixed-bound", "repaired default (paper.toml)", "fixed (κ_c1 = 0)", PAPER["fixed_bound"]),
+              ("random-reading", "paper's, NOTES 8-10 readings", "self-adjusting", PAPER["random_bound"]),
+              ("random-reading-fixed-bound", "paper's, NOTES 8-10 readings", "fixed (κ_c1 = 0)",
+               PAPER["fixed_bound"]))
+
+
 def table_bounds(records) -> Table:
-    cols = ["Bound", "Outcome ours", "failure time (s)", "channel", "reason", "Outcome paper"]
+    cols = ["Controller", "Bound", "Outcome ours", "failure time (s)", "channel", "reason",
+            "saturated u / q / r (over the run)", "Outcome paper"]
     t = Table("bounds", "Fixed vs self-adjusting bound on the random-Δ scenario (Figs 9-10)", cols,
               formats={"failure time (s)": ".3f"})
-    for name, label, paper in (("random", "self-adjusting (κ_c1 from the scenario)", PAPER["random_bound"]),
-                               ("random-fixed-bound", "fixed (κ_c1 = 0)", PAPER["fixed_bound"])):
+    for name, controller, label, paper in BOUND_ROWS:
         if name in records:
-            outcome, ft, ch, reason = _bound_outcome(records[name])
+            rec = records[name]
+            outcome, ft, ch, reason = _bound_outcome(rec)
             if outcome.startswith("completed"):
                 reason = f"bound violations: {reason}"
-            t.rows.append([label, outcome, ft, ch, reason, paper])
+            sat = rec["summary"]["saturated_fraction"] if rec.get("summary") else None
+            sat_text = None if sat is None else " / ".join(
+                "–" if sat[c] is None else f"{sat[c]:.2%}" for c in CHANNELS)
+            t.rows.append([controller, label, outcome, ft, ch, reason, sat_text, paper])
     return t
 
 

@@ -24,11 +24,9 @@ from auv_mujoco.scenario import apply_overrides, build_scenario, load_scenario, 
 from auv_mujoco.simulation import make_plant, make_trigger, simulate
 from auv_mujoco.xp import ARRAY, SCALAR
 
-# Options that make today's controller survive a short run (the repaired
-# default is not landed yet); explicit so these tests do not depend on it.
-SHORT_RUN = [("controller.los_sign", "target-ahead"), ("controller.lookahead", 1.0),
-             ("controller.alpha_limits", [2.0, 1.0, 1.0]), ("controller.bound_init", "scaled"),
-             ("controller.release", "decay"), ("simulation.duration", 0.3)]
+# A short run of the default (repaired) scenario: 301 samples, enough for
+# every block and trigger to act, cheap enough for 25 pairs.
+SHORT_RUN = [("simulation.duration", 0.3)]
 
 
 def time_to_origin(term, x0):

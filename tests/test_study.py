@@ -16,11 +16,6 @@ from auv_mujoco.results import Results
 from auv_mujoco.scenario import load_scenario
 from auv_mujoco.simulation import simulate
 
-# Options that make today's controller survive a short run (the repaired
-# default is not landed yet); explicit so these tests do not depend on it.
-REPAIRS = [("controller.los_sign", "target-ahead"), ("controller.lookahead", 1.0),
-           ("controller.alpha_limits", [2.0, 1.0, 1.0]), ("controller.bound_init", "scaled"),
-           ("controller.release", "decay")]
 BY_NAME = {r.name: r for r in study.RUNS}
 
 
@@ -36,7 +31,7 @@ def cli_set(pairs):
 def short_study(tmp_path_factory):
     out = tmp_path_factory.mktemp("study")
     code = cli.main(["reproduce", "--out", str(out), "--no-progress", "--no-figures"]
-                    + cli_set(REPAIRS + [("simulation.duration", 0.4)]))
+                    + cli_set([("simulation.duration", 0.4)]))
     return code, out, json.loads((out / "study.json").read_text())
 
 
@@ -65,12 +60,19 @@ def test_study_reads_the_scenarios_as_they_are():
     assert (fixed.m, fixed.m_bar, fixed.epsilon) == (trig.j, trig.j_bar, trig.epsilon)
     rel = study.run_scenario(BY_NAME["relative-threshold"]).trigger.params
     assert (rel.mu, rel.j) == (trig.mu0, trig.j)
-    # the fixed bound is the random-Delta scenario with kappa_c1 = 0 and nothing else changed
-    rnd = study.run_scenario(BY_NAME["random"]).to_dict()
-    fb = study.run_scenario(BY_NAME["random-fixed-bound"]).to_dict()
-    assert fb["controller"].pop("kappa_c1") == [0.0, 0.0, 0.0]
-    rnd["controller"].pop("kappa_c1")
-    assert fb == rnd
+    # each fixed bound is its self-adjusting run with kappa_c1 = 0 and nothing else changed
+    for adjusting, fixed_bound in (("random", "random-fixed-bound"), ("random-reading", "random-reading-fixed-bound")):
+        rnd = study.run_scenario(BY_NAME[adjusting]).to_dict()
+        fb = study.run_scenario(BY_NAME[fixed_bound]).to_dict()
+        assert fb["controller"].pop("kappa_c1") == [0.0, 0.0, 0.0]
+        assert rnd["controller"].pop("kappa_c1") != [0.0, 0.0, 0.0]
+        assert fb == rnd
+    # the reading pair: paper-random's uncertainty, paper-literal's controller, three readings
+    reading = study.run_scenario(BY_NAME["random-reading"]).to_dict()
+    literal = load_scenario("paper-literal").to_dict()["controller"]
+    assert reading["uncertainty"] == load_scenario("paper-random").to_dict()["uncertainty"]
+    changed = {k for k in literal if reading["controller"][k] != literal[k]}
+    assert changed <= {"transform", "bound_rate", "release"}
 
 
 def test_matched_trigger_table_follows_the_scenario():
@@ -207,9 +209,10 @@ def test_a_failed_run_is_reported_in_place_of_numbers(short_study):
 
 
 def test_fixed_bound_fails_cleanly_where_the_self_adjusting_bound_does_not(tmp_path):
-    """Fig. 10 against Fig. 9 on the random-Delta scenario, through the study's own runs."""
-    fixed = simulate(study.run_scenario(BY_NAME["random-fixed-bound"], None,
-                                        REPAIRS + [("simulation.duration", 2.0)]))
+    """Fig. 10 against Fig. 9 on the random-Delta scenario, through the study's own
+    pair with the paper's controller (NOTES 8-10 readings), which saturates."""
+    fixed = simulate(study.run_scenario(BY_NAME["random-reading-fixed-bound"], None,
+                                        [("simulation.duration", 3.0)]))
     assert fixed.failure is not None, "the fixed bound should meet the error (Fig. 10)"
     t_f, ch = fixed.failure["time"], fixed.failure["channel"]
     assert fixed.failure["reason"].startswith("transform (24) singular")
@@ -223,18 +226,18 @@ def test_fixed_bound_fails_cleanly_where_the_self_adjusting_bound_does_not(tmp_p
     assert Results.load(folder).failure == fixed.failure
     # the self-adjusting bound passes the same instant (same seed, same Delta draws)
     duration = math.ceil((t_f + 0.05) * 1000) / 1000
-    adjusting = simulate(study.run_scenario(BY_NAME["random"], None,
-                                            REPAIRS + [("simulation.duration", duration)]))
+    adjusting = simulate(study.run_scenario(BY_NAME["random-reading"], None,
+                                            [("simulation.duration", duration)]))
     assert adjusting.completed, adjusting.failure
     np.testing.assert_array_equal(adjusting["uncertainty"][:50], fixed["uncertainty"][:50])
     # because it widened: somewhere before t_f the bound was above the un-widened one
     assert adjusting["widening"][:fixed.samples].max() > 0.0
     # and the study's table reports exactly this failure
-    records = {"random": {"label": "r", "summary": adjusting.summary()},
-               "random-fixed-bound": {"label": "f", "summary": fixed.summary()}}
+    records = {"random-reading": {"label": "r", "summary": adjusting.summary()},
+               "random-reading-fixed-bound": {"label": "f", "summary": fixed.summary()}}
     rows = study.table_bounds(records).rows
-    assert rows[0][1] == "completed, no singularity"
-    assert rows[1][1:4] == ["failed", t_f, ch]
+    assert rows[0][2] == "completed, no singularity"
+    assert rows[1][2:5] == ["failed", t_f, ch]
 
 
 @pytest.mark.parametrize("argv,field", [(["--only", "nonsense"], "--only"),
