@@ -325,10 +325,17 @@ def _notes(records, names):
     return [n for n in (failure_note(name, records[name]) for name in names if name in records) if n]
 
 
+# The mean errors are those of the controlled errors delta (metrics.py): with
+# the repaired default's range_reference = "lookahead", delta_u = rho_e - L(t)
+# is the range to the lookahead point, not to p_h; this column is |p - p_h|.
+DISTANCE = "mean |p − p_h| (m) ours"
+
+
 def table4(records) -> Table:
     cols = ["Method", "Status"]
     for e, sym in zip(ERRORS, ("ρ_e (m)", "θ_e (rad)", "φ_e (rad)")):
         cols += [f"mean {sym} ours", f"mean {sym} paper"]
+    cols += [DISTANCE]
     t = Table("table4", "Table 4 — mean LOS errors (proposed trigger for every method)", cols,
               formats={c: ".6f" for c in cols[2:]})
     for name in ("reference-1", "reference-2", "proposed"):
@@ -338,6 +345,7 @@ def table4(records) -> Table:
         row = [rec["label"], _status(rec)]
         for i, e in enumerate(ERRORS):
             row += [_value(rec, "mean_abs_error", e), PAPER["table4"][name][i]]
+        row += [_value(rec, "distance_to_reference", "mean")]
         t.rows.append(row)
     t.notes = _notes(records, ("reference-1", "reference-2", "proposed"))
     return t
@@ -401,9 +409,10 @@ def table_random(records) -> Table:
     cols = ["Run", "Status"]
     for e, sym in zip(ERRORS, ("ρ_e (m)", "θ_e (rad)", "φ_e (rad)")):
         cols += [f"mean {sym} ours", f"mean {sym} paper"]
+    cols += [DISTANCE]
     cols += [f"saved τ_{ch} ours" for ch in CHANNELS] + [f"saturated τ_{ch} ours" for ch in CHANNELS]
-    fmt = {c: ".6f" for c in cols[2:8]}
-    fmt.update({c: ".2%" for c in cols[8:]})
+    fmt = {c: ".6f" for c in cols[2:9]}
+    fmt.update({c: ".2%" for c in cols[9:]})
     t = Table("random", "Random Δ study (Figs 7-12) — proposed method, Δ ~ U[0, 1] redrawn every sample",
               cols, formats=fmt)
     if "random" in records:
@@ -411,6 +420,7 @@ def table_random(records) -> Table:
         row = [rec["label"], _status(rec)]
         for i, e in enumerate(ERRORS):
             row += [_value(rec, "mean_abs_error", e), PAPER["random"][i]]
+        row += [_value(rec, "distance_to_reference", "mean")]
         row += [_value(rec, "saved", ch) for ch in CHANNELS]
         row += [_value(rec, "saturated_fraction", ch) for ch in CHANNELS]
         t.rows.append(row)

@@ -200,7 +200,7 @@ def test_a_failed_run_is_reported_in_place_of_numbers(short_study):
     row = next(r for r in t4.rows if r[0] == records["reference-2"]["label"])
     # status names time and channel; the numbers are blanks, never the partial run's
     assert row[1] == "failed at t = 1.234 s (q)"
-    assert row[2::2] == [None, None, None]
+    assert row[2:8:2] == [None, None, None] and row[8] is None
     assert any("1.234 s, channel q: transform (24) singular" in n for n in t4.notes)
     assert "–" in t4.markdown().split(records["reference-2"]["label"])[1].splitlines()[0]
     # a run that could not even start is reported too
