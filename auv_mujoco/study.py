@@ -264,10 +264,13 @@ class Table:
                 return format(v, spec)
             return str(v)
 
-        lines = [f"### {self.title}", "", "| " + " | ".join(self.columns) + " |",
+        def esc(text):  # a literal | would split the Markdown cell
+            return text.replace("|", "\\|")
+
+        lines = [f"### {self.title}", "", "| " + " | ".join(esc(c) for c in self.columns) + " |",
                  "|" + "|".join("---" for _ in self.columns) + "|"]
         for row in self.rows:
-            lines.append("| " + " | ".join(cell(c, v) for c, v in zip(self.columns, row)) + " |")
+            lines.append("| " + " | ".join(esc(cell(c, v)) for c, v in zip(self.columns, row)) + " |")
         if self.notes:
             lines.append("")
             lines.extend(f"- {n}" for n in self.notes)
@@ -328,7 +331,7 @@ def _notes(records, names):
 # The mean errors are those of the controlled errors delta (metrics.py): with
 # the repaired default's range_reference = "lookahead", delta_u = rho_e - L(t)
 # is the range to the lookahead point, not to p_h; this column is |p - p_h|.
-DISTANCE = "mean |p − p_h| (m) ours"
+DISTANCE = "mean distance to p_h (m) ours"
 
 
 def table4(records) -> Table:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -156,12 +157,17 @@ def test_tables_match_the_json(short_study):
 def markdown_table(text, title_start):
     lines = text.splitlines()
     i = next(k for k, line in enumerate(lines) if line.startswith("### " + title_start))
-    header = [c.strip() for c in lines[i + 2].strip("|").split("|")]
+    def cells(line):  # split on unescaped |
+        return [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])]
+
+    header = cells(lines[i + 2])
     rows = []
     for line in lines[i + 4:]:
         if not line.startswith("|"):
             break
-        rows.append(dict(zip(header, (c.strip() for c in line.strip("|").split("|")))))
+        row = cells(line)
+        assert len(row) == len(header), line
+        rows.append(dict(zip(header, row)))
     return rows
 
 
@@ -179,6 +185,9 @@ def test_markdown_matches_the_json(short_study):
                 assert float(cell) == pytest.approx(s["mean_abs_error"][e], abs=5e-7)
             else:
                 assert cell == "–" and row["Status"] == study.failure_text(doc["runs"][name])
+    # every table renders with one cell per column (a stray | would break this)
+    for key, table in doc["tables"].items():
+        assert len(markdown_table(md, table["title"])) == len(table["rows"])
     for i, row in enumerate(markdown_table(md, "Table 6")):
         for name, label in study.TABLE6_RUNS:
             value = doc["runs"][name]["summary"]["saved"]["uqr"[i]]
