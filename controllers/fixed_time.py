@@ -34,7 +34,8 @@ of this term is shorter than the predefined-time term's (whose least upper
 bound is T_c itself), so Reference 1 is not handicapped by slow gains.
 ``gain_rule = "tight"`` instead makes T_A = T_c; ``"explicit"`` uses k1, k2
 as given.  theta, varphi and zeta (the predefined-time term's exponents)
-are inherited from :class:`PaperParams` and unused.
+are inherited from :class:`PaperParams`, unused, and
+validated as there (so every check the paper's parameters get still applies).
 """
 
 from __future__ import annotations
@@ -42,7 +43,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from auv_mujoco.errors import ScenarioError
 from auv_mujoco.params import param
 
 from .paper import PaperController, PaperParams
@@ -101,11 +101,6 @@ class FixedTimeParams(PaperParams):
     ft_k1: float = param(0.8, gt=0, doc="k1 for gain_rule = 'explicit' (0.8: T_P = 5 s with a, b = 1/2, 3/2)")
     ft_k2: float = param(0.8, gt=0, doc="k2 for gain_rule = 'explicit'")
 
-    def check(self, prefix):
-        # theta / varphi are unused here, so the paper's condition on them is not imposed
-        if self.ell < 0.5 * self.lambda_z1 ** 2:
-            raise ScenarioError(f"{prefix}.ell", self.ell,
-                                f"ell >= lambda_z1^2 / 2 = {0.5 * self.lambda_z1 ** 2:g} (Section IV, (52))")
 
 
 class FixedTimeController(PaperController):

@@ -32,7 +32,8 @@ with the scenario's T_c (5 s) the three predefined-time guarantees are the
 same.  The study uses the pi-form with p = 1/2 (exponents 3/4 and 5/4);
 p = 1 would give exponents 1/2 and 3/2, the fixed-time Reference 1's family,
 so p = 1/2 keeps the two baselines distinct (``docs/baselines.md``).
-theta, varphi and zeta are inherited from :class:`PaperParams` and unused.
+theta, varphi and zeta are inherited from :class:`PaperParams`, unused, and
+validated as there (so every check the paper's parameters get still applies).
 """
 
 from __future__ import annotations
@@ -40,7 +41,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from auv_mujoco.errors import ScenarioError
 from auv_mujoco.params import param
 
 from .paper import PaperController, PaperParams
@@ -95,11 +95,6 @@ class PredefinedPiParams(PaperParams):
                          doc="Jimenez-Rodriguez et al. 2020 (pi-form) or Sanchez-Torres et al. 2018 (exponential)")
     pd_p: float = param(0.5, gt=0, le=1, doc="exponent p of the term (0 < p <= 1)")
 
-    def check(self, prefix):
-        # theta / varphi are unused here, so the paper's condition on them is not imposed
-        if self.ell < 0.5 * self.lambda_z1 ** 2:
-            raise ScenarioError(f"{prefix}.ell", self.ell,
-                                f"ell >= lambda_z1^2 / 2 = {0.5 * self.lambda_z1 ** 2:g} (Section IV, (52))")
 
 
 TERMS = {"pi": PiPredefinedTimeTerm, "exponential": ExponentialPredefinedTimeTerm}
