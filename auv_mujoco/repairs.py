@@ -121,7 +121,7 @@ def repairs_markdown() -> str:
     return "\n".join(lines)
 
 
-def leave_one_out_varied(n_per_reference=5, seed=11, duration=20.0, executor=None, progress=None):
+def leave_one_out_varied(n_per_reference=6, seed=2026, duration=20.0, executor=None, progress=None):
     """Pass rate over varied starts (``acceptance.varied_cases``) of the repaired
     default and of the default with each repair left out.
 
