@@ -124,7 +124,8 @@ class Results:
             arrays[f"trigger_instants_{ch}"] = self.trigger_instants(i)
         meta = {"layout": [list(c) for c in self.layout.columns], "failure": self.failure,
                 "wall_time_s": self.wall_time_s, "plant": self.plant, "extra": self.extra}
-        np.savez_compressed(out / "results.npz", _log=self.log, _meta=np.array(json.dumps(meta)), **arrays)
+        # One copy of the data: the series; load() reassembles the log from the layout.
+        np.savez_compressed(out / "results.npz", _meta=np.array(json.dumps(meta)), **arrays)
         (out / "scenario.toml").write_text(dump_toml(self.scenario))
         (out / "summary.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
         return out
@@ -136,9 +137,9 @@ class Results:
         d = Path(directory)
         with np.load(d / "results.npz", allow_pickle=False) as data:
             meta = json.loads(str(data["_meta"]))
-            log = data["_log"]
+            layout = Layout(tuple(tuple(c) for c in meta["layout"]))
+            log = np.column_stack([data[name].reshape(data[name].shape[0], -1) for name in layout.names])
         scenario = tomllib.loads((d / "scenario.toml").read_text())
-        layout = Layout(tuple(tuple(c) for c in meta["layout"]))
         return cls(log=log, layout=layout, scenario=scenario, failure=meta["failure"],
                    wall_time_s=meta["wall_time_s"], plant=meta["plant"], extra=meta.get("extra", {}))
 

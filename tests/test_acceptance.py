@@ -79,4 +79,4 @@ def test_literal_reading_fails_cleanly(tmp_path):
     assert (out / "results.npz").exists() and (out / "scenario.toml").exists()
     with np.load(out / "results.npz") as data:
         assert data["time"].shape[0] == summary["samples"] >= 1
-        assert np.all(np.isfinite(data["_log"]))
+        assert all(np.all(np.isfinite(data[k])) for k in data.files if k != "_meta")
