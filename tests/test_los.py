@@ -1,0 +1,142 @@
+"""LOS errors (10)-(16): delta' = L (u, q, r) + Phi, checked by finite differences.
+
+The plant is run open loop with fixed torques that pitch and turn the vehicle
+(theta goes from 0.1 to ~0.7 rad, so the tan(theta) terms of L_r, Phi_q are live),
+integrated by RK4 at h = 1e-4 s (global error ~h^4, far below what the
+difference sees).  Along the stored trajectory delta(t) = los(eta(t), p_t(t))
+is differentiated by the fourth-order central difference
+
+    f'(t) ~ (f(t-2H) - 8 f(t-H) + 8 f(t+H) - f(t+2H)) / (12 H),   H = 1e-3 s,
+
+whose truncation error is H^4 f^(5) / 30 ~ 3e-14 f^(5) and whose round-off is
+~ 1.5 eps |f| / H ~ 1e-12 |f|; both sit ~5 orders below the 1e-6 tolerance,
+while any wrong term in L or Phi (e.g. the misprinted Phi_q, NOTES 1) gives an
+O(1) relative error.  H = 1e-3 (ten integration steps) keeps round-off small;
+the second-order difference at this H would have ~1e-7 relative truncation
+error, too close to the tolerance, hence the fourth-order stencil.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from auv_mujoco.controllers.guidance import target_point
+from auv_mujoco.controllers.los import los_errors
+from auv_mujoco.plants.ode import make_rhs, rk4_step
+from auv_mujoco.xp import SCALAR
+
+H_INT = 1e-4       # s, RK4 integration step
+STRIDE = 10        # samples per FD step: H = 1e-3 s
+T_END = 6.0        # s
+REL_TOL = 1e-6     # relative residual, see the module docstring
+
+
+def fd4(f, i, stride, h):
+    """Fourth-order central difference of the sampled series f at index i."""
+    return (f[i - 2 * stride] - 8.0 * f[i - stride] + 8.0 * f[i + stride] - f[i + 2 * stride]) / (12.0 * h)
+
+
+@pytest.fixture(scope="module")
+def open_loop(paper):
+    """States of an open-loop run with torques that pitch, yaw and drive the vehicle."""
+    rhs = make_rhs(SCALAR, paper)
+    v = paper.vehicle
+    tau = (40.0, 3.0, 2.0)  # N, N m, N m: settles theta near asin(3/5) against the restoring moment
+    eta0 = tuple(paper.initial.eta[:3]) + (0.1, 0.2)
+    s = eta0 + (0.3, 0.0, 0.0, 0.0, 0.0)
+    n = int(round(T_END / H_INT))
+    states = np.empty((n + 1, 10))
+    states[0] = s
+    t = 0.0
+    for k in range(n):
+        s = rk4_step(rhs, t, s, H_INT, tau, v.m, v.d, v.restoring)
+        t = (k + 1) * H_INT
+        states[k + 1] = s
+    times = np.arange(n + 1) * H_INT
+    return times, states
+
+
+def los_series(scenario, times, states, sign, lookahead):
+    delta = np.empty((len(times), 3))
+    model = np.empty((len(times), 3))
+    for k, (t, s) in enumerate(zip(times, states)):
+        ref = scenario.reference.sample(SCALAR, float(t))
+        target, velocity, _ = target_point(SCALAR, ref, lookahead)
+        los, L, Phi = los_errors(SCALAR, tuple(s[:5]), tuple(s[5:]), target, velocity, sign)
+        u, q, r = s[5], s[8], s[9]
+        delta[k] = los
+        model[k] = (L[0] * u + Phi[0], L[1] * q + Phi[1], L[2] * r + Phi[2])
+    delta[:, 2] = np.unwrap(delta[:, 2])  # phi_e is an atan2: remove +-2 pi jumps before differencing
+    return delta, model
+
+
+def test_open_loop_trajectory_has_pitch(open_loop):
+    _, states = open_loop
+    # the tan(theta) terms must be exercised: require |theta| well away from 0
+    assert np.max(np.abs(states[:, 3])) > 0.2
+
+
+@pytest.mark.parametrize("sign,lookahead", [(1.0, 0.0), (-1.0, 0.0), (1.0, 3.0), (-1.0, 3.0)],
+                         ids=["paper", "target-ahead", "paper-lookahead", "target-ahead-lookahead"])
+def test_los_rate_matches_finite_differences(paper, open_loop, sign, lookahead):
+    times, states = open_loop
+    delta, model = los_series(paper, times, states, sign, lookahead)
+    h = STRIDE * H_INT
+    idx = np.arange(2 * STRIDE, len(times) - 2 * STRIDE, 50)
+    fd = np.array([fd4(delta, i, STRIDE, h) for i in idx])
+    ref = model[idx]
+    assert np.all(delta[:, 0] > 0.5), "the check needs rho_e away from 0 (Phi ~ 1/rho_e)"
+    for ch, name in enumerate(("rho_e", "theta_e", "phi_e")):
+        scale = np.max(np.abs(ref[:, ch]))
+        assert scale > 1e-2, f"{name}' is ~0 along the trajectory: the check would be vacuous"
+        residual = np.max(np.abs(fd[:, ch] - ref[:, ch])) / scale
+        assert residual <= REL_TOL, f"{name}: relative residual {residual:.3e}"
+
+
+@pytest.mark.parametrize("lookahead", [0.0, 3.0])
+def test_target_point_velocity_matches_finite_differences(paper, lookahead):
+    # p_t' of guidance.py (uses p_h'') against a 4th-order difference of p_t(t);
+    # same error budget as above (H = 1e-3 s, truncation ~1e-14).
+    h = 1e-3
+    def p_t(t):
+        return np.array(target_point(SCALAR, paper.reference.sample(SCALAR, t), lookahead)[0])
+    worst = 0.0
+    scale = 0.0
+    for t in np.linspace(0.5, 39.5, 40):
+        fd = (p_t(t - 2 * h) - 8 * p_t(t - h) + 8 * p_t(t + h) - p_t(t + 2 * h)) / (12 * h)
+        v = np.array(target_point(SCALAR, paper.reference.sample(SCALAR, t), lookahead)[1])
+        worst = max(worst, np.max(np.abs(fd - v)))
+        scale = max(scale, np.max(np.abs(v)))
+    assert worst <= 1e-8 * max(scale, 1.0)
+
+
+@pytest.mark.parametrize("lookahead", [3.0, 0.5])
+def test_target_point_is_lookahead_ahead_on_tangent(paper, lookahead):
+    # |p_t - p_h| = L along the unit tangent (guidance.py docstring); exact up to rounding.
+    for t in (0.0, 7.3, 21.0):
+        ref = paper.reference.sample(SCALAR, t)
+        target, _, speed = target_point(SCALAR, ref, lookahead)
+        d = np.subtract(target, ref.p)
+        assert math.isclose(np.linalg.norm(d), lookahead, rel_tol=1e-12)
+        assert np.allclose(d / lookahead, np.array(ref.dp) / speed, atol=1e-12)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_los_spherical_coordinates_reconstruct_body_error(sign):
+    # (13): x_e = rho c(th_e) c(ph_e), y_e = rho c(th_e) s(ph_e), z_e = rho s(th_e), with e the
+    # body-frame error of (10) computed here independently as sign * R^T (p - p_t).
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        x, y, z = rng.uniform(-5, 5, 3)
+        theta, psi = rng.uniform(-1.2, 1.2), rng.uniform(-3, 3)
+        target = tuple(rng.uniform(-5, 5, 3))
+        (rho, th_e, ph_e), _, _ = los_errors(SCALAR, (x, y, z, theta, psi), (0.0,) * 5, target,
+                                             (0.0, 0.0, 0.0), sign)
+        Rz = np.array([[math.cos(psi), -math.sin(psi), 0], [math.sin(psi), math.cos(psi), 0], [0, 0, 1]])
+        Ry = np.array([[math.cos(theta), 0, math.sin(theta)], [0, 1, 0], [-math.sin(theta), 0, math.cos(theta)]])
+        e = sign * (Rz @ Ry).T @ (np.array([x, y, z]) - np.array(target))
+        recon = rho * np.array([math.cos(th_e) * math.cos(ph_e), math.cos(th_e) * math.sin(ph_e), math.sin(th_e)])
+        assert np.allclose(recon, e, atol=1e-12)

@@ -1,0 +1,111 @@
+"""The error transform (24) in both readings (NOTES 8) and its rate (29) corrected (NOTES 2).
+
+Independent values: the closed form xi = varpi delta / (varpi - |delta|)
+evaluated here, its partial derivatives by central differences, and the time
+derivative of xi(delta(t), varpi(t)) by a fourth-order central difference.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from auv_mujoco.controllers.transform import transform, transform_rate
+from auv_mujoco.xp import ARRAY, SCALAR
+
+BOUNDS = (0.05, 0.68, 3.0, 29.0)
+
+
+def xi(delta, bound, symmetric=True):
+    return transform(SCALAR, delta, bound, symmetric)[0]
+
+
+@pytest.mark.parametrize("bound", BOUNDS)
+def test_symmetric_transform_is_odd_zero_at_zero_and_monotone(bound):
+    positive = np.linspace(0.0, bound, 1001)[1:-1]
+    deltas = np.concatenate([-positive[::-1], [0.0], positive])
+    values = np.array([xi(d, bound) for d in deltas])
+    assert xi(0.0, bound) == 0.0
+    # odd: exact, |delta| is the same float for +-delta and the operations are sign-symmetric
+    assert all(xi(-d, bound) == -xi(d, bound) for d in positive)
+    # strictly increasing on (-varpi, varpi)
+    assert np.all(np.diff(values) > 0.0)
+    # and equal to delta to first order at 0 (slope varpi^2 Gamma = 1)
+    h = 1e-7 * bound
+    assert math.isclose((xi(h, bound) - xi(-h, bound)) / (2 * h), 1.0, rel_tol=1e-6)
+
+
+@pytest.mark.parametrize("bound", BOUNDS)
+def test_symmetric_transform_is_singular_exactly_at_the_bound(bound):
+    # Finite for |delta| < varpi however close (one ulp inside), singular at |delta| = varpi.
+    inside = math.nextafter(bound, 0.0)
+    assert math.isfinite(xi(inside, bound)) and math.isfinite(xi(-inside, bound))
+    assert abs(xi(inside, bound)) > 1e10 * bound  # diverges as the margin closes
+    for d in (bound, -bound):
+        with pytest.raises(ZeroDivisionError):
+            xi(d, bound)
+    # ARRAY namespace: inf at the bound, finite inside, and the margin (which the controller's
+    # failure check reads) is exactly 0 there
+    with np.errstate(divide="ignore"):
+        values, _, _, margin = transform(ARRAY, np.array([-bound, -0.5 * bound, 0.5 * bound, bound]), bound, True)
+    assert np.isinf(values[[0, 3]]).all() and np.isfinite(values[[1, 2]]).all()
+    assert margin[0] == 0.0 and margin[3] == 0.0 and (margin[[1, 2]] > 0).all()
+
+
+def test_literal_transform_singular_only_at_plus_bound():
+    # (24) as printed: varpi delta / (varpi - delta); finite at delta = -varpi, singular at +varpi.
+    bound = 0.7
+    assert math.isclose(xi(-bound, bound, symmetric=False), -bound / 2, rel_tol=1e-15)
+    with pytest.raises(ZeroDivisionError):
+        xi(bound, bound, symmetric=False)
+    # agrees with the symmetric one for delta >= 0 (NOTES 8)
+    for d in np.linspace(0, 0.99 * bound, 7):
+        assert xi(d, bound, False) == xi(d, bound, True)
+
+
+@pytest.mark.parametrize("symmetric", [True, False], ids=["symmetric", "literal"])
+def test_gamma_is_the_partial_derivatives(symmetric):
+    # d xi / d delta = varpi^2 Gamma, d xi / d varpi = -delta s Gamma  (NOTES 2, 8), by central
+    # differences with h = 1e-6: truncation ~h^2 xi''' ~1e-11, round-off ~eps xi / h ~1e-10.
+    rng = np.random.default_rng(1)
+    h = 1e-6
+    for _ in range(50):
+        bound = rng.uniform(0.2, 5.0)
+        delta = rng.uniform(-0.9, 0.9) * bound
+        _, gamma, s, _ = transform(SCALAR, delta, bound, symmetric)
+        d_delta = (xi(delta + h, bound, symmetric) - xi(delta - h, bound, symmetric)) / (2 * h)
+        d_bound = (xi(delta, bound + h, symmetric) - xi(delta, bound - h, symmetric)) / (2 * h)
+        assert math.isclose(d_delta, bound ** 2 * gamma, rel_tol=1e-6)
+        assert math.isclose(d_bound, -delta * s * gamma, rel_tol=1e-6, abs_tol=1e-9)
+
+
+@pytest.mark.parametrize("symmetric", [True, False], ids=["symmetric", "literal"])
+def test_transform_rate_matches_time_finite_difference(symmetric):
+    # delta(t) crosses zero (the |delta| kink is where a sign slip would show) and the bound decays
+    # like (23): varpi(t) = 2/(exp(0.9 t + 0.05) - 1) + 0.374.  Fourth-order difference, H = 1e-4:
+    # truncation ~H^4 xi^(5) ~1e-15, round-off ~1e-12 / 1e-4 ~1e-11 relative; tolerance 1e-7 relative.
+    def delta_of(t):
+        return 0.3 * math.sin(2.0 * t) + 0.05, 0.6 * math.cos(2.0 * t)
+
+    def bound_of(t):
+        e = math.exp(0.9 * t + 0.05)
+        return 2.0 / (e - 1.0) + 0.374, -2.0 * 0.9 * e / (e - 1.0) ** 2
+
+    def xi_t(t):
+        return xi(delta_of(t)[0], bound_of(t)[0], symmetric)
+
+    H = 1e-4
+    checked = 0
+    for t in np.linspace(0.3, 6.0, 80):
+        d, dd = delta_of(t)
+        b, db = bound_of(t)
+        if abs(d) < 5 * H:  # |delta| is not differentiable at 0; skip the stencil straddling it
+            continue
+        _, gamma, s, _ = transform(SCALAR, d, b, symmetric)
+        model = transform_rate(d, dd, b, db, gamma, s)
+        fd = (xi_t(t - 2 * H) - 8 * xi_t(t - H) + 8 * xi_t(t + H) - xi_t(t + 2 * H)) / (12 * H)
+        assert math.isclose(fd, model, rel_tol=1e-7, abs_tol=1e-9), (t, fd, model)
+        checked += 1
+    assert checked > 60
