@@ -29,6 +29,7 @@ SECTIONS = ("simulation", "initial", "vehicle", "reference", "uncertainty", "dis
             "actuators", "controller", "trigger", "metrics", "plant")
 EMBEDDED = ("paper", "paper-random", "paper-literal")
 DEFAULT_SCENARIO = "paper"
+MAX_STEPS = 10 ** 8  # sampling intervals per run: ~64 GB of log at 80 columns, far past any real run
 
 
 @dataclass(frozen=True)
@@ -39,7 +40,16 @@ class SimulationParams:
     substeps: int = param(1, kind="int", ge=1, doc="plant integration steps per sampling period")
 
     def check(self, prefix):
+        # inf passes the > 0 range check but makes n_steps meaningless (round(inf) raises)
+        for name in ("duration", "dt"):
+            if not math.isfinite(getattr(self, name)):
+                raise ScenarioError(f"{prefix}.{name}", getattr(self, name), "a finite number > 0")
         n = self.duration / self.dt
+        if n < 1.0 - 1e-9:
+            raise ScenarioError(f"{prefix}.duration", self.duration, f"at least simulation.dt = {self.dt}")
+        if n > MAX_STEPS:
+            raise ScenarioError(f"{prefix}.dt", self.dt,
+                                f"duration / dt at most {MAX_STEPS:.0e} samples (the log is preallocated)")
         if abs(n - round(n)) > 1e-9 * max(1.0, n):
             raise ScenarioError(f"{prefix}.duration", self.duration,
                                 f"an integer multiple of simulation.dt = {self.dt}")
@@ -57,6 +67,11 @@ class InitialParams:
     nu: tuple = param([0.0] * 5, kind="floats", length=5, doc="[u, v, w, q, r] (m/s, rad/s); Section V")
 
     def check(self, prefix):
+        for name in ("eta", "nu"):
+            values = getattr(self, name)
+            for i, x in enumerate(values):
+                if not math.isfinite(x):
+                    raise ScenarioError(f"{prefix}.{name}[{i}]", x, "a finite number")
         if not abs(self.eta[3]) < math.pi / 2:
             raise ScenarioError(f"{prefix}.eta[3]", self.eta[3], "|theta(0)| < pi/2 (Assumption 4)")
 
