@@ -34,10 +34,6 @@ T_END = 6.0        # s
 REL_TOL = 1e-6     # relative residual, see the module docstring
 
 
-def fd4(f, i, stride, h):
-    """Fourth-order central difference of the sampled series f at index i."""
-    return (f[i - 2 * stride] - 8.0 * f[i - stride] + 8.0 * f[i + stride] - f[i + 2 * stride]) / (12.0 * h)
-
 
 @pytest.fixture(scope="module")
 def open_loop(paper):
@@ -59,18 +55,29 @@ def open_loop(paper):
     return times, states
 
 
-def los_series(scenario, times, states, sign, lookahead):
-    delta = np.empty((len(times), 3))
-    model = np.empty((len(times), 3))
-    for k, (t, s) in enumerate(zip(times, states)):
-        ref = scenario.reference.sample(SCALAR, float(t))
-        target, velocity, _ = target_point(SCALAR, ref, lookahead)
-        los, L, Phi = los_errors(SCALAR, tuple(s[:5]), tuple(s[5:]), target, velocity, sign)
-        u, q, r = s[5], s[8], s[9]
-        delta[k] = los
-        model[k] = (L[0] * u + Phi[0], L[1] * q + Phi[1], L[2] * r + Phi[2])
-    delta[:, 2] = np.unwrap(delta[:, 2])  # phi_e is an atan2: remove +-2 pi jumps before differencing
-    return delta, model
+def los_at(scenario, t, state, sign, lookahead):
+    """(delta, L (u, q, r) + Phi) at one trajectory sample."""
+    ref = scenario.reference.sample(SCALAR, float(t))
+    target, velocity, _ = target_point(SCALAR, ref, lookahead)
+    los, L, Phi = los_errors(SCALAR, tuple(state[:5]), tuple(state[5:]), target, velocity, sign)
+    u, q, r = state[5], state[8], state[9]
+    return np.array(los), np.array((L[0] * u + Phi[0], L[1] * q + Phi[1], L[2] * r + Phi[2]))
+
+
+def fd_and_model(scenario, times, states, sign, lookahead, idx):
+    """Fourth-order central differences of delta and the model rate at samples ``idx``."""
+    h = STRIDE * H_INT
+    fd = np.empty((len(idx), 3))
+    model = np.empty((len(idx), 3))
+    rho = np.empty(len(idx))
+    for n, i in enumerate(idx):
+        stencil = [i - 2 * STRIDE, i - STRIDE, i + STRIDE, i + 2 * STRIDE]
+        d = np.array([los_at(scenario, times[j], states[j], sign, lookahead)[0] for j in stencil])
+        d[:, 2] = np.unwrap(d[:, 2])  # phi_e is an atan2: remove a +-2 pi jump inside the stencil
+        fd[n] = (d[0] - 8 * d[1] + 8 * d[2] - d[3]) / (12 * h)
+        delta, model[n] = los_at(scenario, times[i], states[i], sign, lookahead)
+        rho[n] = delta[0]
+    return fd, model, rho
 
 
 def test_open_loop_trajectory_has_pitch(open_loop):
@@ -83,12 +90,9 @@ def test_open_loop_trajectory_has_pitch(open_loop):
                          ids=["paper", "target-ahead", "paper-lookahead", "target-ahead-lookahead"])
 def test_los_rate_matches_finite_differences(paper, open_loop, sign, lookahead):
     times, states = open_loop
-    delta, model = los_series(paper, times, states, sign, lookahead)
-    h = STRIDE * H_INT
     idx = np.arange(2 * STRIDE, len(times) - 2 * STRIDE, 50)
-    fd = np.array([fd4(delta, i, STRIDE, h) for i in idx])
-    ref = model[idx]
-    assert np.all(delta[:, 0] > 0.5), "the check needs rho_e away from 0 (Phi ~ 1/rho_e)"
+    fd, ref, rho = fd_and_model(paper, times, states, sign, lookahead, idx)
+    assert np.all(rho > 0.5), "the check needs rho_e away from 0 (Phi ~ 1/rho_e)"
     for ch, name in enumerate(("rho_e", "theta_e", "phi_e")):
         scale = np.max(np.abs(ref[:, ch]))
         assert scale > 1e-2, f"{name}' is ~0 along the trajectory: the check would be vacuous"

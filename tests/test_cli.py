@@ -1,0 +1,144 @@
+"""The ``auv-track run`` contract, through a subprocess (as a user runs it).
+
+Exit codes 0 completed / 2 bad input / 3 run failed (results still saved);
+``--json`` prints exactly one JSON object with the documented keys and no
+NaN; bad input and failures never print a traceback.  Runs are 0.5 s.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import REPAIRED, parse_strict_json
+
+SHORT = ("--set", "simulation.duration=0.5")
+KEYS = {"completed", "failure", "samples", "mean_abs_error", "max_abs_error_after_tc", "settling_time",
+        "bound_violations", "triggers", "saved", "saturated_fraction", "reverse_fraction_after_tc",
+        "net_yaw_turns", "distance_to_reference", "wall_time_s"}
+
+
+def sets(*overrides):
+    out = []
+    for o in overrides:
+        out += ["--set", o]
+    return out
+
+
+def one_json_object(stdout: str):
+    """The whole of stdout is exactly one JSON object (no NaN/Infinity)."""
+    obj, end = json.JSONDecoder().raw_decode(stdout.strip())
+    assert stdout.strip()[end:].strip() == "", "stdout holds more than one JSON object"
+    assert isinstance(obj, dict)
+    return parse_strict_json(stdout)
+
+
+def check_schema(s):
+    assert KEYS <= s.keys(), KEYS - s.keys()
+    assert isinstance(s["completed"], bool) and isinstance(s["samples"], int)
+    for key in ("mean_abs_error", "max_abs_error_after_tc", "settling_time"):
+        assert set(s[key]) == {"rho", "theta", "phi"}
+    for key in ("triggers", "saved", "saturated_fraction"):
+        assert set(s[key]) == {"u", "q", "r"}
+    assert all(isinstance(v, int) for v in s["triggers"].values())
+    assert set(s["distance_to_reference"]) == {"mean", "mean_after_tc", "max_after_tc"}
+    if s["failure"] is not None:
+        assert set(s["failure"]) == {"time", "channel", "reason"}
+
+
+def test_completed_run_json(run_cli, tmp_path, repaired):
+    out = tmp_path / "ok"
+    p = run_cli("run", "--json", "--out", str(out), *sets(*REPAIRED), *SHORT)
+    assert p.returncode == 0, p.stderr
+    s = one_json_object(p.stdout)
+    check_schema(s)
+    n = int(round(0.5 / repaired.simulation.dt)) + 1  # t = 0 ... 0.5 s inclusive
+    assert s["completed"] is True and s["failure"] is None and s["samples"] == n
+    assert all(0 <= s["saved"][c] <= 1 for c in "uqr")
+    assert s["max_abs_error_after_tc"]["rho"] is None  # 0.5 s < T_c: nothing after T_c, null not NaN
+    for f in ("results.npz", "scenario.toml", "summary.json"):
+        assert (out / f).exists()
+    with np.load(out / "results.npz") as data:
+        assert data["time"].shape == (n,)
+        assert np.array_equal(data["triggered"].sum(axis=0), [s["triggers"][c] for c in "uqr"])
+    assert "Traceback" not in p.stderr
+
+
+def test_text_summary_and_saved_json_agree(run_cli, tmp_path):
+    out = tmp_path / "txt"
+    p = run_cli("run", "--no-progress", "--out", str(out), *sets(*REPAIRED), *SHORT)
+    assert p.returncode == 0, p.stderr
+    assert "completed" in p.stdout and str(out) in p.stdout
+    saved = parse_strict_json((out / "summary.json").read_text())
+    check_schema(saved)
+    assert saved["completed"] is True
+
+
+@pytest.mark.parametrize("json_flag", [True, False], ids=["json", "text"])
+def test_literal_paper_configuration_fails_cleanly(run_cli, tmp_path, json_flag):
+    # The literal reading of the paper does not survive its own scenario (models/paper-literal.toml):
+    # exit 3, a failure naming the channel and the reason, no traceback, results written.
+    out = tmp_path / "literal"
+    args = ["run", "--scenario", "paper-literal", "--out", str(out), "--no-progress"] + (["--json"] if json_flag else [])
+    p = run_cli(*args, timeout=120)
+    assert p.returncode == 3, (p.returncode, p.stderr[-2000:])
+    assert "Traceback" not in p.stderr and "Traceback" not in p.stdout
+    saved = parse_strict_json((out / "summary.json").read_text())
+    failure = saved["failure"]
+    assert saved["completed"] is False and failure["channel"] in ("u", "q", "r", "plant")
+    assert failure["reason"] and failure["time"] >= 0
+    if json_flag:
+        s = one_json_object(p.stdout)
+        check_schema(s)
+        assert s["failure"] == failure
+    else:
+        assert "FAILED" in p.stdout and f"channel {failure['channel']}" in p.stdout
+        assert failure["reason"] in p.stdout
+    with np.load(out / "results.npz") as data:
+        assert data["time"].shape[0] == saved["samples"]
+        # the log stops at the last completed sample, before the failure time
+        assert saved["samples"] == 0 or data["time"][-1] <= failure["time"] + 1e-12
+
+
+def test_default_scenario_exit_code_matches_completed(run_cli, tmp_path):
+    # Whatever the embedded default selects: exit 0 iff completed, 3 iff failed, JSON valid either way.
+    p = run_cli("run", "--json", "--out", str(tmp_path / "default"), *SHORT)
+    assert p.returncode in (0, 3), p.stderr
+    s = one_json_object(p.stdout)
+    check_schema(s)
+    assert s["completed"] == (p.returncode == 0)
+
+
+BAD = [
+    (["--set", "controller.lambda1=[0.5, 1.5, 0.85]"], "controller.lambda1"),
+    (["--set", "controller.varphi=1"], "controller.varphi"),
+    (["--set", "trigger.mu0=1"], "trigger.mu0"),
+    (["--set", "simulation.duration=0.0015"], "simulation.duration"),
+    (["--set", "simulation.duration=inf"], "simulation.duration"),
+    (["--set", "initial.eta=[0, 0, 0, 2, 0]"], "initial.eta[3]"),
+    (["--set", "controller.Tcc=2"], "did you mean 'Tc'"),
+    (["--set", "nosuch.key=1"], "nosuch.key"),
+    (["--set", "controller.Tc"], "--set"),
+    (["--scenario", "/nonexistent.toml"], "--scenario"),
+    (["--plant", "nosuch"], "invalid choice"),
+    (["--frobnicate"], "unrecognized arguments"),
+]
+
+
+@pytest.mark.parametrize("args,named", BAD, ids=[" ".join(a) for a, _ in BAD])
+def test_bad_input_exits_2_without_traceback(run_cli, tmp_path, args, named):
+    p = run_cli("run", "--json", "--out", str(tmp_path / "bad"), *args)
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    assert named in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr
+    assert p.stdout.strip() == ""  # nothing simulated, no JSON
+    assert not (tmp_path / "bad").exists()
+
+
+def test_malformed_toml_file_exits_2_naming_the_line(run_cli, tmp_path):
+    f = tmp_path / "broken.toml"
+    f.write_text('extends = "paper"\n[controller]\nTc = 5\nbroken = [1, 2\n')
+    p = run_cli("run", "--scenario", str(f), "--out", str(tmp_path / "x"))
+    assert p.returncode == 2 and "line 4" in p.stderr and "Traceback" not in p.stderr, p.stderr
