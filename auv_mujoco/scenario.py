@@ -289,7 +289,10 @@ def read_toml(source, depth: int = 0) -> tuple[dict, str]:
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise ScenarioError("<toml>", label, f"malformed TOML: {err}") from None
+        message = str(err)
+        if "end of document" in message:  # tomllib names no line there (an unclosed [ or "); we do
+            message += f" (line {text.count(chr(10)) + (not text.endswith(chr(10)))}, the last)"
+        raise ScenarioError("<toml>", label, f"malformed TOML: {message}") from None
     base = raw.pop("extends", None)
     if base is not None:
         # ``extends = "paper"``: start from that scenario (embedded name or a
