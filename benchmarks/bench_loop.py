@@ -224,7 +224,9 @@ def main(argv=None) -> int:
     if not res.completed:
         print("  note: the run stopped early; the rate is over the samples it completed")
 
-    if not args.no_breakdown and res.samples > 1:
+    if not res.completed and not args.no_breakdown:
+        print("  (no per-block breakdown for a run that stopped early)")
+    elif not args.no_breakdown and res.samples > 1:
         parts = replay_breakdown(scenario, res)
         # what the isolated replays do not account for: the blocks run slower interleaved (cache,
         # branch prediction) than alone
