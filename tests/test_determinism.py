@@ -80,3 +80,26 @@ def test_same_seed_gives_identical_runs(repaired):
     assert not np.array_equal(a["uncertainty"], c["uncertainty"])
     # the logged Delta is the stream's, row by row (Delta in force over each sample)
     assert np.array_equal(a["uncertainty"], draws(UncertaintyStream("random", 1.0, 42), a.samples))
+
+
+def test_array_namespace_controller_matches_scalar_run(repaired):
+    # The same controller code under ARRAY (numpy, a batch of 2 identical runs) replayed on a scalar
+    # run's states and saturation flags gives its commands; numpy's and math's transcendental
+    # functions may differ in the last ulp, amplified by the transform near its bound: rtol 1e-9.
+    from auv_mujoco.simulation import make_controller
+    from auv_mujoco.xp import ARRAY, SCALAR
+
+    sc = repaired.with_overrides(["simulation.duration=0.2"])
+    res = simulate(sc)
+    ctrl = make_controller(sc, xp=ARRAY, n_runs=2)
+    ctrl.reset()
+    eta, nu, sat, command = res["eta"], res["nu"], res["saturated"] > 0.5, res["command"]
+    previous = tuple(np.zeros(2, bool) for _ in range(3))
+    for k in range(res.samples):
+        t = res.time[k]
+        ref = sc.reference.sample(SCALAR, float(t))
+        out = ctrl.compute(t, tuple(np.full(2, x) for x in eta[k]), tuple(np.full(2, x) for x in nu[k]), ref,
+                           previous)
+        got = np.array(out.command)
+        assert np.allclose(got, command[k][:, None], rtol=1e-9, atol=1e-9), k
+        previous = tuple(np.full(2, s) for s in sat[k])

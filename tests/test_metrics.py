@@ -147,3 +147,14 @@ def test_save_load_round_trip(tmp_path, synthetic):
     with np.load(tmp_path / "run" / "results.npz") as data:
         assert np.array_equal(data["delta"], res["delta"])
         assert np.array_equal(data["trigger_instants_u"], res.time[res["triggered"][:, 0] > 0.5])
+
+
+def test_completed_run_never_leaves_its_bound(repaired):
+    # Invariant: the controller stops the run when the transform's margin closes, so a completed
+    # (symmetric-reading) run has |delta| < varpi at every logged sample and 0 violations.
+    from auv_mujoco.simulation import simulate
+
+    res = simulate(repaired.with_overrides(["simulation.duration=0.5"]))
+    assert res.completed
+    assert np.all(np.abs(res["delta"]) < res["bound"])
+    assert res.summary()["bound_violations"] == 0

@@ -109,3 +109,62 @@ def test_transform_rate_matches_time_finite_difference(symmetric):
         assert math.isclose(fd, model, rel_tol=1e-7, abs_tol=1e-9), (t, fd, model)
         checked += 1
     assert checked > 60
+
+
+# --------------------------------------------------------------------------- (36)-(37), (47)
+@pytest.mark.parametrize("symmetric", [True, False], ids=["symmetric", "literal"])
+def test_virtual_control_gives_the_lyapunov_rate_of_37(symmetric):
+    # With alpha of (36) (corrected, NOTES 2-3) and the velocity u = alpha + v_e, the transformed
+    # error obeys xi' = Gamma varpi^2 L v_e - k(xi) - ell xi (V1' of (37) divided by xi).  Here
+    # xi' is built from the chain rule (29) with delta' = L u + Phi, independently of (36)'s
+    # algebra; the identity is exact, so the tolerance is rounding (1e-9 relative).
+    from auv_mujoco.controllers.predefined_time import PredefinedTimeTerm
+    from auv_mujoco.controllers.virtual_control import virtual_control
+
+    k = PredefinedTimeTerm(0.9, 0.65, 1.0, 5.0)
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        bound = rng.uniform(0.3, 5.0)
+        delta = rng.uniform(-0.95, 0.95) * bound
+        bound_rate = rng.uniform(-2.0, 0.0)
+        L, Phi, v_e, ell = rng.choice([-1, 1]) * rng.uniform(0.2, 2.0), rng.normal(), rng.normal(), 1.0
+        xi_, gamma, s, _ = transform(SCALAR, delta, bound, symmetric)
+        alpha = virtual_control(SCALAR, k, delta, bound, bound_rate, xi_, gamma, s, L, Phi, ell, math.inf)
+        delta_rate = L * (alpha + v_e) + Phi
+        xi_rate = transform_rate(delta, delta_rate, bound, bound_rate, gamma, s)
+        expect = gamma * bound ** 2 * L * v_e - k(SCALAR, xi_) - ell * xi_
+        assert math.isclose(xi_rate, expect, rel_tol=1e-9, abs_tol=1e-9 * (abs(xi_rate) + gamma * bound ** 2)), \
+            (xi_rate, expect)
+
+
+def test_virtual_control_limit_clips():
+    from auv_mujoco.controllers.predefined_time import PredefinedTimeTerm
+    from auv_mujoco.controllers.virtual_control import virtual_control
+
+    k = PredefinedTimeTerm(0.9, 0.65, 1.0, 5.0)
+    xi_, gamma, s, _ = transform(SCALAR, 0.9, 1.0, True)
+    free = virtual_control(SCALAR, k, 0.9, 1.0, 0.0, xi_, gamma, s, 1.0, 0.0, 1.0, math.inf)
+    assert abs(free) > 0.5  # near the bound the unclipped command is not small...
+    # ...and a limit below it clips it to +-limit with its sign; a limit above it leaves it alone
+    assert virtual_control(SCALAR, k, 0.9, 1.0, 0.0, xi_, gamma, s, 1.0, 0.0, 1.0, 0.5) == math.copysign(0.5, free)
+    assert virtual_control(SCALAR, k, 0.9, 1.0, 0.0, xi_, gamma, s, 1.0, 0.0, 1.0, 10.0) == free
+
+
+def test_hinf_law_gives_the_velocity_error_dynamics_of_47():
+    # (47) with T tau applied to the nominal model v' = P + T tau (no disturbance) gives
+    # v_e' = v' - alpha_c' = -Gamma xi varpi^2 L - (lambda_2^2/2 + 1/(2 Upsilon^2)) v_e - k(v_e),
+    # the terms that cancel the cross term of V1' and leave the H-infinity dissipation (45).
+    from auv_mujoco.controllers.hinf import hinf_law
+    from auv_mujoco.controllers.predefined_time import PredefinedTimeTerm
+
+    k = PredefinedTimeTerm(0.9, 0.65, 1.0, 5.0)
+    rng = np.random.default_rng(8)
+    for _ in range(100):
+        m_inv = rng.uniform(10, 30)  # T^-1 = m
+        ac_rate, P, gamma, xi_, bound, L, v_e = rng.normal(size=7)
+        gamma, bound = abs(gamma) + 0.1, abs(bound) + 0.1
+        lz2, ups = rng.uniform(0.5, 2), rng.uniform(0.5, 2)
+        tau = hinf_law(SCALAR, k, m_inv, ac_rate, P, gamma, xi_, bound, L, v_e, lz2, ups)
+        v_e_rate = P + tau / m_inv - ac_rate
+        expect = -gamma * xi_ * bound ** 2 * L - (lz2 ** 2 / 2 + 1 / (2 * ups ** 2)) * v_e - k(SCALAR, v_e)
+        assert math.isclose(v_e_rate, expect, rel_tol=1e-9, abs_tol=1e-12 * (abs(tau) + 1))
