@@ -276,16 +276,21 @@ def read_toml(source, depth: int = 0) -> tuple[dict, str]:
         source = DEFAULT_SCENARIO
     text_source = str(source)
     path = Path(text_source)
-    if not path.exists() and text_source.removesuffix(".toml") in EMBEDDED:
+    # is_file, not exists: a directory named "paper" in the working directory must not shadow
+    # the embedded scenario (read_text on it raised IsADirectoryError, a traceback)
+    if not path.is_file() and text_source.removesuffix(".toml") in EMBEDDED:
         ref = embedded_path(text_source.removesuffix(".toml"))
         label = f"<embedded {text_source.removesuffix('.toml')}.toml>"
         text = ref.read_text()
     else:
-        if not path.exists():
+        if not path.is_file():
             raise ScenarioError("--scenario", text_source,
                                 "an existing TOML file or one of the embedded scenarios: " + ", ".join(EMBEDDED))
         label = str(path)
-        text = path.read_text()
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise ScenarioError("--scenario", text_source, f"a readable UTF-8 TOML file ({err})") from None
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -301,7 +306,7 @@ def read_toml(source, depth: int = 0) -> tuple[dict, str]:
             raise ScenarioError("extends", base, "the name or path of a base scenario", label)
         if depth > 8:
             raise ScenarioError("extends", base, "at most 8 levels of extends", label)
-        base_path = base if base.removesuffix(".toml") in EMBEDDED and not (path.parent / base).exists() \
+        base_path = base if base.removesuffix(".toml") in EMBEDDED and not (path.parent / base).is_file() \
             else str(path.parent / base)
         parent, _ = read_toml(base_path, depth + 1)
         raw = deep_merge(parent, raw)

@@ -210,3 +210,31 @@ def test_instant_release_drops_bound_at_once_decay_does_not(repaired):
     assert dec[first_free][0][0] > 0.9 * dec[first_free - 1][0][0]
     # the bound itself is larger under decay right after release, by exactly the retained widening
     assert math.isclose(dec[first_free][2][0] - inst[first_free][2][0], dec[first_free][0][0], rel_tol=1e-9)
+
+
+@pytest.mark.parametrize("every", [1, 7])
+def test_periodic_trigger_transmits_every_n_samples(paper, every):
+    from auv_mujoco.controllers.triggers import PeriodicParams, PeriodicTrigger
+
+    trig = PeriodicTrigger(PeriodicParams(every=every), paper, SCALAR)
+    _, command, v_e = synthetic_outputs(100)
+    for k in range(100):
+        held, fired, _ = trig.update(k, k * DT, ControlOutput(tuple(command[k]), tuple(v_e[k]), (), None))
+        last = k - k % every  # the most recent transmitting sample
+        assert [bool(f) for f in fired] == [k % every == 0] * 3
+        assert held == tuple(command[last])
+
+
+def test_trigger_output_approaches_relative_threshold_form(paper):
+    # NOTES 13: away from v_e = 0, n -> -(1 + mu)(|tau| + jbar) sign(v_e); the sqrt smoothing
+    # leaves a relative gap ~ eps^2 / (2 v_e^2 tau^2), < 1e-4 for |v_e tau| >= 300 with eps = 3.
+    p = paper.trigger.params
+    for v, tau in ((30.0, 50.0), (-25.0, -120.0), (40.0, -10.0)):
+        mu0 = p.mu0[0]
+        n = n_value(v, tau, mu0, p.j_bar[0], p.epsilon[0])
+        limit = -(1 + mu0) * (abs(tau) + p.j_bar[0]) * math.copysign(1.0, v)
+        assert math.isclose(n, limit, rel_tol=1e-4)
+        out = ControlOutput((tau, 0.0, 0.0), (v, 0.0, 0.0), (), None)
+        trig = DynamicRelativeThresholdTrigger(p, paper, SCALAR)
+        held, _, mu = trig.update(0, 0.0, out)
+        assert math.isclose(held[0], n_value(v, tau, mu[0], p.j_bar[0], p.epsilon[0]), rel_tol=1e-13)

@@ -194,3 +194,21 @@ def test_embedded_scenarios_are_valid_and_related(paper):
     # Section V: 40 s, 1 ms (NOTES 14), theta(0) = 0
     assert paper.simulation.n_steps + 1 == 40001
     assert math.isclose(paper.initial.eta[3], 0.0)
+
+
+def test_directory_named_like_embedded_scenario_does_not_shadow_it(tmp_path, monkeypatch, paper):
+    # A folder "paper/" in the working directory (e.g. /work/shared) used to make the default
+    # scenario read_text() a directory: IsADirectoryError, a traceback instead of a run.
+    (tmp_path / "paper").mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert load_scenario(None).to_dict() == paper.to_dict()
+    assert load_scenario("paper-random").uncertainty.mode == "random"  # extends = "paper" inside
+
+
+def test_unreadable_scenario_file_is_bad_input(tmp_path):
+    f = tmp_path / "binary.toml"
+    f.write_bytes(b"\xff\xfe\x00garbage")
+    err = bad([], source=str(f))
+    assert err.field == "--scenario" and "UTF-8" in err.allowed
+    err = bad([], source=str(tmp_path))  # a directory that is no embedded name
+    assert err.field == "--scenario"
