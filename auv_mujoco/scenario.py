@@ -171,6 +171,9 @@ def _axis(raw, name, source):
     from .params import coerce
     offset = coerce(f"{name}.offset", raw.get("offset", 0.0), num, source)
     rate = coerce(f"{name}.rate", raw.get("rate", 0.0), num, source)
+    for key, x in (("offset", offset), ("rate", rate)):
+        if not math.isfinite(x):
+            raise ScenarioError(f"{name}.{key}", x, "a finite number", source)
     terms = raw.get("terms", [])
     if not isinstance(terms, list):
         raise ScenarioError(f"{name}.terms", terms, "a list of [amplitude, omega, phase]", source)

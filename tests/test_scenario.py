@@ -50,6 +50,8 @@ OUT_OF_RANGE = [
     ("initial.eta=[inf, 9.5, 9.5, 0, 0]", "initial.eta[0]", "inf", "finite"),
     ("uncertainty.delta=-0.1", "uncertainty.delta", "-0.1", "≥ 0"),
     ("simulation.substeps=0", "simulation.substeps", "0", "≥ 1"),
+    ("reference.z.offset=inf", "reference.z.offset", "inf", "finite"),
+    ("reference.x.terms=[[1.0, inf, 0.0]]", "reference.x.terms[0]", "inf", "finite"),
 ]
 
 
