@@ -30,6 +30,7 @@ def param(
     le: float | None = None,
     choices: tuple[str, ...] | None = None,
     length: int | None = None,
+    finite: bool | None = None,
     doc: str = "",
 ):
     """Declare one parameter.
@@ -37,8 +38,13 @@ def param(
     ``kind`` is ``"float"``, ``"int"``, ``"bool"``, ``"str"``, ``"floats"``
     (a list of floats, of ``length`` if given) or ``"any"`` (validated by the
     owning dataclass).  The bounds apply to every element of a list.
+    ``finite``: whether +-inf is refused; by default it is, unless the
+    default itself holds an infinity (``inf`` then means "no limit").
     """
-    meta = dict(kind=kind, gt=gt, ge=ge, lt=lt, le=le, choices=choices, length=length, doc=doc)
+    if finite is None:
+        values = default if isinstance(default, (list, tuple)) else [default]
+        finite = not any(isinstance(v, float) and math.isinf(v) for v in values)
+    meta = dict(kind=kind, gt=gt, ge=ge, lt=lt, le=le, choices=choices, length=length, finite=finite, doc=doc)
     if isinstance(default, list):
         value = tuple(default)
         return dataclasses.field(default_factory=lambda: value, metadata=meta)
@@ -73,6 +79,10 @@ def _check_number(name: str, x, meta: dict, source, shown=None):
     x = float(x)
     if math.isnan(x):
         raise ScenarioError(name, shown, describe_range(meta), source)
+    # inf passes every one-sided bound; a mass, gain or time of inf is never meant
+    if math.isinf(x) and meta.get("finite", True):
+        allowed = describe_range(meta).replace("a number", "a finite number", 1).replace(" numbers", " finite numbers", 1)
+        raise ScenarioError(name, shown, allowed, source)
     bad = (
         (meta["gt"] is not None and not x > meta["gt"])
         or (meta["ge"] is not None and not x >= meta["ge"])

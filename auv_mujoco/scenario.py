@@ -40,10 +40,6 @@ class SimulationParams:
     substeps: int = param(1, kind="int", ge=1, doc="plant integration steps per sampling period")
 
     def check(self, prefix):
-        # inf passes the > 0 range check but makes n_steps meaningless (round(inf) raises)
-        for name in ("duration", "dt"):
-            if not math.isfinite(getattr(self, name)):
-                raise ScenarioError(f"{prefix}.{name}", getattr(self, name), "a finite number > 0")
         n = self.duration / self.dt
         if n < 1.0 - 1e-9:
             raise ScenarioError(f"{prefix}.duration", self.duration, f"at least simulation.dt = {self.dt}")
@@ -67,11 +63,6 @@ class InitialParams:
     nu: tuple = param([0.0] * 5, kind="floats", length=5, doc="[u, v, w, q, r] (m/s, rad/s); Section V")
 
     def check(self, prefix):
-        for name in ("eta", "nu"):
-            values = getattr(self, name)
-            for i, x in enumerate(values):
-                if not math.isfinite(x):
-                    raise ScenarioError(f"{prefix}.{name}[{i}]", x, "a finite number")
         if not abs(self.eta[3]) < math.pi / 2:
             raise ScenarioError(f"{prefix}.eta[3]", self.eta[3], "|theta(0)| < pi/2 (Assumption 4)")
 
@@ -171,9 +162,6 @@ def _axis(raw, name, source):
     from .params import coerce
     offset = coerce(f"{name}.offset", raw.get("offset", 0.0), num, source)
     rate = coerce(f"{name}.rate", raw.get("rate", 0.0), num, source)
-    for key, x in (("offset", offset), ("rate", rate)):
-        if not math.isfinite(x):
-            raise ScenarioError(f"{name}.{key}", x, "a finite number", source)
     terms = raw.get("terms", [])
     if not isinstance(terms, list):
         raise ScenarioError(f"{name}.terms", terms, "a list of [amplitude, omega, phase]", source)

@@ -47,10 +47,13 @@ OUT_OF_RANGE = [
     ("actuators.limits=-1", "actuators.limits", "-1", "> 0"),
     ("initial.eta=[1.5, 9.5, 9.5, 1.6, 0]", "initial.eta[3]", "1.6", "pi/2"),
     ("initial.eta=[1.5, 9.5, 9.5, -1.5707963267948966, 0]", "initial.eta[3]", "-1.57", "pi/2"),
-    ("initial.eta=[inf, 9.5, 9.5, 0, 0]", "initial.eta[0]", "inf", "finite"),
+    ("initial.eta=[inf, 9.5, 9.5, 0, 0]", "initial.eta", "inf", "finite"),
     ("uncertainty.delta=-0.1", "uncertainty.delta", "-0.1", "≥ 0"),
     ("simulation.substeps=0", "simulation.substeps", "0", "≥ 1"),
     ("reference.z.offset=inf", "reference.z.offset", "inf", "finite"),
+    ("vehicle.m=[25, 17.5, inf, 22.5, 15]", "vehicle.m", "inf", "finite numbers each > 0"),
+    ("controller.Tc=inf", "controller.Tc", "inf", "a finite number > 0"),
+    ("actuators.limits=[inf, 240, 240]", "actuators.limits", "inf", "finite"),
     ("reference.x.terms=[[1.0, inf, 0.0]]", "reference.x.terms[0]", "inf", "finite"),
 ]
 
@@ -61,6 +64,12 @@ def test_out_of_range_names_field_value_and_range(override, field, shown, allowe
     assert err.field == field
     message = str(err)
     assert field in message and shown in message and allowed in message, message
+
+
+def test_inf_is_accepted_where_it_is_the_default():
+    # alpha_limits defaults to inf ("no limit", the paper's reading); inf stays a valid value there
+    sc = load_scenario("paper", ["controller.alpha_limits=[inf, 3, 3]"])
+    assert sc.controller.params.alpha_limits == (math.inf, 3.0, 3.0)
 
 
 def test_jbar_must_exceed_j_over_one_minus_mu0(paper):
