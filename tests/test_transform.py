@@ -168,3 +168,36 @@ def test_hinf_law_gives_the_velocity_error_dynamics_of_47():
         v_e_rate = P + tau / m_inv - ac_rate
         expect = -gamma * xi_ * bound ** 2 * L - (lz2 ** 2 / 2 + 1 / (2 * ups ** 2)) * v_e - k(SCALAR, v_e)
         assert math.isclose(v_e_rate, expect, rel_tol=1e-9, abs_tol=1e-12 * (abs(tau) + 1))
+
+
+# --------------------------------------------------------------------------- the bound (23)
+@pytest.mark.parametrize("s0", [1.0, -1.0])
+def test_transient_rate_matches_finite_difference(s0):
+    # performance.transient returns (value, exact derivative) of (s0 + l1)/(exp(l2 t + l3) - 1);
+    # 4th-order difference at H = 1e-4 (truncation ~1e-15, round-off ~1e-12 relative).
+    from auv_mujoco.controllers.performance import transient
+
+    H = 1e-4
+    for l1, l2, l3 in ((0.5, 0.9, 0.05), (0.85, 0.45, 1.2)):
+        for t in (0.01, 0.5, 3.0, 10.0):
+            f = [transient(SCALAR, t + j * H, s0, l1, l2, l3)[0] for j in (-2, -1, 1, 2)]
+            fd = (f[0] - 8 * f[1] + 8 * f[2] - f[3]) / (12 * H)
+            assert math.isclose(fd, transient(SCALAR, t, s0, l1, l2, l3)[1], rel_tol=1e-7)
+
+
+def test_scaled_initial_bound(repaired):
+    # bound_init = "scaled": varpi(0) = max(ratio |delta(0)|, 2 lambda4 rho_inf) per channel
+    # (performance.lambda3_for_initial_bound's docstring), read off the controller's first sample.
+    from auv_mujoco.controllers.paper import PaperController
+
+    sc = repaired
+    p = sc.controller.params
+    assert p.bound_init == "scaled"
+    ctrl = PaperController(p, sc, SCALAR)
+    out = ctrl.compute(0.0, sc.initial.eta, sc.initial.nu, sc.reference.sample(SCALAR, 0.0), (False,) * 3)
+    names = PaperController.DIAGNOSTICS
+    delta, bound = out.diagnostics[names.index("delta")], out.diagnostics[names.index("bound")]
+    for i in range(3):
+        expect = max(p.bound_init_ratio * abs(delta[i]), 2 * p.lambda4[i] * p.rho_inf[i])
+        assert math.isclose(bound[i], expect, rel_tol=1e-12)
+        assert abs(delta[i]) < bound[i]  # starts inside, as the ratio > 1 promises
