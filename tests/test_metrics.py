@@ -157,4 +157,12 @@ def test_completed_run_never_leaves_its_bound(repaired):
     res = simulate(repaired.with_overrides(["simulation.duration=0.5"]))
     assert res.completed
     assert np.all(np.abs(res["delta"]) < res["bound"])
-    assert res.summary()["bound_violations"] == 0
+    s = res.summary()
+    assert s["bound_violations"] == 0
+    # closed-loop trigger: events only at samples, so inter-event times are >= dt
+    dt = repaired.simulation.dt
+    for i, ch in enumerate("uqr"):
+        gaps = np.diff(res.trigger_instants(i))
+        assert gaps.size == 0 or gaps.min() >= dt * (1 - 1e-9)
+        iet = s["inter_event_time"][ch]["min"]
+        assert iet is None or math.isclose(iet, gaps.min(), rel_tol=1e-12)
