@@ -5,8 +5,8 @@ Target (issue 2): >= 20,000 samples/s for the full 40 s paper run (analytic
 plant, 40001 samples at 1 ms) on one core.  This is a benchmark that prints
 figures, not a test.
 
-    .venv/bin/python benchmarks/bench_loop.py                 # 40 s, repaired preset, breakdown
-    .venv/bin/python benchmarks/bench_loop.py --preset none   # the scenario exactly as loaded
+    .venv/bin/python benchmarks/bench_loop.py                 # 40 s default scenario, breakdown
+    .venv/bin/python benchmarks/bench_loop.py --preset repaired-v0   # + the first repair set (below)
     .venv/bin/python benchmarks/bench_loop.py --scenario my.toml --set controller.Tc=2
     .venv/bin/python benchmarks/bench_loop.py --profile 20    # + cProfile: the 20 costliest functions
 
@@ -23,10 +23,11 @@ What it reports:
 3. optionally a cProfile pass (its per-call overhead inflates call-heavy
    code, so its shares are indicative; the replay breakdown is not inflated).
 
-``--preset repaired`` (default) applies a controller configuration that
-completes the 40 s run with today's code (target-ahead LOS, lookahead, virtual
-control limits, decaying release); ``--preset none`` runs the scenario as
-loaded (use it once models/paper.toml carries the repaired default).
+``--preset none`` (default) runs the scenario as loaded (models/paper.toml
+carries the repaired controller).  ``--preset repaired-v0`` first applies the
+override set that completed the 40 s run before that default landed
+(target-ahead LOS, 3 m lookahead, virtual-control limits, decaying release),
+for runs of older scenario files.
 """
 
 from __future__ import annotations
@@ -56,7 +57,7 @@ _clock = time.process_time
 def load(args):
     from auv_mujoco.scenario import load_scenario
 
-    overrides = (list(REPAIRED) if args.preset == "repaired" else []) + list(args.overrides)
+    overrides = (list(REPAIRED) if args.preset == "repaired-v0" else []) + list(args.overrides)
     if args.duration is not None:
         overrides.append(f"simulation.duration={args.duration}")
     return load_scenario(args.scenario, overrides)
@@ -190,8 +191,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenario", default=None, help="scenario file or embedded name (default: paper)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
-    parser.add_argument("--preset", choices=("repaired", "none"), default="repaired",
-                        help="controller overrides applied before --set (default: repaired)")
+    parser.add_argument("--preset", choices=("none", "repaired-v0"), default="none",
+                        help="controller overrides applied before --set (default: none)")
     parser.add_argument("--duration", type=float, default=None, help="override simulation.duration (s)")
     parser.add_argument("--repeat", type=int, default=2, help="timed runs; the best is reported (default 2)")
     parser.add_argument("--no-breakdown", action="store_true", help="skip the per-block replay")

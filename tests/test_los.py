@@ -144,3 +144,59 @@ def test_los_spherical_coordinates_reconstruct_body_error(sign):
         e = sign * (Rz @ Ry).T @ (np.array([x, y, z]) - np.array(target))
         recon = rho * np.array([math.cos(th_e) * math.cos(ph_e), math.cos(th_e) * math.sin(ph_e), math.sin(th_e)])
         assert np.allclose(recon, e, atol=1e-12)
+
+
+def test_shrinking_lookahead_rate_matches_finite_differences():
+    # guidance.lookahead_distance: L(t) = L_f + (L0 - L_f) e^(-t/tau) and its exact L'(t);
+    # 4th-order difference at H = 1e-3 (truncation ~H^4 L^(5) ~1e-12 relative to L').
+    from auv_mujoco.controllers.guidance import lookahead_distance
+
+    H = 1e-3
+    for t in (0.0 + 2 * H, 1.0, 5.0, 20.0):
+        f = [lookahead_distance(t + j * H, 3.0, 1.0, 5.0)[0] for j in (-2, -1, 1, 2)]
+        fd = (f[0] - 8 * f[1] + 8 * f[2] - f[3]) / (12 * H)
+        assert math.isclose(fd, lookahead_distance(t, 3.0, 1.0, 5.0)[1], rel_tol=1e-9)
+    assert lookahead_distance(7.0, 3.0, 1.0, math.inf) == (3.0, 0.0)  # tau = inf: constant
+
+
+def test_target_point_with_shrinking_lookahead_velocity(paper):
+    # p_t' with L(t) varying carries L' t (guidance.py docstring); checked against a 4th-order
+    # difference of p_t(t) = target_point(p_h(t), L(t))[0], same budget as above.
+    from auv_mujoco.controllers.guidance import lookahead_distance
+
+    h = 1e-3
+
+    def p_t(t):
+        look, rate = lookahead_distance(t, 3.0, 1.0, 5.0)
+        return np.array(target_point(SCALAR, paper.reference.sample(SCALAR, t), look, rate)[0])
+
+    for t in np.linspace(0.5, 39.5, 20):
+        look, rate = lookahead_distance(t, 3.0, 1.0, 5.0)
+        v = np.array(target_point(SCALAR, paper.reference.sample(SCALAR, t), look, rate)[1])
+        fd = (p_t(t - 2 * h) - 8 * p_t(t - h) + 8 * p_t(t + h) - p_t(t + 2 * h)) / (12 * h)
+        assert np.max(np.abs(fd - v)) <= 1e-8 * max(np.max(np.abs(v)), 1.0)
+
+
+def test_range_reference_rate_along_trajectory(paper, open_loop):
+    # range_reference = "lookahead": delta_u = rho_e - L(t), whose rate is L_u u + Phi_u - L'(t)
+    # (paper.py); the same 4th-order difference and 1e-6 relative tolerance as the LOS test,
+    # with the shrinking lookahead's target point.
+    from auv_mujoco.controllers.guidance import lookahead_distance
+
+    times, states = open_loop
+
+    def delta_u(k):
+        t = float(times[k])
+        look, rate = lookahead_distance(t, 3.0, 1.0, 2.0)
+        target, velocity, _ = target_point(SCALAR, paper.reference.sample(SCALAR, t), look, rate)
+        los, L, Phi = los_errors(SCALAR, tuple(states[k, :5]), tuple(states[k, 5:]), target, velocity, -1.0)
+        return los[0] - look, L[0] * states[k, 5] + Phi[0] - rate
+
+    h = STRIDE * H_INT
+    worst, scale = 0.0, 0.0
+    for i in range(2 * STRIDE, len(times) - 2 * STRIDE, 100):
+        d = [delta_u(i + j * STRIDE)[0] for j in (-2, -1, 1, 2)]
+        fd = (d[0] - 8 * d[1] + 8 * d[2] - d[3]) / (12 * h)
+        model = delta_u(i)[1]
+        worst, scale = max(worst, abs(fd - model)), max(scale, abs(model))
+    assert scale > 1e-2 and worst <= REL_TOL * scale, (worst, scale)

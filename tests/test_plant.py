@@ -115,3 +115,28 @@ def test_plant_reports_pitch_singularity(paper):
         for _ in range(1000):
             plant.advance((0.0, 0.0, 0.0), (0.0,) * 11)
     assert info.value.channel == "plant"
+
+
+@pytest.mark.parametrize("restoring", [0.0, 5.0])
+def test_energy_is_conserved_without_damping_and_inputs(paper, restoring):
+    # An invariant of (5), derived here: with D = 0, tau = 0, omega = 0 the Coriolis terms do no
+    # work (sum m_i nu_i nu_i' = 0 term by term) and the restoring moment -G sin(theta) is
+    # -dV/dtheta with V = G (1 - cos(theta)), theta' = q.  So E = sum m_i nu_i^2 / 2 + V is constant;
+    # RK4 at 1 ms over 10 s keeps it to ~1e-12 relative: tolerance 1e-9.
+    sc = paper.with_overrides(["vehicle.d=[0, 0, 0, 0, 0]", f"vehicle.restoring={restoring}",
+                               'disturbance.model="none"', 'uncertainty.mode="none"'])
+    plant = AnalyticPlant(sc)
+    m = np.array(sc.vehicle.m)
+    state = plant.reset((0, 0, 0, 0.3, 0), (0.5, 0.1, 0.0, 0.05, 0.25))  # stays within |theta| < 1.2
+
+    def energy(st):
+        return 0.5 * float(np.dot(m, np.square(st.nu))) + restoring * (1 - math.cos(st.eta[3]))
+
+    e0 = energy(state)
+    worst = 0.0
+    for _ in range(10):
+        for _ in range(1000):
+            state = plant.advance((0.0, 0.0, 0.0), (0.0,) * 11)
+        worst = max(worst, abs(energy(state) - e0) / e0)
+    assert worst <= 1e-9, worst
+    assert abs(state.eta[3] - 0.3) > 1e-3  # it moved

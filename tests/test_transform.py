@@ -201,3 +201,19 @@ def test_scaled_initial_bound(repaired):
         expect = max(p.bound_init_ratio * abs(delta[i]), 2 * p.lambda4[i] * p.rho_inf[i])
         assert math.isclose(bound[i], expect, rel_tol=1e-12)
         assert abs(delta[i]) < bound[i]  # starts inside, as the ratio > 1 promises
+
+
+def test_pitch_guard_interval():
+    # virtual_control.pitch_guard: alpha_q clipped to [-g (limit + theta), g (limit - theta)], so that
+    # theta' = q = alpha_q points back inside |theta| < limit when theta is beyond it.
+    from auv_mujoco.controllers.virtual_control import pitch_guard
+
+    g, limit = 2.0, 1.2
+    for theta in (-1.3, -0.5, 0.0, 0.7, 1.19, 1.25):
+        for alpha in (-10.0, -0.1, 0.0, 0.3, 10.0):
+            got = pitch_guard(SCALAR, alpha, theta, limit, g)
+            assert -g * (limit + theta) - 1e-15 <= got <= g * (limit - theta) + 1e-15
+            if -g * (limit + theta) <= alpha <= g * (limit - theta):
+                assert got == alpha  # untouched inside the interval
+        if theta > limit:
+            assert pitch_guard(SCALAR, 10.0, theta, limit, g) < 0  # beyond the limit: pitch back
