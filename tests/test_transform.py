@@ -217,3 +217,25 @@ def test_pitch_guard_interval():
                 assert got == alpha  # untouched inside the interval
         if theta > limit:
             assert pitch_guard(SCALAR, 10.0, theta, limit, g) < 0  # beyond the limit: pitch back
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "bound_init='scaled' assumes the symmetric reading: controllers/performance.py:44 solves for lambda3 "
+    "with the numerator 1 + lambda1, but under transform='literal' paper.py uses s0 + lambda1 with "
+    "s0 = sign(delta(0)) = -1 for theta_e, phi_e < 0, so varpi(0) = 0.344 instead of "
+    "max(2 |delta(0)|, 2 lambda4 rho_inf) = 0.748 on those channels"))
+def test_scaled_initial_bound_literal_reading():
+    from auv_mujoco.controllers.paper import PaperController
+    from auv_mujoco.scenario import load_scenario
+
+    sc = load_scenario("paper-literal", ['controller.bound_init="scaled"'])
+    p = sc.controller.params
+    ctrl = PaperController(p, sc, SCALAR)
+    out = ctrl.compute(0.0, sc.initial.eta, sc.initial.nu, sc.reference.sample(SCALAR, 0.0), (False,) * 3)
+    names = PaperController.DIAGNOSTICS
+    delta, bound = out.diagnostics[names.index("delta")], out.diagnostics[names.index("bound")]
+    assert delta[1] < 0  # the case in question: a negative initial error under the one-sided bound
+    for i in range(3):
+        # |varpi(0)|, whichever side the one-sided bound is on
+        expect = max(p.bound_init_ratio * abs(delta[i]), 2 * p.lambda4[i] * p.rho_inf[i])
+        assert math.isclose(abs(bound[i]), expect, rel_tol=1e-12), (i, bound[i], expect)
