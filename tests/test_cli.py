@@ -142,3 +142,12 @@ def test_malformed_toml_file_exits_2_naming_the_line(run_cli, tmp_path):
     f.write_text('extends = "paper"\n[controller]\nTc = 5\nbroken = [1, 2\n')
     p = run_cli("run", "--scenario", str(f), "--out", str(tmp_path / "x"))
     assert p.returncode == 2 and "line 4" in p.stderr and "Traceback" not in p.stderr, p.stderr
+
+
+def test_out_path_that_is_a_file_is_bad_input(run_cli, tmp_path):
+    # used to simulate, then die in results.save with FileExistsError (a traceback, exit 1)
+    f = tmp_path / "taken"
+    f.write_text("not a directory")
+    p = run_cli("run", "--json", "--out", str(f), *SHORT)
+    assert p.returncode == 2 and "--out" in p.stderr and "Traceback" not in p.stderr, p.stderr
+    assert f.read_text() == "not a directory"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import EXIT_OK, EXIT_RUN_FAILED
+from ..errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 
 NAME = "run"
@@ -53,11 +53,17 @@ def main(args) -> int:
     from ..simulation import simulate
 
     scenario = scenario_from_args(args)
-    progress = None if (args.json or args.no_progress) else ProgressBar("simulating")
-    results = simulate(scenario, progress=progress)
     name = Path(scenario.source.strip("<>").replace("embedded ", "")).stem
     out = Path(args.out) if args.out else Path("runs") / name
-    results.save(out)
+    # checked before simulating: saving into a file path raised FileExistsError after the run
+    if out.exists() and not out.is_dir():
+        raise ScenarioError("--out", str(out), "a directory (this path is a file)")
+    progress = None if (args.json or args.no_progress) else ProgressBar("simulating")
+    results = simulate(scenario, progress=progress)
+    try:
+        results.save(out)
+    except OSError as err:
+        raise ScenarioError("--out", str(out), f"a writable directory ({err.strerror or err})") from None
     summary = results.summary()
     if args.json:
         print_json(summary)
