@@ -151,3 +151,18 @@ def test_out_path_that_is_a_file_is_bad_input(run_cli, tmp_path):
     p = run_cli("run", "--json", "--out", str(f), *SHORT)
     assert p.returncode == 2 and "--out" in p.stderr and "Traceback" not in p.stderr, p.stderr
     assert f.read_text() == "not a directory"
+
+
+def test_failure_at_the_first_sample_still_gives_valid_json_and_files(run_cli, tmp_path):
+    # Starting exactly on the reference with the paper's LOS (rho_e = 0: Phi ~ 1/rho_e) fails at
+    # t = 0, before any sample is logged; the summary must still be strict JSON with nulls.
+    out = tmp_path / "zero"
+    p = run_cli("run", "--json", "--scenario", "paper-literal", "--set", "initial.eta=[0, 10, 10, 0, 0]",
+                "--out", str(out))
+    assert p.returncode == 3, p.stderr
+    s = one_json_object(p.stdout)
+    check_schema(s)
+    assert s["samples"] == 0 and s["failure"]["time"] == 0.0 and s["failure"]["channel"] == "u"
+    assert s["mean_abs_error"]["rho"] is None
+    with np.load(out / "results.npz") as data:
+        assert data["time"].shape == (0,)
