@@ -28,6 +28,7 @@ from .reference import AxisSeries, Reference
 SECTIONS = ("simulation", "initial", "vehicle", "reference", "uncertainty", "disturbance",
             "actuators", "controller", "trigger", "metrics", "plant")
 EMBEDDED = ("paper", "paper-random", "paper-literal")
+COMPONENTS = ("controller", "trigger")  # tables validated against the component their name selects
 DEFAULT_SCENARIO = "paper"
 MAX_STEPS = 10 ** 8  # sampling intervals per run: ~64 GB of log at 80 columns, far past any real run
 
@@ -232,7 +233,13 @@ def parse_value(text: str):
 
 
 def apply_overrides(raw: dict, overrides) -> dict:
-    """Apply ``section.key=value`` strings (or (key, value) pairs) in place."""
+    """Apply ``section.key=value`` strings (or (key, value) pairs) in place.
+
+    Setting a component's ``name`` (``trigger.name=periodic``) to another
+    component drops the old one's parameters, which the new one would reject
+    as unknown keys; keys set earlier in the same call are kept.
+    """
+    set_here: dict[str, dict] = {}
     for item in overrides or ():
         if isinstance(item, str):
             if "=" not in item:
@@ -247,6 +254,12 @@ def apply_overrides(raw: dict, overrides) -> dict:
         if path[0] not in SECTIONS:
             from .params import nearest
             raise ScenarioError(key, value, "unknown section" + nearest(path[0], SECTIONS))
+        if len(path) == 2 and path[0] in COMPONENTS and path[1] == "name":
+            table = raw.get(path[0])
+            if isinstance(table, dict) and table.get("name") != value:
+                raw[path[0]] = dict(set_here.get(path[0], {}))
+        if len(path) == 2:
+            set_here.setdefault(path[0], {})[path[1]] = value
         node = raw
         for part in path[:-1]:
             nxt = node.setdefault(part, {})
@@ -307,7 +320,11 @@ def read_toml(source, depth: int = 0) -> tuple[dict, str]:
 def deep_merge(base: dict, top: dict) -> dict:
     out = copy.deepcopy(base)
     for key, value in top.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
+        if (key in COMPONENTS and isinstance(value, dict) and isinstance(out.get(key), dict)
+                and "name" in value and value["name"] != out[key].get("name")):
+            # another component than the base's: the base's parameters are not its own
+            out[key] = copy.deepcopy(value)
+        elif isinstance(value, dict) and isinstance(out.get(key), dict):
             out[key] = deep_merge(out[key], value)
         else:
             out[key] = copy.deepcopy(value)

@@ -223,3 +223,28 @@ def test_unreadable_scenario_file_is_bad_input(tmp_path):
     assert err.field == "--scenario" and "UTF-8" in err.allowed
     err = bad([], source=str(tmp_path))  # a directory that is no embedded name
     assert err.field == "--scenario"
+
+
+def test_switching_a_component_by_override_drops_the_old_parameters():
+    # trigger.name=periodic used to keep the paper trigger's mu0, j, ... and reject them as
+    # unknown keys of the periodic trigger; keys set in the same call, in any order, are kept.
+    sc = load_scenario("paper", ["trigger.name=periodic"])
+    assert sc.trigger.name == "periodic" and sc.trigger.params.every == 1
+    sc = load_scenario("paper", ["trigger.every=10", "trigger.name=periodic"])
+    assert sc.trigger.params.every == 10
+    sc = load_scenario("paper", ["trigger.name=periodic", "trigger.every=4"])
+    assert sc.trigger.params.every == 4
+    # the same name keeps the table: an override of one key merges
+    sc = load_scenario("paper", ["trigger.name=paper", "trigger.j=[3, 11, 11]"])
+    assert sc.trigger.params.mu0 == load_scenario("paper").trigger.params.mu0
+    # and the old component's keys are still rejected if set explicitly
+    err = bad(["trigger.name=periodic", "trigger.mu0=0.1"])
+    assert err.field == "trigger.mu0"
+
+
+def test_switching_a_component_in_an_extending_file(tmp_path):
+    f = tmp_path / "periodic.toml"
+    f.write_text('extends = "paper"\n[trigger]\nname = "periodic"\nevery = 5\n')
+    sc = load_scenario(str(f))
+    assert sc.trigger.name == "periodic" and sc.trigger.params.every == 5
+    assert sc.controller == load_scenario("paper").controller  # other tables still merge
