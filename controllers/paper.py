@@ -158,17 +158,20 @@ class PaperController(Controller):
             self.s0 = tuple(xp.where(delta[i] >= 0, 1.0, -1.0) for i in range(3))
         if p.bound_init == "scaled":
             self.lambda3 = tuple(
-                self._scaled_lambda3(xp.abs(delta[i]), p.lambda1[i], p.lambda4[i], p.rho_inf[i]) for i in range(3))
+                self._scaled_lambda3(xp.abs(delta[i]), p.lambda1[i], p.lambda4[i], p.rho_inf[i], self.s0[i])
+                for i in range(3))
         else:
             self.lambda3 = p.lambda3
 
-    def _scaled_lambda3(self, delta0_abs, lambda1, lambda4, rho_inf):
+    def _scaled_lambda3(self, delta0_abs, lambda1, lambda4, rho_inf, s0):
+        ratio = self.p.bound_init_ratio
         if self.xp.name == "array":
             import numpy as np
 
-            return np.array([lambda3_for_initial_bound(float(a), self.p.bound_init_ratio, lambda1, lambda4, rho_inf)
-                             for a in np.atleast_1d(delta0_abs)])
-        return lambda3_for_initial_bound(delta0_abs, self.p.bound_init_ratio, lambda1, lambda4, rho_inf)
+            s0 = np.broadcast_to(s0, np.shape(delta0_abs))
+            return np.array([lambda3_for_initial_bound(float(a), ratio, lambda1, lambda4, rho_inf, float(s))
+                             for a, s in zip(np.atleast_1d(delta0_abs), np.atleast_1d(s0))])
+        return lambda3_for_initial_bound(delta0_abs, ratio, lambda1, lambda4, rho_inf, s0)
 
     def compute(self, t, eta, nu, reference, saturated):
         xp, p = self.xp, self.p

@@ -32,13 +32,17 @@ def widening(xp, v_ve, kappa1, kappa2):
     return kappa1 * (xp.exp(kappa2 * xp.abs(v_ve)) - 1.0)
 
 
-def lambda3_for_initial_bound(delta0_abs, ratio, lambda1, lambda4, rho_inf):
-    """lambda3 such that varpi(0) = max(ratio |delta(0)|, 2 lambda4 rho_inf).
+def lambda3_for_initial_bound(delta0_abs, ratio, lambda1, lambda4, rho_inf, s0=1.0):
+    """lambda3 such that |varpi(0)| = max(ratio |delta(0)|, 2 lambda4 rho_inf).
 
-    The floor keeps the transient term positive when delta(0) is small.
+    The floor keeps the transient term away from 0 when delta(0) is small.
+    ``s0`` is the numerator's sign term of (23): 1 for the symmetric reading;
+    sign(delta(0)) for the literal one, whose one-sided bound then starts at
+    -max(...) for a negative error, so that (s0 + lambda1) / (e^lambda3 - 1)
+    = s0 target - lambda4 rho_inf with e^lambda3 - 1 > 0 either way.
     Used by ``bound_init = "scaled"`` (a repair: Table 3's lambda3 = 0.05
     gives varpi(0) ~ 29 for a 1.7 m error, whose steep decay drives the
     start-up; docs/diagnosis.md).
     """
     target = max(ratio * delta0_abs, 2.0 * lambda4 * rho_inf)
-    return math.log1p((1.0 + lambda1) / (target - lambda4 * rho_inf))
+    return math.log1p((s0 + lambda1) / (s0 * target - lambda4 * rho_inf))

@@ -219,11 +219,6 @@ def test_pitch_guard_interval():
             assert pitch_guard(SCALAR, 10.0, theta, limit, g) < 0  # beyond the limit: pitch back
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bound_init='scaled' assumes the symmetric reading: controllers/performance.py:44 solves for lambda3 "
-    "with the numerator 1 + lambda1, but under transform='literal' paper.py uses s0 + lambda1 with "
-    "s0 = sign(delta(0)) = -1 for theta_e, phi_e < 0, so varpi(0) = 0.344 instead of "
-    "max(2 |delta(0)|, 2 lambda4 rho_inf) = 0.748 on those channels"))
 def test_scaled_initial_bound_literal_reading():
     from auv_mujoco.controllers.paper import PaperController
     from auv_mujoco.scenario import load_scenario
