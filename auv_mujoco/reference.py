@@ -11,6 +11,7 @@ paper's Section V trajectory is
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 
 @dataclass(frozen=True)
@@ -34,8 +35,7 @@ class AxisSeries:
         return p, dp, ddp
 
 
-@dataclass(frozen=True)
-class ReferenceSample:
+class ReferenceSample(NamedTuple):
     """p_h, its velocity and acceleration at one instant (NED, m)."""
 
     p: tuple

@@ -14,15 +14,14 @@ All per-sample arithmetic goes through the array namespace ``xp``
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from auv_mujoco.errors import SimulationFailure
 
 CHANNELS = ("u", "q", "r")
 
 
-@dataclass(frozen=True)
-class ControlOutput:
+class ControlOutput(NamedTuple):
     """What a controller hands to the trigger at one sample.
 
     ``command`` is the control law's torque (tau_au, tau_aq, tau_ar);

@@ -223,9 +223,14 @@ class PaperController(Controller):
                 xi, gamma, s, margin = transform(xp, d_i, bound, self.symmetric)
                 if first:  # the literal transform's valid side is the one delta(0) is on
                     self.margin_sign[i] = 1.0 if self.symmetric else xp.where(margin >= 0, 1.0, -1.0)
-                fail(margin * self.margin_sign[i] <= 0.0, ch, "transform (24) singular: the error reached the bound")
+                # (a scalar check that holds skips the call; an array one always makes it)
+                bad = margin * self.margin_sign[i] <= 0.0
+                if bad is not False:
+                    fail(bad, ch, "transform (24) singular: the error reached the bound")
                 L_i = L[i]
-                fail(xp.abs(L_i) < 1e-9, ch, "LOS gain L_v = 0: virtual control (36) singular")
+                bad = xp.abs(L_i) < 1e-9
+                if bad is not False:
+                    fail(bad, ch, "LOS gain L_v = 0: virtual control (36) singular")
                 stage = "virtual control (36)"
                 alpha = virtual_control(xp, k_term, d_i, bound, bound_rate, xi, gamma, s, L_i, Phi[i], p.ell, limit)
                 if i == 1 and self.pitch_guard:
@@ -239,8 +244,9 @@ class PaperController(Controller):
                 stage = "H-infinity law (47)"
                 tau = hinf_law(xp, k_term, t_inv, alpha_c_rate, P[i], gamma, xi, bound, L_i, v_e,
                                p.lambda_z2, p.upsilon)
-                fail(not (tau - tau == 0.0) if self.scalar else ~xp.isfinite(tau), ch,
-                     "non-finite command from the H-infinity law (47)")
+                bad = tau - tau != 0.0 if self.scalar else ~xp.isfinite(tau)
+                if bad is not False:
+                    fail(bad, ch, "non-finite command from the H-infinity law (47)")
             except (ArithmeticError, ValueError) as err:
                 raise SimulationFailure(ch, f"{stage}: {type(err).__name__}: {err}") from None
             self.alpha_c[i] = alpha_c + self.dt * alpha_c_rate

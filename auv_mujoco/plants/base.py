@@ -9,11 +9,10 @@ nothing about controllers.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from typing import NamedTuple
 
 
-@dataclass(frozen=True)
-class PlantState:
+class PlantState(NamedTuple):
     """Time (s), eta = (x, y, z, theta, psi) and nu = (u, v, w, q, r)."""
 
     t: float

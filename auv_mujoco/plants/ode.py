@@ -38,7 +38,7 @@ def make_rhs(xp, scenario):
 
     def rhs(t, s, tau, m, d, G):
         x, y, z, theta, psi, u, v, w, q, r = s
-        if cache[0] is t or cache[0] == t:
+        if cache[0] == t:
             omega = cache[1]
         else:
             omega = disturbance(xp, t, scale, phase)
@@ -48,15 +48,26 @@ def make_rhs(xp, scenario):
     return rhs
 
 
-def rk4_step(rhs, t, s, h, tau, m, d, G):
-    k1 = rhs(t, s, tau, m, d, G)
+def _axpy(s, h, k):
+    """s + h k for the 10-entry state, unrolled (a generator costs 3x as much)."""
+    s0, s1, s2, s3, s4, s5, s6, s7, s8, s9 = s
+    k0, k1, k2, k3, k4, k5, k6, k7, k8, k9 = k
+    return (s0 + h * k0, s1 + h * k1, s2 + h * k2, s3 + h * k3, s4 + h * k4,
+            s5 + h * k5, s6 + h * k6, s7 + h * k7, s8 + h * k8, s9 + h * k9)
+
+
+def rk4_step(rhs, t, s, h, tau, m, d, G, t_end=None):
+    """One classical RK4 step of length h from time t.
+
+    ``t_end`` (default t + h) is the time of the last stage; passing the
+    exact sample time keeps the disturbance cache hitting across steps.
+    """
     h2 = 0.5 * h
-    s2 = tuple(a + h2 * b for a, b in zip(s, k1))
-    k2 = rhs(t + h2, s2, tau, m, d, G)
-    s3 = tuple(a + h2 * b for a, b in zip(s, k2))
-    k3 = rhs(t + h2, s3, tau, m, d, G)
-    s4 = tuple(a + h * b for a, b in zip(s, k3))
-    k4 = rhs(t + h, s4, tau, m, d, G)
+    t_mid = t + h2
+    k1 = rhs(t, s, tau, m, d, G)
+    k2 = rhs(t_mid, _axpy(s, h2, k1), tau, m, d, G)
+    k3 = rhs(t_mid, _axpy(s, h2, k2), tau, m, d, G)
+    k4 = rhs(t + h if t_end is None else t_end, _axpy(s, h, k3), tau, m, d, G)
     h6 = h / 6.0
     return tuple(a + h6 * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4))
 
@@ -76,6 +87,8 @@ class AnalyticPlant(Plant):
         self._t = 0.0
         self._s = None
         self._k = 0
+        self._delta = None
+        self._params = None
 
     def reset(self, eta, nu, t=0.0):
         self._t0 = t
@@ -90,16 +103,21 @@ class AnalyticPlant(Plant):
         return PlantState(self._t, s[:5], s[5:])
 
     def advance(self, tau, delta):
-        m, d, G = effective_parameters(self.m, self.d, self.restoring, delta)
+        if delta is not self._delta:  # constant Delta is one tuple: compute (8) once
+            self._delta = delta
+            self._params = effective_parameters(self.m, self.d, self.restoring, delta)
+        m, d, G = self._params
         s = self._s
         t = self._t
         h = self.h
-        for _ in range(self.substeps):
-            s = rk4_step(self.rhs, t, s, h, tau, m, d, G)
-            t = t + h
         self._k += 1
         # Time from the sample count, not accumulated: no drift over 40000 steps.
-        self._t = self._t0 + self._k * self.dt
+        t_next = self._t0 + self._k * self.dt
+        for j in range(self.substeps):
+            last = j == self.substeps - 1
+            s = rk4_step(self.rhs, t, s, h, tau, m, d, G, t_next if last else None)
+            t = t + h
+        self._t = t_next
         if self.xp is SCALAR:
             for value in s:
                 if value - value != 0.0:  # inf or nan, cheaper than math.isfinite per entry
