@@ -33,6 +33,7 @@ BUILTIN = {
     },
     "plants": {
         "ode": "auv_mujoco.plants.ode:AnalyticPlant",
+        "mujoco": "auv_mujoco.plants.mujoco_plant:MujocoPlant",
     },
 }
 

@@ -49,3 +49,34 @@ def paper_dynamics(xp, theta, u, v, w, q, r, tau, omega, m, d, G):
     dq = (tau[1] + omega[3] - G * xp.sin(theta) - d55 * q + (m33 - m11) * u * w) / m55
     dr = (tau[2] + omega[4] - d66 * r + (m11 - m22) * u * v) / m66
     return du, dv, dw, dq, dr
+
+
+def roll_constrained_dynamics(xp, theta, u, v, w, q, r, tau, omega, m, d, G, m44):
+    """nu' of Fossen's 6-DOF rigid body (diagonal M, D at the CG) held at roll 0.
+
+    A body whose orientation is R_z(psi) R_y(theta) has the roll rate
+    p = -r tan(theta), which Eq. (5) drops.  Lagrange's equations for the
+    five coordinates (x, y, z, psi, theta), with the kinetic energy
+    T = (m11 u^2 + m22 v^2 + m33 w^2 + m44 p^2 + m55 q^2 + m66 r^2) / 2 of
+    the body-frame velocities, are the surge, sway, heave and pitch lines of
+    Kirchhoff's equations and the combination cos(theta) (yaw) - sin(theta)
+    (roll); the roll line itself is carried by the constraint moment
+    (derivation in docs/roll-constrained.md).  There is no roll damping or
+    roll disturbance in the paper, so none here.  At theta = 0 or r = 0 this
+    is Eq. (5).
+    """
+    m11, m22, m33, m55, m66 = m
+    d11, d22, d33, d55, d66 = d
+    st = xp.sin(theta)
+    ct = xp.cos(theta)
+    tt = st / ct
+    p = -r * tt
+    du = (tau[0] + omega[0] + m22 * v * r - m33 * w * q - d11 * u) / m11
+    dv = (omega[1] - m11 * u * r + m33 * w * p - d22 * v) / m22
+    dw = (omega[2] + m11 * u * q - m22 * v * p - d33 * w) / m33
+    dq = (tau[1] + omega[3] - G * st - d55 * q + (m33 - m11) * u * w + (m66 - m44) * r * p) / m55
+    # cos(theta) * yaw line - sin(theta) * roll line, with p' = -r' tan(theta) - r q / cos^2(theta)
+    yaw = tau[2] + omega[4] - d66 * r - (m55 - m44) * p * q - (m22 - m11) * u * v
+    roll = -(m66 - m55) * q * r - (m33 - m22) * v * w
+    dr = (ct * ct * yaw - st * ct * roll - m44 * tt * r * q) / (m66 * ct * ct + m44 * st * st)
+    return du, dv, dw, dq, dr

@@ -1,0 +1,282 @@
+"""The MuJoCo plant: the MJCF rigid body of ``models/auv`` with the paper's
+hydrodynamics applied as forces, integrated by MuJoCo's RK4.
+
+Joints (``models/auv/README.md``) make ``qpos = (x, y, z, psi, theta)`` and
+``qvel`` the paper's NED values; roll is held at 0 (Remark 1), so the body
+rates are p = -r tan(theta), q = theta', r = psi' cos(theta): MuJoCo's rigid
+body is Fossen's 6-DOF model constrained to roll 0, which is the analytic
+plant's ``plant.model = "roll-constrained"`` (``vehicle.roll_constrained_
+dynamics``) and equals Eq. (5) whenever theta = 0 or r = 0.
+
+Table 2's m_jj are totals.  MuJoCo carries the rigid body of the MJCF (a
+15 kg ellipsoid of sea water); the rest, A = m_jj (1 + Dm_j) - M_RB (and
+m44 - I_xx in roll), is added mass, applied with linear damping D, the
+restoring moment rho g Delta GM_L sin(theta), the disturbance omega(t) and
+the uncertainty Delta of Eq. (8), in the control callback that MuJoCo calls
+at every RK4 stage (``Hydrodynamics``):
+
+* added mass, exactly, not lagged: the callback adds J^T A J to the stage's
+  mass matrix ``data.M`` and re-factorises it (``mj_factorM``), so MuJoCo's
+  own solve gives (M_RB(q) + M_A(q)) q'' = f within the stage.  Using the
+  previous step's acceleration instead diverges once A exceeds M_RB (the
+  default has A / M_RB up to 140 in roll and 20 in pitch);
+* the velocity terms of the added mass, -J^T (A J' q' + C_A(nu) nu)
+  (Fossen 2021, Eq. 6.43: Kirchhoff's equations; J' q' the rate of J),
+  with D, omega(t) at the stage's time and the restoring moment, go to
+  ``qfrc_applied`` as J^T (body wrench).
+
+The torques are MuJoCo actuators (``tau_u`` at the thruster site, ``tau_q``,
+``tau_r`` at the CG), held over the period.  A MuJoCo warning, a non-finite
+state or |theta| >= pi/2 raises ``SimulationFailure("plant", ...)``.
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+
+import mujoco
+
+from ..disturbance import DISTURBANCES
+from ..errors import ScenarioError, SimulationFailure
+from ..vehicle import effective_parameters
+from ..xp import SCALAR
+from .base import Plant, PlantState
+
+HALF_PI = 0.5 * math.pi
+JOINTS = ("x", "y", "z", "yaw", "pitch")
+ACTUATORS = ("tau_u", "tau_q", "tau_r")
+
+
+def model_path(name: str = "scene.xml"):
+    """Path of an installed MJCF file of ``models/auv`` (``scene.xml`` or ``auv.xml``)."""
+    return resources.files("auv_mujoco.models").joinpath("auv", name)
+
+
+def load_model(scenario=None, name: str = "scene.xml") -> mujoco.MjModel:
+    """The MJCF model patched from ``scenario``: timestep dt / substeps and the
+    actuator ranges +-actuators.limits (the rigid body is the MJCF's own)."""
+    model = mujoco.MjModel.from_xml_path(str(model_path(name)))
+    check_layout(model)
+    if scenario is not None:
+        sim = scenario.simulation
+        model.opt.timestep = sim.dt / sim.substeps
+        for i, limit in enumerate(scenario.actuators.limits):
+            model.actuator_ctrlrange[i] = (-limit, limit)
+    return model
+
+
+def check_layout(model) -> None:
+    """The joint chain and the dense lower-triangular mass-matrix layout that
+    ``Hydrodynamics`` writes into (a clear error if the MJCF was edited)."""
+    names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, i) for i in range(model.njnt))
+    if names != JOINTS or model.nv != 5:
+        raise ScenarioError("models/auv/auv.xml", names, f"joints {JOINTS} in this order, one dof each")
+    acts = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(model.nu))
+    if acts != ACTUATORS:
+        raise ScenarioError("models/auv/auv.xml", acts, f"actuators {ACTUATORS} in this order")
+    dense = [j for i in range(5) for j in range(i + 1)]
+    if list(model.M_colind) != dense or list(model.M_rowadr) != [0, 1, 3, 6, 10]:
+        raise ScenarioError("models/auv/auv.xml", list(model.M_colind),
+                            "a single body carrying all five joints (dense 5x5 mass matrix)")
+    if model.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4:
+        raise ScenarioError("models/auv/auv.xml <option integrator>", int(model.opt.integrator),
+                            'integrator="RK4" (the analytic plant is RK4; callbacks act at every stage)')
+
+
+def rigid_body(model) -> tuple:
+    """(mass, (I_xx, I_yy, I_zz)) of body ``auv`` at its CG."""
+    body = model.body("auv").id
+    return float(model.body_mass[body]), tuple(float(x) for x in model.body_inertia[body])
+
+
+def rigid_totals(model) -> tuple:
+    """Rigid-body share of (m11, m22, m33, m44, m55, m66)."""
+    mass, (ixx, iyy, izz) = rigid_body(model)
+    return (mass, mass, mass, ixx, iyy, izz)
+
+
+def eta_nu_from_qpos_qvel(qpos, qvel):
+    """(eta, nu) in the paper's order from qpos = (x, y, z, psi, theta), qvel = its rate."""
+    x, y, z, psi, th = qpos
+    xd, yd, zd, psid, thd = qvel
+    cp, sp, ct, st = math.cos(psi), math.sin(psi), math.cos(th), math.sin(th)
+    a = cp * xd + sp * yd
+    u = ct * a - st * zd
+    v = -sp * xd + cp * yd
+    w = st * a + ct * zd
+    return (x, y, z, th, psi), (u, v, w, thd, psid * ct)
+
+
+def qpos_qvel_from_eta_nu(eta, nu):
+    """Inverse of :func:`eta_nu_from_qpos_qvel` (Eq. 4: p' = R nu_1, psi' = r / cos(theta))."""
+    x, y, z, th, psi = eta
+    u, v, w, q, r = nu
+    cp, sp, ct, st = math.cos(psi), math.sin(psi), math.cos(th), math.sin(th)
+    xd = u * cp * ct + w * st * cp - v * sp
+    yd = u * sp * ct + w * st * sp + v * cp
+    zd = -u * st + w * ct
+    return (x, y, z, psi, th), (xd, yd, zd, r / ct, q)
+
+
+class Hydrodynamics:
+    """MuJoCo control callback applying added mass, D, restoring, omega(t).
+
+    Parameters of the current sampling period are set by :meth:`set_period`
+    (effective m, d, G of Eq. (8) for that period's Delta).  Call it as
+    ``hydro(model, data)`` at every stage (MuJoCo does when it is installed
+    with ``mujoco.set_mjcb_control``); it is bound to one ``data``.
+    """
+
+    def __init__(self, scenario, model, data):
+        self.model = model
+        self.data = data
+        self.rigid = rigid_totals(model)
+        self.m_nominal = scenario.vehicle.m
+        self.d_nominal = scenario.vehicle.d
+        self.restoring = scenario.vehicle.restoring
+        self.m44 = scenario.plant.m44
+        self._disturbance = DISTURBANCES[scenario.disturbance.model]
+        self._scale = scenario.disturbance.scale
+        self._phase = scenario.disturbance.phase
+        # Cached views: an attribute access on MjData builds a new array each time.
+        self._qpos = data.qpos
+        self._qvel = data.qvel
+        self._M = data.M
+        self._qfrc = data.qfrc_applied
+        self._cache_t = None
+        self._cache_omega = None
+        self.set_period((0.0,) * 11)
+
+    def set_period(self, delta):
+        """Added mass, damping and restoring of a period with uncertainty ``delta``."""
+        m, d, G = effective_parameters(self.m_nominal, self.d_nominal, self.restoring, delta)
+        rb = self.rigid
+        self.added = (m[0] - rb[0], m[1] - rb[1], m[2] - rb[2], self.m44 - rb[3], m[3] - rb[4], m[4] - rb[5])
+        self.damping = d
+        self.G = G
+
+    def omega(self, t):
+        if self._cache_t == t:
+            return self._cache_omega
+        om = self._disturbance(SCALAR, t, self._scale, self._phase)
+        self._cache_t, self._cache_omega = t, om
+        return om
+
+    def __call__(self, model, data):
+        x, y, z, psi, th = self._qpos.tolist()
+        xd, yd, zd, psid, thd = self._qvel.tolist()
+        cp = math.cos(psi)
+        sp = math.sin(psi)
+        ct = math.cos(th)
+        st = math.sin(th)
+        # body-frame velocities (NED body axes)
+        a_ = cp * xd + sp * yd
+        u = ct * a_ - st * zd
+        v = -sp * xd + cp * yd
+        w = st * a_ + ct * zd
+        p = -st * psid
+        q = thd
+        r = ct * psid
+        a1, a2, a3, a4, a5, a6 = self.added
+        # J^T A J into the stage's mass matrix (dense lower triangle, row-major):
+        # translation R diag(a1, a2, a3) R^T, rotation diag(a4 s^2 + a6 c^2, a5);
+        # R columns: e_u = (cp ct, sp ct, -st), e_v = (-sp, cp, 0), e_w = (cp st, sp st, ct).
+        eu0, eu1, eu2 = cp * ct, sp * ct, -st
+        ew0, ew1, ew2 = cp * st, sp * st, ct
+        M = self._M
+        M[0] += a1 * eu0 * eu0 + a2 * sp * sp + a3 * ew0 * ew0
+        M[1] += a1 * eu1 * eu0 - a2 * cp * sp + a3 * ew1 * ew0
+        M[2] += a1 * eu1 * eu1 + a2 * cp * cp + a3 * ew1 * ew1
+        M[3] += a1 * eu2 * eu0 + a3 * ew2 * ew0
+        M[4] += a1 * eu2 * eu1 + a3 * ew2 * ew1
+        M[5] += a1 * eu2 * eu2 + a3 * ew2 * ew2
+        M[9] += a4 * st * st + a6 * ct * ct
+        M[14] += a5
+        mujoco.mj_factorM(model, data)
+        # body wrench: disturbance and damping minus the added mass's A J'q' + C_A(nu) nu
+        wu, wv, ww, wq, wr = self.omega(data.time)
+        d1, d2, d3, d5, d6 = self.damping
+        pq_rate = thd * psid
+        fx = wu - d1 * u - (a1 * (v * r - w * q) + a3 * q * w - a2 * r * v)
+        fy = wv - d2 * v - (a2 * (w * p - u * r) + a1 * r * u - a3 * p * w)
+        fz = ww - d3 * w - (a3 * (u * q - v * p) + a2 * p * v - a1 * q * u)
+        mk = -(-a4 * ct * pq_rate + (a6 - a5) * q * r + (a3 - a2) * v * w)
+        mm = wq - d5 * q - self.G * st - ((a4 - a6) * r * p + (a1 - a3) * w * u)
+        mn = wr - d6 * r - (-a6 * st * pq_rate + (a5 - a4) * p * q + (a2 - a1) * u * v)
+        # generalized forces J^T (wrench): slides take R f, yaw -s K + c N, pitch M
+        self._qfrc[:] = (eu0 * fx - sp * fy + ew0 * fz,
+                         eu1 * fx + cp * fy + ew1 * fz,
+                         eu2 * fx + ew2 * fz,
+                         -st * mk + ct * mn,
+                         mm)
+
+
+class MujocoPlant(Plant):
+    """The MJCF AUV behind the :class:`Plant` interface (same constructor and
+    methods as :class:`~auv_mujoco.plants.ode.AnalyticPlant`)."""
+
+    def __init__(self, scenario, xp=SCALAR):
+        if xp is not SCALAR:
+            raise ScenarioError("plant.name", "mujoco", "single runs only (xp=SCALAR); batches use the 'ode' plant")
+        self.xp = xp
+        self.scenario = scenario
+        self.dt = scenario.simulation.dt
+        self.substeps = scenario.simulation.substeps
+        self.model = load_model(scenario)
+        self.data = mujoco.MjData(self.model)
+        self.hydro = Hydrodynamics(scenario, self.model, self.data)
+        self._ctrl = self.data.ctrl
+        self._warnings = self.data.warning.number
+        self._t0 = 0.0
+        self._k = 0
+
+    def reset(self, eta, nu, t=0.0):
+        data = self.data
+        mujoco.mj_resetData(self.model, data)
+        qpos, qvel = qpos_qvel_from_eta_nu(eta, nu)
+        data.qpos[:] = qpos
+        data.qvel[:] = qvel
+        data.time = t
+        self._t0 = t
+        self._k = 0
+        return self.state
+
+    @property
+    def state(self):
+        eta, nu = eta_nu_from_qpos_qvel(self.data.qpos.tolist(), self.data.qvel.tolist())
+        return PlantState(self._t0 + self._k * self.dt, eta, nu)
+
+    def advance(self, tau, delta):
+        model, data = self.model, self.data
+        self.hydro.set_period(delta)
+        self._ctrl[:] = tau
+        # Time from the sample count (as the analytic plant): no drift over 40000 samples.
+        data.time = self._t0 + self._k * self.dt
+        previous = mujoco.get_mjcb_control()
+        mujoco.set_mjcb_control(self.hydro)
+        try:
+            for _ in range(self.substeps):
+                mujoco.mj_step(model, data)
+        finally:
+            mujoco.set_mjcb_control(previous)
+        self._k += 1
+        check_data(data, self._warnings)
+        return self.state
+
+    def close(self):
+        self.hydro = None
+
+
+def check_data(data, warnings) -> None:
+    """SimulationFailure on a MuJoCo warning, a non-finite state or |theta| >= pi/2."""
+    if warnings.any():
+        names = [mujoco.mjtWarning(i).name for i in range(len(warnings)) if warnings[i]]
+        raise SimulationFailure("plant", "MuJoCo warning " + ", ".join(names)
+                                + f" (info {data.warning.lastinfo.tolist()})")
+    s = data.qpos.tolist() + data.qvel.tolist()
+    for value in s:
+        if value - value != 0.0:  # inf or nan
+            raise SimulationFailure("plant", f"non-finite state qpos, qvel = {s}")
+    if not abs(s[4]) < HALF_PI:
+        raise SimulationFailure("plant", f"pitch theta = {s[4]:.4f} rad reached +-pi/2 (Assumption 4)")
