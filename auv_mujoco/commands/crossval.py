@@ -1,0 +1,35 @@
+"""``auv-track crossval``: the MuJoCo plant checked against the analytic plant."""
+
+from __future__ import annotations
+
+import sys
+
+from ..errors import EXIT_OK, EXIT_RUN_FAILED
+from ._common import add_scenario_arguments, print_json, scenario_from_args
+
+NAME = "crossval"
+HELP = "cross-validate the MuJoCo plant against the analytic plant (open loop and closed loop)"
+
+
+def add_arguments(p):
+    add_scenario_arguments(p, plant=False)
+    p.add_argument("--json", action="store_true", help="print the report as one JSON object on stdout")
+    p.add_argument("--no-closed-loop", action="store_true",
+                   help="skip the closed-loop comparison (two full runs of the scenario)")
+
+
+def main(args) -> int:
+    from ..crossval import crossval, format_report
+
+    scenario = scenario_from_args(args)
+
+    def progress(name):
+        if not args.json and sys.stderr.isatty():
+            sys.stderr.write(f"  done: {name}\n")
+
+    report = crossval(scenario, closed=not args.no_closed_loop, progress=progress)
+    if args.json:
+        print_json(report)
+    else:
+        print(format_report(report))
+    return EXIT_OK if report["passed"] else EXIT_RUN_FAILED
