@@ -9,7 +9,8 @@ to integration accuracy wherever they model the same physics:
 
 * ``horizontal``: theta stays 0, so p = -r tan(theta) = 0 and the MuJoCo
   rigid body obeys Eq. (5) exactly;
-* ``vertical``: yaw rate 0, so p = 0 again;
+* ``vertical``: yaw rate and sway 0, so p = 0 again (and the roll line's
+  (m33 - m22) v w moment, which the constraint would pass to yaw, is 0);
 * ``3d-paper-5dof``: a full 3-D manoeuvre.  A rigid body held at roll 0 has
   p = -r tan(theta), which Eq. (5) drops: this case *quantifies* the
   5-DOF approximation (no tolerance);
@@ -72,7 +73,7 @@ class OpenLoopCase:
 CASES = (
     OpenLoopCase("horizontal", "horizontal plane (tau_q = 0, no disturbance): theta = 0, so p = 0",
                  _horizontal, (("disturbance.model", "none"),), "paper-5dof", True),
-    OpenLoopCase("vertical", "vertical plane (tau_r = 0, no disturbance): psi constant, so p = 0",
+    OpenLoopCase("vertical", "vertical plane (tau_r = 0, no disturbance): psi constant, v = 0, so p = 0",
                  _vertical, (("disturbance.model", "none"),), "paper-5dof", True),
     OpenLoopCase("3d-paper-5dof", "3-D manoeuvre with the scenario's disturbance: Eq. (5) drops "
                  "p = -r tan(theta) that the rigid body has (the 5-DOF approximation's gap)",

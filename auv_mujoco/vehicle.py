@@ -62,8 +62,12 @@ def roll_constrained_dynamics(xp, theta, u, v, w, q, r, tau, omega, m, d, G, m44
     Kirchhoff's equations and the combination cos(theta) (yaw) - sin(theta)
     (roll); the roll line itself is carried by the constraint moment
     (derivation in docs/roll-constrained.md).  There is no roll damping or
-    roll disturbance in the paper, so none here.  At theta = 0 or r = 0 this
-    is Eq. (5).
+    roll disturbance in the paper, so none here.  At theta = 0 (horizontal
+    plane), and in the vertical plane (r = v = 0, no yaw moment), this is
+    Eq. (5); otherwise the p terms, the roll inertia m44 sin^2(theta) that a
+    yaw rate at pitch theta drags along, and the roll line's Munk moment
+    (m33 - m22) v w, passed to yaw through the constraint, are what Eq. (5)
+    leaves out.
     """
     m11, m22, m33, m55, m66 = m
     d11, d22, d33, d55, d66 = d

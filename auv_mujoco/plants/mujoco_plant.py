@@ -6,7 +6,8 @@ Joints (``models/auv/README.md``) make ``qpos = (x, y, z, psi, theta)`` and
 rates are p = -r tan(theta), q = theta', r = psi' cos(theta): MuJoCo's rigid
 body is Fossen's 6-DOF model constrained to roll 0, which is the analytic
 plant's ``plant.model = "roll-constrained"`` (``vehicle.roll_constrained_
-dynamics``) and equals Eq. (5) whenever theta = 0 or r = 0.
+dynamics``) and equals Eq. (5) in the horizontal plane (theta = 0) and in
+the vertical plane (r = v = 0, no yaw moment).
 
 Table 2's m_jj are totals.  MuJoCo carries the rigid body of the MJCF (a
 15 kg ellipsoid of sea water); the rest, A = m_jj (1 + Dm_j) - M_RB (and
