@@ -272,9 +272,9 @@ class MujocoPlant(Plant):
 def check_data(data, warnings) -> None:
     """SimulationFailure on a MuJoCo warning, a non-finite state or |theta| >= pi/2."""
     if warnings.any():
-        names = [mujoco.mjtWarning(i).name for i in range(len(warnings)) if warnings[i]]
-        raise SimulationFailure("plant", "MuJoCo warning " + ", ".join(names)
-                                + f" (info {data.warning.lastinfo.tolist()})")
+        info = data.warning.lastinfo
+        names = [f"{mujoco.mjtWarning(i).name} (index {info[i]})" for i in range(len(warnings)) if warnings[i]]
+        raise SimulationFailure("plant", "MuJoCo warning " + ", ".join(names))
     s = data.qpos.tolist() + data.qvel.tolist()
     for value in s:
         if value - value != 0.0:  # inf or nan
