@@ -78,7 +78,7 @@ def test_crossval_cli_json(tmp_path):
     import sys
 
     out = subprocess.run([sys.executable, "-m", "auv_mujoco.cli", "crossval", "--json", "--no-closed-loop",
-                          "--set", "simulation.dt=0.01"], capture_output=True, text=True, check=False)
+                          "--set", "simulation.dt=0.04"], capture_output=True, text=True, check=False)
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
     names = [c["name"] for c in report["open_loop"]]

@@ -147,10 +147,14 @@ class Hydrodynamics:
         self._qfrc = data.qfrc_applied
         self._cache_t = None
         self._cache_omega = None
+        self._delta = None
         self.set_period((0.0,) * 11)
 
     def set_period(self, delta):
         """Added mass, damping and restoring of a period with uncertainty ``delta``."""
+        if delta is self._delta:  # constant uncertainty hands over the same tuple every sample
+            return
+        self._delta = delta
         m, d, G = effective_parameters(self.m_nominal, self.d_nominal, self.restoring, delta)
         rb = self.rigid
         self.added = (m[0] - rb[0], m[1] - rb[1], m[2] - rb[2], self.m44 - rb[3], m[3] - rb[4], m[4] - rb[5])
@@ -228,8 +232,12 @@ class MujocoPlant(Plant):
         self.data = mujoco.MjData(self.model)
         self.hydro = Hydrodynamics(scenario, self.model, self.data)
         self._ctrl = self.data.ctrl
+        self._qpos = self.data.qpos
+        self._qvel = self.data.qvel
         self._warnings = self.data.warning.number
+        self._no_warnings = bytes(self._warnings.nbytes)
         self._t0 = 0.0
+        self._state = None
         self._k = 0
 
     def reset(self, eta, nu, t=0.0):
@@ -241,12 +249,15 @@ class MujocoPlant(Plant):
         data.time = t
         self._t0 = t
         self._k = 0
+        self._state = None
         return self.state
 
     @property
     def state(self):
-        eta, nu = eta_nu_from_qpos_qvel(self.data.qpos.tolist(), self.data.qvel.tolist())
-        return PlantState(self._t0 + self._k * self.dt, eta, nu)
+        if self._state is None:
+            eta, nu = eta_nu_from_qpos_qvel(self._qpos.tolist(), self._qvel.tolist())
+            self._state = PlantState(self._t0 + self._k * self.dt, eta, nu)
+        return self._state
 
     def advance(self, tau, delta):
         model, data = self.model, self.data
@@ -262,8 +273,18 @@ class MujocoPlant(Plant):
         finally:
             mujoco.set_mjcb_control(previous)
         self._k += 1
-        check_data(data, self._warnings)
-        return self.state
+        self._state = None
+        if self._warnings.tobytes() != self._no_warnings:
+            check_data(data, self._warnings)
+        qpos, qvel = self._qpos.tolist(), self._qvel.tolist()
+        for value in qpos + qvel:
+            if value - value != 0.0:  # inf or nan
+                check_data(data, self._warnings)
+        if not abs(qpos[4]) < HALF_PI:
+            check_data(data, self._warnings)
+        eta, nu = eta_nu_from_qpos_qvel(qpos, qvel)
+        self._state = PlantState(self._t0 + self._k * self.dt, eta, nu)
+        return self._state
 
     def close(self):
         self.hydro = None
