@@ -119,3 +119,13 @@ def test_cli_run_with_mujoco_plant(tmp_path):
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout)
     assert summary["plant"] == "MujocoPlant" and summary["completed"] and summary["samples"] == 201
+
+
+def test_callback_example_runs_headless():
+    import pathlib
+
+    script = pathlib.Path(__file__).resolve().parents[1] / "examples" / "mujoco_callback.py"
+    out = subprocess.run([sys.executable, str(script), "--duration", "0.3"], capture_output=True, text=True,
+                         check=False)
+    assert out.returncode == 0, out.stderr
+    assert "300 samples" in out.stdout
