@@ -210,10 +210,16 @@ def crossval(scenario, closed=True, convergence_cases=("horizontal", "vertical",
         report["convergence"].append(convergence(scenario, _case(name)))
         if progress:
             progress(f"convergence {name}")
+    report["closed_loop_roll_constrained"] = None
     if closed:
         report["closed_loop"], _ = closed_loop(scenario)
         if progress:
             progress("closed loop")
+        # The same, with the analytic plant on MuJoCo's physics: how much of the closed-loop
+        # gap is the 5-DOF approximation (reported, not checked: event times may still differ).
+        report["closed_loop_roll_constrained"], _ = closed_loop(scenario, analytic_model="roll-constrained")
+        if progress:
+            progress("closed loop, roll-constrained")
     verdicts = [c["passed"] for c in report["open_loop"] if c["passed"] is not None]
     verdicts += [c["passed"] for c in report["convergence"]]
     if report["closed_loop"] is not None:
@@ -249,6 +255,12 @@ def format_report(report) -> str:
             lines.append(f"  {key:30s} ode {c['ode']:>12.6g}  mujoco {c['mujoco']:>12.6g}  "
                          + ("PASS" if c["passed"] else "FAIL"))
         lines.append(f"  (within {cl['tolerance']['relative']:.0%} or {cl['tolerance']['absolute']:g})")
+    rc = report.get("closed_loop_roll_constrained")
+    if rc is not None:
+        lines.append(f"closed loop with the roll-constrained analytic model (reported): max |dp| "
+                     f"{rc['max_position_gap_m']:.3e} m, max |dang| {rc['max_attitude_gap_rad']:.3e} rad; "
+                     + ", ".join(f"{k} {c['ode']:.6g} vs {c['mujoco']:.6g}" for k, c in rc["checks"].items()
+                                 if isinstance(c["ode"], float)))
     lines.append("")
     lines.append("ALL PASS" if report["passed"] else "SOME CHECKS FAILED")
     return "\n".join(lines)

@@ -236,6 +236,7 @@ class MujocoPlant(Plant):
         self._qvel = self.data.qvel
         self._warnings = self.data.warning.number
         self._no_warnings = bytes(self._warnings.nbytes)
+        self._messages = []
         self._t0 = 0.0
         self._state = None
         self._k = 0
@@ -250,6 +251,7 @@ class MujocoPlant(Plant):
         self._t0 = t
         self._k = 0
         self._state = None
+        self._messages.clear()
         return self.state
 
     @property
@@ -265,17 +267,21 @@ class MujocoPlant(Plant):
         self._ctrl[:] = tau
         # Time from the sample count (as the analytic plant): no drift over 40000 samples.
         data.time = self._t0 + self._k * self.dt
-        previous = mujoco.get_mjcb_control()
+        # Both hooks are process-global in MuJoCo: set for this step, restored after.
+        # The warning hook keeps MuJoCo's text for the failure (and no MUJOCO_LOG.TXT in the cwd).
+        previous, previous_warning = mujoco.get_mjcb_control(), mujoco.get_mju_user_warning()
         mujoco.set_mjcb_control(self.hydro)
+        mujoco.set_mju_user_warning(self._messages.append)
         try:
             for _ in range(self.substeps):
                 mujoco.mj_step(model, data)
         finally:
             mujoco.set_mjcb_control(previous)
+            mujoco.set_mju_user_warning(previous_warning)
         self._k += 1
         self._state = None
         if self._warnings.tobytes() != self._no_warnings:
-            check_data(data, self._warnings)
+            check_data(data, self._warnings, self._messages)
         qpos, qvel = self._qpos.tolist(), self._qvel.tolist()
         for value in qpos + qvel:
             if value - value != 0.0:  # inf or nan
@@ -290,12 +296,13 @@ class MujocoPlant(Plant):
         self.hydro = None
 
 
-def check_data(data, warnings) -> None:
+def check_data(data, warnings, messages=()) -> None:
     """SimulationFailure on a MuJoCo warning, a non-finite state or |theta| >= pi/2."""
     if warnings.any():
         info = data.warning.lastinfo
         names = [f"{mujoco.mjtWarning(i).name} (index {info[i]})" for i in range(len(warnings)) if warnings[i]]
-        raise SimulationFailure("plant", "MuJoCo warning " + ", ".join(names))
+        text = f": {' '.join(m.strip() for m in messages)}" if messages else ""
+        raise SimulationFailure("plant", "MuJoCo warning " + ", ".join(names) + text)
     s = data.qpos.tolist() + data.qvel.tolist()
     for value in s:
         if value - value != 0.0:  # inf or nan
