@@ -157,16 +157,11 @@ class Hydrodynamics:
         self._delta = delta
         m, d, G = effective_parameters(self.m_nominal, self.d_nominal, self.restoring, delta)
         rb = self.rigid
-        self.added = (m[0] - rb[0], m[1] - rb[1], m[2] - rb[2], self.m44 - rb[3], m[3] - rb[4], m[4] - rb[5])
+        self.added = a = (m[0] - rb[0], m[1] - rb[1], m[2] - rb[2], self.m44 - rb[3], m[3] - rb[4], m[4] - rb[5])
+        # a1 - a2, a1 - a3, a2 - a3, a2, a4, a5, a6: what the per-stage terms use
+        self._added_terms = (a[0] - a[1], a[0] - a[2], a[1] - a[2], a[1], a[3], a[4], a[5])
         self.damping = d
         self.G = G
-
-    def omega(self, t):
-        if self._cache_t == t:
-            return self._cache_omega
-        om = self._disturbance(SCALAR, t, self._scale, self._phase)
-        self._cache_t, self._cache_omega = t, om
-        return om
 
     def __call__(self, model, data):
         x, y, z, psi, th = self._qpos.tolist()
@@ -175,44 +170,54 @@ class Hydrodynamics:
         sp = math.sin(psi)
         ct = math.cos(th)
         st = math.sin(th)
-        # body-frame velocities (NED body axes)
-        a_ = cp * xd + sp * yd
-        u = ct * a_ - st * zd
+        # body-frame velocities (NED body axes); R's columns
+        # e_u = (cp ct, sp ct, -st), e_v = (-sp, cp, 0), e_w = (cp st, sp st, ct)
+        eu0, eu1 = cp * ct, sp * ct
+        ew0, ew1 = cp * st, sp * st
+        u = eu0 * xd + eu1 * yd - st * zd
         v = -sp * xd + cp * yd
-        w = st * a_ + ct * zd
+        w = ew0 * xd + ew1 * yd + ct * zd
         p = -st * psid
-        q = thd
         r = ct * psid
-        a1, a2, a3, a4, a5, a6 = self.added
+        a12, a13, a23, a2, a4, a5, a6 = self._added_terms
         # J^T A J into the stage's mass matrix (dense lower triangle, row-major):
-        # translation R diag(a1, a2, a3) R^T, rotation diag(a4 s^2 + a6 c^2, a5);
-        # R columns: e_u = (cp ct, sp ct, -st), e_v = (-sp, cp, 0), e_w = (cp st, sp st, ct).
-        eu0, eu1, eu2 = cp * ct, sp * ct, -st
-        ew0, ew1, ew2 = cp * st, sp * st, ct
+        # R diag(a1, a2, a3) R^T = a2 I + (a1 - a2) e_u e_u^T + (a3 - a2) e_w e_w^T,
+        # and diag(a4 sin^2 + a6 cos^2, a5) for (psi, theta); no cross block (J is block diagonal).
+        a32 = -a23
+        ku0, ku1, ku2 = a12 * eu0, a12 * eu1, -a12 * st
+        kw0, kw1, kw2 = a32 * ew0, a32 * ew1, a32 * ct
         M = self._M
-        M[0] += a1 * eu0 * eu0 + a2 * sp * sp + a3 * ew0 * ew0
-        M[1] += a1 * eu1 * eu0 - a2 * cp * sp + a3 * ew1 * ew0
-        M[2] += a1 * eu1 * eu1 + a2 * cp * cp + a3 * ew1 * ew1
-        M[3] += a1 * eu2 * eu0 + a3 * ew2 * ew0
-        M[4] += a1 * eu2 * eu1 + a3 * ew2 * ew1
-        M[5] += a1 * eu2 * eu2 + a3 * ew2 * ew2
+        M[0] += a2 + ku0 * eu0 + kw0 * ew0
+        M[1] += ku1 * eu0 + kw1 * ew0
+        M[2] += a2 + ku1 * eu1 + kw1 * ew1
+        M[3] += ku2 * eu0 + kw2 * ew0
+        M[4] += ku2 * eu1 + kw2 * ew1
+        M[5] += a2 - ku2 * st + kw2 * ct
         M[9] += a4 * st * st + a6 * ct * ct
         M[14] += a5
         mujoco.mj_factorM(model, data)
-        # body wrench: disturbance and damping minus the added mass's A J'q' + C_A(nu) nu
-        wu, wv, ww, wq, wr = self.omega(data.time)
+        # body wrench: disturbance and damping minus the added mass's A J'q' + C_A(nu) nu,
+        # which for diagonal A leaves only differences of the a_j in the force lines
+        t = data.time
+        if t == self._cache_t:
+            wu, wv, ww, wq, wr = self._cache_omega
+        else:
+            om = self._disturbance(SCALAR, t, self._scale, self._phase)
+            self._cache_t, self._cache_omega = t, om
+            wu, wv, ww, wq, wr = om
         d1, d2, d3, d5, d6 = self.damping
-        pq_rate = thd * psid
-        fx = wu - d1 * u - (a1 * (v * r - w * q) + a3 * q * w - a2 * r * v)
-        fy = wv - d2 * v - (a2 * (w * p - u * r) + a1 * r * u - a3 * p * w)
-        fz = ww - d3 * w - (a3 * (u * q - v * p) + a2 * p * v - a1 * q * u)
-        mk = -(-a4 * ct * pq_rate + (a6 - a5) * q * r + (a3 - a2) * v * w)
-        mm = wq - d5 * q - self.G * st - ((a4 - a6) * r * p + (a1 - a3) * w * u)
-        mn = wr - d6 * r - (-a6 * st * pq_rate + (a5 - a4) * p * q + (a2 - a1) * u * v)
+        q = thd
+        fx = wu - d1 * u - a12 * v * r + a13 * w * q
+        fy = wv - d2 * v - a23 * w * p - a12 * u * r
+        fz = ww - d3 * w + a13 * u * q - a23 * v * p
+        rate = thd * psid
+        mk = a4 * ct * rate - (a6 - a5) * q * r + a23 * v * w
+        mm = wq - d5 * q - self.G * st - (a4 - a6) * r * p - a13 * w * u
+        mn = wr - d6 * r + a6 * st * rate - (a5 - a4) * p * q + a12 * u * v
         # generalized forces J^T (wrench): slides take R f, yaw -s K + c N, pitch M
         self._qfrc[:] = (eu0 * fx - sp * fy + ew0 * fz,
                          eu1 * fx + cp * fy + ew1 * fz,
-                         eu2 * fx + ew2 * fz,
+                         -st * fx + ct * fz,
                          -st * mk + ct * mn,
                          mm)
 
