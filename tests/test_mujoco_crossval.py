@@ -86,3 +86,15 @@ def test_crossval_cli_json(tmp_path):
     for c in report["open_loop"]:
         assert {"max_position_gap_m", "max_attitude_gap_rad", "passed", "tolerance"} <= set(c)
     assert report["passed"] is True
+
+
+def test_uncertainty_redrawn_every_sample_reaches_both_plants_alike(paper):
+    """Section V's second study (Delta ~ U[0, 1] anew each sample): the plants still agree, and
+    differ from the nominal run by far more than that (so Delta really reaches MuJoCo)."""
+    sc = paper.with_overrides(["uncertainty.mode=random", "uncertainty.delta=1.0"])
+    case = cv._case("3d-roll-constrained")
+    random = cv.open_loop(sc, case, duration=5.0)
+    nominal = cv.open_loop(paper.with_overrides(["uncertainty.mode=none"]), case, duration=5.0)
+    assert random["max_position_gap_m"] <= cv.POSITION_TOL
+    shift = max(abs(a - b) for a, b in zip(random["final_eta_mujoco"], nominal["final_eta_mujoco"]))
+    assert shift > 1e3 * random["max_position_gap_m"]
