@@ -129,3 +129,15 @@ def test_callback_example_runs_headless():
                          check=False)
     assert out.returncode == 0, out.stderr
     assert "300 samples" in out.stdout
+
+
+def test_blow_up_in_the_loop_is_recorded_and_saved(tmp_path):
+    """A surge mass of 1e-6 kg (nonsense on purpose) sends the state off at once: the loop ends
+    cleanly at t = dt with the plant's reason, and the partial results still save."""
+    sc = load_scenario("paper", SHORT + ["vehicle.m=[1e-6, 17.5, 30, 22.5, 15]"])
+    res = simulate(sc)
+    assert not res.completed
+    assert res.failure["channel"] == "plant" and res.failure["time"] == pytest.approx(sc.simulation.dt)
+    assert res.failure["reason"]
+    res.save(tmp_path / "r")
+    assert (tmp_path / "r" / "summary.json").exists()
