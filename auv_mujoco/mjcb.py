@@ -23,6 +23,8 @@ A controller failure (a singular transform, a non-finite value) cannot be
 raised through MuJoCo: it is recorded in ``callback.failure``
 ({time, channel, reason}) and the torques are set to zero from then on.
 The callback is global in MuJoCo; ``uninstall()`` restores the previous one.
+After resetting ``data`` (time back to 0), call ``callback.reset()``: the
+sample clock starts at the data's time when the callback is made or reset.
 """
 
 from __future__ import annotations

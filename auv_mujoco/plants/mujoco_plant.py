@@ -280,6 +280,9 @@ class MujocoPlant(Plant):
         try:
             for _ in range(self.substeps):
                 mujoco.mj_step(model, data)
+        except (ArithmeticError, ValueError) as err:  # raised by the callback, passed on by mj_step
+            raise SimulationFailure("plant", f"hydrodynamics at t = {data.time:.6g} s: "
+                                             f"{type(err).__name__}: {err}") from err
         finally:
             mujoco.set_mjcb_control(previous)
             mujoco.set_mju_user_warning(previous_warning)
