@@ -96,7 +96,7 @@
       <site name="imu" pos="0 0 0"/>
       <site name="dvl" pos="0.2 0 -0.08"/>
 
-      <camera name="chase" pos="-2.2 0 0.5" xyaxes="0 -1 0 0.2 0 0.98" fovy="50"/>
+      <camera name="chase" pos="-2.5 1.0 0.8" xyaxes="-1 -2.5 0 2 -0.8 7.25" fovy="45"/>
     </body>
   </worldbody>
 

@@ -26,7 +26,7 @@
     <light name="fill" pos="5 -25 0" dir="0 1 -0.4" diffuse="0.25 0.3 0.35" castshadow="false"/>
     <geom name="seabed" type="plane" pos="5 -8 -20" size="60 60 0.1" material="seabed"
           contype="0" conaffinity="0"/>
-    <!-- Looks west (+y) from 22 m east of the path, 5 m deep, at its centre (5, -8.5, -10). -->
-    <camera name="overview" pos="5 -30 -5" xyaxes="1 0 0 0 5 21.5" fovy="45"/>
+    <!-- Looks west (+y) from 13.5 m east of the path, 6 m deep, at its centre (5, -8.5, -10). -->
+    <camera name="overview" pos="5 -22 -6" xyaxes="1 0 0 0 4 13.5" fovy="45"/>
   </worldbody>
 </mujoco>
