@@ -1,0 +1,40 @@
+"""Arguments shared by ``montecarlo``, ``sweep`` and ``pt-study``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import ScenarioError
+
+
+def add_study_arguments(p, runs_default: int, runs_help: str):
+    p.add_argument("--runs", type=int, default=runs_default, metavar="N", help=runs_help)
+    p.add_argument("--draw", action="append", default=[], metavar="KEY=VALUE",
+                   help="range of a random draw (repeatable): position (m), pitch, yaw (rad), velocity, "
+                        "phase (s); see docs/montecarlo.md")
+    p.add_argument("--seed", type=int, default=None,
+                   help="study seed (default: the scenario's simulation.seed); run i draws from rng([seed, i])")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes (default: one per CPU; 1: in this process)")
+    p.add_argument("--chunk", type=int, default=None, metavar="RUNS",
+                   help="runs per batch (default 500); results do not depend on --workers")
+    p.add_argument("--log-every", type=int, default=0, metavar="SAMPLES",
+                   help="also save every SAMPLES-th log row of every run to logs.npz (default 0: no logs)")
+    p.add_argument("--out", metavar="DIR", default=None, help="output folder")
+    p.add_argument("--json", action="store_true", help="print the summary JSON on stdout")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def check_study_args(args):
+    if args.runs is None or args.runs < 1:
+        raise ScenarioError("--runs", args.runs, "an integer >= 1")
+    if args.workers is not None and args.workers < 1:
+        raise ScenarioError("--workers", args.workers, "an integer >= 1")
+    if args.chunk is not None and args.chunk < 1:
+        raise ScenarioError("--chunk", args.chunk, "an integer >= 1")
+    if args.log_every is not None and args.log_every < 0:
+        raise ScenarioError("--log-every", args.log_every, "an integer >= 0 (0: no logs)")
+
+
+def scenario_name(scenario) -> str:
+    return Path(scenario.source.strip("<>").replace("embedded ", "")).stem

@@ -1,0 +1,43 @@
+"""``auv-track montecarlo``: N runs with random initial conditions, disturbance phases and Delta seeds."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import EXIT_OK
+from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
+from ._study import add_study_arguments, check_study_args, scenario_name
+
+NAME = "montecarlo"
+HELP = "Monte-Carlo study: N random runs of a scenario; runs.csv, summary.json, summary.md"
+
+
+def add_arguments(p):
+    add_scenario_arguments(p, plant=False)
+    add_study_arguments(p, 100, "number of runs (default 100)")
+
+
+def main(args) -> int:
+    from .. import montecarlo as mc
+
+    check_study_args(args)
+    scenario = scenario_from_args(args)
+    ranges = mc.parse_draws(args.draw)
+    progress = None if (args.json or args.no_progress) else ProgressBar("montecarlo")
+    study = mc.run_montecarlo(scenario, args.runs, ranges, args.seed, workers=args.workers,
+                              chunk_size=args.chunk, log_every=args.log_every or None, progress=progress)
+    table = mc.rows(study.runs, study.summaries)
+    stats = mc.statistics(table)
+    stats["study"] = {"kind": "montecarlo", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],
+                      "draw": mc.to_table(ranges), "seed": scenario.simulation.seed if args.seed is None else args.seed,
+                      "chunk_size": study.chunk_size, "batch_wall_time_s": study.wall_time_s}
+    name = scenario_name(scenario)
+    out = Path(args.out) if args.out else Path("runs") / f"montecarlo-{name}"
+    paths = mc.save_outputs(out, table, stats, f"Monte-Carlo: {args.runs} runs of {scenario.source}",
+                            study.log, study.log_samples, study.layout, scenario.simulation.dt)
+    if args.json:
+        print_json(stats)
+    else:
+        print(mc.markdown(stats, f"Monte-Carlo: {args.runs} runs of {scenario.source}").split("\n\nStatistics")[0])
+        print(f"\nsaved to {out}/ ({', '.join(p.name for p in paths.values())})")
+    return EXIT_OK

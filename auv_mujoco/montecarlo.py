@@ -1,0 +1,387 @@
+"""Monte-Carlo studies: random draws, chunked batches on any executor, tables and statistics.
+
+A study of N runs draws, for run i, from ``numpy.random.default_rng([seed, i])``
+(so a run's draws depend only on the study seed and its index, never on the
+chunking or the worker count):
+
+* the initial position, uniform in a box of half-width ``draw.position``
+  around the scenario's ``initial.eta[0:3]``;
+* the initial pitch and yaw, uniform within ``draw.pitch`` / ``draw.yaw`` of
+  the scenario's;
+* the initial velocities, uniform within ``draw.velocity`` of the scenario's;
+* the disturbance phase (s), ``disturbance.phase + U[0, draw.phase)``
+  (the paper's disturbance repeats after at most 20 pi s ~ 62.8 s);
+* the seed of the model uncertainty Delta (Eq. (8)); it matters only with
+  ``uncertainty.mode = "random"`` (the default scenario's Delta is the
+  constant 0.1 of Table 2).
+
+The runs are cut into chunks of ``chunk_size`` and each chunk is one
+:func:`auv_mujoco.batch.simulate_batch` call, submitted to a
+``concurrent.futures.Executor`` (a process pool by default; a dask
+``Client.get_executor()`` or any executor with ``submit`` works unchanged).
+Since the chunks do not depend on the number of workers, neither do the
+results.  ``docs/montecarlo.md`` has the examples.
+
+Outputs: one tidy row per run (:func:`rows`, every summary metric of
+:func:`auv_mujoco.metrics.summarize` flattened to dotted columns), and
+statistics (:func:`statistics`: mean, std, percentiles, success rate and the
+worst case) as JSON and Markdown.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+
+import numpy as np
+
+from .batch import RunSet, simulate_batch
+from .errors import ScenarioError
+from .params import from_table, param, to_table
+
+DEFAULT_CHUNK = 500
+"""Runs per batch: large enough that numpy's per-call overhead is amortised."""
+
+
+@dataclass(frozen=True)
+class DrawRanges:
+    """Ranges of the Monte-Carlo draws (``--draw key=value``)."""
+
+    position: float = param(2.0, ge=0, doc="half-width (m) of the uniform box around initial.eta[0:3]")
+    pitch: float = param(0.1, ge=0, lt=1.5, doc="half-width (rad) around initial.eta[3]")
+    yaw: float = param(0.5, ge=0, doc="half-width (rad) around initial.eta[4]")
+    velocity: float = param(0.0, ge=0, doc="half-width (m/s, rad/s) around every initial.nu entry")
+    phase: float = param(62.83185307179586, ge=0,
+                         doc="width (s) of the disturbance phase draw U[0, phase); 20 pi s is its longest period")
+
+    def check(self, prefix):
+        pass
+
+
+def parse_draws(items) -> DrawRanges:
+    """``["position=1", "yaw=0.2"]`` -> DrawRanges (clear errors as for --set)."""
+    from .scenario import parse_value
+
+    table = {}
+    for item in items or ():
+        if "=" not in item:
+            raise ScenarioError("--draw", item, "key=value, e.g. --draw position=1.5")
+        key, text = item.split("=", 1)
+        table[key.strip()] = parse_value(text.strip())
+    return from_table(DrawRanges, table, "draw")
+
+
+def draw_runs(scenario, n_runs: int, ranges: DrawRanges | None = None, seed: int | None = None,
+              start: int = 0) -> RunSet:
+    """Runs start ... start + n_runs - 1 of a study (see the module docstring)."""
+    ranges = ranges or DrawRanges()
+    seed = scenario.simulation.seed if seed is None else int(seed)
+    eta_nom = np.array(scenario.initial.eta, float)
+    nu_nom = np.array(scenario.initial.nu, float)
+    if abs(eta_nom[3]) + ranges.pitch >= math.pi / 2:
+        raise ScenarioError("draw.pitch", ranges.pitch,
+                            f"|initial.eta[3]| + draw.pitch < pi/2 (Assumption 4); initial pitch {eta_nom[3]}")
+    eta0 = np.empty((n_runs, 5))
+    nu0 = np.empty((n_runs, 5))
+    seeds = np.empty(n_runs, dtype=np.int64)
+    phase = np.empty(n_runs)
+    for j in range(n_runs):
+        rng = np.random.default_rng([seed, start + j])
+        u = rng.random(11)
+        eta0[j, :3] = eta_nom[:3] + ranges.position * (2.0 * u[:3] - 1.0)
+        eta0[j, 3] = eta_nom[3] + ranges.pitch * (2.0 * u[3] - 1.0)
+        eta0[j, 4] = eta_nom[4] + ranges.yaw * (2.0 * u[4] - 1.0)
+        nu0[j] = nu_nom + ranges.velocity * (2.0 * u[5:10] - 1.0)
+        phase[j] = float(scenario.disturbance.phase) + ranges.phase * u[10]
+        seeds[j] = int(rng.integers(0, 2 ** 31 - 1))
+    return RunSet(eta0, nu0, seeds, phase, np.arange(start, start + n_runs))
+
+
+# ---------------------------------------------------------------- execution
+def run_chunk(task: dict) -> dict:
+    """One batch; a plain function of plain data, so any executor can ship it."""
+    from .scenario import build_scenario
+
+    scenario = build_scenario(task["scenario"], source=task.get("source", "<montecarlo>"))
+    runs = RunSet(*(np.asarray(task["runs"][k]) for k in ("eta0", "nu0", "seed", "phase", "index")))
+    batch = simulate_batch(scenario, runs, log_every=task.get("log_every"))
+    return {"id": task["id"], "summaries": batch.summaries, "index": runs.index,
+            "log": batch.log, "log_samples": batch.log_samples, "done": batch.done,
+            "wall_time_s": batch.wall_time_s}
+
+
+def make_tasks(scenario, runs: RunSet, chunk_size: int, log_every=None, first_id: int = 0, tag=None) -> list:
+    raw = scenario.to_dict()
+    tasks = []
+    for k, lo in enumerate(range(0, runs.n, chunk_size)):
+        part = runs.take(slice(lo, lo + chunk_size))
+        tasks.append({"id": first_id + k, "scenario": raw, "source": scenario.source, "log_every": log_every,
+                      "tag": tag,
+                      "runs": {"eta0": part.eta0, "nu0": part.nu0, "seed": part.seed, "phase": part.phase,
+                               "index": part.index}})
+    return tasks
+
+
+def execute(tasks, executor=None, workers: int | None = None, progress=None) -> list:
+    """Run the chunks; return their results in task order.
+
+    ``executor``: any ``concurrent.futures.Executor`` (not shut down here).
+    Without one: in this process for ``workers = 1``, else a
+    ``ProcessPoolExecutor(workers)`` (default: one per CPU, at most one per
+    chunk).  ``progress(done_runs, total_runs)`` is called as chunks finish.
+    """
+    total = sum(len(t["runs"]["seed"]) for t in tasks)
+    results = [None] * len(tasks)
+    done = 0
+    if progress is not None:
+        progress(0, total)
+    if executor is None:
+        workers = workers or min(os.cpu_count() or 1, max(1, len(tasks)))
+        if workers == 1 or len(tasks) == 1:
+            for i, task in enumerate(tasks):
+                results[i] = run_chunk(task)
+                done += len(task["runs"]["seed"])
+                if progress is not None:
+                    progress(done, total)
+            return results
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            return execute(tasks, pool, progress=progress)
+    futures = {executor.submit(run_chunk, task): i for i, task in enumerate(tasks)}
+    for future in as_completed(futures):
+        i = futures[future]
+        results[i] = future.result()
+        done += len(tasks[i]["runs"]["seed"])
+        if progress is not None:
+            progress(done, total)
+    return results
+
+
+@dataclass
+class Study:
+    """A finished Monte-Carlo study (or one sweep point's runs)."""
+
+    scenario: object
+    runs: RunSet
+    summaries: list
+    chunk_size: int
+    log: np.ndarray | None = None          # (N, n_logged, width), NaN after a run's failure
+    log_samples: np.ndarray | None = None
+    layout: object = None
+    wall_time_s: float = 0.0
+
+
+def gather(scenario, runs: RunSet, results: list, chunk_size: int) -> Study:
+    summaries = [s for r in results for s in r["summaries"]]
+    log = None
+    if results and results[0]["log"] is not None:
+        parts = []
+        for r in results:
+            lg = np.moveaxis(r["log"], 2, 0).copy()  # (runs, samples, width)
+            # a failed run's rows past its last logged sample are masked
+            lg[r["log_samples"][None, :] >= r["done"][:, None]] = np.nan
+            parts.append(lg)
+        log = np.concatenate(parts, axis=0)
+    from .results import column_layout
+    from .simulation import make_controller
+
+    layout = column_layout(make_controller(scenario).DIAGNOSTICS) if log is not None else None
+    return Study(scenario, runs, summaries, chunk_size, log,
+                 results[0]["log_samples"] if log is not None else None, layout,
+                 sum(r["wall_time_s"] for r in results))
+
+
+def run_montecarlo(scenario, n_runs: int, ranges: DrawRanges | None = None, seed: int | None = None,
+                   executor=None, workers: int | None = None, chunk_size: int | None = None,
+                   log_every: int | None = None, progress=None) -> Study:
+    """N random runs of ``scenario`` (draws per the module docstring)."""
+    if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
+        raise ScenarioError("--runs", n_runs, "an integer >= 1")
+    chunk_size = int(chunk_size or DEFAULT_CHUNK)
+    if chunk_size < 1:
+        raise ScenarioError("--chunk", chunk_size, "an integer >= 1")
+    runs = draw_runs(scenario, n_runs, ranges, seed)
+    tasks = make_tasks(scenario, runs, chunk_size, log_every)
+    results = execute(tasks, executor, workers, progress)
+    return gather(scenario, runs, results, chunk_size)
+
+
+# ---------------------------------------------------------------- tables
+RUN_COLUMNS = ("run", "seed", "phase", "eta0.x", "eta0.y", "eta0.z", "eta0.theta", "eta0.psi",
+               "nu0.u", "nu0.v", "nu0.w", "nu0.q", "nu0.r")
+SKIP = ("settle_band", "plant", "wall_time_s")  # constants of the study or of the machine
+
+
+def flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if k in SKIP and not prefix:
+            continue
+        key = f"{prefix}{k}"
+        if k == "failure" and not prefix:
+            v = v or {"time": None, "channel": None, "reason": None}
+        if isinstance(v, dict):
+            out.update(flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def rows(runs: RunSet, summaries: list, extra: dict | None = None) -> list[dict]:
+    """One dict per run: ``extra`` columns (sweep values), the draws, every metric."""
+    out = []
+    for j, s in enumerate(summaries):
+        row = dict(extra or {})
+        row.update(zip(RUN_COLUMNS, [int(runs.index[j]), int(runs.seed[j]), float(runs.phase[j])]
+                       + [float(x) for x in runs.eta0[j]] + [float(x) for x in runs.nu0[j]]))
+        row.update(flatten(s))
+        out.append(row)
+    return out
+
+
+def _cell(v):
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, (list, tuple)):
+        return json.dumps(list(v))
+    return str(v)
+
+
+def write_csv(path, table: list[dict]) -> None:
+    columns = list(table[0]) if table else []
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(columns)
+        for row in table:
+            w.writerow([_cell(row.get(c)) for c in columns])
+
+
+def csv_text(table: list[dict]) -> str:
+    buf = io.StringIO()
+    columns = list(table[0]) if table else []
+    w = csv.writer(buf)
+    w.writerow(columns)
+    for row in table:
+        w.writerow([_cell(row.get(c)) for c in columns])
+    return buf.getvalue()
+
+
+PERCENTILES = (5, 25, 50, 75, 95)
+WORST_KEY = "distance_to_reference.max_after_tc"
+"""The worst completed run is the one farthest from p_h after T_c."""
+
+
+def numeric_columns(table: list[dict], exclude=()) -> list[str]:
+    cols = []
+    for c in (table[0] if table else {}):
+        if c in RUN_COLUMNS or c in exclude or c == "completed" or c.startswith("failure."):
+            continue
+        vals = [r[c] for r in table if r[c] is not None]
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+            cols.append(c)
+    return cols
+
+
+def statistics(table: list[dict], exclude=()) -> dict:
+    """Success rate, failures, and per metric (over the completed runs, nulls
+    left out): count, mean, std (ddof 1), min, percentiles, max, and the run
+    that holds the max; plus the worst completed run (``WORST_KEY``)."""
+    n = len(table)
+    completed = [r for r in table if r["completed"]]
+    by_channel = {}
+    for r in table:
+        if not r["completed"]:
+            by_channel[r["failure.channel"]] = by_channel.get(r["failure.channel"], 0) + 1
+    fail_times = [r["failure.time"] for r in table if not r["completed"]]
+    metrics = {}
+    for c in numeric_columns(table, exclude):
+        pairs = [(r[c], r["run"]) for r in completed if r[c] is not None]
+        if not pairs:
+            metrics[c] = {"count": 0}
+            continue
+        x = np.array([p[0] for p in pairs], float)
+        imax = int(np.argmax(x))
+        entry = {"count": int(x.size), "mean": float(x.mean()),
+                 "std": float(x.std(ddof=1)) if x.size > 1 else 0.0, "min": float(x.min())}
+        entry.update({f"p{q}": float(np.percentile(x, q)) for q in PERCENTILES})
+        entry.update({"max": float(x.max()), "max_run": int(pairs[imax][1])})
+        metrics[c] = entry
+    worst = None
+    cand = [r for r in completed if r.get(WORST_KEY) is not None]
+    if cand:
+        w = max(cand, key=lambda r: r[WORST_KEY])
+        worst = {k: w[k] for k in RUN_COLUMNS + (WORST_KEY, "max_abs_error_after_tc.rho",
+                                                  "max_abs_error_after_tc.theta", "max_abs_error_after_tc.phi")
+                 if k in w}
+    return {
+        "runs": n,
+        "completed": len(completed),
+        "success_rate": len(completed) / n if n else None,
+        "failures_by_channel": by_channel,
+        "failure_time": ({"min": float(min(fail_times)), "median": float(np.median(fail_times)),
+                          "max": float(max(fail_times))} if fail_times else None),
+        "worst_case": worst,
+        "metrics": metrics,
+    }
+
+
+def _fmt(x):
+    if x is None:
+        return "-"
+    if isinstance(x, int):
+        return str(x)
+    return f"{x:.4g}"
+
+
+def markdown(stats: dict, title: str) -> str:
+    lines = [f"# {title}", ""]
+    lines.append(f"- runs: {stats['runs']}; completed: {stats['completed']} "
+                 f"(success rate {100 * (stats['success_rate'] or 0):.1f} %)")
+    if stats["failures_by_channel"]:
+        fails = ", ".join(f"{ch}: {k}" for ch, k in sorted(stats["failures_by_channel"].items()))
+        ft = stats["failure_time"]
+        lines.append(f"- failures by channel: {fails}; failure time min {ft['min']:.4g} s, "
+                     f"median {ft['median']:.4g} s, max {ft['max']:.4g} s")
+    w = stats["worst_case"]
+    if w:
+        lines.append(f"- worst completed run (largest {WORST_KEY}): run {w['run']} (seed {w['seed']}), "
+                     f"{WORST_KEY} = {_fmt(w[WORST_KEY])} m")
+    lines.append("")
+    lines.append("Statistics over the completed runs (a metric that is null for a run is left out of its count).")
+    lines.append("")
+    head = ["metric", "n", "mean", "std", "min"] + [f"p{q}" for q in PERCENTILES] + ["max", "max run"]
+    lines.append("| " + " | ".join(head) + " |")
+    lines.append("|" + "---|" * len(head))
+    for name, m in stats["metrics"].items():
+        if not m.get("count"):
+            lines.append(f"| {name} | 0 |" + " - |" * (len(head) - 2))
+            continue
+        vals = [m["count"], m["mean"], m["std"], m["min"]] + [m[f"p{q}"] for q in PERCENTILES] + [m["max"],
+                                                                                                  m["max_run"]]
+        lines.append(f"| {name} | " + " | ".join(_fmt(v) for v in vals) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def save_outputs(directory, table, stats, title, log=None, log_samples=None, layout=None, dt=None) -> dict:
+    """runs.csv, summary.json, summary.md (and logs.npz if a log was kept)."""
+    from pathlib import Path
+
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / "runs.csv", table)
+    (out / "summary.json").write_text(json.dumps(stats, indent=2, allow_nan=False) + "\n")
+    (out / "summary.md").write_text(markdown(stats, title) if "metrics" in stats else stats.get("markdown", ""))
+    paths = {"csv": out / "runs.csv", "json": out / "summary.json", "md": out / "summary.md"}
+    if log is not None:
+        np.savez_compressed(out / "logs.npz", log=log.astype(np.float32), samples=log_samples,
+                            time=log_samples * dt, layout=np.array(json.dumps([list(c) for c in layout.columns])))
+        paths["logs"] = out / "logs.npz"
+    return paths

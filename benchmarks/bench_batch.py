@@ -1,0 +1,71 @@
+"""Speed and memory of batch runs against the single-run loop (prints figures; not a test).
+
+    .venv/bin/python benchmarks/bench_batch.py                  # N = 1000, 40 s (the issue's target)
+    .venv/bin/python benchmarks/bench_batch.py --runs 200 --duration 4
+    .venv/bin/python benchmarks/bench_batch.py --workers 2      # through the process pool
+
+Reports run-samples per second (runs x samples / wall time) of
+``auv_mujoco.batch.simulate_batch`` and of ``simulation.simulate`` (the
+plain per-sample loop, SCALAR namespace), and the peak resident memory of
+the process (``resource.getrusage``; for --workers > 1 the largest child).
+Default scenario: the embedded one with the given --set overrides; runs
+are Monte-Carlo draws (``auv_mujoco.montecarlo``).  Target (issue 7):
+>= 500,000 run-samples/s at N = 1000 (1000 runs of 40 s in <= 80 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import sys
+import time
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--duration", type=float, default=40.0)
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--chunk", type=int, default=None, help="runs per batch (default: montecarlo's)")
+    ap.add_argument("--log-every", type=int, default=100)
+    ap.add_argument("--single-duration", type=float, default=4.0, help="duration of the single-run reference")
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    args = ap.parse_args(argv)
+
+    from auv_mujoco import montecarlo
+    from auv_mujoco.scenario import load_scenario
+    from auv_mujoco.simulation import simulate
+
+    overrides = list(args.overrides) + [f"simulation.duration={args.duration}"]
+    scenario = load_scenario(None, overrides)
+    n_samples = scenario.simulation.n_steps + 1
+    print(f"numpy CPU dispatch disabled: {os.environ.get('NPY_DISABLE_CPU_FEATURES', '(none)')}")
+    print(f"scenario: embedded default, --set {overrides}")
+
+    single = load_scenario(None, list(args.overrides) + [f"simulation.duration={args.single_duration}"])
+    t0 = time.perf_counter()
+    res = simulate(single)
+    wall = time.perf_counter() - t0
+    print(f"single run (SCALAR loop): {res.samples} samples in {wall:.2f} s = {res.samples / wall:,.0f} samples/s"
+          f"  (completed: {res.completed})")
+
+    t0 = time.perf_counter()
+    study = montecarlo.run_montecarlo(scenario, args.runs, workers=args.workers, chunk_size=args.chunk,
+                                      log_every=args.log_every)
+    wall = time.perf_counter() - t0
+    rs = args.runs * n_samples
+    done = sum(s["samples"] for s in study.summaries)
+    completed = sum(s["completed"] for s in study.summaries)
+    print(f"batch: {args.runs} runs x {n_samples} samples in {wall:.1f} s = {rs / wall:,.0f} run-samples/s "
+          f"(chunks of {study.chunk_size}, {args.workers} worker(s); {completed} runs completed, "
+          f"{done:,} samples actually logged)")
+    self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    child_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    print(f"peak RSS: this process {self_kb / 1024:.0f} MB, largest worker {child_kb / 1024:.0f} MB")
+    print(f"target: >= 500,000 run-samples/s -> {'met' if rs / wall >= 5e5 else 'NOT met'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
