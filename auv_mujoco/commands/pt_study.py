@@ -1,0 +1,183 @@
+"""``auv-track pt-study``: the predefined-time claim at scale.
+
+Theorem 1 of the paper claims that the tracking errors reach a small
+neighbourhood of zero within the predefined time T_c, from any initial
+condition.  This study runs ``--runs`` random initial conditions (the
+Monte-Carlo draws of ``auv_mujoco.montecarlo``, the same draws for every
+T_c) at each T_c in ``--tc`` (default 2, 5, 10 s) and reports, per T_c:
+
+* the share of runs that settle within T_c: the run completed and every
+  channel's settling time (``metrics.settling_times``: the last time
+  |error| is outside ``metrics.settle_band``) is <= T_c; a failed run or a
+  run still outside the band at its end counts as not settled;
+* the same share per channel (rho, theta, phi);
+* the distribution of the run's settling time (max over channels) against
+  T_c: percentiles, and the share within 2 T_c.
+
+Outputs: ``runs.csv`` (one row per run and T_c), ``pt_study.json``,
+``pt_study.md`` (the table) and ``pt_study.png`` (ECDFs of the settling
+time with T_c marked, and the shares).  The result is reported as it comes
+out, whatever it says about the claim.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import EXIT_OK, ScenarioError
+from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
+from ._study import add_study_arguments, check_study_args, scenario_name
+
+NAME = "pt-study"
+HELP = "predefined-time study: share of random runs settling within T_c, for T_c in --tc; table and figure"
+
+CHANNEL_KEYS = ("rho", "theta", "phi")
+
+
+def add_arguments(p):
+    add_scenario_arguments(p, plant=False)
+    p.add_argument("--tc", default="[2, 5, 10]", metavar="LIST",
+                   help="TOML list of predefined times T_c (s) to test (default [2, 5, 10])")
+    add_study_arguments(p, 200, "random initial conditions per T_c (default 200)")
+
+
+def run_settling(row) -> float:
+    """The run's settling time: max over channels; inf if failed or never settled."""
+    if not row["completed"]:
+        return math.inf
+    values = [row[f"settling_time.{k}"] for k in CHANNEL_KEYS]
+    return math.inf if any(v is None for v in values) else max(values)
+
+
+def settling_table(table, tcs) -> list[dict]:
+    out = []
+    for tc in tcs:
+        rows = [r for r in table if r["grid.controller.Tc"] == tc]
+        n = len(rows)
+        ts = np.array([run_settling(r) for r in rows])
+        finite = ts[np.isfinite(ts)]
+        entry = {"Tc": tc, "runs": n, "completed": sum(r["completed"] for r in rows),
+                 "settled_within_tc": float(np.mean(ts <= tc)) if n else None,
+                 "settled_within_2tc": float(np.mean(ts <= 2 * tc)) if n else None,
+                 "never_settled_or_failed": float(np.mean(~np.isfinite(ts))) if n else None}
+        for k in CHANNEL_KEYS:
+            ok = [r["completed"] and r[f"settling_time.{k}"] is not None and r[f"settling_time.{k}"] <= tc
+                  for r in rows]
+            entry[f"within_tc.{k}"] = float(np.mean(ok)) if n else None
+        for q in (50, 90, 95):
+            entry[f"settling_p{q}"] = float(np.percentile(finite, q)) if finite.size else None
+        entry["settling_max"] = float(finite.max()) if finite.size else None
+        entry["settling_p50_over_tc"] = (entry["settling_p50"] / tc) if finite.size else None
+        out.append(entry)
+    return out
+
+
+def markdown(table_rows, title, note) -> str:
+    def pct(x):
+        return "-" if x is None else f"{100 * x:.1f} %"
+
+    def num(x):
+        return "-" if x is None else f"{x:.3g}"
+
+    lines = [f"# {title}", "", note, "",
+             "| T_c (s) | runs | completed | settled within T_c | rho | theta | phi | within 2 T_c "
+             "| settling p50 (s) | p90 | p95 | max | p50 / T_c |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for e in table_rows:
+        lines.append(f"| {e['Tc']:g} | {e['runs']} | {e['completed']} | {pct(e['settled_within_tc'])} "
+                     f"| {pct(e['within_tc.rho'])} | {pct(e['within_tc.theta'])} | {pct(e['within_tc.phi'])} "
+                     f"| {pct(e['settled_within_2tc'])} | {num(e['settling_p50'])} | {num(e['settling_p90'])} "
+                     f"| {num(e['settling_p95'])} | {num(e['settling_max'])} | {num(e['settling_p50_over_tc'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def figure(path, table, tcs, table_rows, duration, title):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for c, tc in enumerate(tcs):
+        ts = np.sort([run_settling(r) for r in table if r["grid.controller.Tc"] == tc])
+        n = ts.size
+        finite = ts[np.isfinite(ts)]
+        col = colors[c % len(colors)]
+        if finite.size:
+            x = np.concatenate([[0.0], finite, [duration]])
+            y = np.concatenate([[0.0], np.arange(1, finite.size + 1) / n, [finite.size / n]])
+            ax1.step(x, y, where="post", color=col, label=f"T_c = {tc:g} s")
+        else:
+            ax1.plot([0, duration], [0, 0], color=col, label=f"T_c = {tc:g} s (none settled)")
+        ax1.axvline(tc, color=col, ls="--", lw=1)
+    ax1.set_xlim(0, duration)
+    ax1.set_ylim(0, 1.02)
+    ax1.set_xlabel("run settling time: max over rho, theta, phi (s)")
+    ax1.set_ylabel("share of runs settled")
+    ax1.set_title("ECDF of the settling time (dashed: T_c)")
+    ax1.legend(loc="lower right", fontsize=8)
+    width = 0.2
+    labels = ["all", "rho", "theta", "phi"]
+    keys = ["settled_within_tc"] + [f"within_tc.{k}" for k in CHANNEL_KEYS]
+    x = np.arange(len(tcs))
+    for j, (lab, key) in enumerate(zip(labels, keys)):
+        ax2.bar(x + (j - 1.5) * width, [e[key] or 0.0 for e in table_rows], width, label=lab)
+    ax2.set_xticks(x, [f"{tc:g}" for tc in tcs])
+    ax2.set_xlabel("T_c (s)")
+    ax2.set_ylabel("share settled within T_c")
+    ax2.set_ylim(0, 1.05)
+    ax2.set_title(f"{table_rows[0]['runs']} random initial conditions per T_c")
+    ax2.legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(args) -> int:
+    from .. import montecarlo as mc
+    from .. import sweep
+    from ..scenario import parse_value
+
+    check_study_args(args)
+    tcs = parse_value(args.tc)
+    tcs = tcs if isinstance(tcs, list) else [tcs]
+    if not tcs or any(isinstance(t, bool) or not isinstance(t, (int, float)) or not t > 0 for t in tcs):
+        raise ScenarioError("--tc", args.tc, "a TOML list of positive numbers, e.g. [2, 5, 10]")
+    scenario = scenario_from_args(args)
+    if "Tc" not in scenario.to_dict()["controller"]:
+        raise ScenarioError("controller.name", scenario.controller.name, "a controller with a Tc parameter")
+    ranges = mc.parse_draws(args.draw)
+    axes = [sweep.GridAxis("controller.Tc", tuple(tcs))]
+    sweep.point_scenarios(scenario, axes)
+    progress = None if (args.json or args.no_progress) else ProgressBar("pt-study")
+    result = sweep.run_sweep(scenario, axes, args.runs, ranges, args.seed, workers=args.workers,
+                             chunk_size=args.chunk, log_every=args.log_every or None, progress=progress)
+    rows = settling_table(result.table, tcs)
+    band = scenario.metrics.settle_band
+    note = (f"Scenario {scenario.source} {' '.join(args.overrides)}; {args.runs} random initial conditions per T_c "
+            f"(draws {mc.to_table(ranges)}), the same for every T_c; settling band {list(band)} "
+            f"(rho m, theta rad, phi rad); a failed run counts as not settled.")
+    title = "Predefined-time claim: settling within T_c"
+    out = Path(args.out) if args.out else Path("runs") / f"pt-study-{scenario_name(scenario)}"
+    out.mkdir(parents=True, exist_ok=True)
+    mc.write_csv(out / "runs.csv", result.table)
+    report = {"study": {"kind": "pt-study", "scenario": scenario.source, "overrides": list(args.overrides),
+                        "runs_per_tc": args.runs, "draw": mc.to_table(ranges), "settle_band": list(band),
+                        "seed": scenario.simulation.seed if args.seed is None else args.seed},
+              "table": rows}
+    (out / "pt_study.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
+    md = markdown(rows, title, note)
+    (out / "pt_study.md").write_text(md)
+    figure(out / "pt_study.png", result.table, tcs, rows, scenario.simulation.duration, title)
+    if args.json:
+        print_json(report)
+    else:
+        print(md)
+        print(f"saved to {out}/ (runs.csv, pt_study.json, pt_study.md, pt_study.png)")
+    return EXIT_OK
