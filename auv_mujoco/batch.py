@@ -334,9 +334,26 @@ class BatchResults:
                                 extra={"log_every": self.log_every, "summary": self.summaries[i]})
 
 
-def _channel_values(out, i):
-    """Channel i's entries of every diagnostic plus its command."""
-    return [d[i] for d in out.diagnostics] + [out.command[i]]
+# Where the paper controller's single run raises on an arithmetic error, by
+# the first diagnostic of the channel that is non-finite (paper.py's stages).
+_STAGES = (("widening", "bound (23)"), ("bound", "bound (23)"), ("bound_rate", "bound (23)"),
+           ("xi", "transform (24)"), ("alpha", "virtual control (36)"), ("alpha_c", "filter (38)-(40)"),
+           ("velocity_error", "filter (38)-(40)"))
+
+
+def _nonfinite_stage(diagnostics, out, i, r):
+    for name, stage in _STAGES:
+        if name in diagnostics:
+            value = np.asarray(out.diagnostics[diagnostics.index(name)][i])
+            if not np.isfinite(value[r] if value.ndim else value):
+                return stage
+    return None
+
+
+def _channel_values(out, i, watched):
+    """Channel i's command and its entries of the watched diagnostics (those
+    the summary reads); NaN or inf in any of them ends the run."""
+    return [out.command[i]] + [out.diagnostics[j][i] for j in watched]
 
 
 def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None = 100,
@@ -372,6 +389,7 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
     names = layout.names
     i_delta = controller.DIAGNOSTICS.index("delta") if "delta" in names else controller.DIAGNOSTICS.index("los")
     i_bound = controller.DIAGNOSTICS.index("bound") if "bound" in names else None
+    watched = [i_delta] + ([i_bound] if i_bound is not None else [])
     scenario_dict = scenario.to_dict()
     red = _Reductions(N, n + 1, dt, float(scenario_dict.get("controller", {}).get("Tc", 5.0)),
                       scenario.metrics.settle_band, runs.eta0)
@@ -413,7 +431,7 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
             bad_any = None
             total = zeros
             for i in range(3):
-                for v in _channel_values(out, i):
+                for v in _channel_values(out, i, watched):
                     total = total + v
             if checks is not None and checks.failed.any():
                 bad_any = checks.failed & ~failed
@@ -421,17 +439,18 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
             if nonfinite.any() or (bad_any is not None and bad_any.any()):
                 for i, ch in enumerate(CHANNELS):
                     s = zeros
-                    for v in _channel_values(out, i):
+                    for v in _channel_values(out, i, watched):
                         s = s + v
                     by_check = (checks.failed & (checks.channel == ch)) if checks is not None else np.zeros(N, bool)
                     new = (by_check | ~np.isfinite(s)) & ~failed
                     if new.any():
                         for r in np.nonzero(new)[0]:
-                            if by_check[r]:
+                            stage = _nonfinite_stage(controller.DIAGNOSTICS, out, i, r)
+                            if by_check[r] and not (stage and checks.reason[r].startswith("non-finite")):
                                 fail_reason[r] = checks.reason[r]
                             else:
-                                fail_reason[r] = ("non-finite value in this channel's computation "
-                                                  "(overflow or division by zero)")
+                                fail_reason[r] = (f"{stage or 'channel ' + ch}: non-finite value (numpy overflow "
+                                                  f"or division by zero, where a single run raises)")
                         reasons = fail_reason[new].copy()
                         record(new, k, t, ch, "")
                         fail_reason[new] = reasons
@@ -440,9 +459,9 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
             held, fired, internal = trigger.update(k, t, out)
             h_u, h_q, h_r = held
             # saturation (6) on the held command
-            a_u = np.clip(h_u, -lim_u, lim_u)
-            a_q = np.clip(h_q, -lim_q, lim_q)
-            a_r = np.clip(h_r, -lim_r, lim_r)
+            a_u = np.minimum(np.maximum(h_u, -lim_u), lim_u)  # = the scalar branches, NaN kept
+            a_q = np.minimum(np.maximum(h_q, -lim_q), lim_q)
+            a_r = np.minimum(np.maximum(h_r, -lim_r), lim_r)
             applied = (a_u, a_q, a_r)
             saturated = (a_u != h_u, a_q != h_q, a_r != h_r)
             delta = uncertainty.draw(k)
