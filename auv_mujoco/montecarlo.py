@@ -103,13 +103,14 @@ def draw_runs(scenario, n_runs: int, ranges: DrawRanges | None = None, seed: int
 
 
 # ---------------------------------------------------------------- execution
-def run_chunk(task: dict) -> dict:
-    """One batch; a plain function of plain data, so any executor can ship it."""
+def run_chunk(task: dict, progress=None) -> dict:
+    """One batch; a plain function of plain data, so any executor can ship it.
+    ``progress(k, n)`` (in-process only) follows its samples."""
     from .scenario import build_scenario
 
     scenario = build_scenario(task["scenario"], source=task.get("source", "<montecarlo>"))
     runs = RunSet(*(np.asarray(task["runs"][k]) for k in ("eta0", "nu0", "seed", "phase", "index")))
-    batch = simulate_batch(scenario, runs, log_every=task.get("log_every"))
+    batch = simulate_batch(scenario, runs, log_every=task.get("log_every"), progress=progress)
     return {"id": task["id"], "summaries": batch.summaries, "index": runs.index,
             "log": batch.log, "log_samples": batch.log_samples, "done": batch.done,
             "wall_time_s": batch.wall_time_s}
@@ -144,8 +145,13 @@ def execute(tasks, executor=None, workers: int | None = None, progress=None) -> 
         workers = workers or min(os.cpu_count() or 1, max(1, len(tasks)))
         if workers == 1 or len(tasks) == 1:
             for i, task in enumerate(tasks):
-                results[i] = run_chunk(task)
-                done += len(task["runs"]["seed"])
+                size = len(task["runs"]["seed"])
+                inner = None
+                if progress is not None:
+                    def inner(k, n, _base=done, _size=size):
+                        progress(_base + (_size * k) // n, total)
+                results[i] = run_chunk(task, inner)
+                done += size
                 if progress is not None:
                     progress(done, total)
             return results
@@ -310,7 +316,7 @@ def statistics(table: list[dict], exclude=()) -> dict:
         x = np.array([p[0] for p in pairs], float)
         imax = int(np.argmax(x))
         entry = {"count": int(x.size), "mean": float(x.mean()),
-                 "std": float(x.std(ddof=1)) if x.size > 1 else 0.0, "min": float(x.min())}
+                 "std": float(x.std(ddof=1)) if x.size > 1 else None, "min": float(x.min())}
         entry.update({f"p{q}": float(np.percentile(x, q)) for q in PERCENTILES})
         entry.update({"max": float(x.max()), "max_run": int(pairs[imax][1])})
         metrics[c] = entry

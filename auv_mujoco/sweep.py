@@ -46,6 +46,10 @@ def parse_axis(text: str) -> GridAxis:
         raise ScenarioError("--grid", text, "KEY=VALUES, e.g. --grid 'controller.Tc=[2, 5, 10]'")
     key, raw = text.split("=", 1)
     key = key.strip()
+    path = key.split(".")
+    if len(path) < 2 or not all(path):
+        # apply_overrides' own message, for the grid's option
+        raise ScenarioError("--grid", text, "section.key=value, e.g. controller.Tc=2")
     value = parse_value(raw.strip())
     values = tuple(value) if isinstance(value, list) else (value,)
     if not values:

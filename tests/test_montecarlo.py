@@ -1,0 +1,187 @@
+"""Monte-Carlo, sweeps and the predefined-time study: draws, executors, tables, statistics, errors."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+from auv_mujoco import cli
+from auv_mujoco import montecarlo as mc
+from auv_mujoco import sweep
+from auv_mujoco.errors import ScenarioError
+from auv_mujoco.scenario import load_scenario
+
+from test_batch import TRACKING
+
+
+def _scenario(duration, extra=()):
+    return load_scenario(None, TRACKING + [f"simulation.duration={duration}"] + list(extra))
+
+
+def test_draws_depend_only_on_seed_and_run_index_and_stay_in_range():
+    sc = _scenario(0.1)
+    ranges = mc.DrawRanges(position=1.5, pitch=0.2, yaw=0.4, velocity=0.1, phase=30.0)
+    whole = mc.draw_runs(sc, 10, ranges, seed=7)
+    parts = [mc.draw_runs(sc, 4, ranges, seed=7, start=0), mc.draw_runs(sc, 6, ranges, seed=7, start=4)]
+    for key in ("eta0", "nu0", "seed", "phase", "index"):
+        np.testing.assert_array_equal(getattr(whole, key), np.concatenate([getattr(p, key) for p in parts]))
+    eta_nom = np.array(sc.initial.eta)
+    dev = np.abs(whole.eta0 - eta_nom)
+    assert np.all(dev[:, :3] <= 1.5) and np.all(dev[:, 3] <= 0.2) and np.all(dev[:, 4] <= 0.4)
+    assert np.all(np.abs(whole.nu0 - np.array(sc.initial.nu)) <= 0.1)
+    assert np.all((whole.phase >= 0) & (whole.phase < 30.0))
+    assert len(set(whole.seed.tolist())) == 10  # independent Delta streams
+    # a different study seed gives different draws
+    assert not np.allclose(mc.draw_runs(sc, 10, ranges, seed=8).eta0, whole.eta0)
+
+
+def test_bad_draw_keys_are_scenario_errors():
+    with pytest.raises(ScenarioError, match="did you mean 'position'"):
+        mc.parse_draws(["positon=1"])
+    with pytest.raises(ScenarioError, match="draw.yaw"):
+        mc.parse_draws(["yaw=-1"])
+
+
+def _table(study):
+    return mc.rows(study.runs, study.summaries)
+
+
+def test_results_identical_for_one_and_two_workers_and_any_executor():
+    sc = _scenario(0.4)
+    one = mc.run_montecarlo(sc, 5, seed=1, workers=1, chunk_size=2)
+    two = mc.run_montecarlo(sc, 5, seed=1, workers=2, chunk_size=2)
+    assert _table(one) == _table(two)  # exact: the chunks and seeds do not depend on the workers
+    with ThreadPoolExecutor(2) as pool:  # any concurrent.futures.Executor
+        threads = mc.run_montecarlo(sc, 5, seed=1, executor=pool, chunk_size=2)
+    assert _table(threads) == _table(one)
+    # (They may depend on the chunk size: numpy's SIMD kernels can round an
+    # element differently by its position in the array, and the closed loop
+    # amplifies one ulp; the chunk size is part of a study's definition.)
+
+
+def _read_csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _num(text):
+    return None if text == "" else float(text)
+
+
+def test_montecarlo_cli_summary_matches_its_csv(tmp_path, capsys):
+    out = tmp_path / "mc"
+    rc = cli.main(["montecarlo", "--runs", "6", "--workers", "1", "--seed", "4", "--no-progress",
+                   "--out", str(out)] + sum((["--set", s] for s in TRACKING + ["simulation.duration=1.0",
+                                                                                "controller.Tc=0.5"]), []))
+    assert rc == 0
+    rows = _read_csv(out / "runs.csv")
+    stats = json.loads((out / "summary.json").read_text())
+    assert len(rows) == 6 == stats["runs"]
+    completed = [r for r in rows if r["completed"] == "true"]
+    assert stats["completed"] == len(completed)
+    assert stats["success_rate"] == pytest.approx(len(completed) / 6, abs=0)
+    assert 0 < len(completed) < 6  # the draws give both outcomes, so both paths are checked
+    fails = {}
+    for r in rows:
+        if r["completed"] != "true":
+            fails[r["failure.channel"]] = fails.get(r["failure.channel"], 0) + 1
+    assert stats["failures_by_channel"] == fails
+    for col in ("mean_abs_error.rho", "settling_time.theta", "distance_to_reference.max_after_tc",
+                "control_energy.u", "triggers.q"):
+        pairs = [(_num(r[col]), int(r["run"])) for r in completed if r[col] != ""]
+        values = [v for v, _ in pairs]
+        x = np.array(values)
+        m = stats["metrics"][col]
+        assert m["count"] == x.size
+        # CSV floats are repr()s (exact round trip); only the summation order differs
+        assert m["mean"] == pytest.approx(x.mean(), rel=1e-12)
+        if x.size > 1:
+            assert m["std"] == pytest.approx(x.std(ddof=1), rel=1e-9)
+        else:
+            assert m["std"] is None
+        assert m["p50"] == pytest.approx(np.median(x), rel=1e-12)
+        assert m["p95"] == pytest.approx(np.percentile(x, 95), rel=1e-12)
+        assert m["max"] == max(values)
+        assert pairs[int(np.argmax(x))][1] == m["max_run"]  # ties: both take the first
+    worst = max(completed, key=lambda r: float(r[mc.WORST_KEY]))
+    assert stats["worst_case"]["run"] == int(worst["run"])
+    md = (out / "summary.md").read_text()
+    assert f"completed: {len(completed)}" in md
+
+
+@pytest.mark.parametrize("key, value", [("controler.Tc", "2"), ("controller.Tcc", "2"), ("controller.Tc", "-5"),
+                                        ("actuators.limits", "[1, 2]"), ("disturbance.scale", "'big'")])
+def test_bad_grid_keys_give_the_same_errors_as_set(key, value, capsys):
+    base = load_scenario(None)
+    with pytest.raises(ScenarioError) as by_set:
+        load_scenario(None, [f"{key}={value}"])
+    with pytest.raises(ScenarioError) as by_grid:
+        sweep.point_scenarios(base, [sweep.parse_axis(f"{key}=[{value}, 2.0]")])
+    assert str(by_grid.value) == str(by_set.value)
+    # and on the command line: exit 2, the same message, nothing run
+    assert cli.main(["run", "--set", f"{key}={value}"]) == 2
+    err_run = capsys.readouterr().err.split("bad input: ", 1)[1]
+    assert cli.main(["sweep", "--grid", f"{key}=[{value}, 2.0]", "--out", "/nonexistent/never-written"]) == 2
+    err_sweep = capsys.readouterr().err.split("bad input: ", 1)[1]
+    assert err_sweep == err_run
+
+
+def test_malformed_grid_key_is_refused_like_set():
+    with pytest.raises(ScenarioError) as by_set:
+        load_scenario(None, ["trigger=3"])
+    with pytest.raises(ScenarioError) as by_grid:
+        sweep.parse_axis("trigger=3")
+    assert (by_grid.value.value, by_grid.value.allowed) == (by_set.value.value, by_set.value.allowed)
+    assert by_grid.value.field == "--grid"
+
+
+def test_sweep_points_carry_their_values(tmp_path):
+    out = tmp_path / "sw"
+    rc = cli.main(["sweep", "--grid", "controller.Tc=[0.3, 0.6]", "--grid", "disturbance.scale=[0, 2]",
+                   "--runs", "2", "--workers", "1", "--no-progress", "--out", str(out)]
+                  + sum((["--set", s] for s in TRACKING + ["simulation.duration=0.4"]), []))
+    assert rc == 0
+    rows = _read_csv(out / "runs.csv")
+    stats = json.loads((out / "summary.json").read_text())
+    assert len(rows) == 8 and len(stats["points"]) == 4
+    for r in rows:
+        # the Tc column of the summary comes from each run's own scenario
+        assert float(r["Tc"]) == float(r["grid.controller.Tc"])
+    # common random numbers: the same draws at every grid point
+    by_point = {}
+    for r in rows:
+        by_point.setdefault((r["grid.controller.Tc"], r["grid.disturbance.scale"]), []).append(
+            (r["eta0.x"], r["seed"], r["phase"]))
+    assert len({tuple(v) for v in by_point.values()}) == 1
+    # the disturbance scale acts: scale 0 and 2 give different trajectories
+    a = [r["mean_abs_error.rho"] for r in rows if r["grid.disturbance.scale"] == "0"]
+    b = [r["mean_abs_error.rho"] for r in rows if r["grid.disturbance.scale"] == "2"]
+    assert a != b
+    for pt in stats["points"]:
+        assert pt["runs"] == 2
+
+
+def test_pt_study_shares_match_its_csv(tmp_path):
+    out = tmp_path / "pt"
+    rc = cli.main(["pt-study", "--tc", "[0.5, 1.0]", "--runs", "3", "--workers", "1", "--no-progress",
+                   "--out", str(out)] + sum((["--set", s] for s in TRACKING + ["simulation.duration=1.5"]), []))
+    assert rc == 0
+    rows = _read_csv(out / "runs.csv")
+    report = json.loads((out / "pt_study.json").read_text())
+    assert (out / "pt_study.png").stat().st_size > 10_000
+    for entry in report["table"]:
+        tc = entry["Tc"]
+        mine = [r for r in rows if float(r["grid.controller.Tc"]) == tc]
+        settled = 0
+        for r in mine:
+            ts = [_num(r[f"settling_time.{k}"]) for k in ("rho", "theta", "phi")]
+            ok = r["completed"] == "true" and all(t is not None and t <= tc for t in ts)
+            settled += ok
+        assert entry["runs"] == len(mine) == 3
+        assert entry["settled_within_tc"] == pytest.approx(settled / 3, abs=0)
+        assert 0.0 <= entry["settled_within_2tc"] <= 1.0 and entry["settled_within_2tc"] >= entry["settled_within_tc"]
