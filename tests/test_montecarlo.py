@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
