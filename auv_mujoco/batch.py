@@ -378,7 +378,10 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
     # The per-run disturbance phase goes into the plant's right-hand side as an
     # array (paper_disturbance broadcasts); the frozen dataclass is not
     # re-validated, the draws were.
-    batch_scenario = replace(scenario, disturbance=replace(scenario.disturbance, phase=runs.phase.astype(float)))
+    phase = runs.phase.astype(float)
+    # a phase shared by every run stays a float: scalar trig in the plant
+    phase = float(phase[0]) if N and np.all(phase == phase[0]) else phase
+    batch_scenario = replace(scenario, disturbance=replace(scenario.disturbance, phase=phase))
     plant = make_plant(batch_scenario, xp=ARRAY)
     controller = make_controller(scenario, xp=ARRAY, n_runs=N)
     trigger = make_trigger(scenario, xp=ARRAY)

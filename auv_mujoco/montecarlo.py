@@ -110,10 +110,28 @@ def run_chunk(task: dict, progress=None) -> dict:
 
     scenario = build_scenario(task["scenario"], source=task.get("source", "<montecarlo>"))
     runs = RunSet(*(np.asarray(task["runs"][k]) for k in ("eta0", "nu0", "seed", "phase", "index")))
+    if runs.n == 1:
+        return _run_single(task, scenario, runs, progress)
     batch = simulate_batch(scenario, runs, log_every=task.get("log_every"), progress=progress)
     return {"id": task["id"], "summaries": batch.summaries, "index": runs.index,
             "log": batch.log, "log_samples": batch.log_samples, "done": batch.done,
             "wall_time_s": batch.wall_time_s}
+
+
+def _run_single(task, scenario, runs, progress):
+    """A chunk of one run: the plain loop (SCALAR), ~10x faster than a batch of one."""
+    from .simulation import simulate
+
+    results = simulate(runs.member_scenario(scenario, 0), progress=progress)
+    every = task.get("log_every")
+    log = samples = None
+    if every is not None:
+        samples = np.arange(0, scenario.simulation.n_steps + 1, int(every))
+        log = np.zeros((samples.size, results.layout.width, 1))
+        kept = results.log[::int(every)]
+        log[: kept.shape[0], :, 0] = kept
+    return {"id": task["id"], "summaries": [results.summary()], "index": runs.index, "log": log,
+            "log_samples": samples, "done": np.array([results.samples]), "wall_time_s": results.wall_time_s}
 
 
 def make_tasks(scenario, runs: RunSet, chunk_size: int, log_every=None, first_id: int = 0, tag=None) -> list:

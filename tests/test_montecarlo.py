@@ -184,3 +184,17 @@ def test_pt_study_shares_match_its_csv(tmp_path):
         assert entry["runs"] == len(mine) == 3
         assert entry["settled_within_tc"] == pytest.approx(settled / 3, abs=0)
         assert 0.0 <= entry["settled_within_2tc"] <= 1.0 and entry["settled_within_2tc"] >= entry["settled_within_tc"]
+
+
+def test_sweep_with_one_run_per_point_is_auv_track_run_of_each_point():
+    from auv_mujoco.simulation import simulate
+
+    base = _scenario(0.3)
+    axes = [sweep.parse_axis("controller.Tc=[0.5, 1.0]")]
+    result = sweep.run_sweep(base, axes, runs_per_point=1, workers=1)
+    for study, point in zip(result.studies, sweep.point_scenarios(base, axes)):
+        expected = simulate(point).summary()
+        got = study.summaries[0]
+        # the same loop on the same scenario: equal to the bit (wall time aside)
+        assert {k: v for k, v in got.items() if k != "wall_time_s"} == \
+            {k: v for k, v in expected.items() if k != "wall_time_s"}
