@@ -204,3 +204,38 @@ def test_batch_rejects_mujoco_plant_and_bad_log_every():
     sc = _scenario(0.01)
     with pytest.raises(ScenarioError, match="log_every"):
         simulate_batch(sc, log_every=0)
+
+
+CHILD_PERIODIC = textwrap.dedent("""
+    import json, sys
+    import numpy as np
+    sys.path.insert(0, {testdir!r})
+    import test_batch as tb
+    from auv_mujoco.batch import simulate_batch
+    from auv_mujoco.scenario import build_scenario
+    from auv_mujoco.simulation import simulate
+    raw = tb._scenario(0.8).to_dict()
+    raw["trigger"] = {{"name": "periodic", "every": 3}}
+    sc = build_scenario(raw)
+    runs = tb._runs(sc, 3)
+    batch = simulate_batch(sc, runs, log_every=1)
+    out = []
+    for i in range(runs.n):
+        single = simulate(runs.member_scenario(sc, i))
+        member = batch.member(i)
+        out.append(dict(same_shape=single.log.shape == member.log.shape,
+                        diff=float(np.max(np.abs(single.log - member.log))) if single.log.shape == member.log.shape else None,
+                        summaries=[single.summary(), batch.summaries[i]]))
+    print(json.dumps(out))
+""")
+
+
+def test_periodic_trigger_batch_member_equals_single_run():
+    # the other registered trigger through the same batch loop (array flags, held tuple)
+    env = dict(os.environ, NPY_DISABLE_CPU_FEATURES=EXACT_ENV)
+    code = CHILD_PERIODIC.format(testdir=os.path.dirname(__file__))
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    for run in json.loads(proc.stdout.strip().splitlines()[-1]):
+        assert run["same_shape"] and run["diff"] <= 1e-9
+        _assert_summaries_equal(*run["summaries"])
