@@ -203,13 +203,16 @@ def gather(scenario, runs: RunSet, results: list, chunk_size: int) -> Study:
     summaries = [s for r in results for s in r["summaries"]]
     log = None
     if results and results[0]["log"] is not None:
-        parts = []
+        first = results[0]["log"]
+        log = np.empty((len(summaries), first.shape[0], first.shape[1]))  # (runs, samples, width)
+        lo = 0
         for r in results:
-            lg = np.moveaxis(r["log"], 2, 0).copy()  # (runs, samples, width)
+            hi = lo + r["log"].shape[2]
+            log[lo:hi] = np.moveaxis(r["log"], 2, 0)
             # a failed run's rows past its last logged sample are masked
-            lg[r["log_samples"][None, :] >= r["done"][:, None]] = np.nan
-            parts.append(lg)
-        log = np.concatenate(parts, axis=0)
+            log[lo:hi][r["log_samples"][None, :] >= r["done"][:, None]] = np.nan
+            r["log"] = None  # let the chunk's copy go
+            lo = hi
     from .results import column_layout
     from .simulation import make_controller
 

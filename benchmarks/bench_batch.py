@@ -22,6 +22,12 @@ import sys
 import time
 
 
+def _cpu_seconds():
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=1000)
@@ -45,21 +51,27 @@ def main(argv=None):
 
     single = load_scenario(None, list(args.overrides) + [f"simulation.duration={args.single_duration}"])
     t0 = time.perf_counter()
+    c0 = time.process_time()
     res = simulate(single)
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     print(f"single run (SCALAR loop): {res.samples} samples in {wall:.2f} s = {res.samples / wall:,.0f} samples/s"
-          f"  (completed: {res.completed})")
+          f" ({res.samples / cpu:,.0f} per CPU-second; completed: {res.completed})")
 
+    cpu0 = _cpu_seconds()
     t0 = time.perf_counter()
     study = montecarlo.run_montecarlo(scenario, args.runs, workers=args.workers, chunk_size=args.chunk,
                                       log_every=args.log_every)
     wall = time.perf_counter() - t0
+    cpu = _cpu_seconds() - cpu0
     rs = args.runs * n_samples
     done = sum(s["samples"] for s in study.summaries)
     completed = sum(s["completed"] for s in study.summaries)
     print(f"batch: {args.runs} runs x {n_samples} samples in {wall:.1f} s = {rs / wall:,.0f} run-samples/s "
           f"(chunks of {study.chunk_size}, {args.workers} worker(s); {completed} runs completed, "
           f"{done:,} samples actually logged)")
+    print(f"CPU time (this process + workers): {cpu:.1f} s = {rs / cpu:,.0f} run-samples per CPU-second; "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs (other jobs share them)")
     self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     child_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     print(f"peak RSS: this process {self_kb / 1024:.0f} MB, largest worker {child_kb / 1024:.0f} MB")
