@@ -414,12 +414,14 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
     fail_reason = np.full(N, "", dtype=object)
     zeros = np.zeros(N)
 
-    def record(new, k_done, time, channel, reason):
+    def record(new, k_done, time, channel, reason_of):
+        """Runs ``new`` stop: ``k_done`` samples logged; ``reason_of(r)`` per run."""
         nonlocal failed
+        for r in np.nonzero(new)[0]:
+            fail_reason[r] = reason_of(r)
         done[new] = k_done
         fail_time[new] = time
         fail_channel[new] = channel
-        fail_reason[new] = reason
         failed = failed | new
 
     start = _time.perf_counter()
@@ -447,16 +449,14 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
                     by_check = (checks.failed & (checks.channel == ch)) if checks is not None else np.zeros(N, bool)
                     new = (by_check | ~np.isfinite(s)) & ~failed
                     if new.any():
-                        for r in np.nonzero(new)[0]:
+                        def reason_of(r, i=i, ch=ch, by_check=by_check):
                             stage = _nonfinite_stage(controller.DIAGNOSTICS, out, i, r)
                             if by_check[r] and not (stage and checks.reason[r].startswith("non-finite")):
-                                fail_reason[r] = checks.reason[r]
-                            else:
-                                fail_reason[r] = (f"{stage or 'channel ' + ch}: non-finite value (numpy overflow "
-                                                  f"or division by zero, where a single run raises)")
-                        reasons = fail_reason[new].copy()
-                        record(new, k, t, ch, "")
-                        fail_reason[new] = reasons
+                                return checks.reason[r]
+                            return (f"{stage or 'channel ' + ch}: non-finite value (numpy overflow or "
+                                    f"division by zero, where a single run raises)")
+
+                        record(new, k, t, ch, reason_of)
                 if checks is not None:
                     checks.failed |= failed  # a masked run never records a later failure
             held, fired, internal = trigger.update(k, t, out)
@@ -488,13 +488,13 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
                 bad_pitch = ~(np.abs(s[3]) < HALF_PI)
                 new = (bad_state | bad_pitch) & ~failed
                 if new.any():
-                    for r in np.nonzero(new)[0]:
-                        sr = tuple(float(x[r]) for x in s)
-                        fail_reason[r] = (f"non-finite state {sr}" if bad_state[r] else
-                                          f"pitch theta = {sr[3]:.4f} rad reached +-pi/2 (Assumption 4)")
-                    reasons = fail_reason[new].copy()
-                    record(new, k + 1, (k + 1) * dt, "plant", "")
-                    fail_reason[new] = reasons
+                    def reason_of(r, s=s, bad_state=bad_state):
+                        sr = tuple(float(x[r]) for x in s)  # the single run's message, same formatting
+                        return (f"non-finite state {sr}" if bad_state[r] else
+                                f"pitch theta = {sr[3]:.4f} rad reached +-pi/2 (Assumption 4)")
+
+                    # the plant fails over sample k: time (k+1) dt, sample k logged
+                    record(new, k + 1, (k + 1) * dt, "plant", reason_of)
                     if checks is not None:
                         checks.failed |= failed
             if red.fill == WINDOW or k == n:

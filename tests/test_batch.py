@@ -60,8 +60,15 @@ def _abeam_run(scenario):
                   np.array([1.0]), np.array([99]))
 
 
-def _concat(a, b):
-    return RunSet(*(np.concatenate([getattr(a, k), getattr(b, k)]) for k in ("eta0", "nu0", "seed", "phase",
+def _pitch_run(scenario):
+    """A run that starts at theta = 1.565 rad pitching up at 10 rad/s: the plant
+    reaches |theta| = pi/2 over the first period (a plant failure at dt)."""
+    eta = np.array([list(scenario.initial.eta[:3]) + [1.565, 0.0]])
+    return RunSet(eta, np.array([[0.0, 0.0, 0.0, 10.0, 0.0]]), np.array([1]), np.array([0.0]), np.array([98]))
+
+
+def _concat(*sets):
+    return RunSet(*(np.concatenate([getattr(a, k) for a in sets]) for k in ("eta0", "nu0", "seed", "phase",
                                                                                "index")))
 
 
@@ -98,7 +105,7 @@ CHILD = textwrap.dedent("""
     from auv_mujoco.batch import simulate_batch
     from auv_mujoco.simulation import simulate
     sc = tb._scenario(1.2)
-    runs = tb._concat(tb._runs(sc, 4), tb._abeam_run(sc))
+    runs = tb._concat(tb._runs(sc, 4), tb._abeam_run(sc), tb._pitch_run(sc))
     batch = simulate_batch(sc, runs, log_every=1)
     out = []
     for i in range(runs.n):
@@ -142,8 +149,12 @@ def test_batch_failure_time_and_channel_match_single_run(exact_comparison):
         if single is not None:
             assert batch["time"] == pytest.approx(single["time"], abs=1e-12)
             assert batch["channel"] == single["channel"]
-    abeam = exact_comparison[-1]["failures"]
+    abeam = exact_comparison[-2]["failures"]
     assert abeam[0]["time"] == 0.0 and abeam[0]["channel"] == "u" and abeam[1]["channel"] == "u"
+    pitch = exact_comparison[-1]["failures"]
+    dt = _scenario(0.01).simulation.dt
+    assert pitch[0]["channel"] == "plant" and pitch[0]["time"] == pytest.approx(dt, abs=1e-15)
+    assert pitch[1] == pitch[0]  # the plant's message is reproduced exactly
 
 
 def test_batch_summary_equals_single_run_summary(exact_comparison):
@@ -171,10 +182,11 @@ def test_streamed_summaries_equal_summarize_of_full_log():
     # T_c = 0.4 s so that the "after T_c" metrics are defined within 1.2 s;
     # WINDOW = 256 samples, so several windows and a partial one are reduced.
     sc = _scenario(1.2, ["controller.Tc=0.4"])
-    runs = _concat(_runs(sc, 5), _abeam_run(sc))
+    runs = _concat(_runs(sc, 5), _abeam_run(sc), _pitch_run(sc))
     batch = simulate_batch(sc, runs, log_every=1)
     assert any(f is None for f in batch.failures) and any(f is not None for f in batch.failures)
-    assert batch.summaries[-1]["samples"] == 0  # the abeam run: nothing logged
+    assert batch.summaries[-2]["samples"] == 0  # the abeam run: nothing logged
+    assert batch.summaries[-1]["samples"] == 1  # the pitch run: sample 0 logged, then the plant failed
     for i in range(runs.n):
         m = batch.member(i)
         plain = Results(log=m.log, layout=m.layout, scenario=m.scenario, failure=m.failure,
