@@ -32,6 +32,8 @@ class UncertaintyStream:
         self.batch = xp_name == "array"
         seeds = list(seed) if self.batch else [seed]
         self._rngs = [np.random.default_rng(s) for s in seeds]
+        # a batch's block holds K x 11 x runs values: keep it to ~20 MB
+        self._size = _BLOCK if not self.batch else max(64, min(_BLOCK, 2 ** 18 // max(1, len(seeds))))
         self._block_start = None
         self._block = None
         if mode == "constant":
@@ -47,12 +49,13 @@ class UncertaintyStream:
         """The 11 Delta values in force over sample k (its ZOH interval)."""
         if self._constant is not None:
             return self._constant
-        if self._block_start is None or not (self._block_start <= k < self._block_start + _BLOCK):
-            if self._block_start is not None and k != self._block_start + _BLOCK:
+        size = self._size
+        if self._block_start is None or not (self._block_start <= k < self._block_start + size):
+            if self._block_start is not None and k != self._block_start + size:
                 raise ValueError("random uncertainty is drawn in sample order")
             # (runs, K, 11) -> (K, 11, runs)
-            self._block = np.stack([r.random((_BLOCK, N_DELTA)) * self.delta for r in self._rngs], axis=-1)
-            self._block_start = 0 if self._block_start is None else self._block_start + _BLOCK
+            self._block = np.stack([r.random((size, N_DELTA)) * self.delta for r in self._rngs], axis=-1)
+            self._block_start = 0 if self._block_start is None else self._block_start + size
         row = self._block[k - self._block_start]
         if self.batch:
             return tuple(row[i] for i in range(N_DELTA))

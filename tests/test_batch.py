@@ -251,3 +251,18 @@ def test_periodic_trigger_batch_member_equals_single_run():
     for run in json.loads(proc.stdout.strip().splitlines()[-1]):
         assert run["same_shape"] and run["diff"] <= 1e-9
         _assert_summaries_equal(*run["summaries"])
+
+
+def test_batch_uncertainty_stream_equals_the_single_runs_streams():
+    from auv_mujoco.uncertainty import UncertaintyStream
+
+    # 600 seeds: the batch draws in blocks of 436 samples, a single run in
+    # blocks of 4096; numpy's generator makes K draws of 11 equal to K
+    # successive draws of 11, so the numbers must be identical, not close
+    seeds = list(range(100, 700))
+    batch = UncertaintyStream("random", 0.7, seeds, "array")
+    singles = {j: UncertaintyStream("random", 0.7, seeds[j]) for j in (0, 1, 377, 599)}
+    for k in range(1000):  # crosses two of the batch's block boundaries
+        row = batch.draw(k)
+        for j, stream in singles.items():
+            assert tuple(float(x[j]) for x in row) == stream.draw(k)
