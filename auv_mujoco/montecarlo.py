@@ -408,7 +408,9 @@ def save_outputs(directory, table, stats, title, log=None, log_samples=None, lay
     (out / "summary.md").write_text(markdown(stats, title) if "metrics" in stats else stats.get("markdown", ""))
     paths = {"csv": out / "runs.csv", "json": out / "summary.json", "md": out / "summary.md"}
     if log is not None:
-        np.savez_compressed(out / "logs.npz", log=log.astype(np.float32), samples=log_samples,
+        with np.errstate(over="ignore"):  # beyond float32 (a run blowing up) -> inf
+            log32 = log.astype(np.float32)
+        np.savez_compressed(out / "logs.npz", log=log32, samples=log_samples,
                             time=log_samples * dt, layout=np.array(json.dumps([list(c) for c in layout.columns])))
         paths["logs"] = out / "logs.npz"
     return paths

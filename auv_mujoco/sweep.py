@@ -153,8 +153,10 @@ def save_outputs(directory, result: SweepResult, stats: dict, title: str) -> dic
     paths = {"csv": out / "runs.csv", "json": out / "summary.json", "md": out / "summary.md"}
     logged = [s for s in result.studies if s.log is not None]
     if logged:
-        np.savez_compressed(out / "logs.npz", **{f"point{p}": s.log.astype(np.float32)
-                                                 for p, s in enumerate(result.studies)},
-                            time=logged[0].log_samples * result.studies[0].scenario.simulation.dt)
+        with np.errstate(over="ignore"):
+            arrays = {f"point{p}": s.log.astype(np.float32) for p, s in enumerate(result.studies)}
+        np.savez_compressed(out / "logs.npz", **arrays,
+                            time=logged[0].log_samples * result.studies[0].scenario.simulation.dt,
+                            layout=np.array(json.dumps([list(c) for c in logged[0].layout.columns])))
         paths["logs"] = out / "logs.npz"
     return paths
