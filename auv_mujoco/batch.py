@@ -32,8 +32,9 @@ Memory: the full-rate quantities the summary needs are reduced in windows
 of :data:`WINDOW` samples (vectorised over samples and runs) and discarded;
 only the trigger flags are kept at full rate (1 byte per run, channel and
 sample, for the median inter-event time) and the full log row is kept every
-``log_every`` samples.  N = 1000 runs of 40 s with ``log_every = 100`` need
-about 0.5 GB (``benchmarks/bench_batch.py`` measures it).
+``log_every`` samples.  N = 1000 runs of 40 s with ``log_every = 100``, in
+chunks of 500 on two workers, peaked at 0.39 GB per worker and 0.52 GB in
+the parent that gathers the logs (``benchmarks/bench_batch.py`` prints it).
 
 The per-run summaries are those of :func:`auv_mujoco.metrics.summarize`,
 computed from these reductions; ``tests/test_batch.py`` checks them against
