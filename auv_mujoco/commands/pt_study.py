@@ -115,7 +115,9 @@ def figure(path, table, tcs, table_rows, duration, title):
         else:
             ax1.plot([0, duration], [0, 0], color=col, label=f"T_c = {tc:g} s (none settled)")
         ax1.axvline(tc, color=col, ls="--", lw=1)
-    ax1.set_xlim(0, duration)
+    settled = [run_settling(r) for r in table]
+    longest = max([t for t in settled if math.isfinite(t)], default=0.0)
+    ax1.set_xlim(0, min(duration, 1.2 * max(2.0 * max(tcs), longest)))
     ax1.set_ylim(0, 1.02)
     ax1.set_xlabel("run settling time: max over rho, theta, phi (s)")
     ax1.set_ylabel("share of runs settled")
