@@ -76,7 +76,11 @@ def test_montecarlo_cli_summary_matches_its_csv(tmp_path, capsys):
     out = tmp_path / "mc"
     rc = cli.main(["montecarlo", "--runs", "6", "--workers", "1", "--seed", "4", "--no-progress",
                    "--out", str(out)] + sum((["--set", s] for s in TRACKING + ["simulation.duration=1.0",
-                                                                                "controller.Tc=0.5"]), []))
+                                                                                "controller.Tc=0.5",
+                                                                                # without the limits and the pitch
+                                                                                # guard some of these draws fail
+                                                                                "controller.alpha_limits=[inf,inf,inf]",
+                                                                                "controller.pitch_limit=inf"]), []))
     assert rc == 0
     rows = _read_csv(out / "runs.csv")
     stats = json.loads((out / "summary.json").read_text())
