@@ -33,6 +33,7 @@ import mujoco
 
 from .errors import SimulationFailure
 from .plants.mujoco_plant import Hydrodynamics, eta_nu_from_qpos_qvel
+from .simulation import control_sample
 from .uncertainty import UncertaintyStream
 from .xp import SCALAR
 
@@ -80,18 +81,12 @@ class ControlCallback:
         t = self.t0 + k * self.dt
         eta, nu = eta_nu_from_qpos_qvel(data.qpos.tolist(), data.qvel.tolist())
         ref = self.reference.sample(SCALAR, t)
-        out = self.controller.compute(t, eta, nu, ref, self.saturated)
-        held, fired, _ = self.trigger.update(k, t, out)
-        lim_u, lim_q, lim_r = self.limits
-        h_u, h_q, h_r = held
-        a_u = lim_u if h_u > lim_u else (-lim_u if h_u < -lim_u else h_u)
-        a_q = lim_q if h_q > lim_q else (-lim_q if h_q < -lim_q else h_q)
-        a_r = lim_r if h_r > lim_r else (-lim_r if h_r < -lim_r else h_r)
-        self.saturated = (a_u != h_u, a_q != h_q, a_r != h_r)
+        _, held, fired, _, applied, self.saturated = control_sample(
+            self.controller, self.trigger, self.limits, k, t, eta, nu, ref, self.saturated)
         self.hydro.set_period(self.uncertainty.draw(k))
-        self._ctrl[:] = (a_u, a_q, a_r)
+        self._ctrl[:] = applied
         if self.record:
-            self.log.append((t, eta, nu, held, (a_u, a_q, a_r), fired))
+            self.log.append((t, eta, nu, held, applied, fired))
         self.k = k + 1
 
     def __call__(self, model, data):

@@ -50,6 +50,25 @@ def make_trigger(scenario, xp=SCALAR):
     return cls(scenario.trigger.params, scenario, xp)
 
 
+def control_sample(controller, trigger, limits, k, t, eta, nu, reference, saturated):
+    """Fig. 2 from measurement to actuator for sample k at time t.
+
+    The controller computes its command, the trigger decides what is held,
+    saturation (6) clips the held value.  Returns ``(output, held, fired,
+    trigger_internal, applied, saturated)``; ``saturated`` feeds the
+    judgment mechanism at the next sample.  Shared by :func:`simulate` and
+    the MuJoCo control callback (``auv_mujoco.mjcb``).
+    """
+    out = controller.compute(t, eta, nu, reference, saturated)
+    held, fired, internal = trigger.update(k, t, out)
+    h_u, h_q, h_r = held
+    lim_u, lim_q, lim_r = limits
+    a_u = lim_u if h_u > lim_u else (-lim_u if h_u < -lim_u else h_u)
+    a_q = lim_q if h_q > lim_q else (-lim_q if h_q < -lim_q else h_q)
+    a_r = lim_r if h_r > lim_r else (-lim_r if h_r < -lim_r else h_r)
+    return out, held, fired, internal, (a_u, a_q, a_r), (a_u != h_u, a_q != h_q, a_r != h_r)
+
+
 def simulate(scenario, plant=None, controller=None, trigger=None, progress=None) -> Results:
     """Run the scenario's closed loop; return a :class:`Results` (never raises
     :class:`SimulationFailure`: it is recorded in ``results.failure``)."""
@@ -59,7 +78,6 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None)
     sim = scenario.simulation
     dt, n = sim.dt, sim.n_steps
     limits = scenario.actuators.limits
-    lim_u, lim_q, lim_r = limits
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
     reference = scenario.reference
     layout = column_layout(controller.DIAGNOSTICS)
@@ -77,22 +95,15 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None)
         for k in range(n + 1):
             t = k * dt
             ref = reference.sample(SCALAR, t)
-            out = controller.compute(t, state.eta, state.nu, ref, saturated)
-            held, fired, internal = trigger.update(k, t, out)
-            h_u, h_q, h_r = held
-            # saturation (6) on the held command
-            a_u = lim_u if h_u > lim_u else (-lim_u if h_u < -lim_u else h_u)
-            a_q = lim_q if h_q > lim_q else (-lim_q if h_q < -lim_q else h_q)
-            a_r = lim_r if h_r > lim_r else (-lim_r if h_r < -lim_r else h_r)
-            saturated = (a_u != h_u, a_q != h_q, a_r != h_r)
+            out, held, fired, internal, applied, saturated = control_sample(
+                controller, trigger, limits, k, t, state.eta, state.nu, ref, saturated)
             delta = uncertainty.draw(k)
-            row = ((t,) + state.eta + state.nu + ref.p + out.target
-                   + sum(out.diagnostics, ()) + out.command + held + (a_u, a_q, a_r)
-                   + fired + internal + saturated + delta)
-            log[k] = row
+            log[k] = ((t,) + state.eta + state.nu + ref.p + out.target
+                      + sum(out.diagnostics, ()) + out.command + tuple(held) + applied
+                      + tuple(fired) + tuple(internal) + saturated + delta)
             done = k + 1
             if k < n:
-                state = plant.advance((a_u, a_q, a_r), delta)
+                state = plant.advance(applied, delta)
             if progress is not None and k % tick == 0:
                 progress(k + 1, n + 1)
     except SimulationFailure as err:
