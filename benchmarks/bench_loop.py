@@ -6,7 +6,6 @@ plant, 40001 samples at 1 ms) on one core.  This is a benchmark that prints
 figures, not a test.
 
     .venv/bin/python benchmarks/bench_loop.py                 # 40 s default scenario, breakdown
-    .venv/bin/python benchmarks/bench_loop.py --preset repaired-v0   # + the first repair set (below)
     .venv/bin/python benchmarks/bench_loop.py --scenario my.toml --set controller.Tc=2
     .venv/bin/python benchmarks/bench_loop.py --profile 20    # + cProfile: the 20 costliest functions
 
@@ -23,11 +22,8 @@ What it reports:
 3. optionally a cProfile pass (its per-call overhead inflates call-heavy
    code, so its shares are indicative; the replay breakdown is not inflated).
 
-``--preset none`` (default) runs the scenario as loaded (models/paper.toml
-carries the repaired controller).  ``--preset repaired-v0`` first applies the
-override set that completed the 40 s run before that default landed
-(target-ahead LOS, 3 m lookahead, virtual-control limits, decaying release),
-for runs of older scenario files.
+The scenario runs as loaded (models/paper.toml carries the repaired
+controller); ``--scenario`` / ``--set`` change it.
 """
 
 from __future__ import annotations
@@ -39,15 +35,6 @@ import pstats
 import sys
 import time
 
-REPAIRED = (
-    'controller.los_sign="target-ahead"',
-    "controller.lookahead=3.0",
-    "controller.rho_d=3.0",
-    "controller.alpha_limits=[3,3,3]",
-    'controller.release="decay"',
-    'controller.bound_rate="transient"',
-    'controller.bound_init="scaled"',
-)
 TARGET = 20_000.0
 # CPU time of this process: the machine is shared, and wall time under contention measures the
 # neighbours.  The wall time of the run is printed too.
@@ -57,7 +44,7 @@ _clock = time.process_time
 def load(args):
     from auv_mujoco.scenario import load_scenario
 
-    overrides = (list(REPAIRED) if args.preset == "repaired-v0" else []) + list(args.overrides)
+    overrides = list(args.overrides)
     if args.duration is not None:
         overrides.append(f"simulation.duration={args.duration}")
     return load_scenario(args.scenario, overrides)
@@ -191,8 +178,6 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenario", default=None, help="scenario file or embedded name (default: paper)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
-    parser.add_argument("--preset", choices=("none", "repaired-v0"), default="none",
-                        help="controller overrides applied before --set (default: none)")
     parser.add_argument("--duration", type=float, default=None, help="override simulation.duration (s)")
     parser.add_argument("--repeat", type=int, default=2, help="timed runs; the best is reported (default 2)")
     parser.add_argument("--no-breakdown", action="store_true", help="skip the per-block replay")
@@ -208,7 +193,7 @@ def main(argv=None) -> int:
         print(f"bench_loop: bad input: {err}", file=sys.stderr)
         return 2
     sim = scenario.simulation
-    print(f"scenario {scenario.source}  preset {args.preset}  duration {sim.duration:g} s  dt {sim.dt:g} s  "
+    print(f"scenario {scenario.source}  duration {sim.duration:g} s  dt {sim.dt:g} s  "
           f"substeps {sim.substeps}  plant {scenario.plant.name}  python {sys.version.split()[0]}")
     best, best_wall, res = None, None, None
     for _ in range(max(1, args.repeat)):

@@ -52,6 +52,17 @@ from auv_mujoco.params import param
 from .base import Trigger
 
 
+def check_jbar(prefix, j, j_bar, mu, mu_name):
+    """The condition of (48)-(50): jbar > j / (1 - mu) in every channel."""
+    from auv_mujoco.errors import ScenarioError
+
+    for i, ch in enumerate("uqr"):
+        need = j[i] / (1.0 - mu[i])
+        if not j_bar[i] > need:
+            raise ScenarioError(f"{prefix}.j_bar[{i}]", j_bar[i],
+                                f"j_bar > j / (1 - {mu_name}) = {need:.4g} in channel {ch}")
+
+
 @dataclass(frozen=True)
 class DynamicRelativeThresholdParams:
     mu0: tuple = param([0.02, 0.02, 0.02], kind="floats", length=3, gt=0, lt=1,
@@ -67,13 +78,7 @@ class DynamicRelativeThresholdParams:
                            doc="smoothing width eps of (48); Table 3")
 
     def check(self, prefix):
-        from auv_mujoco.errors import ScenarioError
-
-        for i, ch in enumerate("uqr"):
-            need = self.j[i] / (1.0 - self.mu0[i])
-            if not self.j_bar[i] > need:
-                raise ScenarioError(f"{prefix}.j_bar[{i}]", self.j_bar[i],
-                                    f"j_bar > j / (1 - mu0) = {need:.4g} in channel {ch}")
+        check_jbar(prefix, self.j, self.j_bar, self.mu0, "mu0")
 
 
 class DynamicRelativeThresholdTrigger(Trigger):
@@ -214,13 +219,7 @@ class RelativeThresholdParams:
     epsilon: tuple = param(_EPS, kind="floats", length=3, gt=0, doc="smoothing width eps; default: Table 3's")
 
     def check(self, prefix):
-        from auv_mujoco.errors import ScenarioError
-
-        for i, ch in enumerate("uqr"):
-            need = self.j[i] / (1.0 - self.mu[i])
-            if not self.j_bar[i] > need:
-                raise ScenarioError(f"{prefix}.j_bar[{i}]", self.j_bar[i],
-                                    f"j_bar > j / (1 - mu) = {need:.4g} in channel {ch}")
+        check_jbar(prefix, self.j, self.j_bar, self.mu, "mu")
 
 
 class RelativeThresholdTrigger(DynamicRelativeThresholdTrigger):
