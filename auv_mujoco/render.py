@@ -1,0 +1,630 @@
+"""Headless videos of a run: the MJCF vehicle replayed along its saved trajectory.
+
+A run is drawn from its :class:`~auv_mujoco.results.Results` alone, whichever
+plant produced it: each video frame sets the vehicle's joints to the logged
+eta = (x, y, z, theta, psi) (NED, Section II of the paper, Eq. (4)) and calls
+``mj_kinematics``; nothing is simulated.  The reference path p_h(t), the LOS
+target point and the vehicle's trail are extra visual geoms written into the
+``mjvScene`` (they are not part of the model), and a panel under the view(s)
+plots the controlled errors delta = (rho_e - rho_d, theta_e, phi_e) inside
+their bounds varpi (Eqs. (22)-(23)) with the trigger instants of (48)-(51).
+
+Frames (default 640x480) are sampled at the video rate from the 1 kHz log
+(the sample nearest each frame time) and streamed to ffmpeg (H.264 MP4
+through imageio-ffmpeg) one at a time; no frame list is ever held.
+
+Speed on a software renderer (Mesa llvmpipe through EGL): a shadow pass costs
+about five times a plain frame, so shadows, reflections and multisampling are
+options, off by default (see docs/rendering.md and benchmarks/bench_render.py).
+
+Frames: the model's world is x north, y west, z up; the map from NED to world
+is read from the model's slide joints (:func:`ned_to_world_map`), so the
+drawn path and trail agree with the vehicle by construction.
+
+GL backend: ``MUJOCO_GL`` must be chosen before ``mujoco`` is imported.
+:func:`choose_gl_backend` keeps a user's choice, else tries ``egl`` then
+``osmesa`` (each probed in a subprocess, since PyOpenGL fixes its platform
+once per process) and raises :class:`GLBackendError` naming the packages to
+install when neither works.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ScenarioError
+from .params import from_table, param
+
+GL_BACKENDS = ("egl", "osmesa")
+INSTALL_HINT = ("install Mesa's EGL (Debian/Ubuntu: apt-get install libegl1 libgl1-mesa-dri) "
+                "or OSMesa (apt-get install libosmesa6) and set MUJOCO_GL=egl or MUJOCO_GL=osmesa")
+CAMERAS = ("chase", "overview", "both")
+
+
+class GLBackendError(RuntimeError):
+    """No headless OpenGL backend works on this machine."""
+
+
+# ---------------------------------------------------------------- GL backend
+_PROBE = ("import mujoco\n"
+          "ctx = mujoco.GLContext(8, 8)\n"
+          "ctx.make_current()\n"
+          "ctx.free()\n")
+
+
+def probe_gl_backend(name: str, timeout: float = 60.0) -> str | None:
+    """None if ``MUJOCO_GL=name`` can make a GL context here, else the error text."""
+    env = dict(os.environ, MUJOCO_GL=name)
+    env.pop("PYOPENGL_PLATFORM", None)
+    try:
+        proc = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True,
+                              timeout=timeout)
+    except (OSError, subprocess.TimeoutExpired) as err:
+        return f"{type(err).__name__}: {err}"
+    if proc.returncode == 0:
+        return None
+    lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
+    return lines[-1] if lines else f"exit code {proc.returncode}"
+
+
+def choose_gl_backend() -> str:
+    """Set ``MUJOCO_GL`` (default egl, fallback osmesa) and return it.
+
+    A user's ``MUJOCO_GL`` is kept (and checked when the renderer starts).  If
+    ``mujoco`` is already imported its backend is fixed: we then only check it.
+    """
+    chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if chosen:
+        return chosen
+    if "mujoco" in sys.modules:
+        raise GLBackendError("mujoco was imported before MUJOCO_GL was set, so it chose a windowed GL "
+                             "backend; set MUJOCO_GL=egl (or osmesa) in the environment, or import "
+                             "auv_mujoco.render and render before importing mujoco")
+    failures = []
+    for name in GL_BACKENDS:
+        error = probe_gl_backend(name)
+        if error is None:
+            os.environ["MUJOCO_GL"] = name
+            return name
+        failures.append(f"MUJOCO_GL={name}: {error}")
+    raise GLBackendError("no headless OpenGL backend works (" + "; ".join(failures) + "); " + INSTALL_HINT)
+
+
+def _import_mujoco():
+    choose_gl_backend()
+    import mujoco
+
+    return mujoco
+
+
+# ---------------------------------------------------------------- options
+@dataclass(frozen=True)
+class RenderOptions:
+    width: int = param(640, kind="int", ge=16, le=4096, doc="frame width (px), even (H.264 4:2:0)")
+    height: int = param(480, kind="int", ge=16, le=4096, doc="frame height (px), even")
+    fps: float = param(30.0, gt=0, le=240, doc="video frames per second of simulated time")
+    camera: str = param("both", kind="str", choices=CAMERAS,
+                        doc="chase, overview, or both side by side (each half the width)")
+    free_cameras: bool = param(False, kind="bool",
+                               doc="use computed cameras even where the model has 'chase'/'overview'")
+    panel: bool = param(True, kind="bool", doc="the error/bound/trigger panel under the view")
+    panel_fraction: float = param(0.3, gt=0.1, lt=0.7, doc="panel height / frame height")
+    trail: bool = param(True, kind="bool", doc="draw the vehicle's trail")
+    trail_step: float = param(0.1, gt=0, doc="time between trail points (s)")
+    path_points: int = param(400, kind="int", ge=2, le=5000, doc="segments of the drawn reference path")
+    fog: bool = param(True, kind="bool", doc="underwater fog")
+    visibility: float = param(45.0, gt=0, doc="distance (m) at which the fog hides everything")
+    shadows: bool = param(False, kind="bool", doc="shadow pass (about 5x the cost of a frame on llvmpipe)")
+    reflections: bool = param(False, kind="bool", doc="reflective seabed")
+    multisample: int = param(0, kind="int", ge=0, le=16, doc="MSAA samples (0: off)")
+    crf: int = param(23, kind="int", ge=0, le=51, doc="H.264 constant rate factor (lower: better, bigger)")
+    preset: str = param("veryfast", kind="str",
+                        choices=("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow"),
+                        doc="x264 preset")
+    hold_failure: float = param(1.0, ge=0, doc="seconds the last frame of a failed run is held")
+
+    def check(self, prefix):
+        for name in ("width", "height"):
+            if getattr(self, name) % 2:
+                raise ScenarioError(f"{prefix}.{name}", getattr(self, name), "an even number (H.264 4:2:0)")
+
+    @classmethod
+    def from_dict(cls, table: dict | None = None) -> "RenderOptions":
+        return from_table(cls, {k: v for k, v in (table or {}).items() if v is not None}, "render")
+
+
+# ---------------------------------------------------------------- model
+def default_scene_path() -> Path:
+    return Path(str(resources.files("auv_mujoco.models") / "auv" / "scene.xml"))
+
+
+def _find_plane(spec, mujoco):
+    return any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in spec.geoms)
+
+
+def load_scene(path=None, options: RenderOptions | None = None, seabed_depth: float = 15.0,
+               width: int = 640, height: int = 480):
+    """Compile the MJCF scene with the video's ambience: a deep-water skybox,
+    fog, a dim blue-green headlight and (if the scene has none) a seabed."""
+    mujoco = _import_mujoco()
+    options = options or RenderOptions()
+    path = Path(path) if path is not None else default_scene_path()
+    if not path.is_file():
+        raise ScenarioError("render.model", str(path), "an MJCF scene file (the vehicle scene is "
+                            "models/auv/scene.xml; pass --model FILE)")
+    spec = mujoco.MjSpec.from_file(str(path))
+    spec.add_texture(name="_render_water", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.05, 0.28, 0.38],
+                     rgb2=[0.0, 0.02, 0.05], width=64, height=64)
+    if not _find_plane(spec, mujoco):
+        spec.add_texture(name="_render_sand", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                         builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.42, 0.38, 0.28],
+                         rgb2=[0.36, 0.33, 0.25], width=64, height=64)
+        mat = spec.add_material(name="_render_sand")
+        mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "_render_sand"
+        mat.texrepeat = [20, 20]
+        mat.reflectance = 0.2 if options.reflections else 0.0
+        spec.worldbody.add_geom(name="_render_seabed", type=mujoco.mjtGeom.mjGEOM_PLANE,
+                                pos=[0.0, 0.0, -seabed_depth], size=[60.0, 60.0, 0.1], material="_render_sand",
+                                contype=0, conaffinity=0)
+    spec.visual.global_.offwidth = max(int(spec.visual.global_.offwidth), width)
+    spec.visual.global_.offheight = max(int(spec.visual.global_.offheight), height)
+    spec.visual.quality.offsamples = options.multisample
+    spec.visual.headlight.ambient = [0.25, 0.32, 0.36]
+    spec.visual.headlight.diffuse = [0.55, 0.62, 0.66]
+    spec.visual.headlight.specular = [0.1, 0.1, 0.1]
+    spec.visual.rgba.fog = [0.03, 0.2, 0.28, 1.0]
+    spec.visual.rgba.haze = [0.05, 0.28, 0.38, 1.0]
+    model = spec.compile()
+    extent = max(float(model.stat.extent), 1e-6)
+    # fogstart/fogend are in units of the model's extent (MuJoCo's mjVisual)
+    model.vis.map.fogstart = 0.15 * options.visibility / extent
+    model.vis.map.fogend = options.visibility / extent
+    model.vis.map.zfar = max(float(model.vis.map.zfar), 4.0 * options.visibility / extent)
+    return model
+
+
+@dataclass(frozen=True)
+class PoseMap:
+    """Joint addresses and the affine NED -> world map of a vehicle model."""
+
+    qpos_x: int
+    qpos_y: int
+    qpos_z: int
+    qpos_psi: int
+    qpos_theta: int
+    body: int
+    origin: np.ndarray  # world position of the body at NED (0, 0, 0)
+    A: np.ndarray  # world = origin + A @ ned
+
+    def world(self, ned: np.ndarray) -> np.ndarray:
+        """(N, 3) NED positions -> (N, 3) world positions."""
+        return self.origin + np.asarray(ned, dtype=float) @ self.A.T
+
+
+def _qpos_adr(model, mujoco, name):
+    jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+    if jid < 0:
+        raise ScenarioError("render.model", name, "the vehicle model needs joints x, y, z (slide), "
+                            "yaw, pitch (hinge) with qpos = the paper's (x, y, z, psi, theta)")
+    return int(model.jnt_qposadr[jid])
+
+
+def ned_to_world_map(model, body: str = "auv") -> PoseMap:
+    """Read the NED -> world map from the model's kinematics.
+
+    The slides are linear, so setting each to 1 m in turn gives the columns of
+    the map exactly (a finite difference of an affine function).
+    """
+    import mujoco
+
+    bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+    if bid < 0:
+        raise ScenarioError("render.model", body, "the vehicle model needs a body named 'auv'")
+    adr = [_qpos_adr(model, mujoco, n) for n in ("x", "y", "z", "yaw", "pitch")]
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    origin = data.xpos[bid].copy()
+    cols = []
+    for a in adr[:3]:
+        data.qpos[:] = model.qpos0
+        data.qpos[a] += 1.0
+        mujoco.mj_kinematics(model, data)
+        cols.append(data.xpos[bid] - origin)
+    return PoseMap(*adr, body=bid, origin=origin, A=np.column_stack(cols))
+
+
+def _optional_joint(model, mujoco, names):
+    for n in names:
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)
+        if jid >= 0:
+            return int(model.jnt_qposadr[jid])
+    return None
+
+
+# ---------------------------------------------------------------- sampling
+def frame_times(results, fps: float) -> np.ndarray:
+    """Frame instants t = t0 + i/fps covering the run (at least one frame)."""
+    t = results.time
+    span = float(t[-1] - t[0]) if len(t) else 0.0
+    n = max(1, int(math.floor(span * fps + 1e-9)))
+    return float(t[0]) + np.arange(n) / fps
+
+
+def sample_indices(results, times: np.ndarray) -> np.ndarray:
+    """Index of the logged sample nearest each time (the log is uniform in time)."""
+    t = results.time
+    idx = np.searchsorted(t, times)
+    idx = np.clip(idx, 0, len(t) - 1)
+    prev = np.clip(idx - 1, 0, len(t) - 1)
+    closer_prev = np.abs(t[prev] - times) <= np.abs(t[idx] - times)
+    return np.where(closer_prev, prev, idx)
+
+
+# ---------------------------------------------------------------- renderer
+_RGBA_PATH = np.array([0.2, 0.95, 0.45, 1.0], np.float32)
+_RGBA_TRAIL = np.array([1.0, 0.55, 0.15, 1.0], np.float32)
+_RGBA_TARGET = np.array([1.0, 0.2, 0.25, 1.0], np.float32)
+_RGBA_LOS = np.array([1.0, 0.35, 0.35, 0.8], np.float32)
+
+
+class RunRenderer:
+    """Renders the frames of one run; ``frame(i)`` is an (H, W, 3) uint8 image.
+
+    Extra geoms live after the model's geoms in the mjvScene:
+    ``[path ... | target | LOS line | trail ...]``.  ``mjv_updateScene`` only
+    rewrites the model's geoms and resets ``ngeom``, so the static path and
+    the trail written so far are kept between frames and only the target,
+    the LOS line and the new trail segments are written each frame
+    (a Python-level ``mjv_connector`` costs ~20 us; 800 of them per frame
+    would be a third of the frame budget).
+    """
+
+    def __init__(self, results, options: RenderOptions | None = None, model_path=None):
+        self.mujoco = mujoco = _import_mujoco()
+        self.results = results
+        self.options = o = options or RenderOptions()
+        self.panel_height = int(round(o.height * o.panel_fraction)) // 2 * 2 if o.panel else 0
+        self.view_height = o.height - self.panel_height
+        self.view_width = o.width // 2 if o.camera == "both" else o.width
+        n_valid = self._valid_samples(results)
+        self.n = n_valid
+        eta = results["eta"][:n_valid]
+        ref = results["reference"][:n_valid]
+        depth = float(np.nanmax(np.concatenate([eta[:, 2], ref[:, 2]]))) if n_valid else 10.0
+        self.model = load_scene(model_path, o, seabed_depth=max(depth + 4.0, 4.0),
+                                width=self.view_width, height=self.view_height)
+        self.data = mujoco.MjData(self.model)
+        self.pose = ned_to_world_map(self.model)
+        self.prop_adr = _optional_joint(self.model, mujoco, ("propeller", "prop", "propeller_spin"))
+        # every geom the trail, path, target and LOS line need, plus the model's own
+        max_geom = self.model.ngeom + o.path_points + 8 + int(results.time[-1] / o.trail_step + 2) + 1000
+        try:
+            self.renderer = mujoco.Renderer(self.model, self.view_height, self.view_width, max_geom=max_geom)
+        except Exception as err:  # the GL context failed: name the fix
+            raise GLBackendError(f"MuJoCo could not start an offscreen OpenGL context with "
+                                 f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r} ({type(err).__name__}: {err}); "
+                                 + INSTALL_HINT) from err
+        flags = self.renderer.scene.flags
+        rf = mujoco.mjtRndFlag
+        flags[rf.mjRND_SHADOW] = int(o.shadows)
+        flags[rf.mjRND_REFLECTION] = int(o.reflections)
+        flags[rf.mjRND_FOG] = int(o.fog)
+        flags[rf.mjRND_SKYBOX] = 1
+        self.world_eta = self.pose.world(eta[:, :3])
+        self.world_ref = self.pose.world(ref[:, :3])
+        self.world_target = self.pose.world(results["target"][:n_valid])
+        self.cameras = self._cameras()
+        self._prop_angle = 0.0
+        self._last_index = 0
+        self._base_ngeom = None
+        self._trail_written = 0
+        self._trail_idx = self._trail_indices()
+        self._view = np.empty((self.view_height, self.view_width, 3), np.uint8)
+        self.panel = None
+        if o.panel:
+            from .render_overlay import Panel
+
+            self.panel = Panel(results, o.width, self.panel_height, n_valid)
+
+    # -------------------------------------------------------------- setup
+    @staticmethod
+    def _valid_samples(results) -> int:
+        """Samples with a finite pose (a failed run's last row can hold NaN)."""
+        eta = results["eta"]
+        ok = np.all(np.isfinite(eta), axis=1) & np.all(np.isfinite(results["reference"]), axis=1)
+        if not ok.any():
+            raise ScenarioError("RUN_DIR", "results", "a run with at least one finite sample of eta")
+        bad = np.nonzero(~ok)[0]
+        return int(bad[0]) if len(bad) else len(eta)
+
+    def _trail_indices(self):
+        t = self.results.time[: self.n]
+        step = max(1, int(round(self.options.trail_step / max(float(t[1] - t[0]), 1e-9)))) if len(t) > 1 else 1
+        return np.arange(0, self.n, step)
+
+    def _cameras(self):
+        mujoco = self.mujoco
+        wanted = ("chase", "overview") if self.options.camera == "both" else (self.options.camera,)
+        cams = []
+        for name in wanted:
+            cid = -1 if self.options.free_cameras else mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, name)
+            if cid >= 0:
+                cams.append((name, cid))
+                continue
+            cam = mujoco.MjvCamera()
+            if name == "chase":
+                cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+                cam.trackbodyid = self.pose.body
+                cam.distance = 3.5
+                cam.elevation = -18.0
+            else:
+                pts = np.vstack([self.world_ref, self.world_eta])
+                lo, hi = pts.min(axis=0), pts.max(axis=0)
+                cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+                cam.lookat[:] = 0.5 * (lo + hi)
+                radius = max(0.5 * float(np.linalg.norm(hi - lo)), 2.0)
+                fovy = math.radians(float(self.model.vis.global_.fovy))
+                cam.distance = 1.15 * radius / math.sin(0.5 * fovy)
+                cam.azimuth = 225.0
+                cam.elevation = -28.0
+            cams.append((name, cam))
+        return cams
+
+    # -------------------------------------------------------------- geoms
+    def _connector(self, i, kind, width, a, b, rgba):
+        mujoco = self.mujoco
+        g = self.renderer.scene.geoms[i]
+        mujoco.mjv_initGeom(g, kind, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba)
+        mujoco.mjv_connector(g, kind, width, a, b)
+        g.category = mujoco.mjtCatBit.mjCAT_DECOR
+
+    def _write_static(self):
+        mujoco = self.mujoco
+        scene = self.renderer.scene
+        base = scene.ngeom
+        self._base_ngeom = base
+        idx = np.linspace(0, self.n - 1, min(self.options.path_points + 1, self.n)).round().astype(int)
+        pts = self.world_ref[idx]
+        for j in range(len(pts) - 1):
+            self._connector(base + j, mujoco.mjtGeom.mjGEOM_LINE, 3.0, pts[j], pts[j + 1], _RGBA_PATH)
+        self._n_path = max(len(pts) - 1, 0)
+        self._trail_written = 0
+
+    def _write_dynamic(self, k):
+        mujoco = self.mujoco
+        scene = self.renderer.scene
+        base = self._base_ngeom + self._n_path
+        target = self.world_target[k]
+        g = scene.geoms[base]
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_SPHERE, np.array([0.12, 0.12, 0.12]), target,
+                            np.eye(3).ravel(), _RGBA_TARGET)
+        g.category = mujoco.mjtCatBit.mjCAT_DECOR
+        self._connector(base + 1, mujoco.mjtGeom.mjGEOM_LINE, 1.5, self.world_eta[k], target, _RGBA_LOS)
+        n_extra = 2
+        if self.options.trail:
+            ti = self._trail_idx
+            upto = int(np.searchsorted(ti, k, side="right"))  # trail points at or before sample k
+            if upto < self._trail_written + 1:  # went back in time (a still): rewrite
+                self._trail_written = 0
+            start = base + 2
+            for j in range(max(self._trail_written, 0), max(upto - 1, 0)):
+                self._connector(start + j, mujoco.mjtGeom.mjGEOM_LINE, 2.5, self.world_eta[ti[j]],
+                                self.world_eta[ti[j + 1]], _RGBA_TRAIL)
+            self._trail_written = max(upto - 1, 0)
+            n_extra += self._trail_written
+            # the last segment, from the last trail point to the vehicle
+            if upto >= 1:
+                self._connector(start + self._trail_written, mujoco.mjtGeom.mjGEOM_LINE, 2.5,
+                                self.world_eta[ti[upto - 1]], self.world_eta[k], _RGBA_TRAIL)
+                n_extra += 1
+        scene.ngeom = self._base_ngeom + self._n_path + n_extra
+
+    # -------------------------------------------------------------- frames
+    def set_pose(self, k: int):
+        mujoco, p, d = self.mujoco, self.pose, self.data
+        x, y, z, theta, psi = (float(v) for v in self.results["eta"][k])
+        d.qpos[:] = self.model.qpos0
+        d.qpos[p.qpos_x] = x
+        d.qpos[p.qpos_y] = y
+        d.qpos[p.qpos_z] = z
+        d.qpos[p.qpos_psi] = psi
+        d.qpos[p.qpos_theta] = theta
+        if self.prop_adr is not None:
+            # a visible spin: ~2 turns per metre travelled (not a propeller model)
+            t = self.results.time
+            dt = float(t[k] - t[self._last_index]) if k > self._last_index else 0.0
+            self._prop_angle += 4.0 * math.pi * float(self.results["nu"][k][0]) * dt
+            d.qpos[self.prop_adr] = self._prop_angle
+        self._last_index = k
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_camlight(self.model, d)
+
+    def render_view(self, k: int, camera) -> np.ndarray:
+        r = self.renderer
+        r.update_scene(self.data, camera=camera)
+        if self._base_ngeom is None or r.scene.ngeom != self._base_ngeom:
+            self._write_static()
+        self._write_dynamic(k)
+        return r.render(out=self._view)
+
+    def frame_at(self, k: int, t: float | None = None, out: np.ndarray | None = None) -> np.ndarray:
+        """The composed frame (views + panel) at log sample k."""
+        o = self.options
+        frame = out if out is not None else np.empty((o.height, o.width, 3), np.uint8)
+        self.set_pose(k)
+        x = 0
+        for name, cam in self.cameras:
+            view = self.render_view(k, cam)
+            frame[: self.view_height, x: x + self.view_width] = view
+            x += self.view_width
+        if x < o.width:  # an odd split leaves one column
+            frame[: self.view_height, x:] = 0
+        if self.panel is not None:
+            self.panel.draw(frame, k, self.view_height, labels=[n for n, _ in self.cameras],
+                            view_width=self.view_width)
+        return frame
+
+    def close(self):
+        self.renderer.close()
+
+
+# ---------------------------------------------------------------- outputs
+def _writer(path, width, height, fps, options: RenderOptions):
+    import imageio_ffmpeg
+
+    w = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps, codec="libx264", quality=None,
+                                    pix_fmt_in="rgb24", pix_fmt_out="yuv420p", macro_block_size=2,
+                                    ffmpeg_log_level="error",
+                                    output_params=["-preset", options.preset, "-crf", str(options.crf),
+                                                   "-movflags", "+faststart"])
+    w.send(None)
+    return w
+
+
+def render_video(results, out, options: RenderOptions | None = None, model_path=None, progress=None) -> dict:
+    """Write the run as an H.264 MP4; returns {frames, seconds, path, ...}."""
+    import time as _time
+
+    options = options or RenderOptions()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    start = _time.perf_counter()
+    rr = RunRenderer(results, options, model_path)
+    times = frame_times(results, options.fps)
+    idx = sample_indices(results, times)
+    idx = np.minimum(idx, rr.n - 1)
+    frame = np.empty((options.height, options.width, 3), np.uint8)
+    writer = _writer(out, options.width, options.height, options.fps, options)
+    t_render = 0.0
+    n_frames = 0
+    try:
+        for i, k in enumerate(idx):
+            a = _time.perf_counter()
+            rr.frame_at(int(k), out=frame)
+            t_render += _time.perf_counter() - a
+            writer.send(frame)
+            n_frames += 1
+            if progress is not None:
+                progress(i + 1, len(idx))
+        if results.failure is not None and options.hold_failure > 0:
+            for _ in range(int(round(options.hold_failure * options.fps))):
+                writer.send(frame)
+                n_frames += 1
+    finally:
+        writer.close()
+        rr.close()
+    total = _time.perf_counter() - start
+    return {"path": str(out), "frames": n_frames, "width": options.width, "height": options.height,
+            "fps": options.fps, "seconds": total, "render_seconds": t_render,
+            "gl": os.environ.get("MUJOCO_GL", "")}
+
+
+def render_still(results, out, time: float | None = None, options: RenderOptions | None = None,
+                 model_path=None) -> Path:
+    """One frame as a PNG at ``time`` (default: the last valid sample)."""
+    import imageio.v3 as iio
+
+    options = options or RenderOptions()
+    rr = RunRenderer(results, options, model_path)
+    try:
+        if time is None:
+            k = rr.n - 1
+        else:
+            k = int(min(sample_indices(results, np.array([float(time)]))[0], rr.n - 1))
+        img = rr.frame_at(k)
+    finally:
+        rr.close()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    iio.imwrite(out, img)
+    return out
+
+
+# ---------------------------------------------------------------- synthetic run
+def demo_results(duration: float = 40.0, dt: float = 0.001, scenario=None, fail_at: float | None = None):
+    """A synthetic run for tests, benchmarks and docs (no controller involved).
+
+    The vehicle starts at the scenario's initial position and converges onto
+    the reference p_h(t) with a 2 s time constant, heading along the path
+    tangent (theta, psi from the velocity direction, Eq. (4) with v = w = 0).
+    The errors, bounds and triggers are plausible shapes, not a closed loop:
+    the renderer and the figures only read the log.  ``fail_at`` ends the log
+    there with a recorded failure (a failed run must still render).
+    """
+    from .results import Results, column_layout
+    from .scenario import load_scenario
+    from .xp import ARRAY
+
+    sc = scenario if scenario is not None else load_scenario(None)
+    sc_dict = sc.to_dict()
+    end = duration if fail_at is None else min(duration, fail_at)
+    n = int(round(end / dt)) + 1
+    t = np.arange(n) * dt
+    ref = sc.reference.sample(ARRAY, t)
+    p_h = np.column_stack([np.broadcast_to(np.asarray(v, float), t.shape) for v in ref.p])
+    v_h = np.column_stack([np.broadcast_to(np.asarray(v, float), t.shape) for v in ref.dp])
+    start = np.asarray(sc.initial.eta[:3], float)
+    decay = np.exp(-t / 2.0)[:, None]
+    pos = p_h + (start - p_h[0]) * decay
+    vel = np.gradient(pos, dt, axis=0) if n > 1 else v_h
+    psi = np.unwrap(np.arctan2(vel[:, 1], vel[:, 0]))
+    theta = np.arctan2(-vel[:, 2], np.hypot(vel[:, 0], vel[:, 1]))
+    eta = np.column_stack([pos, theta, psi])
+    speed = np.linalg.norm(vel, axis=1)
+    nu = np.column_stack([speed, np.zeros((n, 4))])
+    layout = column_layout(("los", "delta", "bound"))
+    log = np.zeros((n, layout.width))
+    rng = np.random.default_rng(0)
+
+    def put(name, value):
+        log[:, layout.slice(name)] = value
+
+    put("time", t)
+    put("eta", eta)
+    put("nu", nu)
+    put("reference", p_h)
+    put("target", p_h)
+    e = np.linalg.norm(pos - p_h, axis=1)
+    delta = np.column_stack([e, 0.4 * decay[:, 0] * np.cos(0.7 * t), -0.5 * decay[:, 0] * np.sin(0.5 * t)])
+    delta += 0.01 * np.sin(np.outer(t, [3.1, 2.3, 1.7]))
+    put("los", delta)
+    put("delta", delta)
+    bound = 1.5 / (np.exp(0.9 * t + 0.05) - 1.0 + 1e-9)[:, None] * np.ones((1, 3)) + 0.55 * 0.68
+    bound = np.minimum(bound, 30.0)
+    put("bound", bound)
+    limits = np.asarray(sc.actuators.limits, float)
+    command = limits * np.column_stack([np.cos(0.3 * t) * (0.3 + 1.5 * decay[:, 0]),
+                                         np.sin(0.5 * t) * (0.2 + decay[:, 0]), np.cos(0.4 * t) * 0.3])
+    rate = 5.0 + 45.0 * decay[:, 0]  # events per second
+    fired = rng.random((n, 3)) < (rate * dt)[:, None]
+    fired[0] = True
+    held = np.empty_like(command)
+    last = command[0].copy()
+    for k in range(n):  # zero-order hold between events, as (48)-(51)
+        last = np.where(fired[k], command[k], last)
+        held[k] = last
+    applied = np.clip(held, -limits, limits)
+    put("command", command)
+    put("held", held)
+    put("applied", applied)
+    put("triggered", fired.astype(float))
+    put("saturated", (applied != held).astype(float))
+    put("uncertainty", np.full((n, 11), 0.1))
+    failure = None
+    if fail_at is not None and fail_at < duration:
+        failure = {"time": float(t[-1]), "channel": "q", "reason": "synthetic failure (demo_results)"}
+    return Results(log=log, layout=layout, scenario=sc_dict, failure=failure, plant="synthetic")
+
+
+__all__ = ["RenderOptions", "RunRenderer", "GLBackendError", "choose_gl_backend", "probe_gl_backend",
+           "load_scene", "ned_to_world_map", "frame_times", "sample_indices", "render_video", "render_still",
+           "default_scene_path", "demo_results"]
