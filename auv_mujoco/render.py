@@ -121,7 +121,8 @@ class RenderOptions:
     trail_step: float = param(0.1, gt=0, doc="time between trail points (s)")
     path_points: int = param(400, kind="int", ge=2, le=5000, doc="segments of the drawn reference path")
     fog: bool = param(True, kind="bool", doc="underwater fog")
-    visibility: float = param(45.0, gt=0, doc="distance (m) at which the fog hides everything")
+    visibility: float = param(None, gt=0, doc="distance (m) at which the fog hides everything "
+                              "(default: the scene's own fog)")
     shadows: bool = param(False, kind="bool", doc="shadow pass (about 5x the cost of a frame on llvmpipe)")
     reflections: bool = param(False, kind="bool", doc="reflective seabed")
     multisample: int = param(0, kind="int", ge=0, le=16, doc="MSAA samples (0: off)")
@@ -152,8 +153,14 @@ def _find_plane(spec, mujoco):
 
 def load_scene(path=None, options: RenderOptions | None = None, seabed_depth: float = 15.0,
                width: int = 640, height: int = 480):
-    """Compile the MJCF scene with the video's ambience: a deep-water skybox,
-    fog, a dim blue-green headlight and (if the scene has none) a seabed."""
+    """Compile the MJCF scene for the video.
+
+    The scene's own ambience (skybox, seabed, fog, lights) is kept; what it
+    lacks is added: a deep-water gradient skybox, a sandy seabed below the
+    run, and fog (``options.visibility`` overrides the scene's fog).  The
+    offscreen buffer is widened to the view size; multisampling is set from
+    the options (MuJoCo's default of 4 samples costs ~40% on llvmpipe).
+    """
     mujoco = _import_mujoco()
     options = options or RenderOptions()
     path = Path(path) if path is not None else default_scene_path()
@@ -161,34 +168,32 @@ def load_scene(path=None, options: RenderOptions | None = None, seabed_depth: fl
         raise ScenarioError("render.model", str(path), "an MJCF scene file (the vehicle scene is "
                             "models/auv/scene.xml; pass --model FILE)")
     spec = mujoco.MjSpec.from_file(str(path))
-    spec.add_texture(name="_render_water", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.05, 0.28, 0.38],
-                     rgb2=[0.0, 0.02, 0.05], width=64, height=64)
+    if not any(t.type == mujoco.mjtTexture.mjTEXTURE_SKYBOX for t in spec.textures):
+        spec.add_texture(name="_render_water", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                         builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.1, 0.38, 0.55],
+                         rgb2=[0.0, 0.03, 0.08], width=64, height=64)
+        spec.visual.rgba.fog = [0.05, 0.22, 0.38, 1.0]
+        spec.visual.rgba.haze = [0.1, 0.35, 0.55, 1.0]
     if not _find_plane(spec, mujoco):
         spec.add_texture(name="_render_sand", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                         builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.42, 0.38, 0.28],
-                         rgb2=[0.36, 0.33, 0.25], width=64, height=64)
+                         builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.62, 0.56, 0.42],
+                         rgb2=[0.55, 0.5, 0.38], width=64, height=64)
         mat = spec.add_material(name="_render_sand")
         mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "_render_sand"
         mat.texrepeat = [20, 20]
-        mat.reflectance = 0.2 if options.reflections else 0.0
         spec.worldbody.add_geom(name="_render_seabed", type=mujoco.mjtGeom.mjGEOM_PLANE,
                                 pos=[0.0, 0.0, -seabed_depth], size=[60.0, 60.0, 0.1], material="_render_sand",
                                 contype=0, conaffinity=0)
     spec.visual.global_.offwidth = max(int(spec.visual.global_.offwidth), width)
     spec.visual.global_.offheight = max(int(spec.visual.global_.offheight), height)
     spec.visual.quality.offsamples = options.multisample
-    spec.visual.headlight.ambient = [0.25, 0.32, 0.36]
-    spec.visual.headlight.diffuse = [0.55, 0.62, 0.66]
-    spec.visual.headlight.specular = [0.1, 0.1, 0.1]
-    spec.visual.rgba.fog = [0.03, 0.2, 0.28, 1.0]
-    spec.visual.rgba.haze = [0.05, 0.28, 0.38, 1.0]
     model = spec.compile()
-    extent = max(float(model.stat.extent), 1e-6)
-    # fogstart/fogend are in units of the model's extent (MuJoCo's mjVisual)
-    model.vis.map.fogstart = 0.15 * options.visibility / extent
-    model.vis.map.fogend = options.visibility / extent
-    model.vis.map.zfar = max(float(model.vis.map.zfar), 4.0 * options.visibility / extent)
+    if options.visibility is not None:
+        extent = max(float(model.stat.extent), 1e-6)
+        # fogstart/fogend are in units of the model's extent (MuJoCo's mjVisual)
+        model.vis.map.fogstart = 0.2 * options.visibility / extent
+        model.vis.map.fogend = options.visibility / extent
+        model.vis.map.zfar = max(float(model.vis.map.zfar), 1.5 * options.visibility / extent)
     return model
 
 
@@ -361,21 +366,25 @@ class RunRenderer:
                 cams.append((name, cid))
                 continue
             cam = mujoco.MjvCamera()
-            if name == "chase":
-                cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-                cam.trackbodyid = self.pose.body
-                cam.distance = 3.5
-                cam.elevation = -18.0
+            cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+            if name == "chase":  # placed behind the vehicle each frame (_follow)
+                cam.distance = 3.0
+                cam.elevation = -15.0
             else:
                 pts = np.vstack([self.world_ref, self.world_eta])
                 lo, hi = pts.min(axis=0), pts.max(axis=0)
-                cam.type = mujoco.mjtCamera.mjCAMERA_FREE
                 cam.lookat[:] = 0.5 * (lo + hi)
                 radius = max(0.5 * float(np.linalg.norm(hi - lo)), 2.0)
                 fovy = math.radians(float(self.model.vis.global_.fovy))
-                cam.distance = 1.15 * radius / math.sin(0.5 * fovy)
-                cam.azimuth = 225.0
-                cam.elevation = -28.0
+                cam.distance = 1.1 * radius / math.sin(0.5 * fovy)
+                # look across the path's long horizontal axis, from above
+                xy = pts[:, :2] - pts[:, :2].mean(axis=0)
+                _, _, vt = np.linalg.svd(xy, full_matrices=False)
+                axis = vt[0]
+                cam.azimuth = math.degrees(math.atan2(axis[1], axis[0])) + 90.0
+                cam.elevation = -30.0
+            self._free = getattr(self, "_free", {})
+            self._free[name] = cam
             cams.append((name, cam))
         return cams
 
@@ -405,7 +414,7 @@ class RunRenderer:
         base = self._base_ngeom + self._n_path
         target = self.world_target[k]
         g = scene.geoms[base]
-        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_SPHERE, np.array([0.12, 0.12, 0.12]), target,
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_SPHERE, np.array([0.07, 0.07, 0.07]), target,
                             np.eye(3).ravel(), _RGBA_TARGET)
         g.category = mujoco.mjtCatBit.mjCAT_DECOR
         self._connector(base + 1, mujoco.mjtGeom.mjGEOM_LINE, 1.5, self.world_eta[k], target, _RGBA_LOS)
@@ -448,6 +457,16 @@ class RunRenderer:
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_camlight(self.model, d)
 
+    def _follow(self, k: int):
+        """Put a computed chase camera behind the vehicle, along its heading."""
+        cam = getattr(self, "_free", {}).get("chase")
+        if cam is None:
+            return
+        psi = float(self.results["eta"][k][4])
+        heading = self.pose.A @ np.array([math.cos(psi), math.sin(psi), 0.0])
+        cam.lookat[:] = self.world_eta[k]
+        cam.azimuth = math.degrees(math.atan2(heading[1], heading[0]))
+
     def render_view(self, k: int, camera) -> np.ndarray:
         r = self.renderer
         r.update_scene(self.data, camera=camera)
@@ -461,6 +480,7 @@ class RunRenderer:
         o = self.options
         frame = out if out is not None else np.empty((o.height, o.width, 3), np.uint8)
         self.set_pose(k)
+        self._follow(k)
         x = 0
         for name, cam in self.cameras:
             view = self.render_view(k, cam)

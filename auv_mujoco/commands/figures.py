@@ -1,0 +1,58 @@
+"""``auv-track figures``: the paper's Figs 4-12 (PNG and PDF) from saved runs, without re-simulating."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import EXIT_OK, ScenarioError
+from ._common import print_json
+
+NAME = "figures"
+HELP = "draw the paper's figures (4-12) from one or several saved run folders (label = folder name)"
+
+
+def add_arguments(p):
+    p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR",
+                   help="results folders written by `auv-track run` (several: compared, labelled by folder name)")
+    p.add_argument("--out", metavar="DIR", help="output folder (default: RUN_DIR/figures, or ./figures for several)")
+    p.add_argument("--label", action="append", default=[], metavar="NAME",
+                   help="label of each RUN_DIR, in order (repeatable; default: the folder names)")
+    p.add_argument("--primary", metavar="NAME", help="the run of the one-run figures (default: the first "
+                                                     "labelled 'proposed', else the first)")
+    p.add_argument("--json", action="store_true", help="print the files written as JSON")
+
+
+def load_runs(run_dirs, labels=()) -> dict:
+    from ..results import Results
+
+    if labels and len(labels) != len(run_dirs):
+        raise ScenarioError("--label", list(labels), f"one label per RUN_DIR ({len(run_dirs)})")
+    runs = {}
+    for i, d in enumerate(run_dirs):
+        d = Path(d)
+        if not (d / "results.npz").is_file() or not (d / "scenario.toml").is_file():
+            raise ScenarioError("RUN_DIR", str(d), "a folder written by `auv-track run` (results.npz, scenario.toml)")
+        label = labels[i] if labels else (d.resolve().name or str(d))
+        if label in runs:
+            label = f"{label} ({i + 1})"
+        runs[label] = Results.load(d)
+    return runs
+
+
+def main(args) -> int:
+    from ..figures import write_study_figures
+
+    runs = load_runs(args.run_dirs, args.label)
+    if args.primary is not None and args.primary not in runs:
+        raise ScenarioError("--primary", args.primary, "one of " + ", ".join(runs))
+    out = Path(args.out) if args.out else (Path(args.run_dirs[0]) / "figures" if len(runs) == 1
+                                           else Path("figures"))
+    written = write_study_figures(runs, out, primary=args.primary)
+    if args.json:
+        print_json({"out": str(out), "files": [str(p) for p in written]})
+    else:
+        print(f"wrote {len(written)} files to {out}/")
+        for p in written:
+            if p.suffix == ".png":
+                print(f"  {p.name}")
+    return EXIT_OK
