@@ -99,9 +99,12 @@ def choose_gl_backend() -> str:
 
 
 def _import_mujoco():
-    choose_gl_backend()
-    import mujoco
-
+    backend = choose_gl_backend()
+    try:
+        import mujoco
+    except Exception as err:  # PyOpenGL fails at import when the backend's library is missing
+        raise GLBackendError(f"importing mujoco with MUJOCO_GL={backend} failed ({type(err).__name__}: {err}); "
+                             + INSTALL_HINT) from err
     return mujoco
 
 

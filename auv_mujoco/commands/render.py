@@ -50,17 +50,21 @@ OPTION_KEYS = ("width", "height", "fps", "camera", "free_cameras", "panel", "tra
                "shadows", "reflections", "multisample", "crf")
 
 
+def _check_run_dir(args):
+    if args.scenario or args.overrides or getattr(args, "plant", None):
+        raise ScenarioError("RUN_DIR", args.run_dir, "either RUN_DIR or --scenario/--set/--plant, not both")
+    d = Path(args.run_dir)
+    if not (d / "results.npz").is_file() or not (d / "scenario.toml").is_file():
+        raise ScenarioError("RUN_DIR", args.run_dir, "a folder written by `auv-track run` (results.npz, scenario.toml)")
+
+
 def _results(args):
     """(results, made_here, name) from RUN_DIR or by running the scenario."""
     from ..results import Results
 
     if args.run_dir:
-        if args.scenario or args.overrides or getattr(args, "plant", None):
-            raise ScenarioError("RUN_DIR", args.run_dir, "either RUN_DIR or --scenario/--set/--plant, not both")
+        _check_run_dir(args)
         d = Path(args.run_dir)
-        if not (d / "results.npz").is_file() or not (d / "scenario.toml").is_file():
-            raise ScenarioError("RUN_DIR", args.run_dir,
-                                "a folder written by `auv-track run` (results.npz, scenario.toml)")
         return Results.load(d), False, d
     from ..simulation import simulate
 
@@ -76,12 +80,14 @@ def _results(args):
 def main(args) -> int:
     from .. import render
 
+    options = render.RenderOptions.from_dict({k: getattr(args, k) for k in OPTION_KEYS})
+    if args.run_dir:
+        _check_run_dir(args)
     try:
-        render.choose_gl_backend()  # before anything imports mujoco
+        render.choose_gl_backend()  # before anything (a MuJoCo-plant run) imports mujoco
     except render.GLBackendError as err:
         print(f"auv-track render: {err}", file=sys.stderr)
         return EXIT_NO_GL
-    options = render.RenderOptions.from_dict({k: getattr(args, k) for k in OPTION_KEYS})
     results, made_here, where = _results(args)
     try:
         if args.still:
