@@ -47,6 +47,7 @@ GL_BACKENDS = ("egl", "osmesa")
 INSTALL_HINT = ("install Mesa's EGL (Debian/Ubuntu: apt-get install libegl1 libgl1-mesa-dri) "
                 "or OSMesa (apt-get install libosmesa6) and set MUJOCO_GL=egl or MUJOCO_GL=osmesa")
 CAMERAS = ("chase", "overview", "both")
+FRAMINGS = ("fit", "model", "free")
 
 
 class GLBackendError(RuntimeError):
@@ -116,13 +117,15 @@ class RenderOptions:
     fps: float = param(30.0, gt=0, le=240, doc="video frames per second of simulated time")
     camera: str = param("both", kind="str", choices=CAMERAS,
                         doc="chase, overview, or both side by side (each half the width)")
-    free_cameras: bool = param(False, kind="bool",
-                               doc="use computed cameras even where the model has 'chase'/'overview'")
+    framing: str = param("fit", kind="str", choices=FRAMINGS,
+                         doc="fit: the model's chase camera and an overview computed to frame this run; "
+                             "model: the model's chase and overview cameras; free: computed chase and overview")
     panel: bool = param(True, kind="bool", doc="the error/bound/trigger panel under the view")
     panel_fraction: float = param(0.3, gt=0.1, lt=0.7, doc="panel height / frame height")
     trail: bool = param(True, kind="bool", doc="draw the vehicle's trail")
-    trail_step: float = param(0.1, gt=0, doc="time between trail points (s)")
-    path_points: int = param(400, kind="int", ge=2, le=5000, doc="segments of the drawn reference path")
+    trail_step: float = param(0.2, gt=0, doc="time between trail points (s); each is a line geom")
+    path_points: int = param(200, kind="int", ge=2, le=5000, doc="segments of the drawn reference path "
+                            "(~10 us of render time each per view on llvmpipe)")
     fog: bool = param(True, kind="bool", doc="underwater fog")
     visibility: float = param(None, gt=0, doc="distance (m) at which the fog hides everything "
                               "(default: the scene's own fog)")
@@ -364,7 +367,8 @@ class RunRenderer:
         wanted = ("chase", "overview") if self.options.camera == "both" else (self.options.camera,)
         cams = []
         for name in wanted:
-            cid = -1 if self.options.free_cameras else mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, name)
+            computed = self.options.framing == "free" or (self.options.framing == "fit" and name == "overview")
+            cid = -1 if computed else mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, name)
             if cid >= 0:
                 cams.append((name, cid))
                 continue

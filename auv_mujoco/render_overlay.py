@@ -194,7 +194,7 @@ class Panel:
         base = int(round(txt.size * 1.35))
         for i, g in enumerate(self.geometry):
             d, b = self.delta[k, i], self.bound[k, i]
-            s = f"{CHANNEL_LABELS[i].split(' ')[0]} {d:+.3f}  ϖ {b:.3f}"
+            s = f"{CHANNEL_LABELS[i].split(' ')[0]} {d:+.3f} ϖ {b:.3g}"  # .3g: the bound starts in the hundreds
             ok = abs(d) < b if (math.isfinite(d) and math.isfinite(b)) else False
             txt.draw(region, g["x0"], base, s, (255, 200, 120) if ok else (255, 90, 90))
             tl = f"{TRIGGER_NAMES[i]} {int(self.trigger_count[k, i])}"

@@ -94,7 +94,7 @@ k = 250                                           # t = 2.5 s
 record = {}
 for camera in ("chase", "overview"):
     opts = RenderOptions.from_dict({"camera": camera, "width": 320, "height": 240, "panel": False,
-                                    "trail": False})
+                                    "trail": False, "framing": "model"})
     rr = RunRenderer(results, opts, scene)
     import mujoco
     m = rr.model

@@ -32,8 +32,9 @@ def add_arguments(p):
     g.add_argument("--height", type=int, help="frame height (px, even; default 480)")
     g.add_argument("--fps", type=float, help="frames per second of simulated time (default 30)")
     g.add_argument("--camera", choices=("chase", "overview", "both"), help="view(s) (default both, side by side)")
-    g.add_argument("--free-cameras", action="store_true", default=None,
-                   help="computed cameras (framing this run) instead of the model's")
+    g.add_argument("--framing", choices=("fit", "model", "free"),
+                   help="fit (default): the model's chase camera and an overview framing this run; "
+                        "model: the model's chase and overview cameras; free: both computed")
     g.add_argument("--no-panel", dest="panel", action="store_false", default=None, help="no error/trigger panel")
     g.add_argument("--no-trail", dest="trail", action="store_false", default=None, help="no vehicle trail")
     g.add_argument("--no-fog", dest="fog", action="store_false", default=None, help="no fog")
@@ -46,7 +47,7 @@ def add_arguments(p):
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-OPTION_KEYS = ("width", "height", "fps", "camera", "free_cameras", "panel", "trail", "fog", "visibility",
+OPTION_KEYS = ("width", "height", "fps", "camera", "framing", "panel", "trail", "fog", "visibility",
                "shadows", "reflections", "multisample", "crf")
 
 
