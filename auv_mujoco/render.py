@@ -194,6 +194,7 @@ def load_scene(path=None, options: RenderOptions | None = None, seabed_depth: fl
     spec.visual.global_.offheight = max(int(spec.visual.global_.offheight), height)
     spec.visual.quality.offsamples = options.multisample
     model = spec.compile()
+    _planes_as_boxes(model, mujoco)
     if options.visibility is not None:
         extent = max(float(model.stat.extent), 1e-6)
         # fogstart/fogend are in units of the model's extent (MuJoCo's mjVisual)
@@ -201,6 +202,31 @@ def load_scene(path=None, options: RenderOptions | None = None, seabed_depth: fl
         model.vis.map.fogend = options.visibility / extent
         model.vis.map.zfar = max(float(model.vis.map.zfar), 1.5 * options.visibility / extent)
     return model
+
+
+PLANE_AS_BOX_HALF_THICKNESS = 0.05  # m
+
+
+def _planes_as_boxes(model, mujoco, infinite=100.0):
+    """Draw every plane as a thin box with its top face where the plane was.
+
+    MuJoCo's plane drawing path costs ~14 ms a frame on llvmpipe (half the
+    frame at 640x480), a box of the same extent nothing measurable, and
+    looks the same from above.  This is the renderer's own copy of the
+    model: contacts and the plant are unaffected (an infinite plane, size 0,
+    becomes a 100 m box).
+    """
+    h = PLANE_AS_BOX_HALF_THICKNESS
+    for g in np.nonzero(model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE)[0]:
+        sx, sy = (float(v) if v > 0 else infinite for v in model.geom_size[g, :2])
+        R = np.empty(9)
+        mujoco.mju_quat2Mat(R, model.geom_quat[g])
+        normal = R.reshape(3, 3)[:, 2]
+        model.geom_type[g] = mujoco.mjtGeom.mjGEOM_BOX
+        model.geom_size[g] = (sx, sy, h)
+        model.geom_pos[g] = model.geom_pos[g] - h * normal
+        model.geom_rbound[g] = math.sqrt(sx * sx + sy * sy + h * h)
+        model.geom_aabb[g] = (0.0, 0.0, 0.0, sx, sy, h)
 
 
 @dataclass(frozen=True)
