@@ -82,6 +82,10 @@ def _label(name, r):
     return name
 
 
+def _has(r, name) -> bool:
+    return name in r.layout.names
+
+
 def is_fixed_bound(r) -> bool:
     """True for a run whose bound cannot widen (kappa_c1 = 0 in (23))."""
     k = r.scenario.get("controller", {}).get("kappa_c1")
@@ -293,7 +297,8 @@ def write_study_figures(runs: dict, out_dir, primary: str | None = None) -> list
     Runs with a fixed bound (kappa_c1 = 0) are drawn in fig10 only; the
     comparison figures use the others; figs 7-9, 11, 12 show ``primary``
     (default :func:`primary_label`).  A figure that has no run to show
-    (fig10 without a fixed-bound run) is not written.
+    (fig10 without a fixed-bound run; fig09 for a controller that logs no
+    PPC bound) is not written.
     """
     if not runs:
         raise ValueError("no runs to plot")
@@ -309,8 +314,9 @@ def write_study_figures(runs: dict, out_dir, primary: str | None = None) -> list
     written += trajectory_3d({primary: r}, out_dir, stem="fig07_trajectory_3d",
                              title=f"3-D trajectory tracking: {primary}")
     written += uncertainty(r, out_dir)
-    written += bounds(r, out_dir)
-    for i, (name, fr) in enumerate(fixed.items()):
+    if _has(r, "bound") and _has(r, "delta"):
+        written += bounds(r, out_dir)
+    for i, (name, fr) in enumerate((k, v) for k, v in fixed.items() if _has(v, "bound") and _has(v, "delta")):
         written += fixed_bound(fr, out_dir, stem="fig10_fixed_bound" + (f"_{i + 1}" if i else ""))
     written += control_inputs(r, out_dir)
     written += triggers(r, out_dir)

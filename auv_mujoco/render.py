@@ -619,6 +619,7 @@ def demo_results(duration: float = 40.0, dt: float = 0.001, scenario=None, fail_
 
     sc = scenario if scenario is not None else load_scenario(None)
     sc_dict = sc.to_dict()
+    sc_dict["simulation"]["duration"] = float(duration)  # the log's own length
     end = duration if fail_at is None else min(duration, fail_at)
     n = int(round(end / dt)) + 1
     t = np.arange(n) * dt

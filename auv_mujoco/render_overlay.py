@@ -87,6 +87,16 @@ def _axis_limit(delta, bound):
     return float(lim) if math.isfinite(lim) else 1.0
 
 
+def _series(results, names, n):
+    """The first of ``names`` the run logged (3 columns), else NaN."""
+    for name in names:
+        try:
+            return results[name][:n]
+        except KeyError:
+            continue
+    return np.full((n, 3), np.nan)
+
+
 class Panel:
     """The strip-chart panel of a run, ``width`` x ``height`` pixels."""
 
@@ -96,8 +106,8 @@ class Panel:
         n = results.samples if n_valid is None else n_valid
         self.n = n
         self.t = results.time[:n]
-        self.delta = results["delta"][:n]
-        self.bound = results["bound"][:n]
+        self.delta = _series(results, ("delta", "los"), n)
+        self.bound = _series(results, ("bound",), n)  # NaN: a controller without a PPC bound
         self.triggered = results["triggered"][:n] > 0.5
         self.trigger_count = np.cumsum(self.triggered, axis=0)
         self.failure = results.failure
@@ -194,8 +204,10 @@ class Panel:
         base = int(round(txt.size * 1.35))
         for i, g in enumerate(self.geometry):
             d, b = self.delta[k, i], self.bound[k, i]
-            s = f"{CHANNEL_LABELS[i].split(' ')[0]} {d:+.3f} ϖ {b:.3g}"  # .3g: the bound starts in the hundreds
-            ok = abs(d) < b if (math.isfinite(d) and math.isfinite(b)) else False
+            s = f"{CHANNEL_LABELS[i].split(' ')[0]} {d:+.3f}"
+            if math.isfinite(b):
+                s += f" ϖ {b:.3g}"  # .3g: the bound can start in the hundreds
+            ok = abs(d) < b if math.isfinite(b) else math.isfinite(d)
             txt.draw(region, g["x0"], base, s, (255, 200, 120) if ok else (255, 90, 90))
             tl = f"{TRIGGER_NAMES[i]} {int(self.trigger_count[k, i])}"
             txt.draw(region, g["x1"] - txt.width(tl), base, tl,

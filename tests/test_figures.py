@@ -111,3 +111,21 @@ def test_cli_figures_bad_input(tmp_path):
     r.save(tmp_path / "a")
     assert main(["figures", str(tmp_path / "a"), "--label", "x", "--label", "y"]) == 2
     assert main(["figures", str(tmp_path / "a"), "--primary", "nope"]) == 2
+
+
+def _without_ppc(r):
+    """The same run as a controller that logs no PPC diagnostics would save it."""
+    from auv_mujoco.results import Results, column_layout
+
+    layout = column_layout(("los",))
+    log = np.zeros((r.samples, layout.width))
+    for name in layout.names:
+        log[:, layout.slice(name)] = r[name]
+    return Results(log=log, layout=layout, scenario=r.scenario, failure=r.failure, plant=r.plant)
+
+
+def test_a_run_without_bounds_still_plots(tmp_path):
+    r = _without_ppc(demo_results(2.0, dt=0.01))
+    names = {p.name for p in figures.write_study_figures({"Baseline": r}, tmp_path)}
+    assert "fig06_los_errors.png" in names and "fig11_control_inputs.png" in names
+    assert "fig09_bounds.png" not in names  # nothing to draw: the run has no bound varpi

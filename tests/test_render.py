@@ -328,3 +328,43 @@ def test_bad_run_dir_is_bad_input(tmp_path):
     from auv_mujoco.cli import main
 
     assert main(["render", str(tmp_path / "nothing"), "--out", str(tmp_path / "x.mp4")]) == 2
+
+
+def test_panel_reveals_only_the_past():
+    """The strip charts show the error up to the frame's time and nothing after
+    it (no GL: the panel is numpy and matplotlib)."""
+    from auv_mujoco.render import demo_results
+    from auv_mujoco.render_overlay import ERROR_RGB, Panel
+
+    r = demo_results(4.0, dt=0.01)
+    panel = Panel(r, 480, 144)
+    orange = np.array([int(ERROR_RGB[i:i + 2], 16) for i in (1, 3, 5)])
+    k = 200  # t = 2.0 s: half of the 4 s axis
+    frame = np.zeros((144, 480, 3), np.uint8)
+    panel.draw(frame, k, 0)
+    for g in panel.geometry:
+        cursor = g["a"] * r.time[k] + g["b"]
+        chart = frame[g["top"]: g["bottom"], g["x0"]: g["x1"]]
+        near = np.abs(chart.astype(int) - orange).sum(axis=2) < 60  # the error curve's colour (antialiased)
+        cols = g["x0"] + np.nonzero(near.any(axis=0))[0]
+        assert len(cols) > 0 and cols.min() < cursor - 20  # the past is drawn...
+        assert cols.max() <= cursor + 2  # ...and nothing beyond the cursor (2 px: line width)
+
+
+def test_panel_without_bounds(tmp_path):
+    """A run without a PPC bound (a baseline controller) still gets a panel."""
+    from auv_mujoco.render import demo_results
+    from auv_mujoco.render_overlay import Panel
+    from auv_mujoco.results import Results, column_layout
+
+    r = demo_results(1.0, dt=0.01)
+    layout = column_layout(("los",))
+    log = np.zeros((r.samples, layout.width))
+    for name in layout.names:
+        log[:, layout.slice(name)] = r[name]
+    panel = Panel(Results(log=log, layout=layout, scenario=r.scenario), 320, 96)
+    assert np.isnan(panel.bound).all()
+    np.testing.assert_array_equal(panel.delta, r["los"])  # falls back to the LOS errors
+    frame = np.zeros((96, 320, 3), np.uint8)
+    panel.draw(frame, 50, 0)
+    assert frame.std() > 5.0
