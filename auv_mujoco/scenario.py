@@ -28,7 +28,9 @@ from .reference import AxisSeries, Reference
 SECTIONS = ("simulation", "initial", "vehicle", "reference", "uncertainty", "disturbance",
             "actuators", "controller", "trigger", "metrics", "plant")
 EMBEDDED = ("paper", "paper-random", "paper-literal")
+COMPONENTS = ("controller", "trigger")  # tables validated against the component their name selects
 DEFAULT_SCENARIO = "paper"
+MAX_STEPS = 10 ** 8  # sampling intervals per run: ~64 GB of log at 80 columns, far past any real run
 
 
 @dataclass(frozen=True)
@@ -40,6 +42,11 @@ class SimulationParams:
 
     def check(self, prefix):
         n = self.duration / self.dt
+        if n < 1.0 - 1e-9:
+            raise ScenarioError(f"{prefix}.duration", self.duration, f"at least simulation.dt = {self.dt}")
+        if n > MAX_STEPS:
+            raise ScenarioError(f"{prefix}.dt", self.dt,
+                                f"duration / dt at most {MAX_STEPS:.0e} samples (the log is preallocated)")
         if abs(n - round(n)) > 1e-9 * max(1.0, n):
             raise ScenarioError(f"{prefix}.duration", self.duration,
                                 f"an integer multiple of simulation.dt = {self.dt}")
@@ -226,7 +233,13 @@ def parse_value(text: str):
 
 
 def apply_overrides(raw: dict, overrides) -> dict:
-    """Apply ``section.key=value`` strings (or (key, value) pairs) in place."""
+    """Apply ``section.key=value`` strings (or (key, value) pairs) in place.
+
+    Setting a component's ``name`` (``trigger.name=periodic``) to another
+    component drops the old one's parameters, which the new one would reject
+    as unknown keys; keys set earlier in the same call are kept.
+    """
+    set_here: dict[str, dict] = {}
     for item in overrides or ():
         if isinstance(item, str):
             if "=" not in item:
@@ -241,6 +254,12 @@ def apply_overrides(raw: dict, overrides) -> dict:
         if path[0] not in SECTIONS:
             from .params import nearest
             raise ScenarioError(key, value, "unknown section" + nearest(path[0], SECTIONS))
+        if len(path) == 2 and path[0] in COMPONENTS and path[1] == "name":
+            table = raw.get(path[0])
+            if isinstance(table, dict) and table.get("name") != value:
+                raw[path[0]] = dict(set_here.get(path[0], {}))
+        if len(path) == 2:
+            set_here.setdefault(path[0], {})[path[1]] = value
         node = raw
         for part in path[:-1]:
             nxt = node.setdefault(part, {})
@@ -261,20 +280,28 @@ def read_toml(source, depth: int = 0) -> tuple[dict, str]:
         source = DEFAULT_SCENARIO
     text_source = str(source)
     path = Path(text_source)
-    if not path.exists() and text_source.removesuffix(".toml") in EMBEDDED:
+    # is_file, not exists: a directory named "paper" in the working directory must not shadow
+    # the embedded scenario (read_text on it raised IsADirectoryError, a traceback)
+    if not path.is_file() and text_source.removesuffix(".toml") in EMBEDDED:
         ref = embedded_path(text_source.removesuffix(".toml"))
         label = f"<embedded {text_source.removesuffix('.toml')}.toml>"
         text = ref.read_text()
     else:
-        if not path.exists():
+        if not path.is_file():
             raise ScenarioError("--scenario", text_source,
                                 "an existing TOML file or one of the embedded scenarios: " + ", ".join(EMBEDDED))
         label = str(path)
-        text = path.read_text()
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise ScenarioError("--scenario", text_source, f"a readable UTF-8 TOML file ({err})") from None
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise ScenarioError("<toml>", label, f"malformed TOML: {err}") from None
+        message = str(err)
+        if "end of document" in message:  # tomllib names no line there (an unclosed [ or "); we do
+            message += f" (line {text.count(chr(10)) + (not text.endswith(chr(10)))}, the last)"
+        raise ScenarioError("<toml>", label, f"malformed TOML: {message}") from None
     base = raw.pop("extends", None)
     if base is not None:
         # ``extends = "paper"``: start from that scenario (embedded name or a
@@ -283,7 +310,7 @@ def read_toml(source, depth: int = 0) -> tuple[dict, str]:
             raise ScenarioError("extends", base, "the name or path of a base scenario", label)
         if depth > 8:
             raise ScenarioError("extends", base, "at most 8 levels of extends", label)
-        base_path = base if base.removesuffix(".toml") in EMBEDDED and not (path.parent / base).exists() \
+        base_path = base if base.removesuffix(".toml") in EMBEDDED and not (path.parent / base).is_file() \
             else str(path.parent / base)
         parent, _ = read_toml(base_path, depth + 1)
         raw = deep_merge(parent, raw)
@@ -293,7 +320,11 @@ def read_toml(source, depth: int = 0) -> tuple[dict, str]:
 def deep_merge(base: dict, top: dict) -> dict:
     out = copy.deepcopy(base)
     for key, value in top.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
+        if (key in COMPONENTS and isinstance(value, dict) and isinstance(out.get(key), dict)
+                and "name" in value and value["name"] != out[key].get("name")):
+            # another component than the base's: the base's parameters are not its own
+            out[key] = copy.deepcopy(value)
+        elif isinstance(value, dict) and isinstance(out.get(key), dict):
             out[key] = deep_merge(out[key], value)
         else:
             out[key] = copy.deepcopy(value)
