@@ -283,6 +283,14 @@ def triggers(r, out_dir, stem="fig12_triggers"):
 
 
 # ---------------------------------------------------------------- all of them
+# The run names of `auv-track reproduce` (auv_mujoco.study.RUNS): Figs 4-6
+# compare the paper's three methods; Figs 7-12 show its random-Delta study.
+STUDY_COMPARISON = ("proposed", "reference-1", "reference-2")
+STUDY_PRIMARY = "random"
+STUDY_LABELS = {"proposed": "Proposed", "reference-1": "Reference 1", "reference-2": "Reference 2"}
+FIXED_SUFFIX = "-fixed-bound"
+
+
 def primary_label(runs: dict) -> str:
     """The run the one-run figures show: the first labelled 'proposed', else the first."""
     for name in runs:
@@ -291,33 +299,52 @@ def primary_label(runs: dict) -> str:
     return next(iter(runs))
 
 
-def write_study_figures(runs: dict, out_dir, primary: str | None = None) -> list[Path]:
+def _relabel(runs: dict) -> dict:
+    return {STUDY_LABELS.get(k, k): v for k, v in runs.items()}
+
+
+def write_study_figures(runs: dict, out_dir, primary: str | None = None, compare=None) -> list[Path]:
     """Write Figs 4-12 for labelled runs; return the files written.
 
-    Runs with a fixed bound (kappa_c1 = 0) are drawn in fig10 only; the
-    comparison figures use the others; figs 7-9, 11, 12 show ``primary``
-    (default :func:`primary_label`).  A figure that has no run to show
-    (fig10 without a fixed-bound run; fig09 for a controller that logs no
-    PPC bound) is not written.
+    ``compare`` (the runs of Figs 4-6) defaults to the study's
+    ``proposed``/``reference-1``/``reference-2`` where present, else every
+    run without a fixed bound.  ``primary`` (the run of Figs 7-9, 11, 12)
+    defaults to the study's ``random`` run (the paper's Figs 7-12 are its
+    random-Delta study), else :func:`primary_label` of the compared runs.
+    Each fixed-bound run (kappa_c1 = 0) gets a fig10; where the study also
+    holds its self-adjusting twin (``X`` for ``X-fixed-bound``), that twin
+    gets its own fig09 beside it.  A figure with nothing to show (fig10
+    without a fixed-bound run; fig09 for a controller that logs no PPC
+    bound) is not written.
     """
     if not runs:
         raise ValueError("no runs to plot")
     out_dir = Path(out_dir)
     fixed = {k: v for k, v in runs.items() if is_fixed_bound(v)}
-    compared = {k: v for k, v in runs.items() if k not in fixed} or dict(runs)
-    primary = primary or primary_label(compared)
+    if compare is None:
+        compare = [k for k in STUDY_COMPARISON if k in runs] or [k for k in runs if k not in fixed] or list(runs)
+    missing = [k for k in compare if k not in runs]
+    if missing:
+        raise KeyError(f"no run named {missing[0]!r}; have: {', '.join(runs)}")
+    compared = {k: runs[k] for k in compare}
+    if primary is None:
+        primary = STUDY_PRIMARY if STUDY_PRIMARY in runs else primary_label(compared)
     r = runs[primary]
     written = []
-    written += trajectory_3d(compared, out_dir)
-    written += positions_vs_time(compared, out_dir)
-    written += los_errors(compared, out_dir)
+    written += trajectory_3d(_relabel(compared), out_dir)
+    written += positions_vs_time(_relabel(compared), out_dir)
+    written += los_errors(_relabel(compared), out_dir)
     written += trajectory_3d({primary: r}, out_dir, stem="fig07_trajectory_3d",
                              title=f"3-D trajectory tracking: {primary}")
     written += uncertainty(r, out_dir)
-    if _has(r, "bound") and _has(r, "delta"):
+    has_bound = {k: _has(v, "bound") and _has(v, "delta") for k, v in runs.items()}
+    if has_bound[primary]:
         written += bounds(r, out_dir)
-    for i, (name, fr) in enumerate((k, v) for k, v in fixed.items() if _has(v, "bound") and _has(v, "delta")):
-        written += fixed_bound(fr, out_dir, stem="fig10_fixed_bound" + (f"_{i + 1}" if i else ""))
+    for i, name in enumerate(k for k in fixed if has_bound[k]):
+        written += fixed_bound(fixed[name], out_dir, stem="fig10_fixed_bound" + (f"_{name}" if i else ""))
+        twin = name[: -len(FIXED_SUFFIX)] if name.endswith(FIXED_SUFFIX) else None
+        if twin in runs and twin != primary and has_bound[twin]:
+            written += bounds(runs[twin], out_dir, stem=f"fig09_bounds_{twin}")
     written += control_inputs(r, out_dir)
     written += triggers(r, out_dir)
     return written

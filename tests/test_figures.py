@@ -129,3 +129,33 @@ def test_a_run_without_bounds_still_plots(tmp_path):
     names = {p.name for p in figures.write_study_figures({"Baseline": r}, tmp_path)}
     assert "fig06_los_errors.png" in names and "fig11_control_inputs.png" in names
     assert "fig09_bounds.png" not in names  # nothing to draw: the run has no bound varpi
+
+
+def test_study_run_names_select_the_papers_figures(tmp_path):
+    """With `auv-track reproduce`'s run names, Figs 4-6 compare the three
+    methods only and Figs 7-12 show the random-Delta run."""
+    fixed = load_scenario(None, [("controller.kappa_c1", [0.0, 0.0, 0.0])])
+    study = {"proposed": demo_results(1.0, dt=0.01), "reference-1": demo_results(1.0, dt=0.01),
+             "untriggered": demo_results(1.0, dt=0.01), "random": demo_results(1.5, dt=0.01),
+             "random-fixed-bound": demo_results(1.0, dt=0.01, scenario=fixed, fail_at=0.5),
+             "literal": demo_results(1.0, dt=0.01), "literal-fixed-bound":
+                 demo_results(1.0, dt=0.01, scenario=fixed, fail_at=0.5)}
+    captured = []
+    real_save = figures._save
+
+    def keep(fig, out_dir, stem, formats=figures.FORMATS):
+        captured.append((stem, fig))
+        return real_save(fig, out_dir, stem, ("png",))
+
+    figures._save = keep
+    try:
+        figures.write_study_figures(study, tmp_path)
+    finally:
+        figures._save = real_save
+    by_stem = dict(captured)
+    legend = [t.get_text() for t in by_stem["fig05_xyz"].axes[0].get_legend().get_texts()]
+    assert legend == ["reference", "Proposed", "Reference 1"]
+    # fig07 shows the random run: its line is as long as that run's log
+    line = [ln for ln in by_stem["fig07_trajectory_3d"].axes[0].get_lines() if ln.get_label() == "random"][0]
+    assert len(line.get_data_3d()[0]) == study["random"].samples
+    assert {"fig10_fixed_bound", "fig10_fixed_bound_literal-fixed-bound", "fig09_bounds_literal"} <= set(by_stem)

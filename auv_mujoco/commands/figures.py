@@ -17,8 +17,12 @@ def add_arguments(p):
     p.add_argument("--out", metavar="DIR", help="output folder (default: RUN_DIR/figures, or ./figures for several)")
     p.add_argument("--label", action="append", default=[], metavar="NAME",
                    help="label of each RUN_DIR, in order (repeatable; default: the folder names)")
-    p.add_argument("--primary", metavar="NAME", help="the run of the one-run figures (default: the first "
-                                                     "labelled 'proposed', else the first)")
+    p.add_argument("--primary", metavar="NAME", help="the run of the one-run figures 7-9, 11, 12 (default: "
+                                                     "'random' if given, else the first labelled 'proposed', "
+                                                     "else the first)")
+    p.add_argument("--compare", action="append", metavar="NAME",
+                   help="a run of the comparison figures 4-6 (repeatable; default: proposed, reference-1, "
+                        "reference-2 where given, else every run without a fixed bound)")
     p.add_argument("--json", action="store_true", help="print the files written as JSON")
 
 
@@ -47,7 +51,10 @@ def main(args) -> int:
         raise ScenarioError("--primary", args.primary, "one of " + ", ".join(runs))
     out = Path(args.out) if args.out else (Path(args.run_dirs[0]) / "figures" if len(runs) == 1
                                            else Path("figures"))
-    written = write_study_figures(runs, out, primary=args.primary)
+    for name in args.compare or ():
+        if name not in runs:
+            raise ScenarioError("--compare", name, "one of " + ", ".join(runs))
+    written = write_study_figures(runs, out, primary=args.primary, compare=args.compare)
     if args.json:
         print_json({"out": str(out), "files": [str(p) for p in written]})
     else:
