@@ -183,7 +183,8 @@ def uncertainty(r, out_dir, stem="fig08_uncertainty", max_points=4000):
     for j in range(d.shape[1]):
         ax.plot(t, d[:, j], ".", ms=1.0, alpha=0.5, label=DELTA_NAMES[j] if j < len(DELTA_NAMES) else None)
     mode = r.scenario.get("uncertainty", {}).get("mode", "")
-    ax.set_title(f"Model uncertainty $\\Delta$ ({mode}; every {step}th sample shown)")
+    shown = "every sample" if step == 1 else f"one sample in {step} shown"
+    ax.set_title(f"Model uncertainty $\\Delta$ ({mode}; {shown})")
     ax.set_xlabel("t (s)")
     ax.set_ylabel(r"$\Delta$")
     ax.legend(fontsize=6, ncol=6, markerscale=6, loc="upper right")
@@ -206,8 +207,11 @@ def _bound_axes(r, axes, title_note=""):
         if base is not None and np.any(np.abs(base[:, i] - bound[:, i]) > 1e-12):
             ax.plot(t, base[:, i], "g--", lw=0.8, label="bound without widening")
             ax.plot(t, -base[:, i], "g--", lw=0.8)
-        lim = 1.2 * max(np.nanmax(np.abs(delta[:, i])), np.nanmax(np.abs(bound[len(t) // 4:, i]))
-                        if len(t) > 4 else 1.0, 1e-3)
+        # the error sets the scale; the bound's transient and its widening
+        # spikes (up to 1e4 under saturation) run off the axes
+        finite_b = np.abs(bound[:, i][np.isfinite(bound[:, i])])
+        typical_b = float(np.median(finite_b)) if len(finite_b) else 0.0
+        lim = 1.3 * max(np.nanmax(np.abs(delta[:, i])), typical_b, 1e-3)
         if math.isfinite(lim):
             ax.set_ylim(-lim, lim)
         ax.set_ylabel(DELTA_LABELS[i])
@@ -229,7 +233,8 @@ def fixed_bound(r, out_dir, stem="fig10_fixed_bound"):
     _bound_axes(r, fig.subplots(3, 1, sharex=True))
     note = ""
     if r.failure is not None and r.failure.get("time") is not None:
-        note = f": stops at t = {float(r.failure['time']):.3f} s ({r.failure.get('reason', '')})"
+        note = f"\nstops at t = {float(r.failure['time']):.3f} s, channel {r.failure.get('channel')}: " \
+               f"{r.failure.get('reason', '')}"
     fig.suptitle("Non-adjustable (fixed) bound" + note, fontsize=9)
     return _save(fig, Path(out_dir), stem)
 
@@ -244,7 +249,7 @@ def control_inputs(r, out_dir, stem="fig11_control_inputs"):
     for i, ax in enumerate(axes):
         ax.plot(t, cmd[:, i], color="0.6", lw=0.6, label=r"command $\tau_a$")
         ax.step(t, held[:, i], where="post", color="tab:orange", lw=0.8, label=r"held $\bar\tau$ (event-triggered)")
-        ax.plot(t, applied[:, i], color="tab:blue", lw=1.0, label=r"applied $\tau_s$ (saturated)")
+        ax.plot(t, applied[:, i], color="tab:blue", lw=0.9, ls="--", label=r"applied $\tau_s$ (saturated)")
         lim = float(limits[i])
         if math.isfinite(lim):
             ax.axhline(lim, color="k", ls="--", lw=0.8, label="saturation limits")
