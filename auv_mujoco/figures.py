@@ -107,7 +107,7 @@ def _reference_of(runs):
 
 
 # ---------------------------------------------------------------- comparison figures
-def trajectory_3d(runs: dict, out_dir, stem="fig04_trajectory_3d", title="3-D trajectory tracking"):
+def trajectory_3d(runs: dict, out_dir, stem="fig04_trajectory_3d", title="3-D trajectory tracking", formats=FORMATS):
     fig = _figure(6.5, 5.5)
     ax = fig.add_subplot(projection="3d")
     t, ref = _reference_of(runs)
@@ -125,10 +125,10 @@ def trajectory_3d(runs: dict, out_dir, stem="fig04_trajectory_3d", title="3-D tr
     ax.invert_zaxis()  # NED: depth grows downwards
     ax.set_title(title)
     ax.legend(loc="upper left", fontsize=8)
-    return _save(fig, Path(out_dir), stem)
+    return _save(fig, Path(out_dir), stem, formats)
 
 
-def positions_vs_time(runs: dict, out_dir, stem="fig05_xyz"):
+def positions_vs_time(runs: dict, out_dir, stem="fig05_xyz", formats=FORMATS):
     fig = _figure(7.0, 6.5)
     axes = fig.subplots(3, 1, sharex=True)
     t, ref = _reference_of(runs)
@@ -143,7 +143,7 @@ def positions_vs_time(runs: dict, out_dir, stem="fig05_xyz"):
     axes[0].legend(fontsize=8, ncol=2)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("Three-directional trajectory tracking")
-    return _save(fig, Path(out_dir), stem)
+    return _save(fig, Path(out_dir), stem, formats)
 
 
 def _errors(r):
@@ -153,7 +153,7 @@ def _errors(r):
         return r["delta"], DELTA_LABELS
 
 
-def los_errors(runs: dict, out_dir, stem="fig06_los_errors"):
+def los_errors(runs: dict, out_dir, stem="fig06_los_errors", formats=FORMATS):
     fig = _figure(7.0, 6.5)
     axes = fig.subplots(3, 1, sharex=True)
     for (name, r), c in zip(runs.items(), _colors(len(runs))):
@@ -169,11 +169,11 @@ def los_errors(runs: dict, out_dir, stem="fig06_los_errors"):
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("LOS error comparison")
-    return _save(fig, Path(out_dir), stem)
+    return _save(fig, Path(out_dir), stem, formats)
 
 
 # ---------------------------------------------------------------- one-run figures
-def uncertainty(r, out_dir, stem="fig08_uncertainty", max_points=4000):
+def uncertainty(r, out_dir, stem="fig08_uncertainty", max_points=4000, formats=FORMATS):
     fig = _figure(7.0, 4.0)
     ax = fig.add_subplot()
     n = _valid(r)
@@ -189,7 +189,7 @@ def uncertainty(r, out_dir, stem="fig08_uncertainty", max_points=4000):
     ax.set_ylabel(r"$\Delta$")
     ax.legend(fontsize=6, ncol=6, markerscale=6, loc="upper right")
     _mark_failure(ax, r)
-    return _save(fig, Path(out_dir), stem)
+    return _save(fig, Path(out_dir), stem, formats)
 
 
 def _bound_axes(r, axes, title_note=""):
@@ -221,14 +221,14 @@ def _bound_axes(r, axes, title_note=""):
     axes[-1].set_xlabel("t (s)")
 
 
-def bounds(r, out_dir, stem="fig09_bounds"):
+def bounds(r, out_dir, stem="fig09_bounds", formats=FORMATS):
     fig = _figure(7.0, 6.5)
     _bound_axes(r, fig.subplots(3, 1, sharex=True))
     fig.suptitle("Errors inside the self-adjusting bounds (23)")
-    return _save(fig, Path(out_dir), stem)
+    return _save(fig, Path(out_dir), stem, formats)
 
 
-def fixed_bound(r, out_dir, stem="fig10_fixed_bound"):
+def fixed_bound(r, out_dir, stem="fig10_fixed_bound", formats=FORMATS):
     fig = _figure(7.0, 6.5)
     _bound_axes(r, fig.subplots(3, 1, sharex=True))
     note = ""
@@ -236,10 +236,10 @@ def fixed_bound(r, out_dir, stem="fig10_fixed_bound"):
         note = f"\nstops at t = {float(r.failure['time']):.3f} s, channel {r.failure.get('channel')}: " \
                f"{r.failure.get('reason', '')}"
     fig.suptitle("Non-adjustable (fixed) bound" + note, fontsize=9)
-    return _save(fig, Path(out_dir), stem)
+    return _save(fig, Path(out_dir), stem, formats)
 
 
-def control_inputs(r, out_dir, stem="fig11_control_inputs"):
+def control_inputs(r, out_dir, stem="fig11_control_inputs", formats=FORMATS):
     fig = _figure(7.0, 6.5)
     axes = fig.subplots(3, 1, sharex=True)
     n = _valid(r)
@@ -261,10 +261,10 @@ def control_inputs(r, out_dir, stem="fig11_control_inputs"):
     axes[0].legend(fontsize=7, ncol=2)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle("Control inputs")
-    return _save(fig, Path(out_dir), stem)
+    return _save(fig, Path(out_dir), stem, formats)
 
 
-def triggers(r, out_dir, stem="fig12_triggers"):
+def triggers(r, out_dir, stem="fig12_triggers", formats=FORMATS):
     fig = _figure(7.0, 6.5)
     axes = fig.subplots(3, 1, sharex=True)
     n = _valid(r)
@@ -284,7 +284,7 @@ def triggers(r, out_dir, stem="fig12_triggers"):
         _mark_failure(ax, r)
     axes[-1].set_xlabel("trigger time (s)")
     fig.suptitle("Trigger instants and inter-event intervals")
-    return _save(fig, Path(out_dir), stem)
+    return _save(fig, Path(out_dir), stem, formats)
 
 
 # ---------------------------------------------------------------- all of them
@@ -308,7 +308,8 @@ def _relabel(runs: dict) -> dict:
     return {STUDY_LABELS.get(k, k): v for k, v in runs.items()}
 
 
-def write_study_figures(runs: dict, out_dir, primary: str | None = None, compare=None) -> list[Path]:
+def write_study_figures(runs: dict, out_dir, primary: str | None = None, compare=None,
+                        formats=FORMATS) -> list[Path]:
     """Write Figs 4-12 for labelled runs; return the files written.
 
     ``compare`` (the runs of Figs 4-6) defaults to the study's
@@ -320,7 +321,7 @@ def write_study_figures(runs: dict, out_dir, primary: str | None = None, compare
     holds its self-adjusting twin (``X`` for ``X-fixed-bound``), that twin
     gets its own fig09 beside it.  A figure with nothing to show (fig10
     without a fixed-bound run; fig09 for a controller that logs no PPC
-    bound) is not written.
+    bound) is not written.  ``formats``: file types (matplotlib's names).
     """
     if not runs:
         raise ValueError("no runs to plot")
@@ -336,22 +337,23 @@ def write_study_figures(runs: dict, out_dir, primary: str | None = None, compare
         primary = STUDY_PRIMARY if STUDY_PRIMARY in runs else primary_label(compared)
     r = runs[primary]
     written = []
-    written += trajectory_3d(_relabel(compared), out_dir)
-    written += positions_vs_time(_relabel(compared), out_dir)
-    written += los_errors(_relabel(compared), out_dir)
+    written += trajectory_3d(_relabel(compared), out_dir, formats=formats)
+    written += positions_vs_time(_relabel(compared), out_dir, formats=formats)
+    written += los_errors(_relabel(compared), out_dir, formats=formats)
     written += trajectory_3d({primary: r}, out_dir, stem="fig07_trajectory_3d",
-                             title=f"3-D trajectory tracking: {primary}")
-    written += uncertainty(r, out_dir)
+                             title=f"3-D trajectory tracking: {primary}", formats=formats)
+    written += uncertainty(r, out_dir, formats=formats)
     has_bound = {k: _has(v, "bound") and _has(v, "delta") for k, v in runs.items()}
     if has_bound[primary]:
-        written += bounds(r, out_dir)
+        written += bounds(r, out_dir, formats=formats)
     for i, name in enumerate(k for k in fixed if has_bound[k]):
-        written += fixed_bound(fixed[name], out_dir, stem="fig10_fixed_bound" + (f"_{name}" if i else ""))
+        stem = "fig10_fixed_bound" + (f"_{name}" if i else "")
+        written += fixed_bound(fixed[name], out_dir, stem=stem, formats=formats)
         twin = name[: -len(FIXED_SUFFIX)] if name.endswith(FIXED_SUFFIX) else None
         if twin in runs and twin != primary and has_bound[twin]:
-            written += bounds(runs[twin], out_dir, stem=f"fig09_bounds_{twin}")
-    written += control_inputs(r, out_dir)
-    written += triggers(r, out_dir)
+            written += bounds(runs[twin], out_dir, stem=f"fig09_bounds_{twin}", formats=formats)
+    written += control_inputs(r, out_dir, formats=formats)
+    written += triggers(r, out_dir, formats=formats)
     return written
 
 

@@ -50,7 +50,7 @@ def test_study_figures_written_and_not_empty(runs, tmp_path):
 
 def test_fixed_bound_figure_only_with_a_fixed_bound_run(runs, tmp_path):
     without = {k: v for k, v in runs.items() if k != "Fixed bound"}
-    names = {p.name for p in figures.write_study_figures(without, tmp_path)}
+    names = {p.name for p in figures.write_study_figures(without, tmp_path, formats=("png",))}
     assert "fig10_fixed_bound.png" not in names
     assert figures.is_fixed_bound(runs["Fixed bound"]) and not figures.is_fixed_bound(runs["Proposed"])
 
@@ -72,7 +72,7 @@ def test_trajectory_figure_draws_the_logged_path(tmp_path):
 
     def keep(fig, out_dir, stem, formats=figures.FORMATS):
         captured["fig"] = fig
-        return real_save(fig, out_dir, stem, formats)
+        return real_save(fig, out_dir, stem, ("png",))
 
     figures._save = keep
     try:
@@ -97,9 +97,9 @@ def test_cli_figures_several_run_dirs(runs, tmp_path, capsys):
         runs["Proposed" if name == "proposed" else "Reference 1"].save(d)
         dirs.append(str(d))
     out = tmp_path / "figs"
-    assert main(["figures", *dirs, "--out", str(out), "--json"]) == 0
+    assert main(["figures", *dirs, "--out", str(out), "--json", "--format", "png"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert len(report["files"]) == 2 * len(EXPECTED_STEMS)
+    assert len(report["files"]) == len(EXPECTED_STEMS) and all(f.endswith(".png") for f in report["files"])
     assert all((out / f.split("/")[-1]).is_file() for f in report["files"])
 
 
@@ -126,7 +126,7 @@ def _without_ppc(r):
 
 def test_a_run_without_bounds_still_plots(tmp_path):
     r = _without_ppc(demo_results(2.0, dt=0.01))
-    names = {p.name for p in figures.write_study_figures({"Baseline": r}, tmp_path)}
+    names = {p.name for p in figures.write_study_figures({"Baseline": r}, tmp_path, formats=("png",))}
     assert "fig06_los_errors.png" in names and "fig11_control_inputs.png" in names
     assert "fig09_bounds.png" not in names  # nothing to draw: the run has no bound varpi
 

@@ -23,6 +23,8 @@ def add_arguments(p):
     p.add_argument("--compare", action="append", metavar="NAME",
                    help="a run of the comparison figures 4-6 (repeatable; default: proposed, reference-1, "
                         "reference-2 where given, else every run without a fixed bound)")
+    p.add_argument("--format", dest="formats", action="append", choices=("png", "pdf", "svg"),
+                   help="file type (repeatable; default: png and pdf)")
     p.add_argument("--json", action="store_true", help="print the files written as JSON")
 
 
@@ -54,7 +56,8 @@ def main(args) -> int:
     for name in args.compare or ():
         if name not in runs:
             raise ScenarioError("--compare", name, "one of " + ", ".join(runs))
-    written = write_study_figures(runs, out, primary=args.primary, compare=args.compare)
+    written = write_study_figures(runs, out, primary=args.primary, compare=args.compare,
+                                  formats=tuple(args.formats or ("png", "pdf")))
     if args.json:
         print_json({"out": str(out), "files": [str(p) for p in written]})
     else:
