@@ -279,14 +279,6 @@ def ned_to_world_map(model, body: str = "auv") -> PoseMap:
     return PoseMap(*adr, body=bid, origin=origin, A=np.column_stack(cols))
 
 
-def _optional_joint(model, mujoco, names):
-    for n in names:
-        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)
-        if jid >= 0:
-            return int(model.jnt_qposadr[jid])
-    return None
-
-
 # ---------------------------------------------------------------- sampling
 def frame_times(results, fps: float) -> np.ndarray:
     """Frame instants t = t0 + i/fps covering the run (at least one frame)."""
@@ -341,7 +333,7 @@ class RunRenderer:
                                 width=self.view_width, height=self.view_height)
         self.data = mujoco.MjData(self.model)
         self.pose = ned_to_world_map(self.model)
-        self.prop_adr = _optional_joint(self.model, mujoco, ("propeller", "prop", "propeller_spin"))
+        self._setup_propeller()
         # every geom the trail, path, target and LOS line need, plus the model's own
         max_geom = self.model.ngeom + o.path_points + 8 + int(results.time[-1] / o.trail_step + 2) + 1000
         try:
@@ -360,8 +352,6 @@ class RunRenderer:
         self.world_ref = self.pose.world(ref[:, :3])
         self.world_target = self.pose.world(results["target"][:n_valid])
         self.cameras = self._cameras()
-        self._prop_angle = 0.0
-        self._last_index = 0
         self._base_ngeom = None
         self._trail_written = 0
         self._trail_idx = self._trail_indices()
@@ -480,15 +470,45 @@ class RunRenderer:
         d.qpos[p.qpos_z] = z
         d.qpos[p.qpos_psi] = psi
         d.qpos[p.qpos_theta] = theta
-        if self.prop_adr is not None:
-            # a visible spin: ~2 turns per metre travelled (not a propeller model)
-            t = self.results.time
-            dt = float(t[k] - t[self._last_index]) if k > self._last_index else 0.0
-            self._prop_angle += 4.0 * math.pi * float(self.results["nu"][k][0]) * dt
-            d.qpos[self.prop_adr] = self._prop_angle
-        self._last_index = k
+        self._spin_propeller(k)
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_camlight(self.model, d)
+
+    PROPELLER_TURNS_PER_METRE = 3.0  # a visible spin (1-2 turns/s at 0.5 m/s), not a propeller model
+
+    def _setup_propeller(self):
+        """The blade geoms (names starting 'blade') turn about the body x axis
+        through the hub with the distance travelled, so the propeller reads as
+        one in a video.  Only this renderer's copy of the model is touched."""
+        mujoco, m = self.mujoco, self.model
+        body = self.pose.body
+        names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in range(m.ngeom)]
+        self._blades = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and names[g].startswith("blade")]
+        if not self._blades:
+            return
+        hub = [g for g in range(m.ngeom) if names[g] == "propeller_hub"]
+        pivot = m.geom_pos[hub[0]].copy() if hub else np.array([m.geom_pos[self._blades].mean(axis=0)[0], 0, 0])
+        self._blade_pivot = pivot
+        self._blade_pos0 = m.geom_pos[self._blades].copy()
+        self._blade_quat0 = m.geom_quat[self._blades].copy()
+        u = self.results["nu"][: self.n, 0]
+        t = self.results.time[: self.n]
+        dist = np.concatenate([[0.0], np.cumsum(0.5 * (u[1:] + u[:-1]) * np.diff(t))]) if self.n > 1 else np.zeros(1)
+        self._blade_angle = 2.0 * math.pi * self.PROPELLER_TURNS_PER_METRE * dist
+
+    def _spin_propeller(self, k: int):
+        if not self._blades:
+            return
+        mujoco, m = self.mujoco, self.model
+        a = float(self._blade_angle[min(k, self.n - 1)])
+        c, s_ = math.cos(a), math.sin(a)
+        rot = np.array([[1.0, 0.0, 0.0], [0.0, c, -s_], [0.0, s_, c]])
+        q = np.array([math.cos(a / 2), math.sin(a / 2), 0.0, 0.0])
+        out = np.empty(4)
+        for i, g in enumerate(self._blades):
+            m.geom_pos[g] = self._blade_pivot + rot @ (self._blade_pos0[i] - self._blade_pivot)
+            mujoco.mju_mulQuat(out, q, self._blade_quat0[i])
+            m.geom_quat[g] = out
 
     def _follow(self, k: int):
         """Put a computed chase camera behind the vehicle, along its heading."""
