@@ -431,6 +431,14 @@ class RunRenderer:
         self._n_path = max(len(pts) - 1, 0)
         self._trail_written = 0
 
+    def _static_intact(self) -> bool:
+        """The reuse of geoms past ``ngeom`` relies on mjv_updateScene leaving
+        them alone (true of MuJoCo 3-4); check the first path geom anyway."""
+        if self._n_path == 0:
+            return True
+        g = self.renderer.scene.geoms[self._base_ngeom]
+        return g.type == self.mujoco.mjtGeom.mjGEOM_LINE and abs(float(g.rgba[1]) - float(_RGBA_PATH[1])) < 1e-6
+
     def _write_dynamic(self, k):
         mujoco = self.mujoco
         scene = self.renderer.scene
@@ -523,7 +531,7 @@ class RunRenderer:
     def render_view(self, k: int, camera) -> np.ndarray:
         r = self.renderer
         r.update_scene(self.data, camera=camera)
-        if self._base_ngeom is None or r.scene.ngeom != self._base_ngeom:
+        if self._base_ngeom is None or r.scene.ngeom != self._base_ngeom or not self._static_intact():
             self._write_static()
         self._write_dynamic(k)
         return r.render(out=self._view)
