@@ -150,3 +150,39 @@ def varied_markdown(rows) -> str:
                         f"{', ...' if len(v.failed_checks) > 2 else ''})" for v in verdicts if not v.passed)
         lines.append(f"| {label} | {ok} / {len(verdicts)} | {bad or '–'} |")
     return "\n".join(lines)
+
+
+PAPER_TABLE4 = {"rho": 0.236180, "theta": 0.124622, "phi": 0.093847}  # Table 4, proposed method
+PAPER_TABLE5 = {"u": 1169, "q": 1201, "r": 1527}  # Table 5, triggers of 40001 samples
+
+
+def paper_comparison_markdown(rows) -> str:
+    """The paper's Table 4/5 values beside the literal reading and the repaired default."""
+    by_label = dict(rows)
+    literal = by_label["paper's reading (all off)"]
+    repaired = by_label["repaired default (all on)"]
+
+    def cell(s, value):
+        if not s["completed"]:
+            f = s["failure"]
+            return f"fails at t = {f['time']:.3f} s ({f['channel']})"
+        return value
+
+    lines = ["| quantity (paper scenario, Δ = 0.1) | paper | ours, literal reading | ours, repaired default |",
+             "|---|---|---|---|"]
+    for key, label, unit in (("rho", "mean ρ_e error", "m"), ("theta", "mean θ_e", "rad"),
+                             ("phi", "mean φ_e", "rad")):
+        lines.append(f"| {label} ({unit}) | {PAPER_TABLE4[key]:.6f} | "
+                     f"{cell(literal, format(literal['mean_abs_error'][key], '.4g'))} | "
+                     f"{cell(repaired, format(repaired['mean_abs_error'][key], '.4g'))} |")
+    for ch in "uqr":
+        ours = f"{repaired['triggers'][ch]} ({repaired['saved'][ch]:.2%})"
+        lines.append(f"| triggers τ_{ch} of {repaired['samples']} (saved) | {PAPER_TABLE5[ch]} "
+                     f"({1 - PAPER_TABLE5[ch] / 40001:.2%}) | {cell(literal, str(literal['triggers'][ch]))} | "
+                     f"{cell(repaired, ours)} |")
+    d = repaired["distance_to_reference"]
+    lines.append(f"| mean distance to p_h (m) | – | {cell(literal, format(literal['distance_to_reference']['mean'], '.3g'))} | "
+                 f"{cell(repaired, format(d['mean'], '.3g'))} |")
+    lines.append(f"| reversing after T_c / net yaw turns | – | – | {repaired['reverse_fraction_after_tc']:.1%} / "
+                 f"{repaired['net_yaw_turns']:+.2f} (path {repaired['reference_turns']:+.2f}) |")
+    return "\n".join(lines)

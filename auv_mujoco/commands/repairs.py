@@ -24,7 +24,8 @@ def add_arguments(p):
 
 
 def main(args) -> int:
-    from ..repairs import ablation, leave_one_out_varied, markdown, repairs_markdown, varied_markdown
+    from ..repairs import (ablation, leave_one_out_varied, markdown, paper_comparison_markdown, repairs_markdown,
+                           varied_markdown)
     from ..scenario import parse_value
 
     overrides = []
@@ -35,7 +36,8 @@ def main(args) -> int:
     ex = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
     try:
         rows = ablation(overrides, executor=ex, progress=progress)
-        text = ("## Repairs\n\n" + repairs_markdown() + "\n\n## Ablation on the paper scenario\n\n"
+        text = ("## The paper, its literal reading and the repaired default\n\n" + paper_comparison_markdown(rows)
+                + "\n\n## Repairs\n\n" + repairs_markdown() + "\n\n## Ablation on the paper scenario\n\n"
                 + markdown(rows) + "\n")
         if args.varied:
             varied = leave_one_out_varied(args.varied, executor=ex, progress=ProgressBar("varied starts"))
