@@ -10,6 +10,18 @@ Quick use::
 
 __version__ = "0.1.0"
 
+# Installed, controllers/ and models/ live inside this package (pyproject's
+# package-dir).  In a source checkout they are siblings of this folder: let
+# the package find them there too, so that running from the repository root
+# (python -m ..., a subprocess in the tests) imports the same modules.
+import os as _os  # noqa: E402
+
+_root = _os.path.dirname(_os.path.dirname(_os.path.abspath(__file__)))
+if not _os.path.isdir(_os.path.join(__path__[0], "controllers")) and _os.path.isfile(
+        _os.path.join(_root, "controllers", "__init__.py")):
+    __path__.append(_root)
+del _os, _root
+
 from .scenario import load_scenario  # noqa: E402
 from .simulation import simulate  # noqa: E402
 

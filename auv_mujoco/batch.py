@@ -43,14 +43,14 @@ computed from these reductions; ``tests/test_batch.py`` checks them against
 
 from __future__ import annotations
 
-import math
 import time as _time
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .errors import ScenarioError
-from .metrics import KEYS, CHANNELS, path_turns
+from .metrics import CHANNELS, build_summary, path_turns
+from .metrics import json_float as _f
 from .results import Results, column_layout
 from .simulation import make_controller, make_plant, make_trigger
 from .uncertainty import UncertaintyStream
@@ -199,11 +199,6 @@ class _Reductions:
         self.fill = 0
 
 
-def _f(x):
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 class _ReferenceLog:
@@ -235,9 +230,6 @@ def _summaries(red: _Reductions, done, failures, scenario_dict, reference, wall_
         triggers = fired.sum(axis=0)
         iets = [np.diff(times[:n][fired[:, i]]) for i in range(3)]
 
-        def per_channel(values, keys=KEYS):
-            return {k: _f(v) for k, v in zip(keys, values)}
-
         if n:
             mean_abs = red.sum_abs[:, r] / n
             iae = red.sum_abs[:, r] * dt
@@ -252,40 +244,18 @@ def _summaries(red: _Reductions, done, failures, scenario_dict, reference, wall_
             mean_abs = iae = itae = energy = tv = settle = [None] * 3
         max_after = red.max_after[:, r] if n_after else [None] * 3
         violations = red.violations[:, r] if n else np.zeros(3, int)
-        summary = {
-            "completed": failures[r] is None,
-            "failure": failures[r],
-            "samples": n,
-            "duration": _f((n - 1) * dt) if n else 0.0,
-            "mean_abs_error": per_channel(mean_abs),
-            "max_abs_error_after_tc": per_channel(max_after),
-            "settling_time": per_channel(settle),
-            "settle_band": per_channel(band),
-            "bound_violations": int(np.sum(violations)),
-            "bound_violations_per_channel": {k: int(v) for k, v in zip(KEYS, violations)},
-            "triggers": {k: int(v) for k, v in zip(CHANNELS, triggers)},
-            "saved": per_channel([1.0 - tr / n if n else None for tr in triggers], CHANNELS),
-            "saturated_fraction": per_channel(red.sat_count[:, r] / n if n else [None] * 3, CHANNELS),
-            "reverse_fraction_after_tc": _f(red.reverse_after[r] / n_after) if n_after else None,
-            "net_yaw_turns": _f((red.psi_last[r] - red.psi_first[r]) / (2 * np.pi)) if n else 0.0,
-            "reference_turns": turns_cache[n],
-            "distance_to_reference": {
-                "mean": _f(red.dist_sum[r] / n) if n else None,
-                "mean_after_tc": _f(red.dist_sum_after[r] / n_after) if n_after else None,
-                "max_after_tc": _f(red.dist_max_after[r]) if n_after else None,
-            },
-            "iae": per_channel(iae),
-            "itae": per_channel(itae),
-            "control_energy": per_channel(energy, CHANNELS),
-            "total_variation": per_channel(tv, CHANNELS),
-            "inter_event_time": {
-                ch: {"min": _f(x.min()) if x.size else None, "median": _f(np.median(x)) if x.size else None}
-                for ch, x in zip(CHANNELS, iets)
-            },
-            "Tc": Tc,
-            "wall_time_s": _f(wall_share),
-            "plant": plant_name,
-        }
+        summary = build_summary(
+            failure=failures[r], n=n, duration=_f((n - 1) * dt) if n else 0.0, Tc=Tc, band=band,
+            mean_abs=mean_abs, max_after=max_after, settle=settle, violations=violations, triggers=triggers,
+            saturated_fraction=red.sat_count[:, r] / n if n else [None] * 3,
+            reverse_after=_f(red.reverse_after[r] / n_after) if n_after else None,
+            net_yaw=_f((red.psi_last[r] - red.psi_first[r]) / (2 * np.pi)) if n else 0.0,
+            reference_turns=turns_cache[n],
+            distance=(_f(red.dist_sum[r] / n) if n else None,
+                      _f(red.dist_sum_after[r] / n_after) if n_after else None,
+                      _f(red.dist_max_after[r]) if n_after else None),
+            iae=iae, itae=itae, energy=energy, tv=tv, inter_events=iets,
+            wall_time_s=wall_share, plant=plant_name)
         out.append(summary)
     return out
 

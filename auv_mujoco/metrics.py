@@ -16,11 +16,15 @@ KEYS = ("rho", "theta", "phi")
 CHANNELS = ("u", "q", "r")
 
 
-def _f(x):
+def json_float(x):
+    """A JSON-safe float: NaN and inf become None."""
     if x is None:
         return None
     x = float(x)
     return x if math.isfinite(x) else None
+
+
+_f = json_float
 
 
 def settling_times(t, err, band):
@@ -78,9 +82,6 @@ def summarize(results) -> dict:
     fired = results["triggered"]
     dt = float(results.scenario["simulation"]["dt"])
 
-    def per_channel(values, keys=KEYS):
-        return {k: _f(v) for k, v in zip(keys, values)}
-
     absd = np.abs(delta)
     if n:
         mean_abs = absd.mean(axis=0)
@@ -94,38 +95,60 @@ def summarize(results) -> dict:
     violations = bound_violations(results, delta, bound) if bound is not None and n else np.zeros(3, int)
     triggers = fired.sum(axis=0) if n else np.zeros(3)
     iet = [inter_event_times(t, fired[:, i]) for i in range(3)]
-    summary = {
-        "completed": results.failure is None,
-        "failure": results.failure,
+    return build_summary(
+        failure=results.failure, n=n, duration=_f(t[-1]) if n else 0.0, Tc=Tc, band=band,
+        mean_abs=mean_abs, max_after=max_after,
+        settle=settling_times(t, delta, band) if n else [None] * 3,
+        violations=violations, triggers=triggers,
+        saturated_fraction=results["saturated"].mean(axis=0) if n else [None] * 3,
+        reverse_after=_f((nu[after, 0] < 0).mean()) if after.any() else None,
+        net_yaw=_f((eta[-1, 4] - eta[0, 4]) / (2 * np.pi)) if n else 0.0,
+        reference_turns=path_turns(results),
+        distance=(_f(dist.mean()) if n else None, _f(dist[after].mean()) if after.any() else None,
+                  _f(dist[after].max()) if after.any() else None),
+        iae=iae, itae=itae, energy=energy, tv=tv, inter_events=iet,
+        wall_time_s=results.wall_time_s, plant=results.plant)
+
+
+def build_summary(*, failure, n, duration, Tc, band, mean_abs, max_after, settle, violations, triggers,
+                  saturated_fraction, reverse_after, net_yaw, reference_turns, distance, iae, itae, energy, tv,
+                  inter_events, wall_time_s, plant) -> dict:
+    """The summary dict from its reduced quantities (per-channel triples).
+
+    One definition of the keys for the single run (:func:`summarize`) and the
+    batch (``auv_mujoco.batch``), which reduce the same quantities differently.
+    """
+
+    def per_channel(values, keys=KEYS):
+        return {k: _f(v) for k, v in zip(keys, values)}
+
+    return {
+        "completed": failure is None,
+        "failure": failure,
         "samples": int(n),
-        "duration": _f(t[-1]) if n else 0.0,
+        "duration": duration,
         "mean_abs_error": per_channel(mean_abs),
         "max_abs_error_after_tc": per_channel(max_after),
-        "settling_time": per_channel(settling_times(t, delta, band) if n else [None] * 3),
+        "settling_time": per_channel(settle),
         "settle_band": per_channel(band),
         "bound_violations": int(np.sum(violations)),
         "bound_violations_per_channel": {k: int(v) for k, v in zip(KEYS, violations)},
         "triggers": {k: int(v) for k, v in zip(CHANNELS, triggers)},
         "saved": per_channel([1.0 - tr / n if n else None for tr in triggers], CHANNELS),
-        "saturated_fraction": per_channel(results["saturated"].mean(axis=0) if n else [None] * 3, CHANNELS),
-        "reverse_fraction_after_tc": _f((nu[after, 0] < 0).mean()) if after.any() else None,
-        "net_yaw_turns": _f((eta[-1, 4] - eta[0, 4]) / (2 * np.pi)) if n else 0.0,
-        "reference_turns": path_turns(results),
-        "distance_to_reference": {
-            "mean": _f(dist.mean()) if n else None,
-            "mean_after_tc": _f(dist[after].mean()) if after.any() else None,
-            "max_after_tc": _f(dist[after].max()) if after.any() else None,
-        },
+        "saturated_fraction": per_channel(saturated_fraction, CHANNELS),
+        "reverse_fraction_after_tc": reverse_after,
+        "net_yaw_turns": net_yaw,
+        "reference_turns": reference_turns,
+        "distance_to_reference": {"mean": distance[0], "mean_after_tc": distance[1], "max_after_tc": distance[2]},
         "iae": per_channel(iae),
         "itae": per_channel(itae),
         "control_energy": per_channel(energy, CHANNELS),
         "total_variation": per_channel(tv, CHANNELS),
         "inter_event_time": {
             ch: {"min": _f(x.min()) if x.size else None, "median": _f(np.median(x)) if x.size else None}
-            for ch, x in zip(CHANNELS, iet)
+            for ch, x in zip(CHANNELS, inter_events)
         },
         "Tc": Tc,
-        "wall_time_s": _f(results.wall_time_s),
-        "plant": results.plant,
+        "wall_time_s": _f(wall_time_s),
+        "plant": plant,
     }
-    return summary

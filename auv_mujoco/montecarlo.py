@@ -42,7 +42,7 @@ import numpy as np
 
 from .batch import RunSet, simulate_batch
 from .errors import ScenarioError
-from .params import from_table, param, to_table
+from .params import from_table, param
 
 DEFAULT_CHUNK = 500
 """Runs per batch: large enough that numpy's per-call overhead is amortised."""

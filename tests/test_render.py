@@ -20,7 +20,7 @@ import os
 import subprocess
 import sys
 import textwrap
-from pathlib import Path
+
 
 import numpy as np
 import pytest

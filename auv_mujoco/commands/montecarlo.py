@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..params import to_table
 from ..errors import EXIT_OK
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 from ._study import add_study_arguments, check_study_args, scenario_name
@@ -29,7 +30,7 @@ def main(args) -> int:
     table = mc.rows(study.runs, study.summaries)
     stats = mc.statistics(table)
     stats["study"] = {"kind": "montecarlo", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],
-                      "draw": mc.to_table(ranges), "seed": scenario.simulation.seed if args.seed is None else args.seed,
+                      "draw": to_table(ranges), "seed": scenario.simulation.seed if args.seed is None else args.seed,
                       "chunk_size": study.chunk_size, "batch_wall_time_s": study.wall_time_s}
     name = scenario_name(scenario)
     out = Path(args.out) if args.out else Path("runs") / f"montecarlo-{name}"

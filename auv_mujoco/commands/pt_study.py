@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..params import to_table
 from ..errors import EXIT_OK, ScenarioError
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 from ._study import add_study_arguments, check_study_args, scenario_name
@@ -163,14 +164,14 @@ def main(args) -> int:
     rows = settling_table(result.table, tcs)
     band = scenario.metrics.settle_band
     note = (f"Scenario {scenario.source} {' '.join(args.overrides)}; {args.runs} random initial conditions per T_c "
-            f"(draws {mc.to_table(ranges)}), the same for every T_c; settling band {list(band)} "
+            f"(draws {to_table(ranges)}), the same for every T_c; settling band {list(band)} "
             f"(rho m, theta rad, phi rad); a failed run counts as not settled.")
     title = "Predefined-time claim: settling within T_c"
     out = Path(args.out) if args.out else Path("runs") / f"pt-study-{scenario_name(scenario)}"
     out.mkdir(parents=True, exist_ok=True)
     mc.write_csv(out / "runs.csv", result.table)
     report = {"study": {"kind": "pt-study", "scenario": scenario.source, "overrides": list(args.overrides),
-                        "runs_per_tc": args.runs, "draw": mc.to_table(ranges), "settle_band": list(band),
+                        "runs_per_tc": args.runs, "draw": to_table(ranges), "settle_band": list(band),
                         "seed": scenario.simulation.seed if args.seed is None else args.seed},
               "table": rows}
     (out / "pt_study.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..params import to_table
 from ..errors import EXIT_OK, ScenarioError
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 from ._study import add_study_arguments, check_study_args, scenario_name
@@ -37,7 +38,7 @@ def main(args) -> int:
                              chunk_size=args.chunk, log_every=args.log_every or None, progress=progress)
     stats = sweep.statistics(result)
     stats["study"] = {"kind": "sweep", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],
-                      "runs_per_point": args.runs, "draw": mc.to_table(ranges) if ranges else None,
+                      "runs_per_point": args.runs, "draw": to_table(ranges) if ranges else None,
                       "seed": scenario.simulation.seed if args.seed is None else args.seed}
     name = scenario_name(scenario)
     out = Path(args.out) if args.out else Path("runs") / f"sweep-{name}"
