@@ -99,8 +99,8 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None)
                 controller, trigger, limits, k, t, state.eta, state.nu, ref, saturated)
             delta = uncertainty.draw(k)
             log[k] = ((t,) + state.eta + state.nu + ref.p + out.target
-                      + sum(out.diagnostics, ()) + out.command + tuple(held) + applied
-                      + tuple(fired) + tuple(internal) + saturated + delta)
+                      + sum(out.diagnostics, ()) + out.command + held + applied
+                      + fired + internal + saturated + delta)
             done = k + 1
             if k < n:
                 state = plant.advance(applied, delta)

@@ -209,7 +209,10 @@ class PaperController(Controller):
                     v_judge = vel[i] - self.alpha_c[i]
                 else:
                     v_judge = self.prev_v_e[i]
-                w = widening(xp, xp.where(saturated[i], v_judge, 0.0 * v_judge), kappa1, kappa2)
+                if saturated[i] is False:  # a single run, not saturated: no widening (skips an exp)
+                    w = 0.0
+                else:
+                    w = widening(xp, xp.where(saturated[i], v_judge, 0.0 * v_judge), kappa1, kappa2)
                 if self.decay_release:
                     w = xp.maximum(w, self.widened[i] * self.decay)
                 trans, trans_rate = transient(xp, t, self.s0[i], lambda1, lambda2, self.lambda3[i])

@@ -21,29 +21,31 @@ def make_rhs(xp, scenario):
     scale = scenario.disturbance.scale
     phase = scenario.disturbance.phase
     model = scenario.plant.model
+    # RK4's two mid-point stages, and one step's end and the next one's start,
+    # share a time: a one-entry cache halves the disturbance evaluations.
+    cache = [None, None]
+
+    def omega_at(t):
+        if cache[0] == t:
+            return cache[1]
+        omega = disturbance(xp, t, scale, phase)
+        cache[0], cache[1] = t, omega
+        return omega
+
     if model == "roll-constrained":
         from ..vehicle import roll_constrained_dynamics
 
         m44 = scenario.plant.m44
 
-        def dynamics(theta, u, v, w, q, r, tau, omega, m, d, G):
-            return roll_constrained_dynamics(xp, theta, u, v, w, q, r, tau, omega, m, d, G, m44)
+        def rhs(t, s, tau, m, d, G):
+            x, y, z, theta, psi, u, v, w, q, r = s
+            return kinematics(xp, theta, psi, u, v, w, q, r) + roll_constrained_dynamics(
+                xp, theta, u, v, w, q, r, tau, omega_at(t), m, d, G, m44)
     else:
-        def dynamics(theta, u, v, w, q, r, tau, omega, m, d, G):
-            return paper_dynamics(xp, theta, u, v, w, q, r, tau, omega, m, d, G)
-
-    # RK4's two mid-point stages, and one step's end and the next one's start,
-    # share a time: a one-entry cache halves the disturbance evaluations.
-    cache = [None, None]
-
-    def rhs(t, s, tau, m, d, G):
-        x, y, z, theta, psi, u, v, w, q, r = s
-        if cache[0] == t:
-            omega = cache[1]
-        else:
-            omega = disturbance(xp, t, scale, phase)
-            cache[0], cache[1] = t, omega
-        return kinematics(xp, theta, psi, u, v, w, q, r) + dynamics(theta, u, v, w, q, r, tau, omega, m, d, G)
+        def rhs(t, s, tau, m, d, G):
+            x, y, z, theta, psi, u, v, w, q, r = s
+            return kinematics(xp, theta, psi, u, v, w, q, r) + paper_dynamics(
+                xp, theta, u, v, w, q, r, tau, omega_at(t), m, d, G)
 
     return rhs
 
@@ -69,7 +71,7 @@ def rk4_step(rhs, t, s, h, tau, m, d, G, t_end=None):
     k3 = rhs(t_mid, _axpy(s, h2, k2), tau, m, d, G)
     k4 = rhs(t + h if t_end is None else t_end, _axpy(s, h, k3), tau, m, d, G)
     h6 = h / 6.0
-    return tuple(a + h6 * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4))
+    return tuple([a + h6 * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4)])
 
 
 class AnalyticPlant(Plant):
