@@ -14,11 +14,11 @@ import math
 
 import numpy as np
 import pytest
+import sympy  # a test extra: the independent symbolic derivation
 
 from auv_mujoco.vehicle import paper_dynamics, roll_constrained_dynamics
 from auv_mujoco.xp import SCALAR
 
-sympy = pytest.importorskip("sympy")
 
 M = (25.0, 17.5, 30.0, 22.5, 15.0)
 D = (30.0, 30.0, 30.0, 20.0, 20.0)
