@@ -27,28 +27,38 @@ def effective_parameters(m, d, restoring, delta):
     return m_eff, d_eff, restoring * (1.0 + delta[10])
 
 
-def kinematics(xp, theta, psi, u, v, w, q, r):
-    """eta' = J(eta) nu, Eq. (4)."""
+def paper_model(xp, s, tau, omega, m, d, G):
+    """State rate (eta', nu') of Eqs (4)-(5), in one function (it runs 4 times a step)."""
+    x, y, z, theta, psi, u, v, w, q, r = s
+    m11, m22, m33, m55, m66 = m
+    d11, d22, d33, d55, d66 = d
     ct = xp.cos(theta)
     st = xp.sin(theta)
     cp = xp.cos(psi)
     sp = xp.sin(psi)
-    dx = u * cp * ct + w * st * cp - v * sp
-    dy = u * sp * ct + w * st * sp + v * cp
-    dz = -u * st + w * ct
-    return dx, dy, dz, q, r / ct
+    return (u * cp * ct + w * st * cp - v * sp,                                       # (4)
+            u * sp * ct + w * st * sp + v * cp,
+            -u * st + w * ct,
+            q,
+            r / ct,
+            (tau[0] + omega[0] + m22 * v * r - m33 * w * q - d11 * u) / m11,          # (5)
+            (omega[1] - m11 * u * r - d22 * v) / m22,
+            (omega[2] + m11 * u * q - d33 * w) / m33,
+            (tau[1] + omega[3] - G * st - d55 * q + (m33 - m11) * u * w) / m55,
+            (tau[2] + omega[4] - d66 * r + (m11 - m22) * u * v) / m66)
+
+
+def kinematics(xp, theta, psi, u, v, w, q, r):
+    """eta' = J(eta) nu, Eq. (4) (the first five rates of :func:`paper_model`)."""
+    zero = 0.0 * theta
+    return paper_model(xp, (zero, zero, zero, theta, psi, u, v, w, q, r), (zero,) * 3, (zero,) * 5,
+                       (1.0,) * 5, (0.0,) * 5, 0.0)[:5]
 
 
 def paper_dynamics(xp, theta, u, v, w, q, r, tau, omega, m, d, G):
-    """nu' from Eq. (5) for applied torques ``tau = (tau_u, tau_q, tau_r)``."""
-    m11, m22, m33, m55, m66 = m
-    d11, d22, d33, d55, d66 = d
-    du = (tau[0] + omega[0] + m22 * v * r - m33 * w * q - d11 * u) / m11
-    dv = (omega[1] - m11 * u * r - d22 * v) / m22
-    dw = (omega[2] + m11 * u * q - d33 * w) / m33
-    dq = (tau[1] + omega[3] - G * xp.sin(theta) - d55 * q + (m33 - m11) * u * w) / m55
-    dr = (tau[2] + omega[4] - d66 * r + (m11 - m22) * u * v) / m66
-    return du, dv, dw, dq, dr
+    """nu' from Eq. (5) (the last five rates of :func:`paper_model`)."""
+    zero = 0.0 * theta
+    return paper_model(xp, (zero, zero, zero, theta, zero, u, v, w, q, r), tau, omega, m, d, G)[5:]
 
 
 def roll_constrained_dynamics(xp, theta, u, v, w, q, r, tau, omega, m, d, G, m44):

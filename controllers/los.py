@@ -54,12 +54,14 @@ def los_errors(xp, eta, nu, target, target_velocity, sign):
     rho = xp.sqrt(h * h + ze * ze)
     theta_e = xp.atan2(ze, h)
     phi_e = xp.atan2(ye, xe)
-    cte = xp.cos(theta_e)
-    ste = xp.sin(theta_e)
-    cpe = xp.cos(phi_e)
-    spe = xp.sin(phi_e)
+    # cos/sin of the spherical angles straight from e (no trig): singular, as
+    # L_r and Phi_r are, where the target is straight above or below (h = 0)
+    cte = h / rho
+    ste = ze / rho
+    cpe = xe / h
+    spe = ye / h
     tan_theta = st / ct
-    tan_theta_e = ste / cte
+    tan_theta_e = ze / h
     # N = -R^T p_t'  (11)
     vx, vy, vz = target_velocity
     nx = -(vx * cp * ct + vy * sp * ct - vz * st)

@@ -194,7 +194,7 @@ class PaperController(Controller):
             self._initialise(delta)
         P = drift(xp, eta[3], nu, self.m, self.d, self.restoring)
         vel = (nu[0], nu[3], nu[4])
-        o_bound, o_rate, o_xi, o_alpha, o_alpha_c, o_ve, o_tau, o_wid = ([None] * 3 for _ in range(8))
+        rows = []
         fail = self.failures.fail
         k_term = self.k_term
         filtered = self.filtered
@@ -256,9 +256,8 @@ class PaperController(Controller):
             self.widened[i] = w
             self.prev_bound[i] = bound
             self.prev_v_e[i] = v_e
-            o_bound[i], o_rate[i], o_xi[i], o_alpha[i] = bound, bound_rate, xi, alpha
-            o_alpha_c[i], o_ve[i], o_tau[i], o_wid[i] = alpha_c, v_e, tau, w
+            rows.append((bound, bound_rate, xi, alpha, alpha_c, v_e, tau, w))
         self.k += 1
-        diagnostics = (los, delta, tuple(o_bound), tuple(o_rate), tuple(o_xi), tuple(o_alpha), tuple(o_alpha_c),
-                       tuple(o_ve), tuple(o_wid), L)
-        return ControlOutput(tuple(o_tau), tuple(o_ve), diagnostics, target)
+        o_bound, o_rate, o_xi, o_alpha, o_alpha_c, o_ve, o_tau, o_wid = zip(*rows)  # per channel -> per quantity
+        diagnostics = (los, delta, o_bound, o_rate, o_xi, o_alpha, o_alpha_c, o_ve, o_wid, L)
+        return ControlOutput(o_tau, o_ve, diagnostics, target)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from ..disturbance import DISTURBANCES
 from ..errors import SimulationFailure
-from ..vehicle import effective_parameters, kinematics, paper_dynamics
+from ..vehicle import effective_parameters, kinematics, paper_model
 from ..xp import SCALAR
 from .base import Plant, PlantState
 
@@ -43,9 +43,7 @@ def make_rhs(xp, scenario):
                 xp, theta, u, v, w, q, r, tau, omega_at(t), m, d, G, m44)
     else:
         def rhs(t, s, tau, m, d, G):
-            x, y, z, theta, psi, u, v, w, q, r = s
-            return kinematics(xp, theta, psi, u, v, w, q, r) + paper_dynamics(
-                xp, theta, u, v, w, q, r, tau, omega_at(t), m, d, G)
+            return paper_model(xp, s, tau, omega_at(t), m, d, G)
 
     return rhs
 
