@@ -102,6 +102,7 @@ class Trigger(ABC):
 
     @abstractmethod
     def update(self, k: int, t, output: ControlOutput):
-        """Return (held, fired, internal): the held command tau_bar per
-        channel, whether each channel transmitted at this sample, and the
-        trigger's own per-channel value worth logging (mu for the paper's)."""
+        """Return (held, fired, internal), each a 3-tuple: the held command
+        tau_bar per channel, whether each channel transmitted at this sample,
+        and the trigger's own per-channel value worth logging (mu for the
+        paper's).  Tuples, not lists: the loop concatenates them into the log row."""
