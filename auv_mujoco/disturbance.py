@@ -17,11 +17,12 @@ from __future__ import annotations
 def paper_disturbance(xp, t, scale=1.0, phase=0.0):
     """omega = (w_u, w_v, w_w, w_q, w_r) at time t."""
     s = t + phase
-    w_u = 3.0 + 0.3 * xp.cos(s) * xp.cos(0.4 * s) - 0.3 * xp.sin(0.3 * s) * xp.cos(0.8 * s)
+    c04 = xp.cos(0.4 * s)  # in w_u and w_r
+    w_u = 3.0 + 0.3 * xp.cos(s) * c04 - 0.3 * xp.sin(0.3 * s) * xp.cos(0.8 * s)
     w_v = 0.04 * xp.cos(0.1 * s)
     w_w = 0.04 * xp.sin(0.1 * s)
     w_q = 2.0 * xp.sin(0.8 * s) * xp.cos(0.2 * s)
-    w_r = 2.0 * xp.sin(0.6 * s) * xp.cos(0.4 * s)
+    w_r = 2.0 * xp.sin(0.6 * s) * c04
     return (scale * w_u, scale * w_v, scale * w_w, scale * w_q, scale * w_r)
 
 

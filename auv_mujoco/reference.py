@@ -20,18 +20,21 @@ class AxisSeries:
     rate: float
     terms: tuple[tuple[float, float, float], ...]
 
+    def __post_init__(self):
+        # (omega, phase, A, A omega, A omega^2) per term: the derivatives' factors, computed once
+        object.__setattr__(self, "_factors", tuple((w, ph, a, a * w, a * w * w) for a, w, ph in self.terms))
+
     def evaluate(self, xp, t):
         """(value, first derivative, second derivative) at t."""
         p = self.offset + self.rate * t
         dp = self.rate + 0.0 * t
         ddp = 0.0 * t
-        for amplitude, omega, phase in self.terms:
+        for omega, phase, amplitude, rate_amplitude, acceleration_amplitude in self._factors:
             arg = omega * t + phase
             s = xp.sin(arg)
-            c = xp.cos(arg)
             p = p + amplitude * s
-            dp = dp + amplitude * omega * c
-            ddp = ddp - amplitude * omega * omega * s
+            dp = dp + rate_amplitude * xp.cos(arg)
+            ddp = ddp - acceleration_amplitude * s
         return p, dp, ddp
 
 

@@ -25,7 +25,7 @@ def lookahead_distance(t, initial, final, tau):
     (robust capture) and a short one later (close tracking) gets both.
     ``tau = inf`` keeps L constant.
     """
-    if tau == float("inf") or initial == final:
+    if tau == math.inf or initial == final:
         return initial, 0.0
     e = math.exp(-t / tau)
     return final + (initial - final) * e, -(initial - final) * e / tau

@@ -136,7 +136,7 @@ class PaperController(Controller):
     @staticmethod
     def make_k_term(params):
         """The predefined-time term used by (36), (39) and (47)."""
-        return PredefinedTimeTerm(params.theta, params.varphi, params.zeta, params.Tc)
+        return PredefinedTimeTerm(params.theta, params.varphi, params.zeta, params.Tc).as_function()
 
     def reset(self):
         self.k = 0
@@ -195,6 +195,12 @@ class PaperController(Controller):
         P = drift(xp, eta[3], nu, self.m, self.d, self.restoring)
         vel = (nu[0], nu[3], nu[4])
         rows = []
+        # the per-channel state and flags as locals (each self.<name> lookup costs, 45 times a sample)
+        alpha_cs, prev_v_e, widened, prev_bound, margin_sign = (self.alpha_c, self.prev_v_e, self.widened,
+                                                                self.prev_bound, self.margin_sign)
+        s0, lambda3, decay, dt, symmetric = self.s0, self.lambda3, self.decay, self.dt, self.symmetric
+        decay_release, transient_rate, guard_pitch, scalar = (self.decay_release, self.transient_rate,
+                                                              self.pitch_guard, self.scalar)
         fail = self.failures.fail
         k_term = self.k_term
         filtered = self.filtered
@@ -206,28 +212,28 @@ class PaperController(Controller):
                 if first:
                     v_judge = 0.0 * vel[i]
                 elif filtered:
-                    v_judge = vel[i] - self.alpha_c[i]
+                    v_judge = vel[i] - alpha_cs[i]
                 else:
-                    v_judge = self.prev_v_e[i]
+                    v_judge = prev_v_e[i]
                 if saturated[i] is False:  # a single run, not saturated: no widening (skips an exp)
                     w = 0.0
                 else:
                     w = widening(xp, xp.where(saturated[i], v_judge, 0.0 * v_judge), kappa1, kappa2)
-                if self.decay_release:
-                    w = xp.maximum(w, self.widened[i] * self.decay)
-                trans, trans_rate = transient(xp, t, self.s0[i], lambda1, lambda2, self.lambda3[i])
+                if decay_release:
+                    w = xp.maximum(w, widened[i] * decay)
+                trans, trans_rate = transient(xp, t, s0[i], lambda1, lambda2, lambda3[i])
                 bound = trans + floor + w
-                if self.transient_rate or first:
+                if transient_rate or first:
                     bound_rate = trans_rate
                 else:
-                    bound_rate = (bound - self.prev_bound[i]) / self.dt
+                    bound_rate = (bound - prev_bound[i]) / dt
                 stage = "transform (24)"
                 d_i = delta[i]
-                xi, gamma, s, margin = transform(xp, d_i, bound, self.symmetric)
+                xi, gamma, s, margin = transform(xp, d_i, bound, symmetric)
                 if first:  # the literal transform's valid side is the one delta(0) is on
-                    self.margin_sign[i] = 1.0 if self.symmetric else xp.where(margin >= 0, 1.0, -1.0)
+                    margin_sign[i] = 1.0 if symmetric else xp.where(margin >= 0, 1.0, -1.0)
                 # (a scalar check that holds skips the call; an array one always makes it)
-                bad = margin * self.margin_sign[i] <= 0.0
+                bad = margin * margin_sign[i] <= 0.0
                 if bad is not False:
                     fail(bad, ch, "transform (24) singular: the error reached the bound")
                 L_i = L[i]
@@ -236,26 +242,26 @@ class PaperController(Controller):
                     fail(bad, ch, "LOS gain L_v = 0: virtual control (36) singular")
                 stage = "virtual control (36)"
                 alpha = virtual_control(xp, k_term, d_i, bound, bound_rate, xi, gamma, s, L_i, Phi[i], p.ell, limit)
-                if i == 1 and self.pitch_guard:
+                if i == 1 and guard_pitch:
                     alpha = pitch_guard(xp, alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
                 if first:
-                    self.alpha_c[i] = alpha  # (38): alpha_c(0) = alpha(0)
-                alpha_c = self.alpha_c[i]
+                    alpha_cs[i] = alpha  # (38): alpha_c(0) = alpha(0)
+                alpha_c = alpha_cs[i]
                 v_e = vel[i] - (alpha_c if filtered else alpha)
                 stage = "filter (38)-(40)"
                 alpha_c_rate = filter_rate(xp, k_term, alpha, alpha_c, kappa_f)
                 stage = "H-infinity law (47)"
                 tau = hinf_law(xp, k_term, t_inv, alpha_c_rate, P[i], gamma, xi, bound, L_i, v_e,
                                p.lambda_z2, p.upsilon)
-                bad = tau - tau != 0.0 if self.scalar else ~xp.isfinite(tau)
+                bad = tau - tau != 0.0 if scalar else ~xp.isfinite(tau)
                 if bad is not False:
                     fail(bad, ch, "non-finite command from the H-infinity law (47)")
             except (ArithmeticError, ValueError) as err:
                 raise SimulationFailure(ch, f"{stage}: {type(err).__name__}: {err}") from None
-            self.alpha_c[i] = alpha_c + self.dt * alpha_c_rate
-            self.widened[i] = w
-            self.prev_bound[i] = bound
-            self.prev_v_e[i] = v_e
+            alpha_cs[i] = alpha_c + dt * alpha_c_rate
+            widened[i] = w
+            prev_bound[i] = bound
+            prev_v_e[i] = v_e
             rows.append((bound, bound_rate, xi, alpha, alpha_c, v_e, tau, w))
         self.k += 1
         o_bound, o_rate, o_xi, o_alpha, o_alpha_c, o_ve, o_tau, o_wid = zip(*rows)  # per channel -> per quantity

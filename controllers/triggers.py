@@ -87,34 +87,35 @@ class DynamicRelativeThresholdTrigger(Trigger):
     def __init__(self, params, scenario, xp):
         self.p = params
         self.xp = xp
+        # (eps^2, jbar, j) per channel, looked up once
+        self._channels = tuple((params.epsilon[i] * params.epsilon[i], params.j_bar[i], params.j[i]) for i in range(3))
         self.reset()
 
     def reset(self):
         self.held = [0.0, 0.0, 0.0]
 
     def mu(self, t):
+        """mu(t) = mu0 / (1 + d_mu mu0 t), the solution of (51)."""
         p = self.p
         return tuple(p.mu0[i] / (1.0 + p.d_mu[i] * p.mu0[i] * t) for i in range(3))
 
     def update(self, k, t, output):
         xp = self.xp
-        p = self.p
         held = self.held
         fired = [None, None, None]
         mus = self.mu(t)
-        for i in range(3):
-            tau = output.command[i]
-            ve = output.velocity_error[i]
+        command, velocity_error = output.command, output.velocity_error
+        for i, (eps2, jb, j) in enumerate(self._channels):
+            tau = command[i]
+            ve = velocity_error[i]
             mu = mus[i]
-            eps2 = p.epsilon[i] * p.epsilon[i]
-            jb = p.j_bar[i]
             a = ve * tau
             b = ve * jb
             n = -(1.0 + mu) * (a * tau / xp.sqrt(a * a + eps2) + b * jb / xp.sqrt(b * b + eps2))
             if k == 0:
                 fire = xp.abs(n) >= 0.0  # every channel transmits at t = 0
             else:
-                fire = xp.abs(n - held[i]) >= mu * xp.abs(n) + p.j[i]
+                fire = xp.abs(n - held[i]) >= mu * xp.abs(n) + j
             held[i] = xp.where(fire, n, held[i])
             fired[i] = fire
         return tuple(held), tuple(fired), mus

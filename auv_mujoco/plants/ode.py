@@ -43,7 +43,13 @@ def make_rhs(xp, scenario):
                 xp, theta, u, v, w, q, r, tau, omega_at(t), m, d, G, m44)
     else:
         def rhs(t, s, tau, m, d, G):
-            return paper_model(xp, s, tau, omega_at(t), m, d, G)
+            # omega_at inlined: this runs 4 times a sample
+            if cache[0] == t:
+                omega = cache[1]
+            else:
+                omega = disturbance(xp, t, scale, phase)
+                cache[0], cache[1] = t, omega
+            return paper_model(xp, s, tau, omega, m, d, G)
 
     return rhs
 
@@ -119,10 +125,10 @@ class AnalyticPlant(Plant):
             t = t + h
         self._t = t_next
         if self.xp is SCALAR:
-            for value in s:
-                if value - value != 0.0:  # inf or nan, cheaper than math.isfinite per entry
-                    raise SimulationFailure("plant", f"non-finite state {s}")
+            total = sum(s)  # inf or nan in any entry (or a sum past 1e308: diverged) makes it non-finite
+            if total - total != 0.0:
+                raise SimulationFailure("plant", f"non-finite (diverged) state {s}")
             if not abs(s[3]) < 1.5707963267948966:
                 raise SimulationFailure("plant", f"pitch theta = {s[3]:.4f} rad reached +-pi/2 (Assumption 4)")
         self._s = s
-        return self.state
+        return PlantState(t_next, s[:5], s[5:])
