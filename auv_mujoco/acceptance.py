@@ -106,16 +106,6 @@ def varied_cases(n_per_reference: int = 6, seed: int = 2026) -> list[Case]:
     return cases
 
 
-def _split_overrides(overrides):
-    flat = []
-    for key, value in overrides:
-        if isinstance(value, dict):  # a whole reference axis
-            flat.extend((f"{key}.{k}", v) for k, v in value.items())
-        else:
-            flat.append((key, value))
-    return flat
-
-
 def judge(case: Case, summary: dict) -> Verdict:
     v = Verdict(case, summary)
     v.checks["completed"] = (summary["completed"], summary["failure"])
@@ -138,7 +128,7 @@ def judge(case: Case, summary: dict) -> Verdict:
 
 
 def run_case(case: Case, extra_overrides=()) -> Verdict:
-    scenario = load_scenario(case.scenario, _split_overrides(case.overrides) + list(extra_overrides))
+    scenario = load_scenario(case.scenario, list(case.overrides) + list(extra_overrides))
     return judge(case, simulate(scenario).summary())
 
 

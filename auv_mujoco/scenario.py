@@ -16,7 +16,7 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
@@ -377,4 +377,4 @@ def dump_toml(data: dict) -> str:
 
 
 __all__ = ["Scenario", "Component", "load_scenario", "build_scenario", "apply_overrides", "dump_toml",
-           "read_toml", "replace"]
+           "read_toml"]

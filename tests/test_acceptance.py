@@ -16,7 +16,7 @@ import sys
 import numpy as np
 import pytest
 
-from auv_mujoco.acceptance import _split_overrides, varied_cases
+from auv_mujoco.acceptance import varied_cases
 from auv_mujoco.scenario import load_scenario
 from auv_mujoco.simulation import simulate
 
@@ -60,7 +60,7 @@ def test_random_uncertainty_tracks():
 @pytest.mark.parametrize("index", [0, 6, 12], ids=["paper-path", "helix", "line"])
 def test_varied_start_tracks(index):
     case = varied_cases()[index]
-    scenario = load_scenario(case.scenario, _split_overrides(case.overrides) + [("simulation.duration", 20.0)])
+    scenario = load_scenario(case.scenario, list(case.overrides) + [("simulation.duration", 20.0)])
     check_tracks(simulate(scenario), paper_scenario=False)
 
 
