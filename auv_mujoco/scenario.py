@@ -22,12 +22,17 @@ from pathlib import Path
 
 from . import registry
 from .errors import ScenarioError
+from .current import CurrentParams
 from .params import from_table, param, reject_unknown, to_table
 from .reference import AxisSeries, Reference
+from .sensors import SensorParams
+from .vehicles.remus100 import Remus100Params
+from .vehicles.remus100 import check_params as _check_remus
 
 SECTIONS = ("simulation", "initial", "vehicle", "reference", "uncertainty", "disturbance",
-            "actuators", "controller", "trigger", "metrics", "plant")
-EMBEDDED = ("paper", "paper-random", "paper-literal")
+            "actuators", "controller", "trigger", "metrics", "plant", "current", "sensors", "remus100")
+EMBEDDED = ("paper", "paper-random", "paper-literal", "remus100")
+VEHICLE_MODELS = ("paper-5dof", "roll-constrained", "remus100")
 COMPONENTS = ("controller", "trigger")  # tables validated against the component their name selects
 DEFAULT_SCENARIO = "paper"
 MAX_STEPS = 10 ** 8  # sampling intervals per run: ~64 GB of log at 80 columns, far past any real run
@@ -62,6 +67,8 @@ class InitialParams:
     eta: tuple = param([1.5, 9.5, 9.5, 0.0, 0.0], kind="floats", length=5,
                        doc="[x, y, z, theta, psi] (m, rad); Section V")
     nu: tuple = param([0.0] * 5, kind="floats", length=5, doc="[u, v, w, q, r] (m/s, rad/s); Section V")
+    roll: tuple = param([0.0, 0.0], kind="floats", length=2,
+                        doc="[phi, p] (rad, rad/s), used by the 6-DOF vehicle.model = 'remus100' only")
 
     def check(self, prefix):
         if not abs(self.eta[3]) < math.pi / 2:
@@ -70,6 +77,10 @@ class InitialParams:
 
 @dataclass(frozen=True)
 class VehicleParams:
+    model: str = param("paper-5dof", kind="str", choices=VEHICLE_MODELS,
+                       doc="the plant's vehicle: 'paper-5dof' is Eq. (5); 'roll-constrained' Fossen's 6-DOF rigid "
+                           "body held at roll 0; 'remus100' the 6-DOF REMUS 100 with fins and propeller "
+                           "(models/remus100/README.md). m, d, restoring stay the controller's nominal model")
     m: tuple = param([25.0, 17.5, 30.0, 22.5, 15.0], kind="floats", length=5, gt=0,
                      doc="[m11, m22, m33, m55, m66] (kg, kg m^2), rigid body plus added mass; Table 2")
     d: tuple = param([30.0, 30.0, 30.0, 20.0, 20.0], kind="floats", length=5, ge=0,
@@ -95,6 +106,14 @@ class DisturbanceParams:
 class ActuatorParams:
     limits: tuple = param([200.0, 240.0, 240.0], kind="floats", length=3, gt=0,
                           doc="[tau_u (N), tau_q (N m), tau_r (N m)] symmetric saturation (6); Section V")
+    dynamics: str = param("lagged", kind="str", choices=("lagged", "ideal"),
+                          doc="'lagged': first-order actuators with the time constants below; 'ideal': "
+                              "commands act at once (time constants ignored)")
+    fin_limit: float = param(0.2617993877991494, gt=0, le=1.5,
+                             doc="REMUS rudder and stern-plane angle limit (rad); PythonVehicleSimulator: 15 deg")
+    rpm_limit: float = param(1525.0, gt=0, doc="REMUS propeller limit (rpm); PythonVehicleSimulator: 1525")
+    fin_time_constant: float = param(0.1, ge=0, doc="REMUS fin time constant T_delta (s); PythonVehicleSimulator")
+    rpm_time_constant: float = param(1.0, ge=0, doc="REMUS propeller time constant T_n (s); PythonVehicleSimulator")
 
 
 @dataclass(frozen=True)
@@ -107,8 +126,9 @@ class MetricsParams:
 class PlantParams:
     name: str = param("ode", kind="str", doc="plant backend: 'ode' (analytic, Eqs 4-5) or 'mujoco'")
     model: str = param("paper-5dof", kind="str", choices=("paper-5dof", "roll-constrained"),
-                       doc="'paper-5dof' is Eq. (5) (roll rate dropped); 'roll-constrained' is Fossen's "
-                           "6-DOF rigid body held at roll 0 (p = -r tan(theta) kept)")
+                       doc="the earlier name of vehicle.model for the paper's vehicle (used when vehicle.model "
+                           "is left at 'paper-5dof'): 'paper-5dof' is Eq. (5) (roll rate dropped); "
+                           "'roll-constrained' is Fossen's 6-DOF rigid body held at roll 0 (p = -r tan(theta) kept)")
     m44: float = param(5.0, gt=0, doc="roll inertia incl. added mass (kg m^2), used only by 'roll-constrained' "
                                       "(not in Table 2; of the order of m55 / 4 for a slender hull)")
 
@@ -134,7 +154,15 @@ class Scenario:
     trigger: Component
     metrics: MetricsParams = field(default_factory=MetricsParams)
     plant: PlantParams = field(default_factory=PlantParams)
+    current: CurrentParams = field(default_factory=CurrentParams)
+    sensors: SensorParams = field(default_factory=SensorParams)
+    remus100: Remus100Params = field(default_factory=Remus100Params)
     source: str = "<defaults>"
+
+    @property
+    def vehicle_model(self) -> str:
+        """vehicle.model, or the older plant.model when vehicle.model is left at its default."""
+        return self.vehicle.model if self.vehicle.model != "paper-5dof" else self.plant.model
 
     def to_dict(self) -> dict:
         out = {}
@@ -209,8 +237,17 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
         trigger=_component(raw.get("trigger"), "trigger", "triggers", source),
         metrics=from_table(MetricsParams, raw.get("metrics"), "metrics", source),
         plant=from_table(PlantParams, raw.get("plant"), "plant", source),
+        current=from_table(CurrentParams, raw.get("current"), "current", source),
+        sensors=from_table(SensorParams, raw.get("sensors"), "sensors", source),
+        remus100=from_table(Remus100Params, raw.get("remus100"), "remus100", source),
         source=source,
     )
+    if scenario.vehicle.model != "paper-5dof" and scenario.plant.model != "paper-5dof" \
+            and scenario.vehicle.model != scenario.plant.model:
+        raise ScenarioError("plant.model", scenario.plant.model,
+                            f"the same as vehicle.model = {scenario.vehicle.model!r} (or left at 'paper-5dof')", source)
+    if scenario.vehicle_model == "remus100":
+        check_remus(scenario.remus100, "remus100", source)
     if scenario.plant.name not in registry.plant_names():
         raise ScenarioError("plant.name", scenario.plant.name, "one of " + ", ".join(registry.plant_names()), source)
     # Components may check themselves against the whole scenario (e.g. a
@@ -220,6 +257,13 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
         if check is not None:
             check(scenario, section)
     return scenario
+
+
+def check_remus(params, prefix, source):
+    try:
+        _check_remus(params, prefix)
+    except ScenarioError as err:
+        raise ScenarioError(err.field, err.value, err.allowed, source) from None
 
 
 def parse_value(text: str):

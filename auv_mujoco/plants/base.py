@@ -13,11 +13,13 @@ from typing import NamedTuple
 
 
 class PlantState(NamedTuple):
-    """Time (s), eta = (x, y, z, theta, psi) and nu = (u, v, w, q, r)."""
+    """Time (s), eta = (x, y, z, theta, psi) and nu = (u, v, w, q, r);
+    ``full``: a 6-DOF plant's whole state (``plants.remus_ode``), else empty."""
 
     t: float
     eta: tuple
     nu: tuple
+    full: tuple = ()
 
 
 class Plant(ABC):

@@ -20,7 +20,7 @@ def make_rhs(xp, scenario):
     disturbance = DISTURBANCES[scenario.disturbance.model]
     scale = scenario.disturbance.scale
     phase = scenario.disturbance.phase
-    model = scenario.plant.model
+    model = scenario.vehicle_model
     # RK4's two mid-point stages, and one step's end and the next one's start,
     # share a time: a one-entry cache halves the disturbance evaluations.
     cache = [None, None]
@@ -79,7 +79,18 @@ def rk4_step(rhs, t, s, h, tau, m, d, G, t_end=None):
 
 
 class AnalyticPlant(Plant):
-    """Eqs (4)-(5) with model uncertainty, disturbance and ZOH inputs."""
+    """Eqs (4)-(5) with model uncertainty, disturbance and ZOH inputs
+    (``vehicle.model = "remus100"`` builds a :class:`~.remus_ode.RemusAnalyticPlant`)."""
+
+    def __new__(cls, scenario, xp=SCALAR):
+        if scenario.vehicle_model == "remus100":
+            from .remus_ode import RemusAnalyticPlant
+
+            if xp is not SCALAR:
+                from ..errors import ScenarioError
+                raise ScenarioError("vehicle.model", "remus100", "single runs only (batches use the paper vehicle)")
+            return RemusAnalyticPlant(scenario)
+        return super().__new__(cls)
 
     def __init__(self, scenario, xp=SCALAR):
         self.xp = xp
