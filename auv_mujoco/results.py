@@ -54,9 +54,13 @@ class Layout:
         return tuple(n for n, _, _ in self.columns)
 
 
-def column_layout(diagnostics) -> Layout:
+REMUS_SERIES = (("roll", 2), ("actuator_command", 3), ("actuator_actual", 3))  # phi, p; delta_r, delta_s, n
+
+
+def column_layout(diagnostics, extra=()) -> Layout:
+    """The log's columns; ``extra`` (name, width) pairs follow the base series (REMUS_SERIES for REMUS)."""
     cols, start = [], 0
-    for name, width in BASE_BEFORE + tuple((d, 3) for d in diagnostics) + BASE_AFTER:
+    for name, width in BASE_BEFORE + tuple((d, 3) for d in diagnostics) + BASE_AFTER + tuple(extra):
         cols.append((name, start, width))
         start += width
     return Layout(tuple(cols))

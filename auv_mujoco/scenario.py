@@ -69,6 +69,8 @@ class InitialParams:
     nu: tuple = param([0.0] * 5, kind="floats", length=5, doc="[u, v, w, q, r] (m/s, rad/s); Section V")
     roll: tuple = param([0.0, 0.0], kind="floats", length=2,
                         doc="[phi, p] (rad, rad/s), used by the 6-DOF vehicle.model = 'remus100' only")
+    actuators: tuple = param([0.0, 0.0, 0.0], kind="floats", length=3,
+                             doc="REMUS [delta_r, delta_s (rad), n (rpm)] at the start (vehicle.model = 'remus100')")
 
     def check(self, prefix):
         if not abs(self.eta[3]) < math.pi / 2:
@@ -114,6 +116,9 @@ class ActuatorParams:
     rpm_limit: float = param(1525.0, gt=0, doc="REMUS propeller limit (rpm); PythonVehicleSimulator: 1525")
     fin_time_constant: float = param(0.1, ge=0, doc="REMUS fin time constant T_delta (s); PythonVehicleSimulator")
     rpm_time_constant: float = param(1.0, ge=0, doc="REMUS propeller time constant T_n (s); PythonVehicleSimulator")
+    allocation_min_speed: float = param(0.1, gt=0, doc="REMUS allocation: the fins' effectiveness is taken at "
+                                                       "no less than this speed (m/s), so that at rest the "
+                                                       "inversion stays finite (and saturates)")
 
 
 @dataclass(frozen=True)

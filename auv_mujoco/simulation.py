@@ -28,7 +28,9 @@ import numpy as np
 
 from . import registry
 from .errors import SimulationFailure
-from .results import Results, column_layout
+from .actuators import RemusAllocation
+from .results import REMUS_SERIES, Results, column_layout
+from .sensors import Sensors
 from .uncertainty import UncertaintyStream
 from .xp import SCALAR
 
@@ -80,7 +82,10 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None)
     limits = scenario.actuators.limits
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
     reference = scenario.reference
-    layout = column_layout(controller.DIAGNOSTICS)
+    # REMUS: the held torques are allocated to propeller and fins, which saturate physically
+    allocation = RemusAllocation(scenario) if getattr(plant, "inputs", None) == ("delta_r", "delta_s", "n") else None
+    sensors = Sensors(scenario.sensors, sim.seed) if scenario.sensors.active else None
+    layout = column_layout(controller.DIAGNOSTICS, REMUS_SERIES if allocation is not None else ())
     log = np.zeros((n + 1, layout.width))
     state = plant.reset(scenario.initial.eta, scenario.initial.nu, 0.0)
     controller.reset()
@@ -95,15 +100,22 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None)
         for k in range(n + 1):
             t = k * dt
             ref = reference.sample(SCALAR, t)
+            eta_m, nu_m = (state.eta, state.nu) if sensors is None else sensors.measure(state.eta, state.nu)
             out, held, fired, internal, applied, saturated = control_sample(
-                controller, trigger, limits, k, t, state.eta, state.nu, ref, saturated)
+                controller, trigger, limits, k, t, eta_m, nu_m, ref, saturated)
             delta = uncertainty.draw(k)
+            extra = ()
+            if allocation is not None:
+                command, applied, physical = allocation(applied, nu_m)
+                saturated = tuple(a or b for a, b in zip(saturated, physical))
+                s = state.full
+                extra = (s[3], s[9]) + command + s[12:15]
             log[k] = ((t,) + state.eta + state.nu + ref.p + out.target
                       + sum(out.diagnostics, ()) + out.command + held + applied
-                      + fired + internal + saturated + delta)
+                      + fired + internal + saturated + delta + extra)
             done = k + 1
             if k < n:
-                state = plant.advance(applied, delta)
+                state = plant.advance(applied if allocation is None else command, delta)
             if progress is not None and k % tick == 0:
                 progress(k + 1, n + 1)
     except SimulationFailure as err:

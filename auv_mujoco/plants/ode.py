@@ -8,6 +8,7 @@ the accuracy reference in the tests (``tests/test_plant.py``).
 
 from __future__ import annotations
 
+from ..current import CurrentProcess
 from ..disturbance import DISTURBANCES
 from ..errors import SimulationFailure
 from ..vehicle import effective_parameters, kinematics, paper_model
@@ -51,7 +52,42 @@ def make_rhs(xp, scenario):
                 cache[0], cache[1] = t, omega
             return paper_model(xp, s, tau, omega, m, d, G)
 
+    if scenario.current.active:
+        if xp is not SCALAR:
+            from ..errors import ScenarioError
+            raise ScenarioError("current.speed", scenario.current.speed, "0 in batches (single runs only)")
+        return with_current(rhs, CurrentProcess(scenario.current, scenario.simulation.dt, scenario.simulation.seed))
     return rhs
+
+
+def with_current(rhs, current):
+    """The paper vehicle in a current: hull forces on nu_r = nu - nu_c, nu' = nu_c' + f(nu_r).
+
+    nu_c = R^T v_c(z) with R = R_z(psi) R_y(theta); its rate is nu_c x omega + R^T v_c'(z) z', with the
+    body's angular velocity omega = (-r tan(theta), q, r) of that attitude.  The current process is the
+    returned function's ``current`` (the plant steps it after each period).
+    """
+    import math
+
+    def rhs_current(t, s, tau, m, d, G):
+        x, y, z, theta, psi, u, v, w, q, r = s
+        f, df = current.factor(z)
+        cn, ce, cd = current.ned.tolist()
+        ct, st, cp, sp = math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+        a = cp * cn + sp * ce
+        bu, bv, bw = ct * a - st * cd, -sp * cn + cp * ce, st * a + ct * cd  # R^T v_c at factor 1
+        uc, vc, wc = f * bu, f * bv, f * bw
+        k = rhs(t, (x, y, z, theta, psi, u - uc, v - vc, w - wc, q, r), tau, m, d, G)
+        zdot = k[2] + f * cd
+        p = -r * st / ct
+        return (k[0] + f * cn, k[1] + f * ce, zdot, k[3], k[4],
+                k[5] + vc * r - wc * q + df * zdot * bu,
+                k[6] + wc * p - uc * r + df * zdot * bv,
+                k[7] + uc * q - vc * p + df * zdot * bw,
+                k[8], k[9])
+
+    rhs_current.current = current
+    return rhs_current
 
 
 def _axpy(s, h, k):
@@ -101,6 +137,7 @@ class AnalyticPlant(Plant):
         self.d = scenario.vehicle.d
         self.restoring = scenario.vehicle.restoring
         self.rhs = make_rhs(xp, scenario)
+        self.current = getattr(self.rhs, "current", None)
         self._t = 0.0
         self._s = None
         self._k = 0
@@ -112,6 +149,8 @@ class AnalyticPlant(Plant):
         self._k = 0
         self._t = t
         self._s = tuple(eta) + tuple(nu)
+        if self.current is not None:
+            self.current.reset()
         return self.state
 
     @property
@@ -135,6 +174,8 @@ class AnalyticPlant(Plant):
             s = rk4_step(self.rhs, t, s, h, tau, m, d, G, t_next if last else None)
             t = t + h
         self._t = t_next
+        if self.current is not None:
+            self.current.step()
         if self.xp is SCALAR:
             total = sum(s)  # inf or nan in any entry (or a sum past 1e308: diverged) makes it non-finite
             if total - total != 0.0:

@@ -64,7 +64,8 @@ class RemusAnalyticPlant(Plant):
         self._k = 0
         self._state = None
 
-    def reset(self, eta, nu, t=0.0, actuators=(0.0, 0.0, 0.0)):
+    def reset(self, eta, nu, t=0.0, actuators=None):
+        actuators = self.scenario.initial.actuators if actuators is None else actuators
         self._s = full_state(self.scenario, eta, nu, actuators)
         self._t0 = t
         self._k = 0

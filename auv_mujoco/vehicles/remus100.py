@@ -449,3 +449,43 @@ def remus_advance(s, cmd, h, substeps, c, mats, cur, profile):
     if c[K_TN] <= 0.0:
         x[14] = saturate(cmd[2], c[K_NMAX])
     s[:] = x
+
+
+@njit
+def allocate(c, tau_u, tau_q, tau_r, u, v, w, U_floor):
+    """(delta_r, delta_s, n, sat_u, sat_q, sat_r, X, M, N): the controller's surge force and
+    pitch and yaw moments mapped to rudder, stern planes and propeller by inverting
+    :func:`fin_forces` and :func:`propeller` at the measured velocity (u, v, w), and what the
+    saturated commands deliver (X, M, N) at that velocity.
+
+    The fins' force is 1/2 rho U^2 A CL delta: their effectiveness fades with the square of the
+    speed, and at low speed the angle they need passes the limit (``sat_q``, ``sat_r``: the
+    judgment mechanism's saturation).  U_floor (m/s) keeps the inversion finite at rest.  The
+    surge force is the propeller's (1 - t) X_prop plus the fins' drag at the chosen angles;
+    X_prop(n) is solved for n (a quadratic in n for forward thrust, K_T(0) for reverse)."""
+    a_r, a_s = -c[K_XR], -c[K_XS]
+    U_rh = math.sqrt(u * u + v * v)
+    U_rv = math.sqrt(u * u + w * w)
+    qr = 0.5 * c[K_RHO] * max(U_rh, U_floor) ** 2 * c[K_AR] * c[K_CLR]
+    qs = 0.5 * c[K_RHO] * max(U_rv, U_floor) ** 2 * c[K_AS] * c[K_CLS]
+    # N = x_r Y_r = a qr delta_r;  M = -x_s Z_s = -a qs delta_s
+    d_r_want = tau_r / (a_r * qr)
+    d_s_want = -tau_q / (a_s * qs)
+    d_r = saturate(d_r_want, c[K_DMAX_R])
+    d_s = saturate(d_s_want, c[K_DMAX_S])
+    X_r, X_s, Y_r, Z_s = fin_forces(c, d_r, d_s, U_rh, U_rv)
+    X_prop = (tau_u - X_r - X_s) / (1.0 - c[K_TPROP])
+    D = c[K_DPROP]
+    rho_d4 = c[K_RHO] * D ** 4
+    U = math.sqrt(u * u + v * v + w * w)
+    if X_prop > 0.0:
+        kt_slope = (c[K_KTMAX] - c[K_KT0]) / c[K_JAMAX]
+        b = kt_slope * c[K_WAKE] * U / D      # K_T0 n^2 + b n = X / (rho D^4)
+        n_rps = (-b + math.sqrt(b * b + 4.0 * c[K_KT0] * X_prop / rho_d4)) / (2.0 * c[K_KT0])
+    else:
+        n_rps = -math.sqrt(-X_prop / (rho_d4 * c[K_KT0]))
+    n_want = 60.0 * n_rps
+    n = saturate(n_want, c[K_NMAX])
+    X_p, K_p = propeller(c, n, U)
+    X = (1.0 - c[K_TPROP]) * X_p + X_r + X_s
+    return (d_r, d_s, n, n != n_want, d_s != d_s_want, d_r != d_r_want, X, -c[K_XS] * Z_s, c[K_XR] * Y_r)

@@ -1,0 +1,27 @@
+"""Actuators between the controller and the plant (Fig. 2's saturation block, extended).
+
+The paper's vehicle takes (tau_u, tau_q, tau_r) directly, clipped to
+``actuators.limits`` (Eq. 6, in ``simulation.control_sample``).  REMUS 100
+has a propeller, a rudder and stern planes: :class:`RemusAllocation` maps the
+held (tau_u, tau_q, tau_r) to (delta_r, delta_s, n) by inverting the thrust
+and fin maps at the measured speed (``vehicles.remus100.allocate``); a
+command at its physical limit marks that channel saturated, which feeds the
+controller's judgment mechanism at the next sample, as Eq. (6) does.
+"""
+
+from __future__ import annotations
+
+from .vehicles.remus100 import allocate, build_model
+
+
+class RemusAllocation:
+    """``__call__(tau, nu_measured) -> (cmd, delivered, saturated)``."""
+
+    def __init__(self, scenario):
+        self.c = build_model(scenario.remus100, scenario.actuators).c
+        self.U_floor = scenario.actuators.allocation_min_speed
+
+    def __call__(self, tau, nu):
+        d_r, d_s, n, s_u, s_q, s_r, X, M, N = allocate(self.c, tau[0], tau[1], tau[2], nu[0], nu[1], nu[2],
+                                                      self.U_floor)
+        return (d_r, d_s, n), (X, M, N), (bool(s_u), bool(s_q), bool(s_r))
