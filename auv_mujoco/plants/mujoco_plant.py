@@ -226,6 +226,15 @@ class MujocoPlant(Plant):
     """The MJCF AUV behind the :class:`Plant` interface (same constructor and
     methods as :class:`~auv_mujoco.plants.ode.AnalyticPlant`)."""
 
+    def __new__(cls, scenario, xp=SCALAR):
+        if scenario.vehicle_model == "remus100":  # the free body of models/remus100
+            from .remus_mujoco import RemusMujocoPlant
+
+            if xp is not SCALAR:
+                raise ScenarioError("plant.name", "mujoco", "single runs only (xp=SCALAR)")
+            return RemusMujocoPlant(scenario)
+        return super().__new__(cls)
+
     def __init__(self, scenario, xp=SCALAR):
         if xp is not SCALAR:
             raise ScenarioError("plant.name", "mujoco", "single runs only (xp=SCALAR); batches use the 'ode' plant")

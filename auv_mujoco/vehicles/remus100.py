@@ -352,30 +352,25 @@ def actuator_values(c, s, cmd):
 
 
 @njit
-def remus_rhs(s, cmd, c, MRB, MA, Minv, cur, prof_z, prof_f):
-    """s' (15) of the 6-DOF model with actuator dynamics in the NED current
-    ``cur`` (m/s, north, east, down at the profile's reference depth)."""
+def body_forces(s, cmd, c, MA, cur, prof_z, prof_f):
+    """(F, nu_r, nu_c', s_z) at state s: F = tau + tau_liftdrag + tau_crossflow - C_A(nu_r) nu_r
+    - D(U_r) nu_r - g(eta), everything on the right of M nu_r' except the rigid body's own
+    C_RB(nu_r) nu_r; nu_c' = nu_c x omega + s_z the current's rate in the body frame, s_z =
+    R^T v_c'(z) z' its depth-profile part."""
     phi, theta, psi = s[3], s[4], s[5]
     nu = s[6:12]
     R = rotation_zyx(phi, theta, psi)
-    ds = np.zeros(15)
-    # eta' = J(eta) nu (Fossen 2021, Eq. 2.53)
-    for i in range(3):
-        ds[i] = R[i, 0] * nu[0] + R[i, 1] * nu[1] + R[i, 2] * nu[2]
+    zdot = R[2, 0] * nu[0] + R[2, 1] * nu[1] + R[2, 2] * nu[2]
     p, q, r = nu[3], nu[4], nu[5]
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, tt = math.cos(theta), math.tan(theta)
-    ds[3] = p + sf * tt * q + cf * tt * r
-    ds[4] = cf * q - sf * r
-    ds[5] = (sf * q + cf * r) / ct
-    # current in the body frame by the full attitude, nu_c = R^T v_c(z), and its rate
-    # nu_c' = nu_c x omega + R^T v_c'(z) z'
+    # current in the body frame by the full attitude, nu_c = R^T v_c(z)
     f, df = current_factor(s[2], prof_z, prof_f)
     nu_c = np.zeros(6)
-    dnu_c = np.zeros(6)
+    s_z = np.zeros(6)
     for i in range(3):
-        nu_c[i] = f * (R[0, i] * cur[0] + R[1, i] * cur[1] + R[2, i] * cur[2])
-        dnu_c[i] = df * ds[2] * (R[0, i] * cur[0] + R[1, i] * cur[1] + R[2, i] * cur[2])
+        body = R[0, i] * cur[0] + R[1, i] * cur[1] + R[2, i] * cur[2]
+        nu_c[i] = f * body
+        s_z[i] = df * zdot * body
+    dnu_c = s_z.copy()
     dnu_c[0] += nu_c[1] * r - nu_c[2] * q
     dnu_c[1] += nu_c[2] * p - nu_c[0] * r
     dnu_c[2] += nu_c[0] * q - nu_c[1] * p
@@ -387,35 +382,63 @@ def remus_rhs(s, cmd, c, MRB, MA, Minv, cur, prof_z, prof_f):
     else:
         U = math.sqrt(nu[0] * nu[0] + nu[1] * nu[1] + nu[2] * nu[2])
     alpha = math.atan2(w_r, u_r)
-    # C_RB + C_A on the relative velocity; C_A's Munk and pitch/yaw coupling terms zeroed (PVS)
+    # C_A on the relative velocity, its Munk and pitch/yaw coupling entries zeroed (PVS)
     CA = coriolis_from_mass(MA, nu_r)
     for (i, j) in ((4, 0), (0, 4), (4, 2), (2, 4), (5, 0), (0, 5), (5, 1), (1, 5)):
         CA[i, j] = 0.0
-    C = coriolis_from_mass(MRB, nu_r) + CA
     fade = math.exp(-c[K_FADE] * U_r)
     D = (c[K_D1] * fade, c[K_D2] * fade, c[K_D3], c[K_D4], c[K_D5], c[K_D6])
     d_r, d_s, n = actuator_values(c, s, cmd)
     U_rh = math.sqrt(u_r * u_r + v_r * v_r)
     U_rv = math.sqrt(u_r * u_r + w_r * w_r)
-    tau = control_forces(c, d_r, d_s, n, U, U_rh, U_rv)
+    F = control_forces(c, d_r, d_s, n, U, U_rh, U_rv)
     X_ld, Z_ld = hull_lift_drag(c, alpha, U_r)
     Y_cf, N_cf = hull_cross_flow(c, v_r, nu_r[5])
     g = restoring(c, phi, theta)
-    tau[0] += X_ld
-    tau[2] += Z_ld
-    tau[1] += Y_cf
-    tau[5] += N_cf
+    F[0] += X_ld
+    F[2] += Z_ld
+    F[1] += Y_cf
+    F[5] += N_cf
     for i in range(6):
         acc = 0.0
         for j in range(6):
-            acc += C[i, j] * nu_r[j]
-        tau[i] -= acc + D[i] * nu_r[i] + g[i]
+            acc += CA[i, j] * nu_r[j]
+        F[i] -= acc + D[i] * nu_r[i] + g[i]
+    return F, nu_r, dnu_c, s_z
+
+
+@njit
+def remus_rhs(s, cmd, c, MRB, MA, Minv, cur, prof_z, prof_f):
+    """s' (15) of the 6-DOF model with actuator dynamics in the NED current
+    ``cur`` (m/s, north, east, down at profile factor 1):
+    nu' = nu_c' + M^-1 (F - C_RB(nu_r) nu_r) (:func:`body_forces` for F)."""
+    phi, theta = s[3], s[4]
+    nu = s[6:12]
+    R = rotation_zyx(phi, theta, s[5])
+    ds = np.zeros(15)
+    # eta' = J(eta) nu (Fossen 2021, Eq. 2.53)
+    for i in range(3):
+        ds[i] = R[i, 0] * nu[0] + R[i, 1] * nu[1] + R[i, 2] * nu[2]
+    p, q, r = nu[3], nu[4], nu[5]
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, tt = math.cos(theta), math.tan(theta)
+    ds[3] = p + sf * tt * q + cf * tt * r
+    ds[4] = cf * q - sf * r
+    ds[5] = (sf * q + cf * r) / ct
+    F, nu_r, dnu_c, s_z = body_forces(s, cmd, c, MA, cur, prof_z, prof_f)
+    CRB = coriolis_from_mass(MRB, nu_r)
     for i in range(6):
         acc = 0.0
         for j in range(6):
-            acc += Minv[i, j] * tau[j]
+            acc += CRB[i, j] * nu_r[j]
+        F[i] -= acc
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += Minv[i, j] * F[j]
         ds[6 + i] = dnu_c[i] + acc
     # first-order actuators acting on the saturated state (PVS)
+    d_r, d_s, n = actuator_values(c, s, cmd)
     if c[K_TDELTA] > 0.0:
         ds[12] = (cmd[0] - d_r) / c[K_TDELTA]
         ds[13] = (cmd[1] - d_s) / c[K_TDELTA]
