@@ -25,3 +25,20 @@ class RemusAllocation:
         d_r, d_s, n, s_u, s_q, s_r, X, M, N = allocate(self.c, tau[0], tau[1], tau[2], nu[0], nu[1], nu[2],
                                                       self.U_floor)
         return (d_r, d_s, n), (X, M, N), (bool(s_u), bool(s_q), bool(s_r))
+
+
+class TorqueLag:
+    """The paper vehicle's lagged actuators: tau_a,k+1 = tau_a,k + (1 - exp(-dt / T)) (tau_k - tau_a,k),
+    the exact first-order lag of a held input, sampled (the plant holds tau_a over the period)."""
+
+    def __init__(self, scenario):
+        import math
+
+        T = scenario.actuators.torque_time_constant
+        self.gain = 1.0 - math.exp(-scenario.simulation.dt / T)
+        self.state = (0.0, 0.0, 0.0)
+
+    def __call__(self, tau):
+        g = self.gain
+        self.state = tuple(a + g * (b - a) for a, b in zip(self.state, tau))
+        return self.state

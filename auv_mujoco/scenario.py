@@ -31,7 +31,7 @@ from .vehicles.remus100 import check_params as _check_remus
 
 SECTIONS = ("simulation", "initial", "vehicle", "reference", "uncertainty", "disturbance",
             "actuators", "controller", "trigger", "metrics", "plant", "current", "sensors", "remus100")
-EMBEDDED = ("paper", "paper-random", "paper-literal", "remus100")
+EMBEDDED = ("paper", "paper-random", "paper-literal", "remus100", "remus100-tracking")
 VEHICLE_MODELS = ("paper-5dof", "roll-constrained", "remus100")
 COMPONENTS = ("controller", "trigger")  # tables validated against the component their name selects
 DEFAULT_SCENARIO = "paper"
@@ -116,6 +116,9 @@ class ActuatorParams:
     rpm_limit: float = param(1525.0, gt=0, doc="REMUS propeller limit (rpm); PythonVehicleSimulator: 1525")
     fin_time_constant: float = param(0.1, ge=0, doc="REMUS fin time constant T_delta (s); PythonVehicleSimulator")
     rpm_time_constant: float = param(1.0, ge=0, doc="REMUS propeller time constant T_n (s); PythonVehicleSimulator")
+    torque_time_constant: float = param(0.0, ge=0, doc="the paper vehicle's actuators with dynamics = 'lagged': "
+                                                       "a first-order lag (s) on the applied torques, per sample; "
+                                                       "0: the paper's torques act at once")
     allocation_min_speed: float = param(0.1, gt=0, doc="REMUS allocation: the fins' effectiveness is taken at "
                                                        "no less than this speed (m/s), so that at rest the "
                                                        "inversion stays finite (and saturates)")

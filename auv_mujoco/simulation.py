@@ -28,7 +28,7 @@ import numpy as np
 
 from . import registry
 from .errors import SimulationFailure
-from .actuators import RemusAllocation
+from .actuators import RemusAllocation, TorqueLag
 from .results import REMUS_SERIES, Results, column_layout
 from .sensors import Sensors
 from .uncertainty import UncertaintyStream
@@ -85,6 +85,8 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None)
     # REMUS: the held torques are allocated to propeller and fins, which saturate physically
     allocation = RemusAllocation(scenario) if getattr(plant, "inputs", None) == ("delta_r", "delta_s", "n") else None
     sensors = Sensors(scenario.sensors, sim.seed) if scenario.sensors.active else None
+    lag = TorqueLag(scenario) if (allocation is None and scenario.actuators.dynamics == "lagged"
+                                  and scenario.actuators.torque_time_constant > 0) else None
     layout = column_layout(controller.DIAGNOSTICS, REMUS_SERIES if allocation is not None else ())
     log = np.zeros((n + 1, layout.width))
     state = plant.reset(scenario.initial.eta, scenario.initial.nu, 0.0)
@@ -105,6 +107,8 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None)
                 controller, trigger, limits, k, t, eta_m, nu_m, ref, saturated)
             delta = uncertainty.draw(k)
             extra = ()
+            if lag is not None:
+                applied = lag(applied)
             if allocation is not None:
                 command, applied, physical = allocation(applied, nu_m)
                 saturated = tuple(a or b for a, b in zip(saturated, physical))
