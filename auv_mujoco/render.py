@@ -149,8 +149,10 @@ class RenderOptions:
 
 
 # ---------------------------------------------------------------- model
-def default_scene_path() -> Path:
-    return Path(str(resources.files("auv_mujoco.models") / "auv" / "scene.xml"))
+def default_scene_path(vehicle_model: str | None = None) -> Path:
+    """The package's scene of the vehicle (models/auv, or models/remus100 for REMUS 100)."""
+    folder = "remus100" if vehicle_model == "remus100" else "auv"
+    return Path(str(resources.files("auv_mujoco.models") / folder / "scene.xml"))
 
 
 def _find_plane(spec, mujoco):
@@ -241,6 +243,7 @@ class PoseMap:
     body: int
     origin: np.ndarray  # world position of the body at NED (0, 0, 0)
     A: np.ndarray  # world = origin + A @ ned
+    free: int = -1  # qpos address of a free joint (REMUS 100), posed from (x, y, z, phi, theta, psi)
 
     def world(self, ned: np.ndarray) -> np.ndarray:
         """(N, 3) NED positions -> (N, 3) world positions."""
@@ -264,8 +267,16 @@ def ned_to_world_map(model, body: str = "auv") -> PoseMap:
     import mujoco
 
     bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+    free = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "remus100")
+    if bid < 0 and free >= 0 and model.body_jntnum[free] == 1 \
+            and model.jnt_type[model.body_jntadr[free]] == mujoco.mjtJoint.mjJNT_FREE:
+        # models/remus100: a free body in the world x north, y west, z up (world = diag(1, -1, -1) NED)
+        adr = int(model.jnt_qposadr[model.body_jntadr[free]])
+        return PoseMap(adr, adr + 1, adr + 2, -1, -1, body=free, origin=np.zeros(3),
+                       A=np.diag([1.0, -1.0, -1.0]), free=adr)
     if bid < 0:
-        raise ScenarioError("render.model", body, "the vehicle model needs a body named 'auv'")
+        raise ScenarioError("render.model", body, "the vehicle model needs a body named 'auv' (joints) or "
+                            "'remus100' (a free joint)")
     adr = [_qpos_adr(model, mujoco, n) for n in ("x", "y", "z", "yaw", "pitch")]
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
@@ -277,6 +288,14 @@ def ned_to_world_map(model, body: str = "auv") -> PoseMap:
         mujoco.mj_kinematics(model, data)
         cols.append(data.xpos[bid] - origin)
     return PoseMap(*adr, body=bid, origin=origin, A=np.column_stack(cols))
+
+
+def _rotation_zyx(phi, theta, psi) -> np.ndarray:
+    """Fossen's R(Theta), body to NED (zyx Euler angles)."""
+    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+    return np.array([[cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
+                     [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
+                     [-st, ct * sf, ct * cf]])
 
 
 # ---------------------------------------------------------------- sampling
@@ -329,6 +348,8 @@ class RunRenderer:
         eta = results["eta"][:n_valid]
         ref = results["reference"][:n_valid]
         depth = float(np.nanmax(np.concatenate([eta[:, 2], ref[:, 2]]))) if n_valid else 10.0
+        if model_path is None:
+            model_path = default_scene_path(results.scenario.get("vehicle", {}).get("model"))
         self.model = load_scene(model_path, o, seabed_depth=max(depth + 4.0, 4.0),
                                 width=self.view_width, height=self.view_height)
         self.data = mujoco.MjData(self.model)
@@ -472,6 +493,20 @@ class RunRenderer:
     def set_pose(self, k: int):
         mujoco, p, d = self.mujoco, self.pose, self.data
         x, y, z, theta, psi = (float(v) for v in self.results["eta"][k])
+        if p.free >= 0:
+            phi = float(self.results["roll"][k][0]) if "roll" in self.results.layout.names else 0.0
+            d.qpos[:] = self.model.qpos0
+            d.qpos[p.free:p.free + 3] = (x, -y, -z)
+            # R_mj = F R_zyx(phi, theta, psi) F: the quaternion of F's conjugation of R
+            R = _rotation_zyx(phi, theta, psi)
+            F = np.diag([1.0, -1.0, -1.0])
+            quat = np.empty(4)
+            mujoco.mju_mat2Quat(quat, (F @ R @ F).flatten())
+            d.qpos[p.free + 3:p.free + 7] = quat
+            self._spin_propeller(k)
+            mujoco.mj_kinematics(self.model, d)
+            mujoco.mj_camlight(self.model, d)
+            return
         d.qpos[:] = self.model.qpos0
         d.qpos[p.qpos_x] = x
         d.qpos[p.qpos_y] = y

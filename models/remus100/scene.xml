@@ -2,11 +2,11 @@
 <mujoco model="remus100 scene">
   <include file="remus100.xml"/>
 
-  <statistic center="0 0 -10" extent="30"/>
+  <statistic center="0 -30 -10" extent="60"/>
 
   <visual>
     <headlight diffuse="0.5 0.55 0.6" ambient="0.25 0.3 0.35" specular="0.1 0.1 0.1"/>
-    <map fogstart="0.5" fogend="3.0" haze="0.6" znear="0.01" zfar="200"/>
+    <map fogstart="0.6" fogend="3.0" haze="0.6" znear="0.002" zfar="8"/>
     <rgba fog="0.05 0.22 0.38 1" haze="0.1 0.35 0.55 1"/>
     <global offwidth="1280" offheight="720" azimuth="-90" elevation="-15"/>
     <quality shadowsize="4096"/>
