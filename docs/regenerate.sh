@@ -8,6 +8,8 @@ auv-track reproduce --out results/study --no-progress > /dev/null
 auv-track pt-study --runs 200 --out results/pt-study --no-progress > /dev/null
 cp results/pt-study/pt_study.png renders/pt_study.png
 auv-track params --out docs/parameters.md > /dev/null
+auv-track robustness --starts 4 --out renders/robustness --no-progress > /dev/null   # REMUS 100 (issue 13)
+python3 docs/robustness_doc.py > /dev/null
 AUV_TRACK="$(command -v auv-track)" bash renders/make_readme_media.sh
 python3 - <<'PY'
 from pathlib import Path
@@ -18,5 +20,5 @@ Path("docs/study.md").write_text(
     "values appear only in columns labelled \"paper\". See [baselines.md](baselines.md) for the methods and why "
     "our numbers differ from the paper's.\n\n" + t)
 PY
-echo "regenerated: docs/repairs.md docs/acceptance.md docs/study.md docs/parameters.md renders/*.png"
+echo "regenerated: docs/repairs.md docs/acceptance.md docs/study.md docs/parameters.md docs/robustness.md renders/*.png"
 python3 docs/update_readme.py

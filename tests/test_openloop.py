@@ -57,7 +57,7 @@ def test_zero_order_hold_rows_and_columns(run_cli, tmp_path):
     traj = read_traj(tmp_path / "o" / "trajectory.csv")
     np.testing.assert_allclose(traj[:, 0], [0, 0.5, 2.0, 2.25])
     m11, d11 = 25.0, 30.0
-    u = lambda t: 60 / d11 * (1 - math.exp(-d11 * t / m11))  # noqa: E731
+    u = lambda t: 60 / d11 * (1 - math.exp(-d11 * t / m11))
     assert traj[1, 7] == pytest.approx(u(0.5), abs=1e-9)
     assert traj[2, 7] == pytest.approx(u(2.0), abs=1e-9)
     assert traj[3, 7] == pytest.approx(u(2.0) * math.exp(-d11 * 0.25 / m11), abs=1e-9)

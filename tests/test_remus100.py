@@ -73,8 +73,8 @@ class Reference:
         return np.block([[m * S(w), -m * S(w) @ S(rg)], [m * S(rg) @ S(w), -S(self.Io @ w)]])
 
     def CA(self, nu):
-        A1, A2, A3, A4, A5, A6 = self.A
-        u, v, w, p, q, r = nu
+        _, A2, A3, A4, A5, A6 = self.A
+        _, v, w, p, q, r = nu
         C = np.zeros((6, 6))
         C[1, 3], C[2, 3] = -A3 * w, A2 * v          # kept entries of -S(A nu_1)
         C[3, 1], C[3, 2] = A3 * w, -A2 * v

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from auv_mujoco.scenario import load_scenario
 from auv_mujoco.sensors import SensorParams, Sensors
 from auv_mujoco.simulation import simulate
 

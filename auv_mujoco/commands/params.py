@@ -15,8 +15,11 @@ def add_arguments(p):
 def markdown() -> str:
     from .. import registry
     from ..params import field_docs
+    from ..current import CurrentParams
     from ..scenario import (ActuatorParams, DisturbanceParams, InitialParams, MetricsParams, PlantParams,
                             SimulationParams, UncertaintyParams, VehicleParams)
+    from ..sensors import SensorParams
+    from ..vehicles.remus100 import Remus100Params
 
     def table(title, cls):
         rows = [f"### {title}", "", "| key | default | allowed | meaning and reason |", "|---|---|---|---|"]
@@ -34,7 +37,8 @@ def markdown() -> str:
     for title, cls in (("[simulation]", SimulationParams), ("[initial]", InitialParams),
                        ("[vehicle]", VehicleParams), ("[uncertainty]", UncertaintyParams),
                        ("[disturbance]", DisturbanceParams), ("[actuators]", ActuatorParams),
-                       ("[metrics]", MetricsParams), ("[plant]", PlantParams)):
+                       ("[metrics]", MetricsParams), ("[plant]", PlantParams), ("[current]", CurrentParams),
+                       ("[sensors]", SensorParams), ("[remus100]", Remus100Params)):
         parts.append(table(title, cls))
     for kind, section in (("controllers", "controller"), ("triggers", "trigger")):
         for name in registry.names(kind):

@@ -111,7 +111,7 @@ def hydro_stage(qpos, qvel, act, ctrl, c, mats, cur, profile, M, qfrc, s):
     and the body wrench f of the module docstring, as generalized forces, into qfrc."""
     ned_state(qpos, qvel, act, s)
     MRB, MA = mats[0], mats[1]
-    F, nu_r, dnu_c, s_z = body_forces(s, ctrl, c, MA, cur, profile[0], profile[1])
+    F, _, dnu_c, s_z = body_forces(s, ctrl, c, MA, cur, profile[0], profile[1])
     v0, v1, v2 = s[6], s[7], s[8]
     p, q, r = s[9], s[10], s[11]
     wxv = (q * v2 - r * v1, r * v0 - p * v2, p * v1 - q * v0)

@@ -425,7 +425,7 @@ def remus_rhs(s, cmd, c, MRB, MA, Minv, cur, prof_z, prof_f):
     ds[3] = p + sf * tt * q + cf * tt * r
     ds[4] = cf * q - sf * r
     ds[5] = (sf * q + cf * r) / ct
-    F, nu_r, dnu_c, s_z = body_forces(s, cmd, c, MA, cur, prof_z, prof_f)
+    F, nu_r, dnu_c, _ = body_forces(s, cmd, c, MA, cur, prof_z, prof_f)
     CRB = coriolis_from_mass(MRB, nu_r)
     for i in range(6):
         acc = 0.0
@@ -509,6 +509,6 @@ def allocate(c, tau_u, tau_q, tau_r, u, v, w, U_floor):
         n_rps = -math.sqrt(-X_prop / (rho_d4 * c[K_KT0]))
     n_want = 60.0 * n_rps
     n = saturate(n_want, c[K_NMAX])
-    X_p, K_p = propeller(c, n, U)
+    X_p, _ = propeller(c, n, U)
     X = (1.0 - c[K_TPROP]) * X_p + X_r + X_s
     return (d_r, d_s, n, n != n_want, d_s != d_s_want, d_r != d_r_want, X, -c[K_XS] * Z_s, c[K_XR] * Y_r)
