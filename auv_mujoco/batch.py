@@ -109,7 +109,7 @@ class RunSet:
 class _Reductions:
     """Window-wise reductions of the full-rate series that ``summarize`` reads."""
 
-    def __init__(self, n_runs, n_samples, dt, Tc, band, eta0):
+    def __init__(self, n_runs, n_samples, dt, Tc, band, eta0, distance_band=0.1):
         N = n_runs
         self.N, self.dt, self.n_samples = N, dt, n_samples
         # summarize's "after T_c": t >= T_c - 1e-12 with t = k dt
@@ -137,6 +137,8 @@ class _Reductions:
         self.dist_sum = np.zeros(N)
         self.dist_sum_after = np.zeros(N)
         self.dist_max_after = np.full(N, -np.inf)
+        self.distance_band = float(distance_band)
+        self.dist_last_outside = np.full(N, -1, dtype=np.int64)
         self.prev_applied = None
         self.psi_first = np.array(eta0[:, 4], float)
         self.psi_last = np.array(eta0[:, 4], float)
@@ -191,6 +193,10 @@ class _Reductions:
         self.dist_sum_after += np.where(va, dist, 0.0).sum(axis=0)
         if after.any():
             self.dist_max_after = np.maximum(self.dist_max_after, np.where(va, dist, -np.inf).max(axis=0))
+        far = (dist > self.distance_band) & valid
+        far_any = far.any(axis=0)
+        far_last = w - 1 - np.argmax(far[::-1], axis=0)
+        self.dist_last_outside = np.where(far_any, self.k0 + far_last, self.dist_last_outside)
         # the last logged yaw of each run
         n_valid = valid.sum(axis=0)
         has = n_valid > 0
@@ -240,8 +246,11 @@ def _summaries(red: _Reductions, done, failures, scenario_dict, reference, wall_
             for i in range(3):
                 last = int(red.last_outside[i, r])
                 settle.append(0.0 if last < 0 else (None if last == n - 1 else float(times[last])))
+            last = int(red.dist_last_outside[r])
+            dist_settle = 0.0 if last < 0 else (None if last == n - 1 else float(times[last]))
         else:
             mean_abs = iae = itae = energy = tv = settle = [None] * 3
+            dist_settle = None
         max_after = red.max_after[:, r] if n_after else [None] * 3
         violations = red.violations[:, r] if n else np.zeros(3, int)
         summary = build_summary(
@@ -253,7 +262,7 @@ def _summaries(red: _Reductions, done, failures, scenario_dict, reference, wall_
             reference_turns=turns_cache[n],
             distance=(_f(red.dist_sum[r] / n) if n else None,
                       _f(red.dist_sum_after[r] / n_after) if n_after else None,
-                      _f(red.dist_max_after[r]) if n_after else None),
+                      _f(red.dist_max_after[r]) if n_after else None, dist_settle),
             iae=iae, itae=itae, energy=energy, tv=tv, inter_events=iets,
             wall_time_s=wall_share, plant=plant_name)
         out.append(summary)
@@ -366,7 +375,7 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
     watched = [i_delta] + ([i_bound] if i_bound is not None else [])
     scenario_dict = scenario.to_dict()
     red = _Reductions(N, n + 1, dt, float(scenario_dict.get("controller", {}).get("Tc", 5.0)),
-                      scenario.metrics.settle_band, runs.eta0)
+                      scenario.metrics.settle_band, runs.eta0, scenario.metrics.distance_band)
     if log_every is not None:
         log_samples = np.arange(0, n + 1, int(log_every))
         log = np.zeros((log_samples.size, layout.width, N))

@@ -42,6 +42,16 @@ def settling_times(t, err, band):
     return out
 
 
+def last_exceedance(t, x, band):
+    """The last time x > band (0.0 if never; None if still above it at the last sample)."""
+    outside = x > band
+    if not outside.any():
+        return 0.0
+    if outside[-1]:
+        return None
+    return float(t[np.nonzero(outside)[0][-1]])
+
+
 def bound_violations(results, delta, bound):
     """Samples outside the bound, per channel, in the run's own reading of (22):
     |delta| >= varpi for the symmetric transform; for the one-sided literal
@@ -74,6 +84,7 @@ def summarize(results) -> dict:
     bound = results["bound"] if "bound" in results.layout.names else None
     after = t >= Tc - 1e-12
     band = results.scenario.get("metrics", {}).get("settle_band", [0.1, 0.05, 0.05])
+    distance_band = float(results.scenario.get("metrics", {}).get("distance_band", 0.1))
     eta, nu = results["eta"], results["nu"]
     pos = eta[:, :3]
     ref = results["reference"]
@@ -105,7 +116,8 @@ def summarize(results) -> dict:
         net_yaw=_f((eta[-1, 4] - eta[0, 4]) / (2 * np.pi)) if n else 0.0,
         reference_turns=path_turns(results),
         distance=(_f(dist.mean()) if n else None, _f(dist[after].mean()) if after.any() else None,
-                  _f(dist[after].max()) if after.any() else None),
+                  _f(dist[after].max()) if after.any() else None,
+                  last_exceedance(t, dist, distance_band) if n else None),
         iae=iae, itae=itae, energy=energy, tv=tv, inter_events=iet,
         wall_time_s=results.wall_time_s, plant=results.plant)
 
@@ -139,7 +151,8 @@ def build_summary(*, failure, n, duration, Tc, band, mean_abs, max_after, settle
         "reverse_fraction_after_tc": reverse_after,
         "net_yaw_turns": net_yaw,
         "reference_turns": reference_turns,
-        "distance_to_reference": {"mean": distance[0], "mean_after_tc": distance[1], "max_after_tc": distance[2]},
+        "distance_to_reference": {"mean": distance[0], "mean_after_tc": distance[1], "max_after_tc": distance[2],
+                                  "settling_time": distance[3]},
         "iae": per_channel(iae),
         "itae": per_channel(itae),
         "control_energy": per_channel(energy, CHANNELS),

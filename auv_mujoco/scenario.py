@@ -101,6 +101,8 @@ class ActuatorParams:
 class MetricsParams:
     settle_band: tuple = param([0.1, 0.05, 0.05], kind="floats", length=3, gt=0,
                                doc="[rho (m), theta, phi (rad)]: settling time is the last time |error| exceeds it")
+    distance_band: float = param(0.1, gt=0, doc="distance (m) to p_h: distance_to_reference.settling_time is the "
+                                                "last time |p - p_h| exceeds it (issue 10: 0.1 m)")
 
 
 @dataclass(frozen=True)

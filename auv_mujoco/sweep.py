@@ -111,7 +111,7 @@ def run_sweep(base, axes, runs_per_point: int = 1, ranges=None, seed=None, execu
 
 HEADLINE = ("settling_time.rho", "settling_time.theta", "settling_time.phi",
             "distance_to_reference.mean_after_tc", "distance_to_reference.max_after_tc",
-            "max_abs_error_after_tc.rho", "control_energy.u", "saved.u")
+            "distance_to_reference.settling_time", "max_abs_error_after_tc.rho", "control_energy.u", "saved.u")
 
 
 def statistics(result: SweepResult) -> dict:

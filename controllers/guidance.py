@@ -35,7 +35,7 @@ def target_point(xp, reference, lookahead, lookahead_rate=0.0):
     """(p_t, p_t', |p_h'|) for a lookahead distance L and its rate (L = 0: p_h)."""
     p, dp, ddp = reference.p, reference.dp, reference.ddp
     speed = xp.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
-    if lookahead == 0 and lookahead_rate == 0:
+    if not hasattr(lookahead, "shape") and lookahead == 0 and lookahead_rate == 0:  # (a batch's L is an array)
         return p, dp, speed
     tx, ty, tz = dp[0] / speed, dp[1] / speed, dp[2] / speed
     along = tx * ddp[0] + ty * ddp[1] + tz * ddp[2]
@@ -45,3 +45,21 @@ def target_point(xp, reference, lookahead, lookahead_rate=0.0):
                 dp[1] + lookahead_rate * ty + g * (ddp[1] - along * ty),
                 dp[2] + lookahead_rate * tz + g * (ddp[2] - along * tz))
     return target, velocity, speed
+
+
+def speed_scheduled_lookahead(xp, base, gain, surge):
+    """L = L(t) + k |u_c| (u_c: the filtered surge command alpha_c,u of the previous sample).
+
+    The sway coupling v ~ -m11 u r / d22 puts the point of the hull that
+    moves along its heading (the pivot point) m11 u / d22 ahead of the
+    centre; for rho_e below it the yaw rate acts on phi_e with the wrong sign
+    (docs/diagnosis.md, mode 5).  A lookahead that grows with the speed,
+    k >= m11 / d22, keeps the LOS target ahead of the pivot at every speed
+    (the orbiting of mode 10 otherwise), so that L(t) itself can shrink to
+    a short L_final: the residual of the pursuit, L |t - b|, decays at the
+    rate |p_h'| / L.  The scheduled part is quasi-static: its rate is left
+    out of L' (and so of p_t' and Phi_u), because k alpha_c' would feed the
+    DSC filter's fast rate e_c / kappa_c back into alpha_u with a loop gain
+    of about k / kappa_c >> 1.
+    """
+    return base + gain * xp.abs(surge)

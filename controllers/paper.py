@@ -20,13 +20,13 @@ from auv_mujoco.params import param
 
 from .base import ControlOutput, Controller, FailureCheck
 from .dsc_filter import filter_rate
-from .guidance import lookahead_distance, target_point
+from .guidance import lookahead_distance, speed_scheduled_lookahead, target_point
 from .hinf import drift, hinf_law, input_inverse
 from .los import los_errors
-from .performance import lambda3_for_initial_bound, transient, widening
+from .performance import lambda3_for_initial_bound, margin_widening, transient, widening
 from .predefined_time import PredefinedTimeTerm
 from .transform import transform
-from .virtual_control import pitch_guard, virtual_control
+from .virtual_control import gain_floor, pitch_guard, turn_first_command, turn_first_weight, virtual_control
 
 INF = math.inf
 _CH3 = dict(kind="floats", length=3)
@@ -87,8 +87,39 @@ class PaperParams:
     bound_init: str = param("table", kind="str", choices=("table", "scaled"),
                             doc="lambda3 from Table 3, or per channel so that varpi(0) = ratio |delta(0)|")
     bound_init_ratio: float = param(2.0, gt=1, doc="varpi(0) / |delta(0)| for bound_init = 'scaled'")
+    # Never stop inside the envelope (issue 10; docs/diagnosis.md, modes 8-10); the defaults are off
+    bound_margin: float = param(1.0, gt=0, le=1,
+                                doc="margin guard m: the widening W is lifted so that |delta| <= m varpi at "
+                                    "every sample (the judgment mechanism generalised to every cause); "
+                                    "1: off, the paper's (widening only while saturated)")
+    turn_first: tuple = param([-INF, -INF], kind="floats", length=2,
+                              doc="[c_off, c_on]: turn-first guidance for a target behind or abeam; surge and "
+                                  "pitch follow the LOS law with weight clip((c - c_off)/(c_on - c_off), 0, 1) "
+                                  "(c = cos(theta_e) cos(phi_e) for surge, cos(phi_e) = L_q for pitch) and "
+                                  "otherwise hold turn_speed and level the pitch; [-inf, -inf]: off")
+    turn_speed: float = param(0.3, ge=0, doc="surge command (m/s) while turning first")
+    turn_level_gain: float = param(2.0, gt=0, doc="g (1/s) of alpha_q = -g theta while turning first")
+    lookahead_speed_gain: float = param(0.0, ge=0,
+                                        doc="k (s) of a speed-scheduled lookahead L = L(t) + k |alpha_c,u|: keeps "
+                                            "the LOS target ahead of the pivot point m11 u / d22 at every speed; "
+                                            "0: off")
+    gain_floor: float = param(0.0, ge=0, lt=1,
+                              doc="floor on |L_v| in (36) (the virtual control divides by it): 0: off, "
+                                  "the paper's (a run with L_v = 0 stops)")
 
     def check(self, prefix):
+        if self.bound_margin < 1.0 and self.transform != "symmetric":
+            raise ScenarioError(f"{prefix}.bound_margin", self.bound_margin,
+                                "1 (off) unless transform = 'symmetric' (the guard keeps |delta| < varpi)")
+        c_off, c_on = self.turn_first
+        if math.isfinite(c_off) or math.isfinite(c_on):
+            if not (-1.0 < c_off < c_on <= 1.0):
+                raise ScenarioError(f"{prefix}.turn_first", list(self.turn_first),
+                                    "[c_off, c_on] with -1 < c_off < c_on <= 1, or [-inf, -inf] (off)")
+            if self.los_sign != "target-ahead":
+                raise ScenarioError(f"{prefix}.turn_first", list(self.turn_first),
+                                    "[-inf, -inf] (off) unless los_sign = 'target-ahead' (the cosines are "
+                                    "those of the target seen from the vehicle)")
         if math.isfinite(self.pitch_limit) and not self.pitch_limit < math.pi / 2:
             raise ScenarioError(f"{prefix}.pitch_limit", self.pitch_limit, "0 < pitch_limit < pi/2, or inf (off)")
         if self.ell < 0.5 * self.lambda_z1 ** 2:
@@ -105,7 +136,7 @@ class PaperController(Controller):
 
     Params = PaperParams
     DIAGNOSTICS = ("los", "delta", "bound", "bound_rate", "xi", "alpha", "alpha_c", "velocity_error",
-                   "widening", "los_gain")
+                   "widening", "los_gain", "los_weight")
 
     def __init__(self, params: PaperParams, scenario, xp, n_runs=None):
         self.p = params
@@ -125,6 +156,10 @@ class PaperController(Controller):
         self.decay_release = params.release == "decay"
         self.transient_rate = params.bound_rate == "transient"
         self.scalar = xp.name == "scalar"
+        self.margin_guard = params.bound_margin < 1.0
+        self.turn_first = math.isfinite(params.turn_first[1])
+        # a turning channel's LOS alpha is weighted by 0, but must stay finite where L_v = 0
+        self.floor = max(params.gain_floor, 1e-6) if self.turn_first else params.gain_floor
         # Per-channel constants of the per-sample loop, looked up once.
         p = params
         self.channels = tuple(
@@ -178,6 +213,8 @@ class PaperController(Controller):
         stage = "guidance"
         try:
             look, look_rate = lookahead_distance(t, p.lookahead, p.lookahead_final, p.lookahead_tau)
+            if p.lookahead_speed_gain > 0.0 and self.k > 0:
+                look = speed_scheduled_lookahead(xp, look, p.lookahead_speed_gain, self.alpha_c[0])
             target, target_velocity, speed = target_point(xp, reference, look, look_rate)
             stage = "LOS errors"
             los, L, Phi = los_errors(xp, eta, nu, target, target_velocity, self.sign)
@@ -204,6 +241,14 @@ class PaperController(Controller):
         fail = self.failures.fail
         k_term = self.k_term
         filtered = self.filtered
+        margin_guard, bound_margin, turn_first, floor_l = self.margin_guard, p.bound_margin, self.turn_first, self.floor
+        if turn_first:
+            c_off, c_on = p.turn_first
+            # cos of the LOS off the body x-axis (= -L_u for the target-ahead sign), and cos(phi_e) = L_q
+            weights = (turn_first_weight(xp, -L[0], c_off, c_on), turn_first_weight(xp, L[1], c_off, c_on), 1.0)
+            turn_alpha = (p.turn_speed, -p.turn_level_gain * eta[3])
+        else:
+            weights = (1.0, 1.0, 1.0)
         for i, (ch, kappa1, kappa2, lambda1, lambda2, floor, kappa_f, limit, t_inv) in enumerate(self.channels):
             stage = "bound (23)"
             try:
@@ -223,6 +268,9 @@ class PaperController(Controller):
                     w = xp.maximum(w, widened[i] * decay)
                 trans, trans_rate = transient(xp, t, s0[i], lambda1, lambda2, lambda3[i])
                 bound = trans + floor + w
+                if margin_guard:
+                    w = margin_widening(xp, w, xp.abs(delta[i]), trans + floor, bound_margin)
+                    bound = trans + floor + w
                 if transient_rate or first:
                     bound_rate = trans_rate
                 else:
@@ -237,11 +285,15 @@ class PaperController(Controller):
                 if bad is not False:
                     fail(bad, ch, "transform (24) singular: the error reached the bound")
                 L_i = L[i]
-                bad = xp.abs(L_i) < 1e-9
+                L_used = gain_floor(xp, L_i, floor_l) if floor_l > 0.0 else L_i
+                bad = xp.abs(L_used) < 1e-9
                 if bad is not False:
                     fail(bad, ch, "LOS gain L_v = 0: virtual control (36) singular")
                 stage = "virtual control (36)"
-                alpha = virtual_control(xp, k_term, d_i, bound, bound_rate, xi, gamma, s, L_i, Phi[i], p.ell, limit)
+                alpha = virtual_control(xp, k_term, d_i, bound, bound_rate, xi, gamma, s, L_used, Phi[i], p.ell,
+                                        limit)
+                if turn_first and i < 2:
+                    alpha = turn_first_command(xp, weights[i], alpha, turn_alpha[i])
                 if i == 1 and guard_pitch:
                     alpha = pitch_guard(xp, alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
                 if first:
@@ -265,5 +317,5 @@ class PaperController(Controller):
             rows.append((bound, bound_rate, xi, alpha, alpha_c, v_e, tau, w))
         self.k += 1
         o_bound, o_rate, o_xi, o_alpha, o_alpha_c, o_ve, o_tau, o_wid = zip(*rows)  # per channel -> per quantity
-        diagnostics = (los, delta, o_bound, o_rate, o_xi, o_alpha, o_alpha_c, o_ve, o_wid, L)
+        diagnostics = (los, delta, o_bound, o_rate, o_xi, o_alpha, o_alpha_c, o_ve, o_wid, L, weights)
         return ControlOutput(o_tau, o_ve, diagnostics, target)

@@ -46,3 +46,20 @@ def lambda3_for_initial_bound(delta0_abs, ratio, lambda1, lambda4, rho_inf, s0=1
     """
     target = max(ratio * delta0_abs, 2.0 * lambda4 * rho_inf)
     return math.log1p((s0 + lambda1) / (s0 * target - lambda4 * rho_inf))
+
+
+def margin_widening(xp, w, abs_delta, base, margin):
+    """The judgment mechanism generalised: W >= |delta| / m - (transient + floor).
+
+    The paper widens the bound only while the actuator saturates, and only
+    saturation is then covered (Section VI says so).  Any other cause that
+    lets |delta| approach varpi -- a clipped virtual control, the pitch
+    guard, a target behind the vehicle (L_q = cos(phi_e) <= 0), a gust --
+    reaches the singular transform just the same (docs/diagnosis.md, modes
+    8-9).  Lifting W so that varpi = base + W >= |delta| / m keeps the margin
+    |delta| / varpi <= m < 1 at every sample, whatever the cause; with
+    ``release = "decay"`` the lifted W then returns as the saturation-driven
+    one does.  The transform stays finite: xi <= |delta| / (1 - m).
+    ``base`` is the transient term plus lambda4 rho_inf; ``margin`` is m.
+    """
+    return xp.maximum(w, abs_delta / margin - base)

@@ -26,3 +26,39 @@ def pitch_guard(xp, alpha_q, theta, limit, gain):
     +-limit once q follows alpha_q.
     """
     return xp.clip(alpha_q, -gain * (limit + theta), gain * (limit - theta))
+
+
+def gain_floor(xp, L, floor):
+    """L_v with |L_v| >= floor, its sign kept (0 counts as +): the gain used in (36).
+
+    (36) divides by the LOS input gain L_v, which is 0 where the target is
+    abeam (L_q = cos(phi_e)), off-axis at 90 deg (L_u = cos(theta_e) cos(phi_e))
+    or where cos(phi_e) tan(theta_e) tan(theta) = -1 (L_r).  Below the floor
+    the virtual control is computed with +-floor: alpha stays finite (and is
+    clipped by ``alpha_limits``) instead of stopping the run.
+    """
+    return xp.where(L < 0.0, xp.minimum(L, -floor), xp.maximum(L, floor))
+
+
+def turn_first_weight(xp, c, c_off, c_on):
+    """w = clip((c - c_off) / (c_on - c_off), 0, 1): the share of the LOS law in a channel's alpha.
+
+    ``c`` is the cosine that decides whether the channel can act on its LOS
+    error: cos(theta_e) cos(phi_e) (the cosine of the angle between the
+    body x-axis and the LOS, for surge) or cos(phi_e) = L_q (for pitch).
+    For c <= c_off the target is behind or abeam: pushing rho_e down would
+    reverse (L_u > 0) and pitching at theta_e acts the wrong way
+    (L_q <= 0); w = 0 hands those channels to ``turn_first_command`` while
+    yaw turns towards the target.  For c >= c_on, w = 1: the paper's law.
+    """
+    return xp.clip((c - c_off) / (c_on - c_off), 0.0, 1.0)
+
+
+def turn_first_command(xp, w, alpha_los, alpha_turn):
+    """alpha = w alpha_LOS + (1 - w) alpha_turn (``turn_first_weight``).
+
+    While turning (w = 0) surge holds a slow forward speed and pitch levels
+    the vehicle (alpha_q = -g theta); the blend is continuous in the LOS
+    angles, so the mode switches in and out without a jump in alpha.
+    """
+    return w * alpha_los + (1.0 - w) * alpha_turn

@@ -38,7 +38,11 @@ from auv_mujoco.xp import SCALAR
 # others fail within a second, so both paths are exercised.
 TRACKING = ['controller.los_sign="target-ahead"', "controller.lookahead=2.0", "controller.rho_d=2.0",
             'controller.bound_init="scaled"', "controller.alpha_limits=[2, 1, 1]",
-            'uncertainty.mode="random"', "uncertainty.delta=1.0"]
+            'uncertainty.mode="random"', "uncertainty.delta=1.0",
+            # the never-stop mechanisms off, so that the failure paths stay exercised
+            # (tests/test_never_stop.py runs the batch with them on)
+            "controller.bound_margin=1.0", "controller.turn_first=[-inf, -inf]", "controller.gain_floor=0.0",
+            "controller.lookahead_speed_gain=0.0"]
 EXACT_ENV = "X86_V4 AVX512_ICL AVX512_SPR"
 
 

@@ -43,7 +43,7 @@ def check_schema(s):
     for key in ("triggers", "saved", "saturated_fraction"):
         assert set(s[key]) == {"u", "q", "r"}
     assert all(isinstance(v, int) for v in s["triggers"].values())
-    assert set(s["distance_to_reference"]) == {"mean", "mean_after_tc", "max_after_tc"}
+    assert set(s["distance_to_reference"]) == {"mean", "mean_after_tc", "max_after_tc", "settling_time"}
     if s["failure"] is not None:
         assert set(s["failure"]) == {"time", "channel", "reason"}
 

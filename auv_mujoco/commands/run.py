@@ -42,7 +42,8 @@ def format_summary(s: dict) -> str:
     lines.append("")
     d = s["distance_to_reference"]
     lines.append(f"distance to p_h: mean {f(d['mean'])} m, after T_c mean {f(d['mean_after_tc'])} m, "
-                 f"max {f(d['max_after_tc'])} m")
+                 f"max {f(d['max_after_tc'])} m, settling time (metrics.distance_band) "
+                 f"{f(d['settling_time'])} s")
     lines.append(f"bound violations: {s['bound_violations']}   reversing after T_c: "
                  f"{f(s['reverse_fraction_after_tc'], '.2%')}   net yaw turns: {f(s['net_yaw_turns'], '.3f')} "
                  f"(reference turns {f(s['reference_turns'], '.3f')})")

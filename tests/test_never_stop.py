@@ -1,0 +1,127 @@
+"""Issue 10's never-stop mechanisms (margin guard, turn-first, gain floor) and the distance settling time.
+
+Each mechanism is checked on its own definition (independent arithmetic in
+the test) and in closed loop on a constructed start that stops the run with
+the mechanisms off.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from auv_mujoco.batch import RunSet, simulate_batch
+from auv_mujoco.controllers.performance import margin_widening
+from auv_mujoco.controllers.virtual_control import gain_floor, turn_first_command, turn_first_weight
+from auv_mujoco.metrics import summarize
+from auv_mujoco.scenario import load_scenario
+from auv_mujoco.simulation import simulate
+from auv_mujoco.xp import ARRAY, SCALAR
+
+OFF = [("controller.bound_margin", 1.0), ("controller.turn_first", [-math.inf, -math.inf]),
+       ("controller.gain_floor", 0.0)]
+# Facing away from the LOS target (yaw 2.66 rad, the target ~2.3 rad off the nose), 0.1 rad nose-up:
+# with the mechanisms off, pitching at theta_e with L_q = cos(phi_e) < 0 drives theta_e into its bound.
+BEHIND = [("initial.eta", [2.17, 14.35, 6.85, 0.1, 2.66]), ("simulation.duration", 4.0)]
+
+
+@pytest.fixture(scope="module")
+def behind_runs():
+    off = simulate(load_scenario("paper", BEHIND + OFF))
+    on = simulate(load_scenario("paper", BEHIND))
+    return off, on
+
+
+def test_margin_widening_keeps_the_ratio_below_m():
+    rng = np.random.default_rng(4)
+    base = rng.uniform(0.1, 3.0, 200)
+    w = rng.uniform(0.0, 2.0, 200)
+    delta = rng.uniform(0.0, 10.0, 200)
+    m = 0.6
+    lifted = margin_widening(ARRAY, w, delta, base, m)
+    assert np.all(lifted >= w)  # never narrows the bound
+    assert np.all(delta <= m * (base + lifted) * (1 + 1e-12))
+    # where the widened bound already kept the margin, nothing changes
+    keep = delta <= m * (base + w)
+    assert np.array_equal(lifted[keep], w[keep])
+    for i in range(5):
+        assert margin_widening(SCALAR, float(w[i]), float(delta[i]), float(base[i]), m) == pytest.approx(lifted[i])
+
+
+def test_gain_floor_keeps_sign_and_magnitude():
+    L = np.array([-2.0, -0.3, -0.05, -0.0, 0.0, 0.04, 0.3, 1.5])
+    out = gain_floor(ARRAY, L, 0.1)
+    assert np.all(np.abs(out) >= 0.1)
+    assert np.array_equal(np.sign(out[L != 0]), np.sign(L[L != 0]))
+    big = np.abs(L) >= 0.1
+    assert np.array_equal(out[big], L[big])
+    assert gain_floor(SCALAR, -0.02, 0.1) == -0.1 and gain_floor(SCALAR, 0.0, 0.1) == 0.1
+
+
+def test_turn_first_weight_switches_at_the_stated_cosines():
+    c_off, c_on = 0.2, 0.5
+    for c in (-1.0, -0.3, 0.0, 0.2):
+        assert turn_first_weight(SCALAR, c, c_off, c_on) == 0.0
+    for c in (0.5, 0.8, 1.0):
+        assert turn_first_weight(SCALAR, c, c_off, c_on) == 1.0
+    assert turn_first_weight(SCALAR, 0.35, c_off, c_on) == pytest.approx(0.5)
+    assert turn_first_command(SCALAR, 0.0, 7.0, 0.3) == 0.3 and turn_first_command(SCALAR, 1.0, 7.0, 0.3) == 7.0
+
+
+def test_target_behind_used_to_reach_the_bound_and_now_keeps_the_margin(behind_runs):
+    off, on = behind_runs
+    assert off.failure is not None and "singular" in off.failure["reason"]
+    assert on.failure is None
+    ratio = np.abs(on["delta"]) / on["bound"]
+    assert ratio.max() <= 0.6 + 1e-9  # |delta| <= m varpi at every sample, every channel
+    assert on.summary()["bound_violations"] == 0
+
+
+def test_turn_first_switches_in_while_the_target_is_behind_and_out_once_ahead(behind_runs):
+    _, on = behind_runs
+    los = on["los"]
+    cos_u = np.cos(los[:, 1]) * np.cos(los[:, 2])  # cos of the LOS angle off the nose (independent of L_u)
+    cos_q = np.cos(los[:, 2])
+    w = on["los_weight"]
+    expected_u = np.clip((cos_u - 0.2) / 0.3, 0.0, 1.0)
+    expected_q = np.clip((cos_q - 0.2) / 0.3, 0.0, 1.0)
+    np.testing.assert_allclose(w[:, 0], expected_u, atol=1e-9)
+    np.testing.assert_allclose(w[:, 1], expected_q, atol=1e-9)
+    assert w[0, 0] == 0.0 and w[0, 1] == 0.0  # target behind at t = 0: turning first
+    assert np.all(w[-500:, :2] == 1.0)  # ahead again: the paper's LOS law alone
+    turning = w[:, 0] == 0.0
+    # while turning, surge holds turn_speed (alpha_u = 0.3 m/s) rather than reversing at the target
+    np.testing.assert_allclose(on["alpha"][turning, 0], 0.3, atol=1e-12)
+    assert np.all(w[:, 2] == 1.0)  # yaw always follows its LOS law
+
+
+def test_distance_settling_time_is_the_last_exceedance(behind_runs):
+    _, on = behind_runs
+    t = on.time
+    dist = np.sqrt(((on["eta"][:, :3] - on["reference"]) ** 2).sum(axis=1))
+    s = summarize(on)["distance_to_reference"]["settling_time"]
+    idx = [k for k in range(len(t)) if dist[k] > 0.1]
+    expected = 0.0 if not idx else (None if idx[-1] == len(t) - 1 else float(t[idx[-1]]))
+    assert s == expected
+    # a band larger than every distance: settled from the start
+    wide = load_scenario("paper", BEHIND + [("metrics.distance_band", 100.0), ("simulation.duration", 0.5)])
+    assert simulate(wide).summary()["distance_to_reference"]["settling_time"] == 0.0
+
+
+def test_batch_runs_the_mechanisms_as_the_single_run_does():
+    # a short horizon (numpy's SIMD kernels differ from libm by an ulp, which
+    # the loop amplifies over seconds: tests/test_batch.py)
+    sc = load_scenario("paper", BEHIND[:1] + [("simulation.duration", 0.15)])
+    eta = np.array([sc.initial.eta, [1.5, 9.5, 9.5, 0.0, 0.0]], float)
+    runs = RunSet(eta, np.zeros((2, 5)), np.array([0, 0]), np.array([0.0, 0.0]), np.array([0, 1]))
+    batch = simulate_batch(sc, runs, log_every=1)
+    for i in range(2):
+        single = simulate(runs.member_scenario(sc, i))
+        member = batch.member(i)
+        assert single.log.shape == member.log.shape
+        assert np.max(np.abs(single.log - member.log) / (1 + np.abs(single.log))) <= 1e-9
+        a = single.summary()["distance_to_reference"]["settling_time"]
+        b = batch.summaries[i]["distance_to_reference"]["settling_time"]
+        assert a == b
