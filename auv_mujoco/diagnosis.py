@@ -37,6 +37,8 @@ def _label(name):
 def write_figures(out_dir, runs=None) -> list[Path]:
     import matplotlib
 
+    from .atomic import replacing
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -48,7 +50,8 @@ def write_figures(out_dir, runs=None) -> list[Path]:
     def save(fig, name):
         fig.tight_layout()
         path = out / f"{name}.png"
-        fig.savefig(path, dpi=90)
+        with replacing(path) as tmp:
+            fig.savefig(tmp, dpi=90, format="png")
         plt.close(fig)
         written.append(path)
 

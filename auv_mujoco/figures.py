@@ -50,11 +50,14 @@ def _figure(w=7.0, h=4.5):
 
 
 def _save(fig, out_dir: Path, stem: str, formats=FORMATS) -> list[Path]:
+    from .atomic import replacing
+
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for ext in formats:
         p = out_dir / f"{stem}.{ext}"
-        fig.savefig(p)
+        with replacing(p) as tmp:  # an interrupted save leaves the earlier figure, not half a file
+            fig.savefig(tmp, format=ext)
         paths.append(p)
     return paths
 

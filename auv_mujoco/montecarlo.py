@@ -52,11 +52,11 @@ DEFAULT_CHUNK = 500
 class DrawRanges:
     """Ranges of the Monte-Carlo draws (``--draw key=value``)."""
 
-    position: float = param(2.0, ge=0, doc="half-width (m) of the uniform box around initial.eta[0:3]")
+    position: float = param(2.0, ge=0, le=1e6, doc="half-width (m) of the uniform box around initial.eta[0:3]")
     pitch: float = param(0.1, ge=0, lt=1.5, doc="half-width (rad) around initial.eta[3]")
-    yaw: float = param(0.5, ge=0, doc="half-width (rad) around initial.eta[4]")
+    yaw: float = param(0.5, ge=0, le=1e6, doc="half-width (rad) around initial.eta[4]")
     velocity: float = param(0.0, ge=0, doc="half-width (m/s, rad/s) around every initial.nu entry")
-    phase: float = param(62.83185307179586, ge=0,
+    phase: float = param(62.83185307179586, ge=0, le=1e6,
                          doc="width (s) of the disturbance phase draw U[0, phase); 20 pi s is its longest period")
 
     def check(self, prefix):
@@ -397,20 +397,23 @@ def markdown(stats: dict, title: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def save_outputs(directory, table, stats, title, log=None, log_samples=None, layout=None, dt=None) -> dict:
+def save_outputs(directory, table, stats, title, log=None, log_samples=None, layout=None, dt=None,
+                 report=None) -> dict:
     """runs.csv, summary.json, summary.md (and logs.npz if a log was kept)."""
     from pathlib import Path
 
+    from .atomic import folder
+
     out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / "runs.csv", table)
-    (out / "summary.json").write_text(json.dumps(stats, indent=2, allow_nan=False) + "\n")
-    (out / "summary.md").write_text(markdown(stats, title) if "metrics" in stats else stats.get("markdown", ""))
-    paths = {"csv": out / "runs.csv", "json": out / "summary.json", "md": out / "summary.md"}
-    if log is not None:
-        with np.errstate(over="ignore"):  # beyond float32 (a run blowing up) -> inf
-            log32 = log.astype(np.float32)
-        np.savez_compressed(out / "logs.npz", log=log32, samples=log_samples,
-                            time=log_samples * dt, layout=np.array(json.dumps([list(c) for c in layout.columns])))
-        paths["logs"] = out / "logs.npz"
+    with folder(out, report) as tmp:  # the folder as a unit: an earlier study's or this one's, never a mix
+        write_csv(tmp / "runs.csv", table)
+        (tmp / "summary.json").write_text(json.dumps(stats, indent=2, allow_nan=False) + "\n")
+        (tmp / "summary.md").write_text(markdown(stats, title) if "metrics" in stats else stats.get("markdown", ""))
+        paths = {"csv": out / "runs.csv", "json": out / "summary.json", "md": out / "summary.md"}
+        if log is not None:
+            with np.errstate(over="ignore"):  # beyond float32 (a run blowing up) -> inf
+                log32 = log.astype(np.float32)
+            np.savez_compressed(tmp / "logs.npz", log=log32, samples=log_samples, time=log_samples * dt,
+                                layout=np.array(json.dumps([list(c) for c in layout.columns])))
+            paths["logs"] = out / "logs.npz"
     return paths

@@ -23,7 +23,6 @@ uncertainty (11, the Delta in force over each sample).
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -60,18 +59,6 @@ def column_layout(diagnostics) -> Layout:
         cols.append((name, start, width))
         start += width
     return Layout(tuple(cols))
-
-
-def _clean(x):
-    """A JSON-safe float (NaN and inf become None)."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def _per_channel(values, keys=("rho", "theta", "phi")):
-    return {k: _clean(v) for k, v in zip(keys, values)}
 
 
 @dataclass
@@ -114,34 +101,93 @@ class Results:
         return summarize(self)
 
     # ------------------------------------------------------------------ files
-    def save(self, directory) -> Path:
+    def save(self, directory, report=None) -> Path:
+        """Write the run's folder as a unit (:func:`auv_mujoco.atomic.folder`).
+
+        A reader sees the earlier run's folder or this one, never a mix; an
+        earlier folder is replaced whole (its ``figures/`` and video go with
+        it) and ``report`` (if given) is told so.
+        """
+        from .atomic import folder
         from .scenario import dump_toml
 
-        out = Path(directory)
-        out.mkdir(parents=True, exist_ok=True)
         arrays = {name: self[name] for name in self.layout.names}
         for i, ch in enumerate("uqr"):
             arrays[f"trigger_instants_{ch}"] = self.trigger_instants(i)
         meta = {"layout": [list(c) for c in self.layout.columns], "failure": self.failure,
-                "wall_time_s": self.wall_time_s, "plant": self.plant, "extra": self.extra}
-        # One copy of the data: the series; load() reassembles the log from the layout.
-        np.savez_compressed(out / "results.npz", _meta=np.array(json.dumps(meta)), **arrays)
-        (out / "scenario.toml").write_text(dump_toml(self.scenario))
-        (out / "summary.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
+                "wall_time_s": self.wall_time_s, "plant": self.plant, "extra": self.extra,
+                "samples": self.samples}
+        summary = json.dumps(self.summary(), indent=2) + "\n"  # before anything is written: it may raise
+        scenario = dump_toml(self.scenario)
+        out = Path(directory)
+        with folder(out, report) as tmp:
+            # One copy of the data: the series; load() reassembles the log from the layout.
+            np.savez_compressed(tmp / "results.npz", _meta=np.array(json.dumps(meta)), **arrays)
+            (tmp / "scenario.toml").write_text(scenario)
+            (tmp / "summary.json").write_text(summary)
         return out
 
     @classmethod
     def load(cls, directory) -> "Results":
+        """Read a folder written by :meth:`save`; a damaged one raises
+        :class:`~auv_mujoco.errors.ScenarioError` naming the file and what is wrong."""
         import tomllib
+        import zipfile
+        import zlib
+
+        from .errors import ScenarioError
 
         d = Path(directory)
-        with np.load(d / "results.npz", allow_pickle=False) as data:
-            meta = json.loads(str(data["_meta"]))
-            layout = Layout(tuple(tuple(c) for c in meta["layout"]))
-            log = np.column_stack([data[name].reshape(data[name].shape[0], -1) for name in layout.names])
-        scenario = tomllib.loads((d / "scenario.toml").read_text())
-        return cls(log=log, layout=layout, scenario=scenario, failure=meta["failure"],
-                   wall_time_s=meta["wall_time_s"], plant=meta["plant"], extra=meta.get("extra", {}))
+        npz, toml = d / "results.npz", d / "scenario.toml"
+        for f in (npz, toml):
+            if not f.is_file():
+                raise ScenarioError("RUN_DIR", str(d), f"a folder written by `auv-track run` ({f.name} is missing)")
+
+        def bad(f, what):
+            return ScenarioError("RUN_DIR", str(f), f"{what}; re-run `auv-track run` to write it again")
+
+        try:
+            with np.load(npz, allow_pickle=False) as data:
+                if "_meta" not in data.files:
+                    raise bad(npz, "not a results archive (no _meta entry)")
+                meta = json.loads(str(data["_meta"]))
+                layout = Layout(tuple(tuple(c) for c in meta["layout"]))
+                missing = [n for n in layout.names if n not in data.files]
+                if missing:
+                    raise bad(npz, "series missing: " + ", ".join(missing))
+                series = {name: data[name] for name in layout.names}
+                failure, wall, plant = meta["failure"], float(meta["wall_time_s"]), str(meta["plant"])
+                extra = meta.get("extra", {})
+        except ScenarioError:
+            raise
+        except (OSError, EOFError, ValueError, KeyError, TypeError, zipfile.BadZipFile, zlib.error) as err:
+            raise bad(npz, f"unreadable or damaged ({type(err).__name__}: {err})") from None
+        n = {a.shape[0] for a in series.values()}
+        widths = {name: width for name, _, width in layout.columns}
+        if len(n) != 1 or any(int(np.prod(a.shape[1:], dtype=int)) != widths[k] for k, a in series.items()):
+            raise bad(npz, "damaged (its series differ in length or width)")
+        rows = n.pop()
+        # reshape with explicit widths: a run that failed at its first sample has 0 rows
+        log = (np.column_stack([a.reshape(rows, widths[k]) for k, a in series.items()]) if rows
+               else np.zeros((0, layout.width)))
+        try:
+            scenario = tomllib.loads(toml.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+            raise bad(toml, f"not readable TOML ({err})") from None
+        check_saved_scenario(scenario, str(toml))
+        return cls(log=log, layout=layout, scenario=scenario, failure=failure, wall_time_s=wall, plant=plant,
+                   extra=extra)
+
+
+def check_saved_scenario(raw: dict, source: str) -> None:
+    """A saved scenario.toml must still be a valid scenario (readers use its values)."""
+    from .errors import ScenarioError
+    from .scenario import build_scenario
+
+    try:
+        build_scenario(raw, source=source)
+    except ScenarioError as err:
+        raise ScenarioError("RUN_DIR", source, f"not a valid scenario ({err}); re-run `auv-track run`") from None
 
 
 __all__ = ["Results", "Layout", "column_layout"]

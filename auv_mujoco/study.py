@@ -35,6 +35,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from .atomic import write_text
 from .scenario import apply_overrides, build_scenario, read_toml
 
 CHANNELS = ("u", "q", "r")
@@ -518,13 +519,13 @@ def write_outputs(out_dir, records, tables, extra=None) -> dict:
     """tables.md, one <key>.csv per table and study.json (every number)."""
     out_dir = Path(out_dir)
     md = "\n".join(t.markdown() for t in tables)
-    (out_dir / "tables.md").write_text(md)
+    write_text(out_dir / "tables.md", md)
     for t in tables:
-        (out_dir / f"{t.key}.csv").write_text(t.csv())
+        write_text(out_dir / f"{t.key}.csv", t.csv())
     doc = {"paper": PAPER, "runs": records,
            "tables": {t.key: t.as_dict() for t in tables}, **(extra or {})}
     doc = _jsonable(doc)
-    (out_dir / "study.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    write_text(out_dir / "study.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
     return doc
 
 

@@ -141,22 +141,24 @@ def markdown(stats: dict, title: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def save_outputs(directory, result: SweepResult, stats: dict, title: str) -> dict:
+def save_outputs(directory, result: SweepResult, stats: dict, title: str, report=None) -> dict:
     import json
     from pathlib import Path
 
+    from .atomic import folder
+
     out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
-    mc.write_csv(out / "runs.csv", result.table)
-    (out / "summary.json").write_text(json.dumps(stats, indent=2, allow_nan=False) + "\n")
-    (out / "summary.md").write_text(markdown(stats, title))
-    paths = {"csv": out / "runs.csv", "json": out / "summary.json", "md": out / "summary.md"}
-    logged = [s for s in result.studies if s.log is not None]
-    if logged:
-        with np.errstate(over="ignore"):
-            arrays = {f"point{p}": s.log.astype(np.float32) for p, s in enumerate(result.studies)}
-        np.savez_compressed(out / "logs.npz", **arrays,
-                            time=logged[0].log_samples * result.studies[0].scenario.simulation.dt,
-                            layout=np.array(json.dumps([list(c) for c in logged[0].layout.columns])))
-        paths["logs"] = out / "logs.npz"
+    with folder(out, report) as tmp:  # the folder as a unit: an earlier sweep's or this one's, never a mix
+        mc.write_csv(tmp / "runs.csv", result.table)
+        (tmp / "summary.json").write_text(json.dumps(stats, indent=2, allow_nan=False) + "\n")
+        (tmp / "summary.md").write_text(markdown(stats, title))
+        paths = {"csv": out / "runs.csv", "json": out / "summary.json", "md": out / "summary.md"}
+        logged = [s for s in result.studies if s.log is not None]
+        if logged:
+            with np.errstate(over="ignore"):
+                arrays = {f"point{p}": s.log.astype(np.float32) for p, s in enumerate(result.studies)}
+            np.savez_compressed(tmp / "logs.npz", **arrays,
+                                time=logged[0].log_samples * result.studies[0].scenario.simulation.dt,
+                                layout=np.array(json.dumps([list(c) for c in logged[0].layout.columns])))
+            paths["logs"] = out / "logs.npz"
     return paths

@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
+from ..atomic import check_output_folder
 from ..errors import ScenarioError
+
+MAX_RUNS = 10 ** 6
+# what montecarlo, sweep and pt-study write into their folder (an existing one may hold only these)
+STUDY_FILES = ("runs.csv", "summary.json", "summary.md", "logs.npz", "pt_study.json", "pt_study.md", "pt_study.png")
 
 
 def add_study_arguments(p, runs_default: int, runs_help: str):
@@ -34,6 +40,26 @@ def check_study_args(args):
         raise ScenarioError("--chunk", args.chunk, "an integer >= 1")
     if args.log_every is not None and args.log_every < 0:
         raise ScenarioError("--log-every", args.log_every, "an integer >= 0 (0: no logs)")
+    if args.runs > MAX_RUNS:
+        raise ScenarioError("--runs", args.runs, f"at most {MAX_RUNS} (every run's summary row is held in memory)")
+    check_seed(args.seed)
+    if args.out is not None:
+        check_output_folder(args.out, known=STUDY_FILES)
+
+
+def check_seed(seed, field="--seed"):
+    """numpy's generators take seeds >= 0 (a negative one raised ValueError after the options were read)."""
+    if seed is not None and seed < 0:
+        raise ScenarioError(field, seed, "an integer >= 0")
+
+
+def study_out(args, default: str) -> Path:
+    """The output folder, checked before anything is simulated."""
+    return check_output_folder(default if args.out is None else args.out, known=STUDY_FILES)
+
+
+def report(message: str) -> None:
+    print(message, file=sys.stderr)
 
 
 def scenario_name(scenario) -> str:

@@ -7,7 +7,7 @@ from pathlib import Path
 from ..params import to_table
 from ..errors import EXIT_OK
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
-from ._study import add_study_arguments, check_study_args, scenario_name
+from ._study import add_study_arguments, check_study_args, report, scenario_name, study_out
 
 NAME = "montecarlo"
 HELP = "Monte-Carlo study: N random runs of a scenario; runs.csv, summary.json, summary.md"
@@ -23,6 +23,7 @@ def main(args) -> int:
 
     check_study_args(args)
     scenario = scenario_from_args(args)
+    out = study_out(args, str(Path("runs") / f"montecarlo-{scenario_name(scenario)}"))
     ranges = mc.parse_draws(args.draw)
     progress = None if (args.json or args.no_progress) else ProgressBar("montecarlo")
     study = mc.run_montecarlo(scenario, args.runs, ranges, args.seed, workers=args.workers,
@@ -32,10 +33,8 @@ def main(args) -> int:
     stats["study"] = {"kind": "montecarlo", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],
                       "draw": to_table(ranges), "seed": scenario.simulation.seed if args.seed is None else args.seed,
                       "chunk_size": study.chunk_size, "batch_wall_time_s": study.wall_time_s}
-    name = scenario_name(scenario)
-    out = Path(args.out) if args.out else Path("runs") / f"montecarlo-{name}"
     paths = mc.save_outputs(out, table, stats, f"Monte-Carlo: {args.runs} runs of {scenario.source}",
-                            study.log, study.log_samples, study.layout, scenario.simulation.dt)
+                            study.log, study.log_samples, study.layout, scenario.simulation.dt, report=report)
     if args.json:
         print_json(stats)
     else:

@@ -28,10 +28,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..params import to_table
+from ..atomic import folder
 from ..errors import EXIT_OK, ScenarioError
+from ..params import to_table
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
-from ._study import add_study_arguments, check_study_args, scenario_name
+from ._study import add_study_arguments, check_study_args, scenario_name, study_out
+from ._study import report as report_replaced
 
 NAME = "pt-study"
 HELP = "predefined-time study: share of random runs settling within T_c, for T_c in --tc; table and figure"
@@ -153,6 +155,7 @@ def main(args) -> int:
     if not tcs or any(isinstance(t, bool) or not isinstance(t, (int, float)) or not t > 0 for t in tcs):
         raise ScenarioError("--tc", args.tc, "a TOML list of positive numbers, e.g. [2, 5, 10]")
     scenario = scenario_from_args(args)
+    out = study_out(args, str(Path("runs") / f"pt-study-{scenario_name(scenario)}"))
     if "Tc" not in scenario.to_dict()["controller"]:
         raise ScenarioError("controller.name", scenario.controller.name, "a controller with a Tc parameter")
     ranges = mc.parse_draws(args.draw)
@@ -167,17 +170,16 @@ def main(args) -> int:
             f"(draws {to_table(ranges)}), the same for every T_c; settling band {list(band)} "
             f"(rho m, theta rad, phi rad); a failed run counts as not settled.")
     title = "Predefined-time claim: settling within T_c"
-    out = Path(args.out) if args.out else Path("runs") / f"pt-study-{scenario_name(scenario)}"
-    out.mkdir(parents=True, exist_ok=True)
-    mc.write_csv(out / "runs.csv", result.table)
     report = {"study": {"kind": "pt-study", "scenario": scenario.source, "overrides": list(args.overrides),
                         "runs_per_tc": args.runs, "draw": to_table(ranges), "settle_band": list(band),
                         "seed": scenario.simulation.seed if args.seed is None else args.seed},
               "table": rows}
-    (out / "pt_study.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
     md = markdown(rows, title, note)
-    (out / "pt_study.md").write_text(md)
-    figure(out / "pt_study.png", result.table, tcs, rows, scenario.simulation.duration, title)
+    with folder(out, report_replaced) as tmp:  # the folder as a unit
+        mc.write_csv(tmp / "runs.csv", result.table)
+        (tmp / "pt_study.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
+        (tmp / "pt_study.md").write_text(md)
+        figure(tmp / "pt_study.png", result.table, tcs, rows, scenario.simulation.duration, title)
     if args.json:
         print_json(report)
     else:

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
+from ..atomic import check_output_folder
 from ..errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 
 NAME = "run"
 HELP = "run one scenario (default: the embedded paper scenario) and save its results"
+RUN_FILES = ("results.npz", "scenario.toml", "summary.json")
 
 
 def add_arguments(p):
@@ -54,14 +57,12 @@ def main(args) -> int:
 
     scenario = scenario_from_args(args)
     name = Path(scenario.source.strip("<>").replace("embedded ", "")).stem
-    out = Path(args.out) if args.out else Path("runs") / name
-    # checked before simulating: saving into a file path raised FileExistsError after the run
-    if out.exists() and not out.is_dir():
-        raise ScenarioError("--out", str(out), "a directory (this path is a file)")
+    # before simulating: exit 2 promises that nothing was simulated
+    out = check_output_folder(str(Path("runs") / name) if args.out is None else args.out, known=RUN_FILES)
     progress = None if (args.json or args.no_progress) else ProgressBar("simulating")
     results = simulate(scenario, progress=progress)
     try:
-        results.save(out)
+        results.save(out, report=lambda message: print(message, file=sys.stderr))
     except OSError as err:
         raise ScenarioError("--out", str(out), f"a writable directory ({err.strerror or err})") from None
     summary = results.summary()

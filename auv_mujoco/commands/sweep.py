@@ -7,7 +7,7 @@ from pathlib import Path
 from ..params import to_table
 from ..errors import EXIT_OK, ScenarioError
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
-from ._study import add_study_arguments, check_study_args, scenario_name
+from ._study import add_study_arguments, check_study_args, report, scenario_name, study_out
 
 NAME = "sweep"
 HELP = "sweep a grid of scenario keys (e.g. --grid 'controller.Tc=[2, 5, 10]'); runs.csv, summary.json, summary.md"
@@ -30,6 +30,7 @@ def main(args) -> int:
     if not args.grid:
         raise ScenarioError("--grid", None, "at least one KEY=VALUES, e.g. --grid 'controller.Tc=[2, 5, 10]'")
     scenario = scenario_from_args(args)
+    out = study_out(args, str(Path("runs") / f"sweep-{scenario_name(scenario)}"))
     axes = [sweep.parse_axis(g) for g in args.grid]
     ranges = mc.parse_draws(args.draw) if (args.draw or args.runs > 1) else None
     sweep.point_scenarios(scenario, axes)  # validate every point before running any
@@ -40,10 +41,8 @@ def main(args) -> int:
     stats["study"] = {"kind": "sweep", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],
                       "runs_per_point": args.runs, "draw": to_table(ranges) if ranges else None,
                       "seed": scenario.simulation.seed if args.seed is None else args.seed}
-    name = scenario_name(scenario)
-    out = Path(args.out) if args.out else Path("runs") / f"sweep-{name}"
     title = f"Sweep of {', '.join(a.key for a in axes)} ({args.runs} run(s) per point, {scenario.source})"
-    paths = sweep.save_outputs(out, result, stats, title)
+    paths = sweep.save_outputs(out, result, stats, title, report=report)
     if args.json:
         print_json(stats)
     else:
