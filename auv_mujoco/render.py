@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import replacing
 from .errors import ScenarioError
 from .params import from_table, param
 
@@ -153,6 +154,24 @@ def default_scene_path() -> Path:
     return Path(str(resources.files("auv_mujoco.models") / "auv" / "scene.xml"))
 
 
+def check_mjcf(path: Path) -> None:
+    """An XML file whose root is <mujoco>, checked before MuJoCo reads it.
+
+    MuJoCo's own parser answers any other file with a raw error and writes
+    MUJOCO_LOG.TXT into the working directory (outside --out).
+    """
+    import xml.etree.ElementTree as ET
+
+    if path.suffix.lower() != ".xml":
+        raise ScenarioError("--model", str(path), "an MJCF scene file ending in .xml")
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError, UnicodeDecodeError) as err:
+        raise ScenarioError("--model", str(path), f"a well-formed MJCF (XML) file ({err})") from None
+    if root.tag != "mujoco":
+        raise ScenarioError("--model", str(path), f"an MJCF file whose root element is <mujoco> (it is <{root.tag}>)")
+
+
 def _find_plane(spec, mujoco):
     return any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in spec.geoms)
 
@@ -173,7 +192,11 @@ def load_scene(path=None, options: RenderOptions | None = None, seabed_depth: fl
     if not path.is_file():
         raise ScenarioError("render.model", str(path), "an MJCF scene file (the vehicle scene is "
                             "models/auv/scene.xml; pass --model FILE)")
-    spec = mujoco.MjSpec.from_file(str(path))
+    check_mjcf(path)
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except ValueError as err:  # MuJoCo's parser: a schema-invalid MJCF
+        raise ScenarioError("--model", str(path), f"a valid MJCF scene (MuJoCo: {str(err).strip()})") from None
     if not any(t.type == mujoco.mjtTexture.mjTEXTURE_SKYBOX for t in spec.textures):
         spec.add_texture(name="_render_water", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
                          builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.1, 0.38, 0.55],
@@ -193,7 +216,10 @@ def load_scene(path=None, options: RenderOptions | None = None, seabed_depth: fl
     spec.visual.global_.offwidth = max(int(spec.visual.global_.offwidth), width)
     spec.visual.global_.offheight = max(int(spec.visual.global_.offheight), height)
     spec.visual.quality.offsamples = options.multisample
-    model = spec.compile()
+    try:
+        model = spec.compile()
+    except ValueError as err:
+        raise ScenarioError("--model", str(path), f"an MJCF scene that compiles (MuJoCo: {str(err).strip()})") from None
     _planes_as_boxes(model, mujoco)
     if options.visibility is not None:
         extent = max(float(model.stat.extent), 1e-6)
@@ -584,25 +610,28 @@ def render_video(results, out, options: RenderOptions | None = None, model_path=
     idx = sample_indices(results, times)
     idx = np.minimum(idx, rr.n - 1)
     frame = np.empty((options.height, options.width, 3), np.uint8)
-    writer = _writer(out, options.width, options.height, options.fps, options)
     t_render = 0.0
     n_frames = 0
-    try:
-        for i, k in enumerate(idx):
-            a = _time.perf_counter()
-            rr.frame_at(int(k), out=frame)
-            t_render += _time.perf_counter() - a
-            writer.send(frame)
-            n_frames += 1
-            if progress is not None:
-                progress(i + 1, len(idx))
-        if results.failure is not None and options.hold_failure > 0:
-            for _ in range(int(round(options.hold_failure * options.fps))):
+    # the video goes to a temporary file beside ``out`` and replaces it only when complete:
+    # an interrupted render leaves the earlier video, not a partial one
+    with replacing(out) as tmp:
+        writer = _writer(tmp, options.width, options.height, options.fps, options)
+        try:
+            for i, k in enumerate(idx):
+                a = _time.perf_counter()
+                rr.frame_at(int(k), out=frame)
+                t_render += _time.perf_counter() - a
                 writer.send(frame)
                 n_frames += 1
-    finally:
-        writer.close()
-        rr.close()
+                if progress is not None:
+                    progress(i + 1, len(idx))
+            if results.failure is not None and options.hold_failure > 0:
+                for _ in range(int(round(options.hold_failure * options.fps))):
+                    writer.send(frame)
+                    n_frames += 1
+        finally:
+            writer.close()
+            rr.close()
     total = _time.perf_counter() - start
     return {"path": str(out), "frames": n_frames, "width": options.width, "height": options.height,
             "fps": options.fps, "seconds": total, "render_seconds": t_render,
@@ -625,8 +654,8 @@ def render_still(results, out, time: float | None = None, options: RenderOptions
     finally:
         rr.close()
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    iio.imwrite(out, img)
+    with replacing(out) as tmp:
+        iio.imwrite(tmp, img, extension=out.suffix or ".png")
     return out
 
 

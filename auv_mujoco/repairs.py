@@ -162,6 +162,9 @@ def paper_comparison_markdown(rows) -> str:
     literal = by_label["paper's reading (all off)"]
     repaired = by_label["repaired default (all on)"]
 
+    def num(x, spec):  # a metric is None where it cannot be computed (no sample after T_c)
+        return "–" if x is None else format(x, spec)
+
     def cell(s, value):
         if not s["completed"]:
             f = s["failure"]
@@ -173,16 +176,17 @@ def paper_comparison_markdown(rows) -> str:
     for key, label, unit in (("rho", "mean ρ_e error", "m"), ("theta", "mean θ_e", "rad"),
                              ("phi", "mean φ_e", "rad")):
         lines.append(f"| {label} ({unit}) | {PAPER_TABLE4[key]:.6f} | "
-                     f"{cell(literal, format(literal['mean_abs_error'][key], '.4g'))} | "
-                     f"{cell(repaired, format(repaired['mean_abs_error'][key], '.4g'))} |")
+                     f"{cell(literal, num(literal['mean_abs_error'][key], '.4g'))} | "
+                     f"{cell(repaired, num(repaired['mean_abs_error'][key], '.4g'))} |")
     for ch in "uqr":
-        ours = f"{repaired['triggers'][ch]} ({repaired['saved'][ch]:.2%})"
+        ours = f"{repaired['triggers'][ch]} ({num(repaired['saved'][ch], '.2%')})"
         lines.append(f"| triggers τ_{ch} of {repaired['samples']} (saved) | {PAPER_TABLE5[ch]} "
                      f"({1 - PAPER_TABLE5[ch] / 40001:.2%}) | {cell(literal, str(literal['triggers'][ch]))} | "
                      f"{cell(repaired, ours)} |")
     d = repaired["distance_to_reference"]
-    lines.append(f"| mean distance to p_h (m) | – | {cell(literal, format(literal['distance_to_reference']['mean'], '.3g'))} | "
-                 f"{cell(repaired, format(d['mean'], '.3g'))} |")
-    lines.append(f"| reversing after T_c / net yaw turns | – | – | {repaired['reverse_fraction_after_tc']:.1%} / "
-                 f"{repaired['net_yaw_turns']:+.2f} (path {repaired['reference_turns']:+.2f}) |")
+    lines.append(f"| mean distance to p_h (m) | – | "
+                 f"{cell(literal, num(literal['distance_to_reference']['mean'], '.3g'))} | "
+                 f"{cell(repaired, num(d['mean'], '.3g'))} |")
+    lines.append(f"| reversing after T_c / net yaw turns | – | – | {num(repaired['reverse_fraction_after_tc'], '.1%')} / "
+                 f"{num(repaired['net_yaw_turns'], '+.2f')} (path {num(repaired['reference_turns'], '+.2f')}) |")
     return "\n".join(lines)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -31,6 +32,19 @@ EMBEDDED = ("paper", "paper-random", "paper-literal")
 COMPONENTS = ("controller", "trigger")  # tables validated against the component their name selects
 DEFAULT_SCENARIO = "paper"
 MAX_STEPS = 10 ** 8  # sampling intervals per run: ~64 GB of log at 80 columns, far past any real run
+# Plant integration steps per run (duration / dt x substeps): ~1e8 is tens of minutes of the analytic
+# plant on one core; more is refused up front with the count it would need rather than left to run for hours.
+MAX_PLANT_STEPS = 10 ** 8
+# Share of this machine's memory that one run's preallocated log may take.
+LOG_MEMORY_SHARE = 0.5
+# Angles (rad) and time shifts (s) beyond this lose the resolution of one step in float64 (ulp(1e6) ~ 1e-10):
+# psi(0) = 1e300 never changed and read as zero turns; a disturbance phase of 1e300 froze the disturbance.
+MAX_ANGLE = 1.0e6
+MAX_PHASE = 1.0e6
+MAX_TERMS = 1000  # sinusoids per reference axis: 200,000 took 105 s for 2 s of simulation
+# Masses (kg, kg m^2): a tiny or ill-conditioned mass matrix hung MuJoCo's mj_factorM (m = 1e-20).
+MIN_MASS = 1.0e-3
+MAX_MASS_RATIO = 1.0e6
 
 
 @dataclass(frozen=True)
@@ -41,6 +55,8 @@ class SimulationParams:
     substeps: int = param(1, kind="int", ge=1, doc="plant integration steps per sampling period")
 
     def check(self, prefix):
+        if not self.dt <= self.duration:
+            raise ScenarioError(f"{prefix}.duration", self.duration, f"at least simulation.dt = {self.dt}")
         n = self.duration / self.dt
         if n < 1.0 - 1e-9:
             raise ScenarioError(f"{prefix}.duration", self.duration, f"at least simulation.dt = {self.dt}")
@@ -50,6 +66,11 @@ class SimulationParams:
         if abs(n - round(n)) > 1e-9 * max(1.0, n):
             raise ScenarioError(f"{prefix}.duration", self.duration,
                                 f"an integer multiple of simulation.dt = {self.dt}")
+        steps = round(n) * self.substeps
+        if steps > MAX_PLANT_STEPS:
+            raise ScenarioError(f"{prefix}.substeps", self.substeps,
+                                f"duration / dt x substeps at most {MAX_PLANT_STEPS:.0e} plant steps "
+                                f"(this would be {steps:.3g}, hours of computing)")
 
     @property
     def n_steps(self) -> int:
@@ -66,6 +87,9 @@ class InitialParams:
     def check(self, prefix):
         if not abs(self.eta[3]) < math.pi / 2:
             raise ScenarioError(f"{prefix}.eta[3]", self.eta[3], "|theta(0)| < pi/2 (Assumption 4)")
+        if not abs(self.eta[4]) <= MAX_ANGLE:
+            raise ScenarioError(f"{prefix}.eta[4]", self.eta[4],
+                                f"|psi(0)| <= {MAX_ANGLE:g} rad (beyond, float64 cannot resolve one step's turn)")
 
 
 @dataclass(frozen=True)
@@ -75,6 +99,13 @@ class VehicleParams:
     d: tuple = param([30.0, 30.0, 30.0, 20.0, 20.0], kind="floats", length=5, ge=0,
                      doc="[d11, d22, d33, d55, d66] linear damping; Table 2")
     restoring: float = param(5.0, ge=0, doc="rho g Delta GM_L (N m): pitch restoring G = restoring sin(theta); Table 2")
+
+    def check(self, prefix):
+        low, high = min(self.m), max(self.m)
+        if low < MIN_MASS or high / low > MAX_MASS_RATIO:
+            raise ScenarioError(f"{prefix}.m", list(self.m),
+                                f"every mass >= {MIN_MASS:g} and max / min <= {MAX_MASS_RATIO:g} (a positive, "
+                                "well-conditioned mass matrix; MuJoCo cannot factorise a degenerate one)")
 
 
 @dataclass(frozen=True)
@@ -88,7 +119,9 @@ class UncertaintyParams:
 class DisturbanceParams:
     model: str = param("paper", kind="str", choices=("none", "paper"), doc="Section V disturbance (NOTES 5)")
     scale: float = param(1.0, ge=0, doc="multiplies every disturbance channel")
-    phase: float = param(0.0, doc="time shift of the disturbance (s); Monte-Carlo draws it")
+    phase: float = param(0.0, ge=-MAX_PHASE, le=MAX_PHASE,
+                         doc="time shift of the disturbance (s); Monte-Carlo draws it; bounded so that "
+                             "t + phase still resolves one sampling period in float64")
 
 
 @dataclass(frozen=True)
@@ -166,16 +199,22 @@ def _axis(raw, name, source):
     terms = raw.get("terms", [])
     if not isinstance(terms, list):
         raise ScenarioError(f"{name}.terms", terms, "a list of [amplitude, omega, phase]", source)
+    if len(terms) > MAX_TERMS:
+        raise ScenarioError(f"{name}.terms", f"<{len(terms)} terms>", f"at most {MAX_TERMS} terms per axis", source)
     parsed = []
     for i, term in enumerate(terms):
         if (not isinstance(term, list) or len(term) != 3
                 or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) for x in term)):
             raise ScenarioError(f"{name}.terms[{i}]", term, "[amplitude, omega, phase], three finite numbers", source)
+        if not abs(term[2]) <= MAX_PHASE:
+            raise ScenarioError(f"{name}.terms[{i}]", term, f"a phase within +-{MAX_PHASE:g} rad", source)
         parsed.append(tuple(float(x) for x in term))
     return AxisSeries(offset, rate, tuple(parsed))
 
 
 def _component(raw, section, kind, source):
+    if raw is not None and not isinstance(raw, dict):
+        raise ScenarioError(section, raw, "a table with a name, e.g. [" + section + '] name = "paper"', source)
     raw = dict(raw or {})
     if "name" not in raw:
         raise ScenarioError(f"{section}.name", None, "required: one of " + ", ".join(registry.names(kind)), source)
@@ -213,6 +252,9 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
     )
     if scenario.plant.name not in registry.plant_names():
         raise ScenarioError("plant.name", scenario.plant.name, "one of " + ", ".join(registry.plant_names()), source)
+    check_reference_sampling(scenario, source)
+    check_moving_reference(scenario, source)
+    check_log_memory(scenario, source)
     # Components may check themselves against the whole scenario (e.g. a
     # trigger period that must be a multiple of dt).
     for comp, section in ((scenario.controller, "controller"), (scenario.trigger, "trigger")):
@@ -220,6 +262,77 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
         if check is not None:
             check(scenario, section)
     return scenario
+
+
+def check_reference_sampling(scenario: Scenario, source) -> None:
+    """A reference sinusoid faster than the sampling's Nyquist frequency (pi / dt) cannot be tracked or logged."""
+    nyquist = math.pi / scenario.simulation.dt
+    for ax in "xyz":
+        for i, (_, omega, _) in enumerate(getattr(scenario.reference, ax).terms):
+            if abs(omega) > nyquist:
+                raise ScenarioError(f"reference.{ax}.terms[{i}]", omega,
+                                    f"|omega| <= pi / simulation.dt = {nyquist:.4g} rad/s (the Nyquist frequency "
+                                    "of the sampling)", source)
+
+
+def check_moving_reference(scenario: Scenario, source) -> None:
+    """Refuse station keeping (a reference that never moves) and a start on the LOS target.
+
+    The LOS guidance of Eq. (12) steers towards the target point: its angles
+    are undefined where the vehicle is on it (rho_e = 0), and a look-ahead
+    point needs the path's tangent p_h' / |p_h'|.  A fixed reference (zero
+    velocity throughout) is station keeping, which the paper's controller
+    does not address: refused here with that reason rather than ending in a
+    division by zero at t = 0.
+    """
+    ref = scenario.reference
+    static = all(axis.rate == 0 and all(a == 0 or w == 0 for a, w, _ in axis.terms) for axis in (ref.x, ref.y, ref.z))
+    if static:
+        raise ScenarioError("reference", "a fixed point (zero velocity)",
+                            "a moving reference: station keeping is not supported (holding a fixed point drives "
+                            "rho_e to 0, where the LOS angles of Eq. (12) and the gains ~ 1/rho_e are singular); "
+                            "give one axis a rate or a sinusoid, e.g. reference.x.rate = 0.1", source)
+    from .xp import SCALAR
+
+    sample = ref.sample(SCALAR, 0.0)
+    look = getattr(scenario.controller.params, "lookahead", 0.0) or 0.0
+    speed = math.sqrt(sum(v * v for v in sample.dp))
+    if speed > 0:
+        target = tuple(p + look * v / speed for p, v in zip(sample.p, sample.dp))
+    else:
+        target = sample.p
+    gap = math.dist(scenario.initial.eta[:3], target)
+    if gap <= 1e-9 * max(1.0, max(abs(x) for x in target)):
+        raise ScenarioError("initial.eta", list(scenario.initial.eta),
+                            f"a start off the LOS target point {list(target)} at t = 0 (on it, rho_e = 0 and the "
+                            "LOS angles of Eq. (12) are undefined)", source)
+
+
+def log_bytes(scenario: Scenario) -> int:
+    """Bytes of the run's preallocated log (samples x columns x 8)."""
+    from .results import column_layout
+
+    cls = registry.load("controllers", scenario.controller.name)
+    width = column_layout(getattr(cls, "DIAGNOSTICS", ())).width
+    return (scenario.simulation.n_steps + 1) * width * 8
+
+
+def _physical_memory() -> int | None:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_log_memory(scenario: Scenario, source) -> None:
+    """Refuse up front a run whose log cannot fit in memory, saying how much it would need."""
+    need, have = log_bytes(scenario), _physical_memory()
+    if have is not None and need > LOG_MEMORY_SHARE * have:
+        sim = scenario.simulation
+        raise ScenarioError("simulation.duration", sim.duration,
+                            f"a run whose log fits in memory: {sim.n_steps + 1} samples need "
+                            f"{need / 2**30:.1f} GiB, more than {LOG_MEMORY_SHARE:.0%} of this machine's "
+                            f"{have / 2**30:.1f} GiB (shorten the run or raise simulation.dt)", source)
 
 
 def parse_value(text: str):
@@ -274,8 +387,11 @@ def embedded_path(name: str):
     return resources.files("auv_mujoco.models").joinpath(f"{name}.toml")
 
 
-def read_toml(source, depth: int = 0) -> tuple[dict, str]:
-    """Parse a scenario source: None (the default), an embedded name or a path."""
+def read_toml(source, depth: int = 0, chain: tuple = ()) -> tuple[dict, str]:
+    """Parse a scenario source: None (the default), an embedded name or a path.
+
+    ``chain``: the files already being read through ``extends`` (a cycle is reported as one).
+    """
     if source is None:
         source = DEFAULT_SCENARIO
     text_source = str(source)
@@ -308,11 +424,21 @@ def read_toml(source, depth: int = 0) -> tuple[dict, str]:
         # path relative to this file) and overlay this file's tables.
         if not isinstance(base, str):
             raise ScenarioError("extends", base, "the name or path of a base scenario", label)
+        embedded = base.removesuffix(".toml") in EMBEDDED and not (path.parent / base).is_file()
+        if not embedded and not base.endswith(".toml"):
+            # extends reads only scenario files: not any file on the machine
+            raise ScenarioError("extends", base, "an embedded scenario (" + ", ".join(EMBEDDED)
+                                + ") or the path of a .toml scenario file", label)
+        base_path = base if embedded else str(path.parent / base)
+        key = f"<embedded {base.removesuffix('.toml')}.toml>" if embedded else str(Path(base_path).resolve())
+        here = label if label.startswith("<") else str(path.resolve())
+        if key in chain + (here,):
+            cycle = " -> ".join((*chain, here, key))
+            raise ScenarioError("extends", base, f"a base that does not extend this file again (a cycle: {cycle})",
+                                label)
         if depth > 8:
             raise ScenarioError("extends", base, "at most 8 levels of extends", label)
-        base_path = base if base.removesuffix(".toml") in EMBEDDED and not (path.parent / base).is_file() \
-            else str(path.parent / base)
-        parent, _ = read_toml(base_path, depth + 1)
+        parent, _ = read_toml(base_path, depth + 1, chain + (here,))
         raw = deep_merge(parent, raw)
     return raw, label
 

@@ -153,13 +153,25 @@ def test_out_path_that_is_a_file_is_bad_input(run_cli, tmp_path):
     assert f.read_text() == "not a directory"
 
 
-def test_failure_at_the_first_sample_still_gives_valid_json_and_files(run_cli, tmp_path):
-    # Starting exactly on the reference with the paper's LOS (rho_e = 0: Phi ~ 1/rho_e) fails at
-    # t = 0, before any sample is logged; the summary must still be strict JSON with nulls.
+def test_start_on_the_los_target_is_refused_before_simulating(run_cli, tmp_path):
+    # exactly on the reference with the paper's LOS: rho_e = 0, the LOS angles are undefined
     out = tmp_path / "zero"
     p = run_cli("run", "--json", "--scenario", "paper-literal", "--set", "initial.eta=[0, 10, 10, 0, 0]",
                 "--out", str(out))
+    assert p.returncode == 2 and "initial.eta" in p.stderr and "Traceback" not in p.stderr, p.stderr
+    assert not out.exists()
+
+
+def test_failure_at_the_first_sample_still_gives_valid_json_and_files(run_cli, tmp_path):
+    # A surge of 1e300 m/s overflows the H-infinity law at t = 0, before any sample is logged;
+    # the summary must still be strict JSON with nulls, and the folder must load again.
+    from auv_mujoco.results import Results
+
+    out = tmp_path / "zero"
+    p = run_cli("run", "--json", "--scenario", "paper-literal", "--set", "initial.nu=[1e300, 0, 0, 0, 0]",
+                "--out", str(out))
     assert p.returncode == 3, p.stderr
+    assert Results.load(out).samples == 0  # was: "cannot reshape array of size 0"
     s = one_json_object(p.stdout)
     check_schema(s)
     assert s["samples"] == 0 and s["failure"]["time"] == 0.0 and s["failure"]["channel"] == "u"

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import sys
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 
-from ..errors import EXIT_OK, EXIT_RUN_FAILED
+from ..atomic import check_output_file, write_text
+from ..errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
 from ._common import ProgressBar, print_json
+from ._study import check_seed
 
 NAME = "acceptance"
 HELP = ("run the paper scenario (Delta = 0.1 and 3 random-Delta seeds) and varied starts, and check "
@@ -29,8 +30,25 @@ def main(args) -> int:
     from ..acceptance import markdown, paper_cases, run_cases, varied_cases
     from ..scenario import parse_value
 
-    overrides = [(k, parse_value(v)) for k, _, v in (o.partition("=") for o in args.overrides)]
+    from ..scenario import apply_overrides, load_scenario
+
+    if args.per_reference < 1:
+        raise ScenarioError("--per-reference", args.per_reference, "an integer >= 1")
+    if args.workers < 1:
+        raise ScenarioError("--workers", args.workers, "an integer >= 1")
+    check_seed(args.seed)
+    if args.out is not None:
+        check_output_file(args.out, "--out", (".md",))
+    overrides = []
+    for item in args.overrides:
+        if "=" not in item:
+            raise ScenarioError("--set", item, "section.key=value, e.g. simulation.duration=20")
+        key, _, text = item.partition("=")
+        overrides.append((key.strip(), parse_value(text.strip())))
+    apply_overrides({}, overrides)
     cases = paper_cases() + varied_cases(args.per_reference, args.seed)
+    for case in cases:  # every case's scenario is valid before any run starts
+        load_scenario(case.scenario, list(case.overrides) + overrides)
     progress = None if args.json else ProgressBar("acceptance")
     if args.workers > 1:
         with ProcessPoolExecutor(args.workers) as ex:
@@ -43,7 +61,7 @@ def main(args) -> int:
                   f"--per-reference {args.per_reference} --seed {args.seed}`: the paper scenario, three random-Δ "
                   f"seeds and {len(cases) - 4} varied starts; criteria in `auv_mujoco/acceptance.py` and "
                   "[diagnosis.md](diagnosis.md).\n\n")
-        Path(args.out).write_text(header + text + "\n")
+        write_text(args.out, header + text + "\n")
     if args.json:
         print_json([{"case": v.case.name, "passed": v.passed, "failed_checks": v.failed_checks,
                      "summary": v.summary} for v in verdicts])

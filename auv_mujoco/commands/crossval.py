@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import EXIT_OK, EXIT_RUN_FAILED
+from ..errors import EXIT_OK, EXIT_RUN_FAILED, SimulationFailure
 from ._common import add_scenario_arguments, print_json, scenario_from_args
 
 NAME = "crossval"
@@ -27,7 +27,12 @@ def main(args) -> int:
         if not args.json and sys.stderr.isatty():
             sys.stderr.write(f"  done: {name}\n")
 
-    report = crossval(scenario, closed=not args.no_closed_loop, progress=progress)
+    try:
+        report = crossval(scenario, closed=not args.no_closed_loop, progress=progress)
+    except SimulationFailure as err:  # an open-loop case diverged: nothing to compare
+        print(f"auv-track crossval: a cross-validation run failed at t = {err.time} s ({err.channel}: "
+              f"{err.reason}); no report", file=sys.stderr)
+        return EXIT_RUN_FAILED
     if args.json:
         print_json(report)
     else:

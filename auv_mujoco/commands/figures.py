@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..atomic import check_output_folder
 from ..errors import EXIT_OK, ScenarioError
 from ._common import print_json
 
@@ -38,10 +39,14 @@ def load_runs(run_dirs, labels=()) -> dict:
         d = Path(d)
         if not (d / "results.npz").is_file() or not (d / "scenario.toml").is_file():
             raise ScenarioError("RUN_DIR", str(d), "a folder written by `auv-track run` (results.npz, scenario.toml)")
+        r = Results.load(d)  # a damaged file is named with what is wrong with it (exit 2)
+        if r.samples == 0:
+            raise ScenarioError("RUN_DIR", str(d), "a run with at least one sample (this run failed at t = 0: "
+                                                   f"{(r.failure or {}).get('reason')})")
         label = labels[i] if labels else (d.resolve().name or str(d))
         if label in runs:
             label = f"{label} ({i + 1})"
-        runs[label] = Results.load(d)
+        runs[label] = r
     return runs
 
 
@@ -51,8 +56,9 @@ def main(args) -> int:
     runs = load_runs(args.run_dirs, args.label)
     if args.primary is not None and args.primary not in runs:
         raise ScenarioError("--primary", args.primary, "one of " + ", ".join(runs))
-    out = Path(args.out) if args.out else (Path(args.run_dirs[0]) / "figures" if len(runs) == 1
-                                           else Path("figures"))
+    out_text = args.out if args.out is not None else str(Path(args.run_dirs[0]) / "figures" if len(runs) == 1
+                                                         else Path("figures"))
+    out = check_output_folder(out_text, known=None)  # written figure by figure, each atomically
     for name in args.compare or ():
         if name not in runs:
             raise ScenarioError("--compare", name, "one of " + ", ".join(runs))

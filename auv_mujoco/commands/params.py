@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+from ..atomic import check_output_file, write_text
 
 NAME = "params"
 HELP = "list every scenario parameter with its default, allowed range and documented reason (Markdown)"
@@ -44,8 +44,10 @@ def markdown() -> str:
 
 
 def main(args) -> int:
+    if args.out is not None:
+        check_output_file(args.out, "--out")
     text = markdown()
-    if args.out:
-        Path(args.out).write_text(text)
+    if args.out is not None:
+        write_text(args.out, text)
     print(text)
     return 0

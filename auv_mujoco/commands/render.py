@@ -7,11 +7,14 @@ failure (the video is still written, up to the failure, marked);
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
+from ..atomic import check_output_file, check_output_folder
 from ..errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
+from .run import RUN_FILES
 
 NAME = "render"
 HELP = "render a saved run (or a run made first) as an MP4 video or a PNG still, headless"
@@ -59,6 +62,39 @@ def _check_run_dir(args):
         raise ScenarioError("RUN_DIR", args.run_dir, "a folder written by `auv-track run` (results.npz, scenario.toml)")
 
 
+VIDEO_SUFFIXES = (".mp4", ".mkv", ".mov")  # containers that take H.264 from imageio-ffmpeg
+STILL_SUFFIXES = (".png", ".jpg", ".jpeg")
+
+
+def _check_outputs(args):
+    """Every output path and option checked before anything is simulated or rendered."""
+    if args.still:
+        check_output_file(args.still, "--still", STILL_SUFFIXES)
+    if args.out is not None:
+        if args.still:
+            raise ScenarioError("--out", args.out, "not with --still (the still is written to the --still path)")
+        check_output_file(args.out, "--out", VIDEO_SUFFIXES)
+    if args.still_time is not None and not (math.isfinite(args.still_time) and args.still_time >= 0):
+        raise ScenarioError("--still-time", args.still_time, "a time >= 0 (s) within the run")
+    if args.save_run is not None:
+        if args.run_dir:
+            raise ScenarioError("--save-run", args.save_run, "only when running first (without RUN_DIR)")
+        check_output_folder(args.save_run, "--save-run", known=RUN_FILES)
+    if args.model is not None:
+        from ..render import check_mjcf
+
+        if not Path(args.model).is_file():
+            raise ScenarioError("--model", args.model, "an existing MJCF scene file")
+        check_mjcf(Path(args.model))
+
+
+def _check_still_time(args, results):
+    if args.still and args.still_time is not None:
+        end = float(results.time[-1]) if results.samples else 0.0
+        if args.still_time > end + 1e-9:
+            raise ScenarioError("--still-time", args.still_time, f"a time within the run, 0 ... {end:g} s")
+
+
 def _results(args):
     """(results, made_here, name) from RUN_DIR or by running the scenario."""
     from ..results import Results
@@ -70,11 +106,14 @@ def _results(args):
     from ..simulation import simulate
 
     scenario = scenario_from_args(args)
+    if args.still and args.still_time is not None and args.still_time > scenario.simulation.duration:
+        raise ScenarioError("--still-time", args.still_time,
+                            f"a time within the run, 0 ... {scenario.simulation.duration:g} s")
     progress = None if (args.json or args.no_progress) else ProgressBar("simulating")
     results = simulate(scenario, progress=progress)
     name = Path(scenario.source.strip("<>").replace("embedded ", "")).stem
     if args.save_run:
-        results.save(args.save_run)
+        results.save(args.save_run, report=lambda message: print(message, file=sys.stderr))
     return results, True, Path("runs") / name
 
 
@@ -84,12 +123,14 @@ def main(args) -> int:
     options = render.RenderOptions.from_dict({k: getattr(args, k) for k in OPTION_KEYS})
     if args.run_dir:
         _check_run_dir(args)
+    _check_outputs(args)
     try:
         render.choose_gl_backend()  # before anything (a MuJoCo-plant run) imports mujoco
     except render.GLBackendError as err:
         print(f"auv-track render: {err}", file=sys.stderr)
         return EXIT_NO_GL
     results, made_here, where = _results(args)
+    _check_still_time(args, results)
     try:
         if args.still:
             path = render.render_still(results, args.still, args.still_time, options, args.model)

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 import sys
-from pathlib import Path
+from concurrent.futures import ProcessPoolExecutor
 
+from ..atomic import check_output_file, check_output_folder, write_text
+from ..errors import ScenarioError
 from ._common import ProgressBar, print_json
 
 NAME = "repairs"
@@ -28,10 +29,26 @@ def main(args) -> int:
                            varied_markdown)
     from ..scenario import parse_value
 
+    from ..repairs import ablation_runs
+    from ..scenario import apply_overrides, load_scenario
+
+    if args.workers < 1:
+        raise ScenarioError("--workers", args.workers, "an integer >= 1")
+    if args.varied < 0:
+        raise ScenarioError("--varied", args.varied, "an integer >= 0 (0: no varied starts)")
+    if args.out is not None:
+        check_output_file(args.out, "--out", (".md",))
+    if args.figures is not None:
+        check_output_folder(args.figures, "--figures", known=None)  # written file by file
     overrides = []
     for item in args.overrides:
+        if "=" not in item:
+            raise ScenarioError("--set", item, "section.key=value, e.g. simulation.duration=20")
         key, _, text = item.partition("=")
-        overrides.append((key, parse_value(text)))
+        overrides.append((key.strip(), parse_value(text.strip())))
+    apply_overrides({}, overrides)  # the key's form, then every run's scenario, before any run starts
+    for _, name, ov in ablation_runs(overrides):
+        load_scenario(name, list(ov))
     progress = None if args.json else ProgressBar("ablation")
     ex = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
     try:
@@ -46,7 +63,7 @@ def main(args) -> int:
         if ex is not None:
             ex.shutdown()
     if args.out:
-        Path(args.out).write_text(text)
+        write_text(args.out, text)
     if args.figures:
         from ..diagnosis import write_figures
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
 
+from ..atomic import check_output_folder
 from ..errors import EXIT_OK, ScenarioError
 from ._common import ProgressBar
 
@@ -50,7 +50,7 @@ def main(args) -> int:
     overrides = list(args.overrides)
     for run in runs:  # a bad scenario or override is bad input, caught before the pool starts
         study.run_scenario(run, args.plant, overrides)
-    out = Path(args.out)
+    out = check_output_folder(args.out, known=None)  # before any run: written file by file, each atomically
     progress = None if args.no_progress else ProgressBar("study runs")
     if progress is not None and not progress.enabled:  # not a terminal: no bar, no progress queue
         progress = None
