@@ -11,7 +11,7 @@ Cost: matplotlib (Agg) draws the panel twice, once, when the renderer
 starts (the axes alone, and the axes with the whole run); each frame then
 copies the "whole run" image up to the time cursor over the "axes alone"
 image, a few array copies, and blits a few strings rendered by FreeType
-(matplotlib's ``FT2Font``, ~0.3 ms a string) -- no figure is drawn per frame.
+(Pillow's ``ImageFont``, cached per string) -- no figure is drawn per frame.
 """
 
 from __future__ import annotations
@@ -31,28 +31,31 @@ FAIL_RGB = "#ff5252"
 
 
 class Text:
-    """Strings drawn into uint8 RGB frames with FreeType (no figure)."""
+    """Strings drawn into uint8 RGB frames with FreeType through Pillow's public ImageFont API (no figure).
+
+    The font file is matplotlib's DejaVu Sans Mono (both are runtime dependencies); Pillow's
+    ``ImageFont.truetype`` / ``ImageDraw.text`` with a baseline anchor are stable since Pillow 8.
+    """
 
     def __init__(self, size_px: float = 11.0):
         from matplotlib import font_manager
-        from matplotlib.ft2font import FT2Font
+        from PIL import ImageFont
 
-        self._font = FT2Font(font_manager.findfont("DejaVu Sans Mono"))
-        self._font.set_size(size_px, 72)
+        self._font = ImageFont.truetype(font_manager.findfont("DejaVu Sans Mono"), max(1, int(round(size_px))))
         self.size = size_px
         self._cache: dict[str, tuple[np.ndarray, int]] = {}
 
     def _bitmap(self, s: str):
+        """(coverage image in [0, 1], pixels below the baseline) of ``s``."""
         hit = self._cache.get(s)
         if hit is not None:
             return hit
-        from matplotlib.ft2font import LoadFlags
+        from PIL import Image, ImageDraw
 
-        f = self._font
-        f.set_text(s, 0.0, flags=LoadFlags.DEFAULT)
-        f.draw_glyphs_to_bitmap(antialiased=True)
-        img = np.asarray(f.get_image(), dtype=np.float32) / 255.0
-        out = (img, int(round(f.get_descent() / 64)))
+        left, top, right, bottom = self._font.getbbox(s, anchor="ls")  # relative to the baseline's left end
+        img = Image.new("L", (max(1, right - left), max(1, bottom - top)), 0)
+        ImageDraw.Draw(img).text((-left, -top), s, font=self._font, fill=255, anchor="ls")
+        out = (np.asarray(img, dtype=np.float32) / 255.0, int(bottom))
         if len(self._cache) > 512:  # per-frame strings rarely repeat: keep the cache small
             self._cache.clear()
         self._cache[s] = out
