@@ -88,17 +88,18 @@ def test_robustness_command(run_cli, tmp_path):
     assert bad.returncode == 2 and "--starts" in bad.stderr
 
 
-def test_render_still_of_remus(tmp_path, remus):
-    pytest.importorskip("mujoco")
-    from auv_mujoco.render import RenderOptions, render_still
-    from auv_mujoco.simulation import simulate
-
-    r = simulate(remus.with_overrides([("simulation.duration", 2.0), ("initial.roll", [0.3, 0.0])]))
-    try:
-        path = render_still(r, tmp_path / "s.png", options=RenderOptions(width=320, height=240))
-    except Exception as err:  # no GL context on this machine
-        pytest.skip(f"no offscreen GL: {err}")
-    assert path.stat().st_size > 1000
+def test_render_still_of_remus(run_cli, tmp_path):
+    """A run of the tracking scenario renders with REMUS's own scene (in a subprocess: MuJoCo fixes its GL
+    backend at its first import)."""
+    r = run_cli("run", "--scenario", "remus100-tracking", "--set", "simulation.duration=2", "--out",
+                str(tmp_path / "run"), "--no-progress", timeout=300)
+    assert r.returncode == 0, r.stderr
+    r = run_cli("render", str(tmp_path / "run"), "--still", str(tmp_path / "s.png"), "--width", "320",
+                "--height", "240", timeout=300)
+    if r.returncode != 0 and "GL" in r.stderr:
+        pytest.skip(f"no offscreen GL: {r.stderr.strip()[-200:]}")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "s.png").stat().st_size > 1000
 
 
 def test_render_pose_of_the_free_body(remus):
@@ -106,9 +107,9 @@ def test_render_pose_of_the_free_body(remus):
     import mujoco
     from scipy.spatial.transform import Rotation
 
-    from auv_mujoco.render import RunRenderer, default_scene_path, load_scene, ned_to_world_map
+    from auv_mujoco.render import RunRenderer, default_scene_path, ned_to_world_map
 
-    model = load_scene(default_scene_path("remus100"))
+    model = mujoco.MjModel.from_xml_path(str(default_scene_path("remus100")))
     pose = ned_to_world_map(model)
     assert pose.free >= 0
 
