@@ -38,3 +38,10 @@ def test_current_pushes_a_held_vehicle_downstream():
     end = res.trajectory[-1]
     assert end[2] - 9.5 > 0.5 * 0.5 * 30.0 - 5.0  # drifted east nearly at the current's speed
     assert end[8] == pytest.approx(0.5, abs=0.01)  # v -> V_c (heading north, current toward east)
+
+
+def test_paper_mujoco_plant_refuses_a_current(run_cli, tmp_path):
+    (tmp_path / "in.csv").write_text("t,tau_u,tau_q,tau_r\n0,0,0,0\n1,0,0,0\n")
+    r = run_cli("openloop", "--scenario", "paper", "--plant", "mujoco", "--set", "current.speed=0.3",
+                "--inputs", str(tmp_path / "in.csv"), "--out", str(tmp_path / "o"))
+    assert r.returncode == 2 and "current.speed" in r.stderr

@@ -238,6 +238,10 @@ class MujocoPlant(Plant):
     def __init__(self, scenario, xp=SCALAR):
         if xp is not SCALAR:
             raise ScenarioError("plant.name", "mujoco", "single runs only (xp=SCALAR); batches use the 'ode' plant")
+        if scenario.current.active:
+            raise ScenarioError("current.speed", scenario.current.speed,
+                                "0 on the paper vehicle's MuJoCo plant (the analytic plant and both REMUS 100 "
+                                "plants take a current)")
         self.xp = xp
         self.scenario = scenario
         self.dt = scenario.simulation.dt
