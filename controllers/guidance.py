@@ -63,3 +63,65 @@ def speed_scheduled_lookahead(xp, base, gain, surge):
     of about k / kappa_c >> 1.
     """
     return base + gain * xp.abs(surge)
+
+
+def along_track_point(xp, reference, eta, nu, lookahead, lookahead_rate, cap, slope_cot=0.0):
+    """The LOS target of path-following guidance and the along-track error that surge regulates.
+
+    With t = p_h' / |p_h'| and the vehicle's position error e = p - p_h,
+
+        s    = e . t                       (along-track error: > 0 ahead of p_h)
+        p_t  = p_h + (min(s, cap) + L) t   (L ahead of the vehicle's projection on the tangent)
+        p_t' = p_h' + (s' + L') t + (min(s, cap) + L) t',   t' = (I - t t^T) p_h'' / |p_h'|
+        s'   = (R nu_lin - p_h') . t + e . t' = u L_s + Phi_s
+        L_s  = t . R e_1,   Phi_s = v t . R e_2 + w t . R e_3 - |p_h'| + e . t'
+
+    (s' = 0 in p_t' where s > cap).  The pitch and yaw channels aim at p_t:
+    p_t - p = L t - e_perp for s <= cap, so rho_e = sqrt(L^2 + |e_perp|^2) >= L
+    never reaches 0, and theta_e = phi_e = 0 means heading along the tangent
+    towards it: the cross-track error e_perp decays at the rate u / L (u the
+    vehicle's speed, which may exceed |p_h'| while it catches up), not at
+    |p_h'| / L as in the pursuit of p_h + L t.  Surge regulates s to 0
+    (delta_u = s, input gain L_s, drift Phi_s), so that (s, theta_e, phi_e) =
+    0 means p = p_h heading along the path.  ``cap`` limits how far ahead of
+    p_h the aim point goes: a vehicle ahead of p_h by more than ``cap`` aims
+    at p_h + (cap + L) t, behind it, and turns back instead of waiting for
+    p_h to arrive (inf: pure path following).  R nu_lin is Eq. (4).
+
+    ``slope_cot`` = c = cot(chi_max) lengthens the lookahead with the
+    vertical cross-track error h (the z part of e_perp), L_eff =
+    sqrt(L^2 + c^2 h^2) (and L_eff' = (L L' + c^2 h h') / L_eff, exact): the
+    LOS then climbs or dives at no more than about chi_max, so that a target
+    far above or below never asks for more pitch than the pitch guard allows
+    (a start 3-5 m above the path otherwise aims almost straight down and
+    stalls at the guard).  Horizontally the yaw has no such limit, and a
+    longer lookahead would only slow the capture (rate u / L).  Returns ``(p_t, p_t', s, L_s, Phi_s)``.
+    """
+    p, dp, ddp = reference.p, reference.dp, reference.ddp
+    x, y, z, theta, psi = eta
+    u, v, w = nu[0], nu[1], nu[2]
+    speed = xp.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
+    tx, ty, tz = dp[0] / speed, dp[1] / speed, dp[2] / speed
+    along = tx * ddp[0] + ty * ddp[1] + tz * ddp[2]
+    dtx, dty, dtz = (ddp[0] - along * tx) / speed, (ddp[1] - along * ty) / speed, (ddp[2] - along * tz) / speed
+    ex, ey, ez = x - p[0], y - p[1], z - p[2]
+    s = ex * tx + ey * ty + ez * tz
+    ct, st, cp, sp = xp.cos(theta), xp.sin(theta), xp.cos(psi), xp.sin(psi)
+    gain = tx * cp * ct + ty * sp * ct - tz * st
+    drift = (v * (ty * cp - tx * sp) + w * (tx * cp * st + ty * sp * st + tz * ct) - speed
+             + ex * dtx + ey * dty + ez * dtz)
+    s_rate = u * gain + drift
+    if slope_cot > 0.0:
+        # the vertical part of e_perp = e - s t and its rate (p' = R nu_lin, Eq. (4))
+        qz = ez - s * tz
+        qz_rate = -u * st + w * ct - dp[2] - s_rate * tz - s * dtz
+        c2 = slope_cot * slope_cot
+        eff = xp.sqrt(lookahead * lookahead + c2 * qz * qz)
+        lookahead_rate = (lookahead * lookahead_rate + c2 * qz * qz_rate) / eff
+        lookahead = eff
+    held = s > cap
+    a = xp.where(held, cap, s) + lookahead
+    a_rate = xp.where(held, 0.0, s_rate) + lookahead_rate
+    target = (p[0] + a * tx, p[1] + a * ty, p[2] + a * tz)
+    velocity = (dp[0] + a_rate * tx + a * dtx, dp[1] + a_rate * ty + a * dty, dp[2] + a_rate * tz + a * dtz)
+    return target, velocity, s, gain, drift

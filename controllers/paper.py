@@ -20,7 +20,7 @@ from auv_mujoco.params import param
 
 from .base import ControlOutput, Controller, FailureCheck
 from .dsc_filter import filter_rate
-from .guidance import lookahead_distance, speed_scheduled_lookahead, target_point
+from .guidance import along_track_point, lookahead_distance, speed_scheduled_lookahead, target_point
 from .hinf import drift, hinf_law, input_inverse
 from .los import los_errors
 from .performance import lambda3_for_initial_bound, margin_widening, transient, widening
@@ -99,6 +99,17 @@ class PaperParams:
                                   "otherwise hold turn_speed and level the pitch; [-inf, -inf]: off")
     turn_speed: float = param(0.3, ge=0, doc="surge command (m/s) while turning first")
     turn_level_gain: float = param(2.0, gt=0, doc="g (1/s) of alpha_q = -g theta while turning first")
+    guidance: str = param("pursuit", kind="str", choices=("pursuit", "along-track"),
+                          doc="'pursuit': the LOS aims at p_h + L t and surge regulates rho_e (the paper's "
+                              "structure); 'along-track': the LOS aims L ahead of the vehicle's projection on "
+                              "the path's tangent and surge regulates the along-track error s = (p - p_h) . t "
+                              "(controllers/guidance.py, along_track_point)")
+    along_track_cap: float = param(INF, doc="'along-track': the aim point goes at most this far (m) ahead of "
+                                            "p_h (a vehicle further ahead turns back); inf: pure path following")
+    along_track_slope: float = param(0.0, ge=0, doc="'along-track': c = cot(chi_max) of the lookahead "
+                                                     "sqrt(L^2 + c^2 |e_perp|^2), so that the LOS meets the path at "
+                                                     "no more than chi_max; 0: off")
+    surge_min: float = param(-INF, doc="lower limit (m/s) on alpha_u; -inf: none (the paper's)")
     lookahead_speed_gain: float = param(0.0, ge=0,
                                         doc="k (s) of a speed-scheduled lookahead L = L(t) + k |alpha_c,u|: keeps "
                                             "the LOS target ahead of the pivot point m11 u / d22 at every speed; "
@@ -157,6 +168,7 @@ class PaperController(Controller):
         self.transient_rate = params.bound_rate == "transient"
         self.scalar = xp.name == "scalar"
         self.margin_guard = params.bound_margin < 1.0
+        self.along_track = params.guidance == "along-track"
         self.turn_first = math.isfinite(params.turn_first[1])
         # a turning channel's LOS alpha is weighted by 0, but must stay finite where L_v = 0
         self.floor = max(params.gain_floor, 1e-6) if self.turn_first else params.gain_floor
@@ -215,12 +227,22 @@ class PaperController(Controller):
             look, look_rate = lookahead_distance(t, p.lookahead, p.lookahead_final, p.lookahead_tau)
             if p.lookahead_speed_gain > 0.0 and self.k > 0:
                 look = speed_scheduled_lookahead(xp, look, p.lookahead_speed_gain, self.alpha_c[0])
-            target, target_velocity, speed = target_point(xp, reference, look, look_rate)
+            if self.along_track:
+                target, target_velocity, s_along, L_along, Phi_along = along_track_point(
+                    xp, reference, eta, nu, look, look_rate, p.along_track_cap, p.along_track_slope)
+            else:
+                target, target_velocity, speed = target_point(xp, reference, look, look_rate)
             stage = "LOS errors"
             los, L, Phi = los_errors(xp, eta, nu, target, target_velocity, self.sign)
         except (ArithmeticError, ValueError) as err:
             raise SimulationFailure("u", f"{stage}: {type(err).__name__}: {err}") from None
-        if p.range_reference == "lookahead":
+        # cos of the LOS angle off the body x-axis (turn-first): the LOS's own L_u, before along-track replaces it
+        cos_nose = self.sign * L[0]
+        if self.along_track:
+            delta = (s_along, los[1], los[2])
+            L = (L_along, L[1], L[2])
+            Phi = (Phi_along, Phi[1], Phi[2])
+        elif p.range_reference == "lookahead":
             # delta_u = rho_e - L(t): its derivative carries -L'(t) in the drift Phi_u
             delta = (los[0] - look, los[1], los[2])
             Phi = (Phi[0] - look_rate, Phi[1], Phi[2])
@@ -242,10 +264,11 @@ class PaperController(Controller):
         k_term = self.k_term
         filtered = self.filtered
         margin_guard, bound_margin, turn_first, floor_l = self.margin_guard, p.bound_margin, self.turn_first, self.floor
+        surge_floor = p.surge_min > -INF
         if turn_first:
             c_off, c_on = p.turn_first
-            # cos of the LOS off the body x-axis (= -L_u for the target-ahead sign), and cos(phi_e) = L_q
-            weights = (turn_first_weight(xp, -L[0], c_off, c_on), turn_first_weight(xp, L[1], c_off, c_on), 1.0)
+            # cos of the LOS off the body x-axis, and cos(phi_e) = L_q
+            weights = (turn_first_weight(xp, cos_nose, c_off, c_on), turn_first_weight(xp, L[1], c_off, c_on), 1.0)
             turn_alpha = (p.turn_speed, -p.turn_level_gain * eta[3])
         else:
             weights = (1.0, 1.0, 1.0)
@@ -294,6 +317,8 @@ class PaperController(Controller):
                                         limit)
                 if turn_first and i < 2:
                     alpha = turn_first_command(xp, weights[i], alpha, turn_alpha[i])
+                if i == 0 and surge_floor:
+                    alpha = xp.maximum(alpha, p.surge_min)
                 if i == 1 and guard_pitch:
                     alpha = pitch_guard(xp, alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
                 if first:

@@ -42,7 +42,8 @@ TRACKING = ['controller.los_sign="target-ahead"', "controller.lookahead=2.0", "c
             # the never-stop mechanisms off, so that the failure paths stay exercised
             # (tests/test_never_stop.py runs the batch with them on)
             "controller.bound_margin=1.0", "controller.turn_first=[-inf, -inf]", "controller.gain_floor=0.0",
-            "controller.lookahead_speed_gain=0.0"]
+            "controller.lookahead_speed_gain=0.0", 'controller.guidance="pursuit"', "controller.surge_min=-inf",
+            "controller.lookahead_final=2.0", "controller.lookahead_tau=inf"]
 EXACT_ENV = "X86_V4 AVX512_ICL AVX512_SPR"
 
 

@@ -22,9 +22,14 @@ from auv_mujoco.xp import ARRAY, SCALAR
 
 OFF = [("controller.bound_margin", 1.0), ("controller.turn_first", [-math.inf, -math.inf]),
        ("controller.gain_floor", 0.0)]
+# The pursuit guidance of the earlier default (issue 10's runs were made with it), so that the
+# never-stop mechanisms are tested alone.
+PURSUIT = [("controller.guidance", "pursuit"), ("controller.lookahead", 3.0), ("controller.lookahead_final", 1.0),
+           ("controller.lookahead_tau", 5.0), ("controller.lookahead_speed_gain", 0.0),
+           ("controller.surge_min", -math.inf)]
 # Facing away from the LOS target (yaw 2.66 rad, the target ~2.3 rad off the nose), 0.1 rad nose-up:
 # with the mechanisms off, pitching at theta_e with L_q = cos(phi_e) < 0 drives theta_e into its bound.
-BEHIND = [("initial.eta", [2.17, 14.35, 6.85, 0.1, 2.66]), ("simulation.duration", 4.0)]
+BEHIND = [("initial.eta", [2.17, 14.35, 6.85, 0.1, 2.66]), ("simulation.duration", 4.0)] + PURSUIT
 
 
 @pytest.fixture(scope="module")
@@ -125,3 +130,86 @@ def test_batch_runs_the_mechanisms_as_the_single_run_does():
         a = single.summary()["distance_to_reference"]["settling_time"]
         b = batch.summaries[i]["distance_to_reference"]["settling_time"]
         assert a == b
+
+
+# ---------------------------------------------------------------- along-track guidance (deliverable 2)
+from auv_mujoco.controllers.guidance import along_track_point, speed_scheduled_lookahead  # noqa: E402
+
+
+def _state_at(t, eta0, nu):
+    """Constant body velocities from eta0: eta(t) by a fine explicit integration of Eq. (4)
+    written out here (independent of auv_mujoco.vehicle)."""
+    x, y, z, th, ps = eta0
+    u, v, w, q, r = nu
+    n = 2000
+    h = t / n
+    for _ in range(n):
+        ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ps), math.sin(ps)
+        x += h * (u * cp * ct - v * sp + w * cp * st)
+        y += h * (u * sp * ct + v * cp + w * sp * st)
+        z += h * (-u * st + w * ct)
+        th += h * q
+        ps += h * r / ct
+    return (x, y, z, th, ps)
+
+
+@pytest.mark.parametrize("cap, slope", [(math.inf, 0.0), (math.inf, 0.4), (-5.0, 0.4)])
+def test_along_track_rates_match_finite_differences(cap, slope):
+    sc = load_scenario("paper")
+    ref = sc.reference
+    eta0 = (3.0, 8.0, 12.0, 0.2, 0.7)
+    nu = (1.1, -0.2, 0.15, 0.3, -0.4)
+    t0, h = 3.0, 1e-3
+    L, L_rate = 0.6, -0.05
+
+    def at(dt):
+        eta = _state_at(dt, eta0, nu) if dt > 0 else eta0
+        if dt < 0:
+            eta = _state_at(-dt, eta0, tuple(-x for x in nu))
+        return along_track_point(SCALAR, ref.sample(SCALAR, t0 + dt), eta, nu, L + L_rate * dt, L_rate, cap, slope)
+
+    target0, velocity0, s0, gain0, drift0 = at(0.0)
+    plus, minus = at(h), at(-h)
+    s_rate_fd = (plus[2] - minus[2]) / (2 * h)
+    assert s_rate_fd == pytest.approx(nu[0] * gain0 + drift0, rel=1e-5, abs=1e-7)  # s' = u L_s + Phi_s
+    for k in range(3):
+        fd = (plus[0][k] - minus[0][k]) / (2 * h)
+        assert fd == pytest.approx(velocity0[k], rel=1e-5, abs=1e-6)  # p_t' of the docstring
+
+
+def test_along_track_zero_errors_mean_on_p_h_heading_along_the_path():
+    from auv_mujoco.controllers.los import los_errors
+
+    sc = load_scenario("paper")
+    ref = sc.reference.sample(SCALAR, 7.0)
+    tx, ty, tz = ref.dp
+    V = math.sqrt(tx * tx + ty * ty + tz * tz)
+    psi = math.atan2(ty, tx)
+    theta = math.atan2(-tz, math.hypot(tx, ty))  # z down: a climbing tangent is a positive pitch
+    eta = (ref.p[0], ref.p[1], ref.p[2], theta, psi)
+    nu = (V, 0.0, 0.0, 0.0, 0.0)
+    target, velocity, s, gain, drift = along_track_point(SCALAR, ref, eta, nu, 0.8, 0.0, math.inf, 0.4)
+    assert s == pytest.approx(0.0, abs=1e-12)
+    assert gain == pytest.approx(1.0, abs=1e-12)  # heading along t: L_s = 1
+    (rho, theta_e, phi_e), _, _ = los_errors(SCALAR, eta, nu, target, velocity, -1.0)
+    assert rho == pytest.approx(0.8, abs=1e-12) and abs(theta_e) < 1e-12 and abs(phi_e) < 1e-12
+    # off the path by 1 m sideways: rho_e = sqrt(L^2 + 1) >= L, never 0
+    side = (eta[0] - math.sin(psi), eta[1] + math.cos(psi), eta[2], theta, psi)
+    target, velocity, s, _, _ = along_track_point(SCALAR, ref, side, nu, 0.8, 0.0, math.inf, 0.0)
+    (rho, _, _), _, _ = los_errors(SCALAR, side, nu, target, velocity, -1.0)
+    assert rho == pytest.approx(math.sqrt(0.8 ** 2 + 1.0), rel=1e-9)
+
+
+def test_speed_scheduled_lookahead_stays_ahead_of_the_pivot_point():
+    m11, d22 = 25.0, 30.0
+    for u in (0.0, 0.4, 1.0, 3.0, -0.5):
+        L = speed_scheduled_lookahead(SCALAR, 0.2, 1.0, u)
+        assert L == pytest.approx(0.2 + abs(u))
+        assert L > m11 * abs(u) / d22  # k = 1 s > m11 / d22 = 0.83 s
+
+
+def test_default_lands_on_p_h_in_the_paper_scenario():
+    s = simulate(load_scenario("paper", [("simulation.duration", 12.0)])).summary()
+    d = s["distance_to_reference"]
+    assert s["completed"] and d["settling_time"] is not None and d["settling_time"] <= s["Tc"]
+    assert d["max_after_tc"] <= 0.1
