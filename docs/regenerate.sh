@@ -8,7 +8,7 @@ auv-track reproduce --out results/study --no-progress > /dev/null
 auv-track pt-study --runs 200 --out results/pt-study --no-progress > /dev/null
 cp results/pt-study/pt_study.png renders/pt_study.png
 auv-track params --out docs/parameters.md > /dev/null
-auv-track robustness --starts 4 --out renders/robustness --no-progress > /dev/null   # REMUS 100 (issue 13)
+auv-track robustness --starts 3 --duration paper=20 --out renders/robustness --no-progress > /dev/null   # issue 13
 python3 docs/robustness_doc.py > /dev/null
 AUV_TRACK="$(command -v auv-track)" bash renders/make_readme_media.sh
 python3 - <<'PY'

@@ -43,7 +43,7 @@ below comes from those runs. Prose and method: [remus100.md](remus100.md).
 
 {tracking_rows()}
 
-## Robustness (`auv-track robustness`, 4 starts per point)
+## Robustness (`auv-track robustness --starts 3 --duration paper=20`: 3 starts per point, the paper vehicle over 20 s, REMUS over its 120 s)
 
 ![robustness](../renders/robustness/robustness.png)
 
