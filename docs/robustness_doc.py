@@ -32,6 +32,31 @@ def tracking_rows():
     return "\n".join(rows)
 
 
+def current_diagnosis(name):
+    """Why REMUS loses the helix in a current: 20 s windows of one run (the scenario's own start, ideal actuators)."""
+    from auv_mujoco.robustness import ACTUATORS, CURRENTS
+
+    sc = load_scenario("remus100-tracking", CURRENTS[name] + ACTUATORS["ideal"])
+    r = simulate(sc)
+    t, eta, nu = r.time, r["eta"], r["nu"]
+    d = np.linalg.norm(eta[:, :3] - r["reference"], axis=1)
+    V, beta = sc.current.speed, sc.current.direction
+    # water-relative surge speed (level attitude): u - V cos(beta - psi); the GM deviation is left out
+    u_r = nu[:, 0] - V * np.cos(beta - eta[:, 4])
+    rows = [f"**{name}** ({'completed' if r.completed else 'failed'}):", "",
+            "| window (s) | distance to p_h (m) | ground speed u (m/s) | water speed u_r, mean / min (m/s) | "
+            "fin authority (u_r / 1.5)^2 | saturated u / q / r | propeller (rpm) | abs LOS yaw error (rad) |",
+            "|---|---|---|---|---|---|---|---|"]
+    for lo in range(0, int(sc.simulation.duration), 20):
+        m = (t >= lo) & (t < lo + 20)
+        sat = r["saturated"][m].mean(axis=0)
+        rows.append(f"| {lo}-{lo + 20} | {d[m].mean():.2f} | {nu[m, 0].mean():.2f} | {u_r[m].mean():.2f} / "
+                    f"{u_r[m].min():.2f} | {(u_r[m].mean() / 1.5) ** 2:.0%} | "
+                    + " / ".join(f"{x:.0%}" for x in sat)
+                    + f" | {r['actuator_actual'][m, 2].mean():.0f} | {np.abs(r['los'][m, 2]).mean():.2f} |")
+    return "\n".join(rows)
+
+
 def main():
     table = (ROOT / "renders" / "robustness" / "robustness.md").read_text().strip()
     text = f"""# REMUS 100 with the paper's controller: generated results
@@ -48,6 +73,15 @@ below comes from those runs. Prose and method: [remus100.md](remus100.md).
 ![robustness](../renders/robustness/robustness.png)
 
 {table}
+
+## Why REMUS loses the helix in a current
+
+The current flows toward east across the helix. 20-second windows of one run per current (the scenario's own
+start, ideal actuators):
+
+{current_diagnosis("0.3 const")}
+
+{current_diagnosis("0.6 GM")}
 """
     (ROOT / "docs" / "robustness.md").write_text(text)
     print("wrote docs/robustness.md")
