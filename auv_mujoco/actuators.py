@@ -11,19 +11,28 @@ controller's judgment mechanism at the next sample, as Eq. (6) does.
 
 from __future__ import annotations
 
-from .vehicles.remus100 import allocate, build_model
+from .vehicles.remus100 import allocate, build_model, rotation_zyx
 
 
 class RemusAllocation:
-    """``__call__(tau, nu_measured) -> (cmd, delivered, saturated)``."""
+    """``__call__(tau, nu_measured, full_state) -> (cmd, delivered, saturated)``.
 
-    def __init__(self, scenario):
+    With ``actuators.allocation_speed = "water"`` and the plant's ``current``, the maps are inverted at
+    nu - nu_c (the true current rotated into the body frame), else at the measured nu."""
+
+    def __init__(self, scenario, current=None):
         self.c = build_model(scenario.remus100, scenario.actuators).c
         self.U_floor = scenario.actuators.allocation_min_speed
+        self.current = current if scenario.actuators.allocation_speed == "water" else None
 
-    def __call__(self, tau, nu):
-        d_r, d_s, n, s_u, s_q, s_r, X, M, N = allocate(self.c, tau[0], tau[1], tau[2], nu[0], nu[1], nu[2],
-                                                      self.U_floor)
+    def __call__(self, tau, nu, full=None):
+        u, v, w = nu[0], nu[1], nu[2]
+        if self.current is not None and full:
+            R = rotation_zyx(full[3], full[4], full[5])
+            f, _ = self.current.factor(full[2])
+            c = f * (R.T @ self.current.ned)
+            u, v, w = u - c[0], v - c[1], w - c[2]
+        d_r, d_s, n, s_u, s_q, s_r, X, M, N = allocate(self.c, tau[0], tau[1], tau[2], u, v, w, self.U_floor)
         return (d_r, d_s, n), (X, M, N), (bool(s_u), bool(s_q), bool(s_r))
 
 

@@ -152,6 +152,11 @@ class ActuatorParams:
     torque_time_constant: float = param(0.0, ge=0, doc="the paper vehicle's actuators with dynamics = 'lagged': "
                                                        "a first-order lag (s) on the applied torques, per sample; "
                                                        "0: the paper's torques act at once")
+    allocation_speed: str = param("measured", kind="str", choices=("measured", "water"),
+                                  doc="REMUS allocation: invert the fin and thrust maps at the measured velocity "
+                                      "('measured', what the controller sees: ground-relative) or at the "
+                                      "water-relative one ('water', as a DVL in water-track mode would give it; "
+                                      "the true current is subtracted)")
     allocation_min_speed: float = param(0.1, gt=0, doc="REMUS allocation: the fins' effectiveness is taken at "
                                                        "no less than this speed (m/s), so that at rest the "
                                                        "inversion stays finite (and saturates)")

@@ -83,7 +83,8 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None)
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
     reference = scenario.reference
     # REMUS: the held torques are allocated to propeller and fins, which saturate physically
-    allocation = RemusAllocation(scenario) if getattr(plant, "inputs", None) == ("delta_r", "delta_s", "n") else None
+    allocation = RemusAllocation(scenario, getattr(plant, "current", None)) \
+        if getattr(plant, "inputs", None) == ("delta_r", "delta_s", "n") else None
     sensors = Sensors(scenario.sensors, sim.seed) if scenario.sensors.active else None
     lag = TorqueLag(scenario) if (allocation is None and scenario.actuators.dynamics == "lagged"
                                   and scenario.actuators.torque_time_constant > 0) else None
@@ -110,7 +111,7 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None)
             if lag is not None:
                 applied = lag(applied)
             if allocation is not None:
-                command, applied, physical = allocation(applied, nu_m)
+                command, applied, physical = allocation(applied, nu_m, state.full)
                 saturated = tuple(a or b for a, b in zip(saturated, physical))
                 s = state.full
                 extra = (s[3], s[9]) + command + s[12:15]

@@ -57,6 +57,21 @@ def current_diagnosis(name):
     return "\n".join(rows)
 
 
+def allocation_comparison():
+    """The allocation at the measured (ground) speed against the water-relative one, one run per current."""
+    from auv_mujoco.robustness import ACTUATORS, CURRENTS
+
+    rows = ["| current | allocation_speed | completed | distance to p_h, last half: mean / max (m) |", "|---|---|---|---|"]
+    for name in ("0.3 const", "0.6 GM"):
+        for speed in ("measured", "water"):
+            sc = load_scenario("remus100-tracking", CURRENTS[name] + ACTUATORS["ideal"]
+                               + [("actuators.allocation_speed", speed)])
+            r = simulate(sc)
+            d = np.linalg.norm(r["eta"][:, :3] - r["reference"], axis=1)[r.time >= 0.5 * sc.simulation.duration]
+            rows.append(f"| {name} | {speed} | {r.completed} | {d.mean():.2f} / {d.max():.2f} |")
+    return "\n".join(rows)
+
+
 def main():
     table = (ROOT / "renders" / "robustness" / "robustness.md").read_text().strip()
     text = f"""# REMUS 100 with the paper's controller: generated results
@@ -82,6 +97,11 @@ start, ideal actuators):
 {current_diagnosis("0.3 const")}
 
 {current_diagnosis("0.6 GM")}
+
+Inverting the fin maps at the water-relative speed (`actuators.allocation_speed = "water"`, as a DVL in
+water-track mode would measure it) instead of the measured ground speed:
+
+{allocation_comparison()}
 """
     (ROOT / "docs" / "robustness.md").write_text(text)
     print("wrote docs/robustness.md")

@@ -128,3 +128,17 @@ def test_render_pose_of_the_free_body(remus):
     R = Rotation.from_euler("ZYX", [1.1, 0.2, 0.4]).as_matrix()
     F = np.diag([1.0, -1.0, -1.0])
     np.testing.assert_allclose(rr.data.xmat[body].reshape(3, 3), F @ R @ F, atol=1e-9)
+
+
+def test_water_speed_allocation_sees_the_current(remus):
+    """With a 0.5 m/s current from astern (flowing north, vehicle heading north at 1.5 m/s) the fins feel 1 m/s:
+    the water-speed allocation asks (1.5 / 1.0)^2 the rudder angle that the measured-speed one does."""
+    from auv_mujoco.current import CurrentProcess
+
+    sc = remus.with_overrides([("current.speed", 0.5), ("current.direction", 0.0)])
+    current = CurrentProcess(sc.current, sc.simulation.dt, 0)
+    full = (0.0, 0.0, 5.0, 0.0, 0.0, 0.0) + (1.5, 0.0, 0.0, 0.0, 0.0, 0.0) + (0.0, 0.0, 900.0)
+    ground = RemusAllocation(sc, current)(((10.0, 0.0, 0.2)), (1.5, 0.0, 0.0), full)
+    water = RemusAllocation(sc.with_overrides([("actuators.allocation_speed", "water")]), current)(
+        (10.0, 0.0, 0.2), (1.5, 0.0, 0.0), full)
+    assert water[0][0] / ground[0][0] == pytest.approx(2.25, rel=1e-9)
