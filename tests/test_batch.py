@@ -214,6 +214,8 @@ def test_batch_rejects_mujoco_plant_and_bad_log_every():
     from auv_mujoco.errors import ScenarioError
 
     sc = _scenario(0.01)
+    with pytest.raises(ScenarioError, match="plant.name"):
+        simulate_batch(sc.with_overrides(["plant.name=mujoco"]))
     with pytest.raises(ScenarioError, match="log_every"):
         simulate_batch(sc, log_every=0)
 

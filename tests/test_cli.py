@@ -102,13 +102,15 @@ def test_literal_paper_configuration_fails_cleanly(run_cli, tmp_path, json_flag)
         assert saved["samples"] == 0 or data["time"][-1] <= failure["time"] + 1e-12
 
 
-def test_default_scenario_exit_code_matches_completed(run_cli, tmp_path):
-    # Whatever the embedded default selects: exit 0 iff completed, 3 iff failed, JSON valid either way.
-    p = run_cli("run", "--json", "--out", str(tmp_path / "default"), *SHORT)
-    assert p.returncode in (0, 3), p.stderr
+def test_exit_code_is_3_for_a_failed_run_whatever_the_controller(run_cli, tmp_path):
+    # theta(0) = 1.5 rad pitching up at 10 rad/s crosses pi/2 (Assumption 4) after 7.1 ms whatever
+    # the controller commands: a failed run, so exit 3 and completed false, JSON valid.
+    p = run_cli("run", "--json", "--out", str(tmp_path / "fails"), *SHORT,
+                *sets("initial.eta=[1.5, 9.5, 9.5, 1.5, 0]", "initial.nu=[0, 0, 0, 10, 0]"))
+    assert p.returncode == 3, p.stderr
     s = one_json_object(p.stdout)
     check_schema(s)
-    assert s["completed"] == (p.returncode == 0)
+    assert s["completed"] is False and s["failure"]["channel"] == "plant"
 
 
 BAD = [

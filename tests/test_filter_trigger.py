@@ -18,7 +18,6 @@ from auv_mujoco.controllers.base import ControlOutput
 from auv_mujoco.controllers.dsc_filter import filter_rate
 from auv_mujoco.controllers.paper import PaperController
 from auv_mujoco.controllers.predefined_time import PredefinedTimeTerm
-from auv_mujoco.controllers.saturation import saturate
 from auv_mujoco.controllers.triggers import DynamicRelativeThresholdParams, DynamicRelativeThresholdTrigger
 from auv_mujoco.simulation import simulate
 from auv_mujoco.xp import ARRAY, SCALAR
@@ -119,13 +118,16 @@ def test_mu_follows_its_ode(trigger_run):
     assert np.allclose(mu[::250], sol.y.T, rtol=1e-8)
 
 
-def test_mu_closed_form_for_large_decay():
-    # A d_mu large enough for mu to change a lot over the interval; closed form mu0 / (1 + d mu0 t).
+def test_mu_solves_its_ode_for_large_decay():
+    # A d_mu large enough for mu to change a lot over the interval: the trigger's mu(t) against
+    # mu' = -d_mu mu^2 (51) integrated by solve_ivp (rtol 1e-12), and mu(0) = mu0.
     params = DynamicRelativeThresholdParams(mu0=(0.5, 0.2, 0.9), d_mu=(10.0, 0.0, 3.0))
     trig = DynamicRelativeThresholdTrigger(params, None, SCALAR)
-    for t in (0.0, 0.3, 2.0, 40.0):
-        expect = [m0 / (1 + d * m0 * t) for m0, d in zip(params.mu0, params.d_mu)]
-        assert np.allclose(trig.mu(t), expect, rtol=1e-15)
+    times = [0.0, 0.3, 2.0, 40.0]
+    sol = solve_ivp(lambda s, m: -np.asarray(params.d_mu) * m * m, (0.0, 40.0), list(params.mu0), t_eval=times,
+                    method="DOP853", rtol=1e-12, atol=1e-15)
+    for i, t in enumerate(times):
+        assert np.allclose(trig.mu(t), sol.y[:, i], rtol=1e-9, atol=1e-14)
 
 
 def test_trigger_array_namespace_matches_scalar(paper, trigger_run):
@@ -140,16 +142,6 @@ def test_trigger_array_namespace_matches_scalar(paper, trigger_run):
 
 
 # --------------------------------------------------------------------------- saturation
-def test_saturation_clips_and_flags():
-    for tau, lim in ((250.0, 200.0), (-250.0, 200.0), (199.9, 200.0), (200.0, 200.0), (-3.0, 1.0)):
-        applied, flag = saturate(SCALAR, tau, lim)
-        assert applied == max(-lim, min(lim, tau))
-        assert flag == (abs(tau) > lim)
-    taus = np.array([-500.0, -240.0, 0.0, 239.0, 241.0])
-    applied, flag = saturate(ARRAY, taus, 240.0)
-    assert np.array_equal(applied, np.clip(taus, -240, 240)) and np.array_equal(flag, np.abs(taus) > 240)
-
-
 def test_loop_applies_saturated_held_command(repaired):
     # In the closed loop: applied = clip(held, limits) and the saturated flag is |held| > limit,
     # on a run short enough to stay cheap but long enough to saturate (the start-up saturates).

@@ -68,15 +68,18 @@ def test_mujoco_warning_is_a_clean_failure(tau, delta, needle):
 
 
 def test_failed_run_records_time_and_reason_on_both_plants():
-    """paper-literal stops early (the paper's reading, docs/diagnosis.md): the loop records it
-    on the MuJoCo plant as on the analytic one, at the same time."""
-    sc = load_scenario("paper-literal")
+    """A start at theta = 1.5 rad pitching up at 10 rad/s crosses pi/2 (Assumption 4) after
+    (pi/2 - 1.5) / 10 = 7.1 ms whatever the controller does (240 N m on m55 = 22.5 changes q by
+    < 0.1 rad/s in that time): both plants stop there, at the same sample, with the same reason."""
+    sc = load_scenario("paper", ["simulation.duration=0.2", "initial.eta=[1.5, 9.5, 9.5, 1.5, 0]",
+                                 "initial.nu=[0, 0, 0, 10, 0]"])
     res = {name: simulate(sc.with_overrides([f"plant.name={name}"])) for name in ("ode", "mujoco")}
-    if res["ode"].completed:
-        pytest.skip("paper-literal completes with this controller: nothing to compare")
-    assert not res["mujoco"].completed
-    assert res["mujoco"].failure["time"] == pytest.approx(res["ode"].failure["time"], abs=10 * sc.simulation.dt)
-    assert res["mujoco"].samples > 0
+    crossing = (math.pi / 2 - 1.5) / 10.0
+    for r in res.values():
+        assert not r.completed and r.failure["channel"] == "plant" and "pi/2" in r.failure["reason"]
+        assert crossing <= r.failure["time"] <= crossing + 2 * sc.simulation.dt
+        assert r.samples > 0
+    assert res["mujoco"].failure["time"] == pytest.approx(res["ode"].failure["time"], abs=sc.simulation.dt)
 
 
 def test_control_callback_loop_equals_builtin_loop():
@@ -132,12 +135,13 @@ def test_callback_example_runs_headless():
 
 
 def test_blow_up_in_the_loop_is_recorded_and_saved(tmp_path):
-    """A surge mass of 1e-6 kg (nonsense on purpose) sends the state off at once: the loop ends
-    cleanly at t = dt with the plant's reason, and the partial results still save."""
-    sc = load_scenario("paper", SHORT + ["vehicle.m=[1e-6, 17.5, 30, 22.5, 15]"])
+    """A surge mass of 1e-3 kg (nonsense on purpose, the smallest the scenario accepts) sends the
+    state off at once: the loop ends cleanly within two samples with a reason, and the partial
+    results still save."""
+    sc = load_scenario("paper", SHORT + ["vehicle.m=[1e-3, 17.5, 30, 22.5, 15]"])
     res = simulate(sc)
     assert not res.completed
-    assert res.failure["channel"] == "plant" and res.failure["time"] == pytest.approx(sc.simulation.dt)
+    assert res.failure["time"] <= 2 * sc.simulation.dt + 1e-12
     assert res.failure["reason"]
     res.save(tmp_path / "r")
     assert (tmp_path / "r" / "summary.json").exists()

@@ -182,14 +182,27 @@ def frames(tmp_path_factory, scene_path):
     return record, imgs
 
 
+def _renders_with(backend: str) -> bool:
+    code = ("import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\"1\"/>"
+            "</worldbody></mujoco>'); r = mujoco.Renderer(m, 16, 16); d = mujoco.MjData(m); "
+            "r.update_scene(d); assert r.render().shape == (16, 16, 3)")
+    env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}
+    env["MUJOCO_GL"] = backend
+    try:
+        return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, timeout=120).returncode == 0
+    except subprocess.TimeoutExpired:
+        return False
+
+
 @needs_gl
 def test_default_backend_is_egl_then_osmesa(frames):
     record, _ = frames
     if os.environ.get("MUJOCO_GL"):
         assert record["gl"] == os.environ["MUJOCO_GL"]  # a user's choice is kept
     else:
-        # the first backend of GL_BACKENDS that probes fine is the one chosen
-        first_ok = next(b for b in GL_BACKENDS if probe_gl_backend(b) is None)
+        # the first backend of GL_BACKENDS that can render here is the one chosen; "can render" is
+        # found out here, independently of the package's probe: a 16x16 frame in a fresh process
+        first_ok = next(b for b in GL_BACKENDS if _renders_with(b))
         assert record["gl"] == first_ok
 
 
