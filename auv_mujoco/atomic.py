@@ -18,8 +18,9 @@
   writes), else :class:`~auv_mujoco.errors.ScenarioError` (exit 2).
 
 A process killed with SIGKILL mid-write may leave a hidden
-``.NAME.partial-*`` sibling; it is never read and the next write of the same
-target removes it.
+``.NAME.partial-*`` sibling; it is never read, and a later write of the same
+target removes it once it is an hour old (a younger one may be a concurrent
+writer's).
 """
 
 from __future__ import annotations
@@ -97,10 +98,16 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(err, os.strerror(err), str(b))
 
 
+STALE_AFTER_S = 3600.0  # a partial sibling this old is a killed writer's, not a concurrent one's
+
+
 def _remove_stale_partials(target: Path) -> None:
+    import time
+
     for p in target.parent.glob(_temp_name(target) + "*"):
         with contextlib.suppress(OSError):
-            shutil.rmtree(p) if p.is_dir() else p.unlink()
+            if time.time() - p.stat().st_mtime > STALE_AFTER_S:
+                shutil.rmtree(p) if p.is_dir() else p.unlink()
 
 
 @contextlib.contextmanager

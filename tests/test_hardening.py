@@ -1,0 +1,293 @@
+"""Issue 11's classes, one regression test (or a few) each; every one failed on the main it was written against.
+
+* data lost: an interrupted save, two concurrent runs to one folder, a failed summary, stale figures,
+  an interrupted render, files written outside --out;
+* crashes and hangs: damaged run folders, impossible sizes, degenerate masses, bad output paths;
+* silently wrong: angles and phases beyond float resolution, an empty --out, out-of-range options,
+  station keeping;
+* floors and habits: the registry's built-in table against pyproject's entry points, README blocks
+  against docs/update_readme.py.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auv_mujoco import atomic, registry
+from auv_mujoco.render import demo_results
+from auv_mujoco.results import Results
+
+ROOT = Path(__file__).resolve().parents[1]
+SHORT = ("--set", "simulation.duration=0.05")
+
+
+def consistent(folder: Path) -> Results:
+    """The folder loads, and its summary, archive and scenario describe one run."""
+    r = Results.load(folder)
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["samples"] == r.samples
+    duration = r.scenario["simulation"]["duration"]
+    if r.completed and r.plant != "synthetic":  # demo_results keeps the paper scenario's dt and duration
+        assert r.samples == round(duration / r.scenario["simulation"]["dt"]) + 1
+    return r
+
+
+# --------------------------------------------------------------------------- data lost
+def test_interrupting_a_save_leaves_the_old_result_loadable(tmp_path, monkeypatch):
+    out = tmp_path / "run"
+    old = demo_results(0.1, dt=0.01)
+    old.save(out)
+
+    def interrupted(path, **arrays):  # half an archive written, then Ctrl-C
+        Path(path).write_bytes(b"PK\x03\x04" + b"\x00" * 100)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(np, "savez_compressed", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        demo_results(0.2, dt=0.01).save(out)
+    monkeypatch.undo()
+    assert consistent(out).samples == old.samples
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no temporary folder left behind
+
+
+def test_a_failure_after_the_archive_leaves_no_mix(tmp_path, monkeypatch):
+    # was: the new results.npz beside the old summary.json when writing the summary failed
+    out = tmp_path / "run"
+    old = demo_results(0.1, dt=0.01)
+    old.save(out)
+    real = Path.write_text
+
+    def failing(self, text, *a, **k):
+        if self.name == "summary.json":
+            raise OSError(28, "No space left on device")
+        return real(self, text, *a, **k)
+
+    monkeypatch.setattr(Path, "write_text", failing)
+    with pytest.raises(OSError):
+        demo_results(0.2, dt=0.01).save(out)
+    monkeypatch.undo()
+    assert consistent(out).samples == old.samples
+
+
+def test_two_concurrent_runs_to_one_folder_leave_one_consistent_result(tmp_path):
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    for attempt in range(3):
+        procs = [subprocess.Popen([sys.executable, "-m", "auv_mujoco.cli", "run", "--no-progress", "--out", "r",
+                                   "--set", f"simulation.duration={d}"], cwd=tmp_path, env=env,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                 for d in (0.3, 0.31)]
+        for p in procs:
+            _, err = p.communicate(timeout=120)
+            assert p.returncode in (0, 3) and "Traceback" not in err, err
+        r = consistent(tmp_path / "r")
+        assert r.scenario["simulation"]["duration"] in (0.3, 0.31)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
+
+
+def test_an_earlier_run_is_replaced_whole_with_a_message(run_cli, tmp_path):
+    out = tmp_path / "r"
+    assert run_cli("run", "--out", str(out), *SHORT).returncode in (0, 3)
+    (out / "figures").mkdir()
+    (out / "figures" / "fig05_xyz.png").write_bytes(b"stale")
+    p = run_cli("run", "--out", str(out), *SHORT)
+    assert p.returncode in (0, 3)
+    assert "replaced" in p.stderr and "figures" in p.stderr
+    assert not (out / "figures").exists()
+    consistent(out)
+
+
+def test_a_folder_with_other_files_is_not_replaced(run_cli, tmp_path):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "thesis.tex").write_text("precious")
+    p = run_cli("run", "--out", str(out), *SHORT)
+    assert p.returncode == 2 and "thesis.tex" in p.stderr
+    assert (out / "thesis.tex").read_text() == "precious"
+
+
+def test_atomic_file_write_interrupted_keeps_the_old_file(tmp_path):
+    target = tmp_path / "v.mp4"
+    target.write_bytes(b"good video")
+    with pytest.raises(KeyboardInterrupt):
+        with atomic.replacing(target) as tmp:
+            assert tmp.parent == target.parent and tmp.suffix == ".mp4"  # ffmpeg picks the format by suffix
+            tmp.write_bytes(b"partial")
+            raise KeyboardInterrupt
+    assert target.read_bytes() == b"good video"
+    assert [p.name for p in tmp_path.iterdir()] == ["v.mp4"]
+
+
+def test_an_interrupted_figure_save_keeps_the_old_figure(tmp_path, monkeypatch):
+    from auv_mujoco import figures
+
+    r = demo_results(0.5, dt=0.01)
+    figures.write_study_figures({"proposed": r}, tmp_path, formats=("png",))
+    before = {p.name: p.read_bytes() for p in tmp_path.glob("*.png")}
+    from matplotlib.figure import Figure
+
+    def interrupted(self, fname, **kw):
+        Path(fname).write_bytes(b"half")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Figure, "savefig", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        figures.write_study_figures({"proposed": r}, tmp_path, formats=("png",))
+    monkeypatch.undo()
+    assert {p.name: p.read_bytes() for p in tmp_path.glob("*.png")} == before
+
+
+def test_render_model_text_file_writes_nothing_outside_out(run_cli, tmp_path):
+    demo_results(0.1, dt=0.01).save(tmp_path / "run")
+    (tmp_path / "m.txt").write_text("not a model")
+    (tmp_path / "m.xml").write_text("<robot/>")
+    for model in ("m.txt", "m.xml"):
+        p = run_cli("render", "run", "--still", "out/s.png", "--model", model)
+        assert p.returncode == 2 and "--model" in p.stderr and "Traceback" not in p.stderr, p.stderr
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert not (tmp_path / "out").exists()
+
+
+def test_extends_reads_only_scenario_files_and_names_a_cycle(run_cli, tmp_path):
+    (tmp_path / "a.toml").write_text('extends = "b.toml"\n')
+    (tmp_path / "b.toml").write_text('extends = "a.toml"\n')
+    (tmp_path / "c.toml").write_text('extends = "/etc/passwd"\n')
+    p = run_cli("run", "--scenario", "a.toml", "--out", "o", *SHORT)
+    assert p.returncode == 2 and "cycle" in p.stderr and "a.toml -> " in p.stderr
+    p = run_cli("run", "--scenario", "c.toml", "--out", "o", *SHORT)
+    assert p.returncode == 2 and ".toml" in p.stderr and "root:" not in p.stderr
+
+
+# --------------------------------------------------------------------------- crashes and hangs
+def _damage(kind, d: Path):
+    npz = d / "results.npz"
+    if kind == "truncated":
+        data = npz.read_bytes()
+        npz.write_bytes(data[: len(data) // 2])
+    elif kind == "empty":
+        npz.write_bytes(b"")
+    elif kind == "missing series":
+        with np.load(npz) as z:
+            arrays = {k: z[k] for k in z.files if k != "eta"}
+        np.savez(npz, **arrays)
+    elif kind == "bad scenario.toml":
+        (d / "scenario.toml").write_text("[simulation\n")
+    elif kind == "invalid scenario":
+        (d / "scenario.toml").write_text('[simulation]\nduration = "long"\n')
+
+
+@pytest.mark.parametrize("kind", ["truncated", "empty", "missing series", "bad scenario.toml", "invalid scenario"])
+def test_damaged_run_folder_is_named_not_a_traceback(run_cli, tmp_path, kind):
+    demo_results(0.1, dt=0.01).save(tmp_path / "run")
+    _damage(kind, tmp_path / "run")
+    for args in (("figures", "run", "--out", "figs", "--format", "png"), ("render", "run", "--still", "s.png")):
+        p = run_cli(*args)
+        assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
+        assert ("results.npz" in p.stderr) or ("scenario.toml" in p.stderr), p.stderr
+
+
+def test_impossible_sizes_are_refused_with_what_they_need(run_cli):
+    p = run_cli("run", "--out", "o", "--set", "simulation.duration=1e5")
+    assert p.returncode == 2 and "GiB" in p.stderr
+    p = run_cli("run", "--out", "o", "--set", "simulation.substeps=1000000000", timeout=30)
+    assert p.returncode == 2 and "plant steps" in p.stderr
+    p = run_cli("montecarlo", "--out", "o", "--runs", "100000000", timeout=30)
+    assert p.returncode == 2 and "--runs" in p.stderr
+
+
+def test_degenerate_mass_is_refused_before_mujoco(run_cli):
+    p = run_cli("run", "--plant", "mujoco", "--out", "o", "--set", "vehicle.m=[1e-20, 17.5, 30, 22.5, 15]", *SHORT,
+                timeout=30)
+    assert p.returncode == 2 and "vehicle.m" in p.stderr
+
+
+@pytest.mark.parametrize("args", [
+    ("montecarlo", "--seed", "-1", "--runs", "1", "--workers", "1"),
+    ("montecarlo", "--out", "f.txt", "--runs", "1", "--workers", "1"),
+    ("sweep", "--out", "f.txt", "--grid", "controller.Tc=[2]"),
+    ("pt-study", "--out", "f.txt", "--runs", "1"),
+    ("reproduce", "--out", "f.txt", "--only", "proposed", "--workers", "1"),
+    ("figures", "run", "--out", "f.txt"),
+    ("params", "--out", "adir"),
+    ("render", "run", "--out", "x.txt"),
+    ("render", "run", "--out", "noext"),
+    ("render", "run", "--out", "adir"),
+    ("render", "run", "--still", "s.txt"),
+    ("render", "--still", "s.png", "--save-run", "f.txt"),
+    ("acceptance", "--out", "adir"),
+    ("repairs", "--out", "adir"),
+])
+def test_bad_output_paths_are_refused_before_any_work(run_cli, tmp_path, args):
+    demo_results(0.1, dt=0.01).save(tmp_path / "run")
+    (tmp_path / "f.txt").write_text("a file")
+    (tmp_path / "adir").mkdir()
+    p = run_cli(*args, *SHORT, timeout=60) if args[0] not in ("figures", "params") else run_cli(*args)
+    assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
+    assert (tmp_path / "f.txt").read_text() == "a file" and not any((tmp_path / "adir").iterdir())
+
+
+def test_params_out_creates_missing_parents(run_cli, tmp_path):
+    p = run_cli("params", "--out", "missing/parent/p.md")
+    assert p.returncode == 0 and (tmp_path / "missing/parent/p.md").read_text().startswith("# Scenario parameters")
+
+
+def test_a_zero_sample_run_reopens(tmp_path):
+    r = demo_results(0.1, dt=0.01)
+    empty = Results(log=r.log[:0], layout=r.layout, scenario=r.scenario, failure={"time": 0.0, "channel": "u",
+                                                                                  "reason": "test"})
+    empty.save(tmp_path / "z")
+    assert Results.load(tmp_path / "z").samples == 0
+
+
+# --------------------------------------------------------------------------- silently wrong
+@pytest.mark.parametrize("override, field", [
+    ("initial.eta=[1.5, 9.5, 9.5, 0, 1e300]", "initial.eta[4]"),
+    ("disturbance.phase=1e300", "disturbance.phase"),
+    ("reference.x.terms=[[1, 0.04, 1e300]]", "reference.x.terms[0]"),
+    ("reference.x.terms=[[1e308, 1e308, 0]]", "reference.x.terms[0]"),
+])
+def test_values_beyond_float_resolution_are_refused(run_cli, override, field):
+    p = run_cli("run", "--out", "o", *SHORT, "--set", override)
+    assert p.returncode == 2 and field in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("args, field", [
+    (("render", "run", "--still", "s.png", "--still-time", "1e9"), "--still-time"),
+    (("render", "run", "--still", "s.png", "--still-time", "nan"), "--still-time"),
+    (("acceptance", "--per-reference", "0"), "--per-reference"),
+    (("acceptance", "--per-reference", "-3"), "--per-reference"),
+    (("repairs", "--varied", "-1"), "--varied"),
+    (("run", "--out", ""), "--out"),
+])
+def test_out_of_range_options_are_refused(run_cli, tmp_path, args, field):
+    demo_results(0.1, dt=0.01).save(tmp_path / "run")
+    p = run_cli(*args, timeout=60)
+    assert p.returncode == 2 and field in p.stderr, p.stderr
+    assert not (tmp_path / "runs").exists()
+
+
+def test_station_keeping_is_refused_with_the_reason(run_cli):
+    fixed = [f"reference.{ax}.{k}={v}" for ax in "xyz" for k, v in (("terms", "[]"), ("rate", "0"))]
+    p = run_cli("run", "--out", "o", *SHORT, *sum((["--set", f] for f in fixed), []))
+    assert p.returncode == 2 and "station keeping" in p.stderr and "Traceback" not in p.stderr
+
+
+# --------------------------------------------------------------------------- floors and habits
+def test_builtin_registry_agrees_with_pyproject_entry_points():
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["entry-points"]
+    for kind, group in registry.GROUPS.items():
+        assert registry.BUILTIN[kind] == project[group], kind
+
+
+def test_readme_generated_blocks_match_update_readme():
+    """Every README block between generated markers is what docs/update_readme.py writes from the docs."""
+    proc = subprocess.run([sys.executable, str(ROOT / "docs" / "update_readme.py"), "--check"], cwd=ROOT,
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
