@@ -7,6 +7,9 @@ auv-track acceptance --out docs/acceptance.md > /dev/null || true   # exit 3 if 
 auv-track reproduce --out results/study --no-progress > /dev/null
 auv-track pt-study --runs 200 --out results/pt-study --no-progress > /dev/null
 cp results/pt-study/pt_study.png renders/pt_study.png
+cp results/pt-study/pt_study.md docs/pt-study.md
+# the default run's printed summary, for the README's run block (docs/update_readme.py reads docs/ only)
+auv-track run --no-progress --out runs/paper | sed '/^results saved to/,$d' | sed -e :a -e '/^\n*$/{$d;N;ba' -e '}' > docs/run-summary.txt
 auv-track params --out docs/parameters.md > /dev/null
 AUV_TRACK="$(command -v auv-track)" bash renders/make_readme_media.sh
 python3 - <<'PY'
@@ -18,5 +21,5 @@ Path("docs/study.md").write_text(
     "values appear only in columns labelled \"paper\". See [baselines.md](baselines.md) for the methods and why "
     "our numbers differ from the paper's.\n\n" + t)
 PY
-echo "regenerated: docs/repairs.md docs/acceptance.md docs/study.md docs/parameters.md renders/*.png"
+echo "regenerated: docs/repairs.md docs/acceptance.md docs/study.md docs/pt-study.md docs/run-summary.txt docs/parameters.md renders/*.png"
 python3 docs/update_readme.py
