@@ -34,7 +34,6 @@ import numpy as np
 LOS_LABELS = (r"$\rho_e$ (m)", r"$\theta_e$ (rad)", r"$\varphi_e$ (rad)")
 DELTA_LABELS = (r"$\delta_u=\rho_e-\rho_d$ (m)", r"$\delta_q=\theta_e$ (rad)", r"$\delta_r=\varphi_e$ (rad)")
 INPUT_LABELS = (r"$\tau_u$ (N)", r"$\tau_q$ (N m)", r"$\tau_r$ (N m)")
-CHANNELS = ("u", "q", "r")
 DELTA_NAMES = tuple(f"$\\Delta_{{m{j}}}$" for j in (1, 2, 3, 5, 6)) + tuple(
     f"$\\Delta_{{d{j}}}$" for j in (1, 2, 3, 5, 6)) + (r"$\Delta_g$",)
 FORMATS = ("png", "pdf")

@@ -12,8 +12,24 @@ import math
 
 import numpy as np
 
+from .controllers.base import CHANNELS
+
 KEYS = ("rho", "theta", "phi")
-CHANNELS = ("u", "q", "r")
+# T_c of a controller without one: the paper's 5 s (Table 3), so that "after T_c" means the same
+# window for every controller of a comparison.
+DEFAULT_TC = 5.0
+
+
+def scenario_tc(scenario: dict) -> float:
+    """The controller's T_c from a scenario dict (:data:`DEFAULT_TC` if it has none)."""
+    return float(scenario.get("controller", {}).get("Tc", DEFAULT_TC))
+
+
+def scenario_settle_band(scenario: dict) -> list:
+    """metrics.settle_band from a scenario dict (the MetricsParams default if absent)."""
+    from .scenario import MetricsParams
+
+    return list(scenario.get("metrics", {}).get("settle_band", MetricsParams().settle_band))
 
 
 def json_float(x):
@@ -73,7 +89,7 @@ def summarize(results) -> dict:
     delta = results["delta"] if "delta" in results.layout.names else results["los"]
     bound = results["bound"] if "bound" in results.layout.names else None
     after = t >= Tc - 1e-12
-    band = results.scenario.get("metrics", {}).get("settle_band", [0.1, 0.05, 0.05])
+    band = scenario_settle_band(results.scenario)
     eta, nu = results["eta"], results["nu"]
     pos = eta[:, :3]
     ref = results["reference"]

@@ -31,7 +31,6 @@ worst case) as JSON and Markdown.
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
 import os
@@ -289,16 +288,6 @@ def write_csv(path, table: list[dict]) -> None:
         w.writerow(columns)
         for row in table:
             w.writerow([_cell(row.get(c)) for c in columns])
-
-
-def csv_text(table: list[dict]) -> str:
-    buf = io.StringIO()
-    columns = list(table[0]) if table else []
-    w = csv.writer(buf)
-    w.writerow(columns)
-    for row in table:
-        w.writerow([_cell(row.get(c)) for c in columns])
-    return buf.getvalue()
 
 
 PERCENTILES = (5, 25, 50, 75, 95)

@@ -61,7 +61,7 @@ def plant_names() -> list[str]:
 def load(kind: str, name: str, field: str | None = None, source=None):
     """The class registered as ``name`` in ``kind``; a clear error otherwise."""
     targets = _targets(kind)
-    if name not in targets:
+    if not isinstance(name, str) or name not in targets:  # a list or table given as a name is unhashable
         allowed = "one of " + ", ".join(sorted(targets)) + nearest(str(name), targets)
         raise ScenarioError(field or kind, name, allowed, source)
     module, _, attr = targets[name].partition(":")

@@ -25,6 +25,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -88,7 +89,9 @@ class Results:
 
     @property
     def Tc(self) -> float:
-        return float(self.scenario.get("controller", {}).get("Tc", 5.0))
+        from .metrics import scenario_tc
+
+        return scenario_tc(self.scenario)
 
     def trigger_instants(self, channel: int) -> np.ndarray:
         return self.time[self["triggered"][:, channel] > 0.5]
@@ -111,7 +114,7 @@ class Results:
         from .atomic import folder
         from .scenario import dump_toml
 
-        arrays = {name: self[name] for name in self.layout.names}
+        arrays: dict[str, Any] = {name: self[name] for name in self.layout.names}
         for i, ch in enumerate("uqr"):
             arrays[f"trigger_instants_{ch}"] = self.trigger_instants(i)
         meta = {"layout": [list(c) for c in self.layout.columns], "failure": self.failure,

@@ -36,9 +36,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from .atomic import write_text
+from .controllers.base import CHANNELS
 from .scenario import apply_overrides, build_scenario, read_toml
 
-CHANNELS = ("u", "q", "r")
 ERRORS = ("rho", "theta", "phi")
 
 
@@ -467,13 +467,6 @@ def table_literal(records) -> Table:
             outcome, reason = "completed", None
         t.rows.append([records["literal"]["label"], outcome, ft, ch, reason, f"see {DIAGNOSIS}"])
     return t
-
-
-def _triple(rec, key, keys):
-    if _value(rec, key) is None:
-        return None
-    vals = _value(rec, key)
-    return " / ".join("–" if vals[k] is None else f"{vals[k]:.4g}" for k in keys)
 
 
 def table_metrics(records) -> Table:
