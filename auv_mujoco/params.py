@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+from collections.abc import Mapping
 from typing import Any
 
 from .errors import ScenarioError
@@ -53,7 +54,7 @@ def param(
     return dataclasses.field(default=default, metadata=meta)
 
 
-def describe_range(meta: dict) -> str:
+def describe_range(meta: Mapping[str, Any]) -> str:
     if meta["choices"]:
         return "one of " + ", ".join(repr(c) for c in meta["choices"])
     parts = []
@@ -68,11 +69,11 @@ def describe_range(meta: dict) -> str:
     if lo and hi:
         parts.append(f"each {lo} and {hi}" if kind == "floats" else f"{lo} and {hi}")
     elif lo or hi:
-        parts.append(("each " if kind == "floats" else "") + (lo or hi))
+        parts.append(("each " if kind == "floats" else "") + str(lo or hi))
     return ", ".join(parts) if len(parts) == 1 else f"{parts[0]} {parts[1]}"
 
 
-def _check_number(name: str, x, meta: dict, source, shown=None):
+def _check_number(name: str, x, meta: Mapping[str, Any], source, shown=None):
     shown = x if shown is None else shown
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         raise ScenarioError(name, shown, describe_range(meta), source)
@@ -94,7 +95,7 @@ def _check_number(name: str, x, meta: dict, source, shown=None):
     return x
 
 
-def coerce(name: str, value, meta: dict, source=None):
+def coerce(name: str, value, meta: Mapping[str, Any], source=None):
     kind = meta["kind"]
     if kind == "any":
         return value

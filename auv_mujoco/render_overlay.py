@@ -53,7 +53,7 @@ class Text:
         from PIL import Image, ImageDraw
 
         left, top, right, bottom = self._font.getbbox(s, anchor="ls")  # relative to the baseline's left end
-        img = Image.new("L", (max(1, right - left), max(1, bottom - top)), 0)
+        img = Image.new("L", (max(1, int(right - left)), max(1, int(bottom - top))), 0)
         ImageDraw.Draw(img).text((-left, -top), s, font=self._font, fill=255, anchor="ls")
         out = (np.asarray(img, dtype=np.float32) / 255.0, int(bottom))
         if len(self._cache) > 512:  # per-frame strings rarely repeat: keep the cache small
@@ -116,7 +116,7 @@ class Panel:
         self.failure = results.failure
         self.text = Text(max(8.0, min(12.0, height / 12.0)))
         self._draw_images()
-        self._last_k = None
+        self._last_k: int | None = None
 
     # -------------------------------------------------------------- images
     def _draw_images(self):

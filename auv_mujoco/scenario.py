@@ -20,6 +20,7 @@ import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from . import registry
 from .errors import ScenarioError
@@ -170,7 +171,7 @@ class Scenario:
     source: str = "<defaults>"
 
     def to_dict(self) -> dict:
-        out = {}
+        out: dict[str, Any] = {}
         for name in SECTIONS:
             value = getattr(self, name)
             if name == "reference":

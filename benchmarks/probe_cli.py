@@ -291,7 +291,7 @@ def cases():
     add("montecarlo --out ''", ["montecarlo", "--no-progress", "--out", "", "--workers", "1", "--runs", "2"] + Q,
         BAD, out=())
     sw = ["sweep", "--no-progress", "--out", "out", "--workers", "1"] + Q
-    for extra in [[], ["--grid", "controller.Tc"], ["--grid", "controller.Tc=[]"], 
+    for extra in [[], ["--grid", "controller.Tc"], ["--grid", "controller.Tc=[]"],
                   ["--grid", "controller.Tc=[0]"], ["--grid", "nope.x=[1]"], ["--grid", "controller.Tc=[nan]"],
                   ["--grid", "controller.Tc=[1,2]", "--seed", "-1"],
                   ["--grid", "simulation.duration=[1e5]"]]:

@@ -11,7 +11,6 @@ import json
 
 import numpy as np
 import pytest
-
 from conftest import REPAIRED, parse_strict_json
 
 SHORT = ("--set", "simulation.duration=0.5")

@@ -28,9 +28,7 @@ def add_arguments(p):
 
 def main(args) -> int:
     from ..acceptance import markdown, paper_cases, run_cases, varied_cases
-    from ..scenario import parse_value
-
-    from ..scenario import apply_overrides, load_scenario
+    from ..scenario import apply_overrides, load_scenario, parse_value
 
     if args.per_reference < 1:
         raise ScenarioError("--per-reference", args.per_reference, "an integer >= 1")

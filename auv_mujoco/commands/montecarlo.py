@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..params import to_table
 from ..errors import EXIT_OK
+from ..params import to_table
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 from ._study import add_study_arguments, check_study_args, report, scenario_name, study_out
 

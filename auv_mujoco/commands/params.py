@@ -15,8 +15,16 @@ def add_arguments(p):
 def markdown() -> str:
     from .. import registry
     from ..params import field_docs
-    from ..scenario import (ActuatorParams, DisturbanceParams, InitialParams, MetricsParams, PlantParams,
-                            SimulationParams, UncertaintyParams, VehicleParams)
+    from ..scenario import (
+        ActuatorParams,
+        DisturbanceParams,
+        InitialParams,
+        MetricsParams,
+        PlantParams,
+        SimulationParams,
+        UncertaintyParams,
+        VehicleParams,
+    )
 
     def table(title, cls):
         rows = [f"### {title}", "", "| key | default | allowed | meaning and reason |", "|---|---|---|---|"]

@@ -25,12 +25,16 @@ def add_arguments(p):
 
 
 def main(args) -> int:
-    from ..repairs import (ablation, leave_one_out_varied, markdown, paper_comparison_markdown, repairs_markdown,
-                           varied_markdown)
-    from ..scenario import parse_value
-
-    from ..repairs import ablation_runs
-    from ..scenario import apply_overrides, load_scenario
+    from ..repairs import (
+        ablation,
+        ablation_runs,
+        leave_one_out_varied,
+        markdown,
+        paper_comparison_markdown,
+        repairs_markdown,
+        varied_markdown,
+    )
+    from ..scenario import apply_overrides, load_scenario, parse_value
 
     if args.workers < 1:
         raise ScenarioError("--workers", args.workers, "an integer >= 1")
