@@ -292,18 +292,18 @@ def check_moving_reference(scenario: Scenario, source) -> None:
     static = all(axis.rate == 0 and all(a == 0 or w == 0 for a, w, _ in axis.terms) for axis in (ref.x, ref.y, ref.z))
     if static:
         raise ScenarioError("reference", "a fixed point (zero velocity)",
-                            "a moving reference: station keeping is not supported (holding a fixed point drives "
-                            "rho_e to 0, where the LOS angles of Eq. (12) and the gains ~ 1/rho_e are singular); "
-                            "give one axis a rate or a sinusoid, e.g. reference.x.rate = 0.1", source)
-    from .xp import SCALAR
-
-    sample = ref.sample(SCALAR, 0.0)
+                            "a moving reference: station keeping is not supported (the along-track and lookahead "
+                            "guidance need the path's direction p_h' / |p_h'|, undefined at rest, and pursuing a "
+                            "fixed point drives rho_e to 0, where the LOS angles of Eq. (12) and the gains "
+                            "~ 1/rho_e are singular); give one axis a rate or a sinusoid, e.g. "
+                            "reference.x.rate = 0.1", source)
+    # p_h(0) and p_h'(0), from the series' definition (reference.py): offset + rate t + sum A sin(w t + phase)
+    axes = (ref.x, ref.y, ref.z)
+    p0 = tuple(a.offset + sum(amp * math.sin(ph) for amp, _, ph in a.terms) for a in axes)
+    v0 = tuple(a.rate + sum(amp * w * math.cos(ph) for amp, w, ph in a.terms) for a in axes)
     look = getattr(scenario.controller.params, "lookahead", 0.0) or 0.0
-    speed = math.sqrt(sum(v * v for v in sample.dp))
-    if speed > 0:
-        target = tuple(p + look * v / speed for p, v in zip(sample.p, sample.dp))
-    else:
-        target = sample.p
+    speed = math.sqrt(sum(v * v for v in v0))
+    target = tuple(p + look * v / speed for p, v in zip(p0, v0)) if speed > 0 else p0
     gap = math.dist(scenario.initial.eta[:3], target)
     if gap <= 1e-9 * max(1.0, max(abs(x) for x in target)):
         raise ScenarioError("initial.eta", list(scenario.initial.eta),
