@@ -291,3 +291,34 @@ def test_readme_generated_blocks_match_update_readme():
     proc = subprocess.run([sys.executable, str(ROOT / "docs" / "update_readme.py"), "--check"], cwd=ROOT,
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+RENDER_INTERRUPTED = """
+import sys
+from pathlib import Path
+from auv_mujoco.render import RenderOptions, demo_results, render_video
+
+out = Path(sys.argv[1])
+def interrupt(done, total):
+    if done == 3:
+        raise KeyboardInterrupt
+try:
+    render_video(demo_results(1.0, dt=0.01), out, RenderOptions(width=64, height=48, fps=30, panel=False),
+                 progress=interrupt)
+except KeyboardInterrupt:
+    print("interrupted")
+"""
+
+
+def test_an_interrupted_render_keeps_the_earlier_video(tmp_path):
+    from test_render import _REASON
+
+    if _REASON is not None:
+        pytest.skip(str(_REASON))
+    video = tmp_path / "v.mp4"
+    video.write_bytes(b"the earlier, complete video")
+    p = subprocess.run([sys.executable, "-c", RENDER_INTERRUPTED, str(video)], capture_output=True, text=True,
+                       env=dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl")), timeout=300)
+    assert "interrupted" in p.stdout, p.stderr[-2000:]
+    assert video.read_bytes() == b"the earlier, complete video"  # was: replaced by a partial one
+    assert [q.name for q in tmp_path.iterdir()] == ["v.mp4"]
