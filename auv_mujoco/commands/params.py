@@ -16,8 +16,16 @@ def markdown() -> str:
     from .. import registry
     from ..params import field_docs
     from ..current import CurrentParams
-    from ..scenario import (ActuatorParams, DisturbanceParams, InitialParams, MetricsParams, PlantParams,
-                            SimulationParams, UncertaintyParams, VehicleParams)
+    from ..scenario import (
+        ActuatorParams,
+        DisturbanceParams,
+        InitialParams,
+        MetricsParams,
+        PlantParams,
+        SimulationParams,
+        UncertaintyParams,
+        VehicleParams,
+    )
     from ..sensors import SensorParams
     from ..vehicles.remus100 import Remus100Params
 
