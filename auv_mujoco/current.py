@@ -33,12 +33,18 @@ SEED_STREAM = 0xC0DE  # the current's random stream, apart from the uncertainty'
 class CurrentParams:
     speed: float = param(0.0, ge=0, doc="mean current speed V_c (m/s); 0: no current")
     direction: float = param(0.0, doc="direction it flows toward, from north (rad): PythonVehicleSimulator's beta_c")
-    profile_depths: tuple = param([], kind="floats", ge=0,
-                                  doc="depths (m, increasing) of the speed profile; empty: uniform with depth")
-    profile_factors: tuple = param([], kind="floats", ge=0,
-                                   doc="speed factor f(z) at each profile depth (linear between, constant beyond)")
-    variation: str = param("none", kind="str", choices=("none", "gauss-markov"),
-                           doc="'gauss-markov': first-order Gauss-Markov deviation of the speed (Fossen 2021, 8.3)")
+    profile_depths: tuple = param(
+        [], kind="floats", ge=0, doc="depths (m, increasing) of the speed profile; empty: uniform with depth"
+    )
+    profile_factors: tuple = param(
+        [], kind="floats", ge=0, doc="speed factor f(z) at each profile depth (linear between, constant beyond)"
+    )
+    variation: str = param(
+        "none",
+        kind="str",
+        choices=("none", "gauss-markov"),
+        doc="'gauss-markov': first-order Gauss-Markov deviation of the speed (Fossen 2021, 8.3)",
+    )
     mu: float = param(0.1, gt=0, doc="Gauss-Markov rate (1/s): correlation time 1/mu; 10 s, a slowly varying current")
     sigma: float = param(0.1, ge=0, doc="stationary standard deviation of the speed deviation (m/s)")
     speed_min: float = param(0.0, ge=0, doc="the varying speed is clipped from below (m/s)")
@@ -46,8 +52,11 @@ class CurrentParams:
 
     def check(self, prefix):
         if len(self.profile_depths) != len(self.profile_factors):
-            raise ScenarioError(f"{prefix}.profile_factors", list(self.profile_factors),
-                                f"one factor per profile depth ({len(self.profile_depths)})")
+            raise ScenarioError(
+                f"{prefix}.profile_factors",
+                list(self.profile_factors),
+                f"one factor per profile depth ({len(self.profile_depths)})",
+            )
         if any(b <= a for a, b in zip(self.profile_depths, self.profile_depths[1:])):
             raise ScenarioError(f"{prefix}.profile_depths", list(self.profile_depths), "strictly increasing depths")
         if self.speed_min > self.speed_max:
@@ -69,7 +78,7 @@ class CurrentProcess:
         self.profile = np.array([params.profile_depths, params.profile_factors], dtype=float).reshape(2, -1)
         self.seed = seed
         self._decay = math.exp(-params.mu * dt)
-        self._kick = params.sigma * math.sqrt(1.0 - self._decay ** 2)
+        self._kick = params.sigma * math.sqrt(1.0 - self._decay**2)
         self.ned = np.zeros(3)
         self.reset()
 

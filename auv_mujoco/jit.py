@@ -1,22 +1,14 @@
-"""numba's ``njit`` when numba is installed, the plain function otherwise.
+"""numba's ``njit(cache=True)`` for the per-sample functions of the REMUS 100 model.
 
-The per-sample functions of the REMUS 100 model are plain scalar/small-array
-code: compiled they run ~100x faster, uncompiled (no numba, or
-``NUMBA_DISABLE_JIT=1``) they run the same arithmetic in Python.
+They are plain scalar/small-array code: compiled they run ~100x faster;
+``NUMBA_DISABLE_JIT=1`` runs the same arithmetic as plain Python.
 """
 
 from __future__ import annotations
 
-try:
-    import numba as _numba
-except ImportError:  # pragma: no cover - numba is a runtime dependency
-    _numba = None
-
-HAVE_NUMBA = _numba is not None
+import numba
 
 
 def njit(fn):
-    """``numba.njit(cache=True)`` when numba is available."""
-    if _numba is None:  # pragma: no cover
-        return fn
-    return _numba.njit(cache=True)(fn)
+    """``numba.njit(cache=True)(fn)``."""
+    return numba.njit(cache=True)(fn)

@@ -25,7 +25,7 @@ from .errors import ScenarioError, SimulationFailure
 REMUS_COLUMNS = ("t", "delta_r", "delta_s", "n")
 PAPER_COLUMNS = ("t", "tau_u", "tau_q", "tau_r")
 TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
-MAX_ROWS = 10 ** 7
+MAX_ROWS = 10**7
 
 
 def input_columns(scenario) -> tuple:
@@ -34,9 +34,9 @@ def input_columns(scenario) -> tuple:
 
 @dataclass(frozen=True)
 class Inputs:
-    t: np.ndarray        # row times (s)
-    u: np.ndarray        # rows x 3 commands
-    steps: np.ndarray    # sampling periods each row is held (the last: 0)
+    t: np.ndarray  # row times (s)
+    u: np.ndarray  # rows x 3 commands
+    steps: np.ndarray  # sampling periods each row is held (the last: 0)
 
 
 def read_inputs(path, scenario) -> Inputs:
@@ -58,8 +58,11 @@ def read_inputs(path, scenario) -> Inputs:
         raise ScenarioError(label, str(path), "a header " + ",".join(columns) + " and at least one row")
     header = tuple(x.strip() for x in rows[0])
     if sorted(header) != sorted(columns):
-        raise ScenarioError(f"{label} header", ",".join(header),
-                            f"the columns {','.join(columns)} for vehicle.model = {scenario.vehicle_model!r}")
+        raise ScenarioError(
+            f"{label} header",
+            ",".join(header),
+            f"the columns {','.join(columns)} for vehicle.model = {scenario.vehicle_model!r}",
+        )
     if len(rows) < 2:
         raise ScenarioError(label, str(path), "at least one data row after the header")
     if len(rows) - 1 > MAX_ROWS:
@@ -86,9 +89,12 @@ def read_inputs(path, scenario) -> Inputs:
     steps = np.rint(holds)
     for i, (h, n) in enumerate(zip(holds, steps)):
         if not n >= 1 or abs(h - n) > 1e-6 * max(1.0, n):
-            raise ScenarioError(f"{label} line {i + 3}, column t", float(t[i + 1]),
-                                f"later than the previous row ({t[i]}) by a whole number of simulation.dt = {dt}")
-    if steps.sum() > 10 ** 8:
+            raise ScenarioError(
+                f"{label} line {i + 3}, column t",
+                float(t[i + 1]),
+                f"later than the previous row ({t[i]}) by a whole number of simulation.dt = {dt}",
+            )
+    if steps.sum() > 10**8:
         raise ScenarioError(label, str(path), "at most 1e8 sampling periods in all")
     return Inputs(t=t, u=data[:, 1:], steps=np.append(steps, 0).astype(np.int64))
 

@@ -23,18 +23,30 @@ from dataclasses import dataclass, field
 import numpy as np
 
 VEHICLES = {"paper": "paper", "remus100": "remus100-tracking"}
-CURRENTS = {
+CURRENTS: dict[str, list] = {
     "none": [("current.speed", 0.0)],
     "0.3 const": [("current.speed", 0.3), ("current.direction", math.pi / 2)],
-    "0.6 GM": [("current.speed", 0.6), ("current.direction", math.pi / 2), ("current.variation", "gauss-markov"),
-               ("current.mu", 0.1), ("current.sigma", 0.1)],
+    "0.6 GM": [
+        ("current.speed", 0.6),
+        ("current.direction", math.pi / 2),
+        ("current.variation", "gauss-markov"),
+        ("current.mu", 0.1),
+        ("current.sigma", 0.1),
+    ],
 }
 # position 0.1 m (INS/DVL), depth 0.05 m, attitude 0.005 rad, velocities 0.02 m/s, rates 0.005 rad/s
-NOISE = {"off": [], "on": [("sensors.eta_noise", [0.1, 0.1, 0.05, 0.005, 0.005]),
-                           ("sensors.nu_noise", [0.02, 0.02, 0.02, 0.005, 0.005])]}
-ACTUATORS = {"ideal": [("actuators.dynamics", "ideal")],
-             # REMUS: PythonVehicleSimulator's T_delta = 0.1 s, T_n = 1 s; paper vehicle: 0.1 s on every torque
-             "lagged": [("actuators.dynamics", "lagged"), ("actuators.torque_time_constant", 0.1)]}
+NOISE: dict[str, list] = {
+    "off": [],
+    "on": [
+        ("sensors.eta_noise", [0.1, 0.1, 0.05, 0.005, 0.005]),
+        ("sensors.nu_noise", [0.02, 0.02, 0.02, 0.005, 0.005]),
+    ],
+}
+ACTUATORS: dict[str, list] = {
+    "ideal": [("actuators.dynamics", "ideal")],
+    # REMUS: PythonVehicleSimulator's T_delta = 0.1 s, T_n = 1 s; paper vehicle: 0.1 s on every torque
+    "lagged": [("actuators.dynamics", "lagged"), ("actuators.torque_time_constant", 0.1)],
+}
 
 
 @dataclass(frozen=True)
@@ -62,11 +74,22 @@ class PointResult:
             return float(np.mean(vals)) if vals else None
 
         failures = sorted({r["failure"] for r in self.runs if r["failure"]})
-        return {"vehicle": self.vehicle, "current": self.current, "noise": self.noise, "actuators": self.actuators,
-                "runs": len(self.runs), "success": sum(r["success"] for r in self.runs) / len(self.runs),
-                "distance": mean("distance"), "err_rho": mean("err_rho"), "err_theta": mean("err_theta"),
-                "err_phi": mean("err_phi"), "saved": mean("saved"), "effort": mean("effort"),
-                "saturated": mean("saturated"), "failures": "; ".join(failures)}
+        return {
+            "vehicle": self.vehicle,
+            "current": self.current,
+            "noise": self.noise,
+            "actuators": self.actuators,
+            "runs": len(self.runs),
+            "success": sum(r["success"] for r in self.runs) / len(self.runs),
+            "distance": mean("distance"),
+            "err_rho": mean("err_rho"),
+            "err_theta": mean("err_theta"),
+            "err_phi": mean("err_phi"),
+            "saved": mean("saved"),
+            "effort": mean("effort"),
+            "saturated": mean("saturated"),
+            "failures": "; ".join(failures),
+        }
 
 
 def start_overrides(scenario, k, radius):
@@ -99,11 +122,18 @@ def run_metrics(results, success_distance) -> dict:
     effort = float(np.mean(np.sqrt(np.mean(results["applied"] ** 2, axis=0)) / limits))
     err = s["mean_abs_error"]
     saved = [v for v in s["saved"].values() if v is not None]
-    return {"completed": results.completed, "failure": failure,
-            "success": bool(results.completed and distance is not None and distance < success_distance),
-            "distance": distance, "err_rho": err["rho"], "err_theta": err["theta"], "err_phi": err["phi"],
-            "saved": float(np.mean(saved)) if saved else None, "effort": effort,
-            "saturated": float(np.mean(results["saturated"]))}
+    return {
+        "completed": results.completed,
+        "failure": failure,
+        "success": bool(results.completed and distance is not None and distance < success_distance),
+        "distance": distance,
+        "err_rho": err["rho"],
+        "err_theta": err["theta"],
+        "err_phi": err["phi"],
+        "saved": float(np.mean(saved)) if saved else None,
+        "effort": effort,
+        "saturated": float(np.mean(results["saturated"])),
+    }
 
 
 def run_study(settings: StudySettings, progress=None):
@@ -126,24 +156,42 @@ def run_study(settings: StudySettings, progress=None):
     return points
 
 
-COLUMNS = ("vehicle", "current", "noise", "actuators", "runs", "success", "distance", "err_rho", "err_theta",
-           "err_phi", "saved", "effort", "saturated", "failures")
+COLUMNS = (
+    "vehicle",
+    "current",
+    "noise",
+    "actuators",
+    "runs",
+    "success",
+    "distance",
+    "err_rho",
+    "err_theta",
+    "err_phi",
+    "saved",
+    "effort",
+    "saturated",
+    "failures",
+)
 
 
 def table_markdown(points) -> str:
     def f(x, spec):
         return "-" if x is None else format(x, spec)
 
-    lines = ["| vehicle | current | noise | actuators | success | distance (m) | mean abs error rho (m) / theta / "
-             "phi (rad) | saved | effort | saturated | failures |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| vehicle | current | noise | actuators | success | distance (m) | mean abs error rho (m) / theta / "
+        "phi (rad) | saved | effort | saturated | failures |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for p in points:
         r = p.row()
-        lines.append(f"| {r['vehicle']} | {r['current']} | {r['noise']} | {r['actuators']} | "
-                     f"{r['success']:.0%} ({r['runs']}) | {f(r['distance'], '.3f')} | "
-                     f"{f(r['err_rho'], '.3f')} / {f(r['err_theta'], '.3f')} / {f(r['err_phi'], '.3f')} | "
-                     f"{f(r['saved'], '.1%')} | {f(r['effort'], '.2f')} | {f(r['saturated'], '.0%')} | "
-                     f"{r['failures'] or '-'} |")
+        lines.append(
+            f"| {r['vehicle']} | {r['current']} | {r['noise']} | {r['actuators']} | "
+            f"{r['success']:.0%} ({r['runs']}) | {f(r['distance'], '.3f')} | "
+            f"{f(r['err_rho'], '.3f')} / {f(r['err_theta'], '.3f')} / {f(r['err_phi'], '.3f')} | "
+            f"{f(r['saved'], '.1%')} | {f(r['effort'], '.2f')} | {f(r['saturated'], '.0%')} | "
+            f"{r['failures'] or '-'} |"
+        )
     return "\n".join(lines)
 
 
@@ -164,8 +212,12 @@ def figure(points, path):
     rows = [p.row() for p in points]
     labels = [f"{r['current']}\n{r['noise']}/{r['actuators']}" for r in rows if r["vehicle"] == rows[0]["vehicle"]]
     vehicles = list(dict.fromkeys(r["vehicle"] for r in rows))
-    metrics = (("success", "success rate", None), ("distance", "distance to p_h, last half (m)", "log"),
-               ("saved", "transmissions saved", None), ("effort", "actuator effort (RMS / limit)", None))
+    metrics = (
+        ("success", "success rate", None),
+        ("distance", "distance to p_h, last half (m)", "log"),
+        ("saved", "transmissions saved", None),
+        ("effort", "actuator effort (RMS / limit)", None),
+    )
     fig, axes = plt.subplots(len(metrics), 1, figsize=(12, 2.6 * len(metrics)), sharex=True)
     x = np.arange(len(labels))
     width = 0.8 / len(vehicles)

@@ -23,8 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from . import registry
-from .errors import ScenarioError
 from .current import CurrentParams
+from .errors import ScenarioError
 from .params import from_table, param, reject_unknown, to_table
 from .reference import AxisSeries, Reference
 from .sensors import SensorParams

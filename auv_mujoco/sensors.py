@@ -20,13 +20,17 @@ SEED_STREAM = 0x5E45  # the sensors' random stream
 
 @dataclass(frozen=True)
 class SensorParams:
-    eta_noise: tuple = param([0.0] * 5, kind="floats", length=5, ge=0,
-                             doc="std of the noise on [x, y, z, theta, psi] (m, rad)")
-    nu_noise: tuple = param([0.0] * 5, kind="floats", length=5, ge=0,
-                            doc="std of the noise on [u, v, w, q, r] (m/s, rad/s)")
+    eta_noise: tuple = param(
+        [0.0] * 5, kind="floats", length=5, ge=0, doc="std of the noise on [x, y, z, theta, psi] (m, rad)"
+    )
+    nu_noise: tuple = param(
+        [0.0] * 5, kind="floats", length=5, ge=0, doc="std of the noise on [u, v, w, q, r] (m/s, rad/s)"
+    )
     eta_bias: tuple = param([0.0] * 5, kind="floats", length=5, doc="constant bias on [x, y, z, theta, psi]")
     nu_bias: tuple = param([0.0] * 5, kind="floats", length=5, doc="constant bias on [u, v, w, q, r]")
-    delay: int = param(0, kind="int", ge=0, le=100000, doc="measurement delay (samples); before that, the initial state")
+    delay: int = param(
+        0, kind="int", ge=0, le=100000, doc="measurement delay (samples); before that, the initial state"
+    )
 
     @property
     def active(self) -> bool:

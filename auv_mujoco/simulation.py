@@ -27,8 +27,8 @@ import time as _time
 import numpy as np
 
 from . import registry
-from .errors import SimulationFailure
 from .actuators import RemusAllocation, TorqueLag
+from .errors import SimulationFailure
 from .results import REMUS_SERIES, Results, column_layout
 from .sensors import Sensors
 from .uncertainty import UncertaintyStream

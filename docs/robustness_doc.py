@@ -17,18 +17,24 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def tracking_rows():
-    rows = ["| plant | completed | distance to p_h, mean / max after T_c (m) | mean abs error rho (m) / theta / phi (rad) "
-            "| transmissions saved u / q / r | saturated u / q / r | max abs roll (rad) |",
-            "|---|---|---|---|---|---|---|"]
+    rows = [
+        "| plant | completed | distance to p_h, mean / max after T_c (m) | mean abs error rho (m) / theta / phi (rad) "
+        "| transmissions saved u / q / r | saturated u / q / r | max abs roll (rad) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for plant in ("ode", "mujoco"):
         r = simulate(load_scenario("remus100-tracking", [("plant.name", plant)]))
         s = r.summary()
         d, e, sv, sat = s["distance_to_reference"], s["mean_abs_error"], s["saved"], s["saturated_fraction"]
         roll = float(np.abs(r["roll"][:, 0]).max())
-        rows.append(f"| {plant} | {r.completed} | {d['mean_after_tc']:.3f} / {d['max_after_tc']:.3f} | "
-                    f"{e['rho']:.3f} / {e['theta']:.4f} / {e['phi']:.4f} | "
-                    + " / ".join(f"{sv[c]:.1%}" for c in "uqr") + " | "
-                    + " / ".join(f"{sat[c]:.0%}" for c in "uqr") + f" | {roll:.4f} |")
+        rows.append(
+            f"| {plant} | {r.completed} | {d['mean_after_tc']:.3f} / {d['max_after_tc']:.3f} | "
+            f"{e['rho']:.3f} / {e['theta']:.4f} / {e['phi']:.4f} | "
+            + " / ".join(f"{sv[c]:.1%}" for c in "uqr")
+            + " | "
+            + " / ".join(f"{sat[c]:.0%}" for c in "uqr")
+            + f" | {roll:.4f} |"
+        )
     return "\n".join(rows)
 
 
@@ -43,17 +49,22 @@ def current_diagnosis(name):
     V, beta = sc.current.speed, sc.current.direction
     # water-relative surge speed (level attitude): u - V cos(beta - psi); the GM deviation is left out
     u_r = nu[:, 0] - V * np.cos(beta - eta[:, 4])
-    rows = [f"**{name}** ({'completed' if r.completed else 'failed'}):", "",
-            "| window (s) | distance to p_h (m) | ground speed u (m/s) | water speed u_r, mean / min (m/s) | "
-            "fin authority (u_r / 1.5)^2 | saturated u / q / r | propeller (rpm) | abs LOS yaw error (rad) |",
-            "|---|---|---|---|---|---|---|---|"]
+    rows = [
+        f"**{name}** ({'completed' if r.completed else 'failed'}):",
+        "",
+        "| window (s) | distance to p_h (m) | ground speed u (m/s) | water speed u_r, mean / min (m/s) | "
+        "fin authority (u_r / 1.5)^2 | saturated u / q / r | propeller (rpm) | abs LOS yaw error (rad) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for lo in range(0, int(sc.simulation.duration), 20):
         m = (t >= lo) & (t < lo + 20)
         sat = r["saturated"][m].mean(axis=0)
-        rows.append(f"| {lo}-{lo + 20} | {d[m].mean():.2f} | {nu[m, 0].mean():.2f} | {u_r[m].mean():.2f} / "
-                    f"{u_r[m].min():.2f} | {(u_r[m].mean() / 1.5) ** 2:.0%} | "
-                    + " / ".join(f"{x:.0%}" for x in sat)
-                    + f" | {r['actuator_actual'][m, 2].mean():.0f} | {np.abs(r['los'][m, 2]).mean():.2f} |")
+        rows.append(
+            f"| {lo}-{lo + 20} | {d[m].mean():.2f} | {nu[m, 0].mean():.2f} | {u_r[m].mean():.2f} / "
+            f"{u_r[m].min():.2f} | {(u_r[m].mean() / 1.5) ** 2:.0%} | "
+            + " / ".join(f"{x:.0%}" for x in sat)
+            + f" | {r['actuator_actual'][m, 2].mean():.0f} | {np.abs(r['los'][m, 2]).mean():.2f} |"
+        )
     return "\n".join(rows)
 
 
@@ -61,11 +72,15 @@ def allocation_comparison():
     """The allocation at the measured (ground) speed against the water-relative one, one run per current."""
     from auv_mujoco.robustness import ACTUATORS, CURRENTS
 
-    rows = ["| current | allocation_speed | completed | distance to p_h, last half: mean / max (m) |", "|---|---|---|---|"]
+    rows = [
+        "| current | allocation_speed | completed | distance to p_h, last half: mean / max (m) |",
+        "|---|---|---|---|",
+    ]
     for name in ("0.3 const", "0.6 GM"):
         for speed in ("measured", "water"):
-            sc = load_scenario("remus100-tracking", CURRENTS[name] + ACTUATORS["ideal"]
-                               + [("actuators.allocation_speed", speed)])
+            sc = load_scenario(
+                "remus100-tracking", CURRENTS[name] + ACTUATORS["ideal"] + [("actuators.allocation_speed", speed)]
+            )
             r = simulate(sc)
             d = np.linalg.norm(r["eta"][:, :3] - r["reference"], axis=1)[r.time >= 0.5 * sc.simulation.duration]
             rows.append(f"| {name} | {speed} | {r.completed} | {d.mean():.2f} / {d.max():.2f} |")

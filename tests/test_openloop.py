@@ -23,15 +23,18 @@ def read_traj(path):
     return np.array(rows[1:], dtype=float)
 
 
-@pytest.mark.parametrize("text, field", [
-    ("t,delta_r,delta_s\n0,0,0\n", "header"),
-    ("t,delta_r,delta_s,n\n0,0,0,abc\n", "column n"),
-    ("t,delta_r,delta_s,n\n0,0,0,1\n1,0,0,nan\n", "line 3, column n"),
-    ("t,delta_r,delta_s,n\n0,0,0,1\n0.005,0,0,1\n", "line 3, column t"),
-    ("t,delta_r,delta_s,n\n1,0,0,1\n0.5,0,0,1\n", "line 3, column t"),
-    ("t,delta_r,delta_s,n\n", "at least one data row"),
-    ("t,delta_r,delta_s,n\n-1,0,0,1\n", "line 2, column t"),
-])
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("t,delta_r,delta_s\n0,0,0\n", "header"),
+        ("t,delta_r,delta_s,n\n0,0,0,abc\n", "column n"),
+        ("t,delta_r,delta_s,n\n0,0,0,1\n1,0,0,nan\n", "line 3, column n"),
+        ("t,delta_r,delta_s,n\n0,0,0,1\n0.005,0,0,1\n", "line 3, column t"),
+        ("t,delta_r,delta_s,n\n1,0,0,1\n0.5,0,0,1\n", "line 3, column t"),
+        ("t,delta_r,delta_s,n\n", "at least one data row"),
+        ("t,delta_r,delta_s,n\n-1,0,0,1\n", "line 2, column t"),
+    ],
+)
 def test_bad_inputs_exit_2_before_writing(run_cli, tmp_path, text, field):
     out = tmp_path / "out"
     r = run_cli("openloop", "--scenario", "remus100", "--inputs", write(tmp_path / "in.csv", text), "--out", str(out))
@@ -41,8 +44,15 @@ def test_bad_inputs_exit_2_before_writing(run_cli, tmp_path, text, field):
 
 
 def test_paper_vehicle_columns_are_its_torques(run_cli, tmp_path):
-    r = run_cli("openloop", "--scenario", "paper", "--inputs",
-                write(tmp_path / "in.csv", "t,delta_r,delta_s,n\n0,0,0,0\n"), "--out", str(tmp_path / "o"))
+    r = run_cli(
+        "openloop",
+        "--scenario",
+        "paper",
+        "--inputs",
+        write(tmp_path / "in.csv", "t,delta_r,delta_s,n\n0,0,0,0\n"),
+        "--out",
+        str(tmp_path / "o"),
+    )
     assert r.returncode == 2 and "tau_u" in r.stderr
 
 
@@ -50,9 +60,21 @@ def test_zero_order_hold_rows_and_columns(run_cli, tmp_path):
     """Rows at the input times only; a held surge force on the paper vehicle (no disturbance, no
     uncertainty, theta = psi = 0) gives m11 u' = tau - d11 u: u(t) = tau/d11 (1 - exp(-d11 t / m11))."""
     text = "t,tau_u,tau_q,tau_r\n0,60,0,0\n0.5,60,0,0\n2.0,0,0,0\n2.25,0,0,0\n"
-    r = run_cli("openloop", "--scenario", "paper", "--set", 'disturbance.model="none"',
-                "--set", 'uncertainty.mode="none"', "--set", "initial.eta=[0,0,5,0,0]",
-                "--inputs", write(tmp_path / "in.csv", text), "--out", str(tmp_path / "o"))
+    r = run_cli(
+        "openloop",
+        "--scenario",
+        "paper",
+        "--set",
+        'disturbance.model="none"',
+        "--set",
+        'uncertainty.mode="none"',
+        "--set",
+        "initial.eta=[0,0,5,0,0]",
+        "--inputs",
+        write(tmp_path / "in.csv", text),
+        "--out",
+        str(tmp_path / "o"),
+    )
     assert r.returncode == 0, r.stderr
     traj = read_traj(tmp_path / "o" / "trajectory.csv")
     np.testing.assert_allclose(traj[:, 0], [0, 0.5, 2.0, 2.25])
@@ -67,8 +89,19 @@ def test_zero_order_hold_rows_and_columns(run_cli, tmp_path):
 def test_failure_exits_3_and_keeps_the_rows(run_cli, tmp_path):
     """A huge pitch torque drives theta to pi/2: exit 3, the rows before it saved."""
     text = "t,tau_u,tau_q,tau_r\n0,0,20,0\n1,0,20,0\n30,0,20,0\n"
-    r = run_cli("openloop", "--scenario", "paper", "--set", "vehicle.restoring=0", "--set", "vehicle.d=[30,30,30,0,20]",
-                "--inputs", write(tmp_path / "in.csv", text), "--out", str(tmp_path / "o"))
+    r = run_cli(
+        "openloop",
+        "--scenario",
+        "paper",
+        "--set",
+        "vehicle.restoring=0",
+        "--set",
+        "vehicle.d=[30,30,30,0,20]",
+        "--inputs",
+        write(tmp_path / "in.csv", text),
+        "--out",
+        str(tmp_path / "o"),
+    )
     assert r.returncode == 3, r.stderr
     assert "pi/2" in r.stderr
     traj = read_traj(tmp_path / "o" / "trajectory.csv")
@@ -76,8 +109,15 @@ def test_failure_exits_3_and_keeps_the_rows(run_cli, tmp_path):
 
 
 def test_remus_embedded_start(run_cli, tmp_path):
-    r = run_cli("openloop", "--scenario", "remus100", "--inputs",
-                write(tmp_path / "in.csv", "t,delta_r,delta_s,n\n0,0,0,0\n10,0,0,0\n"), "--out", str(tmp_path / "o"))
+    r = run_cli(
+        "openloop",
+        "--scenario",
+        "remus100",
+        "--inputs",
+        write(tmp_path / "in.csv", "t,delta_r,delta_s,n\n0,0,0,0\n10,0,0,0\n"),
+        "--out",
+        str(tmp_path / "o"),
+    )
     assert r.returncode == 0, r.stderr
     traj = read_traj(tmp_path / "o" / "trajectory.csv")
     np.testing.assert_array_equal(traj[:, 1:], 0.0)  # at rest, level, no current, nothing commanded: stays put

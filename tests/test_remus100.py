@@ -46,9 +46,9 @@ class Reference:
         self.MRB = np.block([[m * np.eye(3), -m * S(rg)], [m * S(rg), self.Io]])
         e = math.sqrt(1 - (b / a) ** 2)
         lg = math.log((1 + e) / (1 - e))
-        al = 2 * (1 - e * e) / e ** 3 * (lg / 2 - e)
-        be = 1 / e ** 2 - (1 - e * e) / (2 * e ** 3) * lg
-        kp = e ** 4 * (be - al) / ((2 - e * e) * (2 * e * e - (2 - e * e) * (be - al)))
+        al = 2 * (1 - e * e) / e**3 * (lg / 2 - e)
+        be = 1 / e**2 - (1 - e * e) / (2 * e**3) * lg
+        kp = e**4 * (be - al) / ((2 - e * e) * (2 * e * e - (2 - e * e) * (be - al)))
         self.A = np.array([m * al / (2 - al), m * be / (2 - be), m * be / (2 - be), 0.3 * Ix, kp * Iy, kp * Iy])
         self.M = self.MRB + np.diag(self.A)
         self.W = m * G
@@ -76,7 +76,7 @@ class Reference:
         _, A2, A3, A4, A5, A6 = self.A
         _, v, w, p, q, r = nu
         C = np.zeros((6, 6))
-        C[1, 3], C[2, 3] = -A3 * w, A2 * v          # kept entries of -S(A nu_1)
+        C[1, 3], C[2, 3] = -A3 * w, A2 * v  # kept entries of -S(A nu_1)
         C[3, 1], C[3, 2] = A3 * w, -A2 * v
         C[3:, 3:] = -S(np.array([A4 * p, A5 * q, A6 * r]))
         return C
@@ -93,11 +93,14 @@ class Reference:
         U = np.linalg.norm(nu[:3])
         alpha = math.atan2(nr[2], nr[0])
         # hull lift and drag (wing of span D, area S)
-        AR = DIAM ** 2 / self.Sref
+        AR = DIAM**2 / self.Sref
         CL = math.pi * AR / (1 + math.sqrt(1 + AR * AR / 4)) * alpha
-        CD = self.CD0 + CL ** 2 / (math.pi * 0.7 * AR)
-        qS = 0.5 * RHO * Ur ** 2 * self.Sref
-        flow = np.array([[math.cos(alpha), -math.sin(alpha)], [math.sin(alpha), math.cos(alpha)]]) @ [-qS * CD, -qS * CL]
+        CD = self.CD0 + CL**2 / (math.pi * 0.7 * AR)
+        qS = 0.5 * RHO * Ur**2 * self.Sref
+        flow = np.array([[math.cos(alpha), -math.sin(alpha)], [math.sin(alpha), math.cos(alpha)]]) @ [
+            -qS * CD,
+            -qS * CL,
+        ]
         tau = np.zeros(6)
         tau[0] += flow[0]
         tau[2] += flow[1]
@@ -115,8 +118,8 @@ class Reference:
             KQ = 0.0700 + (0.0312 - 0.0700) / 0.6632 * Ja
         else:
             KT, KQ = 0.4566, 0.0700
-        T = RHO * Dp ** 4 * KT * abs(ns) * ns
-        Q = RHO * Dp ** 5 * KQ * abs(ns) * ns
+        T = RHO * Dp**4 * KT * abs(ns) * ns
+        Q = RHO * Dp**5 * KQ * abs(ns) * ns
         # fins at x = -L/2, two fins of 0.00665 m^2 each
         Uh2, Uv2 = nr[0] ** 2 + nr[1] ** 2, nr[0] ** 2 + nr[2] ** 2
         Yr = -0.5 * RHO * Uh2 * 2 * 0.00665 * 0.5 * dr
@@ -133,9 +136,13 @@ class Reference:
         eta, nu, act = x[:6], x[6:12], x[12:]
         phi, th, psi = eta[3:6]
         Rm = self.R(phi, th, psi)
-        T = np.array([[1, math.sin(phi) * math.tan(th), math.cos(phi) * math.tan(th)],
-                      [0, math.cos(phi), -math.sin(phi)],
-                      [0, math.sin(phi) / math.cos(th), math.cos(phi) / math.cos(th)]])
+        T = np.array(
+            [
+                [1, math.sin(phi) * math.tan(th), math.cos(phi) * math.tan(th)],
+                [0, math.cos(phi), -math.sin(phi)],
+                [0, math.sin(phi) / math.cos(th), math.cos(phi) / math.cos(th)],
+            ]
+        )
         deta = np.concatenate([Rm @ nu[:3], T @ nu[3:]])
         a = act if self.lagged else np.asarray(cmd)
         f, nu_c = self.forces(eta, nu, a)
@@ -197,9 +204,17 @@ def test_current_lag_and_full_attitude_match_independent_implementation():
     x0[3:6] = (0.2, -0.15, 0.7)
     x0[6:12] = (1.0, 0.1, -0.05, 0.1, 0.02, 0.05)
     ref = Reference(current=(0.5, math.pi / 3), lagged=False).simulate(x0, segs)
-    traj = product_run([("current.speed", 0.5), ("current.direction", math.pi / 3), ("actuators.dynamics", "ideal"),
-                        ("initial.eta", [0, 0, 0, -0.15, 0.7]), ("initial.nu", [1.0, 0.1, -0.05, 0.02, 0.05]),
-                        ("initial.roll", [0.2, 0.1])], segs)
+    traj = product_run(
+        [
+            ("current.speed", 0.5),
+            ("current.direction", math.pi / 3),
+            ("actuators.dynamics", "ideal"),
+            ("initial.eta", [0, 0, 0, -0.15, 0.7]),
+            ("initial.nu", [1.0, 0.1, -0.05, 0.02, 0.05]),
+            ("initial.roll", [0.2, 0.1]),
+        ],
+        segs,
+    )
     for t_end, x in ref:
         row = traj[np.argmin(abs(traj[:, 0] - t_end))]
         np.testing.assert_allclose(row[1:13], x[:12], atol=1e-5)
@@ -211,10 +226,18 @@ def test_passive_neutral_body_drifts_with_the_current():
     V, beta, T = 0.6, 2.3, 60.0
     phi, theta, psi = 0.3, 0.25, -1.1
     nu_c = Rotation.from_euler("ZYX", [psi, theta, phi]).as_matrix().T @ [V * math.cos(beta), V * math.sin(beta), 0]
-    traj = product_run([("current.speed", V), ("current.direction", beta), ("remus100.r_bg", [0.0, 0.0, 0.0]),
-                        ("initial.eta", [1.0, 2.0, 3.0, theta, psi]), ("initial.nu", list(nu_c[:2]) + [nu_c[2], 0, 0]),
-                        ("initial.roll", [phi, 0.0]), ("actuators.dynamics", "ideal")],
-                       [(T, (0.0, 0.0, 0.0))])
+    traj = product_run(
+        [
+            ("current.speed", V),
+            ("current.direction", beta),
+            ("remus100.r_bg", [0.0, 0.0, 0.0]),
+            ("initial.eta", [1.0, 2.0, 3.0, theta, psi]),
+            ("initial.nu", list(nu_c[:2]) + [nu_c[2], 0, 0]),
+            ("initial.roll", [phi, 0.0]),
+            ("actuators.dynamics", "ideal"),
+        ],
+        [(T, (0.0, 0.0, 0.0))],
+    )
     end = traj[-1]
     np.testing.assert_allclose(end[1:4], [1.0 + V * math.cos(beta) * T, 2.0 + V * math.sin(beta) * T, 3.0], atol=1e-9)
     np.testing.assert_allclose(end[4:7], [phi, theta, psi], atol=1e-12)
@@ -223,10 +246,17 @@ def test_passive_neutral_body_drifts_with_the_current():
 def test_drift_follows_the_depth_profile():
     """At rest in the water at 7.5 m where the profile is halfway between 1.0 (5 m) and 0.5 (10 m): x = 0.75 V t."""
     V = 0.4
-    traj = product_run([("current.speed", V), ("current.profile_depths", [5.0, 10.0]),
-                        ("current.profile_factors", [1.0, 0.5]), ("initial.eta", [0, 0, 7.5, 0, 0]),
-                        ("initial.nu", [0.75 * V, 0, 0, 0, 0]), ("actuators.dynamics", "ideal")],
-                       [(30.0, (0.0, 0.0, 0.0))])
+    traj = product_run(
+        [
+            ("current.speed", V),
+            ("current.profile_depths", [5.0, 10.0]),
+            ("current.profile_factors", [1.0, 0.5]),
+            ("initial.eta", [0, 0, 7.5, 0, 0]),
+            ("initial.nu", [0.75 * V, 0, 0, 0, 0]),
+            ("actuators.dynamics", "ideal"),
+        ],
+        [(30.0, (0.0, 0.0, 0.0))],
+    )
     np.testing.assert_allclose(traj[-1][1:4], [0.75 * V * 30.0, 0.0, 7.5], atol=1e-9)
 
 
@@ -237,9 +267,18 @@ def test_depth_profile_in_motion_matches_independent_implementation():
     x0 = np.zeros(15)
     x0[2] = 1.0
     ref = Reference(current=(0.5, 0.4), lagged=False, profile=prof).simulate(x0, segs)
-    traj = product_run([("current.speed", 0.5), ("current.direction", 0.4), ("current.profile_depths", prof[0]),
-                        ("current.profile_factors", prof[1]), ("actuators.dynamics", "ideal"),
-                        ("initial.eta", [0, 0, 1.0, 0, 0])], segs, dt=0.005)
+    traj = product_run(
+        [
+            ("current.speed", 0.5),
+            ("current.direction", 0.4),
+            ("current.profile_depths", prof[0]),
+            ("current.profile_factors", prof[1]),
+            ("actuators.dynamics", "ideal"),
+            ("initial.eta", [0, 0, 1.0, 0, 0]),
+        ],
+        segs,
+        dt=0.005,
+    )
     # the profile's kinks make the RHS non-smooth: RK4 at a fixed step is good to ~1e-6 there
     np.testing.assert_allclose(traj[-1][1:13], ref[-1][1][:12], atol=1e-4)
     assert traj[-1][3] > 5.0  # it dived through the kink at 5 m

@@ -29,12 +29,18 @@ def forward_maps(sc, cmd, nu):
     ns = n / 60
     Ja = 0.944 * U / (ns * D) if ns > 0 else 0.0
     KT = 0.4566 + (0.1798 - 0.4566) / 0.6632 * Ja
-    T = rho * D ** 4 * KT * abs(ns) * ns
+    T = rho * D**4 * KT * abs(ns) * ns
     return 0.9 * T + Yr * d_r + Zs * d_s, a * Zs, -a * Yr
 
 
-@pytest.mark.parametrize("tau, nu", [((20.0, 0.5, -0.3), (1.5, 0.05, -0.02)), ((-5.0, -1.0, 0.8), (2.0, 0.0, 0.1)),
-                                     ((60.0, 0.0, 0.0), (0.8, 0.0, 0.0))])
+@pytest.mark.parametrize(
+    "tau, nu",
+    [
+        ((20.0, 0.5, -0.3), (1.5, 0.05, -0.02)),
+        ((-5.0, -1.0, 0.8), (2.0, 0.0, 0.1)),
+        ((60.0, 0.0, 0.0), (0.8, 0.0, 0.0)),
+    ],
+)
 def test_allocation_inverts_the_maps(remus, tau, nu):
     alloc = RemusAllocation(remus)
     cmd, delivered, sat = alloc(tau, nu)
@@ -78,8 +84,19 @@ def test_tracking_run_logs_roll_and_actuators(remus):
 
 
 def test_robustness_command(run_cli, tmp_path):
-    r = run_cli("robustness", "--starts", "1", "--vehicles", "remus100", "--duration", "remus100=2",
-                "--out", str(tmp_path / "rob"), "--no-progress", timeout=600)
+    r = run_cli(
+        "robustness",
+        "--starts",
+        "1",
+        "--vehicles",
+        "remus100",
+        "--duration",
+        "remus100=2",
+        "--out",
+        str(tmp_path / "rob"),
+        "--no-progress",
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr
     rows = (tmp_path / "rob" / "robustness.csv").read_text().strip().splitlines()
     assert len(rows) == 1 + 12  # header + 3 currents x 2 noise x 2 actuators
@@ -91,11 +108,29 @@ def test_robustness_command(run_cli, tmp_path):
 def test_render_still_of_remus(run_cli, tmp_path):
     """A run of the tracking scenario renders with REMUS's own scene (in a subprocess: MuJoCo fixes its GL
     backend at its first import)."""
-    r = run_cli("run", "--scenario", "remus100-tracking", "--set", "simulation.duration=2", "--out",
-                str(tmp_path / "run"), "--no-progress", timeout=300)
+    r = run_cli(
+        "run",
+        "--scenario",
+        "remus100-tracking",
+        "--set",
+        "simulation.duration=2",
+        "--out",
+        str(tmp_path / "run"),
+        "--no-progress",
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
-    r = run_cli("render", str(tmp_path / "run"), "--still", str(tmp_path / "s.png"), "--width", "320",
-                "--height", "240", timeout=300)
+    r = run_cli(
+        "render",
+        str(tmp_path / "run"),
+        "--still",
+        str(tmp_path / "s.png"),
+        "--width",
+        "320",
+        "--height",
+        "240",
+        timeout=300,
+    )
     if r.returncode != 0 and "GL" in r.stderr:
         pytest.skip(f"no offscreen GL: {r.stderr.strip()[-200:]}")
     assert r.returncode == 0, r.stderr
@@ -140,5 +175,6 @@ def test_water_speed_allocation_sees_the_current(remus):
     full = (0.0, 0.0, 5.0, 0.0, 0.0, 0.0) + (1.5, 0.0, 0.0, 0.0, 0.0, 0.0) + (0.0, 0.0, 900.0)
     ground = RemusAllocation(sc, current)(((10.0, 0.0, 0.2)), (1.5, 0.0, 0.0), full)
     water = RemusAllocation(sc.with_overrides([("actuators.allocation_speed", "water")]), current)(
-        (10.0, 0.0, 0.2), (1.5, 0.0, 0.0), full)
+        (10.0, 0.0, 0.2), (1.5, 0.0, 0.0), full
+    )
     assert water[0][0] / ground[0][0] == pytest.approx(2.25, rel=1e-9)

@@ -28,19 +28,37 @@ def both(overrides, segments, dt=0.01):
     return out[0].trajectory, out[1].trajectory
 
 
-@pytest.mark.parametrize("name, overrides, segments", [
-    ("step test", [], [(30.0, (5 * DEG, -5 * DEG, 1525.0)), (60.0, (5 * DEG, 0.0, 1525.0))]),
-    ("current, rolled start, reversing", [("current.speed", 0.5), ("current.direction", 1.0),
-                                          ("initial.roll", [0.3, 0.1]), ("initial.eta", [0, 0, 5, 0.2, 2.0]),
-                                          ("initial.nu", [1.0, 0.1, 0, 0.05, 0])],
-     [(20.0, (-8 * DEG, 6 * DEG, 1200.0)), (40.0, (10 * DEG, -10 * DEG, -500.0)), (60.0, (0.0, 3 * DEG, 800.0))]),
-    # under way: PVS's angle of attack atan2(w_r, u_r) jumps between +-pi when the water comes from astern
-    # (u_r < 0, models/remus100/README.md), which makes a start at rest in a following current ill-posed
-    ("sheared current, ideal actuators", [("current.speed", 0.4), ("current.profile_depths", [0.0, 30.0]),
-                                          ("current.profile_factors", [1.0, 0.2]), ("actuators.dynamics", "ideal"),
-                                          ("initial.nu", [1.0, 0, 0, 0, 0]), ("initial.eta", [0, 0, 2.0, 0, 0])],
-     [(60.0, (3 * DEG, 8 * DEG, 1400.0))]),
-])
+@pytest.mark.parametrize(
+    "name, overrides, segments",
+    [
+        ("step test", [], [(30.0, (5 * DEG, -5 * DEG, 1525.0)), (60.0, (5 * DEG, 0.0, 1525.0))]),
+        (
+            "current, rolled start, reversing",
+            [
+                ("current.speed", 0.5),
+                ("current.direction", 1.0),
+                ("initial.roll", [0.3, 0.1]),
+                ("initial.eta", [0, 0, 5, 0.2, 2.0]),
+                ("initial.nu", [1.0, 0.1, 0, 0.05, 0]),
+            ],
+            [(20.0, (-8 * DEG, 6 * DEG, 1200.0)), (40.0, (10 * DEG, -10 * DEG, -500.0)), (60.0, (0.0, 3 * DEG, 800.0))],
+        ),
+        # under way: PVS's angle of attack atan2(w_r, u_r) jumps between +-pi when the water comes from astern
+        # (u_r < 0, models/remus100/README.md), which makes a start at rest in a following current ill-posed
+        (
+            "sheared current, ideal actuators",
+            [
+                ("current.speed", 0.4),
+                ("current.profile_depths", [0.0, 30.0]),
+                ("current.profile_factors", [1.0, 0.2]),
+                ("actuators.dynamics", "ideal"),
+                ("initial.nu", [1.0, 0, 0, 0, 0]),
+                ("initial.eta", [0, 0, 2.0, 0, 0]),
+            ],
+            [(60.0, (3 * DEG, 8 * DEG, 1400.0))],
+        ),
+    ],
+)
 def test_plants_agree(name, overrides, segments):
     a, b = both(overrides, segments)
     np.testing.assert_allclose(b[:, 1:4], a[:, 1:4], atol=1e-6, err_msg=name)

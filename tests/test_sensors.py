@@ -10,8 +10,12 @@ from auv_mujoco.simulation import simulate
 
 
 def test_delay_bias_and_noise_statistics():
-    p = SensorParams(eta_noise=(0.1, 0.0, 0.0, 0.0, 0.0), nu_noise=(0.0, 0.0, 0.0, 0.0, 0.02),
-                     eta_bias=(0.0, 1.0, 0.0, 0.0, 0.0), delay=3)
+    p = SensorParams(
+        eta_noise=(0.1, 0.0, 0.0, 0.0, 0.0),
+        nu_noise=(0.0, 0.0, 0.0, 0.0, 0.02),
+        eta_bias=(0.0, 1.0, 0.0, 0.0, 0.0),
+        delay=3,
+    )
     sens = Sensors(p, seed=1)
     seen = []
     for k in range(20000):

@@ -8,8 +8,10 @@ from ..errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
 from ._common import add_scenario_arguments
 
 NAME = "openloop"
-HELP = ("drive the scenario's vehicle with actuator commands from a CSV (REMUS: t, delta_r, delta_s, n; "
-        "the paper's vehicle: t, tau_u, tau_q, tau_r), held row to row; write DIR/trajectory.csv")
+HELP = (
+    "drive the scenario's vehicle with actuator commands from a CSV (REMUS: t, delta_r, delta_s, n; "
+    "the paper's vehicle: t, tau_u, tau_q, tau_r), held row to row; write DIR/trajectory.csv"
+)
 
 
 def add_arguments(p):
@@ -40,6 +42,10 @@ def main(args) -> int:
         print(f"openloop completed: {rows} rows, plant {result.plant}; trajectory saved to {out}/trajectory.csv")
         return EXIT_OK
     f = result.failure
-    print(f"openloop FAILED at t = {f['time']:.4f} s, channel {f['channel']}: {f['reason']}\n"
-          f"{rows} rows saved to {out}/trajectory.csv", file=sys.stderr)
+    assert f is not None
+    print(
+        f"openloop FAILED at t = {f['time']:.4f} s, channel {f['channel']}: {f['reason']}\n"
+        f"{rows} rows saved to {out}/trajectory.csv",
+        file=sys.stderr,
+    )
     return EXIT_RUN_FAILED

@@ -14,8 +14,8 @@ def add_arguments(p):
 
 def markdown() -> str:
     from .. import registry
-    from ..params import field_docs
     from ..current import CurrentParams
+    from ..params import field_docs
     from ..scenario import (
         ActuatorParams,
         DisturbanceParams,

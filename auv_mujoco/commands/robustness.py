@@ -10,19 +10,34 @@ from ..errors import EXIT_OK, ScenarioError
 from ._common import ProgressBar
 
 NAME = "robustness"
-HELP = ("robustness study: {paper, remus100} x {no current, 0.3 m/s constant, 0.6 m/s Gauss-Markov} x "
-        "{noise off, on} x {ideal, lagged actuators}, Monte-Carlo over starts; table, CSV and figure")
+HELP = (
+    "robustness study: {paper, remus100} x {no current, 0.3 m/s constant, 0.6 m/s Gauss-Markov} x "
+    "{noise off, on} x {ideal, lagged actuators}, Monte-Carlo over starts; table, CSV and figure"
+)
 
 
 def add_arguments(p):
     p.add_argument("--starts", type=int, default=4, help="Monte-Carlo starts per grid point (default 4)")
-    p.add_argument("--radius", type=float, default=2.0, help="start positions within this distance (m) of the "
-                                                            "scenario's (default 2)")
-    p.add_argument("--success-distance", type=float, default=1.0,
-                   help="success: completed, mean distance to p_h over the last half below this (m; default 1)")
+    p.add_argument(
+        "--radius",
+        type=float,
+        default=2.0,
+        help="start positions within this distance (m) of the scenario's (default 2)",
+    )
+    p.add_argument(
+        "--success-distance",
+        type=float,
+        default=1.0,
+        help="success: completed, mean distance to p_h over the last half below this (m; default 1)",
+    )
     p.add_argument("--vehicles", default="paper,remus100", help="comma-separated subset of paper,remus100")
-    p.add_argument("--duration", action="append", default=[], metavar="VEHICLE=S",
-                   help="override a vehicle's run duration (s), e.g. paper=20")
+    p.add_argument(
+        "--duration",
+        action="append",
+        default=[],
+        metavar="VEHICLE=S",
+        help="override a vehicle's run duration (s), e.g. paper=20",
+    )
     p.add_argument("--out", metavar="DIR", required=True, help="results folder")
     p.add_argument("--no-progress", action="store_true")
 
@@ -58,8 +73,13 @@ def main(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ScenarioError("--out", str(out), "a directory (this path is a file)")
-    settings = StudySettings(starts=args.starts, start_radius=args.radius, success_distance=args.success_distance,
-                             vehicles=vehicles, duration=durations)
+    settings = StudySettings(
+        starts=args.starts,
+        start_radius=args.radius,
+        success_distance=args.success_distance,
+        vehicles=vehicles,
+        duration=durations,
+    )
     progress = None if args.no_progress else ProgressBar("robustness")
     points = run_study(settings, progress)
     try:

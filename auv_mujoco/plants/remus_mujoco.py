@@ -67,15 +67,16 @@ def load_model(scenario, name: str = "scene.xml"):
     model.body_ipos[body] = (rg[0], -rg[1], -rg[2])
     model.body_iquat[body] = (1.0, 0.0, 0.0, 0.0)
     a = scenario.actuators
-    for i, (limit, tc) in enumerate(((a.fin_limit, vm.c[K_TDELTA]), (a.fin_limit, vm.c[K_TDELTA]),
-                                     (a.rpm_limit, vm.c[K_TN]))):
+    for i, (limit, tc) in enumerate(
+        ((a.fin_limit, vm.c[K_TDELTA]), (a.fin_limit, vm.c[K_TDELTA]), (a.rpm_limit, vm.c[K_TN]))
+    ):
         model.actuator_ctrlrange[i] = (-limit, limit)
         model.actuator_actrange[i] = (-limit, limit)
         model.actuator_dynprm[i, 0] = tc if tc > 0 else 1.0  # unused when ideal (the callback reads ctrl)
     sim = scenario.simulation
     model.opt.timestep = sim.dt / sim.substeps
     if model.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4:
-        raise ScenarioError("models/remus100/remus100.xml <option integrator>", int(model.opt.integrator), 'RK4')
+        raise ScenarioError("models/remus100/remus100.xml <option integrator>", int(model.opt.integrator), "RK4")
     return model, vm
 
 
@@ -156,8 +157,19 @@ class Hydrodynamics:
 
     def __call__(self, model, data):
         p = self.plant
-        hydro_stage(self._qpos, self._qvel, self._act, self._ctrl, p.c, p.mats, p.current.ned,
-                    p.current.profile, self._M, self._qfrc, self._s)
+        hydro_stage(
+            self._qpos,
+            self._qvel,
+            self._act,
+            self._ctrl,
+            p.c,
+            p.mats,
+            p.current.ned,
+            p.current.profile,
+            self._M,
+            self._qfrc,
+            self._s,
+        )
         mujoco.mj_factorM(model, data)
 
 
@@ -225,8 +237,9 @@ class RemusMujocoPlant(Plant):
             for _ in range(self.substeps):
                 mujoco.mj_step(model, data)
         except (ArithmeticError, ValueError) as err:
-            raise SimulationFailure("plant", f"hydrodynamics at t = {data.time:.6g} s: "
-                                             f"{type(err).__name__}: {err}") from err
+            raise SimulationFailure(
+                "plant", f"hydrodynamics at t = {data.time:.6g} s: {type(err).__name__}: {err}"
+            ) from err
         finally:
             mujoco.set_mjcb_control(previous)
             mujoco.set_mju_user_warning(previous_warning)

@@ -40,11 +40,12 @@ class Remus100Params:
     g: float = param(9.81, gt=0, doc="gravity (m/s^2); PVS")
     length: float = param(1.6, gt=0, doc="hull length L (m); PVS, REMUS 100")
     diameter: float = param(0.19, gt=0, doc="hull diameter (m); PVS, REMUS 100")
-    r_bg: tuple = param([0.0, 0.0, 0.02], kind="floats", length=3,
-                        doc="CG relative to the CO (m); PVS: 2 cm below")
+    r_bg: tuple = param([0.0, 0.0, 0.02], kind="floats", length=3, doc="CG relative to the CO (m); PVS: 2 cm below")
     r_bb: tuple = param([0.0, 0.0, 0.0], kind="floats", length=3, doc="CB relative to the CO (m); PVS: at the CO")
     buoyancy_ratio: float = param(1.0, gt=0, doc="B / W; PVS: 1 (neutrally buoyant)")
-    hull_cd: float = param(0.42, gt=0, doc="axial drag coefficient on the frontal area pi b^2; PVS after Allen et al. 2000")
+    hull_cd: float = param(
+        0.42, gt=0, doc="axial drag coefficient on the frontal area pi b^2; PVS after Allen et al. 2000"
+    )
     wetted_fraction: float = param(0.7, gt=0, le=1, doc="S = fraction * L * D, the lift/drag reference area; PVS: 0.7")
     roll_added_ratio: float = param(0.3, ge=0, doc="A44 = ratio * I_x; PVS: 0.3")
     fin_area: float = param(0.00665, gt=0, doc="area of one fin (m^2); rudder and stern planes are two fins each; PVS")
@@ -60,30 +61,116 @@ class Remus100Params:
     thrust_deduction: float = param(0.1, ge=0, lt=1, doc="thrust deduction t; PVS")
     wake_factor: float = param(0.944, gt=0, doc="V_a = factor * U; PVS after Allen et al. 2000")
     ja_max: float = param(0.6632, gt=0, doc="advance number at 2.5 m/s and 1525 rpm; PVS")
-    kt: tuple = param([0.4566, 0.1798], kind="floats", length=2,
-                      doc="[K_T(0), K_T(Ja_max)], Wageningen B3-71.8; PVS")
-    kq: tuple = param([0.0700, 0.0312], kind="floats", length=2,
-                      doc="[K_Q(0), K_Q(Ja_max)], Wageningen B3-71.8; PVS")
-    roll_moment_scale: float = param(0.1, ge=0, doc="propeller roll moment K_prop times this; PVS: 1/10 to match experiments")
-    advance_speed: str = param("ground", kind="str", choices=("ground", "water"),
-                               doc="U in V_a = 0.944 U: PVS uses the ground speed |nu_1| ('ground'); "
-                                   "'water' uses |nu_r1| (the physically expected reading)")
-    crossflow_strips: int = param(20, kind="int", ge=1,
-                                  doc="dx = L / strips; PVS sums strips + 1 points from -L/2 to L/2")
+    kt: tuple = param([0.4566, 0.1798], kind="floats", length=2, doc="[K_T(0), K_T(Ja_max)], Wageningen B3-71.8; PVS")
+    kq: tuple = param([0.0700, 0.0312], kind="floats", length=2, doc="[K_Q(0), K_Q(Ja_max)], Wageningen B3-71.8; PVS")
+    roll_moment_scale: float = param(
+        0.1, ge=0, doc="propeller roll moment K_prop times this; PVS: 1/10 to match experiments"
+    )
+    advance_speed: str = param(
+        "ground",
+        kind="str",
+        choices=("ground", "water"),
+        doc="U in V_a = 0.944 U: PVS uses the ground speed |nu_1| ('ground'); "
+        "'water' uses |nu_r1| (the physically expected reading)",
+    )
+    crossflow_strips: int = param(
+        20, kind="int", ge=1, doc="dx = L / strips; PVS sums strips + 1 points from -L/2 to L/2"
+    )
 
 
 # -- constants array layout -------------------------------------------------
-(K_RHO, K_L, K_DIAM, K_S, K_CD0, K_W, K_B, K_XG, K_YG, K_ZG, K_XB, K_YB, K_ZB,
- K_D1, K_D2, K_D3, K_D4, K_D5, K_D6, K_FADE, K_AR, K_CLR, K_XR, K_AS, K_CLS, K_XS,
- K_DPROP, K_TPROP, K_WAKE, K_JAMAX, K_KT0, K_KTMAX, K_KQ0, K_KQMAX, K_ROLLSCALE,
- K_CD2D, K_NSTRIPS, K_DMAX_R, K_DMAX_S, K_NMAX, K_TDELTA, K_TN, K_WATER_ADVANCE,
- K_SIZE) = range(44)
+(
+    K_RHO,
+    K_L,
+    K_DIAM,
+    K_S,
+    K_CD0,
+    K_W,
+    K_B,
+    K_XG,
+    K_YG,
+    K_ZG,
+    K_XB,
+    K_YB,
+    K_ZB,
+    K_D1,
+    K_D2,
+    K_D3,
+    K_D4,
+    K_D5,
+    K_D6,
+    K_FADE,
+    K_AR,
+    K_CLR,
+    K_XR,
+    K_AS,
+    K_CLS,
+    K_XS,
+    K_DPROP,
+    K_TPROP,
+    K_WAKE,
+    K_JAMAX,
+    K_KT0,
+    K_KTMAX,
+    K_KQ0,
+    K_KQMAX,
+    K_ROLLSCALE,
+    K_CD2D,
+    K_NSTRIPS,
+    K_DMAX_R,
+    K_DMAX_S,
+    K_NMAX,
+    K_TDELTA,
+    K_TN,
+    K_WATER_ADVANCE,
+    K_SIZE,
+) = range(44)
 
 # Hoerner's 2-D cross-flow drag coefficient against B / (2T) (gnc.Hoerner's digitised curve)
-HOERNER_B2T = (0.0109, 0.1766, 0.3530, 0.4519, 0.4728, 0.4929, 0.4933, 0.5585, 0.6464, 0.8336,
-               0.9880, 1.3081, 1.6392, 1.8600, 2.3129, 2.6000, 3.0088, 3.4508, 3.7379, 4.0031)
-HOERNER_CD = (1.9661, 1.9657, 1.8976, 1.7872, 1.5837, 1.2786, 1.2108, 1.0836, 0.9986, 0.8796,
-              0.8284, 0.7599, 0.6914, 0.6571, 0.6307, 0.5962, 0.5868, 0.5859, 0.5599, 0.5593)
+HOERNER_B2T = (
+    0.0109,
+    0.1766,
+    0.3530,
+    0.4519,
+    0.4728,
+    0.4929,
+    0.4933,
+    0.5585,
+    0.6464,
+    0.8336,
+    0.9880,
+    1.3081,
+    1.6392,
+    1.8600,
+    2.3129,
+    2.6000,
+    3.0088,
+    3.4508,
+    3.7379,
+    4.0031,
+)
+HOERNER_CD = (
+    1.9661,
+    1.9657,
+    1.8976,
+    1.7872,
+    1.5837,
+    1.2786,
+    1.2108,
+    1.0836,
+    0.9986,
+    0.8796,
+    0.8284,
+    0.7599,
+    0.6914,
+    0.6571,
+    0.6307,
+    0.5962,
+    0.5868,
+    0.5859,
+    0.5599,
+    0.5593,
+)
 
 
 def skew(a):
@@ -95,11 +182,11 @@ def lamb_k_factors(a, b):
     """Lamb's k-factors (k1, k2, k') of a prolate spheroid with semi-axes a > b (Fossen 2021, 8.4.2)."""
     e = math.sqrt(1.0 - (b / a) ** 2)
     log = math.log((1.0 + e) / (1.0 - e))
-    alpha0 = 2.0 * (1.0 - e * e) / e ** 3 * (0.5 * log - e)
-    beta0 = 1.0 / e ** 2 - (1.0 - e * e) / (2.0 * e ** 3) * log
+    alpha0 = 2.0 * (1.0 - e * e) / e**3 * (0.5 * log - e)
+    beta0 = 1.0 / e**2 - (1.0 - e * e) / (2.0 * e**3) * log
     k1 = alpha0 / (2.0 - alpha0)
     k2 = beta0 / (2.0 - beta0)
-    k_prime = e ** 4 * (beta0 - alpha0) / ((2.0 - e * e) * (2.0 * e * e - (2.0 - e * e) * (beta0 - alpha0)))
+    k_prime = e**4 * (beta0 - alpha0) / ((2.0 - e * e) * (2.0 * e * e - (2.0 - e * e) * (beta0 - alpha0)))
     return k1, k2, k_prime
 
 
@@ -107,13 +194,13 @@ def lamb_k_factors(a, b):
 class Remus100Model:
     """Derived matrices and the packed constants of one parameter set."""
 
-    MRB: np.ndarray      # rigid-body mass about the CO
-    MA: np.ndarray       # added mass (diagonal)
+    MRB: np.ndarray  # rigid-body mass about the CO
+    MA: np.ndarray  # added mass (diagonal)
     M: np.ndarray
     Minv: np.ndarray
-    c: np.ndarray        # K_* constants
+    c: np.ndarray  # K_* constants
     mass: float
-    inertia_cg: tuple    # (I_x, I_y, I_z) at the CG
+    inertia_cg: tuple  # (I_x, I_y, I_z) at the CG
 
     @property
     def mats(self):
@@ -130,7 +217,7 @@ def build_model(p: Remus100Params, actuators) -> Remus100Model:
     """
     a, b = 0.5 * p.length, 0.5 * p.diameter
     S = p.wetted_fraction * p.length * p.diameter
-    mass = 4.0 / 3.0 * math.pi * p.rho * a * b * b           # a spheroid of sea water
+    mass = 4.0 / 3.0 * math.pi * p.rho * a * b * b  # a spheroid of sea water
     ix = 2.0 / 5.0 * mass * b * b
     iy = 1.0 / 5.0 * mass * (a * a + b * b)
     H = np.eye(6)
@@ -174,12 +261,17 @@ def build_model(p: Remus100Params, actuators) -> Remus100Model:
 
 def check_params(p: Remus100Params, prefix="remus100"):
     if not p.length > p.diameter:
-        raise ScenarioError(f"{prefix}.diameter", p.diameter, f"less than remus100.length = {p.length} (prolate spheroid)")
+        raise ScenarioError(
+            f"{prefix}.diameter", p.diameter, f"less than remus100.length = {p.length} (prolate spheroid)"
+        )
     if p.r_bg[2] - p.r_bb[2] < 0:
-        raise ScenarioError(f"{prefix}.r_bg", list(p.r_bg), "the CG at or below the CB (z_g >= z_b): roll and pitch stable")
+        raise ScenarioError(
+            f"{prefix}.r_bg", list(p.r_bg), "the CG at or below the CB (z_g >= z_b): roll and pitch stable"
+        )
 
 
 # -- per-sample functions (compiled) ------------------------------------------
+
 
 @njit
 def saturate(x, limit):
@@ -307,11 +399,11 @@ def propeller(c, n_rpm, U):
         Va = c[K_WAKE] * U
         kt_slope = (c[K_KTMAX] - c[K_KT0]) / c[K_JAMAX]
         kq_slope = (c[K_KQMAX] - c[K_KQ0]) / c[K_JAMAX]
-        X = rho * D ** 4 * (c[K_KT0] * abs(n) * n + kt_slope * (Va / D) * abs(n))
-        K = rho * D ** 5 * (c[K_KQ0] * abs(n) * n + kq_slope * (Va / D) * abs(n))
+        X = rho * D**4 * (c[K_KT0] * abs(n) * n + kt_slope * (Va / D) * abs(n))
+        K = rho * D**5 * (c[K_KQ0] * abs(n) * n + kq_slope * (Va / D) * abs(n))
     else:
-        X = rho * D ** 4 * c[K_KT0] * abs(n) * n
-        K = rho * D ** 5 * c[K_KQ0] * abs(n) * n
+        X = rho * D**4 * c[K_KT0] * abs(n) * n
+        K = rho * D**5 * c[K_KQ0] * abs(n) * n
     return X, K
 
 
@@ -384,7 +476,7 @@ def body_forces(s, cmd, c, MA, cur, prof_z, prof_f):
     alpha = math.atan2(w_r, u_r)
     # C_A on the relative velocity, its Munk and pitch/yaw coupling entries zeroed (PVS)
     CA = coriolis_from_mass(MA, nu_r)
-    for (i, j) in ((4, 0), (0, 4), (4, 2), (2, 4), (5, 0), (0, 5), (5, 1), (1, 5)):
+    for i, j in ((4, 0), (0, 4), (4, 2), (2, 4), (5, 0), (0, 5), (5, 1), (1, 5)):
         CA[i, j] = 0.0
     fade = math.exp(-c[K_FADE] * U_r)
     D = (c[K_D1] * fade, c[K_D2] * fade, c[K_D3], c[K_D4], c[K_D5], c[K_D6])
@@ -499,11 +591,11 @@ def allocate(c, tau_u, tau_q, tau_r, u, v, w, U_floor):
     X_r, X_s, Y_r, Z_s = fin_forces(c, d_r, d_s, U_rh, U_rv)
     X_prop = (tau_u - X_r - X_s) / (1.0 - c[K_TPROP])
     D = c[K_DPROP]
-    rho_d4 = c[K_RHO] * D ** 4
+    rho_d4 = c[K_RHO] * D**4
     U = math.sqrt(u * u + v * v + w * w)
     if X_prop > 0.0:
         kt_slope = (c[K_KTMAX] - c[K_KT0]) / c[K_JAMAX]
-        b = kt_slope * c[K_WAKE] * U / D      # K_T0 n^2 + b n = X / (rho D^4)
+        b = kt_slope * c[K_WAKE] * U / D  # K_T0 n^2 + b n = X / (rho D^4)
         n_rps = (-b + math.sqrt(b * b + 4.0 * c[K_KT0] * X_prop / rho_d4)) / (2.0 * c[K_KT0])
     else:
         n_rps = -math.sqrt(-X_prop / (rho_d4 * c[K_KT0]))
