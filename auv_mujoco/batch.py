@@ -1,66 +1,55 @@
-"""N independent closed-loop runs at once: the loop of ``simulation.simulate`` over arrays.
+"""N independent closed-loop runs: the compiled loop of ``auv_mujoco.kernel`` over runs.
 
-The per-sample blocks (LOS (10)-(16), bound (23), transform (24), virtual
-control (36), filter (38)-(40), H-infinity law (47), trigger (48)-(51),
-saturation (6), plant (4)-(5) by RK4) are the *same functions* a single run
-calls, with the array namespace :data:`auv_mujoco.xp.ARRAY`: every channel
-value is a numpy array of shape (N,), one entry per run.  The loop below
-mirrors :func:`auv_mujoco.simulation.simulate` statement for statement:
+A batch is :func:`auv_mujoco.kernel.run_chunk` over its runs, window by
+window of :data:`WINDOW` samples: the kernel writes each sample's log row
+into a buffer (runs x WINDOW x columns), and recorders decide what is kept:
 
-    reference -> controller.compute -> trigger.update -> saturation (6) of the
-    held value -> log -> plant.advance
+* the reductions that the per-run summaries need (always; full rate);
+* a decimated log, every ``log_every``-th row (``log_every = 1``: the full
+  log, as a single run keeps it; ``None``: none).
+
+A single run is the same kernel with one run, so a batch member equals the
+single run with the same initial state, seed and disturbance phase bit for
+bit, on any CPU (``tests/test_batch.py``).  Components without a compiled
+kernel (a plugin) run member by member through the Python loop
+(``simulation.simulate(..., engine="python")``), with the same recorders.
 
 What may differ between the runs of one batch (a :class:`RunSet`): the
-initial state, the uncertainty seed and the disturbance phase -- the values
-the blocks broadcast.  Everything else (gains, T_c, limits, the disturbance
-scale...) is shared: a sweep over scenario keys runs one batch per grid
-point (``auv_mujoco.sweep``), so no block ever has to accept a per-run gain.
+initial state, the uncertainty seed and the disturbance phase.  Everything
+else (gains, T_c, limits, the disturbance scale...) is shared: a sweep over
+scenario keys runs one batch per grid point (``auv_mujoco.sweep``).
 
 Failures keep the single run's semantics per run: a run whose controller
-fails at sample k (the controller's ``FailureCheck``, or a non-finite value
-in one channel's computation) stops at time k dt with samples 0..k-1
-logged; a run whose plant state becomes non-finite or reaches
-|theta| = pi/2 stops at (k+1) dt with sample k logged.  A failed run keeps
-being computed (its entries turn into NaN harmlessly, numpy being
-element-wise) but is masked out of every metric and of its log.  One
-difference: where Python's ``math`` raises (``OverflowError``,
-``ZeroDivisionError``), numpy returns inf/NaN; the batch catches that as a
-non-finite value in the same channel at the same sample, so failure time and
-channel agree with the single run but the ``reason`` text may not.
+fails at sample k stops at time k dt with samples 0..k-1 logged; a run
+whose plant state becomes non-finite or reaches |theta| = pi/2 stops at
+(k+1) dt with sample k logged.  The kernel stops computing a failed run.
 
-Memory: the full-rate quantities the summary needs are reduced in windows
-of :data:`WINDOW` samples (vectorised over samples and runs) and discarded;
-only the trigger flags are kept at full rate (1 byte per run, channel and
-sample, for the median inter-event time) and the full log row is kept every
-``log_every`` samples.  N = 1000 runs of 40 s with ``log_every = 100``, in
-chunks of 500 on two workers, peaked at 0.39 GB per worker and 0.52 GB in
-the parent that gathers the logs (``benchmarks/bench_batch.py`` prints it).
+Memory: the window buffer (runs x 256 x 76 floats: 78 MB for 500 runs),
+the trigger flags at full rate (1 byte per run, channel and sample, for the
+median inter-event time) and the decimated log (``benchmarks/bench_batch.py``
+prints the peak).
 
 The per-run summaries are those of :func:`auv_mujoco.metrics.summarize`,
-computed from these reductions; ``tests/test_batch.py`` checks them against
+computed from the reductions; ``tests/test_batch.py`` checks them against
 ``summarize`` of the single runs.
 """
 
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import ScenarioError
-from .metrics import CHANNELS, build_summary, path_turns
+from .metrics import build_summary, path_turns
 from .metrics import json_float as _f
 from .results import Results, column_layout
-from .simulation import make_controller, make_plant, make_trigger
+from .simulation import make_controller, make_trigger, resolve_engine, simulate
 from .uncertainty import UncertaintyStream
-from .xp import ARRAY, SCALAR
 
 WINDOW = 256
-"""Samples per reduction window (a few MB per 1000 runs)."""
-
-HALF_PI = 1.5707963267948966
-CHANNEL_INDEX = {"u": 0, "q": 1, "r": 2, "plant": 3}
+"""Samples per kernel call and reduction window."""
 
 
 @dataclass(frozen=True)
@@ -107,9 +96,11 @@ class RunSet:
 
 
 class _Reductions:
-    """Window-wise reductions of the full-rate series that ``summarize`` reads."""
+    """Window-wise reductions of the full-rate series that ``summarize`` reads.
 
-    def __init__(self, n_runs, n_samples, dt, Tc, band, eta0):
+    Arrays are per run first: a window's series are (runs, K, 3)."""
+
+    def __init__(self, n_runs, n_samples, dt, Tc, band, eta0, literal):
         N = n_runs
         self.N, self.dt, self.n_samples = N, dt, n_samples
         # summarize's "after T_c": t >= T_c - 1e-12 with t = k dt
@@ -117,22 +108,16 @@ class _Reductions:
         while k_tc < n_samples and not k_tc * dt >= Tc - 1e-12:
             k_tc += 1
         self.k_tc = k_tc
-        self.band = np.asarray(band, float)[None, :, None]
-        shape = (WINDOW, 3, N)
-        self.delta = np.zeros(shape)
-        self.bound = np.zeros(shape)
-        self.applied = np.zeros(shape)
-        self.saturated = np.zeros(shape, dtype=bool)
-        self.pos = np.zeros(shape)
-        self.surge = np.zeros((WINDOW, N))
-        self.psi = np.zeros((WINDOW, N))
-        self.fired = np.zeros((n_samples, 3, N), dtype=bool)
-        z3 = lambda: np.zeros((3, N))  # noqa: E731
+        self.band = np.asarray(band, float)[None, None, :]
+        self.literal = literal
+        self.side = None
+        self.fired = np.zeros((N, n_samples, 3), dtype=bool)
+        z3 = lambda: np.zeros((N, 3))  # noqa: E731
         self.sum_abs, self.sum_tabs, self.energy, self.tv = z3(), z3(), z3(), z3()
-        self.max_after = np.full((3, N), -np.inf)
-        self.last_outside = np.full((3, N), -1, dtype=np.int64)
-        self.violations = np.zeros((3, N), dtype=np.int64)
-        self.sat_count = np.zeros((3, N), dtype=np.int64)
+        self.max_after = np.full((N, 3), -np.inf)
+        self.last_outside = np.full((N, 3), -1, dtype=np.int64)
+        self.violations = np.zeros((N, 3), dtype=np.int64)
+        self.sat_count = np.zeros((N, 3), dtype=np.int64)
         self.reverse_after = np.zeros(N, dtype=np.int64)
         self.dist_sum = np.zeros(N)
         self.dist_sum_after = np.zeros(N)
@@ -140,65 +125,57 @@ class _Reductions:
         self.prev_applied = None
         self.psi_first = np.array(eta0[:, 4], float)
         self.psi_last = np.array(eta0[:, 4], float)
-        self.k0 = 0
-        self.fill = 0
 
-    def push(self, k, delta, bound, applied, saturated, fired, eta, u, ref_p):
-        j = self.fill
-        for i in range(3):
-            self.delta[j, i] = delta[i]
-            self.bound[j, i] = bound[i]
-            self.applied[j, i] = applied[i]
-            self.saturated[j, i] = saturated[i]
-            self.fired[k, i] = fired[i]
-            self.pos[j, i] = eta[i] - ref_p[i]
-        self.psi[j] = eta[4]
-        self.surge[j] = u
-        self.fill = j + 1
-
-    def flush(self, done):
-        """Reduce the window; ``done`` (N,): samples logged per run so far."""
-        w = self.fill
-        if w == 0:
-            return
-        k = self.k0 + np.arange(w)
-        valid = k[:, None] < done[None, :]
-        v3 = valid[:, None, :]
+    def add(self, k0, rows, layout, done):
+        """Reduce samples k0 ... k0 + K - 1 from ``rows`` (runs, K, columns);
+        ``done`` (runs,): samples logged per run."""
+        K = rows.shape[1]
+        k = k0 + np.arange(K)
+        valid = k[None, :] < done[:, None]
+        v3 = valid[:, :, None]
         t = k * self.dt
-        absd = np.abs(self.delta[:w])
+        col = lambda name: rows[:, :, layout.slice(name)]  # noqa: E731
+        names = layout.names
+        delta = col("delta") if "delta" in names else col("los")
+        bound = col("bound") if "bound" in names else np.full_like(delta, np.inf)
+        applied = col("applied")
+        self.fired[:, k0:k0 + K] = col("triggered") > 0.5
+        absd = np.abs(delta)
         absd_v = np.where(v3, absd, 0.0)
-        self.sum_abs += absd_v.sum(axis=0)
-        self.sum_tabs += (absd_v * t[:, None, None]).sum(axis=0)
+        self.sum_abs += absd_v.sum(axis=1)
+        self.sum_tabs += (absd_v * t[None, :, None]).sum(axis=1)
         after = k >= self.k_tc
         if after.any():
-            self.max_after = np.maximum(self.max_after, np.where(v3 & after[:, None, None], absd, -np.inf).max(axis=0))
+            self.max_after = np.maximum(self.max_after,
+                                        np.where(v3 & after[None, :, None], absd, -np.inf).max(axis=1))
         outside = (absd > self.band) & v3
-        any_out = outside.any(axis=0)
-        last = w - 1 - np.argmax(outside[::-1], axis=0)
-        self.last_outside = np.where(any_out, self.k0 + last, self.last_outside)
-        self.violations += ((absd >= self.bound[:w]) & v3).sum(axis=0)
-        a = self.applied[:w]
-        self.energy += np.where(v3, a * a, 0.0).sum(axis=0)
-        prev = a[:1] if self.prev_applied is None else self.prev_applied[None]
-        step = np.abs(np.diff(np.concatenate([prev, a]), axis=0))
-        self.tv += np.where(v3, step, 0.0).sum(axis=0)
-        self.prev_applied = a[w - 1].copy()
-        self.sat_count += (self.saturated[:w] & v3).sum(axis=0)
-        va = valid & after[:, None]
-        self.reverse_after += ((self.surge[:w] < 0) & va).sum(axis=0)
-        dist = np.sqrt((self.pos[:w] ** 2).sum(axis=1))
-        self.dist_sum += np.where(valid, dist, 0.0).sum(axis=0)
-        self.dist_sum_after += np.where(va, dist, 0.0).sum(axis=0)
+        any_out = outside.any(axis=1)
+        last = K - 1 - np.argmax(outside[:, ::-1], axis=1)
+        self.last_outside = np.where(any_out, k0 + last, self.last_outside)
+        if self.literal:  # metrics.bound_violations: the far side of varpi from where delta(0) started
+            if self.side is None:
+                self.side = np.where(bound[:, :1] - delta[:, :1] >= 0, 1.0, -1.0)
+            outside_bound = (bound - delta) * self.side <= 0
+        else:
+            outside_bound = absd >= bound
+        self.violations += (outside_bound & v3).sum(axis=1)
+        self.energy += np.where(v3, applied * applied, 0.0).sum(axis=1)
+        prev = applied[:, :1] if self.prev_applied is None else self.prev_applied[:, None]
+        step = np.abs(np.diff(np.concatenate([prev, applied], axis=1), axis=1))
+        self.tv += np.where(v3, step, 0.0).sum(axis=1)
+        self.prev_applied = applied[:, K - 1].copy()
+        self.sat_count += ((col("saturated") > 0.5) & v3).sum(axis=1)
+        va = valid & after[None, :]
+        self.reverse_after += ((col("nu")[:, :, 0] < 0) & va).sum(axis=1)
+        dist = np.sqrt(((col("eta")[:, :, :3] - col("reference")) ** 2).sum(axis=2))
+        self.dist_sum += np.where(valid, dist, 0.0).sum(axis=1)
+        self.dist_sum_after += np.where(va, dist, 0.0).sum(axis=1)
         if after.any():
-            self.dist_max_after = np.maximum(self.dist_max_after, np.where(va, dist, -np.inf).max(axis=0))
-        # the last logged yaw of each run
-        n_valid = valid.sum(axis=0)
+            self.dist_max_after = np.maximum(self.dist_max_after, np.where(va, dist, -np.inf).max(axis=1))
+        n_valid = valid.sum(axis=1)
         has = n_valid > 0
-        self.psi_last = np.where(has, self.psi[np.maximum(n_valid - 1, 0), np.arange(self.N)], self.psi_last)
-        self.k0 += w
-        self.fill = 0
-
-
+        psi = col("eta")[:, :, 4]
+        self.psi_last = np.where(has, psi[np.arange(self.N), np.maximum(n_valid - 1, 0)], self.psi_last)
 
 
 class _ReferenceLog:
@@ -216,7 +193,7 @@ def _summaries(red: _Reductions, done, failures, scenario_dict, reference, wall_
     dt = red.dt
     n_total = red.n_samples
     times = np.arange(n_total) * dt
-    ref_all = np.stack(reference.sample(ARRAY, times).p, axis=1)
+    ref_all = reference.positions(times)
     turns_cache = {}
     Tc = float(scenario_dict.get("controller", {}).get("Tc", 5.0))
     band = scenario_dict.get("metrics", {}).get("settle_band", [0.1, 0.05, 0.05])
@@ -226,28 +203,28 @@ def _summaries(red: _Reductions, done, failures, scenario_dict, reference, wall_
         n_after = max(0, n - red.k_tc)
         if n not in turns_cache:
             turns_cache[n] = path_turns(_ReferenceLog(ref_all[:n]))
-        fired = red.fired[:n, :, r]
+        fired = red.fired[r, :n]
         triggers = fired.sum(axis=0)
         iets = [np.diff(times[:n][fired[:, i]]) for i in range(3)]
 
         if n:
-            mean_abs = red.sum_abs[:, r] / n
-            iae = red.sum_abs[:, r] * dt
-            itae = red.sum_tabs[:, r] * dt
-            energy = red.energy[:, r] * dt
-            tv = red.tv[:, r]
+            mean_abs = red.sum_abs[r] / n
+            iae = red.sum_abs[r] * dt
+            itae = red.sum_tabs[r] * dt
+            energy = red.energy[r] * dt
+            tv = red.tv[r]
             settle = []
             for i in range(3):
-                last = int(red.last_outside[i, r])
+                last = int(red.last_outside[r, i])
                 settle.append(0.0 if last < 0 else (None if last == n - 1 else float(times[last])))
         else:
             mean_abs = iae = itae = energy = tv = settle = [None] * 3
-        max_after = red.max_after[:, r] if n_after else [None] * 3
-        violations = red.violations[:, r] if n else np.zeros(3, int)
+        max_after = red.max_after[r] if n_after else [None] * 3
+        violations = red.violations[r] if n else np.zeros(3, int)
         summary = build_summary(
             failure=failures[r], n=n, duration=_f((n - 1) * dt) if n else 0.0, Tc=Tc, band=band,
             mean_abs=mean_abs, max_after=max_after, settle=settle, violations=violations, triggers=triggers,
-            saturated_fraction=red.sat_count[:, r] / n if n else [None] * 3,
+            saturated_fraction=red.sat_count[r] / n if n else [None] * 3,
             reverse_after=_f(red.reverse_after[r] / n_after) if n_after else None,
             net_yaw=_f((red.psi_last[r] - red.psi_first[r]) / (2 * np.pi)) if n else 0.0,
             reference_turns=turns_cache[n],
@@ -285,6 +262,8 @@ class BatchResults:
     scenario: dict
     log_every: int | None
     wall_time_s: float
+    engine: str = "compiled"
+    plant: str = "AnalyticPlant"
 
     @property
     def n(self) -> int:
@@ -301,184 +280,92 @@ class BatchResults:
         scen["disturbance"] = {**scen["disturbance"], "phase": float(self.runs.phase[i])}
         return DecimatedResults(log=np.ascontiguousarray(self.log[rows, :, i]), layout=self.layout, scenario=scen,
                                 failure=self.failures[i], wall_time_s=self.wall_time_s / self.n,
-                                plant="AnalyticPlant",
-                                extra={"log_every": self.log_every, "summary": self.summaries[i]})
+                                plant=self.plant,
+                                extra={"log_every": self.log_every, "summary": self.summaries[i],
+                                       "engine": self.engine})
 
 
-# Where the paper controller's single run raises on an arithmetic error, by
-# the first diagnostic of the channel that is non-finite (paper.py's stages).
-_STAGES = (("widening", "bound (23)"), ("bound", "bound (23)"), ("bound_rate", "bound (23)"),
-           ("xi", "transform (24)"), ("alpha", "virtual control (36)"), ("alpha_c", "filter (38)-(40)"),
-           ("velocity_error", "filter (38)-(40)"))
-
-
-def _nonfinite_stage(diagnostics, out, i, r):
-    for name, stage in _STAGES:
-        if name in diagnostics:
-            value = np.asarray(out.diagnostics[diagnostics.index(name)][i])
-            if not np.isfinite(value[r] if value.ndim else value):
-                return stage
-    return None
-
-
-def _channel_values(out, i, watched):
-    """Channel i's command and its entries of the watched diagnostics (those
-    the summary reads); NaN or inf in any of them ends the run."""
-    return [out.command[i]] + [out.diagnostics[j][i] for j in watched]
+def _check(scenario, log_every):
+    if log_every is not None and (isinstance(log_every, bool) or int(log_every) < 1):
+        raise ScenarioError("log_every", log_every, "a whole number of samples >= 1, or None for no log")
 
 
 def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None = 100,
-                   progress=None) -> BatchResults:
+                   progress=None, engine: str = "compiled") -> BatchResults:
     """Run the batch ``runs`` (default: one nominal run) of ``scenario``.
 
     ``log_every``: keep the full log row every this many samples (1: every
-    sample, as ``simulate`` does; None: no log, summaries only).  Never
-    raises :class:`~auv_mujoco.errors.SimulationFailure`: each run's failure
-    is in ``failures[i]`` (the dict of ``Results.failure``).
+    sample, as ``simulate`` does; None: no log, summaries only).  ``engine``
+    as for :func:`~auv_mujoco.simulation.simulate`.  Never raises
+    :class:`~auv_mujoco.errors.SimulationFailure`: each run's failure is in
+    ``failures[i]`` (the dict of ``Results.failure``).
     """
-    if scenario.plant.name != "ode":
-        raise ScenarioError("plant.name", scenario.plant.name,
-                            "'ode': batches run on the analytic plant (a MuJoCo model steps one run at a time)")
-    if log_every is not None and (isinstance(log_every, bool) or int(log_every) < 1):
-        raise ScenarioError("log_every", log_every, "a whole number of samples >= 1, or None for no log")
+    _check(scenario, log_every)
     runs = runs if runs is not None else RunSet.nominal(scenario, 1)
+    if resolve_engine(scenario, engine) == "python":
+        return _batch_python(scenario, runs, log_every, progress)
+    from .kernel import LoopState, loop_kernel
+
     N = runs.n
     sim = scenario.simulation
     dt, n = sim.dt, sim.n_steps
-    lim_u, lim_q, lim_r = scenario.actuators.limits
-    # The per-run disturbance phase goes into the plant's right-hand side as an
-    # array (paper_disturbance broadcasts); the frozen dataclass is not
-    # re-validated, the draws were.
-    phase = runs.phase.astype(float)
-    # a phase shared by every run stays a float: scalar trig in the plant
-    phase = float(phase[0]) if N and np.all(phase == phase[0]) else phase
-    batch_scenario = replace(scenario, disturbance=replace(scenario.disturbance, phase=phase))
-    plant = make_plant(batch_scenario, xp=ARRAY)
-    controller = make_controller(scenario, xp=ARRAY, n_runs=N)
-    trigger = make_trigger(scenario, xp=ARRAY)
-    uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta,
-                                    [int(s) for s in runs.seed], "array")
-    reference = scenario.reference
+    controller = make_controller(scenario)
+    lk = loop_kernel(scenario, controller, make_trigger(scenario))
     layout = column_layout(controller.DIAGNOSTICS)
-    names = layout.names
-    i_delta = controller.DIAGNOSTICS.index("delta") if "delta" in names else controller.DIAGNOSTICS.index("los")
-    i_bound = controller.DIAGNOSTICS.index("bound") if "bound" in names else None
-    watched = [i_delta] + ([i_bound] if i_bound is not None else [])
     scenario_dict = scenario.to_dict()
     red = _Reductions(N, n + 1, dt, float(scenario_dict.get("controller", {}).get("Tc", 5.0)),
-                      scenario.metrics.settle_band, runs.eta0)
+                      scenario.metrics.settle_band, runs.eta0,
+                      scenario_dict.get("controller", {}).get("transform") == "literal")
     if log_every is not None:
         log_samples = np.arange(0, n + 1, int(log_every))
         log = np.zeros((log_samples.size, layout.width, N))
     else:
         log_samples = log = None
-    state = plant.reset(tuple(runs.eta0[:, j].astype(float) for j in range(5)),
-                        tuple(runs.nu0[:, j].astype(float) for j in range(5)), 0.0)
-    controller.reset()
-    trigger.reset()
-    checks = getattr(controller, "failures", None)
-    saturated = (np.zeros(N, bool),) * 3
-    failed = np.zeros(N, bool)
-    done = np.full(N, n + 1, dtype=np.int64)
-    fail_time = np.full(N, np.nan)
-    fail_channel = np.full(N, "", dtype=object)
-    fail_reason = np.full(N, "", dtype=object)
-    zeros = np.zeros(N)
-
-    def record(new, k_done, time, channel, reason_of):
-        """Runs ``new`` stop: ``k_done`` samples logged; ``reason_of(r)`` per run."""
-        nonlocal failed
-        for r in np.nonzero(new)[0]:
-            fail_reason[r] = reason_of(r)
-        done[new] = k_done
-        fail_time[new] = time
-        fail_channel[new] = channel
-        failed = failed | new
-
+    state = LoopState(lk, runs.eta0, runs.nu0, runs.phase.astype(float))
+    uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta,
+                                    [int(s) for s in runs.seed])
+    rows = np.zeros((N, WINDOW, layout.width))
     start = _time.perf_counter()
-    tick = max(1, (n + 1) // 100)
-    j_log = 0
-    with np.errstate(all="ignore"):
-        for k in range(n + 1):
-            t = k * dt
-            ref = reference.sample(SCALAR, t)
-            out = controller.compute(t, state.eta, state.nu, ref, saturated)
-            # Controller failures at sample k: the run stops at k dt, sample k not logged.
-            bad_any = None
-            total = zeros
-            for i in range(3):
-                for v in _channel_values(out, i, watched):
-                    total = total + v
-            if checks is not None and checks.failed.any():
-                bad_any = checks.failed & ~failed
-            nonfinite = ~np.isfinite(total) & ~failed
-            if nonfinite.any() or (bad_any is not None and bad_any.any()):
-                for i, ch in enumerate(CHANNELS):
-                    s = zeros
-                    for v in _channel_values(out, i, watched):
-                        s = s + v
-                    by_check = (checks.failed & (checks.channel == ch)) if checks is not None else np.zeros(N, bool)
-                    new = (by_check | ~np.isfinite(s)) & ~failed
-                    if new.any():
-                        def reason_of(r, i=i, ch=ch, by_check=by_check):
-                            stage = _nonfinite_stage(controller.DIAGNOSTICS, out, i, r)
-                            if by_check[r] and not (stage and checks.reason[r].startswith("non-finite")):
-                                return checks.reason[r]
-                            return (f"{stage or 'channel ' + ch}: non-finite value (numpy overflow or "
-                                    f"division by zero, where a single run raises)")
-
-                        record(new, k, t, ch, reason_of)
-                if checks is not None:
-                    checks.failed |= failed  # a masked run never records a later failure
-            held, fired, internal = trigger.update(k, t, out)
-            h_u, h_q, h_r = held
-            # saturation (6) on the held command
-            a_u = np.minimum(np.maximum(h_u, -lim_u), lim_u)  # = the scalar branches, NaN kept
-            a_q = np.minimum(np.maximum(h_q, -lim_q), lim_q)
-            a_r = np.minimum(np.maximum(h_r, -lim_r), lim_r)
-            applied = (a_u, a_q, a_r)
-            saturated = (a_u != h_u, a_q != h_q, a_r != h_r)
-            delta = uncertainty.draw(k)
-            diag = out.diagnostics
-            red.push(k, diag[i_delta], diag[i_bound] if i_bound is not None else (np.inf,) * 3, applied, saturated,
-                     fired, state.eta, state.nu[0], ref.p)
-            if log is not None and j_log < log_samples.size and log_samples[j_log] == k:
-                row = ((t,) + state.eta + state.nu + ref.p + out.target + sum(diag, ()) + out.command + held
-                       + applied + fired + internal + saturated + delta)
-                dest = log[j_log]
-                for c, value in enumerate(row):
-                    dest[c] = value
-                j_log += 1
-            if k < n:
-                state = plant.advance(applied, delta)
-                s = state.eta + state.nu
-                total = s[0]
-                for v in s[1:]:
-                    total = total + v
-                bad_state = ~np.isfinite(total)
-                bad_pitch = ~(np.abs(s[3]) < HALF_PI)
-                new = (bad_state | bad_pitch) & ~failed
-                if new.any():
-                    def reason_of(r, s=s, bad_state=bad_state):
-                        sr = tuple(float(x[r]) for x in s)  # the single run's message, same formatting
-                        return (f"non-finite state {sr}" if bad_state[r] else
-                                f"pitch theta = {sr[3]:.4f} rad reached +-pi/2 (Assumption 4)")
-
-                    # the plant fails over sample k: time (k+1) dt, sample k logged
-                    record(new, k + 1, (k + 1) * dt, "plant", reason_of)
-                    if checks is not None:
-                        checks.failed |= failed
-            if red.fill == WINDOW or k == n:
-                red.flush(done)
-            if progress is not None and k % tick == 0:
-                progress(k + 1, n + 1)
+    for k0 in range(0, n + 1, WINDOW):
+        k1 = min(n + 1, k0 + WINDOW)
+        state.run(lk, k0, k1, uncertainty.rows(k0, k1), rows)
+        done = state.done(n + 1)
+        window = rows[:, :k1 - k0]
+        red.add(k0, window, layout, done)
+        if log is not None:
+            j = np.nonzero((log_samples >= k0) & (log_samples < k1))[0]
+            log[j] = np.transpose(window[:, log_samples[j] - k0], (1, 2, 0))
+        if progress is not None:
+            progress(k1, n + 1)
     wall = _time.perf_counter() - start
-    if progress is not None:
-        progress(n + 1, n + 1)
-    failures = [None if not failed[r] else
-                {"time": float(fail_time[r]), "channel": str(fail_channel[r]), "reason": str(fail_reason[r])}
-                for r in range(N)]
-    summaries = _summaries(red, done, failures, scenario_dict, reference, wall / N, type(plant).__name__)
+    done = state.done(n + 1)
+    failures = [state.failure(r, dt) for r in range(N)]
+    summaries = _summaries(red, done, failures, scenario_dict, scenario.reference, wall / N, "AnalyticPlant")
     return BatchResults(runs=runs, summaries=summaries, failures=failures, done=done, log=log,
                         log_samples=log_samples, layout=layout, scenario=scenario_dict,
                         log_every=None if log_every is None else int(log_every), wall_time_s=wall)
+
+
+def _batch_python(scenario, runs, log_every, progress):
+    """The batch as single runs of the Python loop (components without a compiled kernel)."""
+    n = scenario.simulation.n_steps
+    start = _time.perf_counter()
+    members = []
+    for i in range(runs.n):
+        members.append(simulate(runs.member_scenario(scenario, i), engine="python"))
+        if progress is not None:
+            progress(((i + 1) * (n + 1)) // runs.n, n + 1)
+    wall = _time.perf_counter() - start
+    layout = members[0].layout
+    log = log_samples = None
+    if log_every is not None:
+        log_samples = np.arange(0, n + 1, int(log_every))
+        log = np.zeros((log_samples.size, layout.width, runs.n))
+        for i, m in enumerate(members):
+            kept = m.log[::int(log_every)]
+            log[:kept.shape[0], :, i] = kept
+    return BatchResults(runs=runs, summaries=[m.summary() for m in members], failures=[m.failure for m in members],
+                        done=np.array([m.samples for m in members], dtype=np.int64), log=log,
+                        log_samples=log_samples, layout=layout, scenario=scenario.to_dict(),
+                        log_every=None if log_every is None else int(log_every), wall_time_s=wall,
+                        engine="python", plant=members[0].plant)

@@ -13,22 +13,30 @@ With NOTES 5's reading of the garbled surge term (the printed
 
 from __future__ import annotations
 
+import math
 
-def paper_disturbance(xp, t, scale=1.0, phase=0.0):
+from .jit import compiled
+
+NONE, PAPER = 0, 1
+MODELS = {"none": NONE, "paper": PAPER}
+
+
+@compiled
+def paper_disturbance(t, scale=1.0, phase=0.0):
     """omega = (w_u, w_v, w_w, w_q, w_r) at time t."""
     s = t + phase
-    c04 = xp.cos(0.4 * s)  # in w_u and w_r
-    w_u = 3.0 + 0.3 * xp.cos(s) * c04 - 0.3 * xp.sin(0.3 * s) * xp.cos(0.8 * s)
-    w_v = 0.04 * xp.cos(0.1 * s)
-    w_w = 0.04 * xp.sin(0.1 * s)
-    w_q = 2.0 * xp.sin(0.8 * s) * xp.cos(0.2 * s)
-    w_r = 2.0 * xp.sin(0.6 * s) * c04
+    c04 = math.cos(0.4 * s)  # in w_u and w_r
+    w_u = 3.0 + 0.3 * math.cos(s) * c04 - 0.3 * math.sin(0.3 * s) * math.cos(0.8 * s)
+    w_v = 0.04 * math.cos(0.1 * s)
+    w_w = 0.04 * math.sin(0.1 * s)
+    w_q = 2.0 * math.sin(0.8 * s) * math.cos(0.2 * s)
+    w_r = 2.0 * math.sin(0.6 * s) * c04
     return (scale * w_u, scale * w_v, scale * w_w, scale * w_q, scale * w_r)
 
 
-def no_disturbance(xp, t, scale=1.0, phase=0.0):
-    zero = 0.0 * t
-    return (zero, zero, zero, zero, zero)
-
-
-DISTURBANCES = {"paper": paper_disturbance, "none": no_disturbance}
+@compiled
+def disturbance(model, t, scale, phase):
+    """omega(t) of the scenario's ``disturbance.model`` (NONE or PAPER)."""
+    if model == PAPER:
+        return paper_disturbance(t, scale, phase)
+    return (0.0, 0.0, 0.0, 0.0, 0.0)

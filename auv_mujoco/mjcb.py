@@ -35,7 +35,6 @@ from .errors import SimulationFailure
 from .plants.mujoco_plant import Hydrodynamics, eta_nu_from_qpos_qvel
 from .simulation import control_sample
 from .uncertainty import UncertaintyStream
-from .xp import SCALAR
 
 
 class ControlCallback:
@@ -80,7 +79,7 @@ class ControlCallback:
         k = self.k
         t = self.t0 + k * self.dt
         eta, nu = eta_nu_from_qpos_qvel(data.qpos.tolist(), data.qvel.tolist())
-        ref = self.reference.sample(SCALAR, t)
+        ref = self.reference.sample(t)
         _, held, fired, _, applied, self.saturated = control_sample(
             self.controller, self.trigger, self.limits, k, t, eta, nu, ref, self.saturated)
         self.hydro.set_period(self.uncertainty.draw(k))

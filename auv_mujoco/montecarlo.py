@@ -112,17 +112,18 @@ def run_chunk(task: dict, progress=None) -> dict:
     runs = RunSet(*(np.asarray(task["runs"][k]) for k in ("eta0", "nu0", "seed", "phase", "index")))
     if runs.n == 1:
         return _run_single(task, scenario, runs, progress)
-    batch = simulate_batch(scenario, runs, log_every=task.get("log_every"), progress=progress)
+    batch = simulate_batch(scenario, runs, log_every=task.get("log_every"), progress=progress,
+                           engine=task.get("engine", "compiled"))
     return {"id": task["id"], "summaries": batch.summaries, "index": runs.index,
             "log": batch.log, "log_samples": batch.log_samples, "done": batch.done,
             "wall_time_s": batch.wall_time_s}
 
 
 def _run_single(task, scenario, runs, progress):
-    """A chunk of one run: the plain loop (SCALAR), ~10x faster than a batch of one."""
+    """A chunk of one run: its full log summarised by ``summarize`` (as ``auv-track run`` does)."""
     from .simulation import simulate
 
-    results = simulate(runs.member_scenario(scenario, 0), progress=progress)
+    results = simulate(runs.member_scenario(scenario, 0), progress=progress, engine=task.get("engine", "compiled"))
     every = task.get("log_every")
     log = samples = None
     if every is not None:
@@ -134,13 +135,14 @@ def _run_single(task, scenario, runs, progress):
             "log_samples": samples, "done": np.array([results.samples]), "wall_time_s": results.wall_time_s}
 
 
-def make_tasks(scenario, runs: RunSet, chunk_size: int, log_every=None, first_id: int = 0, tag=None) -> list:
+def make_tasks(scenario, runs: RunSet, chunk_size: int, log_every=None, first_id: int = 0, tag=None,
+               engine: str = "compiled") -> list:
     raw = scenario.to_dict()
     tasks = []
     for k, lo in enumerate(range(0, runs.n, chunk_size)):
         part = runs.take(slice(lo, lo + chunk_size))
         tasks.append({"id": first_id + k, "scenario": raw, "source": scenario.source, "log_every": log_every,
-                      "tag": tag,
+                      "tag": tag, "engine": engine,
                       "runs": {"eta0": part.eta0, "nu0": part.nu0, "seed": part.seed, "phase": part.phase,
                                "index": part.index}})
     return tasks
@@ -224,15 +226,16 @@ def gather(scenario, runs: RunSet, results: list, chunk_size: int) -> Study:
 
 def run_montecarlo(scenario, n_runs: int, ranges: DrawRanges | None = None, seed: int | None = None,
                    executor=None, workers: int | None = None, chunk_size: int | None = None,
-                   log_every: int | None = None, progress=None) -> Study:
-    """N random runs of ``scenario`` (draws per the module docstring)."""
+                   log_every: int | None = None, progress=None, engine: str = "compiled") -> Study:
+    """N random runs of ``scenario`` (draws per the module docstring); ``engine``
+    as for ``simulation.simulate``."""
     if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
         raise ScenarioError("--runs", n_runs, "an integer >= 1")
     chunk_size = int(chunk_size or DEFAULT_CHUNK)
     if chunk_size < 1:
         raise ScenarioError("--chunk", chunk_size, "an integer >= 1")
     runs = draw_runs(scenario, n_runs, ranges, seed)
-    tasks = make_tasks(scenario, runs, chunk_size, log_every)
+    tasks = make_tasks(scenario, runs, chunk_size, log_every, engine=engine)
     results = execute(tasks, executor, workers, progress)
     return gather(scenario, runs, results, chunk_size)
 

@@ -643,7 +643,6 @@ def demo_results(duration: float = 40.0, dt: float = 0.001, scenario=None, fail_
     """
     from .results import Results, column_layout
     from .scenario import load_scenario
-    from .xp import ARRAY
 
     sc = scenario if scenario is not None else load_scenario(None)
     sc_dict = sc.to_dict()
@@ -651,9 +650,9 @@ def demo_results(duration: float = 40.0, dt: float = 0.001, scenario=None, fail_
     end = duration if fail_at is None else min(duration, fail_at)
     n = int(round(end / dt)) + 1
     t = np.arange(n) * dt
-    ref = sc.reference.sample(ARRAY, t)
-    p_h = np.column_stack([np.broadcast_to(np.asarray(v, float), t.shape) for v in ref.p])
-    v_h = np.column_stack([np.broadcast_to(np.asarray(v, float), t.shape) for v in ref.dp])
+    ref = sc.reference.series(t)
+    p_h = ref[:, 0]
+    v_h = ref[:, 1]
     start = np.asarray(sc.initial.eta[:3], float)
     decay = np.exp(-t / 2.0)[:, None]
     pos = p_h + (start - p_h[0]) * decay

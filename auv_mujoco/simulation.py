@@ -1,4 +1,4 @@
-"""The closed loop of the paper's Fig. 2, one sampling period at a time.
+"""The closed loop of the paper's Fig. 2: one run, by the compiled kernel or by the Python loop.
 
     ┌──────────── reference p_h(t), p_h', p_h'' ────────────┐
     │                                                        v
@@ -13,11 +13,22 @@
 At each sample t_k = k dt (k = 0 ... N, N = duration / dt): the controller
 runs, the trigger decides whether the held command changes, saturation acts
 on the held value, and the plant advances one period with that value held.
-The loop never asks which plant or controller it drives.
 
-A failure (singular transform, non-finite value, physics warning) ends the
-run cleanly: the results hold every completed sample and the failure's
-time, channel and reason.
+Two engines run this loop:
+
+* ``"compiled"`` (default): ``auv_mujoco.kernel``, the compiled blocks wired
+  in one compiled function, for the built-in controllers, triggers and the
+  analytic plant;
+* ``"python"``: the loop below over the component interfaces (``Plant``,
+  ``Controller``, ``Trigger``); it runs any registered component, a plain-
+  Python plugin included (``docs/plugins.md``), and is chosen automatically
+  when a component has no compiled kernel (the MuJoCo plant, a plugin).
+
+The built-in components put the same compiled blocks behind their
+interfaces, so the two engines compute the same numbers.  A failure
+(singular transform, non-finite value, physics warning) ends the run
+cleanly: the results hold every completed sample and the failure's time,
+channel and reason.
 """
 
 from __future__ import annotations
@@ -27,31 +38,60 @@ import time as _time
 import numpy as np
 
 from . import registry
-from .errors import SimulationFailure
+from .errors import ScenarioError, SimulationFailure
 from .results import Results, column_layout
 from .uncertainty import UncertaintyStream
-from .xp import SCALAR
+
+ENGINES = ("compiled", "python")
+CHUNK = 4096
+"""Samples per call of the compiled kernel in a single run (progress is reported between calls)."""
 
 
-def make_plant(scenario, name: str | None = None, xp=SCALAR):
+def make_plant(scenario, name: str | None = None):
     cls = registry.load("plants", name or scenario.plant.name, field="plant.name")
-    return cls(scenario, xp=xp)
+    return cls(scenario)
 
 
-def make_controller(scenario, xp=SCALAR, n_runs=None):
+def make_controller(scenario):
     cls = registry.load("controllers", scenario.controller.name, field="controller.name")
-    if n_runs is None:
-        return cls(scenario.controller.params, scenario, xp)
-    return cls(scenario.controller.params, scenario, xp, n_runs=n_runs)
+    return cls(scenario.controller.params, scenario)
 
 
-def make_trigger(scenario, xp=SCALAR):
+def make_trigger(scenario):
     cls = registry.load("triggers", scenario.trigger.name, field="trigger.name")
-    return cls(scenario.trigger.params, scenario, xp)
+    return cls(scenario.trigger.params, scenario)
+
+
+def has_kernel(plant_cls, controller_cls, trigger_cls) -> bool:
+    """True if the compiled loop implements all three components (a subclass
+    that overrides the per-sample method is a new component: Python loop)."""
+    from .controllers.paper import PaperController
+    from .controllers.triggers import CompiledTrigger
+    from .plants.ode import AnalyticPlant
+
+    return (issubclass(controller_cls, PaperController) and controller_cls.compute is PaperController.compute
+            and issubclass(trigger_cls, CompiledTrigger) and trigger_cls.update is CompiledTrigger.update
+            and issubclass(plant_cls, AnalyticPlant) and plant_cls.advance is AnalyticPlant.advance)
+
+
+def scenario_classes(scenario):
+    return (registry.load("plants", scenario.plant.name, field="plant.name"),
+            registry.load("controllers", scenario.controller.name, field="controller.name"),
+            registry.load("triggers", scenario.trigger.name, field="trigger.name"))
+
+
+def resolve_engine(scenario, engine: str = "compiled") -> str:
+    """The engine that will run ``scenario``: ``engine``, or "python" where a
+    component has no compiled kernel."""
+    if engine not in ENGINES:
+        raise ScenarioError("--engine", engine, "one of " + ", ".join(ENGINES))
+    if engine == "compiled" and not has_kernel(*scenario_classes(scenario)):
+        return "python"
+    return engine
 
 
 def control_sample(controller, trigger, limits, k, t, eta, nu, reference, saturated):
-    """Fig. 2 from measurement to actuator for sample k at time t.
+    """Fig. 2 from measurement to actuator for sample k at time t (the Python loop).
 
     The controller computes its command, the trigger decides what is held,
     saturation (6) clips the held value.  Returns ``(output, held, fired,
@@ -59,22 +99,69 @@ def control_sample(controller, trigger, limits, k, t, eta, nu, reference, satura
     judgment mechanism at the next sample.  Shared by :func:`simulate` and
     the MuJoCo control callback (``auv_mujoco.mjcb``).
     """
+    from .controllers.saturation import saturate
+
     out = controller.compute(t, eta, nu, reference, saturated)
     held, fired, internal = trigger.update(k, t, out)
-    h_u, h_q, h_r = held
-    lim_u, lim_q, lim_r = limits
-    a_u = lim_u if h_u > lim_u else (-lim_u if h_u < -lim_u else h_u)
-    a_q = lim_q if h_q > lim_q else (-lim_q if h_q < -lim_q else h_q)
-    a_r = lim_r if h_r > lim_r else (-lim_r if h_r < -lim_r else h_r)
-    return out, held, fired, internal, (a_u, a_q, a_r), (a_u != h_u, a_q != h_q, a_r != h_r)
+    clipped = [saturate(float(h), lim) for h, lim in zip(held, limits)]
+    applied = tuple(a for a, _ in clipped)
+    return out, tuple(held), tuple(fired), tuple(internal), applied, tuple(bool(c) for _, c in clipped)
 
 
-def simulate(scenario, plant=None, controller=None, trigger=None, progress=None) -> Results:
+def simulate(scenario, plant=None, controller=None, trigger=None, progress=None, engine: str = "compiled") -> Results:
     """Run the scenario's closed loop; return a :class:`Results` (never raises
-    :class:`SimulationFailure`: it is recorded in ``results.failure``)."""
+    :class:`SimulationFailure`: it is recorded in ``results.failure``).
+
+    ``engine``: "compiled" (the default; falls back to "python" for a
+    component without a compiled kernel) or "python".  ``results.extra
+    ["engine"]`` says which one ran.
+    """
+    if engine not in ENGINES:
+        raise ScenarioError("--engine", engine, "one of " + ", ".join(ENGINES))
+    plant_cls, controller_cls, trigger_cls = (type(plant) if plant is not None else None,
+                                              type(controller) if controller is not None else None,
+                                              type(trigger) if trigger is not None else None)
+    defaults = scenario_classes(scenario)
+    classes = tuple(c if c is not None else d for c, d in zip((plant_cls, controller_cls, trigger_cls), defaults))
+    if engine == "compiled" and has_kernel(*classes):
+        controller = controller if controller is not None else make_controller(scenario)
+        trigger = trigger if trigger is not None else make_trigger(scenario)
+        return simulate_compiled(scenario, controller, trigger, progress)
     plant = plant if plant is not None else make_plant(scenario)
     controller = controller if controller is not None else make_controller(scenario)
     trigger = trigger if trigger is not None else make_trigger(scenario)
+    return simulate_python(scenario, plant, controller, trigger, progress)
+
+
+def simulate_compiled(scenario, controller, trigger, progress=None) -> Results:
+    """One run by ``kernel.run_chunk`` (N = 1), its full log recorded."""
+    from .kernel import LoopState, loop_kernel
+
+    sim = scenario.simulation
+    n, dt = sim.n_steps, sim.dt
+    lk = loop_kernel(scenario, controller, trigger)
+    layout = column_layout(controller.DIAGNOSTICS)
+    log = np.zeros((1, n + 1, layout.width))
+    state = LoopState(lk, [scenario.initial.eta], [scenario.initial.nu], [float(scenario.disturbance.phase)])
+    uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
+    start = _time.perf_counter()
+    for k0 in range(0, n + 1, CHUNK):
+        k1 = min(n + 1, k0 + CHUNK)
+        state.run(lk, k0, k1, uncertainty.rows(k0, k1), log[:, k0:k1])
+        if progress is not None:
+            progress(k1, n + 1)
+        if state.status[0, 0] != 0:
+            break
+    wall = _time.perf_counter() - start
+    done = int(state.done(n + 1)[0])
+    if progress is not None:
+        progress(done, n + 1)
+    return Results(log=log[0, :done], layout=layout, scenario=scenario.to_dict(), failure=state.failure(0, dt),
+                   wall_time_s=wall, plant="AnalyticPlant", extra={"engine": "compiled"})
+
+
+def simulate_python(scenario, plant, controller, trigger, progress=None) -> Results:
+    """One run by the Python loop over the component interfaces."""
     sim = scenario.simulation
     dt, n = sim.dt, sim.n_steps
     limits = scenario.actuators.limits
@@ -94,12 +181,12 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None)
     try:
         for k in range(n + 1):
             t = k * dt
-            ref = reference.sample(SCALAR, t)
+            ref = reference.sample(t)
             out, held, fired, internal, applied, saturated = control_sample(
                 controller, trigger, limits, k, t, state.eta, state.nu, ref, saturated)
             delta = uncertainty.draw(k)
-            log[k] = ((t,) + state.eta + state.nu + ref.p + out.target
-                      + sum(out.diagnostics, ()) + out.command + held + applied
+            log[k] = ((t,) + tuple(state.eta) + tuple(state.nu) + ref.p + tuple(out.target)
+                      + sum((tuple(d) for d in out.diagnostics), ()) + tuple(out.command) + held + applied
                       + fired + internal + saturated + delta)
             done = k + 1
             if k < n:
@@ -115,4 +202,4 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None)
     if progress is not None:
         progress(done, n + 1)
     return Results(log=log[:done], layout=layout, scenario=scenario.to_dict(), failure=failure,
-                   wall_time_s=wall, plant=type(plant).__name__)
+                   wall_time_s=wall, plant=type(plant).__name__, extra={"engine": "python"})

@@ -82,7 +82,7 @@ class SweepResult:
 
 
 def run_sweep(base, axes, runs_per_point: int = 1, ranges=None, seed=None, executor=None, workers=None,
-              chunk_size=None, log_every=None, progress=None) -> SweepResult:
+              chunk_size=None, log_every=None, progress=None, engine: str = "compiled") -> SweepResult:
     if isinstance(runs_per_point, bool) or not isinstance(runs_per_point, int) or runs_per_point < 1:
         raise ScenarioError("--runs", runs_per_point, "an integer >= 1 (runs per grid point)")
     grid = points(axes)
@@ -95,7 +95,7 @@ def run_sweep(base, axes, runs_per_point: int = 1, ranges=None, seed=None, execu
         else:
             runs = mc.draw_runs(scen, runs_per_point, ranges, seed if seed is not None else base.simulation.seed)
         run_sets.append(runs)
-        new = mc.make_tasks(scen, runs, chunk_size, log_every, first_id=len(tasks), tag=p)
+        new = mc.make_tasks(scen, runs, chunk_size, log_every, first_id=len(tasks), tag=p, engine=engine)
         tasks.extend(new)
         owners.extend([p] * len(new))
     results = mc.execute(tasks, executor, workers, progress)

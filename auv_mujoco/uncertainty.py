@@ -12,7 +12,7 @@ in the order (Dm_1, Dm_2, Dm_3, Dm_5, Dm_6, Dd_1, Dd_2, Dd_3, Dd_5, Dd_6, Dg):
 Random draws come from ``numpy.random.default_rng(seed)`` in blocks; a block
 of K draws of 11 equals K successive draws of 11, so a run's sequence does
 not depend on the block size (this is what lets a batch member equal the
-single run).
+single run).  The compiled loop reads the blocks (:meth:`UncertaintyStream.rows`).
 """
 
 from __future__ import annotations
@@ -24,39 +24,44 @@ _BLOCK = 4096
 
 
 class UncertaintyStream:
-    """Delta for sample k, for one run (``seed`` an int) or a batch (a list)."""
+    """Delta for the samples of one run (``seed`` an int) or of a batch (a sequence of seeds)."""
 
-    def __init__(self, mode: str, delta: float, seed, xp_name: str = "scalar"):
+    def __init__(self, mode: str, delta: float, seed):
         self.mode = mode
         self.delta = float(delta)
-        self.batch = xp_name == "array"
-        seeds = list(seed) if self.batch else [seed]
-        self._rngs = [np.random.default_rng(s) for s in seeds]
-        # a batch's block holds K x 11 x runs values: keep it to ~20 MB
-        self._size = _BLOCK if not self.batch else max(64, min(_BLOCK, 2 ** 18 // max(1, len(seeds))))
+        self.batch = not isinstance(seed, (int, np.integer))
+        seeds = [int(s) for s in seed] if self.batch else [int(seed)]
+        self.n = len(seeds)
+        self._rngs = [np.random.default_rng(s) for s in seeds] if mode == "random" else []
+        self._next = 0
         self._block_start = None
         self._block = None
-        if mode == "constant":
-            value = self.delta if not self.batch else np.full(len(seeds), self.delta)
-            self._constant = tuple(value for _ in range(N_DELTA))
-        elif mode == "none":
-            value = 0.0 if not self.batch else np.zeros(len(seeds))
-            self._constant = tuple(value for _ in range(N_DELTA))
-        else:
-            self._constant = None
+        value = self.delta if mode == "constant" else 0.0
+        self._constant = None if mode == "random" else np.full((self.n, 1, N_DELTA), value)
+        self._constant_tuple = (value,) * N_DELTA
 
-    def draw(self, k: int):
-        """The 11 Delta values in force over sample k (its ZOH interval)."""
+    @property
+    def constant(self) -> bool:
+        return self._constant is not None
+
+    def rows(self, k0: int, k1: int) -> np.ndarray:
+        """(runs, K, 11) Delta of samples k0 ... k1 - 1, or (runs, 1, 11) when
+        constant; random rows must be asked for in sample order."""
         if self._constant is not None:
             return self._constant
-        size = self._size
-        if self._block_start is None or not (self._block_start <= k < self._block_start + size):
-            if self._block_start is not None and k != self._block_start + size:
+        if k0 != self._next:
+            raise ValueError("random uncertainty is drawn in sample order")
+        self._next = k1
+        return np.ascontiguousarray(np.stack([r.random((k1 - k0, N_DELTA)) * self.delta for r in self._rngs]))
+
+    def draw(self, k: int):
+        """The 11 Delta values in force over sample k of a single run (its ZOH interval)."""
+        if self._constant is not None:
+            return self._constant_tuple
+        if self._block_start is None or not (self._block_start <= k < self._block_start + _BLOCK):
+            start = 0 if self._block_start is None else self._block_start + _BLOCK
+            if k != start:
                 raise ValueError("random uncertainty is drawn in sample order")
-            # (runs, K, 11) -> (K, 11, runs)
-            self._block = np.stack([r.random((size, N_DELTA)) * self.delta for r in self._rngs], axis=-1)
-            self._block_start = 0 if self._block_start is None else self._block_start + size
-        row = self._block[k - self._block_start]
-        if self.batch:
-            return tuple(row[i] for i in range(N_DELTA))
-        return tuple(float(x) for x in row[:, 0])
+            self._block = self.rows(start, start + _BLOCK)[0]
+            self._block_start = start
+        return tuple(self._block[k - self._block_start].tolist())

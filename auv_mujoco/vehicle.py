@@ -12,30 +12,38 @@ removed and the roll rate p set to 0 (NOTES, "Checked and consistent"):
     m66 r' = tau_r + w_r - d66 r + (m11 - m22) u v
 
 with the uncertain parameters m_j(1 + Dm_j), d_j(1 + Dd_j), G(1 + Dg) of
-Eq. (8) (``effective_parameters``).  Every function takes an array
-namespace ``xp`` (``auv_mujoco.xp``) so one code path serves single runs
-and batches.
+Eq. (8) (``effective_parameters``).  Compiled scalar functions of floats
+and tuples (``auv_mujoco.jit``).
 """
 
 from __future__ import annotations
 
+import math
 
+from .jit import compiled
+
+
+@compiled
 def effective_parameters(m, d, restoring, delta):
-    """(m, d, G) of the uncertain plant, Eq. (8) / NOTES 12."""
-    m_eff = tuple(m[i] * (1.0 + delta[i]) for i in range(5))
-    d_eff = tuple(d[i] * (1.0 + delta[5 + i]) for i in range(5))
+    """(m, d, G) of the uncertain plant, Eq. (8) / NOTES 12; ``delta`` holds
+    (Dm_1, Dm_2, Dm_3, Dm_5, Dm_6, Dd_1, Dd_2, Dd_3, Dd_5, Dd_6, Dg)."""
+    m_eff = (m[0] * (1.0 + delta[0]), m[1] * (1.0 + delta[1]), m[2] * (1.0 + delta[2]),
+             m[3] * (1.0 + delta[3]), m[4] * (1.0 + delta[4]))
+    d_eff = (d[0] * (1.0 + delta[5]), d[1] * (1.0 + delta[6]), d[2] * (1.0 + delta[7]),
+             d[3] * (1.0 + delta[8]), d[4] * (1.0 + delta[9]))
     return m_eff, d_eff, restoring * (1.0 + delta[10])
 
 
-def paper_model(xp, s, tau, omega, m, d, G):
+@compiled
+def paper_model(s, tau, omega, m, d, G):
     """State rate (eta', nu') of Eqs (4)-(5), in one function (it runs 4 times a step)."""
     x, y, z, theta, psi, u, v, w, q, r = s
     m11, m22, m33, m55, m66 = m
     d11, d22, d33, d55, d66 = d
-    ct = xp.cos(theta)
-    st = xp.sin(theta)
-    cp = xp.cos(psi)
-    sp = xp.sin(psi)
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    cp = math.cos(psi)
+    sp = math.sin(psi)
     return (u * cp * ct + w * st * cp - v * sp,                                       # (4)
             u * sp * ct + w * st * sp + v * cp,
             -u * st + w * ct,
@@ -48,20 +56,23 @@ def paper_model(xp, s, tau, omega, m, d, G):
             (tau[2] + omega[4] - d66 * r + (m11 - m22) * u * v) / m66)
 
 
-def kinematics(xp, theta, psi, u, v, w, q, r):
+@compiled
+def kinematics(theta, psi, u, v, w, q, r):
     """eta' = J(eta) nu, Eq. (4) (the first five rates of :func:`paper_model`)."""
-    zero = 0.0 * theta
-    return paper_model(xp, (zero, zero, zero, theta, psi, u, v, w, q, r), (zero,) * 3, (zero,) * 5,
-                       (1.0,) * 5, (0.0,) * 5, 0.0)[:5]
+    rates = paper_model((0.0, 0.0, 0.0, theta, psi, u, v, w, q, r), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0, 0.0),
+                        (1.0, 1.0, 1.0, 1.0, 1.0), (0.0, 0.0, 0.0, 0.0, 0.0), 0.0)
+    return rates[0], rates[1], rates[2], rates[3], rates[4]
 
 
-def paper_dynamics(xp, theta, u, v, w, q, r, tau, omega, m, d, G):
+@compiled
+def paper_dynamics(theta, u, v, w, q, r, tau, omega, m, d, G):
     """nu' from Eq. (5) (the last five rates of :func:`paper_model`)."""
-    zero = 0.0 * theta
-    return paper_model(xp, (zero, zero, zero, theta, zero, u, v, w, q, r), tau, omega, m, d, G)[5:]
+    rates = paper_model((0.0, 0.0, 0.0, theta, 0.0, u, v, w, q, r), tau, omega, m, d, G)
+    return rates[5], rates[6], rates[7], rates[8], rates[9]
 
 
-def roll_constrained_dynamics(xp, theta, u, v, w, q, r, tau, omega, m, d, G, m44):
+@compiled
+def roll_constrained_dynamics(theta, u, v, w, q, r, tau, omega, m, d, G, m44):
     """nu' of Fossen's 6-DOF rigid body (diagonal M, D at the CG) held at roll 0.
 
     A body whose orientation is R_z(psi) R_y(theta) has the roll rate
@@ -81,8 +92,8 @@ def roll_constrained_dynamics(xp, theta, u, v, w, q, r, tau, omega, m, d, G, m44
     """
     m11, m22, m33, m55, m66 = m
     d11, d22, d33, d55, d66 = d
-    st = xp.sin(theta)
-    ct = xp.cos(theta)
+    st = math.sin(theta)
+    ct = math.cos(theta)
     tt = st / ct
     p = -r * tt
     du = (tau[0] + omega[0] + m22 * v * r - m33 * w * q - d11 * u) / m11

@@ -1,16 +1,17 @@
 """Speed and memory of batch runs against the single-run loop (prints figures; not a test).
 
-    .venv/bin/python benchmarks/bench_batch.py                  # N = 1000, 40 s (the issue's target)
+    .venv/bin/python benchmarks/bench_batch.py --workers 2      # N = 1000, 40 s, 2 workers (the issue's target)
     .venv/bin/python benchmarks/bench_batch.py --runs 200 --duration 4
-    .venv/bin/python benchmarks/bench_batch.py --workers 2      # through the process pool
 
-Reports run-samples per second (runs x samples / wall time) of
-``auv_mujoco.batch.simulate_batch`` and of ``simulation.simulate`` (the
-plain per-sample loop, SCALAR namespace), and the peak resident memory of
-the process (``resource.getrusage``; for --workers > 1 the largest child).
-Default scenario: the embedded one with the given --set overrides; runs
-are Monte-Carlo draws (``auv_mujoco.montecarlo``).  Target (issue 7):
->= 500,000 run-samples/s at N = 1000 (1000 runs of 40 s in <= 80 s).
+Reports run-samples per second (runs x samples / wall time) of a
+Monte-Carlo study (``auv_mujoco.montecarlo``: chunks of runs, each one
+``batch.simulate_batch`` call of the compiled kernel, on a process pool)
+and of one ``simulation.simulate`` run, and the peak resident memory
+(``resource.getrusage``; for --workers > 1 the largest worker).  Default
+scenario: the embedded one with the given --set overrides.  Target (issue
+12): >= 5,000,000 run-samples/s with 2 workers at N = 1000 (1000 runs of
+40 s in <= 8 s), peak memory <= 1 GB.  The machine is shared: the CPU time
+and the load average are printed too.
 """
 
 from __future__ import annotations
@@ -46,16 +47,18 @@ def main(argv=None):
     overrides = list(args.overrides) + [f"simulation.duration={args.duration}"]
     scenario = load_scenario(None, overrides)
     n_samples = scenario.simulation.n_steps + 1
-    print(f"numpy CPU dispatch disabled: {os.environ.get('NPY_DISABLE_CPU_FEATURES', '(none)')}")
     print(f"scenario: embedded default, --set {overrides}")
 
     single = load_scenario(None, list(args.overrides) + [f"simulation.duration={args.single_duration}"])
     t0 = time.perf_counter()
     c0 = time.process_time()
+    simulate(single.with_overrides(["simulation.duration=0.01"]))  # compile / load the cache
+    t0 = time.perf_counter()
+    c0 = time.process_time()
     res = simulate(single)
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0
-    print(f"single run (SCALAR loop): {res.samples} samples in {wall:.2f} s = {res.samples / wall:,.0f} samples/s"
+    print(f"single run (compiled kernel): {res.samples} samples in {wall:.2f} s = {res.samples / wall:,.0f} samples/s"
           f" ({res.samples / cpu:,.0f} per CPU-second; completed: {res.completed})")
 
     cpu0 = _cpu_seconds()
@@ -75,7 +78,8 @@ def main(argv=None):
     self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     child_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     print(f"peak RSS: this process {self_kb / 1024:.0f} MB, largest worker {child_kb / 1024:.0f} MB")
-    print(f"target: >= 500,000 run-samples/s -> {'met' if rs / wall >= 5e5 else 'NOT met'}")
+    print(f"target: >= 5,000,000 run-samples/s -> {'met' if rs / wall >= 5e6 else 'NOT met'}; "
+          f"peak <= 1 GB -> {'met' if max(self_kb, child_kb) <= 1024 ** 2 else 'NOT met'}")
     return 0
 
 

@@ -1,44 +1,35 @@
 #!/usr/bin/env python
-"""Speed of the single-run closed loop: control samples per second.
+"""Speed of one closed-loop run: control samples per second, per engine, and start-up time.
 
-Target (issue 2): >= 20,000 samples/s for the full 40 s paper run (analytic
-plant, 40001 samples at 1 ms) on one core.  This is a benchmark that prints
-figures, not a test.
+Targets (issue 12), on the 2-core machine: the compiled engine >= 500,000
+samples/s warm (the 40 s paper run, 40001 samples, in <= 0.1 s of loop
+time); the first ``auv-track run`` after install (numba compiling into an
+empty cache) <= 20 s, later ones <= 1.5 s for the whole command; the Python
+engine no slower than the loop it replaced (~20,000 samples/s, idle
+machine).  This is a benchmark that prints figures, not a test.
 
-    .venv/bin/python benchmarks/bench_loop.py                 # 40 s default scenario, breakdown
-    .venv/bin/python benchmarks/bench_loop.py --scenario my.toml --set controller.Tc=2
-    .venv/bin/python benchmarks/bench_loop.py --profile 20    # + cProfile: the 20 costliest functions
+    .venv/bin/python benchmarks/bench_loop.py                 # both engines, 40 s paper run
+    .venv/bin/python benchmarks/bench_loop.py --cold          # + cold / warm start of `auv-track run`
+    .venv/bin/python benchmarks/bench_loop.py --engine compiled --repeat 5
 
-What it reports:
-
-1. the CPU time of ``simulate`` (best of ``--repeat``; process time, since the
-   machine is shared and wall time then measures the neighbours) and samples/s;
-2. a per-block breakdown without a profiler: every block is replayed alone
-   on the inputs it saw in the run (the plant on the logged torques and
-   Delta, the controller on the logged states and saturation flags, the
-   trigger on the controller's outputs, the reference and the uncertainty
-   stream on their own); "loop + logging" is what remains of the run's time
-   (row tuple building, the preallocated log write, saturation, bookkeeping);
-3. optionally a cProfile pass (its per-call overhead inflates call-heavy
-   code, so its shares are indicative; the replay breakdown is not inflated).
-
-The scenario runs as loaded (models/paper.toml carries the repaired
-controller); ``--scenario`` / ``--set`` change it.
+Loop time is CPU time of this process (``time.process_time``): the machine
+is shared, and wall time under contention measures the neighbours; the load
+average is printed.  For a figure that does not depend on the load, count
+instructions: ``valgrind --tool=callgrind --callgrind-out-file=/dev/null
+.venv/bin/python benchmarks/bench_loop.py --engine compiled --repeat 1``
+(the count of the warm run is the total minus that of ``--duration 0.001``).
 """
 
 from __future__ import annotations
 
 import argparse
-import cProfile
-import io
-import pstats
+import os
+import subprocess
 import sys
+import tempfile
 import time
 
-TARGET = 20_000.0
-# CPU time of this process: the machine is shared, and wall time under contention measures the
-# neighbours.  The wall time of the run is printed too.
-_clock = time.process_time
+TARGETS = {"compiled": 500_000.0, "python": 20_000.0}
 
 
 def load(args):
@@ -50,128 +41,29 @@ def load(args):
     return load_scenario(args.scenario, overrides)
 
 
-def timed_run(scenario):
+def timed(scenario, engine, repeat):
     from auv_mujoco.simulation import simulate
 
-    start, wall = _clock(), time.perf_counter()
-    res = simulate(scenario)
-    return _clock() - start, time.perf_counter() - wall, res
+    simulate(scenario.with_overrides(["simulation.duration=0.01"]), engine=engine)  # compile / load the cache
+    best = res = None
+    for _ in range(max(1, repeat)):
+        start = time.process_time()
+        res = simulate(scenario, engine=engine)
+        cpu = time.process_time() - start
+        best = cpu if best is None else min(best, cpu)
+    return best, res
 
 
-def replay_breakdown(scenario, res):
-    """Seconds spent in each block, each replayed alone on the run's own inputs."""
-    from auv_mujoco.controllers.base import ControlOutput  # noqa: F401  (documents the trigger input)
-    from auv_mujoco.simulation import make_controller, make_plant, make_trigger
-    from auv_mujoco.uncertainty import UncertaintyStream
-    from auv_mujoco.xp import SCALAR
-
-    n = res.samples
-    t = [float(x) for x in res.time]
-    eta = [tuple(float(v) for v in row) for row in res["eta"]]
-    nu = [tuple(float(v) for v in row) for row in res["nu"]]
-    applied = [tuple(float(v) for v in row) for row in res["applied"]]
-    delta = [tuple(float(v) for v in row) for row in res["uncertainty"]]
-    sat = [tuple(bool(v > 0.5) for v in row) for row in res["saturated"]]
-    reference = scenario.reference
-    out = {}
-
-    start = _clock()
-    refs = [reference.sample(SCALAR, tk) for tk in t]
-    out["reference p_h(t)"] = _clock() - start
-
-    ctrl = make_controller(scenario)
-    ctrl.reset()
-    outputs = []
-    previous = (False, False, False)
-    start = _clock()
-    for k in range(n):
-        outputs.append(ctrl.compute(t[k], eta[k], nu[k], refs[k], previous))
-        previous = sat[k]
-    out["controller (LOS ... H-inf law)"] = _clock() - start
-
-    trig = make_trigger(scenario)
-    trig.reset()
-    start = _clock()
-    for k in range(n):
-        trig.update(k, t[k], outputs[k])
-    out["trigger (48)-(51)"] = _clock() - start
-
-    stream = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, scenario.simulation.seed)
-    start = _clock()
-    for k in range(n):
-        stream.draw(k)
-    out["uncertainty Delta"] = _clock() - start
-
-    plant = make_plant(scenario)
-    plant.reset(scenario.initial.eta, scenario.initial.nu, 0.0)
-    states = [plant.state]
-    start = _clock()
-    for k in range(n - 1):
-        states.append(plant.advance(applied[k], delta[k]))
-    out["plant RK4 (4)-(5)"] = _clock() - start
-
-    # The loop itself with every block replaced by a stub that returns the recorded value:
-    # what simulate() costs around the blocks (row building, log write, saturation, Delta draw,
-    # p_h(t) sampling, which the stubs cannot skip).
-    triggered = [trig_out for trig_out in _trigger_outputs(scenario, t, outputs)]
-    loop = _loop_only(scenario, states, outputs, triggered, type(ctrl).DIAGNOSTICS)
-    out["loop + logging (stubbed blocks)"] = loop - out["reference p_h(t)"] - out["uncertainty Delta"]
-    return out
-
-
-def _trigger_outputs(scenario, t, outputs):
-    from auv_mujoco.simulation import make_trigger
-
-    trig = make_trigger(scenario)
-    trig.reset()
-    return [tuple(tuple(x) for x in trig.update(k, t[k], outputs[k])) for k in range(len(outputs))]
-
-
-def _loop_only(scenario, states, outputs, triggered, diagnostics):
-    from auv_mujoco.simulation import simulate
-
-    class StubPlant:
-        def reset(self, eta, nu, t=0.0):
-            self.k = 0
-            return states[0]
-
-        def advance(self, tau, delta):
-            self.k += 1
-            return states[self.k]
-
-    class StubController:
-        DIAGNOSTICS = diagnostics
-
-        def reset(self):
-            self.k = -1
-
-        def compute(self, t, eta, nu, reference, saturated):
-            self.k += 1
-            return outputs[self.k]
-
-    class StubTrigger:
-        def reset(self):
-            pass
-
-        def update(self, k, t, output):
-            return triggered[k]
-
-    start = _clock()
-    simulate(scenario, plant=StubPlant(), controller=StubController(), trigger=StubTrigger())
-    return _clock() - start
-
-
-def profile(scenario, top):
-    from auv_mujoco.simulation import simulate
-
-    prof = cProfile.Profile()
-    prof.enable()
-    simulate(scenario)
-    prof.disable()
-    buf = io.StringIO()
-    stats = pstats.Stats(prof, stream=buf)
-    stats.sort_stats("tottime").print_stats(top)
-    return buf.getvalue()
+def command_time(cache_dir, out_dir):
+    """Wall time of one whole `auv-track run` (a new process) with numba's cache in ``cache_dir``."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+    start = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "auv_mujoco.cli", "run", "--no-progress", "--out", out_dir],
+                          env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if proc.returncode not in (0, 3):
+        raise RuntimeError(proc.stderr)
+    return wall
 
 
 def main(argv=None) -> int:
@@ -179,10 +71,10 @@ def main(argv=None) -> int:
     parser.add_argument("--scenario", default=None, help="scenario file or embedded name (default: paper)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
     parser.add_argument("--duration", type=float, default=None, help="override simulation.duration (s)")
-    parser.add_argument("--repeat", type=int, default=2, help="timed runs; the best is reported (default 2)")
-    parser.add_argument("--no-breakdown", action="store_true", help="skip the per-block replay")
-    parser.add_argument("--profile", type=int, default=0, metavar="N", help="cProfile pass: print the N "
-                        "functions with the most own time (0: none)")
+    parser.add_argument("--engine", choices=("compiled", "python", "both"), default="both")
+    parser.add_argument("--repeat", type=int, default=3, help="timed runs; the best is reported (default 3)")
+    parser.add_argument("--cold", action="store_true",
+                        help="also time `auv-track run` with an empty numba cache, then again with it filled")
     args = parser.parse_args(argv)
 
     from auv_mujoco.errors import ScenarioError
@@ -193,36 +85,25 @@ def main(argv=None) -> int:
         print(f"bench_loop: bad input: {err}", file=sys.stderr)
         return 2
     sim = scenario.simulation
-    print(f"scenario {scenario.source}  duration {sim.duration:g} s  dt {sim.dt:g} s  "
-          f"substeps {sim.substeps}  plant {scenario.plant.name}  python {sys.version.split()[0]}")
-    best, best_wall, res = None, None, None
-    for _ in range(max(1, args.repeat)):
-        cpu, wall, res = timed_run(scenario)
-        best = cpu if best is None else min(best, cpu)
-        best_wall = wall if best_wall is None else min(best_wall, wall)
-    rate = res.samples / best
-    status = "completed" if res.completed else (
-        f"FAILED at t = {res.failure['time']:.3f} s ({res.failure['channel']}: {res.failure['reason']})")
-    print(f"run {status}: {res.samples} samples in {best:.3f} s CPU, {best_wall:.3f} s wall "
-          f"(best of {max(1, args.repeat)})")
-    print(f"  {rate:,.0f} control samples/s   ({1e6 / rate:.1f} us/sample; target >= {TARGET:,.0f}/s: "
-          f"{'met' if rate >= TARGET else 'NOT met'})")
-    if not res.completed:
-        print("  note: the run stopped early; the rate is over the samples it completed")
-
-    if not res.completed and not args.no_breakdown:
-        print("  (no per-block breakdown for a run that stopped early)")
-    elif not args.no_breakdown and res.samples > 1:
-        parts = replay_breakdown(scenario, res)
-        # what the isolated replays do not account for: the blocks run slower interleaved (cache,
-        # branch prediction) than alone
-        parts["unaccounted (interleaving)"] = best - sum(parts.values())
-        print("\nper-block time (each block replayed alone on the run's inputs; no profiler):")
-        for name, sec in sorted(parts.items(), key=lambda kv: -kv[1]):
-            print(f"  {name:32s} {sec:7.3f} s  {1e6 * sec / res.samples:6.2f} us/sample  {100 * sec / best:5.1f} %")
-    if args.profile:
-        print(f"\ncProfile (own time; the profiler's per-call overhead inflates these):")
-        print(profile(scenario, args.profile))
+    print(f"scenario {scenario.source}  duration {sim.duration:g} s  dt {sim.dt:g} s  substeps {sim.substeps}  "
+          f"plant {scenario.plant.name}  python {sys.version.split()[0]}")
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs (other jobs share them)")
+    engines = ("compiled", "python") if args.engine == "both" else (args.engine,)
+    for engine in engines:
+        cpu, res = timed(scenario, engine, args.repeat)
+        rate = res.samples / cpu
+        status = "completed" if res.completed else f"FAILED at t = {res.failure['time']:.3f} s"
+        print(f"{engine:9s} ({res.extra['engine']} ran): {status}, {res.samples} samples in {cpu:.3f} s CPU "
+              f"(best of {args.repeat}) = {rate:,.0f} samples/s ({1e6 / rate:.2f} us/sample; "
+              f"target >= {TARGETS[engine]:,.0f}/s: {'met' if rate >= TARGETS[engine] else 'NOT met'})")
+    if args.cold:
+        with tempfile.TemporaryDirectory() as tmp:
+            cache, out = os.path.join(tmp, "numba-cache"), os.path.join(tmp, "run")
+            cold = command_time(cache, out)
+            warm = [command_time(cache, out) for _ in range(2)]
+        print(f"`auv-track run` (40 s paper run, whole command, wall): first with an empty numba cache {cold:.1f} s "
+              f"(target <= 20 s: {'met' if cold <= 20 else 'NOT met'}); later {min(warm):.2f} s "
+              f"(target <= 1.5 s: {'met' if min(warm) <= 1.5 else 'NOT met'})")
     return 0
 
 

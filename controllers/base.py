@@ -4,11 +4,13 @@ Controllers and triggers are registered by name (entry-point groups
 ``auv_mujoco.controllers`` and ``auv_mujoco.triggers``).  Each declares a
 frozen ``Params`` dataclass (built with :func:`auv_mujoco.params.param`)
 that the scenario's ``[controller]`` / ``[trigger]`` table is validated
-against, and is constructed as ``cls(params, scenario, xp)``.
+against, and is constructed as ``cls(params, scenario)``.
 
-All per-sample arithmetic goes through the array namespace ``xp``
-(``auv_mujoco.xp``): with ``SCALAR`` a channel value is a float, with
-``ARRAY`` it is a numpy array over a batch of runs.
+The built-in components put compiled blocks behind these interfaces, and
+the compiled closed loop (``auv_mujoco.kernel``) calls those blocks
+directly.  A plugin written in plain Python implements the same methods
+and runs in the Python loop (``simulation.simulate(..., engine="python")``,
+chosen automatically for it); ``docs/plugins.md`` has an example.
 """
 
 from __future__ import annotations
@@ -16,7 +18,6 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import NamedTuple
 
-from auv_mujoco.errors import SimulationFailure
 
 CHANNELS = ("u", "q", "r")
 
@@ -36,37 +37,6 @@ class ControlOutput(NamedTuple):
     target: tuple
 
 
-class FailureCheck:
-    """Stops a single run at the first failure; records them per run in a batch.
-
-    In a single run (``SCALAR``) ``fail(bad, channel, reason)`` raises
-    :class:`SimulationFailure` when ``bad`` is true.  In a batch (``ARRAY``)
-    ``bad`` is a boolean array: the first failure of each run is kept in
-    ``failed`` / ``channel`` / ``reason`` and the batch goes on (a failed
-    run's later values are discarded by the batch loop).
-    """
-
-    def __init__(self, xp, n_runs: int | None = None):
-        self.batch = xp.name == "array"
-        if self.batch:
-            import numpy as np
-
-            self.failed = np.zeros(n_runs, dtype=bool)
-            self.channel = np.full(n_runs, "", dtype=object)
-            self.reason = np.full(n_runs, "", dtype=object)
-
-    def fail(self, bad, channel: str, reason: str):
-        if not self.batch:
-            if bad:
-                raise SimulationFailure(channel, reason)
-            return
-        new = bad & ~self.failed
-        if new.any():
-            self.failed |= new
-            self.channel[new] = channel
-            self.reason[new] = reason
-
-
 class Controller(ABC):
     """Maps (time, state, reference, saturation flags) to a command."""
 
@@ -74,7 +44,7 @@ class Controller(ABC):
     DIAGNOSTICS: tuple[str, ...] = ()
 
     @abstractmethod
-    def __init__(self, params, scenario, xp):
+    def __init__(self, params, scenario):
         ...
 
     @abstractmethod
@@ -93,7 +63,7 @@ class Trigger(ABC):
     Params: type
 
     @abstractmethod
-    def __init__(self, params, scenario, xp):
+    def __init__(self, params, scenario):
         ...
 
     @abstractmethod

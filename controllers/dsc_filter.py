@@ -10,8 +10,13 @@ Euler over one sampling period.
 
 from __future__ import annotations
 
+from auv_mujoco.jit import compiled
 
-def filter_rate(xp, k_term, alpha, alpha_c, kappa):
+from .predefined_time import k_term
+
+
+@compiled
+def filter_rate(kt, alpha, alpha_c, kappa):
     """alpha_c' of (38)-(39)."""
     e_c = alpha - alpha_c
-    return e_c / kappa + k_term(xp, e_c)
+    return e_c / kappa + k_term(kt, e_c)

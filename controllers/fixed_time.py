@@ -46,20 +46,23 @@ from dataclasses import dataclass
 from auv_mujoco.params import param
 
 from .paper import PaperController, PaperParams
+from .predefined_time import FIXED, KTerm, k_term
 
 
 @dataclass(frozen=True)
 class FixedTimeTerm:
-    """F(x) = k1 sig(x)^a + k2 sig(x)^b; xp-generic (floats or numpy arrays)."""
+    """F(x) = k1 sig(x)^a + k2 sig(x)^b (compiled: ``predefined_time.fixed_time_term``)."""
 
     k1: float
     k2: float
     a: float
     b: float
 
-    def __call__(self, xp, x):
-        ax = xp.abs(x)
-        return xp.copysign(self.k1 * ax ** self.a + self.k2 * ax ** self.b, x)
+    def kterm(self) -> KTerm:
+        return KTerm(FIXED, gain=self.k1, k2=self.k2, a=self.a, b=self.b)
+
+    def __call__(self, x):
+        return k_term(self.kterm(), x)
 
     def polyakov_bound(self) -> float:
         """T_P = 1/(k1 (1 - a)) + 1/(k2 (b - 1)) (Polyakov 2012)."""

@@ -15,7 +15,10 @@ from __future__ import annotations
 
 import math
 
+from auv_mujoco.jit import compiled
 
+
+@compiled
 def lookahead_distance(t, initial, final, tau):
     """L(t) = final + (initial - final) exp(-t / tau) and L'(t).
 
@@ -31,10 +34,11 @@ def lookahead_distance(t, initial, final, tau):
     return final + (initial - final) * e, -(initial - final) * e / tau
 
 
-def target_point(xp, reference, lookahead, lookahead_rate=0.0):
+@compiled
+def target_point(reference, lookahead, lookahead_rate=0.0):
     """(p_t, p_t', |p_h'|) for a lookahead distance L and its rate (L = 0: p_h)."""
     p, dp, ddp = reference.p, reference.dp, reference.ddp
-    speed = xp.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
+    speed = math.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
     if lookahead == 0 and lookahead_rate == 0:
         return p, dp, speed
     tx, ty, tz = dp[0] / speed, dp[1] / speed, dp[2] / speed

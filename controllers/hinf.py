@@ -16,13 +16,20 @@ lumped disturbance f to Z = [lambda_1 xi, lambda_2 v_e] at most Upsilon.
 
 from __future__ import annotations
 
+import math
 
-def drift(xp, theta, nu, m, d, restoring):
+from auv_mujoco.jit import compiled
+
+from .predefined_time import k_term
+
+
+@compiled
+def drift(theta, nu, m, d, restoring):
     """(P_u, P_q, P_r) of (43) from the nominal model."""
     u, v, w, q, r = nu
     m11, m22, m33, m55, m66 = m
     p_u = (m22 * v * r - m33 * q * w - d[0] * u) / m11
-    p_q = ((m33 - m11) * u * w - d[3] * q - restoring * xp.sin(theta)) / m55
+    p_q = ((m33 - m11) * u * w - d[3] * q - restoring * math.sin(theta)) / m55
     p_r = ((m11 - m22) * u * v - d[4] * r) / m66
     return p_u, p_q, p_r
 
@@ -32,7 +39,8 @@ def input_inverse(m):
     return m[0], m[3], m[4]
 
 
-def hinf_law(xp, k_term, t_inverse, alpha_c_rate, p, gamma, xi, bound, L, v_e, lambda_z2, upsilon):
+@compiled
+def hinf_law(kt, t_inverse, alpha_c_rate, p, gamma, xi, bound, L, v_e, lambda_z2, upsilon):
     return t_inverse * (alpha_c_rate - p - gamma * xi * bound * bound * L
                         - (0.5 * lambda_z2 * lambda_z2 + 0.5 / (upsilon * upsilon)) * v_e
-                        - k_term(xp, v_e))
+                        - k_term(kt, v_e))

@@ -25,14 +25,19 @@ the translational terms change sign.
 
 from __future__ import annotations
 
+import math
 
-def body_error(xp, eta, target, sign):
+from auv_mujoco.jit import compiled
+
+
+@compiled
+def body_error(eta, target, sign):
     """(x_e, y_e, z_e) of (10), times ``sign``; also the trig values reused."""
     x, y, z, theta, psi = eta
-    ct = xp.cos(theta)
-    st = xp.sin(theta)
-    cp = xp.cos(psi)
-    sp = xp.sin(psi)
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    cp = math.cos(psi)
+    sp = math.sin(psi)
     dx = sign * (x - target[0])
     dy = sign * (y - target[1])
     dz = sign * (z - target[2])
@@ -42,18 +47,19 @@ def body_error(xp, eta, target, sign):
     return (xe, ye, ze), (ct, st, cp, sp)
 
 
-def los_errors(xp, eta, nu, target, target_velocity, sign):
+@compiled
+def los_errors(eta, nu, target, target_velocity, sign):
     """LOS errors and their input gains / drifts, Eqs (13)-(16).
 
     Returns ``(rho, theta_e, phi_e), (L_u, L_q, L_r), (Phi_u, Phi_q, Phi_r)``
     so that delta' = L * (u, q, r) + Phi.
     """
-    (xe, ye, ze), (ct, st, cp, sp) = body_error(xp, eta, target, sign)
+    (xe, ye, ze), (ct, st, cp, sp) = body_error(eta, target, sign)
     u, v, w, q, r = nu
-    h = xp.sqrt(xe * xe + ye * ye)
-    rho = xp.sqrt(h * h + ze * ze)
-    theta_e = xp.atan2(ze, h)
-    phi_e = xp.atan2(ye, xe)
+    h = math.sqrt(xe * xe + ye * ye)
+    rho = math.sqrt(h * h + ze * ze)
+    theta_e = math.atan2(ze, h)
+    phi_e = math.atan2(ye, xe)
     # cos/sin of the spherical angles straight from e (no trig): singular, as
     # L_r and Phi_r are, where the target is straight above or below (h = 0)
     cte = h / rho

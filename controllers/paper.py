@@ -4,7 +4,10 @@
                                                      ^ judgment: v_e while saturated
            ─> virtual_control (36) ─> dsc_filter (38)-(40) ─> hinf_law (47) ─> command
 
-The trigger (48)-(51) and the saturation (6) follow in the simulation loop.
+The trigger (48)-(51) and the saturation (6) follow in the closed loop.
+:func:`paper_control` is the compiled block diagram for one sample (what
+the compiled loop ``auv_mujoco.kernel`` runs); :class:`PaperController` puts
+it behind the :class:`~.base.Controller` interface for the Python loop.
 Every reading the paper leaves open (NOTES.md) and every repair
 (``docs/diagnosis.md``) is a parameter below; their defaults are the
 paper's reading, and ``models/paper.toml`` selects the repaired set.
@@ -15,16 +18,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from typing import NamedTuple
+
+import numpy as np
+
 from auv_mujoco.errors import ScenarioError, SimulationFailure
+from auv_mujoco.jit import Entry, compiled
 from auv_mujoco.params import param
 
-from .base import ControlOutput, Controller, FailureCheck
+from .base import ControlOutput, Controller
 from .dsc_filter import filter_rate
 from .guidance import lookahead_distance, target_point
 from .hinf import drift, hinf_law, input_inverse
 from .los import los_errors
 from .performance import lambda3_for_initial_bound, transient, widening
-from .predefined_time import PredefinedTimeTerm
+from .predefined_time import KTerm, PredefinedTimeTerm
 from .transform import transform
 from .virtual_control import pitch_guard, virtual_control
 
@@ -100,170 +108,245 @@ class PaperParams:
                                 f"(varphi = {self.varphi}: theta < {0.5 / (1 - self.varphi):.4g})")
 
 
+class PaperKernel(NamedTuple):
+    """The controller's parameters as the compiled block reads them (flags as bools)."""
+
+    kt: KTerm                 # the term k(x) of (36), (39), (47)
+    dt: float
+    m: tuple                  # nominal m11, m22, m33, m55, m66 (Table 2)
+    d: tuple
+    restoring: float
+    t_inverse: tuple          # T^-1 of (44)
+    sign: float               # +1: e = R^T (p - p_t) as printed (10); -1: target ahead
+    symmetric: bool           # NOTES 8
+    filtered: bool            # NOTES 7
+    decay_release: bool       # NOTES 9
+    decay: float              # exp(-dt / release_tau)
+    transient_rate: bool      # NOTES 10
+    range_lookahead: bool     # rho_d(t) = L(t)
+    rho_d: float
+    lookahead: float
+    lookahead_final: float
+    lookahead_tau: float
+    pitch_guard: bool
+    pitch_limit: float
+    pitch_guard_gain: float
+    ell: float
+    lambda_z2: float
+    upsilon: float
+    lambda1: tuple
+    lambda2: tuple
+    lambda3: tuple
+    lambda4: tuple
+    rho_inf: tuple
+    kappa_c1: tuple
+    kappa_c2: tuple
+    kappa_filter: tuple
+    alpha_limits: tuple
+    bound_scaled: bool
+    bound_init_ratio: float
+
+
+def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
+    p = params
+    dt = float(scenario.simulation.dt)
+    f3 = lambda v: tuple(float(x) for x in v)  # noqa: E731
+    return PaperKernel(
+        kt=kt, dt=dt, m=f3(scenario.vehicle.m), d=f3(scenario.vehicle.d),
+        restoring=float(scenario.vehicle.restoring), t_inverse=f3(input_inverse(scenario.vehicle.m)),
+        sign=1.0 if p.los_sign == "paper" else -1.0, symmetric=p.transform == "symmetric",
+        filtered=p.velocity_error == "filtered", decay_release=p.release == "decay",
+        decay=math.exp(-dt / p.release_tau), transient_rate=p.bound_rate == "transient",
+        range_lookahead=p.range_reference == "lookahead", rho_d=float(p.rho_d), lookahead=float(p.lookahead),
+        lookahead_final=float(p.lookahead_final), lookahead_tau=float(p.lookahead_tau),
+        pitch_guard=math.isfinite(p.pitch_limit), pitch_limit=float(p.pitch_limit),
+        pitch_guard_gain=float(p.pitch_guard_gain), ell=float(p.ell), lambda_z2=float(p.lambda_z2),
+        upsilon=float(p.upsilon), lambda1=f3(p.lambda1), lambda2=f3(p.lambda2), lambda3=f3(p.lambda3),
+        lambda4=f3(p.lambda4), rho_inf=f3(p.rho_inf), kappa_c1=f3(p.kappa_c1), kappa_c2=f3(p.kappa_c2),
+        kappa_filter=f3(p.kappa_filter), alpha_limits=f3(p.alpha_limits), bound_scaled=p.bound_init == "scaled",
+        bound_init_ratio=float(p.bound_init_ratio))
+
+
+# Rows of the controller's state array (3 channels each); STATE_ROWS[0] of the last row counts samples.
+ALPHA_C, WIDENED, PREV_BOUND, PREV_VE, S0, LAMBDA3, MARGIN_SIGN, COUNT = range(8)
+STATE_ROWS = 8
+
+DIAGNOSTICS = ("los", "delta", "bound", "bound_rate", "xi", "alpha", "alpha_c", "velocity_error", "widening",
+               "los_gain")
+# Where paper_control writes in its output vector: target (3), the diagnostics (3 each), command (3).
+TARGET = 0
+LOS, DELTA, BOUND, BOUND_RATE, XI, ALPHA, ALPHA_C_OUT, VELOCITY_ERROR, WIDENING, LOS_GAIN = (
+    3 + 3 * j for j in range(len(DIAGNOSTICS)))
+COMMAND = 3 + 3 * len(DIAGNOSTICS)
+OUTPUT_WIDTH = COMMAND + 3
+
+# Failure codes of paper_control (messages: FAILURES)
+OK, TRANSFORM_SINGULAR, LOS_GAIN_ZERO, NONFINITE = 0, 1, 2, 3
+STAGES = ("guidance and LOS errors (10)-(16)", "bound (23)", "transform (24)", "virtual control (36)",
+          "filter (38)-(40)", "H-infinity law (47)")
+FAILURES = {TRANSFORM_SINGULAR: "transform (24) singular: the error reached the bound",
+            LOS_GAIN_ZERO: "LOS gain L_v = 0: virtual control (36) singular"}
+
+
+def failure_reason(code: int) -> str:
+    """The message of a failure code returned by :func:`paper_control`."""
+    if code in FAILURES:
+        return FAILURES[code]
+    stage = STAGES[code - NONFINITE] if 0 <= code - NONFINITE < len(STAGES) else "controller"
+    return f"non-finite value in the {stage}" + (" (the command)" if stage == STAGES[-1] else "")
+
+
+@compiled
+def finite(x):
+    return x - x == 0.0
+
+
+@compiled
+def write3(out, at, values):
+    out[at] = values[0]
+    out[at + 1] = values[1]
+    out[at + 2] = values[2]
+
+
+@compiled
+def initialise(p, cs, delta):
+    """Quantities fixed by delta(0): sign(delta(0)) (NOTES 8), lambda3 (``bound_init``)."""
+    for i in range(3):
+        cs[S0, i] = 1.0 if p.symmetric or delta[i] >= 0 else -1.0
+        if p.bound_scaled:
+            cs[LAMBDA3, i] = lambda3_for_initial_bound(abs(delta[i]), p.bound_init_ratio, p.lambda1[i],
+                                                       p.lambda4[i], p.rho_inf[i], cs[S0, i])
+        else:
+            cs[LAMBDA3, i] = p.lambda3[i]
+
+
+@compiled
+def paper_control(p, cs, t, eta, nu, reference, saturated, out):
+    """Fig. 2 from the measurement to the command tau_a for one sample.
+
+    ``cs`` (STATE_ROWS x 3) is the controller's state, updated in place;
+    ``out`` receives the target point, the diagnostics and the command
+    (offsets TARGET ... COMMAND).  Returns ``(code, channel)``: OK, or the
+    failure that stops the run at this sample.
+    """
+    look, look_rate = lookahead_distance(t, p.lookahead, p.lookahead_final, p.lookahead_tau)
+    target, target_velocity, speed = target_point(reference, look, look_rate)
+    los, L, Phi = los_errors(eta, nu, target, target_velocity, p.sign)
+    if p.range_lookahead:
+        # delta_u = rho_e - L(t): its derivative carries -L'(t) in the drift Phi_u
+        delta = (los[0] - look, los[1], los[2])
+        Phi = (Phi[0] - look_rate, Phi[1], Phi[2])
+    else:
+        delta = (los[0] - p.rho_d, los[1], los[2])
+    first = cs[COUNT, 0] == 0.0
+    if first:
+        initialise(p, cs, delta)
+    P = drift(eta[3], nu, p.m, p.d, p.restoring)
+    vel = (nu[0], nu[3], nu[4])
+    write3(out, TARGET, target)
+    write3(out, LOS, los)
+    write3(out, DELTA, delta)
+    write3(out, LOS_GAIN, L)
+    for i in range(3):
+        if not (finite(delta[i]) and finite(L[i]) and finite(Phi[i])):
+            return NONFINITE, i
+        # Judgment mechanism (NOTES 9): the bound widens with v_e only while saturated
+        # (raw v_e needs this sample's alpha, so it uses the previous sample's v_e).
+        if first:
+            v_judge = 0.0
+        elif p.filtered:
+            v_judge = vel[i] - cs[ALPHA_C, i]
+        else:
+            v_judge = cs[PREV_VE, i]
+        w = widening(v_judge, p.kappa_c1[i], p.kappa_c2[i]) if saturated[i] else 0.0
+        if p.decay_release:
+            w = max(w, cs[WIDENED, i] * p.decay)
+        trans, trans_rate = transient(t, cs[S0, i], p.lambda1[i], p.lambda2[i], cs[LAMBDA3, i])
+        bound = trans + p.lambda4[i] * p.rho_inf[i] + w
+        if p.transient_rate or first:
+            bound_rate = trans_rate
+        else:
+            bound_rate = (bound - cs[PREV_BOUND, i]) / p.dt
+        if not (finite(bound) and finite(bound_rate)):
+            return NONFINITE + 1, i
+        xi, gamma, s, margin = transform(delta[i], bound, p.symmetric)
+        if first:  # the literal transform's valid side is the one delta(0) is on
+            cs[MARGIN_SIGN, i] = 1.0 if p.symmetric or margin >= 0 else -1.0
+        if margin * cs[MARGIN_SIGN, i] <= 0.0:
+            return TRANSFORM_SINGULAR, i
+        if abs(L[i]) < 1e-9:
+            return LOS_GAIN_ZERO, i
+        if not (finite(xi) and finite(gamma)):
+            return NONFINITE + 2, i
+        alpha = virtual_control(p.kt, delta[i], bound, bound_rate, xi, gamma, s, L[i], Phi[i], p.ell,
+                                p.alpha_limits[i])
+        if i == 1 and p.pitch_guard:
+            alpha = pitch_guard(alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
+        if not finite(alpha):
+            return NONFINITE + 3, i
+        if first:
+            cs[ALPHA_C, i] = alpha  # (38): alpha_c(0) = alpha(0)
+        alpha_c = cs[ALPHA_C, i]
+        v_e = vel[i] - (alpha_c if p.filtered else alpha)
+        alpha_c_rate = filter_rate(p.kt, alpha, alpha_c, p.kappa_filter[i])
+        if not (finite(v_e) and finite(alpha_c_rate)):
+            return NONFINITE + 4, i
+        tau = hinf_law(p.kt, p.t_inverse[i], alpha_c_rate, P[i], gamma, xi, bound, L[i], v_e, p.lambda_z2,
+                       p.upsilon)
+        if not finite(tau):
+            return NONFINITE + 5, i
+        cs[ALPHA_C, i] = alpha_c + p.dt * alpha_c_rate
+        cs[WIDENED, i] = w
+        cs[PREV_BOUND, i] = bound
+        cs[PREV_VE, i] = v_e
+        out[BOUND + i] = bound
+        out[BOUND_RATE + i] = bound_rate
+        out[XI + i] = xi
+        out[ALPHA + i] = alpha
+        out[ALPHA_C_OUT + i] = alpha_c
+        out[VELOCITY_ERROR + i] = v_e
+        out[WIDENING + i] = w
+        out[COMMAND + i] = tau
+    cs[COUNT, 0] += 1.0
+    return OK, 0
+
+
 class PaperController(Controller):
     """Event-triggered predefined-time H-infinity control with self-adjusting PPC."""
 
     Params = PaperParams
-    DIAGNOSTICS = ("los", "delta", "bound", "bound_rate", "xi", "alpha", "alpha_c", "velocity_error",
-                   "widening", "los_gain")
+    DIAGNOSTICS = DIAGNOSTICS
 
-    def __init__(self, params: PaperParams, scenario, xp, n_runs=None):
+    def __init__(self, params: PaperParams, scenario):
         self.p = params
-        self.xp = xp
-        self.n_runs = n_runs
-        self.dt = scenario.simulation.dt
-        self.m = scenario.vehicle.m
-        self.d = scenario.vehicle.d
-        self.restoring = scenario.vehicle.restoring
         self.k_term = self.make_k_term(params)
-        self.sign = 1.0 if params.los_sign == "paper" else -1.0
-        self.symmetric = params.transform == "symmetric"
-        self.decay = math.exp(-self.dt / params.release_tau)
-        self.t_inverse = input_inverse(self.m)
-        self.pitch_guard = math.isfinite(params.pitch_limit)
-        self.filtered = params.velocity_error == "filtered"
-        self.decay_release = params.release == "decay"
-        self.transient_rate = params.bound_rate == "transient"
-        self.scalar = xp.name == "scalar"
-        # Per-channel constants of the per-sample loop, looked up once.
-        p = params
-        self.channels = tuple(
-            (ch, p.kappa_c1[i], p.kappa_c2[i], p.lambda1[i], p.lambda2[i], p.lambda4[i] * p.rho_inf[i],
-             p.kappa_filter[i], p.alpha_limits[i], self.t_inverse[i])
-            for i, ch in enumerate("uqr"))
+        self._kernel = paper_kernel(params, scenario, self.k_term.kterm())
+        self._kernel_term = self.k_term
+        self.out = np.zeros(OUTPUT_WIDTH)
+        self._control = Entry(paper_control)
         self.reset()
 
     @staticmethod
     def make_k_term(params):
         """The predefined-time term used by (36), (39) and (47)."""
-        return PredefinedTimeTerm(params.theta, params.varphi, params.zeta, params.Tc).as_function()
+        return PredefinedTimeTerm(params.theta, params.varphi, params.zeta, params.Tc)
+
+    @property
+    def kernel(self) -> PaperKernel:
+        """The parameters of :func:`paper_control` (with the current ``k_term``)."""
+        if self.k_term is not self._kernel_term:
+            self._kernel = self._kernel._replace(kt=self.k_term.kterm())
+            self._kernel_term = self.k_term
+        return self._kernel
 
     def reset(self):
-        self.k = 0
-        self.alpha_c = [None, None, None]
-        self.widened = [0.0, 0.0, 0.0]
-        self.prev_bound = [None, None, None]
-        self.prev_v_e = [0.0, 0.0, 0.0]
-        self.s0 = None
-        self.lambda3 = None
-        self.margin_sign = [None, None, None]
-        self.failures = FailureCheck(self.xp, self.n_runs)
-
-    def _initialise(self, delta):
-        """Quantities fixed by delta(0): sign(delta(0)), lambda3, the literal margin sign."""
-        xp, p = self.xp, self.p
-        if self.symmetric:
-            self.s0 = (1.0, 1.0, 1.0)
-        else:
-            self.s0 = tuple(xp.where(delta[i] >= 0, 1.0, -1.0) for i in range(3))
-        if p.bound_init == "scaled":
-            self.lambda3 = tuple(
-                self._scaled_lambda3(xp.abs(delta[i]), p.lambda1[i], p.lambda4[i], p.rho_inf[i], self.s0[i])
-                for i in range(3))
-        else:
-            self.lambda3 = p.lambda3
-
-    def _scaled_lambda3(self, delta0_abs, lambda1, lambda4, rho_inf, s0):
-        ratio = self.p.bound_init_ratio
-        if self.xp.name == "array":
-            import numpy as np
-
-            s0 = np.broadcast_to(s0, np.shape(delta0_abs))
-            return np.array([lambda3_for_initial_bound(float(a), ratio, lambda1, lambda4, rho_inf, float(s))
-                             for a, s in zip(np.atleast_1d(delta0_abs), np.atleast_1d(s0))])
-        return lambda3_for_initial_bound(delta0_abs, ratio, lambda1, lambda4, rho_inf, s0)
+        self.state = np.zeros((STATE_ROWS, 3))
 
     def compute(self, t, eta, nu, reference, saturated):
-        xp, p = self.xp, self.p
-        stage = "guidance"
-        try:
-            look, look_rate = lookahead_distance(t, p.lookahead, p.lookahead_final, p.lookahead_tau)
-            target, target_velocity, speed = target_point(xp, reference, look, look_rate)
-            stage = "LOS errors"
-            los, L, Phi = los_errors(xp, eta, nu, target, target_velocity, self.sign)
-        except (ArithmeticError, ValueError) as err:
-            raise SimulationFailure("u", f"{stage}: {type(err).__name__}: {err}") from None
-        if p.range_reference == "lookahead":
-            # delta_u = rho_e - L(t): its derivative carries -L'(t) in the drift Phi_u
-            delta = (los[0] - look, los[1], los[2])
-            Phi = (Phi[0] - look_rate, Phi[1], Phi[2])
-        else:
-            delta = (los[0] - p.rho_d, los[1], los[2])
-        first = self.k == 0
-        if first:
-            self._initialise(delta)
-        P = drift(xp, eta[3], nu, self.m, self.d, self.restoring)
-        vel = (nu[0], nu[3], nu[4])
-        rows = []
-        # the per-channel state and flags as locals (each self.<name> lookup costs, 45 times a sample)
-        alpha_cs, prev_v_e, widened, prev_bound, margin_sign = (self.alpha_c, self.prev_v_e, self.widened,
-                                                                self.prev_bound, self.margin_sign)
-        s0, lambda3, decay, dt, symmetric = self.s0, self.lambda3, self.decay, self.dt, self.symmetric
-        decay_release, transient_rate, guard_pitch, scalar = (self.decay_release, self.transient_rate,
-                                                              self.pitch_guard, self.scalar)
-        fail = self.failures.fail
-        k_term = self.k_term
-        filtered = self.filtered
-        for i, (ch, kappa1, kappa2, lambda1, lambda2, floor, kappa_f, limit, t_inv) in enumerate(self.channels):
-            stage = "bound (23)"
-            try:
-                # Judgment mechanism: the bound widens with v_e only while saturated
-                # (raw v_e needs this sample's alpha, so it uses the previous sample's v_e).
-                if first:
-                    v_judge = 0.0 * vel[i]
-                elif filtered:
-                    v_judge = vel[i] - alpha_cs[i]
-                else:
-                    v_judge = prev_v_e[i]
-                if saturated[i] is False:  # a single run, not saturated: no widening (skips an exp)
-                    w = 0.0
-                else:
-                    w = widening(xp, xp.where(saturated[i], v_judge, 0.0 * v_judge), kappa1, kappa2)
-                if decay_release:
-                    w = xp.maximum(w, widened[i] * decay)
-                trans, trans_rate = transient(xp, t, s0[i], lambda1, lambda2, lambda3[i])
-                bound = trans + floor + w
-                if transient_rate or first:
-                    bound_rate = trans_rate
-                else:
-                    bound_rate = (bound - prev_bound[i]) / dt
-                stage = "transform (24)"
-                d_i = delta[i]
-                xi, gamma, s, margin = transform(xp, d_i, bound, symmetric)
-                if first:  # the literal transform's valid side is the one delta(0) is on
-                    margin_sign[i] = 1.0 if symmetric else xp.where(margin >= 0, 1.0, -1.0)
-                # (a scalar check that holds skips the call; an array one always makes it)
-                bad = margin * margin_sign[i] <= 0.0
-                if bad is not False:
-                    fail(bad, ch, "transform (24) singular: the error reached the bound")
-                L_i = L[i]
-                bad = xp.abs(L_i) < 1e-9
-                if bad is not False:
-                    fail(bad, ch, "LOS gain L_v = 0: virtual control (36) singular")
-                stage = "virtual control (36)"
-                alpha = virtual_control(xp, k_term, d_i, bound, bound_rate, xi, gamma, s, L_i, Phi[i], p.ell, limit)
-                if i == 1 and guard_pitch:
-                    alpha = pitch_guard(xp, alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
-                if first:
-                    alpha_cs[i] = alpha  # (38): alpha_c(0) = alpha(0)
-                alpha_c = alpha_cs[i]
-                v_e = vel[i] - (alpha_c if filtered else alpha)
-                stage = "filter (38)-(40)"
-                alpha_c_rate = filter_rate(xp, k_term, alpha, alpha_c, kappa_f)
-                stage = "H-infinity law (47)"
-                tau = hinf_law(xp, k_term, t_inv, alpha_c_rate, P[i], gamma, xi, bound, L_i, v_e,
-                               p.lambda_z2, p.upsilon)
-                bad = tau - tau != 0.0 if scalar else ~xp.isfinite(tau)
-                if bad is not False:
-                    fail(bad, ch, "non-finite command from the H-infinity law (47)")
-            except (ArithmeticError, ValueError) as err:
-                raise SimulationFailure(ch, f"{stage}: {type(err).__name__}: {err}") from None
-            alpha_cs[i] = alpha_c + dt * alpha_c_rate
-            widened[i] = w
-            prev_bound[i] = bound
-            prev_v_e[i] = v_e
-            rows.append((bound, bound_rate, xi, alpha, alpha_c, v_e, tau, w))
-        self.k += 1
-        o_bound, o_rate, o_xi, o_alpha, o_alpha_c, o_ve, o_tau, o_wid = zip(*rows)  # per channel -> per quantity
-        diagnostics = (los, delta, o_bound, o_rate, o_xi, o_alpha, o_alpha_c, o_ve, o_wid, L)
-        return ControlOutput(o_tau, o_ve, diagnostics, target)
+        code, channel = self._control(self.kernel, self.state, float(t), tuple(eta), tuple(nu), reference,
+                                      tuple(bool(s) for s in saturated), self.out)
+        if code != OK:
+            raise SimulationFailure("uqr"[channel], failure_reason(code))
+        o = self.out.tolist()
+        diagnostics = tuple(tuple(o[3 + 3 * j: 6 + 3 * j]) for j in range(len(DIAGNOSTICS)))
+        return ControlOutput(tuple(o[COMMAND:COMMAND + 3]), diagnostics[7], diagnostics, tuple(o[0:3]))

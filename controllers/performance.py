@@ -19,19 +19,24 @@ from __future__ import annotations
 
 import math
 
+from auv_mujoco.jit import compiled
 
-def transient(xp, t, s0, lambda1, lambda2, lambda3):
+
+@compiled
+def transient(t, s0, lambda1, lambda2, lambda3):
     """(value, exact time derivative) of the decaying term of (23)."""
-    e = xp.exp(lambda2 * t + lambda3)
+    e = math.exp(lambda2 * t + lambda3)
     num = s0 + lambda1
     return num / (e - 1.0), -num * lambda2 * e / ((e - 1.0) * (e - 1.0))
 
 
-def widening(xp, v_ve, kappa1, kappa2):
+@compiled
+def widening(v_ve, kappa1, kappa2):
     """The self-adjusting term kappa_c1 (exp(kappa_c2 |v_ve|) - 1)."""
-    return kappa1 * (xp.exp(kappa2 * xp.abs(v_ve)) - 1.0)
+    return kappa1 * (math.exp(kappa2 * abs(v_ve)) - 1.0)
 
 
+@compiled
 def lambda3_for_initial_bound(delta0_abs, ratio, lambda1, lambda4, rho_inf, s0=1.0):
     """lambda3 such that |varpi(0)| = max(ratio |delta(0)|, 2 lambda4 rho_inf).
 

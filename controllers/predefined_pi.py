@@ -44,11 +44,12 @@ from dataclasses import dataclass
 from auv_mujoco.params import param
 
 from .paper import PaperController, PaperParams
+from .predefined_time import EXPONENTIAL, PI, KTerm, k_term
 
 
 @dataclass(frozen=True)
 class PiPredefinedTimeTerm:
-    """pi / (p T_c) (sig(x)^(1-p/2) + sig(x)^(1+p/2)); xp-generic."""
+    """pi / (p T_c) (sig(x)^(1-p/2) + sig(x)^(1+p/2)) (compiled: ``predefined_time.pi_term``)."""
 
     p: float
     Tc: float
@@ -57,10 +58,11 @@ class PiPredefinedTimeTerm:
     def gain(self) -> float:
         return math.pi / (self.p * self.Tc)
 
-    def __call__(self, xp, x):
-        ax = xp.abs(x)
-        h = 0.5 * self.p
-        return xp.copysign(self.gain * (ax ** (1.0 - h) + ax ** (1.0 + h)), x)
+    def kterm(self) -> KTerm:
+        return KTerm(PI, gain=self.gain, p=self.p)
+
+    def __call__(self, x):
+        return k_term(self.kterm(), x)
 
     def settling_time(self, x0: float) -> float:
         """Settling time of x' = -Phi(x) from x0: (2 T_c / pi) atan(|x0|^(p/2))."""
@@ -72,14 +74,16 @@ class PiPredefinedTimeTerm:
 
 @dataclass(frozen=True)
 class ExponentialPredefinedTimeTerm:
-    """1 / (p T_c) exp(|x|^p) sig(x)^(1-p); xp-generic."""
+    """1 / (p T_c) exp(|x|^p) sig(x)^(1-p) (compiled: ``predefined_time.exponential_term``)."""
 
     p: float
     Tc: float
 
-    def __call__(self, xp, x):
-        ax = xp.abs(x)
-        return xp.copysign(xp.exp(ax ** self.p) * ax ** (1.0 - self.p) / (self.p * self.Tc), x)
+    def kterm(self) -> KTerm:
+        return KTerm(EXPONENTIAL, p=self.p, Tc=self.Tc)
+
+    def __call__(self, x):
+        return k_term(self.kterm(), x)
 
     def settling_time(self, x0: float) -> float:
         """Settling time of x' = -Phi(x) from x0: T_c (1 - exp(-|x0|^p))."""

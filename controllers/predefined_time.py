@@ -1,4 +1,5 @@
-"""The predefined-time term k(x) of Eqs (36), (39) and (47) (Lemma 2).
+"""The predefined-time term k(x) of Eqs (36), (39) and (47) (Lemma 2), and the
+baselines' terms that take its place (``fixed_time.py``, ``predefined_pi.py``).
 
     k(x) = c * sig(x)^(2 theta varphi - 2 theta + 1) * (|x|^(2 theta) / 2^theta + zeta)^(2 - varphi),
     c    = 2^(theta - theta varphi - 1) / (theta zeta (1 - varphi) T_c)
@@ -10,11 +11,76 @@ integral of s^-varphi (s + zeta)^(varphi - 2) over (0, inf) is
 1 / (zeta (1 - varphi))).  The denominator printed in (36) and Theorem 1,
 zeta^(theta(1-varphi)) T_c, is a misprint of theta zeta (1 - varphi) T_c
 (NOTES 3); conditions theta > 0, zeta > 0, 0 < varphi < 1 (NOTES 6).
+
+The compiled closed loop selects the term by ``KTerm.form``; each term's
+constants are computed once, in Python, by its class (``kterm()``).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
+
+from auv_mujoco.jit import compiled
+
+PREDEFINED, FIXED, PI, EXPONENTIAL = 0, 1, 2, 3
+
+
+class KTerm(NamedTuple):
+    """Which term and its constants (unused fields are 0)."""
+
+    form: int
+    gain: float = 0.0    # c of k(x); k1 of F(x); pi / (p T_c) of the pi-form
+    a: float = 0.0       # first exponent
+    b: float = 0.0       # second exponent
+    c: float = 0.0       # 2^-theta of k(x)
+    zeta: float = 0.0
+    outer: float = 0.0   # 2 - varphi of k(x)
+    k2: float = 0.0      # k2 of F(x)
+    p: float = 0.0       # p of the pi- and exponential forms
+    Tc: float = 0.0
+
+
+@compiled
+def predefined_time_term(x, gain, inner, two_theta, inv_2_theta, zeta, outer):
+    """k(x) of Lemma 2 from its precomputed constants."""
+    ax = abs(x)
+    return math.copysign(gain * ax ** inner * (ax ** two_theta * inv_2_theta + zeta) ** outer, x)
+
+
+@compiled
+def fixed_time_term(x, k1, k2, a, b):
+    """F(x) = k1 sig(x)^a + k2 sig(x)^b (``fixed_time.py``)."""
+    ax = abs(x)
+    return math.copysign(k1 * ax ** a + k2 * ax ** b, x)
+
+
+@compiled
+def pi_term(x, gain, p):
+    """pi / (p T_c) (sig(x)^(1-p/2) + sig(x)^(1+p/2)) (``predefined_pi.py``)."""
+    ax = abs(x)
+    h = 0.5 * p
+    return math.copysign(gain * (ax ** (1.0 - h) + ax ** (1.0 + h)), x)
+
+
+@compiled
+def exponential_term(x, p, Tc):
+    """1 / (p T_c) exp(|x|^p) sig(x)^(1-p) (``predefined_pi.py``)."""
+    ax = abs(x)
+    return math.copysign(math.exp(ax ** p) * ax ** (1.0 - p) / (p * Tc), x)
+
+
+@compiled
+def k_term(kt, x):
+    """The term the controller uses in (36), (39) and (47)."""
+    if kt.form == PREDEFINED:
+        return predefined_time_term(x, kt.gain, kt.a, kt.b, kt.c, kt.zeta, kt.outer)
+    if kt.form == FIXED:
+        return fixed_time_term(x, kt.gain, kt.k2, kt.a, kt.b)
+    if kt.form == PI:
+        return pi_term(x, kt.gain, kt.p)
+    return exponential_term(x, kt.p, kt.Tc)
 
 
 @dataclass(frozen=True)
@@ -24,32 +90,21 @@ class PredefinedTimeTerm:
     zeta: float
     Tc: float
 
-    def __post_init__(self):
-        # Constants of the per-sample call, computed once (k is called 9 times a sample).
+    @property
+    def gain(self) -> float:
         th, vp = self.theta, self.varphi
-        object.__setattr__(self, "gain", 2.0 ** (th - th * vp - 1.0) / (th * self.zeta * (1.0 - vp) * self.Tc))
-        object.__setattr__(self, "inner_exponent", 2.0 * th * vp - 2.0 * th + 1.0)
-        object.__setattr__(self, "_two_theta", 2.0 * th)
-        object.__setattr__(self, "_inv_2_theta", 2.0 ** -th)
-        object.__setattr__(self, "_outer", 2.0 - vp)
+        return 2.0 ** (th - th * vp - 1.0) / (th * self.zeta * (1.0 - vp) * self.Tc)
 
-    def __call__(self, xp, x):
-        ax = xp.abs(x)
-        return xp.copysign(
-            self.gain * ax ** self.inner_exponent * (ax ** self._two_theta * self._inv_2_theta + self.zeta) ** self._outer,
-            x,
-        )
+    @property
+    def inner_exponent(self) -> float:
+        return 2.0 * self.theta * self.varphi - 2.0 * self.theta + 1.0
 
-    def as_function(self):
-        """k(xp, x) as a closure over its constants: the same values, ~25 % less
-        call overhead than the bound method (9 calls a sample)."""
+    def kterm(self) -> KTerm:
+        return KTerm(PREDEFINED, gain=self.gain, a=self.inner_exponent, b=2.0 * self.theta,
+                     c=2.0 ** -self.theta, zeta=self.zeta, outer=2.0 - self.varphi)
 
-        def k(xp, x, g=self.gain, a=self.inner_exponent, b=self._two_theta, c=self._inv_2_theta, z=self.zeta,
-              o=self._outer):
-            ax = xp.abs(x)
-            return xp.copysign(g * ax ** a * (ax ** b * c + z) ** o, x)
-
-        return k
+    def __call__(self, x):
+        return k_term(self.kterm(), x)
 
     def settling_time_bound(self) -> float:
         """T_c: the bound Lemma 2 gives for x' = -k(x) from any x(0)."""

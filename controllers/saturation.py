@@ -7,7 +7,12 @@ the next sample.
 
 from __future__ import annotations
 
+from auv_mujoco.jit import compiled
 
-def saturate(xp, tau, limit):
-    applied = xp.clip(tau, -limit, limit)
-    return applied, xp.abs(tau) > limit
+from .virtual_control import clip
+
+
+@compiled
+def saturate(tau, limit):
+    applied = clip(tau, -limit, limit)
+    return applied, applied != tau

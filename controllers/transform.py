@@ -13,14 +13,18 @@
 
 from __future__ import annotations
 
+from auv_mujoco.jit import compiled
 
-def transform(xp, delta, bound, symmetric: bool):
+
+@compiled
+def transform(delta, bound, symmetric):
     """(xi, Gamma, s, margin) where s multiplies delta * varpi' in xi'."""
-    s = xp.abs(delta) if symmetric else delta
+    s = abs(delta) if symmetric else delta
     margin = bound - s
     return bound * delta / margin, 1.0 / (margin * margin), s, margin
 
 
+@compiled
 def transform_rate(delta, delta_rate, bound, bound_rate, gamma, s):
     """xi' for given delta' and varpi' (the chain rule of (29), corrected)."""
     return gamma * (bound * bound * delta_rate - delta * s * bound_rate)

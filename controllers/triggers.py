@@ -45,11 +45,158 @@ the published forms of the families it names:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
+import numpy as np
+
+from auv_mujoco.jit import Entry, compiled
 from auv_mujoco.params import param
 
 from .base import Trigger
+
+RELATIVE, PERIODIC, FIXED, DYNAMIC = 0, 1, 2, 3
+HELD, ETA = 0, 1  # rows of a trigger's state array (3 channels each)
+
+
+class TriggerKernel(NamedTuple):
+    """Every built-in trigger's parameters for the compiled update (unused ones 0)."""
+
+    kind: int                # RELATIVE (the paper's, and mu constant with d_mu = 0), PERIODIC, FIXED, DYNAMIC
+    mu0: tuple = (0.0, 0.0, 0.0)
+    d_mu: tuple = (0.0, 0.0, 0.0)
+    j: tuple = (0.0, 0.0, 0.0)
+    j_bar: tuple = (0.0, 0.0, 0.0)
+    epsilon: tuple = (1.0, 1.0, 1.0)
+    m: tuple = (0.0, 0.0, 0.0)
+    m_bar: tuple = (0.0, 0.0, 0.0)
+    every: int = 1
+    lam: float = 0.0
+    theta: float = 1.0
+    eta0: float = 0.0
+    dt: float = 0.0
+
+
+@compiled
+def smooth_sign(x, eps):
+    """x / sqrt(x^2 + eps^2): the paper's Lemma 3 stand-in for tanh(x / eps)."""
+    return x / math.sqrt(x * x + eps * eps)
+
+
+@compiled
+def relative_threshold_control(tau, v_e, mu, j_bar, eps):
+    """n_v of (48): -(1 + mu) (v_e tau^2 / sqrt(v_e^2 tau^2 + eps^2) + v_e jbar^2 / sqrt(v_e^2 jbar^2 + eps^2))."""
+    a = v_e * tau
+    b = v_e * j_bar
+    return -(1.0 + mu) * (a * tau / math.sqrt(a * a + eps * eps) + b * j_bar / math.sqrt(b * b + eps * eps))
+
+
+@compiled
+def dynamic_mu(mu0, d_mu, t):
+    """mu(t) = mu0 / (1 + d_mu mu0 t), the solution of (51)."""
+    return mu0 / (1.0 + d_mu * mu0 * t)
+
+
+@compiled
+def robust_command(tau, v_e, m_bar, eps):
+    """w = tau - mbar s(v_e mbar) of the fixed threshold (mbar = 0: tau itself)."""
+    if m_bar == 0.0:
+        return tau
+    return tau - m_bar * smooth_sign(v_e * m_bar, eps)
+
+
+@compiled
+def trigger_update(tp, state, k, t, command, velocity_error):
+    """One sample of the trigger ``tp.kind`` for the three channels.
+
+    ``state[HELD]`` is tau_bar per channel, ``state[ETA]`` Girard's eta.
+    Returns (held, fired, internal), each a 3-tuple; every channel
+    transmits at k = 0.
+    """
+    held = (0.0, 0.0, 0.0)
+    fired = (False, False, False)
+    internal = (0.0, 0.0, 0.0)
+    for i in range(3):
+        tau = command[i]
+        v_e = velocity_error[i]
+        if tp.kind == PERIODIC:
+            fire = k % tp.every == 0
+            value = tau
+            logged = 0.0
+        elif tp.kind == RELATIVE:
+            mu = dynamic_mu(tp.mu0[i], tp.d_mu[i], t)
+            value = relative_threshold_control(tau, v_e, mu, tp.j_bar[i], tp.epsilon[i])
+            if k == 0:
+                fire = abs(value) >= 0.0
+            else:
+                fire = abs(value - state[HELD, i]) >= mu * abs(value) + tp.j[i]
+            logged = mu
+        elif tp.kind == FIXED:
+            value = robust_command(tau, v_e, tp.m_bar[i], tp.epsilon[i])
+            fire = abs(value) >= 0.0 if k == 0 else abs(value - state[HELD, i]) >= tp.m[i]
+            logged = tp.m[i]
+        else:  # DYNAMIC (Girard 2015)
+            value = robust_command(tau, v_e, tp.m_bar[i], tp.epsilon[i])
+            eta = state[ETA, i]
+            if k == 0:
+                fire = abs(value) >= 0.0
+            else:
+                fire = eta + tp.theta * (tp.m[i] - abs(value - state[HELD, i])) <= 0.0
+            logged = eta
+        if fire:
+            state[HELD, i] = value
+        if tp.kind == DYNAMIC:
+            slack = tp.m[i] - abs(value - state[HELD, i])  # after the decision: e = 0 if it fired
+            eta = eta + tp.dt * (slack - tp.lam * eta)
+            state[ETA, i] = 0.0 if eta < 0.0 else eta  # Girard's eta never leaves [0, inf)
+        if tp.kind == PERIODIC:
+            fire = fire and abs(tau) >= 0.0  # a non-finite command is not a transmission
+        held = set3(held, i, state[HELD, i])
+        fired = set3(fired, i, fire)
+        internal = set3(internal, i, logged)
+    return held, fired, internal
+
+
+@compiled
+def set3(values, i, x):
+    """The 3-tuple ``values`` with entry i replaced by x."""
+    if i == 0:
+        return (x, values[1], values[2])
+    if i == 1:
+        return (values[0], x, values[2])
+    return (values[0], values[1], x)
+
+
+def new_state(tp: TriggerKernel) -> np.ndarray:
+    state = np.zeros((2, 3))
+    state[ETA] = tp.eta0
+    return state
+
+
+class CompiledTrigger(Trigger):
+    """A built-in trigger: :func:`trigger_update` behind the Trigger interface."""
+
+    def __init__(self, params, scenario):
+        self.p = params
+        self.kernel = self.kernel_params(params, scenario)
+        self._update = Entry(trigger_update)
+        self.reset()
+
+    @staticmethod
+    def kernel_params(params, scenario) -> TriggerKernel:
+        raise NotImplementedError
+
+    def reset(self):
+        self.state = new_state(self.kernel)
+
+    @property
+    def held(self):
+        return tuple(self.state[HELD])
+
+    def update(self, k, t, output):
+        return self._update(self.kernel, self.state, int(k), float(t), tuple(output.command),
+                              tuple(output.velocity_error))
 
 
 def check_jbar(prefix, j, j_bar, mu, mu_name):
@@ -81,74 +228,9 @@ class DynamicRelativeThresholdParams:
         check_jbar(prefix, self.j, self.j_bar, self.mu0, "mu0")
 
 
-class DynamicRelativeThresholdTrigger(Trigger):
-    Params = DynamicRelativeThresholdParams
-
-    def __init__(self, params, scenario, xp):
-        self.p = params
-        self.xp = xp
-        # (eps^2, jbar, j) per channel, looked up once
-        self._channels = tuple((params.epsilon[i] * params.epsilon[i], params.j_bar[i], params.j[i]) for i in range(3))
-        self.reset()
-
-    def reset(self):
-        self.held = [0.0, 0.0, 0.0]
-
-    def mu(self, t):
-        """mu(t) = mu0 / (1 + d_mu mu0 t), the solution of (51)."""
-        p = self.p
-        return tuple(p.mu0[i] / (1.0 + p.d_mu[i] * p.mu0[i] * t) for i in range(3))
-
-    def update(self, k, t, output):
-        xp = self.xp
-        held = self.held
-        fired = [None, None, None]
-        mus = self.mu(t)
-        command, velocity_error = output.command, output.velocity_error
-        for i, (eps2, jb, j) in enumerate(self._channels):
-            tau = command[i]
-            ve = velocity_error[i]
-            mu = mus[i]
-            a = ve * tau
-            b = ve * jb
-            n = -(1.0 + mu) * (a * tau / xp.sqrt(a * a + eps2) + b * jb / xp.sqrt(b * b + eps2))
-            if k == 0:
-                fire = xp.abs(n) >= 0.0  # every channel transmits at t = 0
-            else:
-                fire = xp.abs(n - held[i]) >= mu * xp.abs(n) + j
-            held[i] = xp.where(fire, n, held[i])
-            fired[i] = fire
-        return tuple(held), tuple(fired), mus
-
-
 @dataclass(frozen=True)
 class PeriodicParams:
     every: int = param(1, kind="int", ge=1, doc="transmit every this many samples (1: every sample)")
-
-
-class PeriodicTrigger(Trigger):
-    Params = PeriodicParams
-
-    def __init__(self, params, scenario, xp):
-        self.every = params.every
-        self.xp = xp
-        self.reset()
-
-    def reset(self):
-        self.held = (0.0, 0.0, 0.0)
-
-    def update(self, k, t, output):
-        fire = k % self.every == 0
-        if fire:
-            self.held = tuple(output.command)
-        zero = 0.0 * t
-        flags = tuple(self.xp.abs(c) >= 0.0 if fire else self.xp.abs(c) < 0.0 for c in output.command)
-        return self.held, flags, (zero, zero, zero)
-
-
-def _smooth_sign(xp, x, eps):
-    """x / sqrt(x^2 + eps^2): the paper's Lemma 3 stand-in for tanh(x / eps)."""
-    return x / xp.sqrt(x * x + eps * eps)
 
 
 _J = [2.5, 10.5, 10.5]
@@ -178,39 +260,6 @@ class FixedThresholdParams:
         _check_mbar(prefix, self.m, self.m_bar)
 
 
-class FixedThresholdTrigger(Trigger):
-    """Xing et al. (2017) fixed threshold: transmit w when |w - tau_bar| >= m."""
-
-    Params = FixedThresholdParams
-
-    def __init__(self, params, scenario, xp):
-        self.p = params
-        self.xp = xp
-        self.reset()
-
-    def reset(self):
-        self.held = [0.0, 0.0, 0.0]
-
-    def command(self, i, output):
-        """w of channel i: tau plus the robustifying term."""
-        p = self.p
-        tau = output.command[i]
-        if p.m_bar[i] == 0.0:
-            return tau
-        return tau - p.m_bar[i] * _smooth_sign(self.xp, output.velocity_error[i] * p.m_bar[i], p.epsilon[i])
-
-    def update(self, k, t, output):
-        xp, held = self.xp, self.held
-        fired = [None, None, None]
-        for i in range(3):
-            w = self.command(i, output)
-            fire = xp.abs(w) >= 0.0 if k == 0 else xp.abs(w - held[i]) >= self.p.m[i]
-            held[i] = xp.where(fire, w, held[i])
-            fired[i] = fire
-        zero = 0.0 * t
-        return tuple(held), tuple(fired), tuple(zero + m for m in self.p.m)
-
-
 @dataclass(frozen=True)
 class RelativeThresholdParams:
     mu: tuple = param([0.02, 0.02, 0.02], kind="floats", length=3, gt=0, lt=1,
@@ -223,16 +272,6 @@ class RelativeThresholdParams:
         check_jbar(prefix, self.j, self.j_bar, self.mu, "mu")
 
 
-class RelativeThresholdTrigger(DynamicRelativeThresholdTrigger):
-    """Xing et al. (2017) relative threshold: the paper's trigger with mu constant."""
-
-    Params = RelativeThresholdParams
-
-    def mu(self, t):
-        zero = 0.0 * t
-        return tuple(zero + mu for mu in self.p.mu)
-
-
 @dataclass(frozen=True)
 class DynamicThresholdParams(FixedThresholdParams):
     lam: float = param(1.0, gt=0, doc="decay rate lambda (1/s) of eta; with theta = 1 s the threshold "
@@ -241,32 +280,69 @@ class DynamicThresholdParams(FixedThresholdParams):
     eta0: float = param(0.0, ge=0, doc="eta(0) (N s): 0 starts as the fixed threshold")
 
 
+class DynamicRelativeThresholdTrigger(CompiledTrigger):
+    """The paper's trigger (48)-(51)."""
+
+    Params = DynamicRelativeThresholdParams
+
+    @staticmethod
+    def kernel_params(params, scenario):
+        return TriggerKernel(RELATIVE, mu0=tuple(params.mu0), d_mu=tuple(params.d_mu), j=tuple(params.j),
+                             j_bar=tuple(params.j_bar), epsilon=tuple(params.epsilon))
+
+    def mu(self, t):
+        """mu(t) = mu0 / (1 + d_mu mu0 t), the solution of (51)."""
+        tp = self.kernel
+        return tuple(dynamic_mu(tp.mu0[i], tp.d_mu[i], float(t)) for i in range(3))
+
+
+class PeriodicTrigger(CompiledTrigger):
+    """Time-triggered: tau_bar = tau every ``every`` samples."""
+
+    Params = PeriodicParams
+
+    @staticmethod
+    def kernel_params(params, scenario):
+        return TriggerKernel(PERIODIC, every=int(params.every))
+
+
+class FixedThresholdTrigger(CompiledTrigger):
+    """Xing et al. (2017) fixed threshold: transmit w when |w - tau_bar| >= m."""
+
+    Params = FixedThresholdParams
+
+    @staticmethod
+    def kernel_params(params, scenario):
+        return TriggerKernel(FIXED, m=tuple(params.m), m_bar=tuple(params.m_bar), epsilon=tuple(params.epsilon))
+
+    def command(self, i, output):
+        """w of channel i: tau plus the robustifying term."""
+        return robust_command(float(output.command[i]), float(output.velocity_error[i]), self.kernel.m_bar[i],
+                              self.kernel.epsilon[i])
+
+
+class RelativeThresholdTrigger(DynamicRelativeThresholdTrigger):
+    """Xing et al. (2017) relative threshold: the paper's trigger with mu constant (d_mu = 0 in (51))."""
+
+    Params = RelativeThresholdParams
+
+    @staticmethod
+    def kernel_params(params, scenario):
+        return TriggerKernel(RELATIVE, mu0=tuple(params.mu), d_mu=(0.0, 0.0, 0.0), j=tuple(params.j),
+                             j_bar=tuple(params.j_bar), epsilon=tuple(params.epsilon))
+
+
 class DynamicThresholdTrigger(FixedThresholdTrigger):
     """Girard (2015) dynamic threshold on the fixed-threshold command w."""
 
     Params = DynamicThresholdParams
 
-    def __init__(self, params, scenario, xp):
-        self.dt = scenario.simulation.dt
-        super().__init__(params, scenario, xp)
+    @staticmethod
+    def kernel_params(params, scenario):
+        return TriggerKernel(DYNAMIC, m=tuple(params.m), m_bar=tuple(params.m_bar), epsilon=tuple(params.epsilon),
+                             lam=float(params.lam), theta=float(params.theta), eta0=float(params.eta0),
+                             dt=float(scenario.simulation.dt))
 
-    def reset(self):
-        super().reset()
-        self.eta = [self.p.eta0] * 3
-
-    def update(self, k, t, output):
-        xp, p, held, eta = self.xp, self.p, self.held, self.eta
-        fired = [None, None, None]
-        logged = [None, None, None]
-        for i in range(3):
-            w = self.command(i, output)
-            if k == 0:
-                fire = xp.abs(w) >= 0.0
-            else:
-                fire = eta[i] + p.theta * (p.m[i] - xp.abs(w - held[i])) <= 0.0
-            held[i] = xp.where(fire, w, held[i])
-            fired[i] = fire
-            logged[i] = eta[i] + 0.0 * t
-            slack = p.m[i] - xp.abs(w - held[i])  # after the decision: e = 0 if it fired
-            eta[i] = xp.maximum(eta[i] + self.dt * (slack - p.lam * eta[i]), 0.0 * slack)
-        return tuple(held), tuple(fired), tuple(logged)
+    @property
+    def eta(self):
+        return tuple(self.state[ETA])

@@ -11,13 +11,25 @@ bracket.  ``limit`` optionally clips alpha to a physical range (a repair,
 
 from __future__ import annotations
 
+from auv_mujoco.jit import compiled
 
-def virtual_control(xp, k_term, delta, bound, bound_rate, xi, gamma, s, L, Phi, ell, limit):
-    alpha = (-Phi + (delta * s * bound_rate - (k_term(xp, xi) + ell * xi) / gamma) / (bound * bound)) / L
-    return xp.clip(alpha, -limit, limit)
+from .predefined_time import k_term
 
 
-def pitch_guard(xp, alpha_q, theta, limit, gain):
+@compiled
+def clip(x, lo, hi):
+    """x limited to [lo, hi] (NaN passes through, as the comparisons are false)."""
+    return lo if x < lo else (hi if x > hi else x)
+
+
+@compiled
+def virtual_control(kt, delta, bound, bound_rate, xi, gamma, s, L, Phi, ell, limit):
+    alpha = (-Phi + (delta * s * bound_rate - (k_term(kt, xi) + ell * xi) / gamma) / (bound * bound)) / L
+    return clip(alpha, -limit, limit)
+
+
+@compiled
+def pitch_guard(alpha_q, theta, limit, gain):
     """Keep the pitch-rate command inside [-g (limit + theta), g (limit - theta)].
 
     Assumption 4 takes |theta| < pi/2 for granted; a start with the target
@@ -25,4 +37,4 @@ def pitch_guard(xp, alpha_q, theta, limit, gain):
     it (docs/diagnosis.md).  Since theta' = q (4), this bounds theta by
     +-limit once q follows alpha_q.
     """
-    return xp.clip(alpha_q, -gain * (limit + theta), gain * (limit - theta))
+    return clip(alpha_q, -gain * (limit + theta), gain * (limit - theta))

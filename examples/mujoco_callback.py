@@ -22,7 +22,6 @@ import mujoco
 from auv_mujoco import mjcb
 from auv_mujoco.plants.mujoco_plant import load_model
 from auv_mujoco.scenario import load_scenario
-from auv_mujoco.xp import SCALAR
 
 
 def main():
@@ -56,7 +55,7 @@ def main():
     if control.failure:
         print(f"control stopped at t = {control.failure['time']:.3f} s: {control.failure['reason']}")
     t, eta, nu, held, applied, fired = control.log[-1]
-    ref = scenario.reference.sample(SCALAR, t).p
+    ref = scenario.reference.sample(t).p
     distance = math.dist(eta[:3], ref)
     events = [sum(row[5][i] for row in control.log) for i in range(3)]
     print(f"t = {t:.3f} s: position {tuple(round(x, 3) for x in eta[:3])} m (NED), "

@@ -22,7 +22,6 @@ from auv_mujoco.controllers.predefined_pi import (ExponentialPredefinedTimeTerm,
 from auv_mujoco.errors import ScenarioError
 from auv_mujoco.scenario import apply_overrides, build_scenario, load_scenario, read_toml
 from auv_mujoco.simulation import make_plant, make_trigger, simulate
-from auv_mujoco.xp import ARRAY, SCALAR
 
 # A short run of the default (repaired) scenario: 301 samples, enough for
 # every block and trigger to act, cheap enough for 25 pairs.
@@ -31,7 +30,7 @@ SHORT_RUN = [("simulation.duration", 0.3)]
 
 def time_to_origin(term, x0):
     """int_0^x0 dx / F(x), by quadrature split at 1 (the integrand is singular at 0)."""
-    f = lambda x: 1.0 / term(SCALAR, x)
+    f = lambda x: 1.0 / term(x)
     lo = quad(f, 0.0, min(1.0, x0), limit=200)[0]
     hi = quad(f, 1.0, x0, limit=200)[0] if x0 > 1.0 else 0.0
     return lo + hi
@@ -41,7 +40,7 @@ def time_to_origin(term, x0):
 @pytest.mark.parametrize("a,b,ratio", [(0.5, 1.5, 1.0), (0.6, 1.4, 2.0), (0.3, 2.5, 0.5)])
 def test_tight_bound_is_the_integral_to_infinity(a, b, ratio):
     term = FixedTimeTerm(0.7, 0.7 * ratio, a, b)
-    numeric = quad(lambda x: 1.0 / term(SCALAR, x), 0.0, 1.0)[0] + quad(lambda x: 1.0 / term(SCALAR, x), 1.0,
+    numeric = quad(lambda x: 1.0 / term(x), 0.0, 1.0)[0] + quad(lambda x: 1.0 / term(x), 1.0,
                                                                          math.inf)[0]
     # quadrature of a smooth, integrable integrand: agrees to ~1e-8 relative
     assert term.tight_bound() == pytest.approx(numeric, rel=1e-6)
@@ -65,7 +64,7 @@ def test_fixed_time_ode_settles_within_the_tight_bound_from_far_away():
     hit = lambda t, x: x[0] - 1e-8
     hit.terminal = True
     for x0 in (0.5, 10.0, 1e4):
-        sol = solve_ivp(lambda t, x: [-term(SCALAR, x[0])], (0.0, 20.0), [x0], events=hit, rtol=1e-10,
+        sol = solve_ivp(lambda t, x: [-term(x[0])], (0.0, 20.0), [x0], events=hit, rtol=1e-10,
                         atol=1e-12)
         t_hit = sol.t_events[0][0]
         # the integrator agrees with the quadrature (stopping 1e-8 short of 0 costs
@@ -88,7 +87,7 @@ def test_predefined_settling_time_closed_form(cls, p):
 @pytest.mark.parametrize("cls", [PiPredefinedTimeTerm, ExponentialPredefinedTimeTerm])
 def test_predefined_bound_is_the_integral_to_infinity(cls):
     term = cls(0.5, 5.0)
-    f = lambda x: 1.0 / term(SCALAR, x)
+    f = lambda x: 1.0 / term(x)
     numeric = quad(f, 0.0, 1.0)[0] + quad(f, 1.0, math.inf)[0]
     # T_c is the least upper bound (x0 -> inf); quadrature to ~1e-8 relative
     assert numeric == pytest.approx(5.0, rel=1e-6)
@@ -102,17 +101,15 @@ def test_pi_form_is_the_fixed_time_family_with_tight_gains():
     pi = PiPredefinedTimeTerm(p, tc)
     assert ft.k1 == pytest.approx(pi.gain, rel=1e-12)
     xs = [-3.0, -0.2, 0.0, 1e-6, 0.4, 7.0]
-    assert [ft(SCALAR, x) for x in xs] == pytest.approx([pi(SCALAR, x) for x in xs], rel=1e-12, abs=0)
+    assert [ft(x) for x in xs] == pytest.approx([pi(x) for x in xs], rel=1e-12, abs=0)
 
 
 @pytest.mark.parametrize("term", [FixedTimeTerm(0.8, 0.8, 0.5, 1.5), PiPredefinedTimeTerm(0.5, 5.0),
                                   ExponentialPredefinedTimeTerm(0.5, 5.0)])
-def test_terms_are_odd_and_array_generic(term):
-    xs = np.array([-4.0, -0.3, 0.0, 0.2, 5.0])
-    arr = term(ARRAY, xs)
-    # same formula on floats and numpy arrays: equal to round-off
-    np.testing.assert_allclose(arr, [term(SCALAR, float(x)) for x in xs], rtol=1e-14, atol=0)
-    np.testing.assert_allclose(term(ARRAY, -xs), -arr, rtol=0, atol=0)
+def test_terms_are_odd(term):
+    xs = [-4.0, -0.3, 0.0, 0.2, 5.0]
+    # sign-symmetric operations on |x|: exactly odd
+    assert [term(-x) for x in xs] == [-term(x) for x in xs]
 
 
 # --------------------------------------------------------------------------- controllers
@@ -135,10 +132,10 @@ def test_baseline_is_the_paper_controller_with_its_term_everywhere(name, cls, te
     base = simulate(sc)
     assert base.completed
     # Tc = 5 s and the documented default gains
-    ctrl = cls(sc.controller.params, sc, SCALAR)
+    ctrl = cls(sc.controller.params, sc)
     for field in term.__dataclass_fields__:
         assert getattr(ctrl.k_term, field) == pytest.approx(getattr(term, field), rel=1e-12)
-    swapped = PaperController(load_scenario("paper", SHORT_RUN).controller.params, sc, SCALAR)
+    swapped = PaperController(load_scenario("paper", SHORT_RUN).controller.params, sc)
     swapped.k_term = term
     other = simulate(sc, controller=swapped)
     # same arithmetic in the same order: identical to the last bit

@@ -1,25 +1,14 @@
-"""The batch loop (auv_mujoco.batch) against the single-run loop (simulation.simulate).
+"""A batch (auv_mujoco.batch) against single runs (simulation.simulate).
 
 A batch member must be the single run with the same initial state, seed and
-disturbance phase: same log (to 1e-9), same failure time and channel, same
-summary.  numpy's AVX-512 kernels for exp, pow, arctan2 and tan differ from
-the C library's (which ``math`` calls) by one ulp on a few per cent of
-arguments, and this closed loop amplifies such differences (the
-predefined-time term k(x) ~ |x|^0.37 near 0 is not Lipschitz): ~1e-16 grows
-to ~1e-9 within about 2 s.  The exact comparison therefore runs in a child
-process with numpy's AVX-512 dispatch disabled (``NPY_DISABLE_CPU_FEATURES``),
-where both namespaces compute bit for bit the same numbers; in-process, with
-numpy's default kernels, the comparison is over a horizon short enough for
-the amplification to stay below 1e-9.
+disturbance phase: the same log bit for bit (both are the compiled kernel
+``auv_mujoco.kernel.run_chunk``, over N runs or over one, so there is no
+tolerance), the same failure time, channel and message, and the same
+summary (the batch reduces it window by window, in another summation order:
+rel 1e-9).  With numpy's default settings: no environment variable.
 """
 
 from __future__ import annotations
-
-import json
-import os
-import subprocess
-import sys
-import textwrap
 
 import numpy as np
 import pytest
@@ -31,7 +20,6 @@ from auv_mujoco.montecarlo import DrawRanges, draw_runs
 from auv_mujoco.results import Results
 from auv_mujoco.scenario import load_scenario
 from auv_mujoco.simulation import simulate
-from auv_mujoco.xp import SCALAR
 
 # The repair options of PaperParams set explicitly (not read from the default
 # scenario, which is being changed): with them some random draws track and
@@ -39,7 +27,6 @@ from auv_mujoco.xp import SCALAR
 TRACKING = ['controller.los_sign="target-ahead"', "controller.lookahead=2.0", "controller.rho_d=2.0",
             'controller.bound_init="scaled"', "controller.alpha_limits=[2, 1, 1]",
             'uncertainty.mode="random"', "uncertainty.delta=1.0"]
-EXACT_ENV = "X86_V4 AVX512_ICL AVX512_SPR"
 
 
 def _scenario(duration, extra=()):
@@ -54,8 +41,8 @@ def _runs(scenario, n):
 def _abeam_run(scenario):
     """A run whose LOS gain L_u is 0 at t = 0 (target exactly abeam): it must
     fail at t = 0 in channel u with nothing logged, in both loops."""
-    ref = scenario.reference.sample(SCALAR, 0.0)
-    pt = target_point(SCALAR, ref, scenario.controller.params.lookahead)[0]
+    ref = scenario.reference.sample(0.0)
+    pt = target_point(ref, scenario.controller.params.lookahead)[0]
     return RunSet(np.array([[pt[0], pt[1] - 1.0, pt[2], 0.0, 0.0]]), np.zeros((1, 5)), np.array([5]),
                   np.array([1.0]), np.array([99]))
 
@@ -97,36 +84,20 @@ def _assert_summaries_equal(single: dict, batch: dict, skip=("wall_time_s", "fai
             assert x == y, key
 
 
-CHILD = textwrap.dedent("""
-    import json, sys
-    import numpy as np
-    sys.path.insert(0, {testdir!r})
-    import test_batch as tb
-    from auv_mujoco.batch import simulate_batch
-    from auv_mujoco.simulation import simulate
-    sc = tb._scenario(1.2)
-    runs = tb._concat(tb._runs(sc, 4), tb._abeam_run(sc), tb._pitch_run(sc))
+@pytest.fixture(scope="module")
+def exact_comparison():
+    sc = _scenario(1.2)
+    runs = _concat(_runs(sc, 4), _abeam_run(sc), _pitch_run(sc))
     batch = simulate_batch(sc, runs, log_every=1)
     out = []
     for i in range(runs.n):
         single = simulate(runs.member_scenario(sc, i))
         member = batch.member(i)
-        same_shape = single.log.shape == member.log.shape
-        diff = float(np.max(np.abs(single.log - member.log) / (1 + np.abs(single.log)))) if same_shape and single.log.size else 0.0
-        out.append(dict(shape=[list(single.log.shape), list(member.log.shape)], diff=diff,
+        out.append(dict(shape=[single.log.shape, member.log.shape],
+                        equal=single.log.shape == member.log.shape and np.array_equal(single.log, member.log),
                         failures=[single.failure, batch.failures[i]],
                         summaries=[single.summary(), batch.summaries[i]]))
-    print(json.dumps(out))
-""")
-
-
-@pytest.fixture(scope="module")
-def exact_comparison():
-    env = dict(os.environ, NPY_DISABLE_CPU_FEATURES=EXACT_ENV)
-    code = CHILD.format(testdir=os.path.dirname(__file__))
-    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return out
 
 
 def test_batch_member_equals_single_run(exact_comparison):
@@ -134,9 +105,8 @@ def test_batch_member_equals_single_run(exact_comparison):
     for run in exact_comparison:
         single_shape, member_shape = run["shape"]
         assert single_shape == member_shape  # same number of logged samples (same failure sample)
-        # same operations in the same order on bit-identical libm results: the
-        # only slack is none; 1e-9 is the issue's tolerance
-        assert run["diff"] <= 1e-9
+        # the same compiled function on the same inputs: bit for bit
+        assert run["equal"]
         outcomes.add(run["failures"][0] is None)
     # the draws must exercise both a completed and a failed run, or the test proves less
     assert outcomes == {True, False}
@@ -160,20 +130,6 @@ def test_batch_failure_time_and_channel_match_single_run(exact_comparison):
 def test_batch_summary_equals_single_run_summary(exact_comparison):
     for run in exact_comparison:
         _assert_summaries_equal(*run["summaries"])
-
-
-def test_batch_member_close_to_single_run_with_default_numpy():
-    # With numpy's own SIMD kernels the 1-ulp differences grow; on these draws
-    # the worst run passes 1e-12 after ~0.16 s and 1e-9 after ~0.22 s (through
-    # a trigger decision).  0.15 s keeps the check at the issue's tolerance.
-    sc = _scenario(0.15)
-    runs = _runs(sc, 3)
-    batch = simulate_batch(sc, runs, log_every=1)
-    for i in range(runs.n):
-        single = simulate(runs.member_scenario(sc, i))
-        member = batch.member(i)
-        assert single.log.shape == member.log.shape
-        assert np.max(np.abs(single.log - member.log) / (1 + np.abs(single.log))) <= 1e-9
 
 
 def test_streamed_summaries_equal_summarize_of_full_log():
@@ -210,7 +166,7 @@ def test_decimated_log_is_the_full_log_subsampled():
         _assert_summaries_equal(a, b)
 
 
-def test_batch_rejects_mujoco_plant_and_bad_log_every():
+def test_batch_rejects_bad_log_every():
     from auv_mujoco.errors import ScenarioError
 
     sc = _scenario(0.01)
@@ -218,51 +174,33 @@ def test_batch_rejects_mujoco_plant_and_bad_log_every():
         simulate_batch(sc, log_every=0)
 
 
-CHILD_PERIODIC = textwrap.dedent("""
-    import json, sys
-    import numpy as np
-    sys.path.insert(0, {testdir!r})
-    import test_batch as tb
-    from auv_mujoco.batch import simulate_batch
+@pytest.mark.parametrize("trigger", [{"name": "periodic", "every": 3}, {"name": "dynamic-threshold"},
+                                     {"name": "fixed-threshold"}, {"name": "relative-threshold"}])
+def test_other_triggers_batch_member_equals_single_run(trigger):
+    # the other registered triggers through the same kernel
     from auv_mujoco.scenario import build_scenario
-    from auv_mujoco.simulation import simulate
-    raw = tb._scenario(0.8).to_dict()
-    raw["trigger"] = {{"name": "periodic", "every": 3}}
+
+    raw = _scenario(0.8).to_dict()
+    raw["trigger"] = trigger
     sc = build_scenario(raw)
-    runs = tb._runs(sc, 3)
+    runs = _runs(sc, 3)
     batch = simulate_batch(sc, runs, log_every=1)
-    out = []
     for i in range(runs.n):
         single = simulate(runs.member_scenario(sc, i))
-        member = batch.member(i)
-        out.append(dict(same_shape=single.log.shape == member.log.shape,
-                        diff=float(np.max(np.abs(single.log - member.log))) if single.log.shape == member.log.shape else None,
-                        summaries=[single.summary(), batch.summaries[i]]))
-    print(json.dumps(out))
-""")
-
-
-def test_periodic_trigger_batch_member_equals_single_run():
-    # the other registered trigger through the same batch loop (array flags, held tuple)
-    env = dict(os.environ, NPY_DISABLE_CPU_FEATURES=EXACT_ENV)
-    code = CHILD_PERIODIC.format(testdir=os.path.dirname(__file__))
-    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    for run in json.loads(proc.stdout.strip().splitlines()[-1]):
-        assert run["same_shape"] and run["diff"] <= 1e-9
-        _assert_summaries_equal(*run["summaries"])
+        np.testing.assert_array_equal(single.log, batch.member(i).log)
+        _assert_summaries_equal(single.summary(), batch.summaries[i])
 
 
 def test_batch_uncertainty_stream_equals_the_single_runs_streams():
     from auv_mujoco.uncertainty import UncertaintyStream
 
-    # 600 seeds: the batch draws in blocks of 436 samples, a single run in
+    # 600 seeds: the batch draws in windows of 256 samples, a single run in
     # blocks of 4096; numpy's generator makes K draws of 11 equal to K
     # successive draws of 11, so the numbers must be identical, not close
     seeds = list(range(100, 700))
-    batch = UncertaintyStream("random", 0.7, seeds, "array")
+    batch = UncertaintyStream("random", 0.7, seeds)
     singles = {j: UncertaintyStream("random", 0.7, seeds[j]) for j in (0, 1, 377, 599)}
-    for k in range(1000):  # crosses two of the batch's block boundaries
-        row = batch.draw(k)
+    rows = np.concatenate([batch.rows(k0, k0 + 256) for k0 in range(0, 5120, 256)], axis=1)
+    for k in range(5120):  # crosses a single run's block boundary (4096)
         for j, stream in singles.items():
-            assert tuple(float(x[j]) for x in row) == stream.draw(k)
+            assert tuple(rows[j, k].tolist()) == stream.draw(k)

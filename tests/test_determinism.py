@@ -48,12 +48,12 @@ def test_same_seed_same_stream_different_seed_different_stream():
 
 def test_batch_member_equals_single_run():
     seeds = [5, 9, 13]
-    batch = UncertaintyStream("random", 1.0, seeds, "array")
+    batch = UncertaintyStream("random", 1.0, seeds)
     singles = [UncertaintyStream("random", 1.0, s) for s in seeds]
+    rows = np.concatenate([batch.rows(k0, k0 + 1000) for k0 in range(0, unc._BLOCK + 1000, 1000)], axis=1)
     for k in range(unc._BLOCK + 5):
-        row = batch.draw(k)
         for j, single in enumerate(singles):
-            assert tuple(float(v[j]) for v in row) == single.draw(k)
+            assert tuple(rows[j, k].tolist()) == single.draw(k)
 
 
 @pytest.mark.parametrize("mode,value", [("constant", 0.1), ("none", 0.0)])
@@ -82,24 +82,3 @@ def test_same_seed_gives_identical_runs(repaired):
     assert np.array_equal(a["uncertainty"], draws(UncertaintyStream("random", 1.0, 42), a.samples))
 
 
-def test_array_namespace_controller_matches_scalar_run(repaired):
-    # The same controller code under ARRAY (numpy, a batch of 2 identical runs) replayed on a scalar
-    # run's states and saturation flags gives its commands; numpy's and math's transcendental
-    # functions may differ in the last ulp, amplified by the transform near its bound: rtol 1e-9.
-    from auv_mujoco.simulation import make_controller
-    from auv_mujoco.xp import ARRAY, SCALAR
-
-    sc = repaired.with_overrides(["simulation.duration=0.2"])
-    res = simulate(sc)
-    ctrl = make_controller(sc, xp=ARRAY, n_runs=2)
-    ctrl.reset()
-    eta, nu, sat, command = res["eta"], res["nu"], res["saturated"] > 0.5, res["command"]
-    previous = tuple(np.zeros(2, bool) for _ in range(3))
-    for k in range(res.samples):
-        t = res.time[k]
-        ref = sc.reference.sample(SCALAR, float(t))
-        out = ctrl.compute(t, tuple(np.full(2, x) for x in eta[k]), tuple(np.full(2, x) for x in nu[k]), ref,
-                           previous)
-        got = np.array(out.command)
-        assert np.allclose(got, command[k][:, None], rtol=1e-9, atol=1e-9), k
-        previous = tuple(np.full(2, s) for s in sat[k])

@@ -21,7 +21,6 @@ from auv_mujoco.controllers.predefined_time import PredefinedTimeTerm
 from auv_mujoco.controllers.saturation import saturate
 from auv_mujoco.controllers.triggers import DynamicRelativeThresholdParams, DynamicRelativeThresholdTrigger
 from auv_mujoco.simulation import simulate
-from auv_mujoco.xp import ARRAY, SCALAR
 
 DT = 1e-3
 
@@ -41,7 +40,7 @@ def test_filter_follows_smooth_alpha_with_bounded_error(paper, kappa):
     alpha_c = np.empty_like(t)
     alpha_c[0] = alpha[0] + 1.0  # start off by 1 to see it converge (the controller starts at alpha(0))
     for i in range(len(t) - 1):
-        alpha_c[i + 1] = alpha_c[i] + DT * filter_rate(SCALAR, k, alpha[i], alpha_c[i], kappa)
+        alpha_c[i + 1] = alpha_c[i] + DT * filter_rate(k.kterm(), alpha[i], alpha_c[i], kappa)
     err = np.abs(alpha - alpha_c)
     after = t >= 1.0
     assert err[after].max() <= kappa * max_rate + 0.01
@@ -68,7 +67,7 @@ def n_value(v, tau, mu, jbar, eps):
 @pytest.fixture(scope="module")
 def trigger_run(paper):
     p = paper.trigger.params
-    trig = DynamicRelativeThresholdTrigger(p, paper, SCALAR)
+    trig = DynamicRelativeThresholdTrigger(p, paper)
     n = 5000
     t, command, v_e = synthetic_outputs(n)
     held = np.empty((n, 3))
@@ -122,32 +121,18 @@ def test_mu_follows_its_ode(trigger_run):
 def test_mu_closed_form_for_large_decay():
     # A d_mu large enough for mu to change a lot over the interval; closed form mu0 / (1 + d mu0 t).
     params = DynamicRelativeThresholdParams(mu0=(0.5, 0.2, 0.9), d_mu=(10.0, 0.0, 3.0))
-    trig = DynamicRelativeThresholdTrigger(params, None, SCALAR)
+    trig = DynamicRelativeThresholdTrigger(params, None)
     for t in (0.0, 0.3, 2.0, 40.0):
         expect = [m0 / (1 + d * m0 * t) for m0, d in zip(params.mu0, params.d_mu)]
         assert np.allclose(trig.mu(t), expect, rtol=1e-15)
 
 
-def test_trigger_array_namespace_matches_scalar(paper, trigger_run):
-    # The batch (ARRAY) path of the same trigger gives the same held values, run by run.
-    p, t, command, v_e, held, fired, _ = trigger_run
-    trig = DynamicRelativeThresholdTrigger(p, paper, ARRAY)
-    for k in range(500):
-        out = ControlOutput(tuple(np.array([command[k, i]] * 2) for i in range(3)),
-                            tuple(np.array([v_e[k, i]] * 2) for i in range(3)), (), None)
-        h, f, _ = trig.update(k, t[k], out)
-        assert np.array_equal(np.array(h)[:, 0], held[k]) and np.array_equal(np.array(f)[:, 1], fired[k])
-
-
 # --------------------------------------------------------------------------- saturation
 def test_saturation_clips_and_flags():
     for tau, lim in ((250.0, 200.0), (-250.0, 200.0), (199.9, 200.0), (200.0, 200.0), (-3.0, 1.0)):
-        applied, flag = saturate(SCALAR, tau, lim)
+        applied, flag = saturate(tau, lim)
         assert applied == max(-lim, min(lim, tau))
         assert flag == (abs(tau) > lim)
-    taus = np.array([-500.0, -240.0, 0.0, 239.0, 241.0])
-    applied, flag = saturate(ARRAY, taus, 240.0)
-    assert np.array_equal(applied, np.clip(taus, -240, 240)) and np.array_equal(flag, np.abs(taus) > 240)
 
 
 def test_loop_applies_saturated_held_command(repaired):
@@ -168,12 +153,12 @@ B = PaperController.DIAGNOSTICS.index("bound")
 def drive(scenario, flags, release):
     """Call the controller at a fixed state with a sequence of saturation flags."""
     sc = scenario.with_overrides([f'controller.release="{release}"'])
-    ctrl = PaperController(sc.controller.params, sc, SCALAR)
+    ctrl = PaperController(sc.controller.params, sc)
     eta, nu = sc.initial.eta, (0.4, 0.0, 0.0, 0.2, -0.3)  # non-zero velocities: v_e != 0
     rows = []
     for k, f in enumerate(flags):
         t = k * sc.simulation.dt
-        out = ctrl.compute(t, eta, nu, sc.reference.sample(SCALAR, t), f)
+        out = ctrl.compute(t, eta, nu, sc.reference.sample(t), f)
         rows.append((out.diagnostics[W], out.velocity_error, out.diagnostics[B]))
     return sc.controller.params, rows
 
@@ -216,7 +201,7 @@ def test_instant_release_drops_bound_at_once_decay_does_not(repaired):
 def test_periodic_trigger_transmits_every_n_samples(paper, every):
     from auv_mujoco.controllers.triggers import PeriodicParams, PeriodicTrigger
 
-    trig = PeriodicTrigger(PeriodicParams(every=every), paper, SCALAR)
+    trig = PeriodicTrigger(PeriodicParams(every=every), paper)
     _, command, v_e = synthetic_outputs(100)
     for k in range(100):
         held, fired, _ = trig.update(k, k * DT, ControlOutput(tuple(command[k]), tuple(v_e[k]), (), None))
@@ -235,6 +220,6 @@ def test_trigger_output_approaches_relative_threshold_form(paper):
         limit = -(1 + mu0) * (abs(tau) + p.j_bar[0]) * math.copysign(1.0, v)
         assert math.isclose(n, limit, rel_tol=1e-4)
         out = ControlOutput((tau, 0.0, 0.0), (v, 0.0, 0.0), (), None)
-        trig = DynamicRelativeThresholdTrigger(p, paper, SCALAR)
+        trig = DynamicRelativeThresholdTrigger(p, paper)
         held, _, mu = trig.update(0, 0.0, out)
         assert math.isclose(held[0], n_value(v, tau, mu[0], p.j_bar[0], p.epsilon[0]), rel_tol=1e-13)

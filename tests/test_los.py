@@ -25,8 +25,7 @@ import pytest
 
 from auv_mujoco.controllers.guidance import target_point
 from auv_mujoco.controllers.los import los_errors
-from auv_mujoco.plants.ode import make_rhs, rk4_step
-from auv_mujoco.xp import SCALAR
+from auv_mujoco.plants.ode import plant_kernel, rk4_step
 
 H_INT = 1e-4       # s, RK4 integration step
 STRIDE = 10        # samples per FD step: H = 1e-3 s
@@ -38,7 +37,7 @@ REL_TOL = 1e-6     # relative residual, see the module docstring
 @pytest.fixture(scope="module")
 def open_loop(paper):
     """States of an open-loop run with torques that pitch, yaw and drive the vehicle."""
-    rhs = make_rhs(SCALAR, paper)
+    pp = plant_kernel(paper)
     v = paper.vehicle
     tau = (40.0, 3.0, 2.0)  # N, N m, N m: settles theta near asin(3/5) against the restoring moment
     eta0 = tuple(paper.initial.eta[:3]) + (0.1, 0.2)
@@ -48,7 +47,7 @@ def open_loop(paper):
     states[0] = s
     t = 0.0
     for k in range(n):
-        s = rk4_step(rhs, t, s, H_INT, tau, v.m, v.d, v.restoring)
+        s = rk4_step(pp, t, s, H_INT, tau, v.m, v.d, v.restoring, 0.0, t + H_INT)
         t = (k + 1) * H_INT
         states[k + 1] = s
     times = np.arange(n + 1) * H_INT
@@ -57,9 +56,9 @@ def open_loop(paper):
 
 def los_at(scenario, t, state, sign, lookahead):
     """(delta, L (u, q, r) + Phi) at one trajectory sample."""
-    ref = scenario.reference.sample(SCALAR, float(t))
-    target, velocity, _ = target_point(SCALAR, ref, lookahead)
-    los, L, Phi = los_errors(SCALAR, tuple(state[:5]), tuple(state[5:]), target, velocity, sign)
+    ref = scenario.reference.sample(float(t))
+    target, velocity, _ = target_point(ref, lookahead)
+    los, L, Phi = los_errors(tuple(state[:5]), tuple(state[5:]), target, velocity, sign)
     u, q, r = state[5], state[8], state[9]
     return np.array(los), np.array((L[0] * u + Phi[0], L[1] * q + Phi[1], L[2] * r + Phi[2]))
 
@@ -106,12 +105,12 @@ def test_target_point_velocity_matches_finite_differences(paper, lookahead):
     # same error budget as above (H = 1e-3 s, truncation ~1e-14).
     h = 1e-3
     def p_t(t):
-        return np.array(target_point(SCALAR, paper.reference.sample(SCALAR, t), lookahead)[0])
+        return np.array(target_point(paper.reference.sample(t), lookahead)[0])
     worst = 0.0
     scale = 0.0
     for t in np.linspace(0.5, 39.5, 40):
         fd = (p_t(t - 2 * h) - 8 * p_t(t - h) + 8 * p_t(t + h) - p_t(t + 2 * h)) / (12 * h)
-        v = np.array(target_point(SCALAR, paper.reference.sample(SCALAR, t), lookahead)[1])
+        v = np.array(target_point(paper.reference.sample(t), lookahead)[1])
         worst = max(worst, np.max(np.abs(fd - v)))
         scale = max(scale, np.max(np.abs(v)))
     assert worst <= 1e-8 * max(scale, 1.0)
@@ -121,8 +120,8 @@ def test_target_point_velocity_matches_finite_differences(paper, lookahead):
 def test_target_point_is_lookahead_ahead_on_tangent(paper, lookahead):
     # |p_t - p_h| = L along the unit tangent (guidance.py docstring); exact up to rounding.
     for t in (0.0, 7.3, 21.0):
-        ref = paper.reference.sample(SCALAR, t)
-        target, _, speed = target_point(SCALAR, ref, lookahead)
+        ref = paper.reference.sample(t)
+        target, _, speed = target_point(ref, lookahead)
         d = np.subtract(target, ref.p)
         assert math.isclose(np.linalg.norm(d), lookahead, rel_tol=1e-12)
         assert np.allclose(d / lookahead, np.array(ref.dp) / speed, atol=1e-12)
@@ -137,7 +136,7 @@ def test_los_spherical_coordinates_reconstruct_body_error(sign):
         x, y, z = rng.uniform(-5, 5, 3)
         theta, psi = rng.uniform(-1.2, 1.2), rng.uniform(-3, 3)
         target = tuple(rng.uniform(-5, 5, 3))
-        (rho, th_e, ph_e), _, _ = los_errors(SCALAR, (x, y, z, theta, psi), (0.0,) * 5, target,
+        (rho, th_e, ph_e), _, _ = los_errors((x, y, z, theta, psi), (0.0,) * 5, target,
                                              (0.0, 0.0, 0.0), sign)
         Rz = np.array([[math.cos(psi), -math.sin(psi), 0], [math.sin(psi), math.cos(psi), 0], [0, 0, 1]])
         Ry = np.array([[math.cos(theta), 0, math.sin(theta)], [0, 1, 0], [-math.sin(theta), 0, math.cos(theta)]])
@@ -168,11 +167,11 @@ def test_target_point_with_shrinking_lookahead_velocity(paper):
 
     def p_t(t):
         look, rate = lookahead_distance(t, 3.0, 1.0, 5.0)
-        return np.array(target_point(SCALAR, paper.reference.sample(SCALAR, t), look, rate)[0])
+        return np.array(target_point(paper.reference.sample(t), look, rate)[0])
 
     for t in np.linspace(0.5, 39.5, 20):
         look, rate = lookahead_distance(t, 3.0, 1.0, 5.0)
-        v = np.array(target_point(SCALAR, paper.reference.sample(SCALAR, t), look, rate)[1])
+        v = np.array(target_point(paper.reference.sample(t), look, rate)[1])
         fd = (p_t(t - 2 * h) - 8 * p_t(t - h) + 8 * p_t(t + h) - p_t(t + 2 * h)) / (12 * h)
         assert np.max(np.abs(fd - v)) <= 1e-8 * max(np.max(np.abs(v)), 1.0)
 
@@ -188,8 +187,8 @@ def test_range_reference_rate_along_trajectory(paper, open_loop):
     def delta_u(k):
         t = float(times[k])
         look, rate = lookahead_distance(t, 3.0, 1.0, 2.0)
-        target, velocity, _ = target_point(SCALAR, paper.reference.sample(SCALAR, t), look, rate)
-        los, L, Phi = los_errors(SCALAR, tuple(states[k, :5]), tuple(states[k, 5:]), target, velocity, -1.0)
+        target, velocity, _ = target_point(paper.reference.sample(t), look, rate)
+        los, L, Phi = los_errors(tuple(states[k, :5]), tuple(states[k, 5:]), target, velocity, -1.0)
         return los[0] - look, L[0] * states[k, 5] + Phi[0] - rate
 
     h = STRIDE * H_INT

@@ -17,7 +17,6 @@ import pytest
 import sympy  # a test extra: the independent symbolic derivation
 
 from auv_mujoco.vehicle import paper_dynamics, roll_constrained_dynamics
-from auv_mujoco.xp import SCALAR
 
 
 M = (25.0, 17.5, 30.0, 22.5, 15.0)
@@ -74,7 +73,7 @@ def test_matches_lagrange_equations(lagrange):
         nu = tuple(rng.uniform(-2, 2, 5))
         tau = tuple(rng.uniform(-50, 50, 3))
         omega = tuple(rng.uniform(-3, 3, 5))
-        got = roll_constrained_dynamics(SCALAR, th, *nu, tau, omega, M, D, G, M44)
+        got = roll_constrained_dynamics(th, *nu, tau, omega, M, D, G, M44)
         want = _reference(lagrange, psi, th, nu, tau, omega)
         # two exact formulas; 1e-9 relative is round-off with 1/cos(theta) up to ~4
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
@@ -94,6 +93,6 @@ def test_reduces_to_eq_5_without_roll_rate():
         if zero_r:
             tau[2] = omega[4] = 0.0
         args = (tuple(tau), tuple(omega), M, D, G)
-        a = roll_constrained_dynamics(SCALAR, th, *nu, *args, M44)
-        b = paper_dynamics(SCALAR, th, *nu, *args)
+        a = roll_constrained_dynamics(th, *nu, *args, M44)
+        b = paper_dynamics(th, *nu, *args)
         np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)

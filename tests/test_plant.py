@@ -140,3 +140,34 @@ def test_energy_is_conserved_without_damping_and_inputs(paper, restoring):
         worst = max(worst, abs(energy(state) - e0) / e0)
     assert worst <= 1e-9, worst
     assert abs(state.eta[3] - 0.3) > 1e-3  # it moved
+
+
+def test_advance_many_equals_one_plant_at_a_time(paper):
+    # N plants by one sampling period in one compiled call (vector environments) against N
+    # AnalyticPlant.advance calls: the same compiled RK4 on the same inputs, so equal to the bit
+    from auv_mujoco.plants.ode import OK, advance_many, plant_kernel
+
+    rng = np.random.default_rng(7)
+    n = 4
+    states = np.column_stack([rng.uniform(0, 10, (n, 3)), rng.uniform(-0.3, 0.3, (n, 2)),
+                              rng.uniform(-0.5, 0.5, (n, 5))])
+    taus = rng.uniform(-100, 100, (n, 3))
+    deltas = rng.uniform(0, 0.2, (n, 11))
+    phases = rng.uniform(0, 6, n)
+    expected = []
+    for r in range(n):
+        sc = paper.with_overrides([("disturbance.phase", float(phases[r]))])
+        plant = AnalyticPlant(sc)
+        plant.reset(states[r, :5], states[r, 5:], 0.0)
+        for _ in range(3):  # to sample k = 3
+            plant.advance((0.0, 0.0, 0.0), (0.0,) * 11)
+        st = plant.advance(tuple(taus[r]), tuple(deltas[r]))
+        expected.append(st.eta + st.nu)
+    batch = states.copy()
+    zero_tau, zero_delta, codes = np.zeros((n, 3)), np.zeros((n, 11)), np.zeros(n, dtype=np.int64)
+    pp = plant_kernel(paper)
+    for k in range(3):
+        advance_many(pp, batch, 0.0, k, zero_tau, zero_delta, phases, codes)
+    advance_many(pp, batch, 0.0, 3, taus, deltas, phases, codes)
+    assert (codes == OK).all()
+    np.testing.assert_array_equal(batch, np.array(expected))

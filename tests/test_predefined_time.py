@@ -19,7 +19,6 @@ import pytest
 from scipy.integrate import quad, solve_ivp
 
 from auv_mujoco.controllers.predefined_time import PredefinedTimeTerm
-from auv_mujoco.xp import ARRAY, SCALAR
 
 # (theta, varphi, zeta, Tc): Table 3's values and others with 2 theta (1 - varphi) < 1
 PARAMS = [(0.9, 0.65, 1.0, 5.0), (0.9, 0.65, 0.3, 2.0), (0.5, 0.2, 2.0, 1.0), (1.2, 0.8, 1.0, 10.0)]
@@ -33,7 +32,7 @@ def settling_time(k, x0):
 
     def integrand(y):
         x = y ** a
-        return a * y ** (a - 1.0) / k(SCALAR, x) if x > 0 else a / k.gain / k.zeta ** (2 - k.varphi)
+        return a * y ** (a - 1.0) / k(x) if x > 0 else a / k.gain / k.zeta ** (2 - k.varphi)
 
     y_end = x0 ** (1.0 / a)
     # split at the hump of k (|x| ~ 1) so quad resolves both regimes
@@ -66,7 +65,7 @@ def test_settling_by_ode_integration(theta, varphi, zeta, Tc, x0):
         return abs(x[0]) - level
 
     event.terminal = True
-    sol = solve_ivp(lambda t, x: [-k(SCALAR, x[0])], (0.0, 2 * Tc), [x0], method="DOP853", events=event,
+    sol = solve_ivp(lambda t, x: [-k(x[0])], (0.0, 2 * Tc), [x0], method="DOP853", events=event,
                     rtol=1e-10, atol=1e-14 * abs(x0), max_step=Tc / 50)
     assert sol.status == 1, "did not reach |x| = 1e-9 |x0| within 2 T_c"
     t_hit = sol.t_events[0][0]
@@ -84,8 +83,6 @@ def test_k_is_odd_and_matches_lyapunov_rate():
     for x in xs:
         V = 0.5 * x * x
         vdot = -V ** (th * vp - th + 1) * (V ** th + ze) ** (2 - vp) / (th * ze * (1 - vp) * Tc)
-        assert math.isclose(-x * k(SCALAR, x), vdot, rel_tol=1e-12)
-        assert k(SCALAR, -x) == -k(SCALAR, x)
-    assert k(SCALAR, 0.0) == 0.0
-    # the ARRAY namespace gives the same numbers
-    assert np.allclose(k(ARRAY, xs), [k(SCALAR, float(x)) for x in xs], rtol=1e-14)
+        assert math.isclose(-x * k(x), vdot, rel_tol=1e-12)
+        assert k(-x) == -k(x)
+    assert k(0.0) == 0.0

@@ -13,13 +13,12 @@ import numpy as np
 import pytest
 
 from auv_mujoco.controllers.transform import transform, transform_rate
-from auv_mujoco.xp import ARRAY, SCALAR
 
 BOUNDS = (0.05, 0.68, 3.0, 29.0)
 
 
 def xi(delta, bound, symmetric=True):
-    return transform(SCALAR, delta, bound, symmetric)[0]
+    return transform(delta, bound, symmetric)[0]
 
 
 @pytest.mark.parametrize("bound", BOUNDS)
@@ -43,23 +42,18 @@ def test_symmetric_transform_is_singular_exactly_at_the_bound(bound):
     inside = math.nextafter(bound, 0.0)
     assert math.isfinite(xi(inside, bound)) and math.isfinite(xi(-inside, bound))
     assert abs(xi(inside, bound)) > 1e10 * bound  # diverges as the margin closes
+    # at |delta| = varpi the margin (which the controller's failure check reads) is exactly 0 and
+    # xi is infinite (IEEE division, as compiled: auv_mujoco.jit)
     for d in (bound, -bound):
-        with pytest.raises(ZeroDivisionError):
-            xi(d, bound)
-    # ARRAY namespace: inf at the bound, finite inside, and the margin (which the controller's
-    # failure check reads) is exactly 0 there
-    with np.errstate(divide="ignore"):
-        values, _, _, margin = transform(ARRAY, np.array([-bound, -0.5 * bound, 0.5 * bound, bound]), bound, True)
-    assert np.isinf(values[[0, 3]]).all() and np.isfinite(values[[1, 2]]).all()
-    assert margin[0] == 0.0 and margin[3] == 0.0 and (margin[[1, 2]] > 0).all()
+        value, _, _, margin = transform(d, bound, True)
+        assert margin == 0.0 and math.isinf(value)
 
 
 def test_literal_transform_singular_only_at_plus_bound():
     # (24) as printed: varpi delta / (varpi - delta); finite at delta = -varpi, singular at +varpi.
     bound = 0.7
     assert math.isclose(xi(-bound, bound, symmetric=False), -bound / 2, rel_tol=1e-15)
-    with pytest.raises(ZeroDivisionError):
-        xi(bound, bound, symmetric=False)
+    assert transform(bound, bound, False)[3] == 0.0 and math.isinf(xi(bound, bound, symmetric=False))
     # agrees with the symmetric one for delta >= 0 (NOTES 8)
     for d in np.linspace(0, 0.99 * bound, 7):
         assert xi(d, bound, False) == xi(d, bound, True)
@@ -74,7 +68,7 @@ def test_gamma_is_the_partial_derivatives(symmetric):
     for _ in range(50):
         bound = rng.uniform(0.2, 5.0)
         delta = rng.uniform(-0.9, 0.9) * bound
-        _, gamma, s, _ = transform(SCALAR, delta, bound, symmetric)
+        _, gamma, s, _ = transform(delta, bound, symmetric)
         d_delta = (xi(delta + h, bound, symmetric) - xi(delta - h, bound, symmetric)) / (2 * h)
         d_bound = (xi(delta, bound + h, symmetric) - xi(delta, bound - h, symmetric)) / (2 * h)
         assert math.isclose(d_delta, bound ** 2 * gamma, rel_tol=1e-6)
@@ -103,7 +97,7 @@ def test_transform_rate_matches_time_finite_difference(symmetric):
         b, db = bound_of(t)
         if abs(d) < 5 * H:  # |delta| is not differentiable at 0; skip the stencil straddling it
             continue
-        _, gamma, s, _ = transform(SCALAR, d, b, symmetric)
+        _, gamma, s, _ = transform(d, b, symmetric)
         model = transform_rate(d, dd, b, db, gamma, s)
         fd = (xi_t(t - 2 * H) - 8 * xi_t(t - H) + 8 * xi_t(t + H) - xi_t(t + 2 * H)) / (12 * H)
         assert math.isclose(fd, model, rel_tol=1e-7, abs_tol=1e-9), (t, fd, model)
@@ -128,11 +122,11 @@ def test_virtual_control_gives_the_lyapunov_rate_of_37(symmetric):
         delta = rng.uniform(-0.95, 0.95) * bound
         bound_rate = rng.uniform(-2.0, 0.0)
         L, Phi, v_e, ell = rng.choice([-1, 1]) * rng.uniform(0.2, 2.0), rng.normal(), rng.normal(), 1.0
-        xi_, gamma, s, _ = transform(SCALAR, delta, bound, symmetric)
-        alpha = virtual_control(SCALAR, k, delta, bound, bound_rate, xi_, gamma, s, L, Phi, ell, math.inf)
+        xi_, gamma, s, _ = transform(delta, bound, symmetric)
+        alpha = virtual_control(k.kterm(), delta, bound, bound_rate, xi_, gamma, s, L, Phi, ell, math.inf)
         delta_rate = L * (alpha + v_e) + Phi
         xi_rate = transform_rate(delta, delta_rate, bound, bound_rate, gamma, s)
-        expect = gamma * bound ** 2 * L * v_e - k(SCALAR, xi_) - ell * xi_
+        expect = gamma * bound ** 2 * L * v_e - k(xi_) - ell * xi_
         assert math.isclose(xi_rate, expect, rel_tol=1e-9, abs_tol=1e-9 * (abs(xi_rate) + gamma * bound ** 2)), \
             (xi_rate, expect)
 
@@ -142,12 +136,12 @@ def test_virtual_control_limit_clips():
     from auv_mujoco.controllers.virtual_control import virtual_control
 
     k = PredefinedTimeTerm(0.9, 0.65, 1.0, 5.0)
-    xi_, gamma, s, _ = transform(SCALAR, 0.9, 1.0, True)
-    free = virtual_control(SCALAR, k, 0.9, 1.0, 0.0, xi_, gamma, s, 1.0, 0.0, 1.0, math.inf)
+    xi_, gamma, s, _ = transform(0.9, 1.0, True)
+    free = virtual_control(k.kterm(), 0.9, 1.0, 0.0, xi_, gamma, s, 1.0, 0.0, 1.0, math.inf)
     assert abs(free) > 0.5  # near the bound the unclipped command is not small...
     # ...and a limit below it clips it to +-limit with its sign; a limit above it leaves it alone
-    assert virtual_control(SCALAR, k, 0.9, 1.0, 0.0, xi_, gamma, s, 1.0, 0.0, 1.0, 0.5) == math.copysign(0.5, free)
-    assert virtual_control(SCALAR, k, 0.9, 1.0, 0.0, xi_, gamma, s, 1.0, 0.0, 1.0, 10.0) == free
+    assert virtual_control(k.kterm(), 0.9, 1.0, 0.0, xi_, gamma, s, 1.0, 0.0, 1.0, 0.5) == math.copysign(0.5, free)
+    assert virtual_control(k.kterm(), 0.9, 1.0, 0.0, xi_, gamma, s, 1.0, 0.0, 1.0, 10.0) == free
 
 
 def test_hinf_law_gives_the_velocity_error_dynamics_of_47():
@@ -164,9 +158,9 @@ def test_hinf_law_gives_the_velocity_error_dynamics_of_47():
         ac_rate, P, gamma, xi_, bound, L, v_e = rng.normal(size=7)
         gamma, bound = abs(gamma) + 0.1, abs(bound) + 0.1
         lz2, ups = rng.uniform(0.5, 2), rng.uniform(0.5, 2)
-        tau = hinf_law(SCALAR, k, m_inv, ac_rate, P, gamma, xi_, bound, L, v_e, lz2, ups)
+        tau = hinf_law(k.kterm(), m_inv, ac_rate, P, gamma, xi_, bound, L, v_e, lz2, ups)
         v_e_rate = P + tau / m_inv - ac_rate
-        expect = -gamma * xi_ * bound ** 2 * L - (lz2 ** 2 / 2 + 1 / (2 * ups ** 2)) * v_e - k(SCALAR, v_e)
+        expect = -gamma * xi_ * bound ** 2 * L - (lz2 ** 2 / 2 + 1 / (2 * ups ** 2)) * v_e - k(v_e)
         assert math.isclose(v_e_rate, expect, rel_tol=1e-9, abs_tol=1e-12 * (abs(tau) + 1))
 
 
@@ -180,9 +174,9 @@ def test_transient_rate_matches_finite_difference(s0):
     H = 1e-4
     for l1, l2, l3 in ((0.5, 0.9, 0.05), (0.85, 0.45, 1.2)):
         for t in (0.01, 0.5, 3.0, 10.0):
-            f = [transient(SCALAR, t + j * H, s0, l1, l2, l3)[0] for j in (-2, -1, 1, 2)]
+            f = [transient(t + j * H, s0, l1, l2, l3)[0] for j in (-2, -1, 1, 2)]
             fd = (f[0] - 8 * f[1] + 8 * f[2] - f[3]) / (12 * H)
-            assert math.isclose(fd, transient(SCALAR, t, s0, l1, l2, l3)[1], rel_tol=1e-7)
+            assert math.isclose(fd, transient(t, s0, l1, l2, l3)[1], rel_tol=1e-7)
 
 
 def test_scaled_initial_bound(repaired):
@@ -193,8 +187,8 @@ def test_scaled_initial_bound(repaired):
     sc = repaired
     p = sc.controller.params
     assert p.bound_init == "scaled"
-    ctrl = PaperController(p, sc, SCALAR)
-    out = ctrl.compute(0.0, sc.initial.eta, sc.initial.nu, sc.reference.sample(SCALAR, 0.0), (False,) * 3)
+    ctrl = PaperController(p, sc)
+    out = ctrl.compute(0.0, sc.initial.eta, sc.initial.nu, sc.reference.sample(0.0), (False,) * 3)
     names = PaperController.DIAGNOSTICS
     delta, bound = out.diagnostics[names.index("delta")], out.diagnostics[names.index("bound")]
     for i in range(3):
@@ -211,12 +205,12 @@ def test_pitch_guard_interval():
     g, limit = 2.0, 1.2
     for theta in (-1.3, -0.5, 0.0, 0.7, 1.19, 1.25):
         for alpha in (-10.0, -0.1, 0.0, 0.3, 10.0):
-            got = pitch_guard(SCALAR, alpha, theta, limit, g)
+            got = pitch_guard(alpha, theta, limit, g)
             assert -g * (limit + theta) - 1e-15 <= got <= g * (limit - theta) + 1e-15
             if -g * (limit + theta) <= alpha <= g * (limit - theta):
                 assert got == alpha  # untouched inside the interval
         if theta > limit:
-            assert pitch_guard(SCALAR, 10.0, theta, limit, g) < 0  # beyond the limit: pitch back
+            assert pitch_guard(10.0, theta, limit, g) < 0  # beyond the limit: pitch back
 
 
 def test_scaled_initial_bound_literal_reading():
@@ -225,8 +219,8 @@ def test_scaled_initial_bound_literal_reading():
 
     sc = load_scenario("paper-literal", ['controller.bound_init="scaled"'])
     p = sc.controller.params
-    ctrl = PaperController(p, sc, SCALAR)
-    out = ctrl.compute(0.0, sc.initial.eta, sc.initial.nu, sc.reference.sample(SCALAR, 0.0), (False,) * 3)
+    ctrl = PaperController(p, sc)
+    out = ctrl.compute(0.0, sc.initial.eta, sc.initial.nu, sc.reference.sample(0.0), (False,) * 3)
     names = PaperController.DIAGNOSTICS
     delta, bound = out.diagnostics[names.index("delta")], out.diagnostics[names.index("bound")]
     assert delta[1] < 0  # the case in question: a negative initial error under the one-sided bound

@@ -21,7 +21,6 @@ from auv_mujoco.controllers.triggers import (DynamicRelativeThresholdParams, Dyn
                                              RelativeThresholdParams, RelativeThresholdTrigger)
 from auv_mujoco.errors import ScenarioError
 from auv_mujoco.params import from_table
-from auv_mujoco.xp import ARRAY, SCALAR
 
 DT = 0.001
 SCENARIO = SimpleNamespace(simulation=SimpleNamespace(dt=DT))
@@ -58,7 +57,7 @@ def test_fixed_threshold_on_a_ramp_fires_every_m_over_rate():
     m = (2.5, 10.5, 4.0)
     rate = (110.0, 310.0, 7.0)  # units per second; m / (rate dt) not an integer
     p = FixedThresholdParams(m=m, m_bar=(0.0, 0.0, 0.0))
-    held, fired, _ = drive(FixedThresholdTrigger(p, SCENARIO, SCALAR), ramp(rate, 4000))
+    held, fired, _ = drive(FixedThresholdTrigger(p, SCENARIO), ramp(rate, 4000))
     for i in range(3):
         k = np.nonzero(fired[:, i])[0]
         # the error after an event at k0 is rate dt (k - k0): it first reaches m after
@@ -73,7 +72,7 @@ def test_fixed_threshold_invariant(seed):
     p = FixedThresholdParams()
     taus = random_walk(3000, seed)
     ves = np.random.default_rng(seed + 10).normal(size=(3000, 3))
-    trig = FixedThresholdTrigger(p, SCENARIO, SCALAR)
+    trig = FixedThresholdTrigger(p, SCENARIO)
     held, fired, internal = drive(trig, taus, ves)
     w = np.array([[trig.command(i, out(taus[k], ves[k])) for i in range(3)] for k in range(3000)])
     err_before = np.abs(w[1:] - held[:-1])
@@ -86,7 +85,7 @@ def test_fixed_threshold_invariant(seed):
 
 def test_fixed_threshold_robust_term_limit():
     p = FixedThresholdParams()
-    trig = FixedThresholdTrigger(p, SCENARIO, SCALAR)
+    trig = FixedThresholdTrigger(p, SCENARIO)
     for ve in (50.0, -50.0):
         w = [trig.command(i, out((7.0, 7.0, 7.0), (ve,) * 3)) for i in range(3)]
         for i in range(3):
@@ -109,10 +108,10 @@ def test_relative_threshold_is_the_paper_trigger_with_constant_mu():
     n = 3000
     taus = random_walk(n, 3, scale=(40.0, 60.0, 60.0))
     ves = np.random.default_rng(4).normal(size=(n, 3)) * 0.5
-    rel = RelativeThresholdTrigger(RelativeThresholdParams(mu=(0.02, 0.05, 0.1)), SCENARIO, SCALAR)
+    rel = RelativeThresholdTrigger(RelativeThresholdParams(mu=(0.02, 0.05, 0.1)), SCENARIO)
     paper = DynamicRelativeThresholdTrigger(DynamicRelativeThresholdParams(mu0=(0.02, 0.05, 0.1),
                                                                             d_mu=(0.0, 0.0, 0.0)),
-                                            SCENARIO, SCALAR)
+                                            SCENARIO)
     a = drive(rel, taus, ves)
     b = drive(paper, taus, ves)
     # the same arithmetic: identical events and held values
@@ -122,7 +121,7 @@ def test_relative_threshold_is_the_paper_trigger_with_constant_mu():
 
 
 def test_paper_mu_solves_its_ode():
-    trig = DynamicRelativeThresholdTrigger(DynamicRelativeThresholdParams(d_mu=(1.0, 5.0, 20.0)), SCENARIO, SCALAR)
+    trig = DynamicRelativeThresholdTrigger(DynamicRelativeThresholdParams(d_mu=(1.0, 5.0, 20.0)), SCENARIO)
     for t in (0.0, 3.0, 30.0):
         h = 1e-5
         mu = np.array(trig.mu(t))
@@ -137,7 +136,7 @@ def test_dynamic_threshold_invariants():
     n = 4000
     taus = random_walk(n, 5)
     ves = np.random.default_rng(6).normal(size=(n, 3))
-    trig = DynamicThresholdTrigger(p, SCENARIO, SCALAR)
+    trig = DynamicThresholdTrigger(p, SCENARIO)
     held, fired, eta = drive(trig, taus, ves)
     w = np.array([[trig.command(i, out(taus[k], ves[k])) for i in range(3)] for k in range(n)])
     m = np.array(p.m)
@@ -155,7 +154,7 @@ def test_dynamic_threshold_invariants():
 def test_dynamic_threshold_ramp_matches_the_continuous_time_solution():
     m, lam, theta, rate = 2.5, 1.0, 1.0, 1.0  # a slow ramp: the internal variable matters
     p = DynamicThresholdParams(m=(m, m, m), m_bar=(0.0, 0.0, 0.0), lam=lam, theta=theta)
-    _, fired, _ = drive(DynamicThresholdTrigger(p, SCENARIO, SCALAR), ramp((rate,) * 3, 8000))
+    _, fired, _ = drive(DynamicThresholdTrigger(p, SCENARIO), ramp((rate,) * 3, 8000))
     k = np.nonzero(fired[:, 0])[0]
     # After an event with eta = 0 (the first one), e(s) = rate s and
     # eta(s) = (m/lam + rate/lam^2)(1 - exp(-lam s)) - rate s / lam; the next
@@ -167,27 +166,7 @@ def test_dynamic_threshold_ramp_matches_the_continuous_time_solution():
     assert (k[1] - k[0]) * DT == pytest.approx(s1, abs=5 * DT)
     # fewer events than the fixed threshold on the same signal
     _, fired_fixed, _ = drive(FixedThresholdTrigger(FixedThresholdParams(m=(m,) * 3, m_bar=(0.0,) * 3),
-                                                    SCENARIO, SCALAR), ramp((rate,) * 3, 8000))
+                                                    SCENARIO), ramp((rate,) * 3, 8000))
     assert fired[:, 0].sum() < fired_fixed[:, 0].sum()
 
 
-# --------------------------------------------------------------------------- batches
-@pytest.mark.parametrize("cls,params", [
-    (FixedThresholdTrigger, FixedThresholdParams()),
-    (RelativeThresholdTrigger, RelativeThresholdParams()),
-    (DynamicThresholdTrigger, DynamicThresholdParams()),
-])
-def test_batch_equals_single_runs(cls, params):
-    n, runs = 800, 3
-    taus = [random_walk(n, 20 + j, scale=(30.0, 50.0, 50.0)) for j in range(runs)]
-    ves = [np.random.default_rng(30 + j).normal(size=(n, 3)) for j in range(runs)]
-    single = [drive(cls(params, SCENARIO, SCALAR), taus[j], ves[j]) for j in range(runs)]
-    batch = cls(params, SCENARIO, ARRAY)
-    for k in range(n):
-        tau = tuple(np.array([taus[j][k, i] for j in range(runs)]) for i in range(3))
-        ve = tuple(np.array([ves[j][k, i] for j in range(runs)]) for i in range(3))
-        held, fired, _ = batch.update(k, k * DT, ControlOutput(tau, ve, (), (0.0,) * 3))
-        for j in range(runs):
-            # numpy and math give the same float operations here: equal to round-off
-            np.testing.assert_allclose([h[j] for h in held], single[j][0][k], rtol=1e-12, atol=1e-12)
-            assert [bool(f[j]) for f in fired] == list(single[j][1][k])

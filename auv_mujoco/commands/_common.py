@@ -20,6 +20,13 @@ def add_scenario_arguments(parser, plant=True):
                             help="plant backend (default: the scenario's plant.name, 'ode')")
 
 
+def add_engine_argument(parser):
+    parser.add_argument("--engine", choices=("compiled", "python"), default="compiled",
+                        help="closed loop: 'compiled' (numba kernel, the default) or 'python' (the loop over the "
+                             "component interfaces); a component without a compiled kernel (the MuJoCo plant, "
+                             "a plugin) runs in the Python loop either way")
+
+
 def scenario_from_args(args):
     from ..scenario import load_scenario
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import ScenarioError
+from ._common import add_engine_argument
 
 
 def add_study_arguments(p, runs_default: int, runs_help: str):
@@ -21,6 +22,7 @@ def add_study_arguments(p, runs_default: int, runs_help: str):
     p.add_argument("--log-every", type=int, default=0, metavar="SAMPLES",
                    help="also save every SAMPLES-th log row of every run to logs.npz (default 0: no logs)")
     p.add_argument("--out", metavar="DIR", default=None, help="output folder")
+    add_engine_argument(p)
     p.add_argument("--json", action="store_true", help="print the summary JSON on stdout")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 

@@ -26,7 +26,8 @@ def main(args) -> int:
     ranges = mc.parse_draws(args.draw)
     progress = None if (args.json or args.no_progress) else ProgressBar("montecarlo")
     study = mc.run_montecarlo(scenario, args.runs, ranges, args.seed, workers=args.workers,
-                              chunk_size=args.chunk, log_every=args.log_every or None, progress=progress)
+                              chunk_size=args.chunk, log_every=args.log_every or None, progress=progress,
+                              engine=args.engine)
     table = mc.rows(study.runs, study.summaries)
     stats = mc.statistics(table)
     stats["study"] = {"kind": "montecarlo", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],

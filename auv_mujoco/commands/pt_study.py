@@ -160,7 +160,8 @@ def main(args) -> int:
     sweep.point_scenarios(scenario, axes)
     progress = None if (args.json or args.no_progress) else ProgressBar("pt-study")
     result = sweep.run_sweep(scenario, axes, args.runs, ranges, args.seed, workers=args.workers,
-                             chunk_size=args.chunk, log_every=args.log_every or None, progress=progress)
+                             chunk_size=args.chunk, log_every=args.log_every or None, progress=progress,
+                             engine=args.engine)
     rows = settling_table(result.table, tcs)
     band = scenario.metrics.settle_band
     note = (f"Scenario {scenario.source} {' '.join(args.overrides)}; {args.runs} random initial conditions per T_c "

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
-from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
+from ._common import ProgressBar, add_engine_argument, add_scenario_arguments, print_json, scenario_from_args
 
 NAME = "run"
 HELP = "run one scenario (default: the embedded paper scenario) and save its results"
@@ -17,6 +17,7 @@ def add_arguments(p):
                    help="results folder (default: runs/<scenario name>)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_engine_argument(p)
 
 
 def format_summary(s: dict) -> str:
@@ -59,7 +60,7 @@ def main(args) -> int:
     if out.exists() and not out.is_dir():
         raise ScenarioError("--out", str(out), "a directory (this path is a file)")
     progress = None if (args.json or args.no_progress) else ProgressBar("simulating")
-    results = simulate(scenario, progress=progress)
+    results = simulate(scenario, progress=progress, engine=args.engine)
     try:
         results.save(out)
     except OSError as err:

@@ -35,7 +35,8 @@ def main(args) -> int:
     sweep.point_scenarios(scenario, axes)  # validate every point before running any
     progress = None if (args.json or args.no_progress) else ProgressBar("sweep")
     result = sweep.run_sweep(scenario, axes, args.runs, ranges, args.seed, workers=args.workers,
-                             chunk_size=args.chunk, log_every=args.log_every or None, progress=progress)
+                             chunk_size=args.chunk, log_every=args.log_every or None, progress=progress,
+                             engine=args.engine)
     stats = sweep.statistics(result)
     stats["study"] = {"kind": "sweep", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],
                       "runs_per_point": args.runs, "draw": to_table(ranges) if ranges else None,

@@ -38,10 +38,10 @@ from importlib import resources
 
 import mujoco
 
-from ..disturbance import DISTURBANCES
+from ..disturbance import MODELS as DISTURBANCE_MODELS
+from ..disturbance import disturbance
 from ..errors import ScenarioError, SimulationFailure
 from ..vehicle import effective_parameters
-from ..xp import SCALAR
 from .base import Plant, PlantState
 
 HALF_PI = 0.5 * math.pi
@@ -137,9 +137,9 @@ class Hydrodynamics:
         self.d_nominal = scenario.vehicle.d
         self.restoring = scenario.vehicle.restoring
         self.m44 = scenario.plant.m44
-        self._disturbance = DISTURBANCES[scenario.disturbance.model]
-        self._scale = scenario.disturbance.scale
-        self._phase = scenario.disturbance.phase
+        self._disturbance = DISTURBANCE_MODELS[scenario.disturbance.model]
+        self._scale = float(scenario.disturbance.scale)
+        self._phase = float(scenario.disturbance.phase)
         # Cached views: an attribute access on MjData builds a new array each time.
         self._qpos = data.qpos
         self._qvel = data.qvel
@@ -202,7 +202,7 @@ class Hydrodynamics:
         if t == self._cache_t:
             wu, wv, ww, wq, wr = self._cache_omega
         else:
-            om = self._disturbance(SCALAR, t, self._scale, self._phase)
+            om = disturbance(self._disturbance, t, self._scale, self._phase)
             self._cache_t, self._cache_omega = t, om
             wu, wv, ww, wq, wr = om
         d1, d2, d3, d5, d6 = self.damping
@@ -226,10 +226,7 @@ class MujocoPlant(Plant):
     """The MJCF AUV behind the :class:`Plant` interface (same constructor and
     methods as :class:`~auv_mujoco.plants.ode.AnalyticPlant`)."""
 
-    def __init__(self, scenario, xp=SCALAR):
-        if xp is not SCALAR:
-            raise ScenarioError("plant.name", "mujoco", "single runs only (xp=SCALAR); batches use the 'ode' plant")
-        self.xp = xp
+    def __init__(self, scenario):
         self.scenario = scenario
         self.dt = scenario.simulation.dt
         self.substeps = scenario.simulation.substeps

@@ -4,131 +4,184 @@ Over each sampling period the applied torques and Delta are held (ZOH);
 the disturbance omega(t) is evaluated at each RK4 stage's time.  The period
 is split into ``simulation.substeps`` RK4 steps.  ``solve_ivp`` serves as
 the accuracy reference in the tests (``tests/test_plant.py``).
+
+The blocks (:func:`rhs`, :func:`rk4_step`, :func:`advance`) are compiled
+scalar functions (``auv_mujoco.jit``) that the compiled closed loop
+(``auv_mujoco.kernel``) calls; :class:`AnalyticPlant` puts the same
+functions behind the :class:`~auv_mujoco.plants.base.Plant` interface for
+the Python loop.
 """
 
 from __future__ import annotations
 
-from ..disturbance import DISTURBANCES
+from typing import NamedTuple
+
+from ..disturbance import MODELS as DISTURBANCE_MODELS
+from ..disturbance import disturbance
 from ..errors import SimulationFailure
-from ..vehicle import effective_parameters, kinematics, paper_model
-from ..xp import SCALAR
+from ..jit import Entry, compiled
+from ..vehicle import effective_parameters, kinematics, paper_model, roll_constrained_dynamics
 from .base import Plant, PlantState
 
-
-def make_rhs(xp, scenario):
-    """f(t, state, tau, m, d, G) -> state' for the scenario's vehicle model."""
-    disturbance = DISTURBANCES[scenario.disturbance.model]
-    scale = scenario.disturbance.scale
-    phase = scenario.disturbance.phase
-    model = scenario.plant.model
-    # RK4's two mid-point stages, and one step's end and the next one's start,
-    # share a time: a one-entry cache halves the disturbance evaluations.
-    cache = [None, None]
-
-    def omega_at(t):
-        if cache[0] == t:
-            return cache[1]
-        omega = disturbance(xp, t, scale, phase)
-        cache[0], cache[1] = t, omega
-        return omega
-
-    if model == "roll-constrained":
-        from ..vehicle import roll_constrained_dynamics
-
-        m44 = scenario.plant.m44
-
-        def rhs(t, s, tau, m, d, G):
-            x, y, z, theta, psi, u, v, w, q, r = s
-            return kinematics(xp, theta, psi, u, v, w, q, r) + roll_constrained_dynamics(
-                xp, theta, u, v, w, q, r, tau, omega_at(t), m, d, G, m44)
-    else:
-        def rhs(t, s, tau, m, d, G):
-            # omega_at inlined: this runs 4 times a sample
-            if cache[0] == t:
-                omega = cache[1]
-            else:
-                omega = disturbance(xp, t, scale, phase)
-                cache[0], cache[1] = t, omega
-            return paper_model(xp, s, tau, omega, m, d, G)
-
-    return rhs
+PAPER_5DOF, ROLL_CONSTRAINED = 0, 1
+MODELS = {"paper-5dof": PAPER_5DOF, "roll-constrained": ROLL_CONSTRAINED}
+HALF_PI = 1.5707963267948966
+OK, DIVERGED, PITCH_LIMIT = 0, 1, 2
 
 
-def _axpy(s, h, k):
-    """s + h k for the 10-entry state, unrolled (a generator costs 3x as much)."""
-    s0, s1, s2, s3, s4, s5, s6, s7, s8, s9 = s
-    k0, k1, k2, k3, k4, k5, k6, k7, k8, k9 = k
-    return (s0 + h * k0, s1 + h * k1, s2 + h * k2, s3 + h * k3, s4 + h * k4,
-            s5 + h * k5, s6 + h * k6, s7 + h * k7, s8 + h * k8, s9 + h * k9)
+class PlantKernel(NamedTuple):
+    """What the compiled plant reads from the scenario."""
+
+    model: int            # PAPER_5DOF or ROLL_CONSTRAINED
+    m44: float            # roll inertia of the roll-constrained model
+    disturbance: int      # disturbance.MODELS
+    scale: float          # disturbance.scale
+    m: tuple              # nominal m11, m22, m33, m55, m66 (Table 2)
+    d: tuple              # nominal d11, d22, d33, d55, d66
+    restoring: float      # rho g Delta GM_L
+    dt: float
+    substeps: int
 
 
-def rk4_step(rhs, t, s, h, tau, m, d, G, t_end=None):
-    """One classical RK4 step of length h from time t.
+def plant_kernel(scenario) -> PlantKernel:
+    sim = scenario.simulation
+    return PlantKernel(MODELS[scenario.plant.model], float(scenario.plant.m44),
+                       DISTURBANCE_MODELS[scenario.disturbance.model], float(scenario.disturbance.scale),
+                       tuple(scenario.vehicle.m), tuple(scenario.vehicle.d), float(scenario.vehicle.restoring),
+                       float(sim.dt), int(sim.substeps))
 
-    ``t_end`` (default t + h) is the time of the last stage; passing the
-    exact sample time keeps the disturbance cache hitting across steps.
-    """
+
+@compiled
+def rhs(pp, s, tau, omega, m, d, G):
+    """State rate (eta', nu') of the plant model for the stage's omega."""
+    if pp.model == PAPER_5DOF:
+        return paper_model(s, tau, omega, m, d, G)
+    x, y, z, theta, psi, u, v, w, q, r = s
+    return kinematics(theta, psi, u, v, w, q, r) + roll_constrained_dynamics(theta, u, v, w, q, r, tau, omega,
+                                                                             m, d, G, pp.m44)
+
+
+@compiled
+def axpy(s, h, k):
+    """s + h k for the 10-entry state."""
+    return (s[0] + h * k[0], s[1] + h * k[1], s[2] + h * k[2], s[3] + h * k[3], s[4] + h * k[4],
+            s[5] + h * k[5], s[6] + h * k[6], s[7] + h * k[7], s[8] + h * k[8], s[9] + h * k[9])
+
+
+@compiled
+def rk4_combine(s, h6, k1, k2, k3, k4):
+    """s + h/6 (k1 + 2 (k2 + k3) + k4), entry by entry."""
+    return (s[0] + h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]), s[1] + h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+            s[2] + h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]), s[3] + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
+            s[4] + h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]), s[5] + h6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]),
+            s[6] + h6 * (k1[6] + 2.0 * (k2[6] + k3[6]) + k4[6]), s[7] + h6 * (k1[7] + 2.0 * (k2[7] + k3[7]) + k4[7]),
+            s[8] + h6 * (k1[8] + 2.0 * (k2[8] + k3[8]) + k4[8]), s[9] + h6 * (k1[9] + 2.0 * (k2[9] + k3[9]) + k4[9]))
+
+
+@compiled
+def rk4_step(pp, t, s, h, tau, m, d, G, phase, t_end):
+    """One classical RK4 step of length h from time t; ``t_end`` is the time
+    of the last stage (the exact sample time on a period's last step).  The
+    two mid-point stages share omega(t + h/2)."""
     h2 = 0.5 * h
-    t_mid = t + h2
-    k1 = rhs(t, s, tau, m, d, G)
-    k2 = rhs(t_mid, _axpy(s, h2, k1), tau, m, d, G)
-    k3 = rhs(t_mid, _axpy(s, h2, k2), tau, m, d, G)
-    k4 = rhs(t + h if t_end is None else t_end, _axpy(s, h, k3), tau, m, d, G)
-    h6 = h / 6.0
-    return tuple([a + h6 * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4)])
+    omega_start = disturbance(pp.disturbance, t, pp.scale, phase)
+    omega_mid = disturbance(pp.disturbance, t + h2, pp.scale, phase)
+    omega_end = disturbance(pp.disturbance, t_end, pp.scale, phase)
+    k1 = rhs(pp, s, tau, omega_start, m, d, G)
+    k2 = rhs(pp, axpy(s, h2, k1), tau, omega_mid, m, d, G)
+    k3 = rhs(pp, axpy(s, h2, k2), tau, omega_mid, m, d, G)
+    k4 = rhs(pp, axpy(s, h, k3), tau, omega_end, m, d, G)
+    return rk4_combine(s, h / 6.0, k1, k2, k3, k4)
+
+
+@compiled
+def state_check(s):
+    """OK, DIVERGED (a non-finite entry, or a sum past 1e308) or PITCH_LIMIT (|theta| >= pi/2, Assumption 4)."""
+    total = s[0] + s[1] + s[2] + s[3] + s[4] + s[5] + s[6] + s[7] + s[8] + s[9]
+    if total - total != 0.0:
+        return DIVERGED
+    if not abs(s[3]) < HALF_PI:
+        return PITCH_LIMIT
+    return OK
+
+
+@compiled
+def advance(pp, s, t0, k, tau, delta, phase):
+    """The state at sample k + 1 from the state ``s`` at sample k: ``substeps``
+    RK4 steps with ``tau`` and the uncertainty ``delta`` (11 values, Eq. (8))
+    held.  Returns (state, OK / DIVERGED / PITCH_LIMIT)."""
+    m, d, G = effective_parameters(pp.m, pp.d, pp.restoring, delta)
+    # time from the sample count, not accumulated: no drift over 40000 samples
+    t = t0 + k * pp.dt
+    t_next = t0 + (k + 1) * pp.dt
+    h = pp.dt / pp.substeps
+    for j in range(pp.substeps):
+        t_end = t_next if j == pp.substeps - 1 else t + h
+        s = rk4_step(pp, t, s, h, tau, m, d, G, phase, t_end)
+        t = t + h
+    return s, state_check(s)
+
+
+@compiled
+def advance_many(pp, states, t0, k, taus, deltas, phases, codes):
+    """Advance N plants from sample k to k + 1 with given inputs, in place.
+
+    ``states`` (N, 10) of (eta, nu); ``taus`` (N, 3) the applied torques;
+    ``deltas`` (N, 11) the uncertainty of the period; ``phases`` (N,) the
+    disturbance phases; ``codes`` (N,) receives OK / DIVERGED / PITCH_LIMIT.
+    A plant whose code is not OK keeps the state it reached.  (For vector
+    environments: one call per sampling period for all N vehicles.)
+    """
+    for r in range(states.shape[0]):
+        s = (states[r, 0], states[r, 1], states[r, 2], states[r, 3], states[r, 4],
+             states[r, 5], states[r, 6], states[r, 7], states[r, 8], states[r, 9])
+        tau = (taus[r, 0], taus[r, 1], taus[r, 2])
+        d = deltas[r]
+        delta = (d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9], d[10])
+        new, code = advance(pp, s, t0, k, tau, delta, phases[r])
+        for i in range(10):
+            states[r, i] = new[i]
+        codes[r] = code
+
+
+def failure_reason(code, s) -> str:
+    """The message of a plant failure code for the state ``s`` it was found in."""
+    if code == DIVERGED:
+        return f"non-finite (diverged) state {tuple(s)}"
+    return f"pitch theta = {s[3]:.4f} rad reached +-pi/2 (Assumption 4)"
 
 
 class AnalyticPlant(Plant):
     """Eqs (4)-(5) with model uncertainty, disturbance and ZOH inputs."""
 
-    def __init__(self, scenario, xp=SCALAR):
-        self.xp = xp
+    def __init__(self, scenario):
+        self.kernel = plant_kernel(scenario)
         self.dt = scenario.simulation.dt
-        self.substeps = scenario.simulation.substeps
-        self.h = self.dt / self.substeps
-        self.m = scenario.vehicle.m
-        self.d = scenario.vehicle.d
-        self.restoring = scenario.vehicle.restoring
-        self.rhs = make_rhs(xp, scenario)
-        self._t = 0.0
-        self._s = None
+        self.phase = float(scenario.disturbance.phase)
+        self._t0 = 0.0
         self._k = 0
-        self._delta = None
-        self._params = None
+        self._s = None
+        self._advance = Entry(advance)
 
     def reset(self, eta, nu, t=0.0):
-        self._t0 = t
+        self._t0 = float(t)
         self._k = 0
-        self._t = t
-        self._s = tuple(eta) + tuple(nu)
+        self._s = tuple(float(x) for x in eta) + tuple(float(x) for x in nu)
         return self.state
 
     @property
     def state(self):
         s = self._s
-        return PlantState(self._t, s[:5], s[5:])
+        return PlantState(self._t0 + self._k * self.dt if self._k else self._t0, s[:5], s[5:])
 
     def advance(self, tau, delta):
-        if delta is not self._delta:  # constant Delta is one tuple: compute (8) once
-            self._delta = delta
-            self._params = effective_parameters(self.m, self.d, self.restoring, delta)
-        m, d, G = self._params
-        s = self._s
-        t = self._t
-        h = self.h
+        s, code = self._advance(self.kernel, self._s, self._t0, self._k, tuple(float(x) for x in tau),
+                                tuple(float(x) for x in delta), self.phase)
+        if code != OK:
+            raise SimulationFailure("plant", failure_reason(code, s))
         self._k += 1
-        # Time from the sample count, not accumulated: no drift over 40000 steps.
-        t_next = self._t0 + self._k * self.dt
-        for j in range(self.substeps):
-            last = j == self.substeps - 1
-            s = rk4_step(self.rhs, t, s, h, tau, m, d, G, t_next if last else None)
-            t = t + h
-        self._t = t_next
-        if self.xp is SCALAR:
-            total = sum(s)  # inf or nan in any entry (or a sum past 1e308: diverged) makes it non-finite
-            if total - total != 0.0:
-                raise SimulationFailure("plant", f"non-finite (diverged) state {s}")
-            if not abs(s[3]) < 1.5707963267948966:
-                raise SimulationFailure("plant", f"pitch theta = {s[3]:.4f} rad reached +-pi/2 (Assumption 4)")
         self._s = s
-        return PlantState(t_next, s[:5], s[5:])
+        return self.state
+
+
+__all__ = ["AnalyticPlant", "PlantKernel", "plant_kernel", "advance", "advance_many", "rk4_step", "rhs"]
