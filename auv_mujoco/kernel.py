@@ -52,7 +52,7 @@ VELOCITY_ERROR = CONTROLLER + paper_block.VELOCITY_ERROR
 
 # status columns and the plant's failure codes (the controller's are paper.OK ... NONFINITE + 5)
 CODE, SAMPLE, CHANNEL = 0, 1, 2
-PLANT_DIVERGED, PLANT_PITCH, ARITHMETIC = 100 + ode.DIVERGED, 100 + ode.PITCH_LIMIT, 200
+PLANT_DIVERGED, PLANT_PITCH, MUJOCO_WARNING, ARITHMETIC = 100 + ode.DIVERGED, 100 + ode.PITCH_LIMIT, 150, 200
 PLANT_CHANNEL = 3
 
 
@@ -78,19 +78,13 @@ def loop_kernel(scenario, controller, trigger) -> LoopKernel:
 
 
 @compiled
-def closed_loop_sample(lk, k, s, cs, ts, saturated, phase, delta, row):
-    """Sample k of one run: controller, trigger, saturation, log row, plant.
-
-    ``s`` (10) is the plant state at sample k and becomes the one at k + 1;
-    ``cs``, ``ts`` are the controller's and the trigger's states;
-    ``saturated`` (3) holds the previous sample's clipping flags and becomes
-    this sample's; ``delta`` (11) is the uncertainty over the sample.
-    Returns (code, channel); a controller failure leaves ``row`` unfinished
-    (the sample is not logged), a plant failure comes after it is logged.
-    """
+def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
+    """Sample k of one run from measurement to actuator: controller, trigger,
+    saturation (6), log row.  ``saturated`` (3) holds the previous sample's
+    clipping flags and becomes this sample's; ``delta`` (11) is the
+    uncertainty over the sample.  Returns (code, channel); a controller
+    failure leaves ``row`` unfinished (the sample is not logged)."""
     t = k * lk.dt
-    eta = (s[0], s[1], s[2], s[3], s[4])
-    nu = (s[5], s[6], s[7], s[8], s[9])
     ref = reference_sample(lk.reference, t)
     code, channel = paper_block.paper_control(lk.controller, cs, t, eta, nu, ref,
                                               (saturated[0], saturated[1], saturated[2]),
@@ -100,7 +94,6 @@ def closed_loop_sample(lk, k, s, cs, ts, saturated, phase, delta, row):
     command = (row[COMMAND], row[COMMAND + 1], row[COMMAND + 2])
     velocity_error = (row[VELOCITY_ERROR], row[VELOCITY_ERROR + 1], row[VELOCITY_ERROR + 2])
     held, fired, internal = trigger_update(lk.trigger, ts, k, t, command, velocity_error)
-    applied = (0.0, 0.0, 0.0)
     row[TIME] = t
     for i in range(5):
         row[ETA + i] = eta[i]
@@ -116,16 +109,33 @@ def closed_loop_sample(lk, k, s, cs, ts, saturated, phase, delta, row):
         row[SATURATED + i] = 1.0 if clipped else 0.0
     for i in range(11):
         row[UNCERTAINTY + i] = delta[i]
-    if k < lk.n_steps:
-        applied = (row[APPLIED], row[APPLIED + 1], row[APPLIED + 2])
-        state = (s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9])
-        delta_k = (delta[0], delta[1], delta[2], delta[3], delta[4], delta[5], delta[6], delta[7], delta[8],
-                   delta[9], delta[10])
-        new, plant_code = ode.advance(lk.plant, state, 0.0, k, applied, delta_k, phase)
-        for i in range(10):
-            s[i] = new[i]
-        if plant_code != ode.OK:
-            return 100 + plant_code, PLANT_CHANNEL
+    return paper_block.OK, 0
+
+
+@compiled
+def logged_inputs(row):
+    """The applied torques and the 11 Delta values of a logged row (what the plant holds over the period)."""
+    tau = (row[APPLIED], row[APPLIED + 1], row[APPLIED + 2])
+    d = row[UNCERTAINTY:UNCERTAINTY + 11]
+    return tau, (d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9], d[10])
+
+
+@compiled
+def closed_loop_sample(lk, k, s, cs, ts, saturated, phase, delta, row):
+    """Sample k of one run on the analytic plant: :func:`control_sample`, then
+    the plant from sample k to k + 1 (``s`` (10) is updated in place).  A plant
+    failure comes after the sample is logged."""
+    eta = (s[0], s[1], s[2], s[3], s[4])
+    nu = (s[5], s[6], s[7], s[8], s[9])
+    code, channel = control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row)
+    if code != paper_block.OK or k >= lk.n_steps:
+        return code, channel
+    tau, delta_k = logged_inputs(row)
+    new, plant_code = ode.advance(lk.plant, eta + nu, 0.0, k, tau, delta_k, phase)
+    for i in range(10):
+        s[i] = new[i]
+    if plant_code != ode.OK:
+        return 100 + plant_code, PLANT_CHANNEL
     return paper_block.OK, 0
 
 
@@ -190,6 +200,8 @@ class LoopState:
         if code == ARITHMETIC:
             return {"time": k * dt, "channel": "plant",
                     "reason": "arithmetic error in plain Python (NUMBA_DISABLE_JIT): a value became non-finite"}
+        if code == MUJOCO_WARNING:
+            return {"time": (k + 1) * dt, "channel": "plant", "reason": "MuJoCo warning"}
         if code >= 100:
             return {"time": (k + 1) * dt, "channel": "plant",
                     "reason": ode.failure_reason(code - 100, self.states[r].tolist())}

@@ -69,9 +69,14 @@ def has_kernel(plant_cls, controller_cls, trigger_cls) -> bool:
     from .controllers.triggers import CompiledTrigger
     from .plants.ode import AnalyticPlant
 
+    compiled_plant = issubclass(plant_cls, AnalyticPlant) and plant_cls.advance is AnalyticPlant.advance
+    if not compiled_plant and plant_cls.__name__ == "MujocoPlant":
+        from .plants.mujoco_plant import MujocoPlant
+
+        compiled_plant = issubclass(plant_cls, MujocoPlant) and plant_cls.advance is MujocoPlant.advance
     return (issubclass(controller_cls, PaperController) and controller_cls.compute is PaperController.compute
             and issubclass(trigger_cls, CompiledTrigger) and trigger_cls.update is CompiledTrigger.update
-            and issubclass(plant_cls, AnalyticPlant) and plant_cls.advance is AnalyticPlant.advance)
+            and compiled_plant)
 
 
 def scenario_classes(scenario):
@@ -126,6 +131,9 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     if engine == "compiled" and has_kernel(*classes):
         controller = controller if controller is not None else make_controller(scenario)
         trigger = trigger if trigger is not None else make_trigger(scenario)
+        if classes[0].__name__ == "MujocoPlant":
+            return simulate_compiled_mujoco(scenario, plant if plant is not None else make_plant(scenario),
+                                            controller, trigger, progress)
         return simulate_compiled(scenario, controller, trigger, progress)
     plant = plant if plant is not None else make_plant(scenario)
     controller = controller if controller is not None else make_controller(scenario)
@@ -158,6 +166,46 @@ def simulate_compiled(scenario, controller, trigger, progress=None) -> Results:
         progress(done, n + 1)
     return Results(log=log[0, :done], layout=layout, scenario=scenario.to_dict(), failure=state.failure(0, dt),
                    wall_time_s=wall, plant="AnalyticPlant", extra={"engine": "compiled"})
+
+
+def simulate_compiled_mujoco(scenario, plant, controller, trigger, progress=None) -> Results:
+    """One run on the MuJoCo plant by ``plants.mujoco_kernel.run_mujoco_chunk``: the
+    compiled closed loop calls mj_step, MuJoCo calls the compiled hydrodynamics."""
+    from .kernel import MUJOCO_WARNING, LoopState, loop_kernel
+    from .plants.mujoco_plant import check_data
+    from .plants.mujoco_kernel import run_mujoco_chunk
+
+    sim = scenario.simulation
+    n, dt = sim.n_steps, sim.dt
+    lk = loop_kernel(scenario, controller, trigger)
+    layout = column_layout(controller.DIAGNOSTICS)
+    log = np.zeros((1, n + 1, layout.width))
+    state = LoopState(lk, [scenario.initial.eta], [scenario.initial.nu], [float(scenario.disturbance.phase)])
+    plant.reset(scenario.initial.eta, scenario.initial.nu, 0.0)
+    stepper = plant.stepper
+    uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
+    start = _time.perf_counter()
+    with plant.hooks():
+        for k0 in range(0, n + 1, CHUNK):
+            k1 = min(n + 1, k0 + CHUNK)
+            run_mujoco_chunk(lk, stepper.kernel, stepper.mj_step, stepper.hp, k0, k1, state.states, state.controller,
+                             state.trigger, state.saturated, uncertainty.rows(k0, k1), state.status, log[:, k0:k1])
+            if progress is not None:
+                progress(k1, n + 1)
+            if state.status[0, 0] != 0:
+                break
+    wall = _time.perf_counter() - start
+    done = int(state.done(n + 1)[0])
+    failure = state.failure(0, dt)
+    if failure is not None and failure["channel"] == "plant":
+        try:  # the plant's own message (MuJoCo's warning text, the state that failed)
+            check_data(plant.data, plant._warnings, plant._messages if state.status[0, 0] == MUJOCO_WARNING else ())
+        except SimulationFailure as err:
+            failure["reason"] = err.reason
+    if progress is not None:
+        progress(done, n + 1)
+    return Results(log=log[0, :done], layout=layout, scenario=scenario.to_dict(), failure=failure,
+                   wall_time_s=wall, plant="MujocoPlant", extra={"engine": "compiled"})
 
 
 def simulate_python(scenario, plant, controller, trigger, progress=None) -> Results:

@@ -6,7 +6,9 @@ Prints control samples per second by CPU time of this process (one core;
 the machine may be shared, so wall time is printed too) for:
 
 * the closed loop (controller, trigger, saturation, plant, log) on the
-  MuJoCo plant and on the analytic plant;
+  MuJoCo plant and on the analytic plant, with the compiled engine (the
+  loop compiled, mj_step called from it, the hydrodynamics a compiled
+  MuJoCo callback) and the Python engine;
 * the plants alone (``advance`` with held torques), which separates the
   plant's cost from the controller's;
 * MuJoCo's RK4 ``mj_step`` with no callback (the floor of this scheme).
@@ -41,11 +43,13 @@ def main():
     n = sc.simulation.n_steps + 1
     rows = []
     for name in ("mujoco", "ode"):
-        s = sc.with_overrides([("plant.name", name)])
-        box = {}
-        cpu, wall = rate(lambda: box.setdefault("r", simulate(s)), n)
-        status = "completed" if box["r"].completed else f"FAILED at {box['r'].failure['time']} s"
-        rows.append((f"closed loop, {name} plant ({status})", cpu, wall))
+        for engine in ("compiled", "python"):
+            s = sc.with_overrides([("plant.name", name)])
+            simulate(s.with_overrides([("simulation.duration", 0.01)]), engine=engine)  # compile / load the cache
+            box = {}
+            cpu, wall = rate(lambda: box.setdefault("r", simulate(s, engine=engine)), n)
+            status = "completed" if box["r"].completed else f"FAILED at {box['r'].failure['time']} s"
+            rows.append((f"closed loop, {name} plant, {engine} ({status})", cpu, wall))
     steps = 20000
     delta = (0.1,) * 11
     for cls in (MujocoPlant, AnalyticPlant):
@@ -66,10 +70,13 @@ def main():
     cpu, wall = rate(bare, steps)
     rows.append(("mj_step (RK4) without callback", cpu, wall))
 
-    print(f"{'':44s} {'samples/s (CPU)':>16s} {'samples/s (wall)':>17s} {'us/sample (CPU)':>16s}")
+    print(f"{'':54s} {'samples/s (CPU)':>16s} {'samples/s (wall)':>17s} {'us/sample (CPU)':>16s}")
     for label, cpu, wall in rows:
-        print(f"{label:44s} {cpu:16,.0f} {wall:17,.0f} {1e6 / cpu:16.1f}")
-    print("\ntarget (issue 4): closed loop on MuJoCo >= 20,000 samples/s on one core")
+        print(f"{label:54s} {cpu:16,.0f} {wall:17,.0f} {1e6 / cpu:16.1f}")
+    import os
+
+    print(f"\nload average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs (other jobs share them)")
+    print("target (issue 12): closed loop on MuJoCo >= 60,000 samples/s (compiled engine)")
 
 
 if __name__ == "__main__":

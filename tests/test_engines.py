@@ -182,3 +182,13 @@ def test_plugin_controller_in_a_batch_and_the_cli(pursuit_plugin, tmp_path):
                    "--engine", "compiled", "--out", str(tmp_path / "run"), "--json"])
     assert rc == 0
     assert json.loads((tmp_path / "run" / "summary.json").read_text())["samples"] == 201
+
+
+def test_mujoco_plant_engines_agree():
+    # the compiled loop calls mj_step with the compiled hydrodynamics callback; the Python loop steps
+    # the same MjData setup through MujocoPlant.advance (the same compiled callback): the same numbers
+    sc = load_scenario(None, ["plant.name=mujoco", "simulation.duration=0.5"])
+    compiled, python = simulate(sc, engine="compiled"), simulate(sc, engine="python")
+    assert compiled.extra["engine"] == "compiled" and python.extra["engine"] == "python"
+    assert compiled.plant == python.plant == "MujocoPlant"
+    assert np.max(np.abs(compiled.log - python.log)) <= 1e-9

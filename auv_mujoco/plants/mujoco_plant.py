@@ -14,7 +14,8 @@ Table 2's m_jj are totals.  MuJoCo carries the rigid body of the MJCF (a
 m44 - I_xx in roll), is added mass, applied with linear damping D, the
 restoring moment rho g Delta GM_L sin(theta), the disturbance omega(t) and
 the uncertainty Delta of Eq. (8), in the control callback that MuJoCo calls
-at every RK4 stage (``Hydrodynamics``):
+at every RK4 stage (compiled: ``plants.mujoco_kernel``; the same blocks
+behind a Python callback: ``Hydrodynamics``):
 
 * added mass, exactly, not lagged: the callback adds J^T A J to the stage's
   mass matrix ``data.M`` and re-factorises it (``mj_factorM``), so MuJoCo's
@@ -37,11 +38,10 @@ import math
 from importlib import resources
 
 import mujoco
+import numpy as np
 
 from ..disturbance import MODELS as DISTURBANCE_MODELS
-from ..disturbance import disturbance
 from ..errors import ScenarioError, SimulationFailure
-from ..vehicle import effective_parameters
 from .base import Plant, PlantState
 
 HALF_PI = 0.5 * math.pi
@@ -121,32 +121,37 @@ def qpos_qvel_from_eta_nu(eta, nu):
 
 
 class Hydrodynamics:
-    """MuJoCo control callback applying added mass, D, restoring, omega(t).
+    """MuJoCo control callback applying added mass, D, restoring, omega(t), in Python.
 
-    Parameters of the current sampling period are set by :meth:`set_period`
-    (effective m, d, G of Eq. (8) for that period's Delta).  Call it as
-    ``hydro(model, data)`` at every stage (MuJoCo does when it is installed
-    with ``mujoco.set_mjcb_control``); it is bound to one ``data``.
+    The physics is the compiled blocks of ``plants.mujoco_kernel``
+    (``add_added_mass``, ``mj_factorM``, ``hydrodynamic_forces``), called
+    from a Python callback: for a user's own loop (``auv_mujoco.mjcb``),
+    where a Python callback is what MuJoCo's binding calls.  The plant and
+    the compiled closed loop use the compiled callback instead.  Parameters
+    of the current sampling period are set by :meth:`set_period` (effective
+    m, d, G of Eq. (8) for that period's Delta).  It is bound to one ``data``.
     """
 
     def __init__(self, scenario, model, data):
+        from . import mujoco_kernel as mk
+
         self.model = model
         self.data = data
         self.rigid = rigid_totals(model)
-        self.m_nominal = scenario.vehicle.m
-        self.d_nominal = scenario.vehicle.d
-        self.restoring = scenario.vehicle.restoring
-        self.m44 = scenario.plant.m44
-        self._disturbance = DISTURBANCE_MODELS[scenario.disturbance.model]
-        self._scale = float(scenario.disturbance.scale)
-        self._phase = float(scenario.disturbance.phase)
+        self.m_nominal = tuple(float(x) for x in scenario.vehicle.m)
+        self.d_nominal = tuple(float(x) for x in scenario.vehicle.d)
+        self.restoring = float(scenario.vehicle.restoring)
+        self.m44 = float(scenario.plant.m44)
+        self.hp = np.zeros(mk.HP_WIDTH)
+        self.hp[mk.DIST_MODEL] = DISTURBANCE_MODELS[scenario.disturbance.model]
+        self.hp[mk.DIST_SCALE] = float(scenario.disturbance.scale)
+        self.hp[mk.DIST_PHASE] = float(scenario.disturbance.phase)
+        self._mk = mk
         # Cached views: an attribute access on MjData builds a new array each time.
         self._qpos = data.qpos
         self._qvel = data.qvel
         self._M = data.M
         self._qfrc = data.qfrc_applied
-        self._cache_t = None
-        self._cache_omega = None
         self._delta = None
         self.set_period((0.0,) * 11)
 
@@ -155,71 +160,20 @@ class Hydrodynamics:
         if delta is self._delta:  # constant uncertainty hands over the same tuple every sample
             return
         self._delta = delta
-        m, d, G = effective_parameters(self.m_nominal, self.d_nominal, self.restoring, delta)
-        rb = self.rigid
-        self.added = a = (m[0] - rb[0], m[1] - rb[1], m[2] - rb[2], self.m44 - rb[3], m[3] - rb[4], m[4] - rb[5])
-        # a1 - a2, a1 - a3, a2 - a3, a2, a4, a5, a6: what the per-stage terms use
-        self._added_terms = (a[0] - a[1], a[0] - a[2], a[1] - a[2], a[1], a[3], a[4], a[5])
-        self.damping = d
-        self.G = G
+        self._mk.set_period(self.hp, self.m_nominal, self.d_nominal, self.restoring, self.m44,
+                            tuple(float(x) for x in self.rigid), tuple(float(x) for x in delta))
+
+    @property
+    def added(self):
+        """Added mass (a1, ..., a6) of the current period."""
+        hp, mk = self.hp, self._mk
+        a2 = hp[mk.A2]
+        return (hp[mk.A12] + a2, a2, a2 - hp[mk.A23], hp[mk.A4], hp[mk.A5], hp[mk.A6])
 
     def __call__(self, model, data):
-        x, y, z, psi, th = self._qpos.tolist()
-        xd, yd, zd, psid, thd = self._qvel.tolist()
-        cp = math.cos(psi)
-        sp = math.sin(psi)
-        ct = math.cos(th)
-        st = math.sin(th)
-        # body-frame velocities (NED body axes); R's columns
-        # e_u = (cp ct, sp ct, -st), e_v = (-sp, cp, 0), e_w = (cp st, sp st, ct)
-        eu0, eu1 = cp * ct, sp * ct
-        ew0, ew1 = cp * st, sp * st
-        u = eu0 * xd + eu1 * yd - st * zd
-        v = -sp * xd + cp * yd
-        w = ew0 * xd + ew1 * yd + ct * zd
-        p = -st * psid
-        r = ct * psid
-        a12, a13, a23, a2, a4, a5, a6 = self._added_terms
-        # J^T A J into the stage's mass matrix (dense lower triangle, row-major):
-        # R diag(a1, a2, a3) R^T = a2 I + (a1 - a2) e_u e_u^T + (a3 - a2) e_w e_w^T,
-        # and diag(a4 sin^2 + a6 cos^2, a5) for (psi, theta); no cross block (J is block diagonal).
-        a32 = -a23
-        ku0, ku1, ku2 = a12 * eu0, a12 * eu1, -a12 * st
-        kw0, kw1, kw2 = a32 * ew0, a32 * ew1, a32 * ct
-        M = self._M
-        M[0] += a2 + ku0 * eu0 + kw0 * ew0
-        M[1] += ku1 * eu0 + kw1 * ew0
-        M[2] += a2 + ku1 * eu1 + kw1 * ew1
-        M[3] += ku2 * eu0 + kw2 * ew0
-        M[4] += ku2 * eu1 + kw2 * ew1
-        M[5] += a2 - ku2 * st + kw2 * ct
-        M[9] += a4 * st * st + a6 * ct * ct
-        M[14] += a5
+        self._mk.add_added_mass(self.hp, self._qpos, self._M)
         mujoco.mj_factorM(model, data)
-        # body wrench: disturbance and damping minus the added mass's A J'q' + C_A(nu) nu,
-        # which for diagonal A leaves only differences of the a_j in the force lines
-        t = data.time
-        if t == self._cache_t:
-            wu, wv, ww, wq, wr = self._cache_omega
-        else:
-            om = disturbance(self._disturbance, t, self._scale, self._phase)
-            self._cache_t, self._cache_omega = t, om
-            wu, wv, ww, wq, wr = om
-        d1, d2, d3, d5, d6 = self.damping
-        q = thd
-        fx = wu - d1 * u - a12 * v * r + a13 * w * q
-        fy = wv - d2 * v - a23 * w * p - a12 * u * r
-        fz = ww - d3 * w + a13 * u * q - a23 * v * p
-        rate = thd * psid
-        mk = a4 * ct * rate - (a6 - a5) * q * r + a23 * v * w
-        mm = wq - d5 * q - self.G * st - (a4 - a6) * r * p - a13 * w * u
-        mn = wr - d6 * r + a6 * st * rate - (a5 - a4) * p * q + a12 * u * v
-        # generalized forces J^T (wrench): slides take R f, yaw -s K + c N, pitch M
-        self._qfrc[:] = (eu0 * fx - sp * fy + ew0 * fz,
-                         eu1 * fx + cp * fy + ew1 * fz,
-                         -st * fx + ct * fz,
-                         -st * mk + ct * mn,
-                         mm)
+        self._mk.hydrodynamic_forces(self.hp, self._qpos, self._qvel, float(data.time), self._qfrc)
 
 
 class MujocoPlant(Plant):
@@ -232,7 +186,9 @@ class MujocoPlant(Plant):
         self.substeps = scenario.simulation.substeps
         self.model = load_model(scenario)
         self.data = mujoco.MjData(self.model)
-        self.hydro = Hydrodynamics(scenario, self.model, self.data)
+        from .mujoco_kernel import Stepper
+
+        self.stepper = Stepper(scenario, self.model, self.data, rigid_totals(self.model))
         self._ctrl = self.data.ctrl
         self._qpos = self.data.qpos
         self._qvel = self.data.qvel
@@ -263,26 +219,21 @@ class MujocoPlant(Plant):
             self._state = PlantState(self._t0 + self._k * self.dt, eta, nu)
         return self._state
 
+    def hooks(self):
+        """The compiled hydrodynamics as MuJoCo's control callback, and a warning hook that
+        keeps MuJoCo's text for the failure (and writes no MUJOCO_LOG.TXT in the cwd), for a
+        ``with`` block; both hooks are process-global in MuJoCo and restored after."""
+        return _Hooks(self)
+
     def advance(self, tau, delta):
         model, data = self.model, self.data
-        self.hydro.set_period(delta)
+        self.stepper.set_period(delta)
         self._ctrl[:] = tau
         # Time from the sample count (as the analytic plant): no drift over 40000 samples.
         data.time = self._t0 + self._k * self.dt
-        # Both hooks are process-global in MuJoCo: set for this step, restored after.
-        # The warning hook keeps MuJoCo's text for the failure (and no MUJOCO_LOG.TXT in the cwd).
-        previous, previous_warning = mujoco.get_mjcb_control(), mujoco.get_mju_user_warning()
-        mujoco.set_mjcb_control(self.hydro)
-        mujoco.set_mju_user_warning(self._messages.append)
-        try:
+        with self.hooks():
             for _ in range(self.substeps):
                 mujoco.mj_step(model, data)
-        except (ArithmeticError, ValueError) as err:  # raised by the callback, passed on by mj_step
-            raise SimulationFailure("plant", f"hydrodynamics at t = {data.time:.6g} s: "
-                                             f"{type(err).__name__}: {err}") from err
-        finally:
-            mujoco.set_mjcb_control(previous)
-            mujoco.set_mju_user_warning(previous_warning)
         self._k += 1
         self._state = None
         if self._warnings.tobytes() != self._no_warnings:
@@ -298,7 +249,23 @@ class MujocoPlant(Plant):
         return self._state
 
     def close(self):
-        self.hydro = None
+        self.stepper = None
+
+
+class _Hooks:
+    def __init__(self, plant):
+        self.plant = plant
+
+    def __enter__(self):
+        self.previous = mujoco.get_mjcb_control(), mujoco.get_mju_user_warning()
+        self.plant.stepper.activate()
+        mujoco.set_mjcb_control(self.plant.stepper.callback.ctypes)
+        mujoco.set_mju_user_warning(self.plant._messages.append)
+        return self
+
+    def __exit__(self, *exc):
+        mujoco.set_mjcb_control(self.previous[0])
+        mujoco.set_mju_user_warning(self.previous[1])
 
 
 def check_data(data, warnings, messages=()) -> None:
