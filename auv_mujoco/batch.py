@@ -100,7 +100,7 @@ class _Reductions:
 
     Arrays are per run first: a window's series are (runs, K, 3)."""
 
-    def __init__(self, n_runs, n_samples, dt, Tc, band, eta0, literal):
+    def __init__(self, n_runs, n_samples, dt, Tc, band, eta0, literal, distance_band=0.1):
         N = n_runs
         self.N, self.dt, self.n_samples = N, dt, n_samples
         # summarize's "after T_c": t >= T_c - 1e-12 with t = k dt
@@ -122,6 +122,8 @@ class _Reductions:
         self.dist_sum = np.zeros(N)
         self.dist_sum_after = np.zeros(N)
         self.dist_max_after = np.full(N, -np.inf)
+        self.distance_band = float(distance_band)
+        self.dist_last_outside = np.full(N, -1, dtype=np.int64)
         self.prev_applied = None
         self.psi_first = np.array(eta0[:, 4], float)
         self.psi_last = np.array(eta0[:, 4], float)
@@ -172,6 +174,10 @@ class _Reductions:
         self.dist_sum_after += np.where(va, dist, 0.0).sum(axis=1)
         if after.any():
             self.dist_max_after = np.maximum(self.dist_max_after, np.where(va, dist, -np.inf).max(axis=1))
+        far = (dist > self.distance_band) & valid
+        far_last = K - 1 - np.argmax(far[:, ::-1], axis=1)
+        self.dist_last_outside = np.where(far.any(axis=1), k0 + far_last, self.dist_last_outside)
+        # the last logged yaw of each run
         n_valid = valid.sum(axis=1)
         has = n_valid > 0
         psi = col("eta")[:, :, 4]
@@ -217,8 +223,11 @@ def _summaries(red: _Reductions, done, failures, scenario_dict, reference, wall_
             for i in range(3):
                 last = int(red.last_outside[r, i])
                 settle.append(0.0 if last < 0 else (None if last == n - 1 else float(times[last])))
+            last = int(red.dist_last_outside[r])
+            dist_settle = 0.0 if last < 0 else (None if last == n - 1 else float(times[last]))
         else:
             mean_abs = iae = itae = energy = tv = settle = [None] * 3
+            dist_settle = None
         max_after = red.max_after[r] if n_after else [None] * 3
         violations = red.violations[r] if n else np.zeros(3, int)
         summary = build_summary(
@@ -230,7 +239,7 @@ def _summaries(red: _Reductions, done, failures, scenario_dict, reference, wall_
             reference_turns=turns_cache[n],
             distance=(_f(red.dist_sum[r] / n) if n else None,
                       _f(red.dist_sum_after[r] / n_after) if n_after else None,
-                      _f(red.dist_max_after[r]) if n_after else None),
+                      _f(red.dist_max_after[r]) if n_after else None, dist_settle),
             iae=iae, itae=itae, energy=energy, tv=tv, inter_events=iets,
             wall_time_s=wall_share, plant=plant_name)
         out.append(summary)
@@ -315,7 +324,7 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
     scenario_dict = scenario.to_dict()
     red = _Reductions(N, n + 1, dt, float(scenario_dict.get("controller", {}).get("Tc", 5.0)),
                       scenario.metrics.settle_band, runs.eta0,
-                      scenario_dict.get("controller", {}).get("transform") == "literal")
+                      scenario_dict.get("controller", {}).get("transform") == "literal", scenario.metrics.distance_band)
     if log_every is not None:
         log_samples = np.arange(0, n + 1, int(log_every))
         log = np.zeros((log_samples.size, layout.width, N))

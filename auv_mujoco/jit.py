@@ -10,10 +10,17 @@ compares the two).
 
 Choices:
 
-* ``cache=True``: compiled code is written next to the sources
-  (``__pycache__``), or, where the installed package is not writable, to
-  numba's per-user cache directory; ``NUMBA_CACHE_DIR`` overrides both
-  (CI sets it).  A later process loads it instead of compiling.
+* ``cache=True``: a later process loads the compiled code instead of
+  compiling it.  numba checks only the source file of each cached function,
+  while a compiled block also contains its callees and the constants of
+  other modules (the log layout, the parameter flags): so the cache lives
+  in a folder named by a hash of all the package's sources
+  (:func:`cache_directory`), and any change to them starts a new one.  The
+  folder is ``NUMBA_CACHE_DIR`` if that is set, else the package's own
+  ``__pycache__`` if it is writable (a source checkout, a virtual
+  environment), else the per-user cache folder (``$XDG_CACHE_HOME`` or
+  ``~/.cache``, for a read-only system install); where none is writable the
+  blocks are compiled in every process.
 * ``error_model="numpy"``: a division by zero gives inf/NaN as IEEE
   arithmetic does, instead of a Python exception.  The closed loop checks
   finiteness where the paper's blocks can be singular and reports a
@@ -26,16 +33,66 @@ Choices:
 
 from __future__ import annotations
 
+import hashlib
 import os
+from pathlib import Path
 
 import numba
 
 DISABLED = bool(int(os.environ.get("NUMBA_DISABLE_JIT", "0") or "0"))
+PACKAGE = Path(__file__).resolve().parent
+
+
+def _sources_hash() -> str:
+    digest = hashlib.sha1()
+    roots = [PACKAGE]
+    controllers = PACKAGE / "controllers"  # installed as auv_mujoco.controllers; in a checkout beside the package
+    if not controllers.is_dir():
+        controllers = PACKAGE.parent / "controllers"
+    roots.append(controllers)
+    for root in roots:
+        for path in sorted(root.rglob("*.py")) if root.is_dir() else ():
+            digest.update(path.name.encode())
+            digest.update(path.read_bytes())
+    digest.update(numba.__version__.encode())
+    return digest.hexdigest()[:16]
+
+
+def _writable(folder: Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+        return True
+    except OSError:
+        return False
+
+
+def cache_directory():
+    """Where compiled blocks are cached (None: nowhere writable); see the module docstring."""
+    name = f"auv_mujoco-{_sources_hash()}"
+    candidates = []
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        candidates.append(Path(os.environ["NUMBA_CACHE_DIR"]) / name)
+    else:
+        candidates.append(PACKAGE / "__pycache__" / "numba" / name)
+        user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+        candidates.append(user / "auv_mujoco" / "numba" / name)
+    for folder in candidates:
+        if _writable(folder):
+            return folder
+    return None
+
+
+CACHE = None if DISABLED else cache_directory()
+if CACHE is not None:
+    numba.config.CACHE_DIR = str(CACHE)  # read when each cached function is decorated, below
 
 
 def compiled(fn):
     """``numba.njit(cache=True, error_model="numpy")`` (see the module docstring)."""
-    return numba.njit(cache=True, error_model="numpy")(fn)
+    return numba.njit(cache=CACHE is not None, error_model="numpy")(fn)
 
 
 def python_function(fn):

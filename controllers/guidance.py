@@ -49,3 +49,22 @@ def target_point(reference, lookahead, lookahead_rate=0.0):
                 dp[1] + lookahead_rate * ty + g * (ddp[1] - along * ty),
                 dp[2] + lookahead_rate * tz + g * (ddp[2] - along * tz))
     return target, velocity, speed
+
+
+@compiled
+def speed_scheduled_lookahead(base, gain, surge):
+    """L = L(t) + k |u_c| (u_c: the filtered surge command alpha_c,u of the previous sample).
+
+    The sway coupling v ~ -m11 u r / d22 puts the point of the hull that
+    moves along its heading (the pivot point) m11 u / d22 ahead of the
+    centre; for rho_e below it the yaw rate acts on phi_e with the wrong sign
+    (docs/diagnosis.md, mode 5).  A lookahead that grows with the speed,
+    k >= m11 / d22, keeps the LOS target ahead of the pivot at every speed
+    (the orbiting of mode 10 otherwise), so that L(t) itself can shrink to
+    a short L_final: the residual of the pursuit, L |t - b|, decays at the
+    rate |p_h'| / L.  The scheduled part is quasi-static: its rate is left
+    out of L' (and so of p_t' and Phi_u), because k alpha_c' would feed the
+    DSC filter's fast rate e_c / kappa_c back into alpha_u with a loop gain
+    of about k / kappa_c >> 1.
+    """
+    return base + gain * abs(surge)

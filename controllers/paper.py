@@ -28,13 +28,13 @@ from auv_mujoco.params import param
 
 from .base import ControlOutput, Controller
 from .dsc_filter import filter_rate
-from .guidance import lookahead_distance, target_point
+from .guidance import lookahead_distance, speed_scheduled_lookahead, target_point
 from .hinf import drift, hinf_law, input_inverse
 from .los import los_errors
-from .performance import lambda3_for_initial_bound, transient, widening
+from .performance import lambda3_for_initial_bound, margin_widening, transient, widening
 from .predefined_time import KTerm, PredefinedTimeTerm
 from .transform import transform
-from .virtual_control import pitch_guard, virtual_control
+from .virtual_control import gain_floor, pitch_guard, turn_first_command, turn_first_weight, virtual_control
 
 INF = math.inf
 _CH3 = dict(kind="floats", length=3)
@@ -95,8 +95,39 @@ class PaperParams:
     bound_init: str = param("table", kind="str", choices=("table", "scaled"),
                             doc="lambda3 from Table 3, or per channel so that varpi(0) = ratio |delta(0)|")
     bound_init_ratio: float = param(2.0, gt=1, doc="varpi(0) / |delta(0)| for bound_init = 'scaled'")
+    # Never stop inside the envelope (issue 10; docs/diagnosis.md, modes 8-10); the defaults are off
+    bound_margin: float = param(1.0, gt=0, le=1,
+                                doc="margin guard m: the widening W is lifted so that |delta| <= m varpi at "
+                                    "every sample (the judgment mechanism generalised to every cause); "
+                                    "1: off, the paper's (widening only while saturated)")
+    turn_first: tuple = param([-INF, -INF], kind="floats", length=2,
+                              doc="[c_off, c_on]: turn-first guidance for a target behind or abeam; surge and "
+                                  "pitch follow the LOS law with weight clip((c - c_off)/(c_on - c_off), 0, 1) "
+                                  "(c = cos(theta_e) cos(phi_e) for surge, cos(phi_e) = L_q for pitch) and "
+                                  "otherwise hold turn_speed and level the pitch; [-inf, -inf]: off")
+    turn_speed: float = param(0.3, ge=0, doc="surge command (m/s) while turning first")
+    turn_level_gain: float = param(2.0, gt=0, doc="g (1/s) of alpha_q = -g theta while turning first")
+    lookahead_speed_gain: float = param(0.0, ge=0,
+                                        doc="k (s) of a speed-scheduled lookahead L = L(t) + k |alpha_c,u|: keeps "
+                                            "the LOS target ahead of the pivot point m11 u / d22 at every speed; "
+                                            "0: off")
+    gain_floor: float = param(0.0, ge=0, lt=1,
+                              doc="floor on |L_v| in (36) (the virtual control divides by it): 0: off, "
+                                  "the paper's (a run with L_v = 0 stops)")
 
     def check(self, prefix):
+        if self.bound_margin < 1.0 and self.transform != "symmetric":
+            raise ScenarioError(f"{prefix}.bound_margin", self.bound_margin,
+                                "1 (off) unless transform = 'symmetric' (the guard keeps |delta| < varpi)")
+        c_off, c_on = self.turn_first
+        if math.isfinite(c_off) or math.isfinite(c_on):
+            if not (-1.0 < c_off < c_on <= 1.0):
+                raise ScenarioError(f"{prefix}.turn_first", list(self.turn_first),
+                                    "[c_off, c_on] with -1 < c_off < c_on <= 1, or [-inf, -inf] (off)")
+            if self.los_sign != "target-ahead":
+                raise ScenarioError(f"{prefix}.turn_first", list(self.turn_first),
+                                    "[-inf, -inf] (off) unless los_sign = 'target-ahead' (the cosines are "
+                                    "those of the target seen from the vehicle)")
         if math.isfinite(self.pitch_limit) and not self.pitch_limit < math.pi / 2:
             raise ScenarioError(f"{prefix}.pitch_limit", self.pitch_limit, "0 < pitch_limit < pi/2, or inf (off)")
         if self.ell < 0.5 * self.lambda_z1 ** 2:
@@ -145,6 +176,15 @@ class PaperKernel(NamedTuple):
     alpha_limits: tuple
     bound_scaled: bool
     bound_init_ratio: float
+    margin_guard: bool        # issue 10: |delta| <= bound_margin varpi
+    bound_margin: float
+    turn_first: bool          # issue 10: turn first for a target behind or abeam
+    turn_first_off: float     # c_off, c_on of the LOS weight
+    turn_first_on: float
+    turn_speed: float
+    turn_level_gain: float
+    lookahead_speed_gain: float
+    gain_floor: float         # floor on |L_v| in (36) (0: off)
 
 
 def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
@@ -164,7 +204,12 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         upsilon=float(p.upsilon), lambda1=f3(p.lambda1), lambda2=f3(p.lambda2), lambda3=f3(p.lambda3),
         lambda4=f3(p.lambda4), rho_inf=f3(p.rho_inf), kappa_c1=f3(p.kappa_c1), kappa_c2=f3(p.kappa_c2),
         kappa_filter=f3(p.kappa_filter), alpha_limits=f3(p.alpha_limits), bound_scaled=p.bound_init == "scaled",
-        bound_init_ratio=float(p.bound_init_ratio))
+        bound_init_ratio=float(p.bound_init_ratio), margin_guard=p.bound_margin < 1.0,
+        bound_margin=float(p.bound_margin), turn_first=math.isfinite(p.turn_first[1]),
+        turn_first_off=float(p.turn_first[0]), turn_first_on=float(p.turn_first[1]), turn_speed=float(p.turn_speed),
+        turn_level_gain=float(p.turn_level_gain), lookahead_speed_gain=float(p.lookahead_speed_gain),
+        # a turning channel's LOS alpha is weighted by 0, but must stay finite where L_v = 0
+        gain_floor=max(float(p.gain_floor), 1e-6) if math.isfinite(p.turn_first[1]) else float(p.gain_floor))
 
 
 # Rows of the controller's state array (3 channels each); STATE_ROWS[0] of the last row counts samples.
@@ -172,10 +217,10 @@ ALPHA_C, WIDENED, PREV_BOUND, PREV_VE, S0, LAMBDA3, MARGIN_SIGN, COUNT = range(8
 STATE_ROWS = 8
 
 DIAGNOSTICS = ("los", "delta", "bound", "bound_rate", "xi", "alpha", "alpha_c", "velocity_error", "widening",
-               "los_gain")
+               "los_gain", "los_weight")
 # Where paper_control writes in its output vector: target (3), the diagnostics (3 each), command (3).
 TARGET = 0
-LOS, DELTA, BOUND, BOUND_RATE, XI, ALPHA, ALPHA_C_OUT, VELOCITY_ERROR, WIDENING, LOS_GAIN = (
+LOS, DELTA, BOUND, BOUND_RATE, XI, ALPHA, ALPHA_C_OUT, VELOCITY_ERROR, WIDENING, LOS_GAIN, LOS_WEIGHT = (
     3 + 3 * j for j in range(len(DIAGNOSTICS)))
 COMMAND = 3 + 3 * len(DIAGNOSTICS)
 OUTPUT_WIDTH = COMMAND + 3
@@ -229,7 +274,10 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
     (offsets TARGET ... COMMAND).  Returns ``(code, channel)``: OK, or the
     failure that stops the run at this sample.
     """
+    first = cs[COUNT, 0] == 0.0
     look, look_rate = lookahead_distance(t, p.lookahead, p.lookahead_final, p.lookahead_tau)
+    if p.lookahead_speed_gain > 0.0 and not first:
+        look = speed_scheduled_lookahead(look, p.lookahead_speed_gain, cs[ALPHA_C, 0])
     target, target_velocity, speed = target_point(reference, look, look_rate)
     los, L, Phi = los_errors(eta, nu, target, target_velocity, p.sign)
     if p.range_lookahead:
@@ -238,7 +286,6 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
         Phi = (Phi[0] - look_rate, Phi[1], Phi[2])
     else:
         delta = (los[0] - p.rho_d, los[1], los[2])
-    first = cs[COUNT, 0] == 0.0
     if first:
         initialise(p, cs, delta)
     P = drift(eta[3], nu, p.m, p.d, p.restoring)
@@ -247,6 +294,14 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
     write3(out, LOS, los)
     write3(out, DELTA, delta)
     write3(out, LOS_GAIN, L)
+    if p.turn_first:
+        # cos of the LOS off the body x-axis (= -L_u for the target-ahead sign), and cos(phi_e) = L_q
+        weights = (turn_first_weight(-L[0], p.turn_first_off, p.turn_first_on),
+                   turn_first_weight(L[1], p.turn_first_off, p.turn_first_on), 1.0)
+    else:
+        weights = (1.0, 1.0, 1.0)
+    turn_alpha = (p.turn_speed, -p.turn_level_gain * eta[3])
+    write3(out, LOS_WEIGHT, weights)
     for i in range(3):
         if not (finite(delta[i]) and finite(L[i]) and finite(Phi[i])):
             return NONFINITE, i
@@ -262,7 +317,11 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
         if p.decay_release:
             w = max(w, cs[WIDENED, i] * p.decay)
         trans, trans_rate = transient(t, cs[S0, i], p.lambda1[i], p.lambda2[i], cs[LAMBDA3, i])
-        bound = trans + p.lambda4[i] * p.rho_inf[i] + w
+        floor = p.lambda4[i] * p.rho_inf[i]
+        bound = trans + floor + w
+        if p.margin_guard:  # issue 10: the widening lifted so that |delta| <= m varpi, whatever the cause
+            w = margin_widening(w, abs(delta[i]), trans + floor, p.bound_margin)
+            bound = trans + floor + w
         if p.transient_rate or first:
             bound_rate = trans_rate
         else:
@@ -274,12 +333,15 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
             cs[MARGIN_SIGN, i] = 1.0 if p.symmetric or margin >= 0 else -1.0
         if margin * cs[MARGIN_SIGN, i] <= 0.0:
             return TRANSFORM_SINGULAR, i
-        if abs(L[i]) < 1e-9:
+        L_used = gain_floor(L[i], p.gain_floor) if p.gain_floor > 0.0 else L[i]
+        if abs(L_used) < 1e-9:
             return LOS_GAIN_ZERO, i
         if not (finite(xi) and finite(gamma)):
             return NONFINITE + 2, i
-        alpha = virtual_control(p.kt, delta[i], bound, bound_rate, xi, gamma, s, L[i], Phi[i], p.ell,
+        alpha = virtual_control(p.kt, delta[i], bound, bound_rate, xi, gamma, s, L_used, Phi[i], p.ell,
                                 p.alpha_limits[i])
+        if p.turn_first and i < 2:
+            alpha = turn_first_command(weights[i], alpha, turn_alpha[i])
         if i == 1 and p.pitch_guard:
             alpha = pitch_guard(alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
         if not finite(alpha):

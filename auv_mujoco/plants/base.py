@@ -23,7 +23,7 @@ class PlantState(NamedTuple):
 class Plant(ABC):
     """One sampling period at a time.
 
-    Subclasses are constructed as ``Plant(scenario, xp=SCALAR)``; ``dt`` is
+    Subclasses are constructed as ``Plant(scenario)``; ``dt`` is
     the scenario's sampling period.  ``advance`` raises
     :class:`~auv_mujoco.errors.SimulationFailure` (channel ``"plant"``) on a
     non-finite state or a physics-engine warning.
