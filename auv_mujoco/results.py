@@ -121,8 +121,10 @@ class Results:
         scenario = dump_toml(self.scenario)
         out = Path(directory)
         with folder(out, report) as tmp:
-            # One copy of the data: the series; load() reassembles the log from the layout.
-            np.savez_compressed(tmp / "results.npz", _meta=np.array(json.dumps(meta)), **arrays)
+            # One copy of the data: the series; load() reassembles the log from the layout.  Not
+            # compressed: zlib took 1.0 s of a 40 s run's 1.2 s `auv-track run` for a 2x smaller
+            # file (13 MB instead of 25 MB; float64 logs compress poorly).
+            np.savez(tmp / "results.npz", _meta=np.array(json.dumps(meta)), **arrays)
             (tmp / "scenario.toml").write_text(scenario)
             (tmp / "summary.json").write_text(summary)
         return out
