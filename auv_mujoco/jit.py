@@ -15,7 +15,9 @@ Choices:
   while a compiled block also contains its callees and the constants of
   other modules (the log layout, the parameter flags): so the cache lives
   in a folder named by a hash of all the package's sources
-  (:func:`cache_directory`), and any change to them starts a new one.  The
+  (:func:`cache_directory`: the modules that hold compiled blocks, whose
+  constants compiled code reads too), and any change to them starts a new
+  one.  The
   folder is ``NUMBA_CACHE_DIR`` if that is set, else the package's own
   ``__pycache__`` if it is writable (a source checkout, a virtual
   environment), else the per-user cache folder (``$XDG_CACHE_HOME`` or
@@ -43,17 +45,20 @@ DISABLED = bool(int(os.environ.get("NUMBA_DISABLE_JIT", "0") or "0"))
 PACKAGE = Path(__file__).resolve().parent
 
 
-def _sources_hash() -> str:
-    digest = hashlib.sha1()
-    roots = [PACKAGE]
+def _package_roots() -> list:
     controllers = PACKAGE / "controllers"  # installed as auv_mujoco.controllers; in a checkout beside the package
-    if not controllers.is_dir():
-        controllers = PACKAGE.parent / "controllers"
-    roots.append(controllers)
-    for root in roots:
+    return [PACKAGE, controllers if controllers.is_dir() else PACKAGE.parent / "controllers"]
+
+
+def sources_hash(roots=None) -> str:
+    """A hash of the modules under ``roots`` that hold compiled blocks (and of numba's version)."""
+    digest = hashlib.sha1()
+    for root in roots if roots is not None else _package_roots():
         for path in sorted(root.rglob("*.py")) if root.is_dir() else ():
-            digest.update(path.name.encode())
-            digest.update(path.read_bytes())
+            text = path.read_bytes()
+            if b"@compiled" in text or path.name == "jit.py":  # the modules whose code or constants get compiled
+                digest.update(path.name.encode())
+                digest.update(text)
     digest.update(numba.__version__.encode())
     return digest.hexdigest()[:16]
 
@@ -71,7 +76,7 @@ def _writable(folder: Path) -> bool:
 
 def cache_directory():
     """Where compiled blocks are cached (None: nowhere writable); see the module docstring."""
-    name = f"auv_mujoco-{_sources_hash()}"
+    name = f"auv_mujoco-{sources_hash()}"
     candidates = []
     if os.environ.get("NUMBA_CACHE_DIR"):
         candidates.append(Path(os.environ["NUMBA_CACHE_DIR"]) / name)

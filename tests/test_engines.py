@@ -192,3 +192,24 @@ def test_mujoco_plant_engines_agree():
     assert compiled.extra["engine"] == "compiled" and python.extra["engine"] == "python"
     assert compiled.plant == python.plant == "MujocoPlant"
     assert np.max(np.abs(compiled.log - python.log)) <= 1e-9
+
+
+def test_numba_cache_folder_follows_the_compiled_sources(tmp_path, monkeypatch):
+    # numba checks only each cached function's own file; the folder name carries a hash of every
+    # module with compiled blocks, so editing a callee (or a constant it reads) starts a new cache
+    from auv_mujoco import jit
+
+    src = tmp_path / "src"
+    src.mkdir()
+    block = src / "block.py"
+    other = src / "other.py"
+    block.write_text("@compiled\ndef f(x):\n    return x\n")
+    other.write_text("X = 1\n")
+    first = jit.sources_hash([src])
+    other.write_text("X = 2\n")  # no compiled code in it: same cache
+    assert jit.sources_hash([src]) == first
+    block.write_text("@compiled\ndef f(x):\n    return 2 * x\n")
+    assert jit.sources_hash([src]) != first
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    folder = jit.cache_directory()
+    assert folder.parent == tmp_path / "cache" and folder.name == f"auv_mujoco-{jit.sources_hash()}"

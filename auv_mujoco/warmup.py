@@ -1,0 +1,34 @@
+"""Compile every cached block once: ``python -m auv_mujoco.warmup``.
+
+numba compiles a block at its first call and caches it (``auv_mujoco.jit``).
+An install step (or CI, before the tests) runs this so that the first
+``auv-track`` command and every test find the cache filled: tiny runs of
+both engines on both plants and a batch of two.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+
+def main() -> int:
+    from . import jit
+    from .batch import RunSet, simulate_batch
+    from .scenario import load_scenario
+    from .simulation import simulate
+
+    start = time.perf_counter()
+    short = ["simulation.duration=0.01"]
+    for plant in ("ode", "mujoco"):
+        scenario = load_scenario(None, short + [f"plant.name={plant}"])
+        for engine in ("compiled", "python"):
+            simulate(scenario, engine=engine)
+    scenario = load_scenario(None, short)
+    simulate_batch(scenario, RunSet.nominal(scenario, 2), log_every=1)
+    print(f"compiled blocks cached in {jit.CACHE} ({time.perf_counter() - start:.1f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
