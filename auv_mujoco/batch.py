@@ -12,7 +12,8 @@ A single run is the same kernel with one run, so a batch member equals the
 single run with the same initial state, seed and disturbance phase bit for
 bit, on any CPU (``tests/test_batch.py``).  Components without a compiled
 kernel (a plugin) run member by member through the Python loop
-(``simulation.simulate(..., engine="python")``), with the same recorders.
+(``simulation.simulate(..., engine="python")``), and so does the MuJoCo
+plant (its compiled loop drives one mjData), with the same recorders.
 
 What may differ between the runs of one batch (a :class:`RunSet`): the
 initial state, the uncertainty seed and the disturbance phase.  Everything
@@ -311,8 +312,9 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
     """
     _check(scenario, log_every)
     runs = runs if runs is not None else RunSet.nominal(scenario, 1)
-    if resolve_engine(scenario, engine) == "python":
-        return _batch_python(scenario, runs, log_every, progress)
+    engine = resolve_engine(scenario, engine)
+    if engine == "python" or scenario.plant.name != "ode":  # a MuJoCo model steps one run at a time
+        return _batch_members(scenario, runs, log_every, progress, engine)
     from .kernel import LoopState, loop_kernel
 
     N = runs.n
@@ -355,13 +357,13 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
                         log_every=None if log_every is None else int(log_every), wall_time_s=wall)
 
 
-def _batch_python(scenario, runs, log_every, progress):
-    """The batch as single runs of the Python loop (components without a compiled kernel)."""
+def _batch_members(scenario, runs, log_every, progress, engine):
+    """The batch as single runs (components without a compiled kernel, or the MuJoCo plant)."""
     n = scenario.simulation.n_steps
     start = _time.perf_counter()
     members = []
     for i in range(runs.n):
-        members.append(simulate(runs.member_scenario(scenario, i), engine="python"))
+        members.append(simulate(runs.member_scenario(scenario, i), engine=engine))
         if progress is not None:
             progress(((i + 1) * (n + 1)) // runs.n, n + 1)
     wall = _time.perf_counter() - start
@@ -377,4 +379,4 @@ def _batch_python(scenario, runs, log_every, progress):
                         done=np.array([m.samples for m in members], dtype=np.int64), log=log,
                         log_samples=log_samples, layout=layout, scenario=scenario.to_dict(),
                         log_every=None if log_every is None else int(log_every), wall_time_s=wall,
-                        engine="python", plant=members[0].plant)
+                        engine=engine, plant=members[0].plant)

@@ -92,7 +92,7 @@ def cache_directory():
 
 CACHE = None if DISABLED else cache_directory()
 if CACHE is not None:
-    numba.config.CACHE_DIR = str(CACHE)  # read when each cached function is decorated, below
+    setattr(numba.config, "CACHE_DIR", str(CACHE))  # read when each cached function is decorated, below
 
 
 def compiled(fn):

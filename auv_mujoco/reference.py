@@ -13,7 +13,7 @@ terms travel as an array of (omega, phase, A, A omega, A omega^2) rows.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -97,6 +97,9 @@ class Reference:
     x: AxisSeries
     y: AxisSeries
     z: AxisSeries
+    # the axes for the compiled evaluation, and its entry point (set in __post_init__)
+    kernel: ReferenceKernel = field(init=False, repr=False, compare=False)
+    _sample: Entry = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         axes = (self.x, self.y, self.z)

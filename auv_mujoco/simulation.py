@@ -172,8 +172,8 @@ def simulate_compiled_mujoco(scenario, plant, controller, trigger, progress=None
     """One run on the MuJoCo plant by ``plants.mujoco_kernel.run_mujoco_chunk``: the
     compiled closed loop calls mj_step, MuJoCo calls the compiled hydrodynamics."""
     from .kernel import MUJOCO_WARNING, LoopState, loop_kernel
-    from .plants.mujoco_plant import check_data
     from .plants.mujoco_kernel import run_mujoco_chunk
+    from .plants.mujoco_plant import check_data
 
     sim = scenario.simulation
     n, dt = sim.n_steps, sim.dt

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-
 from typing import NamedTuple
 
 import numpy as np
@@ -26,9 +25,9 @@ from auv_mujoco.errors import ScenarioError, SimulationFailure
 from auv_mujoco.jit import Entry, compiled
 from auv_mujoco.params import param
 
-from .base import ControlOutput, Controller
+from .base import Controller, ControlOutput
 from .dsc_filter import filter_rate
-from .guidance import lookahead_distance, speed_scheduled_lookahead, target_point
+from .guidance import along_track_point, lookahead_distance, speed_scheduled_lookahead, target_point
 from .hinf import drift, hinf_law, input_inverse
 from .los import los_errors
 from .performance import lambda3_for_initial_bound, margin_widening, transient, widening
@@ -107,6 +106,17 @@ class PaperParams:
                                   "otherwise hold turn_speed and level the pitch; [-inf, -inf]: off")
     turn_speed: float = param(0.3, ge=0, doc="surge command (m/s) while turning first")
     turn_level_gain: float = param(2.0, gt=0, doc="g (1/s) of alpha_q = -g theta while turning first")
+    guidance: str = param("pursuit", kind="str", choices=("pursuit", "along-track"),
+                          doc="'pursuit': the LOS aims at p_h + L t and surge regulates rho_e (the paper's "
+                              "structure); 'along-track': the LOS aims L ahead of the vehicle's projection on "
+                              "the path's tangent and surge regulates the along-track error s = (p - p_h) . t "
+                              "(controllers/guidance.py, along_track_point)")
+    along_track_cap: float = param(INF, doc="'along-track': the aim point goes at most this far (m) ahead of "
+                                            "p_h (a vehicle further ahead turns back); inf: pure path following")
+    along_track_slope: float = param(0.0, ge=0, doc="'along-track': c = cot(chi_max) of the lookahead "
+                                                     "sqrt(L^2 + c^2 |e_perp|^2), so that the LOS meets the path at "
+                                                     "no more than chi_max; 0: off")
+    surge_min: float = param(-INF, doc="lower limit (m/s) on alpha_u; -inf: none (the paper's)")
     lookahead_speed_gain: float = param(0.0, ge=0,
                                         doc="k (s) of a speed-scheduled lookahead L = L(t) + k |alpha_c,u|: keeps "
                                             "the LOS target ahead of the pivot point m11 u / d22 at every speed; "
@@ -185,6 +195,11 @@ class PaperKernel(NamedTuple):
     turn_level_gain: float
     lookahead_speed_gain: float
     gain_floor: float         # floor on |L_v| in (36) (0: off)
+    along_track: bool         # guidance = "along-track"
+    along_track_cap: float
+    along_track_slope: float
+    surge_floor: bool         # alpha_u >= surge_min
+    surge_min: float
 
 
 def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
@@ -209,7 +224,9 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         turn_first_off=float(p.turn_first[0]), turn_first_on=float(p.turn_first[1]), turn_speed=float(p.turn_speed),
         turn_level_gain=float(p.turn_level_gain), lookahead_speed_gain=float(p.lookahead_speed_gain),
         # a turning channel's LOS alpha is weighted by 0, but must stay finite where L_v = 0
-        gain_floor=max(float(p.gain_floor), 1e-6) if math.isfinite(p.turn_first[1]) else float(p.gain_floor))
+        gain_floor=max(float(p.gain_floor), 1e-6) if math.isfinite(p.turn_first[1]) else float(p.gain_floor),
+        along_track=p.guidance == "along-track", along_track_cap=float(p.along_track_cap),
+        along_track_slope=float(p.along_track_slope), surge_floor=p.surge_min > -INF, surge_min=float(p.surge_min))
 
 
 # Rows of the controller's state array (3 channels each); STATE_ROWS[0] of the last row counts samples.
@@ -278,9 +295,20 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
     look, look_rate = lookahead_distance(t, p.lookahead, p.lookahead_final, p.lookahead_tau)
     if p.lookahead_speed_gain > 0.0 and not first:
         look = speed_scheduled_lookahead(look, p.lookahead_speed_gain, cs[ALPHA_C, 0])
-    target, target_velocity, speed = target_point(reference, look, look_rate)
+    if p.along_track:
+        target, target_velocity, s_along, L_along, Phi_along = along_track_point(
+            reference, eta, nu, look, look_rate, p.along_track_cap, p.along_track_slope)
+    else:
+        target, target_velocity, speed = target_point(reference, look, look_rate)
+        s_along, L_along, Phi_along = 0.0, 0.0, 0.0
     los, L, Phi = los_errors(eta, nu, target, target_velocity, p.sign)
-    if p.range_lookahead:
+    # cos of the LOS angle off the body x-axis (turn-first): the LOS's own L_u, before along-track replaces it
+    cos_nose = p.sign * L[0]
+    if p.along_track:
+        delta = (s_along, los[1], los[2])
+        L = (L_along, L[1], L[2])
+        Phi = (Phi_along, Phi[1], Phi[2])
+    elif p.range_lookahead:
         # delta_u = rho_e - L(t): its derivative carries -L'(t) in the drift Phi_u
         delta = (los[0] - look, los[1], los[2])
         Phi = (Phi[0] - look_rate, Phi[1], Phi[2])
@@ -295,8 +323,8 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
     write3(out, DELTA, delta)
     write3(out, LOS_GAIN, L)
     if p.turn_first:
-        # cos of the LOS off the body x-axis (= -L_u for the target-ahead sign), and cos(phi_e) = L_q
-        weights = (turn_first_weight(-L[0], p.turn_first_off, p.turn_first_on),
+        # cos of the LOS off the body x-axis, and cos(phi_e) = L_q
+        weights = (turn_first_weight(cos_nose, p.turn_first_off, p.turn_first_on),
                    turn_first_weight(L[1], p.turn_first_off, p.turn_first_on), 1.0)
     else:
         weights = (1.0, 1.0, 1.0)
@@ -342,6 +370,8 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
                                 p.alpha_limits[i])
         if p.turn_first and i < 2:
             alpha = turn_first_command(weights[i], alpha, turn_alpha[i])
+        if i == 0 and p.surge_floor:
+            alpha = max(alpha, p.surge_min)
         if i == 1 and p.pitch_guard:
             alpha = pitch_guard(alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
         if not finite(alpha):

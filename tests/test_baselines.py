@@ -17,8 +17,11 @@ from scipy.integrate import quad, solve_ivp
 from auv_mujoco import registry
 from auv_mujoco.controllers.fixed_time import FixedTimeController, FixedTimeTerm
 from auv_mujoco.controllers.paper import PaperController
-from auv_mujoco.controllers.predefined_pi import (ExponentialPredefinedTimeTerm, PiPredefinedTimeTerm,
-                                                  PredefinedPiController)
+from auv_mujoco.controllers.predefined_pi import (
+    ExponentialPredefinedTimeTerm,
+    PiPredefinedTimeTerm,
+    PredefinedPiController,
+)
 from auv_mujoco.errors import ScenarioError
 from auv_mujoco.scenario import apply_overrides, build_scenario, load_scenario, read_toml
 from auv_mujoco.simulation import make_plant, make_trigger, simulate

@@ -30,7 +30,8 @@ TRACKING = ['controller.los_sign="target-ahead"', "controller.lookahead=2.0", "c
             # the never-stop mechanisms off, so that the failure paths stay exercised
             # (tests/test_never_stop.py runs the batch with them on)
             "controller.bound_margin=1.0", "controller.turn_first=[-inf, -inf]", "controller.gain_floor=0.0",
-            "controller.lookahead_speed_gain=0.0"]
+            "controller.lookahead_speed_gain=0.0", 'controller.guidance="pursuit"', "controller.surge_min=-inf",
+            "controller.lookahead_final=2.0", "controller.lookahead_tau=inf"]
 
 
 def _scenario(duration, extra=()):
@@ -170,10 +171,16 @@ def test_decimated_log_is_the_full_log_subsampled():
         _assert_summaries_equal(a, b)
 
 
-def test_batch_rejects_bad_log_every():
+def test_batch_rejects_bad_log_every_and_runs_mujoco_members_one_by_one():
     from auv_mujoco.errors import ScenarioError
 
     sc = _scenario(0.01)
+    mujoco = sc.with_overrides(["plant.name=mujoco"])
+    runs = _runs(mujoco, 2)
+    batch = simulate_batch(mujoco, runs, log_every=1)
+    assert batch.plant == "MujocoPlant"
+    for i in range(runs.n):
+        np.testing.assert_array_equal(batch.member(i).log, simulate(runs.member_scenario(mujoco, i)).log)
     with pytest.raises(ScenarioError, match="log_every"):
         simulate_batch(sc, log_every=0)
 

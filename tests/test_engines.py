@@ -28,7 +28,7 @@ import numpy as np
 import pytest
 
 from auv_mujoco import registry
-from auv_mujoco.controllers.base import ControlOutput, Controller
+from auv_mujoco.controllers.base import Controller, ControlOutput
 from auv_mujoco.params import param
 from auv_mujoco.scenario import load_scenario
 from auv_mujoco.simulation import resolve_engine, simulate

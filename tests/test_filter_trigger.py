@@ -118,13 +118,16 @@ def test_mu_follows_its_ode(trigger_run):
     assert np.allclose(mu[::250], sol.y.T, rtol=1e-8)
 
 
-def test_mu_closed_form_for_large_decay():
-    # A d_mu large enough for mu to change a lot over the interval; closed form mu0 / (1 + d mu0 t).
+def test_mu_solves_its_ode_for_large_decay():
+    # A d_mu large enough for mu to change a lot over the interval: the trigger's mu(t) against
+    # mu' = -d_mu mu^2 (51) integrated by solve_ivp (rtol 1e-12), and mu(0) = mu0.
     params = DynamicRelativeThresholdParams(mu0=(0.5, 0.2, 0.9), d_mu=(10.0, 0.0, 3.0))
     trig = DynamicRelativeThresholdTrigger(params, None)
-    for t in (0.0, 0.3, 2.0, 40.0):
-        expect = [m0 / (1 + d * m0 * t) for m0, d in zip(params.mu0, params.d_mu)]
-        assert np.allclose(trig.mu(t), expect, rtol=1e-15)
+    times = [0.0, 0.3, 2.0, 40.0]
+    sol = solve_ivp(lambda s, m: -np.asarray(params.d_mu) * m * m, (0.0, 40.0), list(params.mu0), t_eval=times,
+                    method="DOP853", rtol=1e-12, atol=1e-15)
+    for i, t in enumerate(times):
+        assert np.allclose(trig.mu(t), sol.y[:, i], rtol=1e-9, atol=1e-14)
 
 
 # --------------------------------------------------------------------------- saturation

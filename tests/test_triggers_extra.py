@@ -15,10 +15,16 @@ import pytest
 from scipy.optimize import brentq
 
 from auv_mujoco.controllers.base import ControlOutput
-from auv_mujoco.controllers.triggers import (DynamicRelativeThresholdParams, DynamicRelativeThresholdTrigger,
-                                             DynamicThresholdParams, DynamicThresholdTrigger,
-                                             FixedThresholdParams, FixedThresholdTrigger,
-                                             RelativeThresholdParams, RelativeThresholdTrigger)
+from auv_mujoco.controllers.triggers import (
+    DynamicRelativeThresholdParams,
+    DynamicRelativeThresholdTrigger,
+    DynamicThresholdParams,
+    DynamicThresholdTrigger,
+    FixedThresholdParams,
+    FixedThresholdTrigger,
+    RelativeThresholdParams,
+    RelativeThresholdTrigger,
+)
 from auv_mujoco.errors import ScenarioError
 from auv_mujoco.params import from_table
 

@@ -37,14 +37,14 @@ from typing import NamedTuple
 
 import mujoco
 import numpy as np
-from llvmlite import ir
+from llvmlite import ir  # type: ignore[import-untyped]
 from numba import carray, cfunc, types
 from numba.extending import intrinsic
 
+from ..controllers.paper import OK
 from ..disturbance import disturbance
 from ..jit import compiled
 from ..kernel import CHANNEL, CODE, MUJOCO_WARNING, PLANT_CHANNEL, SAMPLE, control_sample, logged_inputs
-from ..controllers.paper import OK
 from ..vehicle import effective_parameters
 from .ode import OK as PLANT_OK
 from .ode import state_check
@@ -258,7 +258,7 @@ def mujoco_kernel(scenario, model, data, rigid) -> MujocoKernel:
 ACTIVE = np.zeros(ADDRESS_WIDTH, dtype=np.int64)
 """Addresses of the mjData that the compiled callback drives (MuJoCo's callback is
 process-global, and so is this table)."""
-_CALLBACK = []
+_CALLBACK: list = []
 
 
 def _make_callback(active):
