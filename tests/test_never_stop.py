@@ -18,7 +18,6 @@ from auv_mujoco.controllers.virtual_control import gain_floor, turn_first_comman
 from auv_mujoco.metrics import summarize
 from auv_mujoco.scenario import load_scenario
 from auv_mujoco.simulation import simulate
-from auv_mujoco.xp import ARRAY, SCALAR
 
 OFF = [("controller.bound_margin", 1.0), ("controller.turn_first", [-math.inf, -math.inf]),
        ("controller.gain_floor", 0.0)]
@@ -45,34 +44,34 @@ def test_margin_widening_keeps_the_ratio_below_m():
     w = rng.uniform(0.0, 2.0, 200)
     delta = rng.uniform(0.0, 10.0, 200)
     m = 0.6
-    lifted = margin_widening(ARRAY, w, delta, base, m)
+    lifted = np.array([margin_widening(float(a), float(b), float(c), m) for a, b, c in zip(w, delta, base)])
     assert np.all(lifted >= w)  # never narrows the bound
     assert np.all(delta <= m * (base + lifted) * (1 + 1e-12))
     # where the widened bound already kept the margin, nothing changes
     keep = delta <= m * (base + w)
     assert np.array_equal(lifted[keep], w[keep])
-    for i in range(5):
-        assert margin_widening(SCALAR, float(w[i]), float(delta[i]), float(base[i]), m) == pytest.approx(lifted[i])
+    # the closed form max(W, |delta| / m - base), written here
+    np.testing.assert_array_equal(lifted, np.maximum(w, delta / m - base))
 
 
 def test_gain_floor_keeps_sign_and_magnitude():
     L = np.array([-2.0, -0.3, -0.05, -0.0, 0.0, 0.04, 0.3, 1.5])
-    out = gain_floor(ARRAY, L, 0.1)
+    out = np.array([gain_floor(float(x), 0.1) for x in L])
     assert np.all(np.abs(out) >= 0.1)
     assert np.array_equal(np.sign(out[L != 0]), np.sign(L[L != 0]))
     big = np.abs(L) >= 0.1
     assert np.array_equal(out[big], L[big])
-    assert gain_floor(SCALAR, -0.02, 0.1) == -0.1 and gain_floor(SCALAR, 0.0, 0.1) == 0.1
+    assert gain_floor(-0.02, 0.1) == -0.1 and gain_floor(0.0, 0.1) == 0.1
 
 
 def test_turn_first_weight_switches_at_the_stated_cosines():
     c_off, c_on = 0.2, 0.5
     for c in (-1.0, -0.3, 0.0, 0.2):
-        assert turn_first_weight(SCALAR, c, c_off, c_on) == 0.0
+        assert turn_first_weight(c, c_off, c_on) == 0.0
     for c in (0.5, 0.8, 1.0):
-        assert turn_first_weight(SCALAR, c, c_off, c_on) == 1.0
-    assert turn_first_weight(SCALAR, 0.35, c_off, c_on) == pytest.approx(0.5)
-    assert turn_first_command(SCALAR, 0.0, 7.0, 0.3) == 0.3 and turn_first_command(SCALAR, 1.0, 7.0, 0.3) == 7.0
+        assert turn_first_weight(c, c_off, c_on) == 1.0
+    assert turn_first_weight(0.35, c_off, c_on) == pytest.approx(0.5)
+    assert turn_first_command(0.0, 7.0, 0.3) == 0.3 and turn_first_command(1.0, 7.0, 0.3) == 7.0
 
 
 def test_target_behind_used_to_reach_the_bound_and_now_keeps_the_margin(behind_runs):
@@ -166,7 +165,7 @@ def test_along_track_rates_match_finite_differences(cap, slope):
         eta = _state_at(dt, eta0, nu) if dt > 0 else eta0
         if dt < 0:
             eta = _state_at(-dt, eta0, tuple(-x for x in nu))
-        return along_track_point(SCALAR, ref.sample(SCALAR, t0 + dt), eta, nu, L + L_rate * dt, L_rate, cap, slope)
+        return along_track_point(ref.sample(t0 + dt), eta, nu, L + L_rate * dt, L_rate, cap, slope)
 
     target0, velocity0, s0, gain0, drift0 = at(0.0)
     plus, minus = at(h), at(-h)
@@ -181,29 +180,29 @@ def test_along_track_zero_errors_mean_on_p_h_heading_along_the_path():
     from auv_mujoco.controllers.los import los_errors
 
     sc = load_scenario("paper")
-    ref = sc.reference.sample(SCALAR, 7.0)
+    ref = sc.reference.sample(7.0)
     tx, ty, tz = ref.dp
     V = math.sqrt(tx * tx + ty * ty + tz * tz)
     psi = math.atan2(ty, tx)
     theta = math.atan2(-tz, math.hypot(tx, ty))  # z down: a climbing tangent is a positive pitch
     eta = (ref.p[0], ref.p[1], ref.p[2], theta, psi)
     nu = (V, 0.0, 0.0, 0.0, 0.0)
-    target, velocity, s, gain, drift = along_track_point(SCALAR, ref, eta, nu, 0.8, 0.0, math.inf, 0.4)
+    target, velocity, s, gain, drift = along_track_point(ref, eta, nu, 0.8, 0.0, math.inf, 0.4)
     assert s == pytest.approx(0.0, abs=1e-12)
     assert gain == pytest.approx(1.0, abs=1e-12)  # heading along t: L_s = 1
-    (rho, theta_e, phi_e), _, _ = los_errors(SCALAR, eta, nu, target, velocity, -1.0)
+    (rho, theta_e, phi_e), _, _ = los_errors(eta, nu, target, velocity, -1.0)
     assert rho == pytest.approx(0.8, abs=1e-12) and abs(theta_e) < 1e-12 and abs(phi_e) < 1e-12
     # off the path by 1 m sideways: rho_e = sqrt(L^2 + 1) >= L, never 0
     side = (eta[0] - math.sin(psi), eta[1] + math.cos(psi), eta[2], theta, psi)
-    target, velocity, s, _, _ = along_track_point(SCALAR, ref, side, nu, 0.8, 0.0, math.inf, 0.0)
-    (rho, _, _), _, _ = los_errors(SCALAR, side, nu, target, velocity, -1.0)
+    target, velocity, s, _, _ = along_track_point(ref, side, nu, 0.8, 0.0, math.inf, 0.0)
+    (rho, _, _), _, _ = los_errors(side, nu, target, velocity, -1.0)
     assert rho == pytest.approx(math.sqrt(0.8 ** 2 + 1.0), rel=1e-9)
 
 
 def test_speed_scheduled_lookahead_stays_ahead_of_the_pivot_point():
     m11, d22 = 25.0, 30.0
     for u in (0.0, 0.4, 1.0, 3.0, -0.5):
-        L = speed_scheduled_lookahead(SCALAR, 0.2, 1.0, u)
+        L = speed_scheduled_lookahead(0.2, 1.0, u)
         assert L == pytest.approx(0.2 + abs(u))
         assert L > m11 * abs(u) / d22  # k = 1 s > m11 / d22 = 0.83 s
 

@@ -39,7 +39,7 @@ import numpy as np
 
 from ..current import CurrentProcess
 from ..errors import ScenarioError, SimulationFailure
-from ..jit import njit
+from ..jit import compiled
 from ..vehicles.remus100 import K_TDELTA, K_TN, body_forces, build_model, rotation_zyx
 from .base import Plant, PlantState
 from .mujoco_plant import check_data
@@ -80,7 +80,7 @@ def load_model(scenario, name: str = "scene.xml"):
     return model, vm
 
 
-@njit
+@compiled
 def ned_state(qpos, qvel, act, s):
     """s[:12] = (eta, nu) of Fossen from the free joint's qpos, qvel; s[12:] = act."""
     w, x, y, z = qpos[3], qpos[4], qpos[5], qpos[6]
@@ -106,7 +106,7 @@ def ned_state(qpos, qvel, act, s):
     s[12], s[13], s[14] = act[0], act[1], act[2]
 
 
-@njit
+@compiled
 def hydro_stage(qpos, qvel, act, ctrl, c, mats, cur, profile, M, qfrc, s):
     """One RK4 stage: added mass into M (compressed lower triangle of a 6-dof free body)
     and the body wrench f of the module docstring, as generalized forces, into qfrc."""

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ScenarioError
-from ..jit import njit
+from ..jit import compiled
 from ..params import param
 
 
@@ -273,13 +273,13 @@ def check_params(p: Remus100Params, prefix="remus100"):
 # -- per-sample functions (compiled) ------------------------------------------
 
 
-@njit
+@compiled
 def saturate(x, limit):
     """x clipped to [-limit, limit]."""
     return limit if x > limit else (-limit if x < -limit else x)
 
 
-@njit
+@compiled
 def rotation_zyx(phi, theta, psi):
     """R(Theta) of the zyx convention (Fossen 2021, Eq. 2.18): body to NED."""
     cf, sf = math.cos(phi), math.sin(phi)
@@ -292,7 +292,7 @@ def rotation_zyx(phi, theta, psi):
     return R
 
 
-@njit
+@compiled
 def current_factor(z, prof_z, prof_f):
     """(f(z), f'(z)) of the depth profile: piecewise linear, constant beyond its ends, 1 if empty."""
     n = prof_z.shape[0]
@@ -307,7 +307,7 @@ def current_factor(z, prof_z, prof_f):
     return prof_f[n - 1], 0.0
 
 
-@njit
+@compiled
 def _put_minus_skew(C, r0, c0, v0, v1, v2):
     """C[r0:r0+3, c0:c0+3] = -S(v)."""
     C[r0 + 0, c0 + 1] = v2
@@ -318,7 +318,7 @@ def _put_minus_skew(C, r0, c0, v0, v1, v2):
     C[r0 + 2, c0 + 1] = -v0
 
 
-@njit
+@compiled
 def coriolis_from_mass(M, nu):
     """C(nu) of a symmetric M by Kirchhoff's equations, Fossen 2021 Eq. 3.46
     (gnc.m2c, 6-DOF branch; :func:`build_model` symmetrises M_RB and M_A)."""
@@ -334,7 +334,7 @@ def coriolis_from_mass(M, nu):
     return C
 
 
-@njit
+@compiled
 def hull_lift_drag(c, alpha, U_r):
     """(X, Z) of the hull as a wing of span D and area S at angle of attack alpha
     (gnc.forceLiftDrag, Beard and McLain 2012, linear lift, Oswald e = 0.7)."""
@@ -349,7 +349,7 @@ def hull_lift_drag(c, alpha, U_r):
     return -ca * F_drag + sa * F_lift, -sa * F_drag - ca * F_lift
 
 
-@njit
+@compiled
 def hull_cross_flow(c, v_r, r):
     """(Y, N) of Hoerner cross-flow drag by strip theory (gnc.crossFlowDrag):
     strips + 1 points x = -L/2 ... L/2, dx = L / strips, B = T = D."""
@@ -368,7 +368,7 @@ def hull_cross_flow(c, v_r, r):
     return Y, N
 
 
-@njit
+@compiled
 def restoring(c, phi, theta):
     """g(eta) about the CO for weight W at r_bg and buoyancy B at r_bb (gnc.gvect, Fossen 2021 Eq. 4.6)."""
     W, B = c[K_W], c[K_B]
@@ -387,7 +387,7 @@ def restoring(c, phi, theta):
     return g
 
 
-@njit
+@compiled
 def propeller(c, n_rpm, U):
     """(X_prop, K_prop): thrust and torque with K_T, K_Q linear in the advance
     number J_a = V_a / (n D), V_a = 0.944 U (PVS after Allen et al. 2000);
@@ -407,7 +407,7 @@ def propeller(c, n_rpm, U):
     return X, K
 
 
-@njit
+@compiled
 def fin_forces(c, delta_r, delta_s, U_rh, U_rv):
     """(X_r, X_s, Y_r, Z_s): rudder and stern-plane lift -1/2 rho U^2 A CL delta
     on the horizontal / vertical relative speed, and drag with delta^2 (PVS)."""
@@ -416,7 +416,7 @@ def fin_forces(c, delta_r, delta_s, U_rh, U_rv):
     return -qr * delta_r * delta_r, -qs * delta_s * delta_s, -qr * delta_r, -qs * delta_s
 
 
-@njit
+@compiled
 def control_forces(c, delta_r, delta_s, n, U, U_rh, U_rv):
     """tau (6) of the propeller and the fins (PVS's generalised force vector)."""
     X_prop, K_prop = propeller(c, n, U)
@@ -431,7 +431,7 @@ def control_forces(c, delta_r, delta_s, n, U, U_rh, U_rv):
     return tau
 
 
-@njit
+@compiled
 def actuator_values(c, s, cmd):
     """The deflections and rpm acting now: the state, saturated (PVS), or the
     saturated command itself when the actuator is ideal (time constant 0)."""
@@ -443,7 +443,7 @@ def actuator_values(c, s, cmd):
     return saturate(d_r, c[K_DMAX_R]), saturate(d_s, c[K_DMAX_S]), saturate(n, c[K_NMAX])
 
 
-@njit
+@compiled
 def body_forces(s, cmd, c, MA, cur, prof_z, prof_f):
     """(F, nu_r, nu_c', s_z) at state s: F = tau + tau_liftdrag + tau_crossflow - C_A(nu_r) nu_r
     - D(U_r) nu_r - g(eta), everything on the right of M nu_r' except the rigid body's own
@@ -499,7 +499,7 @@ def body_forces(s, cmd, c, MA, cur, prof_z, prof_f):
     return F, nu_r, dnu_c, s_z
 
 
-@njit
+@compiled
 def remus_rhs(s, cmd, c, MRB, MA, Minv, cur, prof_z, prof_f):
     """s' (15) of the 6-DOF model with actuator dynamics in the NED current
     ``cur`` (m/s, north, east, down at profile factor 1):
@@ -539,7 +539,7 @@ def remus_rhs(s, cmd, c, MRB, MA, Minv, cur, prof_z, prof_f):
     return ds
 
 
-@njit
+@compiled
 def remus_advance(s, cmd, h, substeps, c, mats, cur, profile):
     """Advance ``s`` in place by ``substeps`` classical RK4 steps of length h
     with ``cmd`` held.  ``mats`` = (M_RB, M_A, M^-1) stacked, ``profile`` =
@@ -566,7 +566,7 @@ def remus_advance(s, cmd, h, substeps, c, mats, cur, profile):
     s[:] = x
 
 
-@njit
+@compiled
 def allocate(c, tau_u, tau_q, tau_r, u, v, w, U_floor):
     """(delta_r, delta_s, n, sat_u, sat_q, sat_r, X, M, N): the controller's surge force and
     pitch and yaw moments mapped to rudder, stern planes and propeller by inverting
