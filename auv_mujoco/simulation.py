@@ -98,11 +98,15 @@ def resolve_engine(scenario, engine: str = "compiled") -> str:
 
 
 def needs_python_loop(scenario) -> bool:
-    """Issue 13's blocks that the compiled kernel does not have yet: REMUS 100 (its own compiled plant,
-    the allocation), the current on the paper vehicle, sensors and the paper vehicle's actuator lag."""
+    """Issue 13's blocks that the compiled loops do not have yet: sensors, REMUS 100 on MuJoCo or with
+    the water-speed allocation (the analytic REMUS plant has its own compiled loop, ``remus_kernel``),
+    the current on the paper vehicle and the paper vehicle's actuator lag."""
     a = scenario.actuators
-    return (scenario.vehicle_model == "remus100" or scenario.current.active or scenario.sensors.active
-            or (a.dynamics == "lagged" and a.torque_time_constant > 0))
+    if scenario.sensors.active:
+        return True
+    if scenario.vehicle_model == "remus100":  # the analytic REMUS plant has a compiled loop (remus_kernel)
+        return scenario.plant.name != "ode" or a.allocation_speed != "measured"
+    return scenario.current.active or (a.dynamics == "lagged" and a.torque_time_constant > 0)
 
 
 def control_sample(controller, trigger, limits, k, t, eta, nu, reference, saturated):
@@ -141,6 +145,10 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     if engine == "compiled" and has_kernel(*classes) and not needs_python_loop(scenario):
         controller = controller if controller is not None else make_controller(scenario)
         trigger = trigger if trigger is not None else make_trigger(scenario)
+        if scenario.vehicle_model == "remus100":
+            from .remus_kernel import simulate_remus_compiled
+
+            return simulate_remus_compiled(scenario, controller, trigger, progress)
         if classes[0].__name__ == "MujocoPlant":
             return simulate_compiled_mujoco(scenario, plant if plant is not None else make_plant(scenario),
                                             controller, trigger, progress)

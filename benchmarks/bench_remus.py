@@ -40,29 +40,27 @@ def main():
     from auv_mujoco.simulation import simulate
 
     print(f"load average: {os.getloadavg()[0]:.2f} (2 cores shared)")
-    for plant in ("ode", "mujoco"):
+    for plant, engine in (("ode", "compiled"), ("ode", "python"), ("mujoco", "python")):
         sc = load_scenario("remus100-tracking", [("plant.name", plant)])
         n = sc.simulation.n_steps + 1
-        simulate(sc.with_overrides([("simulation.duration", 1.0)]))  # warm-up (numba cache, MuJoCo model)
-        t, res = cpu(lambda: simulate(sc), args.repeat)
-        flag = (
-            ""
-            if plant != "ode"
-            else ("  (target >= 20,000: met)" if n / t >= TARGET else "  (target >= 20,000: NOT met)")
-        )
+        simulate(sc.with_overrides([("simulation.duration", 1.0)]), engine=engine)  # warm-up (numba cache, MuJoCo)
+        t, res = cpu(lambda: simulate(sc, engine=engine), args.repeat)
+        ran = res.extra.get("engine", engine)
+        flag = ""
+        if plant == "ode" and engine == "compiled":
+            flag = "  (target >= 20,000: " + ("met)" if n / t >= TARGET else "NOT met)")
         print(
-            f"closed loop, {plant:6s}: {n} samples in {t:.3f} s CPU = {n / t:,.0f} samples/s"
+            f"closed loop, {plant:6s} {ran:8s}: {n} samples in {t:.3f} s CPU = {n / t:,.0f} samples/s"
             f"  ({'completed' if res.completed else 'failed'}){flag}"
         )
-        steps = n - 1
-        inputs = Inputs(
-            t=np.array([0.0, steps * sc.simulation.dt]),
-            u=np.array([[0.05, -0.05, 1200.0]] * 2),
-            steps=np.array([steps, 0]),
-        )
-        run_openloop(sc, Inputs(t=np.array([0.0, 1.0]), u=inputs.u, steps=np.array([int(1 / sc.simulation.dt), 0])))
+    for plant in ("ode", "mujoco"):
+        sc = load_scenario("remus100-tracking", [("plant.name", plant)])
+        steps = sc.simulation.n_steps
+        u = np.array([[0.05, -0.05, 1200.0]] * 2)
+        inputs = Inputs(t=np.array([0.0, steps * sc.simulation.dt]), u=u, steps=np.array([steps, 0]))
+        run_openloop(sc, Inputs(t=np.array([0.0, 1.0]), u=u, steps=np.array([int(1 / sc.simulation.dt), 0])))
         t, res = cpu(lambda: run_openloop(sc, inputs), args.repeat)
-        print(f"open loop,   {plant:6s}: {steps} samples in {t:.3f} s CPU = {steps / t:,.0f} samples/s")
+        print(f"open loop,   {plant:6s}         : {steps} samples in {t:.3f} s CPU = {steps / t:,.0f} samples/s")
 
 
 if __name__ == "__main__":

@@ -87,6 +87,32 @@ def allocation_comparison():
     return "\n".join(rows)
 
 
+def helix_radius_rows():
+    """The tracking scenario on helices of other radii at the same 1.5 m/s."""
+    rows = [
+        "| helix radius (m) | yaw rate (rad/s) | completed | distance to p_h, last half: mean / max (m) | "
+        "rudder saturated |",
+        "|---|---|---|---|---|",
+    ]
+    for radius in (30.0, 20.0, 10.0):
+        w = 1.5 / radius
+        sc = load_scenario(
+            "remus100-tracking",
+            [
+                ("reference.x.terms", [[radius, w, 0.0]]),
+                ("reference.y.terms", [[radius, w, 1.5707963267948966]]),
+                ("reference.y.offset", -radius),
+            ],
+        )
+        r = simulate(sc)
+        d = np.linalg.norm(r["eta"][:, :3] - r["reference"], axis=1)[r.time >= 0.5 * sc.simulation.duration]
+        rows.append(
+            f"| {radius:.0f} | {w:.3f} | {r.completed} | {d.mean():.2f} / {d.max():.2f} | "
+            f"{r['saturated'][:, 2].mean():.0%} |"
+        )
+    return "\n".join(rows)
+
+
 def main():
     table = (ROOT / "renders" / "robustness" / "robustness.md").read_text().strip()
     text = f"""# REMUS 100 with the paper's controller: generated results
@@ -97,6 +123,10 @@ below comes from those runs. Prose and method: [remus100.md](remus100.md).
 ## The tracking scenario (`models/remus100-tracking.toml`), both plants
 
 {tracking_rows()}
+
+## Helix radius (the same scenario, 1.5 m/s)
+
+{helix_radius_rows()}
 
 ## Robustness (`auv-track robustness --starts 3 --duration paper=20`: 3 starts per point, the paper vehicle over 20 s, REMUS over its 120 s)
 

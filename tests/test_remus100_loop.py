@@ -178,3 +178,30 @@ def test_water_speed_allocation_sees_the_current(remus):
         (10.0, 0.0, 0.2), (1.5, 0.0, 0.0), full
     )
     assert water[0][0] / ground[0][0] == pytest.approx(2.25, rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    "overrides", [[], [("current.speed", 0.6), ("current.direction", 1.57), ("current.variation", "gauss-markov")]]
+)
+def test_compiled_remus_loop_equals_the_python_loop(remus, overrides):
+    """remus_kernel (compiled: controller, trigger, allocation, plant) against the Python loop over the same
+    blocks: the same log bit for bit (also with a Gauss-Markov current drawn per sample)."""
+    from auv_mujoco.simulation import simulate
+
+    sc = remus.with_overrides([("simulation.duration", 10.0)] + overrides)
+    a, b = simulate(sc, engine="compiled"), simulate(sc, engine="python")
+    assert (a.extra["engine"], b.extra["engine"]) == ("compiled", "python")
+    assert a.layout == b.layout and a.completed and b.completed
+    np.testing.assert_array_equal(a.log, b.log)
+
+
+def test_compiled_remus_failure_is_reported_like_the_python_loop(remus):
+    """A start at 200 m/s (nonsense on purpose) makes the controller fail at once: the same failure (time,
+    channel, reason) and the same log on both engines."""
+    from auv_mujoco.simulation import simulate
+
+    sc = remus.with_overrides([("initial.nu", [200.0, 0, 0, 0, 0]), ("simulation.duration", 5.0)])
+    a, b = simulate(sc, engine="compiled"), simulate(sc, engine="python")
+    assert a.failure is not None and a.failure == b.failure
+    assert a.samples == b.samples
+    np.testing.assert_array_equal(a.log, b.log)

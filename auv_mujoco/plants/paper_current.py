@@ -34,11 +34,18 @@ def rate_in_current(pp, current, s, tau, omega, m, d, G):
     k = rhs(pp, (x, y, z, theta, psi, u - uc, v - vc, w - wc, q, r), tau, omega, m, d, G)
     zdot = k[2] + f * cd
     p = -r * st / ct
-    return (k[0] + f * cn, k[1] + f * ce, zdot, k[3], k[4],
-            k[5] + vc * r - wc * q + df * zdot * bu,
-            k[6] + wc * p - uc * r + df * zdot * bv,
-            k[7] + uc * q - vc * p + df * zdot * bw,
-            k[8], k[9])
+    return (
+        k[0] + f * cn,
+        k[1] + f * ce,
+        zdot,
+        k[3],
+        k[4],
+        k[5] + vc * r - wc * q + df * zdot * bu,
+        k[6] + wc * p - uc * r + df * zdot * bv,
+        k[7] + uc * q - vc * p + df * zdot * bw,
+        k[8],
+        k[9],
+    )
 
 
 class PaperCurrentPlant(Plant):
