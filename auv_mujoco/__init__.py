@@ -25,4 +25,8 @@ del _os, _root
 from .scenario import load_scenario  # noqa: E402
 from .simulation import simulate  # noqa: E402
 
+from .envs import register_envs as _register_envs  # noqa: E402
+
+_register_envs()  # gymnasium ids auv_mujoco/Tracking-v0 and auv_mujoco/TrackingMuJoCo-v0
+
 __all__ = ["load_scenario", "simulate", "__version__"]

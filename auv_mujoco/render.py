@@ -362,6 +362,13 @@ class RunRenderer:
 
             self.panel = Panel(results, o.width, self.panel_height, n_valid)
 
+    def update_samples(self, lo: int, hi: int):
+        """Re-read log rows lo:hi of a run that is still being written (a
+        Gymnasium episode rendered as it goes); rows before ``lo`` must not
+        have changed since they were drawn."""
+        self.world_eta[lo:hi] = self.pose.world(self.results["eta"][lo:hi, :3])
+        self.world_target[lo:hi] = self.pose.world(self.results["target"][lo:hi])
+
     # -------------------------------------------------------------- setup
     @staticmethod
     def _valid_samples(results) -> int:

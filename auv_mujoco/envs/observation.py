@@ -1,0 +1,181 @@
+"""What a Gymnasium agent sees and is paid: observation, reward and termination.
+
+One step is one sampling period dt.  At sample k (t = k dt) of an episode:
+
+observation (17 floats, ``OBSERVATION_NAMES``)
+    * ``delta`` (3): the LOS errors the paper's controller regulates,
+      delta = (rho_e - rho_d, theta_e, phi_e), Eqs (10)-(16), towards the
+      target point of the scenario controller's guidance (``lookahead``,
+      ``los_sign``, ``range_reference``; with the paper's reading, p_h itself
+      and rho_d = 0);
+    * ``bound`` (3): the prescribed-performance bound varpi of Eq. (23) for
+      u, q, r, its transient from delta(0) (``bound_init``) plus
+      lambda4 rho_inf, *without* the self-adjusting widening W (W is driven
+      by the paper controller's own virtual-control error, which another
+      agent does not have);
+    * ``nu`` (5): u, v, w (m/s), q, r (rad/s);
+    * ``position_error`` (3): p - p_h (m, NED);
+    * ``attitude`` (3): theta, sin psi, cos psi (psi itself grows without bound).
+
+reward (``RewardParams``; every weight configurable, 0 switches a term off)
+    r_k = -dt (w_d |p - p_h| + sum_i w_e,i |delta_i| + w_u sum_i a_i^2) - w_tx n_tx [- w_f on failure]
+
+    with a the normalised action in [-1, 1]^3 and n_tx the number of channels
+    whose action differs from the previous step's (a transmission of the
+    event-triggered loop; the first step transmits all three).  The dt
+    factor makes an episode's return an integral over time, the same for
+    any sampling period; a transmission is an event and is paid per event.
+
+termination and truncation
+    * terminated: the plant failed (non-finite state, pitch reaching
+      +-pi/2 -- Assumption 4 -- or a MuJoCo warning), or, with
+      ``terminate_outside_bound = true``, some |delta_i| >= varpi_i (where
+      the paper's transform (24) is singular);
+    * truncated: the episode reached ``simulation.duration`` (n_steps steps).
+
+Everything that depends only on the sample index (the reference p_h, the
+target point and its velocity, L(t)) is tabulated once per scenario, so a
+single environment and a vector of them see bit-identical values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ScenarioError
+from ..params import from_table, param
+from ..xp import SCALAR
+
+OBSERVATION_NAMES = ("delta.u", "delta.q", "delta.r", "bound.u", "bound.q", "bound.r",
+                     "nu.u", "nu.v", "nu.w", "nu.q", "nu.r",
+                     "position_error.x", "position_error.y", "position_error.z",
+                     "theta", "sin_psi", "cos_psi")
+OBS_SIZE = len(OBSERVATION_NAMES)
+
+
+@dataclass(frozen=True)
+class RewardParams:
+    """Weights of the reward and the termination switch (``gymnasium.make(..., reward={...})``)."""
+
+    distance: float = param(1.0, ge=0, doc="w_d (1/m/s): weight of |p - p_h|, integrated over time")
+    error: tuple = param([0.0, 0.0, 0.0], kind="floats", length=3, ge=0,
+                         doc="w_e (per unit per s): weights of |delta_u|, |delta_q|, |delta_r|, integrated")
+    effort: float = param(0.01, ge=0, doc="w_u (1/s): weight of the squared normalised torques, integrated")
+    transmission: float = param(0.0001, ge=0,
+                                doc="w_tx: cost of one channel's transmission (a changed action); "
+                                    "0.0001 makes 130 transmissions per channel cost ~0.04, about 1 % of "
+                                    "the paper policy's distance term")
+    failure: float = param(1000.0, ge=0,
+                           doc="cost paid once when the episode terminates on a failure; more than the "
+                               "distance term of 20 m off p_h for 40 s, so that ending early never pays")
+    terminate_outside_bound: bool = param(False, kind="bool",
+                                          doc="end the episode when some |delta_i| >= varpi_i")
+
+    def check(self, prefix):
+        pass
+
+
+def reward_params(table) -> RewardParams:
+    if isinstance(table, RewardParams):
+        return table
+    if table is not None and not isinstance(table, dict):
+        raise ScenarioError("reward", table, "a table of reward weights, e.g. {'distance': 1.0}")
+    return from_table(RewardParams, table, "reward")
+
+
+def _controller_param(scenario, name):
+    """A guidance / bound parameter of the scenario's controller, or the paper's default."""
+    from ..controllers.paper import PaperParams
+
+    value = getattr(scenario.controller.params, name, None)
+    return getattr(PaperParams(), name) if value is None else value
+
+
+class Observer:
+    """The LOS errors and bounds of the observation, for one run or N at once.
+
+    ``xp`` is the namespace of :mod:`auv_mujoco.xp`; with ``ARRAY`` every
+    value is a numpy array over the runs and each run has its own sample
+    index ``k`` (so that a vector of environments can reset one of them).
+    """
+
+    def __init__(self, scenario):
+        from ..controllers.guidance import lookahead_distance, target_point
+
+        sim = scenario.simulation
+        self.dt = sim.dt
+        self.n_steps = sim.n_steps
+        self.sign = 1.0 if _controller_param(scenario, "los_sign") == "paper" else -1.0
+        self.range_lookahead = _controller_param(scenario, "range_reference") == "lookahead"
+        self.rho_d = float(_controller_param(scenario, "rho_d"))
+        self.symmetric = _controller_param(scenario, "transform") == "symmetric"
+        self.scaled = _controller_param(scenario, "bound_init") == "scaled"
+        self.ratio = float(_controller_param(scenario, "bound_init_ratio"))
+        self.lambda1 = tuple(_controller_param(scenario, "lambda1"))
+        self.lambda2 = tuple(_controller_param(scenario, "lambda2"))
+        self.lambda3 = tuple(_controller_param(scenario, "lambda3"))
+        self.lambda4 = tuple(_controller_param(scenario, "lambda4"))
+        self.rho_inf = tuple(_controller_param(scenario, "rho_inf"))
+        look = (_controller_param(scenario, "lookahead"), _controller_param(scenario, "lookahead_final"),
+                _controller_param(scenario, "lookahead_tau"))
+        # per sample k: p_h (3), target (3), target velocity (3), L(t_k): the scalar blocks, once
+        n = self.n_steps + 1
+        table = np.empty((n, 10))
+        for k in range(n):
+            t = k * self.dt
+            ref = scenario.reference.sample(SCALAR, t)
+            L, L_rate = lookahead_distance(t, *look)
+            target, velocity, _ = target_point(SCALAR, ref, L, L_rate)
+            table[k] = ref.p + target + velocity + (L,)
+        self.table = table
+        self._columns = tuple(table[:, j] for j in range(10))
+
+    def reference(self, k):
+        """p_h at sample k (an int, or an int array)."""
+        c = self._columns
+        if isinstance(k, (int, np.integer)):
+            row = self.table[k]
+            return float(row[0]), float(row[1]), float(row[2])
+        return c[0][k], c[1][k], c[2][k]
+
+    def errors(self, xp, k, eta, nu):
+        """(delta, target) at sample k; ``k`` an int (SCALAR) or an int array (ARRAY)."""
+        from ..controllers.los import los_errors
+
+        if isinstance(k, (int, np.integer)):
+            row = self.table[k].tolist()
+        else:
+            row = [col[k] for col in self._columns]
+        target, velocity, L = tuple(row[3:6]), tuple(row[6:9]), row[9]
+        los, _, _ = los_errors(xp, eta, nu, target, velocity, self.sign)
+        first = los[0] - (L if self.range_lookahead else self.rho_d)
+        return (first, los[1], los[2]), target
+
+    def initial_lambda3(self, delta0):
+        """lambda3 per channel from delta(0) (floats), as the paper controller's ``bound_init``."""
+        from ..controllers.performance import lambda3_for_initial_bound
+
+        if not self.scaled:
+            return self.lambda3
+        out = []
+        for i in range(3):
+            s0 = 1.0 if self.symmetric else (1.0 if delta0[i] >= 0 else -1.0)
+            out.append(lambda3_for_initial_bound(abs(delta0[i]), self.ratio, self.lambda1[i], self.lambda4[i],
+                                                 self.rho_inf[i], s0))
+        return tuple(out)
+
+    def initial_sign(self, delta0):
+        return (1.0, 1.0, 1.0) if self.symmetric else tuple(1.0 if d >= 0 else -1.0 for d in delta0)
+
+    def bound(self, xp, t, s0, lambda3):
+        """varpi of (23) without the widening W, per channel."""
+        from ..controllers.performance import transient
+
+        out = []
+        for i in range(3):
+            value, _ = transient(xp, t, s0[i], self.lambda1[i], self.lambda2[i], lambda3[i])
+            out.append(value + self.lambda4[i] * self.rho_inf[i])
+        return tuple(out)
+

@@ -1,0 +1,362 @@
+"""Gymnasium environments: the paper's tracking task, one sampling period a step.
+
+``auv_mujoco/Tracking-v0`` drives the analytic plant (Eqs 4-5, RK4),
+``auv_mujoco/TrackingMuJoCo-v0`` the MuJoCo plant; both read a scenario::
+
+    import gymnasium as gym
+    import auv_mujoco  # registers the environments
+
+    env = gym.make("auv_mujoco/Tracking-v0", scenario="paper-random",
+                   overrides={"simulation.duration": 10.0}, reward={"effort": 0.0})
+    obs, info = env.reset(seed=3)
+
+* action: the three torques (tau_u, tau_q, tau_r) normalised by
+  ``actuators.limits`` to [-1, 1] (values outside are clipped: that is the
+  saturation (6)), held over the step (ZOH), as the paper's loop holds them;
+* observation, reward, termination, truncation: ``observation.py``
+  (``docs/gymnasium.md`` has the table);
+* ``reset(seed=S)`` starts a study of seed S: episode i after it draws the
+  initial state, the disturbance phase and the uncertainty seed of run i of
+  ``auv-track montecarlo --seed S`` (``montecarlo.draw_runs``); without a
+  seed the next episode is the study's next run.  ``randomize=False`` (or
+  ``options={"nominal": True}``) starts from the scenario's own state, seed
+  and phase instead: what ``auv-track run`` runs.  ``options={"draw": {...}}``
+  changes the draw ranges (the keys of ``--draw``) for that reset.
+
+``info`` holds the raw state (``t``, ``eta``, ``nu``, ``reference``), which
+the baseline policies (``policies.py``) read, the step's ``transmissions``
+and the ``failure`` that ended the episode, if any.  ``episode_results()``
+returns the episode so far as a :class:`~auv_mujoco.results.Results`, which
+``save``, ``auv-track render`` and ``auv-track figures`` take.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time as _time
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from ..errors import ScenarioError, SimulationFailure
+from ..results import Results, column_layout
+from ..uncertainty import UncertaintyStream
+from ..xp import SCALAR
+from .observation import OBS_SIZE, Observer, reward_params
+
+LAYOUT = column_layout(("delta", "bound"))
+
+
+class TorqueAction(np.ndarray):
+    """A normalised action that also carries the torques it stands for.
+
+    a = tau / limit rounds, and round(a) * limit is not always tau again
+    (with limit = 200 some torques are not the product of any float): a
+    difference of one ulp, which the event-triggered loop amplifies to
+    centimetres over 40 s.  A policy that computes torques (``PaperPolicy``)
+    returns this array; ``step`` uses ``torque`` when it agrees with the
+    normalised values to 1e-12 and scales the normalised values otherwise,
+    so it is an ordinary Box action to everything else.
+    """
+
+    def __new__(cls, torque, limits):
+        obj = np.array([t / lim for t, lim in zip(torque, limits)], np.float64).view(cls)
+        obj.torque = tuple(float(t) for t in torque)
+        return obj
+
+    def __array_finalize__(self, obj):
+        self.torque = getattr(obj, "torque", None)
+
+
+def load_env_scenario(scenario=None, overrides=None, plant: str = "ode"):
+    """A validated scenario from a Scenario, a file or embedded name, or None
+    (the embedded default), with ``overrides`` ({key: value} or ``--set``
+    strings) and ``plant.name`` set to ``plant``."""
+    from ..scenario import Scenario, load_scenario
+
+    if isinstance(overrides, dict):
+        items = list(overrides.items())
+    elif overrides is None:
+        items = []
+    elif isinstance(overrides, (list, tuple)):
+        items = list(overrides)
+    else:
+        raise ScenarioError("overrides", overrides, "a dict {'section.key': value} or a list of 'section.key=value'")
+    items.append(("plant.name", plant))
+    if isinstance(scenario, Scenario):
+        return scenario.with_overrides(items)
+    return load_scenario(scenario, items)
+
+
+class TrackingEnv(gymnasium.Env):
+    """The closed loop of Fig. 2 with the agent in place of controller and trigger."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+    PLANT = "ode"
+
+    def __init__(self, scenario=None, overrides=None, randomize: bool = True, draw=None, reward=None,
+                 record: bool = True, render_mode: str | None = None, render_options=None):
+        from ..montecarlo import parse_draws
+        from ..params import from_table
+        from ..render import RenderOptions
+
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ScenarioError("render_mode", render_mode, "None or one of " + ", ".join(self.metadata["render_modes"]))
+        self.scenario = load_env_scenario(scenario, overrides, self.PLANT)
+        self.randomize = bool(randomize)
+        self.ranges = self._ranges(draw, parse_draws, from_table)
+        self.reward_params = reward_params(reward)
+        self.record = bool(record)
+        self.render_mode = render_mode
+        self.render_options = RenderOptions.from_dict({"panel": False, **(render_options or {})})
+        sim = self.scenario.simulation
+        self.dt, self.n_steps = sim.dt, sim.n_steps
+        self.limits = tuple(float(x) for x in self.scenario.actuators.limits)
+        self.observer = Observer(self.scenario)
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float64)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float64)
+        self._study_seed = None
+        self._episode = 0
+        self.plant = None
+        self.member = None
+        self._k = None
+        self._renderer = None
+
+    @staticmethod
+    def _ranges(draw, parse_draws, from_table):
+        from ..montecarlo import DrawRanges
+
+        if draw is None or isinstance(draw, DrawRanges):
+            return draw or DrawRanges()
+        if isinstance(draw, dict):
+            return from_table(DrawRanges, draw, "draw")
+        return parse_draws(draw)
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, *, seed=None, options=None):
+        from ..montecarlo import draw_runs
+        from ..params import from_table
+        from ..simulation import make_plant
+
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"nominal", "draw"}
+        if unknown:
+            raise ScenarioError("options", sorted(unknown), "keys 'nominal' (bool) and 'draw' (a table of ranges)")
+        if seed is not None:
+            self._study_seed, self._episode = int(seed), 0
+        elif self._study_seed is None:
+            self._study_seed = int(self.np_random.integers(0, 2 ** 31 - 1))
+        ranges = self.ranges if "draw" not in options else self._ranges(options["draw"], None, from_table)
+        nominal = bool(options.get("nominal", not self.randomize))
+        if nominal:
+            member = self.scenario
+        else:
+            runs = draw_runs(self.scenario, 1, ranges, self._study_seed, start=self._episode)
+            member = runs.member_scenario(self.scenario, 0)
+        self.episode_index = self._episode
+        self._episode += 1
+        if self.plant is not None:
+            self.plant.close()
+        self._close_renderer()
+        self.member = member
+        self.plant = make_plant(member)
+        state = self.plant.reset(member.initial.eta, member.initial.nu, 0.0)
+        self.uncertainty = UncertaintyStream(member.uncertainty.mode, member.uncertainty.delta,
+                                             member.simulation.seed)
+        self._k = 0
+        self._state = state
+        self._previous = None
+        self.failure = None
+        self.log = np.zeros((self.n_steps + 1, LAYOUT.width)) if self.record else None
+        self._rows = 0
+        delta0, _ = self.observer.errors(SCALAR, 0, state.eta, state.nu)
+        self._s0 = self.observer.initial_sign(delta0)
+        self._lambda3 = self.observer.initial_lambda3(delta0)
+        obs, _, self._target, self._delta, self._bound = self._observe(0, state)
+        self._obs = obs
+        if self.render_mode == "human":
+            self._human_frame(reset=True)
+        return obs, self._info(0, state, 0)
+
+    def _observe(self, k, state):
+        """(observation, distance, target, delta, bound) at sample k."""
+        delta, target = self.observer.errors(SCALAR, k, state.eta, state.nu)
+        bound = self.observer.bound(SCALAR, k * self.dt, self._s0, self._lambda3)
+        ref = self.observer.reference(k)
+        eta, nu = state.eta, state.nu
+        pos = (eta[0] - ref[0], eta[1] - ref[1], eta[2] - ref[2])
+        obs = np.array(delta + bound + tuple(nu) + pos + (eta[3], math.sin(eta[4]), math.cos(eta[4])), np.float64)
+        return obs, math.sqrt(pos[0] ** 2 + pos[1] ** 2 + pos[2] ** 2), target, delta, bound
+
+    def _info(self, k, state, transmissions):
+        return {"t": k * self.dt, "step": k, "eta": state.eta, "nu": state.nu,
+                "reference": self.observer.reference(k), "transmissions": transmissions,
+                "failure": self.failure, "episode": self.episode_index,
+                "uncertainty_seed": self.member.simulation.seed,
+                "disturbance_phase": float(self.member.disturbance.phase)}
+
+    def _log_row(self, k, state, tau, fired, saturated, delta_unc):
+        if self.log is None:
+            return
+        z3 = (0.0, 0.0, 0.0)
+        self.log[k] = ((k * self.dt,) + tuple(state.eta) + tuple(state.nu) + self.observer.reference(k)
+                       + tuple(self._target) + tuple(self._delta) + tuple(self._bound) + tau + tau + tau
+                       + fired + z3 + saturated + tuple(delta_unc))
+        self._rows = k + 1
+
+    def step(self, action):
+        if self._k is None:
+            raise gymnasium.error.ResetNeeded("call reset() before step()")
+        if self._k >= self.n_steps or self.failure is not None:
+            raise gymnasium.error.ResetNeeded("the episode has ended: call reset()")
+        try:
+            a = [float(x) for x in np.asarray(action, dtype=np.float64).reshape(-1)]
+        except (TypeError, ValueError):
+            a = None
+        if a is None or len(a) != 3 or not all(math.isfinite(x) for x in a):
+            raise ScenarioError("action", action, "three finite numbers (normalised torques, clipped to [-1, 1])")
+        a = [1.0 if x > 1.0 else (-1.0 if x < -1.0 else x) for x in a]  # the saturation (6)
+        lim = self.limits
+        tau = (a[0] * lim[0], a[1] * lim[1], a[2] * lim[2])
+        exact = getattr(action, "torque", None)
+        if exact is not None and all(abs(exact[i] - tau[i]) <= 1e-12 * lim[i] for i in range(3)):
+            tau = exact
+        prev = self._previous
+        fired = (1.0, 1.0, 1.0) if prev is None else (float(a[0] != prev[0]), float(a[1] != prev[1]),
+                                                       float(a[2] != prev[2]))
+        self._previous = a
+        saturated = (float(abs(a[0]) >= 1.0), float(abs(a[1]) >= 1.0), float(abs(a[2]) >= 1.0))
+        k = self._k
+        delta_unc = self.uncertainty.draw(k)
+        self._log_row(k, self._state, tau, fired, saturated, delta_unc)
+        rp = self.reward_params
+        n_tx = int(sum(fired))
+        reward = -self.dt * rp.effort * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]) - rp.transmission * n_tx
+        terminated = False
+        try:
+            state = self.plant.advance(tau, delta_unc)
+            obs, distance, target, delta, bound = self._observe(k + 1, state)
+        except SimulationFailure as err:
+            self.failure = {"time": (k + 1) * self.dt, "channel": err.channel, "reason": err.reason}
+        except (ArithmeticError, ValueError) as err:  # the LOS errors are singular exactly on the target
+            self.failure = {"time": (k + 1) * self.dt, "channel": "observation",
+                            "reason": f"LOS errors (10)-(16): {type(err).__name__}: {err}"}
+        self._k = k + 1
+        if self.failure is not None:
+            terminated = True
+            obs = self._obs  # the last finite observation
+            reward -= rp.failure
+            info = self._info(k, self._state, n_tx)
+            info["t"] = (k + 1) * self.dt
+            return obs, float(reward), True, False, info
+        self._state, self._obs = state, obs
+        self._target, self._delta, self._bound = target, delta, bound
+        reward -= self.dt * (rp.distance * distance + sum(rp.error[i] * abs(delta[i]) for i in range(3)))
+        if rp.terminate_outside_bound:
+            outside = [i for i in range(3) if not abs(delta[i]) < bound[i]]
+            if outside:
+                ch = "uqr"[outside[0]]
+                self.failure = {"time": (k + 1) * self.dt, "channel": ch,
+                                "reason": "the error reached the bound (transform (24) singular)"}
+                terminated = True
+        truncated = self._k >= self.n_steps and not terminated
+        if truncated or terminated:  # the last sample: logged with the action held
+            self._log_row(self._k, state, tau, (0.0, 0.0, 0.0), saturated, delta_unc)
+        if self.render_mode == "human":
+            self._human_frame()
+        return obs, float(reward), terminated, truncated, self._info(self._k, state, n_tx)
+
+    # ------------------------------------------------------------------ outputs
+    def episode_results(self) -> Results:
+        """The episode so far (every sample logged when ``record=True``)."""
+        if self.log is None or self.member is None:
+            raise ScenarioError("record", self.record, "record=True and a reset() episode to have results")
+        return Results(log=self.log[: self._rows].copy(), layout=LAYOUT, scenario=self.member.to_dict(),
+                       failure=self.failure, plant=type(self.plant).__name__,
+                       extra={"source": "gymnasium", "episode": self.episode_index})
+
+    def render(self):
+        """``rgb_array``: the scene of ``auv-track render`` (reference path,
+        LOS target, trail; ``render_options`` as its options) at the current
+        sample.  The renderer is made once per episode (~0.5 s) and each
+        frame then costs ~40 ms on a software renderer."""
+        if self.render_mode != "rgb_array":
+            return None
+        if self.log is None or self._k is None:
+            raise ScenarioError("render", self.render_mode, "record=True and a reset() episode")
+        if self._rows <= self._k:  # the current sample, with no action yet
+            self._log_row(self._k, self._state, (0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 3, (0.0,) * 11)
+        if self._renderer is None:
+            from ..render import RunRenderer
+
+            # rows not yet run hold the reference, so that the overview frames the whole path
+            ahead = self.observer.table[self._rows:]
+            self.log[self._rows:, LAYOUT.slice("eta")][:, :3] = ahead[:, 0:3]
+            self.log[self._rows:, LAYOUT.slice("reference")] = ahead[:, 0:3]
+            self.log[self._rows:, LAYOUT.slice("target")] = ahead[:, 3:6]
+            self.log[self._rows:, 0] = np.arange(self._rows, self.n_steps + 1) * self.dt
+            live = Results(log=self.log, layout=LAYOUT, scenario=self.member.to_dict(), plant=type(self.plant).__name__)
+            self._renderer = RunRenderer(live, self.render_options)
+            self._drawn = self._rows
+        self._renderer.update_samples(self._drawn - 1, self._rows)
+        self._drawn = self._rows
+        return self._renderer.frame_at(self._rows - 1).copy()
+
+    def _close_renderer(self):
+        if getattr(self, "_renderer", None) is not None:
+            self._renderer.close()
+        self._renderer = None
+
+    def _human_frame(self, reset=False):
+        pass
+
+    def close(self):
+        self._close_renderer()
+        if self.plant is not None:
+            self.plant.close()
+            self.plant = None
+
+
+def has_display() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+class TrackingMuJoCoEnv(TrackingEnv):
+    """The same task on the MuJoCo plant; ``render_mode="human"`` opens mujoco's viewer."""
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
+    PLANT = "mujoco"
+
+    def __init__(self, *args, render_mode=None, **kwargs):
+        # "human" is offered only where there is a display (so check_env passes headless)
+        self.metadata = dict(self.metadata, render_modes=["rgb_array"] + (["human"] if has_display() else []))
+        if render_mode == "human" and not has_display():
+            raise ScenarioError("render_mode", "human", "a display (neither DISPLAY nor WAYLAND_DISPLAY is set); "
+                                                        "headless, use render_mode='rgb_array'")
+        self._viewer = None
+        super().__init__(*args, render_mode=render_mode, **kwargs)
+
+    def _human_frame(self, reset=False):
+        from mujoco import viewer as mujoco_viewer
+
+        if self._viewer is None or reset:
+            if self._viewer is not None:
+                self._viewer.close()
+            self._viewer = mujoco_viewer.launch_passive(self.plant.model, self.plant.data)
+            self._wall0, self._frame = _time.perf_counter(), 0
+        t = self._k * self.dt
+        if t + 1e-12 >= self._frame / self.metadata["render_fps"] and self._viewer.is_running():
+            self._viewer.sync()
+            self._frame += 1
+            lag = t - (_time.perf_counter() - self._wall0)
+            if lag > 0:
+                _time.sleep(lag)  # real time
+
+    def close(self):
+        if getattr(self, "_viewer", None) is not None:
+            self._viewer.close()
+            self._viewer = None
+        super().close()
