@@ -34,7 +34,6 @@ auv_ensure_venv() {  # auv_ensure_venv EXTRAS   (e.g. "" or "test,dask")
     stamp="$AUV_VENV/.auv-mujoco-installed"    # "<pyproject hash> <extras installed>"
     hash="$(sha256sum pyproject.toml | cut -c1-16)"
     if [ -f "$stamp" ]; then read -r have_hash have_extras < "$stamp" || true; fi
-    [ "${have_hash:-}" = "$hash" ] || have_extras=""
     # install the union of the extras asked for now and those installed before (./run after ./test keeps them)
     all="$(printf '%s\n' ${have_extras//,/ } ${extras//,/ } | grep -E '^[A-Za-z0-9_-]+$' | sort -u | paste -sd, - || true)"
     if [ ! -x "$AUV_VENV/bin/auv-track" ] || [ "${have_hash:-}" != "$hash" ] || [ "$all" != "${have_extras:-}" ]; then
