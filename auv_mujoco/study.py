@@ -31,7 +31,7 @@ import json
 import math
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -177,8 +177,10 @@ def _execute(run: StudyRun, plant, overrides, out_dir) -> dict:
 
 
 def run_study(out_dir, plant: str | None = None, overrides=(), runs=RUNS, workers: int = 2,
-              progress=None) -> dict:
-    """Run every study run (``workers`` processes), save each under
+              progress=None, executor=None) -> dict:
+    """Run every study run (``workers`` processes, or the tasks on ``executor``,
+    any ``concurrent.futures.Executor``; the workers write into ``out_dir``,
+    which on several machines must be a shared folder), save each under
     ``out_dir/runs/<name>``; return {name: record} in the study's order."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -187,7 +189,15 @@ def run_study(out_dir, plant: str | None = None, overrides=(), runs=RUNS, worker
     total = len(runs)
     if progress is not None:
         progress(0, total, "")
-    if workers <= 1:
+    if executor is not None:
+        # an absolute folder: a worker process need not share our working directory
+        futures = [executor.submit(_execute, run, plant, overrides, out_dir.resolve()) for run in runs]
+        for i, future in enumerate(as_completed(futures)):
+            rec = future.result()
+            records[rec["name"]] = rec
+            if progress is not None:
+                progress(i + 1, total, f"{i + 1}/{total} runs")
+    elif workers <= 1:
         for i, run in enumerate(runs):
             records[run.name] = _execute(run, plant, overrides, out_dir)
             if progress is not None:

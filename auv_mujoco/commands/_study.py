@@ -16,6 +16,7 @@ def add_study_arguments(p, runs_default: int, runs_help: str):
                    help="study seed (default: the scenario's simulation.seed); run i draws from rng([seed, i])")
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes (default: one per CPU; 1: in this process)")
+    add_executor_argument(p)
     p.add_argument("--chunk", type=int, default=None, metavar="RUNS",
                    help="runs per batch (default 500); results do not depend on --workers")
     p.add_argument("--log-every", type=int, default=0, metavar="SAMPLES",
@@ -25,7 +26,16 @@ def add_study_arguments(p, runs_default: int, runs_help: str):
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def add_executor_argument(p):
+    from ..executors import HELP
+
+    p.add_argument("--executor", default="process", metavar="KIND[=ADDRESS]", help=HELP)
+
+
 def check_study_args(args):
+    from ..executors import parse_executor
+
+    parse_executor(args.executor)  # bad input before anything runs
     if args.runs is None or args.runs < 1:
         raise ScenarioError("--runs", args.runs, "an integer >= 1")
     if args.workers is not None and args.workers < 1:

@@ -20,18 +20,20 @@ def add_arguments(p):
 
 def main(args) -> int:
     from .. import montecarlo as mc
+    from ..executors import open_executor
 
     check_study_args(args)
     scenario = scenario_from_args(args)
     ranges = mc.parse_draws(args.draw)
     progress = None if (args.json or args.no_progress) else ProgressBar("montecarlo")
-    study = mc.run_montecarlo(scenario, args.runs, ranges, args.seed, workers=args.workers,
-                              chunk_size=args.chunk, log_every=args.log_every or None, progress=progress)
+    with open_executor(args.executor, args.workers) as executor:
+        study = mc.run_montecarlo(scenario, args.runs, ranges, args.seed, executor=executor, workers=args.workers,
+                                  chunk_size=args.chunk, log_every=args.log_every or None, progress=progress)
     table = mc.rows(study.runs, study.summaries)
     stats = mc.statistics(table)
     stats["study"] = {"kind": "montecarlo", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],
                       "draw": to_table(ranges), "seed": scenario.simulation.seed if args.seed is None else args.seed,
-                      "chunk_size": study.chunk_size, "batch_wall_time_s": study.wall_time_s}
+                      "chunk_size": study.chunk_size, "executor": args.executor, "batch_wall_time_s": study.wall_time_s}
     name = scenario_name(scenario)
     out = Path(args.out) if args.out else Path("runs") / f"montecarlo-{name}"
     paths = mc.save_outputs(out, table, stats, f"Monte-Carlo: {args.runs} runs of {scenario.source}",

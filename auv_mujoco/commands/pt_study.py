@@ -145,6 +145,7 @@ def figure(path, table, tcs, table_rows, duration, title):
 def main(args) -> int:
     from .. import montecarlo as mc
     from .. import sweep
+    from ..executors import open_executor
     from ..scenario import parse_value
 
     check_study_args(args)
@@ -159,8 +160,10 @@ def main(args) -> int:
     axes = [sweep.GridAxis("controller.Tc", tuple(tcs))]
     sweep.point_scenarios(scenario, axes)
     progress = None if (args.json or args.no_progress) else ProgressBar("pt-study")
-    result = sweep.run_sweep(scenario, axes, args.runs, ranges, args.seed, workers=args.workers,
-                             chunk_size=args.chunk, log_every=args.log_every or None, progress=progress)
+    with open_executor(args.executor, args.workers) as executor:
+        result = sweep.run_sweep(scenario, axes, args.runs, ranges, args.seed, executor=executor,
+                                 workers=args.workers, chunk_size=args.chunk, log_every=args.log_every or None,
+                                 progress=progress)
     rows = settling_table(result.table, tcs)
     band = scenario.metrics.settle_band
     note = (f"Scenario {scenario.source} {' '.join(args.overrides)}; {args.runs} random initial conditions per T_c "

@@ -31,13 +31,18 @@ def add_arguments(p):
     p.add_argument("--only", nargs="+", metavar="RUN", default=None,
                    help="run only these runs of the study (names as in the tables' JSON)")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    from ._study import add_executor_argument
+
+    add_executor_argument(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-figures", action="store_true", help="do not write figures")
 
 
 def main(args) -> int:
     from .. import study
+    from ..executors import open_executor, parse_executor
 
+    parse_executor(args.executor)
     runs = study.RUNS
     if args.only:
         known = {r.name for r in runs}
@@ -55,8 +60,9 @@ def main(args) -> int:
     if progress is not None and not progress.enabled:  # not a terminal: no bar, no progress queue
         progress = None
     start = time.perf_counter()
-    records = study.run_study(out, plant=args.plant, overrides=overrides, runs=runs,
-                              workers=args.workers, progress=progress)
+    with open_executor(args.executor, args.workers) as executor:
+        records = study.run_study(out, plant=args.plant, overrides=overrides, runs=runs,
+                                  workers=args.workers, progress=progress, executor=executor)
     wall = time.perf_counter() - start
     tables = study.build_tables(records)
     figures = "skipped (--no-figures)" if args.no_figures else study.write_figures(out, records)

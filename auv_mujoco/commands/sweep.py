@@ -25,6 +25,7 @@ def add_arguments(p):
 def main(args) -> int:
     from .. import montecarlo as mc
     from .. import sweep
+    from ..executors import open_executor
 
     check_study_args(args)
     if not args.grid:
@@ -34,8 +35,10 @@ def main(args) -> int:
     ranges = mc.parse_draws(args.draw) if (args.draw or args.runs > 1) else None
     sweep.point_scenarios(scenario, axes)  # validate every point before running any
     progress = None if (args.json or args.no_progress) else ProgressBar("sweep")
-    result = sweep.run_sweep(scenario, axes, args.runs, ranges, args.seed, workers=args.workers,
-                             chunk_size=args.chunk, log_every=args.log_every or None, progress=progress)
+    with open_executor(args.executor, args.workers) as executor:
+        result = sweep.run_sweep(scenario, axes, args.runs, ranges, args.seed, executor=executor,
+                                 workers=args.workers, chunk_size=args.chunk, log_every=args.log_every or None,
+                                 progress=progress)
     stats = sweep.statistics(result)
     stats["study"] = {"kind": "sweep", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],
                       "runs_per_point": args.runs, "draw": to_table(ranges) if ranges else None,
