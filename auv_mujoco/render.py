@@ -246,6 +246,16 @@ class PoseMap:
         """(N, 3) NED positions -> (N, 3) world positions."""
         return self.origin + np.asarray(ned, dtype=float) @ self.A.T
 
+    def set_qpos(self, model, qpos, eta) -> None:
+        """Pose the vehicle at eta = (x, y, z, theta, psi); other joints at qpos0."""
+        x, y, z, theta, psi = (float(v) for v in eta)
+        qpos[:] = model.qpos0
+        qpos[self.qpos_x] = x
+        qpos[self.qpos_y] = y
+        qpos[self.qpos_z] = z
+        qpos[self.qpos_psi] = psi
+        qpos[self.qpos_theta] = theta
+
 
 def _qpos_adr(model, mujoco, name):
     jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
@@ -477,14 +487,8 @@ class RunRenderer:
 
     # -------------------------------------------------------------- frames
     def set_pose(self, k: int):
-        mujoco, p, d = self.mujoco, self.pose, self.data
-        x, y, z, theta, psi = (float(v) for v in self.results["eta"][k])
-        d.qpos[:] = self.model.qpos0
-        d.qpos[p.qpos_x] = x
-        d.qpos[p.qpos_y] = y
-        d.qpos[p.qpos_z] = z
-        d.qpos[p.qpos_psi] = psi
-        d.qpos[p.qpos_theta] = theta
+        mujoco, d = self.mujoco, self.data
+        self.pose.set_qpos(self.model, d.qpos, self.results["eta"][k])
         self._spin_propeller(k)
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_camlight(self.model, d)
