@@ -1,0 +1,86 @@
+"""Every script in examples/ runs, and says what it should."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auv_mujoco.results import Results
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def run_example(name, *args, cwd=None, timeout=300, prelude=""):
+    code = (f"import runpy, sys; {prelude}sys.argv = [{str(EXAMPLES / name)!r}] + {list(args)!r}; "
+            f"runpy.run_path({str(EXAMPLES / name)!r}, run_name='__main__')")
+    env = dict(os.environ, MUJOCO_GL="egl", PYTHONWARNINGS="ignore")
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd, timeout=timeout,
+                          env=env, check=False)
+
+
+def test_every_example_is_tested():
+    tested = {"gym_baselines.py", "dask_montecarlo.py", "mujoco_callback.py", "results_to_pandas.py"}
+    assert {p.name for p in EXAMPLES.glob("*.py")} == tested
+
+
+def test_gym_baselines(tmp_path):
+    proc = run_example("gym_baselines.py", "--duration", "2", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    rows = {line.split()[0]: line.split() for line in proc.stdout.splitlines()[1:]}
+    assert set(rows) == {"paper", "PD"}
+    for name, cells in rows.items():
+        total, distance, effort, transmit = (float(x) for x in cells[1:5])
+        assert total == pytest.approx(distance + effort + transmit, abs=2e-3)  # printed to 3 decimals
+        assert "truncated" in cells
+    # the paper policy transmits when its event trigger fires: the CLI run's trigger counts
+    from auv_mujoco.scenario import load_scenario
+    from auv_mujoco.simulation import simulate
+
+    run = simulate(load_scenario(None, ["simulation.duration=2"]))
+    counts = "/".join(str(int(x)) for x in run["triggered"][:-1].sum(axis=0))
+    assert rows["paper"][6] == counts
+
+
+def test_dask_montecarlo(tmp_path):
+    pytest.importorskip("distributed", reason="dask.distributed is not installed (extra [dask]; ./test installs it)")
+    proc = run_example("dask_montecarlo.py", "--runs", "4", "--duration", "0.3", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "4 runs of 0.3 s on dask: 4 completed" in proc.stdout
+    assert "identical to the local process pool: True" in proc.stdout
+
+
+def test_mujoco_callback(tmp_path):
+    proc = run_example("mujoco_callback.py", "--duration", "0.5", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    m = re.search(r"(\d+) samples, trigger events", proc.stdout)
+    # 500 steps of mj_step: samples at t = 0 ... 0.499 s (the one at 0.5 s is taken at the next step)
+    assert m and int(m.group(1)) == 500
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_results_to_pandas_without_the_package(tmp_path, run_cli):
+    pytest.importorskip("pandas", reason="pandas is not a dependency of auv-mujoco; the test extra installs it "
+                                         "for this example")
+    assert run_cli("run", "--set", "simulation.duration=1", "--out", "r", "--json").returncode == 0
+    # the script must not need auv_mujoco: importing it is made to fail
+    proc = run_example("results_to_pandas.py", str(tmp_path / "r"), cwd=tmp_path,
+                       prelude="sys.modules['auv_mujoco'] = None; ")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("1001 samples x ")
+    # its table holds what the package's own loader reads
+    import runpy
+
+    load_run = runpy.run_path(str(EXAMPLES / "results_to_pandas.py"))["load_run"]
+    frame = load_run(tmp_path / "r")
+    results = Results.load(tmp_path / "r")
+    np.testing.assert_array_equal(frame.index.to_numpy(), results.time)
+    np.testing.assert_array_equal(frame[["eta.x", "eta.y", "eta.z", "eta.theta", "eta.psi"]].to_numpy(),
+                                  results["eta"])
+    np.testing.assert_array_equal(frame[["delta.u", "delta.q", "delta.r"]].to_numpy(), results["delta"])
+    assert frame.shape == (results.samples, results.layout.width - 1)  # time is the index
