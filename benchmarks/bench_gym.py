@@ -39,20 +39,20 @@ def main(argv=None):
     ap.add_argument("--single-steps", type=int, default=2000)
     args = ap.parse_args(argv)
     print(f"load: {' '.join(f'{x:.2f}' for x in os.getloadavg())} (1, 5, 15 min) on {os.cpu_count()} CPUs")
-    print(f"\n| environment | num_envs | env-steps/s (wall) | env-steps/s (CPU) | us per step call (wall) |")
+    print("\n| environment | num_envs | env-steps/s (wall) | env-steps/s (CPU) | us per step call (wall) |")
     print("|---|---|---|---|---|")
     for n in args.num_envs:
         env = gym.make_vec("auv_mujoco/Tracking-v0", num_envs=n, vectorization_mode="vector_entry_point")
         env.reset(seed=0)
         zeros = np.zeros((n, 3))
-        wall, cpu = measure(lambda: env.step(zeros), args.steps)
+        wall, cpu = measure(lambda env=env, zeros=zeros: env.step(zeros), args.steps)
         print(f"| TrackingVectorEnv | {n} | {n * args.steps / wall:,.0f} | {n * args.steps / cpu:,.0f} "
               f"| {1e6 * wall / args.steps:,.0f} |")
     for env_id in ("auv_mujoco/Tracking-v0", "auv_mujoco/TrackingMuJoCo-v0"):
         env = gym.make(env_id, record=False)
         env.reset(seed=0)
         zeros = np.zeros(3)
-        wall, cpu = measure(lambda: env.step(zeros), args.single_steps)
+        wall, cpu = measure(lambda env=env, zeros=zeros: env.step(zeros), args.single_steps)
         print(f"| {env_id} | 1 | {args.single_steps / wall:,.0f} | {args.single_steps / cpu:,.0f} "
               f"| {1e6 * wall / args.single_steps:,.0f} |")
 

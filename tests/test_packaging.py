@@ -37,7 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _version_in_source() -> str:
     text = (ROOT / "auv_mujoco" / "__init__.py").read_text()
-    return re.search(r'^__version__ = "([^"]+)"', text, re.M).group(1)
+    return re.search(r'^__version__ = "([^"]+)"', text, re.MULTILINE).group(1)
 
 
 def _clean_env(**extra):
@@ -49,7 +49,7 @@ def _clean_env(**extra):
 @pytest.fixture(scope="module")
 def dists(tmp_path_factory):
     out = tmp_path_factory.mktemp("dist")
-    proc = subprocess.run([sys.executable, "-m", "build", "--no-isolation", "--outdir", str(out), str(ROOT)],
+    proc = subprocess.run(check=False, args=[sys.executable, "-m", "build", "--no-isolation", "--outdir", str(out), str(ROOT)],
                           capture_output=True, text=True, env=_clean_env())
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     sdists = sorted(out.glob("*.tar.gz"))
@@ -59,7 +59,7 @@ def dists(tmp_path_factory):
 
 
 def test_twine_check_is_clean(dists):
-    proc = subprocess.run([sys.executable, "-m", "twine", "check", "--strict", *map(str, dists)],
+    proc = subprocess.run(check=False, args=[sys.executable, "-m", "twine", "check", "--strict", *map(str, dists)],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert proc.stdout.count("PASSED") == 2, proc.stdout
@@ -78,7 +78,7 @@ def test_distributions_hold_the_data_files(dists):
                    "auv_mujoco/controllers/paper.py", "auv_mujoco/commands/run.py"):
         assert needed in names, needed
     assert not any(n.startswith(("tests/", "benchmarks/")) for n in names)
-    assert re.search(rf"^Version: {re.escape(version)}$", meta, re.M)
+    assert re.search(rf"^Version: {re.escape(version)}$", meta, re.MULTILINE)
     assert "auv-track = auv_mujoco.cli:main" in entry_points
     with tarfile.open(sdist) as tf:
         members = {m.name.split("/", 1)[1] for m in tf.getmembers() if "/" in m.name}
@@ -99,7 +99,7 @@ def fresh_env(dists, tmp_path_factory):
     # where this test run's dependencies live (numpy, mujoco, ...): after the fresh site-packages
     deps = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
     (site / "zz_test_dependencies.pth").write_text("\n".join(sorted(deps)) + "\n")
-    proc = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "--no-deps",
+    proc = subprocess.run(check=False, args=[sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "--no-deps",
                            "--no-index", "--disable-pip-version-check", str(dists[1])],
                           capture_output=True, text=True, env=_clean_env())
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -141,9 +141,9 @@ def test_fresh_install_runs_the_cli_outside_the_source_tree(fresh_env):
     work = base / "elsewhere"
     work.mkdir()
     exe = str(env_dir / "bin" / "auv-track")
-    version = subprocess.run([exe, "--version"], cwd=work, capture_output=True, text=True, env=_clean_env())
+    version = subprocess.run(check=False, args=[exe, "--version"], cwd=work, capture_output=True, text=True, env=_clean_env())
     assert version.returncode == 0 and version.stdout.strip() == f"auv-mujoco {_version_in_source()}"
-    proc = subprocess.run([exe, "run", "--set", "simulation.duration=0.5", "--out", "out", "--json"], cwd=work,
+    proc = subprocess.run(check=False, args=[exe, "run", "--set", "simulation.duration=0.5", "--out", "out", "--json"], cwd=work,
                           capture_output=True, text=True, env=_clean_env(), timeout=300)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)

@@ -71,7 +71,7 @@ def xvfb():
 def _view(display, cwd, *args):
     env = dict(os.environ, DISPLAY=display, MUJOCO_GL="egl", PYTHONWARNINGS="ignore")
     env.pop("WAYLAND_DISPLAY", None)
-    return subprocess.run([sys.executable, "-m", "auv_mujoco.cli", "view", *args], cwd=cwd, env=env,
+    return subprocess.run(check=False, args=[sys.executable, "-m", "auv_mujoco.cli", "view", *args], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=180)
 
 

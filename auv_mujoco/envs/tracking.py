@@ -218,7 +218,7 @@ class TrackingEnv(gymnasium.Env):
             a = None
         if a is None or len(a) != 3 or not all(math.isfinite(x) for x in a):
             raise ScenarioError("action", action, "three finite numbers (normalised torques, clipped to [-1, 1])")
-        a = [1.0 if x > 1.0 else (-1.0 if x < -1.0 else x) for x in a]  # the saturation (6)
+        a = [1.0 if x > 1.0 else (max(x, -1.0)) for x in a]  # the saturation (6)
         lim = self.limits
         tau = (a[0] * lim[0], a[1] * lim[1], a[2] * lim[2])
         exact = getattr(action, "torque", None)

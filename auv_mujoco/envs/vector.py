@@ -298,4 +298,4 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         self._k = None
 
 
-__all__ = ["TrackingVectorEnv", "TrackingEnv"]
+__all__ = ["TrackingEnv", "TrackingVectorEnv"]
