@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import time
@@ -64,11 +63,10 @@ def _csv(run_cli, tmp_path, name, *extra):
 def dask_scheduler(tmp_path):
     """A scheduler and one worker as separate processes (as on a cluster)."""
     pytest.importorskip("distributed", reason="dask.distributed is not installed (extra [dask]; ./test installs it)")
-    dask = shutil.which("dask", path=os.path.dirname(sys.executable)) or shutil.which("dask")
-    assert dask, "the dask command of dask.distributed"
+    dask = [sys.executable, "-m", "dask"]  # the `dask` command, from this interpreter
     file = tmp_path / "scheduler.json"
     env = dict(os.environ, DASK_DISTRIBUTED__WORKER__DAEMON="False")
-    scheduler = subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+    scheduler = subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
                                   "--scheduler-file", str(file)], stdout=subprocess.DEVNULL,
                                  stderr=subprocess.DEVNULL, env=env)
     worker = None
@@ -77,7 +75,7 @@ def dask_scheduler(tmp_path):
         while not file.exists() and time.monotonic() < deadline:
             time.sleep(0.2)
         address = json.loads(file.read_text())["address"]
-        worker = subprocess.Popen([dask, "worker", address, "--nworkers", "1", "--nthreads", "1",
+        worker = subprocess.Popen([*dask, "worker", address, "--nworkers", "1", "--nthreads", "1",
                                    "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                   cwd=tmp_path, env=env)
         yield address
