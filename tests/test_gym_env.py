@@ -67,7 +67,7 @@ def test_paper_policy_reproduces_auv_track_run(run_cli, tmp_path):
     for bit (the torques travel exactly, ``TorqueAction``; a one-ulp torque
     difference grows to centimetres and other trigger counts over 40 s)."""
     duration = 20.0
-    proc = run_cli("run", "--set", f"simulation.duration={duration}", "--out", "cli", "--json")
+    proc = run_cli("run", "--set", f"simulation.duration={duration}", "--out", "cli", "--json", timeout=600)
     assert proc.returncode == 0, proc.stderr
     cli = Results.load(tmp_path / "cli")
     env = gym.make("auv_mujoco/Tracking-v0", overrides={"simulation.duration": duration}, randomize=False)
