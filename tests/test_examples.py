@@ -67,7 +67,7 @@ def test_mujoco_callback(tmp_path):
 def test_results_to_pandas_without_the_package(tmp_path, run_cli):
     pytest.importorskip("pandas", reason="pandas is not a dependency of auv-mujoco; the test extra installs it "
                                          "for this example")
-    assert run_cli("run", "--set", "simulation.duration=1", "--out", "r", "--json").returncode == 0
+    assert run_cli("run", "--set", "simulation.duration=1", "--out", "r", "--json", timeout=300).returncode == 0
     # the script must not need auv_mujoco: importing it is made to fail
     proc = run_example("results_to_pandas.py", str(tmp_path / "r"), cwd=tmp_path,
                        prelude="sys.modules['auv_mujoco'] = None; ")

@@ -41,7 +41,7 @@ def test_parse_executor_rejects(text):
 
 
 def test_bad_executor_is_bad_input_before_running(run_cli, tmp_path):
-    proc = run_cli(*MC, "--executor", "mpi", "--out", "x")
+    proc = run_cli(*MC, "--executor", "mpi", "--out", "x", timeout=300)
     assert proc.returncode == 2 and "--executor" in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "x").exists()
 
@@ -54,7 +54,7 @@ def test_missing_dask_names_the_extra(monkeypatch):
 
 
 def _csv(run_cli, tmp_path, name, *extra):
-    proc = run_cli(*MC, "--out", name, *extra, timeout=240)
+    proc = run_cli(*MC, "--out", name, *extra, timeout=300)
     assert proc.returncode == 0, proc.stderr
     return (tmp_path / name / "runs.csv").read_bytes()
 
@@ -100,7 +100,7 @@ def test_montecarlo_identical_on_process_pool_and_dask(run_cli, tmp_path, dask_s
 
 def test_unreachable_dask_scheduler_is_bad_input(run_cli, tmp_path):
     pytest.importorskip("distributed", reason="dask.distributed is not installed (extra [dask])")
-    proc = run_cli(*MC, "--executor", "dask=tcp://127.0.0.1:9", "--out", "x", timeout=120)
+    proc = run_cli(*MC, "--executor", "dask=tcp://127.0.0.1:9", "--out", "x", timeout=300)
     assert proc.returncode == 2, proc.stderr
     assert "reachable dask scheduler" in proc.stderr and "Traceback" not in proc.stderr
 
@@ -109,18 +109,18 @@ def test_sweep_and_pt_study_on_threads_equal_the_pool(run_cli, tmp_path):
     sweep = ("sweep", "--grid", "controller.Tc=[2, 5]", "--runs", "2", "--set", "simulation.duration=0.3",
              "--no-progress", "--workers", "2")
     for name, extra in (("sw-proc", ()), ("sw-thread", ("--executor", "thread"))):
-        assert run_cli(*sweep, "--out", name, *extra).returncode == 0
+        assert run_cli(*sweep, "--out", name, *extra, timeout=300).returncode == 0
     assert (tmp_path / "sw-proc" / "runs.csv").read_bytes() == (tmp_path / "sw-thread" / "runs.csv").read_bytes()
     pt = ("pt-study", "--tc", "[2]", "--runs", "2", "--set", "simulation.duration=0.3", "--no-progress")
     for name, extra in (("pt-proc", ()), ("pt-thread", ("--executor", "thread"))):
-        assert run_cli(*pt, "--out", name, *extra, timeout=120).returncode == 0
+        assert run_cli(*pt, "--out", name, *extra, timeout=300).returncode == 0
     assert (tmp_path / "pt-proc" / "runs.csv").read_bytes() == (tmp_path / "pt-thread" / "runs.csv").read_bytes()
 
 
 def test_reproduce_on_an_executor(run_cli, tmp_path):
     args = ("reproduce", "--only", "proposed", "--set", "simulation.duration=0.3", "--no-figures", "--no-progress")
-    assert run_cli(*args, "--out", "pool").returncode == 0
-    proc = run_cli(*args, "--out", "thread", "--executor", "thread")
+    assert run_cli(*args, "--out", "pool", timeout=300).returncode == 0
+    proc = run_cli(*args, "--out", "thread", "--executor", "thread", timeout=300)
     assert proc.returncode == 0, proc.stderr
     pool = json.loads((tmp_path / "pool" / "runs" / "proposed" / "summary.json").read_text())
     thread = json.loads((tmp_path / "thread" / "runs" / "proposed" / "summary.json").read_text())

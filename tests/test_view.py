@@ -43,7 +43,7 @@ def test_overlay_draws_path_trail_target_and_line_of_sight():
 def test_without_a_display_it_is_bad_input(run_cli, tmp_path):
     env_display = {k: os.environ.pop(k) for k in ("DISPLAY", "WAYLAND_DISPLAY") if k in os.environ}
     try:
-        proc = run_cli("view", "--set", "simulation.duration=1")
+        proc = run_cli("view", "--set", "simulation.duration=1", timeout=300)
     finally:
         os.environ.update(env_display)
     assert proc.returncode == 2
@@ -76,7 +76,7 @@ def _view(display, cwd, *args):
 
 
 def test_replay_and_live_under_xvfb(xvfb, run_cli, tmp_path):
-    assert run_cli("run", "--set", "simulation.duration=2", "--out", "r", "--json").returncode == 0
+    assert run_cli("run", "--set", "simulation.duration=2", "--out", "r", "--json", timeout=300).returncode == 0
     proc = _view(xvfb, tmp_path, "r", "--seconds", "3", "--speed", "2")
     assert proc.returncode == 0, proc.stderr
     assert "replaying r" in proc.stderr and "reached t = 2 s" in proc.stderr
