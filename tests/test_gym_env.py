@@ -105,8 +105,11 @@ def test_reset_seed_draws_montecarlo_runs_and_the_paper_policy_reproduces_them()
 
 def test_observation_matches_the_state_and_the_controller():
     """Position error, attitude and velocities from the raw state; delta and
-    the bound from the paper controller's own log (less its widening W)."""
-    env = gym.make("auv_mujoco/Tracking-v0", overrides={"simulation.duration": 3.0}, randomize=False)
+    the bound from the paper controller's own log (less its widening W), with
+    its speed-scheduled lookahead off (the observation leaves it out: it
+    reads the controller's own filtered surge command)."""
+    overrides = {"simulation.duration": 3.0, "controller.lookahead_speed_gain": 0.0}
+    env = gym.make("auv_mujoco/Tracking-v0", overrides=overrides, randomize=False)
     observations, infos, _, _, _ = rollout(env, PaperPolicy(env), seed=0)
     scenario = env.unwrapped.scenario
     for k in (0, 1, 500, len(infos) - 1):

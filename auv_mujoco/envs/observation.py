@@ -6,8 +6,10 @@ observation (17 floats, ``OBSERVATION_NAMES``)
     * ``delta`` (3): the LOS errors the paper's controller regulates,
       delta = (rho_e - rho_d, theta_e, phi_e), Eqs (10)-(16), towards the
       target point of the scenario controller's guidance (``lookahead``,
-      ``los_sign``, ``range_reference``; with the paper's reading, p_h itself
-      and rho_d = 0);
+      ``los_sign``, ``range_reference``, ``guidance``; with the paper's
+      reading, p_h itself and rho_d = 0; with along-track guidance, the
+      first entry is the along-track error s); a speed-scheduled lookahead
+      is left out (it reads the paper controller's own surge command);
     * ``bound`` (3): the prescribed-performance bound varpi of Eq. (23) for
       u, q, r, its transient from delta(0) (``bound_init``) plus
       lambda4 rho_inf, *without* the self-adjusting widening W (W is driven
@@ -33,9 +35,8 @@ termination and truncation
       the paper's transform (24) is singular);
     * truncated: the episode reached ``simulation.duration`` (n_steps steps).
 
-Everything that depends only on the sample index (the reference p_h, the
-target point and its velocity, L(t)) is tabulated once per scenario, so a
-single environment and a vector of them see bit-identical values.
+Everything that depends only on the sample index (p_h and its derivatives,
+L(t)) is tabulated once per scenario.
 """
 
 from __future__ import annotations
@@ -102,7 +103,7 @@ class Observer:
     """
 
     def __init__(self, scenario):
-        from ..controllers.guidance import lookahead_distance, target_point
+        from ..controllers.guidance import lookahead_distance
 
         sim = scenario.simulation
         self.dt = sim.dt
@@ -120,17 +121,18 @@ class Observer:
         self.rho_inf = tuple(_controller_param(scenario, "rho_inf"))
         look = (_controller_param(scenario, "lookahead"), _controller_param(scenario, "lookahead_final"),
                 _controller_param(scenario, "lookahead_tau"))
-        # per sample k: p_h (3), target (3), target velocity (3), L(t_k): the scalar blocks, once
+        self.along_track = _controller_param(scenario, "guidance") == "along-track"
+        self.along_track_cap = float(_controller_param(scenario, "along_track_cap"))
+        self.along_track_slope = float(_controller_param(scenario, "along_track_slope"))
+        # per sample k: p_h, p_h', p_h'' (9) and L(t_k), L'(t_k): the scalar blocks, once
         n = self.n_steps + 1
-        table = np.empty((n, 10))
+        table = np.empty((n, 11))
         for k in range(n):
             t = k * self.dt
             ref = scenario.reference.sample(SCALAR, t)
-            L, L_rate = lookahead_distance(t, *look)
-            target, velocity, _ = target_point(SCALAR, ref, L, L_rate)
-            table[k] = ref.p + target + velocity + (L,)
+            table[k] = ref.p + ref.dp + ref.ddp + lookahead_distance(t, *look)
         self.table = table
-        self._columns = tuple(table[:, j] for j in range(10))
+        self._columns = tuple(table[:, j] for j in range(11))
 
     def reference(self, k):
         """p_h at sample k (an int, or an int array)."""
@@ -141,16 +143,32 @@ class Observer:
         return c[0][k], c[1][k], c[2][k]
 
     def errors(self, xp, k, eta, nu):
-        """(delta, target) at sample k; ``k`` an int (SCALAR) or an int array (ARRAY)."""
+        """(delta, target) at sample k; ``k`` an int (SCALAR) or an int array (ARRAY).
+
+        The scenario controller's guidance (pursuit of p_h + L t, or the
+        along-track point), with L = L(t): a speed-scheduled lookahead
+        (``lookahead_speed_gain``) reads the paper controller's own filtered
+        surge command, which another agent does not have, and is left out."""
+        from ..controllers.guidance import along_track_point, target_point
         from ..controllers.los import los_errors
+        from ..reference import ReferenceSample
 
         if isinstance(k, (int, np.integer)):
             row = self.table[k].tolist()
         else:
             row = [col[k] for col in self._columns]
-        target, velocity, L = tuple(row[3:6]), tuple(row[6:9]), row[9]
+        ref = ReferenceSample(tuple(row[0:3]), tuple(row[3:6]), tuple(row[6:9]))
+        L, L_rate = row[9], row[10]
+        if self.along_track:
+            target, velocity, s_along, _, _ = along_track_point(xp, ref, eta, nu, L, L_rate, self.along_track_cap,
+                                                               self.along_track_slope)
+        else:
+            target, velocity, _ = target_point(xp, ref, L, L_rate)
         los, _, _ = los_errors(xp, eta, nu, target, velocity, self.sign)
-        first = los[0] - (L if self.range_lookahead else self.rho_d)
+        if self.along_track:
+            first = s_along
+        else:
+            first = los[0] - (L if self.range_lookahead else self.rho_d)
         return (first, los[1], los[2]), target
 
     def initial_lambda3(self, delta0):

@@ -68,7 +68,7 @@ class PDPolicy:
     tau_q and tau_r); e' is its backward difference over one step.  The
     signs s = -sign(L) make each channel a damped second-order loop near the
     desired attitude, where the input gains of (13)-(16) are L_u = +-1 (the
-    LOS convention), L_q = 1, L_r = -1.  Gains are per unit of normalised
+    LOS convention; +1 for the along-track error), L_q = 1, L_r = -1.  Gains are per unit of normalised
     action: the defaults give damping ratios of about 0.6-0.7 with Table 2's
     inertias and Section V's limits.
     """
@@ -78,7 +78,10 @@ class PDPolicy:
         self.kp = np.asarray(kp, float)
         self.kd = np.asarray(kd, float)
         self.dt = float(base.dt)
-        self.signs = np.array([-base.observer.sign, -1.0, 1.0])
+        # surge: along-track guidance regulates s with input gain +1 (heading along the path);
+        # the pursuit's rho_e has L_u = +-1 by the LOS convention
+        surge = -1.0 if base.observer.along_track else -base.observer.sign
+        self.signs = np.array([surge, -1.0, 1.0])
         self._previous = None
 
     def __call__(self, observation, info) -> np.ndarray:

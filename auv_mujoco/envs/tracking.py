@@ -296,7 +296,7 @@ class TrackingEnv(gymnasium.Env):
             ahead = self.observer.table[self._rows:]
             self.log[self._rows:, LAYOUT.slice("eta")][:, :3] = ahead[:, 0:3]
             self.log[self._rows:, LAYOUT.slice("reference")] = ahead[:, 0:3]
-            self.log[self._rows:, LAYOUT.slice("target")] = ahead[:, 3:6]
+            self.log[self._rows:, LAYOUT.slice("target")] = ahead[:, 0:3]
             self.log[self._rows:, 0] = np.arange(self._rows, self.n_steps + 1) * self.dt
             live = Results(log=self.log, layout=LAYOUT, scenario=self.member.to_dict(), plant=type(self.plant).__name__)
             self._renderer = RunRenderer(live, self.render_options)
