@@ -22,10 +22,9 @@ if not _os.path.isdir(_os.path.join(__path__[0], "controllers")) and _os.path.is
     __path__.append(_root)
 del _os, _root
 
+from .envs import register_envs as _register_envs  # noqa: E402
 from .scenario import load_scenario  # noqa: E402
 from .simulation import simulate  # noqa: E402
-
-from .envs import register_envs as _register_envs  # noqa: E402
 
 _register_envs()  # gymnasium ids auv_mujoco/Tracking-v0 and auv_mujoco/TrackingMuJoCo-v0
 

@@ -30,9 +30,11 @@ from dataclasses import dataclass
 from .errors import ScenarioError
 
 KINDS = ("process", "thread", "dask", "ray")
-HELP = ("where the runs go: process (default; a local pool of --workers), thread, dask[=ADDRESS] "
-        "(no address: a local dask cluster of --workers processes; tcp://host:8786: a running scheduler), "
-        "ray[=ADDRESS] (no address: a local Ray; auto or ray://host:10001: a running cluster)")
+HELP = (
+    "where the runs go: process (default; a local pool of --workers), thread, dask[=ADDRESS] "
+    "(no address: a local dask cluster of --workers processes; tcp://host:8786: a running scheduler), "
+    "ray[=ADDRESS] (no address: a local Ray; auto or ray://host:10001: a running cluster)"
+)
 
 
 @dataclass(frozen=True)
@@ -48,11 +50,11 @@ def parse_executor(text) -> ExecutorSpec:
     """``"dask=tcp://10.0.0.1:8786"`` -> ExecutorSpec("dask", "tcp://10.0.0.1:8786")."""
     if text is None:
         return ExecutorSpec()
-    kind, sep, address = str(text).partition("=")
+    kind, sep, rest = str(text).partition("=")
     kind = kind.strip()
     if kind not in KINDS:
         raise ScenarioError("--executor", text, "one of process, thread, dask[=ADDRESS], ray[=ADDRESS]")
-    address = address.strip() if sep else None
+    address = rest.strip() if sep else None
     if sep and not address:
         raise ScenarioError("--executor", text, f"{kind}=ADDRESS with an address, or {kind} alone")
     if address is not None and kind in ("process", "thread"):
@@ -89,8 +91,9 @@ class RayExecutor(Executor):
 
 
 def _missing(kind, err):
-    return ScenarioError("--executor", kind, f"the {kind} package (pip install 'auv-mujoco[{kind}]'; "
-                                             f"importing it failed: {err})")
+    return ScenarioError(
+        "--executor", kind, f"the {kind} package (pip install 'auv-mujoco[{kind}]'; importing it failed: {err})"
+    )
 
 
 @contextlib.contextmanager
@@ -114,8 +117,13 @@ def open_executor(spec: ExecutorSpec | str | None, workers: int | None = None):
         cluster = None
         try:
             if spec.address is None:
-                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=logging.ERROR)
+                cluster = LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
                 client = Client(cluster)
             else:
                 client = Client(spec.address, timeout="5s")

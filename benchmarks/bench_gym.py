@@ -46,15 +46,19 @@ def main(argv=None):
         env.reset(seed=0)
         zeros = np.zeros((n, 3))
         wall, cpu = measure(lambda env=env, zeros=zeros: env.step(zeros), args.steps)
-        print(f"| TrackingVectorEnv | {n} | {n * args.steps / wall:,.0f} | {n * args.steps / cpu:,.0f} "
-              f"| {1e6 * wall / args.steps:,.0f} |")
+        print(
+            f"| TrackingVectorEnv | {n} | {n * args.steps / wall:,.0f} | {n * args.steps / cpu:,.0f} "
+            f"| {1e6 * wall / args.steps:,.0f} |"
+        )
     for env_id in ("auv_mujoco/Tracking-v0", "auv_mujoco/TrackingMuJoCo-v0"):
         env = gym.make(env_id, record=False)
         env.reset(seed=0)
         zeros = np.zeros(3)
         wall, cpu = measure(lambda env=env, zeros=zeros: env.step(zeros), args.single_steps)
-        print(f"| {env_id} | 1 | {args.single_steps / wall:,.0f} | {args.single_steps / cpu:,.0f} "
-              f"| {1e6 * wall / args.single_steps:,.0f} |")
+        print(
+            f"| {env_id} | 1 | {args.single_steps / wall:,.0f} | {args.single_steps / cpu:,.0f} "
+            f"| {1e6 * wall / args.single_steps:,.0f} |"
+        )
 
 
 if __name__ == "__main__":

@@ -65,8 +65,10 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args(argv)
     exe = Path(sys.executable).with_name("auv-track")
-    print(f"load: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f} "
-          f"(1, 5, 15 min) on {os.cpu_count()} CPUs; python {sys.version.split()[0]}")
+    print(
+        f"load: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f} "
+        f"(1, 5, 15 min) on {os.cpu_count()} CPUs; python {sys.version.split()[0]}"
+    )
     rows = [("python -c pass (the interpreter alone)", _wall([sys.executable, "-c", "pass"], args.repeat))]
     rows.append(("auv-track --version", _wall([str(exe), "--version"], args.repeat)))
     rows.append(("auv-track run --help", _wall([str(exe), "run", "--help"], args.repeat)))
@@ -77,8 +79,11 @@ def main(argv=None):
     print(f"|{'-' * 52}|------------|---------|")
     for name, (med, lo) in rows:
         print(f"| {name:50s} | {med:10.3f} | {lo:7.3f} |")
-    for code in ("from auv_mujoco import cli; cli.build_parser()", "from auv_mujoco.montecarlo import run_chunk",
-                 "import auv_mujoco"):
+    for code in (
+        "from auv_mujoco import cli; cli.build_parser()",
+        "from auv_mujoco.montecarlo import run_chunk",
+        "import auv_mujoco",
+    ):
         probe = f"{code}; import sys; print(' '.join(m for m in {HEAVY!r} if m in sys.modules) or '-')"
         loaded = subprocess.check_output([sys.executable, "-c", probe], text=True).strip()
         print(f"heavy modules loaded by {code!r}: {loaded}")

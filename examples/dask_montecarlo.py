@@ -36,8 +36,10 @@ def main(argv=None):
         study = montecarlo.run_montecarlo(scenario, args.runs, seed=1, executor=executor, chunk_size=2)
     stats = montecarlo.statistics(montecarlo.rows(study.runs, study.summaries))
     d = stats["metrics"]["distance_to_reference.mean"]
-    print(f"{stats['runs']} runs of {args.duration:g} s on {spec}: {stats['completed']} completed; "
-          f"mean distance to p_h {d['mean']:.4f} m (p5 {d['p5']:.4f}, p95 {d['p95']:.4f})")
+    print(
+        f"{stats['runs']} runs of {args.duration:g} s on {spec}: {stats['completed']} completed; "
+        f"mean distance to p_h {d['mean']:.4f} m (p5 {d['p5']:.4f}, p95 {d['p95']:.4f})"
+    )
     local = montecarlo.run_montecarlo(scenario, args.runs, seed=1, workers=2, chunk_size=2)
     same = comparable(local.summaries) == comparable(study.summaries)
     print(f"identical to the local process pool: {same}")

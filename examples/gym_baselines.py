@@ -42,10 +42,17 @@ def episode(env, policy, seed):
         steps += 1
         if terminated or truncated:
             break
-    return {"return": total, "distance_integral": distance, "effort_integral": effort,
-            "transmissions": transmissions, "steps": steps, "failure": info["failure"],
-            "distance_term": -rp.distance * distance, "effort_term": -rp.effort * effort,
-            "transmission_term": -rp.transmission * int(transmissions.sum())}
+    return {
+        "return": total,
+        "distance_integral": distance,
+        "effort_integral": effort,
+        "transmissions": transmissions,
+        "steps": steps,
+        "failure": info["failure"],
+        "distance_term": -rp.distance * distance,
+        "effort_term": -rp.effort * effort,
+        "transmission_term": -rp.transmission * int(transmissions.sum()),
+    }
 
 
 def main(argv=None):
@@ -56,15 +63,19 @@ def main(argv=None):
     args = ap.parse_args(argv)
     overrides = {} if args.duration is None else {"simulation.duration": args.duration}
     env = gym.make("auv_mujoco/Tracking-v0", scenario=args.scenario, overrides=overrides)
-    print(f"{'policy':8s} {'return':>9s} {'distance':>9s} {'effort':>8s} {'transmit':>9s} "
-          f"{'mean |p-p_h| (m)':>17s} {'transmissions u/q/r':>20s}  end")
+    print(
+        f"{'policy':8s} {'return':>9s} {'distance':>9s} {'effort':>8s} {'transmit':>9s} "
+        f"{'mean |p-p_h| (m)':>17s} {'transmissions u/q/r':>20s}  end"
+    )
     for name, policy in (("paper", PaperPolicy(env)), ("PD", PDPolicy(env))):
         r = episode(env, policy, args.seed)
         seconds = r["steps"] * env.unwrapped.dt
         end = "truncated" if r["failure"] is None else f"failed: {r['failure']['reason']}"
-        print(f"{name:8s} {r['return']:9.3f} {r['distance_term']:9.3f} {r['effort_term']:8.3f} "
-              f"{r['transmission_term']:9.3f} {r['distance_integral'] / seconds:17.4f} "
-              f"{'/'.join(str(int(x)) for x in r['transmissions']):>20s}  {end} at {seconds:g} s")
+        print(
+            f"{name:8s} {r['return']:9.3f} {r['distance_term']:9.3f} {r['effort_term']:8.3f} "
+            f"{r['transmission_term']:9.3f} {r['distance_integral'] / seconds:17.4f} "
+            f"{'/'.join(str(int(x)) for x in r['transmissions']):>20s}  {end} at {seconds:g} s"
+        )
 
 
 if __name__ == "__main__":

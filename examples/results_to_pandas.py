@@ -22,8 +22,12 @@ import numpy as np
 import pandas as pd
 
 # the components of the multi-column series, for readable column names
-COMPONENTS = {"eta": ("x", "y", "z", "theta", "psi"), "nu": ("u", "v", "w", "q", "r"),
-              "reference": ("x", "y", "z"), "target": ("x", "y", "z")}
+COMPONENTS = {
+    "eta": ("x", "y", "z", "theta", "psi"),
+    "nu": ("u", "v", "w", "q", "r"),
+    "reference": ("x", "y", "z"),
+    "target": ("x", "y", "z"),
+}
 CHANNELS = ("u", "q", "r")
 
 
@@ -54,8 +58,10 @@ def main(argv=None):
     reference = frame[["reference.x", "reference.y", "reference.z"]].to_numpy()
     distance = np.linalg.norm(position - reference, axis=1)
     print(f"{frame.shape[0]} samples x {frame.shape[1]} columns, t = {frame.index[0]:g} ... {frame.index[-1]:g} s")
-    print(f"mean distance to p_h: {distance.mean():.4f} m; trigger events u/q/r: "
-          + "/".join(str(int(frame[f"triggered.{c}"].sum())) for c in CHANNELS))
+    print(
+        f"mean distance to p_h: {distance.mean():.4f} m; trigger events u/q/r: "
+        + "/".join(str(int(frame[f"triggered.{c}"].sum())) for c in CHANNELS)
+    )
     print(f"failure: {frame.attrs['failure']}")
     return 0
 

@@ -17,11 +17,14 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def run_example(name, *args, cwd=None, timeout=300, prelude=""):
-    code = (f"import runpy, sys; {prelude}sys.argv = [{str(EXAMPLES / name)!r}] + {list(args)!r}; "
-            f"runpy.run_path({str(EXAMPLES / name)!r}, run_name='__main__')")
+    code = (
+        f"import runpy, sys; {prelude}sys.argv = [{str(EXAMPLES / name)!r}] + {list(args)!r}; "
+        f"runpy.run_path({str(EXAMPLES / name)!r}, run_name='__main__')"
+    )
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONWARNINGS="ignore")
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd, timeout=timeout,
-                          env=env, check=False)
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd, timeout=timeout, env=env, check=False
+    )
 
 
 def test_every_example_is_tested():
@@ -65,12 +68,14 @@ def test_mujoco_callback(tmp_path):
 
 
 def test_results_to_pandas_without_the_package(tmp_path, run_cli):
-    pytest.importorskip("pandas", reason="pandas is not a dependency of auv-mujoco; the test extra installs it "
-                                         "for this example")
+    pytest.importorskip(
+        "pandas", reason="pandas is not a dependency of auv-mujoco; the test extra installs it for this example"
+    )
     assert run_cli("run", "--set", "simulation.duration=1", "--out", "r", "--json", timeout=300).returncode == 0
     # the script must not need auv_mujoco: importing it is made to fail
-    proc = run_example("results_to_pandas.py", str(tmp_path / "r"), cwd=tmp_path,
-                       prelude="sys.modules['auv_mujoco'] = None; ")
+    proc = run_example(
+        "results_to_pandas.py", str(tmp_path / "r"), cwd=tmp_path, prelude="sys.modules['auv_mujoco'] = None; "
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("1001 samples x ")
     # its table holds what the package's own loader reads
@@ -80,7 +85,6 @@ def test_results_to_pandas_without_the_package(tmp_path, run_cli):
     frame = load_run(tmp_path / "r")
     results = Results.load(tmp_path / "r")
     np.testing.assert_array_equal(frame.index.to_numpy(), results.time)
-    np.testing.assert_array_equal(frame[["eta.x", "eta.y", "eta.z", "eta.theta", "eta.psi"]].to_numpy(),
-                                  results["eta"])
+    np.testing.assert_array_equal(frame[["eta.x", "eta.y", "eta.z", "eta.theta", "eta.psi"]].to_numpy(), results["eta"])
     np.testing.assert_array_equal(frame[["delta.u", "delta.q", "delta.r"]].to_numpy(), results["delta"])
     assert frame.shape == (results.samples, results.layout.width - 1)  # time is the index

@@ -21,15 +21,31 @@ import pytest
 from auv_mujoco.errors import ScenarioError
 from auv_mujoco.executors import ExecutorSpec, open_executor, parse_executor
 
-MC = ("montecarlo", "--runs", "6", "--chunk", "2", "--workers", "2", "--set", "simulation.duration=0.4",
-      "--no-progress")
+MC = (
+    "montecarlo",
+    "--runs",
+    "6",
+    "--chunk",
+    "2",
+    "--workers",
+    "2",
+    "--set",
+    "simulation.duration=0.4",
+    "--no-progress",
+)
 
 
-@pytest.mark.parametrize("text, spec", [
-    (None, ExecutorSpec("process")), ("process", ExecutorSpec("process")), ("thread", ExecutorSpec("thread")),
-    ("dask", ExecutorSpec("dask")), ("dask=tcp://10.0.0.5:8786", ExecutorSpec("dask", "tcp://10.0.0.5:8786")),
-    ("ray=auto", ExecutorSpec("ray", "auto")),
-])
+@pytest.mark.parametrize(
+    "text, spec",
+    [
+        (None, ExecutorSpec("process")),
+        ("process", ExecutorSpec("process")),
+        ("thread", ExecutorSpec("thread")),
+        ("dask", ExecutorSpec("dask")),
+        ("dask=tcp://10.0.0.5:8786", ExecutorSpec("dask", "tcp://10.0.0.5:8786")),
+        ("ray=auto", ExecutorSpec("ray", "auto")),
+    ],
+)
 def test_parse_executor(text, spec):
     assert parse_executor(text) == spec
 
@@ -66,18 +82,25 @@ def dask_scheduler(tmp_path):
     dask = [sys.executable, "-m", "dask"]  # the `dask` command, from this interpreter
     file = tmp_path / "scheduler.json"
     env = dict(os.environ, DASK_DISTRIBUTED__WORKER__DAEMON="False")
-    scheduler = subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-                                  "--scheduler-file", str(file)], stdout=subprocess.DEVNULL,
-                                 stderr=subprocess.DEVNULL, env=env)
+    scheduler = subprocess.Popen(
+        [*dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(file)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+    )
     worker = None
     try:
         deadline = time.monotonic() + 60
         while not file.exists() and time.monotonic() < deadline:
             time.sleep(0.2)
         address = json.loads(file.read_text())["address"]
-        worker = subprocess.Popen([*dask, "worker", address, "--nworkers", "1", "--nthreads", "1",
-                                   "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                  cwd=tmp_path, env=env)
+        worker = subprocess.Popen(
+            [*dask, "worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            cwd=tmp_path,
+            env=env,
+        )
         yield address
     finally:
         for proc in (worker, scheduler):
@@ -92,7 +115,7 @@ def dask_scheduler(tmp_path):
 def test_montecarlo_identical_on_process_pool_and_dask(run_cli, tmp_path, dask_scheduler):
     process = _csv(run_cli, tmp_path, "process")
     assert process.count(b"\n") == 7  # header and six runs
-    assert _csv(run_cli, tmp_path, "local", "--executor", "dask") == process          # a LocalCluster
+    assert _csv(run_cli, tmp_path, "local", "--executor", "dask") == process  # a LocalCluster
     assert _csv(run_cli, tmp_path, "remote", "--executor", f"dask={dask_scheduler}") == process
     stats = json.loads((tmp_path / "remote" / "summary.json").read_text())
     assert stats["study"]["executor"] == f"dask={dask_scheduler}"
@@ -106,8 +129,18 @@ def test_unreachable_dask_scheduler_is_bad_input(run_cli, tmp_path):
 
 
 def test_sweep_and_pt_study_on_threads_equal_the_pool(run_cli, tmp_path):
-    sweep = ("sweep", "--grid", "controller.Tc=[2, 5]", "--runs", "2", "--set", "simulation.duration=0.3",
-             "--no-progress", "--workers", "2")
+    sweep = (
+        "sweep",
+        "--grid",
+        "controller.Tc=[2, 5]",
+        "--runs",
+        "2",
+        "--set",
+        "simulation.duration=0.3",
+        "--no-progress",
+        "--workers",
+        "2",
+    )
     for name, extra in (("sw-proc", ()), ("sw-thread", ("--executor", "thread"))):
         assert run_cli(*sweep, "--out", name, *extra, timeout=300).returncode == 0
     assert (tmp_path / "sw-proc" / "runs.csv").read_bytes() == (tmp_path / "sw-thread" / "runs.csv").read_bytes()
@@ -129,8 +162,11 @@ def test_reproduce_on_an_executor(run_cli, tmp_path):
 
 
 def test_ray():
-    pytest.importorskip("ray", reason="ray is not installed: it is the optional extra [ray], which CI does not "
-                                      "install (a large download, and dask already covers the distributed path)")
+    pytest.importorskip(
+        "ray",
+        reason="ray is not installed: it is the optional extra [ray], which CI does not "
+        "install (a large download, and dask already covers the distributed path)",
+    )
     from auv_mujoco import montecarlo as mc
     from auv_mujoco.scenario import load_scenario
 

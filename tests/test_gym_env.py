@@ -141,8 +141,9 @@ def test_reward_is_the_documented_sum():
         previous = action
         assert info["transmissions"] == n_tx
         distance = np.linalg.norm(obs[11:14])
-        expected = (-dt * (0.7 * distance + np.dot([0.1, 0.2, 0.3], np.abs(obs[0:3])) + 0.05 * clipped @ clipped)
-                    - 0.01 * n_tx)
+        expected = (
+            -dt * (0.7 * distance + np.dot([0.1, 0.2, 0.3], np.abs(obs[0:3])) + 0.05 * clipped @ clipped) - 0.01 * n_tx
+        )
         assert reward == pytest.approx(expected, rel=1e-12, abs=1e-15)
 
 
@@ -154,8 +155,11 @@ def test_truncation_at_the_duration_and_termination_on_pitch_runaway():
     with pytest.raises(gym.error.ResetNeeded):
         env.unwrapped.step(np.zeros(3))
     # full nose-down torque with no restoring moment: theta reaches -pi/2 (Assumption 4)
-    env = gym.make("auv_mujoco/Tracking-v0", overrides={"simulation.duration": 20.0, "vehicle.restoring": 0.0,
-                                                        "disturbance.scale": 0.0}, reward={"failure": 5.0})
+    env = gym.make(
+        "auv_mujoco/Tracking-v0",
+        overrides={"simulation.duration": 20.0, "vehicle.restoring": 0.0, "disturbance.scale": 0.0},
+        reward={"failure": 5.0},
+    )
     obs, info = env.reset(seed=0, options={"nominal": True})
     for k in range(20000):
         obs, reward, terminated, truncated, info = env.step(np.array([0.0, -1.0, 0.0]))
@@ -168,8 +172,9 @@ def test_truncation_at_the_duration_and_termination_on_pitch_runaway():
 
 
 def test_terminate_outside_bound():
-    env = gym.make("auv_mujoco/Tracking-v0", overrides={"simulation.duration": 10.0},
-                   reward={"terminate_outside_bound": True})
+    env = gym.make(
+        "auv_mujoco/Tracking-v0", overrides={"simulation.duration": 10.0}, reward={"terminate_outside_bound": True}
+    )
     obs, info = env.reset(seed=0, options={"nominal": True})
     for _ in range(10000):  # no thrust at all: the range error outgrows its bound
         obs, reward, terminated, truncated, info = env.step(np.zeros(3))
@@ -189,12 +194,15 @@ def test_pd_policy_tracks():
     assert distance[-5000:].max() < 0.5 * distance[0]  # closer than half the start, over the last 5 s
 
 
-@pytest.mark.parametrize("kwargs, named", [
-    ({"overrides": {"controller.Tc": -1.0}}, "controller.Tc"),
-    ({"reward": {"distanse": 1.0}}, "distance"),
-    ({"draw": {"pitch": 2.0}}, "draw.pitch"),
-    ({"render_mode": "ascii"}, "render_mode"),
-])
+@pytest.mark.parametrize(
+    "kwargs, named",
+    [
+        ({"overrides": {"controller.Tc": -1.0}}, "controller.Tc"),
+        ({"reward": {"distanse": 1.0}}, "distance"),
+        ({"draw": {"pitch": 2.0}}, "draw.pitch"),
+        ({"render_mode": "ascii"}, "render_mode"),
+    ],
+)
 def test_bad_arguments_name_the_field(kwargs, named):
     with pytest.raises(ScenarioError, match=named):
         gym.make("auv_mujoco/Tracking-v0", **kwargs)

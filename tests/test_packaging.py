@@ -49,8 +49,13 @@ def _clean_env(**extra):
 @pytest.fixture(scope="module")
 def dists(tmp_path_factory):
     out = tmp_path_factory.mktemp("dist")
-    proc = subprocess.run(check=False, args=[sys.executable, "-m", "build", "--no-isolation", "--outdir", str(out), str(ROOT)],
-                          capture_output=True, text=True, env=_clean_env())
+    proc = subprocess.run(
+        check=False,
+        args=[sys.executable, "-m", "build", "--no-isolation", "--outdir", str(out), str(ROOT)],
+        capture_output=True,
+        text=True,
+        env=_clean_env(),
+    )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     sdists = sorted(out.glob("*.tar.gz"))
     wheels = sorted(out.glob("*.whl"))
@@ -59,8 +64,12 @@ def dists(tmp_path_factory):
 
 
 def test_twine_check_is_clean(dists):
-    proc = subprocess.run(check=False, args=[sys.executable, "-m", "twine", "check", "--strict", *map(str, dists)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        check=False,
+        args=[sys.executable, "-m", "twine", "check", "--strict", *map(str, dists)],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert proc.stdout.count("PASSED") == 2, proc.stdout
 
@@ -73,17 +82,28 @@ def test_distributions_hold_the_data_files(dists):
         names = set(zf.namelist())
         meta = zf.read(f"auv_mujoco-{version}.dist-info/METADATA").decode()
         entry_points = zf.read(f"auv_mujoco-{version}.dist-info/entry_points.txt").decode()
-    for needed in ("auv_mujoco/models/paper.toml", "auv_mujoco/models/paper-random.toml",
-                   "auv_mujoco/models/auv/scene.xml", "auv_mujoco/models/auv/auv.xml",
-                   "auv_mujoco/controllers/paper.py", "auv_mujoco/commands/run.py"):
+    for needed in (
+        "auv_mujoco/models/paper.toml",
+        "auv_mujoco/models/paper-random.toml",
+        "auv_mujoco/models/auv/scene.xml",
+        "auv_mujoco/models/auv/auv.xml",
+        "auv_mujoco/controllers/paper.py",
+        "auv_mujoco/commands/run.py",
+    ):
         assert needed in names, needed
     assert not any(n.startswith(("tests/", "benchmarks/")) for n in names)
     assert re.search(rf"^Version: {re.escape(version)}$", meta, re.MULTILINE)
     assert "auv-track = auv_mujoco.cli:main" in entry_points
     with tarfile.open(sdist) as tf:
         members = {m.name.split("/", 1)[1] for m in tf.getmembers() if "/" in m.name}
-    for needed in ("pyproject.toml", "README.md", "CHANGELOG.md", "models/paper.toml", "models/auv/scene.xml",
-                   "controllers/paper.py"):
+    for needed in (
+        "pyproject.toml",
+        "README.md",
+        "CHANGELOG.md",
+        "models/paper.toml",
+        "models/auv/scene.xml",
+        "controllers/paper.py",
+    ):
         assert needed in members, needed
 
 
@@ -94,14 +114,33 @@ def fresh_env(dists, tmp_path_factory):
     env_dir = base / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(env_dir)], check=True)
     python = env_dir / "bin" / "python"
-    site = Path(subprocess.check_output([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                                        text=True).strip())
+    site = Path(
+        subprocess.check_output(
+            [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], text=True
+        ).strip()
+    )
     # where this test run's dependencies live (numpy, mujoco, ...): after the fresh site-packages
     deps = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
     (site / "zz_test_dependencies.pth").write_text("\n".join(sorted(deps)) + "\n")
-    proc = subprocess.run(check=False, args=[sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "--no-deps",
-                           "--no-index", "--disable-pip-version-check", str(dists[1])],
-                          capture_output=True, text=True, env=_clean_env())
+    proc = subprocess.run(
+        check=False,
+        args=[
+            sys.executable,
+            "-m",
+            "pip",
+            "--python",
+            str(python),
+            "install",
+            "-q",
+            "--no-deps",
+            "--no-index",
+            "--disable-pip-version-check",
+            str(dists[1]),
+        ],
+        capture_output=True,
+        text=True,
+        env=_clean_env(),
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     return env_dir, base
 
@@ -128,8 +167,9 @@ print(json.dumps({"package": auv_mujoco.__file__, "controllers": auv_mujoco.cont
                   "scenario": str(embedded_path("paper")), "version": auv_mujoco.__version__,
                   "dist_version": md.version("auv-mujoco"), "missing": missing}))
 """
-    out = json.loads(subprocess.check_output([str(env_dir / "bin" / "python"), "-c", code], cwd=base, text=True,
-                                             env=_clean_env()))
+    out = json.loads(
+        subprocess.check_output([str(env_dir / "bin" / "python"), "-c", code], cwd=base, text=True, env=_clean_env())
+    )
     for key in ("package", "controllers", "scenario"):
         assert Path(out[key]).resolve().is_relative_to(env_dir.resolve()), (key, out[key])
     assert out["missing"] == []
@@ -141,10 +181,19 @@ def test_fresh_install_runs_the_cli_outside_the_source_tree(fresh_env):
     work = base / "elsewhere"
     work.mkdir()
     exe = str(env_dir / "bin" / "auv-track")
-    version = subprocess.run(check=False, args=[exe, "--version"], cwd=work, capture_output=True, text=True, env=_clean_env())
+    version = subprocess.run(
+        check=False, args=[exe, "--version"], cwd=work, capture_output=True, text=True, env=_clean_env()
+    )
     assert version.returncode == 0 and version.stdout.strip() == f"auv-mujoco {_version_in_source()}"
-    proc = subprocess.run(check=False, args=[exe, "run", "--set", "simulation.duration=0.5", "--out", "out", "--json"], cwd=work,
-                          capture_output=True, text=True, env=_clean_env(), timeout=300)
+    proc = subprocess.run(
+        check=False,
+        args=[exe, "run", "--set", "simulation.duration=0.5", "--out", "out", "--json"],
+        cwd=work,
+        capture_output=True,
+        text=True,
+        env=_clean_env(),
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
     assert summary["completed"] and summary["samples"] == 501
@@ -155,12 +204,15 @@ def test_fresh_install_runs_the_cli_outside_the_source_tree(fresh_env):
 HEAVY = ("matplotlib", "imageio", "mujoco")
 
 
-@pytest.mark.parametrize("code", [
-    # what `auv-track run --help` imports: the parser of every command
-    "from auv_mujoco import cli; cli.build_parser()",
-    # what a Monte-Carlo worker imports to run a chunk
-    "from auv_mujoco.montecarlo import run_chunk",
-])
+@pytest.mark.parametrize(
+    "code",
+    [
+        # what `auv-track run --help` imports: the parser of every command
+        "from auv_mujoco import cli; cli.build_parser()",
+        # what a Monte-Carlo worker imports to run a chunk
+        "from auv_mujoco.montecarlo import run_chunk",
+    ],
+)
 def test_light_imports(code):
     probe = code + f"; import sys, json; print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"
     loaded = json.loads(subprocess.check_output([sys.executable, "-c", probe], text=True, env=_clean_env()))

@@ -57,8 +57,12 @@ def xvfb():
     if binary is None:
         pytest.skip("Xvfb is not installed (Debian package xvfb; ./test installs it)")
     read, write = os.pipe()
-    proc = subprocess.Popen([binary, "-displayfd", str(write), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
-                            pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [binary, "-displayfd", str(write), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+        pass_fds=(write,),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     os.close(write)
     with os.fdopen(read) as fh:
         number = fh.readline().strip()
@@ -71,8 +75,15 @@ def xvfb():
 def _view(display, cwd, *args):
     env = dict(os.environ, DISPLAY=display, MUJOCO_GL="egl", PYTHONWARNINGS="ignore")
     env.pop("WAYLAND_DISPLAY", None)
-    return subprocess.run(check=False, args=[sys.executable, "-m", "auv_mujoco.cli", "view", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=180)
+    return subprocess.run(
+        check=False,
+        args=[sys.executable, "-m", "auv_mujoco.cli", "view", *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
 
 
 def test_replay_and_live_under_xvfb(xvfb, run_cli, tmp_path):

@@ -35,8 +35,8 @@ from ._common import add_scenario_arguments, scenario_from_args
 NAME = "view"
 HELP = "watch a saved run (RUN_DIR) or a live one (--scenario) in MuJoCo's interactive viewer"
 
-FRAME_S = 1.0 / 30.0            # redraw period (wall seconds)
-LIVE_BUDGET_S = 0.8 * FRAME_S   # at most this much wall time stepping physics per frame
+FRAME_S = 1.0 / 30.0  # redraw period (wall seconds)
+LIVE_BUDGET_S = 0.8 * FRAME_S  # at most this much wall time stepping physics per frame
 PATH_POINTS = 200
 KEY_SPACE, KEY_MINUS, KEY_EQUAL, KEY_BACKSPACE, KEY_KP_SUBTRACT, KEY_KP_ADD = 32, 45, 61, 259, 333, 334
 KEYS_HELP = "keys: space pause/resume, + / - speed x2 / /2, backspace restart; close the window to quit"
@@ -45,8 +45,9 @@ KEYS_HELP = "keys: space pause/resume, + / - speed x2 / /2, backspace restart; c
 def add_arguments(p):
     p.add_argument("run_dir", nargs="?", metavar="RUN_DIR", help="a folder written by `auv-track run` to replay")
     add_scenario_arguments(p, plant=False)
-    p.add_argument("--seconds", type=float, default=None, metavar="S",
-                   help="close the viewer by itself after S wall-clock seconds")
+    p.add_argument(
+        "--seconds", type=float, default=None, metavar="S", help="close the viewer by itself after S wall-clock seconds"
+    )
     p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall second (default 1)")
     p.add_argument("--trail-step", type=float, default=0.2, metavar="S", help="time between trail points (s)")
 
@@ -68,12 +69,17 @@ def _check(args):
             raise ScenarioError("RUN_DIR", args.run_dir, "either RUN_DIR or --scenario/--set, not both")
         d = Path(args.run_dir)
         if not (d / "results.npz").is_file() or not (d / "scenario.toml").is_file():
-            raise ScenarioError("RUN_DIR", args.run_dir,
-                                "a folder written by `auv-track run` (results.npz, scenario.toml)")
+            raise ScenarioError(
+                "RUN_DIR", args.run_dir, "a folder written by `auv-track run` (results.npz, scenario.toml)"
+            )
     if not has_display():
-        raise ScenarioError("DISPLAY", None, "a display for MuJoCo's viewer (neither DISPLAY nor WAYLAND_DISPLAY "
-                                             "is set); headless, use `auv-track render` or "
-                                             "`xvfb-run auv-track view ...`")
+        raise ScenarioError(
+            "DISPLAY",
+            None,
+            "a display for MuJoCo's viewer (neither DISPLAY nor WAYLAND_DISPLAY "
+            "is set); headless, use `auv-track render` or "
+            "`xvfb-run auv-track view ...`",
+        )
 
 
 class Overlay:
@@ -109,8 +115,9 @@ class Overlay:
         vehicle, target = self.pose.world(np.array([vehicle_ned, target_ned]))
         if scn.ngeom < scn.maxgeom:
             g = scn.geoms[scn.ngeom]
-            m.mjv_initGeom(g, m.mjtGeom.mjGEOM_SPHERE, np.array([0.07, 0.07, 0.07]), target, np.eye(3).ravel(),
-                           self.rgba["target"])
+            m.mjv_initGeom(
+                g, m.mjtGeom.mjGEOM_SPHERE, np.array([0.07, 0.07, 0.07]), target, np.eye(3).ravel(), self.rgba["target"]
+            )
             g.category = m.mjtCatBit.mjCAT_DECOR
             scn.ngeom += 1
         self._line(scn, vehicle, target, 1.5, self.rgba["los"])
@@ -148,7 +155,7 @@ class Replay:
         k = max(k, 0)
         self.pose.set_qpos(self.model, self.data.qpos, self.eta[k])
         mujoco.mj_kinematics(self.model, self.data)
-        return self.eta[k][:3], self.eta[: k + 1: self.trail_every, :3], self.target[k]
+        return self.eta[k][:3], self.eta[: k + 1 : self.trail_every, :3], self.target[k]
 
     @property
     def finished(self):
@@ -232,11 +239,13 @@ def main(args) -> int:
         try:
             results = Results.load(args.run_dir)
         except (OSError, ValueError, KeyError) as err:
-            raise ScenarioError("RUN_DIR", args.run_dir, f"a readable run folder ({type(err).__name__}: {err})") from None
+            raise ScenarioError(
+                "RUN_DIR", args.run_dir, f"a readable run folder ({type(err).__name__}: {err})"
+            ) from None
         model = load_model(None)
         data = mujoco.MjData(model)
         pose = ned_to_world_map(model)
-        source = Replay(results, model, data, pose, args.trail_step)
+        source: Replay | Live = Replay(results, model, data, pose, args.trail_step)
         label = f"replaying {args.run_dir}"
     else:
         scenario = scenario_from_args(args)
@@ -246,11 +255,12 @@ def main(args) -> int:
         source = Live(scenario, model, data, args.trail_step)
         label = f"running {scenario.source} live (MuJoCo plant)"
     overlay = Overlay(mujoco, pose, source.path)
-    keys = []
+    keys: list[int] = []
     speed, paused = float(args.speed), False
     print(f"auv-track view: {label}, {source.end:g} s at {speed:g}x; {KEYS_HELP}", file=sys.stderr)
-    viewer = mujoco_viewer.launch_passive(model, data, key_callback=keys.append, show_left_ui=False,
-                                          show_right_ui=False)
+    viewer = mujoco_viewer.launch_passive(
+        model, data, key_callback=keys.append, show_left_ui=False, show_right_ui=False
+    )
     try:
         with viewer.lock():
             viewer.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
@@ -287,8 +297,11 @@ def main(args) -> int:
                 told_end = True
                 if source.failure is not None:
                     f = source.failure
-                    print(f"auv-track view: the run stopped at t = {f['time']:.3f} s, channel {f['channel']}: "
-                          f"{f['reason']}", file=sys.stderr)
+                    print(
+                        f"auv-track view: the run stopped at t = {f['time']:.3f} s, channel {f['channel']}: "
+                        f"{f['reason']}",
+                        file=sys.stderr,
+                    )
                 else:
                     print(f"auv-track view: reached t = {source.end:g} s (backspace: again)", file=sys.stderr)
             time.sleep(max(0.0, FRAME_S - (time.perf_counter() - now)))

@@ -21,8 +21,11 @@ def register_envs() -> bool:
     except ImportError:
         return False
     if IDS[0] not in gymnasium.registry:
-        gymnasium.register(IDS[0], entry_point="auv_mujoco.envs.tracking:TrackingEnv",
-                           vector_entry_point="auv_mujoco.envs.vector:TrackingVectorEnv")
+        gymnasium.register(
+            IDS[0],
+            entry_point="auv_mujoco.envs.tracking:TrackingEnv",
+            vector_entry_point="auv_mujoco.envs.vector:TrackingVectorEnv",
+        )
     if IDS[1] not in gymnasium.registry:
         gymnasium.register(IDS[1], entry_point="auv_mujoco.envs.tracking:TrackingMuJoCoEnv")
     return True

@@ -49,10 +49,25 @@ from ..errors import ScenarioError
 from ..params import from_table, param
 from ..xp import SCALAR
 
-OBSERVATION_NAMES = ("delta.u", "delta.q", "delta.r", "bound.u", "bound.q", "bound.r",
-                     "nu.u", "nu.v", "nu.w", "nu.q", "nu.r",
-                     "position_error.x", "position_error.y", "position_error.z",
-                     "theta", "sin_psi", "cos_psi")
+OBSERVATION_NAMES = (
+    "delta.u",
+    "delta.q",
+    "delta.r",
+    "bound.u",
+    "bound.q",
+    "bound.r",
+    "nu.u",
+    "nu.v",
+    "nu.w",
+    "nu.q",
+    "nu.r",
+    "position_error.x",
+    "position_error.y",
+    "position_error.z",
+    "theta",
+    "sin_psi",
+    "cos_psi",
+)
 OBS_SIZE = len(OBSERVATION_NAMES)
 
 
@@ -61,18 +76,28 @@ class RewardParams:
     """Weights of the reward and the termination switch (``gymnasium.make(..., reward={...})``)."""
 
     distance: float = param(1.0, ge=0, doc="w_d (1/m/s): weight of |p - p_h|, integrated over time")
-    error: tuple = param([0.0, 0.0, 0.0], kind="floats", length=3, ge=0,
-                         doc="w_e (per unit per s): weights of |delta_u|, |delta_q|, |delta_r|, integrated")
+    error: tuple = param(
+        [0.0, 0.0, 0.0],
+        kind="floats",
+        length=3,
+        ge=0,
+        doc="w_e (per unit per s): weights of |delta_u|, |delta_q|, |delta_r|, integrated",
+    )
     effort: float = param(0.01, ge=0, doc="w_u (1/s): weight of the squared normalised torques, integrated")
-    transmission: float = param(0.0001, ge=0,
-                                doc="w_tx: cost of one channel's transmission (a changed action); "
-                                    "0.0001 makes 130 transmissions per channel cost ~0.04, about 1 % of "
-                                    "the paper policy's distance term")
-    failure: float = param(1000.0, ge=0,
-                           doc="cost paid once when the episode terminates on a failure; more than the "
-                               "distance term of 20 m off p_h for 40 s, so that ending early never pays")
-    terminate_outside_bound: bool = param(False, kind="bool",
-                                          doc="end the episode when some |delta_i| >= varpi_i")
+    transmission: float = param(
+        0.0001,
+        ge=0,
+        doc="w_tx: cost of one channel's transmission (a changed action); "
+        "0.0001 makes 130 transmissions per channel cost ~0.04, about 1 % of "
+        "the paper policy's distance term",
+    )
+    failure: float = param(
+        1000.0,
+        ge=0,
+        doc="cost paid once when the episode terminates on a failure; more than the "
+        "distance term of 20 m off p_h for 40 s, so that ending early never pays",
+    )
+    terminate_outside_bound: bool = param(False, kind="bool", doc="end the episode when some |delta_i| >= varpi_i")
 
     def check(self, prefix):
         pass
@@ -119,8 +144,11 @@ class Observer:
         self.lambda3 = tuple(_controller_param(scenario, "lambda3"))
         self.lambda4 = tuple(_controller_param(scenario, "lambda4"))
         self.rho_inf = tuple(_controller_param(scenario, "rho_inf"))
-        look = (_controller_param(scenario, "lookahead"), _controller_param(scenario, "lookahead_final"),
-                _controller_param(scenario, "lookahead_tau"))
+        look = (
+            _controller_param(scenario, "lookahead"),
+            _controller_param(scenario, "lookahead_final"),
+            _controller_param(scenario, "lookahead_tau"),
+        )
         self.along_track = _controller_param(scenario, "guidance") == "along-track"
         self.along_track_cap = float(_controller_param(scenario, "along_track_cap"))
         self.along_track_slope = float(_controller_param(scenario, "along_track_slope"))
@@ -160,8 +188,9 @@ class Observer:
         ref = ReferenceSample(tuple(row[0:3]), tuple(row[3:6]), tuple(row[6:9]))
         L, L_rate = row[9], row[10]
         if self.along_track:
-            target, velocity, s_along, _, _ = along_track_point(xp, ref, eta, nu, L, L_rate, self.along_track_cap,
-                                                               self.along_track_slope)
+            target, velocity, s_along, _, _ = along_track_point(
+                xp, ref, eta, nu, L, L_rate, self.along_track_cap, self.along_track_slope
+            )
         else:
             target, velocity, _ = target_point(xp, ref, L, L_rate)
         los, _, _ = los_errors(xp, eta, nu, target, velocity, self.sign)
@@ -180,8 +209,11 @@ class Observer:
         out = []
         for i in range(3):
             s0 = 1.0 if self.symmetric else (1.0 if delta0[i] >= 0 else -1.0)
-            out.append(lambda3_for_initial_bound(abs(delta0[i]), self.ratio, self.lambda1[i], self.lambda4[i],
-                                                 self.rho_inf[i], s0))
+            out.append(
+                lambda3_for_initial_bound(
+                    abs(delta0[i]), self.ratio, self.lambda1[i], self.lambda4[i], self.rho_inf[i], s0
+                )
+            )
         return tuple(out)
 
     def initial_sign(self, delta0):
@@ -196,4 +228,3 @@ class Observer:
             value, _ = transient(xp, t, s0[i], self.lambda1[i], self.lambda2[i], lambda3[i])
             out.append(value + self.lambda4[i] * self.rho_inf[i])
         return tuple(out)
-

@@ -51,8 +51,16 @@ class PaperPolicy:
         ref = self.scenario.reference.sample(SCALAR, k * self.scenario.simulation.dt)
         try:
             _, _, _, _, applied, self.saturated = control_sample(
-                self.controller, self.trigger, self.limits, k, k * self.scenario.simulation.dt, info["eta"],
-                info["nu"], ref, self.saturated)
+                self.controller,
+                self.trigger,
+                self.limits,
+                k,
+                k * self.scenario.simulation.dt,
+                info["eta"],
+                info["nu"],
+                ref,
+                self.saturated,
+            )
         except SimulationFailure as err:  # as auv-track run: the controller stops; the torques go to 0
             self.failure = {"time": k * self.scenario.simulation.dt, "channel": err.channel, "reason": err.reason}
             return np.zeros(3)

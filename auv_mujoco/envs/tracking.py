@@ -96,14 +96,25 @@ class TrackingEnv(gymnasium.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
     PLANT = "ode"
 
-    def __init__(self, scenario=None, overrides=None, randomize: bool = True, draw=None, reward=None,
-                 record: bool = True, render_mode: str | None = None, render_options=None):
+    def __init__(
+        self,
+        scenario=None,
+        overrides=None,
+        randomize: bool = True,
+        draw=None,
+        reward=None,
+        record: bool = True,
+        render_mode: str | None = None,
+        render_options=None,
+    ):
         from ..montecarlo import parse_draws
         from ..params import from_table
         from ..render import RenderOptions
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ScenarioError("render_mode", render_mode, "None or one of " + ", ".join(self.metadata["render_modes"]))
+            raise ScenarioError(
+                "render_mode", render_mode, "None or one of " + ", ".join(self.metadata["render_modes"])
+            )
         self.scenario = load_env_scenario(scenario, overrides, self.PLANT)
         self.randomize = bool(randomize)
         self.ranges = self._ranges(draw, parse_draws, from_table)
@@ -148,7 +159,7 @@ class TrackingEnv(gymnasium.Env):
         if seed is not None:
             self._study_seed, self._episode = int(seed), 0
         elif self._study_seed is None:
-            self._study_seed = int(self.np_random.integers(0, 2 ** 31 - 1))
+            self._study_seed = int(self.np_random.integers(0, 2**31 - 1))
         ranges = self.ranges if "draw" not in options else self._ranges(options["draw"], None, from_table)
         nominal = bool(options.get("nominal", not self.randomize))
         if nominal:
@@ -164,8 +175,7 @@ class TrackingEnv(gymnasium.Env):
         self.member = member
         self.plant = make_plant(member)
         state = self.plant.reset(member.initial.eta, member.initial.nu, 0.0)
-        self.uncertainty = UncertaintyStream(member.uncertainty.mode, member.uncertainty.delta,
-                                             member.simulation.seed)
+        self.uncertainty = UncertaintyStream(member.uncertainty.mode, member.uncertainty.delta, member.simulation.seed)
         self._k = 0
         self._state = state
         self._previous = None
@@ -192,19 +202,39 @@ class TrackingEnv(gymnasium.Env):
         return obs, math.sqrt(pos[0] ** 2 + pos[1] ** 2 + pos[2] ** 2), target, delta, bound
 
     def _info(self, k, state, transmissions):
-        return {"t": k * self.dt, "step": k, "eta": state.eta, "nu": state.nu,
-                "reference": self.observer.reference(k), "transmissions": transmissions,
-                "failure": self.failure, "episode": self.episode_index,
-                "uncertainty_seed": self.member.simulation.seed,
-                "disturbance_phase": float(self.member.disturbance.phase)}
+        return {
+            "t": k * self.dt,
+            "step": k,
+            "eta": state.eta,
+            "nu": state.nu,
+            "reference": self.observer.reference(k),
+            "transmissions": transmissions,
+            "failure": self.failure,
+            "episode": self.episode_index,
+            "uncertainty_seed": self.member.simulation.seed,
+            "disturbance_phase": float(self.member.disturbance.phase),
+        }
 
     def _log_row(self, k, state, tau, fired, saturated, delta_unc):
         if self.log is None:
             return
         z3 = (0.0, 0.0, 0.0)
-        self.log[k] = ((k * self.dt,) + tuple(state.eta) + tuple(state.nu) + self.observer.reference(k)
-                       + tuple(self._target) + tuple(self._delta) + tuple(self._bound) + tau + tau + tau
-                       + fired + z3 + saturated + tuple(delta_unc))
+        self.log[k] = (
+            (k * self.dt,)
+            + tuple(state.eta)
+            + tuple(state.nu)
+            + self.observer.reference(k)
+            + tuple(self._target)
+            + tuple(self._delta)
+            + tuple(self._bound)
+            + tau
+            + tau
+            + tau
+            + fired
+            + z3
+            + saturated
+            + tuple(delta_unc)
+        )
         self._rows = k + 1
 
     def step(self, action):
@@ -225,8 +255,11 @@ class TrackingEnv(gymnasium.Env):
         if exact is not None and all(abs(exact[i] - tau[i]) <= 1e-12 * lim[i] for i in range(3)):
             tau = exact
         prev = self._previous
-        fired = (1.0, 1.0, 1.0) if prev is None else (float(a[0] != prev[0]), float(a[1] != prev[1]),
-                                                       float(a[2] != prev[2]))
+        fired = (
+            (1.0, 1.0, 1.0)
+            if prev is None
+            else (float(a[0] != prev[0]), float(a[1] != prev[1]), float(a[2] != prev[2]))
+        )
         self._previous = a
         saturated = (float(abs(a[0]) >= 1.0), float(abs(a[1]) >= 1.0), float(abs(a[2]) >= 1.0))
         k = self._k
@@ -242,8 +275,11 @@ class TrackingEnv(gymnasium.Env):
         except SimulationFailure as err:
             self.failure = {"time": (k + 1) * self.dt, "channel": err.channel, "reason": err.reason}
         except (ArithmeticError, ValueError) as err:  # the LOS errors are singular exactly on the target
-            self.failure = {"time": (k + 1) * self.dt, "channel": "observation",
-                            "reason": f"LOS errors (10)-(16): {type(err).__name__}: {err}"}
+            self.failure = {
+                "time": (k + 1) * self.dt,
+                "channel": "observation",
+                "reason": f"LOS errors (10)-(16): {type(err).__name__}: {err}",
+            }
         self._k = k + 1
         if self.failure is not None:
             terminated = True
@@ -259,8 +295,11 @@ class TrackingEnv(gymnasium.Env):
             outside = [i for i in range(3) if not abs(delta[i]) < bound[i]]
             if outside:
                 ch = "uqr"[outside[0]]
-                self.failure = {"time": (k + 1) * self.dt, "channel": ch,
-                                "reason": "the error reached the bound (transform (24) singular)"}
+                self.failure = {
+                    "time": (k + 1) * self.dt,
+                    "channel": ch,
+                    "reason": "the error reached the bound (transform (24) singular)",
+                }
                 terminated = True
         truncated = self._k >= self.n_steps and not terminated
         if truncated or terminated:  # the last sample: logged with the action held
@@ -274,9 +313,14 @@ class TrackingEnv(gymnasium.Env):
         """The episode so far (every sample logged when ``record=True``)."""
         if self.log is None or self.member is None:
             raise ScenarioError("record", self.record, "record=True and a reset() episode to have results")
-        return Results(log=self.log[: self._rows].copy(), layout=LAYOUT, scenario=self.member.to_dict(),
-                       failure=self.failure, plant=type(self.plant).__name__,
-                       extra={"source": "gymnasium", "episode": self.episode_index})
+        return Results(
+            log=self.log[: self._rows].copy(),
+            layout=LAYOUT,
+            scenario=self.member.to_dict(),
+            failure=self.failure,
+            plant=type(self.plant).__name__,
+            extra={"source": "gymnasium", "episode": self.episode_index},
+        )
 
     def render(self):
         """``rgb_array``: the scene of ``auv-track render`` (reference path,
@@ -293,11 +337,11 @@ class TrackingEnv(gymnasium.Env):
             from ..render import RunRenderer
 
             # rows not yet run hold the reference, so that the overview frames the whole path
-            ahead = self.observer.table[self._rows:]
-            self.log[self._rows:, LAYOUT.slice("eta")][:, :3] = ahead[:, 0:3]
-            self.log[self._rows:, LAYOUT.slice("reference")] = ahead[:, 0:3]
-            self.log[self._rows:, LAYOUT.slice("target")] = ahead[:, 0:3]
-            self.log[self._rows:, 0] = np.arange(self._rows, self.n_steps + 1) * self.dt
+            ahead = self.observer.table[self._rows :]
+            self.log[self._rows :, LAYOUT.slice("eta")][:, :3] = ahead[:, 0:3]
+            self.log[self._rows :, LAYOUT.slice("reference")] = ahead[:, 0:3]
+            self.log[self._rows :, LAYOUT.slice("target")] = ahead[:, 0:3]
+            self.log[self._rows :, 0] = np.arange(self._rows, self.n_steps + 1) * self.dt
             live = Results(log=self.log, layout=LAYOUT, scenario=self.member.to_dict(), plant=type(self.plant).__name__)
             self._renderer = RunRenderer(live, self.render_options)
             self._drawn = self._rows
@@ -334,8 +378,11 @@ class TrackingMuJoCoEnv(TrackingEnv):
         # "human" is offered only where there is a display (so check_env passes headless)
         self.metadata = dict(self.metadata, render_modes=["rgb_array"] + (["human"] if has_display() else []))
         if render_mode == "human" and not has_display():
-            raise ScenarioError("render_mode", "human", "a display (neither DISPLAY nor WAYLAND_DISPLAY is set); "
-                                                        "headless, use render_mode='rgb_array'")
+            raise ScenarioError(
+                "render_mode",
+                "human",
+                "a display (neither DISPLAY nor WAYLAND_DISPLAY is set); headless, use render_mode='rgb_array'",
+            )
         self._viewer = None
         super().__init__(*args, render_mode=render_mode, **kwargs)
 

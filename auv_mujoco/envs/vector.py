@@ -71,7 +71,8 @@ def array_rhs(scenario):
         if roll_constrained:
             x, y, z, theta, psi, u, v, w, q, r = s
             return kinematics(ARRAY, theta, psi, u, v, w, q, r) + roll_constrained_dynamics(
-                ARRAY, theta, u, v, w, q, r, tau, omega, m, d, G, m44)
+                ARRAY, theta, u, v, w, q, r, tau, omega, m, d, G, m44
+            )
         return paper_model(ARRAY, s, tau, omega, m, d, G)
 
     return rhs
@@ -82,21 +83,39 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
 
     metadata = {"render_modes": [], "autoreset_mode": _AUTORESET.NEXT_STEP if _AUTORESET else "NextStep"}
 
-    def __init__(self, num_envs: int = 1, scenario=None, overrides=None, randomize: bool = True, draw=None,
-                 reward=None, record: bool = False, render_mode=None, render_options=None):
+    def __init__(
+        self,
+        num_envs: int = 1,
+        scenario=None,
+        overrides=None,
+        randomize: bool = True,
+        draw=None,
+        reward=None,
+        record: bool = False,
+        render_mode=None,
+        render_options=None,
+    ):
         from ..montecarlo import DrawRanges
         from ..params import from_table
 
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ScenarioError("num_envs", num_envs, "an integer >= 1")
         if render_mode is not None:
-            raise ScenarioError("render_mode", render_mode, "None: the vector env does not render (use the "
-                                                            "single env's rgb_array, or save and auv-track render)")
+            raise ScenarioError(
+                "render_mode",
+                render_mode,
+                "None: the vector env does not render (use the single env's rgb_array, or save and auv-track render)",
+            )
         self.scenario = load_env_scenario(scenario, overrides, "ode")
         self.num_envs = N = num_envs
         self.randomize = bool(randomize)
-        self.ranges = (draw if isinstance(draw, DrawRanges) else
-                       DrawRanges() if draw is None else from_table(DrawRanges, draw, "draw"))
+        self.ranges = (
+            draw
+            if isinstance(draw, DrawRanges)
+            else DrawRanges()
+            if draw is None
+            else from_table(DrawRanges, draw, "draw")
+        )
         self.reward_params = reward_params(reward)
         sim = self.scenario.simulation
         self.dt, self.n_steps, self.substeps = sim.dt, sim.n_steps, sim.substeps
@@ -167,7 +186,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
                 raise ScenarioError("seed", seed, "an integer (the study seed) or None")
             self._study_seed, self._next_run = int(seed), 0
         elif self._study_seed is None:
-            self._study_seed = int(self.np_random.integers(0, 2 ** 31 - 1))
+            self._study_seed = int(self.np_random.integers(0, 2**31 - 1))
         N = self.num_envs
         self._s = [np.zeros(N) for _ in range(10)]
         self._k = np.zeros(N, np.int64)
@@ -195,8 +214,9 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         eta = tuple(s[j][idx] for j in range(5))
         nu = tuple(s[5 + j][idx] for j in range(5))
         delta, _ = self.observer.errors(ARRAY, k, eta, nu)
-        bound = self.observer.bound(ARRAY, k * self.dt, tuple(x[idx] for x in self._s0),
-                                    tuple(x[idx] for x in self._lambda3))
+        bound = self.observer.bound(
+            ARRAY, k * self.dt, tuple(x[idx] for x in self._s0), tuple(x[idx] for x in self._lambda3)
+        )
         ref = self.observer.reference(k)
         pos = (eta[0] - ref[0], eta[1] - ref[1], eta[2] - ref[2])
         columns = delta + bound + nu + pos + (eta[3], np.sin(eta[4]), np.cos(eta[4]))
@@ -235,8 +255,17 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             rhs = self.rhs
             for j in range(self.substeps):
                 last = j == self.substeps - 1
-                s = rk4_step(lambda tt, ss, ta, mm, dd, GG: rhs(tt, ss, ta, mm, dd, GG, phase),
-                             t, s, self.h, tau, m, d, G, t_next if last else None)
+                s = rk4_step(
+                    lambda tt, ss, ta, mm, dd, GG: rhs(tt, ss, ta, mm, dd, GG, phase),
+                    t,
+                    s,
+                    self.h,
+                    tau,
+                    m,
+                    d,
+                    G,
+                    t_next if last else None,
+                )
                 t = t + self.h
             self._t = t_next if not self._autoreset.any() else None
             self._s = list(s)
@@ -248,16 +277,24 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             everyone = np.arange(N)
             distance, delta, bound, finite = self._observe(everyone, self._obs)
             failed = plant_failed | ~finite
-            reward = (-self.dt * (rp.effort * (a * a).sum(axis=1) + rp.distance * distance
-                                  + sum(rp.error[i] * np.abs(delta[i]) for i in range(3)))
-                      - rp.transmission * n_tx)
-            reward = np.where(failed, -self.dt * rp.effort * (a * a).sum(axis=1) - rp.transmission * n_tx - rp.failure,
-                              reward)
+            reward = (
+                -self.dt
+                * (
+                    rp.effort * (a * a).sum(axis=1)
+                    + rp.distance * distance
+                    + sum(rp.error[i] * np.abs(delta[i]) for i in range(3))
+                )
+                - rp.transmission * n_tx
+            )
+            reward = np.where(
+                failed, -self.dt * rp.effort * (a * a).sum(axis=1) - rp.transmission * n_tx - rp.failure, reward
+            )
             terminated = failed.copy()
             outside = np.zeros(N, bool)
             if rp.terminate_outside_bound:
-                outside = ~failed & ((np.abs(delta[0]) >= bound[0]) | (np.abs(delta[1]) >= bound[1])
-                                     | (np.abs(delta[2]) >= bound[2]))
+                outside = ~failed & (
+                    (np.abs(delta[0]) >= bound[0]) | (np.abs(delta[1]) >= bound[1]) | (np.abs(delta[2]) >= bound[2])
+                )
                 terminated |= outside
             truncated = (self._k >= self.n_steps) & ~terminated
         info = {"step": self._k.copy(), "episode": self._episode.copy()}
@@ -268,16 +305,25 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
                 time = float(self._k[i] * self.dt)
                 if outside[i]:
                     ch = "uqr"[int(np.argmax([abs(delta[c][i]) >= bound[c][i] for c in range(3)]))]
-                    info["failure"][i] = {"time": time, "channel": ch,
-                                          "reason": "the error reached the bound (transform (24) singular)"}
+                    info["failure"][i] = {
+                        "time": time,
+                        "channel": ch,
+                        "reason": "the error reached the bound (transform (24) singular)",
+                    }
                 elif plant_failed[i]:
                     state = tuple(float(x[i]) for x in s)
-                    reason = (f"pitch theta = {state[3]:.4f} rad reached +-pi/2 (Assumption 4)"
-                              if math.isfinite(sum(state)) else f"non-finite (diverged) state {state}")
+                    reason = (
+                        f"pitch theta = {state[3]:.4f} rad reached +-pi/2 (Assumption 4)"
+                        if math.isfinite(sum(state))
+                        else f"non-finite (diverged) state {state}"
+                    )
                     info["failure"][i] = {"time": time, "channel": "plant", "reason": reason}
                 else:
-                    info["failure"][i] = {"time": time, "channel": "observation",
-                                          "reason": "LOS errors (10)-(16) non-finite"}
+                    info["failure"][i] = {
+                        "time": time,
+                        "channel": "observation",
+                        "reason": "LOS errors (10)-(16) non-finite",
+                    }
         if restart.any():  # next-step autoreset: these ended on the previous step
             idx = np.nonzero(restart)[0]
             self._start(idx, self._draw(idx.size))
