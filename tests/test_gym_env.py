@@ -20,7 +20,6 @@ from auv_mujoco.errors import ScenarioError
 from auv_mujoco.montecarlo import draw_runs
 from auv_mujoco.results import Results
 from auv_mujoco.simulation import simulate
-from auv_mujoco.xp import SCALAR
 
 IDS = ("auv_mujoco/Tracking-v0", "auv_mujoco/TrackingMuJoCo-v0")
 
@@ -114,7 +113,7 @@ def test_observation_matches_the_state_and_the_controller():
     scenario = env.unwrapped.scenario
     for k in (0, 1, 500, len(infos) - 1):
         obs, info = observations[k], infos[k]
-        ref = scenario.reference.sample(SCALAR, k * scenario.simulation.dt).p
+        ref = scenario.reference.sample(k * scenario.simulation.dt).p
         eta = info["eta"]
         np.testing.assert_allclose(obs[11:14], np.subtract(eta[:3], ref), rtol=0, atol=1e-12)
         np.testing.assert_allclose(obs[14:17], [eta[3], math.sin(eta[4]), math.cos(eta[4])], rtol=0, atol=1e-15)

@@ -1,6 +1,6 @@
 """The vector environment: N sub-environments that are the single environment
-(to round-off: numpy's vectorised trig may differ from libm's by an ulp),
-Monte-Carlo starts, next-step autoreset, and per-run failures."""
+(bit for bit: the same compiled blocks), Monte-Carlo starts, next-step
+autoreset, and per-run failures."""
 
 from __future__ import annotations
 
@@ -34,23 +34,22 @@ def test_sub_environments_are_single_environments(scenario):
     obs, info = vec.reset(seed=5)
     singles, single_obs = [], []
     for j in range(n):
-        env = gym.make(
-            "auv_mujoco/Tracking-v0", scenario=scenario, overrides=overrides, reward={"error": [0.1, 0.1, 0.1]}
-        )
+        env = gym.make("auv_mujoco/Tracking-v0", scenario=scenario, overrides=overrides,
+                       reward={"error": [0.1, 0.1, 0.1]})
         o, i = env.reset(seed=5)
         for _ in range(j):
             o, i = env.reset()
         singles.append(env)
         single_obs.append(o)
-    np.testing.assert_allclose(obs, np.array(single_obs), rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(obs, np.array(single_obs))
     rng = np.random.default_rng(1)
     for k in range(steps):
         actions = rng.uniform(-1.2, 1.2, (n, 3))
         obs, reward, terminated, truncated, info = vec.step(actions)
         for j, env in enumerate(singles):
             o, r, te, tr, _ = env.step(actions[j])
-            np.testing.assert_allclose(obs[j], o, rtol=1e-9, atol=1e-9)
-            assert reward[j] == pytest.approx(r, rel=1e-9, abs=1e-12)
+            np.testing.assert_array_equal(obs[j], o)
+            assert reward[j] == pytest.approx(r, rel=1e-12, abs=1e-15)  # summed in another order
             assert (terminated[j], truncated[j]) == (te, tr)
     assert truncated.all()
 
@@ -72,17 +71,13 @@ def test_next_step_autoreset_draws_the_next_runs():
     for j in range(2 * n):
         o, i = single.reset() if j else single.reset(seed=9)
         if j >= n:
-            np.testing.assert_allclose(obs[j - n], o, rtol=1e-12, atol=1e-15)
+            np.testing.assert_array_equal(obs[j - n], o)
 
 
 def test_one_failure_ends_only_its_episode():
     n = 3
-    vec = make_vec(
-        n,
-        overrides={"simulation.duration": 20.0, "vehicle.restoring": 0.0, "disturbance.scale": 0.0},
-        randomize=False,
-        reward={"failure": 7.0},
-    )
+    vec = make_vec(n, overrides={"simulation.duration": 20.0, "vehicle.restoring": 0.0, "disturbance.scale": 0.0},
+                   randomize=False, reward={"failure": 7.0})
     vec.reset(seed=0)
     actions = np.zeros((n, 3))
     actions[1, 1] = -1.0  # full nose-down torque on run 1 only: its pitch reaches -pi/2

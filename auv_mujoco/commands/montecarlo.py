@@ -29,7 +29,8 @@ def main(args) -> int:
     progress = None if (args.json or args.no_progress) else ProgressBar("montecarlo")
     with open_executor(args.executor, args.workers) as executor:
         study = mc.run_montecarlo(scenario, args.runs, ranges, args.seed, executor=executor, workers=args.workers,
-                                  chunk_size=args.chunk, log_every=args.log_every or None, progress=progress)
+                                  chunk_size=args.chunk, log_every=args.log_every or None, progress=progress,
+                                  engine=args.engine)
     table = mc.rows(study.runs, study.summaries)
     stats = mc.statistics(table)
     stats["study"] = {"kind": "montecarlo", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],

@@ -166,7 +166,7 @@ def main(args) -> int:
     with open_executor(args.executor, args.workers) as executor:
         result = sweep.run_sweep(scenario, axes, args.runs, ranges, args.seed, executor=executor,
                                  workers=args.workers, chunk_size=args.chunk, log_every=args.log_every or None,
-                                 progress=progress)
+                                 progress=progress, engine=args.engine)
     rows = settling_table(result.table, tcs)
     band = scenario.metrics.settle_band
     note = (f"Scenario {scenario.source} {' '.join(args.overrides)}; {args.runs} random initial conditions per T_c "

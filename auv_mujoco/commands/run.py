@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..atomic import check_output_folder
 from ..errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
-from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
+from ._common import ProgressBar, add_engine_argument, add_scenario_arguments, print_json, scenario_from_args
 
 NAME = "run"
 HELP = "run one scenario (default: the embedded paper scenario) and save its results"
@@ -20,6 +20,7 @@ def add_arguments(p):
                    help="results folder (default: runs/<scenario name>)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_engine_argument(p)
 
 
 def format_summary(s: dict) -> str:
@@ -61,7 +62,7 @@ def main(args) -> int:
     # before simulating: exit 2 promises that nothing was simulated
     out = check_output_folder(str(Path("runs") / name) if args.out is None else args.out, known=RUN_FILES)
     progress = None if (args.json or args.no_progress) else ProgressBar("simulating")
-    results = simulate(scenario, progress=progress)
+    results = simulate(scenario, progress=progress, engine=args.engine)
     try:
         results.save(out, report=lambda message: print(message, file=sys.stderr))
     except OSError as err:

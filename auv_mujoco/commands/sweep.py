@@ -39,7 +39,7 @@ def main(args) -> int:
     with open_executor(args.executor, args.workers) as executor:
         result = sweep.run_sweep(scenario, axes, args.runs, ranges, args.seed, executor=executor,
                                  workers=args.workers, chunk_size=args.chunk, log_every=args.log_every or None,
-                                 progress=progress)
+                                 progress=progress, engine=args.engine)
     stats = sweep.statistics(result)
     stats["study"] = {"kind": "sweep", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],
                       "runs_per_point": args.runs, "draw": to_table(ranges) if ranges else None,

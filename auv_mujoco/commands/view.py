@@ -169,15 +169,14 @@ class Live:
 
     def __init__(self, scenario, model, data, trail_step):
         from .. import mjcb
-        from ..xp import SCALAR
 
         self.scenario, self.model, self.data = scenario, model, data
-        self.mjcb, self.scalar = mjcb, SCALAR
+        self.mjcb = mjcb
         self.control = mjcb.ControlCallback(scenario, model, data).install()
         self.end = scenario.simulation.duration
         self.trail_every = max(1, int(round(trail_step / scenario.simulation.dt)))
         times = np.linspace(0.0, self.end, 2 * PATH_POINTS + 1)
-        self.path = np.array([scenario.reference.sample(SCALAR, float(t)).p for t in times])
+        self.path = scenario.reference.positions(times)
         self.t = 0.0
         self.restart()
 
@@ -208,10 +207,10 @@ class Live:
         log = self.control.log
         if not log:
             eta = self.scenario.initial.eta
-            return np.array(eta[:3]), np.zeros((0, 3)), np.array(self.scenario.reference.sample(self.scalar, 0.0).p)
+            return np.array(eta[:3]), np.zeros((0, 3)), np.array(self.scenario.reference.sample(0.0).p)
         trail = np.array([row[1][:3] for row in log[:: self.trail_every]])
         t, eta = log[-1][0], log[-1][1]
-        return np.array(eta[:3]), trail, np.array(self.scenario.reference.sample(self.scalar, t).p)
+        return np.array(eta[:3]), trail, np.array(self.scenario.reference.sample(t).p)
 
     @property
     def finished(self):

@@ -47,7 +47,6 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..params import from_table, param
-from ..xp import SCALAR
 
 OBSERVATION_NAMES = (
     "delta.u",
@@ -120,12 +119,8 @@ def _controller_param(scenario, name):
 
 
 class Observer:
-    """The LOS errors and bounds of the observation, for one run or N at once.
-
-    ``xp`` is the namespace of :mod:`auv_mujoco.xp`; with ``ARRAY`` every
-    value is a numpy array over the runs and each run has its own sample
-    index ``k`` (so that a vector of environments can reset one of them).
-    """
+    """The LOS errors and bounds of the observation (``envs.kernels.observe``
+    computes the same for N runs at once in the vector environment)."""
 
     def __init__(self, scenario):
         from ..controllers.guidance import lookahead_distance
@@ -157,48 +152,39 @@ class Observer:
         table = np.empty((n, 11))
         for k in range(n):
             t = k * self.dt
-            ref = scenario.reference.sample(SCALAR, t)
-            table[k] = ref.p + ref.dp + ref.ddp + lookahead_distance(t, *look)
+            ref = scenario.reference.sample(t)
+            table[k] = tuple(ref.p) + tuple(ref.dp) + tuple(ref.ddp) + tuple(lookahead_distance(t, *look))
         self.table = table
         self._columns = tuple(table[:, j] for j in range(11))
 
-    def reference(self, k):
-        """p_h at sample k (an int, or an int array)."""
-        c = self._columns
-        if isinstance(k, (int, np.integer)):
-            row = self.table[k]
-            return float(row[0]), float(row[1]), float(row[2])
-        return c[0][k], c[1][k], c[2][k]
+    def reference(self, k: int):
+        """p_h at sample k."""
+        row = self.table[k]
+        return float(row[0]), float(row[1]), float(row[2])
 
-    def errors(self, xp, k, eta, nu):
-        """(delta, target) at sample k; ``k`` an int (SCALAR) or an int array (ARRAY).
+    @property
+    def guidance_args(self):
+        """What ``envs.kernels.observe`` needs of the guidance, as plain values."""
+        return (self.sign, self.along_track, self.along_track_cap, self.along_track_slope, self.range_lookahead,
+                self.rho_d)
+
+    def errors(self, k: int, eta, nu):
+        """(delta, target) at sample k (``envs.kernels.observe`` of one run).
 
         The scenario controller's guidance (pursuit of p_h + L t, or the
         along-track point), with L = L(t): a speed-scheduled lookahead
         (``lookahead_speed_gain``) reads the paper controller's own filtered
         surge command, which another agent does not have, and is left out."""
-        from ..controllers.guidance import along_track_point, target_point
-        from ..controllers.los import los_errors
-        from ..reference import ReferenceSample
+        from .kernels import guidance_errors
 
-        if isinstance(k, (int, np.integer)):
-            row = self.table[k].tolist()
-        else:
-            row = [col[k] for col in self._columns]
-        ref = ReferenceSample(tuple(row[0:3]), tuple(row[3:6]), tuple(row[6:9]))
-        L, L_rate = row[9], row[10]
-        if self.along_track:
-            target, velocity, s_along, _, _ = along_track_point(
-                xp, ref, eta, nu, L, L_rate, self.along_track_cap, self.along_track_slope
-            )
-        else:
-            target, velocity, _ = target_point(xp, ref, L, L_rate)
-        los, _, _ = los_errors(xp, eta, nu, target, velocity, self.sign)
-        if self.along_track:
-            first = s_along
-        else:
-            first = los[0] - (L if self.range_lookahead else self.rho_d)
-        return (first, los[1], los[2]), target
+        delta, target = guidance_errors(self.table[k], tuple(float(x) for x in eta), tuple(float(x) for x in nu),
+                                        *self.guidance_args)
+        return tuple(delta), tuple(target)
+
+    @property
+    def floor(self):
+        """lambda4 rho_inf per channel: the bound's limit."""
+        return tuple(self.lambda4[i] * self.rho_inf[i] for i in range(3))
 
     def initial_lambda3(self, delta0):
         """lambda3 per channel from delta(0) (floats), as the paper controller's ``bound_init``."""
@@ -219,12 +205,10 @@ class Observer:
     def initial_sign(self, delta0):
         return (1.0, 1.0, 1.0) if self.symmetric else tuple(1.0 if d >= 0 else -1.0 for d in delta0)
 
-    def bound(self, xp, t, s0, lambda3):
+    def bound(self, t, s0, lambda3):
         """varpi of (23) without the widening W, per channel."""
         from ..controllers.performance import transient
 
-        out = []
-        for i in range(3):
-            value, _ = transient(xp, t, s0[i], self.lambda1[i], self.lambda2[i], lambda3[i])
-            out.append(value + self.lambda4[i] * self.rho_inf[i])
-        return tuple(out)
+        floor = self.floor
+        return tuple(transient(t, s0[i], self.lambda1[i], self.lambda2[i], lambda3[i])[0] + floor[i]
+                     for i in range(3))

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..xp import SCALAR
 
 
 class PaperPolicy:
@@ -48,7 +47,7 @@ class PaperPolicy:
             self.reset()
         if self.failure is not None:
             return np.zeros(3)
-        ref = self.scenario.reference.sample(SCALAR, k * self.scenario.simulation.dt)
+        ref = self.scenario.reference.sample(k * self.scenario.simulation.dt)
         try:
             _, _, _, _, applied, self.saturated = control_sample(
                 self.controller,

@@ -43,7 +43,6 @@ from gymnasium import spaces
 from ..errors import ScenarioError, SimulationFailure
 from ..results import Results, column_layout
 from ..uncertainty import UncertaintyStream
-from ..xp import SCALAR
 from .observation import OBS_SIZE, Observer, reward_params
 
 LAYOUT = column_layout(("delta", "bound"))
@@ -182,7 +181,7 @@ class TrackingEnv(gymnasium.Env):
         self.failure = None
         self.log = np.zeros((self.n_steps + 1, LAYOUT.width)) if self.record else None
         self._rows = 0
-        delta0, _ = self.observer.errors(SCALAR, 0, state.eta, state.nu)
+        delta0, _ = self.observer.errors(0, state.eta, state.nu)
         self._s0 = self.observer.initial_sign(delta0)
         self._lambda3 = self.observer.initial_lambda3(delta0)
         obs, _, self._target, self._delta, self._bound = self._observe(0, state)
@@ -193,8 +192,8 @@ class TrackingEnv(gymnasium.Env):
 
     def _observe(self, k, state):
         """(observation, distance, target, delta, bound) at sample k."""
-        delta, target = self.observer.errors(SCALAR, k, state.eta, state.nu)
-        bound = self.observer.bound(SCALAR, k * self.dt, self._s0, self._lambda3)
+        delta, target = self.observer.errors(k, state.eta, state.nu)
+        bound = self.observer.bound(k * self.dt, self._s0, self._lambda3)
         ref = self.observer.reference(k)
         eta, nu = state.eta, state.nu
         pos = (eta[0] - ref[0], eta[1] - ref[1], eta[2] - ref[2])

@@ -5,12 +5,11 @@ vectorization_mode="vector_entry_point", ...)`` makes a
 :class:`TrackingVectorEnv`.  Every sub-environment is the
 :class:`~auv_mujoco.envs.tracking.TrackingEnv` of the same arguments: the
 same observation, reward, termination and truncation (``observation.py``);
-what differs is that the state of all N lives in numpy arrays (N,) and one
-step advances all of them through the same blocks (Eqs (4)-(5) by RK4, the
-LOS errors, the bound) with the array namespace ``xp.ARRAY`` -- the batch
-path of ``auv_mujoco.batch``.  numpy's vectorised sin/cos/exp may differ
-from libm's by an ulp, so a sub-environment agrees with the single
-environment to round-off, not bit for bit.
+what differs is that the state of all N lives in arrays and one step
+advances all of them in compiled loops over the same compiled blocks
+(``envs.kernels``: ``plants.ode.advance`` for Eqs (4)-(5) by RK4, the LOS
+errors, the bound), so a sub-environment computes the single environment's
+numbers.
 
 Each sub-environment has its own time (its step count since its reset):
 
@@ -28,54 +27,20 @@ array of the failure dicts; ``_failure`` marks which).
 
 from __future__ import annotations
 
-import math
-
 import gymnasium
 import numpy as np
 from gymnasium import spaces
 from gymnasium.vector.utils import batch_space
 
 from ..errors import ScenarioError
-from ..plants.ode import rk4_step
+from ..jit import Entry
+from ..plants.ode import failure_reason, plant_kernel
 from ..uncertainty import UncertaintyStream
-from ..vehicle import effective_parameters
-from ..xp import ARRAY
+from .kernels import advance_envs, observe_envs
 from .observation import OBS_SIZE, Observer, reward_params
 from .tracking import TrackingEnv, load_env_scenario
 
-HALF_PI = 0.5 * math.pi
 _AUTORESET = getattr(gymnasium.vector, "AutoresetMode", None)
-
-
-def array_rhs(scenario):
-    """f(t, s, tau, m, d, G) on arrays, t an array of per-run times (the
-    plant's own right-hand side caches omega(t) by a scalar t)."""
-    from ..disturbance import DISTURBANCES
-    from ..vehicle import kinematics, paper_model, roll_constrained_dynamics
-
-    disturbance = DISTURBANCES[scenario.disturbance.model]
-    scale = scenario.disturbance.scale
-    m44 = scenario.plant.m44
-    roll_constrained = scenario.plant.model == "roll-constrained"
-
-    # RK4's two mid-point stages share a time array, and a step's end is the next
-    # step's start: keyed by the array's identity (the caller passes the same objects)
-    cache = [None, None]
-
-    def rhs(t, s, tau, m, d, G, phase):
-        if t is cache[0]:
-            omega = cache[1]
-        else:
-            omega = disturbance(ARRAY, t, scale, phase)
-            cache[0], cache[1] = t, omega
-        if roll_constrained:
-            x, y, z, theta, psi, u, v, w, q, r = s
-            return kinematics(ARRAY, theta, psi, u, v, w, q, r) + roll_constrained_dynamics(
-                ARRAY, theta, u, v, w, q, r, tau, omega, m, d, G, m44
-            )
-        return paper_model(ARRAY, s, tau, omega, m, d, G)
-
-    return rhs
 
 
 class TrackingVectorEnv(gymnasium.vector.VectorEnv):
@@ -83,46 +48,32 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
 
     metadata = {"render_modes": [], "autoreset_mode": _AUTORESET.NEXT_STEP if _AUTORESET else "NextStep"}
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        scenario=None,
-        overrides=None,
-        randomize: bool = True,
-        draw=None,
-        reward=None,
-        record: bool = False,
-        render_mode=None,
-        render_options=None,
-    ):
+    def __init__(self, num_envs: int = 1, scenario=None, overrides=None, randomize: bool = True, draw=None,
+                 reward=None, record: bool = False, render_mode=None, render_options=None):
         from ..montecarlo import DrawRanges
         from ..params import from_table
 
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ScenarioError("num_envs", num_envs, "an integer >= 1")
         if render_mode is not None:
-            raise ScenarioError(
-                "render_mode",
-                render_mode,
-                "None: the vector env does not render (use the single env's rgb_array, or save and auv-track render)",
-            )
+            raise ScenarioError("render_mode", render_mode, "None: the vector env does not render (use the "
+                                                            "single env's rgb_array, or save and auv-track render)")
         self.scenario = load_env_scenario(scenario, overrides, "ode")
         self.num_envs = N = num_envs
         self.randomize = bool(randomize)
-        self.ranges = (
-            draw
-            if isinstance(draw, DrawRanges)
-            else DrawRanges()
-            if draw is None
-            else from_table(DrawRanges, draw, "draw")
-        )
+        self.ranges = (draw if isinstance(draw, DrawRanges) else
+                       DrawRanges() if draw is None else from_table(DrawRanges, draw, "draw"))
         self.reward_params = reward_params(reward)
         sim = self.scenario.simulation
         self.dt, self.n_steps, self.substeps = sim.dt, sim.n_steps, sim.substeps
         self.h = self.dt / self.substeps
         self.limits = np.array(self.scenario.actuators.limits, float)
         self.observer = Observer(self.scenario)
-        self.rhs = array_rhs(self.scenario)
+        self.plant = plant_kernel(self.scenario)
+        self._advance = Entry(advance_envs)
+        self._observe_all = Entry(observe_envs)
+        o = self.observer
+        self._bound_args = (tuple(float(x) for x in o.lambda1), tuple(float(x) for x in o.lambda2))
         self.single_action_space = spaces.Box(-1.0, 1.0, (3,), np.float64)
         self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float64)
         self.action_space = batch_space(self.single_action_space, N)
@@ -131,14 +82,10 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         self._study_seed = None
         self._next_run = 0
         self._k = None
-        v = self.scenario.vehicle
-        self._m, self._d, self._restoring = v.m, v.d, v.restoring
         u = self.scenario.uncertainty
         self._random_delta = u.mode == "random"
-        if not self._random_delta:  # constant or none: one (m, d, G) for every run and sample
-            stream = UncertaintyStream(u.mode, u.delta, 0)
-            self._delta_constant = stream.draw(0)
-            self._params = effective_parameters(v.m, v.d, v.restoring, self._delta_constant)
+        # constant or none: the same 11 values for every run and sample
+        self._deltas = np.tile(np.array(UncertaintyStream(u.mode, u.delta, 0).draw(0), float), (N, 1))
 
     # ------------------------------------------------------------------ episodes
     def _draw(self, count):
@@ -154,28 +101,20 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
 
     def _start(self, idx, runs):
         """Sub-environments ``idx`` (an int array) start the runs ``runs`` (same length)."""
-        s = self._s
-        for j in range(5):
-            s[j][idx] = runs.eta0[:, j]
-            s[5 + j][idx] = runs.nu0[:, j]
+        self._states[idx, :5] = runs.eta0
+        self._states[idx, 5:] = runs.nu0
         self._k[idx] = 0
         self._phase[idx] = runs.phase
         self._episode[idx] = runs.index
         self._prev_action[idx] = np.nan  # the first step transmits every channel
-        self._failed[idx] = False
         u = self.scenario.uncertainty
         for i, r in zip(idx, runs.seed):
             if self._random_delta:
                 self._streams[i] = UncertaintyStream(u.mode, u.delta, int(r))
-        eta = tuple(s[j][idx] for j in range(5))
-        nu = tuple(s[5 + j][idx] for j in range(5))
-        delta0, _ = self.observer.errors(ARRAY, self._k[idx], eta, nu)
-        for n, i in enumerate(idx):
-            d0 = tuple(float(delta0[c][n]) for c in range(3))
-            sign, lam = self.observer.initial_sign(d0), self.observer.initial_lambda3(d0)
-            for c in range(3):
-                self._s0[c][i] = sign[c]
-                self._lambda3[c][i] = lam[c]
+            s = self._states[i]
+            delta0, _ = self.observer.errors(0, tuple(s[:5]), tuple(s[5:]))
+            self._s0[i] = self.observer.initial_sign(delta0)
+            self._lambda3[i] = self.observer.initial_lambda3(delta0)
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
@@ -186,51 +125,38 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
                 raise ScenarioError("seed", seed, "an integer (the study seed) or None")
             self._study_seed, self._next_run = int(seed), 0
         elif self._study_seed is None:
-            self._study_seed = int(self.np_random.integers(0, 2**31 - 1))
+            self._study_seed = int(self.np_random.integers(0, 2 ** 31 - 1))
         N = self.num_envs
-        self._s = [np.zeros(N) for _ in range(10)]
+        self._states = np.zeros((N, 10))
         self._k = np.zeros(N, np.int64)
         self._phase = np.zeros(N)
         self._episode = np.zeros(N, np.int64)
         self._prev_action = np.full((N, 3), np.nan)
-        self._failed = np.zeros(N, bool)
         self._autoreset = np.zeros(N, bool)
         self._streams = [None] * N
-        self._s0 = [np.ones(N) for _ in range(3)]
-        self._lambda3 = [np.zeros(N) for _ in range(3)]
+        self._s0 = np.ones((N, 3))
+        self._lambda3 = np.zeros((N, 3))
         self._obs = np.zeros((N, OBS_SIZE))
-        self._t = None
-        everyone = np.arange(N)
-        self._start(everyone, self._draw(N))
-        with np.errstate(all="ignore"):
-            self._observe(everyone, self._obs)
+        self._distance = np.zeros(N)
+        self._finite = np.zeros(N, bool)
+        self._codes = np.zeros(N, np.int64)
+        self._start(np.arange(N), self._draw(N))
+        self._observe()
         return self._obs.copy(), {"step": self._k.copy(), "episode": self._episode.copy()}
 
     # ------------------------------------------------------------------ step
-    def _observe(self, idx, out):
-        """Observation rows ``idx``; returns (distance, delta, finite) of those rows."""
-        s = self._s
-        k = self._k[idx]
-        eta = tuple(s[j][idx] for j in range(5))
-        nu = tuple(s[5 + j][idx] for j in range(5))
-        delta, _ = self.observer.errors(ARRAY, k, eta, nu)
-        bound = self.observer.bound(
-            ARRAY, k * self.dt, tuple(x[idx] for x in self._s0), tuple(x[idx] for x in self._lambda3)
-        )
-        ref = self.observer.reference(k)
-        pos = (eta[0] - ref[0], eta[1] - ref[1], eta[2] - ref[2])
-        columns = delta + bound + nu + pos + (eta[3], np.sin(eta[4]), np.cos(eta[4]))
-        rows = np.stack(columns, axis=1)
-        finite = np.isfinite(rows).all(axis=1)
-        out[idx[finite]] = rows[finite]
-        distance = np.sqrt(pos[0] * pos[0] + pos[1] * pos[1] + pos[2] * pos[2])
-        return distance, delta, bound, finite
+    def _observe(self):
+        """Every observation row at its sub-environment's sample (a non-finite one keeps its last value)."""
+        lambda1, lambda2 = self._bound_args
+        self._observe_all(self.observer.table, self._k, self._states, self.dt, self.observer.guidance_args,
+                          self._s0, lambda1, lambda2, self._lambda3, tuple(float(x) for x in self.observer.floor),
+                          self._obs, self._distance, self._finite)
 
     def _uncertainty(self):
-        if not self._random_delta:
-            return self._params
-        draws = np.array([self._streams[i].draw(int(self._k[i])) for i in range(self.num_envs)])  # (N, 11)
-        return effective_parameters(self._m, self._d, self._restoring, tuple(draws.T))
+        if self._random_delta:
+            for i in range(self.num_envs):
+                self._deltas[i] = self._streams[i].draw(int(self._k[i]))
+        return self._deltas
 
     def step(self, actions):
         if self._k is None:
@@ -242,101 +168,59 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         a = np.clip(a, -1.0, 1.0)  # the saturation (6)
         restart = self._autoreset
         rp = self.reward_params
-        with np.errstate(all="ignore"):
-            tau = tuple(a[:, i] * self.limits[i] for i in range(3))
-            n_tx = (a != self._prev_action).sum(axis=1)
-            self._prev_action = a
-            m, d, G = self._uncertainty()
-            s = tuple(self._s)
-            # the previous step's end-time array, when no sub-environment restarted since
-            t = self._t if self._t is not None else self._k * self.dt
-            t_next = (self._k + 1) * self.dt
-            phase = self._phase
-            rhs = self.rhs
-            for j in range(self.substeps):
-                last = j == self.substeps - 1
-                s = rk4_step(
-                    lambda tt, ss, ta, mm, dd, GG: rhs(tt, ss, ta, mm, dd, GG, phase),
-                    t,
-                    s,
-                    self.h,
-                    tau,
-                    m,
-                    d,
-                    G,
-                    t_next if last else None,
-                )
-                t = t + self.h
-            self._t = t_next if not self._autoreset.any() else None
-            self._s = list(s)
-            self._k = np.minimum(self._k + 1, self.n_steps)  # (an ended one restarts below)
-            total = s[0]
-            for x in s[1:]:
-                total = total + x
-            plant_failed = ~np.isfinite(total) | ~(np.abs(s[3]) < HALF_PI)
-            everyone = np.arange(N)
-            distance, delta, bound, finite = self._observe(everyone, self._obs)
-            failed = plant_failed | ~finite
-            reward = (
-                -self.dt
-                * (
-                    rp.effort * (a * a).sum(axis=1)
-                    + rp.distance * distance
-                    + sum(rp.error[i] * np.abs(delta[i]) for i in range(3))
-                )
-                - rp.transmission * n_tx
-            )
-            reward = np.where(
-                failed, -self.dt * rp.effort * (a * a).sum(axis=1) - rp.transmission * n_tx - rp.failure, reward
-            )
-            terminated = failed.copy()
-            outside = np.zeros(N, bool)
-            if rp.terminate_outside_bound:
-                outside = ~failed & (
-                    (np.abs(delta[0]) >= bound[0]) | (np.abs(delta[1]) >= bound[1]) | (np.abs(delta[2]) >= bound[2])
-                )
-                terminated |= outside
-            truncated = (self._k >= self.n_steps) & ~terminated
+        taus = a * self.limits
+        n_tx = (a != self._prev_action).sum(axis=1)
+        self._prev_action = a
+        # an ended sub-environment is stepped too (its result is discarded below): keep k in the table
+        self._k = np.minimum(self._k, self.n_steps - 1)
+        restarting = bool(restart.any())
+        self._advance(self.plant, self._states, self._k, taus, self._uncertainty(), self._phase, self._codes)
+        self._k += 1
+        plant_failed = self._codes != 0
+        self._observe()
+        observation_failed = ~self._finite & ~plant_failed
+        failed = plant_failed | observation_failed
+        effort = (a * a).sum(axis=1)
+        obs = self._obs
+        delta, bound = obs[:, 0:3], obs[:, 3:6]
+        reward = -self.dt * (rp.effort * effort + rp.distance * self._distance + np.abs(delta) @ np.asarray(rp.error))
+        reward -= rp.transmission * n_tx
+        if failed.any():
+            reward = np.where(failed, -self.dt * rp.effort * effort - rp.transmission * n_tx - rp.failure, reward)
+        terminated = failed.copy()
+        outside = np.zeros(N, bool)
+        if rp.terminate_outside_bound:
+            outside = ~failed & (np.abs(delta) >= bound).any(axis=1)
+            terminated |= outside
+        truncated = (self._k >= self.n_steps) & ~terminated
         info = {"step": self._k.copy(), "episode": self._episode.copy()}
-        if failed.any() or outside.any():
+        ended = failed | outside
+        if restarting:
+            ended &= ~restart
+        if ended.any():
             info["failure"] = np.full(N, None, dtype=object)
-            info["_failure"] = failed | outside
-            for i in np.nonzero(failed | outside)[0]:
+            info["_failure"] = ended
+            for i in np.nonzero(ended)[0]:
                 time = float(self._k[i] * self.dt)
                 if outside[i]:
-                    ch = "uqr"[int(np.argmax([abs(delta[c][i]) >= bound[c][i] for c in range(3)]))]
-                    info["failure"][i] = {
-                        "time": time,
-                        "channel": ch,
-                        "reason": "the error reached the bound (transform (24) singular)",
-                    }
+                    ch = "uqr"[int(np.argmax(np.abs(delta[i]) >= bound[i]))]
+                    info["failure"][i] = {"time": time, "channel": ch,
+                                          "reason": "the error reached the bound (transform (24) singular)"}
                 elif plant_failed[i]:
-                    state = tuple(float(x[i]) for x in s)
-                    reason = (
-                        f"pitch theta = {state[3]:.4f} rad reached +-pi/2 (Assumption 4)"
-                        if math.isfinite(sum(state))
-                        else f"non-finite (diverged) state {state}"
-                    )
-                    info["failure"][i] = {"time": time, "channel": "plant", "reason": reason}
+                    info["failure"][i] = {"time": time, "channel": "plant",
+                                          "reason": failure_reason(int(self._codes[i]), self._states[i])}
                 else:
-                    info["failure"][i] = {
-                        "time": time,
-                        "channel": "observation",
-                        "reason": "LOS errors (10)-(16) non-finite",
-                    }
-        if restart.any():  # next-step autoreset: these ended on the previous step
+                    info["failure"][i] = {"time": time, "channel": "observation",
+                                          "reason": "LOS errors (10)-(16) non-finite"}
+        if restarting:  # next-step autoreset: these ended on the previous step
             idx = np.nonzero(restart)[0]
             self._start(idx, self._draw(idx.size))
-            with np.errstate(all="ignore"):
-                self._observe(idx, self._obs)
+            self._observe()
             reward[idx] = 0.0
             terminated[idx] = False
             truncated[idx] = False
             info["step"][idx] = 0
             info["episode"][idx] = self._episode[idx]
-            if "failure" in info:
-                info["failure"][idx] = None
-                info["_failure"][idx] = False
         self._autoreset = terminated | truncated
         return self._obs.copy(), reward, terminated, truncated, info
 
