@@ -34,8 +34,9 @@ def test_sub_environments_are_single_environments(scenario):
     obs, info = vec.reset(seed=5)
     singles, single_obs = [], []
     for j in range(n):
-        env = gym.make("auv_mujoco/Tracking-v0", scenario=scenario, overrides=overrides,
-                       reward={"error": [0.1, 0.1, 0.1]})
+        env = gym.make(
+            "auv_mujoco/Tracking-v0", scenario=scenario, overrides=overrides, reward={"error": [0.1, 0.1, 0.1]}
+        )
         o, i = env.reset(seed=5)
         for _ in range(j):
             o, i = env.reset()
@@ -76,8 +77,12 @@ def test_next_step_autoreset_draws_the_next_runs():
 
 def test_one_failure_ends_only_its_episode():
     n = 3
-    vec = make_vec(n, overrides={"simulation.duration": 20.0, "vehicle.restoring": 0.0, "disturbance.scale": 0.0},
-                   randomize=False, reward={"failure": 7.0})
+    vec = make_vec(
+        n,
+        overrides={"simulation.duration": 20.0, "vehicle.restoring": 0.0, "disturbance.scale": 0.0},
+        randomize=False,
+        reward={"failure": 7.0},
+    )
     vec.reset(seed=0)
     actions = np.zeros((n, 3))
     actions[1, 1] = -1.0  # full nose-down torque on run 1 only: its pitch reaches -pi/2

@@ -24,8 +24,18 @@ def advance_envs(pp, states, ks, taus, deltas, phases, codes):
     """Advance sub-environment r from sample ks[r] to ks[r] + 1, in place
     (``plants.ode.advance_many`` with a sample index per run)."""
     for r in range(states.shape[0]):
-        s = (states[r, 0], states[r, 1], states[r, 2], states[r, 3], states[r, 4],
-             states[r, 5], states[r, 6], states[r, 7], states[r, 8], states[r, 9])
+        s = (
+            states[r, 0],
+            states[r, 1],
+            states[r, 2],
+            states[r, 3],
+            states[r, 4],
+            states[r, 5],
+            states[r, 6],
+            states[r, 7],
+            states[r, 8],
+            states[r, 9],
+        )
         tau = (taus[r, 0], taus[r, 1], taus[r, 2])
         d = deltas[r]
         delta = (d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9], d[10])
@@ -39,8 +49,11 @@ def advance_envs(pp, states, ks, taus, deltas, phases, codes):
 def guidance_errors(table_row, eta, nu, sign, along_track, cap, slope, range_lookahead, rho_d):
     """(delta, target) of one run: the scenario controller's guidance from the
     tabulated p_h, p_h', p_h'' and L(t), L'(t) of its sample (``observation.py``)."""
-    ref = ReferenceSample((table_row[0], table_row[1], table_row[2]), (table_row[3], table_row[4], table_row[5]),
-                          (table_row[6], table_row[7], table_row[8]))
+    ref = ReferenceSample(
+        (table_row[0], table_row[1], table_row[2]),
+        (table_row[3], table_row[4], table_row[5]),
+        (table_row[6], table_row[7], table_row[8]),
+    )
     L, L_rate = table_row[9], table_row[10]
     s_along = 0.0
     if along_track:
@@ -64,9 +77,11 @@ def observe(table_row, s, t, guidance, s0, lambda1, lambda2, lambda3, floor):
     eta = (s[0], s[1], s[2], s[3], s[4])
     nu = (s[5], s[6], s[7], s[8], s[9])
     delta, _ = guidance_errors(table_row, eta, nu, sign, along_track, cap, slope, range_lookahead, rho_d)
-    bound = (transient(t, s0[0], lambda1[0], lambda2[0], lambda3[0])[0] + floor[0],
-             transient(t, s0[1], lambda1[1], lambda2[1], lambda3[1])[0] + floor[1],
-             transient(t, s0[2], lambda1[2], lambda2[2], lambda3[2])[0] + floor[2])
+    bound = (
+        transient(t, s0[0], lambda1[0], lambda2[0], lambda3[0])[0] + floor[0],
+        transient(t, s0[1], lambda1[1], lambda2[1], lambda3[1])[0] + floor[1],
+        transient(t, s0[2], lambda1[2], lambda2[2], lambda3[2])[0] + floor[2],
+    )
     position = (s[0] - table_row[0], s[1] - table_row[1], s[2] - table_row[2])
     return delta, bound, position
 
@@ -78,13 +93,48 @@ def observe_envs(table, ks, states, dt, guidance, s0, lambda1, lambda2, lambda3,
     |p - p_h| and ``finite`` (N,) whether the row was."""
     for r in range(states.shape[0]):
         k = ks[r]
-        s = (states[r, 0], states[r, 1], states[r, 2], states[r, 3], states[r, 4],
-             states[r, 5], states[r, 6], states[r, 7], states[r, 8], states[r, 9])
-        delta, bound, pos = observe(table[k], s, k * dt, guidance,
-                                    (s0[r, 0], s0[r, 1], s0[r, 2]), lambda1, lambda2,
-                                    (lambda3[r, 0], lambda3[r, 1], lambda3[r, 2]), floor)
-        row = (delta[0], delta[1], delta[2], bound[0], bound[1], bound[2], s[5], s[6], s[7], s[8], s[9],
-               pos[0], pos[1], pos[2], s[3], math.sin(s[4]), math.cos(s[4]))
+        s = (
+            states[r, 0],
+            states[r, 1],
+            states[r, 2],
+            states[r, 3],
+            states[r, 4],
+            states[r, 5],
+            states[r, 6],
+            states[r, 7],
+            states[r, 8],
+            states[r, 9],
+        )
+        delta, bound, pos = observe(
+            table[k],
+            s,
+            k * dt,
+            guidance,
+            (s0[r, 0], s0[r, 1], s0[r, 2]),
+            lambda1,
+            lambda2,
+            (lambda3[r, 0], lambda3[r, 1], lambda3[r, 2]),
+            floor,
+        )
+        row = (
+            delta[0],
+            delta[1],
+            delta[2],
+            bound[0],
+            bound[1],
+            bound[2],
+            s[5],
+            s[6],
+            s[7],
+            s[8],
+            s[9],
+            pos[0],
+            pos[1],
+            pos[2],
+            s[3],
+            math.sin(s[4]),
+            math.cos(s[4]),
+        )
         ok = True
         for v in row:
             if v - v != 0.0:

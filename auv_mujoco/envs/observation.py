@@ -165,8 +165,14 @@ class Observer:
     @property
     def guidance_args(self):
         """What ``envs.kernels.observe`` needs of the guidance, as plain values."""
-        return (self.sign, self.along_track, self.along_track_cap, self.along_track_slope, self.range_lookahead,
-                self.rho_d)
+        return (
+            self.sign,
+            self.along_track,
+            self.along_track_cap,
+            self.along_track_slope,
+            self.range_lookahead,
+            self.rho_d,
+        )
 
     def errors(self, k: int, eta, nu):
         """(delta, target) at sample k (``envs.kernels.observe`` of one run).
@@ -177,8 +183,9 @@ class Observer:
         surge command, which another agent does not have, and is left out."""
         from .kernels import guidance_errors
 
-        delta, target = guidance_errors(self.table[k], tuple(float(x) for x in eta), tuple(float(x) for x in nu),
-                                        *self.guidance_args)
+        delta, target = guidance_errors(
+            self.table[k], tuple(float(x) for x in eta), tuple(float(x) for x in nu), *self.guidance_args
+        )
         return tuple(delta), tuple(target)
 
     @property
@@ -210,5 +217,4 @@ class Observer:
         from ..controllers.performance import transient
 
         floor = self.floor
-        return tuple(transient(t, s0[i], self.lambda1[i], self.lambda2[i], lambda3[i])[0] + floor[i]
-                     for i in range(3))
+        return tuple(transient(t, s0[i], self.lambda1[i], self.lambda2[i], lambda3[i])[0] + floor[i] for i in range(3))

@@ -18,7 +18,6 @@ from __future__ import annotations
 import numpy as np
 
 
-
 class PaperPolicy:
     """The scenario's controller and trigger as a policy (normalised held, saturated torques)."""
 

@@ -48,21 +48,39 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
 
     metadata = {"render_modes": [], "autoreset_mode": _AUTORESET.NEXT_STEP if _AUTORESET else "NextStep"}
 
-    def __init__(self, num_envs: int = 1, scenario=None, overrides=None, randomize: bool = True, draw=None,
-                 reward=None, record: bool = False, render_mode=None, render_options=None):
+    def __init__(
+        self,
+        num_envs: int = 1,
+        scenario=None,
+        overrides=None,
+        randomize: bool = True,
+        draw=None,
+        reward=None,
+        record: bool = False,
+        render_mode=None,
+        render_options=None,
+    ):
         from ..montecarlo import DrawRanges
         from ..params import from_table
 
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ScenarioError("num_envs", num_envs, "an integer >= 1")
         if render_mode is not None:
-            raise ScenarioError("render_mode", render_mode, "None: the vector env does not render (use the "
-                                                            "single env's rgb_array, or save and auv-track render)")
+            raise ScenarioError(
+                "render_mode",
+                render_mode,
+                "None: the vector env does not render (use the single env's rgb_array, or save and auv-track render)",
+            )
         self.scenario = load_env_scenario(scenario, overrides, "ode")
         self.num_envs = N = num_envs
         self.randomize = bool(randomize)
-        self.ranges = (draw if isinstance(draw, DrawRanges) else
-                       DrawRanges() if draw is None else from_table(DrawRanges, draw, "draw"))
+        self.ranges = (
+            draw
+            if isinstance(draw, DrawRanges)
+            else DrawRanges()
+            if draw is None
+            else from_table(DrawRanges, draw, "draw")
+        )
         self.reward_params = reward_params(reward)
         sim = self.scenario.simulation
         self.dt, self.n_steps, self.substeps = sim.dt, sim.n_steps, sim.substeps
@@ -125,7 +143,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
                 raise ScenarioError("seed", seed, "an integer (the study seed) or None")
             self._study_seed, self._next_run = int(seed), 0
         elif self._study_seed is None:
-            self._study_seed = int(self.np_random.integers(0, 2 ** 31 - 1))
+            self._study_seed = int(self.np_random.integers(0, 2**31 - 1))
         N = self.num_envs
         self._states = np.zeros((N, 10))
         self._k = np.zeros(N, np.int64)
@@ -148,9 +166,21 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
     def _observe(self):
         """Every observation row at its sub-environment's sample (a non-finite one keeps its last value)."""
         lambda1, lambda2 = self._bound_args
-        self._observe_all(self.observer.table, self._k, self._states, self.dt, self.observer.guidance_args,
-                          self._s0, lambda1, lambda2, self._lambda3, tuple(float(x) for x in self.observer.floor),
-                          self._obs, self._distance, self._finite)
+        self._observe_all(
+            self.observer.table,
+            self._k,
+            self._states,
+            self.dt,
+            self.observer.guidance_args,
+            self._s0,
+            lambda1,
+            lambda2,
+            self._lambda3,
+            tuple(float(x) for x in self.observer.floor),
+            self._obs,
+            self._distance,
+            self._finite,
+        )
 
     def _uncertainty(self):
         if self._random_delta:
@@ -204,14 +234,23 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
                 time = float(self._k[i] * self.dt)
                 if outside[i]:
                     ch = "uqr"[int(np.argmax(np.abs(delta[i]) >= bound[i]))]
-                    info["failure"][i] = {"time": time, "channel": ch,
-                                          "reason": "the error reached the bound (transform (24) singular)"}
+                    info["failure"][i] = {
+                        "time": time,
+                        "channel": ch,
+                        "reason": "the error reached the bound (transform (24) singular)",
+                    }
                 elif plant_failed[i]:
-                    info["failure"][i] = {"time": time, "channel": "plant",
-                                          "reason": failure_reason(int(self._codes[i]), self._states[i])}
+                    info["failure"][i] = {
+                        "time": time,
+                        "channel": "plant",
+                        "reason": failure_reason(int(self._codes[i]), self._states[i]),
+                    }
                 else:
-                    info["failure"][i] = {"time": time, "channel": "observation",
-                                          "reason": "LOS errors (10)-(16) non-finite"}
+                    info["failure"][i] = {
+                        "time": time,
+                        "channel": "observation",
+                        "reason": "LOS errors (10)-(16) non-finite",
+                    }
         if restarting:  # next-step autoreset: these ended on the previous step
             idx = np.nonzero(restart)[0]
             self._start(idx, self._draw(idx.size))
