@@ -23,9 +23,21 @@ if not _os.path.isdir(_os.path.join(__path__[0], "controllers")) and _os.path.is
 del _os, _root
 
 from .envs import register_envs as _register_envs  # noqa: E402
-from .scenario import load_scenario  # noqa: E402
-from .simulation import simulate  # noqa: E402
 
 _register_envs()  # gymnasium ids auv_mujoco/Tracking-v0 and auv_mujoco/TrackingMuJoCo-v0
+
+
+def __getattr__(name):
+    # load_scenario and simulate on first use: importing the package (the CLI's
+    # --help, --version) does not load numba and the compiled blocks
+    if name == "load_scenario":
+        from .scenario import load_scenario
+
+        return load_scenario
+    if name == "simulate":
+        from .simulation import simulate
+
+        return simulate
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = ["load_scenario", "simulate", "__version__"]

@@ -31,7 +31,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-HEAVY = ("matplotlib", "imageio", "mujoco", "gymnasium", "scipy")
+HEAVY = ("matplotlib", "imageio", "mujoco", "gymnasium", "numba", "scipy")
 
 
 def _wall(cmd, repeat):

@@ -201,19 +201,16 @@ def test_fresh_install_runs_the_cli_outside_the_source_tree(fresh_env):
     assert sorted(p.name for p in work.iterdir()) == ["out"]  # nothing written beside --out
 
 
-HEAVY = ("matplotlib", "imageio", "mujoco")
-
-
 @pytest.mark.parametrize(
-    "code",
+    "code, heavy",
     [
-        # what `auv-track run --help` imports: the parser of every command
-        "from auv_mujoco import cli; cli.build_parser()",
-        # what a Monte-Carlo worker imports to run a chunk
-        "from auv_mujoco.montecarlo import run_chunk",
+        # what `auv-track run --help` imports: the parser of every command (no compiler either)
+        ("from auv_mujoco import cli; cli.build_parser()", ("matplotlib", "imageio", "mujoco", "numba")),
+        # what a Monte-Carlo worker imports to run a chunk (numba: the chunk is the compiled loop)
+        ("from auv_mujoco.montecarlo import run_chunk", ("matplotlib", "imageio", "mujoco")),
     ],
 )
-def test_light_imports(code):
-    probe = code + f"; import sys, json; print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"
+def test_light_imports(code, heavy):
+    probe = code + f"; import sys, json; print(json.dumps([m for m in {heavy!r} if m in sys.modules]))"
     loaded = json.loads(subprocess.check_output([sys.executable, "-c", probe], text=True, env=_clean_env()))
     assert loaded == [], f"{code!r} imported {loaded}"
