@@ -121,6 +121,7 @@ def fresh_env(dists, tmp_path_factory):
     )
     # where this test run's dependencies live (numpy, mujoco, ...): after the fresh site-packages
     deps = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
+    deps |= {p for p in sys.path if p.endswith("site-packages")}  # and any this environment itself extends to
     (site / "zz_test_dependencies.pth").write_text("\n".join(sorted(deps)) + "\n")
     proc = subprocess.run(
         check=False,
