@@ -50,7 +50,7 @@ def test_interrupting_a_save_leaves_the_old_result_loadable(tmp_path, monkeypatc
         Path(path).write_bytes(b"PK\x03\x04" + b"\x00" * 100)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(np, "savez_compressed", interrupted)
+    monkeypatch.setattr(np, "savez", interrupted)  # what Results.save writes with
     with pytest.raises(KeyboardInterrupt):
         demo_results(0.2, dt=0.01).save(out)
     monkeypatch.undo()
