@@ -275,6 +275,26 @@ class PoseMap:
         """(N, 3) NED positions -> (N, 3) world positions."""
         return self.origin + np.asarray(ned, dtype=float) @ self.A.T
 
+    def set_qpos(self, model, qpos, eta, phi: float = 0.0) -> None:
+        """Pose the vehicle at eta = (x, y, z, theta, psi) and roll phi; other joints at qpos0."""
+        x, y, z, theta, psi = (float(v) for v in eta)
+        qpos[:] = model.qpos0
+        if self.free >= 0:
+            import mujoco
+
+            qpos[self.free:self.free + 3] = (x, -y, -z)
+            # R_mj = F R_zyx(phi, theta, psi) F: the quaternion of F's conjugation of R
+            F = np.diag([1.0, -1.0, -1.0])
+            quat = np.empty(4)
+            mujoco.mju_mat2Quat(quat, (F @ _rotation_zyx(phi, theta, psi) @ F).flatten())
+            qpos[self.free + 3:self.free + 7] = quat
+            return
+        qpos[self.qpos_x] = x
+        qpos[self.qpos_y] = y
+        qpos[self.qpos_z] = z
+        qpos[self.qpos_psi] = psi
+        qpos[self.qpos_theta] = theta
+
 
 def _qpos_adr(model, mujoco, name):
     jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
@@ -409,6 +429,13 @@ class RunRenderer:
 
             self.panel = Panel(results, o.width, self.panel_height, n_valid)
 
+    def update_samples(self, lo: int, hi: int):
+        """Re-read log rows lo:hi of a run that is still being written (a
+        Gymnasium episode rendered as it goes); rows before ``lo`` must not
+        have changed since they were drawn."""
+        self.world_eta[lo:hi] = self.pose.world(self.results["eta"][lo:hi, :3])
+        self.world_target[lo:hi] = self.pose.world(self.results["target"][lo:hi])
+
     # -------------------------------------------------------------- setup
     @staticmethod
     def _valid_samples(results) -> int:
@@ -517,28 +544,9 @@ class RunRenderer:
 
     # -------------------------------------------------------------- frames
     def set_pose(self, k: int):
-        mujoco, p, d = self.mujoco, self.pose, self.data
-        x, y, z, theta, psi = (float(v) for v in self.results["eta"][k])
-        if p.free >= 0:
-            phi = float(self.results["roll"][k][0]) if "roll" in self.results.layout.names else 0.0
-            d.qpos[:] = self.model.qpos0
-            d.qpos[p.free:p.free + 3] = (x, -y, -z)
-            # R_mj = F R_zyx(phi, theta, psi) F: the quaternion of F's conjugation of R
-            R = _rotation_zyx(phi, theta, psi)
-            F = np.diag([1.0, -1.0, -1.0])
-            quat = np.empty(4)
-            mujoco.mju_mat2Quat(quat, (F @ R @ F).flatten())
-            d.qpos[p.free + 3:p.free + 7] = quat
-            self._spin_propeller(k)
-            mujoco.mj_kinematics(self.model, d)
-            mujoco.mj_camlight(self.model, d)
-            return
-        d.qpos[:] = self.model.qpos0
-        d.qpos[p.qpos_x] = x
-        d.qpos[p.qpos_y] = y
-        d.qpos[p.qpos_z] = z
-        d.qpos[p.qpos_psi] = psi
-        d.qpos[p.qpos_theta] = theta
+        mujoco, d = self.mujoco, self.data
+        phi = float(self.results["roll"][k][0]) if "roll" in self.results.layout.names else 0.0
+        self.pose.set_qpos(self.model, d.qpos, self.results["eta"][k], phi)
         self._spin_propeller(k)
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_camlight(self.model, d)
