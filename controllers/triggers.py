@@ -13,6 +13,14 @@
   x / sqrt(x^2 + eps^2) in place of tanh: away from v_e = 0 it is
   -(1 + mu)(|tau| + jbar) sign(v_e).  The condition is checked at the
   sampling instants, so inter-event times are whole samples (>= dt).
+
+  Option ``transmit = "command"`` (off: ``"paper"``, (48) as printed) sends
+  the control law's command itself, n_v = tau_av, with the same relative
+  threshold (50) and decaying mu (51).  Away from v_e = 0, (48) is
+  -(1 + mu)(|tau| + jbar) sign(v_e): it keeps |tau| but takes its sign from
+  v_e, which the H-infinity law (47) does not share (its drift and filter
+  feed-forward terms dominate once v_e is small), so the paper's reading
+  tracks worse than the command it replaces (docs/triggers.md measures it).
 * :class:`PeriodicTrigger`: time-triggered, tau_bar = tau every ``every``
   samples (``every = 1``: the untriggered controller).
 
@@ -76,6 +84,10 @@ class DynamicRelativeThresholdParams:
                          doc="jbar > j / (1 - mu0); Table 3 (NOTES 11)")
     epsilon: tuple = param([3.0, 3.0, 3.0], kind="floats", length=3, gt=0,
                            doc="smoothing width eps of (48); Table 3")
+    transmit: str = param("paper", kind="str", choices=("paper", "command"),
+                          doc="what is transmitted: n_v of (48) as printed ('paper'), or the H-infinity "
+                              "command tau_av itself with the same threshold (50) and mu (51) ('command'; "
+                              "docs/triggers.md: (48) takes its sign from v_e, not from the command)")
 
     def check(self, prefix):
         check_jbar(prefix, self.j, self.j_bar, self.mu0, "mu0")
@@ -89,6 +101,8 @@ class DynamicRelativeThresholdTrigger(Trigger):
         self.xp = xp
         # (eps^2, jbar, j) per channel, looked up once
         self._channels = tuple((params.epsilon[i] * params.epsilon[i], params.j_bar[i], params.j[i]) for i in range(3))
+        # the relative-threshold baseline shares this update and has no option
+        self._send_command = getattr(params, "transmit", "paper") == "command"
         self.reset()
 
     def reset(self):
@@ -109,9 +123,12 @@ class DynamicRelativeThresholdTrigger(Trigger):
             tau = command[i]
             ve = velocity_error[i]
             mu = mus[i]
-            a = ve * tau
-            b = ve * jb
-            n = -(1.0 + mu) * (a * tau / xp.sqrt(a * a + eps2) + b * jb / xp.sqrt(b * b + eps2))
+            if self._send_command:
+                n = tau
+            else:
+                a = ve * tau
+                b = ve * jb
+                n = -(1.0 + mu) * (a * tau / xp.sqrt(a * a + eps2) + b * jb / xp.sqrt(b * b + eps2))
             if k == 0:
                 fire = xp.abs(n) >= 0.0  # every channel transmits at t = 0
             else:
