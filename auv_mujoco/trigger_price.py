@@ -255,6 +255,7 @@ def markdown(results: dict, notes: dict) -> str:
     for study, rows in results.items():
         lines += [f"### {titles[study]}", "", notes[study], ""]
         lines += verdict_lines(rows)
+        lines += [""] + equal_tracking_lines(rows)
         lines += ["", "| trigger | runs | failed | saved (mean u, q, r) | saved u / q / r | ITAE / untriggered "
                   "| ITAE ratio ρ / θ / φ | mean \\|p − p_h\\| after T_c (m) | on ITAE front | ITAE excess "
                   "| on distance front | distance excess |",
@@ -269,6 +270,38 @@ def markdown(results: dict, notes: dict) -> str:
                 f"| {'yes' if r['front_distance'] else 'no'} | {_num(r['excess_distance'])} |")
         lines.append("")
     return "\n".join(lines) + "\n"
+
+
+EQUAL_TRACKING = (1.5, 3.0, 10.0)
+"""ITAE-ratio caps of the equal-tracking table: the best saving of each family among its points under the cap."""
+
+
+def equal_tracking(rows, caps=EQUAL_TRACKING) -> list[dict]:
+    """Per family: the highest saving among its points with ITAE ratio <= cap (no failed run), per cap."""
+    out = []
+    for fam in MARKERS:
+        entry = {"family": fam}
+        for cap in caps:
+            sel = [r for r in rows if r["family"] == fam and r["failed"] == 0 and r["itae_ratio"] is not None
+                   and r["saved"] is not None and r["itae_ratio"] <= cap]
+            best = max(sel, key=lambda r: r["saved"]) if sel else None
+            entry[cap] = None if best is None else {"saved": best["saved"], "label": best["label"],
+                                                    "itae_ratio": best["itae_ratio"]}
+        if any(entry[c] is not None for c in caps) or any(r["family"] == fam for r in rows):
+            out.append(entry)
+    return out
+
+
+def equal_tracking_lines(rows, caps=EQUAL_TRACKING) -> list[str]:
+    lines = ["Best saving of each family at equal tracking (ITAE ratio at most the cap):", "",
+             "| family | " + " | ".join(f"ITAE ratio ≤ {c:g}" for c in caps) + " |",
+             "|---|" + "---|" * len(caps)]
+    for e in equal_tracking(rows, caps):
+        if not any(r["family"] == e["family"] for r in rows):
+            continue
+        cells = ["–" if e[c] is None else f"{_pct(e[c]['saved'])} ({e[c]['label']})" for c in caps]
+        lines.append(f"| {e['family']} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def verdict(rows) -> dict:

@@ -8,6 +8,19 @@ auv-track reproduce --out results/study --no-progress > /dev/null
 auv-track pt-study --runs 200 --out results/pt-study --no-progress > /dev/null
 cp results/pt-study/pt_study.png renders/pt_study.png
 auv-track params --out docs/parameters.md > /dev/null
+auv-track hinf --out results/hinf --no-progress > /dev/null
+cp results/hinf/hinf.png renders/hinf.png
+auv-track triggers --out results/triggers --no-progress > /dev/null
+cp results/triggers/triggers.png renders/triggers.png
+python3 - <<'PY'
+import re
+from pathlib import Path
+for doc, name, table in (("docs/hinf.md", "hinf", "results/hinf/hinf.md"),
+                         ("docs/triggers.md", "triggers", "results/triggers/triggers.md")):
+    text, body = Path(doc).read_text(), Path(table).read_text().strip()
+    pattern = re.compile(rf"(<!-- generated:{name} -->\n).*?(\n<!-- /generated -->)", re.S)
+    Path(doc).write_text(pattern.sub(lambda m: m.group(1) + body + m.group(2), text))
+PY
 AUV_TRACK="$(command -v auv-track)" bash renders/make_readme_media.sh
 python3 - <<'PY'
 from pathlib import Path
@@ -18,5 +31,5 @@ Path("docs/study.md").write_text(
     "values appear only in columns labelled \"paper\". See [baselines.md](baselines.md) for the methods and why "
     "our numbers differ from the paper's.\n\n" + t)
 PY
-echo "regenerated: docs/repairs.md docs/acceptance.md docs/study.md docs/parameters.md renders/*.png"
+echo "regenerated: docs/repairs.md docs/acceptance.md docs/study.md docs/parameters.md docs/hinf.md docs/triggers.md renders/*.png"
 python3 docs/update_readme.py

@@ -179,8 +179,13 @@ def test_quick_command_writes_its_outputs_and_only_them(run_cli, tmp_path):
     assert sorted(x.name for x in out.iterdir()) == ["hinf.csv", "hinf.json", "hinf.md", "hinf.png"]
     report = json.loads((out / "hinf.json").read_text())
     runs = report["runs"]
-    # every disturbed run has its three gains (none of the quick runs fails)
-    assert all(r["gain_raw"] is not None and r["gain_lumped"] is not None for r in runs if r["family"] != "none")
+    # every disturbed run has its gains (none of the quick runs fails); the quick step starts at 2 s,
+    # after this 1.5 s horizon: omega = 0 there, and a gain over a zero disturbance is undefined
+    for r in runs:
+        if r["family"] == "step":
+            assert r["norm_omega"] == 0.0 and r["gain_raw"] is None
+        elif r["family"] != "none":
+            assert r["norm_omega"] > 0 and r["gain_raw"] is not None and r["gain_lumped"] is not None
     for v in report["verdict"]:
         assert v["gain_incremental_below_upsilon"] == (v["gain_incremental"] < v["upsilon"])
     assert "Largest gain" in (out / "hinf.md").read_text()

@@ -17,6 +17,8 @@ from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_f
 from ._outputs import check_out, write_text, write_with
 
 NAME = "hinf"
+DEFAULT_DURATION = 20.0
+"""s: four settling times T_c of the default, and the longest sine period of the grid but one."""
 HELP = "measure the empirical L2 gain from the disturbance to Z (32) against Upsilon; table and figure"
 
 
@@ -24,7 +26,7 @@ def add_arguments(p):
     add_scenario_arguments(p, plant=False)
     p.add_argument("--out", metavar="DIR", default=None, help="output folder (default runs/hinf)")
     p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="horizon of every run (s); default: the scenario's (40 s), 8 s with --quick")
+                   help=f"horizon of every run (s); default {DEFAULT_DURATION:g} s, 8 s with --quick")
     p.add_argument("--quick", action="store_true", help="one point per disturbance family (what the tests run)")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2; 1: in this process)")
     p.add_argument("--json", action="store_true", help="print the verdict JSON on stdout")
@@ -52,7 +54,7 @@ def main(args) -> int:
     check_args(args, scenario)
     out = check_out(args.out, "runs/hinf")
     grid = hinf.QUICK_GRID if args.quick else hinf.Grid()
-    duration = args.duration or (hinf.QUICK_DURATION if args.quick else scenario.simulation.duration)
+    duration = args.duration or (hinf.QUICK_DURATION if args.quick else DEFAULT_DURATION)
     progress = None if (args.json or args.no_progress) else ProgressBar("hinf")
     rows = hinf.run_study(scenario, grid, duration, workers=args.workers, progress=progress)
     verdicts = hinf.verdict(rows)

@@ -19,7 +19,7 @@ NAME = "triggers"
 HELP = "sweep every event-trigger family's thresholds; Pareto front of transmissions saved vs ITAE and distance"
 
 DEFAULT_MC_RUNS = 32
-DEFAULT_MC_DURATION = 10.0
+DEFAULT_MC_DURATION = 20.0
 QUICK = {"duration": 6.0, "mc_runs": 4, "mc_duration": 6.0}
 
 
