@@ -446,8 +446,43 @@ def _yes(x):
     return "–" if x is None else ("yes" if x else "**no**")
 
 
+READINGS = (("gain_raw", "raw ‖Z‖/‖ω‖"), ("gain_incremental", "incremental ‖Z−Z⁰‖/‖ω‖"),
+            ("gain_lumped", "lumped ‖Z‖/‖f‖"), ("gain_lumped_channel_max", "per-channel ‖Z_v‖/‖f_v‖"))
+
+
+def summary_lines(rows) -> list[str]:
+    """The answer in words: does every gain stay below Upsilon, and by how much at worst."""
+    disturbed = [r for r in rows if r["family"] != "none"]
+    failed = [r for r in disturbed if r["failure"] is not None]
+    worst = None
+    above = []
+    for r in disturbed:
+        for key, name in READINGS:
+            if r[key] is None:
+                continue
+            share = r[key] / r["upsilon"]
+            if worst is None or share > worst[0]:
+                worst = (share, key, name, r)
+            if not r[key] < r["upsilon"]:
+                above.append((name, r))
+    lines = [f"- {len(disturbed)} disturbed runs, {len(failed)} failed."]
+    if worst is None:
+        return lines + ["- No gain could be computed."]
+    share, key, name, r = worst
+    if above:
+        lines.append(f"- **{len(above)} measured gains reach or exceed Υ**: "
+                     + "; ".join(f"{n} of {x['label']} ({x['config']}, {x['start']}, Υ = {x['upsilon']:g})"
+                                 for n, x in above[:5]) + ("; ..." if len(above) > 5 else "") + ".")
+    else:
+        lines.append("- **Every measured gain stays below Υ**, for every family, scale, trigger, start and Υ.")
+    lines.append(f"- The largest gain relative to its Υ is the {name} of {r['label']} ({r['config']}, {r['start']}, "
+                 f"Υ = {r['upsilon']:g}): {r[key]:.3g}, i.e. "
+                 f"{100 * share:.2g} % of Υ.")
+    return lines
+
+
 def markdown(rows, verdicts, note: str) -> str:
-    lines = [note, "", "### Largest gain over the disturbed runs, against Υ", "",
+    lines = [note, ""] + summary_lines(rows) + ["", "### Largest gain over the disturbed runs, against Υ", "",
              "| trigger | start | runs | failed | Υ | max raw ‖Z‖/‖ω‖ | < Υ | max incremental ‖Z−Z⁰‖/‖ω‖ | < Υ "
              "| at | max lumped ‖Z‖/‖f‖ | < Υ | max per-channel ‖Z_v‖/‖f_v‖ | < Υ |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]

@@ -189,3 +189,15 @@ def test_quick_command_writes_its_outputs_and_only_them(run_cli, tmp_path):
     for v in report["verdict"]:
         assert v["gain_incremental_below_upsilon"] == (v["gain_incremental"] < v["upsilon"])
     assert "Largest gain" in (out / "hinf.md").read_text()
+
+
+def test_summary_says_when_a_gain_reaches_upsilon():
+    def row(g, u=1.0):
+        return {"family": "sine", "failure": None, "upsilon": u, "label": "s", "config": "trigger",
+                "start": "paper", "gain_raw": g, "gain_incremental": g / 2, "gain_lumped": None,
+                "gain_lumped_channel_max": None}
+
+    below = hinf.summary_lines([row(0.5), row(0.04, 0.1)])
+    assert "stays below" in below[1] and "50 % of Υ" in below[2]
+    above = hinf.summary_lines([row(0.5), row(0.1, 0.1)])
+    assert "reach or exceed" in above[1] and "100 % of Υ" in above[2]
