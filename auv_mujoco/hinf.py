@@ -477,7 +477,7 @@ def summary_lines(rows) -> list[str]:
         lines.append("- **Every measured gain stays below Υ**, for every family, scale, trigger, start and Υ.")
     lines.append(f"- The largest gain relative to its Υ is the {name} of {r['label']} ({r['config']}, {r['start']}, "
                  f"Υ = {r['upsilon']:g}): {r[key]:.3g}, i.e. "
-                 f"{100 * share:.2g} % of Υ.")
+                 f"{100 * share:.3g} % of Υ.")
     return lines
 
 
