@@ -13,10 +13,12 @@ import math
 import sys
 
 from ..errors import EXIT_OK, ScenarioError
+from ..atomic import check_output_folder, folder
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
-from ._outputs import check_out, write_text, write_with
+from ._study import report as report_replaced
 
 NAME = "hinf"
+FILES = ("hinf.md", "hinf.csv", "hinf.json", "hinf.png")
 DEFAULT_DURATION = 20.0
 """s: four settling times T_c of the default, and the longest sine period of the grid but one."""
 HELP = "measure the empirical L2 gain from the disturbance to Z (32) against Upsilon; table and figure"
@@ -52,7 +54,7 @@ def main(args) -> int:
 
     scenario = scenario_from_args(args)
     check_args(args, scenario)
-    out = check_out(args.out, "runs/hinf")
+    out = check_output_folder(args.out or "runs/hinf", known=FILES)
     grid = hinf.QUICK_GRID if args.quick else hinf.Grid()
     duration = args.duration or (hinf.QUICK_DURATION if args.quick else DEFAULT_DURATION)
     progress = None if (args.json or args.no_progress) else ProgressBar("hinf")
@@ -65,17 +67,17 @@ def main(args) -> int:
             f"{scenario.uncertainty.mode} Δ = {scenario.uncertainty.delta:g}; "
             f"{'--quick grid' if args.quick else 'full grid'}.")
     md = hinf.markdown(rows, verdicts, note)
-    out.mkdir(parents=True, exist_ok=True)
     from ..montecarlo import csv_text
 
     table = [{k: v for k, v in r.items() if k != "failure"} for r in rows]
-    write_text(out / "hinf.csv", csv_text(table))
     report = {"study": {"kind": "hinf", "scenario": scenario.source, "overrides": list(args.overrides),
                         "duration": duration, "quick": bool(args.quick)},
               "verdict": verdicts, "runs": rows}
-    write_text(out / "hinf.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
-    write_text(out / "hinf.md", md)
-    write_with(out / "hinf.png", lambda tmp: hinf.figure(tmp, rows, "Empirical L2 gains ω → Z (32) against Υ"))
+    with folder(out, report_replaced) as tmp:  # the folder as a unit
+        (tmp / "hinf.csv").write_text(csv_text(table))
+        (tmp / "hinf.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
+        (tmp / "hinf.md").write_text(md)
+        hinf.figure(tmp / "hinf.png", rows, "Empirical L2 gains ω → Z (32) against Υ")
     if args.json:
         print_json(verdicts)
     else:

@@ -12,10 +12,13 @@ import json
 import sys
 
 from ..errors import EXIT_OK
+from ..atomic import check_output_folder, folder
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
-from ._outputs import check_out, write_text, write_with
+from ._study import check_seed
+from ._study import report as report_replaced
 
 NAME = "triggers"
+FILES = ("triggers.md", "triggers.csv", "triggers.json", "triggers.png")
 HELP = "sweep every event-trigger family's thresholds; Pareto front of transmissions saved vs ITAE and distance"
 
 DEFAULT_MC_RUNS = 32
@@ -57,7 +60,8 @@ def main(args) -> int:
 
         raise ScenarioError("plant.name", scenario.plant.name, "'ode' (the Monte-Carlo batches need it)")
     ranges = mc.parse_draws(args.draw)
-    out = check_out(args.out, "runs/triggers")
+    check_seed(args.seed)
+    out = check_output_folder(args.out or "runs/triggers", known=FILES)
     spec, mc_spec = (tp.QUICK, tp.QUICK) if args.quick else (tp.FULL, tp.MC_GRID)
     progress = None if (args.json or args.no_progress) else ProgressBar("triggers")
     results = tp.run(scenario, spec, mc_spec, duration, mc_runs, mc_duration, ranges, args.seed,
@@ -71,19 +75,18 @@ def main(args) -> int:
              "montecarlo": f"{mc_runs} random starts per point (draws {to_table(ranges)}, seed {seed}), the same "
                            f"at every point, {mc_duration:g} s each; means over the completed runs."}
     md = tp.markdown(results, notes)
-    out.mkdir(parents=True, exist_ok=True)
     flat = [{"study": study, **{k: (json.dumps(v) if isinstance(v, dict) else v) for k, v in r.items()}}
             for study, rows in results.items() for r in rows]
-    write_text(out / "triggers.csv", mc.csv_text(flat))
     verdicts = {study: tp.verdict(rows) for study, rows in results.items()}
     report = {"study": {"kind": "triggers", "scenario": scenario.source, "overrides": list(args.overrides),
                         "duration": duration, "mc_runs": mc_runs, "mc_duration": mc_duration,
                         "draw": to_table(ranges), "seed": seed, "quick": bool(args.quick)},
               "verdict": verdicts, "points": results}
-    write_text(out / "triggers.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
-    write_text(out / "triggers.md", md)
-    write_with(out / "triggers.png", lambda tmp: tp.figure(tmp, results, "The event trigger's price: "
-                                                                         "transmissions against tracking"))
+    with folder(out, report_replaced) as tmp:  # the folder as a unit
+        (tmp / "triggers.csv").write_text(mc.csv_text(flat))
+        (tmp / "triggers.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
+        (tmp / "triggers.md").write_text(md)
+        tp.figure(tmp / "triggers.png", results, "The event trigger's price: transmissions against tracking")
     if args.json:
         print_json(verdicts)
     else:
