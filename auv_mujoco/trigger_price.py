@@ -74,6 +74,7 @@ class Point:
     label: str
     table: dict      # the [trigger] table
     paper: bool = False  # the paper's own trigger with Table 3's values
+    twin: bool = False   # the transmit = "command" variant with Table 3's values
 
 
 def _scaled(values, s):
@@ -125,8 +126,9 @@ def grid_points(spec: GridSpec, t3: dict) -> list[Point]:
                          "j_bar": _scaled(jb, s), "epsilon": list(eps), "transmit": transmit}
                 is_paper = transmit == "paper" and s == 1.0 and list(table["mu0"]) == list(t3["mu0"])
                 name = "paper" if transmit == "paper" else "paper, transmit = command"
+                is_twin = transmit == "command" and s == 1.0 and list(table["mu0"]) == list(t3["mu0"])
                 pts.append(Point("paper" if transmit == "paper" else "paper-command",
-                                 f"{name}: thresholds x{s:g}, mu0 {mu0:g}", table, is_paper))
+                                 f"{name}: thresholds x{s:g}, mu0 {mu0:g}", table, is_paper, is_twin))
     for s in spec.relative_scales:
         for mu in spec.relative_mu:
             pts.append(Point("relative-threshold", f"relative: thresholds x{s:g}, mu {mu:g}",
@@ -195,7 +197,7 @@ def point_rows(points, summaries) -> list[dict]:
     rows = []
     for pt, sums in zip(points, summaries):
         done = [s for s in sums if s["failure"] is None]
-        row = {"family": pt.family, "label": pt.label, "paper": pt.paper, "runs": len(sums),
+        row = {"family": pt.family, "label": pt.label, "paper": pt.paper, "twin": pt.twin, "runs": len(sums),
                "failed": len(sums) - len(done), "trigger": pt.table}
         for ch in CHANNELS:
             row[f"saved_{ch}"] = _mean([s["saved"][ch] for s in done])
@@ -317,7 +319,20 @@ def verdict(rows) -> dict:
         best = min(better, key=lambda r: r[cost]) if better else None
         out[f"best_at_paper_saving_{cost}"] = None if best is None else {
             "label": best["label"], "saved": best["saved"], cost: best[cost]}
+    twin = next((r for r in rows if r.get("twin")), None)
+    if twin is not None:
+        out["variant"] = {"label": twin["label"], "saved": twin["saved"], "failed": twin["failed"],
+                          **{cost: twin[cost] for cost in COSTS},
+                          **{f"on_front_{cost}": twin[f"front_{cost}"] for cost in COSTS},
+                          **{f"dominates_paper_{cost}": _dominates(twin, paper, cost) for cost in COSTS}}
     return out
+
+
+def _dominates(a, b, cost) -> bool | None:
+    """a at least as good as b in saved and cost, and better in one."""
+    if None in (a["saved"], b["saved"], a[cost], b[cost]) or a["failed"]:
+        return None
+    return a["saved"] >= b["saved"] and a[cost] <= b[cost] and (a["saved"] > b["saved"] or a[cost] < b[cost])
 
 
 def verdict_lines(rows) -> list[str]:
@@ -333,6 +348,16 @@ def verdict_lines(rows) -> list[str]:
                                         f"(saved {_pct(best['saved'])}, {name} {_num(best[cost])})")
         lines.append(f"- {name}: the paper's trigger (saved {_pct(v['paper_saved'])}, {name} "
                      f"{_num(v['paper_' + cost])}) is {where}{tail}.")
+    t = v.get("variant")
+    if t is not None:
+        def yes(x):
+            return "–" if x is None else ("yes" if x else "no")
+
+        lines.append(f"- The variant `transmit = \"command\"` at the same thresholds saves {_pct(t['saved'])}, ITAE "
+                     f"{_num(t['itae_ratio'])}, distance {_num(t['distance'])}; on the ITAE / distance front: "
+                     f"{yes(t['on_front_itae_ratio'])} / {yes(t['on_front_distance'])}; it dominates the paper's "
+                     f"point in ITAE / distance: {yes(t['dominates_paper_itae_ratio'])} / "
+                     f"{yes(t['dominates_paper_distance'])}.")
     return lines
 
 

@@ -227,3 +227,17 @@ def test_quick_command_writes_its_outputs_and_only_them(run_cli, tmp_path):
         assert rows[0]["label"] == "periodic every 1" and rows[0]["saved"] == 0.0
         assert sum(r["paper"] for r in rows) == 1
         assert study in report["verdict"]
+
+
+def test_verdict_reports_the_command_variant_and_whether_it_dominates():
+    pts = [tp.Point("periodic", "every 1", {"name": "periodic", "every": 1}),
+           tp.Point("paper", "paper", {"name": "paper"}, paper=True),
+           tp.Point("paper-command", "variant", {"name": "paper", "transmit": "command"}, twin=True)]
+    sums = [[_summary((0, 0, 0), (1, 1, 1), 0.1)], [_summary((0.99,) * 3, (3, 3, 3), 0.2)],
+            [_summary((0.995,) * 3, (2, 2, 2), 0.3)]]
+    v = tp.verdict(tp.point_rows(pts, sums))["variant"]
+    assert v["dominates_paper_itae_ratio"] is True and v["dominates_paper_distance"] is False
+    # it saves the most, so nothing dominates it on either front
+    assert v["on_front_itae_ratio"] is True and v["on_front_distance"] is True
+    assert any("dominates the paper's point in ITAE / distance: yes / no" in line
+               for line in tp.verdict_lines(tp.point_rows(pts, sums)))
