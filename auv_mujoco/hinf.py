@@ -15,8 +15,8 @@ This module measures both sides on closed-loop runs, from logged signals:
 * omega: the external disturbance of the plant (5 entries, N and N m).
 * f (8)-(9), per actuated channel: f_v = m_v (v' - P_v) - tau_av with the
   nominal m_v and drift P_v of (43), the law's command tau_av and the
-  plant's true acceleration v' (computed from the logged state, applied
-  torque, Delta and omega by the plant's own model).  It holds omega, the
+  plant's acceleration v' over each sample (the forward difference of the
+  logged velocity: the applied torque is held over the sample).  It holds omega, the
   model uncertainty, saturation and the trigger's error tau_s - tau_a.
 
 Three gains per run, each sqrt(sum_k |a_k|^2 dt) / sqrt(sum_k |b_k|^2 dt) over
@@ -29,7 +29,7 @@ the samples t_k = k dt of the horizon (:func:`l2_norm`, :func:`l2_gain`):
 * ``lumped``: |Z|_2 / |f|_2 (the theorem's own input), and per channel
   max_v |Z_v|_2 / |f_v|_2 (the theorem is stated per channel).
 
-The disturbance families (:class:`Family`) are functions omega(xp, t)
+The disturbance families (:class:`Family`) are functions omega(t)
 injected into the analytic plant (:class:`DisturbedPlant`), so the one
 closed loop of ``simulation.simulate`` runs them.  The batch path cannot:
 its plant takes the scenario's disturbance model, and the gains need Z at
@@ -45,7 +45,6 @@ import numpy as np
 
 from .errors import ScenarioError
 from .plants.ode import AnalyticPlant
-from .xp import ARRAY
 
 ACTUATED = (0, 3, 4)
 """omega entries of the actuated channels u, q, r (omega = (w_u, w_v, w_w, w_q, w_r))."""
@@ -124,20 +123,23 @@ class Family:
             return f"noise rms {self.amplitude:g}, band {self.frequency:g} rad/s ({self.channels})"
         return "none"
 
-    def __call__(self, xp, t, scale=1.0, phase=0.0):
-        """omega = (w_u, w_v, w_w, w_q, w_r) at time t (the signature of ``disturbance.DISTURBANCES``)."""
-        zero = 0.0 * t
+    def __call__(self, t):
+        """omega = (w_u, w_v, w_w, w_q, w_r) at time t (a float, or an array of times)."""
+        zero = 0.0 * np.asarray(t, float)
         if self.kind == "none" or self.amplitude == 0.0:
             return (zero,) * 5
         if self.kind == "paper":
-            from .disturbance import paper_disturbance
+            if isinstance(t, float):  # in the plant: the package's own function, so the paper family is the scenario's
+                from .disturbance import paper_disturbance
+                from .xp import SCALAR
 
-            return paper_disturbance(xp, t, self.amplitude, phase)
+                return paper_disturbance(SCALAR, t, self.amplitude)
+            return tuple(self.amplitude * w for w in _paper_omega(t))
         if self.kind == "sine":
-            value = self.amplitude * xp.sin(self.frequency * t)
+            value = self.amplitude * np.sin(self.frequency * t)
             return self._spread(zero, lambda i: value)
         if self.kind == "step":
-            value = self.amplitude * xp.where(t >= self.start, 1.0, 0.0) + zero
+            value = self.amplitude * np.where(np.asarray(t) >= self.start, 1.0, 0.0) + zero
             return self._spread(zero, lambda i: value)
         # noise: each entry its own phases; amplitude sqrt(2 / K) rms per cosine -> rms `amplitude`
         k = self.components
@@ -148,7 +150,7 @@ class Family:
             ph = self.phases[i * k:(i + 1) * k]
             total = zero
             for w, p in zip(freqs, ph):
-                total = total + a * xp.cos(w * t + p)
+                total = total + a * np.cos(w * t + p)
             return total
 
         return self._spread(zero, entry)
@@ -156,6 +158,13 @@ class Family:
     def _spread(self, zero, value_of):
         dirs = _directions(self.channels)
         return tuple(value_of(i) if i in dirs else zero for i in range(5))
+
+
+def _paper_omega(t):
+    """Section V's omega (NOTES 5) at t: the formula of ``auv_mujoco.disturbance`` on numpy arrays."""
+    c04 = np.cos(0.4 * t)
+    return (3.0 + 0.3 * np.cos(t) * c04 - 0.3 * np.sin(0.3 * t) * np.cos(0.8 * t), 0.04 * np.cos(0.1 * t),
+            0.04 * np.sin(0.1 * t), 2.0 * np.sin(0.8 * t) * np.cos(0.2 * t), 2.0 * np.sin(0.6 * t) * c04)
 
 
 class DisturbedPlant(AnalyticPlant):
@@ -174,14 +183,18 @@ class DisturbedPlant(AnalyticPlant):
             def rhs(t, s, tau, m, d, G):
                 x, y, z, theta, psi, u, v, w, q, r = s
                 return kinematics(self.xp, theta, psi, u, v, w, q, r) + roll_constrained_dynamics(
-                    self.xp, theta, u, v, w, q, r, tau, family(self.xp, t), m, d, G, m44)
+                    self.xp, theta, u, v, w, q, r, tau, _floats(family(t)), m, d, G, m44)
         else:
             from .vehicle import paper_model
 
             def rhs(t, s, tau, m, d, G):
-                return paper_model(self.xp, s, tau, family(self.xp, t), m, d, G)
+                return paper_model(self.xp, s, tau, _floats(family(t)), m, d, G)
 
         self.rhs = rhs
+
+
+def _floats(omega):
+    return tuple(float(w) for w in omega)
 
 
 # ------------------------------------------------------------------ signals of a run
@@ -198,34 +211,39 @@ def performance_output(results, lambda_z1: float, lambda_z2: float) -> np.ndarra
 def disturbance_series(family: Family, time) -> np.ndarray:
     """omega at the logged sample times: (samples, 5)."""
     t = np.asarray(time, float)
-    return np.column_stack([np.broadcast_to(np.asarray(w, float), t.shape) for w in family(ARRAY, t)])
+    return np.column_stack([np.broadcast_to(np.asarray(w, float), t.shape) for w in family(t)])
 
 
-def lumped_disturbance(results, scenario, omega) -> np.ndarray:
+def nominal_drift(theta, nu, m, d, restoring):
+    """(P_u, P_q, P_r) of (43) (P_r per NOTES 4) on logged arrays: ``controllers/hinf.py``'s drift, vectorised."""
+    u, v, w, q, r = nu
+    m11, m22, m33, m55, m66 = m
+    return ((m22 * v * r - m33 * q * w - d[0] * u) / m11,
+            ((m33 - m11) * u * w - d[3] * q - restoring * np.sin(theta)) / m55,
+            ((m11 - m22) * u * v - d[4] * r) / m66)
+
+
+def lumped_disturbance(results, scenario) -> np.ndarray:
     """f (8)-(9) of the actuated channels at every sample: (samples, 3).
 
-    f_v = m_v (v' - P_v) - tau_av, v' the plant's acceleration over the
-    sample (logged state, applied torque and Delta, omega at t_k), m_v and
-    P_v (43) nominal, tau_av the law's command."""
-    from .controllers.hinf import drift
-    from .vehicle import effective_parameters, paper_dynamics, roll_constrained_dynamics
-
-    eta, nu = results["eta"], results["nu"]
-    applied, command, delta = results["applied"], results["command"], results["uncertainty"]
+    f_v = m_v (v' - P_v) - tau_av over each sample [t_k, t_k+1), where the
+    applied torque is held: v' = (v_{k+1} - v_k) / dt and P_v (43) at the
+    mid-sample state (nominal m_v, d_v), so both are the sample's means to
+    O(dt^2); tau_av is the law's command.  Only logged signals are used, so
+    any plant works; the last sample repeats the one before."""
+    eta, nu, command = results["eta"], results["nu"], results["command"]
+    dt = float(results.scenario["simulation"]["dt"])
     veh = scenario.vehicle
-    m_eff, d_eff, g_eff = effective_parameters(veh.m, veh.d, veh.restoring, tuple(delta[:, i] for i in range(11)))
-    theta = eta[:, 3]
-    nu_t = tuple(nu[:, i] for i in range(5))
-    tau = tuple(applied[:, i] for i in range(3))
-    om = tuple(omega[:, i] for i in range(5))
-    if scenario.plant.model == "roll-constrained":
-        rates = roll_constrained_dynamics(np, theta, *nu_t, tau, om, m_eff, d_eff, g_eff, scenario.plant.m44)
-    else:
-        rates = paper_dynamics(np, theta, *nu_t, tau, om, m_eff, d_eff, g_eff)
-    p = drift(np, theta, nu_t, veh.m, veh.d, veh.restoring)
+    n = nu.shape[0]
+    if n < 2:
+        return np.zeros((n, 3))
+    acc = np.diff(nu[:, [0, 3, 4]], axis=0) / dt
+    mid_nu = 0.5 * (nu[1:] + nu[:-1])
+    mid_theta = 0.5 * (eta[1:, 3] + eta[:-1, 3])
+    p = nominal_drift(mid_theta, tuple(mid_nu[:, i] for i in range(5)), veh.m, veh.d, veh.restoring)
     m_nom = (veh.m[0], veh.m[3], veh.m[4])
-    acc = (rates[0], rates[3], rates[4])
-    return np.column_stack([m_nom[i] * (acc[i] - p[i]) - command[:, i] for i in range(3)])
+    f = np.column_stack([m_nom[i] * (acc[:, i] - p[i]) - command[:-1, i] for i in range(3)])
+    return np.vstack([f, f[-1:]])
 
 
 def on_trajectory_start(scenario):
@@ -343,7 +361,7 @@ def run_one(task: dict) -> dict:
     dt = scen.simulation.dt
     z = performance_output(results, p.lambda_z1, p.lambda_z2)
     omega = disturbance_series(fam, results.time)
-    f = lumped_disturbance(results, scen, omega)
+    f = lumped_disturbance(results, scen)
     zc = [z[:, 2 * i:2 * i + 2] for i in range(3)]
     summary = results.summary()
     return {"config": task["config"], "start": task["start"], "family": fam, "dt": dt, "z": z,

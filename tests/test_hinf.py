@@ -114,32 +114,37 @@ def test_performance_output_is_32_with_its_weights(short):
 
 
 def test_lumped_disturbance_without_uncertainty_is_omega_plus_the_actuator_error(short):
-    """With Delta = 0, (8) is f_v = omega_v + (tau_s - tau_a): an identity, to rounding."""
+    """With Delta = 0, (8) is f_v = omega_v + (tau_s - tau_a); f is the sample's mean (forward difference,
+    mid-sample drift), omega here is taken at mid-sample: they agree to O(dt^2) (below 5 mN here)."""
     scen = short.with_overrides([("uncertainty.mode", "none")])
     fam = hinf.Family("sine", 7.0, frequency=2.0)
     res = simulate(scen, plant=hinf.DisturbedPlant(scen, fam))
-    omega = hinf.disturbance_series(fam, res.time)
-    f = hinf.lumped_disturbance(res, scen, omega)
+    omega = hinf.disturbance_series(fam, res.time + 0.5 * scen.simulation.dt)  # mid-sample
+    f = hinf.lumped_disturbance(res, scen)
     expected = omega[:, hinf.ACTUATED] + res["applied"] - res["command"]
-    assert np.allclose(f, expected, rtol=1e-9, atol=1e-9)
+    k = slice(10, -1)  # after the first samples' large jerk; the last sample repeats the one before
+    assert np.allclose(f[k], expected[k], atol=5e-3, rtol=0)
+    assert np.max(np.abs(f[k] - expected[k])) > 0  # not the same expression
 
 
-def test_lumped_disturbance_matches_eq_8_with_accelerations_from_finite_differences(short):
-    """f_u of (8), written out, with u' from the logged u (forward difference, O(dt) error)."""
+def test_lumped_disturbance_matches_eq_8_written_out(short):
+    """f_u of (8), term by term (omega, the Delta terms, tau_e), with u' from the logged u."""
     res = simulate(short)
-    omega = hinf.disturbance_series(hinf.Family("paper", 1.0), res.time)
-    f = hinf.lumped_disturbance(res, short, omega)
+    dt = short.simulation.dt
+    omega = hinf.disturbance_series(hinf.Family("paper", 1.0), res.time + 0.5 * dt)
+    f = hinf.lumped_disturbance(res, short)
     m, d = short.vehicle.m, short.vehicle.d
     dlt = short.uncertainty.delta
     u, v, w, q, r = (res["nu"][:, i] for i in range(5))
-    dt = short.simulation.dt
-    du = np.diff(u) / dt
-    k = slice(10, len(du))  # after the first samples' large jerk
+    du = np.append(np.diff(u) / dt, 0.0)
+    mid = [0.5 * (x[:-1] + x[1:]) for x in (u, v, w, q, r)]
+    um, vm, wm, qm, rm = (np.append(x, 0.0) for x in mid)
     tau_e = (res["applied"] - res["command"])[:, 0]
-    f_u = (omega[:, 0] - d[0] * dlt * u + m[1] * dlt * v * r - m[0] * dlt * np.append(du, du[-1])
-           - m[2] * dlt * w * q + tau_e)
-    # the forward difference is u' at mid-interval: m11 Delta u'' dt / 2 is a few mN here
-    assert np.allclose(f[k, 0], f_u[k], atol=0.05, rtol=1e-3)
+    # (8) at mid-sample, where the forward difference is exact to O(dt^2)
+    f_u = omega[:, 0] - d[0] * dlt * um + m[1] * dlt * vm * rm - m[0] * dlt * du - m[2] * dlt * wm * qm + tau_e
+    k = slice(10, -1)
+    # both at mid-sample: O(dt^2)
+    assert np.allclose(f[k, 0], f_u[k], atol=5e-3, rtol=0)
 
 
 def test_on_trajectory_start_has_zero_initial_los_errors(short):
