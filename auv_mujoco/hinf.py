@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -357,7 +358,7 @@ def run_one(task: dict) -> dict:
     scen = build_scenario(task["scenario"], source=task["source"])
     fam = task["family"]
     results = simulate(scen, plant=DisturbedPlant(scen, fam))
-    p = scen.controller.params
+    p: Any = scen.controller.params  # the paper controller's (checked by the command)
     dt = scen.simulation.dt
     z = performance_output(results, p.lambda_z1, p.lambda_z2)
     omega = disturbance_series(fam, results.time)

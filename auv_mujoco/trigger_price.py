@@ -43,7 +43,7 @@ def pareto_front(saved, cost) -> list[int]:
     c = np.asarray(cost, float)
     idx = [i for i in range(s.size) if math.isfinite(s[i]) and math.isfinite(c[i])]
     idx.sort(key=lambda i: (-s[i], c[i]))
-    front = []
+    front: list[int] = []
     best = math.inf  # lowest cost among points with strictly higher saved
     k = 0
     while k < len(idx):
@@ -83,8 +83,8 @@ def _scaled(values, s):
 
 def table3(scenario) -> dict:
     """Table 3's trigger values: the scenario's paper trigger, else the paper trigger's defaults."""
-    from .params import to_table
     from .controllers.triggers import DynamicRelativeThresholdParams
+    from .params import to_table
 
     raw = scenario.to_dict()["trigger"]
     if raw.get("name") == "paper":
@@ -170,7 +170,8 @@ def run(scenario, spec: GridSpec, mc_spec: GridSpec | None, duration: float, mc_
     # a batch step costs about the same for 1 or 500 runs: few starts run faster one by one
     # (a batch member equals its single run, tests/test_batch.py)
     chunk = 1 if mc_runs <= SINGLE_RUNS_UP_TO else mc.DEFAULT_CHUNK
-    tasks, owners = [], []
+    tasks: list[dict] = []
+    owners: list[tuple] = []
     for study, (pts, dur) in studies.items():
         for k, pt in enumerate(pts):
             scen = point_scenario(scenario, pt, dur)  # validates every point before anything runs
@@ -182,7 +183,7 @@ def run(scenario, spec: GridSpec, mc_spec: GridSpec | None, duration: float, mc_
     # the long single runs first, so the pool does not end on one of them
     order = sorted(range(len(tasks)), key=lambda i: owners[i][0] != "montecarlo")
     results = mc.execute([tasks[i] for i in order], workers=workers, progress=progress)
-    by_owner = {}
+    by_owner: dict[tuple, list] = {}
     for i, res in zip(order, results):
         by_owner.setdefault(owners[i], []).extend(res["summaries"])
     out = {}
@@ -282,7 +283,7 @@ def equal_tracking(rows, caps=EQUAL_TRACKING) -> list[dict]:
     """Per family: the highest saving among its points with ITAE ratio <= cap (no failed run), per cap."""
     out = []
     for fam in MARKERS:
-        entry = {"family": fam}
+        entry: dict = {"family": fam}
         for cap in caps:
             sel = [r for r in rows if r["family"] == fam and r["failed"] == 0 and r["itae_ratio"] is not None
                    and r["saved"] is not None and r["itae_ratio"] <= cap]

@@ -12,8 +12,8 @@ import json
 import math
 import sys
 
-from ..errors import EXIT_OK, ScenarioError
 from ..atomic import check_output_folder, folder
+from ..errors import EXIT_OK, ScenarioError
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 from ._study import report as report_replaced
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 import json
 import sys
 
-from ..errors import EXIT_OK
 from ..atomic import check_output_folder, folder
+from ..errors import EXIT_OK
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 from ._study import check_seed
 from ._study import report as report_replaced
@@ -52,7 +52,7 @@ def main(args) -> int:
     scenario = scenario_from_args(args)
     q = QUICK if args.quick else {}
     duration = args.duration if args.duration is not None else q.get("duration", scenario.simulation.duration)
-    mc_runs = args.mc_runs if args.mc_runs is not None else q.get("mc_runs", DEFAULT_MC_RUNS)
+    mc_runs = args.mc_runs if args.mc_runs is not None else int(q.get("mc_runs", DEFAULT_MC_RUNS))
     mc_duration = args.mc_duration if args.mc_duration is not None else q.get("mc_duration", DEFAULT_MC_DURATION)
     tp.check_counts(mc_runs, duration, mc_duration, args.workers)
     if scenario.plant.name != "ode":
