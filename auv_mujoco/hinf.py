@@ -132,9 +132,8 @@ class Family:
         if self.kind == "paper":
             if isinstance(t, float):  # in the plant: the package's own function, so the paper family is the scenario's
                 from .disturbance import paper_disturbance
-                from .xp import SCALAR
 
-                return paper_disturbance(SCALAR, t, self.amplitude)
+                return paper_disturbance(t, self.amplitude, 0.0)
             return tuple(self.amplitude * w for w in _paper_omega(t))
         if self.kind == "sine":
             value = self.amplitude * np.sin(self.frequency * t)
@@ -169,29 +168,44 @@ def _paper_omega(t):
 
 
 class DisturbedPlant(AnalyticPlant):
-    """The analytic plant (4)-(5) driven by ``family`` instead of the scenario's disturbance."""
+    """The analytic plant (4)-(5) driven by ``family`` instead of the scenario's disturbance.
 
-    def __init__(self, scenario, family: Family, xp=None):
-        from .xp import SCALAR
+    It overrides ``advance`` (RK4 as ``plants.ode.advance``, with the family's
+    omega at the stage times), so ``simulation.simulate`` runs it in the
+    Python loop (``simulation.has_kernel``) with the compiled blocks."""
 
-        super().__init__(scenario, xp=xp or SCALAR)
+    def __init__(self, scenario, family: Family):
+        super().__init__(scenario)
         self.family = family
-        if scenario.plant.model == "roll-constrained":
-            from .vehicle import kinematics, roll_constrained_dynamics
 
-            m44 = scenario.plant.m44
+    def advance(self, tau, delta):
+        from .errors import SimulationFailure
+        from .plants.ode import OK, axpy, failure_reason, rhs, rk4_combine, state_check
+        from .vehicle import effective_parameters
 
-            def rhs(t, s, tau, m, d, G):
-                x, y, z, theta, psi, u, v, w, q, r = s
-                return kinematics(self.xp, theta, psi, u, v, w, q, r) + roll_constrained_dynamics(
-                    self.xp, theta, u, v, w, q, r, tau, _floats(family(t)), m, d, G, m44)
-        else:
-            from .vehicle import paper_model
-
-            def rhs(t, s, tau, m, d, G):
-                return paper_model(self.xp, s, tau, _floats(family(t)), m, d, G)
-
-        self.rhs = rhs
+        pp = self.kernel
+        m, d, G = effective_parameters(pp.m, pp.d, pp.restoring, tuple(float(x) for x in delta))
+        tau = tuple(float(x) for x in tau)
+        t = self._t0 + self._k * pp.dt
+        t_next = self._t0 + (self._k + 1) * pp.dt
+        h = pp.dt / pp.substeps
+        s = self._s
+        for j in range(pp.substeps):
+            t_end = t_next if j == pp.substeps - 1 else t + h
+            h2 = 0.5 * h
+            w0, w_mid, w_end = (_floats(self.family(x)) for x in (t, t + h2, t_end))
+            k1 = rhs(pp, s, tau, w0, m, d, G)
+            k2 = rhs(pp, axpy(s, h2, k1), tau, w_mid, m, d, G)
+            k3 = rhs(pp, axpy(s, h2, k2), tau, w_mid, m, d, G)
+            k4 = rhs(pp, axpy(s, h, k3), tau, w_end, m, d, G)
+            s = rk4_combine(s, h / 6.0, k1, k2, k3, k4)
+            t = t + h
+        code = state_check(s)
+        if code != OK:
+            raise SimulationFailure("plant", failure_reason(code, s))
+        self._k += 1
+        self._s = s
+        return self.state
 
 
 def _floats(omega):
@@ -249,9 +263,7 @@ def lumped_disturbance(results, scenario) -> np.ndarray:
 
 def on_trajectory_start(scenario):
     """(eta0, nu0) on p_h(0), heading along its tangent at the reference speed (NED: z' = -u sin theta)."""
-    from .xp import SCALAR
-
-    ref = scenario.reference.sample(SCALAR, 0.0)
+    ref = scenario.reference.sample(0.0)
     dx, dy, dz = ref.dp
     speed = math.sqrt(dx * dx + dy * dy + dz * dz)
     theta = -math.asin(dz / speed) if speed > 0 else 0.0

@@ -25,6 +25,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -88,7 +89,9 @@ class Results:
 
     @property
     def Tc(self) -> float:
-        return float(self.scenario.get("controller", {}).get("Tc", 5.0))
+        from .metrics import scenario_tc
+
+        return scenario_tc(self.scenario)
 
     def trigger_instants(self, channel: int) -> np.ndarray:
         return self.time[self["triggered"][:, channel] > 0.5]
@@ -111,7 +114,7 @@ class Results:
         from .atomic import folder
         from .scenario import dump_toml
 
-        arrays = {name: self[name] for name in self.layout.names}
+        arrays: dict[str, Any] = {name: self[name] for name in self.layout.names}
         for i, ch in enumerate("uqr"):
             arrays[f"trigger_instants_{ch}"] = self.trigger_instants(i)
         meta = {"layout": [list(c) for c in self.layout.columns], "failure": self.failure,
@@ -121,8 +124,10 @@ class Results:
         scenario = dump_toml(self.scenario)
         out = Path(directory)
         with folder(out, report) as tmp:
-            # One copy of the data: the series; load() reassembles the log from the layout.
-            np.savez_compressed(tmp / "results.npz", _meta=np.array(json.dumps(meta)), **arrays)
+            # One copy of the data: the series; load() reassembles the log from the layout.  Not
+            # compressed: zlib took 1.0 s of a 40 s run's 1.2 s `auv-track run` for a 2x smaller
+            # file (13 MB instead of 25 MB; float64 logs compress poorly).
+            np.savez(tmp / "results.npz", _meta=np.array(json.dumps(meta)), **arrays)
             (tmp / "scenario.toml").write_text(scenario)
             (tmp / "summary.json").write_text(summary)
         return out

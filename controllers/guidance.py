@@ -15,7 +15,10 @@ from __future__ import annotations
 
 import math
 
+from auv_mujoco.jit import compiled
 
+
+@compiled
 def lookahead_distance(t, initial, final, tau):
     """L(t) = final + (initial - final) exp(-t / tau) and L'(t).
 
@@ -31,11 +34,12 @@ def lookahead_distance(t, initial, final, tau):
     return final + (initial - final) * e, -(initial - final) * e / tau
 
 
-def target_point(xp, reference, lookahead, lookahead_rate=0.0):
+@compiled
+def target_point(reference, lookahead, lookahead_rate=0.0):
     """(p_t, p_t', |p_h'|) for a lookahead distance L and its rate (L = 0: p_h)."""
     p, dp, ddp = reference.p, reference.dp, reference.ddp
-    speed = xp.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
-    if not hasattr(lookahead, "shape") and lookahead == 0 and lookahead_rate == 0:  # (a batch's L is an array)
+    speed = math.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
+    if lookahead == 0 and lookahead_rate == 0:
         return p, dp, speed
     tx, ty, tz = dp[0] / speed, dp[1] / speed, dp[2] / speed
     along = tx * ddp[0] + ty * ddp[1] + tz * ddp[2]
@@ -47,7 +51,8 @@ def target_point(xp, reference, lookahead, lookahead_rate=0.0):
     return target, velocity, speed
 
 
-def speed_scheduled_lookahead(xp, base, gain, surge):
+@compiled
+def speed_scheduled_lookahead(base, gain, surge):
     """L = L(t) + k |u_c| (u_c: the filtered surge command alpha_c,u of the previous sample).
 
     The sway coupling v ~ -m11 u r / d22 puts the point of the hull that
@@ -62,10 +67,11 @@ def speed_scheduled_lookahead(xp, base, gain, surge):
     DSC filter's fast rate e_c / kappa_c back into alpha_u with a loop gain
     of about k / kappa_c >> 1.
     """
-    return base + gain * xp.abs(surge)
+    return base + gain * abs(surge)
 
 
-def along_track_point(xp, reference, eta, nu, lookahead, lookahead_rate, cap, slope_cot=0.0):
+@compiled
+def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_cot=0.0):
     """The LOS target of path-following guidance and the along-track error that surge regulates.
 
     With t = p_h' / |p_h'| and the vehicle's position error e = p - p_h,
@@ -100,13 +106,13 @@ def along_track_point(xp, reference, eta, nu, lookahead, lookahead_rate, cap, sl
     p, dp, ddp = reference.p, reference.dp, reference.ddp
     x, y, z, theta, psi = eta
     u, v, w = nu[0], nu[1], nu[2]
-    speed = xp.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
+    speed = math.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
     tx, ty, tz = dp[0] / speed, dp[1] / speed, dp[2] / speed
     along = tx * ddp[0] + ty * ddp[1] + tz * ddp[2]
     dtx, dty, dtz = (ddp[0] - along * tx) / speed, (ddp[1] - along * ty) / speed, (ddp[2] - along * tz) / speed
     ex, ey, ez = x - p[0], y - p[1], z - p[2]
     s = ex * tx + ey * ty + ez * tz
-    ct, st, cp, sp = xp.cos(theta), xp.sin(theta), xp.cos(psi), xp.sin(psi)
+    ct, st, cp, sp = math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
     gain = tx * cp * ct + ty * sp * ct - tz * st
     drift = (v * (ty * cp - tx * sp) + w * (tx * cp * st + ty * sp * st + tz * ct) - speed
              + ex * dtx + ey * dty + ez * dtz)
@@ -116,12 +122,12 @@ def along_track_point(xp, reference, eta, nu, lookahead, lookahead_rate, cap, sl
         qz = ez - s * tz
         qz_rate = -u * st + w * ct - dp[2] - s_rate * tz - s * dtz
         c2 = slope_cot * slope_cot
-        eff = xp.sqrt(lookahead * lookahead + c2 * qz * qz)
+        eff = math.sqrt(lookahead * lookahead + c2 * qz * qz)
         lookahead_rate = (lookahead * lookahead_rate + c2 * qz * qz_rate) / eff
         lookahead = eff
     held = s > cap
-    a = xp.where(held, cap, s) + lookahead
-    a_rate = xp.where(held, 0.0, s_rate) + lookahead_rate
+    a = (cap if held else s) + lookahead
+    a_rate = (0.0 if held else s_rate) + lookahead_rate
     target = (p[0] + a * tx, p[1] + a * ty, p[2] + a * tz)
     velocity = (dp[0] + a_rate * tx + a * dtx, dp[1] + a_rate * ty + a * dty, dp[2] + a_rate * tz + a * dtz)
     return target, velocity, s, gain, drift

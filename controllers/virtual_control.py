@@ -11,13 +11,25 @@ bracket.  ``limit`` optionally clips alpha to a physical range (a repair,
 
 from __future__ import annotations
 
+from auv_mujoco.jit import compiled
 
-def virtual_control(xp, k_term, delta, bound, bound_rate, xi, gamma, s, L, Phi, ell, limit):
-    alpha = (-Phi + (delta * s * bound_rate - (k_term(xp, xi) + ell * xi) / gamma) / (bound * bound)) / L
-    return xp.clip(alpha, -limit, limit)
+from .predefined_time import k_term
 
 
-def pitch_guard(xp, alpha_q, theta, limit, gain):
+@compiled
+def clip(x, lo, hi):
+    """x limited to [lo, hi] (NaN passes through, as the comparisons are false)."""
+    return lo if x < lo else (hi if x > hi else x)
+
+
+@compiled
+def virtual_control(kt, delta, bound, bound_rate, xi, gamma, s, L, Phi, ell, limit):
+    alpha = (-Phi + (delta * s * bound_rate - (k_term(kt, xi) + ell * xi) / gamma) / (bound * bound)) / L
+    return clip(alpha, -limit, limit)
+
+
+@compiled
+def pitch_guard(alpha_q, theta, limit, gain):
     """Keep the pitch-rate command inside [-g (limit + theta), g (limit - theta)].
 
     Assumption 4 takes |theta| < pi/2 for granted; a start with the target
@@ -25,10 +37,11 @@ def pitch_guard(xp, alpha_q, theta, limit, gain):
     it (docs/diagnosis.md).  Since theta' = q (4), this bounds theta by
     +-limit once q follows alpha_q.
     """
-    return xp.clip(alpha_q, -gain * (limit + theta), gain * (limit - theta))
+    return clip(alpha_q, -gain * (limit + theta), gain * (limit - theta))
 
 
-def gain_floor(xp, L, floor):
+@compiled
+def gain_floor(L, floor):
     """L_v with |L_v| >= floor, its sign kept (0 counts as +): the gain used in (36).
 
     (36) divides by the LOS input gain L_v, which is 0 where the target is
@@ -37,10 +50,11 @@ def gain_floor(xp, L, floor):
     the virtual control is computed with +-floor: alpha stays finite (and is
     clipped by ``alpha_limits``) instead of stopping the run.
     """
-    return xp.where(L < 0.0, xp.minimum(L, -floor), xp.maximum(L, floor))
+    return min(L, -floor) if L < 0.0 else max(L, floor)
 
 
-def turn_first_weight(xp, c, c_off, c_on):
+@compiled
+def turn_first_weight(c, c_off, c_on):
     """w = clip((c - c_off) / (c_on - c_off), 0, 1): the share of the LOS law in a channel's alpha.
 
     ``c`` is the cosine that decides whether the channel can act on its LOS
@@ -51,10 +65,11 @@ def turn_first_weight(xp, c, c_off, c_on):
     (L_q <= 0); w = 0 hands those channels to ``turn_first_command`` while
     yaw turns towards the target.  For c >= c_on, w = 1: the paper's law.
     """
-    return xp.clip((c - c_off) / (c_on - c_off), 0.0, 1.0)
+    return clip((c - c_off) / (c_on - c_off), 0.0, 1.0)
 
 
-def turn_first_command(xp, w, alpha_los, alpha_turn):
+@compiled
+def turn_first_command(w, alpha_los, alpha_turn):
     """alpha = w alpha_LOS + (1 - w) alpha_turn (``turn_first_weight``).
 
     While turning (w = 0) surge holds a slow forward speed and pitch levels

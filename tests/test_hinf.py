@@ -152,7 +152,7 @@ def test_on_trajectory_start_has_zero_initial_los_errors(short):
     scen = short.with_overrides([("initial.eta", eta0), ("initial.nu", nu0), ("simulation.duration", 0.01)])
     res = simulate(scen)
     assert np.max(np.abs(res["delta"][0])) < 1e-9
-    ref = short.reference.sample(__import__("auv_mujoco.xp", fromlist=["SCALAR"]).SCALAR, 0.0)
+    ref = short.reference.sample(0.0)
     assert nu0[0] == pytest.approx(math.sqrt(sum(x * x for x in ref.dp)))
 
 

@@ -20,7 +20,6 @@ from auv_mujoco import trigger_price as tp
 from auv_mujoco.controllers.base import ControlOutput
 from auv_mujoco.controllers.triggers import DynamicRelativeThresholdParams, DynamicRelativeThresholdTrigger
 from auv_mujoco.params import from_table
-from auv_mujoco.xp import ARRAY, SCALAR
 
 DT = 0.001
 SCENARIO = SimpleNamespace(simulation=SimpleNamespace(dt=DT))
@@ -74,7 +73,7 @@ def out(tau, ve):
 
 
 def trigger(**kw):
-    return DynamicRelativeThresholdTrigger(from_table(DynamicRelativeThresholdParams, kw, "trigger"), SCENARIO, SCALAR)
+    return DynamicRelativeThresholdTrigger(from_table(DynamicRelativeThresholdParams, kw, "trigger"), SCENARIO)
 
 
 def sequences(n, seed):
@@ -130,19 +129,14 @@ def test_paper_reading_is_eq_48_computed_here():
             held_prev[i] = held[i]
 
 
-def test_command_variant_batch_equals_scalar_elementwise():
-    taus, ves = sequences(400, 3)
-    params = from_table(DynamicRelativeThresholdParams, {"transmit": "command"}, "trigger")
-    scalar = [DynamicRelativeThresholdTrigger(params, SCENARIO, SCALAR) for _ in range(2)]
-    batch = DynamicRelativeThresholdTrigger(params, SCENARIO, ARRAY)
-    for k in range(400):
-        tb = [np.array([taus[k, i], -taus[k, i]]) for i in range(3)]
-        vb = [np.array([ves[k, i], -ves[k, i]]) for i in range(3)]
-        hb, fb, _ = batch.update(k, k * DT, out(tb, vb))
-        for r, sign in enumerate((1.0, -1.0)):
-            hs, fs, _ = scalar[r].update(k, k * DT, out(sign * taus[k], sign * ves[k]))
-            for i in range(3):
-                assert hb[i][r] == hs[i] and bool(fb[i][r]) == fs[i]
+def test_command_variant_compiled_and_python_engines_agree():
+    """The option lives in the compiled trigger kernel; the Python loop calls the same update."""
+    from auv_mujoco.scenario import load_scenario
+    from auv_mujoco.simulation import simulate
+
+    scen = load_scenario("paper", [("simulation.duration", 1.0), ("trigger.transmit", "command")])
+    a, b = simulate(scen, engine="compiled"), simulate(scen, engine="python")
+    assert np.array_equal(a.log, b.log)
 
 
 def test_bad_transmit_value_names_the_field():

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..params import to_table
 from ..errors import EXIT_OK
+from ..params import to_table
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 from ._study import add_study_arguments, check_study_args, report, scenario_name, study_out
 
@@ -27,7 +27,8 @@ def main(args) -> int:
     ranges = mc.parse_draws(args.draw)
     progress = None if (args.json or args.no_progress) else ProgressBar("montecarlo")
     study = mc.run_montecarlo(scenario, args.runs, ranges, args.seed, workers=args.workers,
-                              chunk_size=args.chunk, log_every=args.log_every or None, progress=progress)
+                              chunk_size=args.chunk, log_every=args.log_every or None, progress=progress,
+                              engine=args.engine)
     table = mc.rows(study.runs, study.summaries)
     stats = mc.statistics(table)
     stats["study"] = {"kind": "montecarlo", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],
