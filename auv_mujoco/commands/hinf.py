@@ -67,14 +67,14 @@ def main(args) -> int:
             f"{scenario.uncertainty.mode} Δ = {scenario.uncertainty.delta:g}; "
             f"{'--quick grid' if args.quick else 'full grid'}.")
     md = hinf.markdown(rows, verdicts, note)
-    from ..montecarlo import csv_text
+    from ..montecarlo import write_csv
 
     table = [{k: v for k, v in r.items() if k != "failure"} for r in rows]
     report = {"study": {"kind": "hinf", "scenario": scenario.source, "overrides": list(args.overrides),
                         "duration": duration, "quick": bool(args.quick)},
               "verdict": verdicts, "runs": rows}
     with folder(out, report_replaced) as tmp:  # the folder as a unit
-        (tmp / "hinf.csv").write_text(csv_text(table))
+        write_csv(tmp / "hinf.csv", table)
         (tmp / "hinf.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
         (tmp / "hinf.md").write_text(md)
         hinf.figure(tmp / "hinf.png", rows, "Empirical L2 gains ω → Z (32) against Υ")

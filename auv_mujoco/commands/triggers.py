@@ -83,7 +83,7 @@ def main(args) -> int:
                         "draw": to_table(ranges), "seed": seed, "quick": bool(args.quick)},
               "verdict": verdicts, "points": results}
     with folder(out, report_replaced) as tmp:  # the folder as a unit
-        (tmp / "triggers.csv").write_text(mc.csv_text(flat))
+        mc.write_csv(tmp / "triggers.csv", flat)
         (tmp / "triggers.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
         (tmp / "triggers.md").write_text(md)
         tp.figure(tmp / "triggers.png", results, "The event trigger's price: transmissions against tracking")
