@@ -13,6 +13,14 @@
   x / sqrt(x^2 + eps^2) in place of tanh: away from v_e = 0 it is
   -(1 + mu)(|tau| + jbar) sign(v_e).  The condition is checked at the
   sampling instants, so inter-event times are whole samples (>= dt).
+
+  Option ``transmit = "command"`` (off: ``"paper"``, (48) as printed) sends
+  the control law's command itself, n_v = tau_av, with the same relative
+  threshold (50) and decaying mu (51).  Away from v_e = 0, (48) is
+  -(1 + mu)(|tau| + jbar) sign(v_e): it keeps |tau| but takes its sign from
+  v_e, which the H-infinity law (47) does not share (its drift and filter
+  feed-forward terms dominate once v_e is small); docs/triggers.md measures
+  both readings.
 * :class:`PeriodicTrigger`: time-triggered, tau_bar = tau every ``every``
   samples (``every = 1``: the untriggered controller).
 
@@ -76,6 +84,7 @@ class TriggerKernel(NamedTuple):
     theta: float = 1.0
     eta0: float = 0.0
     dt: float = 0.0
+    send_command: bool = False  # RELATIVE: transmit tau itself, not n_v of (48) (the paper trigger's transmit option)
 
 
 @compiled
@@ -126,7 +135,10 @@ def trigger_update(tp, state, k, t, command, velocity_error):
             logged = 0.0
         elif tp.kind == RELATIVE:
             mu = dynamic_mu(tp.mu0[i], tp.d_mu[i], t)
-            value = relative_threshold_control(tau, v_e, mu, tp.j_bar[i], tp.epsilon[i])
+            if tp.send_command:
+                value = tau
+            else:
+                value = relative_threshold_control(tau, v_e, mu, tp.j_bar[i], tp.epsilon[i])
             if k == 0:
                 fire = abs(value) >= 0.0
             else:
@@ -223,6 +235,10 @@ class DynamicRelativeThresholdParams:
                          doc="jbar > j / (1 - mu0); Table 3 (NOTES 11)")
     epsilon: tuple = param([3.0, 3.0, 3.0], kind="floats", length=3, gt=0,
                            doc="smoothing width eps of (48); Table 3")
+    transmit: str = param("paper", kind="str", choices=("paper", "command"),
+                          doc="what is transmitted: n_v of (48) as printed ('paper'), or the H-infinity "
+                              "command tau_av itself with the same threshold (50) and mu (51) ('command'; "
+                              "docs/triggers.md: (48) takes its sign from v_e, not from the command)")
 
     def check(self, prefix):
         check_jbar(prefix, self.j, self.j_bar, self.mu0, "mu0")
@@ -288,7 +304,8 @@ class DynamicRelativeThresholdTrigger(CompiledTrigger):
     @staticmethod
     def kernel_params(params, scenario):
         return TriggerKernel(RELATIVE, mu0=tuple(params.mu0), d_mu=tuple(params.d_mu), j=tuple(params.j),
-                             j_bar=tuple(params.j_bar), epsilon=tuple(params.epsilon))
+                             j_bar=tuple(params.j_bar), epsilon=tuple(params.epsilon),
+                             send_command=params.transmit == "command")
 
     def mu(self, t):
         """mu(t) = mu0 / (1 + d_mu mu0 t), the solution of (51)."""
