@@ -24,6 +24,7 @@ import numpy as np
 
 from .scenario import load_scenario
 from .simulation import simulate
+from .xp import SCALAR as SCALAR_NS
 
 ERROR_LIMITS = (0.1, 0.1, 0.1)
 REVERSE_LIMIT = 0.01
@@ -171,4 +172,138 @@ def markdown(verdicts) -> str:
     ok = sum(v.passed for v in verdicts)
     lines.append("")
     lines.append(f"{ok} of {n} cases pass.")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- the Monte-Carlo tier (issue 10)
+ENVELOPE_DRAWS = {"position": 5.0, "pitch": 0.3, "yaw": math.pi, "velocity": 0.3}
+"""The envelope of initial conditions: +-5 m per axis about the paper's start, yaw +-pi, pitch +-0.3 rad,
+every initial velocity +-0.3 (m/s, rad/s), and a random disturbance phase (the Monte-Carlo default)."""
+ENVELOPE_OVERRIDES = (("uncertainty.mode", "random"), ("uncertainty.delta", 0.3))
+"""Delta redrawn in U[0, 0.3] at every sample."""
+ENVELOPE_DURATION = 20.0
+"""s: long enough that 'for all t >= 2 T_c' has 10 s of data at the default T_c = 5 s."""
+DISTANCE_SHARE = 0.99
+
+# The earlier default (pursuit of p_h + L t, no never-stop mechanism): the paper-scenario baseline
+# that the new default must match, run live from the options that are kept.
+EARLIER_DEFAULT = (("controller.guidance", "pursuit"), ("controller.lookahead", 3.0),
+                   ("controller.lookahead_final", 1.0), ("controller.lookahead_tau", 5.0),
+                   ("controller.lookahead_speed_gain", 0.0), ("controller.surge_min", -math.inf),
+                   ("controller.bound_margin", 1.0), ("controller.turn_first", [-math.inf, -math.inf]),
+                   ("controller.gain_floor", 0.0))
+
+
+def run_envelope(n_runs: int, seed: int = 2026, extra_overrides=(), duration: float = ENVELOPE_DURATION,
+                 workers=None, executor=None, progress=None):
+    """The Monte-Carlo tier's runs: (scenario, table of montecarlo.rows)."""
+    from . import montecarlo as mc
+
+    overrides = list(ENVELOPE_OVERRIDES) + [("simulation.duration", duration)] + list(extra_overrides)
+    scenario = load_scenario("paper", overrides)
+    ranges = mc.parse_draws([f"{k}={v!r}" for k, v in ENVELOPE_DRAWS.items()])
+    study = mc.run_montecarlo(scenario, n_runs, ranges, seed, executor=executor, workers=workers,
+                              progress=progress)
+    return scenario, mc.rows(study.runs, study.summaries)
+
+
+def _num(x):
+    return math.inf if x is None or x == "" else float(x)
+
+
+def judge_envelope(table, Tc: float) -> dict:
+    """criterion -> (passed, measured value, target) over the tier's runs (issue 10, deliverable 3)."""
+    n = len(table)
+    stopped = [r for r in table if not r["completed"]]
+    settle = np.array([_num(r["distance_to_reference.settling_time"]) if r["completed"] else math.inf
+                       for r in table])
+    share = float(np.mean(settle <= 2.0 * Tc)) if n else 0.0
+    median = float(np.median(settle)) if n else math.inf
+    violations = sum(int(r["bound_violations"]) for r in table)
+    reverse = max((_num(r["reverse_fraction_after_tc"]) if r["reverse_fraction_after_tc"] is not None else 0.0
+                   for r in table if r["completed"]), default=0.0)
+    turns = max((abs(float(r["net_yaw_turns"]) - float(r["reference_turns"])) for r in table if r["completed"]),
+                default=0.0)
+    return {
+        "no run stops": (not stopped, len(stopped), "0 runs"),
+        f"|p - p_h| <= 0.1 m for all t >= 2 T_c": (share >= DISTANCE_SHARE, share, f">= {DISTANCE_SHARE:.0%} of runs"),
+        "median distance settling time <= T_c": (median <= Tc, median, f"<= {Tc:g} s"),
+        "no bound violation": (violations == 0, violations, "0 samples"),
+        "reversing after T_c <= 1 % in every run": (reverse <= REVERSE_LIMIT, reverse, "<= 1 %"),
+        "net yaw turns within +-1 of the path's": (turns <= 1.0, turns, "<= 1 turn"),
+    }
+
+
+def _initial_geometry(row, scenario):
+    """|p(0) - p_h(0)|, the along-track offset s(0) and the angle between the nose and p_h(0) - p(0)."""
+    ref = scenario.reference.sample(SCALAR_NS, 0.0)
+    p = np.array([row["eta0.x"], row["eta0.y"], row["eta0.z"]], float)
+    e = np.array(ref.p) - p
+    t = np.array(ref.dp) / np.linalg.norm(ref.dp)
+    th, ps = row["eta0.theta"], row["eta0.psi"]
+    nose = np.array([math.cos(ps) * math.cos(th), math.sin(ps) * math.cos(th), -math.sin(th)])
+    dist = float(np.linalg.norm(e))
+    angle = float(math.acos(max(-1.0, min(1.0, float(nose @ e) / dist)))) if dist > 0 else 0.0
+    return dist, float(-e @ t), angle
+
+
+def envelope_boundary(table, scenario, Tc: float) -> list[dict]:
+    """Share of runs meeting the distance criterion by initial distance, along-track offset and nose angle."""
+    geo = [_initial_geometry(r, scenario) for r in table]
+    ok = [r["completed"] and _num(r["distance_to_reference.settling_time"]) <= 2.0 * Tc for r in table]
+    out = []
+    for name, k, edges in (("initial distance |p(0) - p_h(0)| (m)", 0, (0, 2, 4, 6, 8, 10)),
+                           ("initial along-track offset s(0) (m; > 0 ahead of p_h)", 1, (-8, -4, -2, 0, 2, 4, 8)),
+                           ("initial angle between the nose and p_h(0) (rad)", 2, (0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.2))):
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            sel = [o for g, o in zip(geo, ok) if lo <= g[k] < hi]
+            out.append({"by": name, "range": (lo, hi), "runs": len(sel),
+                        "share": (sum(sel) / len(sel)) if sel else None})
+    return out
+
+
+def envelope_markdown(checks, boundary, n_runs, Tc, stopped_channels=None) -> str:
+    def val(x):
+        if isinstance(x, float):
+            return "∞ (not settled)" if math.isinf(x) else f"{x:.3g}"
+        return str(x)
+
+    lines = [f"| criterion ({n_runs} random starts) | target | measured | met |", "|---|---|---|---|"]
+    for name, (ok, value, target) in checks.items():
+        shown = f"{100 * value:.1f} %" if "share" in name or name.startswith("|p") else val(value)
+        if name.startswith("reversing"):
+            shown = f"max {100 * value:.2f} %"
+        lines.append(f"| {name} | {target} | {shown} | {'yes' if ok else '**no**'} |")
+    lines += ["", f"Where the distance criterion (|p - p_h| <= 0.1 m for all t >= 2 T_c = {2 * Tc:g} s) is met, by the "
+              "start's geometry:", "", "| start | range | runs | share meeting it |", "|---|---|---|---|"]
+    for b in boundary:
+        share = "–" if b["share"] is None else f"{100 * b['share']:.1f} %"
+        lines.append(f"| {b['by']} | [{b['range'][0]:g}, {b['range'][1]:g}) | {b['runs']} | {share} |")
+    return "\n".join(lines)
+
+
+def paper_baseline_check(extra_overrides=()) -> tuple[dict, dict, dict]:
+    """The paper scenario with the default and with the earlier default; criterion -> (passed, ours, earlier)."""
+    new = simulate(load_scenario("paper", list(extra_overrides))).summary()
+    old = simulate(load_scenario("paper", list(EARLIER_DEFAULT) + list(extra_overrides))).summary()
+    checks = {}
+    for key in ("rho", "theta", "phi"):
+        a, b = new["mean_abs_error"][key], old["mean_abs_error"][key]
+        checks[f"mean |delta_{key}|"] = (a is not None and b is not None and a <= b, a, b)
+    a, b = new["distance_to_reference"]["mean"], old["distance_to_reference"]["mean"]
+    checks["mean distance to p_h (m)"] = (a is not None and a <= b, a, b)
+    a, b = new["distance_to_reference"]["settling_time"], old["distance_to_reference"]["settling_time"]
+    checks["distance settling time (s)"] = (a is not None and (b is None or a <= b), a, b)
+    saved = min(new["saved"][c] or 0.0 for c in "uqr")
+    checks["min saved >= 99 %"] = (saved >= 0.99, saved, min(old["saved"][c] or 0.0 for c in "uqr"))
+    return checks, new, old
+
+
+def paper_baseline_markdown(checks) -> str:
+    lines = ["| paper scenario (Δ = 0.1) | default | earlier default (pursuit, no never-stop mechanism) | "
+             "at least as good |", "|---|---|---|---|"]
+    for name, (ok, a, b) in checks.items():
+        fa = "–" if a is None else (f"{a:.2%}" if "saved" in name else f"{a:.4g}")
+        fb = "–" if b is None else (f"{b:.2%}" if "saved" in name else f"{b:.4g}")
+        lines.append(f"| {name} | {fa} | {fb} | {'yes' if ok else '**no**'} |")
     return "\n".join(lines)

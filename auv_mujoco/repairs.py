@@ -43,10 +43,6 @@ REPAIRS = (
     Repair("lookahead point", ("lookahead", "lookahead_final", "range_reference", "rho_d"),
            "the LOS is aimed at p_h itself and rho_e is regulated to 0",
            "Phi_q, Phi_r ~ 1/rho_e and the sway coupling flips the yaw effect for rho_e < m11 u / d22"),
-    Repair("shrinking lookahead", ("lookahead_tau",),
-           "(beyond the lookahead point) a constant lookahead L",
-           "pursuit of a point L ahead closes the offset from p_h with time constant L/|p_h'|; a shorter L "
-           "once captured brings the vehicle onto p_h"),
     Repair("virtual-control limits", ("alpha_limits",),
            "(36) unbounded alpha",
            "the widening kappa_c1 (exp(kappa_c2 |v_e|) - 1) diverges unless v_e stays small"),
@@ -56,7 +52,32 @@ REPAIRS = (
     Repair("pitch guard", ("pitch_limit", "pitch_guard_gain"),
            "Assumption 4 takes |theta| < pi/2 for granted",
            "starts with the target far above or below pitch the vehicle through pi/2"),
+    Repair("margin guard", ("bound_margin",),
+           "the judgment mechanism widens the bound only while the actuator saturates (Section VI: it "
+           "'can only solve the singularity problem caused by actuator saturation')",
+           "a clipped virtual control, the pitch guard or a target behind the vehicle drive |delta| into the bound "
+           "without saturating: the widening is lifted so that |delta| <= m varpi whatever the cause"),
+    Repair("turn-first guidance", ("turn_first", "turn_speed", "turn_level_gain"),
+           "(36) divides by L_u = cos(theta_e) cos(phi_e) and L_q = cos(phi_e), whatever their sign",
+           "for a target behind (L_q <= 0) pitching at theta_e acts the wrong way and surge reverses; surge and "
+           "pitch hand over to 'slow ahead, level' until yaw has turned the target in front"),
+    Repair("gain floor", ("gain_floor",),
+           "(36) is singular where L_v = 0 (the paper assumes it never is)",
+           "L_v crosses 0 whenever the target passes abeam; |L_v| >= 0.1 keeps alpha finite (it is clipped anyway)"),
+    Repair("along-track guidance", ("guidance", "along_track_cap", "along_track_slope", "surge_min",
+                                    "surge_min_width"),
+           "the LOS aims at p_h (or a point L ahead of it) and surge regulates rho_e",
+           "zero LOS errors to a point L ahead of p_h leave the vehicle anywhere on a sphere of radius L, which it "
+           "leaves only at the pursuit rate |p_h'|/L; aiming L ahead of the vehicle's own projection and "
+           "regulating the along-track error makes (s, theta_e, phi_e) = 0 mean p = p_h"),
+    Repair("speed-scheduled lookahead", ("lookahead_speed_gain",),
+           "(beyond the lookahead point) a lookahead independent of the speed",
+           "the sway coupling puts the hull's pivot point m11 u / d22 ahead of the centre; a LOS target closer "
+           "than that reverses the yaw's effect on phi_e (the vehicle orbits): L = L0 + k |alpha_c,u|, k > m11/d22"),
 )
+
+NEW = ("margin guard", "turn-first guidance", "gain floor", "along-track guidance", "speed-scheduled lookahead")
+"""The issue-10 mechanisms (never stop; land on p_h), measured on the Monte-Carlo envelope."""
 
 
 def _values(scenario_name, keys):
@@ -185,4 +206,45 @@ def paper_comparison_markdown(rows) -> str:
                  f"{cell(repaired, format(d['mean'], '.3g'))} |")
     lines.append(f"| reversing after T_c / net yaw turns | – | – | {repaired['reverse_fraction_after_tc']:.1%} / "
                  f"{repaired['net_yaw_turns']:+.2f} (path {repaired['reference_turns']:+.2f}) |")
+    return "\n".join(lines)
+
+
+def envelope_ablation(n_runs=100, seed=2026, duration=20.0, workers=None, progress=None):
+    """Each issue-10 mechanism alone (on the earlier default) and left out (of the default), on
+    ``n_runs`` starts of the acceptance envelope (``acceptance.run_envelope``).  Returns
+    [(label, checks of acceptance.judge_envelope)]."""
+    from .acceptance import EARLIER_DEFAULT, judge_envelope, run_envelope
+
+    earlier = dict(EARLIER_DEFAULT)
+    by_name = {rep.name: rep for rep in REPAIRS}
+    configs = [("earlier default (none of them)", list(EARLIER_DEFAULT)), ("default (all of them)", [])]
+    for name in NEW:
+        keys = [f"controller.{k}" for k in by_name[name].keys]
+        on = dict(_values("paper", by_name[name].keys))
+        configs.append((f"only: {name}", [(k, on[k]) if k in on else (k, v) for k, v in earlier.items()]
+                        + [(k, on[k]) for k in keys if k not in earlier]))
+    for name in NEW:
+        keys = [f"controller.{k}" for k in by_name[name].keys]
+        off = dict(_values("paper-literal", by_name[name].keys))
+        # leaving out the along-track guidance falls back to the pursuit of the earlier default
+        extra = [(k, v) for k, v in EARLIER_DEFAULT if k.startswith("controller.lookahead")] \
+            if name == "along-track guidance" else []
+        configs.append((f"all but: {name}", [(k, off[k]) for k in keys] + extra))
+    rows = []
+    for i, (label, overrides) in enumerate(configs):
+        scenario, table = run_envelope(n_runs, seed, overrides, duration, workers=workers)
+        rows.append((label, judge_envelope(table, scenario.controller.params.Tc)))
+        if progress:
+            progress(i + 1, len(configs), label)
+    return rows
+
+
+def envelope_ablation_markdown(rows, n_runs) -> str:
+    lines = [f"| configuration ({n_runs} envelope starts) | runs stopped | within 0.1 m for t >= 2 T_c | "
+             "median distance settling (s) | bound violations | max reversing after T_c | max extra yaw turns |",
+             "|---|---|---|---|---|---|---|"]
+    for label, c in rows:
+        v = [c[k][1] for k in c]
+        med = "∞" if v[2] == float("inf") else f"{v[2]:.3g}"
+        lines.append(f"| {label} | {v[0]} | {100 * v[1]:.1f} % | {med} | {v[3]} | {100 * v[4]:.1f} % | {v[5]:.2f} |")
     return "\n".join(lines)

@@ -26,7 +26,8 @@ from .los import los_errors
 from .performance import lambda3_for_initial_bound, margin_widening, transient, widening
 from .predefined_time import PredefinedTimeTerm
 from .transform import transform
-from .virtual_control import gain_floor, pitch_guard, turn_first_command, turn_first_weight, virtual_control
+from .virtual_control import (gain_floor, pitch_guard, soft_floor, turn_first_command, turn_first_weight,
+                              virtual_control)
 
 INF = math.inf
 _CH3 = dict(kind="floats", length=3)
@@ -110,6 +111,8 @@ class PaperParams:
                                                      "sqrt(L^2 + c^2 |e_perp|^2), so that the LOS meets the path at "
                                                      "no more than chi_max; 0: off")
     surge_min: float = param(-INF, doc="lower limit (m/s) on alpha_u; -inf: none (the paper's)")
+    surge_min_width: float = param(0.0, ge=0, doc="width (m/s) of the smooth lower limit on alpha_u "
+                                                  "(softplus); 0: a hard limit")
     lookahead_speed_gain: float = param(0.0, ge=0,
                                         doc="k (s) of a speed-scheduled lookahead L = L(t) + k |alpha_c,u|: keeps "
                                             "the LOS target ahead of the pivot point m11 u / d22 at every speed; "
@@ -318,7 +321,7 @@ class PaperController(Controller):
                 if turn_first and i < 2:
                     alpha = turn_first_command(xp, weights[i], alpha, turn_alpha[i])
                 if i == 0 and surge_floor:
-                    alpha = xp.maximum(alpha, p.surge_min)
+                    alpha = soft_floor(xp, alpha, p.surge_min, p.surge_min_width)
                 if i == 1 and guard_pitch:
                     alpha = pitch_guard(xp, alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
                 if first:

@@ -62,3 +62,20 @@ def turn_first_command(xp, w, alpha_los, alpha_turn):
     angles, so the mode switches in and out without a jump in alpha.
     """
     return w * alpha_los + (1.0 - w) * alpha_turn
+
+
+def soft_floor(xp, alpha, floor, width):
+    """floor + width log(1 + exp((alpha - floor) / width)): a smooth max(alpha, floor).
+
+    Equal to alpha (to within width e^-((alpha - floor)/width)) well above the
+    floor and tending to the floor below it; its derivative is continuous,
+    so the DSC filter (38) and the trigger (48) see no kink where the limit
+    starts to act (a hard clip of alpha_u at the floor makes v_e chatter
+    about 0 while the vehicle waits for p_h, and every sign change of v_e
+    is an event of the paper's trigger).  ``width = 0``: the hard max.
+    """
+    if width == 0.0:
+        return xp.maximum(alpha, floor)
+    z = (alpha - floor) / width
+    # log(1 + e^z) = max(z, 0) + log(1 + e^-|z|), without overflow
+    return floor + width * (xp.maximum(z, 0.0) + xp.log1p(xp.exp(-xp.abs(z))))

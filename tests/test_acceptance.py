@@ -80,3 +80,44 @@ def test_literal_reading_fails_cleanly(tmp_path):
     with np.load(out / "results.npz") as data:
         assert data["time"].shape[0] == summary["samples"] >= 1
         assert all(np.all(np.isfinite(data[k])) for k in data.files if k != "_meta")
+
+
+def _row(completed=True, settle=1.0, violations=0, reverse=0.0, turns=0.0, ref_turns=0.0):
+    return {"completed": completed, "distance_to_reference.settling_time": settle, "bound_violations": violations,
+            "reverse_fraction_after_tc": reverse, "net_yaw_turns": turns, "reference_turns": ref_turns}
+
+
+def test_envelope_judge_applies_the_issue_targets():
+    from auv_mujoco.acceptance import judge_envelope
+
+    good = [_row(settle=s) for s in np.linspace(0.0, 9.9, 100)]  # all within 2 T_c = 10 s, median 4.95
+    checks = judge_envelope(good, Tc=5.0)
+    assert all(ok for ok, _, _ in checks.values())
+    # one run in a hundred still outside at 2 T_c: 99 % -> met; two: 98 % -> missed
+    one = good[:99] + [_row(settle=None)]
+    two = good[:98] + [_row(settle=12.0), _row(settle=None)]
+    name = "|p - p_h| <= 0.1 m for all t >= 2 T_c"
+    assert judge_envelope(one, 5.0)[name][0] and not judge_envelope(two, 5.0)[name][0]
+    assert not judge_envelope(good[:-1] + [_row(completed=False, settle=None)], 5.0)["no run stops"][0]
+    assert not judge_envelope([_row(settle=6.0)] * 3, 5.0)["median distance settling time <= T_c"][0]
+    assert not judge_envelope(good + [_row(reverse=0.02)], 5.0)["reversing after T_c <= 1 % in every run"][0]
+    assert not judge_envelope(good + [_row(turns=1.6, ref_turns=0.3)], 5.0)["net yaw turns within +-1 of the path's"][0]
+    assert not judge_envelope(good + [_row(violations=1)], 5.0)["no bound violation"][0]
+
+
+def test_envelope_tier_small_n_never_stops():
+    # the Monte-Carlo tier at small N (the 1000-run figures come from `auv-track acceptance`);
+    # short runs: the never-stop property concerns every sample, not the settling
+    from auv_mujoco.acceptance import ENVELOPE_DRAWS, judge_envelope, run_envelope
+
+    scenario, table = run_envelope(8, seed=11, duration=3.0, workers=1)
+    assert len(table) == 8
+    # the draws span the stated envelope about the paper's start
+    eta0 = np.array([[r[f"eta0.{k}"] for k in ("x", "y", "z", "theta", "psi")] for r in table])
+    start = np.array(load_scenario("paper").initial.eta)
+    assert np.all(np.abs(eta0[:, :3] - start[:3]) <= ENVELOPE_DRAWS["position"])
+    assert np.all(np.abs(eta0[:, 4] - start[4]) <= np.pi)
+    assert scenario.uncertainty.mode == "random" and scenario.uncertainty.delta == 0.3
+    checks = judge_envelope(table, scenario.controller.params.Tc)
+    assert checks["no run stops"][0], [r["failure.reason"] for r in table if not r["completed"]]
+    assert checks["no bound violation"][0]

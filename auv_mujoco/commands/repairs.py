@@ -20,11 +20,14 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print every run's summary as JSON")
     p.add_argument("--varied", type=int, default=0, metavar="N",
                    help="also run the leave-one-out ablation on 3N + 2 varied starts (acceptance.varied_cases)")
+    p.add_argument("--envelope", type=int, default=0, metavar="N",
+                   help="also measure the issue-10 mechanisms alone and left out on N Monte-Carlo starts of the "
+                        "acceptance envelope (acceptance.run_envelope)")
     p.add_argument("--figures", metavar="DIR", help="also write the diagnosis figures (docs/diagnosis.md) here")
 
 
 def main(args) -> int:
-    from ..repairs import (ablation, leave_one_out_varied, markdown, paper_comparison_markdown, repairs_markdown,
+    from ..repairs import (ablation, envelope_ablation, envelope_ablation_markdown, leave_one_out_varied, markdown, paper_comparison_markdown, repairs_markdown,
                            varied_markdown)
     from ..scenario import parse_value
 
@@ -42,6 +45,13 @@ def main(args) -> int:
         if args.varied:
             varied = leave_one_out_varied(args.varied, executor=ex, progress=ProgressBar("varied starts"))
             text += ("\n## Leave-one-out on varied starts (20 s runs)\n\n" + varied_markdown(varied) + "\n")
+        if args.envelope:
+            env = envelope_ablation(args.envelope, workers=args.workers, progress=ProgressBar("envelope"))
+            text += ("\n## The issue-10 mechanisms on the acceptance envelope (20 s runs)\n\n"
+                     "Positions ±5 m, yaw ±π, pitch ±0.3 rad, velocities ±0.3, random disturbance phase, "
+                     "Δ ~ U[0, 0.3] at every sample (`auv-track acceptance`'s Monte-Carlo tier); each mechanism "
+                     "alone on top of the earlier default (pursuit of p_h + L t) and left out of the default.\n\n"
+                     + envelope_ablation_markdown(env, args.envelope) + "\n")
     finally:
         if ex is not None:
             ex.shutdown()
