@@ -13,6 +13,20 @@ cases: the paper scenario (Delta = 0.1), the random-Delta scenario with
 three seeds, and varied cases drawn from stated ranges (initial offsets up
 to +-3 m per axis from p_h(0), initial yaw +-0.5 rad about the path's
 heading, a helix and a straight line, T_c = 2 s and 10 s).
+
+The Monte-Carlo tier (issue 10) runs the envelope of initial conditions the
+default is validated on (:data:`ENVELOPE_DRAWS`: positions +-5 m per axis
+about the paper's start, yaw +-pi, pitch +-0.3 rad, initial velocities
++-0.3, a random disturbance phase, Delta redrawn in U[0, 0.3] at every
+sample) as batches, and judges them against the issue's targets
+(:func:`judge_envelope`): no run stops; |p - p_h| <= 0.1 m for all
+t >= 2 T_c in >= 99 % of the runs, with a median distance settling time
+<= T_c; no bound violation; reversing after T_c <= 1 % in every run; net
+yaw turns within +-1 of the path's own.  :func:`envelope_boundary` says
+where, by the start's geometry, the distance target is met.  The paper
+scenario is compared with the earlier default (:data:`EARLIER_DEFAULT`,
+run live from the options that are kept): mean errors, distance, >= 99 %
+of transmissions saved.
 """
 
 from __future__ import annotations
@@ -189,7 +203,8 @@ DISTANCE_SHARE = 0.99
 # that the new default must match, run live from the options that are kept.
 EARLIER_DEFAULT = (("controller.guidance", "pursuit"), ("controller.lookahead", 3.0),
                    ("controller.lookahead_final", 1.0), ("controller.lookahead_tau", 5.0),
-                   ("controller.lookahead_speed_gain", 0.0), ("controller.surge_min", -math.inf),
+                   ("controller.lookahead_speed_gain", 0.0), ("controller.surge_min", -math.inf), ("controller.surge_min_scale", math.inf),
+                   ("controller.approach_gain", 0.0),
                    ("controller.bound_margin", 1.0), ("controller.turn_first", [-math.inf, -math.inf]),
                    ("controller.gain_floor", 0.0))
 
@@ -202,8 +217,10 @@ def run_envelope(n_runs: int, seed: int = 2026, extra_overrides=(), duration: fl
     overrides = list(ENVELOPE_OVERRIDES) + [("simulation.duration", duration)] + list(extra_overrides)
     scenario = load_scenario("paper", overrides)
     ranges = mc.parse_draws([f"{k}={v!r}" for k, v in ENVELOPE_DRAWS.items()])
+    # one chunk per worker: a small study is dominated by the per-sample overhead, not by N
+    chunk = max(1, -(-n_runs // max(1, workers or 2)))
     study = mc.run_montecarlo(scenario, n_runs, ranges, seed, executor=executor, workers=workers,
-                              progress=progress)
+                              chunk_size=min(chunk, mc.DEFAULT_CHUNK), progress=progress)
     return scenario, mc.rows(study.runs, study.summaries)
 
 

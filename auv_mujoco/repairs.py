@@ -23,6 +23,7 @@ class Repair:
     keys: tuple  # controller keys switched together
     departs_from: str  # the paper's text it departs from, or the open choice it settles
     reason: str
+    requires: tuple = ()  # names of the repairs it needs (switched on with it in "only: ..." runs)
 
 
 REPAIRS = (
@@ -56,15 +57,18 @@ REPAIRS = (
            "the judgment mechanism widens the bound only while the actuator saturates (Section VI: it "
            "'can only solve the singularity problem caused by actuator saturation')",
            "a clipped virtual control, the pitch guard or a target behind the vehicle drive |delta| into the bound "
-           "without saturating: the widening is lifted so that |delta| <= m varpi whatever the cause"),
+           "without saturating: the widening is lifted so that |delta| <= m varpi whatever the cause",
+           requires=("symmetric transform",)),
     Repair("turn-first guidance", ("turn_first", "turn_speed", "turn_level_gain"),
            "(36) divides by L_u = cos(theta_e) cos(phi_e) and L_q = cos(phi_e), whatever their sign",
            "for a target behind (L_q <= 0) pitching at theta_e acts the wrong way and surge reverses; surge and "
-           "pitch hand over to 'slow ahead, level' until yaw has turned the target in front"),
+           "pitch hand over to 'slow ahead, level' until yaw has turned the target in front",
+           requires=("target-ahead LOS",)),
     Repair("gain floor", ("gain_floor",),
            "(36) is singular where L_v = 0 (the paper assumes it never is)",
            "L_v crosses 0 whenever the target passes abeam; |L_v| >= 0.1 keeps alpha finite (it is clipped anyway)"),
     Repair("along-track guidance", ("guidance", "along_track_cap", "along_track_slope", "surge_min",
+                                    "surge_min_scale", "approach_gain", "approach_band",
                                     "surge_min_width"),
            "the LOS aims at p_h (or a point L ahead of it) and surge regulates rho_e",
            "zero LOS errors to a point L ahead of p_h leave the vehicle anywhere on a sphere of radius L, which it "
@@ -85,13 +89,26 @@ def _values(scenario_name, keys):
     return [(f"controller.{k}", table[k]) for k in keys]
 
 
+def _all_but(rep):
+    """(label, overrides) of the default with ``rep`` left out (and the repairs that need it)."""
+    dependents = [r for r in REPAIRS if rep.name in r.requires]
+    keys = rep.keys + tuple(k for r in dependents for k in r.keys)
+    label = f"all but: {rep.name}" + (f" (and {', '.join(r.name for r in dependents)}, which needs it)"
+                                      if dependents else "")
+    return label, _values("paper-literal", keys)
+
+
 def ablation_runs(scenario_overrides=()):
     """(label, scenario name, overrides) of every ablation run."""
     runs = [("paper's reading (all off)", "paper-literal", ()), ("repaired default (all on)", "paper", ())]
+    by_name = {rep.name: rep for rep in REPAIRS}
     for rep in REPAIRS:
-        runs.append((f"only: {rep.name}", "paper-literal", tuple(_values("paper", rep.keys))))
+        keys = rep.keys + tuple(k for r in rep.requires for k in by_name[r].keys)
+        label = f"only: {rep.name}" + (f" (+ {', '.join(rep.requires)})" if rep.requires else "")
+        runs.append((label, "paper-literal", tuple(_values("paper", keys))))
     for rep in REPAIRS:
-        runs.append((f"all but: {rep.name}", "paper", tuple(_values("paper-literal", rep.keys))))
+        label, overrides = _all_but(rep)
+        runs.append((label, "paper", tuple(overrides)))
     return [(label, name, tuple(ov) + tuple(scenario_overrides)) for label, name, ov in runs]
 
 
@@ -153,7 +170,7 @@ def leave_one_out_varied(n_per_reference=6, seed=2026, duration=20.0, executor=N
 
     cases = varied_cases(n_per_reference=n_per_reference, seed=seed)
     configs = [("repaired default (all on)", [])]
-    configs += [(f"all but: {rep.name}", _values("paper-literal", rep.keys)) for rep in REPAIRS]
+    configs += [_all_but(rep) for rep in REPAIRS]
     rows = []
     for i, (label, overrides) in enumerate(configs):
         verdicts = run_cases(cases, overrides + [("simulation.duration", duration)], executor=executor)

@@ -95,7 +95,8 @@ def along_track_point(xp, reference, eta, nu, lookahead, lookahead_rate, cap, sl
     far above or below never asks for more pitch than the pitch guard allows
     (a start 3-5 m above the path otherwise aims almost straight down and
     stalls at the guard).  Horizontally the yaw has no such limit, and a
-    longer lookahead would only slow the capture (rate u / L).  Returns ``(p_t, p_t', s, L_s, Phi_s)``.
+    longer lookahead would only slow the capture (rate u / L).  Returns
+    ``(p_t, p_t', s, L_s, Phi_s, |e_perp|)``.
     """
     p, dp, ddp = reference.p, reference.dp, reference.ddp
     x, y, z, theta, psi = eta
@@ -119,9 +120,13 @@ def along_track_point(xp, reference, eta, nu, lookahead, lookahead_rate, cap, sl
         eff = xp.sqrt(lookahead * lookahead + c2 * qz * qz)
         lookahead_rate = (lookahead * lookahead_rate + c2 * qz * qz_rate) / eff
         lookahead = eff
-    held = s > cap
-    a = xp.where(held, cap, s) + lookahead
-    a_rate = xp.where(held, 0.0, s_rate) + lookahead_rate
+    if cap == math.inf:
+        a, a_rate = s + lookahead, s_rate + lookahead_rate
+    else:
+        held = s > cap
+        a = xp.where(held, cap, s) + lookahead
+        a_rate = xp.where(held, 0.0, s_rate) + lookahead_rate
     target = (p[0] + a * tx, p[1] + a * ty, p[2] + a * tz)
     velocity = (dp[0] + a_rate * tx + a * dtx, dp[1] + a_rate * ty + a * dty, dp[2] + a_rate * tz + a * dtz)
-    return target, velocity, s, gain, drift
+    px, py, pz = ex - s * tx, ey - s * ty, ez - s * tz
+    return target, velocity, s, gain, drift, xp.sqrt(px * px + py * py + pz * pz)

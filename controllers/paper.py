@@ -27,7 +27,7 @@ from .performance import lambda3_for_initial_bound, margin_widening, transient, 
 from .predefined_time import PredefinedTimeTerm
 from .transform import transform
 from .virtual_control import (gain_floor, pitch_guard, soft_floor, turn_first_command, turn_first_weight,
-                              virtual_control)
+                              virtual_control, waiting_floor)
 
 INF = math.inf
 _CH3 = dict(kind="floats", length=3)
@@ -111,6 +111,14 @@ class PaperParams:
                                                      "sqrt(L^2 + c^2 |e_perp|^2), so that the LOS meets the path at "
                                                      "no more than chi_max; 0: off")
     surge_min: float = param(-INF, doc="lower limit (m/s) on alpha_u; -inf: none (the paper's)")
+    surge_min_scale: float = param(INF, gt=0, doc="'along-track': the lower limit on alpha_u is surge_min "
+                                                  "clip(s / scale, 0, 1), so that only a vehicle ahead of p_h "
+                                                  "(s > 0) reverses; inf: surge_min everywhere")
+    approach_gain: float = param(0.0, ge=0, doc="'along-track': k (1/s): the lower limit on alpha_u rises by "
+                                                "k max(|e_perp| - approach_band, 0) off the path, so that a vehicle ahead of p_h but off "
+                                                "the path approaches it instead of waiting; 0: off")
+    approach_band: float = param(1.0, ge=0, doc="'along-track': |e_perp| (m) below which approach_gain does "
+                                                "not act (near the path the along-track law alone sets the speed)")
     surge_min_width: float = param(0.0, ge=0, doc="width (m/s) of the smooth lower limit on alpha_u "
                                                   "(softplus); 0: a hard limit")
     lookahead_speed_gain: float = param(0.0, ge=0,
@@ -231,7 +239,7 @@ class PaperController(Controller):
             if p.lookahead_speed_gain > 0.0 and self.k > 0:
                 look = speed_scheduled_lookahead(xp, look, p.lookahead_speed_gain, self.alpha_c[0])
             if self.along_track:
-                target, target_velocity, s_along, L_along, Phi_along = along_track_point(
+                target, target_velocity, s_along, L_along, Phi_along, cross = along_track_point(
                     xp, reference, eta, nu, look, look_rate, p.along_track_cap, p.along_track_slope)
             else:
                 target, target_velocity, speed = target_point(xp, reference, look, look_rate)
@@ -311,7 +319,10 @@ class PaperController(Controller):
                 if bad is not False:
                     fail(bad, ch, "transform (24) singular: the error reached the bound")
                 L_i = L[i]
-                L_used = gain_floor(xp, L_i, floor_l) if floor_l > 0.0 else L_i
+                if floor_l > 0.0 and not (scalar and abs(L_i) >= floor_l):  # (a scalar above the floor is kept)
+                    L_used = gain_floor(xp, L_i, floor_l)
+                else:
+                    L_used = L_i
                 bad = xp.abs(L_used) < 1e-9
                 if bad is not False:
                     fail(bad, ch, "LOS gain L_v = 0: virtual control (36) singular")
@@ -321,7 +332,13 @@ class PaperController(Controller):
                 if turn_first and i < 2:
                     alpha = turn_first_command(xp, weights[i], alpha, turn_alpha[i])
                 if i == 0 and surge_floor:
-                    alpha = soft_floor(xp, alpha, p.surge_min, p.surge_min_width)
+                    lower = p.surge_min
+                    if self.along_track and p.surge_min_scale < INF and p.surge_min < 0.0:
+                        lower = waiting_floor(xp, lower, s_along, p.surge_min_scale)
+                    if self.along_track and p.approach_gain > 0.0:
+                        # off the path, approach it: waiting (or reversing) there only moves away
+                        lower = lower + p.approach_gain * xp.maximum(cross - p.approach_band, 0.0)
+                    alpha = soft_floor(xp, alpha, lower, p.surge_min_width)
                 if i == 1 and guard_pitch:
                     alpha = pitch_guard(xp, alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
                 if first:

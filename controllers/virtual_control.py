@@ -29,7 +29,7 @@ def pitch_guard(xp, alpha_q, theta, limit, gain):
 
 
 def gain_floor(xp, L, floor):
-    """L_v with |L_v| >= floor, its sign kept (0 counts as +): the gain used in (36).
+    """L_v with |L_v| >= floor, its sign kept (+0 counts as +, -0 as -): the gain used in (36).
 
     (36) divides by the LOS input gain L_v, which is 0 where the target is
     abeam (L_q = cos(phi_e)), off-axis at 90 deg (L_u = cos(theta_e) cos(phi_e))
@@ -37,7 +37,7 @@ def gain_floor(xp, L, floor):
     the virtual control is computed with +-floor: alpha stays finite (and is
     clipped by ``alpha_limits``) instead of stopping the run.
     """
-    return xp.where(L < 0.0, xp.minimum(L, -floor), xp.maximum(L, floor))
+    return xp.copysign(xp.maximum(xp.abs(L), floor), L)
 
 
 def turn_first_weight(xp, c, c_off, c_on):
@@ -79,3 +79,15 @@ def soft_floor(xp, alpha, floor, width):
     z = (alpha - floor) / width
     # log(1 + e^z) = max(z, 0) + log(1 + e^-|z|), without overflow
     return floor + width * (xp.maximum(z, 0.0) + xp.log1p(xp.exp(-xp.abs(z))))
+
+
+def waiting_floor(xp, floor, s, scale):
+    """floor * clip(s / scale, 0, 1): reversing is allowed only to wait for p_h, ahead of it.
+
+    With the along-track guidance a vehicle ahead of p_h (s > 0) may back off
+    slowly while p_h catches up; behind it (s <= 0) reversing never brings it
+    closer, and a vehicle pitched at the guard with the path behind its nose
+    (t . R e_1 < 0) would otherwise back away for good.  The limit on alpha_u
+    rises continuously from ``floor`` (s >= scale) to 0 (s <= 0).
+    """
+    return floor * xp.clip(s / scale, 0.0, 1.0)

@@ -21,11 +21,14 @@ def main() -> int:
     repairs = Path("docs/repairs.md").read_text()
     study = Path("results/study/tables.md").read_text()
     pt = Path("results/pt-study/pt_study.md").read_text()
+    acceptance = Path("docs/acceptance.md").read_text()
     blocks = {
         "run": "```\n" + run + "\n```",
         "paper-vs-repaired": block(repairs, "| quantity (paper scenario", "## Repairs"),
         "study": block(study, "### Table 4", "### Beyond the paper").replace("### ", "#### "),
         "pt-study": block(pt, "# Predefined-time claim").replace("# Predefined", "#### Predefined", 1),
+        "envelope": block(acceptance, "| criterion ("),
+        "paper-vs-earlier": block(acceptance, "| paper scenario (Δ = 0.1) |", "## Monte-Carlo envelope tier"),
     }
     for name, body in blocks.items():
         pattern = re.compile(rf"(<!-- generated:{re.escape(name)} -->\n).*?(\n<!-- /generated -->)", re.S)

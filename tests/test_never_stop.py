@@ -168,7 +168,7 @@ def test_along_track_rates_match_finite_differences(cap, slope):
             eta = _state_at(-dt, eta0, tuple(-x for x in nu))
         return along_track_point(SCALAR, ref.sample(SCALAR, t0 + dt), eta, nu, L + L_rate * dt, L_rate, cap, slope)
 
-    target0, velocity0, s0, gain0, drift0 = at(0.0)
+    target0, velocity0, s0, gain0, drift0, _ = at(0.0)
     plus, minus = at(h), at(-h)
     s_rate_fd = (plus[2] - minus[2]) / (2 * h)
     assert s_rate_fd == pytest.approx(nu[0] * gain0 + drift0, rel=1e-5, abs=1e-7)  # s' = u L_s + Phi_s
@@ -188,14 +188,15 @@ def test_along_track_zero_errors_mean_on_p_h_heading_along_the_path():
     theta = math.atan2(-tz, math.hypot(tx, ty))  # z down: a climbing tangent is a positive pitch
     eta = (ref.p[0], ref.p[1], ref.p[2], theta, psi)
     nu = (V, 0.0, 0.0, 0.0, 0.0)
-    target, velocity, s, gain, drift = along_track_point(SCALAR, ref, eta, nu, 0.8, 0.0, math.inf, 0.4)
+    target, velocity, s, gain, drift, cross = along_track_point(SCALAR, ref, eta, nu, 0.8, 0.0, math.inf, 0.4)
     assert s == pytest.approx(0.0, abs=1e-12)
     assert gain == pytest.approx(1.0, abs=1e-12)  # heading along t: L_s = 1
     (rho, theta_e, phi_e), _, _ = los_errors(SCALAR, eta, nu, target, velocity, -1.0)
     assert rho == pytest.approx(0.8, abs=1e-12) and abs(theta_e) < 1e-12 and abs(phi_e) < 1e-12
     # off the path by 1 m sideways: rho_e = sqrt(L^2 + 1) >= L, never 0
     side = (eta[0] - math.sin(psi), eta[1] + math.cos(psi), eta[2], theta, psi)
-    target, velocity, s, _, _ = along_track_point(SCALAR, ref, side, nu, 0.8, 0.0, math.inf, 0.0)
+    target, velocity, s, _, _, cross = along_track_point(SCALAR, ref, side, nu, 0.8, 0.0, math.inf, 0.0)
+    assert cross == pytest.approx(1.0, rel=1e-9)
     (rho, _, _), _, _ = los_errors(SCALAR, side, nu, target, velocity, -1.0)
     assert rho == pytest.approx(math.sqrt(0.8 ** 2 + 1.0), rel=1e-9)
 
