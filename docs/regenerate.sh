@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Regenerate every generated document and figure of the repository (≈ 10 min on 2 cores).
+# Regenerate every generated document and figure of the repository (≈ 20 min on 2 cores).
 # Run from the repository root with the package installed.
 set -euo pipefail
-auv-track repairs --varied 6 --figures renders/diagnosis --out docs/repairs.md > /dev/null
-auv-track acceptance --out docs/acceptance.md > /dev/null || true   # exit 3 if a criterion fails; the table says which
+auv-track repairs --varied 6 --envelope 100 --figures renders/diagnosis --out docs/repairs.md > /dev/null
+auv-track acceptance --mc-runs 1000 --out docs/acceptance.md > /dev/null || true   # exit 3 if a criterion fails; the table says which
 auv-track reproduce --out results/study --no-progress > /dev/null
 auv-track pt-study --runs 200 --out results/pt-study --no-progress > /dev/null
 cp results/pt-study/pt_study.png renders/pt_study.png
