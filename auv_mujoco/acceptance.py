@@ -243,7 +243,7 @@ def judge_envelope(table, Tc: float) -> dict:
                 default=0.0)
     return {
         "no run stops": (not stopped, len(stopped), "0 runs"),
-        f"|p - p_h| <= 0.1 m for all t >= 2 T_c": (share >= DISTANCE_SHARE, share, f">= {DISTANCE_SHARE:.0%} of runs"),
+        "|p - p_h| <= 0.1 m for all t >= 2 T_c": (share >= DISTANCE_SHARE, share, f">= {DISTANCE_SHARE:.0%} of runs"),
         "median distance settling time <= T_c": (median <= Tc, median, f"<= {Tc:g} s"),
         "no bound violation": (violations == 0, violations, "0 samples"),
         "reversing after T_c <= 1 % in every run": (reverse <= REVERSE_LIMIT, reverse, "<= 1 %"),

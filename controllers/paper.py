@@ -242,7 +242,7 @@ class PaperController(Controller):
                 target, target_velocity, s_along, L_along, Phi_along, cross = along_track_point(
                     xp, reference, eta, nu, look, look_rate, p.along_track_cap, p.along_track_slope)
             else:
-                target, target_velocity, speed = target_point(xp, reference, look, look_rate)
+                target, target_velocity, _ = target_point(xp, reference, look, look_rate)
             stage = "LOS errors"
             los, L, Phi = los_errors(xp, eta, nu, target, target_velocity, self.sign)
         except (ArithmeticError, ValueError) as err:

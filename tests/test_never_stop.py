@@ -11,10 +11,15 @@ import math
 
 import numpy as np
 import pytest
+from auv_mujoco.controllers.guidance import along_track_point, speed_scheduled_lookahead
+from auv_mujoco.controllers.performance import margin_widening
+from auv_mujoco.controllers.virtual_control import (
+    gain_floor,
+    turn_first_command,
+    turn_first_weight,
+)
 
 from auv_mujoco.batch import RunSet, simulate_batch
-from auv_mujoco.controllers.performance import margin_widening
-from auv_mujoco.controllers.virtual_control import gain_floor, turn_first_command, turn_first_weight
 from auv_mujoco.metrics import summarize
 from auv_mujoco.scenario import load_scenario
 from auv_mujoco.simulation import simulate
@@ -133,7 +138,6 @@ def test_batch_runs_the_mechanisms_as_the_single_run_does():
 
 
 # ---------------------------------------------------------------- along-track guidance (deliverable 2)
-from auv_mujoco.controllers.guidance import along_track_point, speed_scheduled_lookahead  # noqa: E402
 
 
 def _state_at(t, eta0, nu):
@@ -168,7 +172,7 @@ def test_along_track_rates_match_finite_differences(cap, slope):
             eta = _state_at(-dt, eta0, tuple(-x for x in nu))
         return along_track_point(SCALAR, ref.sample(SCALAR, t0 + dt), eta, nu, L + L_rate * dt, L_rate, cap, slope)
 
-    target0, velocity0, s0, gain0, drift0, _ = at(0.0)
+    _, velocity0, _, gain0, drift0, _ = at(0.0)
     plus, minus = at(h), at(-h)
     s_rate_fd = (plus[2] - minus[2]) / (2 * h)
     assert s_rate_fd == pytest.approx(nu[0] * gain0 + drift0, rel=1e-5, abs=1e-7)  # s' = u L_s + Phi_s
@@ -188,7 +192,7 @@ def test_along_track_zero_errors_mean_on_p_h_heading_along_the_path():
     theta = math.atan2(-tz, math.hypot(tx, ty))  # z down: a climbing tangent is a positive pitch
     eta = (ref.p[0], ref.p[1], ref.p[2], theta, psi)
     nu = (V, 0.0, 0.0, 0.0, 0.0)
-    target, velocity, s, gain, drift, cross = along_track_point(SCALAR, ref, eta, nu, 0.8, 0.0, math.inf, 0.4)
+    target, velocity, s, gain, _, _ = along_track_point(SCALAR, ref, eta, nu, 0.8, 0.0, math.inf, 0.4)
     assert s == pytest.approx(0.0, abs=1e-12)
     assert gain == pytest.approx(1.0, abs=1e-12)  # heading along t: L_s = 1
     (rho, theta_e, phi_e), _, _ = los_errors(SCALAR, eta, nu, target, velocity, -1.0)
