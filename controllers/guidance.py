@@ -101,7 +101,8 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_
     far above or below never asks for more pitch than the pitch guard allows
     (a start 3-5 m above the path otherwise aims almost straight down and
     stalls at the guard).  Horizontally the yaw has no such limit, and a
-    longer lookahead would only slow the capture (rate u / L).  Returns ``(p_t, p_t', s, L_s, Phi_s)``.
+    longer lookahead would only slow the capture (rate u / L).  Returns
+    ``(p_t, p_t', s, L_s, Phi_s, |e_perp|)``.
     """
     p, dp, ddp = reference.p, reference.dp, reference.ddp
     x, y, z, theta, psi = eta
@@ -130,4 +131,5 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_
     a_rate = (0.0 if held else s_rate) + lookahead_rate
     target = (p[0] + a * tx, p[1] + a * ty, p[2] + a * tz)
     velocity = (dp[0] + a_rate * tx + a * dtx, dp[1] + a_rate * ty + a * dty, dp[2] + a_rate * tz + a * dtz)
-    return target, velocity, s, gain, drift
+    px, py, pz = ex - s * tx, ey - s * ty, ez - s * tz
+    return target, velocity, s, gain, drift, math.sqrt(px * px + py * py + pz * pz)

@@ -33,7 +33,8 @@ from .los import los_errors
 from .performance import lambda3_for_initial_bound, margin_widening, transient, widening
 from .predefined_time import KTerm, PredefinedTimeTerm
 from .transform import transform
-from .virtual_control import gain_floor, pitch_guard, turn_first_command, turn_first_weight, virtual_control
+from .virtual_control import (gain_floor, pitch_guard, soft_floor, turn_first_command, turn_first_weight,
+                              virtual_control, waiting_floor)
 
 INF = math.inf
 _CH3 = dict(kind="floats", length=3)
@@ -117,6 +118,16 @@ class PaperParams:
                                                      "sqrt(L^2 + c^2 |e_perp|^2), so that the LOS meets the path at "
                                                      "no more than chi_max; 0: off")
     surge_min: float = param(-INF, doc="lower limit (m/s) on alpha_u; -inf: none (the paper's)")
+    surge_min_scale: float = param(INF, gt=0, doc="'along-track': the lower limit on alpha_u is surge_min "
+                                                  "clip(s / scale, 0, 1), so that only a vehicle ahead of p_h "
+                                                  "(s > 0) reverses; inf: surge_min everywhere")
+    approach_gain: float = param(0.0, ge=0, doc="'along-track': k (1/s): the lower limit on alpha_u rises by "
+                                                "k max(|e_perp| - approach_band, 0) off the path, so that a vehicle ahead of p_h but off "
+                                                "the path approaches it instead of waiting; 0: off")
+    approach_band: float = param(1.0, ge=0, doc="'along-track': |e_perp| (m) below which approach_gain does "
+                                                "not act (near the path the along-track law alone sets the speed)")
+    surge_min_width: float = param(0.0, ge=0, doc="width (m/s) of the smooth lower limit on alpha_u "
+                                                  "(softplus); 0: a hard limit")
     lookahead_speed_gain: float = param(0.0, ge=0,
                                         doc="k (s) of a speed-scheduled lookahead L = L(t) + k |alpha_c,u|: keeps "
                                             "the LOS target ahead of the pivot point m11 u / d22 at every speed; "
@@ -200,6 +211,10 @@ class PaperKernel(NamedTuple):
     along_track_slope: float
     surge_floor: bool         # alpha_u >= surge_min
     surge_min: float
+    surge_min_scale: float    # 'along-track': the limit is surge_min clip(s / scale, 0, 1) (inf: surge_min)
+    approach_gain: float      # 'along-track': the limit rises by k max(|e_perp| - band, 0) (0: off)
+    approach_band: float
+    surge_min_width: float    # softplus width of the lower limit (0: a hard limit)
 
 
 def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
@@ -226,7 +241,9 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         # a turning channel's LOS alpha is weighted by 0, but must stay finite where L_v = 0
         gain_floor=max(float(p.gain_floor), 1e-6) if math.isfinite(p.turn_first[1]) else float(p.gain_floor),
         along_track=p.guidance == "along-track", along_track_cap=float(p.along_track_cap),
-        along_track_slope=float(p.along_track_slope), surge_floor=p.surge_min > -INF, surge_min=float(p.surge_min))
+        along_track_slope=float(p.along_track_slope), surge_floor=p.surge_min > -INF, surge_min=float(p.surge_min),
+        surge_min_scale=float(p.surge_min_scale), approach_gain=float(p.approach_gain),
+        approach_band=float(p.approach_band), surge_min_width=float(p.surge_min_width))
 
 
 # Rows of the controller's state array (3 channels each); STATE_ROWS[0] of the last row counts samples.
@@ -296,11 +313,11 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
     if p.lookahead_speed_gain > 0.0 and not first:
         look = speed_scheduled_lookahead(look, p.lookahead_speed_gain, cs[ALPHA_C, 0])
     if p.along_track:
-        target, target_velocity, s_along, L_along, Phi_along = along_track_point(
+        target, target_velocity, s_along, L_along, Phi_along, cross = along_track_point(
             reference, eta, nu, look, look_rate, p.along_track_cap, p.along_track_slope)
     else:
         target, target_velocity, speed = target_point(reference, look, look_rate)
-        s_along, L_along, Phi_along = 0.0, 0.0, 0.0
+        s_along, L_along, Phi_along, cross = 0.0, 0.0, 0.0, 0.0
     los, L, Phi = los_errors(eta, nu, target, target_velocity, p.sign)
     # cos of the LOS angle off the body x-axis (turn-first): the LOS's own L_u, before along-track replaces it
     cos_nose = p.sign * L[0]
@@ -371,7 +388,13 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
         if p.turn_first and i < 2:
             alpha = turn_first_command(weights[i], alpha, turn_alpha[i])
         if i == 0 and p.surge_floor:
-            alpha = max(alpha, p.surge_min)
+            lower = p.surge_min
+            if p.along_track and p.surge_min_scale < INF and p.surge_min < 0.0:
+                lower = waiting_floor(lower, s_along, p.surge_min_scale)
+            if p.along_track and p.approach_gain > 0.0:
+                # off the path, approach it: waiting (or reversing) there only moves away
+                lower = lower + p.approach_gain * max(cross - p.approach_band, 0.0)
+            alpha = soft_floor(alpha, lower, p.surge_min_width)
         if i == 1 and p.pitch_guard:
             alpha = pitch_guard(alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
         if not finite(alpha):

@@ -11,6 +11,8 @@ bracket.  ``limit`` optionally clips alpha to a physical range (a repair,
 
 from __future__ import annotations
 
+import math
+
 from auv_mujoco.jit import compiled
 
 from .predefined_time import k_term
@@ -77,3 +79,34 @@ def turn_first_command(w, alpha_los, alpha_turn):
     angles, so the mode switches in and out without a jump in alpha.
     """
     return w * alpha_los + (1.0 - w) * alpha_turn
+
+
+@compiled
+def soft_floor(alpha, floor, width):
+    """floor + width log(1 + exp((alpha - floor) / width)): a smooth max(alpha, floor).
+
+    Equal to alpha (to within width e^-((alpha - floor)/width)) well above the
+    floor and tending to the floor below it; its derivative is continuous,
+    so the DSC filter (38) and the trigger (48) see no kink where the limit
+    starts to act (a hard clip of alpha_u at the floor makes v_e chatter
+    about 0 while the vehicle waits for p_h, and every sign change of v_e
+    is an event of the paper's trigger).  ``width = 0``: the hard max.
+    """
+    if width == 0.0:
+        return max(alpha, floor)
+    z = (alpha - floor) / width
+    # log(1 + e^z) = max(z, 0) + log(1 + e^-|z|), without overflow
+    return floor + width * (max(z, 0.0) + math.log1p(math.exp(-abs(z))))
+
+
+@compiled
+def waiting_floor(floor, s, scale):
+    """floor * clip(s / scale, 0, 1): reversing is allowed only to wait for p_h, ahead of it.
+
+    With the along-track guidance a vehicle ahead of p_h (s > 0) may back off
+    slowly while p_h catches up; behind it (s <= 0) reversing never brings it
+    closer, and a vehicle pitched at the guard with the path behind its nose
+    (t . R e_1 < 0) would otherwise back away for good.  The limit on alpha_u
+    rises continuously from ``floor`` (s >= scale) to 0 (s <= 0).
+    """
+    return floor * clip(s / scale, 0.0, 1.0)

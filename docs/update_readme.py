@@ -22,11 +22,14 @@ def blocks(docs: Path) -> dict:
     repairs = (docs / "repairs.md").read_text()
     study = (docs / "study.md").read_text()
     pt = (docs / "pt-study.md").read_text()
+    acceptance = (docs / "acceptance.md").read_text()
     return {
         "run": "```\n" + run + "\n```",
         "paper-vs-repaired": block(repairs, "| quantity (paper scenario", "## Repairs"),
         "study": block(study, "### Table 4", "### Beyond the paper").replace("### ", "#### "),
         "pt-study": block(pt, "# Predefined-time claim").replace("# Predefined", "#### Predefined", 1),
+        "envelope": block(acceptance, "| criterion ("),
+        "paper-vs-earlier": block(acceptance, "| paper scenario (Δ = 0.1) |", "## Monte-Carlo envelope tier"),
     }
 
 

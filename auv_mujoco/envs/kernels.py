@@ -57,7 +57,7 @@ def guidance_errors(table_row, eta, nu, sign, along_track, cap, slope, range_loo
     L, L_rate = table_row[9], table_row[10]
     s_along = 0.0
     if along_track:
-        target, velocity, s_along, _, _ = along_track_point(ref, eta, nu, L, L_rate, cap, slope)
+        target, velocity, s_along, _, _, _ = along_track_point(ref, eta, nu, L, L_rate, cap, slope)
     else:
         target, velocity, _ = target_point(ref, L, L_rate)
     los, _, _ = los_errors(eta, nu, target, velocity, sign)
