@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Regenerate every generated document and figure of the repository (≈ 10 min on 2 cores).
+# Regenerate every generated document and figure of the repository (≈ 10 min on 2 cores, plus a few minutes
+# for auv-track hinf and auv-track triggers on an idle machine; ≈ 15 min each with the machine under load).
 # Run from the repository root with the package installed.
 set -euo pipefail
 auv-track repairs --varied 6 --figures renders/diagnosis --out docs/repairs.md > /dev/null
