@@ -38,8 +38,10 @@ import time as _time
 import numpy as np
 
 from . import registry
+from .actuators import RemusAllocation, TorqueLag
 from .errors import ScenarioError, SimulationFailure
-from .results import Results, column_layout
+from .results import REMUS_SERIES, Results, column_layout
+from .sensors import Sensors
 from .uncertainty import UncertaintyStream
 
 ENGINES = ("compiled", "python")
@@ -90,9 +92,21 @@ def resolve_engine(scenario, engine: str = "compiled") -> str:
     component has no compiled kernel."""
     if engine not in ENGINES:
         raise ScenarioError("--engine", engine, "one of " + ", ".join(ENGINES))
-    if engine == "compiled" and not has_kernel(*scenario_classes(scenario)):
+    if engine == "compiled" and (not has_kernel(*scenario_classes(scenario)) or needs_python_loop(scenario)):
         return "python"
     return engine
+
+
+def needs_python_loop(scenario) -> bool:
+    """Issue 13's blocks that the compiled loops do not have yet: sensors, REMUS 100 on MuJoCo or with
+    the water-speed allocation (the analytic REMUS plant has its own compiled loop, ``remus_kernel``),
+    the current on the paper vehicle and the paper vehicle's actuator lag."""
+    a = scenario.actuators
+    if scenario.sensors.active:
+        return True
+    if scenario.vehicle_model == "remus100":  # the analytic REMUS plant has a compiled loop (remus_kernel)
+        return scenario.plant.name != "ode" or a.allocation_speed != "measured"
+    return scenario.current.active or (a.dynamics == "lagged" and a.torque_time_constant > 0)
 
 
 def control_sample(controller, trigger, limits, k, t, eta, nu, reference, saturated):
@@ -128,9 +142,13 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
                                               type(trigger) if trigger is not None else None)
     defaults = scenario_classes(scenario)
     classes = tuple(c if c is not None else d for c, d in zip((plant_cls, controller_cls, trigger_cls), defaults))
-    if engine == "compiled" and has_kernel(*classes):
+    if engine == "compiled" and has_kernel(*classes) and not needs_python_loop(scenario):
         controller = controller if controller is not None else make_controller(scenario)
         trigger = trigger if trigger is not None else make_trigger(scenario)
+        if scenario.vehicle_model == "remus100":
+            from .remus_kernel import simulate_remus_compiled
+
+            return simulate_remus_compiled(scenario, controller, trigger, progress)
         if classes[0].__name__ == "MujocoPlant":
             return simulate_compiled_mujoco(scenario, plant if plant is not None else make_plant(scenario),
                                             controller, trigger, progress)
@@ -215,7 +233,13 @@ def simulate_python(scenario, plant, controller, trigger, progress=None) -> Resu
     limits = scenario.actuators.limits
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
     reference = scenario.reference
-    layout = column_layout(controller.DIAGNOSTICS)
+    # REMUS: the held torques are allocated to propeller and fins, which saturate physically
+    allocation = RemusAllocation(scenario, getattr(plant, "current", None)) \
+        if getattr(plant, "inputs", None) == ("delta_r", "delta_s", "n") else None
+    sensors = Sensors(scenario.sensors, sim.seed) if scenario.sensors.active else None
+    lag = TorqueLag(scenario) if (allocation is None and scenario.actuators.dynamics == "lagged"
+                                  and scenario.actuators.torque_time_constant > 0) else None
+    layout = column_layout(controller.DIAGNOSTICS, REMUS_SERIES if allocation is not None else ())
     log = np.zeros((n + 1, layout.width))
     state = plant.reset(scenario.initial.eta, scenario.initial.nu, 0.0)
     controller.reset()
@@ -230,15 +254,24 @@ def simulate_python(scenario, plant, controller, trigger, progress=None) -> Resu
         for k in range(n + 1):
             t = k * dt
             ref = reference.sample(t)
+            eta_m, nu_m = (state.eta, state.nu) if sensors is None else sensors.measure(state.eta, state.nu)
             out, held, fired, internal, applied, saturated = control_sample(
-                controller, trigger, limits, k, t, state.eta, state.nu, ref, saturated)
+                controller, trigger, limits, k, t, eta_m, nu_m, ref, saturated)
             delta = uncertainty.draw(k)
+            extra = ()
+            if lag is not None:
+                applied = lag(applied)
+            if allocation is not None:
+                command, applied, physical = allocation(applied, nu_m, state.full)
+                saturated = tuple(a or b for a, b in zip(saturated, physical))
+                s = state.full
+                extra = (s[3], s[9]) + command + s[12:15]
             log[k] = ((t,) + tuple(state.eta) + tuple(state.nu) + ref.p + tuple(out.target)
                       + sum((tuple(d) for d in out.diagnostics), ()) + tuple(out.command) + held + applied
-                      + fired + internal + saturated + delta)
+                      + fired + internal + saturated + delta + extra)
             done = k + 1
             if k < n:
-                state = plant.advance(applied, delta)
+                state = plant.advance(applied if allocation is None else command, delta)
             if progress is not None and k % tick == 0:
                 progress(k + 1, n + 1)
     except SimulationFailure as err:

@@ -12,6 +12,8 @@ cp results/pt-study/pt_study.md docs/pt-study.md
 # the default run's printed summary, for the README's run block (docs/update_readme.py reads docs/ only)
 auv-track run --no-progress --out runs/paper | sed '/^results saved to/,$d' | sed -e :a -e '/^\n*$/{$d;N;ba' -e '}' > docs/run-summary.txt
 auv-track params --out docs/parameters.md > /dev/null
+auv-track robustness --starts 3 --duration paper=20 --out renders/robustness --no-progress > /dev/null   # issue 13
+python3 docs/robustness_doc.py > /dev/null
 auv-track hinf --out results/hinf --no-progress > /dev/null
 cp results/hinf/hinf.png renders/hinf.png
 auv-track triggers --out results/triggers --no-progress > /dev/null
@@ -35,5 +37,5 @@ Path("docs/study.md").write_text(
     "values appear only in columns labelled \"paper\". See [baselines.md](baselines.md) for the methods and why "
     "our numbers differ from the paper's.\n\n" + t)
 PY
-echo "regenerated: docs/repairs.md docs/acceptance.md docs/study.md docs/pt-study.md docs/run-summary.txt docs/parameters.md docs/hinf.md docs/triggers.md renders/*.png"
+echo "regenerated: docs/repairs.md docs/acceptance.md docs/study.md docs/pt-study.md docs/run-summary.txt docs/parameters.md docs/robustness.md docs/hinf.md docs/triggers.md renders/*.png"
 python3 docs/update_readme.py

@@ -14,6 +14,7 @@ def add_arguments(p):
 
 def markdown() -> str:
     from .. import registry
+    from ..current import CurrentParams
     from ..params import field_docs
     from ..scenario import (
         ActuatorParams,
@@ -25,6 +26,8 @@ def markdown() -> str:
         UncertaintyParams,
         VehicleParams,
     )
+    from ..sensors import SensorParams
+    from ..vehicles.remus100 import Remus100Params
 
     def table(title, cls):
         rows = [f"### {title}", "", "| key | default | allowed | meaning and reason |", "|---|---|---|---|"]
@@ -42,7 +45,8 @@ def markdown() -> str:
     for title, cls in (("[simulation]", SimulationParams), ("[initial]", InitialParams),
                        ("[vehicle]", VehicleParams), ("[uncertainty]", UncertaintyParams),
                        ("[disturbance]", DisturbanceParams), ("[actuators]", ActuatorParams),
-                       ("[metrics]", MetricsParams), ("[plant]", PlantParams)):
+                       ("[metrics]", MetricsParams), ("[plant]", PlantParams), ("[current]", CurrentParams),
+                       ("[sensors]", SensorParams), ("[remus100]", Remus100Params)):
         parts.append(table(title, cls))
     for kind, section in (("controllers", "controller"), ("triggers", "trigger")):
         for name in registry.names(kind):

@@ -180,7 +180,18 @@ class MujocoPlant(Plant):
     """The MJCF AUV behind the :class:`Plant` interface (same constructor and
     methods as :class:`~auv_mujoco.plants.ode.AnalyticPlant`)."""
 
+    def __new__(cls, scenario):
+        if scenario.vehicle_model == "remus100":  # the free body of models/remus100
+            from .remus_mujoco import RemusMujocoPlant
+
+            return RemusMujocoPlant(scenario)
+        return super().__new__(cls)
+
     def __init__(self, scenario):
+        if scenario.current.active:
+            raise ScenarioError("current.speed", scenario.current.speed,
+                                "0 on the paper vehicle's MuJoCo plant (the analytic plant and both REMUS 100 "
+                                "plants take a current)")
         self.scenario = scenario
         self.dt = scenario.simulation.dt
         self.substeps = scenario.simulation.substeps

@@ -45,7 +45,7 @@ class PlantKernel(NamedTuple):
 
 def plant_kernel(scenario) -> PlantKernel:
     sim = scenario.simulation
-    return PlantKernel(MODELS[scenario.plant.model], float(scenario.plant.m44),
+    return PlantKernel(MODELS[scenario.vehicle_model], float(scenario.plant.m44),
                        DISTURBANCE_MODELS[scenario.disturbance.model], float(scenario.disturbance.scale),
                        tuple(scenario.vehicle.m), tuple(scenario.vehicle.d), float(scenario.vehicle.restoring),
                        float(sim.dt), int(sim.substeps))
@@ -152,7 +152,20 @@ def failure_reason(code, s) -> str:
 
 
 class AnalyticPlant(Plant):
-    """Eqs (4)-(5) with model uncertainty, disturbance and ZOH inputs."""
+    """Eqs (4)-(5) with model uncertainty, disturbance and ZOH inputs
+    (``vehicle.model = "remus100"`` builds a :class:`~.remus_ode.RemusAnalyticPlant`, a current on the
+    paper vehicle a :class:`~.paper_current.PaperCurrentPlant`)."""
+
+    def __new__(cls, scenario):
+        if cls is AnalyticPlant and scenario.vehicle_model == "remus100":
+            from .remus_ode import RemusAnalyticPlant
+
+            return RemusAnalyticPlant(scenario)
+        if cls is AnalyticPlant and scenario.current.active:
+            from .paper_current import PaperCurrentPlant
+
+            return PaperCurrentPlant(scenario)
+        return super().__new__(cls)
 
     def __init__(self, scenario):
         self.kernel = plant_kernel(scenario)
