@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Regenerate every generated document and figure of the repository (≈ 20 min on 2 cores).
+# Regenerate every generated document and figure of the repository (≈ 30 min on 2 cores: the 1000-start
+# acceptance tier, hinf and triggers take most of it).
 # Run from the repository root with the package installed.
 set -euo pipefail
 auv-track repairs --varied 6 --envelope 100 --figures renders/diagnosis --out docs/repairs.md > /dev/null
