@@ -18,7 +18,8 @@ import os as _os  # noqa: E402
 
 _root = _os.path.dirname(_os.path.dirname(_os.path.abspath(__file__)))
 if not _os.path.isdir(_os.path.join(__path__[0], "controllers")) and _os.path.isfile(
-        _os.path.join(_root, "controllers", "__init__.py")):
+    _os.path.join(_root, "controllers", "__init__.py")
+):
     __path__.append(_root)
 del _os, _root
 
@@ -39,5 +40,6 @@ def __getattr__(name):
 
         return simulate
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["load_scenario", "simulate", "__version__"]

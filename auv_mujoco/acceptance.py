@@ -45,12 +45,16 @@ SAVED_LIMIT = 0.9
 PAPER_DISTANCE_LIMIT = 0.3
 HALF_PI = 0.5 * math.pi
 
-HELIX = {"reference.x": {"offset": 0.0, "rate": 0.0, "terms": [[10.0, 0.04, HALF_PI]]},
-         "reference.y": {"offset": 0.0, "rate": 0.0, "terms": [[10.0, 0.04, 0.0]]},
-         "reference.z": {"offset": 10.0, "rate": 0.05, "terms": []}}
-LINE = {"reference.x": {"offset": 0.0, "rate": 0.5, "terms": []},
-        "reference.y": {"offset": 0.0, "rate": 0.3, "terms": []},
-        "reference.z": {"offset": 10.0, "rate": 0.05, "terms": []}}
+HELIX = {
+    "reference.x": {"offset": 0.0, "rate": 0.0, "terms": [[10.0, 0.04, HALF_PI]]},
+    "reference.y": {"offset": 0.0, "rate": 0.0, "terms": [[10.0, 0.04, 0.0]]},
+    "reference.z": {"offset": 10.0, "rate": 0.05, "terms": []},
+}
+LINE = {
+    "reference.x": {"offset": 0.0, "rate": 0.5, "terms": []},
+    "reference.y": {"offset": 0.0, "rate": 0.3, "terms": []},
+    "reference.z": {"offset": 10.0, "rate": 0.05, "terms": []},
+}
 
 
 @dataclass(frozen=True)
@@ -79,8 +83,16 @@ class Verdict:
 
 def paper_cases(random_seeds=(1, 2, 3)) -> list[Case]:
     cases = [Case("paper", paper=True, notes="Section V, Delta = 0.1")]
-    cases += [Case(f"paper-random seed {s}", "paper-random", (("simulation.seed", s),), paper=True,
-                   notes="every Delta ~ U[0, 1] at each sample") for s in random_seeds]
+    cases += [
+        Case(
+            f"paper-random seed {s}",
+            "paper-random",
+            (("simulation.seed", s),),
+            paper=True,
+            notes="every Delta ~ U[0, 1] at each sample",
+        )
+        for s in random_seeds
+    ]
     return cases
 
 
@@ -111,10 +123,15 @@ def varied_cases(n_per_reference: int = 6, seed: int = 2026) -> list[Case]:
             off = rng.uniform(-3.0, 3.0, 3)
             yaw = heading + rng.uniform(-0.5, 0.5)
             eta = [p0[0] + off[0], p0[1] + off[1], p0[2] + off[2], 0.0, yaw]
-            cases.append(Case(f"{ref_name} #{i + 1}", "paper",
-                              overrides_ref + (("initial.eta", [round(x, 4) for x in eta]),),
-                              notes=f"offset ({off[0]:+.2f}, {off[1]:+.2f}, {off[2]:+.2f}) m, "
-                                    f"yaw {yaw - heading:+.2f} rad from the path"))
+            cases.append(
+                Case(
+                    f"{ref_name} #{i + 1}",
+                    "paper",
+                    overrides_ref + (("initial.eta", [round(x, 4) for x in eta]),),
+                    notes=f"offset ({off[0]:+.2f}, {off[1]:+.2f}, {off[2]:+.2f}) m, "
+                    f"yaw {yaw - heading:+.2f} rad from the path",
+                )
+            )
     for tc in (2.0, 10.0):
         cases.append(Case(f"paper, T_c = {tc:g} s", "paper", (("controller.Tc", tc),), notes="Section V start"))
     return cases
@@ -167,8 +184,11 @@ def markdown(verdicts) -> str:
     def fmt(x, spec=".3g"):
         return "–" if x is None else format(x, spec)
 
-    lines = ["| case | pass | max |δρ| / |θe| / |φe| after T_c | mean dist (m) | reverse | yaw turns (path) | "
-             "min saved | notes |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| case | pass | max |δρ| / |θe| / |φe| after T_c | mean dist (m) | reverse | yaw turns (path) | "
+        "min saved | notes |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for v in verdicts:
         s = v.summary
         a = s["max_abs_error_after_tc"]
@@ -177,10 +197,12 @@ def markdown(verdicts) -> str:
             f = s["failure"]
             status += f" (t = {f['time']:.3f} s, channel {f['channel']}: {f['reason']})"
         saved = min((s["saved"][c] or 0.0) for c in "uqr")
-        lines.append(f"| {v.case.name} | {status} | {fmt(a['rho'])} / {fmt(a['theta'])} / {fmt(a['phi'])} | "
-                     f"{fmt(s['distance_to_reference']['mean'])} | {fmt(s['reverse_fraction_after_tc'], '.1%')} | "
-                     f"{fmt(s['net_yaw_turns'], '+.2f')} ({fmt(s['reference_turns'], '+.2f')}) | {saved:.1%} | "
-                     f"{v.case.notes} |")
+        lines.append(
+            f"| {v.case.name} | {status} | {fmt(a['rho'])} / {fmt(a['theta'])} / {fmt(a['phi'])} | "
+            f"{fmt(s['distance_to_reference']['mean'])} | {fmt(s['reverse_fraction_after_tc'], '.1%')} | "
+            f"{fmt(s['net_yaw_turns'], '+.2f')} ({fmt(s['reference_turns'], '+.2f')}) | {saved:.1%} | "
+            f"{v.case.notes} |"
+        )
     n = len(verdicts)
     ok = sum(v.passed for v in verdicts)
     lines.append("")
@@ -200,16 +222,30 @@ DISTANCE_SHARE = 0.99
 
 # The earlier default (pursuit of p_h + L t, no never-stop mechanism): the paper-scenario baseline
 # that the new default must match, run live from the options that are kept.
-EARLIER_DEFAULT = (("controller.guidance", "pursuit"), ("controller.lookahead", 3.0),
-                   ("controller.lookahead_final", 1.0), ("controller.lookahead_tau", 5.0),
-                   ("controller.lookahead_speed_gain", 0.0), ("controller.surge_min", -math.inf), ("controller.surge_min_scale", math.inf),
-                   ("controller.approach_gain", 0.0),
-                   ("controller.bound_margin", 1.0), ("controller.turn_first", [-math.inf, -math.inf]),
-                   ("controller.gain_floor", 0.0))
+EARLIER_DEFAULT = (
+    ("controller.guidance", "pursuit"),
+    ("controller.lookahead", 3.0),
+    ("controller.lookahead_final", 1.0),
+    ("controller.lookahead_tau", 5.0),
+    ("controller.lookahead_speed_gain", 0.0),
+    ("controller.surge_min", -math.inf),
+    ("controller.surge_min_scale", math.inf),
+    ("controller.approach_gain", 0.0),
+    ("controller.bound_margin", 1.0),
+    ("controller.turn_first", [-math.inf, -math.inf]),
+    ("controller.gain_floor", 0.0),
+)
 
 
-def run_envelope(n_runs: int, seed: int = 2026, extra_overrides=(), duration: float = ENVELOPE_DURATION,
-                 workers=None, executor=None, progress=None):
+def run_envelope(
+    n_runs: int,
+    seed: int = 2026,
+    extra_overrides=(),
+    duration: float = ENVELOPE_DURATION,
+    workers=None,
+    executor=None,
+    progress=None,
+):
     """The Monte-Carlo tier's runs: (scenario, table of montecarlo.rows)."""
     from . import montecarlo as mc
 
@@ -218,8 +254,16 @@ def run_envelope(n_runs: int, seed: int = 2026, extra_overrides=(), duration: fl
     ranges = mc.parse_draws([f"{k}={v!r}" for k, v in ENVELOPE_DRAWS.items()])
     # one chunk per worker: a small study is dominated by the per-sample overhead, not by N
     chunk = max(1, -(-n_runs // max(1, workers or 2)))
-    study = mc.run_montecarlo(scenario, n_runs, ranges, seed, executor=executor, workers=workers,
-                              chunk_size=min(chunk, mc.DEFAULT_CHUNK), progress=progress)
+    study = mc.run_montecarlo(
+        scenario,
+        n_runs,
+        ranges,
+        seed,
+        executor=executor,
+        workers=workers,
+        chunk_size=min(chunk, mc.DEFAULT_CHUNK),
+        progress=progress,
+    )
     return scenario, mc.rows(study.runs, study.summaries)
 
 
@@ -231,15 +275,21 @@ def judge_envelope(table, Tc: float) -> dict:
     """criterion -> (passed, measured value, target) over the tier's runs (issue 10, deliverable 3)."""
     n = len(table)
     stopped = [r for r in table if not r["completed"]]
-    settle = np.array([_num(r["distance_to_reference.settling_time"]) if r["completed"] else math.inf
-                       for r in table])
+    settle = np.array([_num(r["distance_to_reference.settling_time"]) if r["completed"] else math.inf for r in table])
     share = float(np.mean(settle <= 2.0 * Tc)) if n else 0.0
     median = float(np.median(settle)) if n else math.inf
     violations = sum(int(r["bound_violations"]) for r in table)
-    reverse = max((_num(r["reverse_fraction_after_tc"]) if r["reverse_fraction_after_tc"] is not None else 0.0
-                   for r in table if r["completed"]), default=0.0)
-    turns = max((abs(float(r["net_yaw_turns"]) - float(r["reference_turns"])) for r in table if r["completed"]),
-                default=0.0)
+    reverse = max(
+        (
+            _num(r["reverse_fraction_after_tc"]) if r["reverse_fraction_after_tc"] is not None else 0.0
+            for r in table
+            if r["completed"]
+        ),
+        default=0.0,
+    )
+    turns = max(
+        (abs(float(r["net_yaw_turns"]) - float(r["reference_turns"])) for r in table if r["completed"]), default=0.0
+    )
     return {
         "no run stops": (not stopped, len(stopped), "0 runs"),
         "|p - p_h| <= 0.1 m for all t >= 2 T_c": (share >= DISTANCE_SHARE, share, f">= {DISTANCE_SHARE:.0%} of runs"),
@@ -268,13 +318,16 @@ def envelope_boundary(table, scenario, Tc: float) -> list[dict]:
     geo = [_initial_geometry(r, scenario) for r in table]
     ok = [r["completed"] and _num(r["distance_to_reference.settling_time"]) <= 2.0 * Tc for r in table]
     out = []
-    for name, k, edges in (("initial distance |p(0) - p_h(0)| (m)", 0, (0, 2, 4, 6, 8, 10)),
-                           ("initial along-track offset s(0) (m; > 0 ahead of p_h)", 1, (-8, -4, -2, 0, 2, 4, 8)),
-                           ("initial angle between the nose and p_h(0) (rad)", 2, (0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.2))):
+    for name, k, edges in (
+        ("initial distance |p(0) - p_h(0)| (m)", 0, (0, 2, 4, 6, 8, 10)),
+        ("initial along-track offset s(0) (m; > 0 ahead of p_h)", 1, (-8, -4, -2, 0, 2, 4, 8)),
+        ("initial angle between the nose and p_h(0) (rad)", 2, (0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.2)),
+    ):
         for lo, hi in zip(edges[:-1], edges[1:]):
             sel = [o for g, o in zip(geo, ok) if lo <= g[k] < hi]
-            out.append({"by": name, "range": (lo, hi), "runs": len(sel),
-                        "share": (sum(sel) / len(sel)) if sel else None})
+            out.append(
+                {"by": name, "range": (lo, hi), "runs": len(sel), "share": (sum(sel) / len(sel)) if sel else None}
+            )
     return out
 
 
@@ -290,8 +343,14 @@ def envelope_markdown(checks, boundary, n_runs, Tc, stopped_channels=None) -> st
         if name.startswith("reversing"):
             shown = f"max {100 * value:.2f} %"
         lines.append(f"| {name} | {target} | {shown} | {'yes' if ok else '**no**'} |")
-    lines += ["", f"Where the distance criterion (|p - p_h| <= 0.1 m for all t >= 2 T_c = {2 * Tc:g} s) is met, by the "
-              "start's geometry:", "", "| start | range | runs | share meeting it |", "|---|---|---|---|"]
+    lines += [
+        "",
+        f"Where the distance criterion (|p - p_h| <= 0.1 m for all t >= 2 T_c = {2 * Tc:g} s) is met, by the "
+        "start's geometry:",
+        "",
+        "| start | range | runs | share meeting it |",
+        "|---|---|---|---|",
+    ]
     for b in boundary:
         share = "–" if b["share"] is None else f"{100 * b['share']:.1f} %"
         lines.append(f"| {b['by']} | [{b['range'][0]:g}, {b['range'][1]:g}) | {b['runs']} | {share} |")
@@ -316,8 +375,11 @@ def paper_baseline_check(extra_overrides=()) -> tuple[dict, dict, dict]:
 
 
 def paper_baseline_markdown(checks) -> str:
-    lines = ["| paper scenario (Δ = 0.1) | default | earlier default (pursuit, no never-stop mechanism) | "
-             "at least as good |", "|---|---|---|---|"]
+    lines = [
+        "| paper scenario (Δ = 0.1) | default | earlier default (pursuit, no never-stop mechanism) | "
+        "at least as good |",
+        "|---|---|---|---|",
+    ]
     for name, (ok, a, b) in checks.items():
         fa = "–" if a is None else (f"{a:.2%}" if "saved" in name else f"{a:.4g}")
         fb = "–" if b is None else (f"{b:.2%}" if "saved" in name else f"{b:.4g}")

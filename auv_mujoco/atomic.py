@@ -198,8 +198,9 @@ def check_output_folder(path, field: str = "--out", known: Iterable[str] | None 
     if p.exists() and not p.is_dir():
         raise ScenarioError(field, text, "a folder (this path is a file)")
     if known is not None and p.exists() and p.resolve() in (Path.cwd().resolve(), *Path.cwd().resolve().parents):
-        raise ScenarioError(field, text, "a folder of its own (not the working directory or one above it); "
-                                         "it is replaced as a whole")
+        raise ScenarioError(
+            field, text, "a folder of its own (not the working directory or one above it); it is replaced as a whole"
+        )
     anc = _existing_ancestor(p if not p.exists() else p.parent)
     if not anc.is_dir():
         raise ScenarioError(field, text, f"a path under a folder ({anc} is a file)")
@@ -208,12 +209,19 @@ def check_output_folder(path, field: str = "--out", known: Iterable[str] | None 
         raise ScenarioError(field, text, f"a writable location ({anc}: {why})")
     if p.is_dir() and known is not None:
         allowed = set(known) | {"figures"}
-        other = sorted(q.name for q in p.iterdir()
-                       if q.name not in allowed and not q.name.endswith(".mp4") and PARTIAL not in q.name)
+        other = sorted(
+            q.name
+            for q in p.iterdir()
+            if q.name not in allowed and not q.name.endswith(".mp4") and PARTIAL not in q.name
+        )
         if other:
             shown = ", ".join(other[:5]) + (", ..." if len(other) > 5 else "")
-            raise ScenarioError(field, text, "a new or empty folder, or one this command wrote earlier "
-                                             f"(it holds {shown}, which replacing it would delete)")
+            raise ScenarioError(
+                field,
+                text,
+                "a new or empty folder, or one this command wrote earlier "
+                f"(it holds {shown}, which replacing it would delete)",
+            )
     return p
 
 

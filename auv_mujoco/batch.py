@@ -75,21 +75,25 @@ class RunSet:
     @classmethod
     def nominal(cls, scenario, n: int = 1, start: int = 0) -> "RunSet":
         """n copies of the scenario's own initial state, seed and phase."""
-        return cls(np.tile(np.array(scenario.initial.eta, float), (n, 1)),
-                   np.tile(np.array(scenario.initial.nu, float), (n, 1)),
-                   np.full(n, scenario.simulation.seed, dtype=np.int64),
-                   np.full(n, float(scenario.disturbance.phase)),
-                   np.arange(start, start + n))
+        return cls(
+            np.tile(np.array(scenario.initial.eta, float), (n, 1)),
+            np.tile(np.array(scenario.initial.nu, float), (n, 1)),
+            np.full(n, scenario.simulation.seed, dtype=np.int64),
+            np.full(n, float(scenario.disturbance.phase)),
+            np.arange(start, start + n),
+        )
 
     def take(self, sl) -> "RunSet":
         return RunSet(self.eta0[sl], self.nu0[sl], self.seed[sl], self.phase[sl], self.index[sl])
 
     def overrides(self, i: int) -> list:
         """The ``--set`` overrides that make run i a single-run scenario."""
-        return [("initial.eta", [float(x) for x in self.eta0[i]]),
-                ("initial.nu", [float(x) for x in self.nu0[i]]),
-                ("simulation.seed", int(self.seed[i])),
-                ("disturbance.phase", float(self.phase[i]))]
+        return [
+            ("initial.eta", [float(x) for x in self.eta0[i]]),
+            ("initial.nu", [float(x) for x in self.nu0[i]]),
+            ("simulation.seed", int(self.seed[i])),
+            ("disturbance.phase", float(self.phase[i])),
+        ]
 
     def member_scenario(self, scenario, i: int):
         """The scenario that ``simulate`` runs to reproduce batch member i."""
@@ -142,15 +146,14 @@ class _Reductions:
         delta = col("delta") if "delta" in names else col("los")
         bound = col("bound") if "bound" in names else np.full_like(delta, np.inf)
         applied = col("applied")
-        self.fired[:, k0:k0 + K] = col("triggered") > 0.5
+        self.fired[:, k0 : k0 + K] = col("triggered") > 0.5
         absd = np.abs(delta)
         absd_v = np.where(v3, absd, 0.0)
         self.sum_abs += absd_v.sum(axis=1)
         self.sum_tabs += (absd_v * t[None, :, None]).sum(axis=1)
         after = k >= self.k_tc
         if after.any():
-            self.max_after = np.maximum(self.max_after,
-                                        np.where(v3 & after[None, :, None], absd, -np.inf).max(axis=1))
+            self.max_after = np.maximum(self.max_after, np.where(v3 & after[None, :, None], absd, -np.inf).max(axis=1))
         outside = (absd > self.band) & v3
         any_out = outside.any(axis=1)
         last = K - 1 - np.argmax(outside[:, ::-1], axis=1)
@@ -232,17 +235,34 @@ def _summaries(red: _Reductions, done, failures, scenario_dict, reference, wall_
         max_after = red.max_after[r] if n_after else [None] * 3
         violations = red.violations[r] if n else np.zeros(3, int)
         summary = build_summary(
-            failure=failures[r], n=n, duration=_f((n - 1) * dt) if n else 0.0, Tc=Tc, band=band,
-            mean_abs=mean_abs, max_after=max_after, settle=settle, violations=violations, triggers=triggers,
+            failure=failures[r],
+            n=n,
+            duration=_f((n - 1) * dt) if n else 0.0,
+            Tc=Tc,
+            band=band,
+            mean_abs=mean_abs,
+            max_after=max_after,
+            settle=settle,
+            violations=violations,
+            triggers=triggers,
             saturated_fraction=red.sat_count[r] / n if n else [None] * 3,
             reverse_after=_f(red.reverse_after[r] / n_after) if n_after else None,
             net_yaw=_f((red.psi_last[r] - red.psi_first[r]) / (2 * np.pi)) if n else 0.0,
             reference_turns=turns_cache[n],
-            distance=(_f(red.dist_sum[r] / n) if n else None,
-                      _f(red.dist_sum_after[r] / n_after) if n_after else None,
-                      _f(red.dist_max_after[r]) if n_after else None, dist_settle),
-            iae=iae, itae=itae, energy=energy, tv=tv, inter_events=iets,
-            wall_time_s=wall_share, plant=plant_name)
+            distance=(
+                _f(red.dist_sum[r] / n) if n else None,
+                _f(red.dist_sum_after[r] / n_after) if n_after else None,
+                _f(red.dist_max_after[r]) if n_after else None,
+                dist_settle,
+            ),
+            iae=iae,
+            itae=itae,
+            energy=energy,
+            tv=tv,
+            inter_events=iets,
+            wall_time_s=wall_share,
+            plant=plant_name,
+        )
         out.append(summary)
     return out
 
@@ -266,7 +286,7 @@ class BatchResults:
     summaries: list
     failures: list
     done: np.ndarray
-    log: np.ndarray | None          # (n_logged, width, N) or None
+    log: np.ndarray | None  # (n_logged, width, N) or None
     log_samples: np.ndarray | None  # sample index of each logged row
     layout: object
     scenario: dict
@@ -288,11 +308,15 @@ class BatchResults:
         scen["initial"] = {"eta": [float(x) for x in self.runs.eta0[i]], "nu": [float(x) for x in self.runs.nu0[i]]}
         scen["simulation"] = {**scen["simulation"], "seed": int(self.runs.seed[i])}
         scen["disturbance"] = {**scen["disturbance"], "phase": float(self.runs.phase[i])}
-        return DecimatedResults(log=np.ascontiguousarray(self.log[rows, :, i]), layout=self.layout, scenario=scen,
-                                failure=self.failures[i], wall_time_s=self.wall_time_s / self.n,
-                                plant=self.plant,
-                                extra={"log_every": self.log_every, "summary": self.summaries[i],
-                                       "engine": self.engine})
+        return DecimatedResults(
+            log=np.ascontiguousarray(self.log[rows, :, i]),
+            layout=self.layout,
+            scenario=scen,
+            failure=self.failures[i],
+            wall_time_s=self.wall_time_s / self.n,
+            plant=self.plant,
+            extra={"log_every": self.log_every, "summary": self.summaries[i], "engine": self.engine},
+        )
 
 
 def _check(scenario, log_every):
@@ -300,8 +324,9 @@ def _check(scenario, log_every):
         raise ScenarioError("log_every", log_every, "a whole number of samples >= 1, or None for no log")
 
 
-def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None = 100,
-                   progress=None, engine: str = "compiled") -> BatchResults:
+def simulate_batch(
+    scenario, runs: RunSet | None = None, log_every: int | None = 100, progress=None, engine: str = "compiled"
+) -> BatchResults:
     """Run the batch ``runs`` (default: one nominal run) of ``scenario``.
 
     ``log_every``: keep the full log row every this many samples (1: every
@@ -324,24 +349,30 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
     lk = loop_kernel(scenario, controller, make_trigger(scenario))
     layout = column_layout(controller.DIAGNOSTICS)
     scenario_dict = scenario.to_dict()
-    red = _Reductions(N, n + 1, dt, float(scenario_dict.get("controller", {}).get("Tc", 5.0)),
-                      scenario.metrics.settle_band, runs.eta0,
-                      scenario_dict.get("controller", {}).get("transform") == "literal", scenario.metrics.distance_band)
+    red = _Reductions(
+        N,
+        n + 1,
+        dt,
+        float(scenario_dict.get("controller", {}).get("Tc", 5.0)),
+        scenario.metrics.settle_band,
+        runs.eta0,
+        scenario_dict.get("controller", {}).get("transform") == "literal",
+        scenario.metrics.distance_band,
+    )
     if log_every is not None:
         log_samples = np.arange(0, n + 1, int(log_every))
         log = np.zeros((log_samples.size, layout.width, N))
     else:
         log_samples = log = None
     state = LoopState(lk, runs.eta0, runs.nu0, runs.phase.astype(float))
-    uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta,
-                                    [int(s) for s in runs.seed])
+    uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, [int(s) for s in runs.seed])
     rows = np.zeros((N, WINDOW, layout.width))
     start = _time.perf_counter()
     for k0 in range(0, n + 1, WINDOW):
         k1 = min(n + 1, k0 + WINDOW)
         state.run(lk, k0, k1, uncertainty.rows(k0, k1), rows)
         done = state.done(n + 1)
-        window = rows[:, :k1 - k0]
+        window = rows[:, : k1 - k0]
         red.add(k0, window, layout, done)
         if log is not None:
             j = np.nonzero((log_samples >= k0) & (log_samples < k1))[0]
@@ -352,9 +383,18 @@ def simulate_batch(scenario, runs: RunSet | None = None, log_every: int | None =
     done = state.done(n + 1)
     failures = [state.failure(r, dt) for r in range(N)]
     summaries = _summaries(red, done, failures, scenario_dict, scenario.reference, wall / N, "AnalyticPlant")
-    return BatchResults(runs=runs, summaries=summaries, failures=failures, done=done, log=log,
-                        log_samples=log_samples, layout=layout, scenario=scenario_dict,
-                        log_every=None if log_every is None else int(log_every), wall_time_s=wall)
+    return BatchResults(
+        runs=runs,
+        summaries=summaries,
+        failures=failures,
+        done=done,
+        log=log,
+        log_samples=log_samples,
+        layout=layout,
+        scenario=scenario_dict,
+        log_every=None if log_every is None else int(log_every),
+        wall_time_s=wall,
+    )
 
 
 def _batch_members(scenario, runs, log_every, progress, engine):
@@ -373,10 +413,19 @@ def _batch_members(scenario, runs, log_every, progress, engine):
         log_samples = np.arange(0, n + 1, int(log_every))
         log = np.zeros((log_samples.size, layout.width, runs.n))
         for i, m in enumerate(members):
-            kept = m.log[::int(log_every)]
-            log[:kept.shape[0], :, i] = kept
-    return BatchResults(runs=runs, summaries=[m.summary() for m in members], failures=[m.failure for m in members],
-                        done=np.array([m.samples for m in members], dtype=np.int64), log=log,
-                        log_samples=log_samples, layout=layout, scenario=scenario.to_dict(),
-                        log_every=None if log_every is None else int(log_every), wall_time_s=wall,
-                        engine=engine, plant=members[0].plant)
+            kept = m.log[:: int(log_every)]
+            log[: kept.shape[0], :, i] = kept
+    return BatchResults(
+        runs=runs,
+        summaries=[m.summary() for m in members],
+        failures=[m.failure for m in members],
+        done=np.array([m.samples for m in members], dtype=np.int64),
+        log=log,
+        log_samples=log_samples,
+        layout=layout,
+        scenario=scenario.to_dict(),
+        log_every=None if log_every is None else int(log_every),
+        wall_time_s=wall,
+        engine=engine,
+        plant=members[0].plant,
+    )

@@ -40,8 +40,10 @@ def commands():
 
 
 def build_parser():
-    parser = _Parser(prog="auv-track", description="Event-triggered predefined-time H-infinity AUV tracking "
-                                                   "(analytic and MuJoCo plants).")
+    parser = _Parser(
+        prog="auv-track",
+        description="Event-triggered predefined-time H-infinity AUV tracking (analytic and MuJoCo plants).",
+    )
     parser.add_argument("--version", action="version", version=f"auv-mujoco {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for module in commands():

@@ -39,11 +39,11 @@ from .plants.mujoco_plant import MujocoPlant
 from .plants.ode import AnalyticPlant
 from .uncertainty import UncertaintyStream
 
-POSITION_TOL = 1e-3   # m over 20 s at the default step (issue 4)
-ATTITUDE_TOL = 1e-3   # rad, the same bound in angle
-RELATIVE_TOL = 0.05   # closed loop: 5 % ...
+POSITION_TOL = 1e-3  # m over 20 s at the default step (issue 4)
+ATTITUDE_TOL = 1e-3  # rad, the same bound in angle
+RELATIVE_TOL = 0.05  # closed loop: 5 % ...
 ABSOLUTE_TOL = 0.005  # ... or 0.005 m / rad where that is larger
-ORDER_MIN = 3.5       # RK4 is 4th order; 3.5 leaves room for the pre-asymptotic range
+ORDER_MIN = 3.5  # RK4 is 4th order; 3.5 leaves room for the pre-asymptotic range
 CONVERGENCE_DTS = (0.04, 0.02, 0.01, 0.005)
 DURATION = 20.0
 
@@ -64,23 +64,46 @@ def _full(t):
 class OpenLoopCase:
     name: str
     description: str
-    schedule: object        # t -> (tau_u, tau_q, tau_r), held over each sample
-    overrides: tuple        # scenario overrides for both plants
-    analytic_model: str     # the analytic plant's plant.model
-    agrees: bool            # True: a tolerance applies; False: the gap is what is measured
+    schedule: object  # t -> (tau_u, tau_q, tau_r), held over each sample
+    overrides: tuple  # scenario overrides for both plants
+    analytic_model: str  # the analytic plant's plant.model
+    agrees: bool  # True: a tolerance applies; False: the gap is what is measured
 
 
 CASES = (
-    OpenLoopCase("horizontal", "horizontal plane (tau_q = 0, no disturbance): theta = 0, so p = 0",
-                 _horizontal, (("disturbance.model", "none"),), "paper-5dof", True),
-    OpenLoopCase("vertical", "vertical plane (tau_r = 0, no disturbance): psi constant, v = 0, so p = 0",
-                 _vertical, (("disturbance.model", "none"),), "paper-5dof", True),
-    OpenLoopCase("3d-paper-5dof", "3-D manoeuvre with the scenario's disturbance: Eq. (5) drops "
-                 "p = -r tan(theta) that the rigid body has (the 5-DOF approximation's gap)",
-                 _full, (), "paper-5dof", False),
-    OpenLoopCase("3d-roll-constrained", "the same 3-D manoeuvre, analytic plant with "
-                 "plant.model = 'roll-constrained' (6-DOF held at roll 0)",
-                 _full, (), "roll-constrained", True),
+    OpenLoopCase(
+        "horizontal",
+        "horizontal plane (tau_q = 0, no disturbance): theta = 0, so p = 0",
+        _horizontal,
+        (("disturbance.model", "none"),),
+        "paper-5dof",
+        True,
+    ),
+    OpenLoopCase(
+        "vertical",
+        "vertical plane (tau_r = 0, no disturbance): psi constant, v = 0, so p = 0",
+        _vertical,
+        (("disturbance.model", "none"),),
+        "paper-5dof",
+        True,
+    ),
+    OpenLoopCase(
+        "3d-paper-5dof",
+        "3-D manoeuvre with the scenario's disturbance: Eq. (5) drops "
+        "p = -r tan(theta) that the rigid body has (the 5-DOF approximation's gap)",
+        _full,
+        (),
+        "paper-5dof",
+        False,
+    ),
+    OpenLoopCase(
+        "3d-roll-constrained",
+        "the same 3-D manoeuvre, analytic plant with plant.model = 'roll-constrained' (6-DOF held at roll 0)",
+        _full,
+        (),
+        "roll-constrained",
+        True,
+    ),
 )
 NU0 = (0.5, 0.0, 0.0, 0.0, 0.0)  # moving ahead, so that every coupling term is active
 
@@ -118,15 +141,25 @@ def open_loop(scenario, case, duration=DURATION, dt=None):
         if gap > att_gap:
             att_gap = gap
     mj.close()
-    return {"max_position_gap_m": pos_gap, "max_attitude_gap_rad": att_gap,
-            "final_eta_analytic": list(sa.eta), "final_eta_mujoco": list(sb.eta)}
+    return {
+        "max_position_gap_m": pos_gap,
+        "max_attitude_gap_rad": att_gap,
+        "final_eta_analytic": list(sa.eta),
+        "final_eta_mujoco": list(sb.eta),
+    }
 
 
 def open_loop_case(scenario, case, duration=DURATION):
     res = open_loop(scenario, case, duration)
-    out = {"name": case.name, "description": case.description, "duration_s": duration,
-           "dt_s": scenario.simulation.dt, "substeps": scenario.simulation.substeps,
-           "analytic_model": case.analytic_model, **res}
+    out = {
+        "name": case.name,
+        "description": case.description,
+        "duration_s": duration,
+        "dt_s": scenario.simulation.dt,
+        "substeps": scenario.simulation.substeps,
+        "analytic_model": case.analytic_model,
+        **res,
+    }
     if case.agrees:
         out["tolerance"] = {"position_m": POSITION_TOL, "attitude_rad": ATTITUDE_TOL}
         out["passed"] = bool(res["max_position_gap_m"] <= POSITION_TOL and res["max_attitude_gap_rad"] <= ATTITUDE_TOL)
@@ -141,15 +174,25 @@ def convergence(scenario, case, dts=CONVERGENCE_DTS, duration=DURATION):
     rows = []
     for dt in dts:
         res = open_loop(scenario, case, duration, dt=dt)
-        row = {"dt_s": dt, "max_position_gap_m": res["max_position_gap_m"],
-               "max_attitude_gap_rad": res["max_attitude_gap_rad"], "order": None}
+        row = {
+            "dt_s": dt,
+            "max_position_gap_m": res["max_position_gap_m"],
+            "max_attitude_gap_rad": res["max_attitude_gap_rad"],
+            "order": None,
+        }
         if rows and rows[-1]["max_position_gap_m"] > 0 and row["max_position_gap_m"] > 0:
-            row["order"] = math.log(rows[-1]["max_position_gap_m"] / row["max_position_gap_m"]) \
-                / math.log(rows[-1]["dt_s"] / dt)
+            row["order"] = math.log(rows[-1]["max_position_gap_m"] / row["max_position_gap_m"]) / math.log(
+                rows[-1]["dt_s"] / dt
+            )
         rows.append(row)
     orders = [r["order"] for r in rows if r["order"] is not None]
-    return {"name": case.name, "rows": rows, "min_order": min(orders) if orders else None,
-            "order_required": ORDER_MIN, "passed": bool(orders) and min(orders) >= ORDER_MIN}
+    return {
+        "name": case.name,
+        "rows": rows,
+        "min_order": min(orders) if orders else None,
+        "order_required": ORDER_MIN,
+        "passed": bool(orders) and min(orders) >= ORDER_MIN,
+    }
 
 
 def _close(a, b):
@@ -169,11 +212,14 @@ def closed_loop(scenario, analytic_model=None, progress=None):
         runs[name] = simulate(sc, progress=progress)
     a, b = runs["ode"], runs["mujoco"]
     sa, sb = a.summary(), b.summary()
-    out = {"name": "closed-loop" + ("" if analytic_model is None else f"-{analytic_model}"),
-           "analytic_model": base.plant.model, "samples": {"ode": a.samples, "mujoco": b.samples},
-           "completed": {"ode": a.completed, "mujoco": b.completed},
-           "failure": {"ode": a.failure, "mujoco": b.failure},
-           "wall_time_s": {"ode": a.wall_time_s, "mujoco": b.wall_time_s}}
+    out = {
+        "name": "closed-loop" + ("" if analytic_model is None else f"-{analytic_model}"),
+        "analytic_model": base.plant.model,
+        "samples": {"ode": a.samples, "mujoco": b.samples},
+        "completed": {"ode": a.completed, "mujoco": b.completed},
+        "failure": {"ode": a.failure, "mujoco": b.failure},
+        "wall_time_s": {"ode": a.wall_time_s, "mujoco": b.wall_time_s},
+    }
     n = min(a.samples, b.samples)
     ea, eb = a["eta"][:n], b["eta"][:n]
     out["max_position_gap_m"] = float(((ea[:, :3] - eb[:, :3]) ** 2).sum(axis=1).max() ** 0.5) if n else None
@@ -188,8 +234,11 @@ def closed_loop(scenario, analytic_model=None, progress=None):
     elif not a.completed and not b.completed:
         ta, tb = a.failure["time"], b.failure["time"]
         dt = scenario.simulation.dt
-        checks["failure_time"] = {"ode": ta, "mujoco": tb,
-                                  "passed": abs(ta - tb) <= max(RELATIVE_TOL * max(ta, tb), 10 * dt)}
+        checks["failure_time"] = {
+            "ode": ta,
+            "mujoco": tb,
+            "passed": abs(ta - tb) <= max(RELATIVE_TOL * max(ta, tb), 10 * dt),
+        }
     else:
         checks["completed"] = {"ode": a.completed, "mujoco": b.completed, "passed": False}
     out["tolerance"] = {"relative": RELATIVE_TOL, "absolute": ABSOLUTE_TOL}
@@ -198,8 +247,9 @@ def closed_loop(scenario, analytic_model=None, progress=None):
     return out, runs
 
 
-def crossval(scenario, closed=True, convergence_cases=("horizontal", "vertical", "3d-roll-constrained"),
-             progress=None) -> dict:
+def crossval(
+    scenario, closed=True, convergence_cases=("horizontal", "vertical", "3d-roll-constrained"), progress=None
+) -> dict:
     """Every case; JSON-safe.  ``passed`` is the conjunction of the checks."""
     report = {"scenario": scenario.source, "open_loop": [], "convergence": [], "closed_loop": None}
     for case in CASES:
@@ -232,35 +282,53 @@ def format_report(report) -> str:
     lines = [f"cross-validation of the MuJoCo plant against the analytic plant ({report['scenario']})", ""]
     lines.append(f"{'open loop, 20 s':24s} {'model':>17s} {'max |dp| (m)':>13s} {'max |dang| (rad)':>17s}  verdict")
     for c in report["open_loop"]:
-        verdict = "measured (no tolerance)" if c["passed"] is None else (
-            ("PASS" if c["passed"] else "FAIL") + f" (<= {c['tolerance']['position_m']:g} m, "
-                                                  f"{c['tolerance']['attitude_rad']:g} rad)")
-        lines.append(f"{c['name']:24s} {c['analytic_model']:>17s} {c['max_position_gap_m']:13.3e} "
-                     f"{c['max_attitude_gap_rad']:17.3e}  {verdict}")
+        verdict = (
+            "measured (no tolerance)"
+            if c["passed"] is None
+            else (
+                ("PASS" if c["passed"] else "FAIL") + f" (<= {c['tolerance']['position_m']:g} m, "
+                f"{c['tolerance']['attitude_rad']:g} rad)"
+            )
+        )
+        lines.append(
+            f"{c['name']:24s} {c['analytic_model']:>17s} {c['max_position_gap_m']:13.3e} "
+            f"{c['max_attitude_gap_rad']:17.3e}  {verdict}"
+        )
     for conv in report["convergence"]:
         lines.append("")
         lines.append(f"convergence, {conv['name']}: gap vs step (RK4: order 4; required >= {conv['order_required']})")
         lines.append(f"{'dt (s)':>10s} {'max |dp| (m)':>14s} {'max |dang| (rad)':>17s} {'order':>7s}")
         for r in conv["rows"]:
             order = "-" if r["order"] is None else f"{r['order']:.2f}"
-            lines.append(f"{r['dt_s']:10g} {r['max_position_gap_m']:14.3e} {r['max_attitude_gap_rad']:17.3e} {order:>7s}")
+            lines.append(
+                f"{r['dt_s']:10g} {r['max_position_gap_m']:14.3e} {r['max_attitude_gap_rad']:17.3e} {order:>7s}"
+            )
         lines.append("PASS" if conv["passed"] else "FAIL")
     cl = report["closed_loop"]
     if cl is not None:
         lines.append("")
-        lines.append(f"closed loop (analytic model {cl['analytic_model']}): completed ode {cl['completed']['ode']}, "
-                     f"mujoco {cl['completed']['mujoco']}; max |dp| {cl['max_position_gap_m']:.3e} m, "
-                     f"max |dang| {cl['max_attitude_gap_rad']:.3e} rad")
+        lines.append(
+            f"closed loop (analytic model {cl['analytic_model']}): completed ode {cl['completed']['ode']}, "
+            f"mujoco {cl['completed']['mujoco']}; max |dp| {cl['max_position_gap_m']:.3e} m, "
+            f"max |dang| {cl['max_attitude_gap_rad']:.3e} rad"
+        )
         for key, c in cl["checks"].items():
-            lines.append(f"  {key:30s} ode {c['ode']:>12.6g}  mujoco {c['mujoco']:>12.6g}  "
-                         + ("PASS" if c["passed"] else "FAIL"))
+            lines.append(
+                f"  {key:30s} ode {c['ode']:>12.6g}  mujoco {c['mujoco']:>12.6g}  "
+                + ("PASS" if c["passed"] else "FAIL")
+            )
         lines.append(f"  (within {cl['tolerance']['relative']:.0%} or {cl['tolerance']['absolute']:g})")
     rc = report.get("closed_loop_roll_constrained")
     if rc is not None:
-        lines.append(f"closed loop with the roll-constrained analytic model (reported): max |dp| "
-                     f"{rc['max_position_gap_m']:.3e} m, max |dang| {rc['max_attitude_gap_rad']:.3e} rad; "
-                     + ", ".join(f"{k} {c['ode']:.6g} vs {c['mujoco']:.6g}" for k, c in rc["checks"].items()
-                                 if isinstance(c["ode"], float)))
+        lines.append(
+            f"closed loop with the roll-constrained analytic model (reported): max |dp| "
+            f"{rc['max_position_gap_m']:.3e} m, max |dang| {rc['max_attitude_gap_rad']:.3e} rad; "
+            + ", ".join(
+                f"{k} {c['ode']:.6g} vs {c['mujoco']:.6g}"
+                for k, c in rc["checks"].items()
+                if isinstance(c["ode"], float)
+            )
+        )
     lines.append("")
     lines.append("ALL PASS" if report["passed"] else "SOME CHECKS FAILED")
     return "\n".join(lines)

@@ -67,8 +67,9 @@ def write_figures(out_dir, runs=None) -> list[Path]:
     for a in ax:
         a.legend()
     f = r.failure
-    fig.suptitle(f"{_label('literal')}: fails at t = {f['time'] * 1e3:.0f} ms ({f['channel']}: {f['reason']})",
-                 fontsize=9)
+    fig.suptitle(
+        f"{_label('literal')}: fails at t = {f['time'] * 1e3:.0f} ms ({f['channel']}: {f['reason']})", fontsize=9
+    )
     save(fig, "literal-startup")
 
     # 2./4. a bound that snaps back, and a fixed bound: the transform goes singular
@@ -85,8 +86,7 @@ def write_figures(out_dir, runs=None) -> list[Path]:
         ax[1].plot(r.time, r["saturated"][:, ch] * r.scenario["actuators"]["limits"][ch], ":", label="saturated")
         ax[1].set(xlabel="t (s)")
         ax[1].legend()
-        fig.suptitle(f"{_label(name)}: fails at t = {f['time']:.3f} s ({f['channel']}: {f['reason']})",
-                     fontsize=9)
+        fig.suptitle(f"{_label(name)}: fails at t = {f['time']:.3f} s ({f['channel']}: {f['reason']})", fontsize=9)
         save(fig, name)
 
     # 3./5. completes, but reverses and spins (paper's LOS sign) vs the repaired default
@@ -109,10 +109,13 @@ def write_figures(out_dir, runs=None) -> list[Path]:
             ax[2].plot(r.time, np.abs(r["delta"][:, i]), lw=0.8, label=f"|{key}|")
         ax[2].set(xlabel="t (s)", yscale="log", ylim=(1e-4, 10), title="distance vs controlled errors")
         ax[2].legend(fontsize=7)
-        fig.suptitle(f"{_label(name)}: mean |errors| {s['mean_abs_error']['rho']:.3f} / "
-                     f"{s['mean_abs_error']['theta']:.3f} / {s['mean_abs_error']['phi']:.3f}, "
-                     f"reversing after T_c {s['reverse_fraction_after_tc']:.0%}, "
-                     f"net yaw {s['net_yaw_turns']:+.2f} turns, mean distance "
-                     f"{s['distance_to_reference']['mean']:.2f} m", fontsize=9)
+        fig.suptitle(
+            f"{_label(name)}: mean |errors| {s['mean_abs_error']['rho']:.3f} / "
+            f"{s['mean_abs_error']['theta']:.3f} / {s['mean_abs_error']['phi']:.3f}, "
+            f"reversing after T_c {s['reverse_fraction_after_tc']:.0%}, "
+            f"net yaw {s['net_yaw_turns']:+.2f} turns, mean distance "
+            f"{s['distance_to_reference']['mean']:.2f} m",
+            fontsize=9,
+        )
         save(fig, name)
     return written

@@ -34,8 +34,11 @@ import numpy as np
 LOS_LABELS = (r"$\rho_e$ (m)", r"$\theta_e$ (rad)", r"$\varphi_e$ (rad)")
 DELTA_LABELS = (r"$\delta_u=\rho_e-\rho_d$ (m)", r"$\delta_q=\theta_e$ (rad)", r"$\delta_r=\varphi_e$ (rad)")
 INPUT_LABELS = (r"$\tau_u$ (N)", r"$\tau_q$ (N m)", r"$\tau_r$ (N m)")
-DELTA_NAMES = tuple(f"$\\Delta_{{m{j}}}$" for j in (1, 2, 3, 5, 6)) + tuple(
-    f"$\\Delta_{{d{j}}}$" for j in (1, 2, 3, 5, 6)) + (r"$\Delta_g$",)
+DELTA_NAMES = (
+    tuple(f"$\\Delta_{{m{j}}}$" for j in (1, 2, 3, 5, 6))
+    + tuple(f"$\\Delta_{{d{j}}}$" for j in (1, 2, 3, 5, 6))
+    + (r"$\Delta_g$",)
+)
 FORMATS = ("png", "pdf")
 
 
@@ -235,8 +238,10 @@ def fixed_bound(r, out_dir, stem="fig10_fixed_bound", formats=FORMATS):
     _bound_axes(r, fig.subplots(3, 1, sharex=True))
     note = ""
     if r.failure is not None and r.failure.get("time") is not None:
-        note = f"\nstops at t = {float(r.failure['time']):.3f} s, channel {r.failure.get('channel')}: " \
-               f"{r.failure.get('reason', '')}"
+        note = (
+            f"\nstops at t = {float(r.failure['time']):.3f} s, channel {r.failure.get('channel')}: "
+            f"{r.failure.get('reason', '')}"
+        )
     fig.suptitle("Non-adjustable (fixed) bound" + note, fontsize=9)
     return _save(fig, Path(out_dir), stem, formats)
 
@@ -279,8 +284,9 @@ def triggers(r, out_dir, stem="fig12_triggers", formats=FORMATS):
             ax.plot(ti[1:], intervals, ".", color="tab:blue", ms=2)
         saved = 1.0 - len(ti) / max(n, 1)
         ax.set_ylabel(f"interval {INPUT_LABELS[i].split(' ')[0]} (s)")
-        ax.set_title(f"{INPUT_LABELS[i].split(' ')[0]}: {len(ti)} triggers in {n} samples, "
-                     f"{saved:.2%} saved", fontsize=8)
+        ax.set_title(
+            f"{INPUT_LABELS[i].split(' ')[0]}: {len(ti)} triggers in {n} samples, {saved:.2%} saved", fontsize=8
+        )
         ax.set_yscale("log")
         ax.grid(alpha=0.3, which="both")
         _mark_failure(ax, r)
@@ -310,8 +316,7 @@ def _relabel(runs: dict) -> dict:
     return {STUDY_LABELS.get(k, k): v for k, v in runs.items()}
 
 
-def write_study_figures(runs: dict, out_dir, primary: str | None = None, compare=None,
-                        formats=FORMATS) -> list[Path]:
+def write_study_figures(runs: dict, out_dir, primary: str | None = None, compare=None, formats=FORMATS) -> list[Path]:
     """Write Figs 4-12 for labelled runs; return the files written.
 
     ``compare`` (the runs of Figs 4-6) defaults to the study's
@@ -342,8 +347,9 @@ def write_study_figures(runs: dict, out_dir, primary: str | None = None, compare
     written += trajectory_3d(_relabel(compared), out_dir, formats=formats)
     written += positions_vs_time(_relabel(compared), out_dir, formats=formats)
     written += los_errors(_relabel(compared), out_dir, formats=formats)
-    written += trajectory_3d({primary: r}, out_dir, stem="fig07_trajectory_3d",
-                             title=f"3-D trajectory tracking: {primary}", formats=formats)
+    written += trajectory_3d(
+        {primary: r}, out_dir, stem="fig07_trajectory_3d", title=f"3-D trajectory tracking: {primary}", formats=formats
+    )
     written += uncertainty(r, out_dir, formats=formats)
     has_bound = {k: _has(v, "bound") and _has(v, "delta") for k, v in runs.items()}
     if has_bound[primary]:
@@ -359,5 +365,16 @@ def write_study_figures(runs: dict, out_dir, primary: str | None = None, compare
     return written
 
 
-__all__ = ["write_study_figures", "trajectory_3d", "positions_vs_time", "los_errors", "uncertainty", "bounds",
-           "fixed_bound", "control_inputs", "triggers", "is_fixed_bound", "primary_label"]
+__all__ = [
+    "write_study_figures",
+    "trajectory_3d",
+    "positions_vs_time",
+    "los_errors",
+    "uncertainty",
+    "bounds",
+    "fixed_bound",
+    "control_inputs",
+    "triggers",
+    "is_fixed_bound",
+    "primary_label",
+]

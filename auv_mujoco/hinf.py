@@ -147,7 +147,7 @@ class Family:
         a = self.amplitude * math.sqrt(2.0 / k)
 
         def entry(i):
-            ph = self.phases[i * k:(i + 1) * k]
+            ph = self.phases[i * k : (i + 1) * k]
             total = zero
             for w, p in zip(freqs, ph):
                 total = total + a * np.cos(w * t + p)
@@ -163,8 +163,13 @@ class Family:
 def _paper_omega(t):
     """Section V's omega (NOTES 5) at t: the formula of ``auv_mujoco.disturbance`` on numpy arrays."""
     c04 = np.cos(0.4 * t)
-    return (3.0 + 0.3 * np.cos(t) * c04 - 0.3 * np.sin(0.3 * t) * np.cos(0.8 * t), 0.04 * np.cos(0.1 * t),
-            0.04 * np.sin(0.1 * t), 2.0 * np.sin(0.8 * t) * np.cos(0.2 * t), 2.0 * np.sin(0.6 * t) * c04)
+    return (
+        3.0 + 0.3 * np.cos(t) * c04 - 0.3 * np.sin(0.3 * t) * np.cos(0.8 * t),
+        0.04 * np.cos(0.1 * t),
+        0.04 * np.sin(0.1 * t),
+        2.0 * np.sin(0.8 * t) * np.cos(0.2 * t),
+        2.0 * np.sin(0.6 * t) * c04,
+    )
 
 
 class DisturbedPlant(AnalyticPlant):
@@ -233,9 +238,11 @@ def nominal_drift(theta, nu, m, d, restoring):
     """(P_u, P_q, P_r) of (43) (P_r per NOTES 4) on logged arrays: ``controllers/hinf.py``'s drift, vectorised."""
     u, v, w, q, r = nu
     m11, m22, m33, m55, m66 = m
-    return ((m22 * v * r - m33 * q * w - d[0] * u) / m11,
-            ((m33 - m11) * u * w - d[3] * q - restoring * np.sin(theta)) / m55,
-            ((m11 - m22) * u * v - d[4] * r) / m66)
+    return (
+        (m22 * v * r - m33 * q * w - d[0] * u) / m11,
+        ((m33 - m11) * u * w - d[3] * q - restoring * np.sin(theta)) / m55,
+        ((m11 - m22) * u * v - d[4] * r) / m66,
+    )
 
 
 def lumped_disturbance(results, scenario) -> np.ndarray:
@@ -292,24 +299,37 @@ class Grid:
     Upsilon"; below ~sqrt(dt / 4) the term v_e / (2 Upsilon^2) of (47) is unstable at the sampling period)."""
 
     def upsilon_families(self) -> list:
-        return [Family("paper", amplitude=1.0)] + [Family("sine", amplitude=10.0, frequency=w) for w in (0.5, 2.0, 10.0)]
+        return [Family("paper", amplitude=1.0)] + [
+            Family("sine", amplitude=10.0, frequency=w) for w in (0.5, 2.0, 10.0)
+        ]
 
     def families(self) -> list:
         out = [Family("paper", amplitude=s) for s in self.paper_scales]
         out += [Family("sine", amplitude=a, frequency=w) for a in self.sine_amplitudes for w in self.sine_frequencies]
-        out += [Family("sine", amplitude=self.all_channel_amplitude, frequency=w, channels="all")
-                for w in self.all_channel_frequencies]
+        out += [
+            Family("sine", amplitude=self.all_channel_amplitude, frequency=w, channels="all")
+            for w in self.all_channel_frequencies
+        ]
         out += [Family("step", amplitude=a, start=self.step_start) for a in self.step_amplitudes]
-        out += [Family("noise", amplitude=a, frequency=self.noise_band, seed=i)
-                for i, a in enumerate(self.noise_amplitudes)]
+        out += [
+            Family("noise", amplitude=a, frequency=self.noise_band, seed=i) for i, a in enumerate(self.noise_amplitudes)
+        ]
         if self.wide_noise_amplitude:
             out.append(Family("noise", amplitude=self.wide_noise_amplitude, frequency=self.wide_noise_band, seed=99))
         return out
 
 
-QUICK_GRID = Grid(paper_scales=(1.0,), sine_frequencies=(0.5, 5.0), sine_amplitudes=(10.0,),
-                  all_channel_frequencies=(), step_amplitudes=(10.0,), step_start=2.0, noise_amplitudes=(10.0,),
-                  wide_noise_amplitude=0.0, upsilons=(0.1,))
+QUICK_GRID = Grid(
+    paper_scales=(1.0,),
+    sine_frequencies=(0.5, 5.0),
+    sine_amplitudes=(10.0,),
+    all_channel_frequencies=(),
+    step_amplitudes=(10.0,),
+    step_start=2.0,
+    noise_amplitudes=(10.0,),
+    wide_noise_amplitude=0.0,
+    upsilons=(0.1,),
+)
 QUICK_DURATION = 8.0
 """``--quick``: one point per family over 8 s (what the tests run)."""
 
@@ -356,8 +376,16 @@ def plan(scenario, grid: Grid, duration: float) -> list:
                 raw = config_scenario(config, start, scenario, duration, override)
                 build_scenario(raw, source=scenario.source)  # validated before anything runs
                 for fam in [none] + fams:
-                    tasks.append({"config": config, "start": start, "upsilon": level, "family": fam,
-                                  "scenario": raw, "source": scenario.source})
+                    tasks.append(
+                        {
+                            "config": config,
+                            "start": start,
+                            "upsilon": level,
+                            "family": fam,
+                            "scenario": raw,
+                            "source": scenario.source,
+                        }
+                    )
     tasks.sort(key=lambda t: t["family"].kind != "none")
     return tasks
 
@@ -375,15 +403,27 @@ def run_one(task: dict) -> dict:
     z = performance_output(results, p.lambda_z1, p.lambda_z2)
     omega = disturbance_series(fam, results.time)
     f = lumped_disturbance(results, scen)
-    zc = [z[:, 2 * i:2 * i + 2] for i in range(3)]
+    zc = [z[:, 2 * i : 2 * i + 2] for i in range(3)]
     summary = results.summary()
-    return {"config": task["config"], "start": task["start"], "family": fam, "dt": dt, "z": z,
-            "samples": results.samples, "failure": results.failure,
-            "norm_z": l2_norm(z, dt), "norm_omega": l2_norm(omega, dt), "norm_f": l2_norm(f, dt),
-            "norm_z_channel": [l2_norm(c, dt) for c in zc], "norm_f_channel": [l2_norm(f[:, i], dt) for i in range(3)],
-            "upsilon": p.upsilon, "lambda_z": (p.lambda_z1, p.lambda_z2),
-            "saturated": summary["saturated_fraction"], "saved": summary["saved"],
-            "distance_mean": summary["distance_to_reference"]["mean"]}
+    return {
+        "config": task["config"],
+        "start": task["start"],
+        "family": fam,
+        "dt": dt,
+        "z": z,
+        "samples": results.samples,
+        "failure": results.failure,
+        "norm_z": l2_norm(z, dt),
+        "norm_omega": l2_norm(omega, dt),
+        "norm_f": l2_norm(f, dt),
+        "norm_z_channel": [l2_norm(c, dt) for c in zc],
+        "norm_f_channel": [l2_norm(f[:, i], dt) for i in range(3)],
+        "upsilon": p.upsilon,
+        "lambda_z": (p.lambda_z1, p.lambda_z2),
+        "saturated": summary["saturated_fraction"],
+        "saved": summary["saved"],
+        "distance_mean": summary["distance_to_reference"]["mean"],
+    }
 
 
 def _ratio(a, b):
@@ -398,9 +438,13 @@ def gains(rec: dict, zero: dict | None) -> dict:
             inc = _ratio(l2_norm(rec["z"] - zero["z"], rec["dt"]), rec["norm_omega"])
     per = [_ratio(zc, fc) for zc, fc in zip(rec["norm_z_channel"], rec["norm_f_channel"])]
     per_known = [g for g in per if g is not None]
-    return {"raw": _ratio(rec["norm_z"], rec["norm_omega"]), "incremental": inc,
-            "lumped": _ratio(rec["norm_z"], rec["norm_f"]), "lumped_channel": per,
-            "lumped_channel_max": max(per_known) if per_known else None}
+    return {
+        "raw": _ratio(rec["norm_z"], rec["norm_omega"]),
+        "incremental": inc,
+        "lumped": _ratio(rec["norm_z"], rec["norm_f"]),
+        "lumped_channel": per,
+        "lumped_channel_max": max(per_known) if per_known else None,
+    }
 
 
 def run_study(scenario, grid: Grid, duration: float, workers: int = 2, progress=None) -> list:
@@ -430,18 +474,33 @@ def run_study(scenario, grid: Grid, duration: float, workers: int = 2, progress=
         zero = zeros.get((r["config"], r["start"], r["upsilon"]))
         g = gains(r, zero if zero is not None and zero["failure"] is None and r["failure"] is None else None)
         fam = r["family"]
-        rows.append({"family": fam.kind, "label": fam.label, "amplitude": fam.amplitude,
-                     "frequency": fam.frequency if fam.kind in ("sine", "noise") else None,
-                     "channels": fam.channels, "config": r["config"], "start": r["start"],
-                     "status": "completed" if r["failure"] is None else
-                     f"failed at t = {r['failure']['time']:.3f} s ({r['failure']['channel']})",
-                     "failure": r["failure"], "norm_omega": r["norm_omega"], "norm_z": r["norm_z"],
-                     "norm_f": r["norm_f"], "gain_raw": g["raw"], "gain_incremental": g["incremental"],
-                     "gain_lumped": g["lumped"], "gain_lumped_channel_max": g["lumped_channel_max"],
-                     **{f"gain_lumped_{c}": v for c, v in zip(CHANNELS, g["lumped_channel"])},
-                     "upsilon": r["upsilon"], "distance_mean": r["distance_mean"],
-                     **{f"saturated_{c}": r["saturated"][c] for c in CHANNELS},
-                     **{f"saved_{c}": r["saved"][c] for c in CHANNELS}})
+        rows.append(
+            {
+                "family": fam.kind,
+                "label": fam.label,
+                "amplitude": fam.amplitude,
+                "frequency": fam.frequency if fam.kind in ("sine", "noise") else None,
+                "channels": fam.channels,
+                "config": r["config"],
+                "start": r["start"],
+                "status": "completed"
+                if r["failure"] is None
+                else f"failed at t = {r['failure']['time']:.3f} s ({r['failure']['channel']})",
+                "failure": r["failure"],
+                "norm_omega": r["norm_omega"],
+                "norm_z": r["norm_z"],
+                "norm_f": r["norm_f"],
+                "gain_raw": g["raw"],
+                "gain_incremental": g["incremental"],
+                "gain_lumped": g["lumped"],
+                "gain_lumped_channel_max": g["lumped_channel_max"],
+                **{f"gain_lumped_{c}": v for c, v in zip(CHANNELS, g["lumped_channel"])},
+                "upsilon": r["upsilon"],
+                "distance_mean": r["distance_mean"],
+                **{f"saturated_{c}": r["saturated"][c] for c in CHANNELS},
+                **{f"saved_{c}": r["saved"][c] for c in CHANNELS},
+            }
+        )
     return rows
 
 
@@ -453,12 +512,23 @@ def verdict(rows) -> list[dict]:
     for start in STARTS:
         for upsilon in levels:
             for config in CONFIGS:
-                sel = [r for r in rows if r["config"] == config and r["start"] == start and r["upsilon"] == upsilon
-                       and r["family"] != "none"]
+                sel = [
+                    r
+                    for r in rows
+                    if r["config"] == config
+                    and r["start"] == start
+                    and r["upsilon"] == upsilon
+                    and r["family"] != "none"
+                ]
                 if not sel:
                     continue
-                entry = {"config": config, "start": start, "runs": len(sel),
-                         "failed": sum(r["failure"] is not None for r in sel), "upsilon": upsilon}
+                entry = {
+                    "config": config,
+                    "start": start,
+                    "runs": len(sel),
+                    "failed": sum(r["failure"] is not None for r in sel),
+                    "upsilon": upsilon,
+                }
                 for key in ("gain_raw", "gain_incremental", "gain_lumped", "gain_lumped_channel_max"):
                     vals = [(r[key], r["label"]) for r in sel if r[key] is not None]
                     best = max(vals) if vals else (None, None)
@@ -477,8 +547,12 @@ def _yes(x):
     return "–" if x is None else ("yes" if x else "**no**")
 
 
-READINGS = (("gain_raw", "raw ‖Z‖/‖ω‖"), ("gain_incremental", "incremental ‖Z−Z⁰‖/‖ω‖"),
-            ("gain_lumped", "lumped ‖Z‖/‖f‖"), ("gain_lumped_channel_max", "per-channel ‖Z_v‖/‖f_v‖"))
+READINGS = (
+    ("gain_raw", "raw ‖Z‖/‖ω‖"),
+    ("gain_incremental", "incremental ‖Z−Z⁰‖/‖ω‖"),
+    ("gain_lumped", "lumped ‖Z‖/‖f‖"),
+    ("gain_lumped_channel_max", "per-channel ‖Z_v‖/‖f_v‖"),
+)
 
 
 def summary_lines(rows) -> list[str]:
@@ -501,42 +575,64 @@ def summary_lines(rows) -> list[str]:
         return lines + ["- No gain could be computed."]
     share, key, name, r = worst
     if above:
-        lines.append(f"- **{len(above)} measured gains reach or exceed Υ**: "
-                     + "; ".join(f"{n} of {x['label']} ({x['config']}, {x['start']}, Υ = {x['upsilon']:g})"
-                                 for n, x in above[:5]) + ("; ..." if len(above) > 5 else "") + ".")
+        lines.append(
+            f"- **{len(above)} measured gains reach or exceed Υ**: "
+            + "; ".join(
+                f"{n} of {x['label']} ({x['config']}, {x['start']}, Υ = {x['upsilon']:g})" for n, x in above[:5]
+            )
+            + ("; ..." if len(above) > 5 else "")
+            + "."
+        )
     else:
         lines.append("- **Every measured gain stays below Υ**, for every family, scale, trigger, start and Υ.")
-    lines.append(f"- The largest gain relative to its Υ is the {name} of {r['label']} ({r['config']}, {r['start']}, "
-                 f"Υ = {r['upsilon']:g}): {r[key]:.3g}, i.e. "
-                 f"{100 * share:.3g} % of Υ.")
+    lines.append(
+        f"- The largest gain relative to its Υ is the {name} of {r['label']} ({r['config']}, {r['start']}, "
+        f"Υ = {r['upsilon']:g}): {r[key]:.3g}, i.e. "
+        f"{100 * share:.3g} % of Υ."
+    )
     return lines
 
 
 def markdown(rows, verdicts, note: str) -> str:
-    lines = [note, ""] + summary_lines(rows) + ["", "### Largest gain over the disturbed runs, against Υ", "",
-             "| trigger | start | runs | failed | Υ | max raw ‖Z‖/‖ω‖ | < Υ | max incremental ‖Z−Z⁰‖/‖ω‖ | < Υ "
-             "| at | max lumped ‖Z‖/‖f‖ | < Υ | max per-channel ‖Z_v‖/‖f_v‖ | < Υ |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = (
+        [note, ""]
+        + summary_lines(rows)
+        + [
+            "",
+            "### Largest gain over the disturbed runs, against Υ",
+            "",
+            "| trigger | start | runs | failed | Υ | max raw ‖Z‖/‖ω‖ | < Υ | max incremental ‖Z−Z⁰‖/‖ω‖ | < Υ "
+            "| at | max lumped ‖Z‖/‖f‖ | < Υ | max per-channel ‖Z_v‖/‖f_v‖ | < Υ |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
+    )
     for v in verdicts:
-        lines.append(f"| {v['config']} | {v['start']} | {v['runs']} | {v['failed']} | {v['upsilon']:g} "
-                     f"| {_num(v['gain_raw'])} | {_yes(v['gain_raw_below_upsilon'])} "
-                     f"| {_num(v['gain_incremental'])} | {_yes(v['gain_incremental_below_upsilon'])} "
-                     f"| {v['gain_incremental_at'] or '–'} "
-                     f"| {_num(v['gain_lumped'])} | {_yes(v['gain_lumped_below_upsilon'])} "
-                     f"| {_num(v['gain_lumped_channel_max'])} | {_yes(v['gain_lumped_channel_max_below_upsilon'])} |")
-    lines += ["", "### Every run", "",
-              "| disturbance | trigger | start | Υ | status | ‖ω‖₂ | ‖Z‖₂ | ‖f‖₂ | raw | incremental | lumped "
-              "| lumped u / q / r | saturated u / q / r | mean \\|p − p_h\\| (m) |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        lines.append(
+            f"| {v['config']} | {v['start']} | {v['runs']} | {v['failed']} | {v['upsilon']:g} "
+            f"| {_num(v['gain_raw'])} | {_yes(v['gain_raw_below_upsilon'])} "
+            f"| {_num(v['gain_incremental'])} | {_yes(v['gain_incremental_below_upsilon'])} "
+            f"| {v['gain_incremental_at'] or '–'} "
+            f"| {_num(v['gain_lumped'])} | {_yes(v['gain_lumped_below_upsilon'])} "
+            f"| {_num(v['gain_lumped_channel_max'])} | {_yes(v['gain_lumped_channel_max_below_upsilon'])} |"
+        )
+    lines += [
+        "",
+        "### Every run",
+        "",
+        "| disturbance | trigger | start | Υ | status | ‖ω‖₂ | ‖Z‖₂ | ‖f‖₂ | raw | incremental | lumped "
+        "| lumped u / q / r | saturated u / q / r | mean \\|p − p_h\\| (m) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         per = " / ".join(_num(r[f"gain_lumped_{c}"]) for c in CHANNELS)
-        sat = " / ".join("–" if r[f"saturated_{c}"] is None else f"{100 * r[f'saturated_{c}']:.1f} %"
-                         for c in CHANNELS)
-        lines.append(f"| {r['label']} | {r['config']} | {r['start']} | {r['upsilon']:g} | {r['status']} "
-                     f"| {_num(r['norm_omega'])} "
-                     f"| {_num(r['norm_z'])} | {_num(r['norm_f'])} | {_num(r['gain_raw'])} "
-                     f"| {_num(r['gain_incremental'])} | {_num(r['gain_lumped'])} | {per} | {sat} "
-                     f"| {_num(r['distance_mean'])} |")
+        sat = " / ".join("–" if r[f"saturated_{c}"] is None else f"{100 * r[f'saturated_{c}']:.1f} %" for c in CHANNELS)
+        lines.append(
+            f"| {r['label']} | {r['config']} | {r['start']} | {r['upsilon']:g} | {r['status']} "
+            f"| {_num(r['norm_omega'])} "
+            f"| {_num(r['norm_z'])} | {_num(r['norm_f'])} | {_num(r['gain_raw'])} "
+            f"| {_num(r['gain_incremental'])} | {_num(r['gain_lumped'])} | {per} | {sat} "
+            f"| {_num(r['distance_mean'])} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -547,8 +643,11 @@ def figure(path, rows, title: str) -> None:
     import matplotlib.pyplot as plt
 
     fig, (ax1, ax2, ax3) = plt.subplots(1, 3, figsize=(16, 4.8), gridspec_kw={"width_ratios": [1.2, 1.2, 0.8]})
-    upsilon = next(r["upsilon"] for r in rows if r["start"] == "paper") if any(
-        r["start"] == "paper" for r in rows) else max(r["upsilon"] for r in rows)
+    upsilon = (
+        next(r["upsilon"] for r in rows if r["start"] == "paper")
+        if any(r["start"] == "paper" for r in rows)
+        else max(r["upsilon"] for r in rows)
+    )
     base = [r for r in rows if r["upsilon"] == upsilon]
     styles = {"trigger": "-", "untriggered": "--"}
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -556,16 +655,29 @@ def figure(path, rows, title: str) -> None:
     amps = sorted({r["amplitude"] for r in sines})
     for c, a in enumerate(amps):
         for config in CONFIGS:
-            sel = sorted((r for r in sines if r["amplitude"] == a and r["config"] == config),
-                         key=lambda r: r["frequency"])
+            sel = sorted(
+                (r for r in sines if r["amplitude"] == a and r["config"] == config), key=lambda r: r["frequency"]
+            )
             pts = [(r["frequency"], r["gain_incremental"]) for r in sel if r["gain_incremental"] is not None]
             if pts:
-                ax1.plot(*zip(*pts), styles[config], marker="o", ms=3, color=colors[c % len(colors)],
-                         label=f"amplitude {a:g}, {config}")
+                ax1.plot(
+                    *zip(*pts),
+                    styles[config],
+                    marker="o",
+                    ms=3,
+                    color=colors[c % len(colors)],
+                    label=f"amplitude {a:g}, {config}",
+                )
             lum = [(r["frequency"], r["gain_lumped"]) for r in sel if r["gain_lumped"] is not None]
             if lum and config == "untriggered":
-                ax1.plot(*zip(*lum), ":", marker="x", ms=3, color=colors[c % len(colors)],
-                         label=f"amplitude {a:g}, lumped ‖Z‖/‖f‖, {config}")
+                ax1.plot(
+                    *zip(*lum),
+                    ":",
+                    marker="x",
+                    ms=3,
+                    color=colors[c % len(colors)],
+                    label=f"amplitude {a:g}, lumped ‖Z‖/‖f‖, {config}",
+                )
     ax1.axhline(upsilon, color="k", lw=1.2, label=f"Υ = {upsilon:g}")
     ax1.set_xscale("log")
     ax1.set_yscale("log")
@@ -582,8 +694,15 @@ def figure(path, rows, title: str) -> None:
                     if r["family"] == kind and r["config"] == config and r[key] is not None:
                         xs.append(i + 0.25 * (j - 1) + (0.06 if config == "untriggered" else -0.06))
                         ys.append(r[key])
-            ax2.scatter(xs, ys, s=12, marker="o" if config == "trigger" else "^", color=colors[j],
-                        label=f"{key.replace('gain_', '')}, {config}", alpha=0.8)
+            ax2.scatter(
+                xs,
+                ys,
+                s=12,
+                marker="o" if config == "trigger" else "^",
+                color=colors[j],
+                label=f"{key.replace('gain_', '')}, {config}",
+                alpha=0.8,
+            )
     ax2.axhline(upsilon, color="k", lw=1.2, label=f"Υ = {upsilon:g}")
     ax2.set_xticks(range(len(kinds)), kinds)
     ax2.set_yscale("log")
@@ -595,13 +714,24 @@ def figure(path, rows, title: str) -> None:
         for config in CONFIGS:
             pts = []
             for u in levels:
-                vals = [r[key] for r in rows if r["upsilon"] == u and r["config"] == config
-                        and r["start"] == "on-trajectory" and r[key] is not None]
+                vals = [
+                    r[key]
+                    for r in rows
+                    if r["upsilon"] == u
+                    and r["config"] == config
+                    and r["start"] == "on-trajectory"
+                    and r[key] is not None
+                ]
                 if vals:
                     pts.append((u, max(vals)))
             if pts:
-                ax3.plot(*zip(*pts), styles[config], marker="o", color=colors[j + 1],
-                         label=f"max {key.replace('gain_', '')}, {config}")
+                ax3.plot(
+                    *zip(*pts),
+                    styles[config],
+                    marker="o",
+                    color=colors[j + 1],
+                    label=f"max {key.replace('gain_', '')}, {config}",
+                )
     lo, hi = min(levels) / 2, max(levels) * 2
     ax3.plot([lo, hi], [lo, hi], "k", lw=1.2, label="gain = Υ")
     ax3.set_xscale("log")

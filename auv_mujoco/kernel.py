@@ -73,8 +73,15 @@ def loop_kernel(scenario, controller, trigger) -> LoopKernel:
     layout = column_layout(controller.DIAGNOSTICS)
     assert layout.width == ROW_WIDTH and layout.slice("held").start == HELD, "log layout and kernel disagree"
     sim = scenario.simulation
-    return LoopKernel(controller.kernel, trigger.kernel, ode.plant_kernel(scenario), scenario.reference.kernel,
-                      tuple(float(x) for x in scenario.actuators.limits), float(sim.dt), int(sim.n_steps))
+    return LoopKernel(
+        controller.kernel,
+        trigger.kernel,
+        ode.plant_kernel(scenario),
+        scenario.reference.kernel,
+        tuple(float(x) for x in scenario.actuators.limits),
+        float(sim.dt),
+        int(sim.n_steps),
+    )
 
 
 @compiled
@@ -86,9 +93,16 @@ def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
     failure leaves ``row`` unfinished (the sample is not logged)."""
     t = k * lk.dt
     ref = reference_sample(lk.reference, t)
-    code, channel = paper_block.paper_control(lk.controller, cs, t, eta, nu, ref,
-                                              (saturated[0], saturated[1], saturated[2]),
-                                              row[CONTROLLER:CONTROLLER + paper_block.OUTPUT_WIDTH])
+    code, channel = paper_block.paper_control(
+        lk.controller,
+        cs,
+        t,
+        eta,
+        nu,
+        ref,
+        (saturated[0], saturated[1], saturated[2]),
+        row[CONTROLLER : CONTROLLER + paper_block.OUTPUT_WIDTH],
+    )
     if code != paper_block.OK:
         return code, channel
     command = (row[COMMAND], row[COMMAND + 1], row[COMMAND + 2])
@@ -116,7 +130,7 @@ def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
 def logged_inputs(row):
     """The applied torques and the 11 Delta values of a logged row (what the plant holds over the period)."""
     tau = (row[APPLIED], row[APPLIED + 1], row[APPLIED + 2])
-    d = row[UNCERTAINTY:UNCERTAINTY + 11]
+    d = row[UNCERTAINTY : UNCERTAINTY + 11]
     return tau, (d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9], d[10])
 
 
@@ -155,8 +169,17 @@ def run_chunk(lk, k0, k1, states, controller_states, trigger_states, saturated, 
         for k in range(k0, k1):
             delta = deltas[r, 0] if constant else deltas[r, k - k0]
             try:
-                code, channel = closed_loop_sample(lk, k, states[r], controller_states[r], trigger_states[r],
-                                                   saturated[r], phases[r], delta, rows[r, k - k0])
+                code, channel = closed_loop_sample(
+                    lk,
+                    k,
+                    states[r],
+                    controller_states[r],
+                    trigger_states[r],
+                    saturated[r],
+                    phases[r],
+                    delta,
+                    rows[r, k - k0],
+                )
             except Exception:  # only without the compiler (NUMBA_DISABLE_JIT): Python raises where IEEE gives inf
                 code, channel = ARITHMETIC, 0
             if code != paper_block.OK:
@@ -171,8 +194,9 @@ class LoopState:
 
     def __init__(self, lk: LoopKernel, eta0, nu0, phases):
         n = len(phases)
-        self.states = np.ascontiguousarray(np.concatenate([np.asarray(eta0, float).reshape(n, 5),
-                                                           np.asarray(nu0, float).reshape(n, 5)], axis=1))
+        self.states = np.ascontiguousarray(
+            np.concatenate([np.asarray(eta0, float).reshape(n, 5), np.asarray(nu0, float).reshape(n, 5)], axis=1)
+        )
         self.controller = np.zeros((n, paper_block.STATE_ROWS, 3))
         self.trigger = np.tile(new_state(lk.trigger), (n, 1, 1))
         self.saturated = np.zeros((n, 3), dtype=np.bool_)
@@ -180,8 +204,19 @@ class LoopState:
         self.status = np.zeros((n, 3), dtype=np.int64)
 
     def run(self, lk, k0, k1, deltas, rows):
-        run_chunk(lk, k0, k1, self.states, self.controller, self.trigger, self.saturated, self.phases, deltas,
-                  self.status, rows)
+        run_chunk(
+            lk,
+            k0,
+            k1,
+            self.states,
+            self.controller,
+            self.trigger,
+            self.saturated,
+            self.phases,
+            deltas,
+            self.status,
+            rows,
+        )
 
     @property
     def n(self) -> int:
@@ -198,13 +233,19 @@ class LoopState:
         if code == 0:
             return None
         if code == ARITHMETIC:
-            return {"time": k * dt, "channel": "plant",
-                    "reason": "arithmetic error in plain Python (NUMBA_DISABLE_JIT): a value became non-finite"}
+            return {
+                "time": k * dt,
+                "channel": "plant",
+                "reason": "arithmetic error in plain Python (NUMBA_DISABLE_JIT): a value became non-finite",
+            }
         if code == MUJOCO_WARNING:
             return {"time": (k + 1) * dt, "channel": "plant", "reason": "MuJoCo warning"}
         if code >= 100:
-            return {"time": (k + 1) * dt, "channel": "plant",
-                    "reason": ode.failure_reason(code - 100, self.states[r].tolist())}
+            return {
+                "time": (k + 1) * dt,
+                "channel": "plant",
+                "reason": ode.failure_reason(code - 100, self.states[r].tolist()),
+            }
         return {"time": k * dt, "channel": "uqr"[channel], "reason": paper_block.failure_reason(code)}
 
 

@@ -121,7 +121,7 @@ def summarize(results) -> dict:
         mean_abs = absd.mean(axis=0)
         iae = absd.sum(axis=0) * dt
         itae = (absd * t[:, None]).sum(axis=0) * dt
-        energy = (applied ** 2).sum(axis=0) * dt
+        energy = (applied**2).sum(axis=0) * dt
         tv = np.abs(np.diff(applied, axis=0)).sum(axis=0)
     else:
         mean_abs = iae = itae = energy = tv = [None] * 3
@@ -130,24 +130,61 @@ def summarize(results) -> dict:
     triggers = fired.sum(axis=0) if n else np.zeros(3)
     iet = [inter_event_times(t, fired[:, i]) for i in range(3)]
     return build_summary(
-        failure=results.failure, n=n, duration=_f(t[-1]) if n else 0.0, Tc=Tc, band=band,
-        mean_abs=mean_abs, max_after=max_after,
+        failure=results.failure,
+        n=n,
+        duration=_f(t[-1]) if n else 0.0,
+        Tc=Tc,
+        band=band,
+        mean_abs=mean_abs,
+        max_after=max_after,
         settle=settling_times(t, delta, band) if n else [None] * 3,
-        violations=violations, triggers=triggers,
+        violations=violations,
+        triggers=triggers,
         saturated_fraction=results["saturated"].mean(axis=0) if n else [None] * 3,
         reverse_after=_f((nu[after, 0] < 0).mean()) if after.any() else None,
         net_yaw=_f((eta[-1, 4] - eta[0, 4]) / (2 * np.pi)) if n else 0.0,
         reference_turns=path_turns(results),
-        distance=(_f(dist.mean()) if n else None, _f(dist[after].mean()) if after.any() else None,
-                  _f(dist[after].max()) if after.any() else None,
-                  last_exceedance(t, dist, distance_band) if n else None),
-        iae=iae, itae=itae, energy=energy, tv=tv, inter_events=iet,
-        wall_time_s=results.wall_time_s, plant=results.plant)
+        distance=(
+            _f(dist.mean()) if n else None,
+            _f(dist[after].mean()) if after.any() else None,
+            _f(dist[after].max()) if after.any() else None,
+            last_exceedance(t, dist, distance_band) if n else None,
+        ),
+        iae=iae,
+        itae=itae,
+        energy=energy,
+        tv=tv,
+        inter_events=iet,
+        wall_time_s=results.wall_time_s,
+        plant=results.plant,
+    )
 
 
-def build_summary(*, failure, n, duration, Tc, band, mean_abs, max_after, settle, violations, triggers,
-                  saturated_fraction, reverse_after, net_yaw, reference_turns, distance, iae, itae, energy, tv,
-                  inter_events, wall_time_s, plant) -> dict:
+def build_summary(
+    *,
+    failure,
+    n,
+    duration,
+    Tc,
+    band,
+    mean_abs,
+    max_after,
+    settle,
+    violations,
+    triggers,
+    saturated_fraction,
+    reverse_after,
+    net_yaw,
+    reference_turns,
+    distance,
+    iae,
+    itae,
+    energy,
+    tv,
+    inter_events,
+    wall_time_s,
+    plant,
+) -> dict:
     """The summary dict from its reduced quantities (per-channel triples).
 
     One definition of the keys for the single run (:func:`summarize`) and the
@@ -174,8 +211,12 @@ def build_summary(*, failure, n, duration, Tc, band, mean_abs, max_after, settle
         "reverse_fraction_after_tc": reverse_after,
         "net_yaw_turns": net_yaw,
         "reference_turns": reference_turns,
-        "distance_to_reference": {"mean": distance[0], "mean_after_tc": distance[1], "max_after_tc": distance[2],
-                                  "settling_time": distance[3]},
+        "distance_to_reference": {
+            "mean": distance[0],
+            "mean_after_tc": distance[1],
+            "max_after_tc": distance[2],
+            "settling_time": distance[3],
+        },
         "iae": per_channel(iae),
         "itae": per_channel(itae),
         "control_energy": per_channel(energy, CHANNELS),

@@ -55,7 +55,7 @@ class ControlCallback:
         self.reference = scenario.reference
         self.uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
         self.record = record
-        self.log = []          # per sample: (t, eta, nu, held, applied, fired)
+        self.log = []  # per sample: (t, eta, nu, held, applied, fired)
         self.failure = None
         self._eps = 0.25 * model.opt.timestep
         self._rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
@@ -81,7 +81,8 @@ class ControlCallback:
         eta, nu = eta_nu_from_qpos_qvel(data.qpos.tolist(), data.qvel.tolist())
         ref = self.reference.sample(t)
         _, held, fired, _, applied, self.saturated = control_sample(
-            self.controller, self.trigger, self.limits, k, t, eta, nu, ref, self.saturated)
+            self.controller, self.trigger, self.limits, k, t, eta, nu, ref, self.saturated
+        )
         self.hydro.set_period(self.uncertainty.draw(k))
         self._ctrl[:] = applied
         if self.record:
@@ -90,7 +91,7 @@ class ControlCallback:
 
     def __call__(self, model, data):
         t = data.time
-        first = (not self._rk4 or self._last_time is None or abs(t - self._last_time) < self._eps)
+        first = not self._rk4 or self._last_time is None or abs(t - self._last_time) < self._eps
         self._last_time = t
         if first and self.failure is None and t >= self.t0 + self.k * self.dt - self._eps:
             try:

@@ -55,8 +55,12 @@ class DrawRanges:
     pitch: float = param(0.1, ge=0, lt=1.5, doc="half-width (rad) around initial.eta[3]")
     yaw: float = param(0.5, ge=0, le=1e6, doc="half-width (rad) around initial.eta[4]")
     velocity: float = param(0.0, ge=0, doc="half-width (m/s, rad/s) around every initial.nu entry")
-    phase: float = param(62.83185307179586, ge=0, le=1e6,
-                         doc="width (s) of the disturbance phase draw U[0, phase); 20 pi s is its longest period")
+    phase: float = param(
+        62.83185307179586,
+        ge=0,
+        le=1e6,
+        doc="width (s) of the disturbance phase draw U[0, phase); 20 pi s is its longest period",
+    )
 
     def check(self, prefix):
         pass
@@ -75,16 +79,20 @@ def parse_draws(items) -> DrawRanges:
     return from_table(DrawRanges, table, "draw")
 
 
-def draw_runs(scenario, n_runs: int, ranges: DrawRanges | None = None, seed: int | None = None,
-              start: int = 0) -> RunSet:
+def draw_runs(
+    scenario, n_runs: int, ranges: DrawRanges | None = None, seed: int | None = None, start: int = 0
+) -> RunSet:
     """Runs start ... start + n_runs - 1 of a study (see the module docstring)."""
     ranges = ranges or DrawRanges()
     seed = scenario.simulation.seed if seed is None else int(seed)
     eta_nom = np.array(scenario.initial.eta, float)
     nu_nom = np.array(scenario.initial.nu, float)
     if abs(eta_nom[3]) + ranges.pitch >= math.pi / 2:
-        raise ScenarioError("draw.pitch", ranges.pitch,
-                            f"|initial.eta[3]| + draw.pitch < pi/2 (Assumption 4); initial pitch {eta_nom[3]}")
+        raise ScenarioError(
+            "draw.pitch",
+            ranges.pitch,
+            f"|initial.eta[3]| + draw.pitch < pi/2 (Assumption 4); initial pitch {eta_nom[3]}",
+        )
     eta0 = np.empty((n_runs, 5))
     nu0 = np.empty((n_runs, 5))
     seeds = np.empty(n_runs, dtype=np.int64)
@@ -97,7 +105,7 @@ def draw_runs(scenario, n_runs: int, ranges: DrawRanges | None = None, seed: int
         eta0[j, 4] = eta_nom[4] + ranges.yaw * (2.0 * u[4] - 1.0)
         nu0[j] = nu_nom + ranges.velocity * (2.0 * u[5:10] - 1.0)
         phase[j] = float(scenario.disturbance.phase) + ranges.phase * u[10]
-        seeds[j] = int(rng.integers(0, 2 ** 31 - 1))
+        seeds[j] = int(rng.integers(0, 2**31 - 1))
     return RunSet(eta0, nu0, seeds, phase, np.arange(start, start + n_runs))
 
 
@@ -111,11 +119,18 @@ def run_chunk(task: dict, progress=None) -> dict:
     runs = RunSet(*(np.asarray(task["runs"][k]) for k in ("eta0", "nu0", "seed", "phase", "index")))
     if runs.n == 1:
         return _run_single(task, scenario, runs, progress)
-    batch = simulate_batch(scenario, runs, log_every=task.get("log_every"), progress=progress,
-                           engine=task.get("engine", "compiled"))
-    return {"id": task["id"], "summaries": batch.summaries, "index": runs.index,
-            "log": batch.log, "log_samples": batch.log_samples, "done": batch.done,
-            "wall_time_s": batch.wall_time_s}
+    batch = simulate_batch(
+        scenario, runs, log_every=task.get("log_every"), progress=progress, engine=task.get("engine", "compiled")
+    )
+    return {
+        "id": task["id"],
+        "summaries": batch.summaries,
+        "index": runs.index,
+        "log": batch.log,
+        "log_samples": batch.log_samples,
+        "done": batch.done,
+        "wall_time_s": batch.wall_time_s,
+    }
 
 
 def _run_single(task, scenario, runs, progress):
@@ -128,22 +143,43 @@ def _run_single(task, scenario, runs, progress):
     if every is not None:
         samples = np.arange(0, scenario.simulation.n_steps + 1, int(every))
         log = np.zeros((samples.size, results.layout.width, 1))
-        kept = results.log[::int(every)]
+        kept = results.log[:: int(every)]
         log[: kept.shape[0], :, 0] = kept
-    return {"id": task["id"], "summaries": [results.summary()], "index": runs.index, "log": log,
-            "log_samples": samples, "done": np.array([results.samples]), "wall_time_s": results.wall_time_s}
+    return {
+        "id": task["id"],
+        "summaries": [results.summary()],
+        "index": runs.index,
+        "log": log,
+        "log_samples": samples,
+        "done": np.array([results.samples]),
+        "wall_time_s": results.wall_time_s,
+    }
 
 
-def make_tasks(scenario, runs: RunSet, chunk_size: int, log_every=None, first_id: int = 0, tag=None,
-               engine: str = "compiled") -> list:
+def make_tasks(
+    scenario, runs: RunSet, chunk_size: int, log_every=None, first_id: int = 0, tag=None, engine: str = "compiled"
+) -> list:
     raw = scenario.to_dict()
     tasks = []
     for k, lo in enumerate(range(0, runs.n, chunk_size)):
         part = runs.take(slice(lo, lo + chunk_size))
-        tasks.append({"id": first_id + k, "scenario": raw, "source": scenario.source, "log_every": log_every,
-                      "tag": tag, "engine": engine,
-                      "runs": {"eta0": part.eta0, "nu0": part.nu0, "seed": part.seed, "phase": part.phase,
-                               "index": part.index}})
+        tasks.append(
+            {
+                "id": first_id + k,
+                "scenario": raw,
+                "source": scenario.source,
+                "log_every": log_every,
+                "tag": tag,
+                "engine": engine,
+                "runs": {
+                    "eta0": part.eta0,
+                    "nu0": part.nu0,
+                    "seed": part.seed,
+                    "phase": part.phase,
+                    "index": part.index,
+                },
+            }
+        )
     return tasks
 
 
@@ -167,8 +203,10 @@ def execute(tasks, executor=None, workers: int | None = None, progress=None) -> 
                 size = len(task["runs"]["seed"])
                 inner = None
                 if progress is not None:
+
                     def inner(k, n, _base=done, _size=size):
                         progress(_base + (_size * k) // n, total)
+
                 results[i] = run_chunk(task, inner)
                 done += size
                 if progress is not None:
@@ -194,7 +232,7 @@ class Study:
     runs: RunSet
     summaries: list
     chunk_size: int
-    log: np.ndarray | None = None          # (N, n_logged, width), NaN after a run's failure
+    log: np.ndarray | None = None  # (N, n_logged, width), NaN after a run's failure
     log_samples: np.ndarray | None = None
     layout: object = None
     wall_time_s: float = 0.0
@@ -218,14 +256,30 @@ def gather(scenario, runs: RunSet, results: list, chunk_size: int) -> Study:
     from .simulation import make_controller
 
     layout = column_layout(make_controller(scenario).DIAGNOSTICS) if log is not None else None
-    return Study(scenario, runs, summaries, chunk_size, log,
-                 results[0]["log_samples"] if log is not None else None, layout,
-                 sum(r["wall_time_s"] for r in results))
+    return Study(
+        scenario,
+        runs,
+        summaries,
+        chunk_size,
+        log,
+        results[0]["log_samples"] if log is not None else None,
+        layout,
+        sum(r["wall_time_s"] for r in results),
+    )
 
 
-def run_montecarlo(scenario, n_runs: int, ranges: DrawRanges | None = None, seed: int | None = None,
-                   executor=None, workers: int | None = None, chunk_size: int | None = None,
-                   log_every: int | None = None, progress=None, engine: str = "compiled") -> Study:
+def run_montecarlo(
+    scenario,
+    n_runs: int,
+    ranges: DrawRanges | None = None,
+    seed: int | None = None,
+    executor=None,
+    workers: int | None = None,
+    chunk_size: int | None = None,
+    log_every: int | None = None,
+    progress=None,
+    engine: str = "compiled",
+) -> Study:
     """N random runs of ``scenario`` (draws per the module docstring); ``engine``
     as for ``simulation.simulate``."""
     if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
@@ -240,8 +294,21 @@ def run_montecarlo(scenario, n_runs: int, ranges: DrawRanges | None = None, seed
 
 
 # ---------------------------------------------------------------- tables
-RUN_COLUMNS = ("run", "seed", "phase", "eta0.x", "eta0.y", "eta0.z", "eta0.theta", "eta0.psi",
-               "nu0.u", "nu0.v", "nu0.w", "nu0.q", "nu0.r")
+RUN_COLUMNS = (
+    "run",
+    "seed",
+    "phase",
+    "eta0.x",
+    "eta0.y",
+    "eta0.z",
+    "eta0.theta",
+    "eta0.psi",
+    "nu0.u",
+    "nu0.v",
+    "nu0.w",
+    "nu0.q",
+    "nu0.r",
+)
 SKIP = ("settle_band", "plant", "wall_time_s")  # constants of the study or of the machine
 
 
@@ -265,8 +332,14 @@ def rows(runs: RunSet, summaries: list, extra: dict | None = None) -> list[dict]
     out = []
     for j, s in enumerate(summaries):
         row = dict(extra or {})
-        row.update(zip(RUN_COLUMNS, [int(runs.index[j]), int(runs.seed[j]), float(runs.phase[j])]
-                       + [float(x) for x in runs.eta0[j]] + [float(x) for x in runs.nu0[j]]))
+        row.update(
+            zip(
+                RUN_COLUMNS,
+                [int(runs.index[j]), int(runs.seed[j]), float(runs.phase[j])]
+                + [float(x) for x in runs.eta0[j]]
+                + [float(x) for x in runs.nu0[j]],
+            )
+        )
         row.update(flatten(s))
         out.append(row)
     return out
@@ -300,7 +373,7 @@ WORST_KEY = "distance_to_reference.max_after_tc"
 
 def numeric_columns(table: list[dict], exclude=()) -> list[str]:
     cols = []
-    for c in (table[0] if table else {}):
+    for c in table[0] if table else {}:
         if c in RUN_COLUMNS or c in exclude or c == "completed" or c.startswith("failure."):
             continue
         vals = [r[c] for r in table if r[c] is not None]
@@ -328,8 +401,12 @@ def statistics(table: list[dict], exclude=()) -> dict:
             continue
         x = np.array([p[0] for p in pairs], float)
         imax = int(np.argmax(x))
-        entry = {"count": int(x.size), "mean": float(x.mean()),
-                 "std": float(x.std(ddof=1)) if x.size > 1 else None, "min": float(x.min())}
+        entry = {
+            "count": int(x.size),
+            "mean": float(x.mean()),
+            "std": float(x.std(ddof=1)) if x.size > 1 else None,
+            "min": float(x.min()),
+        }
         entry.update({f"p{q}": float(np.percentile(x, q)) for q in PERCENTILES})
         entry.update({"max": float(x.max()), "max_run": int(pairs[imax][1])})
         metrics[c] = entry
@@ -337,16 +414,22 @@ def statistics(table: list[dict], exclude=()) -> dict:
     cand = [r for r in completed if r.get(WORST_KEY) is not None]
     if cand:
         w = max(cand, key=lambda r: r[WORST_KEY])
-        worst = {k: w[k] for k in RUN_COLUMNS + (WORST_KEY, "max_abs_error_after_tc.rho",
-                                                  "max_abs_error_after_tc.theta", "max_abs_error_after_tc.phi")
-                 if k in w}
+        worst = {
+            k: w[k]
+            for k in RUN_COLUMNS
+            + (WORST_KEY, "max_abs_error_after_tc.rho", "max_abs_error_after_tc.theta", "max_abs_error_after_tc.phi")
+            if k in w
+        }
     return {
         "runs": n,
         "completed": len(completed),
         "success_rate": len(completed) / n if n else None,
         "failures_by_channel": by_channel,
-        "failure_time": ({"min": float(min(fail_times)), "median": float(np.median(fail_times)),
-                          "max": float(max(fail_times))} if fail_times else None),
+        "failure_time": (
+            {"min": float(min(fail_times)), "median": float(np.median(fail_times)), "max": float(max(fail_times))}
+            if fail_times
+            else None
+        ),
         "worst_case": worst,
         "metrics": metrics,
     }
@@ -362,17 +445,23 @@ def _fmt(x):
 
 def markdown(stats: dict, title: str) -> str:
     lines = [f"# {title}", ""]
-    lines.append(f"- runs: {stats['runs']}; completed: {stats['completed']} "
-                 f"(success rate {100 * (stats['success_rate'] or 0):.1f} %)")
+    lines.append(
+        f"- runs: {stats['runs']}; completed: {stats['completed']} "
+        f"(success rate {100 * (stats['success_rate'] or 0):.1f} %)"
+    )
     if stats["failures_by_channel"]:
         fails = ", ".join(f"{ch}: {k}" for ch, k in sorted(stats["failures_by_channel"].items()))
         ft = stats["failure_time"]
-        lines.append(f"- failures by channel: {fails}; failure time min {ft['min']:.4g} s, "
-                     f"median {ft['median']:.4g} s, max {ft['max']:.4g} s")
+        lines.append(
+            f"- failures by channel: {fails}; failure time min {ft['min']:.4g} s, "
+            f"median {ft['median']:.4g} s, max {ft['max']:.4g} s"
+        )
     w = stats["worst_case"]
     if w:
-        lines.append(f"- worst completed run (largest {WORST_KEY}): run {w['run']} (seed {w['seed']}), "
-                     f"{WORST_KEY} = {_fmt(w[WORST_KEY])} m")
+        lines.append(
+            f"- worst completed run (largest {WORST_KEY}): run {w['run']} (seed {w['seed']}), "
+            f"{WORST_KEY} = {_fmt(w[WORST_KEY])} m"
+        )
     lines.append("")
     lines.append("Statistics over the completed runs (a metric that is null for a run is left out of its count).")
     lines.append("")
@@ -383,14 +472,14 @@ def markdown(stats: dict, title: str) -> str:
         if not m.get("count"):
             lines.append(f"| {name} | 0 |" + " - |" * (len(head) - 2))
             continue
-        vals = [m["count"], m["mean"], m["std"], m["min"]] + [m[f"p{q}"] for q in PERCENTILES] + [m["max"],
-                                                                                                  m["max_run"]]
+        vals = (
+            [m["count"], m["mean"], m["std"], m["min"]] + [m[f"p{q}"] for q in PERCENTILES] + [m["max"], m["max_run"]]
+        )
         lines.append(f"| {name} | " + " | ".join(_fmt(v) for v in vals) + " |")
     return "\n".join(lines) + "\n"
 
 
-def save_outputs(directory, table, stats, title, log=None, log_samples=None, layout=None, dt=None,
-                 report=None) -> dict:
+def save_outputs(directory, table, stats, title, log=None, log_samples=None, layout=None, dt=None, report=None) -> dict:
     """runs.csv, summary.json, summary.md (and logs.npz if a log was kept)."""
     from pathlib import Path
 
@@ -405,7 +494,12 @@ def save_outputs(directory, table, stats, title, log=None, log_samples=None, lay
         if log is not None:
             with np.errstate(over="ignore"):  # beyond float32 (a run blowing up) -> inf
                 log32 = log.astype(np.float32)
-            np.savez_compressed(tmp / "logs.npz", log=log32, samples=log_samples, time=log_samples * dt,
-                                layout=np.array(json.dumps([list(c) for c in layout.columns])))
+            np.savez_compressed(
+                tmp / "logs.npz",
+                log=log32,
+                samples=log_samples,
+                time=log_samples * dt,
+                layout=np.array(json.dumps([list(c) for c in layout.columns])),
+            )
             paths["logs"] = out / "logs.npz"
     return paths

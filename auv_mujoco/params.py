@@ -61,8 +61,14 @@ def describe_range(meta: Mapping[str, Any]) -> str:
     lo = ("> %g" % meta["gt"]) if meta["gt"] is not None else ("≥ %g" % meta["ge"]) if meta["ge"] is not None else None
     hi = ("< %g" % meta["lt"]) if meta["lt"] is not None else ("≤ %g" % meta["le"]) if meta["le"] is not None else None
     kind = meta["kind"]
-    noun = {"float": "a number", "int": "an integer", "bool": "true or false", "str": "a string",
-            "floats": "a list of numbers", "any": "a value"}[kind]
+    noun = {
+        "float": "a number",
+        "int": "an integer",
+        "bool": "true or false",
+        "str": "a string",
+        "floats": "a list of numbers",
+        "any": "a value",
+    }[kind]
     if meta["length"]:
         noun = f"a list of {meta['length']} numbers"
     parts.append(noun)
@@ -82,7 +88,9 @@ def _check_number(name: str, x, meta: Mapping[str, Any], source, shown=None):
         raise ScenarioError(name, shown, describe_range(meta), source)
     # inf passes every one-sided bound; a mass, gain or time of inf is never meant
     if math.isinf(x) and meta.get("finite", True):
-        allowed = describe_range(meta).replace("a number", "a finite number", 1).replace(" numbers", " finite numbers", 1)
+        allowed = (
+            describe_range(meta).replace("a number", "a finite number", 1).replace(" numbers", " finite numbers", 1)
+        )
         raise ScenarioError(name, shown, allowed, source)
     bad = (
         (meta["gt"] is not None and not x > meta["gt"])
@@ -179,6 +187,10 @@ def field_docs(cls) -> list[tuple[str, Any, str, str]]:
     """(name, default, allowed range, doc) of every field, for the docs."""
     rows = []
     for f in dataclasses.fields(cls):
-        default = f.default if f.default is not _MISSING else (f.default_factory() if f.default_factory is not _MISSING else None)
+        default = (
+            f.default
+            if f.default is not _MISSING
+            else (f.default_factory() if f.default_factory is not _MISSING else None)
+        )
         rows.append((f.name, default, describe_range(f.metadata) if f.metadata else "", f.metadata.get("doc", "")))
     return rows

@@ -32,10 +32,10 @@ class ReferenceSample(NamedTuple):
 class ReferenceKernel(NamedTuple):
     """The three axes for the compiled evaluation."""
 
-    offset: tuple       # (x, y, z)
+    offset: tuple  # (x, y, z)
     rate: tuple
     factors: np.ndarray  # (3, n_max, 5): omega, phase, A, A omega, A omega^2
-    n_terms: tuple      # terms per axis
+    n_terms: tuple  # terms per axis
 
 
 @compiled
@@ -107,9 +107,13 @@ class Reference:
         factors = np.zeros((3, n_max, 5))
         for i, a in enumerate(axes):
             if a.terms:
-                factors[i, :len(a.terms)] = a.factors()
-        kernel = ReferenceKernel(tuple(float(a.offset) for a in axes), tuple(float(a.rate) for a in axes),
-                                 factors, tuple(len(a.terms) for a in axes))
+                factors[i, : len(a.terms)] = a.factors()
+        kernel = ReferenceKernel(
+            tuple(float(a.offset) for a in axes),
+            tuple(float(a.rate) for a in axes),
+            factors,
+            tuple(len(a.terms) for a in axes),
+        )
         object.__setattr__(self, "kernel", kernel)
         object.__setattr__(self, "_sample", Entry(reference_sample))
 

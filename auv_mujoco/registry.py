@@ -20,8 +20,7 @@ from importlib.metadata import entry_points
 from .errors import ScenarioError
 from .params import nearest
 
-GROUPS = {"controllers": "auv_mujoco.controllers", "triggers": "auv_mujoco.triggers",
-          "plants": "auv_mujoco.plants"}
+GROUPS = {"controllers": "auv_mujoco.controllers", "triggers": "auv_mujoco.triggers", "plants": "auv_mujoco.plants"}
 
 BUILTIN = {
     "controllers": {

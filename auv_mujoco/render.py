@@ -45,8 +45,10 @@ from .errors import ScenarioError
 from .params import from_table, param
 
 GL_BACKENDS = ("egl", "osmesa")
-INSTALL_HINT = ("install Mesa's EGL (Debian/Ubuntu: apt-get install libegl1 libgl1-mesa-dri) "
-                "or OSMesa (apt-get install libosmesa6) and set MUJOCO_GL=egl or MUJOCO_GL=osmesa")
+INSTALL_HINT = (
+    "install Mesa's EGL (Debian/Ubuntu: apt-get install libegl1 libgl1-mesa-dri) "
+    "or OSMesa (apt-get install libosmesa6) and set MUJOCO_GL=egl or MUJOCO_GL=osmesa"
+)
 CAMERAS = ("chase", "overview", "both")
 FRAMINGS = ("fit", "model", "free")
 
@@ -56,10 +58,7 @@ class GLBackendError(RuntimeError):
 
 
 # ---------------------------------------------------------------- GL backend
-_PROBE = ("import mujoco\n"
-          "ctx = mujoco.GLContext(8, 8)\n"
-          "ctx.make_current()\n"
-          "ctx.free()\n")
+_PROBE = "import mujoco\nctx = mujoco.GLContext(8, 8)\nctx.make_current()\nctx.free()\n"
 
 
 def probe_gl_backend(name: str, timeout: float = 60.0) -> str | None:
@@ -67,8 +66,7 @@ def probe_gl_backend(name: str, timeout: float = 60.0) -> str | None:
     env = dict(os.environ, MUJOCO_GL=name)
     env.pop("PYOPENGL_PLATFORM", None)
     try:
-        proc = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True,
-                              timeout=timeout)
+        proc = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, timeout=timeout)
     except (OSError, subprocess.TimeoutExpired) as err:
         return f"{type(err).__name__}: {err}"
     if proc.returncode == 0:
@@ -87,9 +85,11 @@ def choose_gl_backend() -> str:
     if chosen:
         return chosen
     if "mujoco" in sys.modules:
-        raise GLBackendError("mujoco was imported before MUJOCO_GL was set, so it chose a windowed GL "
-                             "backend; set MUJOCO_GL=egl (or osmesa) in the environment, or import "
-                             "auv_mujoco.render and render before importing mujoco")
+        raise GLBackendError(
+            "mujoco was imported before MUJOCO_GL was set, so it chose a windowed GL "
+            "backend; set MUJOCO_GL=egl (or osmesa) in the environment, or import "
+            "auv_mujoco.render and render before importing mujoco"
+        )
     failures = []
     for name in GL_BACKENDS:
         error = probe_gl_backend(name)
@@ -105,8 +105,9 @@ def _import_mujoco():
     try:
         import mujoco
     except Exception as err:  # PyOpenGL fails at import when the backend's library is missing
-        raise GLBackendError(f"importing mujoco with MUJOCO_GL={backend} failed ({type(err).__name__}: {err}); "
-                             + INSTALL_HINT) from err
+        raise GLBackendError(
+            f"importing mujoco with MUJOCO_GL={backend} failed ({type(err).__name__}: {err}); " + INSTALL_HINT
+        ) from err
     return mujoco
 
 
@@ -116,27 +117,41 @@ class RenderOptions:
     width: int = param(640, kind="int", ge=16, le=4096, doc="frame width (px), even (H.264 4:2:0)")
     height: int = param(480, kind="int", ge=16, le=4096, doc="frame height (px), even")
     fps: float = param(30.0, gt=0, le=240, doc="video frames per second of simulated time")
-    camera: str = param("both", kind="str", choices=CAMERAS,
-                        doc="chase, overview, or both side by side (each half the width)")
-    framing: str = param("fit", kind="str", choices=FRAMINGS,
-                         doc="fit: the model's chase camera and an overview computed to frame this run; "
-                             "model: the model's chase and overview cameras; free: computed chase and overview")
+    camera: str = param(
+        "both", kind="str", choices=CAMERAS, doc="chase, overview, or both side by side (each half the width)"
+    )
+    framing: str = param(
+        "fit",
+        kind="str",
+        choices=FRAMINGS,
+        doc="fit: the model's chase camera and an overview computed to frame this run; "
+        "model: the model's chase and overview cameras; free: computed chase and overview",
+    )
     panel: bool = param(True, kind="bool", doc="the error/bound/trigger panel under the view")
     panel_fraction: float = param(0.3, gt=0.1, lt=0.7, doc="panel height / frame height")
     trail: bool = param(True, kind="bool", doc="draw the vehicle's trail")
     trail_step: float = param(0.2, gt=0, doc="time between trail points (s); each is a line geom")
-    path_points: int = param(200, kind="int", ge=2, le=5000, doc="segments of the drawn reference path "
-                            "(~10 us of render time each per view on llvmpipe)")
+    path_points: int = param(
+        200,
+        kind="int",
+        ge=2,
+        le=5000,
+        doc="segments of the drawn reference path (~10 us of render time each per view on llvmpipe)",
+    )
     fog: bool = param(True, kind="bool", doc="underwater fog")
-    visibility: float = param(None, gt=0, doc="distance (m) at which the fog hides everything "
-                              "(default: the scene's own fog)")
+    visibility: float = param(
+        None, gt=0, doc="distance (m) at which the fog hides everything (default: the scene's own fog)"
+    )
     shadows: bool = param(False, kind="bool", doc="shadow pass (about 5x the cost of a frame on llvmpipe)")
     reflections: bool = param(False, kind="bool", doc="reflective seabed")
     multisample: int = param(0, kind="int", ge=0, le=16, doc="MSAA samples (0: off)")
     crf: int = param(23, kind="int", ge=0, le=51, doc="H.264 constant rate factor (lower: better, bigger)")
-    preset: str = param("veryfast", kind="str",
-                        choices=("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow"),
-                        doc="x264 preset")
+    preset: str = param(
+        "veryfast",
+        kind="str",
+        choices=("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow"),
+        doc="x264 preset",
+    )
     hold_failure: float = param(1.0, ge=0, doc="seconds the last frame of a failed run is held")
 
     def check(self, prefix):
@@ -178,8 +193,9 @@ def _find_plane(spec, mujoco):
     return any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in spec.geoms)
 
 
-def load_scene(path=None, options: RenderOptions | None = None, seabed_depth: float = 15.0,
-               width: int = 640, height: int = 480):
+def load_scene(
+    path=None, options: RenderOptions | None = None, seabed_depth: float = 15.0, width: int = 640, height: int = 480
+):
     """Compile the MJCF scene for the video.
 
     The scene's own ambience (skybox, seabed, fog, lights) is kept; what it
@@ -192,29 +208,50 @@ def load_scene(path=None, options: RenderOptions | None = None, seabed_depth: fl
     options = options or RenderOptions()
     path = Path(path) if path is not None else default_scene_path()
     if not path.is_file():
-        raise ScenarioError("render.model", str(path), "an MJCF scene file (the vehicle scene is "
-                            "models/auv/scene.xml; pass --model FILE)")
+        raise ScenarioError(
+            "render.model",
+            str(path),
+            "an MJCF scene file (the vehicle scene is models/auv/scene.xml; pass --model FILE)",
+        )
     check_mjcf(path)
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except ValueError as err:  # MuJoCo's parser: a schema-invalid MJCF
         raise ScenarioError("--model", str(path), f"a valid MJCF scene (MuJoCo: {str(err).strip()})") from None
     if not any(t.type == mujoco.mjtTexture.mjTEXTURE_SKYBOX for t in spec.textures):
-        spec.add_texture(name="_render_water", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-                         builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.1, 0.38, 0.55],
-                         rgb2=[0.0, 0.03, 0.08], width=64, height=64)
+        spec.add_texture(
+            name="_render_water",
+            type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+            builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+            rgb1=[0.1, 0.38, 0.55],
+            rgb2=[0.0, 0.03, 0.08],
+            width=64,
+            height=64,
+        )
         spec.visual.rgba.fog = [0.05, 0.22, 0.38, 1.0]
         spec.visual.rgba.haze = [0.1, 0.35, 0.55, 1.0]
     if not _find_plane(spec, mujoco):
-        spec.add_texture(name="_render_sand", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                         builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.62, 0.56, 0.42],
-                         rgb2=[0.55, 0.5, 0.38], width=64, height=64)
+        spec.add_texture(
+            name="_render_sand",
+            type=mujoco.mjtTexture.mjTEXTURE_2D,
+            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+            rgb1=[0.62, 0.56, 0.42],
+            rgb2=[0.55, 0.5, 0.38],
+            width=64,
+            height=64,
+        )
         mat = spec.add_material(name="_render_sand")
         mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "_render_sand"
         mat.texrepeat = [20, 20]
-        spec.worldbody.add_geom(name="_render_seabed", type=mujoco.mjtGeom.mjGEOM_PLANE,
-                                pos=[0.0, 0.0, -seabed_depth], size=[60.0, 60.0, 0.1], material="_render_sand",
-                                contype=0, conaffinity=0)
+        spec.worldbody.add_geom(
+            name="_render_seabed",
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            pos=[0.0, 0.0, -seabed_depth],
+            size=[60.0, 60.0, 0.1],
+            material="_render_sand",
+            contype=0,
+            conaffinity=0,
+        )
     spec.visual.global_.offwidth = max(int(spec.visual.global_.offwidth), width)
     spec.visual.global_.offheight = max(int(spec.visual.global_.offheight), height)
     spec.visual.quality.offsamples = options.multisample
@@ -282,12 +319,12 @@ class PoseMap:
         if self.free >= 0:
             import mujoco
 
-            qpos[self.free:self.free + 3] = (x, -y, -z)
+            qpos[self.free : self.free + 3] = (x, -y, -z)
             # R_mj = F R_zyx(phi, theta, psi) F: the quaternion of F's conjugation of R
             F = np.diag([1.0, -1.0, -1.0])
             quat = np.empty(4)
             mujoco.mju_mat2Quat(quat, (F @ _rotation_zyx(phi, theta, psi) @ F).flatten())
-            qpos[self.free + 3:self.free + 7] = quat
+            qpos[self.free + 3 : self.free + 7] = quat
             return
         qpos[self.qpos_x] = x
         qpos[self.qpos_y] = y
@@ -299,8 +336,12 @@ class PoseMap:
 def _qpos_adr(model, mujoco, name):
     jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
     if jid < 0:
-        raise ScenarioError("render.model", name, "the vehicle model needs joints x, y, z (slide), "
-                            "yaw, pitch (hinge) with qpos = the paper's (x, y, z, psi, theta)")
+        raise ScenarioError(
+            "render.model",
+            name,
+            "the vehicle model needs joints x, y, z (slide), "
+            "yaw, pitch (hinge) with qpos = the paper's (x, y, z, psi, theta)",
+        )
     return int(model.jnt_qposadr[jid])
 
 
@@ -314,15 +355,21 @@ def ned_to_world_map(model, body: str = "auv") -> PoseMap:
 
     bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
     free = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "remus100")
-    if bid < 0 and free >= 0 and model.body_jntnum[free] == 1 \
-            and model.jnt_type[model.body_jntadr[free]] == mujoco.mjtJoint.mjJNT_FREE:
+    if (
+        bid < 0
+        and free >= 0
+        and model.body_jntnum[free] == 1
+        and model.jnt_type[model.body_jntadr[free]] == mujoco.mjtJoint.mjJNT_FREE
+    ):
         # models/remus100: a free body in the world x north, y west, z up (world = diag(1, -1, -1) NED)
         adr = int(model.jnt_qposadr[model.body_jntadr[free]])
-        return PoseMap(adr, adr + 1, adr + 2, -1, -1, body=free, origin=np.zeros(3),
-                       A=np.diag([1.0, -1.0, -1.0]), free=adr)
+        return PoseMap(
+            adr, adr + 1, adr + 2, -1, -1, body=free, origin=np.zeros(3), A=np.diag([1.0, -1.0, -1.0]), free=adr
+        )
     if bid < 0:
-        raise ScenarioError("render.model", body, "the vehicle model needs a body named 'auv' (joints) or "
-                            "'remus100' (a free joint)")
+        raise ScenarioError(
+            "render.model", body, "the vehicle model needs a body named 'auv' (joints) or 'remus100' (a free joint)"
+        )
     adr = [_qpos_adr(model, mujoco, n) for n in ("x", "y", "z", "yaw", "pitch")]
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
@@ -338,10 +385,21 @@ def ned_to_world_map(model, body: str = "auv") -> PoseMap:
 
 def _rotation_zyx(phi, theta, psi) -> np.ndarray:
     """Fossen's R(Theta), body to NED (zyx Euler angles)."""
-    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
-    return np.array([[cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
-                     [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
-                     [-st, ct * sf, ct * cf]])
+    cf, sf, ct, st, cp, sp = (
+        math.cos(phi),
+        math.sin(phi),
+        math.cos(theta),
+        math.sin(theta),
+        math.cos(psi),
+        math.sin(psi),
+    )
+    return np.array(
+        [
+            [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
+            [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )
 
 
 # ---------------------------------------------------------------- sampling
@@ -396,8 +454,9 @@ class RunRenderer:
         depth = float(np.nanmax(np.concatenate([eta[:, 2], ref[:, 2]]))) if n_valid else 10.0
         if model_path is None:
             model_path = default_scene_path(results.scenario.get("vehicle", {}).get("model"))
-        self.model = load_scene(model_path, o, seabed_depth=max(depth + 4.0, 4.0),
-                                width=self.view_width, height=self.view_height)
+        self.model = load_scene(
+            model_path, o, seabed_depth=max(depth + 4.0, 4.0), width=self.view_width, height=self.view_height
+        )
         self.data = mujoco.MjData(self.model)
         self.pose = ned_to_world_map(self.model)
         self._setup_propeller()
@@ -406,9 +465,10 @@ class RunRenderer:
         try:
             self.renderer = mujoco.Renderer(self.model, self.view_height, self.view_width, max_geom=max_geom)
         except Exception as err:  # the GL context failed: name the fix
-            raise GLBackendError(f"MuJoCo could not start an offscreen OpenGL context with "
-                                 f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r} ({type(err).__name__}: {err}); "
-                                 + INSTALL_HINT) from err
+            raise GLBackendError(
+                f"MuJoCo could not start an offscreen OpenGL context with "
+                f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r} ({type(err).__name__}: {err}); " + INSTALL_HINT
+            ) from err
         flags = self.renderer.scene.flags
         rf = mujoco.mjtRndFlag
         flags[rf.mjRND_SHADOW] = int(o.shadows)
@@ -519,8 +579,9 @@ class RunRenderer:
         base = self._base_ngeom + self._n_path
         target = self.world_target[k]
         g = scene.geoms[base]
-        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_SPHERE, np.array([0.07, 0.07, 0.07]), target,
-                            np.eye(3).ravel(), _RGBA_TARGET)
+        mujoco.mjv_initGeom(
+            g, mujoco.mjtGeom.mjGEOM_SPHERE, np.array([0.07, 0.07, 0.07]), target, np.eye(3).ravel(), _RGBA_TARGET
+        )
         g.category = mujoco.mjtCatBit.mjCAT_DECOR
         self._connector(base + 1, mujoco.mjtGeom.mjGEOM_LINE, 1.5, self.world_eta[k], target, _RGBA_LOS)
         n_extra = 2
@@ -531,14 +592,26 @@ class RunRenderer:
                 self._trail_written = 0
             start = base + 2
             for j in range(max(self._trail_written, 0), max(upto - 1, 0)):
-                self._connector(start + j, mujoco.mjtGeom.mjGEOM_LINE, 2.5, self.world_eta[ti[j]],
-                                self.world_eta[ti[j + 1]], _RGBA_TRAIL)
+                self._connector(
+                    start + j,
+                    mujoco.mjtGeom.mjGEOM_LINE,
+                    2.5,
+                    self.world_eta[ti[j]],
+                    self.world_eta[ti[j + 1]],
+                    _RGBA_TRAIL,
+                )
             self._trail_written = max(upto - 1, 0)
             n_extra += self._trail_written
             # the last segment, from the last trail point to the vehicle
             if upto >= 1:
-                self._connector(start + self._trail_written, mujoco.mjtGeom.mjGEOM_LINE, 2.5,
-                                self.world_eta[ti[upto - 1]], self.world_eta[k], _RGBA_TRAIL)
+                self._connector(
+                    start + self._trail_written,
+                    mujoco.mjtGeom.mjGEOM_LINE,
+                    2.5,
+                    self.world_eta[ti[upto - 1]],
+                    self.world_eta[k],
+                    _RGBA_TRAIL,
+                )
                 n_extra += 1
         scene.ngeom = self._base_ngeom + self._n_path + n_extra
 
@@ -614,13 +687,12 @@ class RunRenderer:
         x = 0
         for name, cam in self.cameras:
             view = self.render_view(k, cam)
-            frame[: self.view_height, x: x + self.view_width] = view
+            frame[: self.view_height, x : x + self.view_width] = view
             x += self.view_width
         if x < o.width:  # an odd split leaves one column
             frame[: self.view_height, x:] = 0
         if self.panel is not None:
-            self.panel.draw(frame, k, self.view_height, labels=[n for n, _ in self.cameras],
-                            view_width=self.view_width)
+            self.panel.draw(frame, k, self.view_height, labels=[n for n, _ in self.cameras], view_width=self.view_width)
         return frame
 
     def close(self):
@@ -631,11 +703,18 @@ class RunRenderer:
 def _writer(path, width, height, fps, options: RenderOptions):
     import imageio_ffmpeg
 
-    w = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps, codec="libx264", quality=None,
-                                    pix_fmt_in="rgb24", pix_fmt_out="yuv420p", macro_block_size=2,
-                                    ffmpeg_log_level="error",
-                                    output_params=["-preset", options.preset, "-crf", str(options.crf),
-                                                   "-movflags", "+faststart"])
+    w = imageio_ffmpeg.write_frames(
+        str(path),
+        (width, height),
+        fps=fps,
+        codec="libx264",
+        quality=None,
+        pix_fmt_in="rgb24",
+        pix_fmt_out="yuv420p",
+        macro_block_size=2,
+        ffmpeg_log_level="error",
+        output_params=["-preset", options.preset, "-crf", str(options.crf), "-movflags", "+faststart"],
+    )
     w.send(None)
     return w
 
@@ -676,13 +755,21 @@ def render_video(results, out, options: RenderOptions | None = None, model_path=
             writer.close()
             rr.close()
     total = _time.perf_counter() - start
-    return {"path": str(out), "frames": n_frames, "width": options.width, "height": options.height,
-            "fps": options.fps, "seconds": total, "render_seconds": t_render,
-            "gl": os.environ.get("MUJOCO_GL", "")}
+    return {
+        "path": str(out),
+        "frames": n_frames,
+        "width": options.width,
+        "height": options.height,
+        "fps": options.fps,
+        "seconds": total,
+        "render_seconds": t_render,
+        "gl": os.environ.get("MUJOCO_GL", ""),
+    }
 
 
-def render_still(results, out, time: float | None = None, options: RenderOptions | None = None,
-                 model_path=None) -> Path:
+def render_still(
+    results, out, time: float | None = None, options: RenderOptions | None = None, model_path=None
+) -> Path:
     """One frame as a PNG at ``time`` (default: the last valid sample)."""
     import imageio.v3 as iio
 
@@ -755,8 +842,9 @@ def demo_results(duration: float = 40.0, dt: float = 0.001, scenario=None, fail_
     bound = np.minimum(bound, 30.0)
     put("bound", bound)
     limits = np.asarray(sc.actuators.limits, float)
-    command = limits * np.column_stack([np.cos(0.3 * t) * (0.3 + 1.5 * decay[:, 0]),
-                                         np.sin(0.5 * t) * (0.2 + decay[:, 0]), np.cos(0.4 * t) * 0.3])
+    command = limits * np.column_stack(
+        [np.cos(0.3 * t) * (0.3 + 1.5 * decay[:, 0]), np.sin(0.5 * t) * (0.2 + decay[:, 0]), np.cos(0.4 * t) * 0.3]
+    )
     rate = 5.0 + 45.0 * decay[:, 0]  # events per second
     fired = rng.random((n, 3)) < (rate * dt)[:, None]
     fired[0] = True
@@ -778,6 +866,18 @@ def demo_results(duration: float = 40.0, dt: float = 0.001, scenario=None, fail_
     return Results(log=log, layout=layout, scenario=sc_dict, failure=failure, plant="synthetic")
 
 
-__all__ = ["RenderOptions", "RunRenderer", "GLBackendError", "choose_gl_backend", "probe_gl_backend",
-           "load_scene", "ned_to_world_map", "frame_times", "sample_indices", "render_video", "render_still",
-           "default_scene_path", "demo_results"]
+__all__ = [
+    "RenderOptions",
+    "RunRenderer",
+    "GLBackendError",
+    "choose_gl_backend",
+    "probe_gl_backend",
+    "load_scene",
+    "ned_to_world_map",
+    "frame_times",
+    "sample_indices",
+    "render_video",
+    "render_still",
+    "default_scene_path",
+    "demo_results",
+]

@@ -72,7 +72,7 @@ class Text:
         y1, x1 = min(top + h, frame.shape[0]), min(x + w, frame.shape[1])
         if y1 <= y0 or x1 <= x0:
             return
-        a = img[y0 - top: y1 - top, x0 - x: x1 - x, None]
+        a = img[y0 - top : y1 - top, x0 - x : x1 - x, None]
         region = frame[y0:y1, x0:x1]
         region[:] = (region * (1.0 - a) + np.asarray(rgb, np.float32) * a).astype(np.uint8)
 
@@ -84,7 +84,7 @@ def _axis_limit(delta, bound):
     """A y-range that shows the error and the bound's settled level; the
     bound's initial transient (tens of units at t = 0 in (23)) is clipped."""
     a = np.nanmax(np.abs(delta)) if np.isfinite(delta).any() else 1.0
-    late = bound[len(bound) // 2:] if len(bound) > 1 else bound
+    late = bound[len(bound) // 2 :] if len(bound) > 1 else bound
     b = np.nanmax(np.abs(late)) if np.isfinite(late).any() else a
     lim = 1.15 * max(a, b, 1e-3)
     return float(lim) if math.isfinite(lim) else 1.0
@@ -167,8 +167,15 @@ class Panel:
                 for a in (ax, rax):
                     data_artists.append(a.axvline(float(self.failure["time"]), color=FAIL_RGB, lw=1.0))
             self.axes_px.append((ax, rax))
-        fig.text(0.003, 1.0 - bottom_pad - 0.16 - 0.5 * (1 - top_pad - bottom_pad - 0.16), "δ, ±ϖ",
-                 rotation=90, va="center", color=FG, fontsize=6)
+        fig.text(
+            0.003,
+            1.0 - bottom_pad - 0.16 - 0.5 * (1 - top_pad - bottom_pad - 0.16),
+            "δ, ±ϖ",
+            rotation=90,
+            va="center",
+            color=FG,
+            fontsize=6,
+        )
         fig.text(0.003, bottom_pad + 0.065, "trig", rotation=90, va="center", color=FG, fontsize=5)
         for artist in data_artists:
             artist.set_visible(False)
@@ -185,23 +192,33 @@ class Panel:
             bb = ax.get_window_extent()
             rb = rax.get_window_extent()
             (x0, _), (x1, _) = ax.transData.transform([(0.0, 0.0), (t_end, 0.0)])
-            self.geometry.append(dict(x0=int(round(bb.x0)), x1=int(round(bb.x1)),
-                                      top=int(round(H - bb.y1)), bottom=int(round(H - rb.y0)),
-                                      a=(x1 - x0) / t_end, b=x0))
+            self.geometry.append(
+                dict(
+                    x0=int(round(bb.x0)),
+                    x1=int(round(bb.x1)),
+                    top=int(round(H - bb.y1)),
+                    bottom=int(round(H - rb.y0)),
+                    a=(x1 - x0) / t_end,
+                    b=x0,
+                )
+            )
         self.t_end = t_end
 
     # -------------------------------------------------------------- per frame
     def draw(self, frame: np.ndarray, k: int, y0: int, labels=(), view_width=None):
         """Draw the panel into ``frame`` rows y0.. and the view captions."""
-        region = frame[y0: y0 + self.height]
+        region = frame[y0 : y0 + self.height]
         region[:] = self.empty
         t = float(self.t[k])
         for g in self.geometry:
             c = int(min(max(round(g["a"] * t + g["b"]), g["x0"]), g["x1"]))
-            region[:, g["x0"]: c] = self.full[:, g["x0"]: c]
-            region[g["top"]: g["bottom"], c: c + 1] = 255
-        fired = self.triggered[self._last_k + 1: k + 1].any(axis=0) if (
-            self._last_k is not None and self._last_k < k) else self.triggered[k]
+            region[:, g["x0"] : c] = self.full[:, g["x0"] : c]
+            region[g["top"] : g["bottom"], c : c + 1] = 255
+        fired = (
+            self.triggered[self._last_k + 1 : k + 1].any(axis=0)
+            if (self._last_k is not None and self._last_k < k)
+            else self.triggered[k]
+        )
         self._last_k = k
         txt = self.text
         base = int(round(txt.size * 1.35))
@@ -213,8 +230,7 @@ class Panel:
             ok = abs(d) < b if math.isfinite(b) else math.isfinite(d)
             txt.draw(region, g["x0"], base, s, (255, 200, 120) if ok else (255, 90, 90))
             tl = f"{TRIGGER_NAMES[i]} {int(self.trigger_count[k, i])}"
-            txt.draw(region, g["x1"] - txt.width(tl), base, tl,
-                     (255, 255, 120) if fired[i] else (150, 165, 175))
+            txt.draw(region, g["x1"] - txt.width(tl), base, tl, (255, 255, 120) if fired[i] else (150, 165, 175))
         # captions over the views
         view_width = view_width or frame.shape[1]
         caption = f"t = {t:6.2f} s"
@@ -222,8 +238,10 @@ class Panel:
         for j, name in enumerate(labels):
             txt.draw(frame, (j + 1) * view_width - txt.width(name) - 6, base + 2, name, (180, 200, 210))
         if self.failure is not None and self.failure.get("time") is not None and k >= self.n - 1:
-            msg = f"FAILED at t = {float(self.failure['time']):.3f} s ({self.failure.get('channel')}): " \
-                  f"{self.failure.get('reason', '')}"
+            msg = (
+                f"FAILED at t = {float(self.failure['time']):.3f} s ({self.failure.get('channel')}): "
+                f"{self.failure.get('reason', '')}"
+            )
             txt.draw(frame, 6, y0 - 8, msg[: max(10, int(frame.shape[1] / (0.62 * txt.size)))], (255, 90, 90))
 
 

@@ -27,57 +27,103 @@ class Repair:
 
 
 REPAIRS = (
-    Repair("symmetric transform", ("transform",),
-           "(22)-(24): rho_e < |varpi|, sign(delta(0)) in (23), xi = varpi delta/(varpi - delta) (NOTES 8)",
-           "the one-sided bound is negative for a negative initial error and crosses 0; the odd transform "
-           "with |delta| < varpi is the usual PPC reading"),
-    Repair("exact transient rate", ("bound_rate",),
-           "(36) needs varpi', which the paper never gives for the self-adjusting part (NOTES 10)",
-           "a difference quotient of a bound that jumps by ~1e3 in one sample is a ~1e6 spike in alpha"),
-    Repair("decaying release", ("release", "release_tau"),
-           "the judgment mechanism (Fig. 3, missing) read as: the widening is 0 once saturation ends (NOTES 9)",
-           "a bound that snaps back below the current error is a singular transform"),
-    Repair("target-ahead LOS", ("los_sign",),
-           "(10): e = R^T (p - p_h)",
-           "with the printed sign, 'ahead of the target, moving forward' is unstable on the sphere of fixed "
-           "LOS errors; the attracting configuration is behind the target, moving backwards"),
-    Repair("lookahead point", ("lookahead", "lookahead_final", "range_reference", "rho_d"),
-           "the LOS is aimed at p_h itself and rho_e is regulated to 0",
-           "Phi_q, Phi_r ~ 1/rho_e and the sway coupling flips the yaw effect for rho_e < m11 u / d22"),
-    Repair("virtual-control limits", ("alpha_limits",),
-           "(36) unbounded alpha",
-           "the widening kappa_c1 (exp(kappa_c2 |v_e|) - 1) diverges unless v_e stays small"),
-    Repair("scaled initial bound", ("bound_init", "bound_init_ratio"),
-           "Table 3's lambda_3 = 0.05: varpi(0) ~ 29, varpi'(0) ~ -540",
-           "the steep start-up decay feeds delta^2 varpi'/varpi^2 into alpha_u: reverse at once"),
-    Repair("pitch guard", ("pitch_limit", "pitch_guard_gain"),
-           "Assumption 4 takes |theta| < pi/2 for granted",
-           "starts with the target far above or below pitch the vehicle through pi/2"),
-    Repair("margin guard", ("bound_margin",),
-           "the judgment mechanism widens the bound only while the actuator saturates (Section VI: it "
-           "'can only solve the singularity problem caused by actuator saturation')",
-           "a clipped virtual control, the pitch guard or a target behind the vehicle drive |delta| into the bound "
-           "without saturating: the widening is lifted so that |delta| <= m varpi whatever the cause",
-           requires=("symmetric transform",)),
-    Repair("turn-first guidance", ("turn_first", "turn_speed", "turn_level_gain"),
-           "(36) divides by L_u = cos(theta_e) cos(phi_e) and L_q = cos(phi_e), whatever their sign",
-           "for a target behind (L_q <= 0) pitching at theta_e acts the wrong way and surge reverses; surge and "
-           "pitch hand over to 'slow ahead, level' until yaw has turned the target in front",
-           requires=("target-ahead LOS",)),
-    Repair("gain floor", ("gain_floor",),
-           "(36) is singular where L_v = 0 (the paper assumes it never is)",
-           "L_v crosses 0 whenever the target passes abeam; |L_v| >= 0.1 keeps alpha finite (it is clipped anyway)"),
-    Repair("along-track guidance", ("guidance", "along_track_cap", "along_track_slope", "surge_min",
-                                    "surge_min_scale", "approach_gain", "approach_band",
-                                    "surge_min_width"),
-           "the LOS aims at p_h (or a point L ahead of it) and surge regulates rho_e",
-           "zero LOS errors to a point L ahead of p_h leave the vehicle anywhere on a sphere of radius L, which it "
-           "leaves only at the pursuit rate |p_h'|/L; aiming L ahead of the vehicle's own projection and "
-           "regulating the along-track error makes (s, theta_e, phi_e) = 0 mean p = p_h"),
-    Repair("speed-scheduled lookahead", ("lookahead_speed_gain",),
-           "(beyond the lookahead point) a lookahead independent of the speed",
-           "the sway coupling puts the hull's pivot point m11 u / d22 ahead of the centre; a LOS target closer "
-           "than that reverses the yaw's effect on phi_e (the vehicle orbits): L = L0 + k |alpha_c,u|, k > m11/d22"),
+    Repair(
+        "symmetric transform",
+        ("transform",),
+        "(22)-(24): rho_e < |varpi|, sign(delta(0)) in (23), xi = varpi delta/(varpi - delta) (NOTES 8)",
+        "the one-sided bound is negative for a negative initial error and crosses 0; the odd transform "
+        "with |delta| < varpi is the usual PPC reading",
+    ),
+    Repair(
+        "exact transient rate",
+        ("bound_rate",),
+        "(36) needs varpi', which the paper never gives for the self-adjusting part (NOTES 10)",
+        "a difference quotient of a bound that jumps by ~1e3 in one sample is a ~1e6 spike in alpha",
+    ),
+    Repair(
+        "decaying release",
+        ("release", "release_tau"),
+        "the judgment mechanism (Fig. 3, missing) read as: the widening is 0 once saturation ends (NOTES 9)",
+        "a bound that snaps back below the current error is a singular transform",
+    ),
+    Repair(
+        "target-ahead LOS",
+        ("los_sign",),
+        "(10): e = R^T (p - p_h)",
+        "with the printed sign, 'ahead of the target, moving forward' is unstable on the sphere of fixed "
+        "LOS errors; the attracting configuration is behind the target, moving backwards",
+    ),
+    Repair(
+        "lookahead point",
+        ("lookahead", "lookahead_final", "range_reference", "rho_d"),
+        "the LOS is aimed at p_h itself and rho_e is regulated to 0",
+        "Phi_q, Phi_r ~ 1/rho_e and the sway coupling flips the yaw effect for rho_e < m11 u / d22",
+    ),
+    Repair(
+        "virtual-control limits",
+        ("alpha_limits",),
+        "(36) unbounded alpha",
+        "the widening kappa_c1 (exp(kappa_c2 |v_e|) - 1) diverges unless v_e stays small",
+    ),
+    Repair(
+        "scaled initial bound",
+        ("bound_init", "bound_init_ratio"),
+        "Table 3's lambda_3 = 0.05: varpi(0) ~ 29, varpi'(0) ~ -540",
+        "the steep start-up decay feeds delta^2 varpi'/varpi^2 into alpha_u: reverse at once",
+    ),
+    Repair(
+        "pitch guard",
+        ("pitch_limit", "pitch_guard_gain"),
+        "Assumption 4 takes |theta| < pi/2 for granted",
+        "starts with the target far above or below pitch the vehicle through pi/2",
+    ),
+    Repair(
+        "margin guard",
+        ("bound_margin",),
+        "the judgment mechanism widens the bound only while the actuator saturates (Section VI: it "
+        "'can only solve the singularity problem caused by actuator saturation')",
+        "a clipped virtual control, the pitch guard or a target behind the vehicle drive |delta| into the bound "
+        "without saturating: the widening is lifted so that |delta| <= m varpi whatever the cause",
+        requires=("symmetric transform",),
+    ),
+    Repair(
+        "turn-first guidance",
+        ("turn_first", "turn_speed", "turn_level_gain"),
+        "(36) divides by L_u = cos(theta_e) cos(phi_e) and L_q = cos(phi_e), whatever their sign",
+        "for a target behind (L_q <= 0) pitching at theta_e acts the wrong way and surge reverses; surge and "
+        "pitch hand over to 'slow ahead, level' until yaw has turned the target in front",
+        requires=("target-ahead LOS",),
+    ),
+    Repair(
+        "gain floor",
+        ("gain_floor",),
+        "(36) is singular where L_v = 0 (the paper assumes it never is)",
+        "L_v crosses 0 whenever the target passes abeam; |L_v| >= 0.1 keeps alpha finite (it is clipped anyway)",
+    ),
+    Repair(
+        "along-track guidance",
+        (
+            "guidance",
+            "along_track_cap",
+            "along_track_slope",
+            "surge_min",
+            "surge_min_scale",
+            "approach_gain",
+            "approach_band",
+            "surge_min_width",
+        ),
+        "the LOS aims at p_h (or a point L ahead of it) and surge regulates rho_e",
+        "zero LOS errors to a point L ahead of p_h leave the vehicle anywhere on a sphere of radius L, which it "
+        "leaves only at the pursuit rate |p_h'|/L; aiming L ahead of the vehicle's own projection and "
+        "regulating the along-track error makes (s, theta_e, phi_e) = 0 mean p = p_h",
+    ),
+    Repair(
+        "speed-scheduled lookahead",
+        ("lookahead_speed_gain",),
+        "(beyond the lookahead point) a lookahead independent of the speed",
+        "the sway coupling puts the hull's pivot point m11 u / d22 ahead of the centre; a LOS target closer "
+        "than that reverses the yaw's effect on phi_e (the vehicle orbits): L = L0 + k |alpha_c,u|, k > m11/d22",
+    ),
 )
 
 NEW = ("margin guard", "turn-first guidance", "gain floor", "along-track guidance", "speed-scheduled lookahead")
@@ -93,8 +139,9 @@ def _all_but(rep):
     """(label, overrides) of the default with ``rep`` left out (and the repairs that need it)."""
     dependents = [r for r in REPAIRS if rep.name in r.requires]
     keys = rep.keys + tuple(k for r in dependents for k in r.keys)
-    label = f"all but: {rep.name}" + (f" (and {', '.join(r.name for r in dependents)}, which needs it)"
-                                      if dependents else "")
+    label = f"all but: {rep.name}" + (
+        f" (and {', '.join(r.name for r in dependents)}, which needs it)" if dependents else ""
+    )
     return label, _values("paper-literal", keys)
 
 
@@ -132,9 +179,11 @@ def markdown(rows) -> str:
     def f(x, spec=".3g"):
         return "–" if x is None else format(x, spec)
 
-    lines = ["| configuration | outcome | mean \\|δρ\\| / \\|θe\\| / \\|φe\\| | mean dist to p_h (m) | "
-             "reversing after T_c | net yaw turns | min saved |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| configuration | outcome | mean \\|δρ\\| / \\|θe\\| / \\|φe\\| | mean dist to p_h (m) | "
+        "reversing after T_c | net yaw turns | min saved |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for label, s in rows:
         if s["completed"]:
             outcome = "completes"
@@ -143,9 +192,11 @@ def markdown(rows) -> str:
             outcome = f"fails at t = {fl['time']:.3f} s ({fl['channel']}): {fl['reason']}"
         m = s["mean_abs_error"]
         saved = min((s["saved"][c] or 0.0) for c in "uqr")
-        lines.append(f"| {label} | {outcome} | {f(m['rho'])} / {f(m['theta'])} / {f(m['phi'])} | "
-                     f"{f(s['distance_to_reference']['mean'])} | {f(s['reverse_fraction_after_tc'], '.1%')} | "
-                     f"{f(s['net_yaw_turns'], '+.2f')} | {saved:.1%} |")
+        lines.append(
+            f"| {label} | {outcome} | {f(m['rho'])} / {f(m['theta'])} / {f(m['phi'])} | "
+            f"{f(s['distance_to_reference']['mean'])} | {f(s['reverse_fraction_after_tc'], '.1%')} | "
+            f"{f(s['net_yaw_turns'], '+.2f')} | {saved:.1%} |"
+        )
     return "\n".join(lines)
 
 
@@ -184,8 +235,11 @@ def varied_markdown(rows) -> str:
     lines = ["| configuration | varied starts passing | failing cases (criteria missed) |", "|---|---|---|"]
     for label, verdicts in rows:
         ok = sum(v.passed for v in verdicts)
-        bad = "; ".join(f"{v.case.name} ({', '.join(v.failed_checks[:2])}"
-                        f"{', ...' if len(v.failed_checks) > 2 else ''})" for v in verdicts if not v.passed)
+        bad = "; ".join(
+            f"{v.case.name} ({', '.join(v.failed_checks[:2])}{', ...' if len(v.failed_checks) > 2 else ''})"
+            for v in verdicts
+            if not v.passed
+        )
         lines.append(f"| {label} | {ok} / {len(verdicts)} | {bad or '–'} |")
     return "\n".join(lines)
 
@@ -209,24 +263,33 @@ def paper_comparison_markdown(rows) -> str:
             return f"fails at t = {f['time']:.3f} s ({f['channel']})"
         return value
 
-    lines = ["| quantity (paper scenario, Δ = 0.1) | paper | ours, literal reading | ours, repaired default |",
-             "|---|---|---|---|"]
-    for key, label, unit in (("rho", "mean ρ_e error", "m"), ("theta", "mean θ_e", "rad"),
-                             ("phi", "mean φ_e", "rad")):
-        lines.append(f"| {label} ({unit}) | {PAPER_TABLE4[key]:.6f} | "
-                     f"{cell(literal, num(literal['mean_abs_error'][key], '.4g'))} | "
-                     f"{cell(repaired, num(repaired['mean_abs_error'][key], '.4g'))} |")
+    lines = [
+        "| quantity (paper scenario, Δ = 0.1) | paper | ours, literal reading | ours, repaired default |",
+        "|---|---|---|---|",
+    ]
+    for key, label, unit in (("rho", "mean ρ_e error", "m"), ("theta", "mean θ_e", "rad"), ("phi", "mean φ_e", "rad")):
+        lines.append(
+            f"| {label} ({unit}) | {PAPER_TABLE4[key]:.6f} | "
+            f"{cell(literal, num(literal['mean_abs_error'][key], '.4g'))} | "
+            f"{cell(repaired, num(repaired['mean_abs_error'][key], '.4g'))} |"
+        )
     for ch in "uqr":
         ours = f"{repaired['triggers'][ch]} ({num(repaired['saved'][ch], '.2%')})"
-        lines.append(f"| triggers τ_{ch} of {repaired['samples']} (saved) | {PAPER_TABLE5[ch]} "
-                     f"({1 - PAPER_TABLE5[ch] / 40001:.2%}) | {cell(literal, str(literal['triggers'][ch]))} | "
-                     f"{cell(repaired, ours)} |")
+        lines.append(
+            f"| triggers τ_{ch} of {repaired['samples']} (saved) | {PAPER_TABLE5[ch]} "
+            f"({1 - PAPER_TABLE5[ch] / 40001:.2%}) | {cell(literal, str(literal['triggers'][ch]))} | "
+            f"{cell(repaired, ours)} |"
+        )
     d = repaired["distance_to_reference"]
-    lines.append(f"| mean distance to p_h (m) | – | "
-                 f"{cell(literal, num(literal['distance_to_reference']['mean'], '.3g'))} | "
-                 f"{cell(repaired, num(d['mean'], '.3g'))} |")
-    lines.append(f"| reversing after T_c / net yaw turns | – | – | {num(repaired['reverse_fraction_after_tc'], '.1%')} / "
-                 f"{num(repaired['net_yaw_turns'], '+.2f')} (path {num(repaired['reference_turns'], '+.2f')}) |")
+    lines.append(
+        f"| mean distance to p_h (m) | – | "
+        f"{cell(literal, num(literal['distance_to_reference']['mean'], '.3g'))} | "
+        f"{cell(repaired, num(d['mean'], '.3g'))} |"
+    )
+    lines.append(
+        f"| reversing after T_c / net yaw turns | – | – | {num(repaired['reverse_fraction_after_tc'], '.1%')} / "
+        f"{num(repaired['net_yaw_turns'], '+.2f')} (path {num(repaired['reference_turns'], '+.2f')}) |"
+    )
     return "\n".join(lines)
 
 
@@ -242,14 +305,22 @@ def envelope_ablation(n_runs=100, seed=2026, duration=20.0, workers=None, progre
     for name in NEW:
         keys = [f"controller.{k}" for k in by_name[name].keys]
         on = dict(_values("paper", by_name[name].keys))
-        configs.append((f"only: {name}", [(k, on[k]) if k in on else (k, v) for k, v in earlier.items()]
-                        + [(k, on[k]) for k in keys if k not in earlier]))
+        configs.append(
+            (
+                f"only: {name}",
+                [(k, on[k]) if k in on else (k, v) for k, v in earlier.items()]
+                + [(k, on[k]) for k in keys if k not in earlier],
+            )
+        )
     for name in NEW:
         keys = [f"controller.{k}" for k in by_name[name].keys]
         off = dict(_values("paper-literal", by_name[name].keys))
         # leaving out the along-track guidance falls back to the pursuit of the earlier default
-        extra = [(k, v) for k, v in EARLIER_DEFAULT if k.startswith("controller.lookahead")] \
-            if name == "along-track guidance" else []
+        extra = (
+            [(k, v) for k, v in EARLIER_DEFAULT if k.startswith("controller.lookahead")]
+            if name == "along-track guidance"
+            else []
+        )
         configs.append((f"all but: {name}", [(k, off[k]) for k in keys] + extra))
     rows = []
     for i, (label, overrides) in enumerate(configs):
@@ -261,9 +332,11 @@ def envelope_ablation(n_runs=100, seed=2026, duration=20.0, workers=None, progre
 
 
 def envelope_ablation_markdown(rows, n_runs) -> str:
-    lines = [f"| configuration ({n_runs} envelope starts) | runs stopped | within 0.1 m for t >= 2 T_c | "
-             "median distance settling (s) | bound violations | max reversing after T_c | max extra yaw turns |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        f"| configuration ({n_runs} envelope starts) | runs stopped | within 0.1 m for t >= 2 T_c | "
+        "median distance settling (s) | bound violations | max reversing after T_c | max extra yaw turns |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for label, c in rows:
         v = [c[k][1] for k in c]
         med = "∞" if v[2] == float("inf") else f"{v[2]:.3g}"

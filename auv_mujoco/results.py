@@ -30,8 +30,15 @@ from typing import Any
 import numpy as np
 
 BASE_BEFORE = (("time", 1), ("eta", 5), ("nu", 5), ("reference", 3), ("target", 3))
-BASE_AFTER = (("command", 3), ("held", 3), ("applied", 3), ("triggered", 3), ("mu", 3), ("saturated", 3),
-              ("uncertainty", 11))
+BASE_AFTER = (
+    ("command", 3),
+    ("held", 3),
+    ("applied", 3),
+    ("triggered", 3),
+    ("mu", 3),
+    ("saturated", 3),
+    ("uncertainty", 11),
+)
 
 
 @dataclass(frozen=True)
@@ -121,9 +128,14 @@ class Results:
         arrays: dict[str, Any] = {name: self[name] for name in self.layout.names}
         for i, ch in enumerate("uqr"):
             arrays[f"trigger_instants_{ch}"] = self.trigger_instants(i)
-        meta = {"layout": [list(c) for c in self.layout.columns], "failure": self.failure,
-                "wall_time_s": self.wall_time_s, "plant": self.plant, "extra": self.extra,
-                "samples": self.samples}
+        meta = {
+            "layout": [list(c) for c in self.layout.columns],
+            "failure": self.failure,
+            "wall_time_s": self.wall_time_s,
+            "plant": self.plant,
+            "extra": self.extra,
+            "samples": self.samples,
+        }
         summary = json.dumps(self.summary(), indent=2) + "\n"  # before anything is written: it may raise
         scenario = dump_toml(self.scenario)
         out = Path(directory)
@@ -177,15 +189,19 @@ class Results:
             raise bad(npz, "damaged (its series differ in length or width)")
         rows = n.pop()
         # reshape with explicit widths: a run that failed at its first sample has 0 rows
-        log = (np.column_stack([a.reshape(rows, widths[k]) for k, a in series.items()]) if rows
-               else np.zeros((0, layout.width)))
+        log = (
+            np.column_stack([a.reshape(rows, widths[k]) for k, a in series.items()])
+            if rows
+            else np.zeros((0, layout.width))
+        )
         try:
             scenario = tomllib.loads(toml.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
             raise bad(toml, f"not readable TOML ({err})") from None
         check_saved_scenario(scenario, str(toml))
-        return cls(log=log, layout=layout, scenario=scenario, failure=failure, wall_time_s=wall, plant=plant,
-                   extra=extra)
+        return cls(
+            log=log, layout=layout, scenario=scenario, failure=failure, wall_time_s=wall, plant=plant, extra=extra
+        )
 
 
 def check_saved_scenario(raw: dict, source: str) -> None:

@@ -31,16 +31,30 @@ from .sensors import SensorParams
 from .vehicles.remus100 import Remus100Params
 from .vehicles.remus100 import check_params as _check_remus
 
-SECTIONS = ("simulation", "initial", "vehicle", "reference", "uncertainty", "disturbance",
-            "actuators", "controller", "trigger", "metrics", "plant", "current", "sensors", "remus100")
+SECTIONS = (
+    "simulation",
+    "initial",
+    "vehicle",
+    "reference",
+    "uncertainty",
+    "disturbance",
+    "actuators",
+    "controller",
+    "trigger",
+    "metrics",
+    "plant",
+    "current",
+    "sensors",
+    "remus100",
+)
 EMBEDDED = ("paper", "paper-random", "paper-literal", "remus100", "remus100-tracking")
 VEHICLE_MODELS = ("paper-5dof", "roll-constrained", "remus100")
 COMPONENTS = ("controller", "trigger")  # tables validated against the component their name selects
 DEFAULT_SCENARIO = "paper"
-MAX_STEPS = 10 ** 8  # sampling intervals per run: ~64 GB of log at 80 columns, far past any real run
+MAX_STEPS = 10**8  # sampling intervals per run: ~64 GB of log at 80 columns, far past any real run
 # Plant integration steps per run (duration / dt x substeps): ~1e8 is tens of minutes of the analytic
 # plant on one core; more is refused up front with the count it would need rather than left to run for hours.
-MAX_PLANT_STEPS = 10 ** 8
+MAX_PLANT_STEPS = 10**8
 # Share of this machine's memory that one run's preallocated log may take.
 LOG_MEMORY_SHARE = 0.5
 # Angles (rad) and time shifts (s) beyond this lose the resolution of one step in float64 (ulp(1e6) ~ 1e-10):
@@ -67,16 +81,21 @@ class SimulationParams:
         if n < 1.0 - 1e-9:
             raise ScenarioError(f"{prefix}.duration", self.duration, f"at least simulation.dt = {self.dt}")
         if n > MAX_STEPS:
-            raise ScenarioError(f"{prefix}.dt", self.dt,
-                                f"duration / dt at most {MAX_STEPS:.0e} samples (the log is preallocated)")
+            raise ScenarioError(
+                f"{prefix}.dt", self.dt, f"duration / dt at most {MAX_STEPS:.0e} samples (the log is preallocated)"
+            )
         if abs(n - round(n)) > 1e-9 * max(1.0, n):
-            raise ScenarioError(f"{prefix}.duration", self.duration,
-                                f"an integer multiple of simulation.dt = {self.dt}")
+            raise ScenarioError(
+                f"{prefix}.duration", self.duration, f"an integer multiple of simulation.dt = {self.dt}"
+            )
         steps = round(n) * self.substeps
         if steps > MAX_PLANT_STEPS:
-            raise ScenarioError(f"{prefix}.substeps", self.substeps,
-                                f"duration / dt x substeps at most {MAX_PLANT_STEPS:.0e} plant steps "
-                                f"(this would be {steps:.3g}, hours of computing)")
+            raise ScenarioError(
+                f"{prefix}.substeps",
+                self.substeps,
+                f"duration / dt x substeps at most {MAX_PLANT_STEPS:.0e} plant steps "
+                f"(this would be {steps:.3g}, hours of computing)",
+            )
 
     @property
     def n_steps(self) -> int:
@@ -86,100 +105,181 @@ class SimulationParams:
 
 @dataclass(frozen=True)
 class InitialParams:
-    eta: tuple = param([1.5, 9.5, 9.5, 0.0, 0.0], kind="floats", length=5,
-                       doc="[x, y, z, theta, psi] (m, rad); Section V")
+    eta: tuple = param(
+        [1.5, 9.5, 9.5, 0.0, 0.0], kind="floats", length=5, doc="[x, y, z, theta, psi] (m, rad); Section V"
+    )
     nu: tuple = param([0.0] * 5, kind="floats", length=5, doc="[u, v, w, q, r] (m/s, rad/s); Section V")
-    roll: tuple = param([0.0, 0.0], kind="floats", length=2,
-                        doc="[phi, p] (rad, rad/s), used by the 6-DOF vehicle.model = 'remus100' only")
-    actuators: tuple = param([0.0, 0.0, 0.0], kind="floats", length=3,
-                             doc="REMUS [delta_r, delta_s (rad), n (rpm)] at the start (vehicle.model = 'remus100')")
+    roll: tuple = param(
+        [0.0, 0.0],
+        kind="floats",
+        length=2,
+        doc="[phi, p] (rad, rad/s), used by the 6-DOF vehicle.model = 'remus100' only",
+    )
+    actuators: tuple = param(
+        [0.0, 0.0, 0.0],
+        kind="floats",
+        length=3,
+        doc="REMUS [delta_r, delta_s (rad), n (rpm)] at the start (vehicle.model = 'remus100')",
+    )
 
     def check(self, prefix):
         if not abs(self.eta[3]) < math.pi / 2:
             raise ScenarioError(f"{prefix}.eta[3]", self.eta[3], "|theta(0)| < pi/2 (Assumption 4)")
         if not abs(self.eta[4]) <= MAX_ANGLE:
-            raise ScenarioError(f"{prefix}.eta[4]", self.eta[4],
-                                f"|psi(0)| <= {MAX_ANGLE:g} rad (beyond, float64 cannot resolve one step's turn)")
+            raise ScenarioError(
+                f"{prefix}.eta[4]",
+                self.eta[4],
+                f"|psi(0)| <= {MAX_ANGLE:g} rad (beyond, float64 cannot resolve one step's turn)",
+            )
 
 
 @dataclass(frozen=True)
 class VehicleParams:
-    model: str = param("paper-5dof", kind="str", choices=VEHICLE_MODELS,
-                       doc="the plant's vehicle: 'paper-5dof' is Eq. (5); 'roll-constrained' Fossen's 6-DOF rigid "
-                           "body held at roll 0; 'remus100' the 6-DOF REMUS 100 with fins and propeller "
-                           "(models/remus100/README.md). m, d, restoring stay the controller's nominal model")
-    m: tuple = param([25.0, 17.5, 30.0, 22.5, 15.0], kind="floats", length=5, gt=0,
-                     doc="[m11, m22, m33, m55, m66] (kg, kg m^2), rigid body plus added mass; Table 2")
-    d: tuple = param([30.0, 30.0, 30.0, 20.0, 20.0], kind="floats", length=5, ge=0,
-                     doc="[d11, d22, d33, d55, d66] linear damping; Table 2")
+    model: str = param(
+        "paper-5dof",
+        kind="str",
+        choices=VEHICLE_MODELS,
+        doc="the plant's vehicle: 'paper-5dof' is Eq. (5); 'roll-constrained' Fossen's 6-DOF rigid "
+        "body held at roll 0; 'remus100' the 6-DOF REMUS 100 with fins and propeller "
+        "(models/remus100/README.md). m, d, restoring stay the controller's nominal model",
+    )
+    m: tuple = param(
+        [25.0, 17.5, 30.0, 22.5, 15.0],
+        kind="floats",
+        length=5,
+        gt=0,
+        doc="[m11, m22, m33, m55, m66] (kg, kg m^2), rigid body plus added mass; Table 2",
+    )
+    d: tuple = param(
+        [30.0, 30.0, 30.0, 20.0, 20.0],
+        kind="floats",
+        length=5,
+        ge=0,
+        doc="[d11, d22, d33, d55, d66] linear damping; Table 2",
+    )
     restoring: float = param(5.0, ge=0, doc="rho g Delta GM_L (N m): pitch restoring G = restoring sin(theta); Table 2")
 
     def check(self, prefix):
         low, high = min(self.m), max(self.m)
         if low < MIN_MASS or high / low > MAX_MASS_RATIO:
-            raise ScenarioError(f"{prefix}.m", list(self.m),
-                                f"every mass >= {MIN_MASS:g} and max / min <= {MAX_MASS_RATIO:g} (a positive, "
-                                "well-conditioned mass matrix; MuJoCo cannot factorise a degenerate one)")
+            raise ScenarioError(
+                f"{prefix}.m",
+                list(self.m),
+                f"every mass >= {MIN_MASS:g} and max / min <= {MAX_MASS_RATIO:g} (a positive, "
+                "well-conditioned mass matrix; MuJoCo cannot factorise a degenerate one)",
+            )
 
 
 @dataclass(frozen=True)
 class UncertaintyParams:
-    mode: str = param("constant", kind="str", choices=("none", "constant", "random"),
-                      doc="NOTES 12: how the plant's parameters depart from the nominal model")
-    delta: float = param(0.1, ge=0, le=10, doc="constant Delta, or the upper end of U[0, delta] for random; Table 2: 0.1")
+    mode: str = param(
+        "constant",
+        kind="str",
+        choices=("none", "constant", "random"),
+        doc="NOTES 12: how the plant's parameters depart from the nominal model",
+    )
+    delta: float = param(
+        0.1, ge=0, le=10, doc="constant Delta, or the upper end of U[0, delta] for random; Table 2: 0.1"
+    )
 
 
 @dataclass(frozen=True)
 class DisturbanceParams:
     model: str = param("paper", kind="str", choices=("none", "paper"), doc="Section V disturbance (NOTES 5)")
     scale: float = param(1.0, ge=0, doc="multiplies every disturbance channel")
-    phase: float = param(0.0, ge=-MAX_PHASE, le=MAX_PHASE,
-                         doc="time shift of the disturbance (s); Monte-Carlo draws it; bounded so that "
-                             "t + phase still resolves one sampling period in float64")
+    phase: float = param(
+        0.0,
+        ge=-MAX_PHASE,
+        le=MAX_PHASE,
+        doc="time shift of the disturbance (s); Monte-Carlo draws it; bounded so that "
+        "t + phase still resolves one sampling period in float64",
+    )
 
 
 @dataclass(frozen=True)
 class ActuatorParams:
-    limits: tuple = param([200.0, 240.0, 240.0], kind="floats", length=3, gt=0,
-                          doc="[tau_u (N), tau_q (N m), tau_r (N m)] symmetric saturation (6); Section V")
-    dynamics: str = param("lagged", kind="str", choices=("lagged", "ideal"),
-                          doc="'lagged': first-order actuators with the time constants below; 'ideal': "
-                              "commands act at once (time constants ignored)")
-    fin_limit: float = param(0.2617993877991494, gt=0, le=1.5,
-                             doc="REMUS rudder and stern-plane angle limit (rad); PythonVehicleSimulator: 15 deg")
+    limits: tuple = param(
+        [200.0, 240.0, 240.0],
+        kind="floats",
+        length=3,
+        gt=0,
+        doc="[tau_u (N), tau_q (N m), tau_r (N m)] symmetric saturation (6); Section V",
+    )
+    dynamics: str = param(
+        "lagged",
+        kind="str",
+        choices=("lagged", "ideal"),
+        doc="'lagged': first-order actuators with the time constants below; 'ideal': "
+        "commands act at once (time constants ignored)",
+    )
+    fin_limit: float = param(
+        0.2617993877991494,
+        gt=0,
+        le=1.5,
+        doc="REMUS rudder and stern-plane angle limit (rad); PythonVehicleSimulator: 15 deg",
+    )
     rpm_limit: float = param(1525.0, gt=0, doc="REMUS propeller limit (rpm); PythonVehicleSimulator: 1525")
     fin_time_constant: float = param(0.1, ge=0, doc="REMUS fin time constant T_delta (s); PythonVehicleSimulator")
     rpm_time_constant: float = param(1.0, ge=0, doc="REMUS propeller time constant T_n (s); PythonVehicleSimulator")
-    torque_time_constant: float = param(0.0, ge=0, doc="the paper vehicle's actuators with dynamics = 'lagged': "
-                                                       "a first-order lag (s) on the applied torques, per sample; "
-                                                       "0: the paper's torques act at once")
-    allocation_speed: str = param("measured", kind="str", choices=("measured", "water"),
-                                  doc="REMUS allocation: invert the fin and thrust maps at the measured velocity "
-                                      "('measured', what the controller sees: ground-relative) or at the "
-                                      "water-relative one ('water', as a DVL in water-track mode would give it; "
-                                      "the true current is subtracted)")
-    allocation_min_speed: float = param(0.1, gt=0, doc="REMUS allocation: the fins' effectiveness is taken at "
-                                                       "no less than this speed (m/s), so that at rest the "
-                                                       "inversion stays finite (and saturates)")
+    torque_time_constant: float = param(
+        0.0,
+        ge=0,
+        doc="the paper vehicle's actuators with dynamics = 'lagged': "
+        "a first-order lag (s) on the applied torques, per sample; "
+        "0: the paper's torques act at once",
+    )
+    allocation_speed: str = param(
+        "measured",
+        kind="str",
+        choices=("measured", "water"),
+        doc="REMUS allocation: invert the fin and thrust maps at the measured velocity "
+        "('measured', what the controller sees: ground-relative) or at the "
+        "water-relative one ('water', as a DVL in water-track mode would give it; "
+        "the true current is subtracted)",
+    )
+    allocation_min_speed: float = param(
+        0.1,
+        gt=0,
+        doc="REMUS allocation: the fins' effectiveness is taken at "
+        "no less than this speed (m/s), so that at rest the "
+        "inversion stays finite (and saturates)",
+    )
 
 
 @dataclass(frozen=True)
 class MetricsParams:
-    settle_band: tuple = param([0.1, 0.05, 0.05], kind="floats", length=3, gt=0,
-                               doc="[rho (m), theta, phi (rad)]: settling time is the last time |error| exceeds it")
-    distance_band: float = param(0.1, gt=0, doc="distance (m) to p_h: distance_to_reference.settling_time is the "
-                                                "last time |p - p_h| exceeds it (issue 10: 0.1 m)")
+    settle_band: tuple = param(
+        [0.1, 0.05, 0.05],
+        kind="floats",
+        length=3,
+        gt=0,
+        doc="[rho (m), theta, phi (rad)]: settling time is the last time |error| exceeds it",
+    )
+    distance_band: float = param(
+        0.1,
+        gt=0,
+        doc="distance (m) to p_h: distance_to_reference.settling_time is the "
+        "last time |p - p_h| exceeds it (issue 10: 0.1 m)",
+    )
 
 
 @dataclass(frozen=True)
 class PlantParams:
     name: str = param("ode", kind="str", doc="plant backend: 'ode' (analytic, Eqs 4-5) or 'mujoco'")
-    model: str = param("paper-5dof", kind="str", choices=("paper-5dof", "roll-constrained"),
-                       doc="the earlier name of vehicle.model for the paper's vehicle (used when vehicle.model "
-                           "is left at 'paper-5dof'): 'paper-5dof' is Eq. (5) (roll rate dropped); "
-                           "'roll-constrained' is Fossen's 6-DOF rigid body held at roll 0 (p = -r tan(theta) kept)")
-    m44: float = param(5.0, gt=0, doc="roll inertia incl. added mass (kg m^2), used only by 'roll-constrained' "
-                                      "(not in Table 2; of the order of m55 / 4 for a slender hull)")
+    model: str = param(
+        "paper-5dof",
+        kind="str",
+        choices=("paper-5dof", "roll-constrained"),
+        doc="the earlier name of vehicle.model for the paper's vehicle (used when vehicle.model "
+        "is left at 'paper-5dof'): 'paper-5dof' is Eq. (5) (roll rate dropped); "
+        "'roll-constrained' is Fossen's 6-DOF rigid body held at roll 0 (p = -r tan(theta) kept)",
+    )
+    m44: float = param(
+        5.0,
+        gt=0,
+        doc="roll inertia incl. added mass (kg m^2), used only by 'roll-constrained' "
+        "(not in Table 2; of the order of m55 / 4 for a slender hull)",
+    )
 
 
 @dataclass(frozen=True)
@@ -218,8 +318,10 @@ class Scenario:
         for name in SECTIONS:
             value = getattr(self, name)
             if name == "reference":
-                out[name] = {ax: {"offset": s.offset, "rate": s.rate, "terms": [list(t) for t in s.terms]}
-                             for ax, s in (("x", value.x), ("y", value.y), ("z", value.z))}
+                out[name] = {
+                    ax: {"offset": s.offset, "rate": s.rate, "terms": [list(t) for t in s.terms]}
+                    for ax, s in (("x", value.x), ("y", value.y), ("z", value.z))
+                }
             elif isinstance(value, Component):
                 out[name] = {"name": value.name, **to_table(value.params)}
             else:
@@ -238,6 +340,7 @@ def _axis(raw, name, source):
     reject_unknown(raw, ("offset", "rate", "terms"), name, source)
     num = {"kind": "float", "gt": None, "ge": None, "lt": None, "le": None, "choices": None, "length": None}
     from .params import coerce
+
     offset = coerce(f"{name}.offset", raw.get("offset", 0.0), num, source)
     rate = coerce(f"{name}.rate", raw.get("rate", 0.0), num, source)
     terms = raw.get("terms", [])
@@ -247,8 +350,11 @@ def _axis(raw, name, source):
         raise ScenarioError(f"{name}.terms", f"<{len(terms)} terms>", f"at most {MAX_TERMS} terms per axis", source)
     parsed = []
     for i, term in enumerate(terms):
-        if (not isinstance(term, list) or len(term) != 3
-                or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) for x in term)):
+        if (
+            not isinstance(term, list)
+            or len(term) != 3
+            or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) for x in term)
+        ):
             raise ScenarioError(f"{name}.terms[{i}]", term, "[amplitude, omega, phase], three finite numbers", source)
         if not abs(term[2]) <= MAX_PHASE:
             raise ScenarioError(f"{name}.terms[{i}]", term, f"a phase within +-{MAX_PHASE:g} rad", source)
@@ -297,10 +403,17 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
         remus100=from_table(Remus100Params, raw.get("remus100"), "remus100", source),
         source=source,
     )
-    if scenario.vehicle.model != "paper-5dof" and scenario.plant.model != "paper-5dof" \
-            and scenario.vehicle.model != scenario.plant.model:
-        raise ScenarioError("plant.model", scenario.plant.model,
-                            f"the same as vehicle.model = {scenario.vehicle.model!r} (or left at 'paper-5dof')", source)
+    if (
+        scenario.vehicle.model != "paper-5dof"
+        and scenario.plant.model != "paper-5dof"
+        and scenario.vehicle.model != scenario.plant.model
+    ):
+        raise ScenarioError(
+            "plant.model",
+            scenario.plant.model,
+            f"the same as vehicle.model = {scenario.vehicle.model!r} (or left at 'paper-5dof')",
+            source,
+        )
     if scenario.vehicle_model == "remus100":
         check_remus(scenario.remus100, "remus100", source)
     if scenario.plant.name not in registry.plant_names():
@@ -330,9 +443,12 @@ def check_reference_sampling(scenario: Scenario, source) -> None:
     for ax in "xyz":
         for i, (_, omega, _) in enumerate(getattr(scenario.reference, ax).terms):
             if abs(omega) > nyquist:
-                raise ScenarioError(f"reference.{ax}.terms[{i}]", omega,
-                                    f"|omega| <= pi / simulation.dt = {nyquist:.4g} rad/s (the Nyquist frequency "
-                                    "of the sampling)", source)
+                raise ScenarioError(
+                    f"reference.{ax}.terms[{i}]",
+                    omega,
+                    f"|omega| <= pi / simulation.dt = {nyquist:.4g} rad/s (the Nyquist frequency of the sampling)",
+                    source,
+                )
 
 
 def check_moving_reference(scenario: Scenario, source) -> None:
@@ -348,12 +464,16 @@ def check_moving_reference(scenario: Scenario, source) -> None:
     ref = scenario.reference
     static = all(axis.rate == 0 and all(a == 0 or w == 0 for a, w, _ in axis.terms) for axis in (ref.x, ref.y, ref.z))
     if static:
-        raise ScenarioError("reference", "a fixed point (zero velocity)",
-                            "a moving reference: station keeping is not supported (the along-track and lookahead "
-                            "guidance need the path's direction p_h' / |p_h'|, undefined at rest, and pursuing a "
-                            "fixed point drives rho_e to 0, where the LOS angles of Eq. (12) and the gains "
-                            "~ 1/rho_e are singular); give one axis a rate or a sinusoid, e.g. "
-                            "reference.x.rate = 0.1", source)
+        raise ScenarioError(
+            "reference",
+            "a fixed point (zero velocity)",
+            "a moving reference: station keeping is not supported (the along-track and lookahead "
+            "guidance need the path's direction p_h' / |p_h'|, undefined at rest, and pursuing a "
+            "fixed point drives rho_e to 0, where the LOS angles of Eq. (12) and the gains "
+            "~ 1/rho_e are singular); give one axis a rate or a sinusoid, e.g. "
+            "reference.x.rate = 0.1",
+            source,
+        )
     # p_h(0) and p_h'(0), from the series' definition (reference.py): offset + rate t + sum A sin(w t + phase)
     axes = (ref.x, ref.y, ref.z)
     p0 = tuple(a.offset + sum(amp * math.sin(ph) for amp, _, ph in a.terms) for a in axes)
@@ -363,9 +483,13 @@ def check_moving_reference(scenario: Scenario, source) -> None:
     target = tuple(p + look * v / speed for p, v in zip(p0, v0)) if speed > 0 else p0
     gap = math.dist(scenario.initial.eta[:3], target)
     if gap <= 1e-9 * max(1.0, max(abs(x) for x in target)):
-        raise ScenarioError("initial.eta", list(scenario.initial.eta),
-                            f"a start off the LOS target point {list(target)} at t = 0 (on it, rho_e = 0 and the "
-                            "LOS angles of Eq. (12) are undefined)", source)
+        raise ScenarioError(
+            "initial.eta",
+            list(scenario.initial.eta),
+            f"a start off the LOS target point {list(target)} at t = 0 (on it, rho_e = 0 and the "
+            "LOS angles of Eq. (12) are undefined)",
+            source,
+        )
 
 
 def log_bytes(scenario: Scenario) -> int:
@@ -389,10 +513,14 @@ def check_log_memory(scenario: Scenario, source) -> None:
     need, have = log_bytes(scenario), _physical_memory()
     if have is not None and need > LOG_MEMORY_SHARE * have:
         sim = scenario.simulation
-        raise ScenarioError("simulation.duration", sim.duration,
-                            f"a run whose log fits in memory: {sim.n_steps + 1} samples need "
-                            f"{need / 2**30:.1f} GiB, more than {LOG_MEMORY_SHARE:.0%} of this machine's "
-                            f"{have / 2**30:.1f} GiB (shorten the run or raise simulation.dt)", source)
+        raise ScenarioError(
+            "simulation.duration",
+            sim.duration,
+            f"a run whose log fits in memory: {sim.n_steps + 1} samples need "
+            f"{need / 2**30:.1f} GiB, more than {LOG_MEMORY_SHARE:.0%} of this machine's "
+            f"{have / 2**30:.1f} GiB (shorten the run or raise simulation.dt)",
+            source,
+        )
 
 
 def parse_value(text: str):
@@ -426,6 +554,7 @@ def apply_overrides(raw: dict, overrides) -> dict:
             raise ScenarioError("--set", item, "section.key=value, e.g. controller.Tc=2")
         if path[0] not in SECTIONS:
             from .params import nearest
+
             raise ScenarioError(key, value, "unknown section" + nearest(path[0], SECTIONS))
         if len(path) == 2 and path[0] in COMPONENTS and path[1] == "name":
             table = raw.get(path[0])
@@ -464,8 +593,11 @@ def read_toml(source, depth: int = 0, chain: tuple = ()) -> tuple[dict, str]:
         text = ref.read_text()
     else:
         if not path.is_file():
-            raise ScenarioError("--scenario", text_source,
-                                "an existing TOML file or one of the embedded scenarios: " + ", ".join(EMBEDDED))
+            raise ScenarioError(
+                "--scenario",
+                text_source,
+                "an existing TOML file or one of the embedded scenarios: " + ", ".join(EMBEDDED),
+            )
         label = str(path)
         try:
             text = path.read_text(encoding="utf-8")
@@ -487,15 +619,20 @@ def read_toml(source, depth: int = 0, chain: tuple = ()) -> tuple[dict, str]:
         embedded = base.removesuffix(".toml") in EMBEDDED and not (path.parent / base).is_file()
         if not embedded and not base.endswith(".toml"):
             # extends reads only scenario files: not any file on the machine
-            raise ScenarioError("extends", base, "an embedded scenario (" + ", ".join(EMBEDDED)
-                                + ") or the path of a .toml scenario file", label)
+            raise ScenarioError(
+                "extends",
+                base,
+                "an embedded scenario (" + ", ".join(EMBEDDED) + ") or the path of a .toml scenario file",
+                label,
+            )
         base_path = base if embedded else str(path.parent / base)
         key = f"<embedded {base.removesuffix('.toml')}.toml>" if embedded else str(Path(base_path).resolve())
         here = label if label.startswith("<") else str(path.resolve())
         if key in chain + (here,):
             cycle = " -> ".join((*chain, here, key))
-            raise ScenarioError("extends", base, f"a base that does not extend this file again (a cycle: {cycle})",
-                                label)
+            raise ScenarioError(
+                "extends", base, f"a base that does not extend this file again (a cycle: {cycle})", label
+            )
         if depth > 8:
             raise ScenarioError("extends", base, "at most 8 levels of extends", label)
         parent, _ = read_toml(base_path, depth + 1, chain + (here,))
@@ -506,8 +643,13 @@ def read_toml(source, depth: int = 0, chain: tuple = ()) -> tuple[dict, str]:
 def deep_merge(base: dict, top: dict) -> dict:
     out = copy.deepcopy(base)
     for key, value in top.items():
-        if (key in COMPONENTS and isinstance(value, dict) and isinstance(out.get(key), dict)
-                and "name" in value and value["name"] != out[key].get("name")):
+        if (
+            key in COMPONENTS
+            and isinstance(value, dict)
+            and isinstance(out.get(key), dict)
+            and "name" in value
+            and value["name"] != out[key].get("name")
+        ):
             # another component than the base's: the base's parameters are not its own
             out[key] = copy.deepcopy(value)
         elif isinstance(value, dict) and isinstance(out.get(key), dict):
@@ -562,5 +704,4 @@ def dump_toml(data: dict) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["Scenario", "Component", "load_scenario", "build_scenario", "apply_overrides", "dump_toml",
-           "read_toml"]
+__all__ = ["Scenario", "Component", "load_scenario", "build_scenario", "apply_overrides", "dump_toml", "read_toml"]

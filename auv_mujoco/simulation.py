@@ -76,15 +76,21 @@ def has_kernel(plant_cls, controller_cls, trigger_cls) -> bool:
         from .plants.mujoco_plant import MujocoPlant
 
         compiled_plant = issubclass(plant_cls, MujocoPlant) and plant_cls.advance is MujocoPlant.advance
-    return (issubclass(controller_cls, PaperController) and controller_cls.compute is PaperController.compute
-            and issubclass(trigger_cls, CompiledTrigger) and trigger_cls.update is CompiledTrigger.update
-            and compiled_plant)
+    return (
+        issubclass(controller_cls, PaperController)
+        and controller_cls.compute is PaperController.compute
+        and issubclass(trigger_cls, CompiledTrigger)
+        and trigger_cls.update is CompiledTrigger.update
+        and compiled_plant
+    )
 
 
 def scenario_classes(scenario):
-    return (registry.load("plants", scenario.plant.name, field="plant.name"),
-            registry.load("controllers", scenario.controller.name, field="controller.name"),
-            registry.load("triggers", scenario.trigger.name, field="trigger.name"))
+    return (
+        registry.load("plants", scenario.plant.name, field="plant.name"),
+        registry.load("controllers", scenario.controller.name, field="controller.name"),
+        registry.load("triggers", scenario.trigger.name, field="trigger.name"),
+    )
 
 
 def resolve_engine(scenario, engine: str = "compiled") -> str:
@@ -137,9 +143,11 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     """
     if engine not in ENGINES:
         raise ScenarioError("--engine", engine, "one of " + ", ".join(ENGINES))
-    plant_cls, controller_cls, trigger_cls = (type(plant) if plant is not None else None,
-                                              type(controller) if controller is not None else None,
-                                              type(trigger) if trigger is not None else None)
+    plant_cls, controller_cls, trigger_cls = (
+        type(plant) if plant is not None else None,
+        type(controller) if controller is not None else None,
+        type(trigger) if trigger is not None else None,
+    )
     defaults = scenario_classes(scenario)
     classes = tuple(c if c is not None else d for c, d in zip((plant_cls, controller_cls, trigger_cls), defaults))
     if engine == "compiled" and has_kernel(*classes) and not needs_python_loop(scenario):
@@ -150,8 +158,9 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
 
             return simulate_remus_compiled(scenario, controller, trigger, progress)
         if classes[0].__name__ == "MujocoPlant":
-            return simulate_compiled_mujoco(scenario, plant if plant is not None else make_plant(scenario),
-                                            controller, trigger, progress)
+            return simulate_compiled_mujoco(
+                scenario, plant if plant is not None else make_plant(scenario), controller, trigger, progress
+            )
         return simulate_compiled(scenario, controller, trigger, progress)
     plant = plant if plant is not None else make_plant(scenario)
     controller = controller if controller is not None else make_controller(scenario)
@@ -182,8 +191,15 @@ def simulate_compiled(scenario, controller, trigger, progress=None) -> Results:
     done = int(state.done(n + 1)[0])
     if progress is not None:
         progress(done, n + 1)
-    return Results(log=log[0, :done], layout=layout, scenario=scenario.to_dict(), failure=state.failure(0, dt),
-                   wall_time_s=wall, plant="AnalyticPlant", extra={"engine": "compiled"})
+    return Results(
+        log=log[0, :done],
+        layout=layout,
+        scenario=scenario.to_dict(),
+        failure=state.failure(0, dt),
+        wall_time_s=wall,
+        plant="AnalyticPlant",
+        extra={"engine": "compiled"},
+    )
 
 
 def simulate_compiled_mujoco(scenario, plant, controller, trigger, progress=None) -> Results:
@@ -206,8 +222,21 @@ def simulate_compiled_mujoco(scenario, plant, controller, trigger, progress=None
     with plant.hooks():
         for k0 in range(0, n + 1, CHUNK):
             k1 = min(n + 1, k0 + CHUNK)
-            run_mujoco_chunk(lk, stepper.kernel, stepper.mj_step, stepper.hp, k0, k1, state.states, state.controller,
-                             state.trigger, state.saturated, uncertainty.rows(k0, k1), state.status, log[:, k0:k1])
+            run_mujoco_chunk(
+                lk,
+                stepper.kernel,
+                stepper.mj_step,
+                stepper.hp,
+                k0,
+                k1,
+                state.states,
+                state.controller,
+                state.trigger,
+                state.saturated,
+                uncertainty.rows(k0, k1),
+                state.status,
+                log[:, k0:k1],
+            )
             if progress is not None:
                 progress(k1, n + 1)
             if state.status[0, 0] != 0:
@@ -222,8 +251,15 @@ def simulate_compiled_mujoco(scenario, plant, controller, trigger, progress=None
             failure["reason"] = err.reason
     if progress is not None:
         progress(done, n + 1)
-    return Results(log=log[0, :done], layout=layout, scenario=scenario.to_dict(), failure=failure,
-                   wall_time_s=wall, plant="MujocoPlant", extra={"engine": "compiled"})
+    return Results(
+        log=log[0, :done],
+        layout=layout,
+        scenario=scenario.to_dict(),
+        failure=failure,
+        wall_time_s=wall,
+        plant="MujocoPlant",
+        extra={"engine": "compiled"},
+    )
 
 
 def simulate_python(scenario, plant, controller, trigger, progress=None) -> Results:
@@ -234,11 +270,21 @@ def simulate_python(scenario, plant, controller, trigger, progress=None) -> Resu
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
     reference = scenario.reference
     # REMUS: the held torques are allocated to propeller and fins, which saturate physically
-    allocation = RemusAllocation(scenario, getattr(plant, "current", None)) \
-        if getattr(plant, "inputs", None) == ("delta_r", "delta_s", "n") else None
+    allocation = (
+        RemusAllocation(scenario, getattr(plant, "current", None))
+        if getattr(plant, "inputs", None) == ("delta_r", "delta_s", "n")
+        else None
+    )
     sensors = Sensors(scenario.sensors, sim.seed) if scenario.sensors.active else None
-    lag = TorqueLag(scenario) if (allocation is None and scenario.actuators.dynamics == "lagged"
-                                  and scenario.actuators.torque_time_constant > 0) else None
+    lag = (
+        TorqueLag(scenario)
+        if (
+            allocation is None
+            and scenario.actuators.dynamics == "lagged"
+            and scenario.actuators.torque_time_constant > 0
+        )
+        else None
+    )
     layout = column_layout(controller.DIAGNOSTICS, REMUS_SERIES if allocation is not None else ())
     log = np.zeros((n + 1, layout.width))
     state = plant.reset(scenario.initial.eta, scenario.initial.nu, 0.0)
@@ -256,7 +302,8 @@ def simulate_python(scenario, plant, controller, trigger, progress=None) -> Resu
             ref = reference.sample(t)
             eta_m, nu_m = (state.eta, state.nu) if sensors is None else sensors.measure(state.eta, state.nu)
             out, held, fired, internal, applied, saturated = control_sample(
-                controller, trigger, limits, k, t, eta_m, nu_m, ref, saturated)
+                controller, trigger, limits, k, t, eta_m, nu_m, ref, saturated
+            )
             delta = uncertainty.draw(k)
             extra = ()
             if lag is not None:
@@ -266,9 +313,22 @@ def simulate_python(scenario, plant, controller, trigger, progress=None) -> Resu
                 saturated = tuple(a or b for a, b in zip(saturated, physical))
                 s = state.full
                 extra = (s[3], s[9]) + command + s[12:15]
-            log[k] = ((t,) + tuple(state.eta) + tuple(state.nu) + ref.p + tuple(out.target)
-                      + sum((tuple(d) for d in out.diagnostics), ()) + tuple(out.command) + held + applied
-                      + fired + internal + saturated + delta + extra)
+            log[k] = (
+                (t,)
+                + tuple(state.eta)
+                + tuple(state.nu)
+                + ref.p
+                + tuple(out.target)
+                + sum((tuple(d) for d in out.diagnostics), ())
+                + tuple(out.command)
+                + held
+                + applied
+                + fired
+                + internal
+                + saturated
+                + delta
+                + extra
+            )
             done = k + 1
             if k < n:
                 state = plant.advance(applied if allocation is None else command, delta)
@@ -282,5 +342,12 @@ def simulate_python(scenario, plant, controller, trigger, progress=None) -> Resu
     wall = _time.perf_counter() - start
     if progress is not None:
         progress(done, n + 1)
-    return Results(log=log[:done], layout=layout, scenario=scenario.to_dict(), failure=failure,
-                   wall_time_s=wall, plant=type(plant).__name__, extra={"engine": "python"})
+    return Results(
+        log=log[:done],
+        layout=layout,
+        scenario=scenario.to_dict(),
+        failure=failure,
+        wall_time_s=wall,
+        plant=type(plant).__name__,
+        extra={"engine": "python"},
+    )

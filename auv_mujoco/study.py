@@ -65,8 +65,11 @@ class StudyRun:
 
 # The NOTES 8-10 readings of the open choices (not repairs): symmetric bound
 # and odd transform, varpi' from the transient term, a decaying release.
-READINGS = (("controller.transform", "symmetric"), ("controller.bound_rate", "transient"),
-            ("controller.release", "decay"))
+READINGS = (
+    ("controller.transform", "symmetric"),
+    ("controller.bound_rate", "transient"),
+    ("controller.release", "decay"),
+)
 
 RUNS = (
     StudyRun("proposed", "paper", "Proposed method"),
@@ -77,28 +80,45 @@ RUNS = (
     StudyRun("relative-threshold", "paper", "Proposed, relative threshold", trigger="relative-threshold"),
     StudyRun("dynamic-threshold", "paper", "Proposed, dynamic threshold", trigger="dynamic-threshold"),
     StudyRun("random", "paper-random", "Proposed, random Δ (self-adjusting bound)"),
-    StudyRun("random-fixed-bound", "paper-random", "Random Δ, fixed bound (κ_c1 = 0)",
-             overrides=(("controller.kappa_c1", [0.0, 0.0, 0.0]),)),
+    StudyRun(
+        "random-fixed-bound",
+        "paper-random",
+        "Random Δ, fixed bound (κ_c1 = 0)",
+        overrides=(("controller.kappa_c1", [0.0, 0.0, 0.0]),),
+    ),
     # The same pair with the paper's controller as printed (paper-literal's table),
     # read with the NOTES 8-10 readings but none of the repairs: it saturates as
     # the paper's does, so the bound matters (Figs 9-10).
-    StudyRun("random-reading", "paper-random", "Random Δ, paper's controller (NOTES 8-10 readings)",
-             controller_from="paper-literal", overrides=READINGS),
-    StudyRun("random-reading-fixed-bound", "paper-random",
-             "Random Δ, paper's controller (NOTES 8-10 readings), fixed bound (κ_c1 = 0)",
-             controller_from="paper-literal", overrides=READINGS + (("controller.kappa_c1", [0.0, 0.0, 0.0]),)),
+    StudyRun(
+        "random-reading",
+        "paper-random",
+        "Random Δ, paper's controller (NOTES 8-10 readings)",
+        controller_from="paper-literal",
+        overrides=READINGS,
+    ),
+    StudyRun(
+        "random-reading-fixed-bound",
+        "paper-random",
+        "Random Δ, paper's controller (NOTES 8-10 readings), fixed bound (κ_c1 = 0)",
+        controller_from="paper-literal",
+        overrides=READINGS + (("controller.kappa_c1", [0.0, 0.0, 0.0]),),
+    ),
     StudyRun("literal", "paper-literal", "Paper-literal configuration"),
 )
 
 # The paper's numbers, as printed (Tables 4-6, Section V text).
 PAPER = {
-    "table4": {"reference-1": (0.491245, 0.345309, 0.123220),
-               "reference-2": (0.452740, 0.125720, 0.160444),
-               "proposed": (0.236180, 0.124622, 0.093847)},
+    "table4": {
+        "reference-1": (0.491245, 0.345309, 0.123220),
+        "reference-2": (0.452740, 0.125720, 0.160444),
+        "proposed": (0.236180, 0.124622, 0.093847),
+    },
     "table5": {"samples": 40001, "triggers": (1169, 1201, 1527), "saved": (0.9708, 0.9700, 0.9618)},
-    "table6": {"fixed-threshold": (0.8761, 0.8101, 0.8051),
-               "dynamic-threshold": (0.9239, 0.8846, 0.9108),
-               "proposed": (0.9708, 0.9700, 0.9618)},
+    "table6": {
+        "fixed-threshold": (0.8761, 0.8101, 0.8051),
+        "dynamic-threshold": (0.9239, 0.8846, 0.9108),
+        "proposed": (0.9708, 0.9700, 0.9618),
+    },
     "random": (0.196804, 0.039371, 0.067492),
     "fixed_bound": "singular (Fig. 10, point C) after saturation at about 3 s",
     "random_bound": "no singularity (Fig. 9)",
@@ -166,19 +186,34 @@ def _execute(run: StudyRun, plant, overrides, out_dir) -> dict:
         folder = Path(out_dir) / "runs" / run.name
         results.save(folder)
         summary = results.summary()
-        return {"name": run.name, "summary": summary, "results_dir": str(folder),
-                "source": scenario.source, "controller": scenario.controller.name,
-                "trigger": scenario.trigger.name, "plant": scenario.plant.name,
-                "wall_time_s": time.perf_counter() - start}
+        return {
+            "name": run.name,
+            "summary": summary,
+            "results_dir": str(folder),
+            "source": scenario.source,
+            "controller": scenario.controller.name,
+            "trigger": scenario.trigger.name,
+            "plant": scenario.plant.name,
+            "wall_time_s": time.perf_counter() - start,
+        }
     except Exception as err:  # a bad scenario or a bug must not sink the other runs
-        return {"name": run.name, "summary": None, "results_dir": None, "source": run.scenario,
-                "controller": run.controller, "trigger": run.trigger, "plant": plant,
-                "error": f"{type(err).__name__}: {err}", "traceback": traceback.format_exc(),
-                "wall_time_s": time.perf_counter() - start}
+        return {
+            "name": run.name,
+            "summary": None,
+            "results_dir": None,
+            "source": run.scenario,
+            "controller": run.controller,
+            "trigger": run.trigger,
+            "plant": plant,
+            "error": f"{type(err).__name__}: {err}",
+            "traceback": traceback.format_exc(),
+            "wall_time_s": time.perf_counter() - start,
+        }
 
 
-def run_study(out_dir, plant: str | None = None, overrides=(), runs=RUNS, workers: int = 2,
-              progress=None, executor=None) -> dict:
+def run_study(
+    out_dir, plant: str | None = None, overrides=(), runs=RUNS, workers: int = 2, progress=None, executor=None
+) -> dict:
     """Run every study run (``workers`` processes, or the tasks on ``executor``,
     any ``concurrent.futures.Executor``; the workers write into ``out_dir``,
     which on several machines must be a shared folder), save each under
@@ -278,8 +313,12 @@ class Table:
         def esc(text):  # a literal | would split the Markdown cell
             return text.replace("|", "\\|")
 
-        lines = [f"### {self.title}", "", "| " + " | ".join(esc(c) for c in self.columns) + " |",
-                 "|" + "|".join("---" for _ in self.columns) + "|"]
+        lines = [
+            f"### {self.title}",
+            "",
+            "| " + " | ".join(esc(c) for c in self.columns) + " |",
+            "|" + "|".join("---" for _ in self.columns) + "|",
+        ]
         for row in self.rows:
             lines.append("| " + " | ".join(esc(cell(c, v)) for c, v in zip(self.columns, row)) + " |")
         if self.notes:
@@ -350,8 +389,12 @@ def table4(records) -> Table:
     for e, sym in zip(ERRORS, ("ρ_e (m)", "θ_e (rad)", "φ_e (rad)")):
         cols += [f"mean {sym} ours", f"mean {sym} paper"]
     cols += [DISTANCE]
-    t = Table("table4", "Table 4 — mean LOS errors (proposed trigger for every method)", cols,
-              formats={c: ".6f" for c in cols[2:]})
+    t = Table(
+        "table4",
+        "Table 4 — mean LOS errors (proposed trigger for every method)",
+        cols,
+        formats={c: ".6f" for c in cols[2:]},
+    )
     for name in ("reference-1", "reference-2", "proposed"):
         if name not in records:
             continue
@@ -366,23 +409,43 @@ def table4(records) -> Table:
 
 
 def table5(records) -> Table:
-    cols = ["Channel", "Status", "samples ours", "samples paper", "triggers ours", "triggers paper",
-            "saved ours", "saved paper"]
-    t = Table("table5", "Table 5 — proposed event trigger", cols,
-              formats={"saved ours": ".2%", "saved paper": ".2%"})
+    cols = [
+        "Channel",
+        "Status",
+        "samples ours",
+        "samples paper",
+        "triggers ours",
+        "triggers paper",
+        "saved ours",
+        "saved paper",
+    ]
+    t = Table("table5", "Table 5 — proposed event trigger", cols, formats={"saved ours": ".2%", "saved paper": ".2%"})
     rec = records.get("proposed")
     if rec is None:
         return t
     p = PAPER["table5"]
     for i, ch in enumerate(CHANNELS):
-        t.rows.append([f"τ_{ch}", _status(rec), _value(rec, "samples"), p["samples"],
-                       _value(rec, "triggers", ch), p["triggers"][i], _value(rec, "saved", ch), p["saved"][i]])
+        t.rows.append(
+            [
+                f"τ_{ch}",
+                _status(rec),
+                _value(rec, "samples"),
+                p["samples"],
+                _value(rec, "triggers", ch),
+                p["triggers"][i],
+                _value(rec, "saved", ch),
+                p["saved"][i],
+            ]
+        )
     t.notes = _notes(records, ("proposed",))
     return t
 
 
-TABLE6_RUNS = (("fixed-threshold", "fixed threshold"), ("dynamic-threshold", "dynamic threshold"),
-               ("proposed", "proposed"))
+TABLE6_RUNS = (
+    ("fixed-threshold", "fixed threshold"),
+    ("dynamic-threshold", "dynamic threshold"),
+    ("proposed", "proposed"),
+)
 TABLE6_EXTRA = (("relative-threshold", "relative threshold"), ("untriggered", "untriggered"))
 
 
@@ -392,18 +455,29 @@ def table6(records) -> Table:
         cols += [f"{label} ours", f"{label} paper"]
     for name, label in TABLE6_EXTRA:
         cols += [f"{label} ours"]
-    t = Table("table6", "Table 6 — saved share of transmissions (1 − triggers / samples), proposed controller",
-              cols, formats={c: ".2%" for c in cols[1:]})
+    t = Table(
+        "table6",
+        "Table 6 — saved share of transmissions (1 − triggers / samples), proposed controller",
+        cols,
+        formats={c: ".2%" for c in cols[1:]},
+    )
     for i, ch in enumerate(CHANNELS):
         row = [f"τ_{ch}"]
         for name, _ in TABLE6_RUNS:
             rec = records.get(name)
-            row += [(_value(rec, "saved", ch) if _value(rec, "saved", ch) is not None else failure_text(rec))
-                    if rec else None, PAPER["table6"][name][i]]
+            row += [
+                (_value(rec, "saved", ch) if _value(rec, "saved", ch) is not None else failure_text(rec))
+                if rec
+                else None,
+                PAPER["table6"][name][i],
+            ]
         for name, _ in TABLE6_EXTRA:
             rec = records.get(name)
-            row += [(_value(rec, "saved", ch) if _value(rec, "saved", ch) is not None else failure_text(rec))
-                    if rec else None]
+            row += [
+                (_value(rec, "saved", ch) if _value(rec, "saved", ch) is not None else failure_text(rec))
+                if rec
+                else None
+            ]
         t.rows.append(row)
     t.notes = _notes(records, [n for n, _ in TABLE6_RUNS + TABLE6_EXTRA])
     return t
@@ -427,8 +501,9 @@ def table_random(records) -> Table:
     cols += [f"saved τ_{ch} ours" for ch in CHANNELS] + [f"saturated τ_{ch} ours" for ch in CHANNELS]
     fmt = {c: ".6f" for c in cols[2:9]}
     fmt.update({c: ".2%" for c in cols[9:]})
-    t = Table("random", "Random Δ study (Figs 7-12) — proposed method, Δ ~ U[0, 1] redrawn every sample",
-              cols, formats=fmt)
+    t = Table(
+        "random", "Random Δ study (Figs 7-12) — proposed method, Δ ~ U[0, 1] redrawn every sample", cols, formats=fmt
+    )
     if "random" in records:
         rec = records["random"]
         row = [rec["label"], _status(rec)]
@@ -442,18 +517,31 @@ def table_random(records) -> Table:
     return t
 
 
-BOUND_ROWS = (("random", "repaired default (paper.toml)", "self-adjusting", PAPER["random_bound"]),
-              ("random-fixed-bound", "repaired default (paper.toml)", "fixed (κ_c1 = 0)", PAPER["fixed_bound"]),
-              ("random-reading", "paper's, NOTES 8-10 readings", "self-adjusting", PAPER["random_bound"]),
-              ("random-reading-fixed-bound", "paper's, NOTES 8-10 readings", "fixed (κ_c1 = 0)",
-               PAPER["fixed_bound"]))
+BOUND_ROWS = (
+    ("random", "repaired default (paper.toml)", "self-adjusting", PAPER["random_bound"]),
+    ("random-fixed-bound", "repaired default (paper.toml)", "fixed (κ_c1 = 0)", PAPER["fixed_bound"]),
+    ("random-reading", "paper's, NOTES 8-10 readings", "self-adjusting", PAPER["random_bound"]),
+    ("random-reading-fixed-bound", "paper's, NOTES 8-10 readings", "fixed (κ_c1 = 0)", PAPER["fixed_bound"]),
+)
 
 
 def table_bounds(records) -> Table:
-    cols = ["Controller", "Bound", "Outcome ours", "failure time (s)", "channel", "reason",
-            "saturated u / q / r (over the run)", "Outcome paper"]
-    t = Table("bounds", "Fixed vs self-adjusting bound on the random-Δ scenario (Figs 9-10)", cols,
-              formats={"failure time (s)": ".3f"})
+    cols = [
+        "Controller",
+        "Bound",
+        "Outcome ours",
+        "failure time (s)",
+        "channel",
+        "reason",
+        "saturated u / q / r (over the run)",
+        "Outcome paper",
+    ]
+    t = Table(
+        "bounds",
+        "Fixed vs self-adjusting bound on the random-Δ scenario (Figs 9-10)",
+        cols,
+        formats={"failure time (s)": ".3f"},
+    )
     for name, controller, label, paper in BOUND_ROWS:
         if name in records:
             rec = records[name]
@@ -461,16 +549,16 @@ def table_bounds(records) -> Table:
             if outcome.startswith("completed"):
                 reason = f"bound violations: {reason}"
             sat = rec["summary"]["saturated_fraction"] if rec.get("summary") else None
-            sat_text = None if sat is None else " / ".join(
-                "–" if sat[c] is None else f"{sat[c]:.2%}" for c in CHANNELS)
+            sat_text = None if sat is None else " / ".join("–" if sat[c] is None else f"{sat[c]:.2%}" for c in CHANNELS)
             t.rows.append([controller, label, outcome, ft, ch, reason, sat_text, paper])
     return t
 
 
 def table_literal(records) -> Table:
     cols = ["Configuration", "Outcome", "failure time (s)", "channel", "reason", "diagnosis"]
-    t = Table("literal", "Paper-literal configuration (models/paper-literal.toml)", cols,
-              formats={"failure time (s)": ".3f"})
+    t = Table(
+        "literal", "Paper-literal configuration (models/paper-literal.toml)", cols, formats={"failure time (s)": ".3f"}
+    )
     if "literal" in records:
         outcome, ft, ch, reason = _bound_outcome(records["literal"])
         if outcome.startswith("completed"):
@@ -482,14 +570,22 @@ def table_literal(records) -> Table:
 def table_metrics(records) -> Table:
     """Beyond the paper: one row per run with the extra metrics (CSV: one column per channel)."""
     cols = ["Run", "Status"]
-    metrics = (("settling_time", ERRORS, "settling time (s)"), ("iae", ERRORS, "IAE"),
-               ("itae", ERRORS, "ITAE"), ("control_energy", CHANNELS, "∫τ²"),
-               ("total_variation", CHANNELS, "TV(τ)"))
+    metrics = (
+        ("settling_time", ERRORS, "settling time (s)"),
+        ("iae", ERRORS, "IAE"),
+        ("itae", ERRORS, "ITAE"),
+        ("control_energy", CHANNELS, "∫τ²"),
+        ("total_variation", CHANNELS, "TV(τ)"),
+    )
     for key, keys, label in metrics:
         cols += [f"{label} {k}" for k in keys]
     cols += [f"inter-event {stat} {ch} (s)" for ch in CHANNELS for stat in ("min", "median")]
-    t = Table("metrics", "Beyond the paper — every run (settling band from the scenario's metrics table)", cols,
-              formats={c: ".4g" for c in cols[2:]})
+    t = Table(
+        "metrics",
+        "Beyond the paper — every run (settling band from the scenario's metrics table)",
+        cols,
+        formats={c: ".4g" for c in cols[2:]},
+    )
     for name, rec in records.items():
         row = [rec["label"], _status(rec)]
         for key, keys, _ in metrics:
@@ -525,8 +621,7 @@ def write_outputs(out_dir, records, tables, extra=None) -> dict:
     write_text(out_dir / "tables.md", md)
     for t in tables:
         write_text(out_dir / f"{t.key}.csv", t.csv())
-    doc = {"paper": PAPER, "runs": records,
-           "tables": {t.key: t.as_dict() for t in tables}, **(extra or {})}
+    doc = {"paper": PAPER, "runs": records, "tables": {t.key: t.as_dict() for t in tables}, **(extra or {})}
     doc = _jsonable(doc)
     write_text(out_dir / "study.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
     return doc

@@ -76,13 +76,24 @@ def _column(key) -> str:
 @dataclass
 class SweepResult:
     axes: list
-    points: list            # [{key: value}]
-    studies: list           # one montecarlo.Study per point
-    table: list             # tidy rows, grid columns first
+    points: list  # [{key: value}]
+    studies: list  # one montecarlo.Study per point
+    table: list  # tidy rows, grid columns first
 
 
-def run_sweep(base, axes, runs_per_point: int = 1, ranges=None, seed=None, executor=None, workers=None,
-              chunk_size=None, log_every=None, progress=None, engine: str = "compiled") -> SweepResult:
+def run_sweep(
+    base,
+    axes,
+    runs_per_point: int = 1,
+    ranges=None,
+    seed=None,
+    executor=None,
+    workers=None,
+    chunk_size=None,
+    log_every=None,
+    progress=None,
+    engine: str = "compiled",
+) -> SweepResult:
     if isinstance(runs_per_point, bool) or not isinstance(runs_per_point, int) or runs_per_point < 1:
         raise ScenarioError("--runs", runs_per_point, "an integer >= 1 (runs per grid point)")
     grid = points(axes)
@@ -109,9 +120,17 @@ def run_sweep(base, axes, runs_per_point: int = 1, ranges=None, seed=None, execu
     return SweepResult(list(axes), grid, studies, table)
 
 
-HEADLINE = ("settling_time.rho", "settling_time.theta", "settling_time.phi",
-            "distance_to_reference.mean_after_tc", "distance_to_reference.max_after_tc",
-            "distance_to_reference.settling_time", "max_abs_error_after_tc.rho", "control_energy.u", "saved.u")
+HEADLINE = (
+    "settling_time.rho",
+    "settling_time.theta",
+    "settling_time.phi",
+    "distance_to_reference.mean_after_tc",
+    "distance_to_reference.max_after_tc",
+    "distance_to_reference.settling_time",
+    "max_abs_error_after_tc.rho",
+    "control_energy.u",
+    "saved.u",
+)
 
 
 def statistics(result: SweepResult) -> dict:
@@ -157,8 +176,11 @@ def save_outputs(directory, result: SweepResult, stats: dict, title: str, report
         if logged:
             with np.errstate(over="ignore"):
                 arrays = {f"point{p}": s.log.astype(np.float32) for p, s in enumerate(result.studies)}
-            np.savez_compressed(tmp / "logs.npz", **arrays,
-                                time=logged[0].log_samples * result.studies[0].scenario.simulation.dt,
-                                layout=np.array(json.dumps([list(c) for c in logged[0].layout.columns])))
+            np.savez_compressed(
+                tmp / "logs.npz",
+                **arrays,
+                time=logged[0].log_samples * result.studies[0].scenario.simulation.dt,
+                layout=np.array(json.dumps([list(c) for c in logged[0].layout.columns])),
+            )
             paths["logs"] = out / "logs.npz"
     return paths

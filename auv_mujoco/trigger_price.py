@@ -70,11 +70,11 @@ def front_excess(saved, cost, front, i) -> float | None:
 # ------------------------------------------------------------------ the grid
 @dataclass(frozen=True)
 class Point:
-    family: str      # the registry name of the trigger
+    family: str  # the registry name of the trigger
     label: str
-    table: dict      # the [trigger] table
+    table: dict  # the [trigger] table
     paper: bool = False  # the paper's own trigger with Table 3's values
-    twin: bool = False   # the transmit = "command" variant with Table 3's values
+    twin: bool = False  # the transmit = "command" variant with Table 3's values
 
 
 def _scaled(values, s):
@@ -106,47 +106,98 @@ class GridSpec:
 
 
 FULL = GridSpec(paper_mu0=(0.02, 0.1), relative_mu=(0.1,))
-MC_GRID = GridSpec(paper_scales=(0.25, 1.0), paper_mu0=(0.02,), relative_scales=(1.0,), relative_mu=(0.02,),
-                   fixed_scales=(1.0, 4.0), dynamic_scales=(1.0, 4.0), periodic_every=(1, 10, 100))
-QUICK = GridSpec(paper_scales=(1.0,), paper_mu0=(0.02,), relative_scales=(1.0,), relative_mu=(0.02,),
-                 fixed_scales=(1.0,), dynamic_scales=(1.0,), periodic_every=(1, 10))
+MC_GRID = GridSpec(
+    paper_scales=(0.25, 1.0),
+    paper_mu0=(0.02,),
+    relative_scales=(1.0,),
+    relative_mu=(0.02,),
+    fixed_scales=(1.0, 4.0),
+    dynamic_scales=(1.0, 4.0),
+    periodic_every=(1, 10, 100),
+)
+QUICK = GridSpec(
+    paper_scales=(1.0,),
+    paper_mu0=(0.02,),
+    relative_scales=(1.0,),
+    relative_mu=(0.02,),
+    fixed_scales=(1.0,),
+    dynamic_scales=(1.0,),
+    periodic_every=(1, 10),
+)
 
 
 def grid_points(spec: GridSpec, t3: dict) -> list[Point]:
     """Every point of the sweep; the untriggered point (periodic, every 1) first."""
-    pts = [Point("periodic", f"periodic every {e}", {"name": "periodic", "every": int(e)})
-           for e in sorted(spec.periodic_every)]
+    pts = [
+        Point("periodic", f"periodic every {e}", {"name": "periodic", "every": int(e)})
+        for e in sorted(spec.periodic_every)
+    ]
     if 1 not in spec.periodic_every:
         pts.insert(0, Point("periodic", "periodic every 1", {"name": "periodic", "every": 1}))
     j, jb, eps = t3["j"], t3["j_bar"], t3["epsilon"]
     for transmit in ("paper", "command"):
         for s in spec.paper_scales:
             for mu0 in spec.paper_mu0:
-                table = {"name": "paper", "mu0": [mu0] * 3, "d_mu": list(t3["d_mu"]), "j": _scaled(j, s),
-                         "j_bar": _scaled(jb, s), "epsilon": list(eps), "transmit": transmit}
+                table = {
+                    "name": "paper",
+                    "mu0": [mu0] * 3,
+                    "d_mu": list(t3["d_mu"]),
+                    "j": _scaled(j, s),
+                    "j_bar": _scaled(jb, s),
+                    "epsilon": list(eps),
+                    "transmit": transmit,
+                }
                 is_paper = transmit == "paper" and s == 1.0 and list(table["mu0"]) == list(t3["mu0"])
                 name = "paper" if transmit == "paper" else "paper, transmit = command"
                 is_twin = transmit == "command" and s == 1.0 and list(table["mu0"]) == list(t3["mu0"])
-                pts.append(Point("paper" if transmit == "paper" else "paper-command",
-                                 f"{name}: thresholds x{s:g}, mu0 {mu0:g}", table, is_paper, is_twin))
+                pts.append(
+                    Point(
+                        "paper" if transmit == "paper" else "paper-command",
+                        f"{name}: thresholds x{s:g}, mu0 {mu0:g}",
+                        table,
+                        is_paper,
+                        is_twin,
+                    )
+                )
     for s in spec.relative_scales:
         for mu in spec.relative_mu:
-            pts.append(Point("relative-threshold", f"relative: thresholds x{s:g}, mu {mu:g}",
-                             {"name": "relative-threshold", "mu": [mu] * 3, "j": _scaled(j, s),
-                              "j_bar": _scaled(jb, s), "epsilon": list(eps)}))
+            pts.append(
+                Point(
+                    "relative-threshold",
+                    f"relative: thresholds x{s:g}, mu {mu:g}",
+                    {
+                        "name": "relative-threshold",
+                        "mu": [mu] * 3,
+                        "j": _scaled(j, s),
+                        "j_bar": _scaled(jb, s),
+                        "epsilon": list(eps),
+                    },
+                )
+            )
     for name, scales in (("fixed-threshold", spec.fixed_scales), ("dynamic-threshold", spec.dynamic_scales)):
         short = name.split("-")[0]
         for s in scales:
-            pts.append(Point(name, f"{short}: m x{s:g}, mbar = jbar x{s:g}",
-                             {"name": name, "m": _scaled(j, s), "m_bar": _scaled(jb, s), "epsilon": list(eps)}))
-            pts.append(Point(name, f"{short}: m x{s:g}, mbar = 0 (send tau)",
-                             {"name": name, "m": _scaled(j, s), "m_bar": [0.0] * 3, "epsilon": list(eps)}))
+            pts.append(
+                Point(
+                    name,
+                    f"{short}: m x{s:g}, mbar = jbar x{s:g}",
+                    {"name": name, "m": _scaled(j, s), "m_bar": _scaled(jb, s), "epsilon": list(eps)},
+                )
+            )
+            pts.append(
+                Point(
+                    name,
+                    f"{short}: m x{s:g}, mbar = 0 (send tau)",
+                    {"name": name, "m": _scaled(j, s), "m_bar": [0.0] * 3, "epsilon": list(eps)},
+                )
+            )
     return pts
 
 
 # ------------------------------------------------------------------ running
 SINGLE_RUNS_UP_TO = 8
 """Monte-Carlo points of at most this many starts run as single runs (the plain loop), not a batch."""
+
 
 def point_scenario(scenario, point: Point, duration: float):
     from .scenario import apply_overrides, build_scenario
@@ -157,8 +208,18 @@ def point_scenario(scenario, point: Point, duration: float):
     return build_scenario(raw, source=scenario.source)
 
 
-def run(scenario, spec: GridSpec, mc_spec: GridSpec | None, duration: float, mc_runs: int, mc_duration: float,
-        ranges=None, seed=None, workers: int = 2, progress=None) -> dict:
+def run(
+    scenario,
+    spec: GridSpec,
+    mc_spec: GridSpec | None,
+    duration: float,
+    mc_runs: int,
+    mc_duration: float,
+    ranges=None,
+    seed=None,
+    workers: int = 2,
+    progress=None,
+) -> dict:
     """Every point on the paper scenario (and on ``mc_runs`` starts for ``mc_spec``); rows per study."""
     from . import montecarlo as mc
     from .batch import RunSet
@@ -175,8 +236,11 @@ def run(scenario, spec: GridSpec, mc_spec: GridSpec | None, duration: float, mc_
     for study, (pts, dur) in studies.items():
         for k, pt in enumerate(pts):
             scen = point_scenario(scenario, pt, dur)  # validates every point before anything runs
-            runs = (RunSet.nominal(scen, 1) if study == "paper"
-                    else mc.draw_runs(scen, mc_runs, ranges, seed if seed is not None else scenario.simulation.seed))
+            runs = (
+                RunSet.nominal(scen, 1)
+                if study == "paper"
+                else mc.draw_runs(scen, mc_runs, ranges, seed if seed is not None else scenario.simulation.seed)
+            )
             new = mc.make_tasks(scen, runs, chunk, None, first_id=len(tasks), tag=(study, k))
             tasks.extend(new)
             owners.extend([(study, k)] * len(new))
@@ -198,8 +262,15 @@ def point_rows(points, summaries) -> list[dict]:
     rows = []
     for pt, sums in zip(points, summaries):
         done = [s for s in sums if s["failure"] is None]
-        row = {"family": pt.family, "label": pt.label, "paper": pt.paper, "twin": pt.twin, "runs": len(sums),
-               "failed": len(sums) - len(done), "trigger": pt.table}
+        row = {
+            "family": pt.family,
+            "label": pt.label,
+            "paper": pt.paper,
+            "twin": pt.twin,
+            "runs": len(sums),
+            "failed": len(sums) - len(done),
+            "trigger": pt.table,
+        }
         for ch in CHANNELS:
             row[f"saved_{ch}"] = _mean([s["saved"][ch] for s in done])
         row["saved"] = _mean([row[f"saved_{ch}"] for ch in CHANNELS])
@@ -259,10 +330,13 @@ def markdown(results: dict, notes: dict) -> str:
         lines += [f"### {titles[study]}", "", notes[study], ""]
         lines += verdict_lines(rows)
         lines += [""] + equal_tracking_lines(rows)
-        lines += ["", "| trigger | runs | failed | saved (mean u, q, r) | saved u / q / r | ITAE / untriggered "
-                  "| ITAE ratio ρ / θ / φ | mean \\|p − p_h\\| after T_c (m) | on ITAE front | ITAE excess "
-                  "| on distance front | distance excess |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        lines += [
+            "",
+            "| trigger | runs | failed | saved (mean u, q, r) | saved u / q / r | ITAE / untriggered "
+            "| ITAE ratio ρ / θ / φ | mean \\|p − p_h\\| after T_c (m) | on ITAE front | ITAE excess "
+            "| on distance front | distance excess |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
         for r in rows:
             name = f"**{r['label']}** (paper's)" if r["paper"] else r["label"]
             lines.append(
@@ -270,7 +344,8 @@ def markdown(results: dict, notes: dict) -> str:
                 f"| {' / '.join(_pct(r[f'saved_{c}']) for c in CHANNELS)} | {_num(r['itae_ratio'])} "
                 f"| {' / '.join(_num(r[f'itae_ratio_{e}']) for e in ERRORS)} | {_num(r['distance'], '.4f')} "
                 f"| {'yes' if r['front_itae_ratio'] else 'no'} | {_num(r['excess_itae_ratio'])} "
-                f"| {'yes' if r['front_distance'] else 'no'} | {_num(r['excess_distance'])} |")
+                f"| {'yes' if r['front_distance'] else 'no'} | {_num(r['excess_distance'])} |"
+            )
         lines.append("")
     return "\n".join(lines) + "\n"
 
@@ -285,20 +360,33 @@ def equal_tracking(rows, caps=EQUAL_TRACKING) -> list[dict]:
     for fam in MARKERS:
         entry: dict = {"family": fam}
         for cap in caps:
-            sel = [r for r in rows if r["family"] == fam and r["failed"] == 0 and r["itae_ratio"] is not None
-                   and r["saved"] is not None and r["itae_ratio"] <= cap]
+            sel = [
+                r
+                for r in rows
+                if r["family"] == fam
+                and r["failed"] == 0
+                and r["itae_ratio"] is not None
+                and r["saved"] is not None
+                and r["itae_ratio"] <= cap
+            ]
             best = max(sel, key=lambda r: r["saved"]) if sel else None
-            entry[cap] = None if best is None else {"saved": best["saved"], "label": best["label"],
-                                                    "itae_ratio": best["itae_ratio"]}
+            entry[cap] = (
+                None
+                if best is None
+                else {"saved": best["saved"], "label": best["label"], "itae_ratio": best["itae_ratio"]}
+            )
         if any(entry[c] is not None for c in caps) or any(r["family"] == fam for r in rows):
             out.append(entry)
     return out
 
 
 def equal_tracking_lines(rows, caps=EQUAL_TRACKING) -> list[str]:
-    lines = ["Best saving of each family at equal tracking (ITAE ratio at most the cap):", "",
-             "| family | " + " | ".join(f"ITAE ratio ≤ {c:g}" for c in caps) + " |",
-             "|---|" + "---|" * len(caps)]
+    lines = [
+        "Best saving of each family at equal tracking (ITAE ratio at most the cap):",
+        "",
+        "| family | " + " | ".join(f"ITAE ratio ≤ {c:g}" for c in caps) + " |",
+        "|---|" + "---|" * len(caps),
+    ]
     for e in equal_tracking(rows, caps):
         if not any(r["family"] == e["family"] for r in rows):
             continue
@@ -311,21 +399,30 @@ def verdict(rows) -> dict:
     paper = next((r for r in rows if r["paper"]), None)
     if paper is None:
         return {}
-    out = {"paper_saved": paper["saved"], "paper_itae_ratio": paper["itae_ratio"], "paper_distance": paper["distance"],
-           "paper_failed": paper["failed"]}
+    out = {
+        "paper_saved": paper["saved"],
+        "paper_itae_ratio": paper["itae_ratio"],
+        "paper_distance": paper["distance"],
+        "paper_failed": paper["failed"],
+    }
     for cost in COSTS:
         out[f"on_front_{cost}"] = paper[f"front_{cost}"]
         out[f"excess_{cost}"] = paper[f"excess_{cost}"]
         better = [r for r in rows if r[f"front_{cost}"] and r["saved"] >= paper["saved"]]
         best = min(better, key=lambda r: r[cost]) if better else None
-        out[f"best_at_paper_saving_{cost}"] = None if best is None else {
-            "label": best["label"], "saved": best["saved"], cost: best[cost]}
+        out[f"best_at_paper_saving_{cost}"] = (
+            None if best is None else {"label": best["label"], "saved": best["saved"], cost: best[cost]}
+        )
     twin = next((r for r in rows if r.get("twin")), None)
     if twin is not None:
-        out["variant"] = {"label": twin["label"], "saved": twin["saved"], "failed": twin["failed"],
-                          **{cost: twin[cost] for cost in COSTS},
-                          **{f"on_front_{cost}": twin[f"front_{cost}"] for cost in COSTS},
-                          **{f"dominates_paper_{cost}": _dominates(twin, paper, cost) for cost in COSTS}}
+        out["variant"] = {
+            "label": twin["label"],
+            "saved": twin["saved"],
+            "failed": twin["failed"],
+            **{cost: twin[cost] for cost in COSTS},
+            **{f"on_front_{cost}": twin[f"front_{cost}"] for cost in COSTS},
+            **{f"dominates_paper_{cost}": _dominates(twin, paper, cost) for cost in COSTS},
+        }
     return out
 
 
@@ -345,25 +442,42 @@ def verdict_lines(rows) -> list[str]:
         best = v[f"best_at_paper_saving_{cost}"]
         on = v[f"on_front_{cost}"]
         where = "**on** the front" if on else f"**not on** the front ({_num(v[f'excess_{cost}'])}× the front's cost)"
-        tail = "" if best is None else (f"; the front's best at ≥ its saving is {best['label']} "
-                                        f"(saved {_pct(best['saved'])}, {name} {_num(best[cost])})")
-        lines.append(f"- {name}: the paper's trigger (saved {_pct(v['paper_saved'])}, {name} "
-                     f"{_num(v['paper_' + cost])}) is {where}{tail}.")
+        tail = (
+            ""
+            if best is None
+            else (
+                f"; the front's best at ≥ its saving is {best['label']} "
+                f"(saved {_pct(best['saved'])}, {name} {_num(best[cost])})"
+            )
+        )
+        lines.append(
+            f"- {name}: the paper's trigger (saved {_pct(v['paper_saved'])}, {name} "
+            f"{_num(v['paper_' + cost])}) is {where}{tail}."
+        )
     t = v.get("variant")
     if t is not None:
+
         def yes(x):
             return "–" if x is None else ("yes" if x else "no")
 
-        lines.append(f"- The variant `transmit = \"command\"` at the same thresholds saves {_pct(t['saved'])}, ITAE "
-                     f"{_num(t['itae_ratio'])}, distance {_num(t['distance'])}; on the ITAE / distance front: "
-                     f"{yes(t['on_front_itae_ratio'])} / {yes(t['on_front_distance'])}; it dominates the paper's "
-                     f"point in ITAE / distance: {yes(t['dominates_paper_itae_ratio'])} / "
-                     f"{yes(t['dominates_paper_distance'])}.")
+        lines.append(
+            f'- The variant `transmit = "command"` at the same thresholds saves {_pct(t["saved"])}, ITAE '
+            f"{_num(t['itae_ratio'])}, distance {_num(t['distance'])}; on the ITAE / distance front: "
+            f"{yes(t['on_front_itae_ratio'])} / {yes(t['on_front_distance'])}; it dominates the paper's "
+            f"point in ITAE / distance: {yes(t['dominates_paper_itae_ratio'])} / "
+            f"{yes(t['dominates_paper_distance'])}."
+        )
     return lines
 
 
-MARKERS = {"paper": "*", "paper-command": "P", "relative-threshold": "v", "fixed-threshold": "s",
-           "dynamic-threshold": "D", "periodic": "o"}
+MARKERS = {
+    "paper": "*",
+    "paper-command": "P",
+    "relative-threshold": "v",
+    "fixed-threshold": "s",
+    "dynamic-threshold": "D",
+    "periodic": "o",
+}
 
 
 def figure(path, results: dict, title: str) -> None:
@@ -378,8 +492,9 @@ def figure(path, results: dict, title: str) -> None:
     names = {"paper": "Paper scenario", "montecarlo": "Monte-Carlo starts"}
     for row_ax, study in zip(axes, studies):
         rows = results[study]
-        for ax, cost, ylabel in zip(row_ax, COSTS, ("ITAE / untriggered ITAE (mean over ρ, θ, φ)",
-                                                    "mean |p − p_h| after T_c (m)")):
+        for ax, cost, ylabel in zip(
+            row_ax, COSTS, ("ITAE / untriggered ITAE (mean over ρ, θ, φ)", "mean |p − p_h| after T_c (m)")
+        ):
             for fam, marker in MARKERS.items():
                 sel = [r for r in rows if r["family"] == fam and r[cost] is not None and r["saved"] is not None]
                 if not sel:
@@ -390,18 +505,33 @@ def figure(path, results: dict, title: str) -> None:
                 ax.scatter(x, y, marker=marker, s=40, facecolors=face, edgecolors=colors[fam], label=fam)
             front = sorted((r for r in rows if r[f"front_{cost}"]), key=lambda r: r["saved"])
             if front:
-                ax.step([max(1.0 - r["saved"], 1e-5) for r in front], [r[cost] for r in front], where="post",
-                        color="k", lw=1, label="Pareto front")
+                ax.step(
+                    [max(1.0 - r["saved"], 1e-5) for r in front],
+                    [r[cost] for r in front],
+                    where="post",
+                    color="k",
+                    lw=1,
+                    label="Pareto front",
+                )
             paper = next((r for r in rows if r["paper"] and r[cost] is not None), None)
             if paper is not None:
-                ax.scatter([1.0 - paper["saved"]], [paper[cost]], marker="*", s=260, facecolors="none",
-                           edgecolors="r", linewidths=1.5, label="paper's trigger (Table 3)")
+                ax.scatter(
+                    [1.0 - paper["saved"]],
+                    [paper[cost]],
+                    marker="*",
+                    s=260,
+                    facecolors="none",
+                    edgecolors="r",
+                    linewidths=1.5,
+                    label="paper's trigger (Table 3)",
+                )
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_xlabel("share transmitted, 1 − saved (mean over u, q, r)")
             ax.set_ylabel(ylabel)
-            ax.set_title(f"{names[study]}: saved vs {'ITAE' if cost == 'itae_ratio' else 'distance to p_h'}",
-                         fontsize=9)
+            ax.set_title(
+                f"{names[study]}: saved vs {'ITAE' if cost == 'itae_ratio' else 'distance to p_h'}", fontsize=9
+            )
             ax.grid(True, which="both", alpha=0.3)
         row_ax[0].legend(fontsize=7, loc="best")
     fig.suptitle(title, fontsize=10)

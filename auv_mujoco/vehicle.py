@@ -27,10 +27,20 @@ from .jit import compiled
 def effective_parameters(m, d, restoring, delta):
     """(m, d, G) of the uncertain plant, Eq. (8) / NOTES 12; ``delta`` holds
     (Dm_1, Dm_2, Dm_3, Dm_5, Dm_6, Dd_1, Dd_2, Dd_3, Dd_5, Dd_6, Dg)."""
-    m_eff = (m[0] * (1.0 + delta[0]), m[1] * (1.0 + delta[1]), m[2] * (1.0 + delta[2]),
-             m[3] * (1.0 + delta[3]), m[4] * (1.0 + delta[4]))
-    d_eff = (d[0] * (1.0 + delta[5]), d[1] * (1.0 + delta[6]), d[2] * (1.0 + delta[7]),
-             d[3] * (1.0 + delta[8]), d[4] * (1.0 + delta[9]))
+    m_eff = (
+        m[0] * (1.0 + delta[0]),
+        m[1] * (1.0 + delta[1]),
+        m[2] * (1.0 + delta[2]),
+        m[3] * (1.0 + delta[3]),
+        m[4] * (1.0 + delta[4]),
+    )
+    d_eff = (
+        d[0] * (1.0 + delta[5]),
+        d[1] * (1.0 + delta[6]),
+        d[2] * (1.0 + delta[7]),
+        d[3] * (1.0 + delta[8]),
+        d[4] * (1.0 + delta[9]),
+    )
     return m_eff, d_eff, restoring * (1.0 + delta[10])
 
 
@@ -44,23 +54,31 @@ def paper_model(s, tau, omega, m, d, G):
     st = math.sin(theta)
     cp = math.cos(psi)
     sp = math.sin(psi)
-    return (u * cp * ct + w * st * cp - v * sp,                                       # (4)
-            u * sp * ct + w * st * sp + v * cp,
-            -u * st + w * ct,
-            q,
-            r / ct,
-            (tau[0] + omega[0] + m22 * v * r - m33 * w * q - d11 * u) / m11,          # (5)
-            (omega[1] - m11 * u * r - d22 * v) / m22,
-            (omega[2] + m11 * u * q - d33 * w) / m33,
-            (tau[1] + omega[3] - G * st - d55 * q + (m33 - m11) * u * w) / m55,
-            (tau[2] + omega[4] - d66 * r + (m11 - m22) * u * v) / m66)
+    return (
+        u * cp * ct + w * st * cp - v * sp,  # (4)
+        u * sp * ct + w * st * sp + v * cp,
+        -u * st + w * ct,
+        q,
+        r / ct,
+        (tau[0] + omega[0] + m22 * v * r - m33 * w * q - d11 * u) / m11,  # (5)
+        (omega[1] - m11 * u * r - d22 * v) / m22,
+        (omega[2] + m11 * u * q - d33 * w) / m33,
+        (tau[1] + omega[3] - G * st - d55 * q + (m33 - m11) * u * w) / m55,
+        (tau[2] + omega[4] - d66 * r + (m11 - m22) * u * v) / m66,
+    )
 
 
 @compiled
 def kinematics(theta, psi, u, v, w, q, r):
     """eta' = J(eta) nu, Eq. (4) (the first five rates of :func:`paper_model`)."""
-    rates = paper_model((0.0, 0.0, 0.0, theta, psi, u, v, w, q, r), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0, 0.0),
-                        (1.0, 1.0, 1.0, 1.0, 1.0), (0.0, 0.0, 0.0, 0.0, 0.0), 0.0)
+    rates = paper_model(
+        (0.0, 0.0, 0.0, theta, psi, u, v, w, q, r),
+        (0.0, 0.0, 0.0),
+        (0.0, 0.0, 0.0, 0.0, 0.0),
+        (1.0, 1.0, 1.0, 1.0, 1.0),
+        (0.0, 0.0, 0.0, 0.0, 0.0),
+        0.0,
+    )
     return rates[0], rates[1], rates[2], rates[3], rates[4]
 
 

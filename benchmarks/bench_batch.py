@@ -58,28 +58,37 @@ def main(argv=None):
     res = simulate(single)
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0
-    print(f"single run (compiled kernel): {res.samples} samples in {wall:.2f} s = {res.samples / wall:,.0f} samples/s"
-          f" ({res.samples / cpu:,.0f} per CPU-second; completed: {res.completed})")
+    print(
+        f"single run (compiled kernel): {res.samples} samples in {wall:.2f} s = {res.samples / wall:,.0f} samples/s"
+        f" ({res.samples / cpu:,.0f} per CPU-second; completed: {res.completed})"
+    )
 
     cpu0 = _cpu_seconds()
     t0 = time.perf_counter()
-    study = montecarlo.run_montecarlo(scenario, args.runs, workers=args.workers, chunk_size=args.chunk,
-                                      log_every=args.log_every)
+    study = montecarlo.run_montecarlo(
+        scenario, args.runs, workers=args.workers, chunk_size=args.chunk, log_every=args.log_every
+    )
     wall = time.perf_counter() - t0
     cpu = _cpu_seconds() - cpu0
     rs = args.runs * n_samples
     done = sum(s["samples"] for s in study.summaries)
     completed = sum(s["completed"] for s in study.summaries)
-    print(f"batch: {args.runs} runs x {n_samples} samples in {wall:.1f} s = {rs / wall:,.0f} run-samples/s "
-          f"(chunks of {study.chunk_size}, {args.workers} worker(s); {completed} runs completed, "
-          f"{done:,} samples actually logged)")
-    print(f"CPU time (this process + workers): {cpu:.1f} s = {rs / cpu:,.0f} run-samples per CPU-second; "
-          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs (other jobs share them)")
+    print(
+        f"batch: {args.runs} runs x {n_samples} samples in {wall:.1f} s = {rs / wall:,.0f} run-samples/s "
+        f"(chunks of {study.chunk_size}, {args.workers} worker(s); {completed} runs completed, "
+        f"{done:,} samples actually logged)"
+    )
+    print(
+        f"CPU time (this process + workers): {cpu:.1f} s = {rs / cpu:,.0f} run-samples per CPU-second; "
+        f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs (other jobs share them)"
+    )
     self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     child_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     print(f"peak RSS: this process {self_kb / 1024:.0f} MB, largest worker {child_kb / 1024:.0f} MB")
-    print(f"target: >= 5,000,000 run-samples/s -> {'met' if rs / wall >= 5e6 else 'NOT met'}; "
-          f"peak <= 1 GB -> {'met' if max(self_kb, child_kb) <= 1024 ** 2 else 'NOT met'}")
+    print(
+        f"target: >= 5,000,000 run-samples/s -> {'met' if rs / wall >= 5e6 else 'NOT met'}; "
+        f"peak <= 1 GB -> {'met' if max(self_kb, child_kb) <= 1024**2 else 'NOT met'}"
+    )
     return 0
 
 

@@ -58,8 +58,12 @@ def command_time(cache_dir, out_dir):
     """Wall time of one whole `auv-track run` (a new process) with numba's cache in ``cache_dir``."""
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
     start = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "auv_mujoco.cli", "run", "--no-progress", "--out", out_dir],
-                          env=env, capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "auv_mujoco.cli", "run", "--no-progress", "--out", out_dir],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     wall = time.perf_counter() - start
     if proc.returncode not in (0, 3):
         raise RuntimeError(proc.stderr)
@@ -73,8 +77,11 @@ def main(argv=None) -> int:
     parser.add_argument("--duration", type=float, default=None, help="override simulation.duration (s)")
     parser.add_argument("--engine", choices=("compiled", "python", "both"), default="both")
     parser.add_argument("--repeat", type=int, default=3, help="timed runs; the best is reported (default 3)")
-    parser.add_argument("--cold", action="store_true",
-                        help="also time `auv-track run` with an empty numba cache, then again with it filled")
+    parser.add_argument(
+        "--cold",
+        action="store_true",
+        help="also time `auv-track run` with an empty numba cache, then again with it filled",
+    )
     args = parser.parse_args(argv)
 
     from auv_mujoco.errors import ScenarioError
@@ -85,25 +92,31 @@ def main(argv=None) -> int:
         print(f"bench_loop: bad input: {err}", file=sys.stderr)
         return 2
     sim = scenario.simulation
-    print(f"scenario {scenario.source}  duration {sim.duration:g} s  dt {sim.dt:g} s  substeps {sim.substeps}  "
-          f"plant {scenario.plant.name}  python {sys.version.split()[0]}")
+    print(
+        f"scenario {scenario.source}  duration {sim.duration:g} s  dt {sim.dt:g} s  substeps {sim.substeps}  "
+        f"plant {scenario.plant.name}  python {sys.version.split()[0]}"
+    )
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs (other jobs share them)")
     engines = ("compiled", "python") if args.engine == "both" else (args.engine,)
     for engine in engines:
         cpu, res = timed(scenario, engine, args.repeat)
         rate = res.samples / cpu
         status = "completed" if res.completed else f"FAILED at t = {res.failure['time']:.3f} s"
-        print(f"{engine:9s} ({res.extra['engine']} ran): {status}, {res.samples} samples in {cpu:.3f} s CPU "
-              f"(best of {args.repeat}) = {rate:,.0f} samples/s ({1e6 / rate:.2f} us/sample; "
-              f"target >= {TARGETS[engine]:,.0f}/s: {'met' if rate >= TARGETS[engine] else 'NOT met'})")
+        print(
+            f"{engine:9s} ({res.extra['engine']} ran): {status}, {res.samples} samples in {cpu:.3f} s CPU "
+            f"(best of {args.repeat}) = {rate:,.0f} samples/s ({1e6 / rate:.2f} us/sample; "
+            f"target >= {TARGETS[engine]:,.0f}/s: {'met' if rate >= TARGETS[engine] else 'NOT met'})"
+        )
     if args.cold:
         with tempfile.TemporaryDirectory() as tmp:
             cache, out = os.path.join(tmp, "numba-cache"), os.path.join(tmp, "run")
             cold = command_time(cache, out)
             warm = [command_time(cache, out) for _ in range(2)]
-        print(f"`auv-track run` (40 s paper run, whole command, wall): first with an empty numba cache {cold:.1f} s "
-              f"(target <= 20 s: {'met' if cold <= 20 else 'NOT met'}); later {min(warm):.2f} s "
-              f"(target <= 1.5 s: {'met' if min(warm) <= 1.5 else 'NOT met'})")
+        print(
+            f"`auv-track run` (40 s paper run, whole command, wall): first with an empty numba cache {cold:.1f} s "
+            f"(target <= 20 s: {'met' if cold <= 20 else 'NOT met'}); later {min(warm):.2f} s "
+            f"(target <= 1.5 s: {'met' if min(warm) <= 1.5 else 'NOT met'})"
+        )
     return 0
 
 

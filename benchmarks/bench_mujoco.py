@@ -59,6 +59,7 @@ def main():
         def go(plant=plant):
             for _ in range(steps):
                 plant.advance((20.0, 0.5, 0.5), delta)
+
         cpu, wall = rate(go, steps)
         rows.append((f"plant alone, {cls.__name__}.advance", cpu, wall))
     model = load_model(sc)
@@ -67,6 +68,7 @@ def main():
     def bare():
         for _ in range(steps):
             mujoco.mj_step(model, data)
+
     cpu, wall = rate(bare, steps)
     rows.append(("mj_step (RK4) without callback", cpu, wall))
 

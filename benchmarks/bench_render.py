@@ -38,25 +38,31 @@ def main(argv=None) -> int:
     backend = choose_gl_backend()
     results = Results.load(args.run) if args.run else demo_results(args.duration)
     out = Path(args.keep) if args.keep else Path(tempfile.mkdtemp()) / "bench.mp4"
-    print(f"GL backend: MUJOCO_GL={backend}; cores: {os.cpu_count()}; load average: "
-          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(
+        f"GL backend: MUJOCO_GL={backend}; cores: {os.cpu_count()}; load average: "
+        f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}"
+    )
     rows = [("default (both cameras, panel, trail, fog)", {}, results)]
     if args.variants:
         short = demo_results(10.0)
-        rows += [("overview only", {"camera": "overview"}, short),
-                 ("chase only", {"camera": "chase"}, short),
-                 ("default", {}, short),
-                 ("no panel", {"panel": False}, short),
-                 ("multisample 4", {"multisample": 4}, short),
-                 ("shadows", {"shadows": True}, short)]
+        rows += [
+            ("overview only", {"camera": "overview"}, short),
+            ("chase only", {"camera": "chase"}, short),
+            ("default", {}, short),
+            ("no panel", {"panel": False}, short),
+            ("multisample 4", {"multisample": 4}, short),
+            ("shadows", {"shadows": True}, short),
+        ]
     print(f"{'setting':44s} {'frames':>7s} {'wall s':>8s} {'ms/frame':>9s} {'render s':>9s} {'MB':>6s}")
     for label, opts, res in rows:
         start = time.perf_counter()
         info = render_video(res, out, RenderOptions.from_dict(opts))
         wall = time.perf_counter() - start
         size = out.stat().st_size / 1e6
-        print(f"{label:44s} {info['frames']:7d} {wall:8.2f} {1e3 * wall / info['frames']:9.2f} "
-              f"{info['render_seconds']:9.2f} {size:6.2f}")
+        print(
+            f"{label:44s} {info['frames']:7d} {wall:8.2f} {1e3 * wall / info['frames']:9.2f} "
+            f"{info['render_seconds']:9.2f} {size:6.2f}"
+        )
         sys.stdout.flush()
     if args.keep:
         print(f"video kept: {out}")

@@ -33,9 +33,15 @@ from pathlib import Path
 Q = ["--set", "simulation.duration=0.05"]  # every simulated case is short
 OK, BAD, FAIL = {0}, {2}, {3}
 ANY = {0, 2, 3}
-REPAIRED = ['controller.los_sign="target-ahead"', "controller.lookahead=3.0", "controller.rho_d=3.0",
-            "controller.alpha_limits=[3,3,3]", 'controller.release="decay"', 'controller.bound_rate="transient"',
-            'controller.bound_init="scaled"']
+REPAIRED = [
+    'controller.los_sign="target-ahead"',
+    "controller.lookahead=3.0",
+    "controller.rho_d=3.0",
+    "controller.alpha_limits=[3,3,3]",
+    'controller.release="decay"',
+    'controller.bound_rate="transient"',
+    'controller.bound_init="scaled"',
+]
 
 
 def sets(*items):
@@ -49,8 +55,13 @@ def run_dir_setup(mutate=None):
     """A saved short run in ./good, optionally damaged by ``mutate(path)``."""
 
     def setup(cwd: Path):
-        subprocess.run([sys.executable, "-m", "auv_mujoco.cli", "run", "--no-progress", "--out", "good", *Q],
-                       cwd=cwd, capture_output=True, timeout=120, env=_env())
+        subprocess.run(
+            [sys.executable, "-m", "auv_mujoco.cli", "run", "--no-progress", "--out", "good", *Q],
+            cwd=cwd,
+            capture_output=True,
+            timeout=120,
+            env=_env(),
+        )
         if mutate:
             mutate(cwd / "good")
 
@@ -73,7 +84,7 @@ def _garbage(d):
 def _corrupt_member(d):
     data = bytearray((d / "results.npz").read_bytes())
     mid = len(data) // 2
-    data[mid:mid + 64] = os.urandom(64)
+    data[mid : mid + 64] = os.urandom(64)
     (d / "results.npz").write_bytes(bytes(data))
 
 
@@ -132,207 +143,587 @@ def cases():
     c = []
 
     def add(klass, args, expect, setup=None, out=("out",), timeout=None):
-        c.append({"klass": klass, "args": list(args), "expect": set(expect), "setup": setup, "out": list(out),
-                  "timeout": timeout})
+        c.append(
+            {
+                "klass": klass,
+                "args": list(args),
+                "expect": set(expect),
+                "setup": setup,
+                "out": list(out),
+                "timeout": timeout,
+            }
+        )
 
     run = ["run", "--no-progress", "--out", "out"]
     # values that are legal input: any clean exit (0 completed, 2 refused, 3 failed and saved) is right
-    LEGAL = {"simulation.duration=0.0005", "initial.eta=[1e300,0,0,0,0]", "initial.nu=[1e300,0,0,0,0]",
-             "disturbance.scale=1e300", "vehicle.d=[1e300,30,30,20,20]", "vehicle.restoring=1e300",
-             "actuators.limits=[1e300,1e300,1e300]", "reference.x.terms=[[1e308,1e308,0]]",
-             "reference.x.rate=1e300", "reference.x.offset=1e300", "controller.Tc=1e300",
-             "simulation.seed=1e30"}
+    LEGAL = {
+        "simulation.duration=0.0005",
+        "initial.eta=[1e300,0,0,0,0]",
+        "initial.nu=[1e300,0,0,0,0]",
+        "disturbance.scale=1e300",
+        "vehicle.d=[1e300,30,30,20,20]",
+        "vehicle.restoring=1e300",
+        "actuators.limits=[1e300,1e300,1e300]",
+        "reference.x.terms=[[1e308,1e308,0]]",
+        "reference.x.rate=1e300",
+        "reference.x.offset=1e300",
+        "controller.Tc=1e300",
+        "simulation.seed=1e30",
+    }
     # ---- run: scenario values that are bad input (exit 2) ----
-    for s in ["simulation.duration=1e5", "simulation.substeps=1000000000", "simulation.duration=-1",
-              "simulation.dt=0", "simulation.dt=nan", "simulation.duration=inf", "simulation.seed=-1",
-              "simulation.seed=1e30", "simulation.substeps=0", "simulation.dt=1e-9", "simulation.duration=0.0005",
-              "simulation.dt=0.0003",
-              "initial.eta=[0,0,0,0,1e300]", "initial.eta=[0,0,0,0,nan]", "initial.eta=[0,0,0,0,inf]",
-              "initial.eta=[1e300,0,0,0,0]", "initial.eta=[0,0,0,1.6,0]", "initial.eta=[0,0]",
-              "initial.nu=[1e300,0,0,0,0]", "initial.nu=[0,0,0,0,nan]",
-              "disturbance.phase=1e300", "disturbance.phase=nan", "disturbance.scale=1e300", "disturbance.scale=-1",
-              "vehicle.m=[1e-300,17.5,30,22.5,15]", "vehicle.m=[0,17.5,30,22.5,15]", "vehicle.m=[-1,1,1,1,1]",
-              "vehicle.d=[1e300,30,30,20,20]", "vehicle.restoring=1e300", "vehicle.m=[1e300,1,1,1,1]",
-              "uncertainty.delta=-1", "uncertainty.delta=nan", "uncertainty.mode=\"wild\"",
-              "actuators.limits=[0,1,1]", "actuators.limits=[1e300,1e300,1e300]", "actuators.limits=[nan,1,1]",
-              "reference.x.terms=[[1e308,1e308,0]]", "reference.x.terms=[[1,1e300,0]]",
-              "reference.x.rate=1e300", "reference.x.offset=1e300", "reference.x.terms=[[1,1,1e300]]",
-              "reference.x.terms=\"abc\"", "reference.x.terms=[[1,2]]", "reference.q.offset=1",
-              "controller.Tc=0", "controller.Tc=-1", "controller.Tc=nan", "controller.Tc=1e300",
-              "controller.name=\"nope\"", "trigger.name=\"nope\"", "plant.name=\"nope\"", "plant.model=\"nope\"",
-              "metrics.settle_band=[0,0,0]", "metrics.settle_band=[nan,1,1]",
-              "nosuch.key=1", "simulation=1", "simulation.nokey=1", "simulation.duration", "=1", "simulation.=1",
-              "simulation.duration=[1,2]", "simulation.duration=true", "simulation.duration=\"1\"",
-              "plant.m44=0", "simulation.duration={a=1}"]:
+    for s in [
+        "simulation.duration=1e5",
+        "simulation.substeps=1000000000",
+        "simulation.duration=-1",
+        "simulation.dt=0",
+        "simulation.dt=nan",
+        "simulation.duration=inf",
+        "simulation.seed=-1",
+        "simulation.seed=1e30",
+        "simulation.substeps=0",
+        "simulation.dt=1e-9",
+        "simulation.duration=0.0005",
+        "simulation.dt=0.0003",
+        "initial.eta=[0,0,0,0,1e300]",
+        "initial.eta=[0,0,0,0,nan]",
+        "initial.eta=[0,0,0,0,inf]",
+        "initial.eta=[1e300,0,0,0,0]",
+        "initial.eta=[0,0,0,1.6,0]",
+        "initial.eta=[0,0]",
+        "initial.nu=[1e300,0,0,0,0]",
+        "initial.nu=[0,0,0,0,nan]",
+        "disturbance.phase=1e300",
+        "disturbance.phase=nan",
+        "disturbance.scale=1e300",
+        "disturbance.scale=-1",
+        "vehicle.m=[1e-300,17.5,30,22.5,15]",
+        "vehicle.m=[0,17.5,30,22.5,15]",
+        "vehicle.m=[-1,1,1,1,1]",
+        "vehicle.d=[1e300,30,30,20,20]",
+        "vehicle.restoring=1e300",
+        "vehicle.m=[1e300,1,1,1,1]",
+        "uncertainty.delta=-1",
+        "uncertainty.delta=nan",
+        'uncertainty.mode="wild"',
+        "actuators.limits=[0,1,1]",
+        "actuators.limits=[1e300,1e300,1e300]",
+        "actuators.limits=[nan,1,1]",
+        "reference.x.terms=[[1e308,1e308,0]]",
+        "reference.x.terms=[[1,1e300,0]]",
+        "reference.x.rate=1e300",
+        "reference.x.offset=1e300",
+        "reference.x.terms=[[1,1,1e300]]",
+        'reference.x.terms="abc"',
+        "reference.x.terms=[[1,2]]",
+        "reference.q.offset=1",
+        "controller.Tc=0",
+        "controller.Tc=-1",
+        "controller.Tc=nan",
+        "controller.Tc=1e300",
+        'controller.name="nope"',
+        'trigger.name="nope"',
+        'plant.name="nope"',
+        'plant.model="nope"',
+        "metrics.settle_band=[0,0,0]",
+        "metrics.settle_band=[nan,1,1]",
+        "nosuch.key=1",
+        "simulation=1",
+        "simulation.nokey=1",
+        "simulation.duration",
+        "=1",
+        "simulation.=1",
+        "simulation.duration=[1,2]",
+        "simulation.duration=true",
+        'simulation.duration="1"',
+        "plant.m44=0",
+        "simulation.duration={a=1}",
+    ]:
         # Q first: the case's own --set comes last and wins
         add("run --set", run + Q + sets(s), BAD if s not in LEGAL else ANY, timeout=60)
     # static / station-keeping references: supported (0/3) or refused (2), never a traceback
-    for s in [["reference.x.terms=[]", "reference.y.terms=[]", "reference.z.terms=[]", "reference.x.rate=0",
-               "reference.y.rate=0", "reference.z.rate=0"],
-              ["reference.x.terms=[]", "reference.y.terms=[]", "reference.z.terms=[]",
-               "reference.x.offset=1.5", "reference.y.offset=9.5", "reference.z.offset=9.5"],
-              ["initial.eta=[0,0,0,0,0]", "reference.x.terms=[]", "reference.y.terms=[]", "reference.z.terms=[]",
-               "reference.x.offset=0", "reference.y.offset=0", "reference.z.offset=0"]]:
+    for s in [
+        [
+            "reference.x.terms=[]",
+            "reference.y.terms=[]",
+            "reference.z.terms=[]",
+            "reference.x.rate=0",
+            "reference.y.rate=0",
+            "reference.z.rate=0",
+        ],
+        [
+            "reference.x.terms=[]",
+            "reference.y.terms=[]",
+            "reference.z.terms=[]",
+            "reference.x.offset=1.5",
+            "reference.y.offset=9.5",
+            "reference.z.offset=9.5",
+        ],
+        [
+            "initial.eta=[0,0,0,0,0]",
+            "reference.x.terms=[]",
+            "reference.y.terms=[]",
+            "reference.z.terms=[]",
+            "reference.x.offset=0",
+            "reference.y.offset=0",
+            "reference.z.offset=0",
+        ],
+    ]:
         add("run static", run + sets(*s) + Q, ANY)
-    add("run --plant mujoco m", run + ["--plant", "mujoco"] + sets("vehicle.m=[1e-300,1e-300,1e-300,1e-300,1e-300]")
-        + Q, BAD, timeout=60)
-    add("run --plant mujoco m2", run + ["--plant", "mujoco"] + sets("vehicle.m=[1e-20,17.5,30,22.5,15]") + Q, BAD,
-        timeout=60)
-    add("run --plant mujoco d", run + ["--plant", "mujoco"] + sets("vehicle.d=[1e300,30,30,20,20]") + Q, ANY,
-        timeout=60)
-    add("run 200k terms", ["run", "--no-progress", "--out", "out", "--scenario", "big.toml"] + Q, BAD,
-        setup=file_setup("big.toml", 'extends = "paper"\n[reference.x]\nterms = ['
-                         + ",".join(["[0.001,1,0]"] * 200000) + "]\n"), out=("out", "big.toml"), timeout=60)
+    add(
+        "run --plant mujoco m",
+        run + ["--plant", "mujoco"] + sets("vehicle.m=[1e-300,1e-300,1e-300,1e-300,1e-300]") + Q,
+        BAD,
+        timeout=60,
+    )
+    add(
+        "run --plant mujoco m2",
+        run + ["--plant", "mujoco"] + sets("vehicle.m=[1e-20,17.5,30,22.5,15]") + Q,
+        BAD,
+        timeout=60,
+    )
+    add(
+        "run --plant mujoco d", run + ["--plant", "mujoco"] + sets("vehicle.d=[1e300,30,30,20,20]") + Q, ANY, timeout=60
+    )
+    add(
+        "run 200k terms",
+        ["run", "--no-progress", "--out", "out", "--scenario", "big.toml"] + Q,
+        BAD,
+        setup=file_setup(
+            "big.toml", 'extends = "paper"\n[reference.x]\nterms = [' + ",".join(["[0.001,1,0]"] * 200000) + "]\n"
+        ),
+        out=("out", "big.toml"),
+        timeout=60,
+    )
     add("run --out ''", ["run", "--no-progress", "--out", ""] + Q, BAD, out=())
-    add("run --out file", ["run", "--no-progress", "--out", "f.txt"] + Q, BAD, setup=file_setup("f.txt", "x"),
-        out=("f.txt",))
+    add(
+        "run --out file",
+        ["run", "--no-progress", "--out", "f.txt"] + Q,
+        BAD,
+        setup=file_setup("f.txt", "x"),
+        out=("f.txt",),
+    )
     add("run --out unwritable", ["run", "--no-progress", "--out", "/proc/auv-probe"] + Q, BAD, out=())
-    add("run --out under file", ["run", "--no-progress", "--out", "f.txt/sub"] + Q, BAD,
-        setup=file_setup("f.txt", "x"), out=("f.txt",))
+    add(
+        "run --out under file",
+        ["run", "--no-progress", "--out", "f.txt/sub"] + Q,
+        BAD,
+        setup=file_setup("f.txt", "x"),
+        out=("f.txt",),
+    )
     add("run --plant bad", ["run", "--plant", "nope"] + Q, BAD, out=())
     # ---- scenario files ----
     scen = ["run", "--no-progress", "--out", "out", "--scenario"]
     add("scenario missing", scen + ["nope.toml"] + Q, BAD)
     add("scenario dir", scen + ["d"] + Q, BAD, setup=lambda cwd: (cwd / "d").mkdir(), out=("out", "d"))
     add("scenario empty", scen + ["e.toml"] + Q, BAD, setup=file_setup("e.toml", ""), out=("out", "e.toml"))
-    add("scenario binary", scen + ["b.toml"] + Q, BAD, setup=lambda cwd: (cwd / "b.toml").write_bytes(b"\xff\xfe\x00"),
-        out=("out", "b.toml"))
-    add("scenario malformed", scen + ["m.toml"] + Q, BAD, setup=file_setup("m.toml", "[simulation\n"),
-        out=("out", "m.toml"))
-    add("extends cycle", scen + ["a.toml"] + Q, BAD,
+    add(
+        "scenario binary",
+        scen + ["b.toml"] + Q,
+        BAD,
+        setup=lambda cwd: (cwd / "b.toml").write_bytes(b"\xff\xfe\x00"),
+        out=("out", "b.toml"),
+    )
+    add(
+        "scenario malformed",
+        scen + ["m.toml"] + Q,
+        BAD,
+        setup=file_setup("m.toml", "[simulation\n"),
+        out=("out", "m.toml"),
+    )
+    add(
+        "extends cycle",
+        scen + ["a.toml"] + Q,
+        BAD,
         setup=chain(file_setup("a.toml", 'extends = "b.toml"\n'), file_setup("b.toml", 'extends = "a.toml"\n')),
-        out=("out", "a.toml", "b.toml"))
-    add("extends self", scen + ["a.toml"] + Q, BAD, setup=file_setup("a.toml", 'extends = "a.toml"\n'),
-        out=("out", "a.toml"))
-    add("extends passwd", scen + ["a.toml"] + Q, BAD, setup=file_setup("a.toml", 'extends = "/etc/passwd"\n'),
-        out=("out", "a.toml"))
-    add("extends missing", scen + ["a.toml"] + Q, BAD, setup=file_setup("a.toml", 'extends = "zz.toml"\n'),
-        out=("out", "a.toml"))
+        out=("out", "a.toml", "b.toml"),
+    )
+    add(
+        "extends self",
+        scen + ["a.toml"] + Q,
+        BAD,
+        setup=file_setup("a.toml", 'extends = "a.toml"\n'),
+        out=("out", "a.toml"),
+    )
+    add(
+        "extends passwd",
+        scen + ["a.toml"] + Q,
+        BAD,
+        setup=file_setup("a.toml", 'extends = "/etc/passwd"\n'),
+        out=("out", "a.toml"),
+    )
+    add(
+        "extends missing",
+        scen + ["a.toml"] + Q,
+        BAD,
+        setup=file_setup("a.toml", 'extends = "zz.toml"\n'),
+        out=("out", "a.toml"),
+    )
     add("extends int", scen + ["a.toml"] + Q, BAD, setup=file_setup("a.toml", "extends = 3\n"), out=("out", "a.toml"))
-    add("extends dir", scen + ["a.toml"] + Q, BAD,
+    add(
+        "extends dir",
+        scen + ["a.toml"] + Q,
+        BAD,
         setup=chain(file_setup("a.toml", 'extends = "sub"\n'), lambda cwd: (cwd / "sub").mkdir()),
-        out=("out", "a.toml", "sub"))
-    add("scenario top-level scalar", scen + ["a.toml"] + Q, BAD, setup=file_setup("a.toml", "simulation = 3\n"),
-        out=("out", "a.toml"))
-    add("scenario reference scalar", scen + ["a.toml"] + Q, BAD,
-        setup=file_setup("a.toml", 'extends = "paper"\nreference = 3\n'), out=("out", "a.toml"))
-    add("scenario controller scalar", scen + ["a.toml"] + Q, BAD,
-        setup=file_setup("a.toml", 'extends = "paper"\ncontroller = 3\n'), out=("out", "a.toml"))
-    add("scenario trigger list", scen + ["a.toml"] + Q, BAD,
-        setup=file_setup("a.toml", 'extends = "paper"\ntrigger = [1]\n'), out=("out", "a.toml"))
-    add("scenario controller name int", scen + ["a.toml"] + Q, BAD,
-        setup=file_setup("a.toml", 'extends = "paper"\n[controller]\nname = 3\n'), out=("out", "a.toml"))
-    add("scenario date", scen + ["a.toml"] + Q, BAD,
-        setup=file_setup("a.toml", 'extends = "paper"\n[controller]\nTc = 1979-05-27\n'), out=("out", "a.toml"))
+        out=("out", "a.toml", "sub"),
+    )
+    add(
+        "scenario top-level scalar",
+        scen + ["a.toml"] + Q,
+        BAD,
+        setup=file_setup("a.toml", "simulation = 3\n"),
+        out=("out", "a.toml"),
+    )
+    add(
+        "scenario reference scalar",
+        scen + ["a.toml"] + Q,
+        BAD,
+        setup=file_setup("a.toml", 'extends = "paper"\nreference = 3\n'),
+        out=("out", "a.toml"),
+    )
+    add(
+        "scenario controller scalar",
+        scen + ["a.toml"] + Q,
+        BAD,
+        setup=file_setup("a.toml", 'extends = "paper"\ncontroller = 3\n'),
+        out=("out", "a.toml"),
+    )
+    add(
+        "scenario trigger list",
+        scen + ["a.toml"] + Q,
+        BAD,
+        setup=file_setup("a.toml", 'extends = "paper"\ntrigger = [1]\n'),
+        out=("out", "a.toml"),
+    )
+    add(
+        "scenario controller name int",
+        scen + ["a.toml"] + Q,
+        BAD,
+        setup=file_setup("a.toml", 'extends = "paper"\n[controller]\nname = 3\n'),
+        out=("out", "a.toml"),
+    )
+    add(
+        "scenario date",
+        scen + ["a.toml"] + Q,
+        BAD,
+        setup=file_setup("a.toml", 'extends = "paper"\n[controller]\nTc = 1979-05-27\n'),
+        out=("out", "a.toml"),
+    )
     # ---- figures / render on damaged run folders ----
-    for label, mut in [("truncated", _truncate), ("empty", _empty), ("garbage", _garbage),
-                       ("corrupt member", _corrupt_member), ("missing key", _missing_key), ("bad meta", _bad_meta),
-                       ("bad toml", _bad_toml), ("bad scenario values", _bad_scenario_values),
-                       ("no scenario", _no_scenario), ("npz dir", _dir_npz)]:
-        add(f"figures {label}", ["figures", "good", "--out", "out", "--format", "png"], BAD,
-            setup=run_dir_setup(mut), out=("out", "good"))
-        add(f"render still {label}", ["render", "good", "--still", "out/s.png"], BAD | {4},
-            setup=run_dir_setup(mut), out=("out", "good"))
-    add("figures zero-sample run", ["figures", "z", "--out", "out", "--format", "png"], OK | BAD,
-        setup=lambda cwd: subprocess.run([sys.executable, "-m", "auv_mujoco.cli", "run", "--out", "z", "--no-progress",
-                                          *sets("reference.x.terms=[[1e308,1e308,0]]"), *Q], cwd=cwd,
-                                         capture_output=True, env=_env()), out=("out", "z"))
+    for label, mut in [
+        ("truncated", _truncate),
+        ("empty", _empty),
+        ("garbage", _garbage),
+        ("corrupt member", _corrupt_member),
+        ("missing key", _missing_key),
+        ("bad meta", _bad_meta),
+        ("bad toml", _bad_toml),
+        ("bad scenario values", _bad_scenario_values),
+        ("no scenario", _no_scenario),
+        ("npz dir", _dir_npz),
+    ]:
+        add(
+            f"figures {label}",
+            ["figures", "good", "--out", "out", "--format", "png"],
+            BAD,
+            setup=run_dir_setup(mut),
+            out=("out", "good"),
+        )
+        add(
+            f"render still {label}",
+            ["render", "good", "--still", "out/s.png"],
+            BAD | {4},
+            setup=run_dir_setup(mut),
+            out=("out", "good"),
+        )
+    add(
+        "figures zero-sample run",
+        ["figures", "z", "--out", "out", "--format", "png"],
+        OK | BAD,
+        setup=lambda cwd: subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "auv_mujoco.cli",
+                "run",
+                "--out",
+                "z",
+                "--no-progress",
+                *sets("reference.x.terms=[[1e308,1e308,0]]"),
+                *Q,
+            ],
+            cwd=cwd,
+            capture_output=True,
+            env=_env(),
+        ),
+        out=("out", "z"),
+    )
     add("figures missing dir", ["figures", "nope", "--out", "out"], BAD)
-    add("figures --out file", ["figures", "good", "--out", "f.txt", "--format", "png"], BAD,
-        setup=chain(run_dir_setup(), file_setup("f.txt", "x")), out=("f.txt", "good"))
-    add("figures --primary bad", ["figures", "good", "--out", "out", "--primary", "zz"], BAD, setup=run_dir_setup(),
-        out=("out", "good"))
-    add("figures label count", ["figures", "good", "--out", "out", "--label", "a", "--label", "b"], BAD,
-        setup=run_dir_setup(), out=("out", "good"))
+    add(
+        "figures --out file",
+        ["figures", "good", "--out", "f.txt", "--format", "png"],
+        BAD,
+        setup=chain(run_dir_setup(), file_setup("f.txt", "x")),
+        out=("f.txt", "good"),
+    )
+    add(
+        "figures --primary bad",
+        ["figures", "good", "--out", "out", "--primary", "zz"],
+        BAD,
+        setup=run_dir_setup(),
+        out=("out", "good"),
+    )
+    add(
+        "figures label count",
+        ["figures", "good", "--out", "out", "--label", "a", "--label", "b"],
+        BAD,
+        setup=run_dir_setup(),
+        out=("out", "good"),
+    )
     # ---- render ----
     for o in ["x.txt", "noext", "outdir", "out/x.gif"]:
-        add(f"render --out {o}", ["render", "good", "--out", o], BAD | OK | {4}, setup=chain(
-            run_dir_setup(), lambda cwd: (cwd / "outdir").mkdir()), out=(o.split("/")[0], "good", "outdir"))
-    add("render --still s.txt", ["render", "good", "--still", "s.txt"], BAD | {4}, setup=run_dir_setup(),
-        out=("s.txt", "good"))
-    add("render --still-time 1e9", ["render", "good", "--still", "out/s.png", "--still-time", "1e9"], BAD | {4},
-        setup=run_dir_setup(), out=("out", "good"))
-    add("render --still-time nan", ["render", "good", "--still", "out/s.png", "--still-time", "nan"], BAD | {4},
-        setup=run_dir_setup(), out=("out", "good"))
-    add("render --still-time -1", ["render", "good", "--still", "out/s.png", "--still-time", "-1"], BAD | {4},
-        setup=run_dir_setup(), out=("out", "good"))
-    add("render --model txt", ["render", "good", "--still", "out/s.png", "--model", "m.txt"], BAD | {4},
-        setup=chain(run_dir_setup(), file_setup("m.txt", "hello")), out=("out", "good", "m.txt"))
-    add("render --model bad xml", ["render", "good", "--still", "out/s.png", "--model", "m.xml"], BAD | {4},
-        setup=chain(run_dir_setup(), file_setup("m.xml", "<mujoco><worldbody><geom type='nope'/></worldbody></mujoco>")),
-        out=("out", "good", "m.xml"))
-    add("render --model missing", ["render", "good", "--still", "out/s.png", "--model", "zz.xml"], BAD | {4},
-        setup=run_dir_setup(), out=("out", "good"))
-    add("render --width 0", ["render", "good", "--still", "out/s.png", "--width", "0"], BAD, setup=run_dir_setup(),
-        out=("out", "good"))
-    add("render --fps -1", ["render", "good", "--out", "out/v.mp4", "--fps", "-1"], BAD, setup=run_dir_setup(),
-        out=("out", "good"))
-    add("render --fps nan", ["render", "good", "--out", "out/v.mp4", "--fps", "nan"], BAD, setup=run_dir_setup(),
-        out=("out", "good"))
-    add("render --crf 99", ["render", "good", "--out", "out/v.mp4", "--crf", "99"], BAD, setup=run_dir_setup(),
-        out=("out", "good"))
-    add("render --width 100000", ["render", "good", "--still", "out/s.png", "--width", "100000"], BAD,
-        setup=run_dir_setup(), out=("out", "good"))
-    add("render run+scenario", ["render", "good", "--scenario", "paper", "--still", "out/s.png"], BAD,
-        setup=run_dir_setup(), out=("out", "good"))
+        add(
+            f"render --out {o}",
+            ["render", "good", "--out", o],
+            BAD | OK | {4},
+            setup=chain(run_dir_setup(), lambda cwd: (cwd / "outdir").mkdir()),
+            out=(o.split("/")[0], "good", "outdir"),
+        )
+    add(
+        "render --still s.txt",
+        ["render", "good", "--still", "s.txt"],
+        BAD | {4},
+        setup=run_dir_setup(),
+        out=("s.txt", "good"),
+    )
+    add(
+        "render --still-time 1e9",
+        ["render", "good", "--still", "out/s.png", "--still-time", "1e9"],
+        BAD | {4},
+        setup=run_dir_setup(),
+        out=("out", "good"),
+    )
+    add(
+        "render --still-time nan",
+        ["render", "good", "--still", "out/s.png", "--still-time", "nan"],
+        BAD | {4},
+        setup=run_dir_setup(),
+        out=("out", "good"),
+    )
+    add(
+        "render --still-time -1",
+        ["render", "good", "--still", "out/s.png", "--still-time", "-1"],
+        BAD | {4},
+        setup=run_dir_setup(),
+        out=("out", "good"),
+    )
+    add(
+        "render --model txt",
+        ["render", "good", "--still", "out/s.png", "--model", "m.txt"],
+        BAD | {4},
+        setup=chain(run_dir_setup(), file_setup("m.txt", "hello")),
+        out=("out", "good", "m.txt"),
+    )
+    add(
+        "render --model bad xml",
+        ["render", "good", "--still", "out/s.png", "--model", "m.xml"],
+        BAD | {4},
+        setup=chain(
+            run_dir_setup(), file_setup("m.xml", "<mujoco><worldbody><geom type='nope'/></worldbody></mujoco>")
+        ),
+        out=("out", "good", "m.xml"),
+    )
+    add(
+        "render --model missing",
+        ["render", "good", "--still", "out/s.png", "--model", "zz.xml"],
+        BAD | {4},
+        setup=run_dir_setup(),
+        out=("out", "good"),
+    )
+    add(
+        "render --width 0",
+        ["render", "good", "--still", "out/s.png", "--width", "0"],
+        BAD,
+        setup=run_dir_setup(),
+        out=("out", "good"),
+    )
+    add(
+        "render --fps -1",
+        ["render", "good", "--out", "out/v.mp4", "--fps", "-1"],
+        BAD,
+        setup=run_dir_setup(),
+        out=("out", "good"),
+    )
+    add(
+        "render --fps nan",
+        ["render", "good", "--out", "out/v.mp4", "--fps", "nan"],
+        BAD,
+        setup=run_dir_setup(),
+        out=("out", "good"),
+    )
+    add(
+        "render --crf 99",
+        ["render", "good", "--out", "out/v.mp4", "--crf", "99"],
+        BAD,
+        setup=run_dir_setup(),
+        out=("out", "good"),
+    )
+    add(
+        "render --width 100000",
+        ["render", "good", "--still", "out/s.png", "--width", "100000"],
+        BAD,
+        setup=run_dir_setup(),
+        out=("out", "good"),
+    )
+    add(
+        "render run+scenario",
+        ["render", "good", "--scenario", "paper", "--still", "out/s.png"],
+        BAD,
+        setup=run_dir_setup(),
+        out=("out", "good"),
+    )
     add("render missing run", ["render", "nope", "--still", "out/s.png"], BAD)
-    add("render --save-run file", ["render", "--still", "out/s.png", "--save-run", "f.txt"] + Q, BAD,
-        setup=file_setup("f.txt", "x"), out=("out", "f.txt"))
+    add(
+        "render --save-run file",
+        ["render", "--still", "out/s.png", "--save-run", "f.txt"] + Q,
+        BAD,
+        setup=file_setup("f.txt", "x"),
+        out=("out", "f.txt"),
+    )
     # ---- montecarlo / sweep / pt-study ----
     mc = ["montecarlo", "--no-progress", "--out", "out", "--workers", "1", "--runs", "2"] + Q
     add("montecarlo big seed", mc + ["--seed", "99999999999999999999999"], ANY)
-    for extra in [["--seed", "-1"], ["--runs", "0"], ["--runs", "-5"],
-                  ["--workers", "0"], ["--chunk", "0"], ["--log-every", "-1"], ["--draw", "position=-1"],
-                  ["--draw", "nope=1"], ["--draw", "position"], ["--draw", "position=nan"],
-                  ["--draw", "position=1e300"], ["--draw", "phase=inf"], ["--runs", "100000000"]]:
+    for extra in [
+        ["--seed", "-1"],
+        ["--runs", "0"],
+        ["--runs", "-5"],
+        ["--workers", "0"],
+        ["--chunk", "0"],
+        ["--log-every", "-1"],
+        ["--draw", "position=-1"],
+        ["--draw", "nope=1"],
+        ["--draw", "position"],
+        ["--draw", "position=nan"],
+        ["--draw", "position=1e300"],
+        ["--draw", "phase=inf"],
+        ["--runs", "100000000"],
+    ]:
         add(f"montecarlo {' '.join(extra)}", mc + extra, BAD, timeout=60)
-    add("montecarlo --out file", ["montecarlo", "--no-progress", "--out", "f.txt", "--workers", "1", "--runs", "2"]
-        + Q, BAD, setup=file_setup("f.txt", "x"), out=("f.txt",))
-    add("montecarlo --out ''", ["montecarlo", "--no-progress", "--out", "", "--workers", "1", "--runs", "2"] + Q,
-        BAD, out=())
+    add(
+        "montecarlo --out file",
+        ["montecarlo", "--no-progress", "--out", "f.txt", "--workers", "1", "--runs", "2"] + Q,
+        BAD,
+        setup=file_setup("f.txt", "x"),
+        out=("f.txt",),
+    )
+    add(
+        "montecarlo --out ''",
+        ["montecarlo", "--no-progress", "--out", "", "--workers", "1", "--runs", "2"] + Q,
+        BAD,
+        out=(),
+    )
     sw = ["sweep", "--no-progress", "--out", "out", "--workers", "1"] + Q
-    for extra in [[], ["--grid", "controller.Tc"], ["--grid", "controller.Tc=[]"],
-                  ["--grid", "controller.Tc=[0]"], ["--grid", "nope.x=[1]"], ["--grid", "controller.Tc=[nan]"],
-                  ["--grid", "controller.Tc=[1,2]", "--seed", "-1"],
-                  ["--grid", "simulation.duration=[1e5]"]]:
+    for extra in [
+        [],
+        ["--grid", "controller.Tc"],
+        ["--grid", "controller.Tc=[]"],
+        ["--grid", "controller.Tc=[0]"],
+        ["--grid", "nope.x=[1]"],
+        ["--grid", "controller.Tc=[nan]"],
+        ["--grid", "controller.Tc=[1,2]", "--seed", "-1"],
+        ["--grid", "simulation.duration=[1e5]"],
+    ]:
         add(f"sweep {' '.join(extra)}", sw + extra, BAD, timeout=60)
-    add("sweep --out file", ["sweep", "--no-progress", "--out", "f.txt", "--grid", "controller.Tc=[2]"] + Q, BAD,
-        setup=file_setup("f.txt", "x"), out=("f.txt",))
+    add(
+        "sweep --out file",
+        ["sweep", "--no-progress", "--out", "f.txt", "--grid", "controller.Tc=[2]"] + Q,
+        BAD,
+        setup=file_setup("f.txt", "x"),
+        out=("f.txt",),
+    )
     pt = ["pt-study", "--no-progress", "--out", "out", "--workers", "1", "--runs", "1"] + Q
-    for extra in [["--tc", "[]"], ["--tc", "abc"], ["--tc", "[0]"], ["--tc", "[nan]"], ["--tc", "[inf]"],
-                  ["--seed", "-1"]]:
+    for extra in [
+        ["--tc", "[]"],
+        ["--tc", "abc"],
+        ["--tc", "[0]"],
+        ["--tc", "[nan]"],
+        ["--tc", "[inf]"],
+        ["--seed", "-1"],
+    ]:
         add(f"pt-study {' '.join(extra)}", pt + extra, BAD, timeout=60)
-    add("pt-study --out file", ["pt-study", "--no-progress", "--out", "f.txt", "--runs", "1", "--workers", "1"] + Q,
-        BAD, setup=file_setup("f.txt", "x"), out=("f.txt",))
+    add(
+        "pt-study --out file",
+        ["pt-study", "--no-progress", "--out", "f.txt", "--runs", "1", "--workers", "1"] + Q,
+        BAD,
+        setup=file_setup("f.txt", "x"),
+        out=("f.txt",),
+    )
     # ---- reproduce ----
     rp = ["reproduce", "--no-progress", "--no-figures", "--out", "out", "--workers", "1"] + Q
     add("reproduce --only bad", rp + ["--only", "zz"], BAD)
     add("reproduce --workers 0", rp + ["--workers", "0"], BAD)
     add("reproduce --set bad", rp + sets("simulation.duration=-1"), BAD)
-    add("reproduce --out file", ["reproduce", "--no-progress", "--no-figures", "--out", "f.txt", "--workers", "1",
-                                 "--only", "proposed"] + Q, BAD, setup=file_setup("f.txt", "x"), out=("f.txt",))
-    add("reproduce --out ''", ["reproduce", "--no-progress", "--no-figures", "--out", "", "--workers", "1",
-                               "--only", "proposed"] + Q, BAD, out=())
+    add(
+        "reproduce --out file",
+        ["reproduce", "--no-progress", "--no-figures", "--out", "f.txt", "--workers", "1", "--only", "proposed"] + Q,
+        BAD,
+        setup=file_setup("f.txt", "x"),
+        out=("f.txt",),
+    )
+    add(
+        "reproduce --out ''",
+        ["reproduce", "--no-progress", "--no-figures", "--out", "", "--workers", "1", "--only", "proposed"] + Q,
+        BAD,
+        out=(),
+    )
     # ---- acceptance / repairs ----
-    for extra in [["--per-reference", "0"], ["--per-reference", "-3"], ["--workers", "0"], ["--seed", "-1"],
-                  ["--set", "nope"], ["--set", "simulation.duration=-1"]]:
+    for extra in [
+        ["--per-reference", "0"],
+        ["--per-reference", "-3"],
+        ["--workers", "0"],
+        ["--seed", "-1"],
+        ["--set", "nope"],
+        ["--set", "simulation.duration=-1"],
+    ]:
         add(f"acceptance {' '.join(extra)}", ["acceptance", "--out", "out/a.md"] + extra, BAD, timeout=60)
-    add("acceptance --out dir", ["acceptance", "--per-reference", "1", "--out", "d"] + sets("simulation.duration=0.05"),
-        BAD, setup=lambda cwd: (cwd / "d").mkdir(), out=("d",), timeout=120)
+    add(
+        "acceptance --out dir",
+        ["acceptance", "--per-reference", "1", "--out", "d"] + sets("simulation.duration=0.05"),
+        BAD,
+        setup=lambda cwd: (cwd / "d").mkdir(),
+        out=("d",),
+        timeout=120,
+    )
     for extra in [["--varied", "-1"], ["--workers", "0"], ["--set", "nope"], ["--set", "simulation.duration=-1"]]:
         add(f"repairs {' '.join(extra)}", ["repairs", "--out", "out/r.md"] + extra, BAD, timeout=60)
-    add("repairs --out dir", ["repairs", "--out", "d"] + sets("simulation.duration=0.05"), BAD,
-        setup=lambda cwd: (cwd / "d").mkdir(), out=("d",), timeout=120)
-    add("repairs --figures file", ["repairs", "--figures", "f.txt"] + sets("simulation.duration=0.05"), BAD,
-        setup=file_setup("f.txt", "x"), out=("f.txt",), timeout=120)
+    add(
+        "repairs --out dir",
+        ["repairs", "--out", "d"] + sets("simulation.duration=0.05"),
+        BAD,
+        setup=lambda cwd: (cwd / "d").mkdir(),
+        out=("d",),
+        timeout=120,
+    )
+    add(
+        "repairs --figures file",
+        ["repairs", "--figures", "f.txt"] + sets("simulation.duration=0.05"),
+        BAD,
+        setup=file_setup("f.txt", "x"),
+        out=("f.txt",),
+        timeout=120,
+    )
     # ---- params ----
     add("params --out dir", ["params", "--out", "d"], BAD, setup=lambda cwd: (cwd / "d").mkdir(), out=("d",))
     add("params --out missing parent", ["params", "--out", "missing/parent/p.md"], OK | BAD, out=("missing",))
     add("params --out ''", ["params", "--out", ""], BAD, out=())
     # ---- crossval ----
     add("crossval --set bad", ["crossval", "--no-closed-loop"] + sets("simulation.duration=-1"), BAD, out=())
-    add("crossval m tiny", ["crossval", "--no-closed-loop"] + sets("vehicle.m=[1e-300,1,1,1,1]") + Q, BAD, out=(),
-        timeout=60)
+    add(
+        "crossval m tiny",
+        ["crossval", "--no-closed-loop"] + sets("vehicle.m=[1e-300,1,1,1,1]") + Q,
+        BAD,
+        out=(),
+        timeout=60,
+    )
     # ---- argparse ----
     add("no command", [], BAD, out=())
     add("unknown command", ["nope"], BAD, out=())
@@ -375,8 +766,9 @@ def run_case(case, timeout):
         before = snapshot(cwd)
         t0 = time.perf_counter()
         cmd = [sys.executable, "-m", "auv_mujoco.cli", *case["args"]]
-        proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(),
-                                start_new_session=True)
+        proc = subprocess.Popen(
+            cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(), start_new_session=True
+        )
         try:
             stdout, stderr = proc.communicate(timeout=case["timeout"] or timeout)
             rc = proc.returncode
@@ -399,8 +791,15 @@ def run_case(case, timeout):
         else:
             klass = "ok"
         last = [ln for ln in stderr.strip().splitlines() if ln.strip()][-1:] or [""]
-        return {"case": case["klass"], "args": case["args"][:12], "rc": rc, "class": klass, "wall": round(wall, 1),
-                "outside": wrote, "stderr_tail": last[0][:300]}
+        return {
+            "case": case["klass"],
+            "args": case["args"][:12],
+            "rc": rc,
+            "class": klass,
+            "wall": round(wall, 1),
+            "outside": wrote,
+            "stderr_tail": last[0][:300],
+        }
     finally:
         for p in cwd.rglob("*"):
             try:
@@ -416,9 +815,11 @@ def wrong_output(case, cwd) -> bool:
 
 # ---------------------------------------------------------------- data-loss probes
 def _load_ok(d: Path) -> tuple[bool, str]:
-    code = ("import sys, json; from auv_mujoco.results import Results; r = Results.load(sys.argv[1]); "
-            "s = json.load(open(sys.argv[1] + '/summary.json')); "
-            "assert s['samples'] == r.samples, ('summary/npz mismatch', s['samples'], r.samples)")
+    code = (
+        "import sys, json; from auv_mujoco.results import Results; r = Results.load(sys.argv[1]); "
+        "s = json.load(open(sys.argv[1] + '/summary.json')); "
+        "assert s['samples'] == r.samples, ('summary/npz mismatch', s['samples'], r.samples)"
+    )
     p = subprocess.run([sys.executable, "-c", code, str(d)], capture_output=True, text=True, env=_env())
     return p.returncode == 0, p.stderr.strip().splitlines()[-1:] if p.returncode else ""
 
@@ -431,8 +832,13 @@ def lost_cases():
         subprocess.run(base + ["--set", "simulation.duration=0.05"], cwd=cwd, capture_output=True, env=_env())
         problems = []
         for delay in (0.3, 0.6, 0.9, 1.2, 1.5):
-            p = subprocess.Popen(base + ["--set", "simulation.duration=2"], cwd=cwd, stdout=subprocess.DEVNULL,
-                                 stderr=subprocess.DEVNULL, env=_env())
+            p = subprocess.Popen(
+                base + ["--set", "simulation.duration=2"],
+                cwd=cwd,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                env=_env(),
+            )
             # interrupt while saving: wait until the process is past simulating (a 2 s run), roughly
             time.sleep(delay + 1.0)
             p.send_signal(signal.SIGINT)
@@ -446,8 +852,16 @@ def lost_cases():
         base = [sys.executable, "-m", "auv_mujoco.cli", "run", "--no-progress", "--out", "r"]
         problems = []
         for i in range(3):
-            ps = [subprocess.Popen(base + ["--set", f"simulation.duration={d}"], cwd=cwd, stdout=subprocess.DEVNULL,
-                                   stderr=subprocess.DEVNULL, env=_env()) for d in (0.5, 0.5)]
+            ps = [
+                subprocess.Popen(
+                    base + ["--set", f"simulation.duration={d}"],
+                    cwd=cwd,
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                    env=_env(),
+                )
+                for d in (0.5, 0.5)
+            ]
             for p in ps:
                 p.wait()
             ok, why = _load_ok(cwd / "r")
@@ -460,8 +874,9 @@ def lost_cases():
         subprocess.run(base + ["--set", "simulation.duration=0.05"], cwd=cwd, capture_output=True, env=_env())
         (cwd / "r" / "summary.json").unlink()
         (cwd / "r" / "summary.json").mkdir()
-        p = subprocess.run(base + ["--set", "simulation.duration=0.1"], cwd=cwd, capture_output=True, text=True,
-                           env=_env())
+        p = subprocess.run(
+            base + ["--set", "simulation.duration=0.1"], cwd=cwd, capture_output=True, text=True, env=_env()
+        )
         if "Traceback" in p.stderr:
             return "traceback"
         import numpy as np
@@ -487,16 +902,28 @@ def lost_cases():
 
     def render_interrupt(cwd):
         base = [sys.executable, "-m", "auv_mujoco.cli"]
-        subprocess.run(base + ["run", "--no-progress", "--out", "r", "--set", "simulation.duration=5"], cwd=cwd,
-                       capture_output=True, env=_env())
-        p = subprocess.run(base + ["render", "r", "--out", "v.mp4", "--width", "64", "--height", "48", "--no-panel"],
-                           cwd=cwd, capture_output=True, env=_env())
+        subprocess.run(
+            base + ["run", "--no-progress", "--out", "r", "--set", "simulation.duration=5"],
+            cwd=cwd,
+            capture_output=True,
+            env=_env(),
+        )
+        p = subprocess.run(
+            base + ["render", "r", "--out", "v.mp4", "--width", "64", "--height", "48", "--no-panel"],
+            cwd=cwd,
+            capture_output=True,
+            env=_env(),
+        )
         if p.returncode != 0:
             return None  # no GL here: nothing to probe
         good = (cwd / "v.mp4").read_bytes()
-        p = subprocess.Popen(base + ["render", "r", "--out", "v.mp4", "--width", "320", "--height", "240",
-                                     "--fps", "200"], cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                             env=_env())
+        p = subprocess.Popen(
+            base + ["render", "r", "--out", "v.mp4", "--width", "320", "--height", "240", "--fps", "200"],
+            cwd=cwd,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            env=_env(),
+        )
         time.sleep(4.0)
         p.send_signal(signal.SIGINT)
         p.wait()
@@ -506,9 +933,13 @@ def lost_cases():
             return "SIGINT during render replaced the good video"
         return None
 
-    return [("interrupted save", interrupted_save), ("concurrent runs", concurrent),
-            ("unwritable summary", unwritable_summary), ("stale figures", stale_figures),
-            ("render interrupt", render_interrupt)]
+    return [
+        ("interrupted save", interrupted_save),
+        ("concurrent runs", concurrent),
+        ("unwritable summary", unwritable_summary),
+        ("stale figures", stale_figures),
+        ("render interrupt", render_interrupt),
+    ]
 
 
 def run_lost(name, fn):
@@ -519,8 +950,15 @@ def run_lost(name, fn):
         problem = f"probe error: {err!r}"
     finally:
         shutil.rmtree(cwd, ignore_errors=True)
-    return {"case": name, "args": [], "rc": None, "class": "lost" if problem else "ok", "wall": 0,
-            "outside": [], "stderr_tail": problem or ""}
+    return {
+        "case": name,
+        "args": [],
+        "rc": None,
+        "class": "lost" if problem else "ok",
+        "wall": 0,
+        "outside": [],
+        "stderr_tail": problem or "",
+    }
 
 
 def main(argv=None):
@@ -540,8 +978,10 @@ def main(argv=None):
     for r in results:
         counts[r["class"]] = counts.get(r["class"], 0) + 1
         if r["class"] != "ok":
-            print(f"{r['class']:8s} rc={r['rc']} {r['case']}: {' '.join(r['args'])[:140]}\n"
-                  f"         {r['stderr_tail']} {r['outside'] or ''}")
+            print(
+                f"{r['class']:8s} rc={r['rc']} {r['case']}: {' '.join(r['args'])[:140]}\n"
+                f"         {r['stderr_tail']} {r['outside'] or ''}"
+            )
     print(f"\n{len(results)} cases: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
     if a.json:
         Path(a.json).write_text(json.dumps(results, indent=1))

@@ -43,8 +43,7 @@ class Controller(ABC):
     DIAGNOSTICS: tuple[str, ...] = ()
 
     @abstractmethod
-    def __init__(self, params, scenario):
-        ...
+    def __init__(self, params, scenario): ...
 
     @abstractmethod
     def reset(self) -> None:
@@ -62,12 +61,10 @@ class Trigger(ABC):
     Params: type
 
     @abstractmethod
-    def __init__(self, params, scenario):
-        ...
+    def __init__(self, params, scenario): ...
 
     @abstractmethod
-    def reset(self) -> None:
-        ...
+    def reset(self) -> None: ...
 
     @abstractmethod
     def update(self, k: int, t, output: ControlOutput):

@@ -97,13 +97,15 @@ class FixedTimeTerm:
 class FixedTimeParams(PaperParams):
     ft_a: float = param(0.5, gt=0, lt=1, doc="exponent a < 1 of F(x) (dominates near 0)")
     ft_b: float = param(1.5, gt=1, doc="exponent b > 1 of F(x) (dominates far from 0)")
-    gain_rule: str = param("polyakov", kind="str", choices=("polyakov", "tight", "explicit"),
-                           doc="k1 from T_P = T_c (Polyakov's bound), from T_A = T_c (the tight bound), "
-                               "or ft_k1, ft_k2 as given")
+    gain_rule: str = param(
+        "polyakov",
+        kind="str",
+        choices=("polyakov", "tight", "explicit"),
+        doc="k1 from T_P = T_c (Polyakov's bound), from T_A = T_c (the tight bound), or ft_k1, ft_k2 as given",
+    )
     ft_ratio: float = param(1.0, gt=0, doc="k2 / k1 for the 'polyakov' and 'tight' gain rules")
     ft_k1: float = param(0.8, gt=0, doc="k1 for gain_rule = 'explicit' (0.8: T_P = 5 s with a, b = 1/2, 3/2)")
     ft_k2: float = param(0.8, gt=0, doc="k2 for gain_rule = 'explicit'")
-
 
 
 class FixedTimeController(PaperController):

@@ -45,9 +45,11 @@ def target_point(reference, lookahead, lookahead_rate=0.0):
     along = tx * ddp[0] + ty * ddp[1] + tz * ddp[2]
     g = lookahead / speed
     target = (p[0] + lookahead * tx, p[1] + lookahead * ty, p[2] + lookahead * tz)
-    velocity = (dp[0] + lookahead_rate * tx + g * (ddp[0] - along * tx),
-                dp[1] + lookahead_rate * ty + g * (ddp[1] - along * ty),
-                dp[2] + lookahead_rate * tz + g * (ddp[2] - along * tz))
+    velocity = (
+        dp[0] + lookahead_rate * tx + g * (ddp[0] - along * tx),
+        dp[1] + lookahead_rate * ty + g * (ddp[1] - along * ty),
+        dp[2] + lookahead_rate * tz + g * (ddp[2] - along * tz),
+    )
     return target, velocity, speed
 
 
@@ -115,8 +117,9 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_
     s = ex * tx + ey * ty + ez * tz
     ct, st, cp, sp = math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
     gain = tx * cp * ct + ty * sp * ct - tz * st
-    drift = (v * (ty * cp - tx * sp) + w * (tx * cp * st + ty * sp * st + tz * ct) - speed
-             + ex * dtx + ey * dty + ez * dtz)
+    drift = (
+        v * (ty * cp - tx * sp) + w * (tx * cp * st + ty * sp * st + tz * ct) - speed + ex * dtx + ey * dty + ez * dtz
+    )
     s_rate = u * gain + drift
     if slope_cot > 0.0:
         # the vertical part of e_perp = e - s t and its rate (p' = R nu_lin, Eq. (4))

@@ -41,6 +41,10 @@ def input_inverse(m):
 
 @compiled
 def hinf_law(kt, t_inverse, alpha_c_rate, p, gamma, xi, bound, L, v_e, lambda_z2, upsilon):
-    return t_inverse * (alpha_c_rate - p - gamma * xi * bound * bound * L
-                        - (0.5 * lambda_z2 * lambda_z2 + 0.5 / (upsilon * upsilon)) * v_e
-                        - k_term(kt, v_e))
+    return t_inverse * (
+        alpha_c_rate
+        - p
+        - gamma * xi * bound * bound * L
+        - (0.5 * lambda_z2 * lambda_z2 + 0.5 / (upsilon * upsilon)) * v_e
+        - k_term(kt, v_e)
+    )

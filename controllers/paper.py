@@ -33,8 +33,15 @@ from .los import los_errors
 from .performance import lambda3_for_initial_bound, margin_widening, transient, widening
 from .predefined_time import KTerm, PredefinedTimeTerm
 from .transform import transform
-from .virtual_control import (gain_floor, pitch_guard, soft_floor, turn_first_command, turn_first_weight,
-                              virtual_control, waiting_floor)
+from .virtual_control import (
+    gain_floor,
+    pitch_guard,
+    soft_floor,
+    turn_first_command,
+    turn_first_weight,
+    virtual_control,
+    waiting_floor,
+)
 
 INF = math.inf
 _CH3 = dict(kind="floats", length=3)
@@ -46,11 +53,15 @@ class PaperParams:
     Tc: float = param(5.0, gt=0, doc="predefined time T_c (s); Table 3")
     theta: float = param(0.9, gt=0, doc="exponent theta of k(x); Table 3")
     varphi: float = param(0.65, gt=0, lt=1, doc="exponent varphi of k(x); Table 3")
-    zeta: float = param(1.0, gt=0, doc="zeta of k(x); not in Table 3 (NOTES 11): 1 makes the gain "
-                                       "1/(theta (1-varphi) T_c) up to a power of 2")
+    zeta: float = param(
+        1.0,
+        gt=0,
+        doc="zeta of k(x); not in Table 3 (NOTES 11): 1 makes the gain 1/(theta (1-varphi) T_c) up to a power of 2",
+    )
     ell: float = param(1.0, gt=0, doc="linear gain ell of (36); Table 3's row '1 | 1.00' (NOTES 11)")
-    lambda_z1: float = param(1.0, gt=0, doc="weight of xi in Z (32); not in Table 3 (NOTES 11): 1 meets "
-                                            "ell >= lambda_z1^2 / 2")
+    lambda_z1: float = param(
+        1.0, gt=0, doc="weight of xi in Z (32); not in Table 3 (NOTES 11): 1 meets ell >= lambda_z1^2 / 2"
+    )
     lambda_z2: float = param(1.0, gt=0, doc="weight of v_e in Z (32); Table 3's lambda_2")
     upsilon: float = param(1.0, gt=0, doc="L2-gain level Upsilon of (45)-(47); not in Table 3 (NOTES 11)")
     # Performance function (23), per channel [u, q, r]; Table 3, r shares q's column
@@ -63,119 +74,200 @@ class PaperParams:
     kappa_c2: tuple = param([3.0, 3.0, 3.0], gt=0, doc="kappa_cv2 of (23); Table 3", **_CH3)
     kappa_filter: tuple = param([0.1, 0.1, 0.1], gt=0, doc="filter constant kappa_vc (s) of (38); Table 3", **_CH3)
     # Readings the paper leaves open (NOTES 7-10)
-    transform: str = param("symmetric", kind="str", choices=("symmetric", "literal"),
-                           doc="NOTES 8: |delta| < varpi with the odd transform, or (22)-(24) as printed")
-    velocity_error: str = param("filtered", kind="str", choices=("filtered", "raw"),
-                                doc="NOTES 7: v_e = v - alpha_c (DSC, as (42)/(47) differentiate it) or v - alpha")
-    release: str = param("instant", kind="str", choices=("instant", "decay"),
-                         doc="NOTES 9: how the widened bound returns when saturation ends")
+    transform: str = param(
+        "symmetric",
+        kind="str",
+        choices=("symmetric", "literal"),
+        doc="NOTES 8: |delta| < varpi with the odd transform, or (22)-(24) as printed",
+    )
+    velocity_error: str = param(
+        "filtered",
+        kind="str",
+        choices=("filtered", "raw"),
+        doc="NOTES 7: v_e = v - alpha_c (DSC, as (42)/(47) differentiate it) or v - alpha",
+    )
+    release: str = param(
+        "instant",
+        kind="str",
+        choices=("instant", "decay"),
+        doc="NOTES 9: how the widened bound returns when saturation ends",
+    )
     release_tau: float = param(0.5, gt=0, doc="time constant (s) of release = 'decay'")
-    bound_rate: str = param("difference", kind="str", choices=("difference", "transient"),
-                            doc="NOTES 10: varpi' in (36): backward difference of varpi, or the exact "
-                                "derivative of its transient term")
+    bound_rate: str = param(
+        "difference",
+        kind="str",
+        choices=("difference", "transient"),
+        doc="NOTES 10: varpi' in (36): backward difference of varpi, or the exact derivative of its transient term",
+    )
     # Repairs (docs/diagnosis.md); the defaults are the paper's reading
-    los_sign: str = param("paper", kind="str", choices=("paper", "target-ahead"),
-                          doc="e = R^T(p - p_t) as printed (10), or R^T(p_t - p)")
+    los_sign: str = param(
+        "paper", kind="str", choices=("paper", "target-ahead"), doc="e = R^T(p - p_t) as printed (10), or R^T(p_t - p)"
+    )
     lookahead: float = param(0.0, ge=0, doc="distance L(0) (m) of the LOS target ahead of p_h on its tangent")
-    lookahead_final: float = param(0.0, ge=0, doc="L(inf) (m) of a shrinking lookahead (used when lookahead_tau "
-                                                  "is finite)")
-    lookahead_tau: float = param(INF, gt=0, doc="time constant (s) of L(t) = L_final + (L0 - L_final) e^(-t/tau); "
-                                                "inf: constant L")
-    range_reference: str = param("constant", kind="str", choices=("constant", "lookahead"),
-                                 doc="regulate rho_e to the constant rho_d, or to rho_d(t) = L(t)")
-    rho_d: float = param(0.0, ge=0, doc="regulated LOS range (m) for range_reference = 'constant': "
-                                        "delta_u = rho_e - rho_d")
-    pitch_limit: float = param(INF, gt=0,
-                               doc="pitch guard (rad, Assumption 4): alpha_q is kept within "
-                                   "[-g (limit + theta), g (limit - theta)]; inf: off")
+    lookahead_final: float = param(
+        0.0, ge=0, doc="L(inf) (m) of a shrinking lookahead (used when lookahead_tau is finite)"
+    )
+    lookahead_tau: float = param(
+        INF, gt=0, doc="time constant (s) of L(t) = L_final + (L0 - L_final) e^(-t/tau); inf: constant L"
+    )
+    range_reference: str = param(
+        "constant",
+        kind="str",
+        choices=("constant", "lookahead"),
+        doc="regulate rho_e to the constant rho_d, or to rho_d(t) = L(t)",
+    )
+    rho_d: float = param(
+        0.0, ge=0, doc="regulated LOS range (m) for range_reference = 'constant': delta_u = rho_e - rho_d"
+    )
+    pitch_limit: float = param(
+        INF,
+        gt=0,
+        doc="pitch guard (rad, Assumption 4): alpha_q is kept within [-g (limit + theta), g (limit - theta)]; inf: off",
+    )
     pitch_guard_gain: float = param(2.0, gt=0, doc="g (1/s) of the pitch guard")
-    alpha_limits: tuple = param([INF, INF, INF], gt=0,
-                                doc="|alpha_u| (m/s), |alpha_q|, |alpha_r| (rad/s) limits on the virtual control",
-                                **_CH3)
-    bound_init: str = param("table", kind="str", choices=("table", "scaled"),
-                            doc="lambda3 from Table 3, or per channel so that varpi(0) = ratio |delta(0)|")
+    alpha_limits: tuple = param(
+        [INF, INF, INF], gt=0, doc="|alpha_u| (m/s), |alpha_q|, |alpha_r| (rad/s) limits on the virtual control", **_CH3
+    )
+    bound_init: str = param(
+        "table",
+        kind="str",
+        choices=("table", "scaled"),
+        doc="lambda3 from Table 3, or per channel so that varpi(0) = ratio |delta(0)|",
+    )
     bound_init_ratio: float = param(2.0, gt=1, doc="varpi(0) / |delta(0)| for bound_init = 'scaled'")
     # Never stop inside the envelope (issue 10; docs/diagnosis.md, modes 8-10); the defaults are off
-    bound_margin: float = param(1.0, gt=0, le=1,
-                                doc="margin guard m: the widening W is lifted so that |delta| <= m varpi at "
-                                    "every sample (the judgment mechanism generalised to every cause); "
-                                    "1: off, the paper's (widening only while saturated)")
-    turn_first: tuple = param([-INF, -INF], kind="floats", length=2,
-                              doc="[c_off, c_on]: turn-first guidance for a target behind or abeam; surge and "
-                                  "pitch follow the LOS law with weight clip((c - c_off)/(c_on - c_off), 0, 1) "
-                                  "(c = cos(theta_e) cos(phi_e) for surge, cos(phi_e) = L_q for pitch) and "
-                                  "otherwise hold turn_speed and level the pitch; [-inf, -inf]: off")
+    bound_margin: float = param(
+        1.0,
+        gt=0,
+        le=1,
+        doc="margin guard m: the widening W is lifted so that |delta| <= m varpi at "
+        "every sample (the judgment mechanism generalised to every cause); "
+        "1: off, the paper's (widening only while saturated)",
+    )
+    turn_first: tuple = param(
+        [-INF, -INF],
+        kind="floats",
+        length=2,
+        doc="[c_off, c_on]: turn-first guidance for a target behind or abeam; surge and "
+        "pitch follow the LOS law with weight clip((c - c_off)/(c_on - c_off), 0, 1) "
+        "(c = cos(theta_e) cos(phi_e) for surge, cos(phi_e) = L_q for pitch) and "
+        "otherwise hold turn_speed and level the pitch; [-inf, -inf]: off",
+    )
     turn_speed: float = param(0.3, ge=0, doc="surge command (m/s) while turning first")
     turn_level_gain: float = param(2.0, gt=0, doc="g (1/s) of alpha_q = -g theta while turning first")
-    guidance: str = param("pursuit", kind="str", choices=("pursuit", "along-track"),
-                          doc="'pursuit': the LOS aims at p_h + L t and surge regulates rho_e (the paper's "
-                              "structure); 'along-track': the LOS aims L ahead of the vehicle's projection on "
-                              "the path's tangent and surge regulates the along-track error s = (p - p_h) . t "
-                              "(controllers/guidance.py, along_track_point)")
-    along_track_cap: float = param(INF, doc="'along-track': the aim point goes at most this far (m) ahead of "
-                                            "p_h (a vehicle further ahead turns back); inf: pure path following")
-    along_track_slope: float = param(0.0, ge=0, doc="'along-track': c = cot(chi_max) of the lookahead "
-                                                     "sqrt(L^2 + c^2 |e_perp|^2), so that the LOS meets the path at "
-                                                     "no more than chi_max; 0: off")
+    guidance: str = param(
+        "pursuit",
+        kind="str",
+        choices=("pursuit", "along-track"),
+        doc="'pursuit': the LOS aims at p_h + L t and surge regulates rho_e (the paper's "
+        "structure); 'along-track': the LOS aims L ahead of the vehicle's projection on "
+        "the path's tangent and surge regulates the along-track error s = (p - p_h) . t "
+        "(controllers/guidance.py, along_track_point)",
+    )
+    along_track_cap: float = param(
+        INF,
+        doc="'along-track': the aim point goes at most this far (m) ahead of "
+        "p_h (a vehicle further ahead turns back); inf: pure path following",
+    )
+    along_track_slope: float = param(
+        0.0,
+        ge=0,
+        doc="'along-track': c = cot(chi_max) of the lookahead "
+        "sqrt(L^2 + c^2 |e_perp|^2), so that the LOS meets the path at "
+        "no more than chi_max; 0: off",
+    )
     surge_min: float = param(-INF, doc="lower limit (m/s) on alpha_u; -inf: none (the paper's)")
-    surge_min_scale: float = param(INF, gt=0, doc="'along-track': the lower limit on alpha_u is surge_min "
-                                                  "clip(s / scale, 0, 1), so that only a vehicle ahead of p_h "
-                                                  "(s > 0) reverses; inf: surge_min everywhere")
-    approach_gain: float = param(0.0, ge=0, doc="'along-track': k (1/s): the lower limit on alpha_u rises by "
-                                                "k max(|e_perp| - approach_band, 0) off the path, so that a vehicle ahead of p_h but off "
-                                                "the path approaches it instead of waiting; 0: off")
-    approach_band: float = param(1.0, ge=0, doc="'along-track': |e_perp| (m) below which approach_gain does "
-                                                "not act (near the path the along-track law alone sets the speed)")
-    surge_min_width: float = param(0.0, ge=0, doc="width (m/s) of the smooth lower limit on alpha_u "
-                                                  "(softplus); 0: a hard limit")
-    lookahead_speed_gain: float = param(0.0, ge=0,
-                                        doc="k (s) of a speed-scheduled lookahead L = L(t) + k |alpha_c,u|: keeps "
-                                            "the LOS target ahead of the pivot point m11 u / d22 at every speed; "
-                                            "0: off")
-    gain_floor: float = param(0.0, ge=0, lt=1,
-                              doc="floor on |L_v| in (36) (the virtual control divides by it): 0: off, "
-                                  "the paper's (a run with L_v = 0 stops)")
+    surge_min_scale: float = param(
+        INF,
+        gt=0,
+        doc="'along-track': the lower limit on alpha_u is surge_min "
+        "clip(s / scale, 0, 1), so that only a vehicle ahead of p_h "
+        "(s > 0) reverses; inf: surge_min everywhere",
+    )
+    approach_gain: float = param(
+        0.0,
+        ge=0,
+        doc="'along-track': k (1/s): the lower limit on alpha_u rises by "
+        "k max(|e_perp| - approach_band, 0) off the path, so that a vehicle ahead of p_h but off "
+        "the path approaches it instead of waiting; 0: off",
+    )
+    approach_band: float = param(
+        1.0,
+        ge=0,
+        doc="'along-track': |e_perp| (m) below which approach_gain does "
+        "not act (near the path the along-track law alone sets the speed)",
+    )
+    surge_min_width: float = param(
+        0.0, ge=0, doc="width (m/s) of the smooth lower limit on alpha_u (softplus); 0: a hard limit"
+    )
+    lookahead_speed_gain: float = param(
+        0.0,
+        ge=0,
+        doc="k (s) of a speed-scheduled lookahead L = L(t) + k |alpha_c,u|: keeps "
+        "the LOS target ahead of the pivot point m11 u / d22 at every speed; "
+        "0: off",
+    )
+    gain_floor: float = param(
+        0.0,
+        ge=0,
+        lt=1,
+        doc="floor on |L_v| in (36) (the virtual control divides by it): 0: off, "
+        "the paper's (a run with L_v = 0 stops)",
+    )
 
     def check(self, prefix):
         if self.bound_margin < 1.0 and self.transform != "symmetric":
-            raise ScenarioError(f"{prefix}.bound_margin", self.bound_margin,
-                                "1 (off) unless transform = 'symmetric' (the guard keeps |delta| < varpi)")
+            raise ScenarioError(
+                f"{prefix}.bound_margin",
+                self.bound_margin,
+                "1 (off) unless transform = 'symmetric' (the guard keeps |delta| < varpi)",
+            )
         c_off, c_on = self.turn_first
         if math.isfinite(c_off) or math.isfinite(c_on):
             if not (-1.0 < c_off < c_on <= 1.0):
-                raise ScenarioError(f"{prefix}.turn_first", list(self.turn_first),
-                                    "[c_off, c_on] with -1 < c_off < c_on <= 1, or [-inf, -inf] (off)")
+                raise ScenarioError(
+                    f"{prefix}.turn_first",
+                    list(self.turn_first),
+                    "[c_off, c_on] with -1 < c_off < c_on <= 1, or [-inf, -inf] (off)",
+                )
             if self.los_sign != "target-ahead":
-                raise ScenarioError(f"{prefix}.turn_first", list(self.turn_first),
-                                    "[-inf, -inf] (off) unless los_sign = 'target-ahead' (the cosines are "
-                                    "those of the target seen from the vehicle)")
+                raise ScenarioError(
+                    f"{prefix}.turn_first",
+                    list(self.turn_first),
+                    "[-inf, -inf] (off) unless los_sign = 'target-ahead' (the cosines are "
+                    "those of the target seen from the vehicle)",
+                )
         if math.isfinite(self.pitch_limit) and not self.pitch_limit < math.pi / 2:
             raise ScenarioError(f"{prefix}.pitch_limit", self.pitch_limit, "0 < pitch_limit < pi/2, or inf (off)")
-        if self.ell < 0.5 * self.lambda_z1 ** 2:
-            raise ScenarioError(f"{prefix}.ell", self.ell,
-                                f"ell >= lambda_z1^2 / 2 = {0.5 * self.lambda_z1 ** 2:g} (Section IV, (52))")
+        if self.ell < 0.5 * self.lambda_z1**2:
+            raise ScenarioError(
+                f"{prefix}.ell", self.ell, f"ell >= lambda_z1^2 / 2 = {0.5 * self.lambda_z1**2:g} (Section IV, (52))"
+            )
         if not 2.0 * self.theta * (1.0 - self.varphi) < 1.0:
-            raise ScenarioError(f"{prefix}.theta", self.theta,
-                                f"2 theta (1 - varphi) < 1 so that k(x) is continuous at 0 "
-                                f"(varphi = {self.varphi}: theta < {0.5 / (1 - self.varphi):.4g})")
+            raise ScenarioError(
+                f"{prefix}.theta",
+                self.theta,
+                f"2 theta (1 - varphi) < 1 so that k(x) is continuous at 0 "
+                f"(varphi = {self.varphi}: theta < {0.5 / (1 - self.varphi):.4g})",
+            )
 
 
 class PaperKernel(NamedTuple):
     """The controller's parameters as the compiled block reads them (flags as bools)."""
 
-    kt: KTerm                 # the term k(x) of (36), (39), (47)
+    kt: KTerm  # the term k(x) of (36), (39), (47)
     dt: float
-    m: tuple                  # nominal m11, m22, m33, m55, m66 (Table 2)
+    m: tuple  # nominal m11, m22, m33, m55, m66 (Table 2)
     d: tuple
     restoring: float
-    t_inverse: tuple          # T^-1 of (44)
-    sign: float               # +1: e = R^T (p - p_t) as printed (10); -1: target ahead
-    symmetric: bool           # NOTES 8
-    filtered: bool            # NOTES 7
-    decay_release: bool       # NOTES 9
-    decay: float              # exp(-dt / release_tau)
-    transient_rate: bool      # NOTES 10
-    range_lookahead: bool     # rho_d(t) = L(t)
+    t_inverse: tuple  # T^-1 of (44)
+    sign: float  # +1: e = R^T (p - p_t) as printed (10); -1: target ahead
+    symmetric: bool  # NOTES 8
+    filtered: bool  # NOTES 7
+    decay_release: bool  # NOTES 9
+    decay: float  # exp(-dt / release_tau)
+    transient_rate: bool  # NOTES 10
+    range_lookahead: bool  # rho_d(t) = L(t)
     rho_d: float
     lookahead: float
     lookahead_final: float
@@ -197,24 +289,24 @@ class PaperKernel(NamedTuple):
     alpha_limits: tuple
     bound_scaled: bool
     bound_init_ratio: float
-    margin_guard: bool        # issue 10: |delta| <= bound_margin varpi
+    margin_guard: bool  # issue 10: |delta| <= bound_margin varpi
     bound_margin: float
-    turn_first: bool          # issue 10: turn first for a target behind or abeam
-    turn_first_off: float     # c_off, c_on of the LOS weight
+    turn_first: bool  # issue 10: turn first for a target behind or abeam
+    turn_first_off: float  # c_off, c_on of the LOS weight
     turn_first_on: float
     turn_speed: float
     turn_level_gain: float
     lookahead_speed_gain: float
-    gain_floor: float         # floor on |L_v| in (36) (0: off)
-    along_track: bool         # guidance = "along-track"
+    gain_floor: float  # floor on |L_v| in (36) (0: off)
+    along_track: bool  # guidance = "along-track"
     along_track_cap: float
     along_track_slope: float
-    surge_floor: bool         # alpha_u >= surge_min
+    surge_floor: bool  # alpha_u >= surge_min
     surge_min: float
-    surge_min_scale: float    # 'along-track': the limit is surge_min clip(s / scale, 0, 1) (inf: surge_min)
-    approach_gain: float      # 'along-track': the limit rises by k max(|e_perp| - band, 0) (0: off)
+    surge_min_scale: float  # 'along-track': the limit is surge_min clip(s / scale, 0, 1) (inf: surge_min)
+    approach_gain: float  # 'along-track': the limit rises by k max(|e_perp| - band, 0) (0: off)
     approach_band: float
-    surge_min_width: float    # softplus width of the lower limit (0: a hard limit)
+    surge_min_width: float  # softplus width of the lower limit (0: a hard limit)
 
 
 def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
@@ -222,49 +314,101 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
     dt = float(scenario.simulation.dt)
     f3 = lambda v: tuple(float(x) for x in v)  # noqa: E731
     return PaperKernel(
-        kt=kt, dt=dt, m=f3(scenario.vehicle.m), d=f3(scenario.vehicle.d),
-        restoring=float(scenario.vehicle.restoring), t_inverse=f3(input_inverse(scenario.vehicle.m)),
-        sign=1.0 if p.los_sign == "paper" else -1.0, symmetric=p.transform == "symmetric",
-        filtered=p.velocity_error == "filtered", decay_release=p.release == "decay",
-        decay=math.exp(-dt / p.release_tau), transient_rate=p.bound_rate == "transient",
-        range_lookahead=p.range_reference == "lookahead", rho_d=float(p.rho_d), lookahead=float(p.lookahead),
-        lookahead_final=float(p.lookahead_final), lookahead_tau=float(p.lookahead_tau),
-        pitch_guard=math.isfinite(p.pitch_limit), pitch_limit=float(p.pitch_limit),
-        pitch_guard_gain=float(p.pitch_guard_gain), ell=float(p.ell), lambda_z2=float(p.lambda_z2),
-        upsilon=float(p.upsilon), lambda1=f3(p.lambda1), lambda2=f3(p.lambda2), lambda3=f3(p.lambda3),
-        lambda4=f3(p.lambda4), rho_inf=f3(p.rho_inf), kappa_c1=f3(p.kappa_c1), kappa_c2=f3(p.kappa_c2),
-        kappa_filter=f3(p.kappa_filter), alpha_limits=f3(p.alpha_limits), bound_scaled=p.bound_init == "scaled",
-        bound_init_ratio=float(p.bound_init_ratio), margin_guard=p.bound_margin < 1.0,
-        bound_margin=float(p.bound_margin), turn_first=math.isfinite(p.turn_first[1]),
-        turn_first_off=float(p.turn_first[0]), turn_first_on=float(p.turn_first[1]), turn_speed=float(p.turn_speed),
-        turn_level_gain=float(p.turn_level_gain), lookahead_speed_gain=float(p.lookahead_speed_gain),
+        kt=kt,
+        dt=dt,
+        m=f3(scenario.vehicle.m),
+        d=f3(scenario.vehicle.d),
+        restoring=float(scenario.vehicle.restoring),
+        t_inverse=f3(input_inverse(scenario.vehicle.m)),
+        sign=1.0 if p.los_sign == "paper" else -1.0,
+        symmetric=p.transform == "symmetric",
+        filtered=p.velocity_error == "filtered",
+        decay_release=p.release == "decay",
+        decay=math.exp(-dt / p.release_tau),
+        transient_rate=p.bound_rate == "transient",
+        range_lookahead=p.range_reference == "lookahead",
+        rho_d=float(p.rho_d),
+        lookahead=float(p.lookahead),
+        lookahead_final=float(p.lookahead_final),
+        lookahead_tau=float(p.lookahead_tau),
+        pitch_guard=math.isfinite(p.pitch_limit),
+        pitch_limit=float(p.pitch_limit),
+        pitch_guard_gain=float(p.pitch_guard_gain),
+        ell=float(p.ell),
+        lambda_z2=float(p.lambda_z2),
+        upsilon=float(p.upsilon),
+        lambda1=f3(p.lambda1),
+        lambda2=f3(p.lambda2),
+        lambda3=f3(p.lambda3),
+        lambda4=f3(p.lambda4),
+        rho_inf=f3(p.rho_inf),
+        kappa_c1=f3(p.kappa_c1),
+        kappa_c2=f3(p.kappa_c2),
+        kappa_filter=f3(p.kappa_filter),
+        alpha_limits=f3(p.alpha_limits),
+        bound_scaled=p.bound_init == "scaled",
+        bound_init_ratio=float(p.bound_init_ratio),
+        margin_guard=p.bound_margin < 1.0,
+        bound_margin=float(p.bound_margin),
+        turn_first=math.isfinite(p.turn_first[1]),
+        turn_first_off=float(p.turn_first[0]),
+        turn_first_on=float(p.turn_first[1]),
+        turn_speed=float(p.turn_speed),
+        turn_level_gain=float(p.turn_level_gain),
+        lookahead_speed_gain=float(p.lookahead_speed_gain),
         # a turning channel's LOS alpha is weighted by 0, but must stay finite where L_v = 0
         gain_floor=max(float(p.gain_floor), 1e-6) if math.isfinite(p.turn_first[1]) else float(p.gain_floor),
-        along_track=p.guidance == "along-track", along_track_cap=float(p.along_track_cap),
-        along_track_slope=float(p.along_track_slope), surge_floor=p.surge_min > -INF, surge_min=float(p.surge_min),
-        surge_min_scale=float(p.surge_min_scale), approach_gain=float(p.approach_gain),
-        approach_band=float(p.approach_band), surge_min_width=float(p.surge_min_width))
+        along_track=p.guidance == "along-track",
+        along_track_cap=float(p.along_track_cap),
+        along_track_slope=float(p.along_track_slope),
+        surge_floor=p.surge_min > -INF,
+        surge_min=float(p.surge_min),
+        surge_min_scale=float(p.surge_min_scale),
+        approach_gain=float(p.approach_gain),
+        approach_band=float(p.approach_band),
+        surge_min_width=float(p.surge_min_width),
+    )
 
 
 # Rows of the controller's state array (3 channels each); STATE_ROWS[0] of the last row counts samples.
 ALPHA_C, WIDENED, PREV_BOUND, PREV_VE, S0, LAMBDA3, MARGIN_SIGN, COUNT = range(8)
 STATE_ROWS = 8
 
-DIAGNOSTICS = ("los", "delta", "bound", "bound_rate", "xi", "alpha", "alpha_c", "velocity_error", "widening",
-               "los_gain", "los_weight")
+DIAGNOSTICS = (
+    "los",
+    "delta",
+    "bound",
+    "bound_rate",
+    "xi",
+    "alpha",
+    "alpha_c",
+    "velocity_error",
+    "widening",
+    "los_gain",
+    "los_weight",
+)
 # Where paper_control writes in its output vector: target (3), the diagnostics (3 each), command (3).
 TARGET = 0
 LOS, DELTA, BOUND, BOUND_RATE, XI, ALPHA, ALPHA_C_OUT, VELOCITY_ERROR, WIDENING, LOS_GAIN, LOS_WEIGHT = (
-    3 + 3 * j for j in range(len(DIAGNOSTICS)))
+    3 + 3 * j for j in range(len(DIAGNOSTICS))
+)
 COMMAND = 3 + 3 * len(DIAGNOSTICS)
 OUTPUT_WIDTH = COMMAND + 3
 
 # Failure codes of paper_control (messages: FAILURES)
 OK, TRANSFORM_SINGULAR, LOS_GAIN_ZERO, NONFINITE = 0, 1, 2, 3
-STAGES = ("guidance and LOS errors (10)-(16)", "bound (23)", "transform (24)", "virtual control (36)",
-          "filter (38)-(40)", "H-infinity law (47)")
-FAILURES = {TRANSFORM_SINGULAR: "transform (24) singular: the error reached the bound",
-            LOS_GAIN_ZERO: "LOS gain L_v = 0: virtual control (36) singular"}
+STAGES = (
+    "guidance and LOS errors (10)-(16)",
+    "bound (23)",
+    "transform (24)",
+    "virtual control (36)",
+    "filter (38)-(40)",
+    "H-infinity law (47)",
+)
+FAILURES = {
+    TRANSFORM_SINGULAR: "transform (24) singular: the error reached the bound",
+    LOS_GAIN_ZERO: "LOS gain L_v = 0: virtual control (36) singular",
+}
 
 
 def failure_reason(code: int) -> str:
@@ -293,8 +437,9 @@ def initialise(p, cs, delta):
     for i in range(3):
         cs[S0, i] = 1.0 if p.symmetric or delta[i] >= 0 else -1.0
         if p.bound_scaled:
-            cs[LAMBDA3, i] = lambda3_for_initial_bound(abs(delta[i]), p.bound_init_ratio, p.lambda1[i],
-                                                       p.lambda4[i], p.rho_inf[i], cs[S0, i])
+            cs[LAMBDA3, i] = lambda3_for_initial_bound(
+                abs(delta[i]), p.bound_init_ratio, p.lambda1[i], p.lambda4[i], p.rho_inf[i], cs[S0, i]
+            )
         else:
             cs[LAMBDA3, i] = p.lambda3[i]
 
@@ -314,7 +459,8 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
         look = speed_scheduled_lookahead(look, p.lookahead_speed_gain, cs[ALPHA_C, 0])
     if p.along_track:
         target, target_velocity, s_along, L_along, Phi_along, cross = along_track_point(
-            reference, eta, nu, look, look_rate, p.along_track_cap, p.along_track_slope)
+            reference, eta, nu, look, look_rate, p.along_track_cap, p.along_track_slope
+        )
     else:
         target, target_velocity, speed = target_point(reference, look, look_rate)
         s_along, L_along, Phi_along, cross = 0.0, 0.0, 0.0, 0.0
@@ -341,8 +487,11 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
     write3(out, LOS_GAIN, L)
     if p.turn_first:
         # cos of the LOS off the body x-axis, and cos(phi_e) = L_q
-        weights = (turn_first_weight(cos_nose, p.turn_first_off, p.turn_first_on),
-                   turn_first_weight(L[1], p.turn_first_off, p.turn_first_on), 1.0)
+        weights = (
+            turn_first_weight(cos_nose, p.turn_first_off, p.turn_first_on),
+            turn_first_weight(L[1], p.turn_first_off, p.turn_first_on),
+            1.0,
+        )
     else:
         weights = (1.0, 1.0, 1.0)
     turn_alpha = (p.turn_speed, -p.turn_level_gain * eta[3])
@@ -383,8 +532,9 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
             return LOS_GAIN_ZERO, i
         if not (finite(xi) and finite(gamma)):
             return NONFINITE + 2, i
-        alpha = virtual_control(p.kt, delta[i], bound, bound_rate, xi, gamma, s, L_used, Phi[i], p.ell,
-                                p.alpha_limits[i])
+        alpha = virtual_control(
+            p.kt, delta[i], bound, bound_rate, xi, gamma, s, L_used, Phi[i], p.ell, p.alpha_limits[i]
+        )
         if p.turn_first and i < 2:
             alpha = turn_first_command(weights[i], alpha, turn_alpha[i])
         if i == 0 and p.surge_floor:
@@ -406,8 +556,7 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
         alpha_c_rate = filter_rate(p.kt, alpha, alpha_c, p.kappa_filter[i])
         if not (finite(v_e) and finite(alpha_c_rate)):
             return NONFINITE + 4, i
-        tau = hinf_law(p.kt, p.t_inverse[i], alpha_c_rate, P[i], gamma, xi, bound, L[i], v_e, p.lambda_z2,
-                       p.upsilon)
+        tau = hinf_law(p.kt, p.t_inverse[i], alpha_c_rate, P[i], gamma, xi, bound, L[i], v_e, p.lambda_z2, p.upsilon)
         if not finite(tau):
             return NONFINITE + 5, i
         cs[ALPHA_C, i] = alpha_c + p.dt * alpha_c_rate
@@ -458,10 +607,18 @@ class PaperController(Controller):
         self.state = np.zeros((STATE_ROWS, 3))
 
     def compute(self, t, eta, nu, reference, saturated):
-        code, channel = self._control(self.kernel, self.state, float(t), tuple(eta), tuple(nu), reference,
-                                      tuple(bool(s) for s in saturated), self.out)
+        code, channel = self._control(
+            self.kernel,
+            self.state,
+            float(t),
+            tuple(eta),
+            tuple(nu),
+            reference,
+            tuple(bool(s) for s in saturated),
+            self.out,
+        )
         if code != OK:
             raise SimulationFailure("uqr"[channel], failure_reason(code))
         o = self.out.tolist()
-        diagnostics = tuple(tuple(o[3 + 3 * j: 6 + 3 * j]) for j in range(len(DIAGNOSTICS)))
-        return ControlOutput(tuple(o[COMMAND:COMMAND + 3]), diagnostics[7], diagnostics, tuple(o[0:3]))
+        diagnostics = tuple(tuple(o[3 + 3 * j : 6 + 3 * j]) for j in range(len(DIAGNOSTICS)))
+        return ControlOutput(tuple(o[COMMAND : COMMAND + 3]), diagnostics[7], diagnostics, tuple(o[0:3]))

@@ -87,7 +87,7 @@ class ExponentialPredefinedTimeTerm:
 
     def settling_time(self, x0: float) -> float:
         """Settling time of x' = -Phi(x) from x0: T_c (1 - exp(-|x0|^p))."""
-        return self.Tc * -math.expm1(-abs(x0) ** self.p)
+        return self.Tc * -math.expm1(-(abs(x0) ** self.p))
 
     def settling_time_bound(self) -> float:
         return self.Tc
@@ -95,10 +95,13 @@ class ExponentialPredefinedTimeTerm:
 
 @dataclass(frozen=True)
 class PredefinedPiParams(PaperParams):
-    pd_form: str = param("pi", kind="str", choices=("pi", "exponential"),
-                         doc="Jimenez-Rodriguez et al. 2020 (pi-form) or Sanchez-Torres et al. 2018 (exponential)")
+    pd_form: str = param(
+        "pi",
+        kind="str",
+        choices=("pi", "exponential"),
+        doc="Jimenez-Rodriguez et al. 2020 (pi-form) or Sanchez-Torres et al. 2018 (exponential)",
+    )
     pd_p: float = param(0.5, gt=0, le=1, doc="exponent p of the term (0 < p <= 1)")
-
 
 
 TERMS = {"pi": PiPredefinedTimeTerm, "exponential": ExponentialPredefinedTimeTerm}

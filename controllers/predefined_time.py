@@ -31,14 +31,14 @@ class KTerm(NamedTuple):
     """Which term and its constants (unused fields are 0)."""
 
     form: int
-    gain: float = 0.0    # c of k(x); k1 of F(x); pi / (p T_c) of the pi-form
-    a: float = 0.0       # first exponent
-    b: float = 0.0       # second exponent
-    c: float = 0.0       # 2^-theta of k(x)
+    gain: float = 0.0  # c of k(x); k1 of F(x); pi / (p T_c) of the pi-form
+    a: float = 0.0  # first exponent
+    b: float = 0.0  # second exponent
+    c: float = 0.0  # 2^-theta of k(x)
     zeta: float = 0.0
-    outer: float = 0.0   # 2 - varphi of k(x)
-    k2: float = 0.0      # k2 of F(x)
-    p: float = 0.0       # p of the pi- and exponential forms
+    outer: float = 0.0  # 2 - varphi of k(x)
+    k2: float = 0.0  # k2 of F(x)
+    p: float = 0.0  # p of the pi- and exponential forms
     Tc: float = 0.0
 
 
@@ -46,14 +46,14 @@ class KTerm(NamedTuple):
 def predefined_time_term(x, gain, inner, two_theta, inv_2_theta, zeta, outer):
     """k(x) of Lemma 2 from its precomputed constants."""
     ax = abs(x)
-    return math.copysign(gain * ax ** inner * (ax ** two_theta * inv_2_theta + zeta) ** outer, x)
+    return math.copysign(gain * ax**inner * (ax**two_theta * inv_2_theta + zeta) ** outer, x)
 
 
 @compiled
 def fixed_time_term(x, k1, k2, a, b):
     """F(x) = k1 sig(x)^a + k2 sig(x)^b (``fixed_time.py``)."""
     ax = abs(x)
-    return math.copysign(k1 * ax ** a + k2 * ax ** b, x)
+    return math.copysign(k1 * ax**a + k2 * ax**b, x)
 
 
 @compiled
@@ -68,7 +68,7 @@ def pi_term(x, gain, p):
 def exponential_term(x, p, Tc):
     """1 / (p T_c) exp(|x|^p) sig(x)^(1-p) (``predefined_pi.py``)."""
     ax = abs(x)
-    return math.copysign(math.exp(ax ** p) * ax ** (1.0 - p) / (p * Tc), x)
+    return math.copysign(math.exp(ax**p) * ax ** (1.0 - p) / (p * Tc), x)
 
 
 @compiled
@@ -100,8 +100,15 @@ class PredefinedTimeTerm:
         return 2.0 * self.theta * self.varphi - 2.0 * self.theta + 1.0
 
     def kterm(self) -> KTerm:
-        return KTerm(PREDEFINED, gain=self.gain, a=self.inner_exponent, b=2.0 * self.theta,
-                     c=2.0 ** -self.theta, zeta=self.zeta, outer=2.0 - self.varphi)
+        return KTerm(
+            PREDEFINED,
+            gain=self.gain,
+            a=self.inner_exponent,
+            b=2.0 * self.theta,
+            c=2.0**-self.theta,
+            zeta=self.zeta,
+            outer=2.0 - self.varphi,
+        )
 
     def __call__(self, x):
         return k_term(self.kterm(), x)

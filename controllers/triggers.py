@@ -71,7 +71,7 @@ HELD, ETA = 0, 1  # rows of a trigger's state array (3 channels each)
 class TriggerKernel(NamedTuple):
     """Every built-in trigger's parameters for the compiled update (unused ones 0)."""
 
-    kind: int                # RELATIVE (the paper's, and mu constant with d_mu = 0), PERIODIC, FIXED, DYNAMIC
+    kind: int  # RELATIVE (the paper's, and mu constant with d_mu = 0), PERIODIC, FIXED, DYNAMIC
     mu0: tuple = (0.0, 0.0, 0.0)
     d_mu: tuple = (0.0, 0.0, 0.0)
     j: tuple = (0.0, 0.0, 0.0)
@@ -207,8 +207,9 @@ class CompiledTrigger(Trigger):
         return tuple(self.state[HELD])
 
     def update(self, k, t, output):
-        return self._update(self.kernel, self.state, int(k), float(t), tuple(output.command),
-                              tuple(output.velocity_error))
+        return self._update(
+            self.kernel, self.state, int(k), float(t), tuple(output.command), tuple(output.velocity_error)
+        )
 
 
 def check_jbar(prefix, j, j_bar, mu, mu_name):
@@ -218,27 +219,44 @@ def check_jbar(prefix, j, j_bar, mu, mu_name):
     for i, ch in enumerate("uqr"):
         need = j[i] / (1.0 - mu[i])
         if not j_bar[i] > need:
-            raise ScenarioError(f"{prefix}.j_bar[{i}]", j_bar[i],
-                                f"j_bar > j / (1 - {mu_name}) = {need:.4g} in channel {ch}")
+            raise ScenarioError(
+                f"{prefix}.j_bar[{i}]", j_bar[i], f"j_bar > j / (1 - {mu_name}) = {need:.4g} in channel {ch}"
+            )
 
 
 @dataclass(frozen=True)
 class DynamicRelativeThresholdParams:
-    mu0: tuple = param([0.02, 0.02, 0.02], kind="floats", length=3, gt=0, lt=1,
-                       doc="mu(0) per channel [u, q, r]; Table 3 (r shares q's values, NOTES 11)")
-    d_mu: tuple = param([1.0, 1.0, 1.0], kind="floats", length=3, ge=0,
-                        doc="decay rate of mu, (51); not in Table 3 (NOTES 11): 1 halves mu0 = 0.02 "
-                            "in 50 s, so the threshold tightens slowly over the 40 s run")
-    j: tuple = param([2.5, 10.5, 10.5], kind="floats", length=3, gt=0,
-                     doc="absolute threshold j (N, N m); Table 3 (NOTES 11)")
-    j_bar: tuple = param([12.5, 20.5, 20.5], kind="floats", length=3, gt=0,
-                         doc="jbar > j / (1 - mu0); Table 3 (NOTES 11)")
-    epsilon: tuple = param([3.0, 3.0, 3.0], kind="floats", length=3, gt=0,
-                           doc="smoothing width eps of (48); Table 3")
-    transmit: str = param("paper", kind="str", choices=("paper", "command"),
-                          doc="what is transmitted: n_v of (48) as printed ('paper'), or the H-infinity "
-                              "command tau_av itself with the same threshold (50) and mu (51) ('command'; "
-                              "docs/triggers.md: (48) takes its sign from v_e, not from the command)")
+    mu0: tuple = param(
+        [0.02, 0.02, 0.02],
+        kind="floats",
+        length=3,
+        gt=0,
+        lt=1,
+        doc="mu(0) per channel [u, q, r]; Table 3 (r shares q's values, NOTES 11)",
+    )
+    d_mu: tuple = param(
+        [1.0, 1.0, 1.0],
+        kind="floats",
+        length=3,
+        ge=0,
+        doc="decay rate of mu, (51); not in Table 3 (NOTES 11): 1 halves mu0 = 0.02 "
+        "in 50 s, so the threshold tightens slowly over the 40 s run",
+    )
+    j: tuple = param(
+        [2.5, 10.5, 10.5], kind="floats", length=3, gt=0, doc="absolute threshold j (N, N m); Table 3 (NOTES 11)"
+    )
+    j_bar: tuple = param(
+        [12.5, 20.5, 20.5], kind="floats", length=3, gt=0, doc="jbar > j / (1 - mu0); Table 3 (NOTES 11)"
+    )
+    epsilon: tuple = param([3.0, 3.0, 3.0], kind="floats", length=3, gt=0, doc="smoothing width eps of (48); Table 3")
+    transmit: str = param(
+        "paper",
+        kind="str",
+        choices=("paper", "command"),
+        doc="what is transmitted: n_v of (48) as printed ('paper'), or the H-infinity "
+        "command tau_av itself with the same threshold (50) and mu (51) ('command'; "
+        "docs/triggers.md: (48) takes its sign from v_e, not from the command)",
+    )
 
     def check(self, prefix):
         check_jbar(prefix, self.j, self.j_bar, self.mu0, "mu0")
@@ -259,17 +277,30 @@ def _check_mbar(prefix, m, m_bar):
 
     for i, ch in enumerate("uqr"):
         if m_bar[i] != 0.0 and not m_bar[i] > m[i]:
-            raise ScenarioError(f"{prefix}.m_bar[{i}]", m_bar[i],
-                                f"0 (send tau itself) or m_bar > m = {m[i]:g} in channel {ch} (Xing et al. 2017)")
+            raise ScenarioError(
+                f"{prefix}.m_bar[{i}]",
+                m_bar[i],
+                f"0 (send tau itself) or m_bar > m = {m[i]:g} in channel {ch} (Xing et al. 2017)",
+            )
 
 
 @dataclass(frozen=True)
 class FixedThresholdParams:
-    m: tuple = param(_J, kind="floats", length=3, gt=0,
-                     doc="threshold m (N, N m) per channel; default: Table 3's j, the absolute part of the "
-                         "paper's threshold, so that the two triggers differ only in the relative part")
-    m_bar: tuple = param(_JBAR, kind="floats", length=3, ge=0,
-                         doc="robustifying amplitude mbar > m (0: send tau); default: Table 3's jbar")
+    m: tuple = param(
+        _J,
+        kind="floats",
+        length=3,
+        gt=0,
+        doc="threshold m (N, N m) per channel; default: Table 3's j, the absolute part of the "
+        "paper's threshold, so that the two triggers differ only in the relative part",
+    )
+    m_bar: tuple = param(
+        _JBAR,
+        kind="floats",
+        length=3,
+        ge=0,
+        doc="robustifying amplitude mbar > m (0: send tau); default: Table 3's jbar",
+    )
     epsilon: tuple = param(_EPS, kind="floats", length=3, gt=0, doc="smoothing width eps; default: Table 3's")
 
     def check(self, prefix):
@@ -278,8 +309,14 @@ class FixedThresholdParams:
 
 @dataclass(frozen=True)
 class RelativeThresholdParams:
-    mu: tuple = param([0.02, 0.02, 0.02], kind="floats", length=3, gt=0, lt=1,
-                      doc="constant relative threshold mu; default: Table 3's mu0")
+    mu: tuple = param(
+        [0.02, 0.02, 0.02],
+        kind="floats",
+        length=3,
+        gt=0,
+        lt=1,
+        doc="constant relative threshold mu; default: Table 3's mu0",
+    )
     j: tuple = param(_J, kind="floats", length=3, gt=0, doc="absolute threshold j; default: Table 3's")
     j_bar: tuple = param(_JBAR, kind="floats", length=3, gt=0, doc="jbar > j / (1 - mu); default: Table 3's")
     epsilon: tuple = param(_EPS, kind="floats", length=3, gt=0, doc="smoothing width eps; default: Table 3's")
@@ -290,8 +327,12 @@ class RelativeThresholdParams:
 
 @dataclass(frozen=True)
 class DynamicThresholdParams(FixedThresholdParams):
-    lam: float = param(1.0, gt=0, doc="decay rate lambda (1/s) of eta; with theta = 1 s the threshold "
-                                      "can grow to 2 m while the error stays small")
+    lam: float = param(
+        1.0,
+        gt=0,
+        doc="decay rate lambda (1/s) of eta; with theta = 1 s the threshold "
+        "can grow to 2 m while the error stays small",
+    )
     theta: float = param(1.0, gt=0, doc="weight theta (s) of the static condition")
     eta0: float = param(0.0, ge=0, doc="eta(0) (N s): 0 starts as the fixed threshold")
 
@@ -303,9 +344,15 @@ class DynamicRelativeThresholdTrigger(CompiledTrigger):
 
     @staticmethod
     def kernel_params(params, scenario):
-        return TriggerKernel(RELATIVE, mu0=tuple(params.mu0), d_mu=tuple(params.d_mu), j=tuple(params.j),
-                             j_bar=tuple(params.j_bar), epsilon=tuple(params.epsilon),
-                             send_command=params.transmit == "command")
+        return TriggerKernel(
+            RELATIVE,
+            mu0=tuple(params.mu0),
+            d_mu=tuple(params.d_mu),
+            j=tuple(params.j),
+            j_bar=tuple(params.j_bar),
+            epsilon=tuple(params.epsilon),
+            send_command=params.transmit == "command",
+        )
 
     def mu(self, t):
         """mu(t) = mu0 / (1 + d_mu mu0 t), the solution of (51)."""
@@ -334,8 +381,9 @@ class FixedThresholdTrigger(CompiledTrigger):
 
     def command(self, i, output):
         """w of channel i: tau plus the robustifying term."""
-        return robust_command(float(output.command[i]), float(output.velocity_error[i]), self.kernel.m_bar[i],
-                              self.kernel.epsilon[i])
+        return robust_command(
+            float(output.command[i]), float(output.velocity_error[i]), self.kernel.m_bar[i], self.kernel.epsilon[i]
+        )
 
 
 class RelativeThresholdTrigger(DynamicRelativeThresholdTrigger):
@@ -345,8 +393,14 @@ class RelativeThresholdTrigger(DynamicRelativeThresholdTrigger):
 
     @staticmethod
     def kernel_params(params, scenario):
-        return TriggerKernel(RELATIVE, mu0=tuple(params.mu), d_mu=(0.0, 0.0, 0.0), j=tuple(params.j),
-                             j_bar=tuple(params.j_bar), epsilon=tuple(params.epsilon))
+        return TriggerKernel(
+            RELATIVE,
+            mu0=tuple(params.mu),
+            d_mu=(0.0, 0.0, 0.0),
+            j=tuple(params.j),
+            j_bar=tuple(params.j_bar),
+            epsilon=tuple(params.epsilon),
+        )
 
 
 class DynamicThresholdTrigger(FixedThresholdTrigger):
@@ -356,9 +410,16 @@ class DynamicThresholdTrigger(FixedThresholdTrigger):
 
     @staticmethod
     def kernel_params(params, scenario):
-        return TriggerKernel(DYNAMIC, m=tuple(params.m), m_bar=tuple(params.m_bar), epsilon=tuple(params.epsilon),
-                             lam=float(params.lam), theta=float(params.theta), eta0=float(params.eta0),
-                             dt=float(scenario.simulation.dt))
+        return TriggerKernel(
+            DYNAMIC,
+            m=tuple(params.m),
+            m_bar=tuple(params.m_bar),
+            epsilon=tuple(params.epsilon),
+            lam=float(params.lam),
+            theta=float(params.theta),
+            eta0=float(params.eta0),
+            dt=float(scenario.simulation.dt),
+        )
 
     @property
     def eta(self):

@@ -32,8 +32,8 @@ def main():
     args = ap.parse_args()
 
     scenario = load_scenario(args.scenario)
-    model = load_model(scenario)                # scene.xml, timestep and ranges from the scenario
-    data = mjcb.initial_data(scenario, model)   # the scenario's [initial] state
+    model = load_model(scenario)  # scene.xml, timestep and ranges from the scenario
+    data = mjcb.initial_data(scenario, model)  # the scenario's [initial] state
     steps = int(round(args.duration / model.opt.timestep))
 
     with mjcb.ControlCallback(scenario, model, data) as control:
@@ -58,10 +58,14 @@ def main():
     ref = scenario.reference.sample(t).p
     distance = math.dist(eta[:3], ref)
     events = [sum(row[5][i] for row in control.log) for i in range(3)]
-    print(f"t = {t:.3f} s: position {tuple(round(x, 3) for x in eta[:3])} m (NED), "
-          f"reference {tuple(round(x, 3) for x in ref)} m, distance {distance:.3f} m")
-    print(f"{len(control.log)} samples, trigger events (u, q, r) = {tuple(int(e) for e in events)}, "
-          f"last applied torques {tuple(round(x, 2) for x in applied)}")
+    print(
+        f"t = {t:.3f} s: position {tuple(round(x, 3) for x in eta[:3])} m (NED), "
+        f"reference {tuple(round(x, 3) for x in ref)} m, distance {distance:.3f} m"
+    )
+    print(
+        f"{len(control.log)} samples, trigger events (u, q, r) = {tuple(int(e) for e in events)}, "
+        f"last applied torques {tuple(round(x, 2) for x in applied)}"
+    )
 
 
 if __name__ == "__main__":

@@ -57,7 +57,13 @@ def run_cli(tmp_path):
 
     def run(*args, timeout=60):
         env = dict(os.environ, MUJOCO_GL="egl", PYTHONWARNINGS="ignore")
-        return subprocess.run([sys.executable, "-m", "auv_mujoco.cli", *args], cwd=tmp_path,
-                              capture_output=True, text=True, timeout=timeout, env=env)
+        return subprocess.run(
+            [sys.executable, "-m", "auv_mujoco.cli", *args],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            env=env,
+        )
 
     return run

@@ -66,8 +66,13 @@ def test_varied_start_tracks(index):
 
 def test_literal_reading_fails_cleanly(tmp_path):
     out = tmp_path / "literal"
-    proc = subprocess.run([sys.executable, "-m", "auv_mujoco.cli", "run", "--scenario", "paper-literal",
-                           "--json", "--out", str(out)], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    proc = subprocess.run(
+        [sys.executable, "-m", "auv_mujoco.cli", "run", "--scenario", "paper-literal", "--json", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
     assert proc.returncode == 3, proc.stderr
     assert "Traceback" not in proc.stderr
     summary = json.loads(proc.stdout)
@@ -83,8 +88,14 @@ def test_literal_reading_fails_cleanly(tmp_path):
 
 
 def _row(completed=True, settle=1.0, violations=0, reverse=0.0, turns=0.0, ref_turns=0.0):
-    return {"completed": completed, "distance_to_reference.settling_time": settle, "bound_violations": violations,
-            "reverse_fraction_after_tc": reverse, "net_yaw_turns": turns, "reference_turns": ref_turns}
+    return {
+        "completed": completed,
+        "distance_to_reference.settling_time": settle,
+        "bound_violations": violations,
+        "reverse_fraction_after_tc": reverse,
+        "net_yaw_turns": turns,
+        "reference_turns": ref_turns,
+    }
 
 
 def test_envelope_judge_applies_the_issue_targets():

@@ -43,8 +43,7 @@ def time_to_origin(term, x0):
 @pytest.mark.parametrize("a,b,ratio", [(0.5, 1.5, 1.0), (0.6, 1.4, 2.0), (0.3, 2.5, 0.5)])
 def test_tight_bound_is_the_integral_to_infinity(a, b, ratio):
     term = FixedTimeTerm(0.7, 0.7 * ratio, a, b)
-    numeric = quad(lambda x: 1.0 / term(x), 0.0, 1.0)[0] + quad(lambda x: 1.0 / term(x), 1.0,
-                                                                         math.inf)[0]
+    numeric = quad(lambda x: 1.0 / term(x), 0.0, 1.0)[0] + quad(lambda x: 1.0 / term(x), 1.0, math.inf)[0]
     # quadrature of a smooth, integrable integrand: agrees to ~1e-8 relative
     assert term.tight_bound() == pytest.approx(numeric, rel=1e-6)
     # Polyakov's bound adds the two pieces' worst cases: strictly conservative
@@ -67,8 +66,7 @@ def test_fixed_time_ode_settles_within_the_tight_bound_from_far_away():
     hit = lambda t, x: x[0] - 1e-8
     hit.terminal = True
     for x0 in (0.5, 10.0, 1e4):
-        sol = solve_ivp(lambda t, x: [-term(x[0])], (0.0, 20.0), [x0], events=hit, rtol=1e-10,
-                        atol=1e-12)
+        sol = solve_ivp(lambda t, x: [-term(x[0])], (0.0, 20.0), [x0], events=hit, rtol=1e-10, atol=1e-12)
         t_hit = sol.t_events[0][0]
         # the integrator agrees with the quadrature (stopping 1e-8 short of 0 costs
         # 2 sqrt(1e-8) / k1 = 2.5e-4 s), and never exceeds the fixed-time bound
@@ -107,8 +105,9 @@ def test_pi_form_is_the_fixed_time_family_with_tight_gains():
     assert [ft(x) for x in xs] == pytest.approx([pi(x) for x in xs], rel=1e-12, abs=0)
 
 
-@pytest.mark.parametrize("term", [FixedTimeTerm(0.8, 0.8, 0.5, 1.5), PiPredefinedTimeTerm(0.5, 5.0),
-                                  ExponentialPredefinedTimeTerm(0.5, 5.0)])
+@pytest.mark.parametrize(
+    "term", [FixedTimeTerm(0.8, 0.8, 0.5, 1.5), PiPredefinedTimeTerm(0.5, 5.0), ExponentialPredefinedTimeTerm(0.5, 5.0)]
+)
 def test_terms_are_odd(term):
     xs = [-4.0, -0.3, 0.0, 0.2, 5.0]
     # sign-symmetric operations on |x|: exactly odd
@@ -123,10 +122,13 @@ def scenario_with(controller, extra=()):
     return build_scenario(raw, label)
 
 
-@pytest.mark.parametrize("name,cls,term", [
-    ("fixed-time", FixedTimeController, FixedTimeTerm(0.8, 0.8, 0.5, 1.5)),
-    ("predefined-pi", PredefinedPiController, PiPredefinedTimeTerm(0.5, 5.0)),
-])
+@pytest.mark.parametrize(
+    "name,cls,term",
+    [
+        ("fixed-time", FixedTimeController, FixedTimeTerm(0.8, 0.8, 0.5, 1.5)),
+        ("predefined-pi", PredefinedPiController, PiPredefinedTimeTerm(0.5, 5.0)),
+    ],
+)
 def test_baseline_is_the_paper_controller_with_its_term_everywhere(name, cls, term):
     """A paper controller whose k(x) is swapped by hand for the baseline's term
     gives the baseline's run sample for sample: the term is used in (36), the

@@ -24,14 +24,25 @@ from auv_mujoco.simulation import simulate
 # The repair options of PaperParams set explicitly (not read from the default
 # scenario, which is being changed): with them some random draws track and
 # others fail within a second, so both paths are exercised.
-TRACKING = ['controller.los_sign="target-ahead"', "controller.lookahead=2.0", "controller.rho_d=2.0",
-            'controller.bound_init="scaled"', "controller.alpha_limits=[2, 1, 1]",
-            'uncertainty.mode="random"', "uncertainty.delta=1.0",
-            # the never-stop mechanisms off, so that the failure paths stay exercised
-            # (tests/test_never_stop.py runs the batch with them on)
-            "controller.bound_margin=1.0", "controller.turn_first=[-inf, -inf]", "controller.gain_floor=0.0",
-            "controller.lookahead_speed_gain=0.0", 'controller.guidance="pursuit"', "controller.surge_min=-inf",
-            "controller.lookahead_final=2.0", "controller.lookahead_tau=inf"]
+TRACKING = [
+    'controller.los_sign="target-ahead"',
+    "controller.lookahead=2.0",
+    "controller.rho_d=2.0",
+    'controller.bound_init="scaled"',
+    "controller.alpha_limits=[2, 1, 1]",
+    'uncertainty.mode="random"',
+    "uncertainty.delta=1.0",
+    # the never-stop mechanisms off, so that the failure paths stay exercised
+    # (tests/test_never_stop.py runs the batch with them on)
+    "controller.bound_margin=1.0",
+    "controller.turn_first=[-inf, -inf]",
+    "controller.gain_floor=0.0",
+    "controller.lookahead_speed_gain=0.0",
+    'controller.guidance="pursuit"',
+    "controller.surge_min=-inf",
+    "controller.lookahead_final=2.0",
+    "controller.lookahead_tau=inf",
+]
 
 
 def _scenario(duration, extra=()):
@@ -48,8 +59,13 @@ def _abeam_run(scenario):
     fail at t = 0 in channel u with nothing logged, in both loops."""
     ref = scenario.reference.sample(0.0)
     pt = target_point(ref, scenario.controller.params.lookahead)[0]
-    return RunSet(np.array([[pt[0], pt[1] - 1.0, pt[2], 0.0, 0.0]]), np.zeros((1, 5)), np.array([5]),
-                  np.array([1.0]), np.array([99]))
+    return RunSet(
+        np.array([[pt[0], pt[1] - 1.0, pt[2], 0.0, 0.0]]),
+        np.zeros((1, 5)),
+        np.array([5]),
+        np.array([1.0]),
+        np.array([99]),
+    )
 
 
 def _pitch_run(scenario):
@@ -60,8 +76,7 @@ def _pitch_run(scenario):
 
 
 def _concat(*sets):
-    return RunSet(*(np.concatenate([getattr(a, k) for a in sets]) for k in ("eta0", "nu0", "seed", "phase",
-                                                                               "index")))
+    return RunSet(*(np.concatenate([getattr(a, k) for a in sets]) for k in ("eta0", "nu0", "seed", "phase", "index")))
 
 
 def _flat(d, prefix=""):
@@ -98,10 +113,14 @@ def exact_comparison():
     for i in range(runs.n):
         single = simulate(runs.member_scenario(sc, i))
         member = batch.member(i)
-        out.append(dict(shape=[single.log.shape, member.log.shape],
-                        equal=single.log.shape == member.log.shape and np.array_equal(single.log, member.log),
-                        failures=[single.failure, batch.failures[i]],
-                        summaries=[single.summary(), batch.summaries[i]]))
+        out.append(
+            dict(
+                shape=[single.log.shape, member.log.shape],
+                equal=single.log.shape == member.log.shape and np.array_equal(single.log, member.log),
+                failures=[single.failure, batch.failures[i]],
+                summaries=[single.summary(), batch.summaries[i]],
+            )
+        )
     return out
 
 
@@ -150,8 +169,9 @@ def test_streamed_summaries_equal_summarize_of_full_log():
     assert batch.summaries[-1]["samples"] == 1  # the pitch run: sample 0 logged, then the plant failed
     for i in range(runs.n):
         m = batch.member(i)
-        plain = Results(log=m.log, layout=m.layout, scenario=m.scenario, failure=m.failure,
-                        wall_time_s=m.wall_time_s, plant=m.plant)
+        plain = Results(
+            log=m.log, layout=m.layout, scenario=m.scenario, failure=m.failure, wall_time_s=m.wall_time_s, plant=m.plant
+        )
         _assert_summaries_equal(metrics.summarize(plain), batch.summaries[i], skip=("wall_time_s",))
 
 
@@ -185,8 +205,15 @@ def test_batch_rejects_bad_log_every_and_runs_mujoco_members_one_by_one():
         simulate_batch(sc, log_every=0)
 
 
-@pytest.mark.parametrize("trigger", [{"name": "periodic", "every": 3}, {"name": "dynamic-threshold"},
-                                     {"name": "fixed-threshold"}, {"name": "relative-threshold"}])
+@pytest.mark.parametrize(
+    "trigger",
+    [
+        {"name": "periodic", "every": 3},
+        {"name": "dynamic-threshold"},
+        {"name": "fixed-threshold"},
+        {"name": "relative-threshold"},
+    ],
+)
 def test_other_triggers_batch_member_equals_single_run(trigger):
     # the other registered triggers through the same kernel
     from auv_mujoco.scenario import build_scenario

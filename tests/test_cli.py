@@ -14,9 +14,22 @@ import pytest
 from conftest import REPAIRED, parse_strict_json
 
 SHORT = ("--set", "simulation.duration=0.5")
-KEYS = {"completed", "failure", "samples", "mean_abs_error", "max_abs_error_after_tc", "settling_time",
-        "bound_violations", "triggers", "saved", "saturated_fraction", "reverse_fraction_after_tc",
-        "net_yaw_turns", "distance_to_reference", "wall_time_s"}
+KEYS = {
+    "completed",
+    "failure",
+    "samples",
+    "mean_abs_error",
+    "max_abs_error_after_tc",
+    "settling_time",
+    "bound_violations",
+    "triggers",
+    "saved",
+    "saturated_fraction",
+    "reverse_fraction_after_tc",
+    "net_yaw_turns",
+    "distance_to_reference",
+    "wall_time_s",
+}
 
 
 def sets(*overrides):
@@ -80,7 +93,9 @@ def test_literal_paper_configuration_fails_cleanly(run_cli, tmp_path, json_flag)
     # The literal reading of the paper does not survive its own scenario (models/paper-literal.toml):
     # exit 3, a failure naming the channel and the reason, no traceback, results written.
     out = tmp_path / "literal"
-    args = ["run", "--scenario", "paper-literal", "--out", str(out), "--no-progress"] + (["--json"] if json_flag else [])
+    args = ["run", "--scenario", "paper-literal", "--out", str(out), "--no-progress"] + (
+        ["--json"] if json_flag else []
+    )
     p = run_cli(*args, timeout=120)
     assert p.returncode == 3, (p.returncode, p.stderr[-2000:])
     assert "Traceback" not in p.stderr and "Traceback" not in p.stdout
@@ -104,8 +119,14 @@ def test_literal_paper_configuration_fails_cleanly(run_cli, tmp_path, json_flag)
 def test_exit_code_is_3_for_a_failed_run_whatever_the_controller(run_cli, tmp_path):
     # theta(0) = 1.5 rad pitching up at 10 rad/s crosses pi/2 (Assumption 4) after 7.1 ms whatever
     # the controller commands: a failed run, so exit 3 and completed false, JSON valid.
-    p = run_cli("run", "--json", "--out", str(tmp_path / "fails"), *SHORT,
-                *sets("initial.eta=[1.5, 9.5, 9.5, 1.5, 0]", "initial.nu=[0, 0, 0, 10, 0]"))
+    p = run_cli(
+        "run",
+        "--json",
+        "--out",
+        str(tmp_path / "fails"),
+        *SHORT,
+        *sets("initial.eta=[1.5, 9.5, 9.5, 1.5, 0]", "initial.nu=[0, 0, 0, 10, 0]"),
+    )
     assert p.returncode == 3, p.stderr
     s = one_json_object(p.stdout)
     check_schema(s)
@@ -157,8 +178,9 @@ def test_out_path_that_is_a_file_is_bad_input(run_cli, tmp_path):
 def test_start_on_the_los_target_is_refused_before_simulating(run_cli, tmp_path):
     # exactly on the reference with the paper's LOS: rho_e = 0, the LOS angles are undefined
     out = tmp_path / "zero"
-    p = run_cli("run", "--json", "--scenario", "paper-literal", "--set", "initial.eta=[0, 10, 10, 0, 0]",
-                "--out", str(out))
+    p = run_cli(
+        "run", "--json", "--scenario", "paper-literal", "--set", "initial.eta=[0, 10, 10, 0, 0]", "--out", str(out)
+    )
     assert p.returncode == 2 and "initial.eta" in p.stderr and "Traceback" not in p.stderr, p.stderr
     assert not out.exists()
 
@@ -169,8 +191,9 @@ def test_failure_at_the_first_sample_still_gives_valid_json_and_files(run_cli, t
     from auv_mujoco.results import Results
 
     out = tmp_path / "zero"
-    p = run_cli("run", "--json", "--scenario", "paper-literal", "--set", "initial.nu=[1e300, 0, 0, 0, 0]",
-                "--out", str(out))
+    p = run_cli(
+        "run", "--json", "--scenario", "paper-literal", "--set", "initial.nu=[1e300, 0, 0, 0, 0]", "--out", str(out)
+    )
     assert p.returncode == 3, p.stderr
     assert Results.load(out).samples == 0  # was: "cannot reshape array of size 0"
     s = one_json_object(p.stdout)

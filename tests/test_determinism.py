@@ -70,8 +70,9 @@ def test_out_of_order_draw_is_refused():
 
 
 def test_same_seed_gives_identical_runs(repaired):
-    sc = repaired.with_overrides(['uncertainty.mode="random"', "uncertainty.delta=1.0", "simulation.duration=0.3",
-                                  "simulation.seed=42"])
+    sc = repaired.with_overrides(
+        ['uncertainty.mode="random"', "uncertainty.delta=1.0", "simulation.duration=0.3", "simulation.seed=42"]
+    )
     a = simulate(sc)
     b = simulate(sc)
     assert a.samples == b.samples == sc.simulation.n_steps + 1
@@ -80,5 +81,3 @@ def test_same_seed_gives_identical_runs(repaired):
     assert not np.array_equal(a["uncertainty"], c["uncertainty"])
     # the logged Delta is the stream's, row by row (Delta in force over each sample)
     assert np.array_equal(a["uncertainty"], draws(UncertaintyStream("random", 1.0, 42), a.samples))
-
-

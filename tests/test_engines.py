@@ -48,8 +48,7 @@ CHILD = textwrap.dedent("""
 def test_compiled_kernel_equals_plain_python_over_one_second(tmp_path):
     out = tmp_path / "plain.npy"
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    proc = subprocess.run([sys.executable, "-c", CHILD, str(out)], env=env, capture_output=True, text=True,
-                          timeout=300)
+    proc = subprocess.run([sys.executable, "-c", CHILD, str(out)], env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     plain = np.load(out)
     compiled = simulate(load_scenario(None, ["simulation.duration=1.0"]), engine="compiled")
@@ -78,8 +77,9 @@ def test_engines_agree_on_the_paper_scenario_summary(both_engines):
         assert b["mean_abs_error"][key] == pytest.approx(a["mean_abs_error"][key], rel=0.01)
     for ch in "uqr":
         assert abs(a["triggers"][ch] - b["triggers"][ch]) <= 3
-    assert b["distance_to_reference"]["mean_after_tc"] == pytest.approx(a["distance_to_reference"]["mean_after_tc"],
-                                                                        rel=0.01)
+    assert b["distance_to_reference"]["mean_after_tc"] == pytest.approx(
+        a["distance_to_reference"]["mean_after_tc"], rel=0.01
+    )
 
 
 def test_unknown_engine_is_refused():
@@ -126,9 +126,11 @@ class PursuitController(Controller):
     def compute(self, t, eta, nu, reference, saturated):
         p = self.p
         rho, elevation, azimuth = self.bearing(eta, reference.p)
-        command = (p.speed_gain * rho * math.cos(azimuth),
-                   p.heading_gain * elevation - p.damping * nu[3],
-                   p.heading_gain * azimuth - p.damping * nu[4])
+        command = (
+            p.speed_gain * rho * math.cos(azimuth),
+            p.heading_gain * elevation - p.damping * nu[3],
+            p.heading_gain * azimuth - p.damping * nu[4],
+        )
         los = (rho, elevation, azimuth)
         return ControlOutput(command, (0.0, 0.0, 0.0), (los,), tuple(reference.p))
 
@@ -158,8 +160,11 @@ def test_plugin_controller_runs_in_the_python_loop(pursuit_plugin):
     for k in (0, 1000, 15000):
         eta, nu = tuple(res["eta"][k]), tuple(res["nu"][k])
         rho, elevation, azimuth = PursuitController.bearing(eta, tuple(res["reference"][k]))
-        expect = (p.speed_gain * rho * math.cos(azimuth), p.heading_gain * elevation - p.damping * nu[3],
-                  p.heading_gain * azimuth - p.damping * nu[4])
+        expect = (
+            p.speed_gain * rho * math.cos(azimuth),
+            p.heading_gain * elevation - p.damping * nu[3],
+            p.heading_gain * azimuth - p.damping * nu[4],
+        )
         np.testing.assert_allclose(res["command"][k], expect, rtol=1e-12, atol=1e-12)
         # periodic trigger, every sample: held = command; saturation (6) on it
         np.testing.assert_array_equal(res["held"][k], res["command"][k])
@@ -178,8 +183,22 @@ def test_plugin_controller_in_a_batch_and_the_cli(pursuit_plugin, tmp_path):
     assert batch.engine == "python"
     single = simulate(sc)
     np.testing.assert_array_equal(batch.member(1).log, single.log)
-    rc = cli.main(["run", "--set", pursuit_plugin[0], "--set", pursuit_plugin[1], "--set", "simulation.duration=0.2",
-                   "--engine", "compiled", "--out", str(tmp_path / "run"), "--json"])
+    rc = cli.main(
+        [
+            "run",
+            "--set",
+            pursuit_plugin[0],
+            "--set",
+            pursuit_plugin[1],
+            "--set",
+            "simulation.duration=0.2",
+            "--engine",
+            "compiled",
+            "--out",
+            str(tmp_path / "run"),
+            "--json",
+        ]
+    )
     assert rc == 0
     assert json.loads((tmp_path / "run" / "summary.json").read_text())["samples"] == 201
 

@@ -14,16 +14,26 @@ from auv_mujoco import figures
 from auv_mujoco.render import demo_results
 from auv_mujoco.scenario import load_scenario
 
-EXPECTED_STEMS = ("fig04_trajectory_3d", "fig05_xyz", "fig06_los_errors", "fig07_trajectory_3d",
-                  "fig08_uncertainty", "fig09_bounds", "fig11_control_inputs", "fig12_triggers")
+EXPECTED_STEMS = (
+    "fig04_trajectory_3d",
+    "fig05_xyz",
+    "fig06_los_errors",
+    "fig07_trajectory_3d",
+    "fig08_uncertainty",
+    "fig09_bounds",
+    "fig11_control_inputs",
+    "fig12_triggers",
+)
 
 
 @pytest.fixture(scope="module")
 def runs():
     fixed = load_scenario(None, [("controller.kappa_c1", [0.0, 0.0, 0.0])])
-    return {"Proposed": demo_results(4.0, dt=0.01),
-            "Reference 1": demo_results(4.0, dt=0.01, fail_at=2.0),
-            "Fixed bound": demo_results(4.0, dt=0.01, scenario=fixed, fail_at=1.0)}
+    return {
+        "Proposed": demo_results(4.0, dt=0.01),
+        "Reference 1": demo_results(4.0, dt=0.01, fail_at=2.0),
+        "Fixed bound": demo_results(4.0, dt=0.01, scenario=fixed, fail_at=1.0),
+    }
 
 
 def _png_content(path):
@@ -80,7 +90,7 @@ def test_trajectory_figure_draws_the_logged_path(tmp_path):
     finally:
         figures._save = real_save
     ax = captured["fig"].axes[0]
-    lines = [ln for ln in ax.get_lines() if ln.get_label() .startswith("run")]
+    lines = [ln for ln in ax.get_lines() if ln.get_label().startswith("run")]
     x, y, z = lines[0].get_data_3d()
     np.testing.assert_array_equal(x, r["eta"][:, 0])
     np.testing.assert_array_equal(z, r["eta"][:, 2])
@@ -135,11 +145,15 @@ def test_study_run_names_select_the_papers_figures(tmp_path):
     """With `auv-track reproduce`'s run names, Figs 4-6 compare the three
     methods only and Figs 7-12 show the random-Delta run."""
     fixed = load_scenario(None, [("controller.kappa_c1", [0.0, 0.0, 0.0])])
-    study = {"proposed": demo_results(1.0, dt=0.01), "reference-1": demo_results(1.0, dt=0.01),
-             "untriggered": demo_results(1.0, dt=0.01), "random": demo_results(1.5, dt=0.01),
-             "random-fixed-bound": demo_results(1.0, dt=0.01, scenario=fixed, fail_at=0.5),
-             "literal": demo_results(1.0, dt=0.01), "literal-fixed-bound":
-                 demo_results(1.0, dt=0.01, scenario=fixed, fail_at=0.5)}
+    study = {
+        "proposed": demo_results(1.0, dt=0.01),
+        "reference-1": demo_results(1.0, dt=0.01),
+        "untriggered": demo_results(1.0, dt=0.01),
+        "random": demo_results(1.5, dt=0.01),
+        "random-fixed-bound": demo_results(1.0, dt=0.01, scenario=fixed, fail_at=0.5),
+        "literal": demo_results(1.0, dt=0.01),
+        "literal-fixed-bound": demo_results(1.0, dt=0.01, scenario=fixed, fail_at=0.5),
+    }
     captured = []
     real_save = figures._save
 

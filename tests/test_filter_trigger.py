@@ -52,16 +52,16 @@ def test_filter_follows_smooth_alpha_with_bounded_error(paper, kappa):
 # --------------------------------------------------------------------------- trigger
 def synthetic_outputs(n):
     t = np.arange(n) * DT
-    command = np.stack([150 * np.sin(3 * t) + 30 * np.sin(17 * t), 80 * np.cos(2 * t), 40 * np.sin(5 * t) + 5],
-                       axis=1)
+    command = np.stack([150 * np.sin(3 * t) + 30 * np.sin(17 * t), 80 * np.cos(2 * t), 40 * np.sin(5 * t) + 5], axis=1)
     v_e = np.stack([0.5 * np.sin(2 * t) + 0.1, 0.3 * np.cos(1.3 * t), 0.2 * np.sin(0.7 * t) - 0.05], axis=1)
     return t, command, v_e
 
 
 def n_value(v, tau, mu, jbar, eps):
     """(48): n = -(1+mu)(v tau^2/sqrt(v^2 tau^2+eps^2) + v jbar^2/sqrt(v^2 jbar^2+eps^2))."""
-    return -(1 + mu) * (v * tau ** 2 / math.sqrt(v * v * tau * tau + eps * eps)
-                        + v * jbar ** 2 / math.sqrt(v * v * jbar * jbar + eps * eps))
+    return -(1 + mu) * (
+        v * tau**2 / math.sqrt(v * v * tau * tau + eps * eps) + v * jbar**2 / math.sqrt(v * v * jbar * jbar + eps * eps)
+    )
 
 
 @pytest.fixture(scope="module")
@@ -113,8 +113,9 @@ def test_inter_event_times_at_least_one_sample(trigger_run):
 def test_mu_follows_its_ode(trigger_run):
     # mu' = -d_mu mu^2 (51), integrated here by solve_ivp (rtol 1e-11) against the trigger's mu(t).
     p, t, _, _, _, _, mu = trigger_run
-    sol = solve_ivp(lambda s, m: -np.asarray(p.d_mu) * m * m, (0.0, t[-1]), list(p.mu0), t_eval=t[::250],
-                    rtol=1e-11, atol=1e-14)
+    sol = solve_ivp(
+        lambda s, m: -np.asarray(p.d_mu) * m * m, (0.0, t[-1]), list(p.mu0), t_eval=t[::250], rtol=1e-11, atol=1e-14
+    )
     assert np.allclose(mu[::250], sol.y.T, rtol=1e-8)
 
 
@@ -124,8 +125,15 @@ def test_mu_solves_its_ode_for_large_decay():
     params = DynamicRelativeThresholdParams(mu0=(0.5, 0.2, 0.9), d_mu=(10.0, 0.0, 3.0))
     trig = DynamicRelativeThresholdTrigger(params, None)
     times = [0.0, 0.3, 2.0, 40.0]
-    sol = solve_ivp(lambda s, m: -np.asarray(params.d_mu) * m * m, (0.0, 40.0), list(params.mu0), t_eval=times,
-                    method="DOP853", rtol=1e-12, atol=1e-15)
+    sol = solve_ivp(
+        lambda s, m: -np.asarray(params.d_mu) * m * m,
+        (0.0, 40.0),
+        list(params.mu0),
+        t_eval=times,
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-15,
+    )
     for i, t in enumerate(times):
         assert np.allclose(trig.mu(t), sol.y[:, i], rtol=1e-9, atol=1e-14)
 

@@ -25,29 +25,82 @@ from auv_mujoco import cli
 from auv_mujoco.scenario import dump_toml
 
 # a longer local run: AUV_FUZZ_EXAMPLES=500 pytest tests/test_fuzz.py
-FUZZ = settings(max_examples=int(os.environ.get("AUV_FUZZ_EXAMPLES", "25")), deadline=None, derandomize=True,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+FUZZ = settings(
+    max_examples=int(os.environ.get("AUV_FUZZ_EXAMPLES", "25")),
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 SHORT = "simulation.duration=0.02"
 
 # TOML values, as text: numbers at the edges of float arithmetic, wrong types, malformed text
-NUMBERS = st.sampled_from(["0", "-1", "1", "0.5", "2", "1e-300", "1e300", "-1e300", "nan", "inf", "-inf", "1e20",
-                           "1e-20", "3.0", "40", "7"])
+NUMBERS = st.sampled_from(
+    ["0", "-1", "1", "0.5", "2", "1e-300", "1e300", "-1e300", "nan", "inf", "-inf", "1e20", "1e-20", "3.0", "40", "7"]
+)
 VALUES = st.one_of(
     NUMBERS,
-    st.sampled_from(['"abc"', "true", "false", "[]", "[1, 2]", "[0, 0, 0]", "[1, 1, 1, 1, 1]", "[nan, 1, 1]",
-                     "[1e300, 1, 1, 1, 1]", "[[1, 1, 0]]", "[[1e308, 1e308, 0]]", "[[1, 2]]", "{a = 1}",
-                     '"paper"', '"periodic"', '"mujoco"', '"none"', '"random"', "[", "1979-05-27", ""]),
-    st.integers(min_value=-10**20, max_value=10**20).map(str),
+    st.sampled_from(
+        [
+            '"abc"',
+            "true",
+            "false",
+            "[]",
+            "[1, 2]",
+            "[0, 0, 0]",
+            "[1, 1, 1, 1, 1]",
+            "[nan, 1, 1]",
+            "[1e300, 1, 1, 1, 1]",
+            "[[1, 1, 0]]",
+            "[[1e308, 1e308, 0]]",
+            "[[1, 2]]",
+            "{a = 1}",
+            '"paper"',
+            '"periodic"',
+            '"mujoco"',
+            '"none"',
+            '"random"',
+            "[",
+            "1979-05-27",
+            "",
+        ]
+    ),
+    st.integers(min_value=-(10**20), max_value=10**20).map(str),
     st.floats(allow_nan=True, allow_infinity=True).map(lambda x: repr(x) if math.isfinite(x) else str(x)),
 )
-KEYS = st.sampled_from([
-    "simulation.dt", "simulation.seed", "simulation.substeps", "initial.eta", "initial.nu", "vehicle.m",
-    "vehicle.d", "vehicle.restoring", "uncertainty.mode", "uncertainty.delta", "disturbance.model",
-    "disturbance.scale", "disturbance.phase", "actuators.limits", "metrics.settle_band", "plant.name",
-    "plant.model", "plant.m44", "controller.name", "controller.Tc", "controller.lookahead", "trigger.name",
-    "reference.x.terms", "reference.y.rate", "reference.z.offset", "reference.x", "nosuch.key", "simulation",
-    "controller.nosuch", "trigger.every",
-])
+KEYS = st.sampled_from(
+    [
+        "simulation.dt",
+        "simulation.seed",
+        "simulation.substeps",
+        "initial.eta",
+        "initial.nu",
+        "vehicle.m",
+        "vehicle.d",
+        "vehicle.restoring",
+        "uncertainty.mode",
+        "uncertainty.delta",
+        "disturbance.model",
+        "disturbance.scale",
+        "disturbance.phase",
+        "actuators.limits",
+        "metrics.settle_band",
+        "plant.name",
+        "plant.model",
+        "plant.m44",
+        "controller.name",
+        "controller.Tc",
+        "controller.lookahead",
+        "trigger.name",
+        "reference.x.terms",
+        "reference.y.rate",
+        "reference.z.offset",
+        "reference.x",
+        "nosuch.key",
+        "simulation",
+        "controller.nosuch",
+        "trigger.every",
+    ]
+)
 # the run's length: short, or refused
 DURATIONS = st.sampled_from(["0.02", "0.01", "0.001", "0.0005", "-1", "0", "nan", "inf", "1e5", '"1"', "[1]"])
 
@@ -80,8 +133,11 @@ def run_cli(argv, out_names=("out",), files=None):
         assert code in (0, 2, 3), (argv, code, stderr[-2000:])
         assert "Traceback" not in stderr, (argv, stderr[-2000:])
         after = snapshot(root)
-        outside = [f for f, m in after.items() if before.get(f) != m
-                   and not any(f == o or f.startswith(o + "/") for o in out_names)]
+        outside = [
+            f
+            for f, m in after.items()
+            if before.get(f) != m and not any(f == o or f.startswith(o + "/") for o in out_names)
+        ]
         assert not outside, (argv, outside)
         return code, stderr
 
@@ -89,8 +145,9 @@ def run_cli(argv, out_names=("out",), files=None):
 @FUZZ
 @given(st.lists(st.tuples(KEYS, VALUES), max_size=3), DURATIONS)
 def test_run_with_fuzzed_set_values(pairs, duration):
-    run_cli(["run", "--no-progress", "--json", "--out", "out", *sets([("simulation.duration", duration)]),
-             *sets(pairs)])
+    run_cli(
+        ["run", "--no-progress", "--json", "--out", "out", *sets([("simulation.duration", duration)]), *sets(pairs)]
+    )
 
 
 SECTIONS = {
@@ -111,8 +168,9 @@ SECTIONS = {
 @st.composite
 def scenario_documents(draw):
     lines = []
-    extends = draw(st.sampled_from(['"paper"', '"paper-literal"', '"base.toml"', '"/etc/passwd"', '"doc.toml"',
-                                    "3", None, None]))
+    extends = draw(
+        st.sampled_from(['"paper"', '"paper-literal"', '"base.toml"', '"/etc/passwd"', '"doc.toml"', "3", None, None])
+    )
     if extends is not None:
         lines.append(f"extends = {extends}")
     for section in draw(st.lists(st.sampled_from(sorted(SECTIONS)), max_size=4, unique=True)):
@@ -120,8 +178,10 @@ def scenario_documents(draw):
         for key in draw(st.lists(st.sampled_from(SECTIONS[section]), max_size=3, unique=True)):
             lines.append(f"{key} = {draw(VALUES)}")
     if draw(st.booleans()):
-        lines.insert(draw(st.integers(0, len(lines))), draw(st.sampled_from(["[simulation", "x = ", "= 1", "[[a]]",
-                                                                             "\x00", '"unterminated'])))
+        lines.insert(
+            draw(st.integers(0, len(lines))),
+            draw(st.sampled_from(["[simulation", "x = ", "= 1", "[[a]]", "\x00", '"unterminated'])),
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -129,8 +189,10 @@ def scenario_documents(draw):
 @given(scenario_documents())
 def test_run_with_fuzzed_scenario_documents(text):
     base = dump_toml({"simulation": {"duration": 0.01}}) + 'extends = "doc.toml"\n'
-    run_cli(["run", "--no-progress", "--out", "out", "--scenario", "doc.toml", "--set", SHORT],
-            files={"doc.toml": text, "base.toml": base})
+    run_cli(
+        ["run", "--no-progress", "--out", "out", "--scenario", "doc.toml", "--set", SHORT],
+        files={"doc.toml": text, "base.toml": base},
+    )
 
 
 INTS = st.sampled_from(["-1", "0", "1", "2", "99999999999999999999", "x", ""])
@@ -139,49 +201,121 @@ OUTS = st.sampled_from(["out", "", "f.txt", "out/x.md", "out/", "."])
 
 @st.composite
 def command_lines(draw):
-    command = draw(st.sampled_from(["params", "figures", "montecarlo", "sweep", "pt-study", "acceptance", "repairs",
-                                    "reproduce", "crossval", "run"]))
+    command = draw(
+        st.sampled_from(
+            [
+                "params",
+                "figures",
+                "montecarlo",
+                "sweep",
+                "pt-study",
+                "acceptance",
+                "repairs",
+                "reproduce",
+                "crossval",
+                "run",
+            ]
+        )
+    )
     out = draw(OUTS)
     short = ["--set", SHORT]
     if command == "params":
         return [command, "--out", out]
     if command == "figures":
         fmt = draw(st.sampled_from(["png", "svg", "gif"]))
-        extra = draw(st.sampled_from([[], ["--primary", "zz"], ["--label", "a", "--label", "b"], ["--compare", "good"],
-                                      ["--label", "x"]]))
+        extra = draw(
+            st.sampled_from(
+                [[], ["--primary", "zz"], ["--label", "a", "--label", "b"], ["--compare", "good"], ["--label", "x"]]
+            )
+        )
         return [command, draw(st.sampled_from(["good", "nope", "f.txt", "."])), "--out", out, "--format", fmt, *extra]
     if command in ("montecarlo", "sweep", "pt-study"):
-        args = [command, "--no-progress", "--workers", draw(st.sampled_from(["1", "0", "-2"])), "--out", out,
-                "--runs", draw(st.sampled_from(["1", "2", "0", "-1", "2000000"])), *short]
+        args = [
+            command,
+            "--no-progress",
+            "--workers",
+            draw(st.sampled_from(["1", "0", "-2"])),
+            "--out",
+            out,
+            "--runs",
+            draw(st.sampled_from(["1", "2", "0", "-1", "2000000"])),
+            *short,
+        ]
         if draw(st.booleans()):
             args += ["--seed", draw(INTS)]
         if draw(st.booleans()):
-            args += ["--draw", draw(st.sampled_from(["position=1", "position=-1", "nope=1", "yaw", "phase=nan",
-                                                     "position=1e300"]))]
+            args += [
+                "--draw",
+                draw(st.sampled_from(["position=1", "position=-1", "nope=1", "yaw", "phase=nan", "position=1e300"])),
+            ]
         if draw(st.booleans()):
             args += ["--log-every", draw(INTS)]
         if command == "sweep":
-            args += ["--grid", draw(st.sampled_from(["controller.Tc=[2, 5]", "controller.Tc=[]", "controller.Tc",
-                                                     "nope.x=[1]", "controller.Tc=[nan]", "simulation.duration=[1e5]",
-                                                     "controller.Tc=3"]))]
+            args += [
+                "--grid",
+                draw(
+                    st.sampled_from(
+                        [
+                            "controller.Tc=[2, 5]",
+                            "controller.Tc=[]",
+                            "controller.Tc",
+                            "nope.x=[1]",
+                            "controller.Tc=[nan]",
+                            "simulation.duration=[1e5]",
+                            "controller.Tc=3",
+                        ]
+                    )
+                ),
+            ]
         if command == "pt-study" and draw(st.booleans()):
             args += ["--tc", draw(st.sampled_from(["[2]", "[]", "abc", "[0]", "[nan]", "[1e300]"]))]
         return args
     if command == "acceptance":
-        return [command, "--workers", draw(st.sampled_from(["1", "0"])), "--per-reference",
-                draw(st.sampled_from(["1", "0", "-3"])), "--seed", draw(st.sampled_from(["1", "-1"])),
-                "--out", draw(st.sampled_from(["out/a.md", "", "out/", "a.txt"])),
-                "--set", draw(st.sampled_from([SHORT, "simulation.duration=-1", "nope"]))]
+        return [
+            command,
+            "--workers",
+            draw(st.sampled_from(["1", "0"])),
+            "--per-reference",
+            draw(st.sampled_from(["1", "0", "-3"])),
+            "--seed",
+            draw(st.sampled_from(["1", "-1"])),
+            "--out",
+            draw(st.sampled_from(["out/a.md", "", "out/", "a.txt"])),
+            "--set",
+            draw(st.sampled_from([SHORT, "simulation.duration=-1", "nope"])),
+        ]
     if command == "repairs":
-        return [command, "--workers", draw(st.sampled_from(["1", "0"])), "--varied", draw(st.sampled_from(["0", "-1"])),
-                "--out", draw(st.sampled_from(["out/r.md", "", "out/", "r.txt"])),
-                "--set", draw(st.sampled_from([SHORT, "simulation.duration=-1", "nope"]))]
+        return [
+            command,
+            "--workers",
+            draw(st.sampled_from(["1", "0"])),
+            "--varied",
+            draw(st.sampled_from(["0", "-1"])),
+            "--out",
+            draw(st.sampled_from(["out/r.md", "", "out/", "r.txt"])),
+            "--set",
+            draw(st.sampled_from([SHORT, "simulation.duration=-1", "nope"])),
+        ]
     if command == "reproduce":
-        return [command, "--no-progress", "--no-figures", "--workers", draw(st.sampled_from(["1", "0"])),
-                "--out", out, "--only", draw(st.sampled_from(["proposed", "zz"])), *short,
-                *sets([(draw(KEYS), draw(VALUES))])]
+        return [
+            command,
+            "--no-progress",
+            "--no-figures",
+            "--workers",
+            draw(st.sampled_from(["1", "0"])),
+            "--out",
+            out,
+            "--only",
+            draw(st.sampled_from(["proposed", "zz"])),
+            *short,
+            *sets([(draw(KEYS), draw(VALUES))]),
+        ]
     if command == "crossval":  # its open-loop cases are 20 s runs: only the refusals are fuzzed here
-        return [command, "--no-closed-loop", *sets([("simulation.duration", draw(st.sampled_from(["-1", "nan", '"x"'])))])]
+        return [
+            command,
+            "--no-closed-loop",
+            *sets([("simulation.duration", draw(st.sampled_from(["-1", "nan", '"x"'])))]),
+        ]
     return [command, "--no-progress", "--out", out, *short, draw(st.sampled_from(["--json", "--no-progress"]))]
 
 
@@ -226,16 +360,22 @@ def test_every_command_with_fuzzed_arguments(argv):
         if "." in allowed:  # --out . : the working directory is the output
             return
         after = snapshot(root)
-        outside = [f for f, m in after.items() if before.get(f) != m
-                   and not any(f == o or f.startswith(o + "/") for o in allowed)]
+        outside = [
+            f
+            for f, m in after.items()
+            if before.get(f) != m and not any(f == o or f.startswith(o + "/") for o in allowed)
+        ]
         assert not outside, (argv, outside)
 
 
-@pytest.mark.parametrize("argv", [
-    ["run", "--out", "", "--set", SHORT],
-    ["montecarlo", "--out", "", "--runs", "1", "--workers", "1", "--set", SHORT],
-    ["params", "--out", ""],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", "--out", "", "--set", SHORT],
+        ["montecarlo", "--out", "", "--runs", "1", "--workers", "1", "--set", SHORT],
+        ["params", "--out", ""],
+    ],
+)
 def test_an_empty_out_is_refused_and_nothing_is_written(argv):
     code, stderr = run_cli(argv, out_names=())
     assert code == 2 and "--out" in stderr
@@ -250,4 +390,3 @@ def test_fuzz_helpers_see_a_write_outside_out():
             after = snapshot(Path(tmp))
             outside = [f for f, m in after.items() if before.get(f) != m and not f.startswith("out/")]
             assert not outside, outside
-

@@ -80,10 +80,27 @@ def test_a_failure_after_the_archive_leaves_no_mix(tmp_path, monkeypatch):
 def test_two_concurrent_runs_to_one_folder_leave_one_consistent_result(tmp_path):
     env = dict(os.environ, PYTHONWARNINGS="ignore")
     for attempt in range(3):
-        procs = [subprocess.Popen([sys.executable, "-m", "auv_mujoco.cli", "run", "--no-progress", "--out", "r",
-                                   "--set", f"simulation.duration={d}"], cwd=tmp_path, env=env,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-                 for d in (0.3, 0.31)]
+        procs = [
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "auv_mujoco.cli",
+                    "run",
+                    "--no-progress",
+                    "--out",
+                    "r",
+                    "--set",
+                    f"simulation.duration={d}",
+                ],
+                cwd=tmp_path,
+                env=env,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
+            for d in (0.3, 0.31)
+        ]
         for p in procs:
             _, err = p.communicate(timeout=120)
             assert p.returncode in (0, 3) and "Traceback" not in err, err
@@ -203,27 +220,31 @@ def test_impossible_sizes_are_refused_with_what_they_need(run_cli):
 
 
 def test_degenerate_mass_is_refused_before_mujoco(run_cli):
-    p = run_cli("run", "--plant", "mujoco", "--out", "o", "--set", "vehicle.m=[1e-20, 17.5, 30, 22.5, 15]", *SHORT,
-                timeout=30)
+    p = run_cli(
+        "run", "--plant", "mujoco", "--out", "o", "--set", "vehicle.m=[1e-20, 17.5, 30, 22.5, 15]", *SHORT, timeout=30
+    )
     assert p.returncode == 2 and "vehicle.m" in p.stderr
 
 
-@pytest.mark.parametrize("args", [
-    ("montecarlo", "--seed", "-1", "--runs", "1", "--workers", "1"),
-    ("montecarlo", "--out", "f.txt", "--runs", "1", "--workers", "1"),
-    ("sweep", "--out", "f.txt", "--grid", "controller.Tc=[2]"),
-    ("pt-study", "--out", "f.txt", "--runs", "1"),
-    ("reproduce", "--out", "f.txt", "--only", "proposed", "--workers", "1"),
-    ("figures", "run", "--out", "f.txt"),
-    ("params", "--out", "adir"),
-    ("render", "run", "--out", "x.txt"),
-    ("render", "run", "--out", "noext"),
-    ("render", "run", "--out", "adir"),
-    ("render", "run", "--still", "s.txt"),
-    ("render", "--still", "s.png", "--save-run", "f.txt"),
-    ("acceptance", "--out", "adir"),
-    ("repairs", "--out", "adir"),
-])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("montecarlo", "--seed", "-1", "--runs", "1", "--workers", "1"),
+        ("montecarlo", "--out", "f.txt", "--runs", "1", "--workers", "1"),
+        ("sweep", "--out", "f.txt", "--grid", "controller.Tc=[2]"),
+        ("pt-study", "--out", "f.txt", "--runs", "1"),
+        ("reproduce", "--out", "f.txt", "--only", "proposed", "--workers", "1"),
+        ("figures", "run", "--out", "f.txt"),
+        ("params", "--out", "adir"),
+        ("render", "run", "--out", "x.txt"),
+        ("render", "run", "--out", "noext"),
+        ("render", "run", "--out", "adir"),
+        ("render", "run", "--still", "s.txt"),
+        ("render", "--still", "s.png", "--save-run", "f.txt"),
+        ("acceptance", "--out", "adir"),
+        ("repairs", "--out", "adir"),
+    ],
+)
 def test_bad_output_paths_are_refused_before_any_work(run_cli, tmp_path, args):
     demo_results(0.1, dt=0.01).save(tmp_path / "run")
     (tmp_path / "f.txt").write_text("a file")
@@ -240,32 +261,39 @@ def test_params_out_creates_missing_parents(run_cli, tmp_path):
 
 def test_a_zero_sample_run_reopens(tmp_path):
     r = demo_results(0.1, dt=0.01)
-    empty = Results(log=r.log[:0], layout=r.layout, scenario=r.scenario, failure={"time": 0.0, "channel": "u",
-                                                                                  "reason": "test"})
+    empty = Results(
+        log=r.log[:0], layout=r.layout, scenario=r.scenario, failure={"time": 0.0, "channel": "u", "reason": "test"}
+    )
     empty.save(tmp_path / "z")
     assert Results.load(tmp_path / "z").samples == 0
 
 
 # --------------------------------------------------------------------------- silently wrong
-@pytest.mark.parametrize("override, field", [
-    ("initial.eta=[1.5, 9.5, 9.5, 0, 1e300]", "initial.eta[4]"),
-    ("disturbance.phase=1e300", "disturbance.phase"),
-    ("reference.x.terms=[[1, 0.04, 1e300]]", "reference.x.terms[0]"),
-    ("reference.x.terms=[[1e308, 1e308, 0]]", "reference.x.terms[0]"),
-])
+@pytest.mark.parametrize(
+    "override, field",
+    [
+        ("initial.eta=[1.5, 9.5, 9.5, 0, 1e300]", "initial.eta[4]"),
+        ("disturbance.phase=1e300", "disturbance.phase"),
+        ("reference.x.terms=[[1, 0.04, 1e300]]", "reference.x.terms[0]"),
+        ("reference.x.terms=[[1e308, 1e308, 0]]", "reference.x.terms[0]"),
+    ],
+)
 def test_values_beyond_float_resolution_are_refused(run_cli, override, field):
     p = run_cli("run", "--out", "o", *SHORT, "--set", override)
     assert p.returncode == 2 and field in p.stderr, p.stderr
 
 
-@pytest.mark.parametrize("args, field", [
-    (("render", "run", "--still", "s.png", "--still-time", "1e9"), "--still-time"),
-    (("render", "run", "--still", "s.png", "--still-time", "nan"), "--still-time"),
-    (("acceptance", "--per-reference", "0"), "--per-reference"),
-    (("acceptance", "--per-reference", "-3"), "--per-reference"),
-    (("repairs", "--varied", "-1"), "--varied"),
-    (("run", "--out", ""), "--out"),
-])
+@pytest.mark.parametrize(
+    "args, field",
+    [
+        (("render", "run", "--still", "s.png", "--still-time", "1e9"), "--still-time"),
+        (("render", "run", "--still", "s.png", "--still-time", "nan"), "--still-time"),
+        (("acceptance", "--per-reference", "0"), "--per-reference"),
+        (("acceptance", "--per-reference", "-3"), "--per-reference"),
+        (("repairs", "--varied", "-1"), "--varied"),
+        (("run", "--out", ""), "--out"),
+    ],
+)
 def test_out_of_range_options_are_refused(run_cli, tmp_path, args, field):
     demo_results(0.1, dt=0.01).save(tmp_path / "run")
     p = run_cli(*args, timeout=60)
@@ -288,8 +316,9 @@ def test_builtin_registry_agrees_with_pyproject_entry_points():
 
 def test_readme_generated_blocks_match_update_readme():
     """Every README block between generated markers is what docs/update_readme.py writes from the docs."""
-    proc = subprocess.run([sys.executable, str(ROOT / "docs" / "update_readme.py"), "--check"], cwd=ROOT,
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "docs" / "update_readme.py"), "--check"], cwd=ROOT, capture_output=True, text=True
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
@@ -317,8 +346,13 @@ def test_an_interrupted_render_keeps_the_earlier_video(tmp_path):
         pytest.skip(str(_REASON))
     video = tmp_path / "v.mp4"
     video.write_bytes(b"the earlier, complete video")
-    p = subprocess.run([sys.executable, "-c", RENDER_INTERRUPTED, str(video)], capture_output=True, text=True,
-                       env=dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl")), timeout=300)
+    p = subprocess.run(
+        [sys.executable, "-c", RENDER_INTERRUPTED, str(video)],
+        capture_output=True,
+        text=True,
+        env=dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl")),
+        timeout=300,
+    )
     assert "interrupted" in p.stdout, p.stderr[-2000:]
     assert video.read_bytes() == b"the earlier, complete video"  # was: replaced by a partial one
     assert [q.name for q in tmp_path.iterdir()] == ["v.mp4"]

@@ -31,9 +31,16 @@ def lsim_gain(system, fam, horizon, dt=0.002, entry=0):
 FIRST_ORDER_A = 0.8  # G(s) = 1 / (s + a): |G(j w)| = 1 / sqrt(a^2 + w^2), H-inf norm 1 / a
 
 
-@pytest.mark.parametrize("fam", [hinf.Family("sine", 1.0, frequency=w) for w in (0.1, 0.8, 3.0)]
-                         + [hinf.Family("step", 2.0, start=5.0), hinf.Family("noise", 1.0, frequency=2.0, seed=3),
-                            hinf.Family("paper", 1.0)], ids=lambda f: f.label)
+@pytest.mark.parametrize(
+    "fam",
+    [hinf.Family("sine", 1.0, frequency=w) for w in (0.1, 0.8, 3.0)]
+    + [
+        hinf.Family("step", 2.0, start=5.0),
+        hinf.Family("noise", 1.0, frequency=2.0, seed=3),
+        hinf.Family("paper", 1.0),
+    ],
+    ids=lambda f: f.label,
+)
 def test_no_family_exceeds_the_hinf_norm_of_a_first_order_lag(fam):
     g = lsim_gain(signal.lti([1.0], [1.0, FIRST_ORDER_A]), fam, 120.0)
     # finite horizon from rest: the gain is at most the H-inf norm (lsim's error ~1e-4)
@@ -82,10 +89,15 @@ def test_step_and_sine_definitions():
     assert np.allclose(sine[:, 0], 2.0 * np.sin(1.5 * t)) and np.all(sine[:, 1:3] == 0)
 
 
-@pytest.mark.parametrize("kwargs,field", [({"kind": "chirp"}, "family.kind"),
-                                          ({"kind": "sine", "amplitude": 1.0}, "sine.frequency"),
-                                          ({"kind": "step", "amplitude": -1.0}, "step.amplitude"),
-                                          ({"kind": "step", "channels": "v"}, "channels")])
+@pytest.mark.parametrize(
+    "kwargs,field",
+    [
+        ({"kind": "chirp"}, "family.kind"),
+        ({"kind": "sine", "amplitude": 1.0}, "sine.frequency"),
+        ({"kind": "step", "amplitude": -1.0}, "step.amplitude"),
+        ({"kind": "step", "channels": "v"}, "channels"),
+    ],
+)
 def test_bad_family_names_the_field(kwargs, field):
     from auv_mujoco.errors import ScenarioError
 
@@ -157,18 +169,32 @@ def test_on_trajectory_start_has_zero_initial_los_errors(short):
 
 
 def test_incremental_gain_of_the_omega_zero_twin_is_zero():
-    rec = {"family": hinf.Family("sine", 1.0, frequency=1.0), "samples": 3, "dt": 0.1,
-           "z": np.ones((3, 6)), "norm_z": 1.0, "norm_omega": 2.0, "norm_f": 4.0,
-           "norm_z_channel": [1.0, 1.0, 1.0], "norm_f_channel": [2.0, 0.0, 4.0]}
+    rec = {
+        "family": hinf.Family("sine", 1.0, frequency=1.0),
+        "samples": 3,
+        "dt": 0.1,
+        "z": np.ones((3, 6)),
+        "norm_z": 1.0,
+        "norm_omega": 2.0,
+        "norm_f": 4.0,
+        "norm_z_channel": [1.0, 1.0, 1.0],
+        "norm_f_channel": [2.0, 0.0, 4.0],
+    }
     g = hinf.gains(rec, dict(rec))
     assert g["incremental"] == 0.0 and g["raw"] == 0.5 and g["lumped"] == 0.25
     assert g["lumped_channel"] == [0.5, None, 0.25] and g["lumped_channel_max"] == 0.5
 
 
 # ------------------------------------------------------------------ the command
-@pytest.mark.parametrize("args,named", [(["--duration", "-1"], "--duration"), (["--duration", "nan"], "--duration"),
-                                        (["--workers", "0"], "--workers"),
-                                        (["--set", "controller.upsilon=0"], "controller.upsilon")])
+@pytest.mark.parametrize(
+    "args,named",
+    [
+        (["--duration", "-1"], "--duration"),
+        (["--duration", "nan"], "--duration"),
+        (["--workers", "0"], "--workers"),
+        (["--set", "controller.upsilon=0"], "controller.upsilon"),
+    ],
+)
 def test_bad_input_exits_2(run_cli, tmp_path, args, named):
     p = run_cli("hinf", "--quick", "--out", str(tmp_path / "o"), *args)
     assert p.returncode == 2, p.stderr
@@ -178,8 +204,9 @@ def test_bad_input_exits_2(run_cli, tmp_path, args, named):
 
 def test_quick_command_writes_its_outputs_and_only_them(run_cli, tmp_path):
     out = tmp_path / "o"
-    p = run_cli("hinf", "--quick", "--duration", "1.5", "--workers", "1", "--no-progress", "--out", str(out),
-                timeout=600)
+    p = run_cli(
+        "hinf", "--quick", "--duration", "1.5", "--workers", "1", "--no-progress", "--out", str(out), timeout=600
+    )
     assert p.returncode == 0, p.stderr
     assert sorted(x.name for x in out.iterdir()) == ["hinf.csv", "hinf.json", "hinf.md", "hinf.png"]
     report = json.loads((out / "hinf.json").read_text())
@@ -198,9 +225,18 @@ def test_quick_command_writes_its_outputs_and_only_them(run_cli, tmp_path):
 
 def test_summary_says_when_a_gain_reaches_upsilon():
     def row(g, u=1.0):
-        return {"family": "sine", "failure": None, "upsilon": u, "label": "s", "config": "trigger",
-                "start": "paper", "gain_raw": g, "gain_incremental": g / 2, "gain_lumped": None,
-                "gain_lumped_channel_max": None}
+        return {
+            "family": "sine",
+            "failure": None,
+            "upsilon": u,
+            "label": "s",
+            "config": "trigger",
+            "start": "paper",
+            "gain_raw": g,
+            "gain_incremental": g / 2,
+            "gain_lumped": None,
+            "gain_lumped_channel_max": None,
+        }
 
     below = hinf.summary_lines([row(0.5), row(0.04, 0.1)])
     assert "stays below" in below[1] and "50 % of Υ" in below[2]

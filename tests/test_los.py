@@ -27,11 +27,10 @@ from auv_mujoco.controllers.guidance import target_point
 from auv_mujoco.controllers.los import los_errors
 from auv_mujoco.plants.ode import plant_kernel, rk4_step
 
-H_INT = 1e-4       # s, RK4 integration step
-STRIDE = 10        # samples per FD step: H = 1e-3 s
-T_END = 6.0        # s
-REL_TOL = 1e-6     # relative residual, see the module docstring
-
+H_INT = 1e-4  # s, RK4 integration step
+STRIDE = 10  # samples per FD step: H = 1e-3 s
+T_END = 6.0  # s
+REL_TOL = 1e-6  # relative residual, see the module docstring
 
 
 @pytest.fixture(scope="module")
@@ -85,8 +84,11 @@ def test_open_loop_trajectory_has_pitch(open_loop):
     assert np.max(np.abs(states[:, 3])) > 0.2
 
 
-@pytest.mark.parametrize("sign,lookahead", [(1.0, 0.0), (-1.0, 0.0), (1.0, 3.0), (-1.0, 3.0)],
-                         ids=["paper", "target-ahead", "paper-lookahead", "target-ahead-lookahead"])
+@pytest.mark.parametrize(
+    "sign,lookahead",
+    [(1.0, 0.0), (-1.0, 0.0), (1.0, 3.0), (-1.0, 3.0)],
+    ids=["paper", "target-ahead", "paper-lookahead", "target-ahead-lookahead"],
+)
 def test_los_rate_matches_finite_differences(paper, open_loop, sign, lookahead):
     times, states = open_loop
     idx = np.arange(2 * STRIDE, len(times) - 2 * STRIDE, 50)
@@ -104,8 +106,10 @@ def test_target_point_velocity_matches_finite_differences(paper, lookahead):
     # p_t' of guidance.py (uses p_h'') against a 4th-order difference of p_t(t);
     # same error budget as above (H = 1e-3 s, truncation ~1e-14).
     h = 1e-3
+
     def p_t(t):
         return np.array(target_point(paper.reference.sample(t), lookahead)[0])
+
     worst = 0.0
     scale = 0.0
     for t in np.linspace(0.5, 39.5, 40):
@@ -136,8 +140,7 @@ def test_los_spherical_coordinates_reconstruct_body_error(sign):
         x, y, z = rng.uniform(-5, 5, 3)
         theta, psi = rng.uniform(-1.2, 1.2), rng.uniform(-3, 3)
         target = tuple(rng.uniform(-5, 5, 3))
-        (rho, th_e, ph_e), _, _ = los_errors((x, y, z, theta, psi), (0.0,) * 5, target,
-                                             (0.0, 0.0, 0.0), sign)
+        (rho, th_e, ph_e), _, _ = los_errors((x, y, z, theta, psi), (0.0,) * 5, target, (0.0, 0.0, 0.0), sign)
         Rz = np.array([[math.cos(psi), -math.sin(psi), 0], [math.sin(psi), math.cos(psi), 0], [0, 0, 1]])
         Ry = np.array([[math.cos(theta), 0, math.sin(theta)], [0, 1, 0], [-math.sin(theta), 0, math.cos(theta)]])
         e = sign * (Rz @ Ry).T @ (np.array([x, y, z]) - np.array(target))

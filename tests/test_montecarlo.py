@@ -8,14 +8,12 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
+from test_batch import TRACKING
 
-from auv_mujoco import cli
+from auv_mujoco import cli, sweep
 from auv_mujoco import montecarlo as mc
-from auv_mujoco import sweep
 from auv_mujoco.errors import ScenarioError
 from auv_mujoco.scenario import load_scenario
-
-from test_batch import TRACKING
 
 
 def _scenario(duration, extra=()):
@@ -74,13 +72,24 @@ def _num(text):
 
 def test_montecarlo_cli_summary_matches_its_csv(tmp_path, capsys):
     out = tmp_path / "mc"
-    rc = cli.main(["montecarlo", "--runs", "6", "--workers", "1", "--seed", "4", "--no-progress",
-                   "--out", str(out)] + sum((["--set", s] for s in TRACKING + ["simulation.duration=1.0",
-                                                                                "controller.Tc=0.5",
-                                                                                # without the limits and the pitch
-                                                                                # guard some of these draws fail
-                                                                                "controller.alpha_limits=[inf,inf,inf]",
-                                                                                "controller.pitch_limit=inf"]), []))
+    rc = cli.main(
+        ["montecarlo", "--runs", "6", "--workers", "1", "--seed", "4", "--no-progress", "--out", str(out)]
+        + sum(
+            (
+                ["--set", s]
+                for s in TRACKING
+                + [
+                    "simulation.duration=1.0",
+                    "controller.Tc=0.5",
+                    # without the limits and the pitch
+                    # guard some of these draws fail
+                    "controller.alpha_limits=[inf,inf,inf]",
+                    "controller.pitch_limit=inf",
+                ]
+            ),
+            [],
+        )
+    )
     assert rc == 0
     rows = _read_csv(out / "runs.csv")
     stats = json.loads((out / "summary.json").read_text())
@@ -94,8 +103,13 @@ def test_montecarlo_cli_summary_matches_its_csv(tmp_path, capsys):
         if r["completed"] != "true":
             fails[r["failure.channel"]] = fails.get(r["failure.channel"], 0) + 1
     assert stats["failures_by_channel"] == fails
-    for col in ("mean_abs_error.rho", "settling_time.theta", "distance_to_reference.max_after_tc",
-                "control_energy.u", "triggers.q"):
+    for col in (
+        "mean_abs_error.rho",
+        "settling_time.theta",
+        "distance_to_reference.max_after_tc",
+        "control_energy.u",
+        "triggers.q",
+    ):
         pairs = [(_num(r[col]), int(r["run"])) for r in completed if r[col] != ""]
         values = [v for v, _ in pairs]
         x = np.array(values)
@@ -117,8 +131,16 @@ def test_montecarlo_cli_summary_matches_its_csv(tmp_path, capsys):
     assert f"completed: {len(completed)}" in md
 
 
-@pytest.mark.parametrize("key, value", [("controler.Tc", "2"), ("controller.Tcc", "2"), ("controller.Tc", "-5"),
-                                        ("actuators.limits", "[1, 2]"), ("disturbance.scale", "'big'")])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("controler.Tc", "2"),
+        ("controller.Tcc", "2"),
+        ("controller.Tc", "-5"),
+        ("actuators.limits", "[1, 2]"),
+        ("disturbance.scale", "'big'"),
+    ],
+)
 def test_bad_grid_keys_give_the_same_errors_as_set(key, value, capsys):
     base = load_scenario(None)
     with pytest.raises(ScenarioError) as by_set:
@@ -145,9 +167,23 @@ def test_malformed_grid_key_is_refused_like_set():
 
 def test_sweep_points_carry_their_values(tmp_path):
     out = tmp_path / "sw"
-    rc = cli.main(["sweep", "--grid", "controller.Tc=[0.3, 0.6]", "--grid", "disturbance.scale=[0, 2]",
-                   "--runs", "2", "--workers", "1", "--no-progress", "--out", str(out)]
-                  + sum((["--set", s] for s in TRACKING + ["simulation.duration=0.4"]), []))
+    rc = cli.main(
+        [
+            "sweep",
+            "--grid",
+            "controller.Tc=[0.3, 0.6]",
+            "--grid",
+            "disturbance.scale=[0, 2]",
+            "--runs",
+            "2",
+            "--workers",
+            "1",
+            "--no-progress",
+            "--out",
+            str(out),
+        ]
+        + sum((["--set", s] for s in TRACKING + ["simulation.duration=0.4"]), [])
+    )
     assert rc == 0
     rows = _read_csv(out / "runs.csv")
     stats = json.loads((out / "summary.json").read_text())
@@ -159,7 +195,8 @@ def test_sweep_points_carry_their_values(tmp_path):
     by_point = {}
     for r in rows:
         by_point.setdefault((r["grid.controller.Tc"], r["grid.disturbance.scale"]), []).append(
-            (r["eta0.x"], r["seed"], r["phase"]))
+            (r["eta0.x"], r["seed"], r["phase"])
+        )
     assert len({tuple(v) for v in by_point.values()}) == 1
     # the disturbance scale acts: scale 0 and 2 give different trajectories
     a = [r["mean_abs_error.rho"] for r in rows if r["grid.disturbance.scale"] == "0"]
@@ -171,8 +208,10 @@ def test_sweep_points_carry_their_values(tmp_path):
 
 def test_pt_study_shares_match_its_csv(tmp_path):
     out = tmp_path / "pt"
-    rc = cli.main(["pt-study", "--tc", "[0.5, 1.0]", "--runs", "3", "--workers", "1", "--no-progress",
-                   "--out", str(out)] + sum((["--set", s] for s in TRACKING + ["simulation.duration=1.5"]), []))
+    rc = cli.main(
+        ["pt-study", "--tc", "[0.5, 1.0]", "--runs", "3", "--workers", "1", "--no-progress", "--out", str(out)]
+        + sum((["--set", s] for s in TRACKING + ["simulation.duration=1.5"]), [])
+    )
     assert rc == 0
     rows = _read_csv(out / "runs.csv")
     report = json.loads((out / "pt_study.json").read_text())
@@ -200,5 +239,6 @@ def test_sweep_with_one_run_per_point_is_auv_track_run_of_each_point():
         expected = simulate(point).summary()
         got = study.summaries[0]
         # the same loop on the same scenario: equal to the bit (wall time aside)
-        assert {k: v for k, v in got.items() if k != "wall_time_s"} == \
-            {k: v for k, v in expected.items() if k != "wall_time_s"}
+        assert {k: v for k, v in got.items() if k != "wall_time_s"} == {
+            k: v for k, v in expected.items() if k != "wall_time_s"
+        }

@@ -29,17 +29,17 @@ def open_loop(paper):
 def test_open_loop_agrees_to_integration_accuracy(open_loop, name):
     case = open_loop[name]
     assert case["duration_s"] == 20.0
-    assert case["max_position_gap_m"] <= cv.POSITION_TOL       # 1 mm over 20 s (issue 4)
+    assert case["max_position_gap_m"] <= cv.POSITION_TOL  # 1 mm over 20 s (issue 4)
     assert case["max_attitude_gap_rad"] <= cv.ATTITUDE_TOL
     assert case["passed"] is True
 
 
 def test_planar_cases_stay_planar(open_loop):
     hor, ver = open_loop["horizontal"], open_loop["vertical"]
-    assert abs(hor["final_eta_mujoco"][3]) < 1e-12          # theta stays 0
-    assert abs(hor["final_eta_mujoco"][4]) > 0.05           # ... while it turns
-    assert abs(ver["final_eta_mujoco"][4]) < 1e-12          # psi stays 0
-    assert abs(ver["final_eta_mujoco"][3]) > 1e-3           # ... while it pitches
+    assert abs(hor["final_eta_mujoco"][3]) < 1e-12  # theta stays 0
+    assert abs(hor["final_eta_mujoco"][4]) > 0.05  # ... while it turns
+    assert abs(ver["final_eta_mujoco"][4]) < 1e-12  # psi stays 0
+    assert abs(ver["final_eta_mujoco"][3]) > 1e-3  # ... while it pitches
 
 
 def test_5dof_approximation_gap_is_real_in_3d(open_loop):
@@ -77,8 +77,21 @@ def test_crossval_cli_json(tmp_path):
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-m", "auv_mujoco.cli", "crossval", "--json", "--no-closed-loop",
-                          "--set", "simulation.dt=0.04"], capture_output=True, text=True, check=False)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "auv_mujoco.cli",
+            "crossval",
+            "--json",
+            "--no-closed-loop",
+            "--set",
+            "simulation.dt=0.04",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
     names = [c["name"] for c in report["open_loop"]]

@@ -10,8 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from auv_mujoco.plants.mujoco_plant import (Hydrodynamics, load_model, model_path, qpos_qvel_from_eta_nu,
-                                            rigid_totals)
+from auv_mujoco.plants.mujoco_plant import Hydrodynamics, load_model, model_path, qpos_qvel_from_eta_nu, rigid_totals
 from auv_mujoco.scenario import load_scenario
 
 
@@ -35,10 +34,15 @@ def test_model_loads_and_steps_without_warnings(name, paper):
 
 def test_every_element_named():
     model = mujoco.MjModel.from_xml_path(str(model_path("scene.xml")))
-    for kind, count in ((mujoco.mjtObj.mjOBJ_GEOM, model.ngeom), (mujoco.mjtObj.mjOBJ_SITE, model.nsite),
-                        (mujoco.mjtObj.mjOBJ_JOINT, model.njnt), (mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu),
-                        (mujoco.mjtObj.mjOBJ_CAMERA, model.ncam), (mujoco.mjtObj.mjOBJ_SENSOR, model.nsensor),
-                        (mujoco.mjtObj.mjOBJ_LIGHT, model.nlight)):
+    for kind, count in (
+        (mujoco.mjtObj.mjOBJ_GEOM, model.ngeom),
+        (mujoco.mjtObj.mjOBJ_SITE, model.nsite),
+        (mujoco.mjtObj.mjOBJ_JOINT, model.njnt),
+        (mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu),
+        (mujoco.mjtObj.mjOBJ_CAMERA, model.ncam),
+        (mujoco.mjtObj.mjOBJ_SENSOR, model.nsensor),
+        (mujoco.mjtObj.mjOBJ_LIGHT, model.nlight),
+    ):
         names = [mujoco.mj_id2name(model, kind, i) for i in range(count)]
         assert all(names), (kind, names)
     for cam in ("chase", "overview"):
@@ -107,6 +111,6 @@ def test_total_mass_matrix_is_table_2(paper):
         R = np.array([[cp * ct, -sp, cp * st], [sp * ct, cp, sp * st], [-st, 0, ct]])
         J = np.zeros((6, 5))
         J[:3, :3] = R.T
-        J[3:, 3] = (-st, 0, ct)   # (p, q, r) per psi'
-        J[3:, 4] = (0, 1, 0)      # per theta'
+        J[3:, 3] = (-st, 0, ct)  # (p, q, r) per psi'
+        J[3:, 4] = (0, 1, 0)  # per theta'
         np.testing.assert_allclose(full, J.T @ totals @ J, rtol=1e-12, atol=1e-12)

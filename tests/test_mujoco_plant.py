@@ -53,10 +53,13 @@ def test_same_seed_same_trajectory_with_random_uncertainty():
     assert not np.array_equal(a["eta"], other["eta"])  # the seed does reach the plant
 
 
-@pytest.mark.parametrize("tau, delta, needle", [
-    ((float("nan"), 0.0, 0.0), (0.0,) * 11, "mjWARN_BADCTRL"),
-    ((0.0, 0.0, 0.0), (0.0,) * 10 + (float("inf"),), "mjWARN_BADQACC"),
-])
+@pytest.mark.parametrize(
+    "tau, delta, needle",
+    [
+        ((float("nan"), 0.0, 0.0), (0.0,) * 11, "mjWARN_BADCTRL"),
+        ((0.0, 0.0, 0.0), (0.0,) * 10 + (float("inf"),), "mjWARN_BADQACC"),
+    ],
+)
 def test_mujoco_warning_is_a_clean_failure(tau, delta, needle):
     sc = load_scenario("paper")
     plant = MujocoPlant(sc)
@@ -71,8 +74,9 @@ def test_failed_run_records_time_and_reason_on_both_plants():
     """A start at theta = 1.5 rad pitching up at 10 rad/s crosses pi/2 (Assumption 4) after
     (pi/2 - 1.5) / 10 = 7.1 ms whatever the controller does (240 N m on m55 = 22.5 changes q by
     < 0.1 rad/s in that time): both plants stop there, at the same sample, with the same reason."""
-    sc = load_scenario("paper", ["simulation.duration=0.2", "initial.eta=[1.5, 9.5, 9.5, 1.5, 0]",
-                                 "initial.nu=[0, 0, 0, 10, 0]"])
+    sc = load_scenario(
+        "paper", ["simulation.duration=0.2", "initial.eta=[1.5, 9.5, 9.5, 1.5, 0]", "initial.nu=[0, 0, 0, 10, 0]"]
+    )
     res = {name: simulate(sc.with_overrides([f"plant.name={name}"])) for name in ("ode", "mujoco")}
     crossing = (math.pi / 2 - 1.5) / 10.0
     for r in res.values():
@@ -112,13 +116,29 @@ def test_control_callback_with_substeps_samples_at_the_control_period():
             mujoco.mj_step(model, data)
     times = np.array([row[0] for row in cb.log])
     np.testing.assert_allclose(np.diff(times), sc.simulation.dt, rtol=1e-9)
-    np.testing.assert_allclose(np.array([row[1] for row in cb.log]), builtin["eta"][:len(cb.log)], atol=1e-9)
+    np.testing.assert_allclose(np.array([row[1] for row in cb.log]), builtin["eta"][: len(cb.log)], atol=1e-9)
 
 
 def test_cli_run_with_mujoco_plant(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "auv_mujoco.cli", "run", "--plant", "mujoco", "--json",
-                          "--no-progress", "--set", "simulation.duration=0.2", "--out", str(tmp_path / "r")],
-                         capture_output=True, text=True, check=False)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "auv_mujoco.cli",
+            "run",
+            "--plant",
+            "mujoco",
+            "--json",
+            "--no-progress",
+            "--set",
+            "simulation.duration=0.2",
+            "--out",
+            str(tmp_path / "r"),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout)
     assert summary["plant"] == "MujocoPlant" and summary["completed"] and summary["samples"] == 201
@@ -128,8 +148,9 @@ def test_callback_example_runs_headless():
     import pathlib
 
     script = pathlib.Path(__file__).resolve().parents[1] / "examples" / "mujoco_callback.py"
-    out = subprocess.run([sys.executable, str(script), "--duration", "0.3"], capture_output=True, text=True,
-                         check=False)
+    out = subprocess.run(
+        [sys.executable, str(script), "--duration", "0.3"], capture_output=True, text=True, check=False
+    )
     assert out.returncode == 0, out.stderr
     assert "300 samples" in out.stdout
 

@@ -33,13 +33,17 @@ def lagrange():
     R = sympy.Matrix([[cp * ct, -sp, cp * st], [sp * ct, cp, sp * st], [-st, 0, ct]])
     nu1 = R.T * sympy.Matrix(qd[:3])
     nu = list(nu1) + [-qd[3] * st, qd[4], qd[3] * ct]
-    T = sympy.Rational(1, 2) * sum(mi * vi ** 2 for mi, vi in zip((m1, m2, m3, m4, m5, m6), nu))
+    T = sympy.Rational(1, 2) * sum(mi * vi**2 for mi, vi in zip((m1, m2, m3, m4, m5, m6), nu))
     q = (None, None, None, psi, th)
     dT_dqd = [sympy.diff(T, v) for v in qd]
     mass = sympy.Matrix(5, 5, lambda i, j: sympy.diff(dT_dqd[i], qd[j]))
     # d/dt dT/dq' with q'' = 0, minus dT/dq (x, y, z do not appear in T)
-    bias = sympy.Matrix([sum(sympy.diff(dT_dqd[i], q[j]) * qd[j] for j in (3, 4))
-                         - (sympy.diff(T, q[i]) if q[i] is not None else 0) for i in range(5)])
+    bias = sympy.Matrix(
+        [
+            sum(sympy.diff(dT_dqd[i], q[j]) * qd[j] for j in (3, 4)) - (sympy.diff(T, q[i]) if q[i] is not None else 0)
+            for i in range(5)
+        ]
+    )
     args = (psi, th) + qd + (m1, m2, m3, m4, m5, m6)
     return sympy.lambdify(args, mass, "numpy"), sympy.lambdify(args, bias, "numpy")
 
@@ -55,12 +59,15 @@ def _reference(lagrange, psi, th, nu, tau, omega):
     F = (tau[0] + omega[0] - D[0] * u, omega[1] - D[1] * v, omega[2] - D[2] * w)
     K, Mq, N = 0.0, tau[1] + omega[3] - D[3] * q - G * st, tau[2] + omega[4] - D[4] * r
     Q = np.concatenate([R @ F, [-st * K + ct * N, Mq]])
-    qdd = np.linalg.solve(np.array(mass_f(psi, th, *qd, *masses), float),
-                          Q - np.array(bias_f(psi, th, *qd, *masses), float).ravel())
+    qdd = np.linalg.solve(
+        np.array(mass_f(psi, th, *qd, *masses), float), Q - np.array(bias_f(psi, th, *qd, *masses), float).ravel()
+    )
     # nu' by the chain rule: nu1 = R^T p', q = theta', r = psi' cos(theta)
     psid, thd = qd[3], qd[4]
-    dR = np.array([[-sp * ct, -cp, -sp * st], [cp * ct, -sp, cp * st], [0, 0, 0]]) * psid \
+    dR = (
+        np.array([[-sp * ct, -cp, -sp * st], [cp * ct, -sp, cp * st], [0, 0, 0]]) * psid
         + np.array([[-cp * st, 0, cp * ct], [-sp * st, 0, sp * ct], [-ct, 0, -st]]) * thd
+    )
     nu1_dot = R.T @ qdd[:3] + dR.T @ np.array(qd[:3])
     return tuple(nu1_dot) + (qdd[4], qdd[3] * ct - psid * st * thd)
 

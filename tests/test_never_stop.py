@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 import pytest
+
+from auv_mujoco.batch import RunSet, simulate_batch
 from auv_mujoco.controllers.guidance import along_track_point, speed_scheduled_lookahead
 from auv_mujoco.controllers.performance import margin_widening
 from auv_mujoco.controllers.virtual_control import (
@@ -18,19 +20,25 @@ from auv_mujoco.controllers.virtual_control import (
     turn_first_command,
     turn_first_weight,
 )
-
-from auv_mujoco.batch import RunSet, simulate_batch
 from auv_mujoco.metrics import summarize
 from auv_mujoco.scenario import load_scenario
 from auv_mujoco.simulation import simulate
 
-OFF = [("controller.bound_margin", 1.0), ("controller.turn_first", [-math.inf, -math.inf]),
-       ("controller.gain_floor", 0.0)]
+OFF = [
+    ("controller.bound_margin", 1.0),
+    ("controller.turn_first", [-math.inf, -math.inf]),
+    ("controller.gain_floor", 0.0),
+]
 # The pursuit guidance of the earlier default (issue 10's runs were made with it), so that the
 # never-stop mechanisms are tested alone.
-PURSUIT = [("controller.guidance", "pursuit"), ("controller.lookahead", 3.0), ("controller.lookahead_final", 1.0),
-           ("controller.lookahead_tau", 5.0), ("controller.lookahead_speed_gain", 0.0),
-           ("controller.surge_min", -math.inf)]
+PURSUIT = [
+    ("controller.guidance", "pursuit"),
+    ("controller.lookahead", 3.0),
+    ("controller.lookahead_final", 1.0),
+    ("controller.lookahead_tau", 5.0),
+    ("controller.lookahead_speed_gain", 0.0),
+    ("controller.surge_min", -math.inf),
+]
 # Facing away from the LOS target (yaw 2.66 rad, the target ~2.3 rad off the nose), 0.1 rad nose-up:
 # with the mechanisms off, pitching at theta_e with L_q = cos(phi_e) < 0 drives theta_e into its bound.
 BEHIND = [("initial.eta", [2.17, 14.35, 6.85, 0.1, 2.66]), ("simulation.duration", 4.0)] + PURSUIT
@@ -201,7 +209,7 @@ def test_along_track_zero_errors_mean_on_p_h_heading_along_the_path():
     target, velocity, s, _, _, cross = along_track_point(ref, side, nu, 0.8, 0.0, math.inf, 0.0)
     assert cross == pytest.approx(1.0, rel=1e-9)
     (rho, _, _), _, _ = los_errors(side, nu, target, velocity, -1.0)
-    assert rho == pytest.approx(math.sqrt(0.8 ** 2 + 1.0), rel=1e-9)
+    assert rho == pytest.approx(math.sqrt(0.8**2 + 1.0), rel=1e-9)
 
 
 def test_speed_scheduled_lookahead_stays_ahead_of_the_pivot_point():

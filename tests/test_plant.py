@@ -23,9 +23,15 @@ from auv_mujoco.uncertainty import UncertaintyStream
 
 def omega_paper(t):
     # Section V with NOTES 5's surge term
-    return np.array([3 + 0.3 * math.cos(t) * math.cos(0.4 * t) - 0.3 * math.sin(0.3 * t) * math.cos(0.8 * t),
-                     0.04 * math.cos(0.1 * t), 0.04 * math.sin(0.1 * t),
-                     2 * math.sin(0.8 * t) * math.cos(0.2 * t), 2 * math.sin(0.6 * t) * math.cos(0.4 * t)])
+    return np.array(
+        [
+            3 + 0.3 * math.cos(t) * math.cos(0.4 * t) - 0.3 * math.sin(0.3 * t) * math.cos(0.8 * t),
+            0.04 * math.cos(0.1 * t),
+            0.04 * math.sin(0.1 * t),
+            2 * math.sin(0.8 * t) * math.cos(0.2 * t),
+            2 * math.sin(0.6 * t) * math.cos(0.4 * t),
+        ]
+    )
 
 
 def reference_rhs(scenario, delta, tau):
@@ -39,15 +45,20 @@ def reference_rhs(scenario, delta, tau):
 
     def f(t, s):
         x, y, z, th, ps, u, v, w, q, r = s
-        J = np.array([[math.cos(ps) * math.cos(th), -math.sin(ps), math.sin(th) * math.cos(ps), 0, 0],
-                      [math.sin(ps) * math.cos(th), math.cos(ps), math.sin(th) * math.sin(ps), 0, 0],
-                      [-math.sin(th), 0, math.cos(th), 0, 0],
-                      [0, 0, 0, 1, 0],
-                      [0, 0, 0, 0, 1 / math.cos(th)]])
+        J = np.array(
+            [
+                [math.cos(ps) * math.cos(th), -math.sin(ps), math.sin(th) * math.cos(ps), 0, 0],
+                [math.sin(ps) * math.cos(th), math.cos(ps), math.sin(th) * math.sin(ps), 0, 0],
+                [-math.sin(th), 0, math.cos(th), 0, 0],
+                [0, 0, 0, 1, 0],
+                [0, 0, 0, 0, 1 / math.cos(th)],
+            ]
+        )
         # Eq. (2)'s C(nu) as printed disagrees with (5) in rows 3-5; (5) is the model the
         # paper (and NOTES) uses, written here as C(nu) nu row by row:
-        Cnu = np.array([-m22 * v * r + m33 * w * q, m11 * u * r, -m11 * u * q,
-                        -(m33 - m11) * u * w, -(m11 - m22) * u * v])
+        Cnu = np.array(
+            [-m22 * v * r + m33 * w * q, m11 * u * r, -m11 * u * q, -(m33 - m11) * u * w, -(m11 - m22) * u * v]
+        )
         g = np.array([0, 0, 0, G * math.sin(th), 0])
         nu = np.array([u, v, w, q, r])
         nudot = np.linalg.solve(M, tau5 + omega_paper(t) - Cnu - D @ nu - g)
@@ -56,13 +67,23 @@ def reference_rhs(scenario, delta, tau):
     return f
 
 
-TORQUES = [(60, 4, 3), (-20, -2, 6), (100, 1, -5), (0, 3, 0), (150, -4, -2),
-           (40, 2, 8), (-60, 0, -8), (80, 5, 1), (20, -3, 4), (120, 2, -6)]  # N, N m, N m for each second
+TORQUES = [
+    (60, 4, 3),
+    (-20, -2, 6),
+    (100, 1, -5),
+    (0, 3, 0),
+    (150, -4, -2),
+    (40, 2, 8),
+    (-60, 0, -8),
+    (80, 5, 1),
+    (20, -3, 4),
+    (120, 2, -6),
+]  # N, N m, N m for each second
 
 
 @pytest.mark.parametrize("mode", ["constant", "none"])
 def test_rk4_plant_matches_solve_ivp(paper, mode):
-    sc = paper.with_overrides([f'uncertainty.mode="{mode}"', "disturbance.model=\"paper\""])
+    sc = paper.with_overrides([f'uncertainty.mode="{mode}"', 'disturbance.model="paper"'])
     plant = AnalyticPlant(sc)
     delta = UncertaintyStream(mode, sc.uncertainty.delta, 0).draw(0)
     eta0 = (1.5, 9.5, 9.5, 0.1, 0.3)
@@ -76,8 +97,7 @@ def test_rk4_plant_matches_solve_ivp(paper, mode):
     for sec, tau in enumerate(TORQUES):
         for _ in range(per_second):
             state = plant.advance(tau, delta)
-        sol = solve_ivp(reference_rhs(sc, delta, tau), (sec, sec + 1.0), s, method="DOP853",
-                        rtol=1e-12, atol=1e-12)
+        sol = solve_ivp(reference_rhs(sc, delta, tau), (sec, sec + 1.0), s, method="DOP853", rtol=1e-12, atol=1e-12)
         s = sol.y[:, -1]
         got = np.array(state.eta + state.nu)
         worst_pos = max(worst_pos, np.max(np.abs(got[:3] - s[:3])))
@@ -123,8 +143,14 @@ def test_energy_is_conserved_without_damping_and_inputs(paper, restoring):
     # work (sum m_i nu_i nu_i' = 0 term by term) and the restoring moment -G sin(theta) is
     # -dV/dtheta with V = G (1 - cos(theta)), theta' = q.  So E = sum m_i nu_i^2 / 2 + V is constant;
     # RK4 at 1 ms over 10 s keeps it to ~1e-12 relative: tolerance 1e-9.
-    sc = paper.with_overrides(["vehicle.d=[0, 0, 0, 0, 0]", f"vehicle.restoring={restoring}",
-                               'disturbance.model="none"', 'uncertainty.mode="none"'])
+    sc = paper.with_overrides(
+        [
+            "vehicle.d=[0, 0, 0, 0, 0]",
+            f"vehicle.restoring={restoring}",
+            'disturbance.model="none"',
+            'uncertainty.mode="none"',
+        ]
+    )
     plant = AnalyticPlant(sc)
     m = np.array(sc.vehicle.m)
     state = plant.reset((0, 0, 0, 0.3, 0), (0.5, 0.1, 0.0, 0.05, 0.25))  # stays within |theta| < 1.2
@@ -149,8 +175,9 @@ def test_advance_many_equals_one_plant_at_a_time(paper):
 
     rng = np.random.default_rng(7)
     n = 4
-    states = np.column_stack([rng.uniform(0, 10, (n, 3)), rng.uniform(-0.3, 0.3, (n, 2)),
-                              rng.uniform(-0.5, 0.5, (n, 5))])
+    states = np.column_stack(
+        [rng.uniform(0, 10, (n, 3)), rng.uniform(-0.3, 0.3, (n, 2)), rng.uniform(-0.5, 0.5, (n, 5))]
+    )
     taus = rng.uniform(-100, 100, (n, 3))
     deltas = rng.uniform(0, 0.2, (n, 11))
     phases = rng.uniform(0, 6, n)

@@ -31,7 +31,7 @@ def settling_time(k, x0):
     a = 1.0 / (1.0 - p)
 
     def integrand(y):
-        x = y ** a
+        x = y**a
         return a * y ** (a - 1.0) / k(x) if x > 0 else a / k.gain / k.zeta ** (2 - k.varphi)
 
     y_end = x0 ** (1.0 / a)
@@ -65,8 +65,16 @@ def test_settling_by_ode_integration(theta, varphi, zeta, Tc, x0):
         return abs(x[0]) - level
 
     event.terminal = True
-    sol = solve_ivp(lambda t, x: [-k(x[0])], (0.0, 2 * Tc), [x0], method="DOP853", events=event,
-                    rtol=1e-10, atol=1e-14 * abs(x0), max_step=Tc / 50)
+    sol = solve_ivp(
+        lambda t, x: [-k(x[0])],
+        (0.0, 2 * Tc),
+        [x0],
+        method="DOP853",
+        events=event,
+        rtol=1e-10,
+        atol=1e-14 * abs(x0),
+        max_step=Tc / 50,
+    )
     assert sol.status == 1, "did not reach |x| = 1e-9 |x0| within 2 T_c"
     t_hit = sol.t_events[0][0]
     assert t_hit <= Tc
@@ -82,7 +90,7 @@ def test_k_is_odd_and_matches_lyapunov_rate():
     xs = np.concatenate([-np.logspace(-4, 3, 30), np.logspace(-4, 3, 30)])
     for x in xs:
         V = 0.5 * x * x
-        vdot = -V ** (th * vp - th + 1) * (V ** th + ze) ** (2 - vp) / (th * ze * (1 - vp) * Tc)
+        vdot = -(V ** (th * vp - th + 1)) * (V**th + ze) ** (2 - vp) / (th * ze * (1 - vp) * Tc)
         assert math.isclose(-x * k(x), vdot, rel_tol=1e-12)
         assert k(-x) == -k(x)
     assert k(0.0) == 0.0

@@ -77,8 +77,13 @@ def scene_path(tmp_path_factory):
 
 
 def _run(script, *args, env=None, timeout=240):
-    proc = subprocess.run([sys.executable, "-c", textwrap.dedent(script), *map(str, args)], capture_output=True,
-                          text=True, env=env, timeout=timeout)
+    proc = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(script), *map(str, args)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=timeout,
+    )
     return proc
 
 
@@ -131,9 +136,13 @@ def _project(p, cam_pos, cam_mat, fovy_deg, width, height):
 
 def _quat(q):
     w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def _expected_pose(eta, body_pos0):
@@ -172,8 +181,11 @@ def frames(tmp_path_factory, scene_path):
     if _REASON is not None:
         pytest.skip(_REASON)
     out = tmp_path_factory.mktemp("frames")
-    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")} \
-        if not os.environ.get("MUJOCO_GL") else None
+    env = (
+        {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+        if not os.environ.get("MUJOCO_GL")
+        else None
+    )
     proc = _run(FRAMES_SCRIPT, scene_path, out, env=env)
     assert proc.returncode == 0, proc.stderr[-3000:]
     record = json.loads((out / "record.json").read_text())
@@ -182,9 +194,11 @@ def frames(tmp_path_factory, scene_path):
 
 
 def _renders_with(backend: str) -> bool:
-    code = ("import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\"1\"/>"
-            "</worldbody></mujoco>'); r = mujoco.Renderer(m, 16, 16); d = mujoco.MjData(m); "
-            "r.update_scene(d); assert r.render().shape == (16, 16, 3)")
+    code = (
+        'import mujoco; m = mujoco.MjModel.from_xml_string(\'<mujoco><worldbody><geom size="1"/>'
+        "</worldbody></mujoco>'); r = mujoco.Renderer(m, 16, 16); d = mujoco.MjData(m); "
+        "r.update_scene(d); assert r.render().shape == (16, 16, 3)"
+    )
     env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}
     env["MUJOCO_GL"] = backend
     try:
@@ -253,7 +267,7 @@ def test_vehicle_colour_at_its_projected_position(frames):
     cam_pos, cam_mat, body_pos, _ = _expected_view(record, "chase")
     u, v, _ = _project(body_pos, cam_pos, cam_mat, rec["fovy"], w, h)
     img = imgs["chase_with"].astype(float)
-    patch = img[int(round(v)) - 2: int(round(v)) + 3, int(round(u)) - 2: int(round(u)) + 3].reshape(-1, 3)
+    patch = img[int(round(v)) - 2 : int(round(v)) + 3, int(round(u)) - 2 : int(round(u)) + 3].reshape(-1, 3)
     # the hull is yellow (0.98, 0.78, 0.05); water and fog are blue: at the
     # projected centre red and green must beat blue by a wide margin
     r, g, b = np.median(patch, axis=0)
@@ -328,9 +342,13 @@ def test_missing_backend_error_names_what_to_install(tmp_path):
     demo_results(0.1, dt=0.01).save(run)
     env = dict(os.environ, MUJOCO_GL=broken)
     env.pop("PYOPENGL_PLATFORM", None)
-    proc = subprocess.run([sys.executable, "-m", "auv_mujoco.cli", "render", str(run), "--out",
-                           str(tmp_path / "x.mp4"), "--no-progress"], capture_output=True, text=True, env=env,
-                          timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "auv_mujoco.cli", "render", str(run), "--out", str(tmp_path / "x.mp4"), "--no-progress"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
     assert proc.returncode == 4, proc.stderr
     assert "apt-get install" in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "x.mp4").exists()
@@ -350,13 +368,13 @@ def test_panel_reveals_only_the_past():
 
     r = demo_results(4.0, dt=0.01)
     panel = Panel(r, 480, 144)
-    orange = np.array([int(ERROR_RGB[i:i + 2], 16) for i in (1, 3, 5)])
+    orange = np.array([int(ERROR_RGB[i : i + 2], 16) for i in (1, 3, 5)])
     k = 200  # t = 2.0 s: half of the 4 s axis
     frame = np.zeros((144, 480, 3), np.uint8)
     panel.draw(frame, k, 0)
     for g in panel.geometry:
         cursor = g["a"] * r.time[k] + g["b"]
-        chart = frame[g["top"]: g["bottom"], g["x0"]: g["x1"]]
+        chart = frame[g["top"] : g["bottom"], g["x0"] : g["x1"]]
         near = np.abs(chart.astype(int) - orange).sum(axis=2) < 60  # the error curve's colour (antialiased)
         cols = g["x0"] + np.nonzero(near.any(axis=0))[0]
         assert len(cols) > 0 and cols.min() < cursor - 20  # the past is drawn...

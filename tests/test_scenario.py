@@ -112,14 +112,17 @@ def test_choice_error_lists_the_choices():
     assert "'instant'" in err.allowed and "'decay'" in err.allowed
 
 
-@pytest.mark.parametrize("override,field,suggestion", [
-    ("controller.Tcc=5", "controller.Tcc", "'Tc'"),
-    ("controller.lamda1=0.5", "controller.lamda1", "'lambda1'"),
-    ("trigger.jbar=[12.5, 20.5, 20.5]", "trigger.jbar", "'j_bar'"),
-    ("simulation.durration=1", "simulation.durration", "'duration'"),
-    ("controler.Tc=5", "controler.Tc", "'controller'"),
-    ('controller.name="papr"', "controller.name", "'paper'"),
-])
+@pytest.mark.parametrize(
+    "override,field,suggestion",
+    [
+        ("controller.Tcc=5", "controller.Tcc", "'Tc'"),
+        ("controller.lamda1=0.5", "controller.lamda1", "'lambda1'"),
+        ("trigger.jbar=[12.5, 20.5, 20.5]", "trigger.jbar", "'j_bar'"),
+        ("simulation.durration=1", "simulation.durration", "'duration'"),
+        ("controler.Tc=5", "controler.Tc", "'controller'"),
+        ('controller.name="papr"', "controller.name", "'paper'"),
+    ],
+)
 def test_unknown_key_names_nearest_valid_name(override, field, suggestion):
     err = bad([override])
     assert err.field == field and "did you mean " + suggestion in str(err), str(err)
@@ -168,8 +171,9 @@ def test_extends_cycle_is_bad_input(tmp_path):
 
 
 def test_overrides_set_values_and_scalar_broadcasts():
-    sc = load_scenario("paper", ["controller.Tc=2", "actuators.limits=150", 'controller.release="decay"',
-                                 ("simulation.seed", 9)])
+    sc = load_scenario(
+        "paper", ["controller.Tc=2", "actuators.limits=150", 'controller.release="decay"', ("simulation.seed", 9)]
+    )
     assert sc.controller.params.Tc == 2.0
     assert sc.actuators.limits == (150.0, 150.0, 150.0)
     assert sc.controller.params.release == "decay" and sc.simulation.seed == 9

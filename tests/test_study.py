@@ -31,8 +31,9 @@ def cli_set(pairs):
 @pytest.fixture(scope="module")
 def short_study(tmp_path_factory):
     out = tmp_path_factory.mktemp("study")
-    code = cli.main(["reproduce", "--out", str(out), "--no-progress", "--no-figures"]
-                    + cli_set([("simulation.duration", 0.4)]))
+    code = cli.main(
+        ["reproduce", "--out", str(out), "--no-progress", "--no-figures"] + cli_set([("simulation.duration", 0.4)])
+    )
     return code, out, json.loads((out / "study.json").read_text())
 
 
@@ -53,8 +54,9 @@ def test_study_reads_the_scenarios_as_they_are():
     paper = load_scenario("paper").to_dict()["controller"]
     r1 = study.run_scenario(BY_NAME["reference-1"]).to_dict()["controller"]
     assert r1["name"] == "fixed-time"
-    assert {k: v for k, v in r1.items() if k in paper and k != "name"} == \
-        {k: v for k, v in paper.items() if k != "name"}
+    assert {k: v for k, v in r1.items() if k in paper and k != "name"} == {
+        k: v for k, v in paper.items() if k != "name"
+    }
     # baseline thresholds come from the scenario's paper trigger (j, jbar, eps, mu0)
     trig = load_scenario("paper").trigger.params
     fixed = study.run_scenario(BY_NAME["fixed-threshold"]).trigger.params
@@ -77,13 +79,24 @@ def test_study_reads_the_scenarios_as_they_are():
 
 
 def test_matched_trigger_table_follows_the_scenario():
-    table = {"name": "paper", "mu0": [0.1, 0.2, 0.3], "j": [1.0, 2.0, 3.0], "j_bar": [9.0, 9.0, 9.0],
-             "epsilon": [0.5, 0.5, 0.5], "d_mu": [1.0, 1.0, 1.0]}
+    table = {
+        "name": "paper",
+        "mu0": [0.1, 0.2, 0.3],
+        "j": [1.0, 2.0, 3.0],
+        "j_bar": [9.0, 9.0, 9.0],
+        "epsilon": [0.5, 0.5, 0.5],
+        "d_mu": [1.0, 1.0, 1.0],
+    }
     assert study.matched_trigger_table("dynamic-threshold", table) == {
-        "name": "dynamic-threshold", "m": [1.0, 2.0, 3.0], "m_bar": [9.0, 9.0, 9.0], "epsilon": [0.5, 0.5, 0.5]}
+        "name": "dynamic-threshold",
+        "m": [1.0, 2.0, 3.0],
+        "m_bar": [9.0, 9.0, 9.0],
+        "epsilon": [0.5, 0.5, 0.5],
+    }
     # another scenario trigger: the baseline keeps its own documented defaults
-    assert study.matched_trigger_table("fixed-threshold", {"name": "periodic", "every": 2}) == \
-        {"name": "fixed-threshold"}
+    assert study.matched_trigger_table("fixed-threshold", {"name": "periodic", "every": 2}) == {
+        "name": "fixed-threshold"
+    }
 
 
 # --------------------------------------------------------------------------- one command
@@ -134,8 +147,9 @@ def test_tables_match_the_json(short_study):
         ch = "uqr"[i]
         for name, label in study.TABLE6_RUNS + study.TABLE6_EXTRA:
             value = ours(name, "saved", ch)
-            assert (number(row[f"{label} ours"]) if value is not None else row[f"{label} ours"]) == \
-                (value if value is not None else study.failure_text(runs[name]))
+            assert (number(row[f"{label} ours"]) if value is not None else row[f"{label} ours"]) == (
+                value if value is not None else study.failure_text(runs[name])
+            )
     # the untriggered run transmits at every sample
     assert ours("untriggered", "saved", "u") in (None, 0.0)
     # every table's CSV holds the JSON's rows, cell for cell
@@ -157,12 +171,13 @@ def test_tables_match_the_json(short_study):
 def markdown_table(text, title_start):
     lines = text.splitlines()
     i = next(k for k, line in enumerate(lines) if line.startswith("### " + title_start))
+
     def cells(line):  # split on unescaped |
         return [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])]
 
     header = cells(lines[i + 2])
     rows = []
-    for line in lines[i + 4:]:
+    for line in lines[i + 4 :]:
         if not line.startswith("|"):
             break
         row = cells(line)
@@ -195,7 +210,8 @@ def test_markdown_matches_the_json(short_study):
                 # printed as a percentage with 2 decimals
                 assert float(row[f"{label} ours"].rstrip("%")) / 100 == pytest.approx(value, abs=5e-5)
             assert float(row[f"{label} paper"].rstrip("%")) / 100 == pytest.approx(
-                study.PAPER["table6"][name][i], abs=5e-5)
+                study.PAPER["table6"][name][i], abs=5e-5
+            )
 
 
 # --------------------------------------------------------------------------- failures
@@ -220,8 +236,7 @@ def test_a_failed_run_is_reported_in_place_of_numbers(short_study):
 def test_fixed_bound_fails_cleanly_where_the_self_adjusting_bound_does_not(tmp_path):
     """Fig. 10 against Fig. 9 on the random-Delta scenario, through the study's own
     pair with the paper's controller (NOTES 8-10 readings), which saturates."""
-    fixed = simulate(study.run_scenario(BY_NAME["random-reading-fixed-bound"], None,
-                                        [("simulation.duration", 3.0)]))
+    fixed = simulate(study.run_scenario(BY_NAME["random-reading-fixed-bound"], None, [("simulation.duration", 3.0)]))
     assert fixed.failure is not None, "the fixed bound should meet the error (Fig. 10)"
     t_f, ch = fixed.failure["time"], fixed.failure["channel"]
     assert fixed.failure["reason"].startswith("transform (24) singular")
@@ -235,23 +250,29 @@ def test_fixed_bound_fails_cleanly_where_the_self_adjusting_bound_does_not(tmp_p
     assert Results.load(folder).failure == fixed.failure
     # the self-adjusting bound passes the same instant (same seed, same Delta draws)
     duration = math.ceil((t_f + 0.05) * 1000) / 1000
-    adjusting = simulate(study.run_scenario(BY_NAME["random-reading"], None,
-                                            [("simulation.duration", duration)]))
+    adjusting = simulate(study.run_scenario(BY_NAME["random-reading"], None, [("simulation.duration", duration)]))
     assert adjusting.completed, adjusting.failure
     np.testing.assert_array_equal(adjusting["uncertainty"][:50], fixed["uncertainty"][:50])
     # because it widened: somewhere before t_f the bound was above the un-widened one
-    assert adjusting["widening"][:fixed.samples].max() > 0.0
+    assert adjusting["widening"][: fixed.samples].max() > 0.0
     # and the study's table reports exactly this failure
-    records = {"random-reading": {"label": "r", "summary": adjusting.summary()},
-               "random-reading-fixed-bound": {"label": "f", "summary": fixed.summary()}}
+    records = {
+        "random-reading": {"label": "r", "summary": adjusting.summary()},
+        "random-reading-fixed-bound": {"label": "f", "summary": fixed.summary()},
+    }
     rows = study.table_bounds(records).rows
     assert rows[0][2] == "completed, no singularity"
     assert rows[1][2:5] == ["failed", t_f, ch]
 
 
-@pytest.mark.parametrize("argv,field", [(["--only", "nonsense"], "--only"),
-                                        (["--set", "controller.nonsense=1"], "controller.nonsense"),
-                                        (["--workers", "0"], "--workers")])
+@pytest.mark.parametrize(
+    "argv,field",
+    [
+        (["--only", "nonsense"], "--only"),
+        (["--set", "controller.nonsense=1"], "controller.nonsense"),
+        (["--workers", "0"], "--workers"),
+    ],
+)
 def test_bad_input_exits_2_before_running(tmp_path, capsys, argv, field):
     code = cli.main(["reproduce", "--out", str(tmp_path / "s"), "--no-progress"] + argv)
     assert code == 2

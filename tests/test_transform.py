@@ -71,7 +71,7 @@ def test_gamma_is_the_partial_derivatives(symmetric):
         _, gamma, s, _ = transform(delta, bound, symmetric)
         d_delta = (xi(delta + h, bound, symmetric) - xi(delta - h, bound, symmetric)) / (2 * h)
         d_bound = (xi(delta, bound + h, symmetric) - xi(delta, bound - h, symmetric)) / (2 * h)
-        assert math.isclose(d_delta, bound ** 2 * gamma, rel_tol=1e-6)
+        assert math.isclose(d_delta, bound**2 * gamma, rel_tol=1e-6)
         assert math.isclose(d_bound, -delta * s * gamma, rel_tol=1e-6, abs_tol=1e-9)
 
 
@@ -126,9 +126,11 @@ def test_virtual_control_gives_the_lyapunov_rate_of_37(symmetric):
         alpha = virtual_control(k.kterm(), delta, bound, bound_rate, xi_, gamma, s, L, Phi, ell, math.inf)
         delta_rate = L * (alpha + v_e) + Phi
         xi_rate = transform_rate(delta, delta_rate, bound, bound_rate, gamma, s)
-        expect = gamma * bound ** 2 * L * v_e - k(xi_) - ell * xi_
-        assert math.isclose(xi_rate, expect, rel_tol=1e-9, abs_tol=1e-9 * (abs(xi_rate) + gamma * bound ** 2)), \
-            (xi_rate, expect)
+        expect = gamma * bound**2 * L * v_e - k(xi_) - ell * xi_
+        assert math.isclose(xi_rate, expect, rel_tol=1e-9, abs_tol=1e-9 * (abs(xi_rate) + gamma * bound**2)), (
+            xi_rate,
+            expect,
+        )
 
 
 def test_virtual_control_limit_clips():
@@ -160,7 +162,7 @@ def test_hinf_law_gives_the_velocity_error_dynamics_of_47():
         lz2, ups = rng.uniform(0.5, 2), rng.uniform(0.5, 2)
         tau = hinf_law(k.kterm(), m_inv, ac_rate, P, gamma, xi_, bound, L, v_e, lz2, ups)
         v_e_rate = P + tau / m_inv - ac_rate
-        expect = -gamma * xi_ * bound ** 2 * L - (lz2 ** 2 / 2 + 1 / (2 * ups ** 2)) * v_e - k(v_e)
+        expect = -gamma * xi_ * bound**2 * L - (lz2**2 / 2 + 1 / (2 * ups**2)) * v_e - k(v_e)
         assert math.isclose(v_e_rate, expect, rel_tol=1e-9, abs_tol=1e-12 * (abs(tau) + 1))
 
 

@@ -31,9 +31,14 @@ def brute_front(saved, cost):
     for i in range(len(saved)):
         if not (math.isfinite(saved[i]) and math.isfinite(cost[i])):
             continue
-        dominated = any(math.isfinite(saved[j]) and math.isfinite(cost[j]) and saved[j] >= saved[i]
-                        and cost[j] <= cost[i] and (saved[j] > saved[i] or cost[j] < cost[i])
-                        for j in range(len(saved)))
+        dominated = any(
+            math.isfinite(saved[j])
+            and math.isfinite(cost[j])
+            and saved[j] >= saved[i]
+            and cost[j] <= cost[i]
+            and (saved[j] > saved[i] or cost[j] < cost[i])
+            for j in range(len(saved))
+        )
         if not dominated:
             out.add(i)
     return out
@@ -177,18 +182,27 @@ def test_grid_has_the_untriggered_point_first_and_exactly_one_paper_point():
 
 
 def _summary(saved, itae, dist, failed=False):
-    return {"failure": {"time": 1.0} if failed else None, "saved": dict(zip("uqr", saved)),
-            "itae": dict(zip(("rho", "theta", "phi"), itae)),
-            "distance_to_reference": {"mean_after_tc": dist, "max_after_tc": dist}}
+    return {
+        "failure": {"time": 1.0} if failed else None,
+        "saved": dict(zip("uqr", saved)),
+        "itae": dict(zip(("rho", "theta", "phi"), itae)),
+        "distance_to_reference": {"mean_after_tc": dist, "max_after_tc": dist},
+    }
 
 
 def test_point_rows_ratio_to_untriggered_and_failed_points_stay_off_the_front():
-    pts = [tp.Point("periodic", "every 1", {"name": "periodic", "every": 1}),
-           tp.Point("periodic", "every 10", {"name": "periodic", "every": 10}),
-           tp.Point("paper", "paper", {"name": "paper"}, paper=True),
-           tp.Point("fixed-threshold", "fixed", {"name": "fixed-threshold"})]
-    sums = [[_summary((0, 0, 0), (1, 2, 4), 0.1)], [_summary((0.9,) * 3, (1, 2, 4), 0.1)],
-            [_summary((0.99,) * 3, (2, 4, 8), 0.2)], [_summary((1.0,) * 3, (1, 1, 1), 0.01, failed=True)]]
+    pts = [
+        tp.Point("periodic", "every 1", {"name": "periodic", "every": 1}),
+        tp.Point("periodic", "every 10", {"name": "periodic", "every": 10}),
+        tp.Point("paper", "paper", {"name": "paper"}, paper=True),
+        tp.Point("fixed-threshold", "fixed", {"name": "fixed-threshold"}),
+    ]
+    sums = [
+        [_summary((0, 0, 0), (1, 2, 4), 0.1)],
+        [_summary((0.9,) * 3, (1, 2, 4), 0.1)],
+        [_summary((0.99,) * 3, (2, 4, 8), 0.2)],
+        [_summary((1.0,) * 3, (1, 1, 1), 0.01, failed=True)],
+    ]
     rows = tp.point_rows(pts, sums)
     assert [r["itae_ratio"] for r in rows[:3]] == [1.0, 1.0, 2.0]
     assert rows[3]["failed"] == 1 and not rows[3]["front_itae_ratio"]
@@ -198,10 +212,16 @@ def test_point_rows_ratio_to_untriggered_and_failed_points_stay_off_the_front():
 
 
 # ------------------------------------------------------------------ the command
-@pytest.mark.parametrize("args,named", [(["--mc-runs", "-1"], "--mc-runs"), (["--duration", "0"], "--duration"),
-                                        (["--mc-duration", "inf"], "--mc-duration"),
-                                        (["--draw", "yaw=-1"], "draw.yaw"),
-                                        (["--set", "trigger.transmit=\"tau\""], "trigger.transmit")])
+@pytest.mark.parametrize(
+    "args,named",
+    [
+        (["--mc-runs", "-1"], "--mc-runs"),
+        (["--duration", "0"], "--duration"),
+        (["--mc-duration", "inf"], "--mc-duration"),
+        (["--draw", "yaw=-1"], "draw.yaw"),
+        (["--set", 'trigger.transmit="tau"'], "trigger.transmit"),
+    ],
+)
 def test_bad_input_exits_2(run_cli, tmp_path, args, named):
     p = run_cli("triggers", "--quick", "--out", str(tmp_path / "o"), *args)
     assert p.returncode == 2, p.stderr
@@ -211,8 +231,22 @@ def test_bad_input_exits_2(run_cli, tmp_path, args, named):
 
 def test_quick_command_writes_its_outputs_and_only_them(run_cli, tmp_path):
     out = tmp_path / "o"
-    p = run_cli("triggers", "--quick", "--duration", "1", "--mc-runs", "2", "--mc-duration", "1", "--workers", "1",
-                "--no-progress", "--out", str(out), timeout=600)
+    p = run_cli(
+        "triggers",
+        "--quick",
+        "--duration",
+        "1",
+        "--mc-runs",
+        "2",
+        "--mc-duration",
+        "1",
+        "--workers",
+        "1",
+        "--no-progress",
+        "--out",
+        str(out),
+        timeout=600,
+    )
     assert p.returncode == 0, p.stderr
     assert sorted(x.name for x in out.iterdir()) == ["triggers.csv", "triggers.json", "triggers.md", "triggers.png"]
     report = json.loads((out / "triggers.json").read_text())
@@ -224,14 +258,21 @@ def test_quick_command_writes_its_outputs_and_only_them(run_cli, tmp_path):
 
 
 def test_verdict_reports_the_command_variant_and_whether_it_dominates():
-    pts = [tp.Point("periodic", "every 1", {"name": "periodic", "every": 1}),
-           tp.Point("paper", "paper", {"name": "paper"}, paper=True),
-           tp.Point("paper-command", "variant", {"name": "paper", "transmit": "command"}, twin=True)]
-    sums = [[_summary((0, 0, 0), (1, 1, 1), 0.1)], [_summary((0.99,) * 3, (3, 3, 3), 0.2)],
-            [_summary((0.995,) * 3, (2, 2, 2), 0.3)]]
+    pts = [
+        tp.Point("periodic", "every 1", {"name": "periodic", "every": 1}),
+        tp.Point("paper", "paper", {"name": "paper"}, paper=True),
+        tp.Point("paper-command", "variant", {"name": "paper", "transmit": "command"}, twin=True),
+    ]
+    sums = [
+        [_summary((0, 0, 0), (1, 1, 1), 0.1)],
+        [_summary((0.99,) * 3, (3, 3, 3), 0.2)],
+        [_summary((0.995,) * 3, (2, 2, 2), 0.3)],
+    ]
     v = tp.verdict(tp.point_rows(pts, sums))["variant"]
     assert v["dominates_paper_itae_ratio"] is True and v["dominates_paper_distance"] is False
     # it saves the most, so nothing dominates it on either front
     assert v["on_front_itae_ratio"] is True and v["on_front_distance"] is True
-    assert any("dominates the paper's point in ITAE / distance: yes / no" in line
-               for line in tp.verdict_lines(tp.point_rows(pts, sums)))
+    assert any(
+        "dominates the paper's point in ITAE / distance: yes / no" in line
+        for line in tp.verdict_lines(tp.point_rows(pts, sums))
+    )

@@ -115,9 +115,9 @@ def test_relative_threshold_is_the_paper_trigger_with_constant_mu():
     taus = random_walk(n, 3, scale=(40.0, 60.0, 60.0))
     ves = np.random.default_rng(4).normal(size=(n, 3)) * 0.5
     rel = RelativeThresholdTrigger(RelativeThresholdParams(mu=(0.02, 0.05, 0.1)), SCENARIO)
-    paper = DynamicRelativeThresholdTrigger(DynamicRelativeThresholdParams(mu0=(0.02, 0.05, 0.1),
-                                                                            d_mu=(0.0, 0.0, 0.0)),
-                                            SCENARIO)
+    paper = DynamicRelativeThresholdTrigger(
+        DynamicRelativeThresholdParams(mu0=(0.02, 0.05, 0.1), d_mu=(0.0, 0.0, 0.0)), SCENARIO
+    )
     a = drive(rel, taus, ves)
     b = drive(paper, taus, ves)
     # the same arithmetic: identical events and held values
@@ -133,7 +133,7 @@ def test_paper_mu_solves_its_ode():
         mu = np.array(trig.mu(t))
         rate = (np.array(trig.mu(t + h)) - np.array(trig.mu(t - h) if t > 0 else trig.mu(t))) / (2 * h if t > 0 else h)
         # (51) mu' = -d_mu mu^2; central difference error O(h^2), forward O(h)
-        np.testing.assert_allclose(rate, -np.array((1.0, 5.0, 20.0)) * mu ** 2, rtol=1e-3)
+        np.testing.assert_allclose(rate, -np.array((1.0, 5.0, 20.0)) * mu**2, rtol=1e-3)
 
 
 # --------------------------------------------------------------------------- Girard dynamic threshold
@@ -165,14 +165,13 @@ def test_dynamic_threshold_ramp_matches_the_continuous_time_solution():
     # After an event with eta = 0 (the first one), e(s) = rate s and
     # eta(s) = (m/lam + rate/lam^2)(1 - exp(-lam s)) - rate s / lam; the next
     # event is the root of eta(s) + theta (m - rate s) = 0.
-    g = lambda s: (m / lam + rate / lam ** 2) * (1 - math.exp(-lam * s)) - rate * s / lam + theta * (m - rate * s)
+    g = lambda s: (m / lam + rate / lam**2) * (1 - math.exp(-lam * s)) - rate * s / lam + theta * (m - rate * s)
     s1 = brentq(g, m / rate, 100.0)
     assert s1 > m / rate  # later than the fixed threshold's m / rate = 2.5 s
     # forward Euler on eta and sampling: within a few samples of the exact time
     assert (k[1] - k[0]) * DT == pytest.approx(s1, abs=5 * DT)
     # fewer events than the fixed threshold on the same signal
-    _, fired_fixed, _ = drive(FixedThresholdTrigger(FixedThresholdParams(m=(m,) * 3, m_bar=(0.0,) * 3),
-                                                    SCENARIO), ramp((rate,) * 3, 8000))
+    _, fired_fixed, _ = drive(
+        FixedThresholdTrigger(FixedThresholdParams(m=(m,) * 3, m_bar=(0.0,) * 3), SCENARIO), ramp((rate,) * 3, 8000)
+    )
     assert fired[:, 0].sum() < fired_fixed[:, 0].sum()
-
-

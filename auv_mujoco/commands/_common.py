@@ -9,22 +9,39 @@ from .. import registry
 
 
 def add_scenario_arguments(parser, plant=True):
-    parser.add_argument("--scenario", metavar="FILE",
-                        help="scenario TOML file or embedded name (paper, paper-random, paper-literal); "
-                             "default: the embedded paper scenario")
-    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                        help="override a scenario key, the value parsed as TOML (repeatable), "
-                             "e.g. --set controller.Tc=2 --set 'actuators.limits=[100, 120, 120]'")
+    parser.add_argument(
+        "--scenario",
+        metavar="FILE",
+        help="scenario TOML file or embedded name (paper, paper-random, paper-literal); "
+        "default: the embedded paper scenario",
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a scenario key, the value parsed as TOML (repeatable), "
+        "e.g. --set controller.Tc=2 --set 'actuators.limits=[100, 120, 120]'",
+    )
     if plant:
-        parser.add_argument("--plant", choices=registry.plant_names(), default=None,
-                            help="plant backend (default: the scenario's plant.name, 'ode')")
+        parser.add_argument(
+            "--plant",
+            choices=registry.plant_names(),
+            default=None,
+            help="plant backend (default: the scenario's plant.name, 'ode')",
+        )
 
 
 def add_engine_argument(parser):
-    parser.add_argument("--engine", choices=("compiled", "python"), default="compiled",
-                        help="closed loop: 'compiled' (numba kernel, the default) or 'python' (the loop over the "
-                             "component interfaces); a component without a compiled kernel (the MuJoCo plant, "
-                             "a plugin) runs in the Python loop either way")
+    parser.add_argument(
+        "--engine",
+        choices=("compiled", "python"),
+        default="compiled",
+        help="closed loop: 'compiled' (numba kernel, the default) or 'python' (the loop over the "
+        "component interfaces); a component without a compiled kernel (the MuJoCo plant, "
+        "a plugin) runs in the Python loop either way",
+    )
 
 
 def scenario_from_args(args):

@@ -9,25 +9,45 @@ from ..atomic import check_output_folder
 from ..errors import ScenarioError
 from ._common import add_engine_argument
 
-MAX_RUNS = 10 ** 6
+MAX_RUNS = 10**6
 # what montecarlo, sweep and pt-study write into their folder (an existing one may hold only these)
 STUDY_FILES = ("runs.csv", "summary.json", "summary.md", "logs.npz", "pt_study.json", "pt_study.md", "pt_study.png")
 
 
 def add_study_arguments(p, runs_default: int, runs_help: str):
     p.add_argument("--runs", type=int, default=runs_default, metavar="N", help=runs_help)
-    p.add_argument("--draw", action="append", default=[], metavar="KEY=VALUE",
-                   help="range of a random draw (repeatable): position (m), pitch, yaw (rad), velocity, "
-                        "phase (s); see docs/montecarlo.md")
-    p.add_argument("--seed", type=int, default=None,
-                   help="study seed (default: the scenario's simulation.seed); run i draws from rng([seed, i])")
-    p.add_argument("--workers", type=int, default=None,
-                   help="worker processes (default: one per CPU; 1: in this process)")
+    p.add_argument(
+        "--draw",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="range of a random draw (repeatable): position (m), pitch, yaw (rad), velocity, "
+        "phase (s); see docs/montecarlo.md",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="study seed (default: the scenario's simulation.seed); run i draws from rng([seed, i])",
+    )
+    p.add_argument(
+        "--workers", type=int, default=None, help="worker processes (default: one per CPU; 1: in this process)"
+    )
     add_executor_argument(p)
-    p.add_argument("--chunk", type=int, default=None, metavar="RUNS",
-                   help="runs per batch (default 500); results do not depend on --workers")
-    p.add_argument("--log-every", type=int, default=0, metavar="SAMPLES",
-                   help="also save every SAMPLES-th log row of every run to logs.npz (default 0: no logs)")
+    p.add_argument(
+        "--chunk",
+        type=int,
+        default=None,
+        metavar="RUNS",
+        help="runs per batch (default 500); results do not depend on --workers",
+    )
+    p.add_argument(
+        "--log-every",
+        type=int,
+        default=0,
+        metavar="SAMPLES",
+        help="also save every SAMPLES-th log row of every run to logs.npz (default 0: no logs)",
+    )
     p.add_argument("--out", metavar="DIR", default=None, help="output folder")
     add_engine_argument(p)
     p.add_argument("--json", action="store_true", help="print the summary JSON on stdout")

@@ -14,8 +14,9 @@ HELP = "cross-validate the MuJoCo plant against the analytic plant (open loop an
 def add_arguments(p):
     add_scenario_arguments(p, plant=False)
     p.add_argument("--json", action="store_true", help="print the report as one JSON object on stdout")
-    p.add_argument("--no-closed-loop", action="store_true",
-                   help="skip the closed-loop comparison (two full runs of the scenario)")
+    p.add_argument(
+        "--no-closed-loop", action="store_true", help="skip the closed-loop comparison (two full runs of the scenario)"
+    )
 
 
 def main(args) -> int:
@@ -30,8 +31,11 @@ def main(args) -> int:
     try:
         report = crossval(scenario, closed=not args.no_closed_loop, progress=progress)
     except SimulationFailure as err:  # an open-loop case diverged: nothing to compare
-        print(f"auv-track crossval: a cross-validation run failed at t = {err.time} s ({err.channel}: "
-              f"{err.reason}); no report", file=sys.stderr)
+        print(
+            f"auv-track crossval: a cross-validation run failed at t = {err.time} s ({err.channel}: "
+            f"{err.reason}); no report",
+            file=sys.stderr,
+        )
         return EXIT_RUN_FAILED
     if args.json:
         print_json(report)

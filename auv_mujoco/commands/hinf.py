@@ -27,8 +27,13 @@ HELP = "measure the empirical L2 gain from the disturbance to Z (32) against Ups
 def add_arguments(p):
     add_scenario_arguments(p, plant=False)
     p.add_argument("--out", metavar="DIR", default=None, help="output folder (default runs/hinf)")
-    p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help=f"horizon of every run (s); default {DEFAULT_DURATION:g} s, 8 s with --quick")
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help=f"horizon of every run (s); default {DEFAULT_DURATION:g} s, 8 s with --quick",
+    )
     p.add_argument("--quick", action="store_true", help="one point per disturbance family (what the tests run)")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2; 1: in this process)")
     p.add_argument("--json", action="store_true", help="print the verdict JSON on stdout")
@@ -45,8 +50,11 @@ def check_args(args, scenario):
     params = scenario.controller.params
     for key in ("lambda_z1", "lambda_z2", "upsilon"):
         if not hasattr(params, key):
-            raise ScenarioError("controller.name", scenario.controller.name,
-                                f"a controller with the H-infinity design of (45)-(47) (parameter {key})")
+            raise ScenarioError(
+                "controller.name",
+                scenario.controller.name,
+                f"a controller with the H-infinity design of (45)-(47) (parameter {key})",
+            )
 
 
 def main(args) -> int:
@@ -61,18 +69,28 @@ def main(args) -> int:
     rows = hinf.run_study(scenario, grid, duration, workers=args.workers, progress=progress)
     verdicts = hinf.verdict(rows)
     p = scenario.controller.params
-    note = (f"Scenario {scenario.source} {' '.join(args.overrides)}; horizon {duration:g} s, dt "
-            f"{scenario.simulation.dt:g} s; Z (32) = (λ_z1 ξ_v, λ_z2 v_e,v) for v = u, q, r with λ_z1 = "
-            f"{p.lambda_z1:g}, λ_z2 = {p.lambda_z2:g}; Υ = {p.upsilon:g}; uncertainty "
-            f"{scenario.uncertainty.mode} Δ = {scenario.uncertainty.delta:g}; "
-            f"{'--quick grid' if args.quick else 'full grid'}.")
+    note = (
+        f"Scenario {scenario.source} {' '.join(args.overrides)}; horizon {duration:g} s, dt "
+        f"{scenario.simulation.dt:g} s; Z (32) = (λ_z1 ξ_v, λ_z2 v_e,v) for v = u, q, r with λ_z1 = "
+        f"{p.lambda_z1:g}, λ_z2 = {p.lambda_z2:g}; Υ = {p.upsilon:g}; uncertainty "
+        f"{scenario.uncertainty.mode} Δ = {scenario.uncertainty.delta:g}; "
+        f"{'--quick grid' if args.quick else 'full grid'}."
+    )
     md = hinf.markdown(rows, verdicts, note)
     from ..montecarlo import write_csv
 
     table = [{k: v for k, v in r.items() if k != "failure"} for r in rows]
-    report = {"study": {"kind": "hinf", "scenario": scenario.source, "overrides": list(args.overrides),
-                        "duration": duration, "quick": bool(args.quick)},
-              "verdict": verdicts, "runs": rows}
+    report = {
+        "study": {
+            "kind": "hinf",
+            "scenario": scenario.source,
+            "overrides": list(args.overrides),
+            "duration": duration,
+            "quick": bool(args.quick),
+        },
+        "verdict": verdicts,
+        "runs": rows,
+    }
     with folder(out, report_replaced) as tmp:  # the folder as a unit
         write_csv(tmp / "hinf.csv", table)
         (tmp / "hinf.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")

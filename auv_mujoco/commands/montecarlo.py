@@ -28,16 +28,41 @@ def main(args) -> int:
     ranges = mc.parse_draws(args.draw)
     progress = None if (args.json or args.no_progress) else ProgressBar("montecarlo")
     with open_executor(args.executor, args.workers) as executor:
-        study = mc.run_montecarlo(scenario, args.runs, ranges, args.seed, executor=executor, workers=args.workers,
-                                  chunk_size=args.chunk, log_every=args.log_every or None, progress=progress,
-                                  engine=args.engine)
+        study = mc.run_montecarlo(
+            scenario,
+            args.runs,
+            ranges,
+            args.seed,
+            executor=executor,
+            workers=args.workers,
+            chunk_size=args.chunk,
+            log_every=args.log_every or None,
+            progress=progress,
+            engine=args.engine,
+        )
     table = mc.rows(study.runs, study.summaries)
     stats = mc.statistics(table)
-    stats["study"] = {"kind": "montecarlo", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],
-                      "draw": to_table(ranges), "seed": scenario.simulation.seed if args.seed is None else args.seed,
-                      "chunk_size": study.chunk_size, "executor": args.executor, "batch_wall_time_s": study.wall_time_s}
-    paths = mc.save_outputs(out, table, stats, f"Monte-Carlo: {args.runs} runs of {scenario.source}",
-                            study.log, study.log_samples, study.layout, scenario.simulation.dt, report=report)
+    stats["study"] = {
+        "kind": "montecarlo",
+        "scenario": scenario.source,
+        "overrides": [str(o) for o in args.overrides],
+        "draw": to_table(ranges),
+        "seed": scenario.simulation.seed if args.seed is None else args.seed,
+        "chunk_size": study.chunk_size,
+        "executor": args.executor,
+        "batch_wall_time_s": study.wall_time_s,
+    }
+    paths = mc.save_outputs(
+        out,
+        table,
+        stats,
+        f"Monte-Carlo: {args.runs} runs of {scenario.source}",
+        study.log,
+        study.log_samples,
+        study.layout,
+        scenario.simulation.dt,
+        report=report,
+    )
     if args.json:
         print_json(stats)
     else:

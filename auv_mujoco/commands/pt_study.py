@@ -43,8 +43,12 @@ CHANNEL_KEYS = ("rho", "theta", "phi")
 
 def add_arguments(p):
     add_scenario_arguments(p, plant=False)
-    p.add_argument("--tc", default="[2, 5, 10]", metavar="LIST",
-                   help="TOML list of predefined times T_c (s) to test (default [2, 5, 10])")
+    p.add_argument(
+        "--tc",
+        default="[2, 5, 10]",
+        metavar="LIST",
+        help="TOML list of predefined times T_c (s) to test (default [2, 5, 10])",
+    )
     add_study_arguments(p, 200, "random initial conditions per T_c (default 200)")
 
 
@@ -63,13 +67,18 @@ def settling_table(table, tcs) -> list[dict]:
         n = len(rows)
         ts = np.array([run_settling(r) for r in rows])
         finite = ts[np.isfinite(ts)]
-        entry = {"Tc": tc, "runs": n, "completed": sum(r["completed"] for r in rows),
-                 "settled_within_tc": float(np.mean(ts <= tc)) if n else None,
-                 "settled_within_2tc": float(np.mean(ts <= 2 * tc)) if n else None,
-                 "never_settled_or_failed": float(np.mean(~np.isfinite(ts))) if n else None}
+        entry = {
+            "Tc": tc,
+            "runs": n,
+            "completed": sum(r["completed"] for r in rows),
+            "settled_within_tc": float(np.mean(ts <= tc)) if n else None,
+            "settled_within_2tc": float(np.mean(ts <= 2 * tc)) if n else None,
+            "never_settled_or_failed": float(np.mean(~np.isfinite(ts))) if n else None,
+        }
         for k in CHANNEL_KEYS:
-            ok = [r["completed"] and r[f"settling_time.{k}"] is not None and r[f"settling_time.{k}"] <= tc
-                  for r in rows]
+            ok = [
+                r["completed"] and r[f"settling_time.{k}"] is not None and r[f"settling_time.{k}"] <= tc for r in rows
+            ]
             entry[f"within_tc.{k}"] = float(np.mean(ok)) if n else None
         for q in (50, 90, 95):
             entry[f"settling_p{q}"] = float(np.percentile(finite, q)) if finite.size else None
@@ -86,15 +95,22 @@ def markdown(table_rows, title, note) -> str:
     def num(x):
         return "-" if x is None else f"{x:.3g}"
 
-    lines = [f"# {title}", "", note, "",
-             "| T_c (s) | runs | completed | settled within T_c | rho | theta | phi | within 2 T_c "
-             "| settling p50 (s) | p90 | p95 | max | p50 / T_c |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# {title}",
+        "",
+        note,
+        "",
+        "| T_c (s) | runs | completed | settled within T_c | rho | theta | phi | within 2 T_c "
+        "| settling p50 (s) | p90 | p95 | max | p50 / T_c |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for e in table_rows:
-        lines.append(f"| {e['Tc']:g} | {e['runs']} | {e['completed']} | {pct(e['settled_within_tc'])} "
-                     f"| {pct(e['within_tc.rho'])} | {pct(e['within_tc.theta'])} | {pct(e['within_tc.phi'])} "
-                     f"| {pct(e['settled_within_2tc'])} | {num(e['settling_p50'])} | {num(e['settling_p90'])} "
-                     f"| {num(e['settling_p95'])} | {num(e['settling_max'])} | {num(e['settling_p50_over_tc'])} |")
+        lines.append(
+            f"| {e['Tc']:g} | {e['runs']} | {e['completed']} | {pct(e['settled_within_tc'])} "
+            f"| {pct(e['within_tc.rho'])} | {pct(e['within_tc.theta'])} | {pct(e['within_tc.phi'])} "
+            f"| {pct(e['settled_within_2tc'])} | {num(e['settling_p50'])} | {num(e['settling_p90'])} "
+            f"| {num(e['settling_p95'])} | {num(e['settling_max'])} | {num(e['settling_p50_over_tc'])} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -164,19 +180,39 @@ def main(args) -> int:
     sweep.point_scenarios(scenario, axes)
     progress = None if (args.json or args.no_progress) else ProgressBar("pt-study")
     with open_executor(args.executor, args.workers) as executor:
-        result = sweep.run_sweep(scenario, axes, args.runs, ranges, args.seed, executor=executor,
-                                 workers=args.workers, chunk_size=args.chunk, log_every=args.log_every or None,
-                                 progress=progress, engine=args.engine)
+        result = sweep.run_sweep(
+            scenario,
+            axes,
+            args.runs,
+            ranges,
+            args.seed,
+            executor=executor,
+            workers=args.workers,
+            chunk_size=args.chunk,
+            log_every=args.log_every or None,
+            progress=progress,
+            engine=args.engine,
+        )
     rows = settling_table(result.table, tcs)
     band = scenario.metrics.settle_band
-    note = (f"Scenario {scenario.source} {' '.join(args.overrides)}; {args.runs} random initial conditions per T_c "
-            f"(draws {to_table(ranges)}), the same for every T_c; settling band {list(band)} "
-            f"(rho m, theta rad, phi rad); a failed run counts as not settled.")
+    note = (
+        f"Scenario {scenario.source} {' '.join(args.overrides)}; {args.runs} random initial conditions per T_c "
+        f"(draws {to_table(ranges)}), the same for every T_c; settling band {list(band)} "
+        f"(rho m, theta rad, phi rad); a failed run counts as not settled."
+    )
     title = "Predefined-time claim: settling within T_c"
-    report = {"study": {"kind": "pt-study", "scenario": scenario.source, "overrides": list(args.overrides),
-                        "runs_per_tc": args.runs, "draw": to_table(ranges), "settle_band": list(band),
-                        "seed": scenario.simulation.seed if args.seed is None else args.seed},
-              "table": rows}
+    report = {
+        "study": {
+            "kind": "pt-study",
+            "scenario": scenario.source,
+            "overrides": list(args.overrides),
+            "runs_per_tc": args.runs,
+            "draw": to_table(ranges),
+            "settle_band": list(band),
+            "seed": scenario.simulation.seed if args.seed is None else args.seed,
+        },
+        "table": rows,
+    }
     md = markdown(rows, title, note)
     with folder(out, report_replaced) as tmp:  # the folder as a unit
         mc.write_csv(tmp / "runs.csv", result.table)

@@ -22,8 +22,12 @@ EXIT_NO_GL = 4
 
 
 def add_arguments(p):
-    p.add_argument("run_dir", nargs="?", metavar="RUN_DIR",
-                   help="a results folder written by `auv-track run` (omit to run --scenario first)")
+    p.add_argument(
+        "run_dir",
+        nargs="?",
+        metavar="RUN_DIR",
+        help="a results folder written by `auv-track run` (omit to run --scenario first)",
+    )
     add_scenario_arguments(p)
     p.add_argument("--out", metavar="FILE.mp4", help="the video (default: RUN_DIR/run.mp4, or runs/<name>.mp4)")
     p.add_argument("--still", metavar="FILE.png", help="write one frame as a PNG instead of a video")
@@ -35,9 +39,12 @@ def add_arguments(p):
     g.add_argument("--height", type=int, help="frame height (px, even; default 480)")
     g.add_argument("--fps", type=float, help="frames per second of simulated time (default 30)")
     g.add_argument("--camera", choices=("chase", "overview", "both"), help="view(s) (default both, side by side)")
-    g.add_argument("--framing", choices=("fit", "model", "free"),
-                   help="fit (default): the model's chase camera and an overview framing this run; "
-                        "model: the model's chase and overview cameras; free: both computed")
+    g.add_argument(
+        "--framing",
+        choices=("fit", "model", "free"),
+        help="fit (default): the model's chase camera and an overview framing this run; "
+        "model: the model's chase and overview cameras; free: both computed",
+    )
     g.add_argument("--no-panel", dest="panel", action="store_false", default=None, help="no error/trigger panel")
     g.add_argument("--no-trail", dest="trail", action="store_false", default=None, help="no vehicle trail")
     g.add_argument("--no-fog", dest="fog", action="store_false", default=None, help="no fog")
@@ -50,8 +57,21 @@ def add_arguments(p):
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-OPTION_KEYS = ("width", "height", "fps", "camera", "framing", "panel", "trail", "fog", "visibility",
-               "shadows", "reflections", "multisample", "crf")
+OPTION_KEYS = (
+    "width",
+    "height",
+    "fps",
+    "camera",
+    "framing",
+    "panel",
+    "trail",
+    "fog",
+    "visibility",
+    "shadows",
+    "reflections",
+    "multisample",
+    "crf",
+)
 
 
 def _check_run_dir(args):
@@ -107,8 +127,9 @@ def _results(args):
 
     scenario = scenario_from_args(args)
     if args.still and args.still_time is not None and args.still_time > scenario.simulation.duration:
-        raise ScenarioError("--still-time", args.still_time,
-                            f"a time within the run, 0 ... {scenario.simulation.duration:g} s")
+        raise ScenarioError(
+            "--still-time", args.still_time, f"a time within the run, 0 ... {scenario.simulation.duration:g} s"
+        )
     progress = None if (args.json or args.no_progress) else ProgressBar("simulating")
     results = simulate(scenario, progress=progress)
     name = Path(scenario.source.strip("<>").replace("embedded ", "")).stem
@@ -146,13 +167,16 @@ def main(args) -> int:
     if args.json:
         print_json(info)
     else:
-        line = f"wrote {info['path']} ({info['frames']} frame{'s' if info['frames'] != 1 else ''}, " \
-               f"{info['width']}x{info['height']}"
+        line = (
+            f"wrote {info['path']} ({info['frames']} frame{'s' if info['frames'] != 1 else ''}, "
+            f"{info['width']}x{info['height']}"
+        )
         if "seconds" in info:
             line += f", {info['fps']:g} fps, {info['seconds']:.1f} s wall, MUJOCO_GL={info['gl']}"
         print(line + ")")
         if results.failure is not None:
             f = results.failure
-            print(f"note: the run stopped at t = {f['time']:.3f} s ({f['channel']}: {f['reason']}); "
-                  f"rendered up to there")
+            print(
+                f"note: the run stopped at t = {f['time']:.3f} s ({f['channel']}: {f['reason']}); rendered up to there"
+            )
     return EXIT_RUN_FAILED if (made_here and results.failure is not None) else EXIT_OK

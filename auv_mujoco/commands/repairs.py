@@ -14,16 +14,32 @@ HELP = "measure each repair of the paper's controller alone and left out (the ta
 
 
 def add_arguments(p):
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="override applied to every run (e.g. simulation.duration=20)")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override applied to every run (e.g. simulation.duration=20)",
+    )
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--out", metavar="FILE.md", help="also write the tables to this Markdown file")
     p.add_argument("--json", action="store_true", help="print every run's summary as JSON")
-    p.add_argument("--varied", type=int, default=0, metavar="N",
-                   help="also run the leave-one-out ablation on 3N + 2 varied starts (acceptance.varied_cases)")
-    p.add_argument("--envelope", type=int, default=0, metavar="N",
-                   help="also measure the issue-10 mechanisms alone and left out on N Monte-Carlo starts of the "
-                        "acceptance envelope (acceptance.run_envelope)")
+    p.add_argument(
+        "--varied",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also run the leave-one-out ablation on 3N + 2 varied starts (acceptance.varied_cases)",
+    )
+    p.add_argument(
+        "--envelope",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also measure the issue-10 mechanisms alone and left out on N Monte-Carlo starts of the "
+        "acceptance envelope (acceptance.run_envelope)",
+    )
     p.add_argument("--figures", metavar="DIR", help="also write the diagnosis figures (docs/diagnosis.md) here")
 
 
@@ -62,19 +78,28 @@ def main(args) -> int:
     ex = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
     try:
         rows = ablation(overrides, executor=ex, progress=progress)
-        text = ("## The paper, its literal reading and the repaired default\n\n" + paper_comparison_markdown(rows)
-                + "\n\n## Repairs\n\n" + repairs_markdown() + "\n\n## Ablation on the paper scenario\n\n"
-                + markdown(rows) + "\n")
+        text = (
+            "## The paper, its literal reading and the repaired default\n\n"
+            + paper_comparison_markdown(rows)
+            + "\n\n## Repairs\n\n"
+            + repairs_markdown()
+            + "\n\n## Ablation on the paper scenario\n\n"
+            + markdown(rows)
+            + "\n"
+        )
         if args.varied:
             varied = leave_one_out_varied(args.varied, executor=ex, progress=ProgressBar("varied starts"))
-            text += ("\n## Leave-one-out on varied starts (20 s runs)\n\n" + varied_markdown(varied) + "\n")
+            text += "\n## Leave-one-out on varied starts (20 s runs)\n\n" + varied_markdown(varied) + "\n"
         if args.envelope:
             env = envelope_ablation(args.envelope, workers=args.workers, progress=ProgressBar("envelope"))
-            text += ("\n## The issue-10 mechanisms on the acceptance envelope (20 s runs)\n\n"
-                     "Positions ±5 m, yaw ±π, pitch ±0.3 rad, velocities ±0.3, random disturbance phase, "
-                     "Δ ~ U[0, 0.3] at every sample (`auv-track acceptance`'s Monte-Carlo tier); each mechanism "
-                     "alone on top of the earlier default (pursuit of p_h + L t) and left out of the default.\n\n"
-                     + envelope_ablation_markdown(env, args.envelope) + "\n")
+            text += (
+                "\n## The issue-10 mechanisms on the acceptance envelope (20 s runs)\n\n"
+                "Positions ±5 m, yaw ±π, pitch ±0.3 rad, velocities ±0.3, random disturbance phase, "
+                "Δ ~ U[0, 0.3] at every sample (`auv-track acceptance`'s Monte-Carlo tier); each mechanism "
+                "alone on top of the earlier default (pursuit of p_h + L t) and left out of the default.\n\n"
+                + envelope_ablation_markdown(env, args.envelope)
+                + "\n"
+            )
     finally:
         if ex is not None:
             ex.shutdown()

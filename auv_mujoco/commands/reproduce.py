@@ -23,13 +23,28 @@ HELP = "run the paper's comparison study (Tables 4-6, random-Δ study, fixed bou
 def add_arguments(p):
     from .. import registry
 
-    p.add_argument("--plant", choices=registry.plant_names(), default=None,
-                   help="plant backend for every run (default: each scenario's plant.name, 'ode')")
+    p.add_argument(
+        "--plant",
+        choices=registry.plant_names(),
+        default=None,
+        help="plant backend for every run (default: each scenario's plant.name, 'ode')",
+    )
     p.add_argument("--out", metavar="DIR", default="runs/study", help="results folder (default: runs/study)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="override a key in every run, e.g. --set simulation.duration=5 for a quick look")
-    p.add_argument("--only", nargs="+", metavar="RUN", default=None,
-                   help="run only these runs of the study (names as in the tables' JSON)")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a key in every run, e.g. --set simulation.duration=5 for a quick look",
+    )
+    p.add_argument(
+        "--only",
+        nargs="+",
+        metavar="RUN",
+        default=None,
+        help="run only these runs of the study (names as in the tables' JSON)",
+    )
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     from ._study import add_executor_argument
 
@@ -61,19 +76,36 @@ def main(args) -> int:
         progress = None
     start = time.perf_counter()
     with open_executor(args.executor, args.workers) as executor:
-        records = study.run_study(out, plant=args.plant, overrides=overrides, runs=runs,
-                                  workers=args.workers, progress=progress, executor=executor)
+        records = study.run_study(
+            out,
+            plant=args.plant,
+            overrides=overrides,
+            runs=runs,
+            workers=args.workers,
+            progress=progress,
+            executor=executor,
+        )
     wall = time.perf_counter() - start
     tables = study.build_tables(records)
     figures = "skipped (--no-figures)" if args.no_figures else study.write_figures(out, records)
-    study.write_outputs(out, records, tables, extra={"plant": args.plant or "scenario default",
-                                                     "overrides": overrides,
-                                                     "wall_time_s": wall, "figures": figures})
+    study.write_outputs(
+        out,
+        records,
+        tables,
+        extra={
+            "plant": args.plant or "scenario default",
+            "overrides": overrides,
+            "wall_time_s": wall,
+            "figures": figures,
+        },
+    )
     for t in tables:
         print(t.markdown())
     errors = [name for name, rec in records.items() if rec.get("summary") is None]
     for name in errors:
         print(f"run {name} raised: {records[name]['error']}", file=sys.stderr)
-    print(f"{len(records)} runs in {wall:.1f} s; results in {out}/ (tables.md, *.csv, study.json, runs/); "
-          f"figures {figures}")
+    print(
+        f"{len(records)} runs in {wall:.1f} s; results in {out}/ (tables.md, *.csv, study.json, runs/); "
+        f"figures {figures}"
+    )
     return EXIT_OK

@@ -15,11 +15,19 @@ HELP = "sweep a grid of scenario keys (e.g. --grid 'controller.Tc=[2, 5, 10]'); 
 
 def add_arguments(p):
     add_scenario_arguments(p, plant=False)
-    p.add_argument("--grid", action="append", default=[], metavar="KEY=VALUES",
-                   help="a swept key and a TOML list of its values (repeatable; the grid is the product), "
-                        "e.g. --grid 'controller.Tc=[2, 5, 10]' --grid 'disturbance.scale=[0, 1]'")
-    add_study_arguments(p, 1, "runs per grid point (default 1: the point's scenario as is; "
-                              "more: Monte-Carlo draws, the same at every point)")
+    p.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="KEY=VALUES",
+        help="a swept key and a TOML list of its values (repeatable; the grid is the product), "
+        "e.g. --grid 'controller.Tc=[2, 5, 10]' --grid 'disturbance.scale=[0, 1]'",
+    )
+    add_study_arguments(
+        p,
+        1,
+        "runs per grid point (default 1: the point's scenario as is; more: Monte-Carlo draws, the same at every point)",
+    )
 
 
 def main(args) -> int:
@@ -37,13 +45,28 @@ def main(args) -> int:
     sweep.point_scenarios(scenario, axes)  # validate every point before running any
     progress = None if (args.json or args.no_progress) else ProgressBar("sweep")
     with open_executor(args.executor, args.workers) as executor:
-        result = sweep.run_sweep(scenario, axes, args.runs, ranges, args.seed, executor=executor,
-                                 workers=args.workers, chunk_size=args.chunk, log_every=args.log_every or None,
-                                 progress=progress, engine=args.engine)
+        result = sweep.run_sweep(
+            scenario,
+            axes,
+            args.runs,
+            ranges,
+            args.seed,
+            executor=executor,
+            workers=args.workers,
+            chunk_size=args.chunk,
+            log_every=args.log_every or None,
+            progress=progress,
+            engine=args.engine,
+        )
     stats = sweep.statistics(result)
-    stats["study"] = {"kind": "sweep", "scenario": scenario.source, "overrides": [str(o) for o in args.overrides],
-                      "runs_per_point": args.runs, "draw": to_table(ranges) if ranges else None,
-                      "seed": scenario.simulation.seed if args.seed is None else args.seed}
+    stats["study"] = {
+        "kind": "sweep",
+        "scenario": scenario.source,
+        "overrides": [str(o) for o in args.overrides],
+        "runs_per_point": args.runs,
+        "draw": to_table(ranges) if ranges else None,
+        "seed": scenario.simulation.seed if args.seed is None else args.seed,
+    }
     title = f"Sweep of {', '.join(a.key for a in axes)} ({args.runs} run(s) per point, {scenario.source})"
     paths = sweep.save_outputs(out, result, stats, title, report=report)
     if args.json:

@@ -29,17 +29,40 @@ QUICK = {"duration": 6.0, "mc_runs": 4, "mc_duration": 6.0}
 def add_arguments(p):
     add_scenario_arguments(p, plant=False)
     p.add_argument("--out", metavar="DIR", default=None, help="output folder (default runs/triggers)")
-    p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="horizon of the paper-scenario runs (default: the scenario's, 40 s)")
-    p.add_argument("--mc-runs", type=int, default=None, metavar="N",
-                   help=f"Monte-Carlo starts per point (default {DEFAULT_MC_RUNS}; 0: none)")
-    p.add_argument("--mc-duration", type=float, default=None, metavar="S",
-                   help=f"horizon of the Monte-Carlo runs (default {DEFAULT_MC_DURATION:g} s)")
-    p.add_argument("--draw", action="append", default=[], metavar="KEY=VALUE",
-                   help="range of the Monte-Carlo draws (as for montecarlo; default its ranges)")
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help="horizon of the paper-scenario runs (default: the scenario's, 40 s)",
+    )
+    p.add_argument(
+        "--mc-runs",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"Monte-Carlo starts per point (default {DEFAULT_MC_RUNS}; 0: none)",
+    )
+    p.add_argument(
+        "--mc-duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help=f"horizon of the Monte-Carlo runs (default {DEFAULT_MC_DURATION:g} s)",
+    )
+    p.add_argument(
+        "--draw",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="range of the Monte-Carlo draws (as for montecarlo; default its ranges)",
+    )
     p.add_argument("--seed", type=int, default=None, help="Monte-Carlo study seed (default the scenario's)")
-    p.add_argument("--quick", action="store_true",
-                   help="one or two points per family, 6 s paper runs, 4 starts of 6 s (what the tests run)")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="one or two points per family, 6 s paper runs, 4 starts of 6 s (what the tests run)",
+    )
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2; 1: in this process)")
     p.add_argument("--json", action="store_true", help="print the verdicts JSON on stdout")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -64,24 +87,50 @@ def main(args) -> int:
     out = check_output_folder(args.out or "runs/triggers", known=FILES)
     spec, mc_spec = (tp.QUICK, tp.QUICK) if args.quick else (tp.FULL, tp.MC_GRID)
     progress = None if (args.json or args.no_progress) else ProgressBar("triggers")
-    results = tp.run(scenario, spec, mc_spec, duration, mc_runs, mc_duration, ranges, args.seed,
-                     workers=args.workers, progress=progress)
+    results = tp.run(
+        scenario,
+        spec,
+        mc_spec,
+        duration,
+        mc_runs,
+        mc_duration,
+        ranges,
+        args.seed,
+        workers=args.workers,
+        progress=progress,
+    )
     from ..params import to_table
 
     seed = scenario.simulation.seed if args.seed is None else args.seed
-    notes = {"paper": f"Scenario {scenario.source} {' '.join(args.overrides)}, its own start, {duration:g} s; "
-                      f"thresholds scaled from Table 3 (j = {list(tp.table3(scenario)['j'])}, "
-                      f"jbar = {list(tp.table3(scenario)['j_bar'])}).",
-             "montecarlo": f"{mc_runs} random starts per point (draws {to_table(ranges)}, seed {seed}), the same "
-                           f"at every point, {mc_duration:g} s each; means over the completed runs."}
+    notes = {
+        "paper": f"Scenario {scenario.source} {' '.join(args.overrides)}, its own start, {duration:g} s; "
+        f"thresholds scaled from Table 3 (j = {list(tp.table3(scenario)['j'])}, "
+        f"jbar = {list(tp.table3(scenario)['j_bar'])}).",
+        "montecarlo": f"{mc_runs} random starts per point (draws {to_table(ranges)}, seed {seed}), the same "
+        f"at every point, {mc_duration:g} s each; means over the completed runs.",
+    }
     md = tp.markdown(results, notes)
-    flat = [{"study": study, **{k: (json.dumps(v) if isinstance(v, dict) else v) for k, v in r.items()}}
-            for study, rows in results.items() for r in rows]
+    flat = [
+        {"study": study, **{k: (json.dumps(v) if isinstance(v, dict) else v) for k, v in r.items()}}
+        for study, rows in results.items()
+        for r in rows
+    ]
     verdicts = {study: tp.verdict(rows) for study, rows in results.items()}
-    report = {"study": {"kind": "triggers", "scenario": scenario.source, "overrides": list(args.overrides),
-                        "duration": duration, "mc_runs": mc_runs, "mc_duration": mc_duration,
-                        "draw": to_table(ranges), "seed": seed, "quick": bool(args.quick)},
-              "verdict": verdicts, "points": results}
+    report = {
+        "study": {
+            "kind": "triggers",
+            "scenario": scenario.source,
+            "overrides": list(args.overrides),
+            "duration": duration,
+            "mc_runs": mc_runs,
+            "mc_duration": mc_duration,
+            "draw": to_table(ranges),
+            "seed": seed,
+            "quick": bool(args.quick),
+        },
+        "verdict": verdicts,
+        "points": results,
+    }
     with folder(out, report_replaced) as tmp:  # the folder as a unit
         mc.write_csv(tmp / "triggers.csv", flat)
         (tmp / "triggers.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")

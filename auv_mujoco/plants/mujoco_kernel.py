@@ -170,7 +170,7 @@ class MujocoKernel(NamedTuple):
     d: tuple
     restoring: float
     m44: float
-    rigid: tuple           # rigid-body share of (m11, m22, m33, m44, m55, m66)
+    rigid: tuple  # rigid-body share of (m11, m22, m33, m44, m55, m66)
     dt: float
     substeps: int
     model_address: int
@@ -178,8 +178,8 @@ class MujocoKernel(NamedTuple):
     qpos: int
     qvel: int
     ctrl: int
-    time: int              # address of mjData.time
-    warnings: int          # address of the first mjWarningStat (lastinfo, number) pair
+    time: int  # address of mjData.time
+    warnings: int  # address of the first mjWarningStat (lastinfo, number) pair
     n_warnings: int
 
 
@@ -203,8 +203,11 @@ def advance(mk, mj_step, hp, k, tau, delta):
 
 def _library():
     here = os.path.dirname(mujoco.__file__)
-    found = sorted(glob.glob(os.path.join(here, "libmujoco.so*")) + glob.glob(os.path.join(here, "libmujoco*.dylib"))
-                   + glob.glob(os.path.join(here, "mujoco.dll")))
+    found = sorted(
+        glob.glob(os.path.join(here, "libmujoco.so*"))
+        + glob.glob(os.path.join(here, "libmujoco*.dylib"))
+        + glob.glob(os.path.join(here, "mujoco.dll"))
+    )
     if not found:
         raise RuntimeError(f"MuJoCo's shared library not found in {here}")
     return ctypes.CDLL(found[0])
@@ -247,12 +250,23 @@ def time_offset(data) -> int:
 def mujoco_kernel(scenario, model, data, rigid) -> MujocoKernel:
     sim = scenario.simulation
     warnings = data.warning.number  # a view into the struct: (lastinfo, number) int pairs
-    return MujocoKernel(tuple(float(x) for x in scenario.vehicle.m), tuple(float(x) for x in scenario.vehicle.d),
-                        float(scenario.vehicle.restoring), float(scenario.plant.m44), tuple(float(x) for x in rigid),
-                        float(sim.dt), int(sim.substeps), int(model._address), int(data._address),
-                        int(data.qpos.ctypes.data), int(data.qvel.ctypes.data), int(data.ctrl.ctypes.data),
-                        int(data._address) + time_offset(data), int(warnings.ctypes.data) - 4,
-                        int(warnings.shape[0]))
+    return MujocoKernel(
+        tuple(float(x) for x in scenario.vehicle.m),
+        tuple(float(x) for x in scenario.vehicle.d),
+        float(scenario.vehicle.restoring),
+        float(scenario.plant.m44),
+        tuple(float(x) for x in rigid),
+        float(sim.dt),
+        int(sim.substeps),
+        int(model._address),
+        int(data._address),
+        int(data.qpos.ctypes.data),
+        int(data.qvel.ctypes.data),
+        int(data.ctrl.ctypes.data),
+        int(data._address) + time_offset(data),
+        int(warnings.ctypes.data) - 4,
+        int(warnings.shape[0]),
+    )
 
 
 ACTIVE = np.zeros(ADDRESS_WIDTH, dtype=np.int64)
@@ -273,8 +287,9 @@ def _make_callback(active):
         qpos = doubles_at(table[QPOS], 5)
         add_added_mass(hp, qpos, doubles_at(table[MASS], 15))
         factor_m(model, data)
-        hydrodynamic_forces(hp, qpos, doubles_at(table[QVEL], 5), doubles_at(table[TIME], 1)[0],
-                            doubles_at(table[QFRC], 5))
+        hydrodynamic_forces(
+            hp, qpos, doubles_at(table[QVEL], 5), doubles_at(table[TIME], 1)[0], doubles_at(table[QFRC], 5)
+        )
 
     return callback
 
@@ -316,8 +331,9 @@ class Stepper:
 
 
 @compiled
-def run_mujoco_chunk(lk, mk, mj_step, hp, k0, k1, states, controller_states, trigger_states, saturated, deltas,
-                     status, rows):
+def run_mujoco_chunk(
+    lk, mk, mj_step, hp, k0, k1, states, controller_states, trigger_states, saturated, deltas, status, rows
+):
     """``kernel.run_chunk`` for one run on the MuJoCo plant (``plants.mujoco_kernel.advance``)."""
     if status[0, CODE] != OK:
         return
@@ -328,8 +344,9 @@ def run_mujoco_chunk(lk, mk, mj_step, hp, k0, k1, states, controller_states, tri
         row = rows[0, k - k0]
         eta = (s[0], s[1], s[2], s[3], s[4])
         nu = (s[5], s[6], s[7], s[8], s[9])
-        code, channel = control_sample(lk, k, eta, nu, controller_states[0], trigger_states[0], saturated[0], delta,
-                                       row)
+        code, channel = control_sample(
+            lk, k, eta, nu, controller_states[0], trigger_states[0], saturated[0], delta, row
+        )
         if code == OK and k < lk.n_steps:
             tau, delta_k = logged_inputs(row)
             new, warned = advance(mk, mj_step, hp, k, tau, delta_k)

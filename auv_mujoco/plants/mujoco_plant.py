@@ -78,11 +78,15 @@ def check_layout(model) -> None:
         raise ScenarioError("models/auv/auv.xml", acts, f"actuators {ACTUATORS} in this order")
     dense = [j for i in range(5) for j in range(i + 1)]
     if list(model.M_colind) != dense or list(model.M_rowadr) != [0, 1, 3, 6, 10]:
-        raise ScenarioError("models/auv/auv.xml", list(model.M_colind),
-                            "a single body carrying all five joints (dense 5x5 mass matrix)")
+        raise ScenarioError(
+            "models/auv/auv.xml", list(model.M_colind), "a single body carrying all five joints (dense 5x5 mass matrix)"
+        )
     if model.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4:
-        raise ScenarioError("models/auv/auv.xml <option integrator>", int(model.opt.integrator),
-                            'integrator="RK4" (the analytic plant is RK4; callbacks act at every stage)')
+        raise ScenarioError(
+            "models/auv/auv.xml <option integrator>",
+            int(model.opt.integrator),
+            'integrator="RK4" (the analytic plant is RK4; callbacks act at every stage)',
+        )
 
 
 def rigid_body(model) -> tuple:
@@ -160,8 +164,15 @@ class Hydrodynamics:
         if delta is self._delta:  # constant uncertainty hands over the same tuple every sample
             return
         self._delta = delta
-        self._mk.set_period(self.hp, self.m_nominal, self.d_nominal, self.restoring, self.m44,
-                            tuple(float(x) for x in self.rigid), tuple(float(x) for x in delta))
+        self._mk.set_period(
+            self.hp,
+            self.m_nominal,
+            self.d_nominal,
+            self.restoring,
+            self.m44,
+            tuple(float(x) for x in self.rigid),
+            tuple(float(x) for x in delta),
+        )
 
     @property
     def added(self):
@@ -189,9 +200,11 @@ class MujocoPlant(Plant):
 
     def __init__(self, scenario):
         if scenario.current.active:
-            raise ScenarioError("current.speed", scenario.current.speed,
-                                "0 on the paper vehicle's MuJoCo plant (the analytic plant and both REMUS 100 "
-                                "plants take a current)")
+            raise ScenarioError(
+                "current.speed",
+                scenario.current.speed,
+                "0 on the paper vehicle's MuJoCo plant (the analytic plant and both REMUS 100 plants take a current)",
+            )
         self.scenario = scenario
         self.dt = scenario.simulation.dt
         self.substeps = scenario.simulation.substeps

@@ -32,23 +32,30 @@ OK, DIVERGED, PITCH_LIMIT = 0, 1, 2
 class PlantKernel(NamedTuple):
     """What the compiled plant reads from the scenario."""
 
-    model: int            # PAPER_5DOF or ROLL_CONSTRAINED
-    m44: float            # roll inertia of the roll-constrained model
-    disturbance: int      # disturbance.MODELS
-    scale: float          # disturbance.scale
-    m: tuple              # nominal m11, m22, m33, m55, m66 (Table 2)
-    d: tuple              # nominal d11, d22, d33, d55, d66
-    restoring: float      # rho g Delta GM_L
+    model: int  # PAPER_5DOF or ROLL_CONSTRAINED
+    m44: float  # roll inertia of the roll-constrained model
+    disturbance: int  # disturbance.MODELS
+    scale: float  # disturbance.scale
+    m: tuple  # nominal m11, m22, m33, m55, m66 (Table 2)
+    d: tuple  # nominal d11, d22, d33, d55, d66
+    restoring: float  # rho g Delta GM_L
     dt: float
     substeps: int
 
 
 def plant_kernel(scenario) -> PlantKernel:
     sim = scenario.simulation
-    return PlantKernel(MODELS[scenario.vehicle_model], float(scenario.plant.m44),
-                       DISTURBANCE_MODELS[scenario.disturbance.model], float(scenario.disturbance.scale),
-                       tuple(scenario.vehicle.m), tuple(scenario.vehicle.d), float(scenario.vehicle.restoring),
-                       float(sim.dt), int(sim.substeps))
+    return PlantKernel(
+        MODELS[scenario.vehicle_model],
+        float(scenario.plant.m44),
+        DISTURBANCE_MODELS[scenario.disturbance.model],
+        float(scenario.disturbance.scale),
+        tuple(scenario.vehicle.m),
+        tuple(scenario.vehicle.d),
+        float(scenario.vehicle.restoring),
+        float(sim.dt),
+        int(sim.substeps),
+    )
 
 
 @compiled
@@ -57,25 +64,43 @@ def rhs(pp, s, tau, omega, m, d, G):
     if pp.model == PAPER_5DOF:
         return paper_model(s, tau, omega, m, d, G)
     x, y, z, theta, psi, u, v, w, q, r = s
-    return kinematics(theta, psi, u, v, w, q, r) + roll_constrained_dynamics(theta, u, v, w, q, r, tau, omega,
-                                                                             m, d, G, pp.m44)
+    return kinematics(theta, psi, u, v, w, q, r) + roll_constrained_dynamics(
+        theta, u, v, w, q, r, tau, omega, m, d, G, pp.m44
+    )
 
 
 @compiled
 def axpy(s, h, k):
     """s + h k for the 10-entry state."""
-    return (s[0] + h * k[0], s[1] + h * k[1], s[2] + h * k[2], s[3] + h * k[3], s[4] + h * k[4],
-            s[5] + h * k[5], s[6] + h * k[6], s[7] + h * k[7], s[8] + h * k[8], s[9] + h * k[9])
+    return (
+        s[0] + h * k[0],
+        s[1] + h * k[1],
+        s[2] + h * k[2],
+        s[3] + h * k[3],
+        s[4] + h * k[4],
+        s[5] + h * k[5],
+        s[6] + h * k[6],
+        s[7] + h * k[7],
+        s[8] + h * k[8],
+        s[9] + h * k[9],
+    )
 
 
 @compiled
 def rk4_combine(s, h6, k1, k2, k3, k4):
     """s + h/6 (k1 + 2 (k2 + k3) + k4), entry by entry."""
-    return (s[0] + h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]), s[1] + h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
-            s[2] + h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]), s[3] + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
-            s[4] + h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]), s[5] + h6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]),
-            s[6] + h6 * (k1[6] + 2.0 * (k2[6] + k3[6]) + k4[6]), s[7] + h6 * (k1[7] + 2.0 * (k2[7] + k3[7]) + k4[7]),
-            s[8] + h6 * (k1[8] + 2.0 * (k2[8] + k3[8]) + k4[8]), s[9] + h6 * (k1[9] + 2.0 * (k2[9] + k3[9]) + k4[9]))
+    return (
+        s[0] + h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
+        s[1] + h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+        s[2] + h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
+        s[3] + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
+        s[4] + h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]),
+        s[5] + h6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]),
+        s[6] + h6 * (k1[6] + 2.0 * (k2[6] + k3[6]) + k4[6]),
+        s[7] + h6 * (k1[7] + 2.0 * (k2[7] + k3[7]) + k4[7]),
+        s[8] + h6 * (k1[8] + 2.0 * (k2[8] + k3[8]) + k4[8]),
+        s[9] + h6 * (k1[9] + 2.0 * (k2[9] + k3[9]) + k4[9]),
+    )
 
 
 @compiled
@@ -133,8 +158,18 @@ def advance_many(pp, states, t0, k, taus, deltas, phases, codes):
     environments: one call per sampling period for all N vehicles.)
     """
     for r in range(states.shape[0]):
-        s = (states[r, 0], states[r, 1], states[r, 2], states[r, 3], states[r, 4],
-             states[r, 5], states[r, 6], states[r, 7], states[r, 8], states[r, 9])
+        s = (
+            states[r, 0],
+            states[r, 1],
+            states[r, 2],
+            states[r, 3],
+            states[r, 4],
+            states[r, 5],
+            states[r, 6],
+            states[r, 7],
+            states[r, 8],
+            states[r, 9],
+        )
         tau = (taus[r, 0], taus[r, 1], taus[r, 2])
         d = deltas[r]
         delta = (d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9], d[10])
@@ -188,8 +223,15 @@ class AnalyticPlant(Plant):
         return PlantState(self._t0 + self._k * self.dt if self._k else self._t0, s[:5], s[5:])
 
     def advance(self, tau, delta):
-        s, code = self._advance(self.kernel, self._s, self._t0, self._k, tuple(float(x) for x in tau),
-                                tuple(float(x) for x in delta), self.phase)
+        s, code = self._advance(
+            self.kernel,
+            self._s,
+            self._t0,
+            self._k,
+            tuple(float(x) for x in tau),
+            tuple(float(x) for x in delta),
+            self.phase,
+        )
         if code != OK:
             raise SimulationFailure("plant", failure_reason(code, s))
         self._k += 1
