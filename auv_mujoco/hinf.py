@@ -174,6 +174,9 @@ class DisturbedPlant(AnalyticPlant):
     omega at the stage times), so ``simulation.simulate`` runs it in the
     Python loop (``simulation.has_kernel``) with the compiled blocks."""
 
+    def __new__(cls, scenario, family: Family):
+        return super().__new__(cls, scenario)  # AnalyticPlant.__new__ picks subclasses by scenario only
+
     def __init__(self, scenario, family: Family):
         super().__init__(scenario)
         self.family = family

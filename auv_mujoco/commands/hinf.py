@@ -42,6 +42,11 @@ def check_args(args, scenario):
         raise ScenarioError("--duration", args.duration, "a number of seconds in (0, 3600]")
     if scenario.plant.name != "ode":
         raise ScenarioError("plant.name", scenario.plant.name, "'ode': the families drive the analytic plant")
+    if getattr(scenario, "vehicle_model", "paper") == "remus100":
+        raise ScenarioError("vehicle.model", "remus100", "the paper's vehicle (the families drive Eqs (4)-(5))")
+    current = getattr(scenario, "current", None)
+    if current is not None and current.active:
+        raise ScenarioError("current", "active", "no current: the study's only disturbance is the family's omega")
     params = scenario.controller.params
     for key in ("lambda_z1", "lambda_z2", "upsilon"):
         if not hasattr(params, key):
