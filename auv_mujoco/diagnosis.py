@@ -7,6 +7,7 @@ regenerates them.
 
 from __future__ import annotations
 
+from math import inf
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,8 @@ DIAGNOSIS_RUNS = {
     "gentle-instant": ("paper-literal", GENTLE),
     "gentle-decay": ("paper-literal", GENTLE + [("controller.release", "decay")]),
     "fixed-bound": ("paper-literal", [("controller.transform", "symmetric"), ("controller.kappa_c1", [0, 0, 0])]),
-    "all-but-target-ahead": ("paper", [("controller.los_sign", "paper")]),
+    # turn-first guidance needs the target-ahead LOS (repairs.REPAIRS): it goes with it, as in the ablation
+    "all-but-target-ahead": ("paper", [("controller.los_sign", "paper"), ("controller.turn_first", [-inf, -inf])]),
     "repaired": ("paper", []),
 }
 

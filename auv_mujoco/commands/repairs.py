@@ -74,6 +74,11 @@ def main(args) -> int:
     apply_overrides({}, overrides)  # the key's form, then every run's scenario, before any run starts
     for _, name, ov in ablation_runs(overrides):
         load_scenario(name, list(ov))
+    if args.figures is not None:
+        from ..diagnosis import DIAGNOSIS_RUNS
+
+        for name, ov in DIAGNOSIS_RUNS.values():  # the figures' runs too
+            load_scenario(name, list(ov))
     progress = None if args.json else ProgressBar("ablation")
     ex = ProcessPoolExecutor(args.workers) if args.workers > 1 else None
     try:
