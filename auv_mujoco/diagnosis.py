@@ -9,14 +9,16 @@ from __future__ import annotations
 
 from math import inf
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .scenario import load_scenario
 from .simulation import simulate
 
-GENTLE = [("controller.transform", "symmetric"), ("controller.bound_rate", "transient")]
-DIAGNOSIS_RUNS = {
+GENTLE: list[tuple[str, Any]] = [("controller.transform", "symmetric"), ("controller.bound_rate", "transient")]
+# name -> (scenario, overrides)
+DIAGNOSIS_RUNS: dict[str, tuple[str, list[tuple[str, Any]]]] = {
     "literal": ("paper-literal", []),
     "gentle-instant": ("paper-literal", GENTLE),
     "gentle-decay": ("paper-literal", GENTLE + [("controller.release", "decay")]),
