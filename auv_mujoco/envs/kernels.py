@@ -15,7 +15,7 @@ from ..controllers.guidance import along_track_point, target_point
 from ..controllers.los import los_errors
 from ..controllers.performance import transient
 from ..jit import compiled
-from ..plants.ode import advance
+from ..plants.ode import advance_row, state_row
 from ..reference import ReferenceSample
 
 
@@ -24,25 +24,7 @@ def advance_envs(pp, states, ks, taus, deltas, phases, codes):
     """Advance sub-environment r from sample ks[r] to ks[r] + 1, in place
     (``plants.ode.advance_many`` with a sample index per run)."""
     for r in range(states.shape[0]):
-        s = (
-            states[r, 0],
-            states[r, 1],
-            states[r, 2],
-            states[r, 3],
-            states[r, 4],
-            states[r, 5],
-            states[r, 6],
-            states[r, 7],
-            states[r, 8],
-            states[r, 9],
-        )
-        tau = (taus[r, 0], taus[r, 1], taus[r, 2])
-        d = deltas[r]
-        delta = (d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9], d[10])
-        new, code = advance(pp, s, 0.0, ks[r], tau, delta, phases[r])
-        for i in range(10):
-            states[r, i] = new[i]
-        codes[r] = code
+        advance_row(pp, states, r, 0.0, ks[r], taus, deltas, phases, codes)
 
 
 @compiled
@@ -93,18 +75,7 @@ def observe_envs(table, ks, states, dt, guidance, s0, lambda1, lambda2, lambda3,
     |p - p_h| and ``finite`` (N,) whether the row was."""
     for r in range(states.shape[0]):
         k = ks[r]
-        s = (
-            states[r, 0],
-            states[r, 1],
-            states[r, 2],
-            states[r, 3],
-            states[r, 4],
-            states[r, 5],
-            states[r, 6],
-            states[r, 7],
-            states[r, 8],
-            states[r, 9],
-        )
+        s = state_row(states, r)
         delta, bound, pos = observe(
             table[k],
             s,

@@ -148,6 +148,35 @@ def advance(pp, s, t0, k, tau, delta, phase):
 
 
 @compiled
+def state_row(states, r):
+    """Row r of an (N, 10) state array as the (eta, nu) tuple the blocks take."""
+    return (
+        states[r, 0],
+        states[r, 1],
+        states[r, 2],
+        states[r, 3],
+        states[r, 4],
+        states[r, 5],
+        states[r, 6],
+        states[r, 7],
+        states[r, 8],
+        states[r, 9],
+    )
+
+
+@compiled
+def advance_row(pp, states, r, t0, k, taus, deltas, phases, codes):
+    """Advance plant r of an (N, 10) state array from sample k to k + 1, in place."""
+    tau = (taus[r, 0], taus[r, 1], taus[r, 2])
+    d = deltas[r]
+    delta = (d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9], d[10])
+    new, code = advance(pp, state_row(states, r), t0, k, tau, delta, phases[r])
+    for i in range(10):
+        states[r, i] = new[i]
+    codes[r] = code
+
+
+@compiled
 def advance_many(pp, states, t0, k, taus, deltas, phases, codes):
     """Advance N plants from sample k to k + 1 with given inputs, in place.
 
@@ -158,25 +187,7 @@ def advance_many(pp, states, t0, k, taus, deltas, phases, codes):
     environments: one call per sampling period for all N vehicles.)
     """
     for r in range(states.shape[0]):
-        s = (
-            states[r, 0],
-            states[r, 1],
-            states[r, 2],
-            states[r, 3],
-            states[r, 4],
-            states[r, 5],
-            states[r, 6],
-            states[r, 7],
-            states[r, 8],
-            states[r, 9],
-        )
-        tau = (taus[r, 0], taus[r, 1], taus[r, 2])
-        d = deltas[r]
-        delta = (d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9], d[10])
-        new, code = advance(pp, s, t0, k, tau, delta, phases[r])
-        for i in range(10):
-            states[r, i] = new[i]
-        codes[r] = code
+        advance_row(pp, states, r, t0, k, taus, deltas, phases, codes)
 
 
 def failure_reason(code, s) -> str:
@@ -239,4 +250,14 @@ class AnalyticPlant(Plant):
         return self.state
 
 
-__all__ = ["AnalyticPlant", "PlantKernel", "plant_kernel", "advance", "advance_many", "rk4_step", "rhs"]
+__all__ = [
+    "AnalyticPlant",
+    "PlantKernel",
+    "plant_kernel",
+    "advance",
+    "advance_many",
+    "advance_row",
+    "state_row",
+    "rk4_step",
+    "rhs",
+]
