@@ -79,6 +79,19 @@ def check_study_args(args):
         check_output_folder(args.out, known=STUDY_FILES)
 
 
+def batch_options(args, executor, progress) -> dict:
+    """The keyword arguments that ``add_study_arguments``'s options give
+    ``montecarlo.run_montecarlo`` and ``sweep.run_sweep``."""
+    return dict(
+        executor=executor,
+        workers=args.workers,
+        chunk_size=args.chunk,
+        log_every=args.log_every or None,
+        progress=progress,
+        engine=args.engine,
+    )
+
+
 def check_seed(seed, field="--seed"):
     """numpy's generators take seeds >= 0 (a negative one raised ValueError after the options were read)."""
     if seed is not None and seed < 0:

@@ -32,7 +32,7 @@ from ..atomic import folder
 from ..errors import EXIT_OK, ScenarioError
 from ..params import to_table
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
-from ._study import add_study_arguments, check_study_args, scenario_name, study_out
+from ._study import add_study_arguments, batch_options, check_study_args, scenario_name, study_out
 from ._study import report as report_replaced
 
 NAME = "pt-study"
@@ -186,12 +186,7 @@ def main(args) -> int:
             args.runs,
             ranges,
             args.seed,
-            executor=executor,
-            workers=args.workers,
-            chunk_size=args.chunk,
-            log_every=args.log_every or None,
-            progress=progress,
-            engine=args.engine,
+            **batch_options(args, executor, progress),
         )
     rows = settling_table(result.table, tcs)
     band = scenario.metrics.settle_band

@@ -7,7 +7,7 @@ from pathlib import Path
 from ..errors import EXIT_OK, ScenarioError
 from ..params import to_table
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
-from ._study import add_study_arguments, check_study_args, report, scenario_name, study_out
+from ._study import add_study_arguments, batch_options, check_study_args, report, scenario_name, study_out
 
 NAME = "sweep"
 HELP = "sweep a grid of scenario keys (e.g. --grid 'controller.Tc=[2, 5, 10]'); runs.csv, summary.json, summary.md"
@@ -51,12 +51,7 @@ def main(args) -> int:
             args.runs,
             ranges,
             args.seed,
-            executor=executor,
-            workers=args.workers,
-            chunk_size=args.chunk,
-            log_every=args.log_every or None,
-            progress=progress,
-            engine=args.engine,
+            **batch_options(args, executor, progress),
         )
     stats = sweep.statistics(result)
     stats["study"] = {
