@@ -124,9 +124,25 @@ REPAIRS = (
         "the sway coupling puts the hull's pivot point m11 u / d22 ahead of the centre; a LOS target closer "
         "than that reverses the yaw's effect on phi_e (the vehicle orbits): L = L0 + k |alpha_c,u|, k > m11/d22",
     ),
+    Repair(
+        "capture lookahead",
+        ("capture_lookahead_min",),
+        "(beyond the along-track guidance) a lookahead independent of the cross-track distance",
+        "the pivot point needs a LOS range rho_e >= P, not a lookahead L >= P: far from the path "
+        "L^2 = L_min^2 + P^2 exp(-|e_perp|^2 / P^2) lets the LOS meet the path at nearly 90 degrees, "
+        "so that the vehicle closes the cross-track error at its full speed (docs/diagnosis.md, mode 12)",
+        requires=("along-track guidance",),
+    ),
 )
 
-NEW = ("margin guard", "turn-first guidance", "gain floor", "along-track guidance", "speed-scheduled lookahead")
+NEW = (
+    "margin guard",
+    "turn-first guidance",
+    "gain floor",
+    "along-track guidance",
+    "speed-scheduled lookahead",
+    "capture lookahead",
+)
 """The issue-10 mechanisms (never stop; land on p_h), measured on the Monte-Carlo envelope."""
 
 

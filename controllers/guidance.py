@@ -73,7 +73,36 @@ def speed_scheduled_lookahead(base, gain, surge):
 
 
 @compiled
-def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_cot=0.0):
+def capture_lookahead(pivot, pivot_rate, cross2, cross_cross_rate, minimum):
+    """L^2 = L_min^2 + P^2 exp(-|e_perp|^2 / P^2) and its rate L'.
+
+    P is the pivot-safe lookahead (L(t) + k |u_c|, :func:`speed_scheduled_lookahead`).
+    What the pivot point asks for is a LOS range rho_e = sqrt(L^2 + |e_perp|^2)
+    >= P, not a lookahead L >= P: far from the path |e_perp| alone keeps the
+    target ahead of the pivot.  Since exp(-x^2) >= 1 - x^2,
+
+        rho_e^2 = L^2 + |e_perp|^2 >= L_min^2 + P^2,
+
+    at every offset, while L falls to L_min far from the path: the LOS then
+    meets the path at nearly 90 degrees and the vehicle closes the cross-track
+    error at its full speed, instead of at the along-track law's
+    |p_h'| tan(chi) with chi = atan(|e_perp| / P) self-limited by its own speed
+    (docs/diagnosis.md, mode 12).  Near the path L -> sqrt(L_min^2 + P^2) ~ P
+    (today's lookahead).  Smooth in |e_perp| (|dL/d|e_perp|| <= 0.55), unlike the
+    enclosure circle sqrt(P^2 - |e_perp|^2) whose slope is unbounded where the
+    circle touches the path.  With ``cross2`` = |e_perp|^2 and
+    ``cross_cross_rate`` = e_perp . e_perp',
+
+        L L' = g (P P' (1 + |e_perp|^2 / P^2) - e_perp . e_perp'),   g = exp(-|e_perp|^2 / P^2).
+    """
+    g = math.exp(-cross2 / (pivot * pivot))
+    L = math.sqrt(minimum * minimum + pivot * pivot * g)
+    rate = g * (pivot * pivot_rate * (1.0 + cross2 / (pivot * pivot)) - cross_cross_rate) / L
+    return L, rate
+
+
+@compiled
+def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_cot=0.0, capture_min=0.0):
     """The LOS target of path-following guidance and the along-track error that surge regulates.
 
     With t = p_h' / |p_h'| and the vehicle's position error e = p - p_h,
@@ -103,7 +132,11 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_
     far above or below never asks for more pitch than the pitch guard allows
     (a start 3-5 m above the path otherwise aims almost straight down and
     stalls at the guard).  Horizontally the yaw has no such limit, and a
-    longer lookahead would only slow the capture (rate u / L).  Returns
+    longer lookahead would only slow the capture (rate u / L).
+
+    ``capture_min`` = L_min > 0 shortens the lookahead P (the pivot-safe,
+    speed-scheduled L) far from the path (:func:`capture_lookahead`), before
+    the slope lengthening; 0: off (L = P).  Returns
     ``(p_t, p_t', s, L_s, Phi_s, |e_perp|)``.
     """
     p, dp, ddp = reference.p, reference.dp, reference.ddp
@@ -121,10 +154,21 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_
         v * (ty * cp - tx * sp) + w * (tx * cp * st + ty * sp * st + tz * ct) - speed + ex * dtx + ey * dty + ez * dtz
     )
     s_rate = u * gain + drift
+    # the vertical part of e_perp = e - s t and its rate e_perp' = (p' - p_h') - s' t - s t' (p' = R nu_lin, Eq. (4))
+    qz = ez - s * tz
+    qz_rate = -u * st + w * ct - dp[2] - s_rate * tz - s * dtz
+    if capture_min > 0.0:
+        qx, qy = ex - s * tx, ey - s * ty
+        qx_rate = u * cp * ct - v * sp + w * cp * st - dp[0] - s_rate * tx - s * dtx
+        qy_rate = u * sp * ct + v * cp + w * sp * st - dp[1] - s_rate * ty - s * dty
+        lookahead, lookahead_rate = capture_lookahead(
+            lookahead,
+            lookahead_rate,
+            qx * qx + qy * qy + qz * qz,
+            qx * qx_rate + qy * qy_rate + qz * qz_rate,
+            capture_min,
+        )
     if slope_cot > 0.0:
-        # the vertical part of e_perp = e - s t and its rate (p' = R nu_lin, Eq. (4))
-        qz = ez - s * tz
-        qz_rate = -u * st + w * ct - dp[2] - s_rate * tz - s * dtz
         c2 = slope_cot * slope_cot
         eff = math.sqrt(lookahead * lookahead + c2 * qz * qz)
         lookahead_rate = (lookahead * lookahead_rate + c2 * qz * qz_rate) / eff

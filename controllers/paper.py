@@ -176,6 +176,14 @@ class PaperParams:
         "sqrt(L^2 + c^2 |e_perp|^2), so that the LOS meets the path at "
         "no more than chi_max; 0: off",
     )
+    capture_lookahead_min: float = param(
+        0.0,
+        ge=0,
+        doc="'along-track': L_min (m) of the capture lookahead L^2 = L_min^2 + P^2 "
+        "exp(-|e_perp|^2 / P^2) (P: the speed-scheduled lookahead): the LOS range stays "
+        ">= P (pivot-safe) while far from the path the LOS meets it almost at right "
+        "angles (controllers/guidance.py, capture_lookahead); 0: off (L = P)",
+    )
     surge_min: float = param(-INF, doc="lower limit (m/s) on alpha_u; -inf: none (the paper's)")
     surge_min_scale: float = param(
         INF,
@@ -301,6 +309,7 @@ class PaperKernel(NamedTuple):
     along_track: bool  # guidance = "along-track"
     along_track_cap: float
     along_track_slope: float
+    capture_lookahead_min: float  # 'along-track': L_min of the capture lookahead (0: off)
     surge_floor: bool  # alpha_u >= surge_min
     surge_min: float
     surge_min_scale: float  # 'along-track': the limit is surge_min clip(s / scale, 0, 1) (inf: surge_min)
@@ -361,6 +370,7 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         along_track=p.guidance == "along-track",
         along_track_cap=float(p.along_track_cap),
         along_track_slope=float(p.along_track_slope),
+        capture_lookahead_min=float(p.capture_lookahead_min),
         surge_floor=p.surge_min > -INF,
         surge_min=float(p.surge_min),
         surge_min_scale=float(p.surge_min_scale),
@@ -459,7 +469,14 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
         look = speed_scheduled_lookahead(look, p.lookahead_speed_gain, cs[ALPHA_C, 0])
     if p.along_track:
         target, target_velocity, s_along, L_along, Phi_along, cross = along_track_point(
-            reference, eta, nu, look, look_rate, p.along_track_cap, p.along_track_slope
+            reference,
+            eta,
+            nu,
+            look,
+            look_rate,
+            p.along_track_cap,
+            p.along_track_slope,
+            p.capture_lookahead_min,
         )
     else:
         target, target_velocity, speed = target_point(reference, look, look_rate)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from auv_mujoco.batch import RunSet, simulate_batch
-from auv_mujoco.controllers.guidance import along_track_point, speed_scheduled_lookahead
+from auv_mujoco.controllers.guidance import along_track_point, capture_lookahead, speed_scheduled_lookahead
 from auv_mujoco.controllers.performance import margin_widening
 from auv_mujoco.controllers.virtual_control import (
     gain_floor,
@@ -164,11 +164,16 @@ def _state_at(t, eta0, nu):
     return (x, y, z, th, ps)
 
 
-@pytest.mark.parametrize("cap, slope", [(math.inf, 0.0), (math.inf, 0.4), (-5.0, 0.4)])
-def test_along_track_rates_match_finite_differences(cap, slope):
+@pytest.mark.parametrize(
+    "cap, slope, capture",
+    [(math.inf, 0.0, 0.0), (math.inf, 0.4, 0.0), (-5.0, 0.4, 0.0), (math.inf, 0.0, 0.5), (-5.0, 0.4, 0.5)],
+)
+@pytest.mark.parametrize("near", [False, True])
+def test_along_track_rates_match_finite_differences(cap, slope, capture, near):
     sc = load_scenario("paper")
     ref = sc.reference
-    eta0 = (3.0, 8.0, 12.0, 0.2, 0.7)
+    # near: |e_perp| ~ 0.8 m ~ L, where the capture lookahead's exp(-|e_perp|^2 / L^2) varies most
+    eta0 = (1.6, 10.5, 10.5, 0.2, 0.7) if near else (3.0, 8.0, 12.0, 0.2, 0.7)
     nu = (1.1, -0.2, 0.15, 0.3, -0.4)
     t0, h = 3.0, 1e-3
     L, L_rate = 0.6, -0.05
@@ -177,26 +182,30 @@ def test_along_track_rates_match_finite_differences(cap, slope):
         eta = _state_at(dt, eta0, nu) if dt > 0 else eta0
         if dt < 0:
             eta = _state_at(-dt, eta0, tuple(-x for x in nu))
-        return along_track_point(ref.sample(t0 + dt), eta, nu, L + L_rate * dt, L_rate, cap, slope)
+        return along_track_point(ref.sample(t0 + dt), eta, nu, L + L_rate * dt, L_rate, cap, slope, capture)
 
     _, velocity0, _, gain0, drift0, _ = at(0.0)
     plus, minus = at(h), at(-h)
     s_rate_fd = (plus[2] - minus[2]) / (2 * h)
-    assert s_rate_fd == pytest.approx(nu[0] * gain0 + drift0, rel=1e-5, abs=1e-7)  # s' = u L_s + Phi_s
+    # s' = u L_s + Phi_s
+    assert s_rate_fd == pytest.approx(nu[0] * gain0 + drift0, rel=1e-5, abs=1e-7)
     for k in range(3):
         fd = (plus[0][k] - minus[0][k]) / (2 * h)
         assert fd == pytest.approx(velocity0[k], rel=1e-5, abs=1e-6)  # p_t' of the docstring
 
 
+def _reference_heading(t):
+    """The paper's reference at t, its speed |p_h'| and the yaw and pitch of its tangent."""
+    ref = load_scenario("paper").reference.sample(t)
+    tx, ty, tz = ref.dp
+    theta = math.atan2(-tz, math.hypot(tx, ty))  # z down: a climbing tangent is a positive pitch
+    return ref, math.sqrt(tx * tx + ty * ty + tz * tz), math.atan2(ty, tx), theta
+
+
 def test_along_track_zero_errors_mean_on_p_h_heading_along_the_path():
     from auv_mujoco.controllers.los import los_errors
 
-    sc = load_scenario("paper")
-    ref = sc.reference.sample(7.0)
-    tx, ty, tz = ref.dp
-    V = math.sqrt(tx * tx + ty * ty + tz * tz)
-    psi = math.atan2(ty, tx)
-    theta = math.atan2(-tz, math.hypot(tx, ty))  # z down: a climbing tangent is a positive pitch
+    ref, V, psi, theta = _reference_heading(7.0)
     eta = (ref.p[0], ref.p[1], ref.p[2], theta, psi)
     nu = (V, 0.0, 0.0, 0.0, 0.0)
     target, velocity, s, gain, _, _ = along_track_point(ref, eta, nu, 0.8, 0.0, math.inf, 0.4)
@@ -210,6 +219,47 @@ def test_along_track_zero_errors_mean_on_p_h_heading_along_the_path():
     assert cross == pytest.approx(1.0, rel=1e-9)
     (rho, _, _), _, _ = los_errors(side, nu, target, velocity, -1.0)
     assert rho == pytest.approx(math.sqrt(0.8**2 + 1.0), rel=1e-9)
+
+
+def test_capture_lookahead_keeps_the_los_range_ahead_of_the_pivot():
+    # rho_e^2 = L^2 + |e_perp|^2 >= P^2 + L_min^2 at every offset (exp(-x^2) >= 1 - x^2), while far from the
+    # path L falls to L_min (the LOS meets the path at nearly 90 degrees) and on it L = sqrt(L_min^2 + P^2)
+    rng = np.random.default_rng(7)
+    for P, e, L_min in zip(rng.uniform(0.2, 3.5, 500), rng.uniform(0.0, 10.0, 500), rng.uniform(0.05, 1.0, 500)):
+        L, _ = capture_lookahead(P, 0.0, e * e, 0.0, L_min)
+        assert L * L + e * e >= P * P + L_min * L_min - 1e-12
+        assert L_min <= L <= math.hypot(L_min, P) + 1e-12
+    assert capture_lookahead(1.2, 0.0, 0.0, 0.0, 0.5)[0] == pytest.approx(math.hypot(0.5, 1.2), rel=1e-14)
+    assert capture_lookahead(1.2, 0.0, 6.0**2, 0.0, 0.5)[0] == pytest.approx(0.5, rel=1e-9)  # |e_perp| = 5 P
+
+
+@pytest.mark.parametrize("e0, e1, P0, P1", [(0.7, -1.3, 0.9, 0.2), (2.0, 0.5, 1.5, -0.4), (0.0, 0.8, 0.6, 0.0)])
+def test_capture_lookahead_rate_matches_finite_differences(e0, e1, P0, P1):
+    # |e_perp|(t) = e0 + e1 t and P(t) = P0 + P1 t: L'(0) from a central difference of L(t)
+    def L_at(t):
+        e = e0 + e1 * t
+        return capture_lookahead(P0 + P1 * t, P1, e * e, e * e1, 0.3)
+
+    h = 1e-5
+    L0, rate = L_at(0.0)
+    assert rate == pytest.approx((L_at(h)[0] - L_at(-h)[0]) / (2 * h), rel=1e-6, abs=1e-9)
+
+
+def test_capture_lookahead_moves_the_aim_point_across_the_path_far_from_it():
+    # a vehicle 4 m beside p_h aims at ~L_min ahead of its projection (the LOS crosses the path at ~83 deg),
+    # instead of P ahead (~45 deg for P = 4 m); on the path the aim point is sqrt(L_min^2 + P^2) ahead
+    ref, V, psi, _ = _reference_heading(7.0)
+    side = (ref.p[0] - 4.0 * math.sin(psi), ref.p[1] + 4.0 * math.cos(psi), ref.p[2], 0.0, psi)
+    nu = (V, 0.0, 0.0, 0.0, 0.0)
+    for capture, expected in ((0.0, 4.0), (0.5, math.sqrt(0.25 + 16.0 * math.exp(-1.0)))):
+        target, _, s, _, _, cross = along_track_point(ref, side, nu, 4.0, 0.0, math.inf, 0.0, capture)
+        assert cross == pytest.approx(4.0, rel=1e-9)
+        ahead = sum((target[k] - ref.p[k]) * ref.dp[k] / V for k in range(3)) - s
+        assert ahead == pytest.approx(expected, rel=1e-9)
+    on = (ref.p[0], ref.p[1], ref.p[2], 0.0, psi)
+    target, _, s, _, _, _ = along_track_point(ref, on, nu, 1.2, 0.0, math.inf, 0.0, 0.5)
+    ahead = sum((target[k] - ref.p[k]) * ref.dp[k] / V for k in range(3)) - s
+    assert ahead == pytest.approx(math.hypot(0.5, 1.2), rel=1e-9)
 
 
 def test_speed_scheduled_lookahead_stays_ahead_of_the_pivot_point():
