@@ -88,7 +88,7 @@ REPAIRS = (
     ),
     Repair(
         "turn-first guidance",
-        ("turn_first", "turn_speed", "turn_level_gain"),
+        ("turn_first", "turn_speed", "turn_level_gain", "turn_first_bearing"),
         "(36) divides by L_u = cos(theta_e) cos(phi_e) and L_q = cos(phi_e), whatever their sign",
         "for a target behind (L_q <= 0) pitching at theta_e acts the wrong way and surge reverses; surge and "
         "pitch hand over to 'slow ahead, level' until yaw has turned the target in front",
@@ -108,6 +108,7 @@ REPAIRS = (
             "along_track_slope",
             "surge_min",
             "surge_min_scale",
+            "surge_min_band",
             "approach_gain",
             "approach_band",
             "surge_min_width",

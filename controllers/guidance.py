@@ -74,30 +74,32 @@ def speed_scheduled_lookahead(base, gain, surge):
 
 @compiled
 def capture_lookahead(pivot, pivot_rate, cross2, cross_cross_rate, minimum):
-    """L^2 = L_min^2 + P^2 exp(-|e_perp|^2 / P^2) and its rate L'.
+    """L^2 = L_min^2 + (P^2 - L_min^2) exp(-|e_perp|^2 / P^2) and its rate L'.
 
     P is the pivot-safe lookahead (L(t) + k |u_c|, :func:`speed_scheduled_lookahead`).
     What the pivot point asks for is a LOS range rho_e = sqrt(L^2 + |e_perp|^2)
     >= P, not a lookahead L >= P: far from the path |e_perp| alone keeps the
     target ahead of the pivot.  Since exp(-x^2) >= 1 - x^2,
 
-        rho_e^2 = L^2 + |e_perp|^2 >= L_min^2 + P^2,
+        rho_e^2 = L^2 + |e_perp|^2 >= P^2 + L_min^2 |e_perp|^2 / P^2 >= P^2
 
-    at every offset, while L falls to L_min far from the path: the LOS then
-    meets the path at nearly 90 degrees and the vehicle closes the cross-track
-    error at its full speed, instead of at the along-track law's
-    |p_h'| tan(chi) with chi = atan(|e_perp| / P) self-limited by its own speed
-    (docs/diagnosis.md, mode 12).  Near the path L -> sqrt(L_min^2 + P^2) ~ P
-    (today's lookahead).  Smooth in |e_perp| (|dL/d|e_perp|| <= 0.55), unlike the
-    enclosure circle sqrt(P^2 - |e_perp|^2) whose slope is unbounded where the
-    circle touches the path.  With ``cross2`` = |e_perp|^2 and
-    ``cross_cross_rate`` = e_perp . e_perp',
+    at every offset (for P < L_min, L >= P anyway), while L falls to L_min far
+    from the path: the LOS then meets the path at nearly 90 degrees and the
+    vehicle closes the cross-track error at its full speed, instead of at the
+    along-track law's |p_h'| tan(chi) with chi = atan(|e_perp| / P)
+    self-limited by its own speed (docs/diagnosis.md, mode 12).  On the path
+    L = P (the lookahead without it).  Smooth in |e_perp|, unlike the
+    enclosure circle sqrt(P^2 - |e_perp|^2) whose slope is unbounded where
+    the circle touches the path.  With ``cross2`` = |e_perp|^2 and
+    ``cross_cross_rate`` = e_perp . e_perp', g = exp(-|e_perp|^2 / P^2),
 
-        L L' = g (P P' (1 + |e_perp|^2 / P^2) - e_perp . e_perp'),   g = exp(-|e_perp|^2 / P^2).
+        L L' = g (P P' + (1 - L_min^2 / P^2) (|e_perp|^2 P' / P - e_perp . e_perp')).
     """
-    g = math.exp(-cross2 / (pivot * pivot))
-    L = math.sqrt(minimum * minimum + pivot * pivot * g)
-    rate = g * (pivot * pivot_rate * (1.0 + cross2 / (pivot * pivot)) - cross_cross_rate) / L
+    p2 = pivot * pivot
+    g = math.exp(-cross2 / p2)
+    share = 1.0 - minimum * minimum / p2
+    L = math.sqrt(minimum * minimum + (p2 - minimum * minimum) * g)
+    rate = g * (pivot * pivot_rate + share * (cross2 * pivot_rate / pivot - cross_cross_rate)) / L
     return L, rate
 
 

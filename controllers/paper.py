@@ -35,6 +35,8 @@ from .predefined_time import KTerm, PredefinedTimeTerm
 from .transform import transform
 from .virtual_control import (
     gain_floor,
+    horizontal_bearing_cos,
+    near_path_floor,
     pitch_guard,
     soft_floor,
     turn_first_command,
@@ -155,6 +157,17 @@ class PaperParams:
     )
     turn_speed: float = param(0.3, ge=0, doc="surge command (m/s) while turning first")
     turn_level_gain: float = param(2.0, gt=0, doc="g (1/s) of alpha_q = -g theta while turning first")
+    # 'horizontal': a target above or below and behind, which a vehicle pitched at the guard sees at
+    # phi_e = 0, turns it first too (controllers/virtual_control.py, horizontal_bearing_cos)
+    turn_first_bearing: str = param(
+        "body",
+        kind="str",
+        choices=("body", "horizontal"),
+        doc=(
+            "the cosines that turn_first weighs: 'body': the body-frame LOS angles only; 'horizontal': "
+            "each also capped by the cosine of the target's horizontal bearing off the heading"
+        ),
+    )
     guidance: str = param(
         "pursuit",
         kind="str",
@@ -191,6 +204,15 @@ class PaperParams:
         doc="'along-track': the lower limit on alpha_u is surge_min "
         "clip(s / scale, 0, 1), so that only a vehicle ahead of p_h "
         "(s > 0) reverses; inf: surge_min everywhere",
+    )
+    surge_min_band: tuple = param(
+        [INF, INF],
+        kind="floats",
+        length=2,
+        doc="'along-track': [inner, outer] (m): the negative lower limit on alpha_u is also "
+        "scaled by clip((outer - |e_perp|) / (outer - inner), 0, 1), so that a vehicle "
+        "reverses to wait for p_h only near the path (off it, backing off moves it away "
+        "from the LOS target in front); [inf, inf]: off",
     )
     approach_gain: float = param(
         0.0,
@@ -245,6 +267,13 @@ class PaperParams:
                     "[-inf, -inf] (off) unless los_sign = 'target-ahead' (the cosines are "
                     "those of the target seen from the vehicle)",
                 )
+        inner, outer = self.surge_min_band
+        if math.isfinite(outer) and not 0.0 <= inner < outer:
+            raise ScenarioError(
+                f"{prefix}.surge_min_band",
+                list(self.surge_min_band),
+                "[inner, outer] with 0 <= inner < outer, or [inf, inf] (off)",
+            )
         if math.isfinite(self.pitch_limit) and not self.pitch_limit < math.pi / 2:
             raise ScenarioError(f"{prefix}.pitch_limit", self.pitch_limit, "0 < pitch_limit < pi/2, or inf (off)")
         if self.ell < 0.5 * self.lambda_z1**2:
@@ -304,6 +333,7 @@ class PaperKernel(NamedTuple):
     turn_first_on: float
     turn_speed: float
     turn_level_gain: float
+    turn_first_horizontal: bool  # the cosines are also those of the horizontal bearing
     lookahead_speed_gain: float
     gain_floor: float  # floor on |L_v| in (36) (0: off)
     along_track: bool  # guidance = "along-track"
@@ -313,6 +343,8 @@ class PaperKernel(NamedTuple):
     surge_floor: bool  # alpha_u >= surge_min
     surge_min: float
     surge_min_scale: float  # 'along-track': the limit is surge_min clip(s / scale, 0, 1) (inf: surge_min)
+    surge_min_band_inner: float  # 'along-track': ... times clip((outer - |e_perp|) / (outer - inner), 0, 1)
+    surge_min_band_outer: float  # (inf: off)
     approach_gain: float  # 'along-track': the limit rises by k max(|e_perp| - band, 0) (0: off)
     approach_band: float
     surge_min_width: float  # softplus width of the lower limit (0: a hard limit)
@@ -364,6 +396,7 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         turn_first_on=float(p.turn_first[1]),
         turn_speed=float(p.turn_speed),
         turn_level_gain=float(p.turn_level_gain),
+        turn_first_horizontal=p.turn_first_bearing == "horizontal",
         lookahead_speed_gain=float(p.lookahead_speed_gain),
         # a turning channel's LOS alpha is weighted by 0, but must stay finite where L_v = 0
         gain_floor=max(float(p.gain_floor), 1e-6) if math.isfinite(p.turn_first[1]) else float(p.gain_floor),
@@ -374,6 +407,8 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         surge_floor=p.surge_min > -INF,
         surge_min=float(p.surge_min),
         surge_min_scale=float(p.surge_min_scale),
+        surge_min_band_inner=float(p.surge_min_band[0]),
+        surge_min_band_outer=float(p.surge_min_band[1]),
         approach_gain=float(p.approach_gain),
         approach_band=float(p.approach_band),
         surge_min_width=float(p.surge_min_width),
@@ -504,9 +539,13 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
     write3(out, LOS_GAIN, L)
     if p.turn_first:
         # cos of the LOS off the body x-axis, and cos(phi_e) = L_q
+        cos_pitch = L[1]
+        if p.turn_first_horizontal:  # also turn first for a target behind horizontally ("over the top")
+            bearing = horizontal_bearing_cos(eta, target)
+            cos_nose, cos_pitch = min(cos_nose, bearing), min(cos_pitch, bearing)
         weights = (
             turn_first_weight(cos_nose, p.turn_first_off, p.turn_first_on),
-            turn_first_weight(L[1], p.turn_first_off, p.turn_first_on),
+            turn_first_weight(cos_pitch, p.turn_first_off, p.turn_first_on),
             1.0,
         )
     else:
@@ -558,6 +597,8 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
             lower = p.surge_min
             if p.along_track and p.surge_min_scale < INF and p.surge_min < 0.0:
                 lower = waiting_floor(lower, s_along, p.surge_min_scale)
+            if p.along_track and p.surge_min_band_outer < INF and p.surge_min < 0.0:
+                lower = near_path_floor(lower, cross, p.surge_min_band_inner, p.surge_min_band_outer)
             if p.along_track and p.approach_gain > 0.0:
                 # off the path, approach it: waiting (or reversing) there only moves away
                 lower = lower + p.approach_gain * max(cross - p.approach_band, 0.0)

@@ -71,6 +71,26 @@ def turn_first_weight(c, c_off, c_on):
 
 
 @compiled
+def horizontal_bearing_cos(eta, target):
+    """cos of the horizontal angle between the heading psi and the target seen from the vehicle.
+
+    The body-frame LOS angles of (13) cannot tell a target "over the top"
+    from one ahead: a vehicle pitched at the guard (theta = 1.2 rad) whose
+    target lies above and behind it horizontally sees phi_e = 0 (the target
+    is in the vertical plane of its nose) and theta_e beyond what the guard
+    allows, so yaw gets no error to act on, pitch cannot act, and surge
+    waits: it stalls there for good (docs/diagnosis.md, mode 13).  The
+    horizontal bearing sees the target behind (cos < 0) whatever the pitch.
+    1 where the target is straight above or below (no horizontal direction).
+    """
+    dx, dy = target[0] - eta[0], target[1] - eta[1]
+    h = math.sqrt(dx * dx + dy * dy)
+    if h < 1e-9:
+        return 1.0
+    return (dx * math.cos(eta[4]) + dy * math.sin(eta[4])) / h
+
+
+@compiled
 def turn_first_command(w, alpha_los, alpha_turn):
     """alpha = w alpha_LOS + (1 - w) alpha_turn (``turn_first_weight``).
 
@@ -110,3 +130,15 @@ def waiting_floor(floor, s, scale):
     rises continuously from ``floor`` (s >= scale) to 0 (s <= 0).
     """
     return floor * clip(s / scale, 0.0, 1.0)
+
+
+@compiled
+def near_path_floor(floor, cross, inner, outer):
+    """floor * clip((outer - |e_perp|) / (outer - inner), 0, 1): reversing to wait for p_h only near the path.
+
+    Off the path a vehicle ahead of p_h that backs off to wait moves away
+    from the LOS target in front of it (docs/diagnosis.md, mode 13): the
+    limit on alpha_u rises continuously from ``floor`` (|e_perp| <= inner)
+    to 0 (|e_perp| >= outer), where it waits, at most, with surge stopped.
+    """
+    return floor * clip((outer - cross) / (outer - inner), 0.0, 1.0)

@@ -17,6 +17,8 @@ from auv_mujoco.controllers.guidance import along_track_point, capture_lookahead
 from auv_mujoco.controllers.performance import margin_widening
 from auv_mujoco.controllers.virtual_control import (
     gain_floor,
+    horizontal_bearing_cos,
+    near_path_floor,
     turn_first_command,
     turn_first_weight,
 )
@@ -38,6 +40,7 @@ PURSUIT = [
     ("controller.lookahead_tau", 5.0),
     ("controller.lookahead_speed_gain", 0.0),
     ("controller.surge_min", -math.inf),
+    ("controller.turn_first_bearing", "body"),
 ]
 # Facing away from the LOS target (yaw 2.66 rad, the target ~2.3 rad off the nose), 0.1 rad nose-up:
 # with the mechanisms off, pitching at theta_e with L_q = cos(phi_e) < 0 drives theta_e into its bound.
@@ -222,14 +225,14 @@ def test_along_track_zero_errors_mean_on_p_h_heading_along_the_path():
 
 
 def test_capture_lookahead_keeps_the_los_range_ahead_of_the_pivot():
-    # rho_e^2 = L^2 + |e_perp|^2 >= P^2 + L_min^2 at every offset (exp(-x^2) >= 1 - x^2), while far from the
-    # path L falls to L_min (the LOS meets the path at nearly 90 degrees) and on it L = sqrt(L_min^2 + P^2)
+    # rho_e^2 = L^2 + |e_perp|^2 >= P^2 at every offset (exp(-x^2) >= 1 - x^2), while far from the path L
+    # falls to L_min (the LOS meets the path at nearly 90 degrees) and on it L = P (the lookahead without it)
     rng = np.random.default_rng(7)
     for P, e, L_min in zip(rng.uniform(0.2, 3.5, 500), rng.uniform(0.0, 10.0, 500), rng.uniform(0.05, 1.0, 500)):
         L, _ = capture_lookahead(P, 0.0, e * e, 0.0, L_min)
-        assert L * L + e * e >= P * P + L_min * L_min - 1e-12
-        assert L_min <= L <= math.hypot(L_min, P) + 1e-12
-    assert capture_lookahead(1.2, 0.0, 0.0, 0.0, 0.5)[0] == pytest.approx(math.hypot(0.5, 1.2), rel=1e-14)
+        assert L * L + e * e >= P * P - 1e-12
+        assert min(P, L_min) - 1e-12 <= L <= max(P, L_min) + 1e-12
+    assert capture_lookahead(1.2, 0.0, 0.0, 0.0, 0.5)[0] == pytest.approx(1.2, rel=1e-14)
     assert capture_lookahead(1.2, 0.0, 6.0**2, 0.0, 0.5)[0] == pytest.approx(0.5, rel=1e-9)  # |e_perp| = 5 P
 
 
@@ -246,12 +249,12 @@ def test_capture_lookahead_rate_matches_finite_differences(e0, e1, P0, P1):
 
 
 def test_capture_lookahead_moves_the_aim_point_across_the_path_far_from_it():
-    # a vehicle 4 m beside p_h aims at ~L_min ahead of its projection (the LOS crosses the path at ~83 deg),
-    # instead of P ahead (~45 deg for P = 4 m); on the path the aim point is sqrt(L_min^2 + P^2) ahead
+    # a vehicle 4 m beside p_h with P = 4 m aims at sqrt(L_min^2 + (P^2 - L_min^2) / e) ahead of its projection
+    # (the LOS crosses the path at 59 deg, not 45 deg); on the path the aim point is P ahead
     ref, V, psi, _ = _reference_heading(7.0)
     side = (ref.p[0] - 4.0 * math.sin(psi), ref.p[1] + 4.0 * math.cos(psi), ref.p[2], 0.0, psi)
     nu = (V, 0.0, 0.0, 0.0, 0.0)
-    for capture, expected in ((0.0, 4.0), (0.5, math.sqrt(0.25 + 16.0 * math.exp(-1.0)))):
+    for capture, expected in ((0.0, 4.0), (0.5, math.sqrt(0.25 + 15.75 * math.exp(-1.0)))):
         target, _, s, _, _, cross = along_track_point(ref, side, nu, 4.0, 0.0, math.inf, 0.0, capture)
         assert cross == pytest.approx(4.0, rel=1e-9)
         ahead = sum((target[k] - ref.p[k]) * ref.dp[k] / V for k in range(3)) - s
@@ -259,7 +262,7 @@ def test_capture_lookahead_moves_the_aim_point_across_the_path_far_from_it():
     on = (ref.p[0], ref.p[1], ref.p[2], 0.0, psi)
     target, _, s, _, _, _ = along_track_point(ref, on, nu, 1.2, 0.0, math.inf, 0.0, 0.5)
     ahead = sum((target[k] - ref.p[k]) * ref.dp[k] / V for k in range(3)) - s
-    assert ahead == pytest.approx(math.hypot(0.5, 1.2), rel=1e-9)
+    assert ahead == pytest.approx(1.2, rel=1e-9)
 
 
 def test_speed_scheduled_lookahead_stays_ahead_of_the_pivot_point():
@@ -275,3 +278,55 @@ def test_default_lands_on_p_h_in_the_paper_scenario():
     d = s["distance_to_reference"]
     assert s["completed"] and d["settling_time"] is not None and d["settling_time"] <= s["Tc"]
     assert d["max_after_tc"] <= 0.1
+
+
+def test_horizontal_bearing_cos_is_the_heading_to_target_cosine():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        eta = (*rng.uniform(-5, 5, 3), rng.uniform(-1.2, 1.2), rng.uniform(-7, 7))
+        target = tuple(rng.uniform(-5, 5, 3))
+        bearing = math.atan2(target[1] - eta[1], target[0] - eta[0])
+        assert horizontal_bearing_cos(eta, target) == pytest.approx(math.cos(bearing - eta[4]), abs=1e-12)
+    assert horizontal_bearing_cos((0.0, 0.0, 0.0, 0.3, 1.0), (0.0, 0.0, -4.0)) == 1.0  # straight above
+
+
+def test_over_the_top_target_is_ahead_in_the_body_frame_and_behind_horizontally():
+    from auv_mujoco.controllers.los import los_errors
+
+    # pitched up 1.1 rad, heading +x; the target 1 m behind and 3 m above (z down): outside the pitch guard
+    eta = (0.0, 0.0, 0.0, 1.1, 0.0)
+    target = (-1.0, 0.0, -3.0)
+    (rho, theta_e, phi_e), (L_u, L_q, _), _ = los_errors(eta, (0.0,) * 5, target, (0.0, 0.0, 0.0), -1.0)
+    # "ahead" for pitch (L_q = cos(phi_e) = 1) and for surge (cos of the LOS off the nose = -L_u ~ 0.70)
+    assert phi_e == pytest.approx(0.0, abs=1e-12) and L_q == pytest.approx(1.0) and -L_u > 0.5
+    # the target 0.79 rad above the nose (theta_e < 0 is above: z down), 1.89 rad above the forward horizontal
+    assert 1.1 - theta_e == pytest.approx(math.pi - math.atan2(3.0, 1.0), abs=1e-12)
+    assert horizontal_bearing_cos(eta, target) == pytest.approx(-1.0)  # behind: turn first
+
+
+# Below the path by 3 m, pitched up 1.1 rad and heading back along it: the target is "over the top".
+OVER_THE_TOP = [("initial.eta", [0.5, 10.0, 13.0, 1.1, 3.14159]), ("simulation.duration", 15.0)]
+
+
+def test_over_the_top_start_stalls_at_the_pitch_guard_with_body_cosines_and_lands_with_horizontal():
+    body = simulate(load_scenario("paper", OVER_THE_TOP + [("controller.turn_first_bearing", "body")]))
+    horizontal = simulate(load_scenario("paper", OVER_THE_TOP + [("controller.turn_first_bearing", "horizontal")]))
+    t = body.time
+    after = t >= 5.0
+
+    def distance(r):
+        return np.sqrt(((r["eta"][:, :3] - r["reference"]) ** 2).sum(axis=1))
+
+    # body cosines: the pitch sits at the guard (1.2 rad) and the vehicle never reaches p_h
+    assert np.mean(np.abs(body["eta"][after, 3]) > 1.1) > 0.9
+    assert distance(body)[after].min() > 2.0
+    # horizontal bearing: it levels, turns, and is within the 0.1 m band of p_h from 10 s on
+    assert distance(horizontal)[t >= 10.0].max() <= 0.1
+    w = horizontal["los_weight"]
+    assert w[0, 0] == 0.0 and w[0, 1] == 0.0  # turning first at t = 0 (the body cosines alone say "ahead")
+    assert horizontal.summary()["bound_violations"] == 0
+
+
+def test_near_path_floor_ramps_from_the_floor_to_zero():
+    for cross, expected in ((0.0, -0.5), (1.0, -0.5), (1.75, -0.25), (2.5, 0.0), (7.0, 0.0)):
+        assert near_path_floor(-0.5, cross, 1.0, 2.5) == pytest.approx(expected, abs=1e-12)
