@@ -105,6 +105,7 @@ REPAIRS = (
         (
             "guidance",
             "along_track_cap",
+            "along_track_cap_band",
             "along_track_slope",
             "surge_min",
             "surge_min_scale",

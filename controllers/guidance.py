@@ -104,7 +104,20 @@ def capture_lookahead(pivot, pivot_rate, cross2, cross_cross_rate, minimum):
 
 
 @compiled
-def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_cot=0.0, capture_min=0.0):
+def cross_track_cap(cap, cross, cross_cross_rate, inner, outer):
+    """cap clip((outer - |e_perp|) / (outer - inner), 0, 1) and its rate (``along_track_point``)."""
+    ramp = (outer - cross) / (outer - inner)
+    if ramp >= 1.0:
+        return cap, 0.0
+    if ramp <= 0.0:
+        return 0.0, 0.0
+    return cap * ramp, -cap * cross_cross_rate / (cross * (outer - inner))
+
+
+@compiled
+def along_track_point(
+    reference, eta, nu, lookahead, lookahead_rate, cap, slope_cot=0.0, capture_min=0.0, cap_inner=0.0, cap_outer=-1.0
+):
     """The LOS target of path-following guidance and the along-track error that surge regulates.
 
     With t = p_h' / |p_h'| and the vehicle's position error e = p - p_h,
@@ -138,8 +151,15 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_
 
     ``capture_min`` = L_min > 0 shortens the lookahead P (the pivot-safe,
     speed-scheduled L) far from the path (:func:`capture_lookahead`), before
-    the slope lengthening; 0: off (L = P).  Returns
-    ``(p_t, p_t', s, L_s, Phi_s, |e_perp|)``.
+    the slope lengthening; 0: off (L = P).
+
+    ``cap_outer`` > ``cap_inner`` >= 0 shrinks the cap with the cross-track
+    distance, cap_eff = cap clip((outer - |e_perp|) / (outer - inner), 0, 1)
+    (rate -cap |e_perp|' / (outer - inner) on the ramp, |e_perp|' =
+    e_perp . e_perp' / |e_perp|): near the path a vehicle a little ahead of
+    p_h waits for it, far from it a vehicle ahead aims at p_h + L t and
+    turns back at once (docs/diagnosis.md, mode 13); ``cap_outer`` < 0: off.
+    Returns ``(p_t, p_t', s, L_s, Phi_s, |e_perp|)``.
     """
     p, dp, ddp = reference.p, reference.dp, reference.ddp
     x, y, z, theta, psi = eta
@@ -159,17 +179,19 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_
     # the vertical part of e_perp = e - s t and its rate e_perp' = (p' - p_h') - s' t - s t' (p' = R nu_lin, Eq. (4))
     qz = ez - s * tz
     qz_rate = -u * st + w * ct - dp[2] - s_rate * tz - s * dtz
-    if capture_min > 0.0:
+    cap_rate = 0.0
+    if capture_min > 0.0 or cap_outer >= 0.0:
         qx, qy = ex - s * tx, ey - s * ty
         qx_rate = u * cp * ct - v * sp + w * cp * st - dp[0] - s_rate * tx - s * dtx
         qy_rate = u * sp * ct + v * cp + w * sp * st - dp[1] - s_rate * ty - s * dty
-        lookahead, lookahead_rate = capture_lookahead(
-            lookahead,
-            lookahead_rate,
-            qx * qx + qy * qy + qz * qz,
-            qx * qx_rate + qy * qy_rate + qz * qz_rate,
-            capture_min,
-        )
+        cross2 = qx * qx + qy * qy + qz * qz
+        cross_cross_rate = qx * qx_rate + qy * qy_rate + qz * qz_rate
+        if capture_min > 0.0:
+            lookahead, lookahead_rate = capture_lookahead(
+                lookahead, lookahead_rate, cross2, cross_cross_rate, capture_min
+            )
+        if cap_outer >= 0.0:
+            cap, cap_rate = cross_track_cap(cap, math.sqrt(cross2), cross_cross_rate, cap_inner, cap_outer)
     if slope_cot > 0.0:
         c2 = slope_cot * slope_cot
         eff = math.sqrt(lookahead * lookahead + c2 * qz * qz)
@@ -177,7 +199,7 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_
         lookahead = eff
     held = s > cap
     a = (cap if held else s) + lookahead
-    a_rate = (0.0 if held else s_rate) + lookahead_rate
+    a_rate = (cap_rate if held else s_rate) + lookahead_rate
     target = (p[0] + a * tx, p[1] + a * ty, p[2] + a * tz)
     velocity = (dp[0] + a_rate * tx + a * dtx, dp[1] + a_rate * ty + a * dty, dp[2] + a_rate * tz + a * dtz)
     px, py, pz = ex - s * tx, ey - s * ty, ez - s * tz

@@ -182,6 +182,15 @@ class PaperParams:
         doc="'along-track': the aim point goes at most this far (m) ahead of "
         "p_h (a vehicle further ahead turns back); inf: pure path following",
     )
+    along_track_cap_band: tuple = param(
+        [INF, INF],
+        kind="floats",
+        length=2,
+        doc="'along-track': [inner, outer] (m): the cap shrinks with the cross-track distance, "
+        "cap clip((outer - |e_perp|) / (outer - inner), 0, 1), so that near the path a vehicle a "
+        "little ahead of p_h waits for it and far from it one ahead turns back at once; "
+        "[inf, inf]: off (the cap everywhere)",
+    )
     along_track_slope: float = param(
         0.0,
         ge=0,
@@ -267,13 +276,14 @@ class PaperParams:
                     "[-inf, -inf] (off) unless los_sign = 'target-ahead' (the cosines are "
                     "those of the target seen from the vehicle)",
                 )
-        inner, outer = self.surge_min_band
-        if math.isfinite(outer) and not 0.0 <= inner < outer:
-            raise ScenarioError(
-                f"{prefix}.surge_min_band",
-                list(self.surge_min_band),
-                "[inner, outer] with 0 <= inner < outer, or [inf, inf] (off)",
-            )
+        for key in ("surge_min_band", "along_track_cap_band"):
+            inner, outer = getattr(self, key)
+            if math.isfinite(outer) and not 0.0 <= inner < outer:
+                raise ScenarioError(
+                    f"{prefix}.{key}",
+                    list(getattr(self, key)),
+                    "[inner, outer] with 0 <= inner < outer, or [inf, inf] (off)",
+                )
         if math.isfinite(self.pitch_limit) and not self.pitch_limit < math.pi / 2:
             raise ScenarioError(f"{prefix}.pitch_limit", self.pitch_limit, "0 < pitch_limit < pi/2, or inf (off)")
         if self.ell < 0.5 * self.lambda_z1**2:
@@ -340,6 +350,7 @@ class PaperKernel(NamedTuple):
     along_track_cap: float
     along_track_slope: float
     capture_lookahead_min: float  # 'along-track': L_min of the capture lookahead (0: off)
+    along_track_cap_band: tuple  # 'along-track': [inner, outer] of the cap's ramp ([0, -1]: off)
     surge_floor: bool  # alpha_u >= surge_min
     surge_min: float
     surge_min_scale: float  # 'along-track': the limit is surge_min clip(s / scale, 0, 1) (inf: surge_min)
@@ -404,6 +415,11 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         along_track_cap=float(p.along_track_cap),
         along_track_slope=float(p.along_track_slope),
         capture_lookahead_min=float(p.capture_lookahead_min),
+        along_track_cap_band=(
+            (float(p.along_track_cap_band[0]), float(p.along_track_cap_band[1]))
+            if math.isfinite(p.along_track_cap_band[1])
+            else (0.0, -1.0)
+        ),
         surge_floor=p.surge_min > -INF,
         surge_min=float(p.surge_min),
         surge_min_scale=float(p.surge_min_scale),
@@ -512,6 +528,8 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
             p.along_track_cap,
             p.along_track_slope,
             p.capture_lookahead_min,
+            p.along_track_cap_band[0],
+            p.along_track_cap_band[1],
         )
     else:
         target, target_velocity, speed = target_point(reference, look, look_rate)

@@ -13,7 +13,12 @@ import numpy as np
 import pytest
 
 from auv_mujoco.batch import RunSet, simulate_batch
-from auv_mujoco.controllers.guidance import along_track_point, capture_lookahead, speed_scheduled_lookahead
+from auv_mujoco.controllers.guidance import (
+    along_track_point,
+    capture_lookahead,
+    cross_track_cap,
+    speed_scheduled_lookahead,
+)
 from auv_mujoco.controllers.performance import margin_widening
 from auv_mujoco.controllers.virtual_control import (
     gain_floor,
@@ -168,11 +173,19 @@ def _state_at(t, eta0, nu):
 
 
 @pytest.mark.parametrize(
-    "cap, slope, capture",
-    [(math.inf, 0.0, 0.0), (math.inf, 0.4, 0.0), (-5.0, 0.4, 0.0), (math.inf, 0.0, 0.5), (-5.0, 0.4, 0.5)],
+    "cap, slope, capture, band",
+    [
+        (math.inf, 0.0, 0.0, (0.0, -1.0)),
+        (math.inf, 0.4, 0.0, (0.0, -1.0)),
+        (-5.0, 0.4, 0.0, (0.0, -1.0)),
+        (math.inf, 0.0, 0.5, (0.0, -1.0)),
+        (-5.0, 0.4, 0.5, (0.0, -1.0)),
+        # held with the cap on its ramp near the path (|e_perp| ~ 0.69 m: cap_eff = 0.3 * 0.81 < s ~ 0.4 m)
+        (0.3, 0.3, 0.5, (0.5, 1.5)),
+    ],
 )
 @pytest.mark.parametrize("near", [False, True])
-def test_along_track_rates_match_finite_differences(cap, slope, capture, near):
+def test_along_track_rates_match_finite_differences(cap, slope, capture, band, near):
     sc = load_scenario("paper")
     ref = sc.reference
     # near: |e_perp| ~ 0.8 m ~ L, where the capture lookahead's exp(-|e_perp|^2 / L^2) varies most
@@ -185,7 +198,7 @@ def test_along_track_rates_match_finite_differences(cap, slope, capture, near):
         eta = _state_at(dt, eta0, nu) if dt > 0 else eta0
         if dt < 0:
             eta = _state_at(-dt, eta0, tuple(-x for x in nu))
-        return along_track_point(ref.sample(t0 + dt), eta, nu, L + L_rate * dt, L_rate, cap, slope, capture)
+        return along_track_point(ref.sample(t0 + dt), eta, nu, L + L_rate * dt, L_rate, cap, slope, capture, *band)
 
     _, velocity0, _, gain0, drift0, _ = at(0.0)
     plus, minus = at(h), at(-h)
@@ -330,3 +343,34 @@ def test_over_the_top_start_stalls_at_the_pitch_guard_with_body_cosines_and_land
 def test_near_path_floor_ramps_from_the_floor_to_zero():
     for cross, expected in ((0.0, -0.5), (1.0, -0.5), (1.75, -0.25), (2.5, 0.0), (7.0, 0.0)):
         assert near_path_floor(-0.5, cross, 1.0, 2.5) == pytest.approx(expected, abs=1e-12)
+
+
+def test_cross_track_cap_ramps_from_the_cap_to_zero():
+    for cross, expected in ((0.0, 2.0), (0.5, 2.0), (1.0, 1.0), (1.5, 0.0), (4.0, 0.0)):
+        assert cross_track_cap(2.0, cross, 0.0, 0.5, 1.5)[0] == pytest.approx(expected, abs=1e-12)
+    # on the ramp: d cap / dt = -cap |e_perp|' / (outer - inner), |e_perp|' = (e_perp . e_perp') / |e_perp|
+    assert cross_track_cap(2.0, 1.0, -0.7, 0.5, 1.5)[1] == pytest.approx(1.4, rel=1e-12)
+
+
+def test_cross_track_cap_leaves_the_paper_start_waiting_and_turns_far_starts_back():
+    # the paper start (1.5 m ahead of p_h, ~0.7 m off the path) is inside the inner band: bit-for-bit the same run
+    base = simulate(load_scenario("paper", [("simulation.duration", 6.0)]))
+    off = simulate(
+        load_scenario("paper", [("simulation.duration", 6.0), ("controller.along_track_cap_band", [math.inf] * 2)])
+    )
+    np.testing.assert_array_equal(base["eta"], off["eta"])
+    # a start 4 m ahead and 5 m beside the path aims behind itself (cap 0 there): the aim point's along-track
+    # position is L ahead of p_h, not cap + L
+    ref, V, psi, theta = _reference_heading(0.0)
+    ahead = (
+        ref.p[0] + 4.0 * math.cos(psi) - 5.0 * math.sin(psi),
+        ref.p[1] + 4.0 * math.sin(psi) + 5.0 * math.cos(psi),
+        ref.p[2],
+        theta,
+        psi,
+    )
+    nu = (0.0,) * 5
+    target, _, s, _, _, cross = along_track_point(ref, ahead, nu, 0.7, 0.0, 2.0, 0.0, 0.0, 0.5, 1.5)
+    assert cross > 1.5 and s > 2.0
+    along = sum((target[k] - ref.p[k]) * ref.dp[k] / V for k in range(3))
+    assert along == pytest.approx(0.7, rel=1e-9)
