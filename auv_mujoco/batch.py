@@ -37,12 +37,14 @@ computed from the reductions; ``tests/test_batch.py`` checks them against
 
 from __future__ import annotations
 
+import math
 import time as _time
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import ScenarioError
+from .jit import compiled
 from .metrics import build_summary, path_turns
 from .metrics import json_float as _f
 from .results import Results, column_layout
@@ -100,12 +102,81 @@ class RunSet:
         return scenario.with_overrides(self.overrides(i))
 
 
+@compiled
+def reduce_window(rows, k0, done, dt, k_tc, band, distance_band, literal, columns, acc, counts, fired):
+    """One pass over a window of log rows (runs, K, width): the full-rate
+    reductions that ``metrics.summarize`` computes from a whole log.
+
+    ``columns``: the first column of delta, bound (-1: none), applied,
+    triggered, saturated, nu, eta and reference.  Per run r, ``acc[r]``
+    holds the float accumulators (rows ``ACC_*``, 3 channels each) and
+    ``counts[r]`` the integer ones (rows ``COUNT_*``); ``fired[r, k]`` the
+    transmissions.  Samples k >= done[r] (not logged: the run failed) are
+    skipped, as summarize never sees them.
+    """
+    delta_c, bound_c, applied_c, triggered_c, saturated_c, nu_c, eta_c, ref_c = columns
+    for r in range(rows.shape[0]):
+        for j in range(rows.shape[1]):
+            k = k0 + j
+            row = rows[r, j]
+            if k == 0:  # metrics.bound_violations (literal): the far side of varpi from where delta(0) started
+                for i in range(3):
+                    bound0 = row[bound_c + i] if bound_c >= 0 else np.inf
+                    acc[r, ACC_SIDE, i] = 1.0 if bound0 - row[delta_c + i] >= 0 else -1.0
+            if k >= done[r]:
+                continue
+            t = k * dt
+            after = k >= k_tc
+            for i in range(3):
+                d = abs(row[delta_c + i])
+                fired[r, k, i] = row[triggered_c + i] > 0.5
+                acc[r, ACC_SUM_ABS, i] += d
+                acc[r, ACC_SUM_TABS, i] += d * t
+                if after:
+                    acc[r, ACC_MAX_AFTER, i] = max(acc[r, ACC_MAX_AFTER, i], d)
+                if d > band[i]:
+                    counts[r, COUNT_LAST_OUTSIDE, i] = k
+                bound = row[bound_c + i] if bound_c >= 0 else np.inf
+                if literal:
+                    violated = (bound - row[delta_c + i]) * acc[r, ACC_SIDE, i] <= 0
+                else:
+                    violated = d >= bound
+                if violated:
+                    counts[r, COUNT_VIOLATIONS, i] += 1
+                applied = row[applied_c + i]
+                acc[r, ACC_ENERGY, i] += applied * applied
+                if k > 0:
+                    acc[r, ACC_TV, i] += abs(applied - acc[r, ACC_PREVIOUS, i])
+                acc[r, ACC_PREVIOUS, i] = applied
+                if row[saturated_c + i] > 0.5:
+                    counts[r, COUNT_SATURATED, i] += 1
+            dx = row[eta_c] - row[ref_c]
+            dy = row[eta_c + 1] - row[ref_c + 1]
+            dz = row[eta_c + 2] - row[ref_c + 2]
+            dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+            acc[r, ACC_DISTANCE, 0] += dist
+            if after:
+                acc[r, ACC_DISTANCE, 1] += dist
+                acc[r, ACC_DISTANCE, 2] = max(acc[r, ACC_DISTANCE, 2], dist)
+                if row[nu_c] < 0:
+                    counts[r, COUNT_SCALARS, 0] += 1  # reversing after T_c
+            if dist > distance_band:
+                counts[r, COUNT_SCALARS, 1] = k  # the last sample outside the distance band
+            counts[r, COUNT_SCALARS, 2] = k  # the last logged sample (its yaw is the run's last)
+            acc[r, ACC_PSI_LAST, 0] = row[eta_c + 4]
+
+
+ACC_SUM_ABS, ACC_SUM_TABS, ACC_MAX_AFTER, ACC_ENERGY, ACC_TV, ACC_PREVIOUS = 0, 1, 2, 3, 4, 5
+ACC_SIDE, ACC_DISTANCE, ACC_PSI_LAST = 6, 7, 8  # ACC_DISTANCE: sum, sum after T_c, max after T_c
+COUNT_LAST_OUTSIDE, COUNT_VIOLATIONS, COUNT_SATURATED, COUNT_SCALARS = 0, 1, 2, 3
+
+
 class _Reductions:
-    """Window-wise reductions of the full-rate series that ``summarize`` reads.
+    """The full-rate reductions that ``summarize`` reads, accumulated window by
+    window by :func:`reduce_window` (a recorder of reductions only: the rows
+    of a window are reduced while they are in cache)."""
 
-    Arrays are per run first: a window's series are (runs, K, 3)."""
-
-    def __init__(self, n_runs, n_samples, dt, Tc, band, eta0, literal, distance_band=0.1):
+    def __init__(self, n_runs, n_samples, dt, Tc, band, eta0, literal, layout, distance_band=0.1):
         N = n_runs
         self.N, self.dt, self.n_samples = N, dt, n_samples
         # summarize's "after T_c": t >= T_c - 1e-12 with t = k dt
@@ -113,79 +184,68 @@ class _Reductions:
         while k_tc < n_samples and not k_tc * dt >= Tc - 1e-12:
             k_tc += 1
         self.k_tc = k_tc
-        self.band = np.asarray(band, float)[None, None, :]
-        self.literal = literal
-        self.side = None
-        self.fired = np.zeros((N, n_samples, 3), dtype=bool)
-        z3 = lambda: np.zeros((N, 3))  # noqa: E731
-        self.sum_abs, self.sum_tabs, self.energy, self.tv = z3(), z3(), z3(), z3()
-        self.max_after = np.full((N, 3), -np.inf)
-        self.last_outside = np.full((N, 3), -1, dtype=np.int64)
-        self.violations = np.zeros((N, 3), dtype=np.int64)
-        self.sat_count = np.zeros((N, 3), dtype=np.int64)
-        self.reverse_after = np.zeros(N, dtype=np.int64)
-        self.dist_sum = np.zeros(N)
-        self.dist_sum_after = np.zeros(N)
-        self.dist_max_after = np.full(N, -np.inf)
+        self.band = np.asarray(band, float)
+        self.literal = bool(literal)
         self.distance_band = float(distance_band)
-        self.dist_last_outside = np.full(N, -1, dtype=np.int64)
-        self.prev_applied = None
-        self.psi_first = np.array(eta0[:, 4], float)
-        self.psi_last = np.array(eta0[:, 4], float)
+        names = layout.names
 
-    def add(self, k0, rows, layout, done):
+        def first(name):
+            sl = layout.slice(name)
+            return sl.start if isinstance(sl, slice) else sl
+
+        self.columns = (
+            first("delta" if "delta" in names else "los"),
+            first("bound") if "bound" in names else -1,
+            first("applied"),
+            first("triggered"),
+            first("saturated"),
+            first("nu"),
+            first("eta"),
+            first("reference"),
+        )
+        self.fired = np.zeros((N, n_samples, 3), dtype=np.bool_)
+        self.acc = np.zeros((N, 9, 3))
+        self.acc[:, ACC_MAX_AFTER] = -np.inf
+        self.acc[:, ACC_DISTANCE, 2] = -np.inf
+        self.acc[:, ACC_PSI_LAST, 0] = np.asarray(eta0, float)[:, 4]
+        self.counts = np.zeros((N, 4, 3), dtype=np.int64)
+        self.counts[:, COUNT_LAST_OUTSIDE] = -1
+        self.counts[:, COUNT_SCALARS, 1] = -1
+        self.psi_first = np.array(eta0[:, 4], float)
+
+    def add(self, k0, rows, done):
         """Reduce samples k0 ... k0 + K - 1 from ``rows`` (runs, K, columns);
         ``done`` (runs,): samples logged per run."""
-        K = rows.shape[1]
-        k = k0 + np.arange(K)
-        valid = k[None, :] < done[:, None]
-        v3 = valid[:, :, None]
-        t = k * self.dt
-        col = lambda name: rows[:, :, layout.slice(name)]  # noqa: E731
-        names = layout.names
-        delta = col("delta") if "delta" in names else col("los")
-        bound = col("bound") if "bound" in names else np.full_like(delta, np.inf)
-        applied = col("applied")
-        self.fired[:, k0 : k0 + K] = col("triggered") > 0.5
-        absd = np.abs(delta)
-        absd_v = np.where(v3, absd, 0.0)
-        self.sum_abs += absd_v.sum(axis=1)
-        self.sum_tabs += (absd_v * t[None, :, None]).sum(axis=1)
-        after = k >= self.k_tc
-        if after.any():
-            self.max_after = np.maximum(self.max_after, np.where(v3 & after[None, :, None], absd, -np.inf).max(axis=1))
-        outside = (absd > self.band) & v3
-        any_out = outside.any(axis=1)
-        last = K - 1 - np.argmax(outside[:, ::-1], axis=1)
-        self.last_outside = np.where(any_out, k0 + last, self.last_outside)
-        if self.literal:  # metrics.bound_violations: the far side of varpi from where delta(0) started
-            if self.side is None:
-                self.side = np.where(bound[:, :1] - delta[:, :1] >= 0, 1.0, -1.0)
-            outside_bound = (bound - delta) * self.side <= 0
-        else:
-            outside_bound = absd >= bound
-        self.violations += (outside_bound & v3).sum(axis=1)
-        self.energy += np.where(v3, applied * applied, 0.0).sum(axis=1)
-        prev = applied[:, :1] if self.prev_applied is None else self.prev_applied[:, None]
-        step = np.abs(np.diff(np.concatenate([prev, applied], axis=1), axis=1))
-        self.tv += np.where(v3, step, 0.0).sum(axis=1)
-        self.prev_applied = applied[:, K - 1].copy()
-        self.sat_count += ((col("saturated") > 0.5) & v3).sum(axis=1)
-        va = valid & after[None, :]
-        self.reverse_after += ((col("nu")[:, :, 0] < 0) & va).sum(axis=1)
-        dist = np.sqrt(((col("eta")[:, :, :3] - col("reference")) ** 2).sum(axis=2))
-        self.dist_sum += np.where(valid, dist, 0.0).sum(axis=1)
-        self.dist_sum_after += np.where(va, dist, 0.0).sum(axis=1)
-        if after.any():
-            self.dist_max_after = np.maximum(self.dist_max_after, np.where(va, dist, -np.inf).max(axis=1))
-        far = (dist > self.distance_band) & valid
-        far_last = K - 1 - np.argmax(far[:, ::-1], axis=1)
-        self.dist_last_outside = np.where(far.any(axis=1), k0 + far_last, self.dist_last_outside)
-        # the last logged yaw of each run
-        n_valid = valid.sum(axis=1)
-        has = n_valid > 0
-        psi = col("eta")[:, :, 4]
-        self.psi_last = np.where(has, psi[np.arange(self.N), np.maximum(n_valid - 1, 0)], self.psi_last)
+        reduce_window(
+            rows,
+            k0,
+            np.ascontiguousarray(done, dtype=np.int64),
+            self.dt,
+            self.k_tc,
+            self.band,
+            self.distance_band,
+            self.literal,
+            self.columns,
+            self.acc,
+            self.counts,
+            self.fired,
+        )
+
+    # the accumulators by the names _summaries reads
+    sum_abs = property(lambda self: self.acc[:, ACC_SUM_ABS])
+    sum_tabs = property(lambda self: self.acc[:, ACC_SUM_TABS])
+    max_after = property(lambda self: self.acc[:, ACC_MAX_AFTER])
+    energy = property(lambda self: self.acc[:, ACC_ENERGY])
+    tv = property(lambda self: self.acc[:, ACC_TV])
+    last_outside = property(lambda self: self.counts[:, COUNT_LAST_OUTSIDE])
+    violations = property(lambda self: self.counts[:, COUNT_VIOLATIONS])
+    sat_count = property(lambda self: self.counts[:, COUNT_SATURATED])
+    reverse_after = property(lambda self: self.counts[:, COUNT_SCALARS, 0])
+    dist_last_outside = property(lambda self: self.counts[:, COUNT_SCALARS, 1])
+    dist_sum = property(lambda self: self.acc[:, ACC_DISTANCE, 0])
+    dist_sum_after = property(lambda self: self.acc[:, ACC_DISTANCE, 1])
+    dist_max_after = property(lambda self: self.acc[:, ACC_DISTANCE, 2])
+    psi_last = property(lambda self: self.acc[:, ACC_PSI_LAST, 0])
 
 
 class _ReferenceLog:
@@ -357,6 +417,7 @@ def simulate_batch(
         scenario.metrics.settle_band,
         runs.eta0,
         scenario_dict.get("controller", {}).get("transform") == "literal",
+        layout,
         scenario.metrics.distance_band,
     )
     if log_every is not None:
@@ -373,7 +434,7 @@ def simulate_batch(
         state.run(lk, k0, k1, uncertainty.rows(k0, k1), rows)
         done = state.done(n + 1)
         window = rows[:, : k1 - k0]
-        red.add(k0, window, layout, done)
+        red.add(k0, window, done)
         if log is not None:
             j = np.nonzero((log_samples >= k0) & (log_samples < k1))[0]
             log[j] = np.transpose(window[:, log_samples[j] - k0], (1, 2, 0))

@@ -24,7 +24,7 @@ def main() -> int:
         scenario = load_scenario(None, short + [f"plant.name={plant}"])
         for engine in ("compiled", "python"):
             simulate(scenario, engine=engine)
-    scenario = load_scenario(None, short)
+    scenario = load_scenario(None, ["simulation.duration=0.3"])  # > one window: full and partial ones
     simulate_batch(scenario, RunSet.nominal(scenario, 2), log_every=1)
     print(f"compiled blocks cached in {jit.CACHE} ({time.perf_counter() - start:.1f} s)")
     return 0

@@ -44,9 +44,20 @@ class KTerm(NamedTuple):
 
 @compiled
 def predefined_time_term(x, gain, inner, two_theta, inv_2_theta, zeta, outer):
-    """k(x) of Lemma 2 from its precomputed constants."""
+    """k(x) of Lemma 2 from its precomputed constants.
+
+    |x|^inner and |x|^(2 theta) are taken through one logarithm,
+    exp(a log|x|): k(x) is evaluated nine times a sample ((36), (39), (47)
+    in three channels), and one log and two exp cost about half of two
+    libm pow calls (the results agree to ~1e-15 relative).
+    """
     ax = abs(x)
-    return math.copysign(gain * ax**inner * (ax**two_theta * inv_2_theta + zeta) ** outer, x)
+    if ax == 0.0:
+        return math.copysign(gain * 0.0**inner * zeta**outer, x)
+    log_ax = math.log(ax)
+    return math.copysign(
+        gain * math.exp(inner * log_ax) * (math.exp(two_theta * log_ax) * inv_2_theta + zeta) ** outer, x
+    )
 
 
 @compiled

@@ -146,7 +146,9 @@ def pursuit_plugin(monkeypatch):
         return found + [point] if group == registry.GROUPS["controllers"] else found
 
     monkeypatch.setattr(registry, "entry_points", entry_points)
-    return ['controller.name="pursuit"', 'trigger.name="periodic"']
+    registry._installed.cache_clear()  # the registry keeps what it read per sys.path: read the patched table
+    yield ['controller.name="pursuit"', 'trigger.name="periodic"']
+    registry._installed.cache_clear()
 
 
 def test_plugin_controller_runs_in_the_python_loop(pursuit_plugin):
