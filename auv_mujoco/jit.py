@@ -100,6 +100,18 @@ def compiled(fn):
     return numba.njit(cache=CACHE is not None, error_model="numpy")(fn)
 
 
+def compiled_inline(fn):
+    """:func:`compiled`, and inlined into its callers by numba (``inline="always"``).
+
+    For the wiring between blocks that passes arrays (a log row, a run's
+    state): a call to a compiled function that is not inlined costs an
+    atomic reference-count increment and decrement per array argument, and
+    those calls were ~15 % of the closed loop's time; inlined, numba prunes
+    the pairs.
+    """
+    return numba.njit(cache=CACHE is not None, error_model="numpy", inline="always")(fn)
+
+
 def python_function(fn):
     """The plain-Python function behind a compiled block (itself when JIT is off)."""
     return getattr(fn, "py_func", fn)

@@ -37,7 +37,7 @@ import numpy as np
 from .controllers import paper as paper_block
 from .controllers.saturation import saturate
 from .controllers.triggers import TriggerKernel, new_state, trigger_update
-from .jit import compiled
+from .jit import compiled, compiled_inline
 from .plants import ode
 from .reference import ReferenceKernel, reference_sample
 from .results import column_layout
@@ -84,7 +84,7 @@ def loop_kernel(scenario, controller, trigger) -> LoopKernel:
     )
 
 
-@compiled
+@compiled_inline
 def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
     """Sample k of one run from measurement to actuator: controller, trigger,
     saturation (6), log row.  ``saturated`` (3) holds the previous sample's
@@ -126,7 +126,7 @@ def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
     return paper_block.OK, 0
 
 
-@compiled
+@compiled_inline
 def logged_inputs(row):
     """The applied torques and the 11 Delta values of a logged row (what the plant holds over the period)."""
     tau = (row[APPLIED], row[APPLIED + 1], row[APPLIED + 2])
@@ -134,7 +134,7 @@ def logged_inputs(row):
     return tau, (d[0], d[1], d[2], d[3], d[4], d[5], d[6], d[7], d[8], d[9], d[10])
 
 
-@compiled
+@compiled_inline
 def closed_loop_sample(lk, k, s, cs, ts, saturated, phase, delta, row):
     """Sample k of one run on the analytic plant: :func:`control_sample`, then
     the plant from sample k to k + 1 (``s`` (10) is updated in place).  A plant
@@ -162,24 +162,24 @@ def run_chunk(lk, k0, k1, states, controller_states, trigger_states, saturated, 
     the uncertainty rows of these samples (one row: constant over them),
     ``status[r]`` (code, sample, channel), ``rows[r, k - k0]`` the log rows.
     """
+    constant = deltas.shape[1] == 1
     for r in range(states.shape[0]):
         if status[r, CODE] != paper_block.OK:
             continue
-        constant = deltas.shape[1] == 1
+        # run r's views, made once per chunk: every array view costs an atomic
+        # reference-count pair, which per sample was ~15 % of the loop
+        s, cs, ts, sat, run_deltas, run_rows = (
+            states[r],
+            controller_states[r],
+            trigger_states[r],
+            saturated[r],
+            deltas[r],
+            rows[r],
+        )
         for k in range(k0, k1):
-            delta = deltas[r, 0] if constant else deltas[r, k - k0]
+            delta = run_deltas[0] if constant else run_deltas[k - k0]
             try:
-                code, channel = closed_loop_sample(
-                    lk,
-                    k,
-                    states[r],
-                    controller_states[r],
-                    trigger_states[r],
-                    saturated[r],
-                    phases[r],
-                    delta,
-                    rows[r, k - k0],
-                )
+                code, channel = closed_loop_sample(lk, k, s, cs, ts, sat, phases[r], delta, run_rows[k - k0])
             except Exception:  # only without the compiler (NUMBA_DISABLE_JIT): Python raises where IEEE gives inf
                 code, channel = ARITHMETIC, 0
             if code != paper_block.OK:

@@ -18,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .jit import Entry, compiled
+from .jit import Entry, compiled, compiled_inline
 
 
 class ReferenceSample(NamedTuple):
@@ -38,7 +38,7 @@ class ReferenceKernel(NamedTuple):
     n_terms: tuple  # terms per axis
 
 
-@compiled
+@compiled_inline
 def axis_sample(t, offset, rate, factors, n_terms):
     """(value, first derivative, second derivative) of one axis at t."""
     p = offset + rate * t

@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from auv_mujoco.errors import ScenarioError, SimulationFailure
-from auv_mujoco.jit import Entry, compiled
+from auv_mujoco.jit import Entry, compiled, compiled_inline
 from auv_mujoco.params import param
 
 from .base import Controller, ControlOutput
@@ -419,19 +419,19 @@ def failure_reason(code: int) -> str:
     return f"non-finite value in the {stage}" + (" (the command)" if stage == STAGES[-1] else "")
 
 
-@compiled
+@compiled_inline
 def finite(x):
     return x - x == 0.0
 
 
-@compiled
+@compiled_inline
 def write3(out, at, values):
     out[at] = values[0]
     out[at + 1] = values[1]
     out[at + 2] = values[2]
 
 
-@compiled
+@compiled_inline
 def initialise(p, cs, delta):
     """Quantities fixed by delta(0): sign(delta(0)) (NOTES 8), lambda3 (``bound_init``)."""
     for i in range(3):
