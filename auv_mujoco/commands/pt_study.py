@@ -30,6 +30,7 @@ import numpy as np
 
 from ..atomic import folder
 from ..errors import EXIT_OK, ScenarioError
+from ..feasibility import settling_estimates
 from ..params import to_table
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 from ._study import add_study_arguments, batch_options, check_study_args, scenario_name, study_out
@@ -101,15 +102,16 @@ def markdown(table_rows, title, note) -> str:
         note,
         "",
         "| T_c (s) | runs | completed | settled within T_c | rho | theta | phi | within 2 T_c "
-        "| settling p50 (s) | p90 | p95 | max | p50 / T_c |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| settling p50 (s) | p90 | p95 | max | p50 / T_c | feasible within T_c |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for e in table_rows:
         lines.append(
             f"| {e['Tc']:g} | {e['runs']} | {e['completed']} | {pct(e['settled_within_tc'])} "
             f"| {pct(e['within_tc.rho'])} | {pct(e['within_tc.theta'])} | {pct(e['within_tc.phi'])} "
             f"| {pct(e['settled_within_2tc'])} | {num(e['settling_p50'])} | {num(e['settling_p90'])} "
-            f"| {num(e['settling_p95'])} | {num(e['settling_max'])} | {num(e['settling_p50_over_tc'])} |"
+            f"| {num(e['settling_p95'])} | {num(e['settling_max'])} | {num(e['settling_p50_over_tc'])} "
+            f"| {pct(e.get('feasible_within_tc'))} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -189,11 +191,21 @@ def main(args) -> int:
             **batch_options(args, executor, progress),
         )
     rows = settling_table(result.table, tcs)
+    draws = mc.draw_runs(scenario, args.runs, ranges, args.seed if args.seed is not None else scenario.simulation.seed)
+    fastest = settling_estimates(scenario, draws.eta0, draws.nu0)
+    for e in rows:  # the share of the draws that any controller could settle within T_c at these limits
+        e["feasible_within_tc"] = float(np.mean(fastest <= e["Tc"]))
     band = scenario.metrics.settle_band
     note = (
         f"Scenario {scenario.source} {' '.join(args.overrides)}; {args.runs} random initial conditions per T_c "
         f"(draws {to_table(ranges)}), the same for every T_c; settling band {list(band)} "
-        f"(rho m, theta rad, phi rad); a failed run counts as not settled."
+        f"(rho m, theta rad, phi rad); a failed run counts as not settled.\n\n"
+        f"Actuator-limited estimate of the fastest possible settling of these draws "
+        f"(`auv_mujoco/feasibility.py`: each axis of (5) alone at its torque limit, the disturbance helping): "
+        f"p50 {np.percentile(fastest, 50):.3g} s, p99 {np.percentile(fastest, 99):.3g} s, "
+        f"max {np.max(fastest):.3g} s. No controller can settle 99 % of these starts within a T_c below "
+        f"{np.percentile(fastest, 99):.3g} s at these limits; the last column is the share of the draws whose "
+        f"estimate is within T_c."
     )
     title = "Predefined-time claim: settling within T_c"
     report = {
@@ -207,6 +219,11 @@ def main(args) -> int:
             "seed": scenario.simulation.seed if args.seed is None else args.seed,
         },
         "table": rows,
+        "fastest_settling_estimate": {
+            "p50": float(np.percentile(fastest, 50)),
+            "p99": float(np.percentile(fastest, 99)),
+            "max": float(np.max(fastest)),
+        },
     }
     md = markdown(rows, title, note)
     with folder(out, report_replaced) as tmp:  # the folder as a unit

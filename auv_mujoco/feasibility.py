@@ -1,0 +1,140 @@
+"""How fast can any controller settle a start, at these actuator limits? (issue 10, deliverable 4)
+
+The predefined-time claim says the errors settle within a requested T_c.
+Whatever the controller, a start cannot settle before the vehicle has
+
+* closed its distance to p_h to within ``metrics.distance_band`` (settled
+  errors mean the vehicle is on p_h: with the along-track guidance
+  delta_u = s and theta_e, phi_e are angles to a point a fraction of a
+  metre ahead of its projection), and
+* turned its heading and its pitch onto the path's tangent, to within the
+  settling band of phi_e and theta_e.
+
+Each is estimated on its own degree of freedom of Eq. (5) with the full
+torque of that axis (``actuators.limits``) plus the largest disturbance of
+the scenario's model helping, from the start's velocity:
+
+* surge, m11 u' = F - d11 u: the longest distance that can be covered by
+  time T, x(T) = u_s T + (u_0 - u_s) tau (1 - e^{-T/tau}), u_s = F/d11,
+  tau = m11/d11, with u_0 the start's whole speed |(u, v, w)|, and the
+  vehicle may move straight at p_h(T);
+* yaw, m66 r' = N - d66 r (pitch likewise with m55, d55): the bang-bang
+  turn through the angle that ends at rest, full torque one way and then
+  the other (:func:`turn_time`).
+
+The surge-sway-heave and yaw-sway couplings of (5) and the restoring
+moment are left out and the moves are taken as simultaneous, so this is an
+estimate of the fastest settling, not a proof: a start whose estimate
+exceeds T_c cannot be expected to settle within it by any controller at
+these limits, while one below it may still be out of reach (an
+underactuated hull cannot move sideways).  Its distribution over a study's
+draws says which T_c is feasible at all: no controller settles 99 % of them
+within a T_c below their 99th percentile.  ``auv-track pt-study`` prints it
+beside the measured settling times.  Mass and damping are the scenario's
+nominal values scaled by its uncertainty (the lighter end of a random
+range: Delta = 0).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def coast_distance(T, speed0: float, mass: float, damping: float, force: float):
+    """x(T) of m u' = F - d u from u(0) = speed0 under full force F (closed form; T a number or an array)."""
+    steady, tau = force / damping, mass / damping
+    return steady * T + (speed0 - steady) * tau * -np.expm1(-np.asarray(T, float) / tau)
+
+
+def turn_time(angle: float, rate0: float, inertia: float, damping: float, torque: float) -> float:
+    """The shortest time to turn through ``angle`` (rad, >= 0) and end at rest,
+    for I r' = N - d r with |N| <= torque, from r(0) = rate0 (signed: > 0 turns
+    the way the angle goes).  Bang-bang: +torque until t1, then -torque until
+    r = 0; t1 by bisection on the angle turned, which grows with t1."""
+    if angle <= 0.0 and rate0 == 0.0:
+        return 0.0
+    steady, tau = torque / damping, inertia / damping
+
+    def brake(r1):  # -torque from r1 > 0 until r = 0: (time, angle)
+        if r1 <= 0.0:
+            return 0.0, 0.0
+        t2 = tau * math.log1p(r1 / steady)
+        return t2, -steady * t2 + (r1 + steady) * tau * (-math.expm1(-t2 / tau))
+
+    def turned(t1):  # (total time, angle) with the switch at t1
+        r1 = steady + (rate0 - steady) * math.exp(-t1 / tau)
+        a1 = steady * t1 + (rate0 - steady) * tau * (-math.expm1(-t1 / tau))
+        t2, a2 = brake(r1)
+        return t1 + t2, a1 + a2
+
+    if turned(0.0)[1] >= angle:  # braking at once already turns far enough (or overshoots)
+        return turned(0.0)[0]
+    lo, hi = 0.0, 1.0
+    while turned(hi)[1] < angle:
+        hi *= 2.0
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if turned(mid)[1] < angle else (lo, mid)
+    return turned(hi)[0]
+
+
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _largest_disturbance(scenario) -> np.ndarray:
+    """max |omega| per channel (u, v, w, q, r) over a 200 s grid of the scenario's model."""
+    from .disturbance import MODELS, disturbance
+
+    model, scale = MODELS[scenario.disturbance.model], float(scenario.disturbance.scale)
+    ts = np.arange(0.0, 200.0, 0.01)
+    return np.max(np.abs([disturbance(model, float(t), scale, 0.0) for t in ts]), axis=0)
+
+
+def settling_estimates(scenario, eta0, nu0, horizon: float | None = None) -> np.ndarray:
+    """The estimated fastest settling time (s) of each start (rows of eta0, nu0);
+    inf where the distance cannot be closed within ``horizon`` (default: the
+    run's duration)."""
+    from .vehicle import effective_parameters
+
+    horizon = float(scenario.simulation.duration if horizon is None else horizon)
+    delta = scenario.uncertainty.delta if scenario.uncertainty.mode == "constant" else 0.0
+    m, d, _ = effective_parameters(scenario.vehicle.m, scenario.vehicle.d, scenario.vehicle.restoring, [delta] * 11)
+    omega = _largest_disturbance(scenario)
+    thrust, pitch_torque, yaw_torque = (float(x) for x in scenario.actuators.limits)
+    band_distance = float(scenario.metrics.distance_band)
+    _, band_theta, band_phi = (float(x) for x in scenario.metrics.settle_band)
+    times = np.arange(0.0, horizon + 1e-9, 0.005)
+    series = scenario.reference.series(times)
+    positions, velocities = series[:, 0], series[:, 1]
+    out = np.empty(len(eta0))
+    for i, (eta, nu) in enumerate(zip(np.asarray(eta0, float), np.asarray(nu0, float))):
+        speed0 = float(np.linalg.norm(nu[:3]))
+        needed = np.linalg.norm(positions - eta[:3], axis=1) - band_distance
+        reach = coast_distance(times, speed0, m[0], d[0], thrust + omega[0])
+        hit = np.nonzero(reach >= needed)[0]
+        t_reach = float(times[hit[0]]) if hit.size else math.inf
+        # the path's heading and climb where the vehicle could meet it (at t_reach, or at the start)
+        v = velocities[hit[0] if hit.size else 0]
+        psi_path = math.atan2(v[1], v[0])
+        theta_path = -math.atan2(v[2], math.hypot(v[0], v[1]))  # NED: theta > 0 noses up, z grows down
+        yaw_error = _wrap(psi_path - eta[4])
+        pitch_error = theta_path - eta[3]
+        t_yaw = turn_time(
+            max(abs(yaw_error) - band_phi, 0.0),
+            math.copysign(1.0, yaw_error) * nu[4],
+            m[4],
+            d[4],
+            yaw_torque + omega[4],
+        )
+        t_pitch = turn_time(
+            max(abs(pitch_error) - band_theta, 0.0),
+            math.copysign(1.0, pitch_error) * nu[3],
+            m[3],
+            d[3],
+            pitch_torque + omega[3],
+        )
+        out[i] = max(t_reach, t_yaw, t_pitch)
+    return out
