@@ -80,6 +80,9 @@ def turn_time(angle: float, rate0: float, inertia: float, damping: float, torque
     return turned(hi)[0]
 
 
+TURN_AXES = {"pitch": 3, "yaw": 4}  # q and r in nu; m55, m66 and d55, d66 in (m, d); (5)'s disturbance index
+
+
 def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -104,6 +107,7 @@ def settling_estimates(scenario, eta0, nu0, horizon: float | None = None) -> np.
     m, d, _ = effective_parameters(scenario.vehicle.m, scenario.vehicle.d, scenario.vehicle.restoring, [delta] * 11)
     omega = _largest_disturbance(scenario)
     thrust, pitch_torque, yaw_torque = (float(x) for x in scenario.actuators.limits)
+    torque = {3: pitch_torque, 4: yaw_torque}
     band_distance = float(scenario.metrics.distance_band)
     _, band_theta, band_phi = (float(x) for x in scenario.metrics.settle_band)
     times = np.arange(0.0, horizon + 1e-9, 0.005)
@@ -120,21 +124,14 @@ def settling_estimates(scenario, eta0, nu0, horizon: float | None = None) -> np.
         v = velocities[hit[0] if hit.size else 0]
         psi_path = math.atan2(v[1], v[0])
         theta_path = -math.atan2(v[2], math.hypot(v[0], v[1]))  # NED: theta > 0 noses up, z grows down
-        yaw_error = _wrap(psi_path - eta[4])
-        pitch_error = theta_path - eta[3]
-        t_yaw = turn_time(
-            max(abs(yaw_error) - band_phi, 0.0),
-            math.copysign(1.0, yaw_error) * nu[4],
-            m[4],
-            d[4],
-            yaw_torque + omega[4],
-        )
-        t_pitch = turn_time(
-            max(abs(pitch_error) - band_theta, 0.0),
-            math.copysign(1.0, pitch_error) * nu[3],
-            m[3],
-            d[3],
-            pitch_torque + omega[3],
-        )
-        out[i] = max(t_reach, t_yaw, t_pitch)
+        errors = {"pitch": (theta_path - eta[3], band_theta), "yaw": (_wrap(psi_path - eta[4]), band_phi)}
+        turns = []
+        for axis, (error, band) in errors.items():
+            j = TURN_AXES[axis]  # index into nu and into (m55, m66) / (d55, d66) / the torque limits
+            turns.append(
+                turn_time(
+                    max(abs(error) - band, 0.0), math.copysign(1.0, error) * nu[j], m[j], d[j], torque[j] + omega[j]
+                )
+            )
+        out[i] = max(t_reach, *turns)
     return out
