@@ -313,15 +313,31 @@ def _initial_geometry(row, scenario):
     return dist, float(-e @ t), angle
 
 
+def fastest_settling(table, scenario) -> np.ndarray:
+    """Each start's actuator-limited estimate of the fastest possible settling (``feasibility``)."""
+    from .feasibility import settling_estimates
+
+    eta0 = [[r[f"eta0.{k}"] for k in ("x", "y", "z", "theta", "psi")] for r in table]
+    nu0 = [[r[f"nu0.{k}"] for k in ("u", "v", "w", "q", "r")] for r in table]
+    return settling_estimates(scenario, np.asarray(eta0, float).reshape(-1, 5), np.asarray(nu0, float).reshape(-1, 5))
+
+
 def envelope_boundary(table, scenario, Tc: float) -> list[dict]:
-    """Share of runs meeting the distance criterion by initial distance, along-track offset and nose angle."""
-    geo = [_initial_geometry(r, scenario) for r in table]
+    """Share of runs meeting the distance criterion by initial distance, along-track offset, nose angle
+    and the start's fastest possible settling time at the actuator limits (:func:`fastest_settling`)."""
+    fastest = np.minimum(fastest_settling(table, scenario), 999.0)  # inf: out of reach within the run
+    geo = [(*_initial_geometry(r, scenario), f) for r, f in zip(table, fastest)]
     ok = [r["completed"] and _num(r["distance_to_reference.settling_time"]) <= 2.0 * Tc for r in table]
     out = []
     for name, k, edges in (
         ("initial distance |p(0) - p_h(0)| (m)", 0, (0, 2, 4, 6, 8, 10)),
         ("initial along-track offset s(0) (m; > 0 ahead of p_h)", 1, (-8, -4, -2, 0, 2, 4, 8)),
         ("initial angle between the nose and p_h(0) (rad)", 2, (0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.2)),
+        (
+            "fastest possible settling at the actuator limits, estimated (s; >= 2 T_c: out of reach)",
+            3,
+            (0, 1, 2, 3, 2 * Tc, 1000),
+        ),
     ):
         for lo, hi in zip(edges[:-1], edges[1:]):
             sel = [o for g, o in zip(geo, ok) if lo <= g[k] < hi]

@@ -20,10 +20,16 @@ the scenario's model helping, from the start's velocity:
   vehicle may move straight at p_h(T);
 * yaw, m66 r' = N - d66 r (pitch likewise with m55, d55): the bang-bang
   turn through the angle that ends at rest, full torque one way and then
-  the other (:func:`turn_time`).
+  the other (:func:`turn_time`).  Sway is not actuated, so a vehicle that
+  moves along its nose faces the bearing of its displacement (the chord
+  from p(0) to the meeting point on p_h) at some instant, by the mean value
+  theorem for plane curves (or faces away from it, reversing): the yaw
+  turns from psi(0) to that bearing and on to the path's heading (the sum
+  of the two when they turn the same way, the second alone otherwise; the
+  smaller of the two bearings).
 
-The surge-sway-heave and yaw-sway couplings of (5) and the restoring
-moment are left out and the moves are taken as simultaneous, so this is an
+The surge-sway-heave and yaw-sway couplings of (5) (so the sway the
+turns induce) and the restoring moment are left out and the moves are taken as simultaneous, so this is an
 estimate of the fastest settling, not a proof: a start whose estimate
 exceeds T_c cannot be expected to settle within it by any controller at
 these limits, while one below it may still be out of reach (an
@@ -83,6 +89,19 @@ def turn_time(angle: float, rate0: float, inertia: float, damping: float, torque
 TURN_AXES = {"pitch": 3, "yaw": 4}  # q and r in nu; m55, m66 and d55, d66 in (m, d); (5)'s disturbance index
 
 
+def _bearings(chord):
+    """The chord's bearing and its opposite (a vehicle may reverse along it)."""
+    bearing = math.atan2(chord[1], chord[0])
+    return bearing, _wrap(bearing + math.pi)
+
+
+def _via(psi0, bearing, psi_end):
+    """The signed yaw turn from psi0 through ``bearing`` to psi_end: the sum of the two turns
+    when they go the same way; otherwise the second alone (the first is undone on the way)."""
+    out_turn, back_turn = _wrap(bearing - psi0), _wrap(psi_end - bearing)
+    return math.copysign(abs(out_turn) + abs(back_turn), out_turn) if out_turn * back_turn > 0 else back_turn
+
+
 def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -124,7 +143,14 @@ def settling_estimates(scenario, eta0, nu0, horizon: float | None = None) -> np.
         v = velocities[hit[0] if hit.size else 0]
         psi_path = math.atan2(v[1], v[0])
         theta_path = -math.atan2(v[2], math.hypot(v[0], v[1]))  # NED: theta > 0 noses up, z grows down
-        errors = {"pitch": (theta_path - eta[3], band_theta), "yaw": (_wrap(psi_path - eta[4]), band_phi)}
+        yaw = _wrap(psi_path - eta[4])
+        chord = positions[hit[0] if hit.size else 0] - eta[:3]
+        if math.hypot(chord[0], chord[1]) > band_distance:
+            # moving along its nose (sway is not actuated), the vehicle faces the chord's bearing at some
+            # instant (the mean value theorem for plane curves): psi(0) -> bearing -> the path's heading
+            # (or its opposite, reversing): the smaller turn of the two
+            yaw = min((_via(eta[4], b, psi_path) for b in _bearings(chord)), key=abs)
+        errors = {"pitch": (theta_path - eta[3], band_theta), "yaw": (yaw, band_phi)}
         turns = []
         for axis, (error, band) in errors.items():
             j = TURN_AXES[axis]  # index into nu and into (m55, m66) / (d55, d66) / the torque limits

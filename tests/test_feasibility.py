@@ -85,3 +85,17 @@ def test_no_run_of_the_controller_settles_faster_than_its_estimate():
     for s, e in zip(batch.summaries, est):
         t = s["distance_to_reference"]["settling_time"]
         assert t is None or t >= e
+
+
+def test_a_start_facing_away_needs_at_least_the_half_turn():
+    # 3 m behind p_h on the path, nose pointing back along it: whether it turns first or reverses
+    # along the path and turns at the end, the yaw turns through pi
+    sc = load_scenario(None, ["simulation.duration=20"])
+    ref = sc.reference.sample(0.0)
+    tangent = np.array(ref.dp) / np.linalg.norm(ref.dp)
+    psi = math.atan2(tangent[1], tangent[0])
+    start = np.array(ref.p) - 3.0 * tangent
+    est = feasibility.settling_estimates(sc, [[*start, 0.0, psi + math.pi]], np.zeros((1, 5)))[0]
+    m66, d66 = sc.vehicle.m[4] * (1 + sc.uncertainty.delta), sc.vehicle.d[4] * (1 + sc.uncertainty.delta)
+    half_turn = feasibility.turn_time(math.pi - sc.metrics.settle_band[2], 0.0, m66, d66, sc.actuators.limits[2] + 2.0)
+    assert est >= half_turn - 1e-9
