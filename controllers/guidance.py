@@ -95,6 +95,8 @@ def capture_lookahead(pivot, pivot_rate, cross2, cross_cross_rate, minimum):
 
         L L' = g (P P' + (1 - L_min^2 / P^2) (|e_perp|^2 P' / P - e_perp . e_perp')).
     """
+    if pivot <= 0.0:  # no pivot-safe lookahead to keep (P = 0): the shortest one, L_min
+        return minimum, 0.0
     p2 = pivot * pivot
     g = math.exp(-cross2 / p2)
     share = 1.0 - minimum * minimum / p2

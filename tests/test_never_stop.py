@@ -247,6 +247,7 @@ def test_capture_lookahead_keeps_the_los_range_ahead_of_the_pivot():
         assert min(P, L_min) - 1e-12 <= L <= max(P, L_min) + 1e-12
     assert capture_lookahead(1.2, 0.0, 0.0, 0.0, 0.5)[0] == pytest.approx(1.2, rel=1e-14)
     assert capture_lookahead(1.2, 0.0, 6.0**2, 0.0, 0.5)[0] == pytest.approx(0.5, rel=1e-9)  # |e_perp| = 5 P
+    assert capture_lookahead(0.0, 0.0, 0.0, 0.0, 0.5) == (0.5, 0.0)  # P = 0 (no lookahead): L_min, finite
 
 
 @pytest.mark.parametrize("e0, e1, P0, P1", [(0.7, -1.3, 0.9, 0.2), (2.0, 0.5, 1.5, -0.4), (0.0, 0.8, 0.6, 0.0)])
