@@ -28,7 +28,9 @@ def advance_envs(pp, states, ks, taus, deltas, phases, codes):
 
 
 @compiled
-def guidance_errors(table_row, eta, nu, sign, along_track, cap, slope, range_lookahead, rho_d):
+def guidance_errors(
+    table_row, eta, nu, sign, along_track, cap, slope, capture, cap_inner, cap_outer, range_lookahead, rho_d
+):
     """(delta, target) of one run: the scenario controller's guidance from the
     tabulated p_h, p_h', p_h'' and L(t), L'(t) of its sample (``observation.py``)."""
     ref = ReferenceSample(
@@ -39,7 +41,9 @@ def guidance_errors(table_row, eta, nu, sign, along_track, cap, slope, range_loo
     L, L_rate = table_row[9], table_row[10]
     s_along = 0.0
     if along_track:
-        target, velocity, s_along, _, _, _ = along_track_point(ref, eta, nu, L, L_rate, cap, slope)
+        target, velocity, s_along, _, _, _ = along_track_point(
+            ref, eta, nu, L, L_rate, cap, slope, capture, cap_inner, cap_outer
+        )
     else:
         target, velocity, _ = target_point(ref, L, L_rate)
     los, _, _ = los_errors(eta, nu, target, velocity, sign)
@@ -55,10 +59,12 @@ def guidance_errors(table_row, eta, nu, sign, along_track, cap, slope, range_loo
 @compiled
 def observe(table_row, s, t, guidance, s0, lambda1, lambda2, lambda3, floor):
     """(delta (3), bound (3), p - p_h (3)) of one run at one sample: see ``observation.py``."""
-    sign, along_track, cap, slope, range_lookahead, rho_d = guidance
+    sign, along_track, cap, slope, capture, cap_inner, cap_outer, range_lookahead, rho_d = guidance
     eta = (s[0], s[1], s[2], s[3], s[4])
     nu = (s[5], s[6], s[7], s[8], s[9])
-    delta, _ = guidance_errors(table_row, eta, nu, sign, along_track, cap, slope, range_lookahead, rho_d)
+    delta, _ = guidance_errors(
+        table_row, eta, nu, sign, along_track, cap, slope, capture, cap_inner, cap_outer, range_lookahead, rho_d
+    )
     bound = (
         transient(t, s0[0], lambda1[0], lambda2[0], lambda3[0])[0] + floor[0],
         transient(t, s0[1], lambda1[1], lambda2[1], lambda3[1])[0] + floor[1],

@@ -41,6 +41,7 @@ L(t)) is tabulated once per scenario.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -147,6 +148,10 @@ class Observer:
         self.along_track = _controller_param(scenario, "guidance") == "along-track"
         self.along_track_cap = float(_controller_param(scenario, "along_track_cap"))
         self.along_track_slope = float(_controller_param(scenario, "along_track_slope"))
+        self.capture_lookahead_min = float(_controller_param(scenario, "capture_lookahead_min"))
+        inner, outer = _controller_param(scenario, "along_track_cap_band")
+        # the controller's "off" spelling of the cap's ramp (controllers/paper.py, paper_kernel)
+        self.cap_band = (float(inner), float(outer)) if math.isfinite(outer) else (0.0, -1.0)
         # per sample k: p_h, p_h', p_h'' (9) and L(t_k), L'(t_k): the scalar blocks, once
         n = self.n_steps + 1
         table = np.empty((n, 11))
@@ -170,6 +175,9 @@ class Observer:
             self.along_track,
             self.along_track_cap,
             self.along_track_slope,
+            self.capture_lookahead_min,
+            self.cap_band[0],
+            self.cap_band[1],
             self.range_lookahead,
             self.rho_d,
         )
