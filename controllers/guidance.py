@@ -155,13 +155,12 @@ def along_track_point(
     speed-scheduled L) far from the path (:func:`capture_lookahead`), before
     the slope lengthening; 0: off (L = P).
 
-    ``cap_outer`` > ``cap_inner`` >= 0 shrinks the cap with the horizontal
-    cross-track distance h = |(e_perp,x, e_perp,y)|, cap_eff = cap
-    clip((outer - h) / (outer - inner), 0, 1) (rate -cap h' / (outer -
-    inner) on the ramp): near the path a vehicle a little ahead of p_h
-    waits for it, beside it a vehicle ahead aims at p_h + L t and turns back
-    at once (docs/diagnosis.md, mode 13); one above or below the path only
-    dives or climbs to it.  ``cap_outer`` < 0: off.
+    ``cap_outer`` > ``cap_inner`` >= 0 shrinks the cap with the cross-track
+    distance, cap_eff = cap clip((outer - |e_perp|) / (outer - inner), 0, 1)
+    (rate -cap |e_perp|' / (outer - inner) on the ramp, |e_perp|' =
+    e_perp . e_perp' / |e_perp|): near the path a vehicle a little ahead of
+    p_h waits for it, far from it a vehicle ahead aims at p_h + L t and
+    turns back at once (docs/diagnosis.md, mode 13); ``cap_outer`` < 0: off.
     Returns ``(p_t, p_t', s, L_s, Phi_s, |e_perp|)``.
     """
     p, dp, ddp = reference.p, reference.dp, reference.ddp
@@ -194,11 +193,7 @@ def along_track_point(
                 lookahead, lookahead_rate, cross2, cross_cross_rate, capture_min
             )
         if cap_outer >= 0.0:
-            # the horizontal part of e_perp: a vehicle above or below the path dives or climbs to it, it need not
-            # turn back
-            cap, cap_rate = cross_track_cap(
-                cap, math.sqrt(qx * qx + qy * qy), qx * qx_rate + qy * qy_rate, cap_inner, cap_outer
-            )
+            cap, cap_rate = cross_track_cap(cap, math.sqrt(cross2), cross_cross_rate, cap_inner, cap_outer)
     if slope_cot > 0.0:
         c2 = slope_cot * slope_cot
         eff = math.sqrt(lookahead * lookahead + c2 * qz * qz)

@@ -180,7 +180,7 @@ def _state_at(t, eta0, nu):
         (-5.0, 0.4, 0.0, (0.0, -1.0)),
         (math.inf, 0.0, 0.5, (0.0, -1.0)),
         (-5.0, 0.4, 0.5, (0.0, -1.0)),
-        # held with the cap on its ramp near the path (horizontal |e_perp| ~ 0.5-0.6 m: cap_eff < 0.3 m < s ~ 0.4 m)
+        # held with the cap on its ramp near the path (|e_perp| ~ 0.69 m: cap_eff = 0.3 * 0.81 < s ~ 0.4 m)
         (0.3, 0.3, 0.5, (0.5, 1.5)),
     ],
 )
