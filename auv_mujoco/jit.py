@@ -28,6 +28,13 @@ Choices:
   finiteness where the paper's blocks can be singular and reports a
   failure code (``auv_mujoco.kernel``); under ``NUMBA_DISABLE_JIT`` the same
   conditions raise in Python and are caught at the same place.
+* ``inline="always"`` (:func:`compiled_inline`) only for the wiring that
+  passes arrays between blocks (a log row, a run's state): numba counts
+  references to arrays, and every call that is not inlined costs an atomic
+  increment and decrement per array argument (12 % of the loop in perf
+  before; ``benchmarks/bench_floor.py``).  The blocks themselves stay
+  separate functions: inlining the controller too gained nothing measurable
+  and added 7 s of compilation.
 * no ``fastmath``: the compiler may not reorder floating-point operations,
   so a batch member and a single run, and the compiled and the Python
   engines, compute the same numbers bit for bit.
