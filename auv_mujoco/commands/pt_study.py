@@ -192,9 +192,17 @@ def main(args) -> int:
         )
     rows = settling_table(result.table, tcs)
     draws = mc.draw_runs(scenario, args.runs, ranges, args.seed if args.seed is not None else scenario.simulation.seed)
-    fastest = settling_estimates(scenario, draws.eta0, draws.nu0)
+    fastest = settling_estimates(scenario, draws.eta0, draws.nu0)  # inf: not within the run's duration
     for e in rows:  # the share of the draws that any controller could settle within T_c at these limits
         e["feasible_within_tc"] = float(np.mean(fastest <= e["Tc"]))
+    # percentiles by rank ("lower"): an unreachable start is inf, never interpolated into nan
+    estimate = {
+        q: float(np.percentile(fastest, p, method="lower")) for q, p in (("p50", 50), ("p99", 99), ("max", 100))
+    }
+
+    def seconds(x):
+        return f"{x:.3g} s" if math.isfinite(x) else f"more than the run ({scenario.simulation.duration:g} s)"
+
     band = scenario.metrics.settle_band
     note = (
         f"Scenario {scenario.source} {' '.join(args.overrides)}; {args.runs} random initial conditions per T_c "
@@ -202,9 +210,9 @@ def main(args) -> int:
         f"(rho m, theta rad, phi rad); a failed run counts as not settled.\n\n"
         f"Actuator-limited estimate of the fastest possible settling of these draws "
         f"(`auv_mujoco/feasibility.py`: each axis of (5) alone at its torque limit, the disturbance helping): "
-        f"p50 {np.percentile(fastest, 50):.3g} s, p99 {np.percentile(fastest, 99):.3g} s, "
-        f"max {np.max(fastest):.3g} s. No controller can settle 99 % of these starts within a T_c below "
-        f"{np.percentile(fastest, 99):.3g} s at these limits; the last column is the share of the draws whose "
+        f"p50 {seconds(estimate['p50'])}, p99 {seconds(estimate['p99'])}, max {seconds(estimate['max'])}. "
+        f"No controller can settle 99 % of these starts within a T_c below {seconds(estimate['p99'])} at these "
+        f"limits; the last column is the share of the draws whose "
         f"estimate is within T_c."
     )
     title = "Predefined-time claim: settling within T_c"
@@ -219,11 +227,7 @@ def main(args) -> int:
             "seed": scenario.simulation.seed if args.seed is None else args.seed,
         },
         "table": rows,
-        "fastest_settling_estimate": {
-            "p50": float(np.percentile(fastest, 50)),
-            "p99": float(np.percentile(fastest, 99)),
-            "max": float(np.max(fastest)),
-        },
+        "fastest_settling_estimate": {q: (x if math.isfinite(x) else None) for q, x in estimate.items()},
     }
     md = markdown(rows, title, note)
     with folder(out, report_replaced) as tmp:  # the folder as a unit
