@@ -35,7 +35,9 @@ def main(argv=None):
     ap.add_argument("--duration", type=float, default=40.0)
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--chunk", type=int, default=None, help="runs per batch (default: montecarlo's)")
-    ap.add_argument("--log-every", type=int, default=100)
+    ap.add_argument(
+        "--log-every", type=int, default=0, help="keep every n-th log row (default 0: none, as auv-track montecarlo)"
+    )
     ap.add_argument("--single-duration", type=float, default=4.0, help="duration of the single-run reference")
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     args = ap.parse_args(argv)
@@ -66,7 +68,7 @@ def main(argv=None):
     cpu0 = _cpu_seconds()
     t0 = time.perf_counter()
     study = montecarlo.run_montecarlo(
-        scenario, args.runs, workers=args.workers, chunk_size=args.chunk, log_every=args.log_every
+        scenario, args.runs, workers=args.workers, chunk_size=args.chunk, log_every=args.log_every or None
     )
     wall = time.perf_counter() - t0
     cpu = _cpu_seconds() - cpu0
