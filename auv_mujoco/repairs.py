@@ -88,7 +88,7 @@ REPAIRS = (
     ),
     Repair(
         "turn-first guidance",
-        ("turn_first", "turn_speed", "turn_level_gain"),
+        ("turn_first", "turn_speed", "turn_level_gain", "turn_first_bearing"),
         "(36) divides by L_u = cos(theta_e) cos(phi_e) and L_q = cos(phi_e), whatever their sign",
         "for a target behind (L_q <= 0) pitching at theta_e acts the wrong way and surge reverses; surge and "
         "pitch hand over to 'slow ahead, level' until yaw has turned the target in front",
@@ -105,9 +105,11 @@ REPAIRS = (
         (
             "guidance",
             "along_track_cap",
+            "along_track_cap_band",
             "along_track_slope",
             "surge_min",
             "surge_min_scale",
+            "surge_min_band",
             "approach_gain",
             "approach_band",
             "surge_min_width",
@@ -124,9 +126,25 @@ REPAIRS = (
         "the sway coupling puts the hull's pivot point m11 u / d22 ahead of the centre; a LOS target closer "
         "than that reverses the yaw's effect on phi_e (the vehicle orbits): L = L0 + k |alpha_c,u|, k > m11/d22",
     ),
+    Repair(
+        "capture lookahead",
+        ("capture_lookahead_min",),
+        "(beyond the along-track guidance) a lookahead independent of the cross-track distance",
+        "the pivot point needs a LOS range rho_e >= P, not a lookahead L >= P: far from the path "
+        "L^2 = L_min^2 + P^2 exp(-|e_perp|^2 / P^2) lets the LOS meet the path at nearly 90 degrees, "
+        "so that the vehicle closes the cross-track error at its full speed (docs/diagnosis.md, mode 12)",
+        requires=("along-track guidance",),
+    ),
 )
 
-NEW = ("margin guard", "turn-first guidance", "gain floor", "along-track guidance", "speed-scheduled lookahead")
+NEW = (
+    "margin guard",
+    "turn-first guidance",
+    "gain floor",
+    "along-track guidance",
+    "speed-scheduled lookahead",
+    "capture lookahead",
+)
 """The issue-10 mechanisms (never stop; land on p_h), measured on the Monte-Carlo envelope."""
 
 

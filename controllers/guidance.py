@@ -73,7 +73,53 @@ def speed_scheduled_lookahead(base, gain, surge):
 
 
 @compiled
-def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_cot=0.0):
+def capture_lookahead(pivot, pivot_rate, cross2, cross_cross_rate, minimum):
+    """L^2 = L_min^2 + (P^2 - L_min^2) exp(-|e_perp|^2 / P^2) and its rate L'.
+
+    P is the pivot-safe lookahead (L(t) + k |u_c|, :func:`speed_scheduled_lookahead`).
+    What the pivot point asks for is a LOS range rho_e = sqrt(L^2 + |e_perp|^2)
+    >= P, not a lookahead L >= P: far from the path |e_perp| alone keeps the
+    target ahead of the pivot.  Since exp(-x^2) >= 1 - x^2,
+
+        rho_e^2 = L^2 + |e_perp|^2 >= P^2 + L_min^2 |e_perp|^2 / P^2 >= P^2
+
+    at every offset (for P < L_min, L >= P anyway), while L falls to L_min far
+    from the path: the LOS then meets the path at nearly 90 degrees and the
+    vehicle closes the cross-track error at its full speed, instead of at the
+    along-track law's |p_h'| tan(chi) with chi = atan(|e_perp| / P)
+    self-limited by its own speed (docs/diagnosis.md, mode 12).  On the path
+    L = P (the lookahead without it).  Smooth in |e_perp|, unlike the
+    enclosure circle sqrt(P^2 - |e_perp|^2) whose slope is unbounded where
+    the circle touches the path.  With ``cross2`` = |e_perp|^2 and
+    ``cross_cross_rate`` = e_perp . e_perp', g = exp(-|e_perp|^2 / P^2),
+
+        L L' = g (P P' + (1 - L_min^2 / P^2) (|e_perp|^2 P' / P - e_perp . e_perp')).
+    """
+    if pivot <= 0.0:  # no pivot-safe lookahead to keep (P = 0): the shortest one, L_min
+        return minimum, 0.0
+    p2 = pivot * pivot
+    g = math.exp(-cross2 / p2)
+    share = 1.0 - minimum * minimum / p2
+    L = math.sqrt(minimum * minimum + (p2 - minimum * minimum) * g)
+    rate = g * (pivot * pivot_rate + share * (cross2 * pivot_rate / pivot - cross_cross_rate)) / L
+    return L, rate
+
+
+@compiled
+def cross_track_cap(cap, cross, cross_cross_rate, inner, outer):
+    """cap clip((outer - |e_perp|) / (outer - inner), 0, 1) and its rate (``along_track_point``)."""
+    ramp = (outer - cross) / (outer - inner)
+    if ramp >= 1.0:
+        return cap, 0.0
+    if ramp <= 0.0:
+        return 0.0, 0.0
+    return cap * ramp, -cap * cross_cross_rate / (cross * (outer - inner))
+
+
+@compiled
+def along_track_point(
+    reference, eta, nu, lookahead, lookahead_rate, cap, slope_cot=0.0, capture_min=0.0, cap_inner=0.0, cap_outer=-1.0
+):
     """The LOS target of path-following guidance and the along-track error that surge regulates.
 
     With t = p_h' / |p_h'| and the vehicle's position error e = p - p_h,
@@ -103,8 +149,20 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_
     far above or below never asks for more pitch than the pitch guard allows
     (a start 3-5 m above the path otherwise aims almost straight down and
     stalls at the guard).  Horizontally the yaw has no such limit, and a
-    longer lookahead would only slow the capture (rate u / L).  Returns
-    ``(p_t, p_t', s, L_s, Phi_s, |e_perp|)``.
+    longer lookahead would only slow the capture (rate u / L).
+
+    ``capture_min`` = L_min > 0 shortens the lookahead P (the pivot-safe,
+    speed-scheduled L) far from the path (:func:`capture_lookahead`), before
+    the slope lengthening; 0: off (L = P).
+
+    ``cap_outer`` > ``cap_inner`` >= 0 shrinks the cap with the horizontal
+    cross-track distance h = |(e_perp,x, e_perp,y)|, cap_eff = cap
+    clip((outer - h) / (outer - inner), 0, 1) (rate -cap h' / (outer -
+    inner) on the ramp): near the path a vehicle a little ahead of p_h
+    waits for it, beside it a vehicle ahead aims at p_h + L t and turns back
+    at once (docs/diagnosis.md, mode 13); one above or below the path only
+    dives or climbs to it.  ``cap_outer`` < 0: off.
+    Returns ``(p_t, p_t', s, L_s, Phi_s, |e_perp|)``.
     """
     p, dp, ddp = reference.p, reference.dp, reference.ddp
     x, y, z, theta, psi = eta
@@ -121,17 +179,34 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, cap, slope_
         v * (ty * cp - tx * sp) + w * (tx * cp * st + ty * sp * st + tz * ct) - speed + ex * dtx + ey * dty + ez * dtz
     )
     s_rate = u * gain + drift
+    # the vertical part of e_perp = e - s t and its rate e_perp' = (p' - p_h') - s' t - s t' (p' = R nu_lin, Eq. (4))
+    qz = ez - s * tz
+    qz_rate = -u * st + w * ct - dp[2] - s_rate * tz - s * dtz
+    cap_rate = 0.0
+    if capture_min > 0.0 or cap_outer >= 0.0:
+        qx, qy = ex - s * tx, ey - s * ty
+        qx_rate = u * cp * ct - v * sp + w * cp * st - dp[0] - s_rate * tx - s * dtx
+        qy_rate = u * sp * ct + v * cp + w * sp * st - dp[1] - s_rate * ty - s * dty
+        cross2 = qx * qx + qy * qy + qz * qz
+        cross_cross_rate = qx * qx_rate + qy * qy_rate + qz * qz_rate
+        if capture_min > 0.0:
+            lookahead, lookahead_rate = capture_lookahead(
+                lookahead, lookahead_rate, cross2, cross_cross_rate, capture_min
+            )
+        if cap_outer >= 0.0:
+            # the horizontal part of e_perp: a vehicle above or below the path dives or climbs to it, it need not
+            # turn back
+            cap, cap_rate = cross_track_cap(
+                cap, math.sqrt(qx * qx + qy * qy), qx * qx_rate + qy * qy_rate, cap_inner, cap_outer
+            )
     if slope_cot > 0.0:
-        # the vertical part of e_perp = e - s t and its rate (p' = R nu_lin, Eq. (4))
-        qz = ez - s * tz
-        qz_rate = -u * st + w * ct - dp[2] - s_rate * tz - s * dtz
         c2 = slope_cot * slope_cot
         eff = math.sqrt(lookahead * lookahead + c2 * qz * qz)
         lookahead_rate = (lookahead * lookahead_rate + c2 * qz * qz_rate) / eff
         lookahead = eff
     held = s > cap
     a = (cap if held else s) + lookahead
-    a_rate = (0.0 if held else s_rate) + lookahead_rate
+    a_rate = (cap_rate if held else s_rate) + lookahead_rate
     target = (p[0] + a * tx, p[1] + a * ty, p[2] + a * tz)
     velocity = (dp[0] + a_rate * tx + a * dtx, dp[1] + a_rate * ty + a * dty, dp[2] + a_rate * tz + a * dtz)
     px, py, pz = ex - s * tx, ey - s * ty, ez - s * tz

@@ -13,10 +13,17 @@ import numpy as np
 import pytest
 
 from auv_mujoco.batch import RunSet, simulate_batch
-from auv_mujoco.controllers.guidance import along_track_point, speed_scheduled_lookahead
+from auv_mujoco.controllers.guidance import (
+    along_track_point,
+    capture_lookahead,
+    cross_track_cap,
+    speed_scheduled_lookahead,
+)
 from auv_mujoco.controllers.performance import margin_widening
 from auv_mujoco.controllers.virtual_control import (
     gain_floor,
+    horizontal_bearing_cos,
+    near_path_floor,
     turn_first_command,
     turn_first_weight,
 )
@@ -38,6 +45,7 @@ PURSUIT = [
     ("controller.lookahead_tau", 5.0),
     ("controller.lookahead_speed_gain", 0.0),
     ("controller.surge_min", -math.inf),
+    ("controller.turn_first_bearing", "body"),
 ]
 # Facing away from the LOS target (yaw 2.66 rad, the target ~2.3 rad off the nose), 0.1 rad nose-up:
 # with the mechanisms off, pitching at theta_e with L_q = cos(phi_e) < 0 drives theta_e into its bound.
@@ -164,11 +172,24 @@ def _state_at(t, eta0, nu):
     return (x, y, z, th, ps)
 
 
-@pytest.mark.parametrize("cap, slope", [(math.inf, 0.0), (math.inf, 0.4), (-5.0, 0.4)])
-def test_along_track_rates_match_finite_differences(cap, slope):
+@pytest.mark.parametrize(
+    "cap, slope, capture, band",
+    [
+        (math.inf, 0.0, 0.0, (0.0, -1.0)),
+        (math.inf, 0.4, 0.0, (0.0, -1.0)),
+        (-5.0, 0.4, 0.0, (0.0, -1.0)),
+        (math.inf, 0.0, 0.5, (0.0, -1.0)),
+        (-5.0, 0.4, 0.5, (0.0, -1.0)),
+        # held with the cap on its ramp near the path (horizontal |e_perp| ~ 0.5-0.6 m: cap_eff < 0.3 m < s ~ 0.4 m)
+        (0.3, 0.3, 0.5, (0.5, 1.5)),
+    ],
+)
+@pytest.mark.parametrize("near", [False, True])
+def test_along_track_rates_match_finite_differences(cap, slope, capture, band, near):
     sc = load_scenario("paper")
     ref = sc.reference
-    eta0 = (3.0, 8.0, 12.0, 0.2, 0.7)
+    # near: |e_perp| ~ 0.8 m ~ L, where the capture lookahead's exp(-|e_perp|^2 / L^2) varies most
+    eta0 = (1.6, 10.5, 10.5, 0.2, 0.7) if near else (3.0, 8.0, 12.0, 0.2, 0.7)
     nu = (1.1, -0.2, 0.15, 0.3, -0.4)
     t0, h = 3.0, 1e-3
     L, L_rate = 0.6, -0.05
@@ -177,26 +198,30 @@ def test_along_track_rates_match_finite_differences(cap, slope):
         eta = _state_at(dt, eta0, nu) if dt > 0 else eta0
         if dt < 0:
             eta = _state_at(-dt, eta0, tuple(-x for x in nu))
-        return along_track_point(ref.sample(t0 + dt), eta, nu, L + L_rate * dt, L_rate, cap, slope)
+        return along_track_point(ref.sample(t0 + dt), eta, nu, L + L_rate * dt, L_rate, cap, slope, capture, *band)
 
     _, velocity0, _, gain0, drift0, _ = at(0.0)
     plus, minus = at(h), at(-h)
     s_rate_fd = (plus[2] - minus[2]) / (2 * h)
-    assert s_rate_fd == pytest.approx(nu[0] * gain0 + drift0, rel=1e-5, abs=1e-7)  # s' = u L_s + Phi_s
+    # s' = u L_s + Phi_s
+    assert s_rate_fd == pytest.approx(nu[0] * gain0 + drift0, rel=1e-5, abs=1e-7)
     for k in range(3):
         fd = (plus[0][k] - minus[0][k]) / (2 * h)
         assert fd == pytest.approx(velocity0[k], rel=1e-5, abs=1e-6)  # p_t' of the docstring
 
 
+def _reference_heading(t):
+    """The paper's reference at t, its speed |p_h'| and the yaw and pitch of its tangent."""
+    ref = load_scenario("paper").reference.sample(t)
+    tx, ty, tz = ref.dp
+    theta = math.atan2(-tz, math.hypot(tx, ty))  # z down: a climbing tangent is a positive pitch
+    return ref, math.sqrt(tx * tx + ty * ty + tz * tz), math.atan2(ty, tx), theta
+
+
 def test_along_track_zero_errors_mean_on_p_h_heading_along_the_path():
     from auv_mujoco.controllers.los import los_errors
 
-    sc = load_scenario("paper")
-    ref = sc.reference.sample(7.0)
-    tx, ty, tz = ref.dp
-    V = math.sqrt(tx * tx + ty * ty + tz * tz)
-    psi = math.atan2(ty, tx)
-    theta = math.atan2(-tz, math.hypot(tx, ty))  # z down: a climbing tangent is a positive pitch
+    ref, V, psi, theta = _reference_heading(7.0)
     eta = (ref.p[0], ref.p[1], ref.p[2], theta, psi)
     nu = (V, 0.0, 0.0, 0.0, 0.0)
     target, velocity, s, gain, _, _ = along_track_point(ref, eta, nu, 0.8, 0.0, math.inf, 0.4)
@@ -212,6 +237,48 @@ def test_along_track_zero_errors_mean_on_p_h_heading_along_the_path():
     assert rho == pytest.approx(math.sqrt(0.8**2 + 1.0), rel=1e-9)
 
 
+def test_capture_lookahead_keeps_the_los_range_ahead_of_the_pivot():
+    # rho_e^2 = L^2 + |e_perp|^2 >= P^2 at every offset (exp(-x^2) >= 1 - x^2), while far from the path L
+    # falls to L_min (the LOS meets the path at nearly 90 degrees) and on it L = P (the lookahead without it)
+    rng = np.random.default_rng(7)
+    for P, e, L_min in zip(rng.uniform(0.2, 3.5, 500), rng.uniform(0.0, 10.0, 500), rng.uniform(0.05, 1.0, 500)):
+        L, _ = capture_lookahead(P, 0.0, e * e, 0.0, L_min)
+        assert L * L + e * e >= P * P - 1e-12
+        assert min(P, L_min) - 1e-12 <= L <= max(P, L_min) + 1e-12
+    assert capture_lookahead(1.2, 0.0, 0.0, 0.0, 0.5)[0] == pytest.approx(1.2, rel=1e-14)
+    assert capture_lookahead(1.2, 0.0, 6.0**2, 0.0, 0.5)[0] == pytest.approx(0.5, rel=1e-9)  # |e_perp| = 5 P
+    assert capture_lookahead(0.0, 0.0, 0.0, 0.0, 0.5) == (0.5, 0.0)  # P = 0 (no lookahead): L_min, finite
+
+
+@pytest.mark.parametrize("e0, e1, P0, P1", [(0.7, -1.3, 0.9, 0.2), (2.0, 0.5, 1.5, -0.4), (0.0, 0.8, 0.6, 0.0)])
+def test_capture_lookahead_rate_matches_finite_differences(e0, e1, P0, P1):
+    # |e_perp|(t) = e0 + e1 t and P(t) = P0 + P1 t: L'(0) from a central difference of L(t)
+    def L_at(t):
+        e = e0 + e1 * t
+        return capture_lookahead(P0 + P1 * t, P1, e * e, e * e1, 0.3)
+
+    h = 1e-5
+    L0, rate = L_at(0.0)
+    assert rate == pytest.approx((L_at(h)[0] - L_at(-h)[0]) / (2 * h), rel=1e-6, abs=1e-9)
+
+
+def test_capture_lookahead_moves_the_aim_point_across_the_path_far_from_it():
+    # a vehicle 4 m beside p_h with P = 4 m aims at sqrt(L_min^2 + (P^2 - L_min^2) / e) ahead of its projection
+    # (the LOS crosses the path at 59 deg, not 45 deg); on the path the aim point is P ahead
+    ref, V, psi, _ = _reference_heading(7.0)
+    side = (ref.p[0] - 4.0 * math.sin(psi), ref.p[1] + 4.0 * math.cos(psi), ref.p[2], 0.0, psi)
+    nu = (V, 0.0, 0.0, 0.0, 0.0)
+    for capture, expected in ((0.0, 4.0), (0.5, math.sqrt(0.25 + 15.75 * math.exp(-1.0)))):
+        target, _, s, _, _, cross = along_track_point(ref, side, nu, 4.0, 0.0, math.inf, 0.0, capture)
+        assert cross == pytest.approx(4.0, rel=1e-9)
+        ahead = sum((target[k] - ref.p[k]) * ref.dp[k] / V for k in range(3)) - s
+        assert ahead == pytest.approx(expected, rel=1e-9)
+    on = (ref.p[0], ref.p[1], ref.p[2], 0.0, psi)
+    target, _, s, _, _, _ = along_track_point(ref, on, nu, 1.2, 0.0, math.inf, 0.0, 0.5)
+    ahead = sum((target[k] - ref.p[k]) * ref.dp[k] / V for k in range(3)) - s
+    assert ahead == pytest.approx(1.2, rel=1e-9)
+
+
 def test_speed_scheduled_lookahead_stays_ahead_of_the_pivot_point():
     m11, d22 = 25.0, 30.0
     for u in (0.0, 0.4, 1.0, 3.0, -0.5):
@@ -225,3 +292,86 @@ def test_default_lands_on_p_h_in_the_paper_scenario():
     d = s["distance_to_reference"]
     assert s["completed"] and d["settling_time"] is not None and d["settling_time"] <= s["Tc"]
     assert d["max_after_tc"] <= 0.1
+
+
+def test_horizontal_bearing_cos_is_the_heading_to_target_cosine():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        eta = (*rng.uniform(-5, 5, 3), rng.uniform(-1.2, 1.2), rng.uniform(-7, 7))
+        target = tuple(rng.uniform(-5, 5, 3))
+        bearing = math.atan2(target[1] - eta[1], target[0] - eta[0])
+        assert horizontal_bearing_cos(eta, target) == pytest.approx(math.cos(bearing - eta[4]), abs=1e-12)
+    assert horizontal_bearing_cos((0.0, 0.0, 0.0, 0.3, 1.0), (0.0, 0.0, -4.0)) == 1.0  # straight above
+
+
+def test_over_the_top_target_is_ahead_in_the_body_frame_and_behind_horizontally():
+    from auv_mujoco.controllers.los import los_errors
+
+    # pitched up 1.1 rad, heading +x; the target 1 m behind and 3 m above (z down): outside the pitch guard
+    eta = (0.0, 0.0, 0.0, 1.1, 0.0)
+    target = (-1.0, 0.0, -3.0)
+    (rho, theta_e, phi_e), (L_u, L_q, _), _ = los_errors(eta, (0.0,) * 5, target, (0.0, 0.0, 0.0), -1.0)
+    # "ahead" for pitch (L_q = cos(phi_e) = 1) and for surge (cos of the LOS off the nose = -L_u ~ 0.70)
+    assert phi_e == pytest.approx(0.0, abs=1e-12) and L_q == pytest.approx(1.0) and -L_u > 0.5
+    # the target 0.79 rad above the nose (theta_e < 0 is above: z down), 1.89 rad above the forward horizontal
+    assert 1.1 - theta_e == pytest.approx(math.pi - math.atan2(3.0, 1.0), abs=1e-12)
+    assert horizontal_bearing_cos(eta, target) == pytest.approx(-1.0)  # behind: turn first
+
+
+# Below the path by 3 m, pitched up 1.1 rad and heading back along it: the target is "over the top".
+OVER_THE_TOP = [("initial.eta", [0.5, 10.0, 13.0, 1.1, 3.14159]), ("simulation.duration", 15.0)]
+
+
+def test_over_the_top_start_stalls_at_the_pitch_guard_with_body_cosines_and_lands_with_horizontal():
+    body = simulate(load_scenario("paper", OVER_THE_TOP + [("controller.turn_first_bearing", "body")]))
+    horizontal = simulate(load_scenario("paper", OVER_THE_TOP + [("controller.turn_first_bearing", "horizontal")]))
+    t = body.time
+    after = t >= 5.0
+
+    def distance(r):
+        return np.sqrt(((r["eta"][:, :3] - r["reference"]) ** 2).sum(axis=1))
+
+    # body cosines: the pitch sits at the guard (1.2 rad) and the vehicle never reaches p_h
+    assert np.mean(np.abs(body["eta"][after, 3]) > 1.1) > 0.9
+    assert distance(body)[after].min() > 2.0
+    # horizontal bearing: it levels, turns, and is within the 0.1 m band of p_h from 10 s on
+    assert distance(horizontal)[t >= 10.0].max() <= 0.1
+    w = horizontal["los_weight"]
+    assert w[0, 0] == 0.0 and w[0, 1] == 0.0  # turning first at t = 0 (the body cosines alone say "ahead")
+    assert horizontal.summary()["bound_violations"] == 0
+
+
+def test_near_path_floor_ramps_from_the_floor_to_zero():
+    for cross, expected in ((0.0, -0.5), (1.0, -0.5), (1.75, -0.25), (2.5, 0.0), (7.0, 0.0)):
+        assert near_path_floor(-0.5, cross, 1.0, 2.5) == pytest.approx(expected, abs=1e-12)
+
+
+def test_cross_track_cap_ramps_from_the_cap_to_zero():
+    for cross, expected in ((0.0, 2.0), (0.5, 2.0), (1.0, 1.0), (1.5, 0.0), (4.0, 0.0)):
+        assert cross_track_cap(2.0, cross, 0.0, 0.5, 1.5)[0] == pytest.approx(expected, abs=1e-12)
+    # on the ramp: d cap / dt = -cap |e_perp|' / (outer - inner), |e_perp|' = (e_perp . e_perp') / |e_perp|
+    assert cross_track_cap(2.0, 1.0, -0.7, 0.5, 1.5)[1] == pytest.approx(1.4, rel=1e-12)
+
+
+def test_cross_track_cap_leaves_the_paper_start_waiting_and_turns_far_starts_back():
+    # the paper start (1.5 m ahead of p_h, ~0.7 m off the path) is inside the inner band: bit-for-bit the same run
+    base = simulate(load_scenario("paper", [("simulation.duration", 6.0)]))
+    off = simulate(
+        load_scenario("paper", [("simulation.duration", 6.0), ("controller.along_track_cap_band", [math.inf] * 2)])
+    )
+    np.testing.assert_array_equal(base["eta"], off["eta"])
+    # a start 4 m ahead and 5 m beside the path aims behind itself (cap 0 there): the aim point's along-track
+    # position is L ahead of p_h, not cap + L
+    ref, V, psi, theta = _reference_heading(0.0)
+    ahead = (
+        ref.p[0] + 4.0 * math.cos(psi) - 5.0 * math.sin(psi),
+        ref.p[1] + 4.0 * math.sin(psi) + 5.0 * math.cos(psi),
+        ref.p[2],
+        theta,
+        psi,
+    )
+    nu = (0.0,) * 5
+    target, _, s, _, _, cross = along_track_point(ref, ahead, nu, 0.7, 0.0, 2.0, 0.0, 0.0, 0.5, 1.5)
+    assert cross > 1.5 and s > 2.0
+    along = sum((target[k] - ref.p[k]) * ref.dp[k] / V for k in range(3))
+    assert along == pytest.approx(0.7, rel=1e-9)
