@@ -316,10 +316,13 @@ def _initial_geometry(row, scenario):
 def fastest_settling(table, scenario) -> np.ndarray:
     """Each start's actuator-limited estimate of the fastest possible settling (``feasibility``)."""
     from .feasibility import settling_estimates
+    from .montecarlo import RUN_COLUMNS
 
-    eta0 = [[r[f"eta0.{k}"] for k in ("x", "y", "z", "theta", "psi")] for r in table]
-    nu0 = [[r[f"nu0.{k}"] for k in ("u", "v", "w", "q", "r")] for r in table]
-    return settling_estimates(scenario, np.asarray(eta0, float).reshape(-1, 5), np.asarray(nu0, float).reshape(-1, 5))
+    def columns(prefix):  # the initial state's columns of montecarlo.rows
+        names = [c for c in RUN_COLUMNS if c.startswith(prefix)]
+        return np.asarray([[r[c] for c in names] for r in table], float).reshape(-1, len(names))
+
+    return settling_estimates(scenario, columns("eta0."), columns("nu0."))
 
 
 def envelope_boundary(table, scenario, Tc: float) -> list[dict]:

@@ -48,10 +48,17 @@ import math
 import numpy as np
 
 
+def first_order(t, rate0: float, steady: float, tau: float):
+    """(rate, integral) at time t of x'' = (steady - x') / tau from x'(0) = rate0, x(0) = 0 (closed form):
+    m u' = F - d u under a constant force, with steady = F/d and tau = m/d (t a number or an array)."""
+    t = np.asarray(t, float)
+    decay = np.exp(-t / tau)
+    return steady + (rate0 - steady) * decay, steady * t + (rate0 - steady) * tau * -np.expm1(-t / tau)
+
+
 def coast_distance(T, speed0: float, mass: float, damping: float, force: float):
     """x(T) of m u' = F - d u from u(0) = speed0 under full force F (closed form; T a number or an array)."""
-    steady, tau = force / damping, mass / damping
-    return steady * T + (speed0 - steady) * tau * -np.expm1(-np.asarray(T, float) / tau)
+    return first_order(T, speed0, force / damping, mass / damping)[1]
 
 
 def turn_time(angle: float, rate0: float, inertia: float, damping: float, torque: float) -> float:
@@ -63,17 +70,12 @@ def turn_time(angle: float, rate0: float, inertia: float, damping: float, torque
         return 0.0
     steady, tau = torque / damping, inertia / damping
 
-    def brake(r1):  # -torque from r1 > 0 until r = 0: (time, angle)
-        if r1 <= 0.0:
-            return 0.0, 0.0
-        t2 = tau * math.log1p(r1 / steady)
-        return t2, -steady * t2 + (r1 + steady) * tau * (-math.expm1(-t2 / tau))
-
     def turned(t1):  # (total time, angle) with the switch at t1
-        r1 = steady + (rate0 - steady) * math.exp(-t1 / tau)
-        a1 = steady * t1 + (rate0 - steady) * tau * (-math.expm1(-t1 / tau))
-        t2, a2 = brake(r1)
-        return t1 + t2, a1 + a2
+        r1, a1 = first_order(t1, rate0, steady, tau)
+        if r1 <= 0.0:  # still turning the wrong way: nothing to brake
+            return t1, float(a1)
+        t2 = tau * math.log1p(r1 / steady)  # -torque from r1 until r = 0
+        return t1 + t2, float(a1 + first_order(t2, r1, -steady, tau)[1])
 
     if turned(0.0)[1] >= angle:  # braking at once already turns far enough (or overshoots)
         return turned(0.0)[0]
@@ -84,9 +86,6 @@ def turn_time(angle: float, rate0: float, inertia: float, damping: float, torque
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if turned(mid)[1] < angle else (lo, mid)
     return turned(hi)[0]
-
-
-TURN_AXES = {"pitch": 3, "yaw": 4}  # q and r in nu; m55, m66 and d55, d66 in (m, d); (5)'s disturbance index
 
 
 def _bearings(chord):
@@ -126,7 +125,6 @@ def settling_estimates(scenario, eta0, nu0, horizon: float | None = None) -> np.
     m, d, _ = effective_parameters(scenario.vehicle.m, scenario.vehicle.d, scenario.vehicle.restoring, [delta] * 11)
     omega = _largest_disturbance(scenario)
     thrust, pitch_torque, yaw_torque = (float(x) for x in scenario.actuators.limits)
-    torque = {3: pitch_torque, 4: yaw_torque}
     band_distance = float(scenario.metrics.distance_band)
     _, band_theta, band_phi = (float(x) for x in scenario.metrics.settle_band)
     times = np.arange(0.0, horizon + 1e-9, 0.005)
@@ -139,25 +137,24 @@ def settling_estimates(scenario, eta0, nu0, horizon: float | None = None) -> np.
         reach = coast_distance(times, speed0, m[0], d[0], thrust + omega[0])
         hit = np.nonzero(reach >= needed)[0]
         t_reach = float(times[hit[0]]) if hit.size else math.inf
-        # the path's heading and climb where the vehicle could meet it (at t_reach, or at the start)
-        v = velocities[hit[0] if hit.size else 0]
+        meet = hit[0] if hit.size else 0  # where the vehicle could meet p_h (or the start)
+        v = velocities[meet]
         psi_path = math.atan2(v[1], v[0])
         theta_path = -math.atan2(v[2], math.hypot(v[0], v[1]))  # NED: theta > 0 noses up, z grows down
         yaw = _wrap(psi_path - eta[4])
-        chord = positions[hit[0] if hit.size else 0] - eta[:3]
+        chord = positions[meet] - eta[:3]
         if math.hypot(chord[0], chord[1]) > band_distance:
             # moving along its nose (sway is not actuated), the vehicle faces the chord's bearing at some
             # instant (the mean value theorem for plane curves): psi(0) -> bearing -> the path's heading
             # (or its opposite, reversing): the smaller turn of the two
             yaw = min((_via(eta[4], b, psi_path) for b in _bearings(chord)), key=abs)
-        errors = {"pitch": (theta_path - eta[3], band_theta), "yaw": (yaw, band_phi)}
-        turns = []
-        for axis, (error, band) in errors.items():
-            j = TURN_AXES[axis]  # index into nu and into (m55, m66) / (d55, d66) / the torque limits
-            turns.append(
-                turn_time(
-                    max(abs(error) - band, 0.0), math.copysign(1.0, error) * nu[j], m[j], d[j], torque[j] + omega[j]
-                )
+        # (error, band, index of q / r in nu, of m55 / m66 in m, of d55 / d66 in d and of omega_q / omega_r, torque)
+        turns = [
+            turn_time(max(abs(error) - band, 0.0), math.copysign(1.0, error) * nu[j], m[j], d[j], limit + omega[j])
+            for error, band, j, limit in (
+                (theta_path - eta[3], band_theta, 3, pitch_torque),
+                (yaw, band_phi, 4, yaw_torque),
             )
+        ]
         out[i] = max(t_reach, *turns)
     return out

@@ -191,7 +191,7 @@ def main(args) -> int:
             **batch_options(args, executor, progress),
         )
     rows = settling_table(result.table, tcs)
-    draws = mc.draw_runs(scenario, args.runs, ranges, args.seed if args.seed is not None else scenario.simulation.seed)
+    draws = result.studies[0].runs  # every T_c runs the same draws
     fastest = settling_estimates(scenario, draws.eta0, draws.nu0)  # inf: not within the run's duration
     for e in rows:  # the share of the draws that any controller could settle within T_c at these limits
         e["feasible_within_tc"] = float(np.mean(fastest <= e["Tc"]))
