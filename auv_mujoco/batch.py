@@ -162,8 +162,7 @@ def reduce_window(rows, k0, done, dt, k_tc, band, distance_band, literal, column
                     counts[r, COUNT_SCALARS, 0] += 1  # reversing after T_c
             if dist > distance_band:
                 counts[r, COUNT_SCALARS, 1] = k  # the last sample outside the distance band
-            counts[r, COUNT_SCALARS, 2] = k  # the last logged sample (its yaw is the run's last)
-            acc[r, ACC_PSI_LAST, 0] = row[eta_c + 4]
+            acc[r, ACC_PSI_LAST, 0] = row[eta_c + 4]  # the last logged sample's yaw is the run's last
 
 
 ACC_SUM_ABS, ACC_SUM_TABS, ACC_MAX_AFTER, ACC_ENERGY, ACC_TV, ACC_PREVIOUS = 0, 1, 2, 3, 4, 5

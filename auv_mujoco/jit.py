@@ -113,8 +113,8 @@ def compiled_inline(fn):
     For the wiring between blocks that passes arrays (a log row, a run's
     state): a call to a compiled function that is not inlined costs an
     atomic reference-count increment and decrement per array argument, and
-    those calls were ~15 % of the closed loop's time; inlined, numba prunes
-    the pairs.
+    those calls were 12 % of the closed loop's time (perf); inlined, numba
+    prunes most of the pairs (6 % after).
     """
     return numba.njit(cache=CACHE is not None, error_model="numpy", inline="always")(fn)
 

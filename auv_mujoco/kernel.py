@@ -166,8 +166,8 @@ def run_chunk(lk, k0, k1, states, controller_states, trigger_states, saturated, 
     for r in range(states.shape[0]):
         if status[r, CODE] != paper_block.OK:
             continue
-        # run r's views, made once per chunk: every array view costs an atomic
-        # reference-count pair, which per sample was ~15 % of the loop
+        # run r's views, made once per chunk rather than once per sample (a view costs an atomic
+        # reference-count pair; the measured gain came from inlining, jit.compiled_inline)
         s, cs, ts, sat, run_deltas, run_rows = (
             states[r],
             controller_states[r],

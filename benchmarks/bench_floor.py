@@ -4,8 +4,9 @@
     .venv/bin/python benchmarks/bench_floor.py                # 20 runs of the paper scenario, 4 s of perf
     .venv/bin/python benchmarks/bench_floor.py --runs 100 --seconds 8
 
-A child process runs ``kernel.run_chunk`` over --runs copies of the
-embedded scenario, window after window, for as long as it is sampled;
+A child process runs ``batch.simulate_batch`` (the compiled kernel and
+its reductions, no log) over --runs copies of the embedded scenario, for
+as long as it is sampled;
 Linux ``perf record -p`` samples it in its steady state (no import, no
 compilation) and the samples are split by shared object.  The child's own
 thread CPU time gives the time per run-sample.
@@ -34,29 +35,17 @@ import time
 
 
 def child(runs: int, seconds: float) -> int:
-    import numpy as np
-
-    from auv_mujoco.kernel import LoopState, loop_kernel
-    from auv_mujoco.results import column_layout
+    from auv_mujoco.batch import RunSet, simulate_batch
     from auv_mujoco.scenario import load_scenario
-    from auv_mujoco.simulation import make_controller, make_trigger, simulate
-    from auv_mujoco.uncertainty import UncertaintyStream
 
     scenario = load_scenario(None, ["simulation.duration=10"])
-    simulate(scenario.with_overrides(["simulation.duration=0.01"]))  # compile / load the cache
-    controller, trigger = make_controller(scenario), make_trigger(scenario)
-    lk = loop_kernel(scenario, controller, trigger)
-    n, window = scenario.simulation.n_steps, 256
-    rows = np.zeros((runs, window, column_layout(controller.DIAGNOSTICS).width))
+    batch = RunSet.nominal(scenario, runs)
+    simulate_batch(scenario.with_overrides(["simulation.duration=0.3"]), RunSet.nominal(scenario, 2))  # compile
     print(f"ready {os.getpid()}", flush=True)
     samples, cpu0, start = 0, time.thread_time(), time.perf_counter()
     while time.perf_counter() - start < seconds:
-        state = LoopState(lk, [scenario.initial.eta] * runs, [scenario.initial.nu] * runs, [0.0] * runs)
-        stream = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, list(range(runs)))
-        for k0 in range(0, n + 1, window):
-            k1 = min(n + 1, k0 + window)
-            state.run(lk, k0, k1, stream.rows(k0, k1), rows)
-        samples += runs * (n + 1)
+        simulate_batch(scenario, batch, log_every=None)  # the batch path: kernel and reductions, no log
+        samples += runs * (scenario.simulation.n_steps + 1)
     print(f"us_per_sample {(time.thread_time() - cpu0) / samples * 1e6:.4f}", flush=True)
     return 0
 
@@ -115,7 +104,7 @@ def main(argv=None) -> int:
     per_sample = float(proc.stdout.read().split()[-1])
     proc.wait()
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs (other jobs share them)")
-    print(f"compiled kernel, {args.runs} runs of the paper scenario: {per_sample:.3f} us per run-sample (thread CPU)")
+    print(f"compiled batch, {args.runs} runs of the paper scenario: {per_sample:.3f} us per run-sample (thread CPU)")
     if split:
         for name, share in sorted(split.items(), key=lambda kv: -kv[1])[:6]:
             print(f"  {share:5.1f} %  {name}  ({share / 100 * per_sample:.3f} us per sample)")
