@@ -168,17 +168,23 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     return simulate_python(scenario, plant, controller, trigger, progress)
 
 
-def simulate_compiled(scenario, controller, trigger, progress=None) -> Results:
-    """One run by ``kernel.run_chunk`` (N = 1), its full log recorded."""
+def _single_run_kernel(scenario, controller, trigger):
+    """What a compiled single run needs: (loop kernel, log layout, log (1, n + 1, width), the run's
+    LoopState, its uncertainty stream)."""
     from .kernel import LoopState, loop_kernel
 
     sim = scenario.simulation
-    n, dt = sim.n_steps, sim.dt
     lk = loop_kernel(scenario, controller, trigger)
     layout = column_layout(controller.DIAGNOSTICS)
-    log = np.zeros((1, n + 1, layout.width))
+    log = np.zeros((1, sim.n_steps + 1, layout.width))
     state = LoopState(lk, [scenario.initial.eta], [scenario.initial.nu], [float(scenario.disturbance.phase)])
-    uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
+    return lk, layout, log, state, UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
+
+
+def simulate_compiled(scenario, controller, trigger, progress=None) -> Results:
+    """One run by ``kernel.run_chunk`` (N = 1), its full log recorded."""
+    n, dt = scenario.simulation.n_steps, scenario.simulation.dt
+    lk, layout, log, state, uncertainty = _single_run_kernel(scenario, controller, trigger)
     start = _time.perf_counter()
     for k0 in range(0, n + 1, CHUNK):
         k1 = min(n + 1, k0 + CHUNK)
@@ -205,19 +211,14 @@ def simulate_compiled(scenario, controller, trigger, progress=None) -> Results:
 def simulate_compiled_mujoco(scenario, plant, controller, trigger, progress=None) -> Results:
     """One run on the MuJoCo plant by ``plants.mujoco_kernel.run_mujoco_chunk``: the
     compiled closed loop calls mj_step, MuJoCo calls the compiled hydrodynamics."""
-    from .kernel import MUJOCO_WARNING, LoopState, loop_kernel
+    from .kernel import MUJOCO_WARNING
     from .plants.mujoco_kernel import run_mujoco_chunk
     from .plants.mujoco_plant import check_data
 
-    sim = scenario.simulation
-    n, dt = sim.n_steps, sim.dt
-    lk = loop_kernel(scenario, controller, trigger)
-    layout = column_layout(controller.DIAGNOSTICS)
-    log = np.zeros((1, n + 1, layout.width))
-    state = LoopState(lk, [scenario.initial.eta], [scenario.initial.nu], [float(scenario.disturbance.phase)])
+    n, dt = scenario.simulation.n_steps, scenario.simulation.dt
+    lk, layout, log, state, uncertainty = _single_run_kernel(scenario, controller, trigger)
     plant.reset(scenario.initial.eta, scenario.initial.nu, 0.0)
     stepper = plant.stepper
-    uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
     start = _time.perf_counter()
     with plant.hooks():
         for k0 in range(0, n + 1, CHUNK):

@@ -106,14 +106,18 @@ def capture_lookahead(pivot, pivot_rate, cross2, cross_cross_rate, minimum):
 
 
 @compiled
+def cross_track_ramp(cross, inner, outer):
+    """clip((outer - |e_perp|) / (outer - inner), 0, 1): 1 within ``inner`` of the path, 0 beyond ``outer``."""
+    return min(max((outer - cross) / (outer - inner), 0.0), 1.0)
+
+
+@compiled
 def cross_track_cap(cap, cross, cross_cross_rate, inner, outer):
-    """cap clip((outer - |e_perp|) / (outer - inner), 0, 1) and its rate (``along_track_point``)."""
-    ramp = (outer - cross) / (outer - inner)
-    if ramp >= 1.0:
-        return cap, 0.0
-    if ramp <= 0.0:
-        return 0.0, 0.0
-    return cap * ramp, -cap * cross_cross_rate / (cross * (outer - inner))
+    """cap :func:`cross_track_ramp` and its rate (``along_track_point``)."""
+    ramp = cross_track_ramp(cross, inner, outer)
+    if 0.0 < ramp < 1.0:
+        return cap * ramp, -cap * cross_cross_rate / (cross * (outer - inner))
+    return cap * ramp, 0.0
 
 
 @compiled

@@ -15,6 +15,7 @@ import math
 
 from auv_mujoco.jit import compiled
 
+from .guidance import cross_track_ramp
 from .predefined_time import k_term
 
 
@@ -141,4 +142,4 @@ def near_path_floor(floor, cross, inner, outer):
     limit on alpha_u rises continuously from ``floor`` (|e_perp| <= inner)
     to 0 (|e_perp| >= outer), where it waits, at most, with surge stopped.
     """
-    return floor * clip((outer - cross) / (outer - inner), 0.0, 1.0)
+    return floor * cross_track_ramp(cross, inner, outer)
