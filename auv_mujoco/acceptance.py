@@ -234,6 +234,7 @@ EARLIER_DEFAULT = (
     ("controller.bound_margin", 1.0),
     ("controller.turn_first", [-math.inf, -math.inf]),
     ("controller.gain_floor", 0.0),
+    ("controller.ell", 1.0),
 )
 
 
