@@ -27,17 +27,26 @@ from auv_mujoco.params import param
 
 from .base import Controller, ControlOutput
 from .dsc_filter import filter_rate
-from .guidance import along_track_point, lookahead_distance, speed_scheduled_lookahead, target_point
+from .guidance import (
+    along_track_point,
+    cross_track_ramp,
+    lookahead_distance,
+    reference_lead,
+    speed_scheduled_lookahead,
+    target_point,
+)
 from .hinf import drift, hinf_law, input_inverse
 from .los import los_errors
 from .performance import lambda3_for_initial_bound, margin_widening, transient, widening
 from .predefined_time import KTerm, PredefinedTimeTerm
 from .transform import transform
 from .virtual_control import (
+    feasible_climb_weight,
     gain_floor,
     horizontal_bearing_cos,
     near_path_floor,
     pitch_guard,
+    rendezvous_floor,
     soft_floor,
     turn_first_command,
     turn_first_weight,
@@ -223,6 +232,17 @@ class PaperParams:
         "reverses to wait for p_h only near the path (off it, backing off moves it away "
         "from the LOS target in front); [inf, inf]: off",
     )
+    surge_rendezvous_band: tuple = param(
+        [INF, INF],
+        kind="floats",
+        length=2,
+        doc="'along-track': [inner, outer] (m): off the path (the ramp clip((|e_perp| - inner) / "
+        "(outer - inner), 0, 1)) the lower limit on alpha_u of a vehicle ahead of p_h blends "
+        "into the rendezvous speed |p_h'| rho_e / a (a: how far the LOS target lies ahead of "
+        "p_h), at which it reaches the target when p_h does, instead of backing away from the "
+        "path (controllers/virtual_control.py, rendezvous_floor); needs surge_min and a finite "
+        "surge_min_scale; [inf, inf]: off",
+    )
     approach_gain: float = param(
         0.0,
         ge=0,
@@ -276,7 +296,7 @@ class PaperParams:
                     "[-inf, -inf] (off) unless los_sign = 'target-ahead' (the cosines are "
                     "those of the target seen from the vehicle)",
                 )
-        for key in ("surge_min_band", "along_track_cap_band"):
+        for key in ("surge_min_band", "along_track_cap_band", "surge_rendezvous_band"):
             inner, outer = getattr(self, key)
             if math.isfinite(outer) and not 0.0 <= inner < outer:
                 raise ScenarioError(
@@ -284,6 +304,15 @@ class PaperParams:
                     list(getattr(self, key)),
                     "[inner, outer] with 0 <= inner < outer, or [inf, inf] (off)",
                 )
+        if math.isfinite(self.surge_rendezvous_band[1]) and not (
+            self.guidance == "along-track" and self.surge_min > -INF and math.isfinite(self.surge_min_scale)
+        ):
+            raise ScenarioError(
+                f"{prefix}.surge_rendezvous_band",
+                list(self.surge_rendezvous_band),
+                "[inf, inf] (off) unless guidance = 'along-track' with a finite surge_min and surge_min_scale "
+                "(the rendezvous speed is blended into that limit)",
+            )
         if math.isfinite(self.pitch_limit) and not self.pitch_limit < math.pi / 2:
             raise ScenarioError(f"{prefix}.pitch_limit", self.pitch_limit, "0 < pitch_limit < pi/2, or inf (off)")
         if self.ell < 0.5 * self.lambda_z1**2:
@@ -356,6 +385,8 @@ class PaperKernel(NamedTuple):
     surge_min_scale: float  # 'along-track': the limit is surge_min clip(s / scale, 0, 1) (inf: surge_min)
     surge_min_band_inner: float  # 'along-track': ... times clip((outer - |e_perp|) / (outer - inner), 0, 1)
     surge_min_band_outer: float  # (inf: off)
+    surge_rendezvous_inner: float  # 'along-track': ... blended into |p_h'| rho_e / a off the path
+    surge_rendezvous_outer: float  # (inf: off)
     approach_gain: float  # 'along-track': the limit rises by k max(|e_perp| - band, 0) (0: off)
     approach_band: float
     surge_min_width: float  # softplus width of the lower limit (0: a hard limit)
@@ -425,6 +456,8 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         surge_min_scale=float(p.surge_min_scale),
         surge_min_band_inner=float(p.surge_min_band[0]),
         surge_min_band_outer=float(p.surge_min_band[1]),
+        surge_rendezvous_inner=float(p.surge_rendezvous_band[0]),
+        surge_rendezvous_outer=float(p.surge_rendezvous_band[1]),
         approach_gain=float(p.approach_gain),
         approach_band=float(p.approach_band),
         surge_min_width=float(p.surge_min_width),
@@ -535,6 +568,11 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
         target, target_velocity, speed = target_point(reference, look, look_rate)
         s_along, L_along, Phi_along, cross = 0.0, 0.0, 0.0, 0.0
     los, L, Phi = los_errors(eta, nu, target, target_velocity, p.sign)
+    if p.along_track and p.surge_rendezvous_outer < INF:
+        reference_speed, target_lead = reference_lead(reference, target)
+        climb_weight = feasible_climb_weight(eta, target, p.pitch_limit) if p.pitch_guard else 1.0
+    else:
+        reference_speed, target_lead, climb_weight = 0.0, 0.0, 1.0
     # cos of the LOS angle off the body x-axis (turn-first): the LOS's own L_u, before along-track replaces it
     cos_nose = p.sign * L[0]
     if p.along_track:
@@ -617,6 +655,18 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
                 lower = waiting_floor(lower, s_along, p.surge_min_scale)
             if p.along_track and p.surge_min_band_outer < INF and p.surge_min < 0.0:
                 lower = near_path_floor(lower, cross, p.surge_min_band_inner, p.surge_min_band_outer)
+            if p.along_track and p.surge_rendezvous_outer < INF:
+                lower = rendezvous_floor(
+                    lower,
+                    s_along,
+                    p.surge_min_scale,
+                    cross_track_ramp(cross, p.surge_rendezvous_inner, p.surge_rendezvous_outer),
+                    weights[0] * climb_weight,
+                    reference_speed,
+                    los[0],
+                    target_lead,
+                    p.alpha_limits[0],
+                )
             if p.along_track and p.approach_gain > 0.0:
                 # off the path, approach it: waiting (or reversing) there only moves away
                 lower = lower + p.approach_gain * max(cross - p.approach_band, 0.0)

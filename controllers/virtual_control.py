@@ -143,3 +143,54 @@ def near_path_floor(floor, cross, inner, outer):
     to 0 (|e_perp| >= outer), where it waits, at most, with surge stopped.
     """
     return floor * cross_track_ramp(cross, inner, outer)
+
+
+@compiled
+def rendezvous_floor(lower, s, scale, near, weight, speed, rho, lead, limit):
+    """The lower limit on alpha_u blended towards the rendezvous speed u_r = |p_h'| rho_e / a off the path.
+
+    ``lead`` = a = (p_t - p_h) . t > 0 is how far the LOS target lies ahead of
+    p_h along the tangent, ``rho`` = rho_e = |p_t - p|.  Moving straight at
+    u_r towards p_t, the vehicle gets there when p_h does (rho_e / u_r = a /
+    |p_h'|).  In the frame of p_h, with the target at (a, 0) and the vehicle
+    at (s, d) on its LOS, the velocity u_r (a - s, -d) / rho_e - (|p_h'|, 0)
+    is -(|p_h'| / a) (s, d): s and the cross-track offset d decay at the same
+    rate |p_h'| / a, so a vehicle ahead of p_h closes on the path while p_h
+    catches up instead of backing away from the path (docs/diagnosis.md,
+    mode 15).  The limit is
+
+        near lower + (1 - near) w clip(s / scale, 0, 1) min(u_r, limit)
+
+    with ``near`` the cross-track ramp (1 near the path: the waiting floor
+    ``lower`` unchanged, to the last bit) and ``weight`` w the turn-first
+    weight of surge (0 while the vehicle turns towards the target, which
+    then keeps its turning speed).  Behind p_h (s <= 0) the along-track law
+    already drives the vehicle forward: ``lower``.
+    """
+    if s <= 0.0 or near >= 1.0:
+        return lower
+    u = min(speed * rho / lead, limit) if lead > 0.0 else limit
+    return near * lower + (1.0 - near) * weight * clip(s / scale, 0.0, 1.0) * u
+
+
+CLIMB_RAMP = 0.2  # rad below the pitch guard over which feasible_climb_weight falls from 1 to 0
+
+
+@compiled
+def feasible_climb_weight(eta, target, limit):
+    """clip((cos(chi) - cos(limit)) / (cos(limit - 0.2) - cos(limit)), 0, 1), chi the LOS's elevation.
+
+    ``rendezvous_floor`` assumes that the vehicle moves along its LOS.  A
+    target steeper above or below than the pitch guard allows cannot be
+    followed: driven forward at the guard the vehicle overshoots it
+    horizontally, the target swaps sides behind the nose and yaw corkscrews
+    (docs/diagnosis.md, mode 15).  1 for a LOS up to 0.2 rad short of the
+    guard, 0 beyond the guard.
+    """
+    dx, dy, dz = target[0] - eta[0], target[1] - eta[1], target[2] - eta[2]
+    r = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if r < 1e-9:
+        return 1.0
+    c = math.sqrt(dx * dx + dy * dy) / r
+    lo = math.cos(limit)
+    return clip((c - lo) / (math.cos(limit - CLIMB_RAMP) - lo), 0.0, 1.0)
