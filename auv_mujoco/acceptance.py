@@ -235,6 +235,7 @@ EARLIER_DEFAULT = (
     ("controller.turn_first", [-math.inf, -math.inf]),
     ("controller.gain_floor", 0.0),
     ("controller.ell", 1.0),
+    ("controller.pitch_limit", 1.2),
 )
 
 
