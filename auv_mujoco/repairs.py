@@ -135,6 +135,13 @@ REPAIRS = (
         "so that the vehicle closes the cross-track error at its full speed (docs/diagnosis.md, mode 12)",
         requires=("along-track guidance",),
     ),
+    Repair(
+        "linear gain",
+        ("ell",),
+        "Table 3's ell = 1 in xi' = -k(xi) - ell xi ((36), (39), (47)); (52) asks only ell >= lambda_z1^2 / 2",
+        "near the end of a capture the predefined-time part k(xi) is weak and ell sets how fast the last of "
+        "the LOS errors goes: ell = 2 lands more envelope starts on p_h (docs/diagnosis.md, mode 12)",
+    ),
 )
 
 NEW = (
@@ -144,6 +151,7 @@ NEW = (
     "along-track guidance",
     "speed-scheduled lookahead",
     "capture lookahead",
+    "linear gain",
 )
 """The issue-10 mechanisms (never stop; land on p_h), measured on the Monte-Carlo envelope."""
 
