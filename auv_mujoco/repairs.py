@@ -136,6 +136,14 @@ REPAIRS = (
         requires=("along-track guidance",),
     ),
     Repair(
+        "reversing only in the capture",
+        ("reverse_ramp", "surge_creep"),
+        "(beyond the along-track guidance) the waiting floor on alpha_u at every t",
+        "a vehicle still diving onto the path a little ahead of p_h at T_c backs off along its steep nose, away "
+        "from the path; over [T_c - 1 s, T_c] the floor ramps to a creep of +0.2 m/s (docs/diagnosis.md, mode 16)",
+        requires=("along-track guidance",),
+    ),
+    Repair(
         "linear gain",
         ("ell",),
         "Table 3's ell = 1 in xi' = -k(xi) - ell xi ((36), (39), (47)); (52) asks only ell >= lambda_z1^2 / 2",
@@ -152,6 +160,7 @@ NEW = (
     "speed-scheduled lookahead",
     "capture lookahead",
     "linear gain",
+    "reversing only in the capture",
 )
 """The issue-10 mechanisms (never stop; land on p_h), measured on the Monte-Carlo envelope."""
 

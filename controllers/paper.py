@@ -34,6 +34,7 @@ from .performance import lambda3_for_initial_bound, margin_widening, transient, 
 from .predefined_time import KTerm, PredefinedTimeTerm
 from .transform import transform
 from .virtual_control import (
+    capture_floor,
     gain_floor,
     horizontal_bearing_cos,
     near_path_floor,
@@ -223,6 +224,19 @@ class PaperParams:
         "reverses to wait for p_h only near the path (off it, backing off moves it away "
         "from the LOS target in front); [inf, inf]: off",
     )
+    reverse_ramp: float = param(
+        INF,
+        gt=0,
+        doc="s: reversing only during the capture (t < T_c): over [T_c - ramp, T_c] the lower limit on "
+        "alpha_u moves linearly from the waiting floor to surge_creep, which holds from T_c on "
+        "(controllers/virtual_control.py, capture_floor); inf: off (the waiting floor at every t)",
+    )
+    surge_creep: float = param(
+        0.1,
+        ge=0,
+        doc="m/s: the lower limit on alpha_u from T_c on with reverse_ramp: a slow creep forward (at a "
+        "limit of exactly 0, u dithers about 0 under the disturbance, which reads as reversing)",
+    )
     approach_gain: float = param(
         0.0,
         ge=0,
@@ -284,6 +298,12 @@ class PaperParams:
                     list(getattr(self, key)),
                     "[inner, outer] with 0 <= inner < outer, or [inf, inf] (off)",
                 )
+        if math.isfinite(self.reverse_ramp) and not math.isfinite(self.surge_min):
+            raise ScenarioError(
+                f"{prefix}.reverse_ramp",
+                self.reverse_ramp,
+                "inf (off) unless surge_min is finite (the ramp starts from the waiting floor)",
+            )
         if math.isfinite(self.pitch_limit) and not self.pitch_limit < math.pi / 2:
             raise ScenarioError(f"{prefix}.pitch_limit", self.pitch_limit, "0 < pitch_limit < pi/2, or inf (off)")
         if self.ell < 0.5 * self.lambda_z1**2:
@@ -356,6 +376,9 @@ class PaperKernel(NamedTuple):
     surge_min_scale: float  # 'along-track': the limit is surge_min clip(s / scale, 0, 1) (inf: surge_min)
     surge_min_band_inner: float  # 'along-track': ... times clip((outer - |e_perp|) / (outer - inner), 0, 1)
     surge_min_band_outer: float  # (inf: off)
+    tc: float  # T_c (s)
+    reverse_ramp: float  # reversing only for t < T_c: the floor ramps to surge_creep over [T_c - ramp, T_c] (inf: off)
+    surge_creep: float
     approach_gain: float  # 'along-track': the limit rises by k max(|e_perp| - band, 0) (0: off)
     approach_band: float
     surge_min_width: float  # softplus width of the lower limit (0: a hard limit)
@@ -425,6 +448,9 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         surge_min_scale=float(p.surge_min_scale),
         surge_min_band_inner=float(p.surge_min_band[0]),
         surge_min_band_outer=float(p.surge_min_band[1]),
+        tc=float(p.Tc),
+        reverse_ramp=float(p.reverse_ramp),
+        surge_creep=float(p.surge_creep),
         approach_gain=float(p.approach_gain),
         approach_band=float(p.approach_band),
         surge_min_width=float(p.surge_min_width),
@@ -620,6 +646,8 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
             if p.along_track and p.approach_gain > 0.0:
                 # off the path, approach it: waiting (or reversing) there only moves away
                 lower = lower + p.approach_gain * max(cross - p.approach_band, 0.0)
+            if p.reverse_ramp < INF:  # reversing is part of the capture, not of tracking
+                lower = capture_floor(lower, t, p.tc, p.reverse_ramp, p.surge_creep)
             alpha = soft_floor(alpha, lower, p.surge_min_width)
         if i == 1 and p.pitch_guard:
             alpha = pitch_guard(alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)

@@ -143,3 +143,23 @@ def near_path_floor(floor, cross, inner, outer):
     to 0 (|e_perp| >= outer), where it waits, at most, with surge stopped.
     """
     return floor * cross_track_ramp(cross, inner, outer)
+
+
+@compiled
+def capture_floor(lower, t, tc, ramp, creep):
+    """The lower limit on alpha_u with reversing confined to the capture (t < T_c).
+
+    Issue 10 asks for no reversing after T_c; the waiting floor (``waiting_floor``)
+    still lets a vehicle that is a little ahead of p_h at T_c, typically one still
+    diving onto the path from above or below, back off (docs/diagnosis.md,
+    mode 15).  Over [T_c - ramp, T_c] the limit moves linearly from ``lower`` to
+    max(lower, creep), which holds from T_c on, so that surge has the ramp (about
+    its time constant m11 / d11) to come out of reverse before T_c.  ``creep`` > 0:
+    a limit of exactly 0 leaves u dithering about 0 under the disturbance while
+    the vehicle waits for p_h.  A limit already above ``creep`` is kept.
+    """
+    g = clip((t - (tc - ramp)) / ramp, 0.0, 1.0)
+    if g == 0.0:
+        return lower
+    held = max(lower, creep)
+    return held if g == 1.0 else lower + g * (held - lower)
