@@ -236,6 +236,7 @@ EARLIER_DEFAULT = (
     ("controller.gain_floor", 0.0),
     ("controller.ell", 1.0),
     ("controller.pitch_limit", 1.2),
+    ("controller.reverse_ramp", math.inf),
 )
 
 

@@ -327,12 +327,6 @@ class PaperParams:
                 "[inf, inf] (off) unless guidance = 'along-track' with a finite surge_min and surge_min_scale "
                 "(the rendezvous speed is blended into that limit)",
             )
-        if math.isfinite(self.reverse_ramp) and not math.isfinite(self.surge_min):
-            raise ScenarioError(
-                f"{prefix}.reverse_ramp",
-                self.reverse_ramp,
-                "inf (off) unless surge_min is finite (the ramp starts from the waiting floor)",
-            )
         if math.isfinite(self.pitch_limit) and not self.pitch_limit < math.pi / 2:
             raise ScenarioError(f"{prefix}.pitch_limit", self.pitch_limit, "0 < pitch_limit < pi/2, or inf (off)")
         if self.ell < 0.5 * self.lambda_z1**2:
@@ -675,7 +669,7 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
         )
         if p.turn_first and i < 2:
             alpha = turn_first_command(weights[i], alpha, turn_alpha[i])
-        if i == 0 and p.surge_floor:
+        if i == 0 and (p.surge_floor or p.reverse_ramp < INF):
             lower = p.surge_min
             if p.along_track and p.surge_min_scale < INF and p.surge_min < 0.0:
                 lower = waiting_floor(lower, s_along, p.surge_min_scale)
@@ -697,8 +691,9 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
                 # off the path, approach it: waiting (or reversing) there only moves away
                 lower = lower + p.approach_gain * max(cross - p.approach_band, 0.0)
             if p.reverse_ramp < INF:  # reversing is part of the capture, not of tracking
-                lower = capture_floor(lower, t, p.tc, p.reverse_ramp, p.surge_creep)
-            alpha = soft_floor(alpha, lower, p.surge_min_width)
+                lower = capture_floor(max(lower, -p.alpha_limits[0]), t, p.tc, p.reverse_ramp, p.surge_creep)
+            if lower > -INF:
+                alpha = soft_floor(alpha, lower, p.surge_min_width)
         if i == 1 and p.pitch_guard:
             alpha = pitch_guard(alpha, eta[3], p.pitch_limit, p.pitch_guard_gain)
         if not finite(alpha):

@@ -207,10 +207,12 @@ def capture_floor(lower, t, tc, ramp, creep):
     max(lower, creep), which holds from T_c on, so that surge has the ramp (about
     its time constant m11 / d11) to come out of reverse before T_c.  ``creep`` > 0:
     a limit of exactly 0 leaves u dithering about 0 under the disturbance while
-    the vehicle waits for p_h.  A limit already above ``creep`` is kept.
+    the vehicle waits for p_h.  A limit already above ``creep`` is kept.  With
+    no limit before (``lower`` = -inf: no surge_min and no alpha limit) it
+    steps to ``creep`` at T_c.
     """
     g = clip((t - (tc - ramp)) / ramp, 0.0, 1.0)
-    if g == 0.0:
+    if g == 0.0 or (lower == -math.inf and g < 1.0):
         return lower
     held = max(lower, creep)
     return held if g == 1.0 else lower + g * (held - lower)

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from auv_mujoco.controllers.virtual_control import capture_floor
-from auv_mujoco.errors import ScenarioError
 from auv_mujoco.scenario import load_scenario
 from auv_mujoco.simulation import simulate
 
@@ -86,7 +85,17 @@ def test_it_still_lands_on_the_reference(ahead_runs):
     assert np.all(distance[on.time >= 12.0] <= 0.1)
 
 
-def test_needs_a_finite_waiting_floor():
-    with pytest.raises(ScenarioError) as err:
-        load_scenario("paper", [("controller.surge_min", -math.inf), ("controller.reverse_ramp", 1.0)])
-    assert "reverse_ramp" in str(err.value)
+def test_without_a_waiting_floor_it_still_forbids_reversing_after_tc():
+    # the earlier default's pursuit guidance with no lower limit on alpha_u: the floor starts from -alpha_limit
+    pursuit = [("controller.surge_min", -math.inf), ("controller.guidance", "pursuit"), ("controller.lookahead", 3.0)]
+    off = simulate(load_scenario("paper", AHEAD + pursuit + OFF))
+    on = simulate(load_scenario("paper", AHEAD + pursuit))
+    after = on.time >= TC
+    assert np.mean(off["nu"][after, 0] < 0.0) > 0.05
+    assert np.mean(on["nu"][after, 0] < 0.0) <= 0.01
+    assert np.all(on["alpha"][after, 0] >= CREEP - 1e-12)
+
+
+def test_no_limit_at_all_steps_to_the_creep_at_tc():
+    assert capture_floor(-math.inf, TC - 0.5, TC, RAMP, CREEP) == -math.inf
+    assert capture_floor(-math.inf, TC, TC, RAMP, CREEP) == CREEP

@@ -145,7 +145,8 @@ DRAWS = ["position=5", "yaw=3.14159", "pitch=0.3", "velocity=0.3", "phase=1000"]
 
 
 def _envelope_run(index, overrides):
-    sc = load_scenario("paper", ENVELOPE + overrides)
+    # without reverse_ramp (mode 16), which removes this start's reversing after T_c by itself
+    sc = load_scenario("paper", ENVELOPE + [("controller.reverse_ramp", math.inf)] + overrides)
     runs = draw_runs(sc, 1, parse_draws(DRAWS), seed=7, start=index)
     return simulate(runs.member_scenario(sc, 0))
 
