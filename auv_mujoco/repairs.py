@@ -135,6 +135,16 @@ REPAIRS = (
         "so that the vehicle closes the cross-track error at its full speed (docs/diagnosis.md, mode 12)",
         requires=("along-track guidance",),
     ),
+    Repair(
+        "turn sense with state",
+        ("turn_window", "turn_window_band"),
+        "(13): phi_e = atan2(y_e, x_e) in (-pi, pi], so yaw always turns the short way",
+        "a start ahead of p_h turns back and then onto the path in the same sense (a full loop); keeping "
+        "the target's bearing off the path's heading within pi + h of a centre fixed by Delta(0) turns the "
+        "long way where the short one would end a turn off, so net yaw turns stay within one of the path's "
+        "(docs/diagnosis.md, mode 14)",
+        requires=("target-ahead LOS",),
+    ),
 )
 
 NEW = (
@@ -144,6 +154,7 @@ NEW = (
     "along-track guidance",
     "speed-scheduled lookahead",
     "capture lookahead",
+    "turn sense with state",
 )
 """The issue-10 mechanisms (never stop; land on p_h), measured on the Monte-Carlo envelope."""
 

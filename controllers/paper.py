@@ -33,6 +33,7 @@ from .los import los_errors
 from .performance import lambda3_for_initial_bound, margin_widening, transient, widening
 from .predefined_time import KTerm, PredefinedTimeTerm
 from .transform import transform
+from .turn_sense import heading_offset, window_centre, yaw_branch
 from .virtual_control import (
     gain_floor,
     horizontal_bearing_cos,
@@ -246,6 +247,25 @@ class PaperParams:
         "the LOS target ahead of the pivot point m11 u / d22 at every speed; "
         "0: off",
     )
+    turn_window: tuple = param(
+        [INF, INF],
+        kind="floats",
+        length=2,
+        doc="[h_0, h_pi] (rad): the yaw channel regulates phi_r = phi_e + 2 pi n instead of phi_e, so "
+        "that the target's bearing off the path's heading, Delta + phi_r (Delta = psi - chi_path, "
+        "unwrapped), stays within pi + h of a centre c fixed at the start (h_0 for c = 0, h_pi for "
+        "c = +-pi; turn_window_band): where the short way would leave the window the vehicle turns the "
+        "long way, and keeps the branch continuous (controllers/turn_sense.py; docs/diagnosis.md, "
+        "mode 14); [inf, inf]: off (phi_e, the short way always)",
+    )
+    turn_window_band: float = param(
+        0.15,
+        ge=0,
+        lt=math.pi,
+        doc="b (rad) of turn_window: the window is centred on 0 if |Delta(0)| <= b, else on pi sign(Delta(0)), "
+        "so that the heading can end on the path's at 0 or 2 pi sign(Delta(0)), both within a turn of Delta(0) "
+        "(b: the margin for the final misalignment)",
+    )
     gain_floor: float = param(
         0.0,
         ge=0,
@@ -276,6 +296,15 @@ class PaperParams:
                     "[-inf, -inf] (off) unless los_sign = 'target-ahead' (the cosines are "
                     "those of the target seen from the vehicle)",
                 )
+        window = list(self.turn_window)
+        if any(math.isfinite(h) for h in window) and not all(0.0 <= h < math.pi for h in window):
+            raise ScenarioError(f"{prefix}.turn_window", window, "[h_0, h_pi] with 0 <= h < pi, or [inf, inf] (off)")
+        if math.isfinite(window[0]) and self.los_sign != "target-ahead":
+            raise ScenarioError(
+                f"{prefix}.turn_window",
+                window,
+                "inf (off) unless los_sign = 'target-ahead' (phi_e is then the target's bearing off the nose)",
+            )
         for key in ("surge_min_band", "along_track_cap_band"):
             inner, outer = getattr(self, key)
             if math.isfinite(outer) and not 0.0 <= inner < outer:
@@ -345,6 +374,9 @@ class PaperKernel(NamedTuple):
     turn_level_gain: float
     turn_first_horizontal: bool  # the cosines are also those of the horizontal bearing
     lookahead_speed_gain: float
+    turn_sense: bool  # issue 10: the yaw error on the branch that keeps |Delta + phi_r - c| <= pi + h
+    turn_window: tuple  # the half-widths pi + h_0, pi + h_pi
+    turn_window_band: float
     gain_floor: float  # floor on |L_v| in (36) (0: off)
     along_track: bool  # guidance = "along-track"
     along_track_cap: float
@@ -409,6 +441,9 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         turn_level_gain=float(p.turn_level_gain),
         turn_first_horizontal=p.turn_first_bearing == "horizontal",
         lookahead_speed_gain=float(p.lookahead_speed_gain),
+        turn_sense=math.isfinite(p.turn_window[0]),
+        turn_window=(math.pi + float(p.turn_window[0]), math.pi + float(p.turn_window[1])),
+        turn_window_band=float(p.turn_window_band),
         # a turning channel's LOS alpha is weighted by 0, but must stay finite where L_v = 0
         gain_floor=max(float(p.gain_floor), 1e-6) if math.isfinite(p.turn_first[1]) else float(p.gain_floor),
         along_track=p.guidance == "along-track",
@@ -432,8 +467,9 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
 
 
 # Rows of the controller's state array (3 channels each); STATE_ROWS[0] of the last row counts samples.
-ALPHA_C, WIDENED, PREV_BOUND, PREV_VE, S0, LAMBDA3, MARGIN_SIGN, COUNT = range(8)
-STATE_ROWS = 8
+# TURN holds the heading offset Delta and the regulated yaw error phi_r of the last sample, and the window's centre.
+ALPHA_C, WIDENED, PREV_BOUND, PREV_VE, S0, LAMBDA3, MARGIN_SIGN, TURN, COUNT = range(9)
+STATE_ROWS = 9
 
 DIAGNOSTICS = (
     "los",
@@ -547,6 +583,14 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
         Phi = (Phi[0] - look_rate, Phi[1], Phi[2])
     else:
         delta = (los[0] - p.rho_d, los[1], los[2])
+    if p.turn_sense:  # issue 10: the yaw error on the branch that keeps the heading within +-W of the path's
+        offset = heading_offset(eta[4], reference.dp, cs[TURN, 0], first)
+        if first:
+            cs[TURN, 2] = window_centre(offset, p.turn_window_band)
+        half_width = p.turn_window[0] if cs[TURN, 2] == 0.0 else p.turn_window[1]
+        phi_r = yaw_branch(delta[2], offset - cs[TURN, 2], cs[TURN, 1], half_width)
+        cs[TURN, 0], cs[TURN, 1] = offset, phi_r
+        delta = (delta[0], delta[1], phi_r)
     if first:
         initialise(p, cs, delta)
     P = drift(eta[3], nu, p.m, p.d, p.restoring)
