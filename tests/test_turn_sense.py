@@ -127,7 +127,7 @@ def _excess(summary):
 @pytest.fixture(scope="module")
 def ahead_runs():
     off = simulate(load_scenario("paper", AHEAD + [("controller.turn_window", [math.inf, math.inf])]))
-    on = simulate(load_scenario("paper", AHEAD + [("controller.turn_window", [1.2, 1.8])]))
+    on = simulate(load_scenario("paper", AHEAD + [("controller.turn_window", [1.2, 2.1])]))
     return off.summary(), on.summary()
 
 
@@ -142,5 +142,5 @@ def test_start_ahead_loops_with_the_option_off_and_not_with_it_on(ahead_runs):
 
 def test_turn_window_is_inactive_on_the_paper_scenario():
     off = simulate(load_scenario("paper", [("controller.turn_window", [math.inf, math.inf])]))
-    on = simulate(load_scenario("paper", [("controller.turn_window", [1.2, 1.8])]))
+    on = simulate(load_scenario("paper", [("controller.turn_window", [1.2, 2.1])]))
     assert np.array_equal(off.log, on.log)
