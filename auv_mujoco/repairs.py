@@ -136,6 +136,13 @@ REPAIRS = (
         requires=("along-track guidance",),
     ),
     Repair(
+        "linear gain",
+        ("ell",),
+        "Table 3's ell = 1 in xi' = -k(xi) - ell xi ((36), (39), (47)); (52) asks only ell >= lambda_z1^2 / 2",
+        "near the end of a capture the predefined-time part k(xi) is weak and ell sets how fast the last of "
+        "the LOS errors goes: ell = 2 lands more envelope starts on p_h (docs/diagnosis.md, mode 12)",
+    ),
+    Repair(
         "turn sense with state",
         ("turn_window", "turn_window_band"),
         "(13): phi_e = atan2(y_e, x_e) in (-pi, pi], so yaw always turns the short way",
@@ -154,6 +161,7 @@ NEW = (
     "along-track guidance",
     "speed-scheduled lookahead",
     "capture lookahead",
+    "linear gain",
     "turn sense with state",
 )
 """The issue-10 mechanisms (never stop; land on p_h), measured on the Monte-Carlo envelope."""
