@@ -237,6 +237,7 @@ EARLIER_DEFAULT = (
     ("controller.ell", 1.0),
     ("controller.pitch_limit", 1.2),
     ("controller.reverse_ramp", math.inf),
+    ("controller.turn_window", [math.inf, math.inf]),
 )
 
 

@@ -150,6 +150,16 @@ REPAIRS = (
         "near the end of a capture the predefined-time part k(xi) is weak and ell sets how fast the last of "
         "the LOS errors goes: ell = 2 lands more envelope starts on p_h (docs/diagnosis.md, mode 12)",
     ),
+    Repair(
+        "turn sense with state",
+        ("turn_window", "turn_window_band"),
+        "(13): phi_e = atan2(y_e, x_e) in (-pi, pi], so yaw always turns the short way",
+        "a start ahead of p_h turns back and then onto the path in the same sense (a full loop); keeping "
+        "the target's bearing off the path's heading within pi + h of a centre fixed by Delta(0) turns the "
+        "long way where the short one would end a turn off, so net yaw turns stay within one of the path's "
+        "(docs/diagnosis.md, mode 14)",
+        requires=("target-ahead LOS",),
+    ),
 )
 
 NEW = (
@@ -161,6 +171,7 @@ NEW = (
     "capture lookahead",
     "linear gain",
     "reversing only in the capture",
+    "turn sense with state",
 )
 """The issue-10 mechanisms (never stop; land on p_h), measured on the Monte-Carlo envelope."""
 
