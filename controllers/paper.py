@@ -253,10 +253,12 @@ class PaperParams:
         "(controllers/virtual_control.py, capture_floor); inf: off (the waiting floor at every t)",
     )
     surge_creep: float = param(
-        0.1,
+        0.4,
         ge=0,
-        doc="m/s: the lower limit on alpha_u from T_c on with reverse_ramp: a slow creep forward (at a "
-        "limit of exactly 0, u dithers about 0 under the disturbance, which reads as reversing)",
+        lt=1,
+        doc="the lower limit on alpha_u from T_c on with reverse_ramp, as a share of the reference's speed "
+        "|p_h'|: a slow creep forward while p_h catches up (at a limit of exactly 0, u dithers about 0 "
+        "under the disturbance, which reads as reversing; a fixed speed could exceed a slow reference's)",
     )
     approach_gain: float = param(
         0.0,
@@ -735,7 +737,9 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
                 # off the path, approach it: waiting (or reversing) there only moves away
                 lower = lower + p.approach_gain * max(cross - p.approach_band, 0.0)
             if p.reverse_ramp < INF:  # reversing is part of the capture, not of tracking
-                lower = capture_floor(max(lower, -p.alpha_limits[0]), t, p.tc, p.reverse_ramp, p.surge_creep)
+                dp = reference.dp
+                creep = p.surge_creep * math.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
+                lower = capture_floor(max(lower, -p.alpha_limits[0]), t, p.tc, p.reverse_ramp, creep)
             if lower > -INF:
                 alpha = soft_floor(alpha, lower, p.surge_min_width)
         if i == 1 and p.pitch_guard:
