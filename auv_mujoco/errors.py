@@ -32,6 +32,11 @@ class ScenarioError(ValueError):
         where = f" in {source}" if source else ""
         super().__init__(f"{field} = {value!r}{where}: {allowed}")
 
+    def __reduce__(self):
+        # picklable with its fields, so that one raised in a worker process reaches the CLI as itself
+        # (exit 2) instead of breaking the pool
+        return (type(self), (self.field, self.value, self.allowed, self.source))
+
 
 class SimulationFailure(Exception):
     """A run stopped at a singular or non-finite quantity.
@@ -45,6 +50,9 @@ class SimulationFailure(Exception):
         self.reason = reason
         self.time = time
         super().__init__(f"t = {time} s, channel {channel}: {reason}")
+
+    def __reduce__(self):
+        return (type(self), (self.channel, self.reason, self.time))
 
     def as_dict(self) -> dict:
         return {"time": self.time, "channel": self.channel, "reason": self.reason}

@@ -356,3 +356,21 @@ def test_an_interrupted_render_keeps_the_earlier_video(tmp_path):
     assert "interrupted" in p.stdout, p.stderr[-2000:]
     assert video.read_bytes() == b"the earlier, complete video"  # was: replaced by a partial one
     assert [q.name for q in tmp_path.iterdir()] == ["v.mp4"]
+
+
+def test_errors_survive_a_process_boundary():
+    # raised in a montecarlo worker, they must reach the CLI as themselves (exit 2 / 3), not as a broken pool
+    import pickle
+
+    from auv_mujoco.errors import ScenarioError, SimulationFailure
+
+    err = pickle.loads(pickle.dumps(ScenarioError("controller.turn_window", [1.0, 9.0], "0 <= h < pi", "x.toml")))
+    assert (err.field, err.value, err.allowed, err.source) == (
+        "controller.turn_window",
+        [1.0, 9.0],
+        "0 <= h < pi",
+        "x.toml",
+    )
+    assert str(err) == "controller.turn_window = [1.0, 9.0] in x.toml: 0 <= h < pi"
+    fail = pickle.loads(pickle.dumps(SimulationFailure("q", "transform (24) singular", 2.5)))
+    assert (fail.channel, fail.reason, fail.time) == ("q", "transform (24) singular", 2.5)

@@ -145,8 +145,10 @@ DRAWS = ["position=5", "yaw=3.14159", "pitch=0.3", "velocity=0.3", "phase=1000"]
 
 
 def _envelope_run(index, overrides):
-    # without reverse_ramp (mode 16), which removes this start's reversing after T_c by itself
-    sc = load_scenario("paper", ENVELOPE + [("controller.reverse_ramp", math.inf)] + overrides)
+    # without the turn window (mode 14) and reverse_ramp (mode 16), which came after the rendezvous floor and
+    # change this start's reversing after T_c by themselves
+    off = [("controller.reverse_ramp", math.inf), ("controller.turn_window", [math.inf, math.inf])]
+    sc = load_scenario("paper", ENVELOPE + off + overrides)
     runs = draw_runs(sc, 1, parse_draws(DRAWS), seed=7, start=index)
     return simulate(runs.member_scenario(sc, 0))
 
