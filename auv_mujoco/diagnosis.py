@@ -24,7 +24,14 @@ DIAGNOSIS_RUNS: dict[str, tuple[str, list[tuple[str, Any]]]] = {
     "gentle-decay": ("paper-literal", GENTLE + [("controller.release", "decay")]),
     "fixed-bound": ("paper-literal", [("controller.transform", "symmetric"), ("controller.kappa_c1", [0, 0, 0])]),
     # turn-first guidance needs the target-ahead LOS (repairs.REPAIRS): it goes with it, as in the ablation
-    "all-but-target-ahead": ("paper", [("controller.los_sign", "paper"), ("controller.turn_first", [-inf, -inf])]),
+    "all-but-target-ahead": (
+        "paper",
+        [
+            ("controller.los_sign", "paper"),
+            ("controller.turn_first", [-inf, -inf]),
+            ("controller.turn_window", [inf, inf]),
+        ],
+    ),
     "repaired": ("paper", []),
 }
 
