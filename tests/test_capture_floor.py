@@ -60,6 +60,9 @@ AHEAD = [
     ("simulation.duration", 14.0),
 ]
 OFF = [("controller.reverse_ramp", math.inf)]
+# the turn window of mode 14 (later than this start's measurement) changes how this start approaches: off, so
+# that the two runs differ by reverse_ramp alone
+AHEAD += [("controller.turn_window", [math.inf, math.inf])]
 
 
 @pytest.fixture(scope="module")
@@ -93,7 +96,9 @@ def test_without_a_waiting_floor_it_still_forbids_reversing_after_tc():
     after = on.time >= TC
     assert np.mean(off["nu"][after, 0] < 0.0) > 0.05
     assert np.mean(on["nu"][after, 0] < 0.0) <= 0.01
-    assert np.all(on["alpha"][after, 0] >= CREEP - 1e-12)
+    # from T_c on the floor is surge_creep |p_h'| (0.4 in the default), |p_h'| by differences of the logged reference
+    speed = np.linalg.norm(np.gradient(on["reference"], on.time, axis=0), axis=1)
+    assert np.all(on["alpha"][after, 0] >= 0.4 * speed[after] - 1e-4)
 
 
 def test_no_limit_at_all_steps_to_the_creep_at_tc():
