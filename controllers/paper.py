@@ -249,7 +249,7 @@ class PaperParams:
         INF,
         gt=0,
         doc="s: reversing only during the capture (t < T_c): over [T_c - ramp, T_c] the lower limit on "
-        "alpha_u moves linearly from the waiting floor to surge_creep, which holds from T_c on "
+        "alpha_u moves linearly from the waiting floor to surge_creep |p_h'|, which holds from T_c on "
         "(controllers/virtual_control.py, capture_floor); inf: off (the waiting floor at every t)",
     )
     surge_creep: float = param(
