@@ -132,7 +132,7 @@ def test_reference_lead_is_the_along_track_distance_ahead_of_p_h():
     assert lead == pytest.approx(1.7, rel=1e-12)
 
 
-# Run 80 of the seed-7 envelope (scan.sh: positions +-5 m, yaw +-pi, pitch +-0.3, velocities +-0.3, random
+# Run 80 of the seed-7 envelope (the montecarlo draws of docs/diagnosis.md mode 12: positions +-5 m, yaw +-pi, pitch +-0.3, velocities +-0.3, random
 # phase, Delta ~ U[0, 0.3], 20 s): 2.7 m ahead of p_h and 5.3 m below the path. With the option off it climbs
 # at the pitch guard and, still ahead of p_h and several metres below the path after T_c, backs off at the
 # waiting floor, away from the path, for 11 % of the time after T_c.
