@@ -140,7 +140,8 @@ REPAIRS = (
         ("reverse_ramp", "surge_creep"),
         "(beyond the along-track guidance) the waiting floor on alpha_u at every t",
         "a vehicle still diving onto the path a little ahead of p_h at T_c backs off along its steep nose, away "
-        "from the path; over [T_c - 1 s, T_c] the floor ramps to a creep of +0.2 m/s (docs/diagnosis.md, mode 16)",
+        "from the path; over [T_c - 1 s, T_c] the floor ramps to a creep of 0.4 |p_h'| forward (docs/diagnosis.md, "
+        "mode 16)",
         requires=("along-track guidance",),
     ),
     Repair(

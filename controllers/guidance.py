@@ -106,10 +106,17 @@ def capture_lookahead(pivot, pivot_rate, cross2, cross_cross_rate, minimum):
 
 
 @compiled
+def reference_speed(reference):
+    """|p_h'|."""
+    dp = reference.dp
+    return math.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
+
+
+@compiled
 def reference_lead(reference, target):
     """(|p_h'|, a): the reference's speed and how far ``target`` lies ahead of p_h along t = p_h' / |p_h'|."""
     p, dp = reference.p, reference.dp
-    speed = math.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
+    speed = reference_speed(reference)
     lead = ((target[0] - p[0]) * dp[0] + (target[1] - p[1]) * dp[1] + (target[2] - p[2]) * dp[2]) / speed
     return speed, lead
 

@@ -32,6 +32,7 @@ from .guidance import (
     cross_track_ramp,
     lookahead_distance,
     reference_lead,
+    reference_speed,
     speed_scheduled_lookahead,
     target_point,
 )
@@ -627,10 +628,10 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
         s_along, L_along, Phi_along, cross = 0.0, 0.0, 0.0, 0.0
     los, L, Phi = los_errors(eta, nu, target, target_velocity, p.sign)
     if p.along_track and p.surge_rendezvous_outer < INF:
-        reference_speed, target_lead = reference_lead(reference, target)
+        path_speed, target_lead = reference_lead(reference, target)
         climb_weight = feasible_climb_weight(eta, target, p.pitch_limit) if p.pitch_guard else 1.0
     else:
-        reference_speed, target_lead, climb_weight = 0.0, 0.0, 1.0
+        path_speed, target_lead, climb_weight = 0.0, 0.0, 1.0
     # cos of the LOS angle off the body x-axis (turn-first): the LOS's own L_u, before along-track replaces it
     cos_nose = p.sign * L[0]
     if p.along_track:
@@ -728,7 +729,7 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
                     p.surge_min_scale,
                     cross_track_ramp(cross, p.surge_rendezvous_inner, p.surge_rendezvous_outer),
                     weights[0] * climb_weight,
-                    reference_speed,
+                    path_speed,
                     los[0],
                     target_lead,
                     p.alpha_limits[0],
@@ -737,8 +738,7 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
                 # off the path, approach it: waiting (or reversing) there only moves away
                 lower = lower + p.approach_gain * max(cross - p.approach_band, 0.0)
             if p.reverse_ramp < INF:  # reversing is part of the capture, not of tracking
-                dp = reference.dp
-                creep = p.surge_creep * math.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
+                creep = p.surge_creep * reference_speed(reference)
                 lower = capture_floor(max(lower, -p.alpha_limits[0]), t, p.tc, p.reverse_ramp, creep)
             if lower > -INF:
                 alpha = soft_floor(alpha, lower, p.surge_min_width)
