@@ -238,6 +238,7 @@ EARLIER_DEFAULT = (
     ("controller.pitch_limit", 1.2),
     ("controller.reverse_ramp", math.inf),
     ("controller.turn_window", [math.inf, math.inf]),
+    ("controller.kappa_filter", [0.1, 0.1, 0.1]),
 )
 
 

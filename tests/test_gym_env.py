@@ -75,7 +75,11 @@ def test_paper_policy_reproduces_auv_track_run(run_cli, tmp_path):
     np.testing.assert_array_equal(np.array([i["eta"] for i in infos]), cli["eta"])
     np.testing.assert_array_equal(np.array([i["nu"] for i in infos]), cli["nu"])
     episode = env.unwrapped.episode_results()
-    np.testing.assert_array_equal(episode["applied"], cli["applied"])
+    # every torque applied to the plant; the last row is never applied (the run ends there): the CLI logs the
+    # command its controller computes at that sample, the env the action held, and they differ where a trigger
+    # fires on the last sample (q at t = 20 s since the default's kappa_u = 0.05 s)
+    np.testing.assert_array_equal(episode["applied"][:-1], cli["applied"][:-1])
+    np.testing.assert_array_equal(episode["applied"][-1], episode["applied"][-2])
     assert episode.summary()["distance_to_reference"] == cli.summary()["distance_to_reference"]
 
 
