@@ -161,6 +161,14 @@ REPAIRS = (
         "(docs/diagnosis.md, mode 14)",
         requires=("target-ahead LOS",),
     ),
+    Repair(
+        "surge filter",
+        ("kappa_filter",),
+        "Table 3's kappa = 0.1 s of the DSC filter (38) in every channel",
+        "at the end of a capture alpha_u falls at ~6 m/s^2; alpha_c trails it by up to kappa |alpha_u'| and the "
+        "filter's rate, fed forward by the H-inf law, brakes surge through 0 after T_c; surge's kappa = 0.05 s "
+        "halves the lag (docs/diagnosis.md, mode 17)",
+    ),
 )
 
 NEW = (
@@ -173,6 +181,7 @@ NEW = (
     "linear gain",
     "reversing only in the capture",
     "turn sense with state",
+    "surge filter",
 )
 """The issue-10 mechanisms (never stop; land on p_h), measured on the Monte-Carlo envelope."""
 

@@ -1,0 +1,35 @@
+"""The repair list of ``auv-track repairs`` covers every way the default departs from the paper's reading.
+
+``docs/repairs.md`` measures each repair alone and left out; a default value that
+differs from ``paper-literal`` but belongs to no repair would be measured nowhere.
+The differences are taken from the two scenario files here, not from the list.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from auv_mujoco.repairs import NEW, REPAIRS
+from auv_mujoco.scenario import load_scenario
+
+
+def controller_table(name):
+    return load_scenario(name).to_dict()["controller"]
+
+
+def test_every_departure_from_the_literal_reading_is_one_repair():
+    default, literal = controller_table("paper"), controller_table("paper-literal")
+    departures = {key for key in default if default[key] != literal[key]}
+    switched = Counter(key for rep in REPAIRS for key in rep.keys)
+    assert departures - set(switched) == set()  # nothing the default changes goes unmeasured
+    assert [key for key, n in switched.items() if n > 1] == []  # and no key is switched by two repairs
+
+
+def test_repairs_name_existing_keys_and_repairs():
+    keys = set(controller_table("paper"))
+    names = [rep.name for rep in REPAIRS]
+    assert len(set(names)) == len(names)
+    for rep in REPAIRS:
+        assert set(rep.keys) <= keys, rep.name
+        assert set(rep.requires) <= set(names), rep.name
+    assert set(NEW) <= set(names)
