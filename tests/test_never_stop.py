@@ -110,8 +110,9 @@ def test_turn_first_switches_in_while_the_target_is_behind_and_out_once_ahead(be
     cos_u = np.cos(los[:, 1]) * np.cos(los[:, 2])  # cos of the LOS angle off the nose (independent of L_u)
     cos_q = np.cos(los[:, 2])
     w = on["los_weight"]
-    expected_u = np.clip((cos_u - 0.2) / 0.3, 0.0, 1.0)
-    expected_q = np.clip((cos_q - 0.2) / 0.3, 0.0, 1.0)
+    c_off, c_on = load_scenario("paper").controller.params.turn_first  # the default's cosines
+    expected_u = np.clip((cos_u - c_off) / (c_on - c_off), 0.0, 1.0)
+    expected_q = np.clip((cos_q - c_off) / (c_on - c_off), 0.0, 1.0)
     np.testing.assert_allclose(w[:, 0], expected_u, atol=1e-9)
     np.testing.assert_allclose(w[:, 1], expected_q, atol=1e-9)
     assert w[0, 0] == 0.0 and w[0, 1] == 0.0  # target behind at t = 0: turning first

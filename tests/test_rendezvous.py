@@ -145,12 +145,13 @@ DRAWS = ["position=5", "yaw=3.14159", "pitch=0.3", "velocity=0.3", "phase=1000"]
 
 
 def _envelope_run(index, overrides):
-    # without the turn window (mode 14), reverse_ramp (mode 16) and surge's kappa of mode 17, which came after the
-    # rendezvous floor and change this start's approach and reversing after T_c by themselves
+    # without the turn window (mode 14), reverse_ramp (mode 16), surge's kappa (mode 17) and the turn-first cosines
+    # of mode 18, which came after the rendezvous floor and change this start's approach and reversing by themselves
     off = [
         ("controller.reverse_ramp", math.inf),
         ("controller.turn_window", [math.inf, math.inf]),
         ("controller.kappa_filter", [0.1, 0.1, 0.1]),
+        ("controller.turn_first", [0.2, 0.5]),
     ]
     sc = load_scenario("paper", ENVELOPE + off + overrides)
     runs = draw_runs(sc, 1, parse_draws(DRAWS), seed=7, start=index)

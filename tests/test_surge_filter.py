@@ -28,6 +28,9 @@ SLIDING = [
     ("uncertainty.delta", 0.3),
     ("simulation.seed", 860710658),
     ("simulation.duration", 16.0),
+    # the turn-first cosines before mode 18, with which this start turns in place just before T_c; mode 18's
+    # narrower turn-first changes its approach by itself
+    ("controller.turn_first", [0.2, 0.5]),
 ]
 TABLE_3 = [("controller.kappa_filter", [0.1, 0.1, 0.1])]
 
