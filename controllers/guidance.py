@@ -106,6 +106,20 @@ def capture_lookahead(pivot, pivot_rate, cross2, cross_cross_rate, minimum):
 
 
 @compiled
+def reverse_mirror(surge, band):
+    """c = clip(1 + 2 u / band, -1, 1) for u < 0, else 1: the cross-track sense of the aim (``along_track_point``).
+
+    Moving forwards (u >= 0) the along-track LOS is unchanged (c = 1); backing
+    up faster than ``band`` it is mirrored (c = -1), so that the tail, not
+    the nose, closes on the path; at u = -band / 2 the nose aims along the
+    tangent (c = 0), where the cross-track error does not change.
+    """
+    if surge >= 0.0:
+        return 1.0
+    return max(-1.0, 1.0 + 2.0 * surge / band)
+
+
+@compiled
 def reference_speed(reference):
     """|p_h'|."""
     dp = reference.dp
@@ -138,7 +152,17 @@ def cross_track_cap(cap, cross, cross_cross_rate, inner, outer):
 
 @compiled
 def along_track_point(
-    reference, eta, nu, lookahead, lookahead_rate, cap, slope_cot=0.0, capture_min=0.0, cap_inner=0.0, cap_outer=-1.0
+    reference,
+    eta,
+    nu,
+    lookahead,
+    lookahead_rate,
+    cap,
+    slope_cot=0.0,
+    capture_min=0.0,
+    cap_inner=0.0,
+    cap_outer=-1.0,
+    mirror=1.0,
 ):
     """The LOS target of path-following guidance and the along-track error that surge regulates.
 
@@ -181,6 +205,15 @@ def along_track_point(
     e_perp . e_perp' / |e_perp|): near the path a vehicle a little ahead of
     p_h waits for it, far from it a vehicle ahead aims at p_h + L t and
     turns back at once (docs/diagnosis.md, mode 13); ``cap_outer`` < 0: off.
+
+    ``mirror`` = c in [-1, 1] scales the cross-track part of the aim,
+    p_t = p_h + a t + (1 - c) e_perp, so p_t - p = (a - s) t - c e_perp
+    (and p_t' gains (1 - c) e_perp'; c is taken as quasi-static): c = 1 is
+    the law above; c = -1 reflects the target across the vehicle's line
+    along t, for a vehicle backing up (:func:`reverse_mirror`): pointing the
+    nose at the target beyond the path while moving backwards drives the
+    offset away from the path at |u| / L, pointing it away from the path
+    brings the tail onto it at the same rate.
     Returns ``(p_t, p_t', s, L_s, Phi_s, |e_perp|)``.
     """
     p, dp, ddp = reference.p, reference.dp, reference.ddp
@@ -202,10 +235,10 @@ def along_track_point(
     qz = ez - s * tz
     qz_rate = -u * st + w * ct - dp[2] - s_rate * tz - s * dtz
     cap_rate = 0.0
+    qx, qy = ex - s * tx, ey - s * ty
+    qx_rate = u * cp * ct - v * sp + w * cp * st - dp[0] - s_rate * tx - s * dtx
+    qy_rate = u * sp * ct + v * cp + w * sp * st - dp[1] - s_rate * ty - s * dty
     if capture_min > 0.0 or cap_outer >= 0.0:
-        qx, qy = ex - s * tx, ey - s * ty
-        qx_rate = u * cp * ct - v * sp + w * cp * st - dp[0] - s_rate * tx - s * dtx
-        qy_rate = u * sp * ct + v * cp + w * sp * st - dp[1] - s_rate * ty - s * dty
         cross2 = qx * qx + qy * qy + qz * qz
         cross_cross_rate = qx * qx_rate + qy * qy_rate + qz * qz_rate
         if capture_min > 0.0:
@@ -222,7 +255,11 @@ def along_track_point(
     held = s > cap
     a = (cap if held else s) + lookahead
     a_rate = (cap_rate if held else s_rate) + lookahead_rate
-    target = (p[0] + a * tx, p[1] + a * ty, p[2] + a * tz)
-    velocity = (dp[0] + a_rate * tx + a * dtx, dp[1] + a_rate * ty + a * dty, dp[2] + a_rate * tz + a * dtz)
-    px, py, pz = ex - s * tx, ey - s * ty, ez - s * tz
-    return target, velocity, s, gain, drift, math.sqrt(px * px + py * py + pz * pz)
+    k = 1.0 - mirror
+    target = (p[0] + a * tx + k * qx, p[1] + a * ty + k * qy, p[2] + a * tz + k * qz)
+    velocity = (
+        dp[0] + a_rate * tx + a * dtx + k * qx_rate,
+        dp[1] + a_rate * ty + a * dty + k * qy_rate,
+        dp[2] + a_rate * tz + a * dtz + k * qz_rate,
+    )
+    return target, velocity, s, gain, drift, math.sqrt(qx * qx + qy * qy + qz * qz)

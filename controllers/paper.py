@@ -33,6 +33,7 @@ from .guidance import (
     lookahead_distance,
     reference_lead,
     reference_speed,
+    reverse_mirror,
     speed_scheduled_lookahead,
     target_point,
 )
@@ -235,6 +236,15 @@ class PaperParams:
         "reverses to wait for p_h only near the path (off it, backing off moves it away "
         "from the LOS target in front); [inf, inf]: off",
     )
+    reverse_los_band: float = param(
+        INF,
+        gt=0,
+        doc="'along-track', m/s: a vehicle backing up aims its nose away from the path, the LOS "
+        "target reflected across its line along the tangent (p_t - p = (a - s) t - c e_perp with "
+        "c = clip(1 + 2 u / band, -1, 1) for u < 0, u the measured surge), so that reversing closes the "
+        "cross-track error instead of growing it at about |u| / L (controllers/guidance.py, reverse_mirror; "
+        "docs/diagnosis.md, mode 19); inf: off (c = 1, the along-track law of mode 10)",
+    )
     surge_rendezvous_band: tuple = param(
         [INF, INF],
         kind="floats",
@@ -359,6 +369,12 @@ class PaperParams:
                 "[inf, inf] (off) unless guidance = 'along-track' with a finite surge_min and surge_min_scale "
                 "(the rendezvous speed is blended into that limit)",
             )
+        if math.isfinite(self.reverse_los_band) and self.guidance != "along-track":
+            raise ScenarioError(
+                f"{prefix}.reverse_los_band",
+                self.reverse_los_band,
+                "inf (off) unless guidance = 'along-track' (it reflects that guidance's cross-track aim)",
+            )
         if math.isfinite(self.pitch_limit) and not self.pitch_limit < math.pi / 2:
             raise ScenarioError(f"{prefix}.pitch_limit", self.pitch_limit, "0 < pitch_limit < pi/2, or inf (off)")
         if self.ell < 0.5 * self.lambda_z1**2:
@@ -434,6 +450,7 @@ class PaperKernel(NamedTuple):
     surge_min_scale: float  # 'along-track': the limit is surge_min clip(s / scale, 0, 1) (inf: surge_min)
     surge_min_band_inner: float  # 'along-track': ... times clip((outer - |e_perp|) / (outer - inner), 0, 1)
     surge_min_band_outer: float  # (inf: off)
+    reverse_los_band: float  # 'along-track': mirror the cross-track aim when u < 0 (inf: off)
     surge_rendezvous_inner: float  # 'along-track': ... blended into |p_h'| rho_e / a off the path
     surge_rendezvous_outer: float  # (inf: off)
     tc: float  # T_c (s)
@@ -511,6 +528,7 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         surge_min_scale=float(p.surge_min_scale),
         surge_min_band_inner=float(p.surge_min_band[0]),
         surge_min_band_outer=float(p.surge_min_band[1]),
+        reverse_los_band=float(p.reverse_los_band),
         surge_rendezvous_inner=float(p.surge_rendezvous_band[0]),
         surge_rendezvous_outer=float(p.surge_rendezvous_band[1]),
         tc=float(p.Tc),
@@ -622,6 +640,7 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
             p.capture_lookahead_min,
             p.along_track_cap_band[0],
             p.along_track_cap_band[1],
+            reverse_mirror(nu[0], p.reverse_los_band) if p.reverse_los_band < INF else 1.0,
         )
     else:
         target, target_velocity, speed = target_point(reference, look, look_rate)
