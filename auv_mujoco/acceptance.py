@@ -272,15 +272,36 @@ def run_envelope(
     return scenario, mc.rows(study.runs, study.summaries)
 
 
+INTERVAL_LEVEL = 0.95  # confidence level of the tier's intervals (envelope_intervals)
+
+
 def _num(x):
     return math.inf if x is None or x == "" else float(x)
+
+
+def _distance_settling(table) -> np.ndarray:
+    """Each run's distance settling time (inf: not settled, or stopped)."""
+    return np.array([_num(r["distance_to_reference.settling_time"]) if r["completed"] else math.inf for r in table])
+
+
+def envelope_intervals(table, Tc: float, level: float = INTERVAL_LEVEL) -> dict:
+    """criterion -> (low, high): the ``level`` confidence intervals of the tier's two statistical
+    criteria (:mod:`auv_mujoco.intervals`): the share within 0.1 m of p_h from 2 T_c on (Wilson) and
+    the median distance settling time (order statistics)."""
+    from .intervals import median_interval, wilson_interval
+
+    settle = _distance_settling(table)
+    return {
+        "|p - p_h| <= 0.1 m for all t >= 2 T_c": wilson_interval(int(np.sum(settle <= 2.0 * Tc)), len(settle), level),
+        "median distance settling time <= T_c": median_interval(settle, level),
+    }
 
 
 def judge_envelope(table, Tc: float) -> dict:
     """criterion -> (passed, measured value, target) over the tier's runs (issue 10, deliverable 3)."""
     n = len(table)
     stopped = [r for r in table if not r["completed"]]
-    settle = np.array([_num(r["distance_to_reference.settling_time"]) if r["completed"] else math.inf for r in table])
+    settle = _distance_settling(table)
     share = float(np.mean(settle <= 2.0 * Tc)) if n else 0.0
     median = float(np.median(settle)) if n else math.inf
     violations = sum(int(r["bound_violations"]) for r in table)
@@ -355,18 +376,37 @@ def envelope_boundary(table, scenario, Tc: float) -> list[dict]:
     return out
 
 
-def envelope_markdown(checks, boundary, n_runs, Tc, stopped_channels=None) -> str:
+def envelope_markdown(checks, boundary, n_runs, Tc, stopped_channels=None, intervals=None) -> str:
     def val(x):
         if isinstance(x, float):
             return "∞ (not settled)" if math.isinf(x) else f"{x:.3g}"
         return str(x)
 
-    lines = [f"| criterion ({n_runs} random starts) | target | measured | met |", "|---|---|---|---|"]
+    def percent(x):
+        return f"{100 * x:.1f} %"
+
+    intervals = intervals or {}
+    level = f"{100 * INTERVAL_LEVEL:g} % interval"
+    lines = [f"| criterion ({n_runs} random starts) | target | measured | {level} | met |", "|---|---|---|---|---|"]
     for name, (ok, value, target) in checks.items():
-        shown = f"{100 * value:.1f} %" if "share" in name or name.startswith("|p") else val(value)
+        is_share = "share" in name or name.startswith("|p")
+        shown = percent(value) if is_share else val(value)
         if name.startswith("reversing"):
             shown = f"max {100 * value:.2f} %"
-        lines.append(f"| {name} | {target} | {shown} | {'yes' if ok else '**no**'} |")
+        span = "–"
+        if name in intervals:
+            lo, hi = intervals[name]
+            span = f"{percent(lo)} – {percent(hi)}" if is_share else f"{val(lo)} – {val(hi)}"
+        lines.append(f"| {name} | {target} | {shown} | {span} | {'yes' if ok else '**no**'} |")
+    if intervals:
+        lines += [
+            "",
+            f"The {level}s are those of the quantity over the envelope's distribution of starts, of which "
+            f"these {n_runs} are a sample (`auv_mujoco/intervals.py`: Wilson's score interval for the share, "
+            "order statistics for the median): where a target lies inside its interval, this many runs cannot "
+            "tell whether the envelope meets it; where it lies outside, they can. The other criteria are worst "
+            "cases over the runs and carry no interval.",
+        ]
     lines += [
         "",
         f"Where the distance criterion (|p - p_h| <= 0.1 m for all t >= 2 T_c = {2 * Tc:g} s) is met, by the "

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
@@ -15,6 +16,11 @@ HELP = (
     "run the paper scenario (Delta = 0.1 and 3 random-Delta seeds), varied starts and the Monte-Carlo "
     "envelope tier, and check the acceptance criteria (auv_mujoco.acceptance)"
 )
+
+
+def _finite(x):
+    """x, or None where it is an infinite float (JSON has no inf)."""
+    return None if isinstance(x, float) and math.isinf(x) else x
 
 
 def add_arguments(p):
@@ -97,6 +103,7 @@ def main(args) -> int:
         )
         Tc = scenario.controller.params.Tc
         checks = acc.judge_envelope(table, Tc)
+        intervals = acc.envelope_intervals(table, Tc)
         boundary = acc.envelope_boundary(table, scenario, Tc)
         envelope_ok = all(ok for ok, _, _ in checks.values())
         draws = ", ".join(f"{k} ±{v:.3g}" for k, v in acc.ENVELOPE_DRAWS.items())
@@ -105,13 +112,24 @@ def main(args) -> int:
             "seed": args.mc_seed,
             "duration": duration,
             "Tc": Tc,
-            "checks": {k: {"passed": ok, "value": v, "target": t} for k, (ok, v, t) in checks.items()},
+            # JSON has no inf: null where a median or a bound is "not settled" / unbounded
+            "checks": {
+                k: {
+                    "passed": ok,
+                    "value": _finite(v),
+                    "target": t,
+                    "interval": [_finite(x) for x in intervals[k]] if k in intervals else None,
+                }
+                for k, (ok, v, t) in checks.items()
+            },
+            "interval_level": acc.INTERVAL_LEVEL,
             "boundary": boundary,
         }
         text += (
             f"\n\n## Monte-Carlo envelope tier\n\n{args.mc_runs} random starts (seed {args.mc_seed}; draws "
             f"{draws} about the paper's start, a random disturbance phase, Δ ~ U[0, 0.3] at every sample; "
-            f"{duration:g} s runs, T_c = {Tc:g} s):\n\n" + acc.envelope_markdown(checks, boundary, args.mc_runs, Tc)
+            f"{duration:g} s runs, T_c = {Tc:g} s):\n\n"
+            + acc.envelope_markdown(checks, boundary, args.mc_runs, Tc, intervals=intervals)
         )
     if args.out:
         header = (
