@@ -13,6 +13,7 @@ from test_batch import TRACKING
 from auv_mujoco import cli, sweep
 from auv_mujoco import montecarlo as mc
 from auv_mujoco.errors import ScenarioError
+from auv_mujoco.intervals import wilson_interval
 from auv_mujoco.scenario import load_scenario
 
 
@@ -226,6 +227,8 @@ def test_pt_study_shares_match_its_csv(tmp_path):
             settled += ok
         assert entry["runs"] == len(mine) == 3
         assert entry["settled_within_tc"] == pytest.approx(settled / 3, abs=0)
+        low, high = entry["settled_within_tc_interval"]  # Wilson's, checked in tests/test_intervals.py
+        assert low <= settled / 3 <= high and (low, high) == pytest.approx(wilson_interval(settled, 3), abs=0)
         assert 0.0 <= entry["settled_within_2tc"] <= 1.0 and entry["settled_within_2tc"] >= entry["settled_within_tc"]
 
 

@@ -31,6 +31,7 @@ import numpy as np
 from ..atomic import folder
 from ..errors import EXIT_OK, ScenarioError
 from ..feasibility import settling_estimates
+from ..intervals import wilson_interval
 from ..params import to_table
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 from ._study import add_study_arguments, batch_options, check_study_args, scenario_name, study_out
@@ -73,6 +74,8 @@ def settling_table(table, tcs) -> list[dict]:
             "runs": n,
             "completed": sum(r["completed"] for r in rows),
             "settled_within_tc": float(np.mean(ts <= tc)) if n else None,
+            # over the draws' distribution (auv_mujoco/intervals.py, Wilson)
+            "settled_within_tc_interval": list(wilson_interval(int(np.sum(ts <= tc)), n)) if n else None,
             "settled_within_2tc": float(np.mean(ts <= 2 * tc)) if n else None,
             "never_settled_or_failed": float(np.mean(~np.isfinite(ts))) if n else None,
         }
@@ -101,18 +104,29 @@ def markdown(table_rows, title, note) -> str:
         "",
         note,
         "",
-        "| T_c (s) | runs | completed | settled within T_c | rho | theta | phi | within 2 T_c "
+        "| T_c (s) | runs | completed | settled within T_c | 95 % interval | rho | theta | phi | within 2 T_c "
         "| settling p50 (s) | p90 | p95 | max | p50 / T_c | feasible within T_c |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for e in table_rows:
+        span = e.get("settled_within_tc_interval")
+        span = "-" if span is None else f"{pct(span[0])} – {pct(span[1])}"
         lines.append(
-            f"| {e['Tc']:g} | {e['runs']} | {e['completed']} | {pct(e['settled_within_tc'])} "
+            f"| {e['Tc']:g} | {e['runs']} | {e['completed']} | {pct(e['settled_within_tc'])} | {span} "
             f"| {pct(e['within_tc.rho'])} | {pct(e['within_tc.theta'])} | {pct(e['within_tc.phi'])} "
             f"| {pct(e['settled_within_2tc'])} | {num(e['settling_p50'])} | {num(e['settling_p90'])} "
             f"| {num(e['settling_p95'])} | {num(e['settling_max'])} | {num(e['settling_p50_over_tc'])} "
             f"| {pct(e.get('feasible_within_tc'))} |"
         )
+    runs = sorted({e["runs"] for e in table_rows if e["runs"]})
+    if runs:
+        floor = ", ".join(f"{100 * wilson_interval(n, n)[0]:.1f} % ({n} runs)" for n in runs)
+        lines += [
+            "",
+            "The 95 % interval is Wilson's score interval for the share settled within T_c over the draws' "
+            "distribution (`auv_mujoco/intervals.py`); even every run settling would bound it below by "
+            f"only {floor}, so a share of at least 99 % can be confirmed only on more draws.",
+        ]
     return "\n".join(lines) + "\n"
 
 
