@@ -61,21 +61,17 @@ def median_ranks(n: int, level: float = 0.95) -> tuple[int, int] | None:
     _z(level)  # validates the level
     if n <= 0:
         return None
-    # cumulative Binomial(n, 1/2) from the exact integer counts (no floating sums of tiny terms)
-    counts = [math.comb(n, i) for i in range(n + 1)]
-    total = 2**n
+    # P(B <= j - 1) term by term, the terms from log-gamma (2^-n underflows harmlessly to 0 for large n;
+    # exact integer counts would cost O(n^2) bits for the 10^5 runs a large study may have)
+    log_total = n * math.log(2.0)
+    lgamma_n = math.lgamma(n + 1)
     best = None
-    tail = 0  # sum of counts[0 .. j-2]: P(B <= j - 2) * 2^n
-    for j in range(1, n // 2 + 2):
-        if j >= 2:
-            tail += counts[j - 2]
-        k = n + 1 - j
-        if k < j:
-            break
-        # P(j <= B <= k - 1) = 1 - P(B <= j - 1) - P(B >= k) = 1 - 2 P(B <= j - 1)
-        below = tail + counts[j - 1]
-        if (total - 2 * below) / total >= level:
-            best = (j, k)
+    below = 0.0  # P(B <= j - 1)
+    for j in range(1, (n + 1) // 2 + 1):
+        below += math.exp(lgamma_n - math.lgamma(j) - math.lgamma(n - j + 2) - log_total)  # P(B = j - 1)
+        # P(j <= B <= n - j) = 1 - 2 P(B <= j - 1), by the symmetry of Binomial(n, 1/2)
+        if 1.0 - 2.0 * below >= level:
+            best = (j, n + 1 - j)
         else:
             break
     return best
