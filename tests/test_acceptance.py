@@ -132,3 +132,13 @@ def test_envelope_tier_small_n_never_stops():
     checks = judge_envelope(table, scenario.controller.params.Tc)
     assert checks["no run stops"][0], [r["failure.reason"] for r in table if not r["completed"]]
     assert checks["no bound violation"][0]
+
+
+def test_acceptance_json_writes_null_for_a_median_that_never_settles(run_cli):
+    # 2 s envelope runs: no start comes within 0.1 m of p_h, so the tier's median settling time (and the
+    # upper end of its interval) is infinite; JSON has no inf, and allow_nan=False used to raise here
+    proc = run_cli("acceptance", "--per-reference", "1", "--mc-runs", "3", "--mc-duration", "2", "--json", timeout=300)
+    assert proc.returncode == 3, proc.stderr  # a criterion fails: exit 3, not a traceback
+    assert "Traceback" not in proc.stderr
+    median = json.loads(proc.stdout)["envelope"]["checks"]["median distance settling time <= T_c"]
+    assert median["passed"] is False and median["value"] is None and median["interval"] == [None, None]
