@@ -173,6 +173,20 @@ def _state_at(t, eta0, nu):
     return (x, y, z, th, ps)
 
 
+def along_track_in_time(ref, eta0, nu, options, t0=3.0, L=0.6, L_rate=-0.05):
+    """dt -> along_track_point(...) at t0 + dt, the vehicle moved from eta0 by Eq. (4) at the constant nu
+    (:func:`_state_at`) and the lookahead L + L' dt: the samples of a central difference in time.
+    ``options``: along_track_point's arguments after the lookahead rate (cap, slope, ...)."""
+
+    def at(dt):
+        eta = _state_at(dt, eta0, nu) if dt > 0 else eta0
+        if dt < 0:
+            eta = _state_at(-dt, eta0, tuple(-x for x in nu))
+        return along_track_point(ref.sample(t0 + dt), eta, nu, L + L_rate * dt, L_rate, *options)
+
+    return at
+
+
 @pytest.mark.parametrize(
     "cap, slope, capture, band",
     [
@@ -192,15 +206,8 @@ def test_along_track_rates_match_finite_differences(cap, slope, capture, band, n
     # near: |e_perp| ~ 0.8 m ~ L, where the capture lookahead's exp(-|e_perp|^2 / L^2) varies most
     eta0 = (1.6, 10.5, 10.5, 0.2, 0.7) if near else (3.0, 8.0, 12.0, 0.2, 0.7)
     nu = (1.1, -0.2, 0.15, 0.3, -0.4)
-    t0, h = 3.0, 1e-3
-    L, L_rate = 0.6, -0.05
-
-    def at(dt):
-        eta = _state_at(dt, eta0, nu) if dt > 0 else eta0
-        if dt < 0:
-            eta = _state_at(-dt, eta0, tuple(-x for x in nu))
-        return along_track_point(ref.sample(t0 + dt), eta, nu, L + L_rate * dt, L_rate, cap, slope, capture, *band)
-
+    h = 1e-3
+    at = along_track_in_time(ref, eta0, nu, (cap, slope, capture, *band))
     _, velocity0, _, gain0, drift0, _ = at(0.0)
     plus, minus = at(h), at(-h)
     s_rate_fd = (plus[2] - minus[2]) / (2 * h)

@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 import pytest
-from test_never_stop import _state_at
+from test_never_stop import along_track_in_time
 
 from auv_mujoco.controllers.guidance import along_track_point, reverse_mirror
 from auv_mujoco.errors import ScenarioError
@@ -70,16 +70,9 @@ def test_the_aim_is_reflected_across_the_vehicles_line_along_the_tangent(c):
 def test_the_mirrored_targets_rate_matches_finite_differences(c, near):
     ref = load_scenario("paper").reference
     eta0 = (1.6, 10.5, 10.5, 0.2, 0.7) if near else (3.0, 8.0, 12.0, 0.2, 0.7)
-    nu = (-0.6, -0.2, 0.15, 0.3, -0.4)
-    t0, h = 3.0, 1e-3
-    L, L_rate = 0.6, -0.05
-
-    def at(dt):
-        eta = _state_at(dt, eta0, nu) if dt > 0 else eta0
-        if dt < 0:
-            eta = _state_at(-dt, eta0, tuple(-x for x in nu))
-        return along_track_point(ref.sample(t0 + dt), eta, nu, L + L_rate * dt, L_rate, 2.0, 0.25, 0.5, 0.5, 1.5, c)
-
+    nu = (-0.6, -0.2, 0.15, 0.3, -0.4)  # backing up
+    h = 1e-3
+    at = along_track_in_time(ref, eta0, nu, (2.0, 0.25, 0.5, 0.5, 1.5, c))
     velocity = at(0.0)[1]
     plus, minus = at(h), at(-h)
     for k in range(3):

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import math
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
 from ..atomic import check_output_file, write_text
 from ..errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
+from ..metrics import json_float
 from ._common import ProgressBar, print_json
 from ._study import check_seed
 
@@ -16,11 +16,6 @@ HELP = (
     "run the paper scenario (Delta = 0.1 and 3 random-Delta seeds), varied starts and the Monte-Carlo "
     "envelope tier, and check the acceptance criteria (auv_mujoco.acceptance)"
 )
-
-
-def _finite(x):
-    """x, or None where it is an infinite float (JSON has no inf)."""
-    return None if isinstance(x, float) and math.isinf(x) else x
 
 
 def add_arguments(p):
@@ -116,9 +111,9 @@ def main(args) -> int:
             "checks": {
                 k: {
                     "passed": ok,
-                    "value": _finite(v),
+                    "value": json_float(v) if isinstance(v, float) else v,
                     "target": t,
-                    "interval": [_finite(x) for x in intervals[k]] if k in intervals else None,
+                    "interval": [json_float(x) for x in intervals[k]] if k in intervals else None,
                 }
                 for k, (ok, v, t) in checks.items()
             },
