@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .intervals import DEFAULT_LEVEL
 from .scenario import load_scenario
 from .simulation import simulate
 
@@ -272,7 +273,7 @@ def run_envelope(
     return scenario, mc.rows(study.runs, study.summaries)
 
 
-INTERVAL_LEVEL = 0.95  # confidence level of the tier's intervals (envelope_intervals)
+INTERVAL_LEVEL = DEFAULT_LEVEL  # confidence level of the tier's intervals (envelope_intervals)
 
 
 def _num(x):

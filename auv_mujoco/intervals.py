@@ -30,6 +30,8 @@ from statistics import NormalDist
 
 import numpy as np
 
+DEFAULT_LEVEL = 0.95  # the level every study reports its intervals at
+
 
 def _z(level: float) -> float:
     if not 0.0 < level < 1.0:
@@ -37,7 +39,7 @@ def _z(level: float) -> float:
     return NormalDist().inv_cdf(0.5 + level / 2.0)
 
 
-def wilson_interval(successes: int, n: int, level: float = 0.95) -> tuple[float, float]:
+def wilson_interval(successes: int, n: int, level: float = DEFAULT_LEVEL) -> tuple[float, float]:
     """(low, high) of the Wilson score interval for ``successes`` of ``n``; (0, 1) for n = 0."""
     if n <= 0:
         return 0.0, 1.0
@@ -54,7 +56,7 @@ def wilson_interval(successes: int, n: int, level: float = 0.95) -> tuple[float,
     return low, high
 
 
-def median_ranks(n: int, level: float = 0.95) -> tuple[int, int] | None:
+def median_ranks(n: int, level: float = DEFAULT_LEVEL) -> tuple[int, int] | None:
     """The 1-based ranks (j, k), j + k = n + 1, of the narrowest symmetric order-statistic interval for the
     median with coverage P(j <= B <= n - j), B ~ Binomial(n, 1/2), at least ``level``; None if even
     [X_(1), X_(n)] (coverage 1 - 2^(1 - n)) falls short."""
@@ -77,7 +79,7 @@ def median_ranks(n: int, level: float = 0.95) -> tuple[int, int] | None:
     return best
 
 
-def median_interval(values, level: float = 0.95) -> tuple[float, float]:
+def median_interval(values, level: float = DEFAULT_LEVEL) -> tuple[float, float]:
     """(low, high) bounds on the median of the distribution ``values`` are drawn from (inf allowed);
     (-inf, inf) if there are too few values for ``level``."""
     x = np.sort(np.asarray(values, float))

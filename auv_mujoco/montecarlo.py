@@ -41,6 +41,8 @@ import numpy as np
 
 from .batch import RunSet, simulate_batch
 from .errors import ScenarioError
+from .intervals import DEFAULT_LEVEL, median_interval, wilson_interval
+from .metrics import json_float
 from .params import from_table, param
 
 DEFAULT_CHUNK = 500
@@ -383,9 +385,12 @@ def numeric_columns(table: list[dict], exclude=()) -> list[str]:
 
 
 def statistics(table: list[dict], exclude=()) -> dict:
-    """Success rate, failures, and per metric (over the completed runs, nulls
-    left out): count, mean, std (ddof 1), min, percentiles, max, and the run
-    that holds the max; plus the worst completed run (``WORST_KEY``)."""
+    """Success rate (with its Wilson interval), failures, and per metric (over
+    the completed runs, nulls left out): count, mean, std (ddof 1), min,
+    percentiles, max, the run that holds the max, and an order-statistic
+    interval for the median; plus the worst completed run (``WORST_KEY``).
+    The intervals (level ``interval_level``) bound the quantity over the
+    distribution the runs are drawn from (:mod:`auv_mujoco.intervals`)."""
     n = len(table)
     completed = [r for r in table if r["completed"]]
     by_channel = {}
@@ -409,6 +414,8 @@ def statistics(table: list[dict], exclude=()) -> dict:
         }
         entry.update({f"p{q}": float(np.percentile(x, q)) for q in PERCENTILES})
         entry.update({"max": float(x.max()), "max_run": int(pairs[imax][1])})
+        # the median of the distribution the runs sample, not of these runs: null if too few runs
+        entry["p50_interval"] = [json_float(b) for b in median_interval(x, DEFAULT_LEVEL)]
         metrics[c] = entry
     worst = None
     cand = [r for r in completed if r.get(WORST_KEY) is not None]
@@ -424,6 +431,9 @@ def statistics(table: list[dict], exclude=()) -> dict:
         "runs": n,
         "completed": len(completed),
         "success_rate": len(completed) / n if n else None,
+        # Wilson's interval for the probability that a start of the study's distribution completes
+        "success_interval": list(wilson_interval(len(completed), n, DEFAULT_LEVEL)) if n else None,
+        "interval_level": DEFAULT_LEVEL,
         "failures_by_channel": by_channel,
         "failure_time": (
             {"min": float(min(fail_times)), "median": float(np.median(fail_times)), "max": float(max(fail_times))}
@@ -443,11 +453,26 @@ def _fmt(x):
     return f"{x:.4g}"
 
 
+def _range(bounds) -> str:
+    """'low – high' of an interval; '-' where it is missing or unbounded (too few runs)."""
+    if not bounds or any(b is None for b in bounds):
+        return "-"
+    return f"{_fmt(bounds[0])} – {_fmt(bounds[1])}"
+
+
+def _interval_note(stats: dict) -> str:
+    bounds = stats.get("success_interval")
+    if not bounds:
+        return ""
+    level = 100 * stats.get("interval_level", DEFAULT_LEVEL)
+    return f"; {level:g} % interval {100 * bounds[0]:.1f} – {100 * bounds[1]:.1f} %"
+
+
 def markdown(stats: dict, title: str) -> str:
     lines = [f"# {title}", ""]
     lines.append(
         f"- runs: {stats['runs']}; completed: {stats['completed']} "
-        f"(success rate {100 * (stats['success_rate'] or 0):.1f} %)"
+        f"(success rate {100 * (stats['success_rate'] or 0):.1f} %{_interval_note(stats)})"
     )
     if stats["failures_by_channel"]:
         fails = ", ".join(f"{ch}: {k}" for ch, k in sorted(stats["failures_by_channel"].items()))
@@ -465,17 +490,23 @@ def markdown(stats: dict, title: str) -> str:
     lines.append("")
     lines.append("Statistics over the completed runs (a metric that is null for a run is left out of its count).")
     lines.append("")
-    head = ["metric", "n", "mean", "std", "min"] + [f"p{q}" for q in PERCENTILES] + ["max", "max run"]
+    level = f"{100 * stats.get('interval_level', DEFAULT_LEVEL):g} %"
+    lines.append(f"The p50 interval bounds the median of the distribution the runs sample ({level}; order statistics).")
+    lines.append("")
+    head = (
+        ["metric", "n", "mean", "std", "min"]
+        + [f"p{q}" for q in PERCENTILES]
+        + [f"p50 {level} interval", "max", "max run"]
+    )
     lines.append("| " + " | ".join(head) + " |")
     lines.append("|" + "---|" * len(head))
     for name, m in stats["metrics"].items():
         if not m.get("count"):
             lines.append(f"| {name} | 0 |" + " - |" * (len(head) - 2))
             continue
-        vals = (
-            [m["count"], m["mean"], m["std"], m["min"]] + [m[f"p{q}"] for q in PERCENTILES] + [m["max"], m["max_run"]]
-        )
-        lines.append(f"| {name} | " + " | ".join(_fmt(v) for v in vals) + " |")
+        vals = [m["count"], m["mean"], m["std"], m["min"]] + [m[f"p{q}"] for q in PERCENTILES]
+        cells = [_fmt(v) for v in vals] + [_range(m.get("p50_interval"))] + [_fmt(m["max"]), _fmt(m["max_run"])]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

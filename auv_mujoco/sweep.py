@@ -30,6 +30,7 @@ import numpy as np
 from . import montecarlo as mc
 from .batch import RunSet
 from .errors import ScenarioError
+from .intervals import DEFAULT_LEVEL
 
 
 @dataclass(frozen=True)
@@ -144,15 +145,26 @@ def statistics(result: SweepResult) -> dict:
     return out
 
 
+def _success_bounds(point: dict) -> str:
+    bounds = point.get("success_interval")
+    return f" ({100 * bounds[0]:.0f}–{100 * bounds[1]:.0f})" if bounds else ""
+
+
 def markdown(stats: dict, title: str) -> str:
     keys = list(stats["axes"])
-    lines = [f"# {title}", "", "One row per grid point; means (and p95) over the completed runs of that point.", ""]
+    lines = [
+        f"# {title}",
+        "",
+        "One row per grid point; means (and p95) over the completed runs of that point; "
+        f"success is the share of its runs that complete (in brackets its {100 * DEFAULT_LEVEL:g} % Wilson interval, %).",
+        "",
+    ]
     head = keys + ["runs", "success"] + [f"{h} mean (p95)" for h in HEADLINE]
     lines.append("| " + " | ".join(head) + " |")
     lines.append("|" + "---|" * len(head))
     for pt in stats["points"]:
         cells = [mc._cell(pt["values"][k]) for k in keys]
-        cells += [str(pt["runs"]), f"{100 * (pt['success_rate'] or 0):.1f} %"]
+        cells += [str(pt["runs"]), f"{100 * (pt['success_rate'] or 0):.1f} %{_success_bounds(pt)}"]
         for h in HEADLINE:
             m = pt["metrics"].get(h, {})
             cells.append(f"{mc._fmt(m.get('mean'))} ({mc._fmt(m.get('p95'))})" if m.get("count") else "-")

@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# Regenerate every generated document and figure of the repository (≈ 30 min on 2 cores: the 1000-start
+# Regenerate every generated document and figure of the repository (≈ 6–7 min on 2 cores: the 1000-start
 # acceptance tier, hinf and triggers take most of it).
 # Run from the repository root with the package installed.
 set -euo pipefail
 auv-track repairs --varied 6 --envelope 100 --figures renders/diagnosis --out docs/repairs.md > /dev/null
 auv-track acceptance --mc-runs 1000 --out docs/acceptance.md > /dev/null || true   # exit 3 if a criterion fails; the table says which
 auv-track reproduce --out results/study --no-progress > /dev/null
-auv-track pt-study --runs 200 --out results/pt-study --no-progress > /dev/null
+auv-track pt-study --runs 1000 --out results/pt-study --no-progress > /dev/null
 cp results/pt-study/pt_study.png renders/pt_study.png
 cp results/pt-study/pt_study.md docs/pt-study.md
 # the default run's printed summary, for the README's run block (docs/update_readme.py reads docs/ only)

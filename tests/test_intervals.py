@@ -116,3 +116,16 @@ def test_the_envelope_tier_reports_both_intervals():
     text = envelope_markdown(judge_envelope(table, 5.0), [], len(table), 5.0, intervals=intervals)
     assert "95 % interval" in text and f"{100 * low:.1f}" not in text  # the median's ends are in seconds
     assert f"{low:.3g} – {high:.3g}" in text
+
+
+@pytest.mark.parametrize("n", [100, 200, 500, 1000, 1500, 5000])
+def test_pt_study_names_the_fewest_settled_draws_that_confirm_99_percent(n):
+    """Wilson's lower end reaches p0 exactly where the score statistic at p0 does:
+    k/n - p0 >= z sqrt(p0 (1 - p0) / n), so the fewest k is the ceiling of that bound (None beyond n)."""
+    from auv_mujoco.commands.pt_study import _confirmation, fewest_to_confirm
+
+    bound = n * (0.99 + Z95 * math.sqrt(0.99 * 0.01 / n))
+    expected = math.ceil(bound - 1e-9) if bound <= n else None
+    assert fewest_to_confirm(n) == expected
+    text = _confirmation(n)
+    assert (f"at least {expected} of them settle" in text) if expected else ("only on more draws" in text)

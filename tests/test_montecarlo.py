@@ -245,3 +245,77 @@ def test_sweep_with_one_run_per_point_is_auv_track_run_of_each_point():
         assert {k: v for k, v in got.items() if k != "wall_time_s"} == {
             k: v for k, v in expected.items() if k != "wall_time_s"
         }
+
+
+def test_statistics_carry_intervals_for_the_success_rate_and_each_median():
+    """The success rate's interval is Wilson's (the roots of the score equation, solved here as a
+    quadratic in p) and each median's is the order-statistic pair whose ranks exact binomial sums
+    give; both reach summary.md.  40 constructed runs, 34 complete."""
+    import math
+
+    rng = np.random.default_rng(3)
+    values = rng.exponential(2.0, 40)
+    table = [
+        {
+            "run": i,
+            "seed": i,
+            "completed": i % 6 != 5,
+            "failure.channel": None if i % 6 != 5 else "q",
+            "failure.time": None if i % 6 != 5 else 1.0,
+            mc.WORST_KEY: float(values[i]),
+            "settling": float(values[i]),
+        }
+        for i in range(40)
+    ]
+    stats = mc.statistics(table)
+    n, k = 40, sum(r["completed"] for r in table)
+    assert k == 34
+    # (k/n - p)^2 = z^2 p (1 - p) / n  <=>  (1 + z^2/n) p^2 - (2 k/n + z^2/n) p + (k/n)^2 = 0
+    z = 1.959963984540054
+    roots = np.sort(np.roots([1 + z * z / n, -(2 * k / n + z * z / n), (k / n) ** 2]).real)
+    np.testing.assert_allclose(stats["success_interval"], roots, rtol=1e-9)
+    assert stats["interval_level"] == 0.95
+    # the narrowest ranks (j, m + 1 - j) with P(j <= B <= m - j) >= 0.95, B ~ Binomial(m, 1/2), m = 34 completed
+    x = np.sort([r["settling"] for r in table if r["completed"]])
+    m = len(x)
+    cover = {j: sum(math.comb(m, b) for b in range(j, m - j + 1)) / 2**m for j in range(1, m // 2 + 1)}
+    j = max(j for j, c in cover.items() if c >= 0.95)
+    assert stats["metrics"]["settling"]["p50_interval"] == [x[j - 1], x[m - j]]
+    assert x[j - 1] <= stats["metrics"]["settling"]["p50"] <= x[m - j]
+    md = mc.markdown(stats, "t")
+    lo, hi = (100 * b for b in roots)
+    assert f"95 % interval {lo:.1f} – {hi:.1f} %" in md
+    assert f"{mc._fmt(x[j - 1])} – {mc._fmt(x[m - j])}" in md
+
+
+def test_statistics_of_too_few_runs_give_no_median_interval():
+    """Five runs cannot bound a median at 95 % (coverage of [min, max] is 1 - 2^-4): null, '-' in the table."""
+    table = [
+        {"run": i, "seed": i, "completed": True, "failure.channel": None, "failure.time": None, "x": float(i)}
+        for i in range(5)
+    ]
+    stats = mc.statistics(table)
+    assert stats["metrics"]["x"]["p50_interval"] == [None, None]
+    assert stats["success_interval"][1] == 1.0
+    json.dumps(stats, allow_nan=False)  # what save_outputs writes
+    row = next(line for line in mc.markdown(stats, "t").splitlines() if line.startswith("| x |"))
+    assert row.split(" | ")[10] == "-"
+
+
+def test_sweep_table_brackets_each_points_success_interval():
+    """A point with 9 of 10 runs complete reads '90.0 % (60–98)': Wilson's 95 % interval, in whole %."""
+    table = [
+        {
+            "run": i,
+            "seed": i,
+            "completed": i != 3,
+            "failure.channel": "q" if i == 3 else None,
+            "failure.time": 1.0 if i == 3 else None,
+        }
+        for i in range(10)
+    ]
+    point = {"values": {"controller.Tc": 5.0}, **mc.statistics(table)}
+    md = sweep.markdown({"axes": {"controller.Tc": [5.0]}, "points": [point]}, "t")
+    lo, hi = wilson_interval(9, 10)
+    assert (round(100 * lo), round(100 * hi)) == (60, 98)  # 0.5958 and 0.9821, from the closed form
+    assert "| 5.0 | 10 | 90.0 % (60–98) |" in md

@@ -51,7 +51,9 @@ def add_arguments(p):
         metavar="LIST",
         help="TOML list of predefined times T_c (s) to test (default [2, 5, 10])",
     )
-    add_study_arguments(p, 200, "random initial conditions per T_c (default 200)")
+    # 1000: every draw settling then bounds the share below by 99.6 %, so a 99 % claim can be confirmed
+    # (at 200 draws even 200 of 200 bound it only by 98.1 %)
+    add_study_arguments(p, 1000, "random initial conditions per T_c (default 1000, enough to confirm 99 %%)")
 
 
 def run_settling(row) -> float:
@@ -120,14 +122,31 @@ def markdown(table_rows, title, note) -> str:
         )
     runs = sorted({e["runs"] for e in table_rows if e["runs"]})
     if runs:
-        floor = ", ".join(f"{100 * wilson_interval(n, n)[0]:.1f} % ({n} runs)" for n in runs)
         lines += [
             "",
             "The 95 % interval is Wilson's score interval for the share settled within T_c over the draws' "
-            "distribution (`auv_mujoco/intervals.py`); even every run settling would bound it below by "
-            f"only {floor}, so a share of at least 99 % can be confirmed only on more draws.",
+            "distribution (`auv_mujoco/intervals.py`); " + "; ".join(_confirmation(n) for n in runs) + ".",
         ]
     return "\n".join(lines) + "\n"
+
+
+def fewest_to_confirm(n: int, share: float = 0.99) -> int | None:
+    """The fewest of ``n`` draws settling whose Wilson interval lies at or above ``share``; None if even n of n
+    does not (the lower end grows with the count, so the first count that reaches it is the answer)."""
+    return next((k for k in range(n + 1) if wilson_interval(k, n)[0] >= share), None)
+
+
+def _confirmation(n: int) -> str:
+    k = fewest_to_confirm(n)
+    if k is None:
+        return (
+            f"with {n} draws even every run settling would bound it below by only "
+            f"{100 * wilson_interval(n, n)[0]:.1f} %, so a share of at least 99 % can be confirmed only on more draws"
+        )
+    return (
+        f"with {n} draws a share of at least 99 % is confirmed (the interval's lower end at 99 % or above) "
+        f"where at least {k} of them settle"
+    )
 
 
 def figure(path, table, tcs, table_rows, duration, title):
