@@ -425,7 +425,8 @@ def envelope_markdown(checks, boundary, n_runs, Tc, stopped_channels=None, inter
 def paper_baseline_check(extra_overrides=()) -> tuple[dict, dict, dict]:
     """The paper scenario with the default and with the earlier default; criterion -> (passed, ours, earlier)."""
     new = simulate(load_scenario("paper", list(extra_overrides))).summary()
-    old = simulate(load_scenario("paper", list(EARLIER_DEFAULT) + list(extra_overrides))).summary()
+    # the pins last: the user's --set reaches both runs, but never moves the earlier default's own options
+    old = simulate(load_scenario("paper", list(extra_overrides) + list(EARLIER_DEFAULT))).summary()
     checks = {}
     for key in ("rho", "theta", "phi"):
         a, b = new["mean_abs_error"][key], old["mean_abs_error"][key]

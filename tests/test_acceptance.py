@@ -142,3 +142,21 @@ def test_acceptance_json_writes_null_for_a_median_that_never_settles(run_cli):
     assert "Traceback" not in proc.stderr
     median = json.loads(proc.stdout)["envelope"]["checks"]["median distance settling time <= T_c"]
     assert median["passed"] is False and median["value"] is None and median["interval"] == [None, None]
+
+
+def test_a_set_on_a_pinned_key_moves_the_default_and_not_the_earlier_default():
+    """`acceptance --set controller.ell=1.5` changes the default's paper run but not the earlier default's,
+    which pins ell = 1 (before the fix the pins came first and the user's value replaced them); a key the
+    earlier default does not pin (the actuator limits) reaches both."""
+    from auv_mujoco.acceptance import EARLIER_DEFAULT, paper_baseline_check
+
+    assert dict(EARLIER_DEFAULT)["controller.ell"] == 1.0
+    _, new, old = paper_baseline_check([("controller.ell", 1.5)])
+    _, base_new, base_old = paper_baseline_check()
+    assert old["mean_abs_error"] == base_old["mean_abs_error"]  # the same run, to the bit
+    assert new["mean_abs_error"] != base_new["mean_abs_error"]
+    limits = [("actuators.limits", [150.0, 240.0, 240.0])]
+    _, _, old_limited = paper_baseline_check(limits)
+    expected = simulate(load_scenario("paper", limits + list(EARLIER_DEFAULT))).summary()
+    assert old_limited["mean_abs_error"] == expected["mean_abs_error"]
+    assert old_limited["mean_abs_error"] != base_old["mean_abs_error"]

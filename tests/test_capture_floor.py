@@ -60,9 +60,13 @@ AHEAD = [
     ("simulation.duration", 14.0),
 ]
 OFF = [("controller.reverse_ramp", math.inf)]
-# the turn window of mode 14 (later than this start's measurement) changes how this start approaches: off, so
-# that the two runs differ by reverse_ramp alone
-AHEAD += [("controller.turn_window", [math.inf, math.inf])]
+# the turn window of mode 14 and the shorter lookahead base of mode 20 (later than this start's measurement)
+# change how this start approaches: off / as measured, so that the two runs differ by reverse_ramp alone
+AHEAD += [
+    ("controller.turn_window", [math.inf, math.inf]),
+    ("controller.lookahead", 0.2),
+    ("controller.lookahead_final", 0.2),
+]
 
 
 @pytest.fixture(scope="module")

@@ -105,8 +105,14 @@ def test_backing_up_with_the_nose_on_the_aim(c, grows):
 
 
 # pt-study draw 16 (`auv-track pt-study`, seed 0), rounded: 2.6 m ahead of p_h, nearly on the path; the target
-# behind the cap turns it 1 rad off the tangent, and it then backs up along that heading for 4 s.
-AHEAD = [("initial.eta", [2.616, 9.787, 10.381, 0.086, -0.317]), ("disturbance.phase", 23.9)]
+# behind the cap turns it 1 rad off the tangent, and it then backs up along that heading for 4 s.  Measured with
+# the lookahead base before mode 20 (0.2 m), with which its backing-up offset is the largest of the first 5 s.
+AHEAD = [
+    ("initial.eta", [2.616, 9.787, 10.381, 0.086, -0.317]),
+    ("disturbance.phase", 23.9),
+    ("controller.lookahead", 0.2),
+    ("controller.lookahead_final", 0.2),
+]
 
 
 @pytest.fixture(scope="module")
