@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .intervals import DEFAULT_LEVEL
+from .intervals import DEFAULT_LEVEL, median_interval, wilson_interval
 from .scenario import load_scenario
 from .simulation import simulate
 
@@ -289,8 +289,6 @@ def envelope_intervals(table, Tc: float, level: float = INTERVAL_LEVEL) -> dict:
     """criterion -> (low, high): the ``level`` confidence intervals of the tier's two statistical
     criteria (:mod:`auv_mujoco.intervals`): the share within 0.1 m of p_h from 2 T_c on (Wilson) and
     the median distance settling time (order statistics)."""
-    from .intervals import median_interval, wilson_interval
-
     settle = _distance_settling(table)
     return {
         "|p - p_h| <= 0.1 m for all t >= 2 T_c": wilson_interval(int(np.sum(settle <= 2.0 * Tc)), len(settle), level),

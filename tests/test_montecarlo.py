@@ -9,6 +9,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 from test_batch import TRACKING
+from test_intervals import Z95
 
 from auv_mujoco import cli, sweep
 from auv_mujoco import montecarlo as mc
@@ -271,7 +272,7 @@ def test_statistics_carry_intervals_for_the_success_rate_and_each_median():
     n, k = 40, sum(r["completed"] for r in table)
     assert k == 34
     # (k/n - p)^2 = z^2 p (1 - p) / n  <=>  (1 + z^2/n) p^2 - (2 k/n + z^2/n) p + (k/n)^2 = 0
-    z = 1.959963984540054
+    z = Z95
     roots = np.sort(np.roots([1 + z * z / n, -(2 * k / n + z * z / n), (k / n) ** 2]).real)
     np.testing.assert_allclose(stats["success_interval"], roots, rtol=1e-9)
     assert stats["interval_level"] == 0.95

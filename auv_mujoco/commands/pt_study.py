@@ -31,7 +31,7 @@ import numpy as np
 from ..atomic import folder
 from ..errors import EXIT_OK, ScenarioError
 from ..feasibility import settling_estimates
-from ..intervals import wilson_interval
+from ..intervals import DEFAULT_LEVEL, wilson_interval
 from ..params import to_table
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 from ._study import add_study_arguments, batch_options, check_study_args, scenario_name, study_out
@@ -95,6 +95,8 @@ def settling_table(table, tcs) -> list[dict]:
 
 
 def markdown(table_rows, title, note) -> str:
+    level = f"{100 * DEFAULT_LEVEL:g} % interval"  # the level settling_table's intervals are at
+
     def pct(x):
         return "-" if x is None else f"{100 * x:.1f} %"
 
@@ -106,7 +108,7 @@ def markdown(table_rows, title, note) -> str:
         "",
         note,
         "",
-        "| T_c (s) | runs | completed | settled within T_c | 95 % interval | rho | theta | phi | within 2 T_c "
+        f"| T_c (s) | runs | completed | settled within T_c | {level} | rho | theta | phi | within 2 T_c "
         "| settling p50 (s) | p90 | p95 | max | p50 / T_c | feasible within T_c |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -124,7 +126,7 @@ def markdown(table_rows, title, note) -> str:
     if runs:
         lines += [
             "",
-            "The 95 % interval is Wilson's score interval for the share settled within T_c over the draws' "
+            f"The {level} is Wilson's score interval for the share settled within T_c over the draws' "
             "distribution (`auv_mujoco/intervals.py`); " + "; ".join(_confirmation(n) for n in runs) + ".",
         ]
     return "\n".join(lines) + "\n"
