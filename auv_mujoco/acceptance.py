@@ -240,6 +240,7 @@ EARLIER_DEFAULT = (
     ("controller.reverse_ramp", math.inf),
     ("controller.turn_window", [math.inf, math.inf]),
     ("controller.kappa_filter", [0.1, 0.1, 0.1]),
+    ("controller.along_track_slope_knee", math.inf),
 )
 
 

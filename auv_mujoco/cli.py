@@ -16,7 +16,7 @@ import pkgutil
 import sys
 
 from . import __version__
-from .errors import EXIT_BAD_INPUT, ScenarioError
+from .errors import EXIT_BAD_INPUT, EXIT_OS_ERROR, ScenarioError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -72,6 +72,14 @@ def main(argv=None) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as err:  # after BrokenPipeError, its subclass: e.g. the disk filled while the results were written
+        where = f": {err.filename}" if err.filename else ""
+        print(
+            f"auv-track {args.command}: operating-system error: {err.strerror or err}{where} (not bad input; "
+            "outputs are written atomically, so any earlier results there are unchanged)",
+            file=sys.stderr,
+        )
+        return EXIT_OS_ERROR
 
 
 if __name__ == "__main__":  # pragma: no cover

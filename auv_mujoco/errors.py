@@ -6,7 +6,10 @@ Exit codes (documented in the README):
 * 2 -- bad input (:class:`ScenarioError`): nothing was simulated;
 * 3 -- the run stopped at a failure (:class:`SimulationFailure`): a singular
   transform, a singular LOS gain, a non-finite value, a MuJoCo warning; the
-  results up to that sample are still saved.
+  results up to that sample are still saved;
+* 5 -- an operating-system error while working (the disk filled, the output
+  folder became unwritable): outputs are written atomically, so any earlier
+  results are left as they were.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from __future__ import annotations
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
+EXIT_OS_ERROR = 5
 
 
 class ScenarioError(ValueError):

@@ -136,6 +136,15 @@ REPAIRS = (
         requires=("along-track guidance",),
     ),
     Repair(
+        "slope knee",
+        ("along_track_slope_knee", "along_track_slope_far"),
+        "(beyond the along-track guidance) one slope lengthening sqrt(L^2 + c^2 h^2) at every vertical offset h",
+        "c = cot(chi_max) keeps the LOS inside the pitch guard, but metres above or below the path it also makes "
+        "the dive shallower than the guard allows; beyond |h| = 2 m the lengthening grows with c_far = 0.15, "
+        "near the path's depth it is the same (docs/diagnosis.md, mode 21)",
+        requires=("along-track guidance",),
+    ),
+    Repair(
         "reversing only in the capture",
         ("reverse_ramp", "surge_creep"),
         "(beyond the along-track guidance) the waiting floor on alpha_u at every t",
@@ -178,6 +187,7 @@ NEW = (
     "along-track guidance",
     "speed-scheduled lookahead",
     "capture lookahead",
+    "slope knee",
     "linear gain",
     "reversing only in the capture",
     "turn sense with state",

@@ -163,6 +163,8 @@ def along_track_point(
     cap_inner=0.0,
     cap_outer=-1.0,
     mirror=1.0,
+    slope_knee=math.inf,
+    slope_cot_far=0.0,
 ):
     """The LOS target of path-following guidance and the along-track error that surge regulates.
 
@@ -194,6 +196,14 @@ def along_track_point(
     (a start 3-5 m above the path otherwise aims almost straight down and
     stalls at the guard).  Horizontally the yaw has no such limit, and a
     longer lookahead would only slow the capture (rate u / L).
+
+    ``slope_knee`` = k (m) bends the slope lengthening at |h| = k: beyond it
+    the lengthening grows with ``slope_cot_far`` = c_f < c instead,
+    L_eff^2 = L^2 + c^2 k^2 + c_f^2 (h^2 - k^2) (continuous at the knee; its
+    rate is exact on either side and jumps there), so that a start metres
+    above or below the path aims more steeply, as steeply as the pitch guard
+    allows, while within k of the path's depth the lookahead is the same to
+    the last bit (docs/diagnosis.md, mode 21); inf: off.
 
     ``capture_min`` = L_min > 0 shortens the lookahead P (the pivot-safe,
     speed-scheduled L) far from the path (:func:`capture_lookahead`), before
@@ -249,8 +259,14 @@ def along_track_point(
             cap, cap_rate = cross_track_cap(cap, math.sqrt(cross2), cross_cross_rate, cap_inner, cap_outer)
     if slope_cot > 0.0:
         c2 = slope_cot * slope_cot
-        eff = math.sqrt(lookahead * lookahead + c2 * qz * qz)
-        lookahead_rate = (lookahead * lookahead_rate + c2 * qz * qz_rate) / eff
+        if abs(qz) <= slope_knee:
+            extra, extra_rate = c2 * qz * qz, c2 * qz * qz_rate
+        else:
+            f2 = slope_cot_far * slope_cot_far
+            extra = c2 * slope_knee * slope_knee + f2 * (qz * qz - slope_knee * slope_knee)
+            extra_rate = f2 * qz * qz_rate
+        eff = math.sqrt(lookahead * lookahead + extra)
+        lookahead_rate = (lookahead * lookahead_rate + extra_rate) / eff
         lookahead = eff
     held = s > cap
     a = (cap if held else s) + lookahead

@@ -211,6 +211,20 @@ class PaperParams:
         "sqrt(L^2 + c^2 |e_perp|^2), so that the LOS meets the path at "
         "no more than chi_max; 0: off",
     )
+    along_track_slope_knee: float = param(
+        INF,
+        gt=0,
+        doc="'along-track': k (m): beyond a vertical cross-track error |h| > k the slope lengthening "
+        "grows with along_track_slope_far instead of along_track_slope, L_eff^2 = L^2 + c^2 k^2 + "
+        "c_far^2 (h^2 - k^2), so that a start far above or below the path aims more steeply while near "
+        "the path's depth nothing changes (controllers/guidance.py, along_track_point; docs/diagnosis.md, "
+        "mode 21); inf: off (c at every |h|)",
+    )
+    along_track_slope_far: float = param(
+        0.0,
+        ge=0,
+        doc="'along-track': c_far of the lengthening beyond along_track_slope_knee (used only with a finite knee)",
+    )
     capture_lookahead_min: float = param(
         0.0,
         ge=0,
@@ -443,6 +457,8 @@ class PaperKernel(NamedTuple):
     along_track: bool  # guidance = "along-track"
     along_track_cap: float
     along_track_slope: float
+    along_track_slope_knee: float  # 'along-track': |h| beyond which the lengthening uses c_far (inf: off)
+    along_track_slope_far: float
     capture_lookahead_min: float  # 'along-track': L_min of the capture lookahead (0: off)
     along_track_cap_band: tuple  # 'along-track': [inner, outer] of the cap's ramp ([0, -1]: off)
     surge_floor: bool  # alpha_u >= surge_min
@@ -517,6 +533,8 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         along_track=p.guidance == "along-track",
         along_track_cap=float(p.along_track_cap),
         along_track_slope=float(p.along_track_slope),
+        along_track_slope_knee=float(p.along_track_slope_knee),
+        along_track_slope_far=float(p.along_track_slope_far),
         capture_lookahead_min=float(p.capture_lookahead_min),
         along_track_cap_band=(
             (float(p.along_track_cap_band[0]), float(p.along_track_cap_band[1]))
@@ -641,6 +659,8 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
             p.along_track_cap_band[0],
             p.along_track_cap_band[1],
             reverse_mirror(nu[0], p.reverse_los_band) if p.reverse_los_band < INF else 1.0,
+            p.along_track_slope_knee,
+            p.along_track_slope_far,
         )
     else:
         target, target_velocity, speed = target_point(reference, look, look_rate)

@@ -202,3 +202,27 @@ def test_failure_at_the_first_sample_still_gives_valid_json_and_files(run_cli, t
     assert s["mean_abs_error"]["rho"] is None
     with np.load(out / "results.npz") as data:
         assert data["time"].shape == (0,)
+
+
+def test_a_disk_that_fills_while_writing_exits_5_and_leaves_the_earlier_results(tmp_path, monkeypatch, capsys):
+    import errno
+
+    from auv_mujoco import cli
+
+    out = tmp_path / "mc"
+    args = ["montecarlo", "--runs", "2", "--workers", "1", "--no-progress", "--log-every", "100"]
+    args += [*SHORT, "--out", str(out)]
+    assert cli.main(args) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    capsys.readouterr()
+
+    def full(path, *a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(np, "savez_compressed", full)
+    assert cli.main(args + ["--seed", "5"]) == 5
+    err = capsys.readouterr().err
+    assert "No space left on device" in err and "logs.npz" in err and "Traceback" not in err
+    # the earlier study is still there, whole, and no temporary sibling is left beside it
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mc"]

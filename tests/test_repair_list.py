@@ -33,3 +33,11 @@ def test_repairs_name_existing_keys_and_repairs():
         assert set(rep.keys) <= keys, rep.name
         assert set(rep.requires) <= set(names), rep.name
     assert set(NEW) <= set(names)
+
+
+def test_every_repair_is_switched_off_in_the_literal_reading():
+    # a repair whose keys paper-literal inherits unchanged from paper.toml would be "left out" without changing
+    # anything, and its "all but" rows would silently measure the default
+    default, literal = controller_table("paper"), controller_table("paper-literal")
+    for rep in REPAIRS:
+        assert any(default[key] != literal[key] for key in rep.keys), rep.name

@@ -29,7 +29,7 @@ def advance_envs(pp, states, ks, taus, deltas, phases, codes):
 
 @compiled
 def guidance_errors(
-    table_row, eta, nu, sign, along_track, cap, slope, capture, cap_inner, cap_outer, range_lookahead, rho_d
+    table_row, eta, nu, sign, along_track, cap, slope, capture, cap_inner, cap_outer, range_lookahead, rho_d, knee, far
 ):
     """(delta, target) of one run: the scenario controller's guidance from the
     tabulated p_h, p_h', p_h'' and L(t), L'(t) of its sample (``observation.py``)."""
@@ -42,7 +42,7 @@ def guidance_errors(
     s_along = 0.0
     if along_track:
         target, velocity, s_along, _, _, _ = along_track_point(
-            ref, eta, nu, L, L_rate, cap, slope, capture, cap_inner, cap_outer
+            ref, eta, nu, L, L_rate, cap, slope, capture, cap_inner, cap_outer, 1.0, knee, far
         )
     else:
         target, velocity, _ = target_point(ref, L, L_rate)
@@ -59,11 +59,24 @@ def guidance_errors(
 @compiled
 def observe(table_row, s, t, guidance, s0, lambda1, lambda2, lambda3, floor):
     """(delta (3), bound (3), p - p_h (3)) of one run at one sample: see ``observation.py``."""
-    sign, along_track, cap, slope, capture, cap_inner, cap_outer, range_lookahead, rho_d = guidance
+    sign, along_track, cap, slope, capture, cap_inner, cap_outer, range_lookahead, rho_d, knee, far = guidance
     eta = (s[0], s[1], s[2], s[3], s[4])
     nu = (s[5], s[6], s[7], s[8], s[9])
     delta, _ = guidance_errors(
-        table_row, eta, nu, sign, along_track, cap, slope, capture, cap_inner, cap_outer, range_lookahead, rho_d
+        table_row,
+        eta,
+        nu,
+        sign,
+        along_track,
+        cap,
+        slope,
+        capture,
+        cap_inner,
+        cap_outer,
+        range_lookahead,
+        rho_d,
+        knee,
+        far,
     )
     bound = (
         transient(t, s0[0], lambda1[0], lambda2[0], lambda3[0])[0] + floor[0],

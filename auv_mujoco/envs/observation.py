@@ -149,6 +149,8 @@ class Observer:
         self.along_track_cap = float(_controller_param(scenario, "along_track_cap"))
         self.along_track_slope = float(_controller_param(scenario, "along_track_slope"))
         self.capture_lookahead_min = float(_controller_param(scenario, "capture_lookahead_min"))
+        self.slope_knee = float(_controller_param(scenario, "along_track_slope_knee"))
+        self.slope_far = float(_controller_param(scenario, "along_track_slope_far"))
         inner, outer = _controller_param(scenario, "along_track_cap_band")
         # the controller's "off" spelling of the cap's ramp (controllers/paper.py, paper_kernel)
         self.cap_band = (float(inner), float(outer)) if math.isfinite(outer) else (0.0, -1.0)
@@ -180,6 +182,8 @@ class Observer:
             self.cap_band[1],
             self.range_lookahead,
             self.rho_d,
+            self.slope_knee,
+            self.slope_far,
         )
 
     def errors(self, k: int, eta, nu):
