@@ -198,7 +198,7 @@ def along_track_point(
     longer lookahead would only slow the capture (rate u / L).
 
     ``slope_knee`` = k (m) bends the slope lengthening at |h| = k: beyond it
-    the lengthening grows with ``slope_cot_far`` = c_f < c instead,
+    the lengthening grows with ``slope_cot_far`` = c_f instead (c_f < c steepens),
     L_eff^2 = L^2 + c^2 k^2 + c_f^2 (h^2 - k^2) (continuous at the knee; its
     rate is exact on either side and jumps there), so that a start metres
     above or below the path aims more steeply, as steeply as the pitch guard
