@@ -241,6 +241,8 @@ EARLIER_DEFAULT = (
     ("controller.turn_window", [math.inf, math.inf]),
     ("controller.kappa_filter", [0.1, 0.1, 0.1]),
     ("controller.along_track_slope_knee", math.inf),
+    ("controller.turn_window_release", 0.0),
+    ("controller.gain_damping", [0.0, 0.0, 0.0]),
 )
 
 

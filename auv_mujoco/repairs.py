@@ -171,6 +171,25 @@ REPAIRS = (
         requires=("target-ahead LOS",),
     ),
     Repair(
+        "branch release",
+        ("turn_window_release",),
+        "(beyond the turn sense with state) a long branch continued while its goal stays in the window",
+        "a vehicle whose target has swung round it (steeply pitched, close to the aim point) is left on a "
+        "branch that asks for a full loop to a target already ahead; the short way is taken once the target is "
+        "within pi/2 of the nose and its goal within pi of the window's centre (docs/diagnosis.md, mode 22)",
+        requires=("turn sense with state",),
+    ),
+    Repair(
+        "damped yaw gain",
+        ("gain_damping",),
+        "(beyond the gain floor) (36) divides by L_r, floored at 0.1, however small it is",
+        "steeply pitched with the target below or above, L_r = -(1 + cos(phi_e) tan(theta_e) tan(theta)) ~ 0: "
+        "the yaw rate hardly turns phi_e, (36) asks for the rate limit and the vehicle spins, loops at T_c and "
+        "reverses; below |L_r| = 0.3 the damped inverse L_r / 0.3^2 lets the pitch level first "
+        "(docs/diagnosis.md, mode 22)",
+        requires=("gain floor",),
+    ),
+    Repair(
         "surge filter",
         ("kappa_filter",),
         "Table 3's kappa = 0.1 s of the DSC filter (38) in every channel",
@@ -191,6 +210,8 @@ NEW = (
     "linear gain",
     "reversing only in the capture",
     "turn sense with state",
+    "branch release",
+    "damped yaw gain",
     "surge filter",
 )
 """The issue-10 mechanisms (never stop; land on p_h), measured on the Monte-Carlo envelope."""

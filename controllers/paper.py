@@ -45,6 +45,7 @@ from .transform import transform
 from .turn_sense import heading_offset, window_centre, yaw_branch
 from .virtual_control import (
     capture_floor,
+    damped_gain,
     feasible_climb_weight,
     gain_floor,
     horizontal_bearing_cos,
@@ -319,6 +320,15 @@ class PaperParams:
         "long way, and keeps the branch continuous (controllers/turn_sense.py; docs/diagnosis.md, "
         "mode 14); [inf, inf]: off (phi_e, the short way always)",
     )
+    turn_window_release: float = param(
+        0.0,
+        ge=0,
+        le=math.pi,
+        doc="R (rad) of turn_window: a long branch is left for the short way once the target is within R of "
+        "the nose the short way and the short way's goal is within pi of the window's centre, instead of "
+        "turning a full loop to a target already ahead (controllers/turn_sense.py; docs/diagnosis.md, mode 22); "
+        "0: off (a long branch is continued while its goal stays in the window)",
+    )
     turn_window_band: float = param(
         0.15,
         ge=0,
@@ -326,6 +336,14 @@ class PaperParams:
         doc="b (rad) of turn_window: the window is centred on 0 if |Delta(0)| <= b, else on pi sign(Delta(0)), "
         "so that the heading can end on the path's at 0 or 2 pi sign(Delta(0)), both within a turn of Delta(0) "
         "(b: the margin for the final misalignment)",
+    )
+    gain_damping: tuple = param(
+        [0.0, 0.0, 0.0],
+        ge=0,
+        **_CH3,
+        doc="[u, q, r] a: where |L_v| < a, (36) divides by a^2 / L_v instead of L_v (the damped inverse: "
+        "alpha goes to 0 with L_v rather than to its limit; controllers/virtual_control.py damped_gain; "
+        "docs/diagnosis.md, mode 22); 0: off. Needs a > gain_floor",
     )
     gain_floor: float = param(
         0.0,
@@ -453,7 +471,9 @@ class PaperKernel(NamedTuple):
     turn_sense: bool  # issue 10: the yaw error on the branch that keeps |Delta + phi_r - c| <= pi + h
     turn_window: tuple  # the half-widths pi + h_0, pi + h_pi
     turn_window_band: float
+    turn_window_release: float  # leave a long branch for a target within R of the nose (0: off)
     gain_floor: float  # floor on |L_v| in (36) (0: off)
+    gain_damping: tuple  # [u, q, r]: the damped inverse below |L_v| < a (0: off)
     along_track: bool  # guidance = "along-track"
     along_track_cap: float
     along_track_slope: float
@@ -528,7 +548,9 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         turn_sense=math.isfinite(p.turn_window[0]),
         turn_window=(math.pi + float(p.turn_window[0]), math.pi + float(p.turn_window[1])),
         turn_window_band=float(p.turn_window_band),
+        turn_window_release=float(p.turn_window_release),
         # a turning channel's LOS alpha is weighted by 0, but must stay finite where L_v = 0
+        gain_damping=tuple(float(a) for a in p.gain_damping),
         gain_floor=max(float(p.gain_floor), 1e-6) if math.isfinite(p.turn_first[1]) else float(p.gain_floor),
         along_track=p.guidance == "along-track",
         along_track_cap=float(p.along_track_cap),
@@ -688,7 +710,7 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
         if first:
             cs[TURN, 2] = window_centre(offset, p.turn_window_band)
         half_width = p.turn_window[0] if cs[TURN, 2] == 0.0 else p.turn_window[1]
-        phi_r = yaw_branch(delta[2], offset - cs[TURN, 2], cs[TURN, 1], half_width)
+        phi_r = yaw_branch(delta[2], offset - cs[TURN, 2], cs[TURN, 1], half_width, p.turn_window_release)
         cs[TURN, 0], cs[TURN, 1] = offset, phi_r
         delta = (delta[0], delta[1], phi_r)
     if first:
@@ -746,6 +768,8 @@ def paper_control(p, cs, t, eta, nu, reference, saturated, out):
         if margin * cs[MARGIN_SIGN, i] <= 0.0:
             return TRANSFORM_SINGULAR, i
         L_used = gain_floor(L[i], p.gain_floor) if p.gain_floor > 0.0 else L[i]
+        if p.gain_damping[i] > 0.0:
+            L_used = damped_gain(L_used, p.gain_damping[i])
         if abs(L_used) < 1e-9:
             return LOS_GAIN_ZERO, i
         if not (finite(xi) and finite(gamma)):

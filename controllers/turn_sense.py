@@ -60,16 +60,26 @@ def window_centre(offset, band):
 
 
 @compiled
-def yaw_branch(phi_e, offset, previous, window):
+def yaw_branch(phi_e, offset, previous, window, release=0.0):
     """The regulated yaw error phi_r = phi_e + 2 pi n for the heading offset Delta (``offset``).
 
     ``previous`` is the last sample's phi_r (0 at the first).  See the
     module docstring for the rule; |offset + phi_r| <= window whenever
     |offset| <= window.
+
+    ``release`` = R > 0 leaves a long branch for the short way once the
+    target is within R of the nose the short way (|phi_e| < R) and the short
+    way's goal is within a half turn of the window's centre (|Delta + phi_e|
+    <= pi, a margin of h inside the window: no chatter at its edge).  A long
+    branch is there to keep the goal in the window; continued after the
+    short way no longer leaves it, it turns a full loop to a target already
+    ahead (docs/diagnosis.md, mode 22).  0: off (a long branch is continued
+    while its goal is in the window).
     """
     if abs(previous) > math.pi:  # on a long branch: continue it while its goal stays in the window
         continued = unwrap_to(phi_e, previous)
-        if abs(offset + continued) <= window:
+        released = abs(phi_e) < release and abs(offset + phi_e) <= math.pi
+        if abs(offset + continued) <= window and not released:
             return continued
     if abs(offset + phi_e) <= window:  # the short way
         return phi_e

@@ -44,6 +44,26 @@ def pitch_guard(alpha_q, theta, limit, gain):
 
 
 @compiled
+def damped_gain(L, band):
+    """The gain (36) divides by, a^2 / L_v where |L_v| < a (``band``), L_v elsewhere.
+
+    Near L_v = 0 the channel has lost its authority over its own error (the
+    yaw rate hardly turns phi_e where cos(phi_e) tan(theta_e) tan(theta) ~
+    -1: a steep pitch, the target below or above): (36) asks for ever larger
+    alpha, which the limit clips, and the yaw spins at its limit.  Inside the
+    band the virtual control scales with L_v / a^2 instead of 1 / L_v, the
+    damped inverse, continuous at |L_v| = a and going to 0 with L_v, so the
+    channel waits for the pitch (levelled by turn-first) to give it back its
+    authority (docs/diagnosis.md, mode 22).  ``L`` is the floored gain
+    (|L| >= gain_floor > 0; an unfloored L = 0 is returned as it is, for the
+    run to stop on it).
+    """
+    if abs(L) >= band or L == 0.0:
+        return L
+    return band * band / L
+
+
+@compiled
 def gain_floor(L, floor):
     """L_v with |L_v| >= floor, its sign kept (0 counts as +): the gain used in (36).
 
