@@ -146,10 +146,12 @@ DRAWS = ["position=5", "yaw=3.14159", "pitch=0.3", "velocity=0.3", "phase=1000"]
 
 def _envelope_run(index, overrides):
     # without the turn window (mode 14), reverse_ramp (mode 16), surge's kappa (mode 17) and the turn-first cosines
-    # of mode 18 and the slope knee of mode 21, which came after the rendezvous floor and change this start's approach
-    # and reversing by themselves
+    # of mode 18, the slope knee of mode 21 and the loop guards of mode 22, which came after the rendezvous floor and
+    # change this start's approach and reversing by themselves
     off = [
         ("controller.along_track_slope_knee", math.inf),
+        ("controller.turn_window_release", 0.0),
+        ("controller.gain_damping", [0.0, 0.0, 0.0]),
         ("controller.reverse_ramp", math.inf),
         ("controller.turn_window", [math.inf, math.inf]),
         ("controller.kappa_filter", [0.1, 0.1, 0.1]),
