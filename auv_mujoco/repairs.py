@@ -222,9 +222,26 @@ def _values(scenario_name, keys):
     return [(f"controller.{k}", table[k]) for k in keys]
 
 
+def _required(rep):
+    """The repairs ``rep`` needs, and what they need in turn (in REPAIRS order)."""
+    by_name = {r.name: r for r in REPAIRS}
+    names, todo = set(), list(rep.requires)
+    while todo:
+        name = todo.pop()
+        if name not in names:
+            names.add(name)
+            todo.extend(by_name[name].requires)
+    return [r for r in REPAIRS if r.name in names]
+
+
+def _dependents(rep):
+    """The repairs that need ``rep``, directly or through another (in REPAIRS order)."""
+    return [r for r in REPAIRS if rep in _required(r)]
+
+
 def _all_but(rep):
     """(label, overrides) of the default with ``rep`` left out (and the repairs that need it)."""
-    dependents = [r for r in REPAIRS if rep.name in r.requires]
+    dependents = _dependents(rep)
     keys = rep.keys + tuple(k for r in dependents for k in r.keys)
     label = f"all but: {rep.name}" + (
         f" (and {', '.join(r.name for r in dependents)}, which needs it)" if dependents else ""
@@ -235,10 +252,10 @@ def _all_but(rep):
 def ablation_runs(scenario_overrides=()):
     """(label, scenario name, overrides) of every ablation run."""
     runs = [("paper's reading (all off)", "paper-literal", ()), ("repaired default (all on)", "paper", ())]
-    by_name = {rep.name: rep for rep in REPAIRS}
     for rep in REPAIRS:
-        keys = rep.keys + tuple(k for r in rep.requires for k in by_name[r].keys)
-        label = f"only: {rep.name}" + (f" (+ {', '.join(rep.requires)})" if rep.requires else "")
+        required = _required(rep)
+        keys = rep.keys + tuple(k for r in required for k in r.keys)
+        label = f"only: {rep.name}" + (f" (+ {', '.join(r.name for r in required)})" if required else "")
         runs.append((label, "paper-literal", tuple(_values("paper", keys))))
     for rep in REPAIRS:
         label, overrides = _all_but(rep)

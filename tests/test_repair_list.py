@@ -41,3 +41,16 @@ def test_every_repair_is_switched_off_in_the_literal_reading():
     default, literal = controller_table("paper"), controller_table("paper-literal")
     for rep in REPAIRS:
         assert any(default[key] != literal[key] for key in rep.keys), rep.name
+
+
+def test_every_ablation_run_is_a_valid_scenario():
+    # "only: X" switches on what X needs, and what that needs in turn: a repair whose requirement has a
+    # requirement of its own (branch release -> turn sense -> target-ahead LOS) is otherwise refused at load
+    from auv_mujoco.repairs import ablation_runs
+
+    runs = ablation_runs()
+    assert len(runs) == 2 + 2 * len(REPAIRS)
+    for label, name, overrides in runs:
+        load_scenario(name, list(overrides))  # raises ScenarioError (exit 2 of `auv-track repairs`) if not
+    labels = [label for label, _, _ in runs]
+    assert any(label.startswith("only: branch release (+ ") and "target-ahead LOS" in label for label in labels)
