@@ -17,6 +17,10 @@
   parent writable; an existing folder holds only what the command itself
   writes), else :class:`~auv_mujoco.errors.ScenarioError` (exit 2).
 
+An :class:`OSError` raised while writing (the disk filled) is re-raised naming
+the target (``DIR/results.npz``), not the temporary path that is gone by
+then; the CLI reports it with exit 5 (:func:`auv_mujoco.cli.main`).
+
 A process killed with SIGKILL mid-write may leave a hidden
 ``.NAME.partial-*`` sibling; it is never read, and a later write of the same
 target removes it once it is an hour old (a younger one may be a concurrent
@@ -45,6 +49,27 @@ def _temp_name(target: Path) -> str:
 
 
 @contextlib.contextmanager
+def _naming_target(tmp: Path, target: Path) -> Iterator[None]:
+    """An OSError raised inside, as a reader should see it: naming ``target`` (or the file inside it) where
+    it named the temporary path ``tmp``, or nothing (a write that ran out of space names no file)."""
+    try:
+        yield
+    except OSError as err:
+        where = target if err.filename is None else _inside(err.filename, tmp, target)
+        if where is None:
+            raise  # it names another path: as it is
+        raise OSError(err.errno, err.strerror or str(err), str(where)) from err  # errno picks the subclass
+
+
+def _inside(name, tmp: Path, target: Path) -> Path | None:
+    """``name``'s place under ``target`` if it is ``tmp`` or a path inside it, else None."""
+    try:
+        return target / Path(os.fsdecode(name)).relative_to(tmp)
+    except (TypeError, ValueError):
+        return None
+
+
+@contextlib.contextmanager
 def replacing(path, mode: int = 0o644) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success move it over ``path``."""
     target = Path(path)
@@ -53,7 +78,8 @@ def replacing(path, mode: int = 0o644) -> Iterator[Path]:
     os.close(fd)
     tmp_path = Path(tmp)
     try:
-        yield tmp_path
+        with _naming_target(tmp_path, target):
+            yield tmp_path
         os.chmod(tmp_path, mode)
         os.replace(tmp_path, target)
     finally:
@@ -122,7 +148,8 @@ def folder(path, report: Callable[[str], None] | None = None) -> Iterator[Path]:
     _remove_stale_partials(target)
     tmp = Path(tempfile.mkdtemp(prefix=_temp_name(target), dir=target.parent))
     try:
-        yield tmp
+        with _naming_target(tmp, target):
+            yield tmp
         os.chmod(tmp, 0o755)
         replaced = _swap_in(tmp, target)
         if replaced is not None and report is not None:

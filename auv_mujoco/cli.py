@@ -4,8 +4,11 @@ Each subcommand is a module in ``auv_mujoco/commands/`` exposing ``NAME``,
 ``HELP``, ``add_arguments(parser)`` and ``main(args) -> int``; they are
 found by listing that package, so adding a command touches no other file.
 
-Exit codes: 0 completed, 2 bad input (no traceback), 3 a run stopped at a
-failure (its results are still saved).  See :mod:`auv_mujoco.errors`.
+Exit codes: 0 completed, 2 bad input (no traceback; found before anything is
+simulated or written), 3 a run stopped at a failure (its results are still
+saved), 5 an operating-system error while working (an OSError from any
+command, after simulating too: the disk filled), 130 interrupted.  See
+:mod:`auv_mujoco.errors`.
 """
 
 from __future__ import annotations

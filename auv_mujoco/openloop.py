@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -160,14 +159,11 @@ def run_openloop(scenario, inputs: Inputs, plant=None) -> OpenLoopResult:
 
 
 def write_csv_atomic(path: Path, columns, rows) -> None:
-    """``rows`` to ``path`` through a temporary file in the same folder, renamed."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with tmp.open("w", newline="", encoding="utf-8") as f:
-            f.write(",".join(columns) + "\n")
-            for row in rows:
-                f.write(",".join(repr(float(x)) for x in row) + "\n")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    """``rows`` to ``path`` through a temporary file in the same folder, renamed (:func:`atomic.replacing`:
+    on any error the temporary file is removed and an earlier ``path`` is left as it was)."""
+    from .atomic import replacing
+
+    with replacing(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as f:
+        f.write(",".join(columns) + "\n")
+        for row in rows:
+            f.write(",".join(repr(float(x)) for x in row) + "\n")

@@ -7,6 +7,7 @@ NaN; bad input and failures never print a traceback.  Runs are 0.5 s.
 
 from __future__ import annotations
 
+import errno
 import json
 
 import numpy as np
@@ -205,8 +206,6 @@ def test_failure_at_the_first_sample_still_gives_valid_json_and_files(run_cli, t
 
 
 def test_a_disk_that_fills_while_writing_exits_5_and_leaves_the_earlier_results(tmp_path, monkeypatch, capsys):
-    import errno
-
     from auv_mujoco import cli
 
     out = tmp_path / "mc"
@@ -226,3 +225,105 @@ def test_a_disk_that_fills_while_writing_exits_5_and_leaves_the_earlier_results(
     # the earlier study is still there, whole, and no temporary sibling is left beside it
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mc"]
+
+
+# A disk that fills while run, openloop and robustness save what they simulated: not bad input (exit 2 promises
+# that nothing was simulated) but an operating-system error, exit 5 from cli.main's general handler, the
+# earlier results left byte for byte and no temporary sibling left.  write(2) reports a full disk naming no
+# file: the writers must name the target themselves.
+def _fills_the_disk(*args, **kwargs):
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def _snapshot(folder):
+    return {p.name: p.read_bytes() for p in folder.iterdir()}
+
+
+def _exits_5_naming(capsys, args, target):
+    from auv_mujoco import cli
+
+    assert cli.main(args) == 5
+    err = capsys.readouterr().err
+    assert "operating-system error: No space left on device" in err and str(target) in err, err
+    assert "Traceback" not in err and "bad input:" not in err, err
+
+
+def test_run_on_a_disk_that_fills_exits_5_and_leaves_the_earlier_run(tmp_path, monkeypatch, capsys):
+    from auv_mujoco import cli
+
+    out = tmp_path / "run"
+    assert cli.main(["run", "--no-progress", *SHORT, "--out", str(out)]) == 0
+    before = _snapshot(out)
+    capsys.readouterr()
+    monkeypatch.setattr(np, "savez", _fills_the_disk)
+    args = ["run", "--no-progress", "--set", "simulation.duration=0.4", "--out", str(out)]
+    _exits_5_naming(capsys, args, out)  # the folder is written as a unit: the full disk names it
+    assert _snapshot(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_openloop_on_a_disk_that_fills_exits_5_and_leaves_the_earlier_trajectory(tmp_path, monkeypatch, capsys):
+    from pathlib import Path
+
+    from auv_mujoco import cli
+
+    out, inputs = tmp_path / "o", tmp_path / "in.csv"
+    args = ["openloop", "--scenario", "paper", "--inputs", str(inputs), "--out", str(out)]
+    inputs.write_text("t,tau_u,tau_q,tau_r\n0,60,0,0\n0.5,0,0,0\n")
+    assert cli.main(args) == 0
+    (out / "notes.txt").write_text("the user's own")  # a folder written file by file: anything else stays too
+    before = _snapshot(out)
+    capsys.readouterr()
+    inputs.write_text("t,tau_u,tau_q,tau_r\n0,30,0,0\n0.5,0,0,0\n")  # another trajectory
+    real_open = Path.open
+
+    def open_on_a_full_disk(self, mode="r", *a, **k):
+        f = real_open(self, mode, *a, **k)
+        if "w" in mode and self.parent == out:
+            f.write = _fills_the_disk
+        return f
+
+    monkeypatch.setattr(Path, "open", open_on_a_full_disk)
+    _exits_5_naming(capsys, args, out / "trajectory.csv")
+    assert _snapshot(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.csv", "o"]
+
+
+def test_robustness_on_a_disk_that_fills_exits_5_and_leaves_all_earlier_files(tmp_path, monkeypatch, capsys):
+    import matplotlib.figure
+
+    from auv_mujoco import cli
+
+    out = tmp_path / "rob"
+    args = ["robustness", "--starts", "1", "--vehicles", "remus100", "--no-progress", "--out", str(out)]
+    assert cli.main([*args, "--duration", "remus100=0.5"]) == 0
+    (out / "notes.txt").write_text("the user's own")
+    before = _snapshot(out)
+    capsys.readouterr()
+    # the last of the three files: the table and the CSV are written by then, and must not replace the
+    # earlier ones on their own (a table beside a CSV and figure of another study)
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", _fills_the_disk)
+    _exits_5_naming(capsys, [*args, "--duration", "remus100=0.4"], out / "robustness.png")
+    assert _snapshot(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rob"]
+
+
+@pytest.mark.parametrize("command", ["openloop", "robustness"])
+def test_an_out_below_a_file_is_refused_before_simulating(tmp_path, monkeypatch, capsys, command):
+    from auv_mujoco import cli, openloop, simulation
+
+    def never(*a, **k):
+        raise AssertionError("simulated before refusing --out")
+
+    monkeypatch.setattr(simulation, "simulate", never)
+    monkeypatch.setattr(openloop, "run_openloop", never)
+    (tmp_path / "f.txt").write_text("a file")
+    (tmp_path / "in.csv").write_text("t,tau_u,tau_q,tau_r\n0,60,0,0\n0.5,0,0,0\n")
+    args = {
+        "openloop": ["openloop", "--scenario", "paper", "--inputs", str(tmp_path / "in.csv")],
+        "robustness": ["robustness", "--starts", "1", "--vehicles", "remus100", "--no-progress"],
+    }[command]
+    assert cli.main([*args, "--out", str(tmp_path / "f.txt" / "sub")]) == 2
+    err = capsys.readouterr().err
+    assert "bad input: --out" in err and "is a file" in err and "Traceback" not in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.txt", "in.csv"]

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from ..errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
+from ..atomic import check_output_folder
+from ..errors import EXIT_OK, EXIT_RUN_FAILED
 from ._common import add_scenario_arguments
 
 NAME = "openloop"
@@ -27,16 +26,14 @@ def main(args) -> int:
     from ._common import scenario_from_args
 
     scenario = scenario_from_args(args)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ScenarioError("--out", str(out), "a directory (this path is a file)")
+    # before simulating: exit 2 promises that nothing was simulated (known=None: written file by file, the
+    # folder may hold anything else)
+    out = check_output_folder(args.out, known=None)
     inputs = read_inputs(args.inputs, scenario)
     result = run_openloop(scenario, inputs)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        write_csv_atomic(out / "trajectory.csv", TRAJECTORY_COLUMNS, result.trajectory)
-    except OSError as err:
-        raise ScenarioError("--out", str(out), f"a writable directory ({err.strerror or err})") from None
+    # after simulating, an OSError (the disk filled) is not bad input: cli.main exits 5, and an earlier
+    # trajectory.csv stays as it was (written beside it, renamed into place)
+    write_csv_atomic(out / "trajectory.csv", TRAJECTORY_COLUMNS, result.trajectory)
     rows = result.trajectory.shape[0]
     if result.completed:
         print(f"openloop completed: {rows} rows, plant {result.plant}; trajectory saved to {out}/trajectory.csv")

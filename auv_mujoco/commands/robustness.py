@@ -3,9 +3,9 @@ current, sensor noise and actuator lag, Monte-Carlo over starts (auv_mujoco/robu
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
+import contextlib
 
+from ..atomic import check_output_folder, replacing
 from ..errors import EXIT_OK, ScenarioError
 from ._common import ProgressBar
 
@@ -14,6 +14,7 @@ HELP = (
     "robustness study: {paper, remus100} x {no current, 0.3 m/s constant, 0.6 m/s Gauss-Markov} x "
     "{noise off, on} x {ideal, lagged actuators}, Monte-Carlo over starts; table, CSV and figure"
 )
+OUT_FILES = ("robustness.md", "robustness.csv", "robustness.png")
 
 
 def add_arguments(p):
@@ -42,12 +43,6 @@ def add_arguments(p):
     p.add_argument("--no-progress", action="store_true")
 
 
-def _atomic_text(path: Path, text: str):
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def main(args) -> int:
     from ..robustness import VEHICLES, StudySettings, figure, run_study, table_markdown, write_csv
 
@@ -70,9 +65,9 @@ def main(args) -> int:
             durations[v] = -1.0
         if v not in VEHICLES or not durations[v] > 0:
             raise ScenarioError("--duration", item, "VEHICLE=SECONDS with VEHICLE in " + ",".join(VEHICLES))
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ScenarioError("--out", str(out), "a directory (this path is a file)")
+    # before simulating: exit 2 promises that nothing was simulated (known=None: the three files are written
+    # into it, the folder may hold anything else)
+    out = check_output_folder(args.out, known=None)
     settings = StudySettings(
         starts=args.starts,
         start_radius=args.radius,
@@ -82,16 +77,15 @@ def main(args) -> int:
     )
     progress = None if args.no_progress else ProgressBar("robustness")
     points = run_study(settings, progress)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        table = table_markdown(points)
-        _atomic_text(out / "robustness.md", table + "\n")
-        write_csv(points, out / ".robustness.csv.tmp")
-        os.replace(out / ".robustness.csv.tmp", out / "robustness.csv")
-        figure(points, out / ".robustness.tmp.png")
-        os.replace(out / ".robustness.tmp.png", out / "robustness.png")
-    except OSError as err:
-        raise ScenarioError("--out", str(out), f"a writable directory ({err.strerror or err})") from None
+    table = table_markdown(points)
+    # All three or none: each is written beside its target and renamed into place only once all three are
+    # written.  After simulating, an OSError (the disk filled) is not bad input: cli.main exits 5, the
+    # temporary files are removed and earlier results are left as they were.
+    with contextlib.ExitStack() as stack:
+        md, csv, png = (stack.enter_context(replacing(out / name)) for name in OUT_FILES)
+        md.write_text(table + "\n", encoding="utf-8")
+        write_csv(points, csv)
+        figure(points, png)
     print(table)
-    print(f"\nsaved to {out}/ (robustness.md, robustness.csv, robustness.png)")
+    print(f"\nsaved to {out}/ ({', '.join(OUT_FILES)})")
     return EXIT_OK

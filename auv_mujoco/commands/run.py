@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..atomic import check_output_folder
-from ..errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
+from ..errors import EXIT_OK, EXIT_RUN_FAILED
 from ._common import ProgressBar, add_engine_argument, add_scenario_arguments, print_json, scenario_from_args
 
 NAME = "run"
@@ -75,10 +75,9 @@ def main(args) -> int:
     out = check_output_folder(str(Path("runs") / name) if args.out is None else args.out, known=RUN_FILES)
     progress = None if (args.json or args.no_progress) else ProgressBar("simulating")
     results = simulate(scenario, progress=progress, engine=args.engine)
-    try:
-        results.save(out, report=lambda message: print(message, file=sys.stderr))
-    except OSError as err:
-        raise ScenarioError("--out", str(out), f"a writable directory ({err.strerror or err})") from None
+    # after simulating, an OSError (the disk filled) is not bad input: cli.main exits 5, and the folder is
+    # written as a unit (atomic.folder), so an earlier run's stays as it was
+    results.save(out, report=lambda message: print(message, file=sys.stderr))
     summary = results.summary()
     if args.json:
         print_json(summary)
