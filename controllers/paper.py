@@ -343,7 +343,7 @@ class PaperParams:
         **_CH3,
         doc="[u, q, r] a: where |L_v| < a, (36) divides by a^2 / L_v instead of L_v (the damped inverse: "
         "alpha goes to 0 with L_v rather than to its limit; controllers/virtual_control.py damped_gain; "
-        "docs/diagnosis.md, mode 22); 0: off. Needs a > gain_floor",
+        "docs/diagnosis.md, mode 22); 0: off (a <= gain_floor acts like 0: the floored |L_v| is never below a)",
     )
     gain_floor: float = param(
         0.0,
@@ -549,8 +549,8 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         turn_window=(math.pi + float(p.turn_window[0]), math.pi + float(p.turn_window[1])),
         turn_window_band=float(p.turn_window_band),
         turn_window_release=float(p.turn_window_release),
-        # a turning channel's LOS alpha is weighted by 0, but must stay finite where L_v = 0
         gain_damping=tuple(float(a) for a in p.gain_damping),
+        # a turning channel's LOS alpha is weighted by 0, but must stay finite where L_v = 0
         gain_floor=max(float(p.gain_floor), 1e-6) if math.isfinite(p.turn_first[1]) else float(p.gain_floor),
         along_track=p.guidance == "along-track",
         along_track_cap=float(p.along_track_cap),
