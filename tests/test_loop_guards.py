@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+from test_rendezvous import DRAWS
 
 from auv_mujoco import montecarlo as mc
 from auv_mujoco.controllers.predefined_time import PredefinedTimeTerm
@@ -107,11 +108,9 @@ def test_damped_gain_is_the_damped_inverse_below_the_band_and_l_above():
 
 def test_damped_virtual_control_shrinks_with_l_instead_of_growing():
     kt = PredefinedTimeTerm(Tc=5.0, theta=0.9, varphi=0.65, zeta=1.0).kterm()
-    args = dict(delta=0.4, bound=1.0, bound_rate=-0.2, xi=0.5, gamma=1.5, s=0.8, Phi=0.3, ell=2.0, limit=1e9)
 
-    def alpha(L):
-        return virtual_control(kt, args["delta"], args["bound"], args["bound_rate"], args["xi"], args["gamma"],
-                               args["s"], L, args["Phi"], args["ell"], args["limit"])  # fmt: skip
+    def alpha(L):  # delta, bound, bound_rate, xi, gamma, s, L, Phi, ell, limit
+        return virtual_control(kt, 0.4, 1.0, -0.2, 0.5, 1.5, 0.8, L, 0.3, 2.0, 1e9)
 
     small = [alpha(damped_gain(L, 0.3)) for L in (0.29, 0.2, 0.1, 0.05)]
     plain = [alpha(L) for L in (0.29, 0.2, 0.1, 0.05)]
@@ -123,20 +122,15 @@ def test_damped_virtual_control_shrinks_with_l_instead_of_growing():
 
 # The two looping starts of `auv-track montecarlo --runs 1000 --seed S --draw position=5 --draw yaw=3.14159
 # --draw pitch=0.3 --draw velocity=0.3 --draw phase=1000` (the commands of docs/diagnosis.md, mode 22), drawn
-# exactly as the study draws them.
-DRAWS = ["position=5", "yaw=3.14159", "pitch=0.3", "velocity=0.3", "phase=1000"]
+# exactly as the study draws them (DRAWS: test_rendezvous's, the same envelope draws).
 ENVELOPE = [("uncertainty.mode", "random"), ("uncertainty.delta", 0.3), ("simulation.duration", 12.0)]
 MODE_22_OFF = [("controller.turn_window_release", 0.0), ("controller.gain_damping", [0.0, 0.0, 0.0])]
 
 
-def _start(seed, index):
-    runs = mc.draw_runs(load_scenario("paper", ENVELOPE), 1, mc.parse_draws(DRAWS), seed, start=index)
-    return ENVELOPE + [
-        ("initial.eta", [float(x) for x in runs.eta0[0]]),
-        ("initial.nu", [float(x) for x in runs.nu0[0]]),
-        ("disturbance.phase", float(runs.phase[0])),
-        ("simulation.seed", int(runs.seed[0])),
-    ]
+def _envelope_run(seed, index, overrides=()):
+    scenario = load_scenario("paper", ENVELOPE + list(overrides))
+    runs = mc.draw_runs(scenario, 1, mc.parse_draws(DRAWS), seed, start=index)
+    return simulate(runs.member_scenario(scenario, 0))
 
 
 def _reversing_after_tc(result, tc=5.0):
@@ -150,9 +144,8 @@ def _yaw_travel(result):
 
 @pytest.mark.parametrize("seed, index", [(4242, 971), (777, 501)])
 def test_the_looping_starts_no_longer_reverse_after_tc(seed, index):
-    start = _start(seed, index)
-    before = simulate(load_scenario("paper", start + MODE_22_OFF))
-    now = simulate(load_scenario("paper", start))
+    before = _envelope_run(seed, index, MODE_22_OFF)
+    now = _envelope_run(seed, index)
     assert before.completed and now.completed
     assert _reversing_after_tc(before) > 0.01  # the limit, broken without mode 22
     assert _reversing_after_tc(now) <= 0.01
