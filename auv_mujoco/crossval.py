@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from .plants.mujoco_plant import MujocoPlant
 from .plants.ode import AnalyticPlant
@@ -251,7 +252,7 @@ def crossval(
     scenario, closed=True, convergence_cases=("horizontal", "vertical", "3d-roll-constrained"), progress=None
 ) -> dict:
     """Every case; JSON-safe.  ``passed`` is the conjunction of the checks."""
-    report = {"scenario": scenario.source, "open_loop": [], "convergence": [], "closed_loop": None}
+    report: dict[str, Any] = {"scenario": scenario.source, "open_loop": [], "convergence": [], "closed_loop": None}
     for case in CASES:
         report["open_loop"].append(open_loop_case(scenario, case))
         if progress:
