@@ -213,6 +213,7 @@ def command_lines(draw):
                 "repairs",
                 "reproduce",
                 "crossval",
+                "reach",
                 "run",
             ]
         )
@@ -269,6 +270,29 @@ def command_lines(draw):
             ]
         if command == "pt-study" and draw(st.booleans()):
             args += ["--tc", draw(st.sampled_from(["[2]", "[]", "abc", "[0]", "[nan]", "[1e300]"]))]
+        return args
+    if command == "reach":  # a search of a few solves at most: one short horizon, no restarts
+        args = ["reach", "--no-progress", "--workers", "1", "--out", out, *short]
+        args += ["--runs", draw(st.sampled_from(["1", "0", "-1", "2000000"]))]
+        args += ["--reach", "restarts=0", "--reach", "horizons=[0.5]", "--reach", "max_evaluations=10"]
+        args += ["--reach", "continuation_step=0.5"]
+        if draw(st.booleans()):
+            args += [
+                "--reach",
+                draw(
+                    st.sampled_from(
+                        [
+                            "knots=1", "knots=99999999999", "substeps=0", "resolution=0", "resolution=nan",
+                            "horizons=[]", "horizons=[-1]", "horizons=[1e300]", "nope=1", "seed=-1", "knots",
+                            "speed_limits=false", "speed_limits=1", "continuation_step=1e-300",
+                        ]
+                    )
+                ),
+            ]  # fmt: skip
+        if draw(st.booleans()):
+            args += ["--within", draw(st.sampled_from(["[2]", "[]", "abc", "[0]", "[nan]", "2"]))]
+        if draw(st.booleans()):
+            args += ["--envelope"]
         return args
     if command == "acceptance":
         return [
