@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Regenerate every generated document and figure of the repository (≈ 6–7 min on 2 cores: the 1000-start
-# acceptance tier, hinf and triggers take most of it).
+# Regenerate every generated document and figure of the repository (≈ 12–17 min on 2 cores: the 1000-start
+# acceptance tier, hinf, triggers and reach take most of it).
 # Run from the repository root with the package installed.
 set -euo pipefail
 auv-track repairs --varied 6 --envelope 100 --figures renders/diagnosis --out docs/repairs.md > /dev/null
@@ -18,14 +18,22 @@ auv-track hinf --out results/hinf --no-progress > /dev/null
 cp results/hinf/hinf.png renders/hinf.png
 auv-track triggers --out results/triggers --no-progress > /dev/null
 cp results/triggers/triggers.png renders/triggers.png
+auv-track reach --envelope --runs 100 --out results/reach --no-progress > /dev/null   # issue 10: ~3 min
+auv-track reach --runs 100 --within "[2, 10]" --out results/reach-pt --no-progress > /dev/null
+cp results/reach/reach.png renders/reach.png
 python3 - <<'PY'
 import re
 from pathlib import Path
 for doc, name, table in (("docs/hinf.md", "hinf", "results/hinf/hinf.md"),
-                         ("docs/triggers.md", "triggers", "results/triggers/triggers.md")):
+                         ("docs/triggers.md", "triggers", "results/triggers/triggers.md"),
+                         ("docs/reach.md", "reach", "results/reach/reach.md"),
+                         ("docs/reach.md", "reach-pt", "results/reach-pt/reach.md")):
     text, body = Path(doc).read_text(), Path(table).read_text().strip()
-    pattern = re.compile(rf"(<!-- generated:{name} -->\n).*?(\n<!-- /generated -->)", re.S)
-    Path(doc).write_text(pattern.sub(lambda m: m.group(1) + body + m.group(2), text))
+    if name.startswith("reach"):  # the table and its note, without the command's own title
+        body = body.split("\n", 1)[1].strip()
+    # \n? : an empty block (a new one) is matched where it stands, not up to the next block's end
+    pattern = re.compile(rf"(<!-- generated:{name} -->\n).*?(\n?<!-- /generated -->)", re.S)
+    Path(doc).write_text(pattern.sub(lambda m: m.group(1) + body + "\n<!-- /generated -->", text))
 PY
 AUV_TRACK="$(command -v auv-track)" bash renders/make_readme_media.sh
 python3 - <<'PY'
@@ -37,5 +45,5 @@ Path("docs/study.md").write_text(
     "values appear only in columns labelled \"paper\". See [baselines.md](baselines.md) for the methods and why "
     "our numbers differ from the paper's.\n\n" + t)
 PY
-echo "regenerated: docs/repairs.md docs/acceptance.md docs/study.md docs/pt-study.md docs/run-summary.txt docs/parameters.md docs/robustness.md docs/hinf.md docs/triggers.md renders/*.png"
+echo "regenerated: docs/repairs.md docs/acceptance.md docs/study.md docs/pt-study.md docs/run-summary.txt docs/parameters.md docs/robustness.md docs/hinf.md docs/triggers.md docs/reach.md renders/*.png"
 python3 docs/update_readme.py

@@ -23,6 +23,7 @@ def blocks(docs: Path) -> dict:
     study = (docs / "study.md").read_text()
     pt = (docs / "pt-study.md").read_text()
     acceptance = (docs / "acceptance.md").read_text()
+    reach = (docs / "reach.md").read_text()
     return {
         "run": "```\n" + run + "\n```",
         "paper-vs-repaired": block(repairs, "| quantity (paper scenario", "## Repairs"),
@@ -30,6 +31,7 @@ def blocks(docs: Path) -> dict:
         "pt-study": block(pt, "# Predefined-time claim").replace("# Predefined", "#### Predefined", 1),
         "envelope": block(acceptance, "| criterion ("),
         "paper-vs-earlier": block(acceptance, "| paper scenario (Δ = 0.1) |", "## Monte-Carlo envelope tier"),
+        "reach": block(reach, "| time to be on p_h", "<!-- /generated -->"),  # the envelope's table, the first
     }
 
 
@@ -43,14 +45,15 @@ def main(argv=None) -> int:
     new = readme
     differ = []
     for name, body in blocks(root / "docs").items():
-        pattern = re.compile(rf"(<!-- generated:{re.escape(name)} -->\n)(.*?)(\n<!-- /generated -->)", re.S)
+        # \n? : an empty block (a new one) is matched where it stands, not up to the next block's end
+        pattern = re.compile(rf"(<!-- generated:{re.escape(name)} -->\n)(.*?)(\n?<!-- /generated -->)", re.S)
         m = pattern.search(new)
         if not m:
             print(f"README has no generated block {name!r}", file=sys.stderr)
             return 1
         if m.group(2) != body:
             differ.append(name)
-        new = pattern.sub(lambda m: m.group(1) + body + m.group(3), new)
+        new = pattern.sub(lambda m: m.group(1) + body + "\n<!-- /generated -->", new)
     if a.check:
         if differ:
             print("README blocks differ from docs/update_readme.py's output: " + ", ".join(differ), file=sys.stderr)
