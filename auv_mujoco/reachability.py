@@ -15,7 +15,8 @@ actuator commands that bring the vehicle onto p_h:
   and no disturbance.
 
 A horizon T counts as *reached* when the state at T is on p_h and moving
-with it: |p(T) - p_h(T)| <= ``position_tol``, |p'(T) - p_h'(T)| <=
+with it: each axis of p(T) - p_h(T) within ``position_tol`` (so |p(T) -
+p_h(T)| <= sqrt(3) 0.05 m ~ 0.087 m by default), each of p'(T) - p_h'(T) within
 ``velocity_tol``, |q(T)|, |r(T)| <= ``rate_tol``, and pitch and yaw within
 ``angle_tol`` of the tangent's.  Along the way |theta| <= ``pitch_limit``
 (the controller's pitch guard), and with ``speed_limits`` also |u| <=
@@ -60,9 +61,11 @@ class ReachParams:
     """The arrival's tolerances, the commands' shape and the search's effort."""
 
     position_tol: float = param(
-        0.05, gt=0, doc="m: |p(T) - p_h(T)|; half of metrics.distance_band's default, so the arrival is inside it"
+        0.05,
+        gt=0,
+        doc="m: each axis of p(T) - p_h(T); sqrt(3) times it, 0.087 m, is inside metrics.distance_band's 0.1 m",
     )
-    velocity_tol: float = param(0.05, gt=0, doc="m/s: |p'(T) - p_h'(T)| (NED velocity)")
+    velocity_tol: float = param(0.05, gt=0, doc="m/s: each axis of p'(T) - p_h'(T) (NED velocity)")
     rate_tol: float = param(0.05, gt=0, doc="rad/s: |q(T)|, |r(T)|")
     angle_tol: float = param(0.05, gt=0, doc="rad: pitch and yaw off the tangent's at T (the LOS settle band's size)")
     pitch_limit: float = param(

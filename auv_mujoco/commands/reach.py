@@ -36,6 +36,7 @@ HELP = (
 )
 FILES = ("reach.csv", "reach.json", "reach.md", "reach.png")
 WARM_EVERY = 0.02  # s between the logged torques that make the warm starts (finer than any knot)
+WARM_BLOCK = 100  # runs whose logs are held at once: 100 x 40 s / 0.02 s x 79 columns x 8 bytes ~ 130 MB
 
 
 def add_arguments(p):
@@ -237,12 +238,44 @@ def run_search(scenario, runs, params, executor, workers, progress, warm):
     return np.concatenate([r["time"] for r in results]), np.concatenate([r["error"] for r in results])
 
 
+def closed_loop_and_warm_starts(scenario, args, ranges, params, options):
+    """The closed loop on the study's starts (``montecarlo``'s draws and batches), a block of
+    WARM_BLOCK runs at a time so that the logged torques held in memory stay bounded; returns the
+    starts (a RunSet), each run's distance settling time (inf: never, or failed) and its warm start:
+    its applied torques, logged every WARM_EVERY s, held on the search's intervals up to its
+    settling time (None where it never settled)."""
+    from .. import montecarlo as mc
+    from ..batch import RunSet
+    from ..reachability import held_commands
+    from ..results import Layout
+
+    options = dict(options, log_every=max(1, round(WARM_EVERY / scenario.simulation.dt)))
+    chunk = int(options.pop("chunk_size") or mc.DEFAULT_CHUNK)
+    parts, controller, warm = [], [], []
+    for lo in range(0, args.runs, WARM_BLOCK):
+        runs = mc.draw_runs(scenario, min(WARM_BLOCK, args.runs - lo), ranges, args.seed, start=lo)
+        tasks = mc.make_tasks(scenario, runs, chunk, options["log_every"], engine=options["engine"])
+        study = mc.gather(scenario, runs, mc.execute(tasks, options["executor"], options["workers"]), chunk)
+        log, layout = study.log, study.layout
+        assert isinstance(layout, Layout) and log is not None and study.log_samples is not None  # log_every is set
+        times = study.log_samples * scenario.simulation.dt
+        applied = layout.slice("applied")
+        for i, summary in enumerate(study.summaries):
+            t = (summary["distance_to_reference"]["settling_time"] if summary.get("completed") else None) or math.inf
+            controller.append(t)
+            warm.append(
+                [t, held_commands(times, log[i][:, applied], t, params.knots).tolist()] if math.isfinite(t) else None
+            )
+        parts.append(runs)
+    runs = RunSet(*(np.concatenate([getattr(p, k) for p in parts]) for k in ("eta0", "nu0", "seed", "phase", "index")))
+    return runs, np.array(controller), warm
+
+
 def main(args) -> int:
     from .. import montecarlo as mc
     from ..executors import open_executor
     from ..feasibility import settling_estimates
-    from ..reachability import ReachProblem, held_commands
-    from ..results import Layout
+    from ..reachability import ReachProblem
     from ..scenario import parse_value
 
     check_study_args(args)
@@ -264,30 +297,12 @@ def main(args) -> int:
     out = study_out(args, str(Path("runs") / f"reach-{scenario_name(scenario)}"))
     ranges = mc.parse_draws(args.draw)
     progress = None if (args.json or args.no_progress) else ProgressBar("reach")
-    options = batch_options(args, executor=None, progress=progress)
-    # the closed loop's applied torques every WARM_EVERY s: its own commands, held on the search's knots up to its
-    # settling time, are the search's first guess, so that it does at least about as well as the controller
-    options["log_every"] = max(1, round(WARM_EVERY / scenario.simulation.dt))
     with open_executor(args.executor, args.workers) as executor:
-        options["executor"] = executor
-        study = mc.run_montecarlo(scenario, args.runs, ranges, args.seed, **options)
-        controller = np.array(
-            [
-                (s["distance_to_reference"]["settling_time"] if s.get("completed") else None) or math.inf
-                for s in study.summaries
-            ]
-        )  # fmt: skip
-        log, layout = study.log, study.layout
-        assert isinstance(layout, Layout) and log is not None and study.log_samples is not None  # log_every was set
-        times = study.log_samples * scenario.simulation.dt
-        applied = layout.slice("applied")
-        warm = [
-            [float(t), held_commands(times, log[i][:, applied], t, params.knots).tolist()] if math.isfinite(t) else None
-            for i, t in enumerate(controller)
-        ]
-        study.log = None  # only the warm starts were needed
-        arrival, error = run_search(scenario, study.runs, params, executor, args.workers, progress, warm)
-    below = settling_estimates(scenario, study.runs.eta0, study.runs.nu0)
+        runs, controller, warm = closed_loop_and_warm_starts(
+            scenario, args, ranges, params, batch_options(args, executor, progress)
+        )
+        arrival, error = run_search(scenario, runs, params, executor, args.workers, progress, warm)
+    below = settling_estimates(scenario, runs.eta0, runs.nu0)
     tc = scenario.to_dict()["controller"].get("Tc")
     tc = float(tc) if isinstance(tc, (int, float)) else math.inf  # no T_c: "within T_c" is "ever"
     stats = summarise(arrival, below, controller, tc, within)
@@ -298,8 +313,8 @@ def main(args) -> int:
         f"{to_table(ranges)}, seed {scenario.simulation.seed if args.seed is None else args.seed}). "
         f"Earliest arrival: the shortest horizon on which `auv_mujoco/reachability.py` found torques within "
         f"{limits} (and |theta| <= {params.pitch_limit:g} rad) that bring the nominal hull, in calm water, onto "
-        f"p_h with its velocity and the tangent's heading (within {params.position_tol:g} m, "
-        f"{params.velocity_tol:g} m/s, {params.rate_tol:g} rad/s, {params.angle_tol:g} rad): a witnessed "
+        f"p_h with its velocity and the tangent's heading (within {params.position_tol:g} m and "
+        f"{params.velocity_tol:g} m/s on each axis, {params.rate_tol:g} rad/s, {params.angle_tol:g} rad): a witnessed "
         f"trajectory, so an upper bound on the fastest settling (the search is local; none found: –). The "
         f"estimate from below leaves the couplings of (5) out (`auv_mujoco/feasibility.py`). The controller's: "
         f"the distance settling time (the last time |p - p_h| > {scenario.metrics.distance_band:g} m) of the "
@@ -327,9 +342,7 @@ def main(args) -> int:
             "estimate_from_below": float(b) if math.isfinite(b) else None,
             "controller_settling": float(c) if math.isfinite(c) else None,
         }
-        for i, e, n, a, r, b, c in zip(
-            study.runs.index, study.runs.eta0, study.runs.nu0, arrival, error, below, controller
-        )
+        for i, e, n, a, r, b, c in zip(runs.index, runs.eta0, runs.nu0, arrival, error, below, controller)
     ]
     title = "How soon could the vehicle be on p_h? (auv-track reach)"
     md = markdown(stats, title, note)
