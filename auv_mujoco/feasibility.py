@@ -122,7 +122,7 @@ def settling_estimates(scenario, eta0, nu0, horizon: float | None = None) -> np.
 
     horizon = float(scenario.simulation.duration if horizon is None else horizon)
     delta = scenario.uncertainty.delta if scenario.uncertainty.mode == "constant" else 0.0
-    m, d, _ = effective_parameters(scenario.vehicle.m, scenario.vehicle.d, scenario.vehicle.restoring, [delta] * 11)
+    m, d, _ = effective_parameters(scenario.vehicle.m, scenario.vehicle.d, scenario.vehicle.restoring, (delta,) * 11)
     omega = _largest_disturbance(scenario)
     thrust, pitch_torque, yaw_torque = (float(x) for x in scenario.actuators.limits)
     band_distance = float(scenario.metrics.distance_band)

@@ -207,7 +207,9 @@ class ReachProblem:
         self.scenario = scenario
         self.pp = plant_kernel(scenario)._replace(scale=0.0)  # calm water
         delta = scenario.uncertainty.delta if scenario.uncertainty.mode == "constant" else 0.0
-        m, d, G = effective_parameters(scenario.vehicle.m, scenario.vehicle.d, scenario.vehicle.restoring, [delta] * 11)
+        m, d, G = effective_parameters(
+            scenario.vehicle.m, scenario.vehicle.d, scenario.vehicle.restoring, (delta,) * 11
+        )
         self.m, self.d, self.G = tuple(float(x) for x in m), tuple(float(x) for x in d), float(G)
         self.limits = np.array(scenario.actuators.limits, float)
         alpha = scenario.to_dict()["controller"].get("alpha_limits")  # None: a controller without them
