@@ -10,7 +10,7 @@ from ..errors import ScenarioError
 from ._common import add_engine_argument
 
 MAX_RUNS = 10**6
-# what montecarlo, sweep and pt-study write into their folder (an existing one may hold only these)
+# what montecarlo, sweep, pt-study and reach write into their folder (an existing one may hold only these)
 STUDY_FILES = (
     "runs.csv", "summary.json", "summary.md", "logs.npz", "pt_study.json", "pt_study.md", "pt_study.png",
     "reach.csv", "reach.json", "reach.md", "reach.png",
