@@ -185,15 +185,24 @@ def make_tasks(
     return tasks
 
 
-def execute(tasks, executor=None, workers: int | None = None, progress=None) -> list:
+def _chunk_runs(task) -> int:
+    return len(task["runs"]["seed"])
+
+
+def execute(tasks, executor=None, workers: int | None = None, progress=None, work=None, size=None) -> list:
     """Run the chunks; return their results in task order.
 
     ``executor``: any ``concurrent.futures.Executor`` (not shut down here).
     Without one: in this process for ``workers = 1``, else a
     ``ProcessPoolExecutor(workers)`` (default: one per CPU, at most one per
     chunk).  ``progress(done_runs, total_runs)`` is called as chunks finish.
+    ``work(task, progress)`` runs one chunk (default :func:`run_chunk`; a
+    module-level function, so that a process pool can ship it) and
+    ``size(task)`` counts its runs (default: its ``runs.seed``).
     """
-    total = sum(len(t["runs"]["seed"]) for t in tasks)
+    work = work or run_chunk
+    size = size or _chunk_runs
+    total = sum(size(t) for t in tasks)
     results = [None] * len(tasks)
     done = 0
     if progress is not None:
@@ -202,25 +211,25 @@ def execute(tasks, executor=None, workers: int | None = None, progress=None) -> 
         workers = workers or min(os.cpu_count() or 1, max(1, len(tasks)))
         if workers == 1 or len(tasks) == 1:
             for i, task in enumerate(tasks):
-                size = len(task["runs"]["seed"])
+                runs = size(task)
                 inner = None
                 if progress is not None:
 
-                    def inner(k, n, _base=done, _size=size):
+                    def inner(k, n, _base=done, _size=runs):
                         progress(_base + (_size * k) // n, total)
 
-                results[i] = run_chunk(task, inner)
-                done += size
+                results[i] = work(task, inner)
+                done += runs
                 if progress is not None:
                     progress(done, total)
             return results
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            return execute(tasks, pool, progress=progress)
-    futures = {executor.submit(run_chunk, task): i for i, task in enumerate(tasks)}
+            return execute(tasks, pool, progress=progress, work=work, size=size)
+    futures = {executor.submit(work, task): i for i, task in enumerate(tasks)}
     for future in as_completed(futures):
         i = futures[future]
         results[i] = future.result()
-        done += len(tasks[i]["runs"]["seed"])
+        done += size(tasks[i])
         if progress is not None:
             progress(done, total)
     return results

@@ -54,6 +54,7 @@ from .errors import ScenarioError
 from .jit import compiled
 from .params import param
 from .plants.ode import plant_kernel, rk4_step
+from .vehicle import effective_parameters, kinematics
 
 
 @dataclass(frozen=True)
@@ -152,14 +153,14 @@ def arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale
         for j in range(3):
             commands[i, j] = x[i, j] * limits[j]
     s, peaks, excess = arrival_state(pp, s0, commands, horizon, substeps, m, d, G, path_limits)
-    theta, psi, u, v, w = s[3], s[4], s[5], s[6], s[7]
-    ct, st, cp, sp = math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+    theta, psi = s[3], s[4]
+    velocity = kinematics(theta, psi, s[5], s[6], s[7], s[8], s[9])  # Eq. (4); the NED velocity is its first three
     out[0] = s[0] - goal[0]
     out[1] = s[1] - goal[1]
     out[2] = s[2] - goal[2]
-    out[3] = u * cp * ct + w * st * cp - v * sp - goal[3]  # Eq. (4)
-    out[4] = u * sp * ct + w * st * sp + v * cp - goal[4]
-    out[5] = -u * st + w * ct - goal[5]
+    out[3] = velocity[0] - goal[3]
+    out[4] = velocity[1] - goal[4]
+    out[5] = velocity[2] - goal[5]
     out[6] = s[8]
     out[7] = s[9]
     out[8] = theta - goal[6]
@@ -197,8 +198,6 @@ class ReachProblem:
     """One scenario's arrival problem: the plant, its limits and the reference."""
 
     def __init__(self, scenario, params: ReachParams | None = None):
-        from .vehicle import effective_parameters
-
         if scenario.vehicle_model not in ("paper-5dof", "roll-constrained"):
             raise ScenarioError(
                 "vehicle.model", scenario.vehicle_model, "the paper's vehicle (paper-5dof or roll-constrained)"
@@ -227,14 +226,6 @@ class ReachProblem:
         row = self.scenario.reference.series(np.array([horizon]))[0]
         p, v = np.asarray(row[0], float), np.asarray(row[1], float)
         return p, v, -math.atan2(v[2], math.hypot(v[0], v[1])), math.atan2(v[1], v[0])
-
-    def simulate(self, state0, commands, horizon):
-        """The state at ``horizon`` under ``commands`` (knots x 3, N / N m), and the path's peaks."""
-        s, peaks, _ = arrival_state(
-            self.pp, np.asarray(state0, float), np.ascontiguousarray(commands, float), float(horizon),
-            self.params.substeps, self.m, self.d, self.G, self.path_limits,
-        )  # fmt: skip
-        return np.array(s), peaks
 
     def _arguments(self, state0, horizon):
         p, v, theta_path, psi_path = self.target(horizon)
@@ -351,9 +342,10 @@ def held_commands(times, torques, horizon: float, knots: int) -> np.ndarray:
     return out
 
 
-def reach_chunk(task: dict) -> dict:
+def reach_chunk(task: dict, progress=None) -> dict:
     """:func:`earliest_arrivals` of a chunk of starts; a plain function of plain data, so any executor can
-    ship it (``montecarlo.run_chunk``'s convention)."""
+    ship it (``montecarlo.run_chunk``'s convention, for ``montecarlo.execute``; ``progress`` is not used:
+    a chunk is a few starts)."""
     from .params import from_table
     from .scenario import build_scenario
 

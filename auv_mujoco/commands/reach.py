@@ -193,10 +193,8 @@ def figure(path, arrival, below, controller, tc, title):
 
 
 def run_search(scenario, runs, params, executor, workers, progress, warm):
-    """The search of every start, in chunks of a few starts on the executor (or here)."""
-    import os
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
+    """The search of every start, in chunks of a few starts, where ``montecarlo.execute`` runs them."""
+    from ..montecarlo import execute
     from ..reachability import reach_chunk
 
     raw = scenario.to_dict()
@@ -213,28 +211,7 @@ def run_search(scenario, runs, params, executor, workers, progress, warm):
         }
         for k, lo in enumerate(range(0, runs.n, size))
     ]
-    results: list = [None] * len(tasks)
-    done = 0
-    workers = workers or min(os.cpu_count() or 1, len(tasks))
-    if executor is None and workers == 1:
-        for i, task in enumerate(tasks):
-            results[i] = reach_chunk(task)
-            done += len(task["eta0"])
-            if progress:
-                progress(done, runs.n)
-    else:
-        pool = executor or ProcessPoolExecutor(max_workers=workers)
-        try:
-            futures = {pool.submit(reach_chunk, task): i for i, task in enumerate(tasks)}
-            for future in as_completed(futures):
-                i = futures[future]
-                results[i] = future.result()
-                done += len(tasks[i]["eta0"])
-                if progress:
-                    progress(done, runs.n)
-        finally:
-            if executor is None:
-                pool.shutdown()
+    results = execute(tasks, executor, workers, progress, work=reach_chunk, size=lambda task: len(task["eta0"]))
     return np.concatenate([r["time"] for r in results]), np.concatenate([r["error"] for r in results])
 
 
