@@ -276,9 +276,6 @@ def run_envelope(
     return scenario, mc.rows(study.runs, study.summaries)
 
 
-INTERVAL_LEVEL = DEFAULT_LEVEL  # confidence level of the tier's intervals (envelope_intervals)
-
-
 def _num(x):
     return math.inf if x is None or x == "" else float(x)
 
@@ -288,7 +285,7 @@ def _distance_settling(table) -> np.ndarray:
     return np.array([_num(r["distance_to_reference.settling_time"]) if r["completed"] else math.inf for r in table])
 
 
-def envelope_intervals(table, Tc: float, level: float = INTERVAL_LEVEL) -> dict:
+def envelope_intervals(table, Tc: float, level: float = DEFAULT_LEVEL) -> dict:
     """criterion -> (low, high): the ``level`` confidence intervals of the tier's two statistical
     criteria (:mod:`auv_mujoco.intervals`): the share within 0.1 m of p_h from 2 T_c on (Wilson) and
     the median distance settling time (order statistics)."""
@@ -388,7 +385,7 @@ def envelope_markdown(checks, boundary, n_runs, Tc, stopped_channels=None, inter
         return f"{100 * x:.1f} %"
 
     intervals = intervals or {}
-    level = f"{100 * INTERVAL_LEVEL:g} % interval"
+    level = f"{100 * DEFAULT_LEVEL:g} % interval"
     lines = [f"| criterion ({n_runs} random starts) | target | measured | {level} | met |", "|---|---|---|---|---|"]
     for name, (ok, value, target) in checks.items():
         is_share = "share" in name or name.startswith("|p")

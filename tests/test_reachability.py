@@ -172,6 +172,11 @@ def test_bad_search_parameters_and_vehicles_exit_2_before_anything_runs(tmp_path
     assert "KEY=VALUE" in capsys.readouterr().err
     assert main(["reach", "--runs", "2", "--scenario", "remus100-tracking", "--out", str(out)]) == 2
     assert "vehicle.model" in capsys.readouterr().err
+    # reach writes no logs.npz: --log-every is not one of its options (it was accepted and ignored)
+    with pytest.raises(SystemExit) as stop:  # argparse's own error
+        main(["reach", "--runs", "2", "--log-every", "5", "--out", str(out)])
+    assert stop.value.code == 2
+    assert "--log-every" in capsys.readouterr().err
     assert not out.exists()
 
 

@@ -17,7 +17,8 @@ STUDY_FILES = (
 )  # fmt: skip
 
 
-def add_study_arguments(p, runs_default: int, runs_help: str):
+def add_study_arguments(p, runs_default: int, runs_help: str, logs: bool = True):
+    """The shared options; ``logs=False`` leaves out --log-every (a command that writes no logs.npz)."""
     p.add_argument("--runs", type=int, default=runs_default, metavar="N", help=runs_help)
     p.add_argument(
         "--draw",
@@ -44,13 +45,14 @@ def add_study_arguments(p, runs_default: int, runs_help: str):
         metavar="RUNS",
         help="runs per batch (default 500); results do not depend on --workers",
     )
-    p.add_argument(
-        "--log-every",
-        type=int,
-        default=0,
-        metavar="SAMPLES",
-        help="also save every SAMPLES-th log row of every run to logs.npz (default 0: no logs)",
-    )
+    if logs:
+        p.add_argument(
+            "--log-every",
+            type=int,
+            default=0,
+            metavar="SAMPLES",
+            help="also save every SAMPLES-th log row of every run to logs.npz (default 0: no logs)",
+        )
     p.add_argument("--out", metavar="DIR", default=None, help="output folder")
     add_engine_argument(p)
     p.add_argument("--json", action="store_true", help="print the summary JSON on stdout")
@@ -73,8 +75,9 @@ def check_study_args(args):
         raise ScenarioError("--workers", args.workers, "an integer >= 1")
     if args.chunk is not None and args.chunk < 1:
         raise ScenarioError("--chunk", args.chunk, "an integer >= 1")
-    if args.log_every is not None and args.log_every < 0:
-        raise ScenarioError("--log-every", args.log_every, "an integer >= 0 (0: no logs)")
+    log_every = getattr(args, "log_every", None)
+    if log_every is not None and log_every < 0:
+        raise ScenarioError("--log-every", log_every, "an integer >= 0 (0: no logs)")
     if args.runs > MAX_RUNS:
         raise ScenarioError("--runs", args.runs, f"at most {MAX_RUNS} (every run's summary row is held in memory)")
     check_seed(args.seed)
@@ -89,7 +92,7 @@ def batch_options(args, executor, progress) -> dict:
         executor=executor,
         workers=args.workers,
         chunk_size=args.chunk,
-        log_every=args.log_every or None,
+        log_every=getattr(args, "log_every", None) or None,
         progress=progress,
         engine=args.engine,
     )

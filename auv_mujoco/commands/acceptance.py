@@ -7,6 +7,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 from ..atomic import check_output_file, write_text
 from ..errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
+from ..intervals import DEFAULT_LEVEL
 from ..metrics import json_float
 from ._common import ProgressBar, print_json
 from ._study import check_seed
@@ -117,7 +118,7 @@ def main(args) -> int:
                 }
                 for k, (ok, v, t) in checks.items()
             },
-            "interval_level": acc.INTERVAL_LEVEL,
+            "interval_level": DEFAULT_LEVEL,
             "boundary": boundary,
         }
         text += (

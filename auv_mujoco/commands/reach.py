@@ -41,7 +41,8 @@ WARM_BLOCK = 100  # runs whose logs are held at once: 100 x 40 s / 0.02 s x 79 c
 
 def add_arguments(p):
     add_scenario_arguments(p, plant=False)
-    add_study_arguments(p, 100, "random starts (default 100; about 3 s of search each)")
+    # no --log-every: reach writes no logs.npz (its closed loop logs the torques it needs itself)
+    add_study_arguments(p, 100, "random starts (default 100; about 3 s of search each)", logs=False)
     p.add_argument(
         "--reach",
         dest="reach_overrides",
