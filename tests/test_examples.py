@@ -29,6 +29,7 @@ def run_example(name, *args, cwd=None, timeout=300, prelude=""):
 
 def test_every_example_is_tested():
     tested = {"gym_baselines.py", "dask_montecarlo.py", "mujoco_callback.py", "results_to_pandas.py"}
+    tested |= {"reference_shaping.py"}
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
 
 
@@ -88,3 +89,70 @@ def test_results_to_pandas_without_the_package(tmp_path, run_cli):
     np.testing.assert_array_equal(frame[["eta.x", "eta.y", "eta.z", "eta.theta", "eta.psi"]].to_numpy(), results["eta"])
     np.testing.assert_array_equal(frame[["delta.u", "delta.q", "delta.r"]].to_numpy(), results["delta"])
     assert frame.shape == (results.samples, results.layout.width - 1)  # time is the index
+
+
+def test_reference_shaping_runs_and_compares_paired(tmp_path):
+    proc = run_example("reference_shaping.py", "--runs", "2", "--duration", "1", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert re.search(r"^default: median settling .* on p_h from 10 s on: \d of 2$", proc.stdout, re.M)
+    assert re.search(r"^paired: faster on \d, slower on \d of 2$", proc.stdout, re.M)
+    assert list(tmp_path.iterdir()) == []  # prints only
+    bad = run_example("reference_shaping.py", "--runs", "1", "--speed", "0", cwd=tmp_path)
+    assert bad.returncode == 2 and "--speed" in bad.stderr
+
+
+def test_the_joining_reference_starts_across_from_the_vehicle_and_joins_p_h():
+    """r(0) differs from the vehicle only along the path's tangent; r = p_h from T on; r' and r''
+    are the central differences of r and r' (step 1e-5 s, tolerance 1e-6)."""
+    import runpy
+
+    from auv_mujoco.scenario import load_scenario
+    from auv_mujoco.simulation import make_controller
+
+    module = runpy.run_path(str(EXAMPLES / "reference_shaping.py"))
+    scenario = load_scenario("paper")
+    reference = scenario.reference
+    eta = (3.0, 7.0, 12.0, 0.1, 0.4)
+    wrapper = module["JoiningReference"](make_controller(scenario), 1.5, 2.0)
+    r0 = wrapper.shaped(0.0, eta, reference.sample(0.0))
+    tangent = np.array(reference.sample(0.0).dp) / np.linalg.norm(reference.sample(0.0).dp)
+    gap = np.subtract(eta[:3], r0.p)
+    np.testing.assert_allclose(gap - (gap @ tangent) * tangent, 0.0, atol=1e-12)
+    T = wrapper.duration
+    assert T == pytest.approx(
+        max(
+            2.0,
+            1.875
+            * np.linalg.norm(
+                np.subtract(eta[:3], reference.sample(0.0).p)
+                - (np.subtract(eta[:3], reference.sample(0.0).p) @ tangent) * tangent
+            )
+            / 1.5,
+        )
+    )
+    for t in (T, T + 1.0):
+        r = wrapper.shaped(t, eta, reference.sample(t))
+        h = reference.sample(t)
+        np.testing.assert_allclose(np.concatenate([r.p, r.dp, r.ddp]), np.concatenate([h.p, h.dp, h.ddp]), atol=1e-12)
+    step = 1e-5
+    for t in (0.3 * T, 0.5 * T, 0.8 * T):
+        before, at, after = (wrapper.shaped(x, eta, reference.sample(x)) for x in (t - step, t, t + step))
+        np.testing.assert_allclose(at.dp, (np.subtract(after.p, before.p)) / (2 * step), atol=1e-6)
+        np.testing.assert_allclose(at.ddp, (np.subtract(after.dp, before.dp)) / (2 * step), atol=1e-6)
+
+
+def test_the_joining_reference_on_p_h_is_the_default_run():
+    """Started on p_h (no offset to close), the wrapper in the Python loop is the compiled default run, bit for bit."""
+    import runpy
+
+    from auv_mujoco.scenario import load_scenario
+    from auv_mujoco.simulation import make_controller, simulate
+
+    module = runpy.run_path(str(EXAMPLES / "reference_shaping.py"))
+    scenario = load_scenario("paper", [("simulation.duration", 1.0)])
+    start = tuple(scenario.reference.sample(0.0).p) + (0.0, 0.0)
+    scenario = load_scenario("paper", [("simulation.duration", 1.0), ("initial.eta", list(start))])
+    wrapper = module["JoiningReference"](make_controller(scenario), 1.5, 2.0)
+    shaped, default = simulate(scenario, controller=wrapper, engine="python"), simulate(scenario)
+    assert default.extra["engine"] == "compiled" and shaped.extra["engine"] == "python"
+    np.testing.assert_array_equal(shaped.log, default.log)
