@@ -41,14 +41,13 @@ class ControlCallback:
     """Sample-and-hold event-triggered saturated H-infinity control plus hydrodynamics."""
 
     def __init__(self, scenario, model, data, controller=None, trigger=None, record=True):
-        from .simulation import make_controller, make_trigger
+        from .simulation import loop_components
 
         self.scenario = scenario
         self.model = model
         self.data = data
         self.hydro = Hydrodynamics(scenario, model, data)
-        self.controller = controller if controller is not None else make_controller(scenario)
-        self.trigger = trigger if trigger is not None else make_trigger(scenario)
+        self.controller, self.trigger = loop_components(scenario, controller, trigger)
         sim = scenario.simulation
         self.dt = sim.dt
         self.limits = scenario.actuators.limits

@@ -147,7 +147,7 @@ def arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale
     their tolerances (position, NED velocity (4), q, r, pitch and yaw off the tangent's), then the path
     limits' excess (|theta|, |u|, max(|q|, |r|)) scaled by ``limit_tol``: first its root mean square in time (what
     the search minimises: smooth), then its peak (what it accepts by; not minimised, :func:`arrival_jacobian`
-    leaves it out).  ``goal`` = (p_h(T), p_h'(T), theta, psi)."""
+    leaves it out).  ``goal`` = (p_h(T), p_h'(T), theta, psi, 1 if psi is taken modulo 2 pi else 0)."""
     commands = np.empty(x.shape)
     for i in range(x.shape[0]):
         for j in range(3):
@@ -164,7 +164,8 @@ def arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale
     out[6] = s[8]
     out[7] = s[9]
     out[8] = theta - goal[6]
-    out[9] = (psi - goal[7] + math.pi) % (2.0 * math.pi) - math.pi
+    # goal[8] = 1: the yaw off the tangent's modulo 2 pi (full turns are free); 0: off goal[7] itself
+    out[9] = (psi - goal[7] + math.pi) % (2.0 * math.pi) - math.pi if goal[8] > 0.5 else psi - goal[7]
     for k in range(10):
         out[k] /= scale[k]
     for k in range(3):
@@ -219,6 +220,11 @@ class ReachProblem:
         )
         p = self.params
         self.path_limits = np.array([p.pitch_limit, *speeds])
+        # True: the arrival's yaw is the tangent's modulo 2 pi, so a trajectory may turn full circles on
+        # the way; False: the branch nearest turn_origin (None: the start's yaw), as the capture's plans
+        # (capture.py) hold it at the yaw of t = 0 for every re-solve
+        self.free_turns = True
+        self.turn_origin: float | None = None
         self.scale = np.array([p.position_tol] * 3 + [p.velocity_tol] * 3 + [p.rate_tol] * 2 + [p.angle_tol] * 2)
 
     def target(self, horizon: float):
@@ -227,9 +233,12 @@ class ReachProblem:
         p, v = np.asarray(row[0], float), np.asarray(row[1], float)
         return p, v, -math.atan2(v[2], math.hypot(v[0], v[1])), math.atan2(v[1], v[0])
 
-    def _arguments(self, state0, horizon):
-        p, v, theta_path, psi_path = self.target(horizon)
-        goal = np.array([*p, *v, theta_path, psi_path])
+    def _arguments(self, state0, horizon, start=0.0):
+        p, v, theta_path, psi_path = self.target(start + horizon)
+        if not self.free_turns:  # the tangent's yaw on the branch nearest turn_origin's: no full turn on the way
+            psi0 = float(state0[4]) if self.turn_origin is None else self.turn_origin
+            psi_path = psi0 + (psi_path - psi0 + math.pi) % (2.0 * math.pi) - math.pi
+        goal = np.array([*p, *v, theta_path, psi_path, 1.0 if self.free_turns else 0.0])
         return (self.pp, state0, self.limits, float(horizon), self.params.substeps, self.m, self.d, self.G,
                 goal, self.scale, self.path_limits, self.params.limit_tol)  # fmt: skip
 
@@ -250,14 +259,15 @@ class ReachProblem:
         arrival_jacobian(pp, s0, x.reshape(-1, 3), limits, *rest, jac)
         return jac
 
-    def solve(self, state0, horizon, x0):
-        """(scaled commands, largest scaled residual) of one least-squares solve on ``horizon``."""
+    def solve(self, state0, horizon, x0, start=0.0, max_evaluations=None):
+        """(scaled commands, largest scaled residual) of one least-squares solve on ``horizon``, from
+        ``state0`` at time ``start`` (the dynamics do not depend on time in calm water; p_h does)."""
         from scipy.optimize import least_squares
 
-        args = self._arguments(state0, horizon)
+        args = self._arguments(state0, horizon, start)
         sol = least_squares(
             self.residuals, x0, jac=self.jacobian, bounds=(-1.0, 1.0), args=(args,),
-            max_nfev=self.params.max_evaluations, xtol=1e-12, ftol=1e-12, gtol=1e-12,
+            max_nfev=max_evaluations or self.params.max_evaluations, xtol=1e-12, ftol=1e-12, gtol=1e-12,
         )  # fmt: skip
         return sol.x, float(np.max(np.abs(self.all_residuals(sol.x, args))))
 

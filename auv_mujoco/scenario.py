@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from . import registry
+from .capture import CaptureParams
 from .current import CurrentParams
 from .errors import ScenarioError
 from .params import from_table, param, reject_unknown, to_table
@@ -46,6 +47,7 @@ SECTIONS = (
     "current",
     "sensors",
     "remus100",
+    "capture",
 )
 EMBEDDED = ("paper", "paper-random", "paper-literal", "remus100", "remus100-tracking")
 VEHICLE_MODELS = ("paper-5dof", "roll-constrained", "remus100")
@@ -306,6 +308,7 @@ class Scenario:
     current: CurrentParams = field(default_factory=CurrentParams)
     sensors: SensorParams = field(default_factory=SensorParams)
     remus100: Remus100Params = field(default_factory=Remus100Params)
+    capture: CaptureParams = field(default_factory=CaptureParams)
     source: str = "<defaults>"
 
     @property
@@ -401,6 +404,7 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
         current=from_table(CurrentParams, raw.get("current"), "current", source),
         sensors=from_table(SensorParams, raw.get("sensors"), "sensors", source),
         remus100=from_table(Remus100Params, raw.get("remus100"), "remus100", source),
+        capture=from_table(CaptureParams, raw.get("capture"), "capture", source),
         source=source,
     )
     if (
@@ -416,6 +420,13 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
         )
     if scenario.vehicle_model == "remus100":
         check_remus(scenario.remus100, "remus100", source)
+        if scenario.capture.mode != "off":  # the capture's search solves the paper vehicle's Eq. (5)
+            raise ScenarioError(
+                "capture.mode",
+                scenario.capture.mode,
+                "'off' for vehicle.model = 'remus100' (paper-5dof or roll-constrained only)",
+                source,
+            )
     if scenario.plant.name not in registry.plant_names():
         raise ScenarioError("plant.name", scenario.plant.name, "one of " + ", ".join(registry.plant_names()), source)
     check_reference_sampling(scenario, source)

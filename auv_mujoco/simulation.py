@@ -106,9 +106,9 @@ def resolve_engine(scenario, engine: str = "compiled") -> str:
 def needs_python_loop(scenario) -> bool:
     """Issue 13's blocks that the compiled loops do not have yet: sensors, REMUS 100 on MuJoCo or with
     the water-speed allocation (the analytic REMUS plant has its own compiled loop, ``remus_kernel``),
-    the current on the paper vehicle and the paper vehicle's actuator lag."""
+    the current on the paper vehicle, the paper vehicle's actuator lag, and the planned capture (capture.py)."""
     a = scenario.actuators
-    if scenario.sensors.active:
+    if scenario.sensors.active or scenario.capture.mode != "off":  # the capture's search runs in Python
         return True
     if scenario.vehicle_model == "remus100":  # the analytic REMUS plant has a compiled loop (remus_kernel)
         return scenario.plant.name != "ode" or a.allocation_speed != "measured"
@@ -163,9 +163,25 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
             )
         return simulate_compiled(scenario, controller, trigger, progress)
     plant = plant if plant is not None else make_plant(scenario)
+    controller, trigger = loop_components(scenario, controller, trigger)
+    results = simulate_python(scenario, plant, controller, trigger, progress)
+    record = getattr(controller, "record", None)  # the planned capture's: when it handed over, and its solves
+    if record is not None:
+        results.extra["capture"] = record()
+    return results
+
+
+def loop_components(scenario, controller=None, trigger=None):
+    """The controller and trigger a Python loop runs: the given ones or the scenario's, behind the planned
+    capture where ``capture.mode = "planned"`` (``capture.py``)."""
     controller = controller if controller is not None else make_controller(scenario)
     trigger = trigger if trigger is not None else make_trigger(scenario)
-    return simulate_python(scenario, plant, controller, trigger, progress)
+    if scenario.capture.mode == "planned":
+        from .capture import CaptureController, CaptureTrigger
+
+        controller = CaptureController(controller, scenario)
+        trigger = CaptureTrigger(trigger, controller)
+    return controller, trigger
 
 
 def _single_run_kernel(scenario, controller, trigger):

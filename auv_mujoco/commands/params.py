@@ -14,6 +14,7 @@ def add_arguments(p):
 
 def markdown() -> str:
     from .. import registry
+    from ..capture import CaptureParams
     from ..current import CurrentParams
     from ..params import field_docs
     from ..scenario import (
@@ -58,6 +59,7 @@ def markdown() -> str:
         ("[current]", CurrentParams),
         ("[sensors]", SensorParams),
         ("[remus100]", Remus100Params),
+        ("[capture]", CaptureParams),
     ):
         parts.append(table(title, cls))
     for kind, section in (("controllers", "controller"), ("triggers", "trigger")):

@@ -84,9 +84,10 @@ def load_env_scenario(scenario=None, overrides=None, plant: str = "ode"):
     else:
         raise ScenarioError("overrides", overrides, "a dict {'section.key': value} or a list of 'section.key=value'")
     items.append(("plant.name", plant))
-    if isinstance(scenario, Scenario):
-        return scenario.with_overrides(items)
-    return load_scenario(scenario, items)
+    loaded = scenario.with_overrides(items) if isinstance(scenario, Scenario) else load_scenario(scenario, items)
+    if loaded.capture.mode != "off":  # the agent is in the controller's place: nothing to hand over to
+        raise ScenarioError("capture.mode", loaded.capture.mode, "'off' in the Gymnasium environments")
+    return loaded
 
 
 class TrackingEnv(gymnasium.Env):

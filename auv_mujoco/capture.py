@@ -1,0 +1,266 @@
+"""A planned capture (``[capture]``, issue 10): fly a witnessed trajectory onto p_h, then hand over.
+
+The paper's guidance pursues a point on or near p_h. Near the path the last of
+the cross-track error then decays at u / L, and L must stay beyond the pivot
+point m11 u / d22, so the rate stays below d22 / m11 ~ 1.2 /s at any speed
+(docs/diagnosis.md, limit 2). That is why the envelope's median distance
+settling stays near 6.5 s. The hull itself can be on p_h at a median of
+2.4 s (``reachability.py``, docs/reach.md), but only by a trajectory that does
+not pursue: it runs at up to the alpha limit and cuts across to p_h on a timed
+manoeuvre.
+
+With ``mode = "planned"`` the loop flies such a trajectory first:
+
+* at t = 0, ``reachability.ReachProblem.earliest`` finds piecewise-constant
+  torques that put the model hull on p_h, moving with it, at the earliest
+  horizon T it can reach (the model: the nominal hull with ``model_delta``,
+  calm water);
+* every ``replan_every`` seconds the torques are solved again from the
+  measured state for the time left to T (receding horizon, warm-started from
+  the current plan), which corrects what Delta and the disturbance did to the
+  flight; below ``min_horizon`` left the last plan is flown to T;
+* the plan's torques go to the actuators as they change (the event trigger
+  is bypassed: it would transmit −(1 + mu)(|tau| + j_bar) sign(v_e) instead);
+* at T (or at once where |theta| passes ``abort_pitch``) the scenario's
+  controller and trigger take over, both reset and on a clock started at T,
+  so that the transient bound starts from the errors they take over and the
+  trigger's first sample transmits.
+
+A plan ends on the tangent's yaw nearest the yaw at t = 0 (``ReachProblem.
+free_turns = False``, ``turn_origin``), re-solves included, so it cannot loop; a re-solve is flown only where it
+reaches p_h (a path limit the measured state already exceeds counted from
+there), else it may put T off by ``slip``, else the current plan is flown on.
+
+The scenario's controller runs beside the plan from t = 0, so that its LOS
+errors and bound are logged throughout; it is reset at the handover. A start
+whose earliest horizon exceeds ``max_horizon`` or the controller's T_c (or
+for which none is found) is left to the controller from t = 0, and no
+re-solve puts the arrival past either.
+
+This runs on the Python loop (the search is ``scipy.optimize.least_squares``):
+a 20-s envelope run takes about 5–10 s on one core, most of it the first
+search. The default, ``mode = "off"``, is the paper's loop; the measurements
+are in docs/diagnosis.md, mode 23.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import param
+
+MODES = ("off", "planned")
+
+
+@dataclass(frozen=True)
+class CaptureParams:
+    mode: str = param(
+        "off",
+        kind="str",
+        choices=MODES,
+        doc="'off': the scenario's controller from t = 0 (the paper's loop); 'planned': a witnessed trajectory "
+        "onto p_h first, re-solved every replan_every s, then the controller (auv_mujoco/capture.py)",
+    )
+    replan_every: float = param(
+        0.25,
+        gt=0,
+        le=100,
+        doc="s between re-solves of the plan from the measured state (receding horizon), each warm-started "
+        "from the last: about ten over a 3-s capture (the value measured in docs/diagnosis.md, mode 23; not tuned)",
+    )
+    min_horizon: float = param(
+        0.6,
+        ge=0,
+        le=100,
+        doc="s: no re-solve when less than this is left to T; the last plan is flown to T (below 0.6 s the "
+        "search's 12 intervals are shorter than 0.05 s)",
+    )
+    max_horizon: float = param(
+        6.0,
+        gt=0,
+        le=1000,
+        doc="s: a start whose earliest horizon found is later, or later than the controller's T_c, is left to the "
+        "controller from t = 0, and no re-solve puts T beyond either (the default's median distance settling on "
+        "the envelope is about 6.6 s; and reversing belongs to the capture, which the controller allows only "
+        "before T_c)",
+    )
+    slip: tuple = param(
+        [0.1, 0.3],
+        kind="floats",
+        ge=0,
+        le=10,
+        doc="shares by which a re-solve that does not reach p_h by T may put T off, tried in order (Delta and "
+        "the disturbance can leave the plan's T out of reach); where none reaches, the last plan is flown on",
+    )
+    abort_pitch: float = param(
+        1.45,
+        gt=0,
+        lt=math.pi / 2,
+        doc="rad: beyond this |theta| the controller takes over at once (its pitch guard acts on alpha_q; the "
+        "plans keep |theta| <= 1.35 on the model hull, and the real one can pitch past it)",
+    )
+    model_delta: float = param(
+        0.15,
+        ge=0,
+        lt=1,
+        doc="Delta of the model hull the plans are solved on: 0.15, the mean of the envelope's U[0, 0.3]",
+    )
+    max_evaluations: int = param(
+        200,
+        kind="int",
+        ge=10,
+        le=100000,
+        doc="residual evaluations per re-solve (the first plan's search keeps its own 80 per solve): a re-solve "
+        "starts near its answer, and more evaluations bring it the rest of the way",
+    )
+    restarts: int = param(
+        4,
+        kind="int",
+        ge=0,
+        le=1000,
+        doc="random starting commands per horizon of the first plan's search (reach's default is 12: here the "
+        "search is paid in every run)",
+    )
+
+
+def model_scenario(scenario, delta: float):
+    """The scenario with a constant Delta = ``delta``: the hull the plans are solved on."""
+    from .scenario import build_scenario
+
+    raw = scenario.to_dict()
+    raw["uncertainty"] = dict(raw["uncertainty"], mode="constant", delta=float(delta))
+    return build_scenario(raw, source=scenario.source)
+
+
+class CaptureController:
+    """The scenario's controller behind a planned capture (the module docstring); the controller interface."""
+
+    def __init__(self, inner, scenario, params: CaptureParams | None = None):
+        from .reachability import ReachParams, ReachProblem
+
+        self.inner = inner
+        self.p = params or scenario.capture
+        self.DIAGNOSTICS = inner.DIAGNOSTICS
+        search = ReachParams(restarts=self.p.restarts)
+        self.problem = ReachProblem(model_scenario(scenario, self.p.model_delta), search)
+        self.problem.free_turns = False  # a plan ends on the tangent's yaw nearest the start's: no loops
+        self.knots = search.knots
+        tc = getattr(scenario.controller.params, "Tc", math.inf)
+        self.deadline = min(self.p.max_horizon, float(tc))  # the latest planned arrival (and handover)
+        self.reset()
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self.plan: tuple[float, float, np.ndarray] | None = None  # (start, horizon, torques knots x 3)
+        self.end = -math.inf  # T: the planned arrival, and the handover
+        self.handover: float | None = None
+        self.next_solve = 0.0
+        self.active = False
+        self.solves: list[tuple[float, float, float]] = []  # (t, horizon, largest scaled residual)
+        self.searched = False
+        self.first_horizon = math.inf
+
+    def record(self) -> dict:
+        """What the capture did (saved in results.extra["capture"]): the first plan's horizon (None: none found
+        by max_horizon), the handover time (None: never), the re-solves and how many of them reached p_h."""
+        first = self.first_horizon if self.first_horizon <= self.deadline else None
+        return {
+            "planned_arrival": first,
+            "handover": self.handover,
+            "solves": len(self.solves),
+            "reached": sum(1 for _, _, err in self.solves if err <= 1.0),
+        }
+
+    def planned_torque(self, t) -> tuple[float, float, float]:
+        start, horizon, torques = self.plan  # type: ignore[misc]
+        i = min(self.knots - 1, max(0, int((t - start) * self.knots / horizon)))
+        return (float(torques[i, 0]), float(torques[i, 1]), float(torques[i, 2]))
+
+    def excess(self, state, horizon, t, x) -> float:
+        """The largest scaled residual of a re-solve (<= 1: reached), with a path limit that the measured state
+        already exceeds counted from where it is (the real hull can pitch past the model's limit, and no plan
+        from there could then be accepted)."""
+        p = self.problem
+        r = p.all_residuals(x, p._arguments(state, horizon, t))
+        tol = p.params.limit_tol
+        already = (abs(state[3]), abs(state[5]), max(abs(state[8]), abs(state[9])))
+        start = [max(a - lim, 0.0) / tol for a, lim in zip(already, p.path_limits)]
+        peaks = [max(r[13 + k] - start[k], 0.0) for k in range(3)]
+        return float(max(np.max(np.abs(r[:10])), *peaks))
+
+    def _update_plan(self, t, eta, nu):
+        state = np.concatenate([np.asarray(eta, float), np.asarray(nu, float)])
+        if not self.searched:  # the first sample: the earliest arrival the search finds
+            self.searched = True
+            self.problem.turn_origin = float(eta[4])  # every plan ends within pi of the yaw at t = 0
+            arrival = self.problem.earliest(eta, nu)
+            self.first_horizon = arrival.time
+            if arrival.time <= self.deadline:
+                self.plan = (t, arrival.time, arrival.commands)
+                self.solves.append((t, arrival.time, arrival.error))
+                self.end = t + arrival.time
+                self.next_solve = t + self.p.replan_every
+            return
+        left = self.end - t
+        if self.plan is not None and t < self.end and t >= self.next_solve - 1e-9 and left > self.p.min_horizon:
+            self.next_solve += self.p.replan_every
+            middles = t + (np.arange(self.knots) + 0.5) * left / self.knots
+            x0 = np.clip((np.array([self.planned_torque(s) for s in middles]) / self.problem.limits).ravel(), -1, 1)
+            for slip in (0.0, *self.p.slip):
+                horizon = min(left * (1.0 + slip), self.deadline - t)
+                if slip > 0.0 and horizon <= left:
+                    break  # the deadline leaves no room to put T off
+                x, _ = self.problem.solve(state, horizon, x0, start=t, max_evaluations=self.p.max_evaluations)
+                err = self.excess(state, horizon, t, x)
+                self.solves.append((t, horizon, err))
+                if err <= 1.0:  # reached: fly it, and arrive at t + horizon
+                    self.plan = (t, horizon, x.reshape(-1, 3) * self.problem.limits)
+                    self.end = t + horizon
+                    break
+
+    def compute(self, t, eta, nu, reference, saturated):
+        from .controllers.base import ControlOutput
+
+        self._update_plan(t, eta, nu)
+        pitched_over = abs(eta[3]) > self.p.abort_pitch
+        if self.handover is None and self.plan is not None and (t >= self.end or pitched_over):
+            self.handover = t  # the controller takes over, reset, on its own clock from here
+            self.inner.reset()
+        clock = t - self.handover if self.handover is not None else t
+        out = self.inner.compute(clock, eta, nu, reference, saturated)
+        self.active = self.plan is not None and self.handover is None
+        if self.active:
+            return ControlOutput(self.planned_torque(t), out.velocity_error, out.diagnostics, out.target)
+        return out
+
+
+class CaptureTrigger:
+    """The scenario's trigger, bypassed while the capture flies its plan: the plan's torque is held and
+    transmitted on each channel where it changes (the trigger interface).  At the handover the trigger is
+    reset and runs on the controller's clock, so its first sample transmits."""
+
+    def __init__(self, inner, capture: CaptureController):
+        self.inner, self.capture = inner, capture
+        self.reset()
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self.previous: tuple | None = None
+        self.handover_sample: int | None = None
+
+    def update(self, k, t, output):
+        if self.capture.active:
+            command = tuple(float(c) for c in output.command)
+            fired = tuple(self.previous is None or command[i] != self.previous[i] for i in range(3))
+            self.previous = command
+            return command, fired, (0.0, 0.0, 0.0)
+        handover = self.capture.handover
+        if handover is None:  # no plan: the scenario's trigger from t = 0
+            return self.inner.update(k, t, output)
+        if self.handover_sample is None:
+            self.inner.reset()
+            self.handover_sample = k
+        return self.inner.update(k - self.handover_sample, t - handover, output)

@@ -1,0 +1,158 @@
+"""The planned capture (auv_mujoco/capture.py): the plan is what the actuators get, it arrives, and the
+handover gives the controller a fresh start.
+
+Every check is against a computation of its own: the distance to p_h from the
+log and the reference, a fresh paper controller at the handover state, the
+compiled default run.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from auv_mujoco.capture import CaptureController, CaptureParams
+from auv_mujoco.cli import main
+from auv_mujoco.scenario import load_scenario
+from auv_mujoco.simulation import make_controller, needs_python_loop, simulate
+
+PLANNED = ("capture.mode", "planned")
+# a start 2 m off p_h(0) across and below, turned away by 1 rad
+START = ("initial.eta", [1.0, 12.0, 11.0, 0.1, 1.0])
+
+
+def distance(results) -> np.ndarray:
+    return np.linalg.norm(results["eta"][:, :3] - results["reference"], axis=1)
+
+
+@pytest.fixture(scope="module")
+def calm():
+    """On the model hull (Delta = model_delta, constant) in calm water, the capture's own case."""
+    scenario = load_scenario(
+        "paper",
+        [PLANNED, START, ("simulation.duration", 8.0), ("uncertainty.delta", CaptureParams().model_delta),
+         ("disturbance.scale", 0.0)],
+    )  # fmt: skip
+    controller = CaptureController(make_controller(scenario), scenario)
+    from auv_mujoco.capture import CaptureTrigger
+    from auv_mujoco.simulation import make_plant, make_trigger, simulate_python
+
+    trigger = CaptureTrigger(make_trigger(scenario), controller)
+    results = simulate_python(scenario, make_plant(scenario), controller, trigger)
+    return scenario, controller, results
+
+
+def test_off_is_the_compiled_loop_and_planned_the_python_one():
+    assert not needs_python_loop(load_scenario("paper"))
+    assert needs_python_loop(load_scenario("paper", [PLANNED]))
+    assert simulate(load_scenario("paper", [("simulation.duration", 0.01)])).extra["engine"] == "compiled"
+
+
+def test_the_actuators_get_the_plan_and_it_arrives_on_p_h(calm):
+    scenario, controller, results = calm
+    assert results.completed
+    T = controller.end
+    assert 0.5 < T <= controller.p.max_horizon and controller.handover == pytest.approx(T, abs=1.5e-3)
+    k = int(round(controller.handover / scenario.simulation.dt))
+    applied = results["applied"]
+    assert np.all(np.abs(applied) <= np.array(scenario.actuators.limits) + 1e-9)
+    # before the handover the held torque is piecewise constant: it changes only at a re-solve or a knot
+    changes = np.flatnonzero(np.any(np.diff(applied[:k], axis=0) != 0.0, axis=1)) + 1
+    solves = len(controller.solves)
+    assert 0 < len(changes) <= solves * (controller.knots + 1)
+    # and each change was transmitted, on the channels that changed
+    fired = results["triggered"][:k].astype(bool)
+    np.testing.assert_array_equal(fired[1:], np.diff(applied[:k], axis=0) != 0.0)
+    # on the model hull the flight ends on p_h: within the search's per-axis tolerance (0.087 m in all)
+    d = distance(results)
+    assert d[k] <= math.sqrt(3) * 0.05
+    # and the controller keeps it there
+    assert np.max(d[k:]) < 0.1
+    # the plan ends on the tangent's yaw nearest the start's (no loop): within pi of psi(0), plus the tolerance
+    assert abs(results["eta"][k, 4] - results["eta"][0, 4]) <= math.pi + 0.05
+    record = controller.record()
+    assert record["handover"] == controller.handover and record["planned_arrival"] == controller.solves[0][1]
+
+
+def test_at_the_handover_the_controller_starts_afresh(calm):
+    """The bound logged at the handover is what a new controller computes at t = 0 from that state."""
+    scenario, controller, results = calm
+    k = int(round(controller.handover / scenario.simulation.dt))
+    fresh = make_controller(scenario)
+    fresh.reset()
+    out = fresh.compute(
+        0.0, tuple(results["eta"][k]), tuple(results["nu"][k]), scenario.reference.sample(k * scenario.simulation.dt),
+        (False, False, False),
+    )  # fmt: skip
+    names = list(fresh.DIAGNOSTICS)
+    np.testing.assert_array_equal(results["bound"][k], out.diagnostics[names.index("bound")])
+    # the scenario's trigger restarts there: every channel transmits, what a new trigger sends at k = 0
+    from auv_mujoco.simulation import make_trigger
+
+    held, fired, _ = make_trigger(scenario).update(0, 0.0, out)
+    assert all(fired) and results["triggered"][k].all()
+    np.testing.assert_array_equal(results["held"][k], held)
+
+
+def test_without_a_plan_it_is_the_default_run_bit_for_bit():
+    """A start whose earliest horizon exceeds max_horizon is left to the controller from t = 0: the same
+    numbers as the compiled loop's."""
+    overrides = [START, ("simulation.duration", 1.0)]
+    scenario = load_scenario("paper", overrides + [PLANNED, ("capture.max_horizon", 0.1)])
+    planned = simulate(scenario)
+    assert planned.extra["engine"] == "python"
+    assert planned.extra["capture"]["planned_arrival"] is None and planned.extra["capture"]["handover"] is None
+    default = simulate(load_scenario("paper", overrides))
+    assert default.extra["engine"] == "compiled"
+    np.testing.assert_array_equal(planned.log, default.log)
+
+
+def test_an_envelope_start_with_delta_and_the_disturbance_settles_before_t_c():
+    """The first start of the acceptance tier (Delta ~ U[0, 0.3] at every sample, the disturbance): the
+    default settles at 5.2 s; the capture re-solves its way onto p_h before T_c = 5 s."""
+    from auv_mujoco import acceptance as acc
+    from auv_mujoco import montecarlo as mc
+
+    scenario = load_scenario("paper", list(acc.ENVELOPE_OVERRIDES) + [("simulation.duration", 8.0), PLANNED])
+    ranges = mc.parse_draws([f"{k}={v!r}" for k, v in acc.ENVELOPE_DRAWS.items()])
+    member = mc.draw_runs(scenario, 1, ranges, 2026).member_scenario(scenario, 0)
+    results = simulate(member)
+    assert results.completed
+    d = distance(results)
+    outside = np.flatnonzero(d > member.metrics.distance_band)
+    settled = (outside[-1] + 1) * member.simulation.dt if outside.size else 0.0
+    assert settled < member.controller.params.Tc
+    assert results.summary()["distance_to_reference"]["settling_time"] == pytest.approx(settled, abs=1.5e-3)
+
+
+@pytest.mark.parametrize(
+    "override, field",
+    [
+        ('capture.mode="maybe"', "capture.mode"),
+        ("capture.replan_every=0", "capture.replan_every"),
+        ("capture.model_delta=1", "capture.model_delta"),
+        ("capture.max_evaluations=5", "capture.max_evaluations"),
+    ],
+)
+def test_bad_capture_values_exit_2_naming_the_field(tmp_path, capsys, override, field):
+    out = tmp_path / "out"
+    assert main(["run", "--set", override, "--out", str(out)]) == 2
+    assert field in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_the_capture_is_refused_for_remus(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", "--scenario", "remus100", "--set", 'capture.mode="planned"', "--out", str(out)]) == 2
+    assert "capture.mode" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_the_gymnasium_environments_refuse_the_capture():
+    from auv_mujoco.envs.tracking import load_env_scenario
+    from auv_mujoco.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match="capture.mode"):
+        load_env_scenario(None, {"capture.mode": "planned"})
