@@ -165,9 +165,8 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     plant = plant if plant is not None else make_plant(scenario)
     controller, trigger = loop_components(scenario, controller, trigger)
     results = simulate_python(scenario, plant, controller, trigger, progress)
-    record = getattr(controller, "record", None)  # the planned capture's: when it handed over, and its solves
-    if record is not None:
-        results.extra["capture"] = record()
+    if scenario.capture.mode == "planned":  # when the capture handed over, and its solves
+        results.extra["capture"] = controller.record()
     return results
 
 
