@@ -126,15 +126,6 @@ class CaptureParams:
     )
 
 
-def model_scenario(scenario, delta: float):
-    """The scenario with a constant Delta = ``delta``: the hull the plans are solved on."""
-    from .scenario import build_scenario
-
-    raw = scenario.to_dict()
-    raw["uncertainty"] = dict(raw["uncertainty"], mode="constant", delta=float(delta))
-    return build_scenario(raw, source=scenario.source)
-
-
 class CaptureController:
     """The scenario's controller behind a planned capture (the module docstring); the controller interface."""
 
@@ -145,8 +136,10 @@ class CaptureController:
         self.p = params or scenario.capture
         self.DIAGNOSTICS = inner.DIAGNOSTICS
         search = ReachParams(restarts=self.p.restarts)
-        self.problem = ReachProblem(model_scenario(scenario, self.p.model_delta), search)
+        model = scenario.with_overrides([("uncertainty.mode", "constant"), ("uncertainty.delta", self.p.model_delta)])
+        self.problem = ReachProblem(model, search)
         self.problem.free_turns = False  # a plan ends on the tangent's yaw nearest the start's: no loops
+        self.problem.limits_from_start = True  # re-solves start from where the real hull is
         self.knots = search.knots
         tc = getattr(scenario.controller.params, "Tc", math.inf)
         self.deadline = min(self.p.max_horizon, float(tc))  # the latest planned arrival (and handover)
@@ -179,18 +172,6 @@ class CaptureController:
         i = min(self.knots - 1, max(0, int((t - start) * self.knots / horizon)))
         return (float(torques[i, 0]), float(torques[i, 1]), float(torques[i, 2]))
 
-    def excess(self, state, horizon, t, x) -> float:
-        """The largest scaled residual of a re-solve (<= 1: reached), with a path limit that the measured state
-        already exceeds counted from where it is (the real hull can pitch past the model's limit, and no plan
-        from there could then be accepted)."""
-        p = self.problem
-        r = p.all_residuals(x, p._arguments(state, horizon, t))
-        tol = p.params.limit_tol
-        already = (abs(state[3]), abs(state[5]), max(abs(state[8]), abs(state[9])))
-        start = [max(a - lim, 0.0) / tol for a, lim in zip(already, p.path_limits)]
-        peaks = [max(r[13 + k] - start[k], 0.0) for k in range(3)]
-        return float(max(np.max(np.abs(r[:10])), *peaks))
-
     def _update_plan(self, t, eta, nu):
         state = np.concatenate([np.asarray(eta, float), np.asarray(nu, float)])
         if not self.searched:  # the first sample: the earliest arrival the search finds
@@ -205,7 +186,8 @@ class CaptureController:
                 self.next_solve = t + self.p.replan_every
             return
         left = self.end - t
-        if self.plan is not None and t < self.end and t >= self.next_solve - 1e-9 and left > self.p.min_horizon:
+        flying = self.plan is not None and self.handover is None  # no re-solve once the controller has taken over
+        if flying and t >= self.next_solve - 1e-9 and left > self.p.min_horizon:
             self.next_solve += self.p.replan_every
             middles = t + (np.arange(self.knots) + 0.5) * left / self.knots
             x0 = np.clip((np.array([self.planned_torque(s) for s in middles]) / self.problem.limits).ravel(), -1, 1)
@@ -213,8 +195,7 @@ class CaptureController:
                 horizon = min(left * (1.0 + slip), self.deadline - t)
                 if slip > 0.0 and horizon <= left:
                     break  # the deadline leaves no room to put T off
-                x, _ = self.problem.solve(state, horizon, x0, start=t, max_evaluations=self.p.max_evaluations)
-                err = self.excess(state, horizon, t, x)
+                x, err = self.problem.solve(state, horizon, x0, start=t, max_evaluations=self.p.max_evaluations)
                 self.solves.append((t, horizon, err))
                 if err <= 1.0:  # reached: fly it, and arrive at t + horizon
                     self.plan = (t, horizon, x.reshape(-1, 3) * self.problem.limits)

@@ -225,6 +225,10 @@ class ReachProblem:
         # (capture.py) hold it at the yaw of t = 0 for every re-solve
         self.free_turns = True
         self.turn_origin: float | None = None
+        # False: a path limit counts in full from 0; True: a limit the start already exceeds counts from the
+        # start's value (the capture re-solves from a measured state the real hull may have pitched past the
+        # model's limit with, and no plan from there could otherwise be accepted)
+        self.limits_from_start = False
         self.scale = np.array([p.position_tol] * 3 + [p.velocity_tol] * 3 + [p.rate_tol] * 2 + [p.angle_tol] * 2)
 
     def target(self, horizon: float):
@@ -269,7 +273,18 @@ class ReachProblem:
             self.residuals, x0, jac=self.jacobian, bounds=(-1.0, 1.0), args=(args,),
             max_nfev=max_evaluations or self.params.max_evaluations, xtol=1e-12, ftol=1e-12, gtol=1e-12,
         )  # fmt: skip
-        return sol.x, float(np.max(np.abs(self.all_residuals(sol.x, args))))
+        return sol.x, self.error(self.all_residuals(sol.x, args), state0)
+
+    def error(self, residuals, state0) -> float:
+        """The largest scaled residual of :func:`arrival_residuals` (<= 1: reached), with ``limits_from_start``
+        the path limits' peaks counted from the start's own excess over them."""
+        if not self.limits_from_start:
+            return float(np.max(np.abs(residuals)))
+        tol = self.params.limit_tol
+        already = (abs(state0[3]), abs(state0[5]), max(abs(state0[8]), abs(state0[9])))
+        start = [max(a - lim, 0.0) / tol for a, lim in zip(already, self.path_limits)]
+        peaks = [max(residuals[13 + k] - start[k], 0.0) for k in range(3)]
+        return float(max(np.max(np.abs(residuals[:10])), *peaks))
 
     def earliest(self, eta0, nu0, warm=None) -> Arrival:
         """The search of the module docstring for one start.  ``warm`` = (T, commands (knots x 3)): a horizon
