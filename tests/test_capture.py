@@ -35,11 +35,10 @@ def calm():
         [PLANNED, START, ("simulation.duration", 8.0), ("uncertainty.delta", CaptureParams().model_delta),
          ("disturbance.scale", 0.0)],
     )  # fmt: skip
-    controller = CaptureController(make_controller(scenario), scenario)
-    from auv_mujoco.capture import CaptureTrigger
-    from auv_mujoco.simulation import make_plant, make_trigger, simulate_python
+    from auv_mujoco.simulation import loop_components, make_plant, simulate_python
 
-    trigger = CaptureTrigger(make_trigger(scenario), controller)
+    controller, trigger = loop_components(scenario)  # the capture's wrappers, as simulate builds them
+    assert isinstance(controller, CaptureController)
     results = simulate_python(scenario, make_plant(scenario), controller, trigger)
     return scenario, controller, results
 
