@@ -116,18 +116,15 @@ class Arrival:
 
 
 @compiled
-def arrival_state(pp, s0, commands, horizon, substeps, m, d, G, path_limits):
-    """The state at ``horizon`` under ``commands`` held piecewise constant (the plant's RK4, no
-    disturbance: pp.scale = 0), the peaks (max |theta|, max |u|, max(|q|, |r|)) along the way, and
-    the root-mean-square of their excess over ``path_limits`` in time (the smooth measure the search
-    minimises; the peaks are what it accepts by)."""
-    n = commands.shape[0]
-    h = horizon / (n * substeps)
-    s = (s0[0], s0[1], s0[2], s0[3], s0[4], s0[5], s0[6], s0[7], s0[8], s0[9])
-    pitch, speed, rate = abs(s[3]), abs(s[5]), max(abs(s[8]), abs(s[9]))
-    e_pitch = e_speed = e_rate = 0.0
-    t = 0.0
-    for i in range(n):
+def arrival_intervals(pp, s, t, peaks, sums, commands, first, h, substeps, m, d, G, path_limits):
+    """The state and time after the command intervals ``first``, ``first`` + 1, ... of ``commands`` from the
+    state ``s`` at time ``t`` (RK4 steps of length ``h``, ``substeps`` per interval), with the running
+    ``peaks`` (max |theta|, max |u|, max(|q|, |r|)) and ``sums`` (the time integrals of their squared excess
+    over ``path_limits``) carried on.  A piece of :func:`arrival_state`, so that a change in one interval's
+    command can be integrated from that interval on (:func:`arrival_jacobian`)."""
+    pitch, speed, rate = peaks
+    e_pitch, e_speed, e_rate = sums
+    for i in range(first, commands.shape[0]):
         tau = (commands[i, 0], commands[i, 1], commands[i, 2])
         for _ in range(substeps):
             s = rk4_step(pp, t, s, h, tau, m, d, G, 0.0, t + h)
@@ -137,22 +134,31 @@ def arrival_state(pp, s0, commands, horizon, substeps, m, d, G, path_limits):
             e_pitch += h * max(a - path_limits[0], 0.0) ** 2
             e_speed += h * max(b - path_limits[1], 0.0) ** 2
             e_rate += h * max(c - path_limits[2], 0.0) ** 2
-    excess = (math.sqrt(e_pitch / horizon), math.sqrt(e_speed / horizon), math.sqrt(e_rate / horizon))
-    return s, (pitch, speed, rate), excess
+    return s, t, (pitch, speed, rate), (e_pitch, e_speed, e_rate)
 
 
 @compiled
-def arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, out):
-    """Into ``out``: the arrival errors of the commands ``x * limits`` (x: knots x 3 in [-1, 1]) scaled by
-    their tolerances (position, NED velocity (4), q, r, pitch and yaw off the tangent's), then the path
-    limits' excess (|theta|, |u|, max(|q|, |r|)) scaled by ``limit_tol``: first its root mean square in time (what
-    the search minimises: smooth), then its peak (what it accepts by; not minimised, :func:`arrival_jacobian`
-    leaves it out).  ``goal`` = (p_h(T), p_h'(T), theta, psi, 1 if psi is taken modulo 2 pi else 0)."""
-    commands = np.empty(x.shape)
-    for i in range(x.shape[0]):
-        for j in range(3):
-            commands[i, j] = x[i, j] * limits[j]
-    s, peaks, excess = arrival_state(pp, s0, commands, horizon, substeps, m, d, G, path_limits)
+def arrival_state(pp, s0, commands, horizon, substeps, m, d, G, path_limits):
+    """The state at ``horizon`` under ``commands`` held piecewise constant (the plant's RK4, no
+    disturbance: pp.scale = 0), the peaks (max |theta|, max |u|, max(|q|, |r|)) along the way, and
+    the root-mean-square of their excess over ``path_limits`` in time (the smooth measure the search
+    minimises; the peaks are what it accepts by)."""
+    h = horizon / (commands.shape[0] * substeps)
+    s = (s0[0], s0[1], s0[2], s0[3], s0[4], s0[5], s0[6], s0[7], s0[8], s0[9])
+    peaks = (abs(s[3]), abs(s[5]), max(abs(s[8]), abs(s[9])))
+    s, _, peaks, sums = arrival_intervals(pp, s, 0.0, peaks, (0.0, 0.0, 0.0), commands, 0, h, substeps, m, d, G,
+                                          path_limits)  # fmt: skip
+    return s, peaks, excess_rms(sums, horizon)
+
+
+@compiled
+def excess_rms(sums, horizon):
+    return (math.sqrt(sums[0] / horizon), math.sqrt(sums[1] / horizon), math.sqrt(sums[2] / horizon))
+
+
+@compiled
+def scaled_errors(s, peaks, excess, goal, scale, path_limits, limit_tol, out):
+    """Into ``out``: the arrival errors of the final state ``s`` (:func:`arrival_residuals`' layout)."""
     theta, psi = s[3], s[4]
     velocity = kinematics(theta, psi, s[5], s[6], s[7], s[8], s[9])  # Eq. (4); the NED velocity is its first three
     out[0] = s[0] - goal[0]
@@ -177,21 +183,69 @@ def arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale
 
 
 @compiled
-def arrival_jacobian(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, jac):
-    """Forward differences of :func:`arrival_residuals` in each command (backward at the bound +1)."""
-    base = np.empty(16)
-    moved = np.empty(16)
-    arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, base)
-    y = x.copy()
-    col = 0
+def scaled_commands(x, limits):
+    commands = np.empty(x.shape)
     for i in range(x.shape[0]):
         for j in range(3):
+            commands[i, j] = x[i, j] * limits[j]
+    return commands
+
+
+@compiled
+def arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, out):
+    """Into ``out``: the arrival errors of the commands ``x * limits`` (x: knots x 3 in [-1, 1]) scaled by
+    their tolerances (position, NED velocity (4), q, r, pitch and yaw off the tangent's), then the path
+    limits' excess (|theta|, |u|, max(|q|, |r|)) scaled by ``limit_tol``: first its root mean square in time (what
+    the search minimises: smooth), then its peak (what it accepts by; not minimised, :func:`arrival_jacobian`
+    leaves it out).  ``goal`` = (p_h(T), p_h'(T), theta, psi, 1 if psi is taken modulo 2 pi else 0)."""
+    s, peaks, excess = arrival_state(pp, s0, scaled_commands(x, limits), horizon, substeps, m, d, G, path_limits)
+    scaled_errors(s, peaks, excess, goal, scale, path_limits, limit_tol, out)
+
+
+@compiled
+def arrival_jacobian(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, jac):
+    """Forward differences of :func:`arrival_residuals` in each command (backward at the bound +1).  A change
+    in interval i's command leaves the flight before it as it was, so each difference is integrated from
+    interval i's start, kept from the unperturbed flight (the same numbers as a flight from 0, in half the
+    steps on average)."""
+    n = x.shape[0]
+    h = horizon / (n * substeps)
+    commands = scaled_commands(x, limits)
+    # the unperturbed flight, interval by interval: each interval's starting state, time and running measures
+    states = np.empty((n + 1, 10))
+    times = np.empty(n + 1)
+    measures = np.empty((n + 1, 6))
+    s = (s0[0], s0[1], s0[2], s0[3], s0[4], s0[5], s0[6], s0[7], s0[8], s0[9])
+    t = 0.0
+    peaks = (abs(s[3]), abs(s[5]), max(abs(s[8]), abs(s[9])))
+    sums = (0.0, 0.0, 0.0)
+    for i in range(n + 1):
+        for k in range(10):
+            states[i, k] = s[k]
+        times[i] = t
+        measures[i, 0], measures[i, 1], measures[i, 2] = peaks
+        measures[i, 3], measures[i, 4], measures[i, 5] = sums
+        if i < n:
+            s, t, peaks, sums = arrival_intervals(pp, s, t, peaks, sums, commands[i : i + 1], 0, h, substeps, m, d,
+                                                  G, path_limits)  # fmt: skip
+    base = np.empty(16)
+    moved = np.empty(16)
+    scaled_errors(s, peaks, excess_rms(sums, horizon), goal, scale, path_limits, limit_tol, base)
+    col = 0
+    for i in range(n):
+        row = states[i]
+        start = (row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7], row[8], row[9])
+        peaks0 = (measures[i, 0], measures[i, 1], measures[i, 2])
+        sums0 = (measures[i, 3], measures[i, 4], measures[i, 5])
+        for j in range(3):
             step = 1e-6 if x[i, j] + 1e-6 <= 1.0 else -1e-6
-            y[i, j] = x[i, j] + step
-            arrival_residuals(pp, s0, y, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, moved)
+            commands[i, j] = (x[i, j] + step) * limits[j]
+            s, _, peaks, sums = arrival_intervals(pp, start, times[i], peaks0, sums0, commands, i, h, substeps, m, d,
+                                                  G, path_limits)  # fmt: skip
+            scaled_errors(s, peaks, excess_rms(sums, horizon), goal, scale, path_limits, limit_tol, moved)
             for k in range(13):
                 jac[k, col] = (moved[k] - base[k]) / step
-            y[i, j] = x[i, j]
+            commands[i, j] = x[i, j] * limits[j]
             col += 1
 
 

@@ -192,3 +192,33 @@ def test_reach_writes_its_table_report_and_figure(tmp_path, capsys):
     for column in ("earliest_arrival", "estimate_from_below", "controller_settling"):
         assert column in header
     assert "earliest arrival found" in (out / "reach.md").read_text()
+
+
+def test_the_jacobian_is_the_forward_difference_of_flights_from_zero():
+    """Each column integrates only from its interval on (the flight before it is kept); that must give
+    the forward differences of whole flights bit for bit, and agree with central differences."""
+    scenario = load_scenario(None, [("uncertainty.delta", 0.0)])
+    problem = ReachProblem(scenario, ReachParams())
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        state0 = np.concatenate([[1.0, 11.0, 9.0], rng.uniform(-0.3, 0.3, 2), rng.uniform(-0.3, 0.3, 5)])
+        args = problem._arguments(state0, float(rng.uniform(1.5, 4.0)))
+        x = rng.uniform(-0.4, 0.4, 36)  # moderate commands: full ones pitch the hull over, where f'' is huge
+        x[5] = 1.0  # at the bound the step goes backwards
+        jac = problem.jacobian(x, args)
+        base = problem.residuals(x, args)
+        for col in range(36):
+            step = -1e-6 if col == 5 else 1e-6
+            moved = x.copy()
+            moved[col] += step
+            assert np.array_equal(jac[:, col], (problem.residuals(moved, args) - base) / step)
+            if col != 5:
+                h = 1e-6
+                up, down = x.copy(), x.copy()
+                up[col] += h
+                down[col] -= h
+                central = (problem.residuals(up, args) - problem.residuals(down, args)) / (2 * h)
+                # the forward difference's truncation, ~5e-7 |f''|, stays below 0.1 % of the largest entry in the
+                # curved first pitch columns (central differences converge to 4 digits for h in 1e-7..1e-5)
+                scale = np.max(np.abs(central[:10]))
+                assert np.allclose(jac[:10, col], central[:10], rtol=1e-2, atol=1e-3 * scale)
