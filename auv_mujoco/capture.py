@@ -9,7 +9,13 @@ settling stays near 6.5 s. The hull itself can be on p_h at a median of
 not pursue: it runs at up to the alpha limit and cuts across to p_h on a timed
 manoeuvre.
 
-With ``mode = "planned"`` the loop flies such a trajectory first:
+With ``mode = "planned"`` the loop flies such a trajectory first, where it is
+needed (``engage = "late"``, the default): the controller alone is flown at
+t = 0 on the model hull (the compiled loop, about 0.1 s), and a start it puts
+on p_h by the latest arrival a plan may have (min(``max_horizon``, T_c)) is
+left to it, on the compiled loop, bit for bit the run with ``mode = "off"``
+(the paper's start is one: 3.5 s against T_c = 5 s).  Elsewhere
+(``engage = "always"``: everywhere):
 
 * at t = 0, ``reachability.ReachProblem.earliest`` finds piecewise-constant
   torques that put the model hull on p_h, moving with it, at the earliest
@@ -26,10 +32,11 @@ With ``mode = "planned"`` the loop flies such a trajectory first:
   so that the transient bound starts from the errors they take over and the
   trigger's first sample transmits.
 
-A plan ends on the tangent's yaw nearest the yaw at t = 0 (``ReachProblem.
-free_turns = False``, ``turn_origin``), re-solves included, so it cannot loop; a re-solve is flown only where it
-reaches p_h (a path limit the measured state already exceeds counted from
-there), else it may put T off by ``slip``, else the current plan is flown on.
+A plan ends on the tangent's yaw nearest the yaw at t = 0
+(``ReachProblem.free_turns = False``, ``turn_origin``), re-solves included,
+so it cannot loop; a re-solve is flown only where it reaches p_h (a path
+limit the measured state already exceeds counted from there), else it may
+put T off by ``slip``, else the current plan is flown on.
 
 The scenario's controller runs beside the plan from t = 0, so that its LOS
 errors and bound are logged throughout; it is reset at the handover. A start
@@ -37,10 +44,10 @@ whose earliest horizon exceeds ``max_horizon`` or the controller's T_c (or
 for which none is found) is left to the controller from t = 0, and no
 re-solve puts the arrival past either.
 
-This runs on the Python loop (the search is ``scipy.optimize.least_squares``):
-a 20-s envelope run takes about 5–10 s on one core, most of it the first
-search. The default, ``mode = "off"``, is the paper's loop; the measurements
-are in docs/diagnosis.md, mode 23.
+A capture runs on the Python loop (the search is
+``scipy.optimize.least_squares``): a 20-s envelope run takes about 4–8 s on
+one core, most of it the search. The default, ``mode = "off"``, is the
+paper's loop; the measurements are in docs/diagnosis.md, mode 23.
 """
 
 from __future__ import annotations
@@ -53,6 +60,7 @@ import numpy as np
 from .params import param
 
 MODES = ("off", "planned")
+ENGAGE = ("always", "late")
 
 
 @dataclass(frozen=True)
@@ -63,6 +71,15 @@ class CaptureParams:
         choices=MODES,
         doc="'off': the scenario's controller from t = 0 (the paper's loop); 'planned': a witnessed trajectory "
         "onto p_h first, re-solved every replan_every s, then the controller (auv_mujoco/capture.py)",
+    )
+    engage: str = param(
+        "late",
+        kind="str",
+        choices=ENGAGE,
+        doc="'late': plan only where the controller alone, flown at t = 0 on the model hull (model_delta, calm "
+        "water) from the measured start, would not be on p_h by the latest arrival (min(max_horizon, T_c)); "
+        "elsewhere the controller runs from t = 0 as with mode = 'off' (a start it settles in time keeps the "
+        "paper's loop; docs/diagnosis.md, mode 23); 'always': plan at every start",
     )
     replan_every: float = param(
         0.25,
@@ -126,10 +143,39 @@ class CaptureParams:
     )
 
 
+def latest_arrival(scenario, params: CaptureParams | None = None) -> float:
+    """s: the latest a plan may arrive (and hand over): min(max_horizon, the controller's T_c)."""
+    p = params or scenario.capture
+    return min(p.max_horizon, float(getattr(scenario.controller.params, "Tc", math.inf)))
+
+
+def settling_alone(scenario, controller=None, eta=None, nu=None, params: CaptureParams | None = None) -> float:
+    """engage = "late"'s prediction: the distance settling of the controller alone (a fresh copy of
+    ``controller``, else the scenario's; the scenario's trigger), flown from (eta, nu) (default: the
+    scenario's start) at t = 0 on the model hull (Delta = model_delta) in calm water for the scenario's
+    duration; inf where it is not on p_h by then or stops.  The compiled loop: a few tens of ms."""
+    import copy
+
+    from .simulation import simulate
+
+    p = params or scenario.capture
+    overrides = [("capture.mode", "off"), ("disturbance.scale", 0.0), ("uncertainty.mode", "constant"),
+                 ("uncertainty.delta", p.model_delta)]  # fmt: skip
+    if eta is not None:
+        overrides += [("initial.eta", [float(x) for x in eta]), ("initial.nu", [float(x) for x in nu])]
+    alone = None
+    if controller is not None:
+        alone = copy.deepcopy(controller)
+        alone.reset()
+    results = simulate(scenario.with_overrides(overrides), controller=alone)
+    settling = results.summary()["distance_to_reference"]["settling_time"]
+    return float(settling) if results.completed and settling is not None else math.inf
+
+
 class CaptureController:
     """The scenario's controller behind a planned capture (the module docstring); the controller interface."""
 
-    def __init__(self, inner, scenario, params: CaptureParams | None = None):
+    def __init__(self, inner, scenario, params: CaptureParams | None = None, alone: float | None = None):
         from .reachability import ReachParams, ReachProblem
 
         self.inner = inner
@@ -141,8 +187,9 @@ class CaptureController:
         self.problem.free_turns = False  # a plan ends on the tangent's yaw nearest the start's: no loops
         self.problem.limits_from_start = True  # re-solves start from where the real hull is
         self.knots = search.knots
-        tc = getattr(scenario.controller.params, "Tc", math.inf)
-        self.deadline = min(self.p.max_horizon, float(tc))  # the latest planned arrival (and handover)
+        self.scenario = scenario
+        self.deadline = latest_arrival(scenario, self.p)  # the latest planned arrival (and handover)
+        self.known_alone = alone  # engage = "late": the prediction, if the caller has made it already
         self.reset()
 
     def reset(self) -> None:
@@ -155,12 +202,17 @@ class CaptureController:
         self.solves: list[tuple[float, float, float]] = []  # (t, horizon, largest scaled residual)
         self.searched = False
         self.first_horizon = math.inf
+        self.alone: float | None = None  # engage = "late": the controller alone's predicted distance settling
 
     def record(self) -> dict:
         """What the capture did (saved in results.extra["capture"]): the first plan's horizon (None: none found
-        by max_horizon), the handover time (None: never), the re-solves and how many of them reached p_h."""
+        by max_horizon, or not searched), the handover time (None: never), the re-solves and how many of them reached
+        p_h; with engage = "late" also the controller alone's predicted distance settling (inf: not on p_h by the
+        end of the run, or it stopped)."""
         first = self.first_horizon if self.first_horizon <= self.deadline else None
         return {
+            "engage": self.p.engage,
+            "controller_alone": self.alone,
             "planned_arrival": first,
             "handover": self.handover,
             "solves": len(self.solves),
@@ -176,6 +228,11 @@ class CaptureController:
         state = np.concatenate([np.asarray(eta, float), np.asarray(nu, float)])
         if not self.searched:  # the first sample: the earliest arrival the search finds
             self.searched = True
+            if self.p.engage == "late":
+                known = self.known_alone is not None and t == 0.0
+                self.alone = self.known_alone if known else settling_alone(self.scenario, self.inner, eta, nu, self.p)
+                if self.alone <= self.deadline:  # the controller is on p_h in time by itself: no capture
+                    return
             self.problem.turn_origin = float(eta[4])  # every plan ends within pi of the yaw at t = 0
             arrival = self.problem.earliest(eta, nu)
             self.first_horizon = arrival.time

@@ -150,6 +150,19 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     )
     defaults = scenario_classes(scenario)
     classes = tuple(c if c is not None else d for c, d in zip((plant_cls, controller_cls, trigger_cls), defaults))
+    alone = None
+    if scenario.capture.mode == "planned" and scenario.capture.engage == "late":
+        from .capture import latest_arrival, settling_alone
+
+        alone = settling_alone(scenario, controller)
+        if alone <= latest_arrival(scenario):  # the controller alone is on p_h in time: the loop without capture
+            results = simulate(
+                scenario.with_overrides([("capture.mode", "off")]), plant, controller, trigger, progress, engine
+            )
+            results.scenario = scenario.to_dict()
+            results.extra["capture"] = {"engage": "late", "controller_alone": alone, "planned_arrival": None,
+                                        "handover": None, "solves": 0, "reached": 0}  # fmt: skip
+            return results
     if engine == "compiled" and has_kernel(*classes) and not needs_python_loop(scenario):
         controller = controller if controller is not None else make_controller(scenario)
         trigger = trigger if trigger is not None else make_trigger(scenario)
@@ -163,22 +176,23 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
             )
         return simulate_compiled(scenario, controller, trigger, progress)
     plant = plant if plant is not None else make_plant(scenario)
-    controller, trigger = loop_components(scenario, controller, trigger)
+    controller, trigger = loop_components(scenario, controller, trigger, alone)
     results = simulate_python(scenario, plant, controller, trigger, progress)
     if scenario.capture.mode == "planned":  # when the capture handed over, and its solves
         results.extra["capture"] = controller.record()
     return results
 
 
-def loop_components(scenario, controller=None, trigger=None):
+def loop_components(scenario, controller=None, trigger=None, alone=None):
     """The controller and trigger a Python loop runs: the given ones or the scenario's, behind the planned
-    capture where ``capture.mode = "planned"`` (``capture.py``)."""
+    capture where ``capture.mode = "planned"`` (``capture.py``; ``alone``: its engage = "late" prediction
+    for the scenario's start, if already made)."""
     controller = controller if controller is not None else make_controller(scenario)
     trigger = trigger if trigger is not None else make_trigger(scenario)
     if scenario.capture.mode == "planned":
         from .capture import CaptureController, CaptureTrigger
 
-        controller = CaptureController(controller, scenario)
+        controller = CaptureController(controller, scenario, alone=alone)
         trigger = CaptureTrigger(trigger, controller)
     return controller, trigger
 

@@ -72,6 +72,7 @@ def test_the_actuators_get_the_plan_and_it_arrives_on_p_h(calm):
     # the plan ends on the tangent's yaw nearest the start's (no loop): within pi of psi(0), plus the tolerance
     assert abs(results["eta"][k, 4] - results["eta"][0, 4]) <= math.pi + 0.05
     record = controller.record()
+    assert record["controller_alone"] > controller.deadline  # why it planned: the controller alone is late
     assert record["handover"] == controller.handover and record["planned_arrival"] == controller.solves[0][1]
 
 
@@ -108,6 +109,36 @@ def test_without_a_plan_it_is_the_default_run_bit_for_bit():
     np.testing.assert_array_equal(planned.log, default.log)
 
 
+def test_late_engage_leaves_a_start_the_controller_settles_in_time_to_it():
+    """The paper's start: the controller alone is on p_h by 3.5 s < T_c, so engage = "late" (the default)
+    runs the compiled loop without a capture, bit for bit the default run; "always" plans it."""
+    overrides = [("simulation.duration", 8.0)]
+    default = simulate(load_scenario("paper", overrides))
+    late = simulate(load_scenario("paper", overrides + [PLANNED]))
+    assert late.extra["engine"] == "compiled" and late.extra["capture"]["handover"] is None
+    np.testing.assert_array_equal(late.log, default.log)
+    assert late.scenario["capture"]["mode"] == "planned"  # the run's scenario as given, not the one flown
+    # the prediction: the default controller on the model hull (Delta = model_delta, calm water), its distance
+    # settling computed here from the log
+    model = simulate(
+        load_scenario(
+            "paper",
+            overrides
+            + [
+                ("uncertainty.mode", "constant"),
+                ("disturbance.scale", 0.0),
+                ("uncertainty.delta", CaptureParams().model_delta),
+            ],
+        )
+    )
+    outside = np.flatnonzero(distance(model) > 0.1)  # metrics.distance_band
+    predicted = (outside[-1] + 1) * 1e-3
+    assert late.extra["capture"]["controller_alone"] == pytest.approx(predicted, abs=1.5e-3)
+    assert predicted < 5.0
+    always = simulate(load_scenario("paper", overrides + [PLANNED, ("capture.engage", "always")]))
+    assert always.extra["engine"] == "python" and always.extra["capture"]["handover"] is not None
+
+
 def test_an_envelope_start_with_delta_and_the_disturbance_settles_before_t_c():
     """The first start of the acceptance tier (Delta ~ U[0, 0.3] at every sample, the disturbance): the
     default settles at 5.2 s; the capture re-solves its way onto p_h before T_c = 5 s."""
@@ -133,6 +164,7 @@ def test_an_envelope_start_with_delta_and_the_disturbance_settles_before_t_c():
         ("capture.replan_every=0", "capture.replan_every"),
         ("capture.model_delta=1", "capture.model_delta"),
         ("capture.max_evaluations=5", "capture.max_evaluations"),
+        ('capture.engage="sometimes"', "capture.engage"),
     ],
 )
 def test_bad_capture_values_exit_2_naming_the_field(tmp_path, capsys, override, field):

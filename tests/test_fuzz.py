@@ -94,6 +94,7 @@ KEYS = st.sampled_from(
         "capture.mode",
         "capture.slip",
         "capture.abort_pitch",
+        "capture.engage",
         "reference.x.terms",
         "reference.y.rate",
         "reference.z.offset",
