@@ -167,7 +167,13 @@ def settling_alone(scenario, controller=None, eta=None, nu=None, params: Capture
     if controller is not None:
         alone = copy.deepcopy(controller)
         alone.reset()
-    results = simulate(scenario.with_overrides(overrides), controller=alone)
+    from .errors import ScenarioError
+
+    try:
+        model = scenario.with_overrides(overrides)
+    except ScenarioError:  # a measured start the scenario's checks refuse (on the LOS target): plan instead
+        return math.inf
+    results = simulate(model, controller=alone)
     settling = results.summary()["distance_to_reference"]["settling_time"]
     return float(settling) if results.completed and settling is not None else math.inf
 
@@ -207,12 +213,12 @@ class CaptureController:
     def record(self) -> dict:
         """What the capture did (saved in results.extra["capture"]): the first plan's horizon (None: none found
         by max_horizon, or not searched), the handover time (None: never), the re-solves and how many of them reached
-        p_h; with engage = "late" also the controller alone's predicted distance settling (inf: not on p_h by the
-        end of the run, or it stopped)."""
+        p_h; with engage = "late" also the controller alone's predicted distance settling (None: not predicted, or
+        not on p_h by the end of the run, or it stopped)."""
         first = self.first_horizon if self.first_horizon <= self.deadline else None
         return {
             "engage": self.p.engage,
-            "controller_alone": self.alone,
+            "controller_alone": self.alone if self.alone is not None and math.isfinite(self.alone) else None,
             "planned_arrival": first,
             "handover": self.handover,
             "solves": len(self.solves),

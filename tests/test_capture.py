@@ -72,7 +72,7 @@ def test_the_actuators_get_the_plan_and_it_arrives_on_p_h(calm):
     # the plan ends on the tangent's yaw nearest the start's (no loop): within pi of psi(0), plus the tolerance
     assert abs(results["eta"][k, 4] - results["eta"][0, 4]) <= math.pi + 0.05
     record = controller.record()
-    assert record["controller_alone"] > controller.deadline  # why it planned: the controller alone is late
+    assert controller.alone > controller.deadline  # why it planned: the controller alone is late
     assert record["handover"] == controller.handover and record["planned_arrival"] == controller.solves[0][1]
 
 
