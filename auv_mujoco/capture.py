@@ -45,7 +45,7 @@ for which none is found) is left to the controller from t = 0, and no
 re-solve puts the arrival past either.
 
 A capture runs on the Python loop (the search is
-``scipy.optimize.least_squares``): a 20-s envelope run takes about 4–8 s on
+``scipy.optimize.least_squares``): a 20-s envelope run takes about 4 s on
 one core, most of it the search. The default, ``mode = "off"``, is the
 paper's loop; the measurements are in docs/diagnosis.md, mode 23.
 """
@@ -156,6 +156,7 @@ def settling_alone(scenario, controller=None, eta=None, nu=None, params: Capture
     duration; inf where it is not on p_h by then or stops.  The compiled loop: a few tens of ms."""
     import copy
 
+    from .errors import ScenarioError
     from .simulation import simulate
 
     p = params or scenario.capture
@@ -167,8 +168,6 @@ def settling_alone(scenario, controller=None, eta=None, nu=None, params: Capture
     if controller is not None:
         alone = copy.deepcopy(controller)
         alone.reset()
-    from .errors import ScenarioError
-
     try:
         model = scenario.with_overrides(overrides)
     except ScenarioError:  # a measured start the scenario's checks refuse (on the LOS target): plan instead
