@@ -177,6 +177,21 @@ def settling_alone(scenario, controller=None, eta=None, nu=None, params: Capture
     return float(settling) if results.completed and settling is not None else math.inf
 
 
+def capture_record(engage, alone, planned_arrival=None, handover=None, solves=()) -> dict:
+    """results.extra["capture"]: ``engage``; with engage = "late" the controller alone's predicted distance
+    settling (None: not predicted, or not on p_h by the end of the run, or it stopped); the first plan's arrival
+    (None: none found by the latest arrival, or not searched); the handover time (None: never); the re-solves
+    ((t, horizon, largest scaled residual) each) and how many of them reached p_h."""
+    return {
+        "engage": engage,
+        "controller_alone": alone if alone is not None and math.isfinite(alone) else None,
+        "planned_arrival": planned_arrival,
+        "handover": handover,
+        "solves": len(solves),
+        "reached": sum(1 for _, _, err in solves if err <= 1.0),
+    }
+
+
 class CaptureController:
     """The scenario's controller behind a planned capture (the module docstring); the controller interface."""
 
@@ -210,19 +225,9 @@ class CaptureController:
         self.alone: float | None = None  # engage = "late": the controller alone's predicted distance settling
 
     def record(self) -> dict:
-        """What the capture did (saved in results.extra["capture"]): the first plan's horizon (None: none found
-        by max_horizon, or not searched), the handover time (None: never), the re-solves and how many of them reached
-        p_h; with engage = "late" also the controller alone's predicted distance settling (None: not predicted, or
-        not on p_h by the end of the run, or it stopped)."""
+        """What the capture did (saved in results.extra["capture"]; :func:`capture_record`)."""
         first = self.first_horizon if self.first_horizon <= self.deadline else None
-        return {
-            "engage": self.p.engage,
-            "controller_alone": self.alone if self.alone is not None and math.isfinite(self.alone) else None,
-            "planned_arrival": first,
-            "handover": self.handover,
-            "solves": len(self.solves),
-            "reached": sum(1 for _, _, err in self.solves if err <= 1.0),
-        }
+        return capture_record(self.p.engage, self.alone, first, self.handover, self.solves)
 
     def planned_torque(self, t) -> tuple[float, float, float]:
         start, horizon, torques = self.plan  # type: ignore[misc]

@@ -152,7 +152,7 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     classes = tuple(c if c is not None else d for c, d in zip((plant_cls, controller_cls, trigger_cls), defaults))
     alone = None
     if scenario.capture.mode == "planned" and scenario.capture.engage == "late":
-        from .capture import latest_arrival, settling_alone
+        from .capture import capture_record, latest_arrival, settling_alone
 
         alone = settling_alone(scenario, controller)
         if alone <= latest_arrival(scenario):  # the controller alone is on p_h in time: the loop without capture
@@ -160,8 +160,7 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
                 scenario.with_overrides([("capture.mode", "off")]), plant, controller, trigger, progress, engine
             )
             results.scenario = scenario.to_dict()
-            results.extra["capture"] = {"engage": "late", "controller_alone": alone, "planned_arrival": None,
-                                        "handover": None, "solves": 0, "reached": 0}  # fmt: skip
+            results.extra["capture"] = capture_record("late", alone)
             return results
     if engine == "compiled" and has_kernel(*classes) and not needs_python_loop(scenario):
         controller = controller if controller is not None else make_controller(scenario)

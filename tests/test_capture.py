@@ -120,19 +120,18 @@ def test_late_engage_leaves_a_start_the_controller_settles_in_time_to_it():
     assert late.scenario["capture"]["mode"] == "planned"  # the run's scenario as given, not the one flown
     # the prediction: the default controller on the model hull (Delta = model_delta, calm water), its distance
     # settling computed here from the log
-    model = simulate(
-        load_scenario(
-            "paper",
-            overrides
-            + [
-                ("uncertainty.mode", "constant"),
-                ("disturbance.scale", 0.0),
-                ("uncertainty.delta", CaptureParams().model_delta),
-            ],
-        )
+    model_scenario = load_scenario(
+        "paper",
+        overrides
+        + [
+            ("uncertainty.mode", "constant"),
+            ("disturbance.scale", 0.0),
+            ("uncertainty.delta", CaptureParams().model_delta),
+        ],
     )
+    model = simulate(model_scenario)
     outside = np.flatnonzero(distance(model) > 0.1)  # metrics.distance_band
-    predicted = (outside[-1] + 1) * 1e-3
+    predicted = (outside[-1] + 1) * model_scenario.simulation.dt
     assert late.extra["capture"]["controller_alone"] == pytest.approx(predicted, abs=1.5e-3)
     assert predicted < 5.0
     always = simulate(load_scenario("paper", overrides + [PLANNED, ("capture.engage", "always")]))
