@@ -461,25 +461,33 @@ def _batch_members(scenario, runs, log_every, progress, engine):
     """The batch as single runs (components without a compiled kernel, or the MuJoCo plant)."""
     n = scenario.simulation.n_steps
     start = _time.perf_counter()
-    members = []
+    # each member's full log is decimated as soon as it is done and then dropped: a chunk of 500 40-s runs
+    # held whole was 11 GB (a worker was killed for it); a copy, since a slice would keep the whole log alive
+    summaries, failures, done, kept = [], [], [], []
+    layout = plant = None
     for i in range(runs.n):
-        members.append(simulate(runs.member_scenario(scenario, i), engine=engine))
+        member = simulate(runs.member_scenario(scenario, i), engine=engine)
+        if layout is None:
+            layout, plant = member.layout, member.plant
+        summaries.append(member.summary())
+        failures.append(member.failure)
+        done.append(member.samples)
+        kept.append(None if log_every is None else member.log[:: int(log_every)].copy())
+        del member
         if progress is not None:
             progress(((i + 1) * (n + 1)) // runs.n, n + 1)
     wall = _time.perf_counter() - start
-    layout = members[0].layout
     log = log_samples = None
     if log_every is not None:
         log_samples = np.arange(0, n + 1, int(log_every))
         log = np.zeros((log_samples.size, layout.width, runs.n))
-        for i, m in enumerate(members):
-            kept = m.log[:: int(log_every)]
-            log[: kept.shape[0], :, i] = kept
+        for i, rows in enumerate(kept):
+            log[: rows.shape[0], :, i] = rows
     return BatchResults(
         runs=runs,
-        summaries=[m.summary() for m in members],
-        failures=[m.failure for m in members],
-        done=np.array([m.samples for m in members], dtype=np.int64),
+        summaries=summaries,
+        failures=failures,
+        done=np.array(done, dtype=np.int64),
         log=log,
         log_samples=log_samples,
         layout=layout,
@@ -487,5 +495,5 @@ def _batch_members(scenario, runs, log_every, progress, engine):
         log_every=None if log_every is None else int(log_every),
         wall_time_s=wall,
         engine=engine,
-        plant=members[0].plant,
+        plant=plant,
     )
