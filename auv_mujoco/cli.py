@@ -17,6 +17,7 @@ import argparse
 import importlib
 import pkgutil
 import sys
+from concurrent.futures import BrokenExecutor
 
 from . import __version__
 from .errors import EXIT_BAD_INPUT, EXIT_OS_ERROR, ScenarioError
@@ -70,6 +71,14 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenExecutor as err:  # a worker process died: the system killed it (out of memory, say)
+        print(
+            f"auv-track {args.command}: a worker process died before its runs were done ({err}); the operating "
+            "system may have killed it (out of memory: try fewer --workers or a smaller --chunk). Not bad input; "
+            "outputs are written atomically, so any earlier results there are unchanged",
+            file=sys.stderr,
+        )
+        return EXIT_OS_ERROR
     except BrokenPipeError:  # e.g. `auv-track run --json | head`: the reader left, not an error of ours
         import os
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import errno
 import json
+import os
 
 import numpy as np
 import pytest
@@ -327,3 +328,19 @@ def test_an_out_below_a_file_is_refused_before_simulating(tmp_path, monkeypatch,
     err = capsys.readouterr().err
     assert "bad input: --out" in err and "is a file" in err and "Traceback" not in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.txt", "in.csv"]
+
+
+def _dies(*args, **kwargs):
+    os._exit(9)  # what a worker killed by the kernel's out-of-memory killer looks like to the pool
+
+
+def test_a_worker_that_dies_exits_5_without_a_traceback_or_outputs(tmp_path, monkeypatch, capsys):
+    from auv_mujoco import cli, montecarlo
+
+    out = tmp_path / "mc"
+    monkeypatch.setattr(montecarlo, "run_chunk", _dies)  # the pool's workers are forked with it
+    args = ["montecarlo", "--runs", "2", "--workers", "2", "--chunk", "1", "--no-progress", *SHORT, "--out", str(out)]
+    assert cli.main(args) == 5
+    err = capsys.readouterr().err
+    assert "a worker process died" in err and "Traceback" not in err and "bad input:" not in err, err
+    assert not out.exists()
