@@ -8,12 +8,14 @@ into a buffer (runs x WINDOW x columns), and recorders decide what is kept:
 * a decimated log, every ``log_every``-th row (``log_every = 1``: the full
   log, as a single run keeps it; ``None``: none).
 
-A single run is the same kernel with one run, so a batch member equals the
-single run with the same initial state, seed and disturbance phase bit for
-bit, on any CPU (``tests/test_batch.py``).  Components without a compiled
-kernel (a plugin) run member by member through the Python loop
-(``simulation.simulate(..., engine="python")``), and so does the MuJoCo
-plant (its compiled loop drives one mjData), with the same recorders.
+A single run on the analytic 5-DOF plant is the same kernel with one run, so
+a batch member equals the single run with the same initial state, seed and
+disturbance phase bit for bit, on any CPU (``tests/test_batch.py``), a
+compiled plugin's too (``tests/test_compiled_plugins.py``).  Where the
+compiled loop steps one run at a time (MuJoCo: one mjData; REMUS 100: its
+15-state run) or a component has no compiled kernel (the Python loop), the
+batch runs member by member, each member being its single run, with the
+same recorders.
 
 What may differ between the runs of one batch (a :class:`RunSet`): the
 initial state, the uncertainty seed and the disturbance phase.  Everything
@@ -43,12 +45,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import registry
 from .errors import ScenarioError
 from .jit import compiled
 from .metrics import build_summary, path_turns
 from .metrics import json_float as _f
 from .results import Results, column_layout
-from .simulation import make_controller, make_trigger, resolve_engine, simulate
+from .simulation import compiled_loop, loop_components, loop_for, resolve_engine, simulate
 from .uncertainty import UncertaintyStream
 
 WINDOW = 256
@@ -397,15 +400,20 @@ def simulate_batch(
     _check(scenario, log_every)
     runs = runs if runs is not None else RunSet.nominal(scenario, 1)
     engine = resolve_engine(scenario, engine)
-    if engine == "python" or scenario.plant.name != "ode":  # a MuJoCo model steps one run at a time
+    controller, trigger = loop_components(scenario)
+    plant_cls = registry.load("plants", scenario.plant.name, field="plant.name")
+    chosen = compiled_loop(scenario, plant_cls, controller, trigger) if engine == "compiled" else None
+    # N runs in one call on the analytic 5-DOF plant; MuJoCo (one mjData) and REMUS 100 (one 15-state run)
+    # step one run at a time, each the single run's loop
+    if chosen is None or chosen[0] != "analytic-5dof":
         return _batch_members(scenario, runs, log_every, progress, engine)
-    from .kernel import LoopState, loop_kernel
+    _, controller_spec, trigger_spec = chosen
+    module = loop_for(controller, controller_spec, trigger_spec, scenario)
 
     N = runs.n
     sim = scenario.simulation
     dt, n = sim.dt, sim.n_steps
-    controller = make_controller(scenario)
-    lk = loop_kernel(scenario, controller, make_trigger(scenario))
+    lk = module.loop_kernel(scenario, controller_spec, trigger_spec)
     layout = column_layout(controller.DIAGNOSTICS)
     scenario_dict = scenario.to_dict()
     red = _Reductions(
@@ -424,7 +432,7 @@ def simulate_batch(
         log = np.zeros((log_samples.size, layout.width, N))
     else:
         log_samples = log = None
-    state = LoopState(lk, runs.eta0, runs.nu0, runs.phase.astype(float))
+    state = module.LoopState(controller_spec, trigger_spec, runs.eta0, runs.nu0, runs.phase.astype(float))
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, [int(s) for s in runs.seed])
     rows = np.zeros((N, WINDOW, layout.width))
     start = _time.perf_counter()

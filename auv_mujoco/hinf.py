@@ -176,8 +176,8 @@ class DisturbedPlant(AnalyticPlant):
     """The analytic plant (4)-(5) driven by ``family`` instead of the scenario's disturbance.
 
     It overrides ``advance`` (RK4 as ``plants.ode.advance``, with the family's
-    omega at the stage times), so ``simulation.simulate`` runs it in the
-    Python loop (``simulation.has_kernel``) with the compiled blocks."""
+    omega at the stage times), so it has no compiled loop (``Plant.compiled_loop``: a new ``advance``
+    is a new plant) and ``simulation.simulate`` runs it in the Python loop with the compiled blocks."""
 
     def __new__(cls, scenario, family: Family):
         return super().__new__(cls, scenario)  # AnalyticPlant.__new__ picks subclasses by scenario only

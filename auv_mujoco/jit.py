@@ -62,6 +62,8 @@ def sources_hash(roots=None) -> str:
     digest = hashlib.sha1()
     for root in roots if roots is not None else _package_roots():
         for path in sorted(root.rglob("*.py")) if root.is_dir() else ():
+            if "__pycache__" in path.parts:  # the compiled loops that loops.py writes into the cache itself
+                continue
             text = path.read_bytes()
             if b"@compiled" in text or path.name == "jit.py":  # the modules whose code or constants get compiled
                 digest.update(path.name.encode())

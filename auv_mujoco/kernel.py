@@ -1,66 +1,90 @@
-"""The compiled closed loop: Fig. 2 for whole runs, or chunks of samples, of N runs.
+"""The compiled closed loop: Fig. 2 for chunks of samples of N runs, on every compiled plant.
 
     ┌──────────── reference p_h(t), p_h', p_h'' ────────────┐
     │                                                        v
     │   ┌────────┐  eta, nu   ┌─────────────────────────────────────────┐ command tau_a, v_e
-    │   │ plant  │ ─────────> │ controller: LOS -> PPC bound -> transform│ ──────────┐
-    │   │ RK4 of │            │  -> virtual control -> DSC filter -> H∞  │           │
-    │   │ (4)-(5)│            └─────────────────────────────────────────┘           v
-    │   │        │ <── applied tau_s ── saturation (6) <── held tau_bar ── event trigger (48)-(51)
+    │   │ plant  │ ─────────> │ controller kernel (controller_step)     │ ──────────┐
+    │   │        │            └─────────────────────────────────────────┘           v
+    │   │        │ <── applied tau_s ── saturation (6) <── held tau_bar ── trigger kernel (trigger_step)
     │   └────────┘                          │ saturated? (judgment mechanism, next sample)
     └───────────────────────────────────────┘
 
-:func:`closed_loop_sample` wires the compiled blocks for one sample of one
-run (``controllers.paper.paper_control``, ``controllers.triggers.
-trigger_update``, ``controllers.saturation.saturate``,
-``plants.ode.advance``); :func:`run_chunk` runs samples k0 ... k1 - 1 of N
-runs and writes each sample's log row into a recorder buffer.  A single run
-is N = 1; a batch is the same function over its runs, so a batch member
-equals the single run bit for bit.  What to keep of the rows (the full log,
-every n-th row, reductions) is the caller's choice (``simulation``,
-``batch``).
+:func:`control_sample` is the one per-sample function from measurement to
+actuator: the controller's kernel, the trigger's kernel, the saturation (6)
+and the log row.  Three chunk runners put a plant after it:
+:func:`run_chunk` (the analytic 5-DOF plant, ``plants.ode.advance``, N runs),
+:func:`run_mujoco_chunk` (``mj_step`` called from compiled code,
+``plants.mujoco_kernel.advance``) and :func:`remus_chunk` (REMUS 100: the
+allocation to fins and propeller, then its 6-DOF RK4).  A single run is
+N = 1; a batch is the same function over its runs, so a batch member
+equals the single run bit for bit.
+
+**This module is also a template.**  The block between the ``bindings``
+markers below names the controller's and the trigger's kernels and the
+controller's output layout; the built-in components use this module as it
+is.  A component that brings its own compiled kernel
+(``controllers.base.ControllerKernelSpec``, ``TriggerKernelSpec``) gets a
+copy of this module with its own bindings (``auv_mujoco.loops.loop_module``),
+so that its kernel is called directly by the same loop, compiled and
+cached like the built-in one.  So: absolute imports only, and nothing here
+may depend on the module's own name.
 
 Failures are reported per run as (code, sample, channel) in ``status``;
-the messages are built in Python (:func:`failure_dict`).  A run that failed
-is skipped by later chunks.
+the messages are built in Python (:meth:`LoopState.failure`).  A run that
+failed is skipped by later chunks.
 
-The Python loop (``simulation.simulate(..., engine="python")``) drives the
-same blocks through the component interfaces; it is what runs plugins.
+The Python loop (``simulation.simulate_python``) drives the same blocks
+through the component interfaces: the readable specification, and the loop
+for components without a compiled kernel.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import math
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from .controllers import paper as paper_block
-from .controllers.saturation import saturate
-from .controllers.triggers import TriggerKernel, new_state, trigger_update
-from .jit import compiled, compiled_inline
-from .plants import ode
-from .reference import ReferenceKernel, reference_sample
-from .results import column_layout
+from auv_mujoco.controllers.saturation import saturate
+from auv_mujoco.jit import compiled, compiled_inline
+from auv_mujoco.plants import ode
+from auv_mujoco.plants.mujoco_kernel import advance as mujoco_advance
+from auv_mujoco.reference import ReferenceKernel, reference_sample
+from auv_mujoco.vehicles.remus100 import allocate, remus_advance
 
-# Columns of a log row (results.column_layout of the paper controller's diagnostics).
+# ---- bindings: the components' compiled kernels (loops.loop_module writes a copy with its own) ----
+# isort: off
+from auv_mujoco.controllers.paper import COMMAND as CONTROLLER_COMMAND
+from auv_mujoco.controllers.paper import OUTPUT_WIDTH as CONTROLLER_WIDTH
+from auv_mujoco.controllers.paper import VELOCITY_ERROR as CONTROLLER_VELOCITY_ERROR
+from auv_mujoco.controllers.paper import paper_control as controller_step
+from auv_mujoco.controllers.triggers import trigger_update as trigger_step
+# isort: on
+# ---- end bindings ----
+
+# Columns of a log row (results.column_layout of the controller's diagnostics): the controller's output
+# vector (target, diagnostics, command: CONTROLLER_WIDTH) sits at CONTROLLER.
 TIME, ETA, NU, REFERENCE, CONTROLLER = 0, 1, 6, 11, 14
-HELD = CONTROLLER + paper_block.OUTPUT_WIDTH
+HELD = CONTROLLER + CONTROLLER_WIDTH
 APPLIED, TRIGGERED, MU, SATURATED, UNCERTAINTY = HELD + 3, HELD + 6, HELD + 9, HELD + 12, HELD + 15
 ROW_WIDTH = UNCERTAINTY + 11
-COMMAND = CONTROLLER + paper_block.COMMAND
-VELOCITY_ERROR = CONTROLLER + paper_block.VELOCITY_ERROR
+COMMAND = CONTROLLER + CONTROLLER_COMMAND
+VELOCITY_ERROR = CONTROLLER + CONTROLLER_VELOCITY_ERROR  # < CONTROLLER: the controller has no v_e (zeros)
 
-# status columns and the plant's failure codes (the controller's are paper.OK ... NONFINITE + 5)
+# status columns and the failure codes: a controller's own are 1 ... 99 (0 is OK), the plant's 100 + its code
+OK = 0
 CODE, SAMPLE, CHANNEL = 0, 1, 2
-PLANT_DIVERGED, PLANT_PITCH, MUJOCO_WARNING, ARITHMETIC = 100 + ode.DIVERGED, 100 + ode.PITCH_LIMIT, 150, 200
+MUJOCO_WARNING, ARITHMETIC = 150, 200
+REMUS_DIVERGED, REMUS_PITCH = 100 + ode.DIVERGED, 100 + ode.PITCH_LIMIT  # the same meanings as the 5-DOF plant's
 PLANT_CHANNEL = 3
+HALF_PI = 0.5 * math.pi
 
 
 class LoopKernel(NamedTuple):
     """Everything the compiled loop reads that is shared by the runs of a batch."""
 
-    controller: paper_block.PaperKernel
-    trigger: TriggerKernel
+    controller: Any  # the controller kernel's parameters (ControllerKernelSpec.params)
+    trigger: Any  # the trigger kernel's parameters (TriggerKernelSpec.params)
     plant: ode.PlantKernel
     reference: ReferenceKernel
     limits: tuple
@@ -68,15 +92,14 @@ class LoopKernel(NamedTuple):
     n_steps: int
 
 
-def loop_kernel(scenario, controller, trigger) -> LoopKernel:
-    """The kernel parameters of a scenario whose components all have a compiled kernel."""
-    layout = column_layout(controller.DIAGNOSTICS)
-    assert layout.width == ROW_WIDTH and layout.slice("held").start == HELD, "log layout and kernel disagree"
+def loop_kernel(scenario, controller_spec, trigger_spec, plant=None) -> LoopKernel:
+    """The kernel parameters of a scenario from its components' kernel specs (``plant``: the 5-DOF
+    plant's parameters, by default the scenario's; a plant with its own kernel leaves them unread)."""
     sim = scenario.simulation
     return LoopKernel(
-        controller.kernel,
-        trigger.kernel,
-        ode.plant_kernel(scenario),
+        controller_spec.params,
+        trigger_spec.params,
+        plant if plant is not None else ode.plant_kernel(scenario),
         scenario.reference.kernel,
         tuple(float(x) for x in scenario.actuators.limits),
         float(sim.dt),
@@ -93,7 +116,7 @@ def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
     failure leaves ``row`` unfinished (the sample is not logged)."""
     t = k * lk.dt
     ref = reference_sample(lk.reference, t)
-    code, channel = paper_block.paper_control(
+    code, channel = controller_step(
         lk.controller,
         cs,
         t,
@@ -101,13 +124,16 @@ def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
         nu,
         ref,
         (saturated[0], saturated[1], saturated[2]),
-        row[CONTROLLER : CONTROLLER + paper_block.OUTPUT_WIDTH],
+        row[CONTROLLER : CONTROLLER + CONTROLLER_WIDTH],
     )
-    if code != paper_block.OK:
+    if code != OK:
         return code, channel
     command = (row[COMMAND], row[COMMAND + 1], row[COMMAND + 2])
-    velocity_error = (row[VELOCITY_ERROR], row[VELOCITY_ERROR + 1], row[VELOCITY_ERROR + 2])
-    held, fired, internal = trigger_update(lk.trigger, ts, k, t, command, velocity_error)
+    if VELOCITY_ERROR >= CONTROLLER:
+        velocity_error = (row[VELOCITY_ERROR], row[VELOCITY_ERROR + 1], row[VELOCITY_ERROR + 2])
+    else:
+        velocity_error = (0.0, 0.0, 0.0)
+    held, fired, internal = trigger_step(lk.trigger, ts, k, t, command, velocity_error)
     row[TIME] = t
     for i in range(5):
         row[ETA + i] = eta[i]
@@ -123,7 +149,7 @@ def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
         row[SATURATED + i] = 1.0 if clipped else 0.0
     for i in range(11):
         row[UNCERTAINTY + i] = delta[i]
-    return paper_block.OK, 0
+    return OK, 0
 
 
 @compiled_inline
@@ -142,7 +168,7 @@ def closed_loop_sample(lk, k, s, cs, ts, saturated, phase, delta, row):
     eta = (s[0], s[1], s[2], s[3], s[4])
     nu = (s[5], s[6], s[7], s[8], s[9])
     code, channel = control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row)
-    if code != paper_block.OK or k >= lk.n_steps:
+    if code != OK or k >= lk.n_steps:
         return code, channel
     tau, delta_k = logged_inputs(row)
     new, plant_code = ode.advance(lk.plant, eta + nu, 0.0, k, tau, delta_k, phase)
@@ -150,12 +176,12 @@ def closed_loop_sample(lk, k, s, cs, ts, saturated, phase, delta, row):
         s[i] = new[i]
     if plant_code != ode.OK:
         return 100 + plant_code, PLANT_CHANNEL
-    return paper_block.OK, 0
+    return OK, 0
 
 
 @compiled
 def run_chunk(lk, k0, k1, states, controller_states, trigger_states, saturated, phases, deltas, status, rows):
-    """Samples k0 ... k1 - 1 of every run not failed yet.
+    """Samples k0 ... k1 - 1 of every run not failed yet, on the analytic 5-DOF plant.
 
     Per run r: ``states[r]`` (10), ``controller_states[r]``, ``trigger_states[r]``,
     ``saturated[r]`` (3), ``phases[r]`` the disturbance phase, ``deltas[r]``
@@ -164,7 +190,7 @@ def run_chunk(lk, k0, k1, states, controller_states, trigger_states, saturated, 
     """
     constant = deltas.shape[1] == 1
     for r in range(states.shape[0]):
-        if status[r, CODE] != paper_block.OK:
+        if status[r, CODE] != OK:
             continue
         # run r's views, made once per chunk rather than once per sample (a view costs an atomic
         # reference-count pair; the measured gain came from inlining, jit.compiled_inline)
@@ -182,26 +208,112 @@ def run_chunk(lk, k0, k1, states, controller_states, trigger_states, saturated, 
                 code, channel = closed_loop_sample(lk, k, s, cs, ts, sat, phases[r], delta, run_rows[k - k0])
             except Exception:  # only without the compiler (NUMBA_DISABLE_JIT): Python raises where IEEE gives inf
                 code, channel = ARITHMETIC, 0
-            if code != paper_block.OK:
+            if code != OK:
                 status[r, CODE] = code
                 status[r, SAMPLE] = k
                 status[r, CHANNEL] = channel
                 break
 
 
-class LoopState:
-    """The per-run arrays :func:`run_chunk` advances, for N runs."""
+@compiled
+def run_mujoco_chunk(
+    lk, mk, mj_step, hp, k0, k1, states, controller_states, trigger_states, saturated, deltas, status, rows
+):
+    """:func:`run_chunk` for one run on the MuJoCo plant (``plants.mujoco_kernel.advance``)."""
+    if status[0, CODE] != OK:
+        return
+    constant = deltas.shape[1] == 1
+    s = states[0]
+    for k in range(k0, k1):
+        delta = deltas[0, 0] if constant else deltas[0, k - k0]
+        row = rows[0, k - k0]
+        eta = (s[0], s[1], s[2], s[3], s[4])
+        nu = (s[5], s[6], s[7], s[8], s[9])
+        code, channel = control_sample(
+            lk, k, eta, nu, controller_states[0], trigger_states[0], saturated[0], delta, row
+        )
+        if code == OK and k < lk.n_steps:
+            tau, delta_k = logged_inputs(row)
+            new, warned = mujoco_advance(mk, mj_step, hp, k, tau, delta_k)
+            for i in range(10):
+                s[i] = new[i]
+            plant_code = ode.state_check(new)
+            if warned:
+                code = MUJOCO_WARNING
+            elif plant_code != ode.OK:
+                code = 100 + plant_code
+            channel = PLANT_CHANNEL
+        if code != OK:
+            status[0, CODE] = code
+            status[0, SAMPLE] = k
+            status[0, CHANNEL] = channel
+            return
 
-    def __init__(self, lk: LoopKernel, eta0, nu0, phases):
+
+@compiled
+def remus_chunk(
+    lk, k0, k1, s, cs, ts, saturated, deltas, status, rows, c, mats, currents, profile, u_floor, h, substeps
+):
+    """Samples k0 ... k1 - 1 of one REMUS 100 run: :func:`control_sample`, the allocation of the applied
+    torques to rudder, stern planes and propeller (``vehicles.remus100.allocate``: their physical saturation
+    feeds the judgment mechanism at the next sample), then RK4 of the 6-DOF model
+    (``vehicles.remus100.remus_advance``).  ``s`` (15) is updated in place, ``currents[k - k0]`` is the
+    current over sample k, ``status`` (code, sample, channel) is set at a failure.  The log row is the
+    paper's row followed by ``results.REMUS_SERIES`` (phi, p; the commands; the actual actuator values)."""
+    cmd = np.zeros(3)
+    constant = deltas.shape[0] == 1
+    for k in range(k0, k1):
+        row = rows[k - k0]
+        eta = (s[0], s[1], s[2], s[4], s[5])
+        nu = (s[6], s[7], s[8], s[10], s[11])
+        delta = deltas[0] if constant else deltas[k - k0]
+        code, channel = control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row[:ROW_WIDTH])
+        if code != OK:
+            status[CODE], status[SAMPLE], status[CHANNEL] = code, k, channel
+            return
+        d_r, d_s, n, s_u, s_q, s_r, X, M, N = allocate(
+            c, row[APPLIED], row[APPLIED + 1], row[APPLIED + 2], nu[0], nu[1], nu[2], u_floor
+        )
+        saturated[0] = saturated[0] or s_u
+        saturated[1] = saturated[1] or s_q
+        saturated[2] = saturated[2] or s_r
+        row[APPLIED], row[APPLIED + 1], row[APPLIED + 2] = X, M, N
+        for i in range(3):
+            row[SATURATED + i] = 1.0 if saturated[i] else 0.0
+        row[ROW_WIDTH], row[ROW_WIDTH + 1] = s[3], s[9]
+        row[ROW_WIDTH + 2], row[ROW_WIDTH + 3], row[ROW_WIDTH + 4] = d_r, d_s, n
+        row[ROW_WIDTH + 5], row[ROW_WIDTH + 6], row[ROW_WIDTH + 7] = s[12], s[13], s[14]
+        if k >= lk.n_steps:
+            return
+        cmd[0], cmd[1], cmd[2] = d_r, d_s, n
+        remus_advance(s, cmd, h, substeps, c, mats, currents[k - k0], profile)
+        total = 0.0
+        for i in range(15):
+            total += s[i]
+        if total - total != 0.0:
+            status[CODE], status[SAMPLE], status[CHANNEL] = REMUS_DIVERGED, k, PLANT_CHANNEL
+            return
+        if not abs(s[4]) < HALF_PI:
+            status[CODE], status[SAMPLE], status[CHANNEL] = REMUS_PITCH, k, PLANT_CHANNEL
+            return
+
+
+class LoopState:
+    """The per-run arrays the chunk runners advance, for N runs: the plant states (10: the 5-DOF plants'),
+    and the controller's and trigger's states as their kernel specs declare them."""
+
+    def __init__(self, controller_spec, trigger_spec, eta0, nu0, phases):
         n = len(phases)
         self.states = np.ascontiguousarray(
             np.concatenate([np.asarray(eta0, float).reshape(n, 5), np.asarray(nu0, float).reshape(n, 5)], axis=1)
         )
-        self.controller = np.zeros((n, paper_block.STATE_ROWS, 3))
-        self.trigger = np.tile(new_state(lk.trigger), (n, 1, 1))
+        self.controller = np.zeros((n,) + tuple(controller_spec.state_shape))
+        initial = np.asarray(trigger_spec.initial_state, dtype=float)
+        self.trigger = np.tile(initial, (n,) + (1,) * initial.ndim)
         self.saturated = np.zeros((n, 3), dtype=np.bool_)
         self.phases = np.ascontiguousarray(phases, dtype=float)
         self.status = np.zeros((n, 3), dtype=np.int64)
+        self.controller_reason = controller_spec.failure_reason
 
     def run(self, lk, k0, k1, deltas, rows):
         run_chunk(
@@ -246,9 +358,4 @@ class LoopState:
                 "channel": "plant",
                 "reason": ode.failure_reason(code - 100, self.states[r].tolist()),
             }
-        return {"time": k * dt, "channel": "uqr"[channel], "reason": paper_block.failure_reason(code)}
-
-
-def uncertainty_block(stream_rows) -> np.ndarray:
-    """(N, K, 11) contiguous float array of the Delta rows of K samples."""
-    return np.ascontiguousarray(stream_rows, dtype=float)
+        return {"time": k * dt, "channel": "uqr"[channel], "reason": self.controller_reason(code)}

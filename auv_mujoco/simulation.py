@@ -16,13 +16,20 @@ on the held value, and the plant advances one period with that value held.
 
 Two engines run this loop:
 
-* ``"compiled"`` (default): ``auv_mujoco.kernel``, the compiled blocks wired
-  in one compiled function, for the built-in controllers, triggers and the
-  analytic plant;
+* ``"compiled"`` (default): ``auv_mujoco.kernel``, the compiled loop, whose
+  plant stages are the analytic 5-DOF plant, MuJoCo (``mj_step`` from
+  compiled code) and REMUS 100 on the analytic plant.  It calls the
+  controller's and the trigger's kernels directly: the built-in ones, or a
+  plugin's (``auv_mujoco.loops`` instantiates the loop for them);
 * ``"python"``: the loop below over the component interfaces (``Plant``,
-  ``Controller``, ``Trigger``); it runs any registered component, a plain-
-  Python plugin included (``docs/plugins.md``), and is chosen automatically
-  when a component has no compiled kernel (the MuJoCo plant, a plugin).
+  ``Controller``, ``Trigger``); the readable specification, and the loop
+  for any component without a compiled kernel (a plain-Python plugin, the
+  REMUS 100 MuJoCo plant, sensors, the planned capture).
+
+The engine is picked through the interfaces alone (:func:`compiled_loop`):
+``Plant.compiled_loop(scenario)``, ``Controller.kernel_spec()`` and
+``Trigger.kernel_spec()`` say whether a compiled kernel computes what the
+component's Python method does (``docs/plugins.md``).
 
 The built-in components put the same compiled blocks behind their
 interfaces, so the two engines compute the same numbers.  A failure
@@ -64,27 +71,6 @@ def make_trigger(scenario):
     return cls(scenario.trigger.params, scenario)
 
 
-def has_kernel(plant_cls, controller_cls, trigger_cls) -> bool:
-    """True if the compiled loop implements all three components (a subclass
-    that overrides the per-sample method is a new component: Python loop)."""
-    from .controllers.paper import PaperController
-    from .controllers.triggers import CompiledTrigger
-    from .plants.ode import AnalyticPlant
-
-    compiled_plant = issubclass(plant_cls, AnalyticPlant) and plant_cls.advance is AnalyticPlant.advance
-    if not compiled_plant and plant_cls.__name__ == "MujocoPlant":
-        from .plants.mujoco_plant import MujocoPlant
-
-        compiled_plant = issubclass(plant_cls, MujocoPlant) and plant_cls.advance is MujocoPlant.advance
-    return (
-        issubclass(controller_cls, PaperController)
-        and controller_cls.compute is PaperController.compute
-        and issubclass(trigger_cls, CompiledTrigger)
-        and trigger_cls.update is CompiledTrigger.update
-        and compiled_plant
-    )
-
-
 def scenario_classes(scenario):
     return (
         registry.load("plants", scenario.plant.name, field="plant.name"),
@@ -93,26 +79,48 @@ def scenario_classes(scenario):
     )
 
 
+def python_only_stage(scenario) -> str | None:
+    """The stage of ``scenario`` that the compiled loop does not have (it runs on the Python loop), or None:
+    sensors, the paper vehicle's actuator lag, and the planned capture (its search runs in Python)."""
+    a = scenario.actuators
+    if scenario.sensors.active:
+        return "sensors"
+    if scenario.capture.mode != "off":
+        return "capture"
+    if scenario.vehicle_model != "remus100" and a.dynamics == "lagged" and a.torque_time_constant > 0:
+        return "actuator lag"
+    return None
+
+
+def kernel_spec(component):
+    """The component's compiled kernel spec, or None (a component without the method has none)."""
+    method = getattr(component, "kernel_spec", None)
+    return method() if callable(method) else None
+
+
+def compiled_loop(scenario, plant_cls, controller, trigger):
+    """(plant loop, controller kernel spec, trigger kernel spec) when every component of the run declares a
+    compiled kernel and the scenario has no stage the compiled loop lacks; else None (the Python loop).
+    Asked through the components' interfaces only: ``Plant.compiled_loop``, ``kernel_spec``."""
+    if python_only_stage(scenario) is not None:
+        return None
+    loop = plant_cls.compiled_loop(scenario) if hasattr(plant_cls, "compiled_loop") else None
+    controller_spec, trigger_spec = kernel_spec(controller), kernel_spec(trigger)
+    if loop is None or controller_spec is None or trigger_spec is None:
+        return None
+    return loop, controller_spec, trigger_spec
+
+
 def resolve_engine(scenario, engine: str = "compiled") -> str:
     """The engine that will run ``scenario``: ``engine``, or "python" where a
     component has no compiled kernel."""
     if engine not in ENGINES:
         raise ScenarioError("--engine", engine, "one of " + ", ".join(ENGINES))
-    if engine == "compiled" and (not has_kernel(*scenario_classes(scenario)) or needs_python_loop(scenario)):
-        return "python"
+    if engine == "compiled":
+        plant_cls = registry.load("plants", scenario.plant.name, field="plant.name")
+        if compiled_loop(scenario, plant_cls, *loop_components(scenario)) is None:
+            return "python"
     return engine
-
-
-def needs_python_loop(scenario) -> bool:
-    """Issue 13's blocks that the compiled loops do not have yet: sensors, REMUS 100 on MuJoCo or with
-    the water-speed allocation (the analytic REMUS plant has its own compiled loop, ``remus_kernel``),
-    the current on the paper vehicle, the paper vehicle's actuator lag, and the planned capture (capture.py)."""
-    a = scenario.actuators
-    if scenario.sensors.active or scenario.capture.mode != "off":  # the capture's search runs in Python
-        return True
-    if scenario.vehicle_model == "remus100":  # the analytic REMUS plant has a compiled loop (remus_kernel)
-        return scenario.plant.name != "ode" or a.allocation_speed != "measured"
-    return scenario.current.active or (a.dynamics == "lagged" and a.torque_time_constant > 0)
 
 
 def control_sample(controller, trigger, limits, k, t, eta, nu, reference, saturated):
@@ -143,13 +151,6 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     """
     if engine not in ENGINES:
         raise ScenarioError("--engine", engine, "one of " + ", ".join(ENGINES))
-    plant_cls, controller_cls, trigger_cls = (
-        type(plant) if plant is not None else None,
-        type(controller) if controller is not None else None,
-        type(trigger) if trigger is not None else None,
-    )
-    defaults = scenario_classes(scenario)
-    classes = tuple(c if c is not None else d for c, d in zip((plant_cls, controller_cls, trigger_cls), defaults))
     alone = None
     if scenario.capture.mode == "planned" and scenario.capture.engage == "late":
         from .capture import capture_record, latest_arrival, settling_alone
@@ -162,24 +163,42 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
             results.scenario = scenario.to_dict()
             results.extra["capture"] = capture_record("late", alone)
             return results
-    if engine == "compiled" and has_kernel(*classes) and not needs_python_loop(scenario):
-        controller = controller if controller is not None else make_controller(scenario)
-        trigger = trigger if trigger is not None else make_trigger(scenario)
-        if scenario.vehicle_model == "remus100":
+    controller, trigger = loop_components(scenario, controller, trigger, alone)
+    plant_cls = type(plant) if plant is not None else registry.load("plants", scenario.plant.name, field="plant.name")
+    chosen = compiled_loop(scenario, plant_cls, controller, trigger) if engine == "compiled" else None
+    if chosen is not None:
+        loop, controller_spec, trigger_spec = chosen
+        module = loop_for(controller, controller_spec, trigger_spec, scenario)
+        if loop == "remus100-analytic":
             from .remus_kernel import simulate_remus_compiled
 
-            return simulate_remus_compiled(scenario, controller, trigger, progress)
-        if classes[0].__name__ == "MujocoPlant":
+            return simulate_remus_compiled(scenario, module, controller, controller_spec, trigger_spec, progress)
+        if loop == "mujoco-5dof":
+            plant = plant if plant is not None else make_plant(scenario)
             return simulate_compiled_mujoco(
-                scenario, plant if plant is not None else make_plant(scenario), controller, trigger, progress
+                scenario, plant, module, controller, controller_spec, trigger_spec, progress
             )
-        return simulate_compiled(scenario, controller, trigger, progress)
+        return simulate_compiled(scenario, module, controller, controller_spec, trigger_spec, progress)
     plant = plant if plant is not None else make_plant(scenario)
-    controller, trigger = loop_components(scenario, controller, trigger, alone)
     results = simulate_python(scenario, plant, controller, trigger, progress)
     if scenario.capture.mode == "planned":  # when the capture handed over, and its solves
         results.extra["capture"] = controller.record()
     return results
+
+
+def loop_for(controller, controller_spec, trigger_spec, scenario):
+    """The compiled loop (``loops.loop_module``) for these kernels; a spec it cannot call is bad input
+    (exit 2) naming the component."""
+    from .loops import KernelSpecError, loop_module
+
+    try:
+        return loop_module(controller_spec, trigger_spec, controller.DIAGNOSTICS)
+    except KernelSpecError as err:
+        raise ScenarioError(
+            "controller.name / trigger.name",
+            f"{scenario.controller.name} / {scenario.trigger.name}",
+            f"components whose kernel_spec names top-level compiled functions ({err})",
+        ) from err
 
 
 def loop_components(scenario, controller=None, trigger=None, alone=None):
@@ -196,23 +215,29 @@ def loop_components(scenario, controller=None, trigger=None, alone=None):
     return controller, trigger
 
 
-def _single_run_kernel(scenario, controller, trigger):
+def _single_run_kernel(scenario, module, controller, controller_spec, trigger_spec):
     """What a compiled single run needs: (loop kernel, log layout, log (1, n + 1, width), the run's
-    LoopState, its uncertainty stream)."""
-    from .kernel import LoopState, loop_kernel
-
+    LoopState, its uncertainty stream); ``module`` is the compiled loop (``loop_for``)."""
     sim = scenario.simulation
-    lk = loop_kernel(scenario, controller, trigger)
+    lk = module.loop_kernel(scenario, controller_spec, trigger_spec)
     layout = column_layout(controller.DIAGNOSTICS)
     log = np.zeros((1, sim.n_steps + 1, layout.width))
-    state = LoopState(lk, [scenario.initial.eta], [scenario.initial.nu], [float(scenario.disturbance.phase)])
+    state = module.LoopState(
+        controller_spec,
+        trigger_spec,
+        [scenario.initial.eta],
+        [scenario.initial.nu],
+        [float(scenario.disturbance.phase)],
+    )
     return lk, layout, log, state, UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
 
 
-def simulate_compiled(scenario, controller, trigger, progress=None) -> Results:
-    """One run by ``kernel.run_chunk`` (N = 1), its full log recorded."""
+def simulate_compiled(scenario, module, controller, controller_spec, trigger_spec, progress=None) -> Results:
+    """One run by the compiled loop's ``run_chunk`` (N = 1), its full log recorded."""
     n, dt = scenario.simulation.n_steps, scenario.simulation.dt
-    lk, layout, log, state, uncertainty = _single_run_kernel(scenario, controller, trigger)
+    lk, layout, log, state, uncertainty = _single_run_kernel(
+        scenario, module, controller, controller_spec, trigger_spec
+    )
     start = _time.perf_counter()
     for k0 in range(0, n + 1, CHUNK):
         k1 = min(n + 1, k0 + CHUNK)
@@ -236,22 +261,22 @@ def simulate_compiled(scenario, controller, trigger, progress=None) -> Results:
     )
 
 
-def simulate_compiled_mujoco(scenario, plant, controller, trigger, progress=None) -> Results:
-    """One run on the MuJoCo plant by ``plants.mujoco_kernel.run_mujoco_chunk``: the
+def simulate_compiled_mujoco(scenario, plant, module, controller, controller_spec, trigger_spec, progress=None):
+    """One run on the MuJoCo plant by the compiled loop's ``run_mujoco_chunk``: the
     compiled closed loop calls mj_step, MuJoCo calls the compiled hydrodynamics."""
-    from .kernel import MUJOCO_WARNING
-    from .plants.mujoco_kernel import run_mujoco_chunk
     from .plants.mujoco_plant import check_data
 
     n, dt = scenario.simulation.n_steps, scenario.simulation.dt
-    lk, layout, log, state, uncertainty = _single_run_kernel(scenario, controller, trigger)
+    lk, layout, log, state, uncertainty = _single_run_kernel(
+        scenario, module, controller, controller_spec, trigger_spec
+    )
     plant.reset(scenario.initial.eta, scenario.initial.nu, 0.0)
     stepper = plant.stepper
     start = _time.perf_counter()
     with plant.hooks():
         for k0 in range(0, n + 1, CHUNK):
             k1 = min(n + 1, k0 + CHUNK)
-            run_mujoco_chunk(
+            module.run_mujoco_chunk(
                 lk,
                 stepper.kernel,
                 stepper.mj_step,
@@ -275,7 +300,8 @@ def simulate_compiled_mujoco(scenario, plant, controller, trigger, progress=None
     failure = state.failure(0, dt)
     if failure is not None and failure["channel"] == "plant":
         try:  # the plant's own message (MuJoCo's warning text, the state that failed)
-            check_data(plant.data, plant._warnings, plant._messages if state.status[0, 0] == MUJOCO_WARNING else ())
+            warned = state.status[0, 0] == module.MUJOCO_WARNING
+            check_data(plant.data, plant._warnings, plant._messages if warned else ())
         except SimulationFailure as err:
             failure["reason"] = err.reason
     if progress is not None:

@@ -25,7 +25,7 @@ from auv_mujoco.errors import ScenarioError, SimulationFailure
 from auv_mujoco.jit import Entry, compiled, compiled_inline
 from auv_mujoco.params import param
 
-from .base import Controller, ControlOutput
+from .base import Controller, ControllerKernelSpec, ControlOutput
 from .dsc_filter import filter_rate
 from .guidance import (
     along_track_point,
@@ -862,6 +862,10 @@ class PaperController(Controller):
             self._kernel = self._kernel._replace(kt=self.k_term.kterm())
             self._kernel_term = self.k_term
         return self._kernel
+
+    def kernel_spec(self) -> ControllerKernelSpec:
+        """:func:`paper_control` with :attr:`kernel` (the compiled loop calls it directly)."""
+        return ControllerKernelSpec(paper_control, self.kernel, (STATE_ROWS, 3), failure_reason)
 
     def reset(self):
         self.state = np.zeros((STATE_ROWS, 3))

@@ -62,7 +62,7 @@ import numpy as np
 from auv_mujoco.jit import Entry, compiled
 from auv_mujoco.params import param
 
-from .base import Trigger
+from .base import Trigger, TriggerKernelSpec
 
 RELATIVE, PERIODIC, FIXED, DYNAMIC = 0, 1, 2, 3
 HELD, ETA = 0, 1  # rows of a trigger's state array (3 channels each)
@@ -198,6 +198,10 @@ class CompiledTrigger(Trigger):
     @staticmethod
     def kernel_params(params, scenario) -> TriggerKernel:
         raise NotImplementedError
+
+    def kernel_spec(self) -> TriggerKernelSpec:
+        """:func:`trigger_update` with :attr:`kernel` (the compiled loop calls it directly)."""
+        return TriggerKernelSpec(trigger_update, self.kernel, new_state(self.kernel))
 
     def reset(self):
         self.state = new_state(self.kernel)

@@ -16,7 +16,7 @@ import pytest
 from auv_mujoco.capture import CaptureController, CaptureParams
 from auv_mujoco.cli import main
 from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import make_controller, needs_python_loop, simulate
+from auv_mujoco.simulation import make_controller, python_only_stage, simulate
 
 PLANNED = ("capture.mode", "planned")
 # a start 2 m off p_h(0) across and below, turned away by 1 rad
@@ -44,8 +44,8 @@ def calm():
 
 
 def test_off_is_the_compiled_loop_and_planned_the_python_one():
-    assert not needs_python_loop(load_scenario("paper"))
-    assert needs_python_loop(load_scenario("paper", [PLANNED]))
+    assert python_only_stage(load_scenario("paper")) is None
+    assert python_only_stage(load_scenario("paper", [PLANNED])) == "capture"
     assert simulate(load_scenario("paper", [("simulation.duration", 0.01)])).extra["engine"] == "compiled"
 
 

@@ -33,6 +33,20 @@ class Plant(ABC):
 
     dt: float
 
+    LOOPS = ("analytic-5dof", "mujoco-5dof", "remus100-analytic")
+    """The compiled loop's plant stages (``auv_mujoco.kernel``: run_chunk, run_mujoco_chunk, remus_chunk)."""
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if "advance" in cls.__dict__ and "compiled_loop" not in cls.__dict__:
+            cls.compiled_loop = Plant.compiled_loop  # a new advance is a new plant: no kernel
+
+    @classmethod
+    def compiled_loop(cls, scenario) -> str | None:
+        """Which of :data:`LOOPS` computes what :meth:`advance` does for ``scenario``, or None (the
+        Python loop).  A class method: the engine asks before building the plant (a MuJoCo model)."""
+        return None
+
     @abstractmethod
     def reset(self, eta, nu, t: float = 0.0) -> PlantState:
         """Set the state; return it."""

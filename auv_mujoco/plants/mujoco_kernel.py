@@ -35,19 +35,14 @@ import math
 import os
 from typing import NamedTuple
 
-import mujoco
 import numpy as np
 from llvmlite import ir  # type: ignore[import-untyped]
 from numba import carray, cfunc, types
 from numba.extending import intrinsic
 
-from ..controllers.paper import OK
 from ..disturbance import disturbance
 from ..jit import compiled
-from ..kernel import CHANNEL, CODE, MUJOCO_WARNING, PLANT_CHANNEL, SAMPLE, control_sample, logged_inputs
 from ..vehicle import effective_parameters
-from .ode import OK as PLANT_OK
-from .ode import state_check
 
 # hp: the per-period parameter vector
 A12, A13, A23, A2, A4, A5, A6, D1, D2, D3, D5, D6, G, DIST_MODEL, DIST_SCALE, DIST_PHASE = range(16)
@@ -202,6 +197,8 @@ def advance(mk, mj_step, hp, k, tau, delta):
 
 
 def _library():
+    import mujoco  # here, not at the top: the compiled loop (kernel.py) imports this module's blocks
+
     here = os.path.dirname(mujoco.__file__)
     found = sorted(
         glob.glob(os.path.join(here, "libmujoco.so*"))
@@ -328,38 +325,3 @@ class Stepper:
     def set_period(self, delta):
         k = self.kernel
         set_period(self.hp, k.m, k.d, k.restoring, k.m44, k.rigid, tuple(float(x) for x in delta))
-
-
-@compiled
-def run_mujoco_chunk(
-    lk, mk, mj_step, hp, k0, k1, states, controller_states, trigger_states, saturated, deltas, status, rows
-):
-    """``kernel.run_chunk`` for one run on the MuJoCo plant (``plants.mujoco_kernel.advance``)."""
-    if status[0, CODE] != OK:
-        return
-    constant = deltas.shape[1] == 1
-    s = states[0]
-    for k in range(k0, k1):
-        delta = deltas[0, 0] if constant else deltas[0, k - k0]
-        row = rows[0, k - k0]
-        eta = (s[0], s[1], s[2], s[3], s[4])
-        nu = (s[5], s[6], s[7], s[8], s[9])
-        code, channel = control_sample(
-            lk, k, eta, nu, controller_states[0], trigger_states[0], saturated[0], delta, row
-        )
-        if code == OK and k < lk.n_steps:
-            tau, delta_k = logged_inputs(row)
-            new, warned = advance(mk, mj_step, hp, k, tau, delta_k)
-            for i in range(10):
-                s[i] = new[i]
-            plant_code = state_check(new)
-            if warned:
-                code = MUJOCO_WARNING
-            elif plant_code != PLANT_OK:
-                code = 100 + plant_code
-            channel = PLANT_CHANNEL
-        if code != OK:
-            status[0, CODE] = code
-            status[0, SAMPLE] = k
-            status[0, CHANNEL] = channel
-            return

@@ -198,6 +198,12 @@ class MujocoPlant(Plant):
             return RemusMujocoPlant(scenario)
         return super().__new__(cls)
 
+    @classmethod
+    def compiled_loop(cls, scenario) -> str | None:
+        """``mj_step`` from the compiled loop for the paper vehicle; REMUS 100's free body has no compiled
+        loop yet."""
+        return None if scenario.vehicle_model == "remus100" else "mujoco-5dof"
+
     def __init__(self, scenario):
         if scenario.current.active:
             raise ScenarioError(

@@ -213,6 +213,14 @@ class AnalyticPlant(Plant):
             return PaperCurrentPlant(scenario)
         return super().__new__(cls)
 
+    @classmethod
+    def compiled_loop(cls, scenario) -> str | None:
+        """The 5-DOF plant's loop; REMUS 100's with the allocation at the measured speed; none for a current
+        on the paper vehicle (``paper_current``) or REMUS 100's water-speed allocation."""
+        if scenario.vehicle_model == "remus100":
+            return "remus100-analytic" if scenario.actuators.allocation_speed == "measured" else None
+        return None if scenario.current.active else "analytic-5dof"
+
     def __init__(self, scenario):
         self.kernel = plant_kernel(scenario)
         self.dt = scenario.simulation.dt

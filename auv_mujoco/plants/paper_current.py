@@ -6,8 +6,8 @@ the vehicle model's rate (``plants.ode.rhs``: Eq. (5) or the
 roll-constrained model) and nu_c' = nu_c x omega + R^T v_c'(z) z', omega =
 (-r tan(theta), q, r) the body's angular velocity at that attitude.  The
 current (``auv_mujoco.current``) is held over each sampling period.  RK4 as
-in ``plants.ode``, driven from Python (the compiled kernel has no current
-yet: ``simulation.needs_python_loop``).
+in ``plants.ode``, driven from Python (the compiled loop has no current on the
+paper vehicle yet: ``AnalyticPlant.compiled_loop`` says so).
 """
 
 from __future__ import annotations

@@ -1,0 +1,89 @@
+#!/usr/bin/env python
+"""Speed of a compiled plugin against a built-in: control samples per second.
+
+Issue 27's target: a third party's controller that brings a numba kernel
+runs at >= 0.8x the samples/s of a built-in with similar arithmetic.  Two
+comparisons, each the best of ``--repeat`` runs of the 40 s paper scenario
+(40001 samples), loop time in CPU seconds of this process:
+
+* **the paper's own kernel as a plugin**: the built-in loop
+  (``auv_mujoco.kernel`` as it is) against the same kernels through a
+  generated loop (``loops.generated_module``), the path every plugin
+  takes.  The arithmetic is identical, so the ratio is the price of the
+  plugin path itself (target >= 0.8; expected ~1.0: the same machine code);
+* **the example plugin** (``examples/pid_plugin``): its compiled kernel
+  against its plain-Python implementation on the Python loop (what a plugin
+  without a kernel gets).
+
+This is a benchmark that prints figures, not a test.
+
+    .venv/bin/python benchmarks/bench_plugin.py
+    .venv/bin/python benchmarks/bench_plugin.py --repeat 5 --duration 80
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def best_cpu(fn, repeat):
+    fn()  # compile, or load the cache
+    best = None
+    for _ in range(max(1, repeat)):
+        start = time.process_time()
+        out = fn()
+        cpu = time.process_time() - start
+        best = cpu if best is None else min(best, cpu)
+    return best, out
+
+
+def paper_through_the_plugin_path(scenario):
+    """One run with the built-in components, on a loop generated for their kernels as for a plugin's."""
+    from auv_mujoco import loops, simulation
+
+    controller, trigger = simulation.loop_components(scenario)
+    c_spec, t_spec = controller.kernel_spec(), trigger.kernel_spec()
+    module = loops.generated_module(c_spec, t_spec, controller.DIAGNOSTICS)
+    assert module is not loops.builtin_loop
+    return simulation.simulate_compiled(scenario, module, controller, c_spec, t_spec)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--duration", type=float, default=40.0, help="simulation.duration (s), default 40")
+    parser.add_argument("--repeat", type=int, default=3, help="timed runs; the best is reported (default 3)")
+    args = parser.parse_args(argv)
+
+    sys.path.insert(0, str(ROOT / "examples" / "pid_plugin"))
+    from auv_pid_los import CompiledPidLosController, PidLosController
+
+    from auv_mujoco.scenario import load_scenario
+    from auv_mujoco.simulation import simulate
+
+    paper = load_scenario("paper", [("simulation.duration", args.duration)])
+    samples = paper.simulation.n_steps + 1
+    print(f"load average {os.getloadavg()[0]:.2f}; {samples} samples per run; best of {args.repeat}")
+
+    builtin, a = best_cpu(lambda: simulate(paper), args.repeat)
+    plugin, b = best_cpu(lambda: paper_through_the_plugin_path(paper), args.repeat)
+    assert (a.log == b.log).all(), "the generated loop must compute the built-in's numbers"
+    print(f"paper controller, built-in loop      {samples / builtin:12,.0f} samples/s")
+    print(f"paper controller, plugin path        {samples / plugin:12,.0f} samples/s   ratio {builtin / plugin:.3f}")
+
+    pid = paper.with_overrides([("trigger.name", "periodic")])
+    params = CompiledPidLosController.Params()
+    compiled, _ = best_cpu(lambda: simulate(pid, controller=CompiledPidLosController(params, pid)), args.repeat)
+    plain, _ = best_cpu(lambda: simulate(pid, controller=PidLosController(params, pid)), 1)
+    print(f"PID plugin, compiled kernel          {samples / compiled:12,.0f} samples/s")
+    print(f"PID plugin, plain Python             {samples / plain:12,.0f} samples/s   ({plain / compiled:.0f}x slower)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

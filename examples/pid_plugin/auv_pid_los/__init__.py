@@ -1,0 +1,11 @@
+"""An example auv-mujoco plugin: a PID on the line-of-sight errors (``docs/plugins.md``).
+
+Two implementations of one law: :class:`PidLosController` in plain Python
+(it runs on the Python loop) and :class:`CompiledPidLosController`, which
+declares a numba kernel and so runs on the compiled loop, on both plants,
+in batches, at a built-in's speed.
+"""
+
+from .pid import CompiledPidLosController, PidLosController, PidLosParams, pid_los_step
+
+__all__ = ["CompiledPidLosController", "PidLosController", "PidLosParams", "pid_los_step"]
