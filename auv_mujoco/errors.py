@@ -1,6 +1,6 @@
 """Exceptions that the CLI turns into clean messages and exit codes.
 
-Exit codes (documented in the README):
+Exit codes (documented in docs/cli.md):
 
 * 0 -- the run completed;
 * 2 -- bad input (:class:`ScenarioError`): nothing was simulated;

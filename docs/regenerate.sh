@@ -9,7 +9,7 @@ auv-track reproduce --out results/study --no-progress > /dev/null
 auv-track pt-study --runs 1000 --out results/pt-study --no-progress > /dev/null
 cp results/pt-study/pt_study.png renders/pt_study.png
 cp results/pt-study/pt_study.md docs/pt-study.md
-# the default run's printed summary, for the README's run block (docs/update_readme.py reads docs/ only)
+# the default run's printed summary, for docs/cli.md's run block (docs/update_readme.py reads docs/ only)
 auv-track run --no-progress --out runs/paper | sed '/^results saved to/,$d' | sed -e :a -e '/^\n*$/{$d;N;ba' -e '}' > docs/run-summary.txt
 auv-track params --out docs/parameters.md > /dev/null
 auv-track robustness --starts 3 --duration paper=20 --out renders/robustness --no-progress > /dev/null   # issue 13

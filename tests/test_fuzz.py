@@ -1,6 +1,6 @@
 """Hypothesis fuzz of the command line: scenario TOML documents, ``--set`` values, every command's options.
 
-The contract (README, ``auv_mujoco.errors``): whatever the input, ``auv-track`` exits 0 (done), 2 (bad
+The contract (docs/cli.md, ``auv_mujoco.errors``): whatever the input, ``auv-track`` exits 0 (done), 2 (bad
 input) or 3 (the run failed, its results saved), never with a traceback, and writes nothing outside
 ``--out``.  Commands run in this process (``cli.main``) in a fresh working directory; every simulated
 case is at most a few hundredths of a second of simulated time, so the whole module takes tens of
