@@ -5,14 +5,15 @@
 * crashes and hangs: damaged run folders, impossible sizes, degenerate masses, bad output paths;
 * silently wrong: angles and phases beyond float resolution, an empty --out, out-of-range options,
   station keeping;
-* floors and habits: the registry's built-in table against pyproject's entry points, README blocks
-  against docs/update_readme.py.
+* floors and habits: the registry's built-in table against pyproject's entry points, the generated blocks
+  quoted in the README and docs pages against docs/update_readme.py.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import tomllib
@@ -315,11 +316,34 @@ def test_builtin_registry_agrees_with_pyproject_entry_points():
 
 
 def test_readme_generated_blocks_match_update_readme():
-    """Every README block between generated markers is what docs/update_readme.py writes from the docs."""
+    """Every quoted block between generated markers (README, docs pages) is what docs/update_readme.py writes."""
     proc = subprocess.run(
         [sys.executable, str(ROOT / "docs" / "update_readme.py"), "--check"], cwd=ROOT, capture_output=True, text=True
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def _anchors(markdown: str) -> set:
+    """GitHub's heading anchors of a Markdown text: lower case, punctuation dropped, spaces to hyphens."""
+    heads = re.findall(r"^#+ (.+)$", re.sub(r"```.*?```", "", markdown, flags=re.S), re.M)
+    return {re.sub(r"[^\w\- ]", "", h.strip().lower()).replace(" ", "-") for h in heads}
+
+
+def test_readme_and_docs_links_resolve():
+    """Every relative link (and #anchor) of the README and of docs/*.md names a file (and heading) that exists."""
+    broken = []
+    for page in [ROOT / "README.md", ROOT / "CHANGELOG.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        text = page.read_text()
+        for target in re.findall(r"\]\(([^)\s]+)\)", re.sub(r"```.*?```", "", text, flags=re.S)):
+            if re.match(r"[a-z]+:", target):  # https:, mailto: ...
+                continue
+            path, _, anchor = target.partition("#")
+            file = (page.parent / path).resolve() if path else page
+            if not file.exists():
+                broken.append(f"{page.relative_to(ROOT)}: {target}")
+            elif anchor and file.suffix == ".md" and anchor not in _anchors(file.read_text()):
+                broken.append(f"{page.relative_to(ROOT)}: {target} (no such heading)")
+    assert not broken, broken
 
 
 RENDER_INTERRUPTED = """
