@@ -46,6 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import registry
+from .driver import AnalyticStage, drive
 from .errors import ScenarioError
 from .jit import compiled
 from .metrics import build_summary, path_turns
@@ -381,6 +382,43 @@ class BatchResults:
         )
 
 
+class BatchRecorder:
+    """The recorder of a batch (``driver.drive``): the full-rate reductions that the summaries need, and the
+    log every ``log_every``-th sample (None: none), from a window buffer of runs x WINDOW x columns."""
+
+    def __init__(self, scenario, runs: RunSet, layout, log_every: int | None):
+        sim = scenario.simulation
+        n = sim.n_steps
+        controller = scenario.to_dict().get("controller", {})
+        self.reductions = _Reductions(
+            runs.n,
+            n + 1,
+            sim.dt,
+            float(controller.get("Tc", 5.0)),
+            scenario.metrics.settle_band,
+            runs.eta0,
+            controller.get("transform") == "literal",
+            layout,
+            scenario.metrics.distance_band,
+        )
+        if log_every is not None:
+            self.log_samples = np.arange(0, n + 1, int(log_every))
+            self.log = np.zeros((self.log_samples.size, layout.width, runs.n))
+        else:
+            self.log_samples = self.log = None
+        self.rows = np.zeros((runs.n, WINDOW, layout.width))
+
+    def buffer(self, k0, k1):
+        return self.rows
+
+    def add(self, k0, window, done):
+        self.reductions.add(k0, window, done)
+        if self.log is not None:
+            samples = self.log_samples
+            j = np.nonzero((samples >= k0) & (samples < k0 + window.shape[1]))[0]
+            self.log[j] = np.transpose(window[:, samples[j] - k0], (1, 2, 0))
+
+
 def _check(scenario, log_every):
     if log_every is not None and (isinstance(log_every, bool) or int(log_every) < 1):
         raise ScenarioError("log_every", log_every, "a whole number of samples >= 1, or None for no log")
@@ -416,39 +454,12 @@ def simulate_batch(
     lk = module.loop_kernel(scenario, controller_spec, trigger_spec)
     layout = column_layout(controller.DIAGNOSTICS)
     scenario_dict = scenario.to_dict()
-    red = _Reductions(
-        N,
-        n + 1,
-        dt,
-        float(scenario_dict.get("controller", {}).get("Tc", 5.0)),
-        scenario.metrics.settle_band,
-        runs.eta0,
-        scenario_dict.get("controller", {}).get("transform") == "literal",
-        layout,
-        scenario.metrics.distance_band,
-    )
-    if log_every is not None:
-        log_samples = np.arange(0, n + 1, int(log_every))
-        log = np.zeros((log_samples.size, layout.width, N))
-    else:
-        log_samples = log = None
-    state = module.LoopState(controller_spec, trigger_spec, runs.eta0, runs.nu0, runs.phase.astype(float))
+    recorder = BatchRecorder(scenario, runs, layout, log_every)
+    state = AnalyticStage(module, lk, controller_spec, trigger_spec, runs.eta0, runs.nu0, runs.phase.astype(float))
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, [int(s) for s in runs.seed])
-    rows = np.zeros((N, WINDOW, layout.width))
-    start = _time.perf_counter()
-    for k0 in range(0, n + 1, WINDOW):
-        k1 = min(n + 1, k0 + WINDOW)
-        state.run(lk, k0, k1, uncertainty.rows(k0, k1), rows)
-        done = state.done(n + 1)
-        window = rows[:, : k1 - k0]
-        red.add(k0, window, done)
-        if log is not None:
-            j = np.nonzero((log_samples >= k0) & (log_samples < k1))[0]
-            log[j] = np.transpose(window[:, log_samples[j] - k0], (1, 2, 0))
-        if progress is not None:
-            progress(k1, n + 1)
-    wall = _time.perf_counter() - start
+    wall = drive(state, uncertainty, n + 1, recorder, WINDOW, progress)
     done = state.done(n + 1)
+    red, log, log_samples = recorder.reductions, recorder.log, recorder.log_samples
     failures = [state.failure(r, dt) for r in range(N)]
     summaries = _summaries(red, done, failures, scenario_dict, scenario.reference, wall / N, "AnalyticPlant")
     return BatchResults(

@@ -46,14 +46,13 @@ import numpy as np
 
 from . import registry
 from .actuators import RemusAllocation, TorqueLag
+from .driver import run_single
 from .errors import ScenarioError, SimulationFailure
 from .results import REMUS_SERIES, Results, column_layout
 from .sensors import Sensors
 from .uncertainty import UncertaintyStream
 
 ENGINES = ("compiled", "python")
-CHUNK = 4096
-"""Samples per call of the compiled kernel in a single run (progress is reported between calls)."""
 
 
 def make_plant(scenario, name: str | None = None):
@@ -169,16 +168,9 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     if chosen is not None:
         loop, controller_spec, trigger_spec = chosen
         module = loop_for(controller, controller_spec, trigger_spec, scenario)
-        if loop == "remus100-analytic":
-            from .remus_kernel import simulate_remus_compiled
-
-            return simulate_remus_compiled(scenario, module, controller, controller_spec, trigger_spec, progress)
         if loop == "mujoco-5dof":
             plant = plant if plant is not None else make_plant(scenario)
-            return simulate_compiled_mujoco(
-                scenario, plant, module, controller, controller_spec, trigger_spec, progress
-            )
-        return simulate_compiled(scenario, module, controller, controller_spec, trigger_spec, progress)
+        return run_single(loop, scenario, module, controller, controller_spec, trigger_spec, plant, progress)
     plant = plant if plant is not None else make_plant(scenario)
     results = simulate_python(scenario, plant, controller, trigger, progress)
     if scenario.capture.mode == "planned":  # when the capture handed over, and its solves
@@ -213,108 +205,6 @@ def loop_components(scenario, controller=None, trigger=None, alone=None):
         controller = CaptureController(controller, scenario, alone=alone)
         trigger = CaptureTrigger(trigger, controller)
     return controller, trigger
-
-
-def _single_run_kernel(scenario, module, controller, controller_spec, trigger_spec):
-    """What a compiled single run needs: (loop kernel, log layout, log (1, n + 1, width), the run's
-    LoopState, its uncertainty stream); ``module`` is the compiled loop (``loop_for``)."""
-    sim = scenario.simulation
-    lk = module.loop_kernel(scenario, controller_spec, trigger_spec)
-    layout = column_layout(controller.DIAGNOSTICS)
-    log = np.zeros((1, sim.n_steps + 1, layout.width))
-    state = module.LoopState(
-        controller_spec,
-        trigger_spec,
-        [scenario.initial.eta],
-        [scenario.initial.nu],
-        [float(scenario.disturbance.phase)],
-    )
-    return lk, layout, log, state, UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
-
-
-def simulate_compiled(scenario, module, controller, controller_spec, trigger_spec, progress=None) -> Results:
-    """One run by the compiled loop's ``run_chunk`` (N = 1), its full log recorded."""
-    n, dt = scenario.simulation.n_steps, scenario.simulation.dt
-    lk, layout, log, state, uncertainty = _single_run_kernel(
-        scenario, module, controller, controller_spec, trigger_spec
-    )
-    start = _time.perf_counter()
-    for k0 in range(0, n + 1, CHUNK):
-        k1 = min(n + 1, k0 + CHUNK)
-        state.run(lk, k0, k1, uncertainty.rows(k0, k1), log[:, k0:k1])
-        if progress is not None:
-            progress(k1, n + 1)
-        if state.status[0, 0] != 0:
-            break
-    wall = _time.perf_counter() - start
-    done = int(state.done(n + 1)[0])
-    if progress is not None:
-        progress(done, n + 1)
-    return Results(
-        log=log[0, :done],
-        layout=layout,
-        scenario=scenario.to_dict(),
-        failure=state.failure(0, dt),
-        wall_time_s=wall,
-        plant="AnalyticPlant",
-        extra={"engine": "compiled"},
-    )
-
-
-def simulate_compiled_mujoco(scenario, plant, module, controller, controller_spec, trigger_spec, progress=None):
-    """One run on the MuJoCo plant by the compiled loop's ``run_mujoco_chunk``: the
-    compiled closed loop calls mj_step, MuJoCo calls the compiled hydrodynamics."""
-    from .plants.mujoco_plant import check_data
-
-    n, dt = scenario.simulation.n_steps, scenario.simulation.dt
-    lk, layout, log, state, uncertainty = _single_run_kernel(
-        scenario, module, controller, controller_spec, trigger_spec
-    )
-    plant.reset(scenario.initial.eta, scenario.initial.nu, 0.0)
-    stepper = plant.stepper
-    start = _time.perf_counter()
-    with plant.hooks():
-        for k0 in range(0, n + 1, CHUNK):
-            k1 = min(n + 1, k0 + CHUNK)
-            module.run_mujoco_chunk(
-                lk,
-                stepper.kernel,
-                stepper.mj_step,
-                stepper.hp,
-                k0,
-                k1,
-                state.states,
-                state.controller,
-                state.trigger,
-                state.saturated,
-                uncertainty.rows(k0, k1),
-                state.status,
-                log[:, k0:k1],
-            )
-            if progress is not None:
-                progress(k1, n + 1)
-            if state.status[0, 0] != 0:
-                break
-    wall = _time.perf_counter() - start
-    done = int(state.done(n + 1)[0])
-    failure = state.failure(0, dt)
-    if failure is not None and failure["channel"] == "plant":
-        try:  # the plant's own message (MuJoCo's warning text, the state that failed)
-            warned = state.status[0, 0] == module.MUJOCO_WARNING
-            check_data(plant.data, plant._warnings, plant._messages if warned else ())
-        except SimulationFailure as err:
-            failure["reason"] = err.reason
-    if progress is not None:
-        progress(done, n + 1)
-    return Results(
-        log=log[0, :done],
-        layout=layout,
-        scenario=scenario.to_dict(),
-        failure=failure,
-        wall_time_s=wall,
-        plant="MujocoPlant",
-        extra={"engine": "compiled"},
-    )
 
 
 def simulate_python(scenario, plant, controller, trigger, progress=None) -> Results:

@@ -45,13 +45,13 @@ def best_cpu(fn, repeat):
 
 def paper_through_the_plugin_path(scenario):
     """One run with the built-in components, on a loop generated for their kernels as for a plugin's."""
-    from auv_mujoco import loops, simulation
+    from auv_mujoco import driver, loops, simulation
 
     controller, trigger = simulation.loop_components(scenario)
     c_spec, t_spec = controller.kernel_spec(), trigger.kernel_spec()
     module = loops.generated_module(c_spec, t_spec, controller.DIAGNOSTICS)
     assert module is not loops.builtin_loop
-    return simulation.simulate_compiled(scenario, module, controller, c_spec, t_spec)
+    return driver.run_single("analytic-5dof", scenario, module, controller, c_spec, t_spec)
 
 
 def main(argv=None) -> int:

@@ -28,7 +28,6 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from auv_mujoco.errors import SimulationFailure
-from auv_mujoco.jit import Entry
 
 CHANNELS = ("u", "q", "r")
 
@@ -181,6 +180,8 @@ class KernelController(Controller):
         return self.kernel()
 
     def reset(self) -> None:
+        from auv_mujoco.jit import Entry  # here: the interfaces are imported by the CLI, which needs no numba
+
         spec = self.kernel()
         self._spec = spec
         self._step = Entry(spec.step)
@@ -210,3 +211,38 @@ def output_of(out: list, diagnostics) -> ControlOutput:
     parts = tuple(tuple(out[3 + 3 * j : 6 + 3 * j]) for j in range(len(diagnostics)))
     v_e = tuple(out[velocity_error : velocity_error + 3]) if velocity_error >= 0 else (0.0, 0.0, 0.0)
     return ControlOutput(tuple(out[command : command + 3]), v_e, parts, tuple(out[0:3]))
+
+
+class KernelTrigger(Trigger):
+    """A trigger that is its compiled kernel: write the kernel and :meth:`kernel` (its
+    :class:`TriggerKernelSpec`); :meth:`update` runs the same kernel for the Python loop."""
+
+    def __init__(self, params, scenario):
+        self.params = params
+        self.scenario = scenario
+        self.reset()
+
+    @abstractmethod
+    def kernel(self) -> TriggerKernelSpec:
+        """The kernel this trigger is (what :meth:`update` runs)."""
+
+    def kernel_spec(self) -> TriggerKernelSpec | None:
+        return self.kernel()
+
+    def reset(self) -> None:
+        from auv_mujoco.jit import Entry  # here: the interfaces are imported by the CLI, which needs no numba
+
+        spec = self.kernel()
+        self._spec = spec
+        self._update = Entry(spec.update)
+        self.state = np.array(spec.initial_state, dtype=float)
+
+    def update(self, k: int, t, output: ControlOutput):
+        return self._update(
+            self._spec.params,
+            self.state,
+            int(k),
+            float(t),
+            tuple(float(x) for x in output.command),
+            tuple(float(x) for x in output.velocity_error),
+        )

@@ -17,7 +17,8 @@ loop, ``auv_mujoco.loops``).  Checked here:
   1e-9 (it computes the target point and the LOS errors itself);
 * batch members equal their single runs bit for bit, on the plugin too;
 * the vehicle tracks: on p_h within 0.3 m after 15 s (measured: ~0.1 m);
-* a kernel spec the loop cannot import is refused as bad input (exit 2).
+* a kernel spec the loop cannot import is refused as bad input (exit 2);
+* a compiled trigger plugin (send-on-delta) with the paper's controller.
 """
 
 from __future__ import annotations
@@ -149,3 +150,19 @@ def test_a_kernel_that_cannot_be_imported_is_bad_input(pid_plugin):
     with pytest.raises(ScenarioError, match="controller.name") as err:
         simulate(sc, controller=Local(sc.controller.params, sc))
     assert "not a top-level function" in str(err.value)
+
+
+def test_compiled_trigger_plugin(pid_plugin):
+    # the paper's controller with a third party's compiled trigger: a loop generated for that pair
+    sc = load_scenario("paper", [("trigger.name", "send-on-delta"), ("simulation.duration", 5.0)])
+    compiled, python = simulate(sc, engine="compiled"), simulate(sc, engine="python")
+    assert compiled.extra["engine"] == "compiled" and compiled.completed
+    np.testing.assert_array_equal(compiled.log, python.log)
+    # send-on-delta, checked on the log: between transmissions the held command is within the threshold of
+    # the command, and a transmission holds the command itself
+    threshold = np.array(sc.trigger.params.threshold)
+    command, held, fired = compiled["command"], compiled["held"], compiled["triggered"].astype(bool)
+    assert fired[0].all()
+    assert np.all(np.abs(command - held)[~fired] < np.broadcast_to(threshold, command.shape)[~fired])
+    np.testing.assert_array_equal(held[fired], command[fired])
+    assert 0 < fired[1:].mean() < 0.5  # it transmits, and far less often than every sample

@@ -184,7 +184,7 @@ def test_water_speed_allocation_sees_the_current(remus):
     "overrides", [[], [("current.speed", 0.6), ("current.direction", 1.57), ("current.variation", "gauss-markov")]]
 )
 def test_compiled_remus_loop_equals_the_python_loop(remus, overrides):
-    """remus_kernel (compiled: controller, trigger, allocation, plant) against the Python loop over the same
+    """kernel.remus_chunk (compiled: controller, trigger, allocation, plant) against the Python loop over the same
     blocks: the same log bit for bit (also with a Gauss-Markov current drawn per sample)."""
     from auv_mujoco.simulation import simulate
 

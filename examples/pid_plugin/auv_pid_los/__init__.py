@@ -3,9 +3,17 @@
 Two implementations of one law: :class:`PidLosController` in plain Python
 (it runs on the Python loop) and :class:`CompiledPidLosController`, which
 declares a numba kernel and so runs on the compiled loop, on both plants,
-in batches, at a built-in's speed.
+in batches, at a built-in's speed; :class:`SendOnDeltaTrigger` is a compiled trigger plugin.
 """
 
 from .pid import CompiledPidLosController, PidLosController, PidLosParams, pid_los_step
+from .send_on_delta import SendOnDeltaTrigger, send_on_delta_update
 
-__all__ = ["CompiledPidLosController", "PidLosController", "PidLosParams", "pid_los_step"]
+__all__ = [
+    "CompiledPidLosController",
+    "PidLosController",
+    "PidLosParams",
+    "SendOnDeltaTrigger",
+    "pid_los_step",
+    "send_on_delta_update",
+]
