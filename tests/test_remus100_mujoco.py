@@ -43,8 +43,7 @@ def both(overrides, segments, dt=0.01):
             ],
             [(20.0, (-8 * DEG, 6 * DEG, 1200.0)), (40.0, (10 * DEG, -10 * DEG, -500.0)), (60.0, (0.0, 3 * DEG, 800.0))],
         ),
-        # under way: PVS's angle of attack atan2(w_r, u_r) jumps between +-pi when the water comes from astern
-        # (u_r < 0, models/remus100/README.md), which makes a start at rest in a following current ill-posed
+        # under way; a start at rest in a following current: test_plants_agree_at_rest_water_from_astern
         (
             "sheared current, ideal actuators",
             [
@@ -82,3 +81,26 @@ def test_mujoco_mass_matrix_is_rigid_body_plus_added_mass():
             M[i, j] = M[j, i] = data.M[model.M_rowadr[i] + j]
     F = np.diag([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])  # qvel = F nu at identity attitude
     np.testing.assert_allclose(F @ M @ F, vm.MRB, atol=1e-9)
+
+
+@pytest.mark.parametrize("speed", [0.4, 0.5])
+@pytest.mark.parametrize("w0", [0.0, -0.0])
+def test_plants_agree_at_rest_water_from_astern(speed, w0):
+    """At rest, heading north, the water flowing north: u_r < 0 and w_r = 0, where PVS's angle of attack
+    atan2(w_r, u_r) is +pi for w_r = +0.0 and -pi for w_r = -0.0 (models/remus100/README.md).  The MuJoCo
+    plant's frame flip gave w = -0.0 (the plants ended 16 cm apart at 0.4 m/s, 22 cm at 0.5 m/s); a -0.0
+    given as w(0) is the +0.0 of both plants."""
+    overrides = [("current.speed", speed), ("current.direction", 0.0), ("initial.nu", [0.0, 0.0, w0, 0.0, 0.0])]
+    a, b = both(overrides, [(60.0, (5 * DEG, -5 * DEG, 1525.0))])
+    assert a[-1, 0] == pytest.approx(60.0)
+    np.testing.assert_allclose(b[:, 1:4], a[:, 1:4], atol=1e-6)
+    assert np.ptp(a[:, 1:4], axis=0).max() > 20.0  # it went somewhere
+
+
+def test_ned_state_zero_is_positive_zero():
+    """MuJoCo's state at rest, level (qvel = +0.0): every NED entry is +0.0, as in the analytic plant."""
+    from auv_mujoco.plants.remus_mujoco import ned_state
+
+    s = np.full(15, np.nan)
+    ned_state(np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), np.zeros(6), np.zeros(3), s)
+    assert np.array_equal(s, np.zeros(15)) and not np.signbit(s).any(), s

@@ -82,27 +82,32 @@ def load_model(scenario, name: str = "scene.xml"):
 
 @compiled
 def ned_state(qpos, qvel, act, s):
-    """s[:12] = (eta, nu) of Fossen from the free joint's qpos, qvel; s[12:] = act."""
+    """s[:12] = (eta, nu) of Fossen from the free joint's qpos, qvel; s[12:] = act.
+
+    Every sign flip is ``0.0 - x``, never ``-x``: the two differ only for x = +0.0, where ``-x`` is -0.0.
+    The analytic plant's zeros are +0.0, and the angle of attack atan2(w_r, u_r) is +pi at w_r = +0.0
+    and -pi at w_r = -0.0 when the water comes from astern (u_r < 0): a start at rest in a following
+    current (``tests/test_remus100_mujoco.py``)."""
     w, x, y, z = qpos[3], qpos[4], qpos[5], qpos[6]
     # R_mj from the unit quaternion, then R = F R_mj F
     R = np.empty((3, 3))
     R[0, 0] = 1 - 2 * (y * y + z * z)
-    R[0, 1] = -(2 * (x * y - w * z))
-    R[0, 2] = -(2 * (x * z + w * y))
-    R[1, 0] = -(2 * (x * y + w * z))
+    R[0, 1] = 0.0 - 2 * (x * y - w * z)
+    R[0, 2] = 0.0 - 2 * (x * z + w * y)
+    R[1, 0] = 0.0 - 2 * (x * y + w * z)
     R[1, 1] = 1 - 2 * (x * x + z * z)
     R[1, 2] = 2 * (y * z - w * x)
-    R[2, 0] = -(2 * (x * z - w * y))
+    R[2, 0] = 0.0 - 2 * (x * z - w * y)
     R[2, 1] = 2 * (y * z + w * x)
     R[2, 2] = 1 - 2 * (x * x + y * y)
-    s[0], s[1], s[2] = qpos[0], -qpos[1], -qpos[2]
+    s[0], s[1], s[2] = qpos[0], 0.0 - qpos[1], 0.0 - qpos[2]
     s[3] = math.atan2(R[2, 1], R[2, 2])
-    s[4] = -math.asin(min(1.0, max(-1.0, R[2, 0])))
+    s[4] = 0.0 - math.asin(min(1.0, max(-1.0, R[2, 0])))
     s[5] = math.atan2(R[1, 0], R[0, 0])
-    vn, ve, vd = qvel[0], -qvel[1], -qvel[2]
+    vn, ve, vd = qvel[0], 0.0 - qvel[1], 0.0 - qvel[2]
     for i in range(3):
         s[6 + i] = R[0, i] * vn + R[1, i] * ve + R[2, i] * vd
-    s[9], s[10], s[11] = qvel[3], -qvel[4], -qvel[5]
+    s[9], s[10], s[11] = qvel[3], 0.0 - qvel[4], 0.0 - qvel[5]
     s[12], s[13], s[14] = act[0], act[1], act[2]
 
 
@@ -128,8 +133,8 @@ def hydro_stage(qpos, qvel, act, ctrl, c, mats, cur, profile, M, qfrc, s):
     # qfrc = (F R f_lin, F f_ang)
     for i in range(3):
         world = R[i, 0] * f[0] + R[i, 1] * f[1] + R[i, 2] * f[2]
-        qfrc[i] = world if i == 0 else -world
-    qfrc[3], qfrc[4], qfrc[5] = f[3], -f[4], -f[5]
+        qfrc[i] = world if i == 0 else 0.0 - world
+    qfrc[3], qfrc[4], qfrc[5] = f[3], 0.0 - f[4], 0.0 - f[5]
     # T^T M_A T: linear block F R A R^T F, angular block F A_ang F, cross blocks F R A_cross F
     T = np.zeros((6, 6))  # T^T = blockdiag(F R, F)
     for i in range(3):

@@ -29,14 +29,15 @@ HALF_PI = 0.5 * math.pi
 
 def full_state(scenario, eta, nu, actuators=(0.0, 0.0, 0.0)) -> np.ndarray:
     """The 15-entry state from a 5-DOF (eta, nu) and ``initial.roll`` = (phi, p),
-    or from a 6-DOF (eta, nu) as given."""
+    or from a 6-DOF (eta, nu) as given; a -0.0 given is +0.0, the zero the MuJoCo plant's frame flip
+    gives (``remus_mujoco.ned_state``), so that both plants see the same angle of attack at rest."""
     eta, nu = tuple(eta), tuple(nu)
     if len(eta) == 5:
         phi, p = scenario.initial.roll
         x, y, z, theta, psi = eta
         u, v, w, q, r = nu
         eta, nu = (x, y, z, phi, theta, psi), (u, v, w, p, q, r)
-    return np.array(eta + nu + tuple(actuators), dtype=float)
+    return np.array(eta + nu + tuple(actuators), dtype=float) + 0.0
 
 
 def view5(s) -> tuple:
