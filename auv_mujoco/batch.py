@@ -8,12 +8,16 @@ into a buffer (runs x WINDOW x columns), and recorders decide what is kept:
 * a decimated log, every ``log_every``-th row (``log_every = 1``: the full
   log, as a single run keeps it; ``None``: none).
 
-A single run is the same kernel with one run, so a batch member equals the
-single run with the same initial state, seed and disturbance phase bit for
-bit, on any CPU (``tests/test_batch.py``).  Components without a compiled
-kernel (a plugin) run member by member through the Python loop
-(``simulation.simulate(..., engine="python")``), and so does the MuJoCo
-plant (its compiled loop drives one mjData), with the same recorders.
+This kernel runs the analytic plant of the paper's vehicle (the models of
+``plants.ode.MODELS``); a single run of it is the same kernel with one run,
+so a batch member equals the single run with the same initial state, seed
+and disturbance phase bit for bit, on any CPU (``tests/test_batch.py``).
+Every other batch runs member by member, each member by
+``simulation.simulate`` with the batch's engine, so by the loop its single
+run uses, which it equals bit for bit too: the MuJoCo plant (one mjData per
+run), REMUS 100 (on the analytic plant its own compiled loop,
+``remus_kernel``) and components without a compiled kernel (a plugin: the
+Python loop), with the same recorders.
 
 What may differ between the runs of one batch (a :class:`RunSet`): the
 initial state, the uncertainty seed and the disturbance phase.  Everything
@@ -47,6 +51,7 @@ from .errors import ScenarioError
 from .jit import compiled
 from .metrics import build_summary, path_turns
 from .metrics import json_float as _f
+from .plants.ode import MODELS as PLANT_MODELS
 from .results import Results, column_layout
 from .simulation import make_controller, make_trigger, resolve_engine, simulate
 from .uncertainty import UncertaintyStream
@@ -397,7 +402,8 @@ def simulate_batch(
     _check(scenario, log_every)
     runs = runs if runs is not None else RunSet.nominal(scenario, 1)
     engine = resolve_engine(scenario, engine)
-    if engine == "python" or scenario.plant.name != "ode":  # a MuJoCo model steps one run at a time
+    # a MuJoCo model steps one run at a time; REMUS 100 has its own loop (remus_kernel)
+    if engine == "python" or scenario.plant.name != "ode" or scenario.vehicle_model not in PLANT_MODELS:
         return _batch_members(scenario, runs, log_every, progress, engine)
     from .kernel import LoopState, loop_kernel
 
@@ -458,7 +464,7 @@ def simulate_batch(
 
 
 def _batch_members(scenario, runs, log_every, progress, engine):
-    """The batch as single runs (components without a compiled kernel, or the MuJoCo plant)."""
+    """The batch as single runs, each by the loop of its single run (module docstring)."""
     n = scenario.simulation.n_steps
     start = _time.perf_counter()
     # each member's full log is decimated as soon as it is done and then dropped: a chunk of 500 40-s runs

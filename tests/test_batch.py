@@ -205,6 +205,22 @@ def test_batch_rejects_bad_log_every_and_runs_mujoco_members_one_by_one():
         simulate_batch(sc, log_every=0)
 
 
+@pytest.mark.parametrize("plant", ["ode", "mujoco"])
+def test_remus_batch_member_equals_single_run(plant):
+    """REMUS 100 is not the paper vehicle's kernel: its batch runs member by member, each by the loop of its
+    single run (remus_kernel on the analytic plant), so bit for bit (it raised KeyError: 'remus100')."""
+    sc = load_scenario("remus100-tracking", ["simulation.duration=0.5", f'plant.name="{plant}"'])
+    runs = draw_runs(sc, 2, DrawRanges(), seed=3)
+    batch = simulate_batch(sc, runs, log_every=1)
+    for i in range(runs.n):
+        single = simulate(runs.member_scenario(sc, i))
+        assert single.failure is None and single.samples == sc.simulation.n_steps + 1
+        assert batch.failures[i] is None
+        np.testing.assert_array_equal(batch.member(i).log, single.log)
+        assert batch.summaries[i] == {**single.summary(), "wall_time_s": batch.summaries[i]["wall_time_s"]}
+    assert not np.array_equal(batch.member(0).log, batch.member(1).log)  # two different draws
+
+
 @pytest.mark.parametrize(
     "trigger",
     [
