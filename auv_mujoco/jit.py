@@ -119,11 +119,6 @@ def compiled_inline(fn):
     return numba.njit(cache=CACHE is not None, error_model="numpy", inline="always")(fn)
 
 
-def python_function(fn):
-    """The plain-Python function behind a compiled block (itself when JIT is off)."""
-    return getattr(fn, "py_func", fn)
-
-
 class Entry:
     """A compiled block called from Python, many times, with arguments of the same types.
 

@@ -247,8 +247,3 @@ class LoopState:
                 "reason": ode.failure_reason(code - 100, self.states[r].tolist()),
             }
         return {"time": k * dt, "channel": "uqr"[channel], "reason": paper_block.failure_reason(code)}
-
-
-def uncertainty_block(stream_rows) -> np.ndarray:
-    """(N, K, 11) contiguous float array of the Delta rows of K samples."""
-    return np.ascontiguousarray(stream_rows, dtype=float)
