@@ -50,9 +50,10 @@ ROW_WIDTH = UNCERTAINTY + 11
 COMMAND = CONTROLLER + paper_block.COMMAND
 VELOCITY_ERROR = CONTROLLER + paper_block.VELOCITY_ERROR
 
-# status columns and the plant's failure codes (the controller's are paper.OK ... NONFINITE + 5)
+# status columns and the plant's failure codes (the controller's are paper.OK ... NONFINITE + 5; a plant
+# failure is 100 + its code of plants.ode: DIVERGED, PITCH_LIMIT)
 CODE, SAMPLE, CHANNEL = 0, 1, 2
-PLANT_DIVERGED, PLANT_PITCH, MUJOCO_WARNING, ARITHMETIC = 100 + ode.DIVERGED, 100 + ode.PITCH_LIMIT, 150, 200
+MUJOCO_WARNING, ARITHMETIC = 150, 200
 PLANT_CHANNEL = 3
 
 

@@ -24,9 +24,9 @@ import numpy as np
 from .controllers import paper as paper_block
 from .jit import compiled
 from .kernel import APPLIED, CHANNEL, CODE, PLANT_CHANNEL, ROW_WIDTH, SAMPLE, SATURATED, control_sample
+from .plants import ode
 from .vehicles.remus100 import allocate, remus_advance
 
-PLANT_DIVERGED, PLANT_PITCH = 101, 102
 HALF_PI = 0.5 * math.pi
 
 
@@ -67,10 +67,10 @@ def remus_chunk(
         for i in range(15):
             total += s[i]
         if total - total != 0.0:
-            status[CODE], status[SAMPLE], status[CHANNEL] = PLANT_DIVERGED, k, PLANT_CHANNEL
+            status[CODE], status[SAMPLE], status[CHANNEL] = 100 + ode.DIVERGED, k, PLANT_CHANNEL
             return
         if not abs(s[4]) < HALF_PI:
-            status[CODE], status[SAMPLE], status[CHANNEL] = PLANT_PITCH, k, PLANT_CHANNEL
+            status[CODE], status[SAMPLE], status[CHANNEL] = 100 + ode.PITCH_LIMIT, k, PLANT_CHANNEL
             return
 
 
@@ -151,11 +151,11 @@ def simulate_remus_compiled(scenario, controller, trigger, progress=None):
     code, k, channel = (int(x) for x in status)
     failure = None
     done = n + 1
-    if code in (PLANT_DIVERGED, PLANT_PITCH):
+    if code - 100 in (ode.DIVERGED, ode.PITCH_LIMIT):
         done = k + 1
         reason = (
             f"non-finite (diverged) state {s.tolist()}"
-            if code == PLANT_DIVERGED
+            if code - 100 == ode.DIVERGED
             else f"pitch theta = {s[4]:.4f} rad reached +-pi/2 (Euler angles singular)"
         )
         failure = {"time": (k + 1) * dt, "channel": "plant", "reason": reason}

@@ -205,3 +205,24 @@ def test_compiled_remus_failure_is_reported_like_the_python_loop(remus):
     assert a.failure is not None and a.failure == b.failure
     assert a.samples == b.samples
     np.testing.assert_array_equal(a.log, b.log)
+
+
+def test_compiled_remus_plant_failure_is_reported_like_the_python_loop(remus):
+    """Pitching up at 10 rad/s from theta = 1.565 rad: the plant reaches |theta| = pi/2 over the first period
+    (remus_kernel's status code 100 + plants.ode.PITCH_LIMIT): the same failure at dt, with sample 0 logged,
+    and the same log on both engines."""
+    from auv_mujoco.simulation import simulate
+
+    sc = remus.with_overrides(
+        [
+            ("initial.eta", [0.0, 0.0, 5.0, 1.565, 0.0]),
+            ("initial.nu", [1.5, 0, 0, 10.0, 0]),
+            ("simulation.duration", 1.0),
+        ]
+    )
+    a, b = simulate(sc, engine="compiled"), simulate(sc, engine="python")
+    assert (a.extra["engine"], b.extra["engine"]) == ("compiled", "python")
+    assert a.failure == b.failure and a.failure["channel"] == "plant"
+    assert a.failure["time"] == pytest.approx(sc.simulation.dt, abs=1e-15) and "reached +-pi/2" in a.failure["reason"]
+    assert a.samples == b.samples == 1
+    np.testing.assert_array_equal(a.log, b.log)
