@@ -83,13 +83,6 @@ def kinematics(theta, psi, u, v, w, q, r):
 
 
 @compiled
-def paper_dynamics(theta, u, v, w, q, r, tau, omega, m, d, G):
-    """nu' from Eq. (5) (the last five rates of :func:`paper_model`)."""
-    rates = paper_model((0.0, 0.0, 0.0, theta, 0.0, u, v, w, q, r), tau, omega, m, d, G)
-    return rates[5], rates[6], rates[7], rates[8], rates[9]
-
-
-@compiled
 def roll_constrained_dynamics(theta, u, v, w, q, r, tau, omega, m, d, G, m44):
     """nu' of Fossen's 6-DOF rigid body (diagonal M, D at the CG) held at roll 0.
 

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import sympy  # a test extra: the independent symbolic derivation
 
-from auv_mujoco.vehicle import paper_dynamics, roll_constrained_dynamics
+from auv_mujoco.vehicle import paper_model, roll_constrained_dynamics
 
 M = (25.0, 17.5, 30.0, 22.5, 15.0)
 D = (30.0, 30.0, 30.0, 20.0, 20.0)
@@ -85,6 +85,30 @@ def test_matches_lagrange_equations(lagrange):
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
 
 
+def _eq5(theta, u, v, w, q, r, tau, omega, m, d, G):
+    """nu' of Eq. (5) as printed in the paper, written out here (no code of the package)."""
+    m11, m22, m33, m55, m66 = m
+    d11, d22, d33, d55, d66 = d
+    return (
+        (tau[0] + omega[0] + m22 * v * r - m33 * w * q - d11 * u) / m11,
+        (omega[1] - m11 * u * r - d22 * v) / m22,
+        (omega[2] + m11 * u * q - d33 * w) / m33,
+        (tau[1] + omega[3] - G * math.sin(theta) - d55 * q + (m33 - m11) * u * w) / m55,
+        (tau[2] + omega[4] - d66 * r + (m11 - m22) * u * v) / m66,
+    )
+
+
+def test_paper_model_dynamics_is_eq_5():
+    """The last five rates of vehicle.paper_model (the analytic plant's) are Eq. (5) at any state."""
+    rng = np.random.default_rng(6)
+    for _ in range(20):
+        th, psi = rng.uniform(-1.3, 1.3), rng.uniform(-3, 3)
+        nu = tuple(rng.uniform(-2, 2, 5))
+        tau, omega = tuple(rng.uniform(-50, 50, 3)), tuple(rng.uniform(-3, 3, 5))
+        got = paper_model((1.0, -2.0, 3.0, th, psi) + nu, tau, omega, M, D, G)[5:]
+        np.testing.assert_allclose(got, _eq5(th, *nu, tau, omega, M, D, G), rtol=1e-13, atol=1e-13)
+
+
 def test_reduces_to_eq_5_without_roll_rate():
     """theta = 0 (horizontal plane), or r = v = 0 with no yaw moment (the vertical plane, which it keeps),
     makes p = -r tan(theta) = 0 and removes the roll line's (m33 - m22) v w moment that the constraint
@@ -100,5 +124,5 @@ def test_reduces_to_eq_5_without_roll_rate():
             tau[2] = omega[4] = 0.0
         args = (tuple(tau), tuple(omega), M, D, G)
         a = roll_constrained_dynamics(th, *nu, *args, M44)
-        b = paper_dynamics(th, *nu, *args)
+        b = _eq5(th, *nu, *args)
         np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
