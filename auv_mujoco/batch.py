@@ -477,7 +477,7 @@ def simulate_batch(
 
 
 def _batch_members(scenario, runs, log_every, progress, engine):
-    """The batch as single runs (components without a compiled kernel, or the MuJoCo plant)."""
+    """The batch as single runs, each by the loop of its single run (module docstring)."""
     n = scenario.simulation.n_steps
     start = _time.perf_counter()
     # each member's full log is decimated as soon as it is done and then dropped: a chunk of 500 40-s runs
