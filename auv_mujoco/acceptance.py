@@ -36,7 +36,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import montecarlo as mc
+from .feasibility import settling_estimates
 from .intervals import DEFAULT_LEVEL, median_interval, wilson_interval
+from .montecarlo import RUN_COLUMNS
 from .scenario import load_scenario
 from .simulation import simulate
 
@@ -256,8 +259,6 @@ def run_envelope(
     progress=None,
 ):
     """The Monte-Carlo tier's runs: (scenario, table of montecarlo.rows)."""
-    from . import montecarlo as mc
-
     overrides = list(ENVELOPE_OVERRIDES) + [("simulation.duration", duration)] + list(extra_overrides)
     scenario = load_scenario("paper", overrides)
     ranges = mc.parse_draws([f"{k}={v!r}" for k, v in ENVELOPE_DRAWS.items()])
@@ -340,8 +341,6 @@ def _initial_geometry(row, scenario):
 
 def fastest_settling(table, scenario) -> np.ndarray:
     """Each start's actuator-limited estimate of the fastest possible settling (``feasibility``)."""
-    from .feasibility import settling_estimates
-    from .montecarlo import RUN_COLUMNS
 
     def columns(prefix):  # the initial state's columns of montecarlo.rows
         names = [c for c in RUN_COLUMNS if c.startswith(prefix)]

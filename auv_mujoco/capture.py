@@ -53,94 +53,13 @@ paper's loop; the measurements are in docs/diagnosis.md, mode 23.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from .params import param
-
-MODES = ("off", "planned")
-ENGAGE = ("always", "late")
-
-
-@dataclass(frozen=True)
-class CaptureParams:
-    mode: str = param(
-        "off",
-        kind="str",
-        choices=MODES,
-        doc="'off': the scenario's controller from t = 0 (the paper's loop); 'planned': a witnessed trajectory "
-        "onto p_h first, re-solved every replan_every s, then the controller (auv_mujoco/capture.py)",
-    )
-    engage: str = param(
-        "late",
-        kind="str",
-        choices=ENGAGE,
-        doc="'late': plan only where the controller alone, flown at t = 0 on the model hull (model_delta, calm "
-        "water) from the measured start, would not be on p_h by the latest arrival (min(max_horizon, T_c)); "
-        "elsewhere the controller runs from t = 0 as with mode = 'off' (a start it settles in time keeps the "
-        "paper's loop; docs/diagnosis.md, mode 23); 'always': plan at every start",
-    )
-    replan_every: float = param(
-        0.25,
-        gt=0,
-        le=100,
-        doc="s between re-solves of the plan from the measured state (receding horizon), each warm-started "
-        "from the last: about ten over a 3-s capture (the value measured in docs/diagnosis.md, mode 23; not tuned)",
-    )
-    min_horizon: float = param(
-        0.6,
-        ge=0,
-        le=100,
-        doc="s: no re-solve when less than this is left to T; the last plan is flown to T (below 0.6 s the "
-        "search's 12 intervals are shorter than 0.05 s)",
-    )
-    max_horizon: float = param(
-        6.0,
-        gt=0,
-        le=1000,
-        doc="s: a start whose earliest horizon found is later, or later than the controller's T_c, is left to the "
-        "controller from t = 0, and no re-solve puts T beyond either (the default's median distance settling on "
-        "the envelope is about 6.6 s; and reversing belongs to the capture, which the controller allows only "
-        "before T_c)",
-    )
-    slip: tuple = param(
-        [0.1, 0.3],
-        kind="floats",
-        ge=0,
-        le=10,
-        doc="shares by which a re-solve that does not reach p_h by T may put T off, tried in order (Delta and "
-        "the disturbance can leave the plan's T out of reach); where none reaches, the last plan is flown on",
-    )
-    abort_pitch: float = param(
-        1.45,
-        gt=0,
-        lt=math.pi / 2,
-        doc="rad: beyond this |theta| the controller takes over at once (its pitch guard acts on alpha_q; the "
-        "plans keep |theta| <= 1.35 on the model hull, and the real one can pitch past it)",
-    )
-    model_delta: float = param(
-        0.15,
-        ge=0,
-        lt=1,
-        doc="Delta of the model hull the plans are solved on: 0.15, the mean of the envelope's U[0, 0.3]",
-    )
-    max_evaluations: int = param(
-        200,
-        kind="int",
-        ge=10,
-        le=100000,
-        doc="residual evaluations per re-solve (the first plan's search keeps its own 80 per solve): a re-solve "
-        "starts near its answer, and more evaluations bring it the rest of the way",
-    )
-    restarts: int = param(
-        4,
-        kind="int",
-        ge=0,
-        le=1000,
-        doc="random starting commands per horizon of the first plan's search (reach's default is 12: here the "
-        "search is paid in every run)",
-    )
+from .controllers.base import ControlOutput
+from .errors import ScenarioError
+from .reachability import ReachParams, ReachProblem
+from .scenario import CaptureParams
 
 
 def latest_arrival(scenario, params: CaptureParams | None = None) -> float:
@@ -149,15 +68,16 @@ def latest_arrival(scenario, params: CaptureParams | None = None) -> float:
     return min(p.max_horizon, float(getattr(scenario.controller.params, "Tc", math.inf)))
 
 
-def settling_alone(scenario, controller=None, eta=None, nu=None, params: CaptureParams | None = None) -> float:
+def settling_alone(
+    scenario, controller=None, eta=None, nu=None, params: CaptureParams | None = None, *, simulate
+) -> float:
     """engage = "late"'s prediction: the distance settling of the controller alone (a fresh copy of
     ``controller``, else the scenario's; the scenario's trigger), flown from (eta, nu) (default: the
     scenario's start) at t = 0 on the model hull (Delta = model_delta) in calm water for the scenario's
-    duration; inf where it is not on p_h by then or stops.  The compiled loop: a few tens of ms."""
+    duration; inf where it is not on p_h by then or stops.  The compiled loop: a few tens of ms.  ``simulate``:
+    ``simulation.simulate``, handed in by the engine that runs the capture (the capture is a layer below
+    the engine and does not import it: pyproject.toml's [tool.importlinter])."""
     import copy
-
-    from .errors import ScenarioError
-    from .simulation import simulate
 
     p = params or scenario.capture
     overrides = [("capture.mode", "off"), ("disturbance.scale", 0.0), ("uncertainty.mode", "constant"),
@@ -195,10 +115,9 @@ def capture_record(engage, alone, planned_arrival=None, handover=None, solves=()
 class CaptureController:
     """The scenario's controller behind a planned capture (the module docstring); the controller interface."""
 
-    def __init__(self, inner, scenario, params: CaptureParams | None = None, alone: float | None = None):
-        from .reachability import ReachParams, ReachProblem
-
+    def __init__(self, inner, scenario, params: CaptureParams | None = None, alone: float | None = None, *, simulate):
         self.inner = inner
+        self.simulate = simulate  # the engine's simulate, for engage = "late"'s prediction (settling_alone)
         self.p = params or scenario.capture
         self.DIAGNOSTICS = inner.DIAGNOSTICS
         search = ReachParams(restarts=self.p.restarts)
@@ -240,7 +159,11 @@ class CaptureController:
             self.searched = True
             if self.p.engage == "late":
                 known = self.known_alone is not None and t == 0.0
-                self.alone = self.known_alone if known else settling_alone(self.scenario, self.inner, eta, nu, self.p)
+                self.alone = (
+                    self.known_alone
+                    if known
+                    else settling_alone(self.scenario, self.inner, eta, nu, self.p, simulate=self.simulate)
+                )
                 if self.alone <= self.deadline:  # the controller is on p_h in time by itself: no capture
                     return
             self.problem.turn_origin = float(eta[4])  # every plan ends within pi of the yaw at t = 0
@@ -270,8 +193,6 @@ class CaptureController:
                     break
 
     def compute(self, t, eta, nu, reference, saturated):
-        from .controllers.base import ControlOutput
-
         self._update_plan(t, eta, nu)
         pitched_over = abs(eta[3]) > self.p.abort_pitch
         if self.handover is None and self.plan is not None and (t >= self.end or pitched_over):

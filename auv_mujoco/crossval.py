@@ -38,6 +38,7 @@ from typing import Any
 
 from .plants.mujoco_plant import MujocoPlant
 from .plants.ode import AnalyticPlant
+from .simulation import simulate
 from .uncertainty import UncertaintyStream
 
 POSITION_TOL = 1e-3  # m over 20 s at the default step (issue 4)
@@ -204,8 +205,6 @@ def _close(a, b):
 
 def closed_loop(scenario, analytic_model=None, progress=None):
     """The scenario's closed loop on both plants; summaries compared."""
-    from .simulation import simulate
-
     base = scenario if analytic_model is None else scenario.with_overrides([("plant.model", analytic_model)])
     runs = {}
     for name in ("ode", "mujoco"):

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from .atomic import replacing
 from .scenario import load_scenario
 from .simulation import simulate
 
@@ -47,8 +48,6 @@ def _label(name):
 
 def write_figures(out_dir, runs=None) -> list[Path]:
     import matplotlib
-
-    from .atomic import replacing
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

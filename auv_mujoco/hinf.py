@@ -44,8 +44,12 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ScenarioError
-from .plants.ode import AnalyticPlant
+from .disturbance import paper_disturbance
+from .errors import ScenarioError, SimulationFailure
+from .plants.ode import OK, AnalyticPlant, axpy, failure_reason, rhs, rk4_combine, state_check
+from .scenario import apply_overrides, build_scenario
+from .simulation import simulate
+from .vehicle import effective_parameters
 
 ACTUATED = (0, 3, 4)
 """omega entries of the actuated channels u, q, r (omega = (w_u, w_v, w_w, w_q, w_r))."""
@@ -131,8 +135,6 @@ class Family:
             return (zero,) * 5
         if self.kind == "paper":
             if isinstance(t, float):  # in the plant: the package's own function, so the paper family is the scenario's
-                from .disturbance import paper_disturbance
-
                 return paper_disturbance(t, self.amplitude, 0.0)
             return tuple(self.amplitude * w for w in _paper_omega(t))
         if self.kind == "sine":
@@ -187,10 +189,6 @@ class DisturbedPlant(AnalyticPlant):
         self.family = family
 
     def advance(self, tau, delta):
-        from .errors import SimulationFailure
-        from .plants.ode import OK, axpy, failure_reason, rhs, rk4_combine, state_check
-        from .vehicle import effective_parameters
-
         pp = self.kernel
         m, d, G = effective_parameters(pp.m, pp.d, pp.restoring, tuple(float(x) for x in delta))
         tau = tuple(float(x) for x in tau)
@@ -344,8 +342,6 @@ STARTS = ("on-trajectory", "paper")
 
 def config_scenario(config: str, start: str, scenario, duration: float, upsilon=None) -> dict:
     """The scenario dict of one (config, start, Upsilon)."""
-    from .scenario import apply_overrides
-
     raw = scenario.to_dict()
     over = [("simulation.duration", float(duration))]
     if upsilon is not None:
@@ -361,8 +357,6 @@ def config_scenario(config: str, start: str, scenario, duration: float, upsilon=
 
 def plan(scenario, grid: Grid, duration: float) -> list:
     """Every run of the study: (config, start, Upsilon, family) with its scenario dict; the omega = 0 runs first."""
-    from .scenario import build_scenario
-
     tasks = []
     none = Family("none")
     base = scenario.controller.params.upsilon
@@ -395,9 +389,6 @@ def plan(scenario, grid: Grid, duration: float) -> list:
 
 def run_one(task: dict) -> dict:
     """Simulate one task; return its signals' norms and Z (a plain function: any executor can ship it)."""
-    from .scenario import build_scenario
-    from .simulation import simulate
-
     scen = build_scenario(task["scenario"], source=task["source"])
     fam = task["family"]
     results = simulate(scen, plant=DisturbedPlant(scen, fam))

@@ -38,9 +38,9 @@ from .controllers import paper as paper_block
 from .controllers.saturation import saturate
 from .controllers.triggers import TriggerKernel, new_state, trigger_update
 from .jit import compiled, compiled_inline
+from .layout import column_layout
 from .plants import ode
 from .reference import ReferenceKernel, reference_sample
-from .results import column_layout
 
 # Columns of a log row (results.column_layout of the paper controller's diagnostics).
 TIME, ETA, NU, REFERENCE, CONTROLLER = 0, 1, 6, 11, 14
@@ -54,6 +54,8 @@ VELOCITY_ERROR = CONTROLLER + paper_block.VELOCITY_ERROR
 CODE, SAMPLE, CHANNEL = 0, 1, 2
 PLANT_DIVERGED, PLANT_PITCH, MUJOCO_WARNING, ARITHMETIC = 100 + ode.DIVERGED, 100 + ode.PITCH_LIMIT, 150, 200
 PLANT_CHANNEL = 3
+CHUNK = 4096
+"""Samples per call of the compiled kernel in a single run (progress is reported between calls)."""
 
 
 class LoopKernel(NamedTuple):

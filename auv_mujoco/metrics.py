@@ -27,7 +27,7 @@ def scenario_tc(scenario: dict) -> float:
 
 def scenario_distance_band(scenario: dict) -> float:
     """metrics.distance_band from a scenario dict (the MetricsParams default if absent)."""
-    from .scenario import MetricsParams
+    from .scenario import MetricsParams  # on use: the scenario loads numba (the CLI parser imports metrics)
 
     return float(scenario.get("metrics", {}).get("distance_band", MetricsParams().distance_band))
 

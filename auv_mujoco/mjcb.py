@@ -32,8 +32,8 @@ from __future__ import annotations
 import mujoco
 
 from .errors import SimulationFailure
-from .plants.mujoco_plant import Hydrodynamics, eta_nu_from_qpos_qvel
-from .simulation import control_sample
+from .plants.mujoco_plant import Hydrodynamics, eta_nu_from_qpos_qvel, qpos_qvel_from_eta_nu
+from .simulation import control_sample, loop_components
 from .uncertainty import UncertaintyStream
 
 
@@ -41,8 +41,6 @@ class ControlCallback:
     """Sample-and-hold event-triggered saturated H-infinity control plus hydrodynamics."""
 
     def __init__(self, scenario, model, data, controller=None, trigger=None, record=True):
-        from .simulation import loop_components
-
         self.scenario = scenario
         self.model = model
         self.data = data
@@ -129,8 +127,6 @@ def install(scenario, model, data, controller=None, trigger=None, record=True) -
 
 def initial_data(scenario, model):
     """An MjData at the scenario's initial state (eta, nu of ``[initial]``)."""
-    from .plants.mujoco_plant import qpos_qvel_from_eta_nu
-
     data = mujoco.MjData(model)
     qpos, qvel = qpos_qvel_from_eta_nu(scenario.initial.eta, scenario.initial.nu)
     data.qpos[:] = qpos

@@ -39,11 +39,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .atomic import folder
 from .batch import RunSet, simulate_batch
 from .errors import ScenarioError
 from .intervals import DEFAULT_LEVEL, median_interval, wilson_interval
 from .metrics import json_float
 from .params import from_table, param
+from .results import column_layout
+from .scenario import build_scenario, parse_value
+from .simulation import make_controller, simulate
 
 DEFAULT_CHUNK = 500
 """Runs per batch: large enough that numpy's per-call overhead is amortised."""
@@ -70,8 +74,6 @@ class DrawRanges:
 
 def parse_draws(items) -> DrawRanges:
     """``["position=1", "yaw=0.2"]`` -> DrawRanges (clear errors as for --set)."""
-    from .scenario import parse_value
-
     table = {}
     for item in items or ():
         if "=" not in item:
@@ -115,8 +117,6 @@ def draw_runs(
 def run_chunk(task: dict, progress=None) -> dict:
     """One batch; a plain function of plain data, so any executor can ship it.
     ``progress(k, n)`` (in-process only) follows its samples."""
-    from .scenario import build_scenario
-
     scenario = build_scenario(task["scenario"], source=task.get("source", "<montecarlo>"))
     runs = RunSet(*(np.asarray(task["runs"][k]) for k in ("eta0", "nu0", "seed", "phase", "index")))
     if runs.n == 1:
@@ -137,8 +137,6 @@ def run_chunk(task: dict, progress=None) -> dict:
 
 def _run_single(task, scenario, runs, progress):
     """A chunk of one run: its full log summarised by ``summarize`` (as ``auv-track run`` does)."""
-    from .simulation import simulate
-
     results = simulate(runs.member_scenario(scenario, 0), progress=progress, engine=task.get("engine", "compiled"))
     every = task.get("log_every")
     log = samples = None
@@ -263,9 +261,6 @@ def gather(scenario, runs: RunSet, results: list, chunk_size: int) -> Study:
             log[lo:hi][r["log_samples"][None, :] >= r["done"][:, None]] = np.nan
             r["log"] = None  # let the chunk's copy go
             lo = hi
-    from .results import column_layout
-    from .simulation import make_controller
-
     layout = column_layout(make_controller(scenario).DIAGNOSTICS) if log is not None else None
     return Study(
         scenario,
@@ -522,8 +517,6 @@ def markdown(stats: dict, title: str) -> str:
 def save_outputs(directory, table, stats, title, log=None, log_samples=None, layout=None, dt=None, report=None) -> dict:
     """runs.csv, summary.json, summary.md (and logs.npz if a log was kept)."""
     from pathlib import Path
-
-    from .atomic import folder
 
     out = Path(directory)
     with folder(out, report) as tmp:  # the folder as a unit: an earlier study's or this one's, never a mix

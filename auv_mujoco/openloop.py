@@ -19,7 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import replacing
 from .errors import ScenarioError, SimulationFailure
+from .uncertainty import UncertaintyStream
 
 REMUS_COLUMNS = ("t", "delta_r", "delta_s", "n")
 PAPER_COLUMNS = ("t", "tau_u", "tau_q", "tau_r")
@@ -124,7 +126,6 @@ def run_openloop(scenario, inputs: Inputs, plant=None) -> OpenLoopResult:
     """Drive the scenario's plant with ``inputs``; never raises
     :class:`SimulationFailure` (it is in ``failure``, with the rows done)."""
     from .simulation import make_plant
-    from .uncertainty import UncertaintyStream
 
     plant = plant if plant is not None else make_plant(scenario)
     remus = scenario.vehicle_model == "remus100"
@@ -161,8 +162,6 @@ def run_openloop(scenario, inputs: Inputs, plant=None) -> OpenLoopResult:
 def write_csv_atomic(path: Path, columns, rows) -> None:
     """``rows`` to ``path`` through a temporary file in the same folder, renamed (:func:`atomic.replacing`:
     on any error the temporary file is removed and an earlier ``path`` is left as it was)."""
-    from .atomic import replacing
-
     with replacing(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as f:
         f.write(",".join(columns) + "\n")
         for row in rows:

@@ -52,8 +52,9 @@ import numpy as np
 
 from .errors import ScenarioError
 from .jit import compiled
-from .params import param
+from .params import from_table, param
 from .plants.ode import plant_kernel, rk4_step
+from .scenario import build_scenario
 from .vehicle import effective_parameters, kinematics
 
 
@@ -425,9 +426,6 @@ def reach_chunk(task: dict, progress=None) -> dict:
     """:func:`earliest_arrivals` of a chunk of starts; a plain function of plain data, so any executor can
     ship it (``montecarlo.run_chunk``'s convention, for ``montecarlo.execute``; ``progress`` is not used:
     a chunk is a few starts)."""
-    from .params import from_table
-    from .scenario import build_scenario
-
     scenario = build_scenario(task["scenario"], source=task.get("source", "<reach>"))
     params = from_table(ReachParams, task.get("params") or {}, "reach")
     warm = [

@@ -22,9 +22,27 @@ import math
 import numpy as np
 
 from .controllers import paper as paper_block
+from .controllers.triggers import new_state
+from .current import CurrentProcess
 from .jit import compiled
-from .kernel import APPLIED, CHANNEL, CODE, PLANT_CHANNEL, ROW_WIDTH, SAMPLE, SATURATED, control_sample
-from .vehicles.remus100 import allocate, remus_advance
+from .kernel import (
+    APPLIED,
+    CHANNEL,
+    CHUNK,
+    CODE,
+    PLANT_CHANNEL,
+    ROW_WIDTH,
+    SAMPLE,
+    SATURATED,
+    LoopKernel,
+    control_sample,
+)
+from .layout import REMUS_SERIES, column_layout
+from .plants import ode
+from .plants.remus_ode import full_state
+from .results import Results
+from .uncertainty import UncertaintyStream
+from .vehicles.remus100 import allocate, build_model, remus_advance
 
 PLANT_DIVERGED, PLANT_PITCH = 101, 102
 HALF_PI = 0.5 * math.pi
@@ -78,15 +96,6 @@ def simulate_remus_compiled(scenario, controller, trigger, progress=None):
     """One REMUS 100 run on the compiled loop; the same Results as the Python loop."""
     import time
 
-    from .current import CurrentProcess
-    from .kernel import LoopKernel
-    from .plants import ode
-    from .plants.remus_ode import full_state
-    from .results import REMUS_SERIES, Results, column_layout
-    from .simulation import CHUNK
-    from .uncertainty import UncertaintyStream
-    from .vehicles.remus100 import build_model
-
     sim = scenario.simulation
     n, dt = sim.n_steps, sim.dt
     # the loop kernel of the paper's controller; its plant entry is unused (REMUS's own plant runs here)
@@ -110,8 +119,6 @@ def simulate_remus_compiled(scenario, controller, trigger, progress=None):
     layout = column_layout(controller.DIAGNOSTICS, REMUS_SERIES)
     log = np.zeros((n + 1, layout.width))
     s = full_state(scenario, scenario.initial.eta, scenario.initial.nu, scenario.initial.actuators)
-    from .controllers.triggers import new_state
-
     cs = np.zeros((paper_block.STATE_ROWS, 3))
     ts = new_state(lk.trigger)
     saturated = np.zeros(3, dtype=np.bool_)

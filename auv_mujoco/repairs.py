@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .acceptance import EARLIER_DEFAULT, judge_envelope, run_cases, run_envelope, varied_cases
 from .scenario import load_scenario
 from .simulation import simulate
 
@@ -321,8 +322,6 @@ def leave_one_out_varied(n_per_reference=6, seed=2026, duration=20.0, executor=N
     Runs are shortened to ``duration`` (failures and captures happen in the
     first seconds; the criteria after T_c still have 15 s of data).
     """
-    from .acceptance import run_cases, varied_cases
-
     cases = varied_cases(n_per_reference=n_per_reference, seed=seed)
     configs = [("repaired default (all on)", [])]
     configs += [_all_but(rep) for rep in REPAIRS]
@@ -401,8 +400,6 @@ def envelope_ablation(n_runs=100, seed=2026, duration=20.0, workers=None, progre
     """Each issue-10 mechanism alone (on the earlier default) and left out (of the default), on
     ``n_runs`` starts of the acceptance envelope (``acceptance.run_envelope``).  Returns
     [(label, checks of acceptance.judge_envelope)]."""
-    from .acceptance import EARLIER_DEFAULT, judge_envelope, run_envelope
-
     earlier = dict(EARLIER_DEFAULT)
     by_name = {rep.name: rep for rep in REPAIRS}
     configs = [("earlier default (none of them)", list(EARLIER_DEFAULT)), ("default (all of them)", [])]

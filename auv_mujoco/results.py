@@ -29,48 +29,10 @@ from typing import Any
 
 import numpy as np
 
-BASE_BEFORE = (("time", 1), ("eta", 5), ("nu", 5), ("reference", 3), ("target", 3))
-BASE_AFTER = (
-    ("command", 3),
-    ("held", 3),
-    ("applied", 3),
-    ("triggered", 3),
-    ("mu", 3),
-    ("saturated", 3),
-    ("uncertainty", 11),
-)
-
-
-@dataclass(frozen=True)
-class Layout:
-    columns: tuple  # (name, start, width)
-
-    @property
-    def width(self) -> int:
-        name, start, width = self.columns[-1]
-        return start + width
-
-    def slice(self, name):
-        for n, start, width in self.columns:
-            if n == name:
-                return slice(start, start + width) if width > 1 else start
-        raise KeyError(f"no series {name!r}; have: {', '.join(self.names)}")
-
-    @property
-    def names(self):
-        return tuple(n for n, _, _ in self.columns)
-
-
-REMUS_SERIES = (("roll", 2), ("actuator_command", 3), ("actuator_actual", 3))  # phi, p; delta_r, delta_s, n
-
-
-def column_layout(diagnostics, extra=()) -> Layout:
-    """The log's columns; ``extra`` (name, width) pairs follow the base series (REMUS_SERIES for REMUS)."""
-    cols, start = [], 0
-    for name, width in BASE_BEFORE + tuple((d, 3) for d in diagnostics) + BASE_AFTER + tuple(extra):
-        cols.append((name, start, width))
-        start += width
-    return Layout(tuple(cols))
+from .atomic import folder
+from .errors import ScenarioError
+from .layout import REMUS_SERIES, Layout, column_layout
+from .metrics import scenario_tc, summarize
 
 
 @dataclass
@@ -100,8 +62,6 @@ class Results:
 
     @property
     def Tc(self) -> float:
-        from .metrics import scenario_tc
-
         return scenario_tc(self.scenario)
 
     def trigger_instants(self, channel: int) -> np.ndarray:
@@ -110,8 +70,6 @@ class Results:
     # ------------------------------------------------------------------ summary
     def summary(self) -> dict:
         """Every summary metric of the run, JSON-safe (no NaN)."""
-        from .metrics import summarize
-
         return summarize(self)
 
     # ------------------------------------------------------------------ files
@@ -122,8 +80,7 @@ class Results:
         earlier folder is replaced whole (its ``figures/`` and video go with
         it) and ``report`` (if given) is told so.
         """
-        from .atomic import folder
-        from .scenario import dump_toml
+        from .scenario import dump_toml  # on use: the scenario loads numba; results and metrics do not
 
         arrays: dict[str, Any] = {name: self[name] for name in self.layout.names}
         for i, ch in enumerate("uqr"):
@@ -155,8 +112,6 @@ class Results:
         import tomllib
         import zipfile
         import zlib
-
-        from .errors import ScenarioError
 
         d = Path(directory)
         npz, toml = d / "results.npz", d / "scenario.toml"
@@ -206,8 +161,7 @@ class Results:
 
 def check_saved_scenario(raw: dict, source: str) -> None:
     """A saved scenario.toml must still be a valid scenario (readers use its values)."""
-    from .errors import ScenarioError
-    from .scenario import build_scenario
+    from .scenario import build_scenario  # on use (numba), as in save()
 
     try:
         build_scenario(raw, source=source)
@@ -215,4 +169,4 @@ def check_saved_scenario(raw: dict, source: str) -> None:
         raise ScenarioError("RUN_DIR", source, f"not a valid scenario ({err}); re-run `auv-track run`") from None
 
 
-__all__ = ["Results", "Layout", "column_layout"]
+__all__ = ["Results", "Layout", "column_layout", "REMUS_SERIES"]

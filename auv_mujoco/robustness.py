@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .metrics import summarize
+
 VEHICLES = {"paper": "paper", "remus100": "remus100-tracking"}
 CURRENTS: dict[str, list] = {
     "none": [("current.speed", 0.0)],
@@ -106,8 +108,6 @@ def start_overrides(scenario, k, radius):
 
 
 def run_metrics(results, success_distance) -> dict:
-    from .metrics import summarize
-
     t = results.time
     d = np.linalg.norm(results["eta"][:, :3] - results["reference"], axis=1)
     s = summarize(results)

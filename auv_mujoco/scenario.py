@@ -23,10 +23,10 @@ from pathlib import Path
 from typing import Any
 
 from . import registry
-from .capture import CaptureParams
 from .current import CurrentParams
 from .errors import ScenarioError
-from .params import from_table, param, reject_unknown, to_table
+from .layout import column_layout
+from .params import coerce, from_table, nearest, param, reject_unknown, to_table
 from .reference import AxisSeries, Reference
 from .sensors import SensorParams
 from .vehicles.remus100 import Remus100Params
@@ -284,6 +284,92 @@ class PlantParams:
     )
 
 
+# [capture]: flown by auv_mujoco/capture.py, described here with the other sections (the schema imports
+# no controller wrapper)
+CAPTURE_MODES = ("off", "planned")
+CAPTURE_ENGAGE = ("always", "late")
+
+
+@dataclass(frozen=True)
+class CaptureParams:
+    mode: str = param(
+        "off",
+        kind="str",
+        choices=CAPTURE_MODES,
+        doc="'off': the scenario's controller from t = 0 (the paper's loop); 'planned': a witnessed trajectory "
+        "onto p_h first, re-solved every replan_every s, then the controller (auv_mujoco/capture.py)",
+    )
+    engage: str = param(
+        "late",
+        kind="str",
+        choices=CAPTURE_ENGAGE,
+        doc="'late': plan only where the controller alone, flown at t = 0 on the model hull (model_delta, calm "
+        "water) from the measured start, would not be on p_h by the latest arrival (min(max_horizon, T_c)); "
+        "elsewhere the controller runs from t = 0 as with mode = 'off' (a start it settles in time keeps the "
+        "paper's loop; docs/diagnosis.md, mode 23); 'always': plan at every start",
+    )
+    replan_every: float = param(
+        0.25,
+        gt=0,
+        le=100,
+        doc="s between re-solves of the plan from the measured state (receding horizon), each warm-started "
+        "from the last: about ten over a 3-s capture (the value measured in docs/diagnosis.md, mode 23; not tuned)",
+    )
+    min_horizon: float = param(
+        0.6,
+        ge=0,
+        le=100,
+        doc="s: no re-solve when less than this is left to T; the last plan is flown to T (below 0.6 s the "
+        "search's 12 intervals are shorter than 0.05 s)",
+    )
+    max_horizon: float = param(
+        6.0,
+        gt=0,
+        le=1000,
+        doc="s: a start whose earliest horizon found is later, or later than the controller's T_c, is left to the "
+        "controller from t = 0, and no re-solve puts T beyond either (the default's median distance settling on "
+        "the envelope is about 6.6 s; and reversing belongs to the capture, which the controller allows only "
+        "before T_c)",
+    )
+    slip: tuple = param(
+        [0.1, 0.3],
+        kind="floats",
+        ge=0,
+        le=10,
+        doc="shares by which a re-solve that does not reach p_h by T may put T off, tried in order (Delta and "
+        "the disturbance can leave the plan's T out of reach); where none reaches, the last plan is flown on",
+    )
+    abort_pitch: float = param(
+        1.45,
+        gt=0,
+        lt=math.pi / 2,
+        doc="rad: beyond this |theta| the controller takes over at once (its pitch guard acts on alpha_q; the "
+        "plans keep |theta| <= 1.35 on the model hull, and the real one can pitch past it)",
+    )
+    model_delta: float = param(
+        0.15,
+        ge=0,
+        lt=1,
+        doc="Delta of the model hull the plans are solved on: 0.15, the mean of the envelope's U[0, 0.3]",
+    )
+    max_evaluations: int = param(
+        200,
+        kind="int",
+        ge=10,
+        le=100000,
+        doc="residual evaluations per re-solve (the first plan's search keeps its own 80 per solve): a re-solve "
+        "starts near its answer, and more evaluations bring it the rest of the way",
+    )
+    restarts: int = param(
+        4,
+        kind="int",
+        ge=0,
+        le=1000,
+        doc="random starting commands per horizon of the first plan's search (reach's default is 12: here the "
+        "search is paid in every run)",
+    )
+
+
 @dataclass(frozen=True)
 class Component:
     """A registry component: its name and its validated parameters."""
@@ -342,8 +428,6 @@ def _axis(raw, name, source):
         raise ScenarioError(name, raw, "a table {offset, rate, terms}", source)
     reject_unknown(raw, ("offset", "rate", "terms"), name, source)
     num = {"kind": "float", "gt": None, "ge": None, "lt": None, "le": None, "choices": None, "length": None}
-    from .params import coerce
-
     offset = coerce(f"{name}.offset", raw.get("offset", 0.0), num, source)
     rate = coerce(f"{name}.rate", raw.get("rate", 0.0), num, source)
     terms = raw.get("terms", [])
@@ -505,8 +589,6 @@ def check_moving_reference(scenario: Scenario, source) -> None:
 
 def log_bytes(scenario: Scenario) -> int:
     """Bytes of the run's preallocated log (samples x columns x 8)."""
-    from .results import column_layout
-
     cls = registry.load("controllers", scenario.controller.name)
     width = column_layout(getattr(cls, "DIAGNOSTICS", ())).width
     return (scenario.simulation.n_steps + 1) * width * 8
@@ -564,8 +646,6 @@ def apply_overrides(raw: dict, overrides) -> dict:
         if len(path) < 2 or not all(path):
             raise ScenarioError("--set", item, "section.key=value, e.g. controller.Tc=2")
         if path[0] not in SECTIONS:
-            from .params import nearest
-
             raise ScenarioError(key, value, "unknown section" + nearest(path[0], SECTIONS))
         if len(path) == 2 and path[0] in COMPONENTS and path[1] == "name":
             table = raw.get(path[0])

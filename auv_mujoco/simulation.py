@@ -39,14 +39,20 @@ import numpy as np
 
 from . import registry
 from .actuators import RemusAllocation, TorqueLag
+from .capture import CaptureController, CaptureTrigger, capture_record, latest_arrival, settling_alone
+from .controllers.paper import PaperController
+from .controllers.saturation import saturate
+from .controllers.triggers import CompiledTrigger
 from .errors import ScenarioError, SimulationFailure
-from .results import REMUS_SERIES, Results, column_layout
+from .kernel import CHUNK, MUJOCO_WARNING, LoopState, loop_kernel
+from .layout import REMUS_SERIES, column_layout
+from .plants.ode import AnalyticPlant
+from .remus_kernel import simulate_remus_compiled
+from .results import Results
 from .sensors import Sensors
 from .uncertainty import UncertaintyStream
 
 ENGINES = ("compiled", "python")
-CHUNK = 4096
-"""Samples per call of the compiled kernel in a single run (progress is reported between calls)."""
 
 
 def make_plant(scenario, name: str | None = None):
@@ -67,13 +73,9 @@ def make_trigger(scenario):
 def has_kernel(plant_cls, controller_cls, trigger_cls) -> bool:
     """True if the compiled loop implements all three components (a subclass
     that overrides the per-sample method is a new component: Python loop)."""
-    from .controllers.paper import PaperController
-    from .controllers.triggers import CompiledTrigger
-    from .plants.ode import AnalyticPlant
-
     compiled_plant = issubclass(plant_cls, AnalyticPlant) and plant_cls.advance is AnalyticPlant.advance
     if not compiled_plant and plant_cls.__name__ == "MujocoPlant":
-        from .plants.mujoco_plant import MujocoPlant
+        from .plants.mujoco_plant import MujocoPlant  # mujoco: imported where a MuJoCo plant runs (start-up)
 
         compiled_plant = issubclass(plant_cls, MujocoPlant) and plant_cls.advance is MujocoPlant.advance
     return (
@@ -124,8 +126,6 @@ def control_sample(controller, trigger, limits, k, t, eta, nu, reference, satura
     judgment mechanism at the next sample.  Shared by :func:`simulate` and
     the MuJoCo control callback (``auv_mujoco.mjcb``).
     """
-    from .controllers.saturation import saturate
-
     out = controller.compute(t, eta, nu, reference, saturated)
     held, fired, internal = trigger.update(k, t, out)
     clipped = [saturate(float(h), lim) for h, lim in zip(held, limits)]
@@ -152,9 +152,7 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     classes = tuple(c if c is not None else d for c, d in zip((plant_cls, controller_cls, trigger_cls), defaults))
     alone = None
     if scenario.capture.mode == "planned" and scenario.capture.engage == "late":
-        from .capture import capture_record, latest_arrival, settling_alone
-
-        alone = settling_alone(scenario, controller)
+        alone = settling_alone(scenario, controller, simulate=simulate)
         if alone <= latest_arrival(scenario):  # the controller alone is on p_h in time: the loop without capture
             results = simulate(
                 scenario.with_overrides([("capture.mode", "off")]), plant, controller, trigger, progress, engine
@@ -166,8 +164,6 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
         controller = controller if controller is not None else make_controller(scenario)
         trigger = trigger if trigger is not None else make_trigger(scenario)
         if scenario.vehicle_model == "remus100":
-            from .remus_kernel import simulate_remus_compiled
-
             return simulate_remus_compiled(scenario, controller, trigger, progress)
         if classes[0].__name__ == "MujocoPlant":
             return simulate_compiled_mujoco(
@@ -189,9 +185,7 @@ def loop_components(scenario, controller=None, trigger=None, alone=None):
     controller = controller if controller is not None else make_controller(scenario)
     trigger = trigger if trigger is not None else make_trigger(scenario)
     if scenario.capture.mode == "planned":
-        from .capture import CaptureController, CaptureTrigger
-
-        controller = CaptureController(controller, scenario, alone=alone)
+        controller = CaptureController(controller, scenario, alone=alone, simulate=simulate)
         trigger = CaptureTrigger(trigger, controller)
     return controller, trigger
 
@@ -199,8 +193,6 @@ def loop_components(scenario, controller=None, trigger=None, alone=None):
 def _single_run_kernel(scenario, controller, trigger):
     """What a compiled single run needs: (loop kernel, log layout, log (1, n + 1, width), the run's
     LoopState, its uncertainty stream)."""
-    from .kernel import LoopState, loop_kernel
-
     sim = scenario.simulation
     lk = loop_kernel(scenario, controller, trigger)
     layout = column_layout(controller.DIAGNOSTICS)
@@ -239,9 +231,8 @@ def simulate_compiled(scenario, controller, trigger, progress=None) -> Results:
 def simulate_compiled_mujoco(scenario, plant, controller, trigger, progress=None) -> Results:
     """One run on the MuJoCo plant by ``plants.mujoco_kernel.run_mujoco_chunk``: the
     compiled closed loop calls mj_step, MuJoCo calls the compiled hydrodynamics."""
-    from .kernel import MUJOCO_WARNING
+    from .plants.mujoco_check import check_data  # mujoco: imported where a MuJoCo plant runs (start-up)
     from .plants.mujoco_kernel import run_mujoco_chunk
-    from .plants.mujoco_plant import check_data
 
     n, dt = scenario.simulation.n_steps, scenario.simulation.dt
     lk, layout, log, state, uncertainty = _single_run_kernel(scenario, controller, trigger)

@@ -37,7 +37,9 @@ from pathlib import Path
 
 from .atomic import write_text
 from .controllers.base import CHANNELS
+from .results import Results
 from .scenario import apply_overrides, build_scenario, read_toml
+from .simulation import simulate
 
 ERRORS = ("rho", "theta", "phi")
 
@@ -175,8 +177,6 @@ def _init_worker(queue):
 
 def _execute(run: StudyRun, plant, overrides, out_dir) -> dict:
     """One run in a worker: simulate, save, summarise (never raises)."""
-    from .simulation import simulate
-
     start = time.perf_counter()
     queue = _PROGRESS_QUEUE
     report = None if queue is None else (lambda done, total: queue.put((run.name, done / total)))
@@ -633,8 +633,6 @@ def write_figures(out_dir, records) -> str:
         from .figures import write_study_figures
     except ImportError:
         return "skipped (auv_mujoco.figures not available)"
-    from .results import Results
-
     runs = {name: Results.load(rec["results_dir"]) for name, rec in records.items() if rec.get("results_dir")}
     try:
         write_study_figures(runs, Path(out_dir) / "figures")

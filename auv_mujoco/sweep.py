@@ -28,9 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import montecarlo as mc
+from .atomic import folder
 from .batch import RunSet
 from .errors import ScenarioError
 from .intervals import DEFAULT_LEVEL
+from .scenario import parse_value
 
 
 @dataclass(frozen=True)
@@ -41,8 +43,6 @@ class GridAxis:
 
 def parse_axis(text: str) -> GridAxis:
     """``"controller.Tc=[2, 5, 10]"`` -> GridAxis("controller.Tc", (2, 5, 10))."""
-    from .scenario import parse_value
-
     if "=" not in text:
         raise ScenarioError("--grid", text, "KEY=VALUES, e.g. --grid 'controller.Tc=[2, 5, 10]'")
     key, raw = text.split("=", 1)
@@ -175,8 +175,6 @@ def markdown(stats: dict, title: str) -> str:
 def save_outputs(directory, result: SweepResult, stats: dict, title: str, report=None) -> dict:
     import json
     from pathlib import Path
-
-    from .atomic import folder
 
     out = Path(directory)
     with folder(out, report) as tmp:  # the folder as a unit: an earlier sweep's or this one's, never a mix

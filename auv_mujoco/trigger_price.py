@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ScenarioError
+from .params import to_table
 
 CHANNELS = ("u", "q", "r")
 ERRORS = ("rho", "theta", "phi")
@@ -84,7 +85,6 @@ def _scaled(values, s):
 def table3(scenario) -> dict:
     """Table 3's trigger values: the scenario's paper trigger, else the paper trigger's defaults."""
     from .controllers.triggers import DynamicRelativeThresholdParams
-    from .params import to_table
 
     raw = scenario.to_dict()["trigger"]
     if raw.get("name") == "paper":

@@ -14,11 +14,11 @@ def add_arguments(p):
 
 def markdown() -> str:
     from .. import registry
-    from ..capture import CaptureParams
     from ..current import CurrentParams
     from ..params import field_docs
     from ..scenario import (
         ActuatorParams,
+        CaptureParams,
         DisturbanceParams,
         InitialParams,
         MetricsParams,

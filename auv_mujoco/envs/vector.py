@@ -32,8 +32,11 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector.utils import batch_space
 
+from ..batch import RunSet
 from ..errors import ScenarioError
 from ..jit import Entry
+from ..montecarlo import DrawRanges, draw_runs
+from ..params import from_table
 from ..plants.ode import failure_reason, plant_kernel
 from ..uncertainty import UncertaintyStream
 from .kernels import advance_envs, observe_envs
@@ -60,9 +63,6 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         render_mode=None,
         render_options=None,
     ):
-        from ..montecarlo import DrawRanges
-        from ..params import from_table
-
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ScenarioError("num_envs", num_envs, "an integer >= 1")
         if render_mode is not None:
@@ -108,9 +108,6 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
     # ------------------------------------------------------------------ episodes
     def _draw(self, count):
         """The next ``count`` runs of the study (or ``count`` nominal starts)."""
-        from ..batch import RunSet
-        from ..montecarlo import draw_runs
-
         if not self.randomize:
             return RunSet.nominal(self.scenario, count)
         runs = draw_runs(self.scenario, count, self.ranges, self._study_seed, start=self._next_run)

@@ -41,8 +41,12 @@ import mujoco
 import numpy as np
 
 from ..disturbance import MODELS as DISTURBANCE_MODELS
-from ..errors import ScenarioError, SimulationFailure
+from ..errors import ScenarioError
+from . import mujoco_kernel as mk
 from .base import Plant, PlantState
+from .mujoco_check import check_data
+from .mujoco_kernel import Stepper
+from .remus_mujoco import RemusMujocoPlant
 
 HALF_PI = 0.5 * math.pi
 JOINTS = ("x", "y", "z", "yaw", "pitch")
@@ -137,8 +141,6 @@ class Hydrodynamics:
     """
 
     def __init__(self, scenario, model, data):
-        from . import mujoco_kernel as mk
-
         self.model = model
         self.data = data
         self.rigid = rigid_totals(model)
@@ -193,8 +195,6 @@ class MujocoPlant(Plant):
 
     def __new__(cls, scenario):
         if scenario.vehicle_model == "remus100":  # the free body of models/remus100
-            from .remus_mujoco import RemusMujocoPlant
-
             return RemusMujocoPlant(scenario)
         return super().__new__(cls)
 
@@ -210,8 +210,6 @@ class MujocoPlant(Plant):
         self.substeps = scenario.simulation.substeps
         self.model = load_model(scenario)
         self.data = mujoco.MjData(self.model)
-        from .mujoco_kernel import Stepper
-
         self.stepper = Stepper(scenario, self.model, self.data, rigid_totals(self.model))
         self._ctrl = self.data.ctrl
         self._qpos = self.data.qpos
@@ -290,18 +288,3 @@ class _Hooks:
     def __exit__(self, *exc):
         mujoco.set_mjcb_control(self.previous[0])
         mujoco.set_mju_user_warning(self.previous[1])
-
-
-def check_data(data, warnings, messages=()) -> None:
-    """SimulationFailure on a MuJoCo warning, a non-finite state or |theta| >= pi/2."""
-    if warnings.any():
-        info = data.warning.lastinfo
-        names = [f"{mujoco.mjtWarning(i).name} (index {info[i]})" for i in range(len(warnings)) if warnings[i]]
-        text = f": {' '.join(m.strip() for m in messages)}" if messages else ""
-        raise SimulationFailure("plant", "MuJoCo warning " + ", ".join(names) + text)
-    s = data.qpos.tolist() + data.qvel.tolist()
-    for value in s:
-        if value - value != 0.0:  # inf or nan
-            raise SimulationFailure("plant", f"non-finite state qpos, qvel = {s}")
-    if not abs(s[4]) < HALF_PI:
-        raise SimulationFailure("plant", f"pitch theta = {s[4]:.4f} rad reached +-pi/2 (Assumption 4)")

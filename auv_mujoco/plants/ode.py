@@ -9,64 +9,20 @@ The blocks (:func:`rhs`, :func:`rk4_step`, :func:`advance`) are compiled
 scalar functions (``auv_mujoco.jit``) that the compiled closed loop
 (``auv_mujoco.kernel``) calls; :class:`AnalyticPlant` puts the same
 functions behind the :class:`~auv_mujoco.plants.base.Plant` interface for
-the Python loop.
+the Python loop.  The model itself (:class:`PlantKernel`, :func:`rhs`, :func:`state_check` and the
+failure codes) is ``plants.ode_model``'s, shared with ``plants.paper_current`` and re-exported here.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
-from ..disturbance import MODELS as DISTURBANCE_MODELS
 from ..disturbance import disturbance
 from ..errors import SimulationFailure
 from ..jit import Entry, compiled
-from ..vehicle import effective_parameters, kinematics, paper_model, roll_constrained_dynamics
+from ..vehicle import effective_parameters
 from .base import Plant, PlantState
-
-PAPER_5DOF, ROLL_CONSTRAINED = 0, 1
-MODELS = {"paper-5dof": PAPER_5DOF, "roll-constrained": ROLL_CONSTRAINED}
-HALF_PI = 1.5707963267948966
-OK, DIVERGED, PITCH_LIMIT = 0, 1, 2
-
-
-class PlantKernel(NamedTuple):
-    """What the compiled plant reads from the scenario."""
-
-    model: int  # PAPER_5DOF or ROLL_CONSTRAINED
-    m44: float  # roll inertia of the roll-constrained model
-    disturbance: int  # disturbance.MODELS
-    scale: float  # disturbance.scale
-    m: tuple  # nominal m11, m22, m33, m55, m66 (Table 2)
-    d: tuple  # nominal d11, d22, d33, d55, d66
-    restoring: float  # rho g Delta GM_L
-    dt: float
-    substeps: int
-
-
-def plant_kernel(scenario) -> PlantKernel:
-    sim = scenario.simulation
-    return PlantKernel(
-        MODELS[scenario.vehicle_model],
-        float(scenario.plant.m44),
-        DISTURBANCE_MODELS[scenario.disturbance.model],
-        float(scenario.disturbance.scale),
-        tuple(scenario.vehicle.m),
-        tuple(scenario.vehicle.d),
-        float(scenario.vehicle.restoring),
-        float(sim.dt),
-        int(sim.substeps),
-    )
-
-
-@compiled
-def rhs(pp, s, tau, omega, m, d, G):
-    """State rate (eta', nu') of the plant model for the stage's omega."""
-    if pp.model == PAPER_5DOF:
-        return paper_model(s, tau, omega, m, d, G)
-    x, y, z, theta, psi, u, v, w, q, r = s
-    return kinematics(theta, psi, u, v, w, q, r) + roll_constrained_dynamics(
-        theta, u, v, w, q, r, tau, omega, m, d, G, pp.m44
-    )
+from .ode_model import DIVERGED, OK, PITCH_LIMIT, PlantKernel, failure_reason, plant_kernel, rhs, state_check
+from .paper_current import PaperCurrentPlant
+from .remus_ode import RemusAnalyticPlant
 
 
 @compiled
@@ -117,17 +73,6 @@ def rk4_step(pp, t, s, h, tau, m, d, G, phase, t_end):
     k3 = rhs(pp, axpy(s, h2, k2), tau, omega_mid, m, d, G)
     k4 = rhs(pp, axpy(s, h, k3), tau, omega_end, m, d, G)
     return rk4_combine(s, h / 6.0, k1, k2, k3, k4)
-
-
-@compiled
-def state_check(s):
-    """OK, DIVERGED (a non-finite entry, or a sum past 1e308) or PITCH_LIMIT (|theta| >= pi/2, Assumption 4)."""
-    total = s[0] + s[1] + s[2] + s[3] + s[4] + s[5] + s[6] + s[7] + s[8] + s[9]
-    if total - total != 0.0:
-        return DIVERGED
-    if not abs(s[3]) < HALF_PI:
-        return PITCH_LIMIT
-    return OK
 
 
 @compiled
@@ -190,13 +135,6 @@ def advance_many(pp, states, t0, k, taus, deltas, phases, codes):
         advance_row(pp, states, r, t0, k, taus, deltas, phases, codes)
 
 
-def failure_reason(code, s) -> str:
-    """The message of a plant failure code for the state ``s`` it was found in."""
-    if code == DIVERGED:
-        return f"non-finite (diverged) state {tuple(s)}"
-    return f"pitch theta = {s[3]:.4f} rad reached +-pi/2 (Assumption 4)"
-
-
 class AnalyticPlant(Plant):
     """Eqs (4)-(5) with model uncertainty, disturbance and ZOH inputs
     (``vehicle.model = "remus100"`` builds a :class:`~.remus_ode.RemusAnalyticPlant`, a current on the
@@ -204,12 +142,8 @@ class AnalyticPlant(Plant):
 
     def __new__(cls, scenario):
         if cls is AnalyticPlant and scenario.vehicle_model == "remus100":
-            from .remus_ode import RemusAnalyticPlant
-
             return RemusAnalyticPlant(scenario)
         if cls is AnalyticPlant and scenario.current.active:
-            from .paper_current import PaperCurrentPlant
-
             return PaperCurrentPlant(scenario)
         return super().__new__(cls)
 
@@ -254,6 +188,11 @@ __all__ = [
     "AnalyticPlant",
     "PlantKernel",
     "plant_kernel",
+    "OK",
+    "DIVERGED",
+    "PITCH_LIMIT",
+    "failure_reason",
+    "state_check",
     "advance",
     "advance_many",
     "advance_row",

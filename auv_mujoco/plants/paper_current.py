@@ -19,7 +19,7 @@ from ..disturbance import disturbance
 from ..errors import SimulationFailure
 from ..vehicle import effective_parameters
 from .base import Plant, PlantState
-from .ode import OK, failure_reason, plant_kernel, rhs, state_check
+from .ode_model import OK, failure_reason, plant_kernel, rhs, state_check
 
 
 def rate_in_current(pp, current, s, tau, omega, m, d, G):

@@ -42,7 +42,7 @@ from ..errors import ScenarioError, SimulationFailure
 from ..jit import compiled
 from ..vehicles.remus100 import K_TDELTA, K_TN, body_forces, build_model, rotation_zyx
 from .base import Plant, PlantState
-from .mujoco_plant import check_data
+from .mujoco_check import check_data
 from .remus_ode import full_state, view5
 
 HALF_PI = 0.5 * math.pi
