@@ -28,7 +28,8 @@ import numpy as np
 
 from .current import CurrentProcess
 from .errors import SimulationFailure
-from .results import REMUS_SERIES, Results, column_layout
+from .layout import REMUS_SERIES, column_layout
+from .results import Results
 from .uncertainty import UncertaintyStream
 
 CHUNK = 4096
@@ -122,7 +123,7 @@ class MujocoStage(AnalyticStage):
         )
 
     def failure(self, r, dt):
-        from .plants.mujoco_plant import check_data
+        from .plants.mujoco_check import check_data  # mujoco: imported where a MuJoCo plant runs
 
         failure = self.state.failure(r, dt)
         if failure is not None and failure["channel"] == "plant":

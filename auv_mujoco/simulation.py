@@ -46,9 +46,12 @@ import numpy as np
 
 from . import registry
 from .actuators import RemusAllocation, TorqueLag
+from .capture import CaptureController, CaptureTrigger, capture_record, latest_arrival, settling_alone
+from .controllers.saturation import saturate
 from .driver import run_single
 from .errors import ScenarioError, SimulationFailure
-from .results import REMUS_SERIES, Results, column_layout
+from .layout import REMUS_SERIES, column_layout
+from .results import Results
 from .sensors import Sensors
 from .uncertainty import UncertaintyStream
 
@@ -131,8 +134,6 @@ def control_sample(controller, trigger, limits, k, t, eta, nu, reference, satura
     judgment mechanism at the next sample.  Shared by :func:`simulate` and
     the MuJoCo control callback (``auv_mujoco.mjcb``).
     """
-    from .controllers.saturation import saturate
-
     out = controller.compute(t, eta, nu, reference, saturated)
     held, fired, internal = trigger.update(k, t, out)
     clipped = [saturate(float(h), lim) for h, lim in zip(held, limits)]
@@ -152,9 +153,7 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
         raise ScenarioError("--engine", engine, "one of " + ", ".join(ENGINES))
     alone = None
     if scenario.capture.mode == "planned" and scenario.capture.engage == "late":
-        from .capture import capture_record, latest_arrival, settling_alone
-
-        alone = settling_alone(scenario, controller)
+        alone = settling_alone(scenario, controller, simulate=simulate)
         if alone <= latest_arrival(scenario):  # the controller alone is on p_h in time: the loop without capture
             results = simulate(
                 scenario.with_overrides([("capture.mode", "off")]), plant, controller, trigger, progress, engine
@@ -200,9 +199,7 @@ def loop_components(scenario, controller=None, trigger=None, alone=None):
     controller = controller if controller is not None else make_controller(scenario)
     trigger = trigger if trigger is not None else make_trigger(scenario)
     if scenario.capture.mode == "planned":
-        from .capture import CaptureController, CaptureTrigger
-
-        controller = CaptureController(controller, scenario, alone=alone)
+        controller = CaptureController(controller, scenario, alone=alone, simulate=simulate)
         trigger = CaptureTrigger(trigger, controller)
     return controller, trigger
 
