@@ -415,7 +415,7 @@ def simulate_batch(
         float(scenario_dict.get("controller", {}).get("Tc", 5.0)),
         scenario.metrics.settle_band,
         runs.eta0,
-        scenario_dict.get("controller", {}).get("transform") == "literal",
+        scenario_dict.get("controller", {}).get("bound", {}).get("transform") == "literal",
         layout,
         scenario.metrics.distance_band,
     )

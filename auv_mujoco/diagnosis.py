@@ -16,20 +16,23 @@ import numpy as np
 from .scenario import load_scenario
 from .simulation import simulate
 
-GENTLE: list[tuple[str, Any]] = [("controller.transform", "symmetric"), ("controller.bound_rate", "transient")]
+GENTLE: list[tuple[str, Any]] = [
+    ("controller.bound.transform", "symmetric"),
+    ("controller.bound.bound_rate", "transient"),
+]
 # name -> (scenario, overrides)
 DIAGNOSIS_RUNS: dict[str, tuple[str, list[tuple[str, Any]]]] = {
     "literal": ("paper-literal", []),
     "gentle-instant": ("paper-literal", GENTLE),
-    "gentle-decay": ("paper-literal", GENTLE + [("controller.release", "decay")]),
-    "fixed-bound": ("paper-literal", [("controller.transform", "symmetric"), ("controller.kappa_c1", [0, 0, 0])]),
+    "gentle-decay": ("paper-literal", GENTLE + [("controller.bound.release", "decay")]),
+    "fixed-bound": ("paper-literal", [("controller.bound.transform", "symmetric"), ("controller.kappa_c1", [0, 0, 0])]),
     # turn-first guidance needs the target-ahead LOS (repairs.REPAIRS): it goes with it, as in the ablation
     "all-but-target-ahead": (
         "paper",
         [
-            ("controller.los_sign", "paper"),
-            ("controller.turn_first", [-inf, -inf]),
-            ("controller.turn_window", [inf, inf]),
+            ("controller.guidance.los_sign", "paper"),
+            ("controller.virtual_control.turn_first", [-inf, -inf]),
+            ("controller.guidance.turn_window", [inf, inf]),
         ],
     ),
     "repaired": ("paper", []),

@@ -75,11 +75,18 @@ def last_exceedance(t, x, band):
     return float(t[np.nonzero(outside)[0][-1]])
 
 
+def literal_transform(scenario: dict) -> bool:
+    """Whether the run's controller reads (22)-(24) literally: ``[controller.bound] transform = "literal"``
+    (or the flat ``transform`` of a run saved before the tables, read from its scenario.toml)."""
+    controller = scenario.get("controller", {})
+    return controller.get("bound", {}).get("transform", controller.get("transform")) == "literal"
+
+
 def bound_violations(results, delta, bound):
     """Samples outside the bound, per channel, in the run's own reading of (22):
     |delta| >= varpi for the symmetric transform; for the one-sided literal
     one, delta on the far side of varpi from where delta(0) started."""
-    if results.scenario.get("controller", {}).get("transform") == "literal":
+    if literal_transform(results.scenario):
         side = np.where(bound[0] - delta[0] >= 0, 1.0, -1.0)
         return ((bound - delta) * side <= 0).sum(axis=0)
     return (np.abs(delta) >= bound).sum(axis=0)

@@ -6,6 +6,13 @@ the reason for a default).  :func:`from_table` builds the frozen dataclass
 from a TOML table, checking every field's type and range and rejecting
 unknown keys with the nearest valid name.  Cross-field conditions live in a
 ``check(self, prefix)`` method, called after construction.
+
+A field declared with :func:`table` is a nested table (``[controller.guidance]``)
+of its own frozen dataclass, validated the same way under its dotted prefix.
+A dataclass may map keys that moved into such a table to their new place
+(``MOVED``): an old flat key is then refused with a message naming it.
+:func:`with_defaults` derives a dataclass that only changes defaults (a
+component's version: the same keys, another default set).
 """
 
 from __future__ import annotations
@@ -54,7 +61,42 @@ def param(
     return dataclasses.field(default=default, metadata=meta)
 
 
+def table(cls, *, doc: str = ""):
+    """Declare a nested table of parameters, the frozen dataclass ``cls`` (its defaults when absent)."""
+    meta = dict(kind="table", cls=cls, gt=None, ge=None, lt=None, le=None, choices=None, length=None, doc=doc)
+    return dataclasses.field(default_factory=cls, metadata=meta)
+
+
+def with_defaults(cls, name: str, defaults: Mapping[str, Any], doc: str | None = None):
+    """A frozen subclass of ``cls`` named ``name`` with other defaults, validated like a table.
+
+    ``defaults`` maps field names to values; a nested table's entry is the
+    dataclass (made by this function) whose defaults it takes.  Every key,
+    range and check stays the base's.
+    """
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    reject_unknown(dict(defaults), fields, name)
+    new = []
+    for key, value in defaults.items():
+        f = fields[key]
+        meta = dict(f.metadata)
+        if meta.get("kind") == "table":
+            if not (isinstance(value, type) and issubclass(value, meta["cls"])):
+                raise TypeError(f"{name}.{key}: a subclass of {meta['cls'].__name__}")
+            meta["cls"] = value
+            new.append((key, f.type, dataclasses.field(default_factory=value, metadata=meta)))
+        else:
+            value = coerce(f"{name}.{key}", value, meta)
+            new.append((key, f.type, dataclasses.field(default=value, metadata=meta)))
+    derived = dataclasses.make_dataclass(name, new, bases=(cls,), frozen=True)
+    derived.__module__ = cls.__module__
+    derived.__doc__ = doc or cls.__doc__
+    return derived
+
+
 def describe_range(meta: Mapping[str, Any]) -> str:
+    if meta["kind"] == "table":
+        return "a table"
     if meta["choices"]:
         return "one of " + ", ".join(repr(c) for c in meta["choices"])
     parts = []
@@ -144,17 +186,39 @@ def reject_unknown(table: dict, valid, prefix: str, source=None):
             raise ScenarioError(name, table[key], allowed, source)
 
 
+def reject_moved(cls, table: dict, fields, prefix: str, source=None):
+    """Refuse a key that moved into a nested table (``cls.MOVED``: old key -> (new dotted key, note))."""
+    for key, value in table.items():
+        moved = getattr(cls, "MOVED", {}).get(key)
+        if moved is None or (key in fields and isinstance(value, dict)):
+            continue
+        new, note = moved
+        full = f"{prefix}.{key}" if prefix else key
+        there = f"{prefix}.{new}" if prefix else new
+        group, _, leaf = there.rpartition(".")
+        raise ScenarioError(
+            full,
+            value,
+            f"{full} moved to {there} (in a file: [{group}] {leaf} = ...; on the command line: "
+            f"--set {there}=...){'; ' + note if note else ''}",
+            source,
+        )
+
+
 def from_table(cls, table: dict | None, prefix: str, source=None):
     """Build the frozen dataclass ``cls`` from a TOML table, validated."""
     table = {} if table is None else table
     if not isinstance(table, dict):
         raise ScenarioError(prefix, table, "a table", source)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    reject_moved(cls, table, fields, prefix, source)
     reject_unknown(table, fields, prefix, source)
     values = {}
     for name, f in fields.items():
         full = f"{prefix}.{name}" if prefix else name
-        if name in table:
+        if name in table and f.metadata.get("kind") == "table":
+            values[name] = from_table(f.metadata["cls"], table[name], full, source)
+        elif name in table:
             values[name] = coerce(full, table[name], f.metadata, source) if f.metadata else table[name]
         elif f.default is _MISSING and f.default_factory is _MISSING:
             raise ScenarioError(full, None, "required: " + describe_range(f.metadata), source)
@@ -183,10 +247,24 @@ def to_table(obj) -> dict:
     return out
 
 
+def flat_table(table: Mapping[str, Any], prefix: str = "") -> dict:
+    """A table with its nested tables' keys dotted: {"guidance": {"lookahead": 1}} -> {"guidance.lookahead": 1}."""
+    out: dict = {}
+    for key, value in table.items():
+        if isinstance(value, Mapping):
+            out.update(flat_table(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
 def field_docs(cls) -> list[tuple[str, Any, str, str]]:
-    """(name, default, allowed range, doc) of every field, for the docs."""
+    """(name, default, allowed range, doc) of every field, for the docs (a nested table's default: its dataclass)."""
     rows = []
     for f in dataclasses.fields(cls):
+        if f.metadata.get("kind") == "table":
+            rows.append((f.name, f.metadata["cls"], "a table", f.metadata.get("doc", "")))
+            continue
         default = (
             f.default
             if f.default is not _MISSING

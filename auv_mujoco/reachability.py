@@ -266,7 +266,7 @@ class ReachProblem:
         )
         self.m, self.d, self.G = tuple(float(x) for x in m), tuple(float(x) for x in d), float(G)
         self.limits = np.array(scenario.actuators.limits, float)
-        alpha = scenario.to_dict()["controller"].get("alpha_limits")  # None: a controller without them
+        alpha = scenario.to_dict()["controller"].get("virtual_control", {}).get("alpha_limits")  # None: without them
         speeds = (
             (float(alpha[0]), float(max(alpha[1], alpha[2])))
             if self.params.speed_limits and alpha is not None

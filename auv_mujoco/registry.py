@@ -26,7 +26,10 @@ GROUPS = {"controllers": "auv_mujoco.controllers", "triggers": "auv_mujoco.trigg
 
 BUILTIN = {
     "controllers": {
-        "paper": "auv_mujoco.controllers.paper:PaperController",
+        # "paper" is the alias of the current default version (controllers/versions.py, docs/versions.md)
+        "paper": "auv_mujoco.controllers.versions:PaperV1Controller",
+        "paper-v0": "auv_mujoco.controllers.versions:PaperV0Controller",
+        "paper-v1": "auv_mujoco.controllers.versions:PaperV1Controller",
         "fixed-time": "auv_mujoco.controllers.fixed_time:FixedTimeController",
         "predefined-pi": "auv_mujoco.controllers.predefined_pi:PredefinedPiController",
     },

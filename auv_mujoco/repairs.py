@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .params import flat_table
 from .scenario import load_scenario
 from .simulation import simulate
 
@@ -29,57 +30,57 @@ class Repair:
 REPAIRS = (
     Repair(
         "symmetric transform",
-        ("transform",),
+        ("bound.transform",),
         "(22)-(24): rho_e < |varpi|, sign(delta(0)) in (23), xi = varpi delta/(varpi - delta) (NOTES 8)",
         "the one-sided bound is negative for a negative initial error and crosses 0; the odd transform "
         "with |delta| < varpi is the usual PPC reading",
     ),
     Repair(
         "exact transient rate",
-        ("bound_rate",),
+        ("bound.bound_rate",),
         "(36) needs varpi', which the paper never gives for the self-adjusting part (NOTES 10)",
         "a difference quotient of a bound that jumps by ~1e3 in one sample is a ~1e6 spike in alpha",
     ),
     Repair(
         "decaying release",
-        ("release", "release_tau"),
+        ("bound.release", "bound.release_tau"),
         "the judgment mechanism (Fig. 3, missing) read as: the widening is 0 once saturation ends (NOTES 9)",
         "a bound that snaps back below the current error is a singular transform",
     ),
     Repair(
         "target-ahead LOS",
-        ("los_sign",),
+        ("guidance.los_sign",),
         "(10): e = R^T (p - p_h)",
         "with the printed sign, 'ahead of the target, moving forward' is unstable on the sphere of fixed "
         "LOS errors; the attracting configuration is behind the target, moving backwards",
     ),
     Repair(
         "lookahead point",
-        ("lookahead", "lookahead_final", "range_reference", "rho_d"),
+        ("guidance.lookahead", "guidance.lookahead_final", "guidance.range_reference", "guidance.rho_d"),
         "the LOS is aimed at p_h itself and rho_e is regulated to 0",
         "Phi_q, Phi_r ~ 1/rho_e and the sway coupling flips the yaw effect for rho_e < m11 u / d22",
     ),
     Repair(
         "virtual-control limits",
-        ("alpha_limits",),
+        ("virtual_control.alpha_limits",),
         "(36) unbounded alpha",
         "the widening kappa_c1 (exp(kappa_c2 |v_e|) - 1) diverges unless v_e stays small",
     ),
     Repair(
         "scaled initial bound",
-        ("bound_init", "bound_init_ratio"),
+        ("bound.bound_init", "bound.bound_init_ratio"),
         "Table 3's lambda_3 = 0.05: varpi(0) ~ 29, varpi'(0) ~ -540",
         "the steep start-up decay feeds delta^2 varpi'/varpi^2 into alpha_u: reverse at once",
     ),
     Repair(
         "pitch guard",
-        ("pitch_limit", "pitch_guard_gain"),
+        ("virtual_control.pitch_limit", "virtual_control.pitch_guard_gain"),
         "Assumption 4 takes |theta| < pi/2 for granted",
         "starts with the target far above or below pitch the vehicle through pi/2",
     ),
     Repair(
         "margin guard",
-        ("bound_margin",),
+        ("bound.bound_margin",),
         "the judgment mechanism widens the bound only while the actuator saturates (Section VI: it "
         "'can only solve the singularity problem caused by actuator saturation')",
         "a clipped virtual control, the pitch guard or a target behind the vehicle drive |delta| into the bound "
@@ -88,7 +89,12 @@ REPAIRS = (
     ),
     Repair(
         "turn-first guidance",
-        ("turn_first", "turn_speed", "turn_level_gain", "turn_first_bearing"),
+        (
+            "virtual_control.turn_first",
+            "virtual_control.turn_speed",
+            "virtual_control.turn_level_gain",
+            "virtual_control.turn_first_bearing",
+        ),
         "(36) divides by L_u = cos(theta_e) cos(phi_e) and L_q = cos(phi_e), whatever their sign",
         "for a target behind (L_q <= 0) pitching at theta_e acts the wrong way and surge reverses; surge and "
         "pitch hand over to 'slow ahead, level' until yaw has turned the target in front",
@@ -96,23 +102,23 @@ REPAIRS = (
     ),
     Repair(
         "gain floor",
-        ("gain_floor",),
+        ("virtual_control.gain_floor",),
         "(36) is singular where L_v = 0 (the paper assumes it never is)",
         "L_v crosses 0 whenever the target passes abeam; |L_v| >= 0.1 keeps alpha finite (it is clipped anyway)",
     ),
     Repair(
         "along-track guidance",
         (
-            "guidance",
-            "along_track_cap",
-            "along_track_cap_band",
-            "along_track_slope",
-            "surge_min",
-            "surge_min_scale",
-            "surge_min_band",
-            "approach_gain",
-            "approach_band",
-            "surge_min_width",
+            "guidance.along_track",
+            "guidance.along_track_cap",
+            "guidance.along_track_cap_band",
+            "guidance.along_track_slope",
+            "surge.surge_min",
+            "surge.surge_min_scale",
+            "surge.surge_min_band",
+            "surge.approach_gain",
+            "surge.approach_band",
+            "surge.surge_min_width",
         ),
         "the LOS aims at p_h (or a point L ahead of it) and surge regulates rho_e",
         "zero LOS errors to a point L ahead of p_h leave the vehicle anywhere on a sphere of radius L, which it "
@@ -121,14 +127,14 @@ REPAIRS = (
     ),
     Repair(
         "speed-scheduled lookahead",
-        ("lookahead_speed_gain",),
+        ("guidance.lookahead_speed_gain",),
         "(beyond the lookahead point) a lookahead independent of the speed",
         "the sway coupling puts the hull's pivot point m11 u / d22 ahead of the centre; a LOS target closer "
         "than that reverses the yaw's effect on phi_e (the vehicle orbits): L = L0 + k |alpha_c,u|, k > m11/d22",
     ),
     Repair(
         "capture lookahead",
-        ("capture_lookahead_min",),
+        ("guidance.capture_lookahead_min",),
         "(beyond the along-track guidance) a lookahead independent of the cross-track distance",
         "the pivot point needs a LOS range rho_e >= P, not a lookahead L >= P: far from the path "
         "L^2 = L_min^2 + P^2 exp(-|e_perp|^2 / P^2) lets the LOS meet the path at nearly 90 degrees, "
@@ -137,7 +143,7 @@ REPAIRS = (
     ),
     Repair(
         "slope knee",
-        ("along_track_slope_knee", "along_track_slope_far"),
+        ("guidance.along_track_slope_knee", "guidance.along_track_slope_far"),
         "(beyond the along-track guidance) one slope lengthening sqrt(L^2 + c^2 h^2) at every vertical offset h",
         "c = cot(chi_max) keeps the LOS inside the pitch guard, but metres above or below the path it also makes "
         "the dive shallower than the guard allows; beyond |h| = 2 m the lengthening grows with c_far = 0.15, "
@@ -146,7 +152,7 @@ REPAIRS = (
     ),
     Repair(
         "reversing only in the capture",
-        ("reverse_ramp", "surge_creep"),
+        ("surge.reverse_ramp", "surge.surge_creep"),
         "(beyond the along-track guidance) the waiting floor on alpha_u at every t",
         "a vehicle still diving onto the path a little ahead of p_h at T_c backs off along its steep nose, away "
         "from the path; over [T_c - 1 s, T_c] the floor ramps to a creep of 0.4 |p_h'| forward (docs/diagnosis.md, "
@@ -162,7 +168,7 @@ REPAIRS = (
     ),
     Repair(
         "turn sense with state",
-        ("turn_window", "turn_window_band"),
+        ("guidance.turn_window", "guidance.turn_window_band"),
         "(13): phi_e = atan2(y_e, x_e) in (-pi, pi], so yaw always turns the short way",
         "a start ahead of p_h turns back and then onto the path in the same sense (a full loop); keeping "
         "the target's bearing off the path's heading within pi + h of a centre fixed by Delta(0) turns the "
@@ -172,7 +178,7 @@ REPAIRS = (
     ),
     Repair(
         "branch release",
-        ("turn_window_release",),
+        ("guidance.turn_window_release",),
         "(beyond the turn sense with state) a long branch continued while its goal stays in the window",
         "a vehicle whose target has swung round it (steeply pitched, close to the aim point) is left on a "
         "branch that asks for a full loop to a target already ahead; the short way is taken once the target is "
@@ -181,7 +187,7 @@ REPAIRS = (
     ),
     Repair(
         "damped yaw gain",
-        ("gain_damping",),
+        ("virtual_control.gain_damping",),
         "(beyond the gain floor) (36) divides by L_r, floored at 0.1, however small it is",
         "steeply pitched with the target below or above, L_r = -(1 + cos(phi_e) tan(theta_e) tan(theta)) ~ 0: "
         "the yaw rate hardly turns phi_e, (36) asks for the rate limit and the vehicle spins, loops at T_c and "
@@ -217,8 +223,13 @@ NEW = (
 """The issue-10 mechanisms (never stop; land on p_h), measured on the Monte-Carlo envelope."""
 
 
+def controller_values(scenario_name) -> dict:
+    """The scenario's controller table, its nested tables' keys dotted (``guidance.lookahead``)."""
+    return flat_table(load_scenario(scenario_name).to_dict()["controller"])
+
+
 def _values(scenario_name, keys):
-    table = load_scenario(scenario_name).to_dict()["controller"]
+    table = controller_values(scenario_name)
     return [(f"controller.{k}", table[k]) for k in keys]
 
 
@@ -306,8 +317,7 @@ def markdown(rows) -> str:
 
 def repairs_markdown() -> str:
     lines = ["| repair | keys (off → on) | departs from | why |", "|---|---|---|---|"]
-    lit = load_scenario("paper-literal").to_dict()["controller"]
-    on = load_scenario("paper").to_dict()["controller"]
+    lit, on = controller_values("paper-literal"), controller_values("paper")
     for rep in REPAIRS:
         keys = "; ".join(f"`{k}`: {lit[k]} → {on[k]}" for k in rep.keys)
         lines.append(f"| {rep.name} | {keys} | {rep.departs_from} | {rep.reason} |")
@@ -421,7 +431,7 @@ def envelope_ablation(n_runs=100, seed=2026, duration=20.0, workers=None, progre
         off = dict(_values("paper-literal", by_name[name].keys))
         # leaving out the along-track guidance falls back to the pursuit of the earlier default
         extra = (
-            [(k, v) for k, v in EARLIER_DEFAULT if k.startswith("controller.lookahead")]
+            [(k, v) for k, v in EARLIER_DEFAULT if k.startswith("controller.guidance.lookahead")]
             if name == "along-track guidance"
             else []
         )

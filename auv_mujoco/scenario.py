@@ -489,7 +489,8 @@ def check_moving_reference(scenario: Scenario, source) -> None:
     axes = (ref.x, ref.y, ref.z)
     p0 = tuple(a.offset + sum(amp * math.sin(ph) for amp, _, ph in a.terms) for a in axes)
     v0 = tuple(a.rate + sum(amp * w * math.cos(ph) for amp, w, ph in a.terms) for a in axes)
-    look = getattr(scenario.controller.params, "lookahead", 0.0) or 0.0
+    params = scenario.controller.params  # the paper's controller keeps L(0) in [controller.guidance]
+    look = getattr(getattr(params, "guidance", params), "lookahead", 0.0) or 0.0
     speed = math.sqrt(sum(v * v for v in v0))
     target = tuple(p + look * v / speed for p, v in zip(p0, v0)) if speed > 0 else p0
     gap = math.dist(scenario.initial.eta[:3], target)
@@ -551,7 +552,7 @@ def apply_overrides(raw: dict, overrides) -> dict:
     component drops the old one's parameters, which the new one would reject
     as unknown keys; keys set earlier in the same call are kept.
     """
-    set_here: dict[str, dict] = {}
+    set_here: dict[str, list] = {}
     for item in overrides or ():
         if isinstance(item, str):
             if "=" not in item:
@@ -570,17 +571,22 @@ def apply_overrides(raw: dict, overrides) -> dict:
         if len(path) == 2 and path[0] in COMPONENTS and path[1] == "name":
             table = raw.get(path[0])
             if isinstance(table, dict) and table.get("name") != value:
-                raw[path[0]] = dict(set_here.get(path[0], {}))
-        if len(path) == 2:
-            set_here.setdefault(path[0], {})[path[1]] = value
-        node = raw
-        for part in path[:-1]:
-            nxt = node.setdefault(part, {})
-            if not isinstance(nxt, dict):
-                raise ScenarioError(key, value, f"{part} is not a table")
-            node = nxt
-        node[path[-1]] = value
+                raw[path[0]] = {}
+                for earlier, v in set_here.get(path[0], ()):  # keys set here, nested tables included
+                    _set(raw[path[0]], earlier, v, key)
+        set_here.setdefault(path[0], []).append((path[1:], value))
+        _set(raw, path, value, key)
     return raw
+
+
+def _set(node: dict, path, value, key) -> None:
+    """node[path[0]][path[1]]... = value, making the tables on the way."""
+    for part in path[:-1]:
+        nxt = node.setdefault(part, {})
+        if not isinstance(nxt, dict):
+            raise ScenarioError(key, value, f"{part} is not a table")
+        node = nxt
+    node[path[-1]] = value
 
 
 def embedded_path(name: str):

@@ -66,9 +66,9 @@ class StudyRun:
 # The NOTES 8-10 readings of the open choices (not repairs): symmetric bound
 # and odd transform, varpi' from the transient term, a decaying release.
 READINGS = (
-    ("controller.transform", "symmetric"),
-    ("controller.bound_rate", "transient"),
-    ("controller.release", "decay"),
+    ("controller.bound.transform", "symmetric"),
+    ("controller.bound.bound_rate", "transient"),
+    ("controller.bound.release", "decay"),
 )
 
 RUNS = (

@@ -34,13 +34,13 @@ Q = ["--set", "simulation.duration=0.05"]  # every simulated case is short
 OK, BAD, FAIL = {0}, {2}, {3}
 ANY = {0, 2, 3}
 REPAIRED = [
-    'controller.los_sign="target-ahead"',
-    "controller.lookahead=3.0",
-    "controller.rho_d=3.0",
-    "controller.alpha_limits=[3,3,3]",
-    'controller.release="decay"',
-    'controller.bound_rate="transient"',
-    'controller.bound_init="scaled"',
+    'controller.guidance.los_sign="target-ahead"',
+    "controller.guidance.lookahead=3.0",
+    "controller.guidance.rho_d=3.0",
+    "controller.virtual_control.alpha_limits=[3,3,3]",
+    'controller.bound.release="decay"',
+    'controller.bound.bound_rate="transient"',
+    'controller.bound.bound_init="scaled"',
 ]
 
 

@@ -14,8 +14,21 @@ away from 0).  Singular where the reference stops (|p_h'| = 0).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from auv_mujoco.jit import compiled
+
+
+class AlongTrack(NamedTuple):
+    """The parameters of :func:`along_track_point` (``[controller.guidance]``; the defaults: each part off)."""
+
+    cap: float = math.inf  # how far (m) ahead of p_h the aim point goes (inf: pure path following)
+    slope_cot: float = 0.0  # c = cot(chi_max) of the slope lengthening (0: off)
+    capture_min: float = 0.0  # L_min (m) of the capture lookahead (0: off)
+    cap_inner: float = 0.0  # [inner, outer] (m) of the cap's cross-track ramp
+    cap_outer: float = -1.0  # (< 0: off)
+    slope_knee: float = math.inf  # |h| (m) beyond which the lengthening grows with slope_cot_far (inf: off)
+    slope_cot_far: float = 0.0
 
 
 @compiled
@@ -151,22 +164,11 @@ def cross_track_cap(cap, cross, cross_cross_rate, inner, outer):
 
 
 @compiled
-def along_track_point(
-    reference,
-    eta,
-    nu,
-    lookahead,
-    lookahead_rate,
-    cap,
-    slope_cot=0.0,
-    capture_min=0.0,
-    cap_inner=0.0,
-    cap_outer=-1.0,
-    mirror=1.0,
-    slope_knee=math.inf,
-    slope_cot_far=0.0,
-):
+def along_track_point(reference, eta, nu, lookahead, lookahead_rate, aim, mirror=1.0):
     """The LOS target of path-following guidance and the along-track error that surge regulates.
+
+    ``aim`` (:class:`AlongTrack`) holds the parameters named below (cap, slope_cot, ...);
+    ``mirror`` is the cross-track sense of the aim, which changes with the measured surge.
 
     With t = p_h' / |p_h'| and the vehicle's position error e = p - p_h,
 
@@ -226,6 +228,7 @@ def along_track_point(
     brings the tail onto it at the same rate.
     Returns ``(p_t, p_t', s, L_s, Phi_s, |e_perp|)``.
     """
+    cap, slope_cot, capture_min, cap_inner, cap_outer, slope_knee, slope_cot_far = aim
     p, dp, ddp = reference.p, reference.dp, reference.ddp
     x, y, z, theta, psi = eta
     u, v, w = nu[0], nu[1], nu[2]

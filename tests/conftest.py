@@ -22,13 +22,13 @@ from auv_mujoco.scenario import load_scenario
 ROOT = Path(__file__).resolve().parents[1]
 
 REPAIRED = (
-    'controller.los_sign="target-ahead"',
-    "controller.lookahead=3.0",
-    "controller.rho_d=3.0",
-    "controller.alpha_limits=[3,3,3]",
-    'controller.release="decay"',
-    'controller.bound_rate="transient"',
-    'controller.bound_init="scaled"',
+    'controller.guidance.los_sign="target-ahead"',
+    "controller.guidance.lookahead=3.0",
+    "controller.guidance.rho_d=3.0",
+    "controller.virtual_control.alpha_limits=[3,3,3]",
+    'controller.bound.release="decay"',
+    'controller.bound.bound_rate="transient"',
+    'controller.bound.bound_init="scaled"',
 )
 
 

@@ -25,23 +25,23 @@ from auv_mujoco.simulation import simulate
 # scenario, which is being changed): with them some random draws track and
 # others fail within a second, so both paths are exercised.
 TRACKING = [
-    'controller.los_sign="target-ahead"',
-    "controller.lookahead=2.0",
-    "controller.rho_d=2.0",
-    'controller.bound_init="scaled"',
-    "controller.alpha_limits=[2, 1, 1]",
+    'controller.guidance.los_sign="target-ahead"',
+    "controller.guidance.lookahead=2.0",
+    "controller.guidance.rho_d=2.0",
+    'controller.bound.bound_init="scaled"',
+    "controller.virtual_control.alpha_limits=[2, 1, 1]",
     'uncertainty.mode="random"',
     "uncertainty.delta=1.0",
     # the never-stop mechanisms off, so that the failure paths stay exercised
     # (tests/test_never_stop.py runs the batch with them on)
-    "controller.bound_margin=1.0",
-    "controller.turn_first=[-inf, -inf]",
-    "controller.gain_floor=0.0",
-    "controller.lookahead_speed_gain=0.0",
-    'controller.guidance="pursuit"',
-    "controller.surge_min=-inf",
-    "controller.lookahead_final=2.0",
-    "controller.lookahead_tau=inf",
+    "controller.bound.bound_margin=1.0",
+    "controller.virtual_control.turn_first=[-inf, -inf]",
+    "controller.virtual_control.gain_floor=0.0",
+    "controller.guidance.lookahead_speed_gain=0.0",
+    "controller.guidance.along_track=false",
+    "controller.surge.surge_min=-inf",
+    "controller.guidance.lookahead_final=2.0",
+    "controller.guidance.lookahead_tau=inf",
 ]
 
 
@@ -58,7 +58,7 @@ def _abeam_run(scenario):
     """A run whose LOS gain L_u is 0 at t = 0 (target exactly abeam): it must
     fail at t = 0 in channel u with nothing logged, in both loops."""
     ref = scenario.reference.sample(0.0)
-    pt = target_point(ref, scenario.controller.params.lookahead)[0]
+    pt = target_point(ref, scenario.controller.params.guidance.lookahead)[0]
     return RunSet(
         np.array([[pt[0], pt[1] - 1.0, pt[2], 0.0, 0.0]]),
         np.zeros((1, 5)),

@@ -59,13 +59,13 @@ AHEAD = [
     ("simulation.seed", 333752871),
     ("simulation.duration", 14.0),
 ]
-OFF = [("controller.reverse_ramp", math.inf)]
+OFF = [("controller.surge.reverse_ramp", math.inf)]
 # the turn window of mode 14 and the shorter lookahead base of mode 20 (later than this start's measurement)
 # change how this start approaches: off / as measured, so that the two runs differ by reverse_ramp alone
 AHEAD += [
-    ("controller.turn_window", [math.inf, math.inf]),
-    ("controller.lookahead", 0.2),
-    ("controller.lookahead_final", 0.2),
+    ("controller.guidance.turn_window", [math.inf, math.inf]),
+    ("controller.guidance.lookahead", 0.2),
+    ("controller.guidance.lookahead_final", 0.2),
 ]
 
 
@@ -94,7 +94,11 @@ def test_it_still_lands_on_the_reference(ahead_runs):
 
 def test_without_a_waiting_floor_it_still_forbids_reversing_after_tc():
     # the earlier default's pursuit guidance with no lower limit on alpha_u: the floor starts from -alpha_limit
-    pursuit = [("controller.surge_min", -math.inf), ("controller.guidance", "pursuit"), ("controller.lookahead", 3.0)]
+    pursuit = [
+        ("controller.surge.surge_min", -math.inf),
+        ("controller.guidance.along_track", False),
+        ("controller.guidance.lookahead", 3.0),
+    ]
     off = simulate(load_scenario("paper", AHEAD + pursuit + OFF))
     on = simulate(load_scenario("paper", AHEAD + pursuit))
     after = on.time >= TC

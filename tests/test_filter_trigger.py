@@ -163,7 +163,7 @@ B = PaperController.DIAGNOSTICS.index("bound")
 
 def drive(scenario, flags, release):
     """Call the controller at a fixed state with a sequence of saturation flags."""
-    sc = scenario.with_overrides([f'controller.release="{release}"'])
+    sc = scenario.with_overrides([f'controller.bound.release="{release}"'])
     ctrl = PaperController(sc.controller.params, sc)
     eta, nu = sc.initial.eta, (0.4, 0.0, 0.0, 0.2, -0.3)  # non-zero velocities: v_e != 0
     rows = []
@@ -180,7 +180,7 @@ FLAGS = [(False,) * 3] * 3 + [(True, False, True)] * 5 + [(False,) * 3] * 6
 @pytest.mark.parametrize("release", ["instant", "decay"])
 def test_bound_widens_only_while_saturated(repaired, release):
     p, rows = drive(repaired, FLAGS, release)
-    tau = p.release_tau
+    tau = p.bound.release_tau
     decay = math.exp(-repaired.simulation.dt / tau)
     prev = [0.0, 0.0, 0.0]
     for (wid, v_e, _), flags in zip(rows, FLAGS):

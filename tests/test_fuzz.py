@@ -89,7 +89,7 @@ KEYS = st.sampled_from(
         "plant.m44",
         "controller.name",
         "controller.Tc",
-        "controller.lookahead",
+        "controller.guidance.lookahead",
         "trigger.name",
         "capture.mode",
         "capture.slip",

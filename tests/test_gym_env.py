@@ -111,7 +111,7 @@ def test_observation_matches_the_state_and_the_controller():
     the bound from the paper controller's own log (less its widening W), with
     its speed-scheduled lookahead off (the observation leaves it out: it
     reads the controller's own filtered surge command)."""
-    overrides = {"simulation.duration": 3.0, "controller.lookahead_speed_gain": 0.0}
+    overrides = {"simulation.duration": 3.0, "controller.guidance.lookahead_speed_gain": 0.0}
     env = gym.make("auv_mujoco/Tracking-v0", overrides=overrides, randomize=False)
     observations, infos, _, _, _ = rollout(env, PaperPolicy(env), seed=0)
     scenario = env.unwrapped.scenario

@@ -364,13 +364,15 @@ def test_errors_survive_a_process_boundary():
 
     from auv_mujoco.errors import ScenarioError, SimulationFailure
 
-    err = pickle.loads(pickle.dumps(ScenarioError("controller.turn_window", [1.0, 9.0], "0 <= h < pi", "x.toml")))
+    err = pickle.loads(
+        pickle.dumps(ScenarioError("controller.guidance.turn_window", [1.0, 9.0], "0 <= h < pi", "x.toml"))
+    )
     assert (err.field, err.value, err.allowed, err.source) == (
-        "controller.turn_window",
+        "controller.guidance.turn_window",
         [1.0, 9.0],
         "0 <= h < pi",
         "x.toml",
     )
-    assert str(err) == "controller.turn_window = [1.0, 9.0] in x.toml: 0 <= h < pi"
+    assert str(err) == "controller.guidance.turn_window = [1.0, 9.0] in x.toml: 0 <= h < pi"
     fail = pickle.loads(pickle.dumps(SimulationFailure("q", "transform (24) singular", 2.5)))
     assert (fail.channel, fail.reason, fail.time) == ("q", "transform (24) singular", 2.5)

@@ -124,7 +124,10 @@ def test_damped_virtual_control_shrinks_with_l_instead_of_growing():
 # --draw pitch=0.3 --draw velocity=0.3 --draw phase=1000` (the commands of docs/diagnosis.md, mode 22), drawn
 # exactly as the study draws them (DRAWS: test_rendezvous's, the same envelope draws).
 ENVELOPE = [("uncertainty.mode", "random"), ("uncertainty.delta", 0.3), ("simulation.duration", 12.0)]
-MODE_22_OFF = [("controller.turn_window_release", 0.0), ("controller.gain_damping", [0.0, 0.0, 0.0])]
+MODE_22_OFF = [
+    ("controller.guidance.turn_window_release", 0.0),
+    ("controller.virtual_control.gain_damping", [0.0, 0.0, 0.0]),
+]
 
 
 def _envelope_run(seed, index, overrides=()):

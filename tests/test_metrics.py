@@ -104,7 +104,7 @@ def test_literal_reading_counts_violations_on_the_starting_side(synthetic):
     # One-sided reading (NOTES 8): a negative varpi with delta < varpi is *inside*; the violation is
     # delta crossing varpi (margin varpi - delta changing sign), counted here by hand.
     res, x = synthetic
-    res.scenario["controller"]["transform"] = "literal"
+    res.scenario["controller"]["bound"]["transform"] = "literal"
     delta = res["delta"]
     bound = np.where(delta[0] < 0, -1.0, 1.0) * 1.0 * np.ones_like(delta)
     bound[:, 0] = 1.5

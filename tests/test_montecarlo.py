@@ -85,8 +85,8 @@ def test_montecarlo_cli_summary_matches_its_csv(tmp_path, capsys):
                     "controller.Tc=0.5",
                     # without the limits and the pitch
                     # guard some of these draws fail
-                    "controller.alpha_limits=[inf,inf,inf]",
-                    "controller.pitch_limit=inf",
+                    "controller.virtual_control.alpha_limits=[inf,inf,inf]",
+                    "controller.virtual_control.pitch_limit=inf",
                 ]
             ),
             [],

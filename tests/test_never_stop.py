@@ -14,6 +14,7 @@ import pytest
 
 from auv_mujoco.batch import RunSet, simulate_batch
 from auv_mujoco.controllers.guidance import (
+    AlongTrack,
     along_track_point,
     capture_lookahead,
     cross_track_cap,
@@ -32,20 +33,20 @@ from auv_mujoco.scenario import load_scenario
 from auv_mujoco.simulation import simulate
 
 OFF = [
-    ("controller.bound_margin", 1.0),
-    ("controller.turn_first", [-math.inf, -math.inf]),
-    ("controller.gain_floor", 0.0),
+    ("controller.bound.bound_margin", 1.0),
+    ("controller.virtual_control.turn_first", [-math.inf, -math.inf]),
+    ("controller.virtual_control.gain_floor", 0.0),
 ]
 # The pursuit guidance of the earlier default (issue 10's runs were made with it), so that the
 # never-stop mechanisms are tested alone.
 PURSUIT = [
-    ("controller.guidance", "pursuit"),
-    ("controller.lookahead", 3.0),
-    ("controller.lookahead_final", 1.0),
-    ("controller.lookahead_tau", 5.0),
-    ("controller.lookahead_speed_gain", 0.0),
-    ("controller.surge_min", -math.inf),
-    ("controller.turn_first_bearing", "body"),
+    ("controller.guidance.along_track", False),
+    ("controller.guidance.lookahead", 3.0),
+    ("controller.guidance.lookahead_final", 1.0),
+    ("controller.guidance.lookahead_tau", 5.0),
+    ("controller.guidance.lookahead_speed_gain", 0.0),
+    ("controller.surge.surge_min", -math.inf),
+    ("controller.virtual_control.turn_first_bearing", "body"),
 ]
 # Facing away from the LOS target (yaw 2.66 rad, the target ~2.3 rad off the nose), 0.1 rad nose-up:
 # with the mechanisms off, pitching at theta_e with L_q = cos(phi_e) < 0 drives theta_e into its bound.
@@ -110,7 +111,7 @@ def test_turn_first_switches_in_while_the_target_is_behind_and_out_once_ahead(be
     cos_u = np.cos(los[:, 1]) * np.cos(los[:, 2])  # cos of the LOS angle off the nose (independent of L_u)
     cos_q = np.cos(los[:, 2])
     w = on["los_weight"]
-    c_off, c_on = load_scenario("paper").controller.params.turn_first  # the default's cosines
+    c_off, c_on = load_scenario("paper").controller.params.virtual_control.turn_first  # the default's cosines
     expected_u = np.clip((cos_u - c_off) / (c_on - c_off), 0.0, 1.0)
     expected_q = np.clip((cos_q - c_off) / (c_on - c_off), 0.0, 1.0)
     np.testing.assert_allclose(w[:, 0], expected_u, atol=1e-9)
@@ -173,16 +174,16 @@ def _state_at(t, eta0, nu):
     return (x, y, z, th, ps)
 
 
-def along_track_in_time(ref, eta0, nu, options, t0=3.0, L=0.6, L_rate=-0.05):
+def along_track_in_time(ref, eta0, nu, aim, mirror=1.0, t0=3.0, L=0.6, L_rate=-0.05):
     """dt -> along_track_point(...) at t0 + dt, the vehicle moved from eta0 by Eq. (4) at the constant nu
     (:func:`_state_at`) and the lookahead L + L' dt: the samples of a central difference in time.
-    ``options``: along_track_point's arguments after the lookahead rate (cap, slope, ...)."""
+    ``aim``, ``mirror``: along_track_point's parameters (an AlongTrack) and cross-track sense."""
 
     def at(dt):
         eta = _state_at(dt, eta0, nu) if dt > 0 else eta0
         if dt < 0:
             eta = _state_at(-dt, eta0, tuple(-x for x in nu))
-        return along_track_point(ref.sample(t0 + dt), eta, nu, L + L_rate * dt, L_rate, *options)
+        return along_track_point(ref.sample(t0 + dt), eta, nu, L + L_rate * dt, L_rate, aim, mirror)
 
     return at
 
@@ -207,7 +208,7 @@ def test_along_track_rates_match_finite_differences(cap, slope, capture, band, n
     eta0 = (1.6, 10.5, 10.5, 0.2, 0.7) if near else (3.0, 8.0, 12.0, 0.2, 0.7)
     nu = (1.1, -0.2, 0.15, 0.3, -0.4)
     h = 1e-3
-    at = along_track_in_time(ref, eta0, nu, (cap, slope, capture, *band))
+    at = along_track_in_time(ref, eta0, nu, AlongTrack(cap, slope, capture, *band))
     _, velocity0, _, gain0, drift0, _ = at(0.0)
     plus, minus = at(h), at(-h)
     s_rate_fd = (plus[2] - minus[2]) / (2 * h)
@@ -232,14 +233,14 @@ def test_along_track_zero_errors_mean_on_p_h_heading_along_the_path():
     ref, V, psi, theta = _reference_heading(7.0)
     eta = (ref.p[0], ref.p[1], ref.p[2], theta, psi)
     nu = (V, 0.0, 0.0, 0.0, 0.0)
-    target, velocity, s, gain, _, _ = along_track_point(ref, eta, nu, 0.8, 0.0, math.inf, 0.4)
+    target, velocity, s, gain, _, _ = along_track_point(ref, eta, nu, 0.8, 0.0, AlongTrack(math.inf, 0.4))
     assert s == pytest.approx(0.0, abs=1e-12)
     assert gain == pytest.approx(1.0, abs=1e-12)  # heading along t: L_s = 1
     (rho, theta_e, phi_e), _, _ = los_errors(eta, nu, target, velocity, -1.0)
     assert rho == pytest.approx(0.8, abs=1e-12) and abs(theta_e) < 1e-12 and abs(phi_e) < 1e-12
     # off the path by 1 m sideways: rho_e = sqrt(L^2 + 1) >= L, never 0
     side = (eta[0] - math.sin(psi), eta[1] + math.cos(psi), eta[2], theta, psi)
-    target, velocity, s, _, _, cross = along_track_point(ref, side, nu, 0.8, 0.0, math.inf, 0.0)
+    target, velocity, s, _, _, cross = along_track_point(ref, side, nu, 0.8, 0.0, AlongTrack(math.inf, 0.0))
     assert cross == pytest.approx(1.0, rel=1e-9)
     (rho, _, _), _, _ = los_errors(side, nu, target, velocity, -1.0)
     assert rho == pytest.approx(math.sqrt(0.8**2 + 1.0), rel=1e-9)
@@ -277,12 +278,12 @@ def test_capture_lookahead_moves_the_aim_point_across_the_path_far_from_it():
     side = (ref.p[0] - 4.0 * math.sin(psi), ref.p[1] + 4.0 * math.cos(psi), ref.p[2], 0.0, psi)
     nu = (V, 0.0, 0.0, 0.0, 0.0)
     for capture, expected in ((0.0, 4.0), (0.5, math.sqrt(0.25 + 15.75 * math.exp(-1.0)))):
-        target, _, s, _, _, cross = along_track_point(ref, side, nu, 4.0, 0.0, math.inf, 0.0, capture)
+        target, _, s, _, _, cross = along_track_point(ref, side, nu, 4.0, 0.0, AlongTrack(math.inf, 0.0, capture))
         assert cross == pytest.approx(4.0, rel=1e-9)
         ahead = sum((target[k] - ref.p[k]) * ref.dp[k] / V for k in range(3)) - s
         assert ahead == pytest.approx(expected, rel=1e-9)
     on = (ref.p[0], ref.p[1], ref.p[2], 0.0, psi)
-    target, _, s, _, _, _ = along_track_point(ref, on, nu, 1.2, 0.0, math.inf, 0.0, 0.5)
+    target, _, s, _, _, _ = along_track_point(ref, on, nu, 1.2, 0.0, AlongTrack(math.inf, 0.0, 0.5))
     ahead = sum((target[k] - ref.p[k]) * ref.dp[k] / V for k in range(3)) - s
     assert ahead == pytest.approx(1.2, rel=1e-9)
 
@@ -331,8 +332,10 @@ OVER_THE_TOP = [("initial.eta", [0.5, 10.0, 13.0, 1.1, 3.14159]), ("simulation.d
 
 
 def test_over_the_top_start_stalls_at_the_pitch_guard_with_body_cosines_and_lands_with_horizontal():
-    body = simulate(load_scenario("paper", OVER_THE_TOP + [("controller.turn_first_bearing", "body")]))
-    horizontal = simulate(load_scenario("paper", OVER_THE_TOP + [("controller.turn_first_bearing", "horizontal")]))
+    body = simulate(load_scenario("paper", OVER_THE_TOP + [("controller.virtual_control.turn_first_bearing", "body")]))
+    horizontal = simulate(
+        load_scenario("paper", OVER_THE_TOP + [("controller.virtual_control.turn_first_bearing", "horizontal")])
+    )
     t = body.time
     after = t >= 5.0
 
@@ -365,7 +368,9 @@ def test_cross_track_cap_leaves_the_paper_start_waiting_and_turns_far_starts_bac
     # the paper start (1.5 m ahead of p_h, ~0.7 m off the path) is inside the inner band: bit-for-bit the same run
     base = simulate(load_scenario("paper", [("simulation.duration", 6.0)]))
     off = simulate(
-        load_scenario("paper", [("simulation.duration", 6.0), ("controller.along_track_cap_band", [math.inf] * 2)])
+        load_scenario(
+            "paper", [("simulation.duration", 6.0), ("controller.guidance.along_track_cap_band", [math.inf] * 2)]
+        )
     )
     np.testing.assert_array_equal(base["eta"], off["eta"])
     # a start 4 m ahead and 5 m beside the path aims behind itself (cap 0 there): the aim point's along-track
@@ -379,7 +384,7 @@ def test_cross_track_cap_leaves_the_paper_start_waiting_and_turns_far_starts_bac
         psi,
     )
     nu = (0.0,) * 5
-    target, _, s, _, _, cross = along_track_point(ref, ahead, nu, 0.7, 0.0, 2.0, 0.0, 0.0, 0.5, 1.5)
+    target, _, s, _, _, cross = along_track_point(ref, ahead, nu, 0.7, 0.0, AlongTrack(2.0, 0.0, 0.0, 0.5, 1.5))
     assert cross > 1.5 and s > 2.0
     along = sum((target[k] - ref.p[k]) * ref.dp[k] / V for k in range(3))
     assert along == pytest.approx(0.7, rel=1e-9)

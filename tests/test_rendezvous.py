@@ -149,13 +149,13 @@ def _envelope_run(index, overrides):
     # of mode 18, the slope knee of mode 21 and the loop guards of mode 22, which came after the rendezvous floor and
     # change this start's approach and reversing by themselves
     off = [
-        ("controller.along_track_slope_knee", math.inf),
-        ("controller.turn_window_release", 0.0),
-        ("controller.gain_damping", [0.0, 0.0, 0.0]),
-        ("controller.reverse_ramp", math.inf),
-        ("controller.turn_window", [math.inf, math.inf]),
+        ("controller.guidance.along_track_slope_knee", math.inf),
+        ("controller.guidance.turn_window_release", 0.0),
+        ("controller.virtual_control.gain_damping", [0.0, 0.0, 0.0]),
+        ("controller.surge.reverse_ramp", math.inf),
+        ("controller.guidance.turn_window", [math.inf, math.inf]),
         ("controller.kappa_filter", [0.1, 0.1, 0.1]),
-        ("controller.turn_first", [0.2, 0.5]),
+        ("controller.virtual_control.turn_first", [0.2, 0.5]),
     ]
     sc = load_scenario("paper", ENVELOPE + off + overrides)
     runs = draw_runs(sc, 1, parse_draws(DRAWS), seed=7, start=index)
@@ -164,7 +164,7 @@ def _envelope_run(index, overrides):
 
 def test_rendezvous_floor_stops_the_envelope_start_from_reversing_after_tc():
     off = _envelope_run(80, [])
-    on = _envelope_run(80, [("controller.surge_rendezvous_band", [0.5, 1.5])])
+    on = _envelope_run(80, [("controller.surge.surge_rendezvous_band", [0.5, 1.5])])
     s_off, s_on = off.summary(), on.summary()
     assert s_off["reverse_fraction_after_tc"] > 0.05
     assert s_on["reverse_fraction_after_tc"] <= 0.01
@@ -183,7 +183,7 @@ def test_rendezvous_off_is_the_default_and_the_paper_run_is_unchanged_inside_the
     base = simulate(load_scenario("paper", [("simulation.duration", 6.0)]))
     # the paper start (1.5 m ahead of p_h, ~0.7 m off the path) stays within 1 m of it: ramp 1, the same run
     on = simulate(
-        load_scenario("paper", [("simulation.duration", 6.0), ("controller.surge_rendezvous_band", [1.0, 2.0])])
+        load_scenario("paper", [("simulation.duration", 6.0), ("controller.surge.surge_rendezvous_band", [1.0, 2.0])])
     )
     np.testing.assert_array_equal(base["eta"], on["eta"])
 
@@ -193,16 +193,17 @@ def test_rendezvous_band_needs_the_along_track_floor():
 
     with pytest.raises(ScenarioError, match="surge_rendezvous_band"):
         load_scenario(
-            "paper", [("controller.surge_rendezvous_band", [0.5, 1.5]), ("controller.surge_min_scale", math.inf)]
+            "paper",
+            [("controller.surge.surge_rendezvous_band", [0.5, 1.5]), ("controller.surge.surge_min_scale", math.inf)],
         )
     with pytest.raises(ScenarioError, match="surge_rendezvous_band"):
-        load_scenario("paper", [("controller.surge_rendezvous_band", [1.5, 0.5])])
+        load_scenario("paper", [("controller.surge.surge_rendezvous_band", [1.5, 0.5])])
 
 
 def test_engines_agree_with_the_rendezvous_floor_active():
     # the first second of the envelope start above: 5.3 m off the path and ahead of p_h, the floor acts
     sc = load_scenario(
-        "paper", ENVELOPE + [("simulation.duration", 1.0), ("controller.surge_rendezvous_band", [0.5, 1.5])]
+        "paper", ENVELOPE + [("simulation.duration", 1.0), ("controller.surge.surge_rendezvous_band", [0.5, 1.5])]
     )
     member = draw_runs(sc, 1, parse_draws(DRAWS), seed=7, start=80).member_scenario(sc, 0)
     compiled = simulate(member, engine="compiled")

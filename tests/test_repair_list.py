@@ -9,17 +9,18 @@ from __future__ import annotations
 
 from collections import Counter
 
-from auv_mujoco.repairs import NEW, REPAIRS
+from auv_mujoco.repairs import NEW, REPAIRS, controller_values
 from auv_mujoco.scenario import load_scenario
 
 
 def controller_table(name):
-    return load_scenario(name).to_dict()["controller"]
+    return controller_values(name)
 
 
 def test_every_departure_from_the_literal_reading_is_one_repair():
     default, literal = controller_table("paper"), controller_table("paper-literal")
-    departures = {key for key in default if default[key] != literal[key]}
+    # the names differ (paper, the alias of paper-v1, and paper-v0: docs/versions.md); every value is a repair's
+    departures = {key for key in default if key != "name" and default[key] != literal[key]}
     switched = Counter(key for rep in REPAIRS for key in rep.keys)
     assert departures - set(switched) == set()  # nothing the default changes goes unmeasured
     assert [key for key, n in switched.items() if n > 1] == []  # and no key is switched by two repairs

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from test_never_stop import along_track_in_time
 
-from auv_mujoco.controllers.guidance import along_track_point, reverse_mirror
+from auv_mujoco.controllers.guidance import AlongTrack, along_track_point, reverse_mirror
 from auv_mujoco.errors import ScenarioError
 from auv_mujoco.scenario import load_scenario
 from auv_mujoco.simulation import simulate
@@ -53,7 +53,7 @@ def test_the_aim_is_reflected_across_the_vehicles_line_along_the_tangent(c):
         ref = sc.reference.sample(t0)
         eta = tuple(np.asarray(ref.p) + rng.uniform(-3.0, 3.0, 3)) + (rng.uniform(-0.5, 0.5), rng.uniform(-3, 3))
         nu = tuple(rng.uniform(-1.0, 1.0, 5))
-        args = (ref, eta, nu, 0.6, 0.0, 2.0, 0.25, 0.5, 0.5, 1.5)
+        args = (ref, eta, nu, 0.6, 0.0, AlongTrack(2.0, 0.25, 0.5, 0.5, 1.5))
         straight = np.asarray(along_track_point(*args)[0])
         mirrored = np.asarray(along_track_point(*args, c)[0])
         cross = _perpendicular(ref, eta[:3])
@@ -72,7 +72,7 @@ def test_the_mirrored_targets_rate_matches_finite_differences(c, near):
     eta0 = (1.6, 10.5, 10.5, 0.2, 0.7) if near else (3.0, 8.0, 12.0, 0.2, 0.7)
     nu = (-0.6, -0.2, 0.15, 0.3, -0.4)  # backing up
     h = 1e-3
-    at = along_track_in_time(ref, eta0, nu, (2.0, 0.25, 0.5, 0.5, 1.5, c))
+    at = along_track_in_time(ref, eta0, nu, AlongTrack(2.0, 0.25, 0.5, 0.5, 1.5), c)
     velocity = at(0.0)[1]
     plus, minus = at(h), at(-h)
     for k in range(3):
@@ -93,9 +93,7 @@ def test_backing_up_with_the_nose_on_the_aim(c, grows):
     u, L, y, x, dt = -0.5, 0.6, 0.3, 1.0, 1e-3
     for _ in range(int(2.0 / dt)):
         ref = _Straight((0.0, 0.0, 0.0), (1e-9, 0.0, 0.0), (0.0, 0.0, 0.0))  # a vanishing speed fixes t = e_x
-        target = along_track_point(
-            ref, (x, y, 0.0, 0.0, 0.0), (u, 0.0, 0.0, 0.0, 0.0), L, 0.0, math.inf, 0.0, 0.0, 0.0, -1.0, c
-        )[0]
+        target = along_track_point(ref, (x, y, 0.0, 0.0, 0.0), (u, 0.0, 0.0, 0.0, 0.0), L, 0.0, AlongTrack(), c)[0]
         psi = math.atan2(target[1] - y, target[0] - x)
         x, y = x + dt * u * math.cos(psi), y + dt * u * math.sin(psi)
     if grows:
@@ -110,8 +108,8 @@ def test_backing_up_with_the_nose_on_the_aim(c, grows):
 AHEAD = [
     ("initial.eta", [2.616, 9.787, 10.381, 0.086, -0.317]),
     ("disturbance.phase", 23.9),
-    ("controller.lookahead", 0.2),
-    ("controller.lookahead_final", 0.2),
+    ("controller.guidance.lookahead", 0.2),
+    ("controller.guidance.lookahead_final", 0.2),
 ]
 
 
@@ -120,7 +118,7 @@ def ahead_runs():
     def run(extra):
         return simulate(load_scenario("paper", AHEAD + [("simulation.duration", 10.0)] + extra))
 
-    return run([]), run([("controller.reverse_los_band", 1.0)])
+    return run([]), run([("controller.guidance.reverse_los_band", 1.0)])
 
 
 def _cross_track(result):
@@ -145,9 +143,11 @@ def test_a_start_ahead_backs_up_closer_to_the_path_and_lands_sooner(ahead_runs):
 
 def test_the_mirror_needs_the_along_track_guidance():
     with pytest.raises(ScenarioError, match="reverse_los_band"):
-        load_scenario("paper", [("controller.guidance", "pursuit"), ("controller.reverse_los_band", 1.0)])
+        load_scenario(
+            "paper", [("controller.guidance.along_track", False), ("controller.guidance.reverse_los_band", 1.0)]
+        )
 
 
 def test_the_default_and_the_literal_reading_leave_it_off():
     for name in ("paper", "paper-literal"):
-        assert math.isinf(load_scenario(name).controller.params.reverse_los_band)
+        assert math.isinf(load_scenario(name).controller.params.guidance.reverse_los_band)

@@ -68,8 +68,8 @@ def test_out_of_range_names_field_value_and_range(override, field, shown, allowe
 
 def test_inf_is_accepted_where_it_is_the_default():
     # alpha_limits defaults to inf ("no limit", the paper's reading); inf stays a valid value there
-    sc = load_scenario("paper", ["controller.alpha_limits=[inf, 3, 3]"])
-    assert sc.controller.params.alpha_limits == (math.inf, 3.0, 3.0)
+    sc = load_scenario("paper", ["controller.virtual_control.alpha_limits=[inf, 3, 3]"])
+    assert sc.controller.params.virtual_control.alpha_limits == (math.inf, 3.0, 3.0)
 
 
 def test_jbar_must_exceed_j_over_one_minus_mu0(paper):
@@ -88,7 +88,7 @@ WRONG_TYPE = [
     ("simulation.seed=-1", "simulation.seed"),
     ("actuators.limits=[200, 240]", "actuators.limits"),
     ('actuators.limits=[200, "a", 240]', "actuators.limits"),
-    ('controller.transform="sym"', "controller.transform"),
+    ('controller.bound.transform="sym"', "controller.bound.transform"),
     ('uncertainty.mode="gaussian"', "uncertainty.mode"),
     ("reference.x.terms=[[1.0, 2.0]]", "reference.x.terms[0]"),
 ]
@@ -108,7 +108,7 @@ def test_section_of_wrong_type_in_a_file(tmp_path):
 
 
 def test_choice_error_lists_the_choices():
-    err = bad(['controller.release="gradual"'])
+    err = bad(['controller.bound.release="gradual"'])
     assert "'instant'" in err.allowed and "'decay'" in err.allowed
 
 
@@ -172,16 +172,16 @@ def test_extends_cycle_is_bad_input(tmp_path):
 
 def test_overrides_set_values_and_scalar_broadcasts():
     sc = load_scenario(
-        "paper", ["controller.Tc=2", "actuators.limits=150", 'controller.release="decay"', ("simulation.seed", 9)]
+        "paper", ["controller.Tc=2", "actuators.limits=150", 'controller.bound.release="decay"', ("simulation.seed", 9)]
     )
     assert sc.controller.params.Tc == 2.0
     assert sc.actuators.limits == (150.0, 150.0, 150.0)
-    assert sc.controller.params.release == "decay" and sc.simulation.seed == 9
+    assert sc.controller.params.bound.release == "decay" and sc.simulation.seed == 9
 
 
 def test_bare_word_override_is_a_string():
-    sc = load_scenario("paper", ["controller.release=decay"])
-    assert sc.controller.params.release == "decay"
+    sc = load_scenario("paper", ["controller.bound.release=decay"])
+    assert sc.controller.params.bound.release == "decay"
 
 
 @pytest.mark.parametrize("item", ["controller.Tc", "Tc=2", "controller..Tc=2"])
@@ -204,7 +204,10 @@ def test_embedded_scenarios_are_valid_and_related(paper):
     random = load_scenario("paper-random")
     literal = load_scenario("paper-literal")
     assert random.uncertainty.mode == "random" and random.uncertainty.delta == 1.0  # Section V's 2nd study
-    assert literal.controller.params.transform == "literal" and literal.controller.params.los_sign == "paper"
+    assert (
+        literal.controller.params.bound.transform == "literal"
+        and literal.controller.params.guidance.los_sign == "paper"
+    )
     assert random.vehicle == paper.vehicle and literal.reference == paper.reference
     # Section V: 40 s, 1 ms (NOTES 14), theta(0) = 0
     assert paper.simulation.n_steps + 1 == 40001

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from test_never_stop import along_track_in_time
 
-from auv_mujoco.controllers.guidance import along_track_point
+from auv_mujoco.controllers.guidance import AlongTrack, along_track_point
 from auv_mujoco.scenario import load_scenario
 from auv_mujoco.simulation import simulate
 
@@ -44,7 +44,7 @@ def test_lookahead_follows_its_closed_form_on_either_side_of_the_knee(depth):
     ref = load_scenario("paper").reference.sample(3.0)
     eta = (1.6, 10.5, depth, 0.2, 0.7)
     h = vertical_offset(ref, eta)
-    target = along_track_point(ref, eta, NU, L0, 0.0, math.inf, C, 0.0, 0.0, -1.0, 1.0, KNEE, FAR)[0]
+    target = along_track_point(ref, eta, NU, L0, 0.0, AlongTrack(math.inf, C, 0.0, 0.0, -1.0, KNEE, FAR))[0]
     if abs(h) <= KNEE:
         expected = math.sqrt(L0**2 + C**2 * h**2)
     else:
@@ -63,8 +63,8 @@ def test_within_the_knee_the_guidance_is_the_plain_lengthening_bit_for_bit():
         nu = tuple(float(x) for x in rng.uniform(-1, 1, 5))
         if abs(vertical_offset(ref, eta)) > KNEE:
             continue
-        plain = along_track_point(ref, eta, nu, L0, 0.1, 2.0, C, 0.5, 0.5, 1.5)
-        knee = along_track_point(ref, eta, nu, L0, 0.1, 2.0, C, 0.5, 0.5, 1.5, 1.0, KNEE, FAR)
+        plain = along_track_point(ref, eta, nu, L0, 0.1, AlongTrack(2.0, C, 0.5, 0.5, 1.5))
+        knee = along_track_point(ref, eta, nu, L0, 0.1, AlongTrack(2.0, C, 0.5, 0.5, 1.5, KNEE, FAR), 1.0)
         assert plain == knee
         checked += 1
     assert checked > 40
@@ -75,7 +75,7 @@ def test_target_rate_matches_central_differences_on_either_side_of_the_knee(dept
     ref = load_scenario("paper").reference
     eta0 = (1.6, 10.5, depth, 0.2, 0.7)
     assert abs(abs(vertical_offset(ref.sample(3.0), eta0)) - KNEE) > 0.05  # not astride the knee
-    at = along_track_in_time(ref, eta0, NU, (math.inf, C, 0.0, 0.0, -1.0, 1.0, KNEE, FAR))
+    at = along_track_in_time(ref, eta0, NU, AlongTrack(math.inf, C, 0.0, 0.0, -1.0, KNEE, FAR))
     h = 1e-4
     velocity0 = at(0.0)[1]
     plus, minus = at(h), at(-h)
@@ -90,10 +90,14 @@ def test_lookahead_is_continuous_across_the_knee_and_shorter_beyond_it():
         eta = (1.6, 10.5, float(depth), 0.2, 0.7)
         values.append(
             effective_lookahead(
-                ref, eta, along_track_point(ref, eta, NU, L0, 0.0, math.inf, C, 0.0, 0.0, -1.0, 1.0, KNEE, FAR)[0]
+                ref,
+                eta,
+                along_track_point(ref, eta, NU, L0, 0.0, AlongTrack(math.inf, C, 0.0, 0.0, -1.0, KNEE, FAR))[0],
             )
         )
-        plain.append(effective_lookahead(ref, eta, along_track_point(ref, eta, NU, L0, 0.0, math.inf, C)[0]))
+        plain.append(
+            effective_lookahead(ref, eta, along_track_point(ref, eta, NU, L0, 0.0, AlongTrack(math.inf, C))[0])
+        )
     values, plain = np.array(values), np.array(plain)
     # steps of 2.5 mm in depth: no jump larger than the plain lengthening's own slope allows (c^2 |h| / L_eff <= c)
     assert np.max(np.abs(np.diff(values))) <= C * 2.5e-3 * 1.01
@@ -119,7 +123,7 @@ def _distance(result):
 
 
 def test_a_start_far_above_the_path_lands_sooner_with_the_knee():
-    without = simulate(load_scenario("paper", ABOVE + [("controller.along_track_slope_knee", math.inf)]))
+    without = simulate(load_scenario("paper", ABOVE + [("controller.guidance.along_track_slope_knee", math.inf)]))
     with_knee = simulate(load_scenario("paper", ABOVE))
     t = with_knee.time
     late = t >= 10.0
@@ -134,7 +138,9 @@ def test_a_start_far_above_the_path_lands_sooner_with_the_knee():
 def test_the_paper_run_never_reaches_the_knee_and_is_the_same_run():
     base = load_scenario("paper", [("simulation.duration", 10.0)])
     off = simulate(
-        load_scenario("paper", [("simulation.duration", 10.0), ("controller.along_track_slope_knee", math.inf)])
+        load_scenario(
+            "paper", [("simulation.duration", 10.0), ("controller.guidance.along_track_slope_knee", math.inf)]
+        )
     )
     on = simulate(base)
     assert np.array_equal(off.log, on.log)

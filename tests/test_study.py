@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from auv_mujoco import cli, study
+from auv_mujoco.params import flat_table
 from auv_mujoco.results import Results
 from auv_mujoco.scenario import load_scenario
 from auv_mujoco.simulation import simulate
@@ -72,10 +73,10 @@ def test_study_reads_the_scenarios_as_they_are():
         assert fb == rnd
     # the reading pair: paper-random's uncertainty, paper-literal's controller, three readings
     reading = study.run_scenario(BY_NAME["random-reading"]).to_dict()
-    literal = load_scenario("paper-literal").to_dict()["controller"]
+    literal = flat_table(load_scenario("paper-literal").to_dict()["controller"])
     assert reading["uncertainty"] == load_scenario("paper-random").to_dict()["uncertainty"]
-    changed = {k for k in literal if reading["controller"][k] != literal[k]}
-    assert changed <= {"transform", "bound_rate", "release"}
+    changed = {k for k in literal if flat_table(reading["controller"])[k] != literal[k]}
+    assert changed <= {"bound.transform", "bound.bound_rate", "bound.release"}
 
 
 def test_matched_trigger_table_follows_the_scenario():

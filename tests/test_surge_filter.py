@@ -30,10 +30,10 @@ SLIDING = [
     ("simulation.duration", 16.0),
     # the turn-first cosines before mode 18, with which this start turns in place just before T_c; mode 18's
     # narrower turn-first changes its approach by itself
-    ("controller.turn_first", [0.2, 0.5]),
+    ("controller.virtual_control.turn_first", [0.2, 0.5]),
     # and the lookahead base before mode 20, which also changes how it approaches
-    ("controller.lookahead", 0.2),
-    ("controller.lookahead_final", 0.2),
+    ("controller.guidance.lookahead", 0.2),
+    ("controller.guidance.lookahead_final", 0.2),
 ]
 TABLE_3 = [("controller.kappa_filter", [0.1, 0.1, 0.1])]
 

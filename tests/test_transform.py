@@ -188,13 +188,13 @@ def test_scaled_initial_bound(repaired):
 
     sc = repaired
     p = sc.controller.params
-    assert p.bound_init == "scaled"
+    assert p.bound.bound_init == "scaled"
     ctrl = PaperController(p, sc)
     out = ctrl.compute(0.0, sc.initial.eta, sc.initial.nu, sc.reference.sample(0.0), (False,) * 3)
     names = PaperController.DIAGNOSTICS
     delta, bound = out.diagnostics[names.index("delta")], out.diagnostics[names.index("bound")]
     for i in range(3):
-        expect = max(p.bound_init_ratio * abs(delta[i]), 2 * p.lambda4[i] * p.rho_inf[i])
+        expect = max(p.bound.bound_init_ratio * abs(delta[i]), 2 * p.lambda4[i] * p.rho_inf[i])
         assert math.isclose(bound[i], expect, rel_tol=1e-12)
         assert abs(delta[i]) < bound[i]  # starts inside, as the ratio > 1 promises
 
@@ -219,7 +219,7 @@ def test_scaled_initial_bound_literal_reading():
     from auv_mujoco.controllers.paper import PaperController
     from auv_mujoco.scenario import load_scenario
 
-    sc = load_scenario("paper-literal", ['controller.bound_init="scaled"'])
+    sc = load_scenario("paper-literal", ['controller.bound.bound_init="scaled"'])
     p = sc.controller.params
     ctrl = PaperController(p, sc)
     out = ctrl.compute(0.0, sc.initial.eta, sc.initial.nu, sc.reference.sample(0.0), (False,) * 3)
@@ -228,5 +228,5 @@ def test_scaled_initial_bound_literal_reading():
     assert delta[1] < 0  # the case in question: a negative initial error under the one-sided bound
     for i in range(3):
         # |varpi(0)|, whichever side the one-sided bound is on
-        expect = max(p.bound_init_ratio * abs(delta[i]), 2 * p.lambda4[i] * p.rho_inf[i])
+        expect = max(p.bound.bound_init_ratio * abs(delta[i]), 2 * p.lambda4[i] * p.rho_inf[i])
         assert math.isclose(abs(bound[i]), expect, rel_tol=1e-12), (i, bound[i], expect)

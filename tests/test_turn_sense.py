@@ -1,4 +1,4 @@
-"""Turn sense with state (controller.turn_window, docs/diagnosis.md mode 14).
+"""Turn sense with state (controller.guidance.turn_window, docs/diagnosis.md mode 14).
 
 The branch rule is checked against hand-computed cases and against a
 brute-force search over the branches written here; continuity of the
@@ -126,8 +126,8 @@ def _excess(summary):
 
 @pytest.fixture(scope="module")
 def ahead_runs():
-    off = simulate(load_scenario("paper", AHEAD + [("controller.turn_window", [math.inf, math.inf])]))
-    on = simulate(load_scenario("paper", AHEAD + [("controller.turn_window", [1.2, 2.1])]))
+    off = simulate(load_scenario("paper", AHEAD + [("controller.guidance.turn_window", [math.inf, math.inf])]))
+    on = simulate(load_scenario("paper", AHEAD + [("controller.guidance.turn_window", [1.2, 2.1])]))
     return off.summary(), on.summary()
 
 
@@ -141,6 +141,6 @@ def test_start_ahead_loops_with_the_option_off_and_not_with_it_on(ahead_runs):
 
 
 def test_turn_window_is_inactive_on_the_paper_scenario():
-    off = simulate(load_scenario("paper", [("controller.turn_window", [math.inf, math.inf])]))
-    on = simulate(load_scenario("paper", [("controller.turn_window", [1.2, 2.1])]))
+    off = simulate(load_scenario("paper", [("controller.guidance.turn_window", [math.inf, math.inf])]))
+    on = simulate(load_scenario("paper", [("controller.guidance.turn_window", [1.2, 2.1])]))
     assert np.array_equal(off.log, on.log)

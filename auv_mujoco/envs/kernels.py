@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from ..controllers.guidance import along_track_point, target_point
+from ..controllers.guidance import AlongTrack, along_track_point, target_point
 from ..controllers.los import los_errors
 from ..controllers.performance import transient
 from ..jit import compiled
@@ -41,9 +41,8 @@ def guidance_errors(
     L, L_rate = table_row[9], table_row[10]
     s_along = 0.0
     if along_track:
-        target, velocity, s_along, _, _, _ = along_track_point(
-            ref, eta, nu, L, L_rate, cap, slope, capture, cap_inner, cap_outer, 1.0, knee, far
-        )
+        aim = AlongTrack(cap, slope, capture, cap_inner, cap_outer, knee, far)
+        target, velocity, s_along, _, _, _ = along_track_point(ref, eta, nu, L, L_rate, aim)
     else:
         target, velocity, _ = target_point(ref, L, L_rate)
     los, _, _ = los_errors(eta, nu, target, velocity, sign)

@@ -112,11 +112,19 @@ def reward_params(table) -> RewardParams:
 
 
 def _controller_param(scenario, name):
-    """A guidance / bound parameter of the scenario's controller, or the paper's default."""
+    """A guidance / bound parameter of the scenario's controller (``name`` dotted into its nested
+    tables: ``guidance.rho_d``), or the paper's default."""
     from ..controllers.paper import PaperParams
 
-    value = getattr(scenario.controller.params, name, None)
-    return getattr(PaperParams(), name) if value is None else value
+    value = scenario.controller.params
+    for part in name.split("."):
+        value = getattr(value, part, None)
+    if value is not None:
+        return value
+    value = PaperParams()
+    for part in name.split("."):
+        value = getattr(value, part)
+    return value
 
 
 class Observer:
@@ -129,29 +137,29 @@ class Observer:
         sim = scenario.simulation
         self.dt = sim.dt
         self.n_steps = sim.n_steps
-        self.sign = 1.0 if _controller_param(scenario, "los_sign") == "paper" else -1.0
-        self.range_lookahead = _controller_param(scenario, "range_reference") == "lookahead"
-        self.rho_d = float(_controller_param(scenario, "rho_d"))
-        self.symmetric = _controller_param(scenario, "transform") == "symmetric"
-        self.scaled = _controller_param(scenario, "bound_init") == "scaled"
-        self.ratio = float(_controller_param(scenario, "bound_init_ratio"))
+        self.sign = 1.0 if _controller_param(scenario, "guidance.los_sign") == "paper" else -1.0
+        self.range_lookahead = _controller_param(scenario, "guidance.range_reference") == "lookahead"
+        self.rho_d = float(_controller_param(scenario, "guidance.rho_d"))
+        self.symmetric = _controller_param(scenario, "bound.transform") == "symmetric"
+        self.scaled = _controller_param(scenario, "bound.bound_init") == "scaled"
+        self.ratio = float(_controller_param(scenario, "bound.bound_init_ratio"))
         self.lambda1 = tuple(_controller_param(scenario, "lambda1"))
         self.lambda2 = tuple(_controller_param(scenario, "lambda2"))
         self.lambda3 = tuple(_controller_param(scenario, "lambda3"))
         self.lambda4 = tuple(_controller_param(scenario, "lambda4"))
         self.rho_inf = tuple(_controller_param(scenario, "rho_inf"))
         look = (
-            _controller_param(scenario, "lookahead"),
-            _controller_param(scenario, "lookahead_final"),
-            _controller_param(scenario, "lookahead_tau"),
+            _controller_param(scenario, "guidance.lookahead"),
+            _controller_param(scenario, "guidance.lookahead_final"),
+            _controller_param(scenario, "guidance.lookahead_tau"),
         )
-        self.along_track = _controller_param(scenario, "guidance") == "along-track"
-        self.along_track_cap = float(_controller_param(scenario, "along_track_cap"))
-        self.along_track_slope = float(_controller_param(scenario, "along_track_slope"))
-        self.capture_lookahead_min = float(_controller_param(scenario, "capture_lookahead_min"))
-        self.slope_knee = float(_controller_param(scenario, "along_track_slope_knee"))
-        self.slope_far = float(_controller_param(scenario, "along_track_slope_far"))
-        inner, outer = _controller_param(scenario, "along_track_cap_band")
+        self.along_track = bool(_controller_param(scenario, "guidance.along_track"))
+        self.along_track_cap = float(_controller_param(scenario, "guidance.along_track_cap"))
+        self.along_track_slope = float(_controller_param(scenario, "guidance.along_track_slope"))
+        self.capture_lookahead_min = float(_controller_param(scenario, "guidance.capture_lookahead_min"))
+        self.slope_knee = float(_controller_param(scenario, "guidance.along_track_slope_knee"))
+        self.slope_far = float(_controller_param(scenario, "guidance.along_track_slope_far"))
+        inner, outer = _controller_param(scenario, "guidance.along_track_cap_band")
         # the controller's "off" spelling of the cap's ramp (controllers/paper.py, paper_kernel)
         self.cap_band = (float(inner), float(outer)) if math.isfinite(outer) else (0.0, -1.0)
         # per sample k: p_h, p_h', p_h'' (9) and L(t_k), L'(t_k): the scalar blocks, once

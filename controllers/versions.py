@@ -1,0 +1,34 @@
+"""The paper's controller as registered versions (docs/versions.md).
+
+A behaviour change of the paper's controller is a new version, not one more
+switch: each version is :class:`~.paper.PaperController` with its own default
+set of the same parameters (``controllers/paper.py``), registered under its
+own name (entry points ``paper-v0``, ``paper-v1``, ...).  ``paper`` is the
+alias of the current default, :data:`DEFAULT`, so that ``name = "paper"``
+keeps meaning the controller this project recommends.
+"""
+
+from __future__ import annotations
+
+from .paper import PaperController, PaperV0Params, PaperV1Params
+
+
+class PaperV0Controller(PaperController):
+    """``paper-v0``: the controller as printed (models/paper-literal.toml); it fails its own scenario."""
+
+    Params = PaperV0Params
+    NAME = "paper-v0"
+    VERSION_OF = None
+
+
+class PaperV1Controller(PaperController):
+    """``paper-v1``: the repaired controller (models/paper.toml), the default."""
+
+    Params = PaperV1Params
+    NAME = "paper-v1"
+    VERSION_OF = "paper-v0"  # the same keys, other defaults (docs/versions.md)
+
+
+VERSIONS = {"paper-v0": PaperV0Controller, "paper-v1": PaperV1Controller}
+DEFAULT = "paper-v1"
+"""The version that ``paper`` names."""
