@@ -1,16 +1,21 @@
 """The paper's controller: Fig. 2 wired from its blocks (Section III).
 
-    p_h ─> target_point ─> los_errors ─> delta ─> bound (23) ─> transform (24)
-                                                     ^ judgment: v_e while saturated
-           ─> virtual_control (36) ─> dsc_filter (38)-(40) ─> hinf_law (47) ─> command
+    p_h ─> guidance_block: target_point / along_track_point ─> los_errors (10)-(16) ─> delta
+        ─> bound_block: bound (23) (judgment: W while saturated) ─> transform (24)
+        ─> virtual_control_block (36) ─> surge_block (alpha_u's lower limit)
+        ─> dsc_filter (38)-(40) ─> hinf_law (47) ─> command
 
 The trigger (48)-(51) and the saturation (6) follow in the closed loop.
 :func:`paper_control` is the compiled block diagram for one sample (what
-the compiled loop ``auv_mujoco.kernel`` runs); :class:`PaperController` puts
-it behind the :class:`~.base.Controller` interface for the Python loop.
-Every reading the paper leaves open (NOTES.md) and every repair
-(``docs/diagnosis.md``) is a parameter below; their defaults are the
-paper's reading, and ``models/paper.toml`` selects the repaired set.
+the compiled loop ``auv_mujoco.kernel`` runs), one compiled function per
+block; :class:`PaperController` puts it behind the
+:class:`~.base.Controller` interface for the Python loop.  Every reading the
+paper leaves open (NOTES.md) and every repair (``docs/diagnosis.md``) is a
+parameter, in one nested table per block (:class:`GuidanceParams`,
+:class:`BoundParams`, :class:`VirtualControlParams`, :class:`SurgeParams`);
+the registered versions are default sets of them (``controllers/versions.py``,
+``docs/versions.md``): ``paper-v0`` the paper's reading, ``paper-v1`` the
+repaired set.
 """
 
 from __future__ import annotations
