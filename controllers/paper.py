@@ -828,13 +828,13 @@ def initialise(pb, cs, delta):
 def guidance_block(pg, cs, t, eta, nu, reference, first):
     """Guidance: the LOS target p_t, the errors (10)-(16) and the controlled errors delta.
 
-        p_t = p_h + L t                      (pursuit; L = 0 is the paper's p_h)
-        p_t = p_h + (min(s, cap) + L) t      (along-track; docs/diagnosis.md, modes 10-13, 19-21)
-        rho_e, theta_e, phi_e, L_v, Phi_v    (10)-(16), e = R^T (p - p_t) or R^T (p_t - p) (mode 1)
+        p_t = p_h + L t                      (pursuit; L = 0 is the paper's p_h; lookahead point, mode 5)
+        p_t = p_h + (min(s, cap) + L) t      (along-track; docs/diagnosis.md, modes 10, 12, 13, 19, 21)
+        rho_e, theta_e, phi_e, L_v, Phi_v    (10)-(16), e = R^T (p - p_t) or R^T (p_t - p) (mode 4)
         delta = (rho_e - rho_d, theta_e, phi_e), or (s, theta_e, phi_e) along-track
 
-    with L(t) shrinking (mode 4), speed-scheduled (mode 5), and phi_e on the branch
-    that keeps the heading within its window (turn sense, modes 14 and 22).
+    with L speed-scheduled (modes 10 and 20), and phi_e on the branch that keeps
+    the heading within its window (turn sense, modes 14 and 22).
     Returns ``(p_t, (rho_e, theta_e, phi_e), delta, L_v, Phi_v, s, |e_perp|, cos_nose)``;
     cos_nose is the cosine of the LOS off the body x-axis (turn-first's), before along-track replaces L_u.
     """
@@ -876,13 +876,16 @@ def guidance_block(pg, cs, t, eta, nu, reference, first):
 def bound_block(pb, cs, i, t, delta, velocity, saturated, first, filtered):
     """Bound: the performance function (23) with the judgment mechanism, and the transform (24).
 
-        varpi  = (1 - lambda1 t/T)^(1/lambda2) ... + lambda4 rho_inf + W     (23), transient(t)
-        W      = kappa_c1 (exp(kappa_c2 |v_e|) - 1) while saturated           (judgment, NOTES 9)
-        xi     = varpi delta / (varpi - |delta|)  (or (24) as printed)        (24), NOTES 8
+        varpi = (s0 + lambda1) / (exp(lambda2 t + lambda3) - 1) + lambda4 rho_inf + W   (23)
+        W     = kappa_c1 (exp(kappa_c2 |v_e|) - 1) while saturated, else 0           (judgment, NOTES 9)
+        xi    = varpi delta / (varpi - |delta|),  Gamma = 1 / (varpi - |delta|)^2     (24), (30), NOTES 8
 
-    W decays after saturation (``release = 'decay'``, mode 2), is lifted so that
-    |delta| <= m varpi (margin guard, mode 8); varpi' is the backward difference
-    of varpi or the exact rate of its transient part (NOTES 10, mode 3).
+    (s0 = 1, or sign(delta(0)) and varpi - delta for the transform as printed),
+
+    W decays after saturation (``release = 'decay'``, mode 3), is lifted so that
+    |delta| <= m varpi (margin guard, mode 9); varpi' is the backward difference
+    of varpi or the exact rate of its transient part (NOTES 10, mode 2); lambda3
+    is Table 3's or scaled so that varpi(0) = ratio |delta(0)| (mode 1, :func:`initialise`).
     Returns ``(code, W, varpi, varpi', xi, Gamma, s)``; code is OK, NONFINITE + 1
     (a non-finite bound) or TRANSFORM_SINGULAR (the error reached the bound).
     """
@@ -918,7 +921,7 @@ def bound_block(pb, cs, i, t, delta, velocity, saturated, first, filtered):
 
 @compiled_inline
 def turn_first_weights(pv, eta, target, cos_nose, cos_pitch):
-    """The weights of the LOS law in surge and pitch (turn first, docs/diagnosis.md, modes 9, 13 and 18).
+    """The weights of the LOS law in surge and pitch (turn first, docs/diagnosis.md, modes 8, 13 and 18).
 
         w = clip((c - c_off) / (c_on - c_off), 0, 1),  c = cos(theta_e) cos(phi_e) (surge), cos(phi_e) (pitch)
 
@@ -940,10 +943,10 @@ def turn_first_weights(pv, eta, target, cos_nose, cos_pitch):
 def virtual_control_block(pv, kt, i, eta, delta, bound, bound_rate, xi, gamma, s, L, Phi, weight):
     """Virtual control (36), alpha = L^-1 [-Phi + varpi^-2 (delta s varpi' - Gamma^-1 (k(xi) + ell xi))].
 
-    L_v floored (gain floor, mode 9) or damped (mode 22), alpha clipped to its
-    limits (``alpha_limits``), blended with the turn-first command
-    (u: turn_speed, q: -g theta; modes 9 and 18), and alpha_q kept inside the
-    pitch guard (Assumption 4, mode 7).  Returns ``(code, alpha)``: OK,
+    L_v floored (gain floor: L_v = 0 never stops a run) or damped (mode 22),
+    alpha clipped to its limits (``alpha_limits``, mode 6), blended with the
+    turn-first command (u: turn_speed, q: -g theta; modes 8 and 18), and
+    alpha_q kept inside the pitch guard (Assumption 4, mode 7).  Returns ``(code, alpha)``: OK,
     LOS_GAIN_ZERO or NONFINITE + 2 (a non-finite transform).
     """
     L_used = gain_floor(L, pv.gain_floor) if pv.gain_floor > 0.0 else L
@@ -967,9 +970,9 @@ def surge_block(ps, pv, alpha, t, eta, reference, target, s_along, cross, rho, w
     """Surge: alpha_u >= the lower limit, soft (softplus of width ``surge_min_width``) or hard.
 
         lower = surge_min clip(s / scale, 0, 1)                 waiting for p_h ahead of it (mode 10)
-              x clip((outer - |e_perp|) / (outer - inner), 0, 1) only near the path (mode 11)
-              -> |p_h'| rho_e / a off the path                 rendezvous (mode 20)
-              + k max(|e_perp| - band, 0)                      approach the path (mode 11)
+              x clip((outer - |e_perp|) / (outer - inner), 0, 1) only near the path (mode 13)
+              -> |p_h'| rho_e / a off the path                 rendezvous (mode 15, off)
+              + k max(|e_perp| - band, 0)                      approach the path (modes 12, 15, off)
               -> surge_creep |p_h'| over [T_c - ramp, T_c]      reversing only in the capture (mode 16)
 
     Returns alpha_u unchanged where no limit is set (the paper's).
