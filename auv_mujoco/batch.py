@@ -397,7 +397,7 @@ class BatchRecorder:
             float(controller.get("Tc", 5.0)),
             scenario.metrics.settle_band,
             runs.eta0,
-            controller.get("transform") == "literal",
+            controller.get("bound", {}).get("transform") == "literal",
             layout,
             scenario.metrics.distance_band,
         )
