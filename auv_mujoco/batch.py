@@ -443,19 +443,20 @@ def simulate_batch(
     chosen = compiled_loop(scenario, plant_cls, controller, trigger) if engine == "compiled" else None
     # N runs in one call on the analytic 5-DOF plant; MuJoCo (one mjData) and REMUS 100 (one 15-state run)
     # step one run at a time, each the single run's loop
-    if chosen is None or chosen[0] != "analytic-5dof":
+    if chosen is None or chosen.loop != "analytic-5dof":
         return _batch_members(scenario, runs, log_every, progress, engine)
-    _, controller_spec, trigger_spec = chosen
-    module = loop_for(controller, controller_spec, trigger_spec, scenario)
+    controller_spec, trigger_spec = chosen.controller, chosen.trigger
+    module = loop_for(controller, chosen, scenario)
 
     N = runs.n
     sim = scenario.simulation
     dt, n = sim.dt, sim.n_steps
-    lk = module.loop_kernel(scenario, controller_spec, trigger_spec)
+    lk = module.loop_kernel(scenario, controller_spec, trigger_spec, plant=chosen.plant.params)
     layout = column_layout(controller.DIAGNOSTICS)
     scenario_dict = scenario.to_dict()
     recorder = BatchRecorder(scenario, runs, layout, log_every)
-    state = AnalyticStage(module, lk, controller_spec, trigger_spec, runs.eta0, runs.nu0, runs.phase.astype(float))
+    phases = runs.phase.astype(float)
+    state = AnalyticStage(module, lk, controller_spec, trigger_spec, runs.eta0, runs.nu0, phases, chosen.plant)
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, [int(s) for s in runs.seed])
     wall = drive(state, uncertainty, n + 1, recorder, WINDOW, progress)
     done = state.done(n + 1)

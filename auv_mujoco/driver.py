@@ -66,9 +66,10 @@ class Stage:
 class AnalyticStage(Stage):
     """The analytic 5-DOF plant (``kernel.run_chunk``): N runs per call."""
 
-    def __init__(self, module, lk, controller_spec, trigger_spec, eta0, nu0, phases):
+    def __init__(self, module, lk, controller_spec, trigger_spec, eta0, nu0, phases, plant_spec=None):
         self.lk = lk
-        self.state = module.LoopState(controller_spec, trigger_spec, eta0, nu0, phases)
+        reason = {} if plant_spec is None else {"plant_reason": plant_spec.failure_reason}
+        self.state = module.LoopState(controller_spec, trigger_spec, eta0, nu0, phases, **reason)
         self.status = self.state.status
 
     def run(self, k0, k1, deltas, rows):
@@ -204,8 +205,9 @@ class RemusStage(Stage):
         return {"time": k * dt, "channel": "uqr"[channel], "reason": self.reason(code)}
 
 
-def single_run_stage(loop, scenario, module, controller_spec, trigger_spec, plant=None) -> Stage:
-    """The stage ``loop`` (``Plant.LOOPS``) set up for the scenario's own run."""
+def single_run_stage(chosen, scenario, module, plant=None) -> Stage:
+    """The stage of ``chosen`` (``simulation.CompiledRun``) set up for the scenario's own run."""
+    loop, controller_spec, trigger_spec = chosen.loop, chosen.controller, chosen.trigger
     if loop == "remus100-analytic":
         from .plants import ode
 
@@ -215,13 +217,13 @@ def single_run_stage(loop, scenario, module, controller_spec, trigger_spec, plan
         )
         lk = module.loop_kernel(scenario, controller_spec, trigger_spec, plant=ode.plant_kernel(paper))
         return RemusStage(module, lk, controller_spec, trigger_spec, scenario)
-    lk = module.loop_kernel(scenario, controller_spec, trigger_spec)
     if loop == "mujoco-5dof":
+        lk = module.loop_kernel(scenario, controller_spec, trigger_spec)
         return MujocoStage(module, lk, controller_spec, trigger_spec, scenario, plant)
+    lk = module.loop_kernel(scenario, controller_spec, trigger_spec, plant=chosen.plant.params)
     initial = scenario.initial
-    return AnalyticStage(
-        module, lk, controller_spec, trigger_spec, [initial.eta], [initial.nu], [float(scenario.disturbance.phase)]
-    )
+    eta0, nu0, phases = [initial.eta], [initial.nu], [float(scenario.disturbance.phase)]
+    return AnalyticStage(module, lk, controller_spec, trigger_spec, eta0, nu0, phases, chosen.plant)
 
 
 class FullLog:
@@ -254,11 +256,12 @@ def drive(stage: Stage, uncertainty, n_samples: int, recorder, window: int, prog
     return _time.perf_counter() - start
 
 
-def run_single(loop, scenario, module, controller, controller_spec, trigger_spec, plant=None, progress=None):
-    """One run of ``scenario`` on the compiled loop ``module``'s plant stage ``loop``: its full log."""
+def run_single(chosen, scenario, module, controller, plant=None, progress=None):
+    """One run of ``scenario`` on the compiled loop ``module`` as ``chosen`` (``simulation.CompiledRun``)
+    says: its full log."""
     sim = scenario.simulation
     n_samples, dt = sim.n_steps + 1, sim.dt
-    stage = single_run_stage(loop, scenario, module, controller_spec, trigger_spec, plant)
+    stage = single_run_stage(chosen, scenario, module, plant)
     layout = column_layout(controller.DIAGNOSTICS, stage.extra_series)
     recorder = FullLog(n_samples, layout.width)
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)

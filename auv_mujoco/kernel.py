@@ -59,6 +59,7 @@ from auv_mujoco.controllers.paper import OUTPUT_WIDTH as CONTROLLER_WIDTH
 from auv_mujoco.controllers.paper import VELOCITY_ERROR as CONTROLLER_VELOCITY_ERROR
 from auv_mujoco.controllers.paper import paper_control as controller_step
 from auv_mujoco.controllers.triggers import trigger_update as trigger_step
+from auv_mujoco.plants.ode import advance as plant_step
 # isort: on
 # ---- end bindings ----
 
@@ -85,7 +86,7 @@ class LoopKernel(NamedTuple):
 
     controller: Any  # the controller kernel's parameters (ControllerKernelSpec.params)
     trigger: Any  # the trigger kernel's parameters (TriggerKernelSpec.params)
-    plant: ode.PlantKernel
+    plant: Any  # the 5-DOF plant kernel's parameters (PlantKernelSpec.params; ode.PlantKernel built in)
     reference: ReferenceKernel
     limits: tuple
     dt: float
@@ -171,7 +172,7 @@ def closed_loop_sample(lk, k, s, cs, ts, saturated, phase, delta, row):
     if code != OK or k >= lk.n_steps:
         return code, channel
     tau, delta_k = logged_inputs(row)
-    new, plant_code = ode.advance(lk.plant, eta + nu, 0.0, k, tau, delta_k, phase)
+    new, plant_code = plant_step(lk.plant, eta + nu, 0.0, k, tau, delta_k, phase)
     for i in range(10):
         s[i] = new[i]
     if plant_code != ode.OK:
@@ -302,7 +303,7 @@ class LoopState:
     """The per-run arrays the chunk runners advance, for N runs: the plant states (10: the 5-DOF plants'),
     and the controller's and trigger's states as their kernel specs declare them."""
 
-    def __init__(self, controller_spec, trigger_spec, eta0, nu0, phases):
+    def __init__(self, controller_spec, trigger_spec, eta0, nu0, phases, plant_reason=ode.failure_reason):
         n = len(phases)
         self.states = np.ascontiguousarray(
             np.concatenate([np.asarray(eta0, float).reshape(n, 5), np.asarray(nu0, float).reshape(n, 5)], axis=1)
@@ -314,6 +315,7 @@ class LoopState:
         self.phases = np.ascontiguousarray(phases, dtype=float)
         self.status = np.zeros((n, 3), dtype=np.int64)
         self.controller_reason = controller_spec.failure_reason
+        self.plant_reason = plant_reason
 
     def run(self, lk, k0, k1, deltas, rows):
         run_chunk(
@@ -356,6 +358,6 @@ class LoopState:
             return {
                 "time": (k + 1) * dt,
                 "channel": "plant",
-                "reason": ode.failure_reason(code - 100, self.states[r].tolist()),
+                "reason": self.plant_reason(code - 100, self.states[r].tolist()),
             }
         return {"time": k * dt, "channel": "uqr"[channel], "reason": self.controller_reason(code)}

@@ -41,6 +41,7 @@ channel and reason.
 from __future__ import annotations
 
 import time as _time
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -100,17 +101,32 @@ def kernel_spec(component):
     return method() if callable(method) else None
 
 
-def compiled_loop(scenario, plant_cls, controller, trigger):
-    """(plant loop, controller kernel spec, trigger kernel spec) when every component of the run declares a
-    compiled kernel and the scenario has no stage the compiled loop lacks; else None (the Python loop).
-    Asked through the components' interfaces only: ``Plant.compiled_loop``, ``kernel_spec``."""
+class CompiledRun(NamedTuple):
+    """What the compiled loop runs: the plant stage (``Plant.LOOPS``) and the components' kernel specs
+    (``plant``: the 5-DOF plant's kernel on that stage, else None)."""
+
+    loop: str
+    controller: Any
+    trigger: Any
+    plant: Any = None
+
+
+def compiled_loop(scenario, plant_cls, controller, trigger) -> CompiledRun | None:
+    """The compiled run when every component of the run declares a compiled kernel and the scenario has no
+    stage the compiled loop lacks; else None (the Python loop).  Asked through the components' interfaces
+    only: ``Plant.compiled_loop`` and ``Plant.kernel_spec``, ``Controller.kernel_spec``, ``Trigger.kernel_spec``."""
     if python_only_stage(scenario) is not None:
         return None
     loop = plant_cls.compiled_loop(scenario) if hasattr(plant_cls, "compiled_loop") else None
     controller_spec, trigger_spec = kernel_spec(controller), kernel_spec(trigger)
     if loop is None or controller_spec is None or trigger_spec is None:
         return None
-    return loop, controller_spec, trigger_spec
+    plant_spec = None
+    if loop == "analytic-5dof":
+        plant_spec = plant_cls.kernel_spec(scenario) if hasattr(plant_cls, "kernel_spec") else None
+        if plant_spec is None:
+            return None
+    return CompiledRun(loop, controller_spec, trigger_spec, plant_spec)
 
 
 def resolve_engine(scenario, engine: str = "compiled") -> str:
@@ -165,11 +181,10 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     plant_cls = type(plant) if plant is not None else registry.load("plants", scenario.plant.name, field="plant.name")
     chosen = compiled_loop(scenario, plant_cls, controller, trigger) if engine == "compiled" else None
     if chosen is not None:
-        loop, controller_spec, trigger_spec = chosen
-        module = loop_for(controller, controller_spec, trigger_spec, scenario)
-        if loop == "mujoco-5dof":
+        module = loop_for(controller, chosen, scenario)
+        if chosen.loop == "mujoco-5dof":
             plant = plant if plant is not None else make_plant(scenario)
-        return run_single(loop, scenario, module, controller, controller_spec, trigger_spec, plant, progress)
+        return run_single(chosen, scenario, module, controller, plant, progress)
     plant = plant if plant is not None else make_plant(scenario)
     results = simulate_python(scenario, plant, controller, trigger, progress)
     if scenario.capture.mode == "planned":  # when the capture handed over, and its solves
@@ -177,17 +192,17 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     return results
 
 
-def loop_for(controller, controller_spec, trigger_spec, scenario):
-    """The compiled loop (``loops.loop_module``) for these kernels; a spec it cannot call is bad input
-    (exit 2) naming the component."""
+def loop_for(controller, chosen: CompiledRun, scenario):
+    """The compiled loop (``loops.loop_module``) for the run's kernels; a spec it cannot call is bad input
+    (exit 2) naming the components."""
     from .loops import KernelSpecError, loop_module
 
     try:
-        return loop_module(controller_spec, trigger_spec, controller.DIAGNOSTICS)
+        return loop_module(chosen.controller, chosen.trigger, controller.DIAGNOSTICS, chosen.plant)
     except KernelSpecError as err:
         raise ScenarioError(
-            "controller.name / trigger.name",
-            f"{scenario.controller.name} / {scenario.trigger.name}",
+            "controller.name / trigger.name / plant.name",
+            f"{scenario.controller.name} / {scenario.trigger.name} / {scenario.plant.name}",
             f"components whose kernel_spec names top-level compiled functions ({err})",
         ) from err
 

@@ -46,12 +46,13 @@ def best_cpu(fn, repeat):
 def paper_through_the_plugin_path(scenario):
     """One run with the built-in components, on a loop generated for their kernels as for a plugin's."""
     from auv_mujoco import driver, loops, simulation
+    from auv_mujoco.plants.ode import AnalyticPlant
 
     controller, trigger = simulation.loop_components(scenario)
-    c_spec, t_spec = controller.kernel_spec(), trigger.kernel_spec()
-    module = loops.generated_module(c_spec, t_spec, controller.DIAGNOSTICS)
+    chosen = simulation.compiled_loop(scenario, AnalyticPlant, controller, trigger)
+    module = loops.generated_module(chosen.controller, chosen.trigger, controller.DIAGNOSTICS, chosen.plant)
     assert module is not loops.builtin_loop
-    return driver.run_single("analytic-5dof", scenario, module, controller, c_spec, t_spec)
+    return driver.run_single(chosen, scenario, module, controller)
 
 
 def main(argv=None) -> int:

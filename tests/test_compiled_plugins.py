@@ -23,6 +23,7 @@ loop, ``auv_mujoco.loops``).  Checked here:
 
 from __future__ import annotations
 
+import math
 import tomllib
 from pathlib import Path
 
@@ -166,3 +167,44 @@ def test_compiled_trigger_plugin(pid_plugin):
     assert np.all(np.abs(command - held)[~fired] < np.broadcast_to(threshold, command.shape)[~fired])
     np.testing.assert_array_equal(held[fired], command[fired])
     assert 0 < fired[1:].mean() < 0.5  # it transmits, and far less often than every sample
+
+
+def test_compiled_plant_plugin(pid_plugin):
+    # a third party's 5-DOF plant with its own kernel (quadratic drag): the compiled loop's 5-DOF stage calls it
+    sc = load_scenario("paper", [("plant.name", "quadratic-drag"), ("simulation.duration", 5.0)])
+    compiled, python = simulate(sc, engine="compiled"), simulate(sc, engine="python")
+    assert compiled.extra["engine"] == "compiled" and compiled.completed
+    np.testing.assert_array_equal(compiled.log, python.log)
+    # the drag slows the vehicle: under the same controller it is slower than on the built-in plant
+    builtin = simulate(load_scenario("paper", [("simulation.duration", 5.0)]))
+    speed = lambda res: np.linalg.norm(res["nu"][:, :3], axis=1).mean()  # noqa: E731
+    assert speed(compiled) < speed(builtin)
+
+
+def test_plant_plugin_without_drag_is_the_builtin_plant(pid_plugin):
+    # with D_q = 0 the plugin integrates Eqs (4)-(5) by its own RK4: the built-in plant's trajectory, computed by
+    # other code, to integration round-off (the stage times are summed differently)
+    from auv_pid_los import QuadraticDragPlant
+
+    class NoDrag(QuadraticDragPlant):
+        DQ = (0.0, 0.0, 0.0, 0.0, 0.0)
+
+    sc = load_scenario("paper", [("simulation.duration", 5.0)])
+    plugin, builtin = simulate(sc, plant=NoDrag(sc)), simulate(sc)
+    assert plugin.extra["engine"] == "compiled"
+    assert np.max(np.abs(plugin["eta"] - builtin["eta"])) <= 1e-9
+
+
+def test_plant_plugin_reaches_the_closed_form_terminal_speed(pid_plugin):
+    # surge alone under a constant thrust: d u + dq u |u| = tau at rest, so u -> (-d + sqrt(d^2 + 4 dq tau)) / (2 dq)
+    from auv_pid_los import QuadraticDragPlant
+
+    sc = load_scenario("paper", [("disturbance.model", "none"), ("simulation.duration", 20.0)])
+    plant = QuadraticDragPlant(sc)
+    plant.reset((0.0, 0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0, 0.0))
+    for _ in range(20000):  # 20 s: the surge time constant m11 / (d11 + 2 dq u) is about 0.5 s
+        state = plant.advance((50.0, 0.0, 0.0), (0.0,) * 11)
+    d, dq = sc.vehicle.d[0], QuadraticDragPlant.DQ[0]
+    expected = (-d + math.sqrt(d * d + 4.0 * dq * 50.0)) / (2.0 * dq)
+    assert abs(state.nu[0] - expected) <= 1e-9 * expected
+    assert max(abs(x) for x in state.nu[1:]) <= 1e-12

@@ -7,6 +7,6 @@ this interface alone; the compiled loop has a plant stage for each
 says which one computes its ``advance`` through ``Plant.compiled_loop``.
 """
 
-from .base import Plant, PlantState
+from .base import Plant, PlantKernelSpec, PlantState
 
-__all__ = ["Plant", "PlantState"]
+__all__ = ["Plant", "PlantKernelSpec", "PlantState"]

@@ -9,7 +9,8 @@ nothing about controllers.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 
 class PlantState(NamedTuple):
@@ -20,6 +21,22 @@ class PlantState(NamedTuple):
     eta: tuple
     nu: tuple
     full: tuple = ()
+
+
+class PlantKernelSpec(NamedTuple):
+    """A 5-DOF plant's compiled kernel: what the compiled loop's 5-DOF stage (``kernel.run_chunk``) calls.
+
+    ``advance(params, s, t0, k, tau, delta, phase) -> (s_next, code)`` is a numba-compiled top-level function
+    of an importable module: ``params`` is :attr:`params` (any value numba can type), ``s`` the state
+    (x, y, z, theta, psi, u, v, w, q, r) at sample k (time t0 + k dt), ``tau`` the three torques held over
+    the period, ``delta`` the 11 uncertainty values of Eq. (8), ``phase`` the disturbance phase; it returns the
+    state at sample k + 1 and 0, or a code 1 ... 49 that stops the run (``failure_reason(code, state)`` is
+    its message).  ``plants.ode.advance`` is the built-in one.
+    """
+
+    advance: Any
+    params: Any
+    failure_reason: Callable[[int, Any], str]
 
 
 class Plant(ABC):
@@ -45,6 +62,12 @@ class Plant(ABC):
     def compiled_loop(cls, scenario) -> str | None:
         """Which of :data:`LOOPS` computes what :meth:`advance` does for ``scenario``, or None (the
         Python loop).  A class method: the engine asks before building the plant (a MuJoCo model)."""
+        return None
+
+    @classmethod
+    def kernel_spec(cls, scenario) -> PlantKernelSpec | None:
+        """The compiled kernel of a plant whose :meth:`compiled_loop` is "analytic-5dof" (the 5-DOF stage
+        calls it), or None; the MuJoCo and REMUS 100 stages have their plant built in."""
         return None
 
     @abstractmethod

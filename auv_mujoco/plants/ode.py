@@ -19,7 +19,7 @@ from ..disturbance import disturbance
 from ..errors import SimulationFailure
 from ..jit import Entry, compiled
 from ..vehicle import effective_parameters
-from .base import Plant, PlantState
+from .base import Plant, PlantKernelSpec, PlantState
 from .ode_model import DIVERGED, OK, PITCH_LIMIT, PlantKernel, failure_reason, plant_kernel, rhs, state_check
 from .paper_current import PaperCurrentPlant
 from .remus_ode import RemusAnalyticPlant
@@ -155,14 +155,22 @@ class AnalyticPlant(Plant):
             return "remus100-analytic" if scenario.actuators.allocation_speed == "measured" else None
         return None if scenario.current.active else "analytic-5dof"
 
+    @classmethod
+    def kernel_spec(cls, scenario) -> PlantKernelSpec:
+        """:func:`advance` with the scenario's :func:`plant_kernel` (a subclass may bring another kernel)."""
+        return PlantKernelSpec(advance, plant_kernel(scenario), failure_reason)
+
     def __init__(self, scenario):
-        self.kernel = plant_kernel(scenario)
+        # the kernel the Python loop runs: this class's (a subclass with a new advance keeps its parent's)
+        spec = type(self).kernel_spec(scenario) or AnalyticPlant.kernel_spec(scenario)
+        self.kernel = spec.params
+        self._reason = spec.failure_reason
         self.dt = scenario.simulation.dt
         self.phase = float(scenario.disturbance.phase)
         self._t0 = 0.0
         self._k = 0
         self._s = None
-        self._advance = Entry(advance)
+        self._advance = Entry(spec.advance)
 
     def reset(self, eta, nu, t=0.0):
         self._t0 = float(t)
@@ -186,7 +194,7 @@ class AnalyticPlant(Plant):
             self.phase,
         )
         if code != OK:
-            raise SimulationFailure("plant", failure_reason(code, s))
+            raise SimulationFailure("plant", self._reason(code, s))
         self._k += 1
         self._s = s
         return self.state
