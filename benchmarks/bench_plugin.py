@@ -71,8 +71,12 @@ def main(argv=None) -> int:
     samples = paper.simulation.n_steps + 1
     print(f"load average {os.getloadavg()[0]:.2f}; {samples} samples per run; best of {args.repeat}")
 
-    builtin, a = best_cpu(lambda: simulate(paper), args.repeat)
-    plugin, b = best_cpu(lambda: paper_through_the_plugin_path(paper), args.repeat)
+    # interleaved, each the best of its repeats: the machine's state drifts (frequency, neighbours)
+    builtin = plugin = None
+    for _ in range(max(1, args.repeat)):
+        t, a = best_cpu(lambda: simulate(paper), 1)
+        u, b = best_cpu(lambda: paper_through_the_plugin_path(paper), 1)
+        builtin, plugin = min(t, builtin or t), min(u, plugin or u)
     assert (a.log == b.log).all(), "the generated loop must compute the built-in's numbers"
     print(f"paper controller, built-in loop      {samples / builtin:12,.0f} samples/s")
     print(f"paper controller, plugin path        {samples / plugin:12,.0f} samples/s   ratio {builtin / plugin:.3f}")
