@@ -32,11 +32,11 @@ def __getattr__(name):
     # load_scenario and simulate on first use: importing the package (the CLI's
     # --help, --version) does not load numba and the compiled blocks
     if name == "load_scenario":
-        from .scenario import load_scenario
+        from .schema.scenario import load_scenario
 
         return load_scenario
     if name == "simulate":
-        from .simulation import simulate
+        from .engine.simulation import simulate
 
         return simulate
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,6 +1,6 @@
 """Compile every cached block once: ``python -m auv_mujoco.warmup``.
 
-numba compiles a block at its first call and caches it (``auv_mujoco.jit``).
+numba compiles a block at its first call and caches it (``auv_mujoco.core.jit``).
 An install step (or CI, before the tests) runs this so that the first
 ``auv-track`` command and every test find the cache filled: tiny runs of
 both engines on both plants and a batch of two.
@@ -13,10 +13,10 @@ import time
 
 
 def main() -> int:
-    from . import jit
-    from .batch import RunSet, simulate_batch
-    from .scenario import load_scenario
-    from .simulation import simulate
+    from .core import jit
+    from .engine.batch import RunSet, simulate_batch
+    from .engine.simulation import simulate
+    from .schema.scenario import load_scenario
 
     start = time.perf_counter()
     short = ["simulation.duration=0.01"]

@@ -4,7 +4,7 @@
     .venv/bin/python benchmarks/bench_batch.py --runs 200 --duration 4
 
 Reports run-samples per second (runs x samples / wall time) of a
-Monte-Carlo study (``auv_mujoco.montecarlo``: chunks of runs, each one
+Monte-Carlo study (``auv_mujoco.studies.montecarlo``: chunks of runs, each one
 ``batch.simulate_batch`` call of the compiled kernel, on a process pool)
 and of one ``simulation.simulate`` run, and the peak resident memory
 (``resource.getrusage``; for --workers > 1 the largest worker).  Default
@@ -42,9 +42,9 @@ def main(argv=None):
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     args = ap.parse_args(argv)
 
-    from auv_mujoco import montecarlo
-    from auv_mujoco.scenario import load_scenario
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
+    from auv_mujoco.schema.scenario import load_scenario
+    from auv_mujoco.studies import montecarlo
 
     overrides = list(args.overrides) + [f"simulation.duration={args.duration}"]
     scenario = load_scenario(None, overrides)

@@ -35,8 +35,8 @@ import time
 
 
 def child(runs: int, seconds: float) -> int:
-    from auv_mujoco.batch import RunSet, simulate_batch
-    from auv_mujoco.scenario import load_scenario
+    from auv_mujoco.engine.batch import RunSet, simulate_batch
+    from auv_mujoco.schema.scenario import load_scenario
 
     scenario = load_scenario(None, ["simulation.duration=10"])
     batch = RunSet.nominal(scenario, runs)

@@ -33,7 +33,7 @@ TARGETS = {"compiled": 500_000.0, "python": 20_000.0}
 
 
 def load(args):
-    from auv_mujoco.scenario import load_scenario
+    from auv_mujoco.schema.scenario import load_scenario
 
     overrides = list(args.overrides)
     if args.duration is not None:
@@ -42,7 +42,7 @@ def load(args):
 
 
 def timed(scenario, engine, repeat):
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
 
     simulate(scenario.with_overrides(["simulation.duration=0.01"]), engine=engine)  # compile / load the cache
     best = res = None
@@ -84,7 +84,7 @@ def main(argv=None) -> int:
     )
     args = parser.parse_args(argv)
 
-    from auv_mujoco.errors import ScenarioError
+    from auv_mujoco.base.errors import ScenarioError
 
     try:
         scenario = load(args)

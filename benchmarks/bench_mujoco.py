@@ -34,10 +34,10 @@ def main():
     ap.add_argument("--duration", type=float, default=40.0, help="simulated seconds of the closed loop")
     args = ap.parse_args()
 
-    from auv_mujoco.plants.mujoco_plant import MujocoPlant, load_model
-    from auv_mujoco.plants.ode import AnalyticPlant
-    from auv_mujoco.scenario import load_scenario
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.components.plants.mujoco_plant import MujocoPlant, load_model
+    from auv_mujoco.components.plants.ode import AnalyticPlant
+    from auv_mujoco.engine.simulation import simulate
+    from auv_mujoco.schema.scenario import load_scenario
 
     sc = load_scenario("paper", [("simulation.duration", args.duration)])
     n = sc.simulation.n_steps + 1

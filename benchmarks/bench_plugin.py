@@ -7,7 +7,7 @@ comparisons, each the best of ``--repeat`` runs of the 40 s paper scenario
 (40001 samples), loop time in CPU seconds of this process:
 
 * **the paper's own kernel as a plugin**: the built-in loop
-  (``auv_mujoco.kernel`` as it is) against the same kernels through a
+  (``auv_mujoco.engine.kernel`` as it is) against the same kernels through a
   generated loop (``loops.generated_module``), the path every plugin
   takes.  The arithmetic is identical, so the ratio is the price of the
   plugin path itself (target >= 0.8; expected ~1.0: the same machine code);
@@ -45,8 +45,8 @@ def best_cpu(fn, repeat):
 
 def paper_through_the_plugin_path(scenario):
     """One run with the built-in components, on a loop generated for their kernels as for a plugin's."""
-    from auv_mujoco import driver, loops, simulation
-    from auv_mujoco.plants.ode import AnalyticPlant
+    from auv_mujoco.components.plants.ode import AnalyticPlant
+    from auv_mujoco.engine import driver, loops, simulation
 
     controller, trigger = simulation.loop_components(scenario)
     chosen = simulation.compiled_loop(scenario, AnalyticPlant, controller, trigger)
@@ -64,8 +64,8 @@ def main(argv=None) -> int:
     sys.path.insert(0, str(ROOT / "examples" / "pid_plugin"))
     from auv_pid_los import CompiledPidLosController, PidLosController
 
-    from auv_mujoco.scenario import load_scenario
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
+    from auv_mujoco.schema.scenario import load_scenario
 
     paper = load_scenario("paper", [("simulation.duration", args.duration)])
     samples = paper.simulation.n_steps + 1

@@ -35,9 +35,9 @@ def main():
 
     import numpy as np
 
-    from auv_mujoco.openloop import Inputs, run_openloop
-    from auv_mujoco.scenario import load_scenario
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
+    from auv_mujoco.schema.scenario import load_scenario
+    from auv_mujoco.studies.openloop import Inputs, run_openloop
 
     print(f"load average: {os.getloadavg()[0]:.2f} (2 cores shared)")
     for plant, engine in (("ode", "compiled"), ("ode", "python"), ("mujoco", "python")):

@@ -9,7 +9,7 @@ process, and setup).
     .venv/bin/python benchmarks/bench_render.py --run runs/paper
     .venv/bin/python benchmarks/bench_render.py --variants      # + shadows, MSAA, single views
 
-The synthetic run (``auv_mujoco.render.demo_results``) has the paper's
+The synthetic run (``auv_mujoco.io.render.demo_results``) has the paper's
 duration, sampling period and reference; rendering cost does not depend on
 how well the controller tracks.
 """
@@ -32,8 +32,8 @@ def main(argv=None) -> int:
     p.add_argument("--keep", metavar="FILE.mp4", help="keep the video here")
     args = p.parse_args(argv)
 
-    from auv_mujoco.render import RenderOptions, choose_gl_backend, demo_results, render_video
-    from auv_mujoco.results import Results
+    from auv_mujoco.engine.results import Results
+    from auv_mujoco.io.render import RenderOptions, choose_gl_backend, demo_results, render_video
 
     backend = choose_gl_backend()
     results = Results.load(args.run) if args.run else demo_results(args.duration)

@@ -8,7 +8,7 @@ Measures, as wall time of fresh processes (median and min over --repeat):
 * ``auv-track --version`` and ``auv-track run --help`` (the whole command:
   interpreter, imports, every subcommand's parser);
 * ``import auv_mujoco`` and the import a Monte-Carlo worker makes
-  (``from auv_mujoco.montecarlo import run_chunk``), with the heavy modules
+  (``from auv_mujoco.studies.montecarlo import run_chunk``), with the heavy modules
   each leaves loaded (matplotlib, imageio and mujoco should not be);
 * a worker's start-up: a spawn-context ``ProcessPoolExecutor`` with one
   worker, from creating the pool to the first result of a task that imports
@@ -44,7 +44,7 @@ def _wall(cmd, repeat):
 
 
 def _worker_import():
-    from auv_mujoco.montecarlo import run_chunk  # noqa: F401
+    from auv_mujoco.studies.montecarlo import run_chunk  # noqa: F401
 
     return os.getpid()
 
@@ -72,7 +72,7 @@ def main(argv=None):
     rows = [("python -c pass (the interpreter alone)", _wall([sys.executable, "-c", "pass"], args.repeat))]
     rows.append(("auv-track --version", _wall([str(exe), "--version"], args.repeat)))
     rows.append(("auv-track run --help", _wall([str(exe), "run", "--help"], args.repeat)))
-    for code in ("import auv_mujoco", "from auv_mujoco.montecarlo import run_chunk"):
+    for code in ("import auv_mujoco", "from auv_mujoco.studies.montecarlo import run_chunk"):
         rows.append((f"python -c '{code}'", _wall([sys.executable, "-c", code], args.repeat)))
     rows.append(("worker start-up, spawn pool (to first result)", _pool_first_result("spawn", args.repeat)))
     print(f"\n| {'what':50s} | median (s) | min (s) |")
@@ -80,8 +80,8 @@ def main(argv=None):
     for name, (med, lo) in rows:
         print(f"| {name:50s} | {med:10.3f} | {lo:7.3f} |")
     for code in (
-        "from auv_mujoco import cli; cli.build_parser()",
-        "from auv_mujoco.montecarlo import run_chunk",
+        "from auv_mujoco.cli import main as cli; cli.build_parser()",
+        "from auv_mujoco.studies.montecarlo import run_chunk",
         "import auv_mujoco",
     ):
         probe = f"{code}; import sys; print(' '.join(m for m in {HEAVY!r} if m in sys.modules) or '-')"

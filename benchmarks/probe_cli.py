@@ -816,7 +816,7 @@ def wrong_output(case, cwd) -> bool:
 # ---------------------------------------------------------------- data-loss probes
 def _load_ok(d: Path) -> tuple[bool, str]:
     code = (
-        "import sys, json; from auv_mujoco.results import Results; r = Results.load(sys.argv[1]); "
+        "import sys, json; from auv_mujoco.engine.results import Results; r = Results.load(sys.argv[1]); "
         "s = json.load(open(sys.argv[1] + '/summary.json')); "
         "assert s['samples'] == r.samples, ('summary/npz mismatch', s['samples'], r.samples)"
     )

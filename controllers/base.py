@@ -2,7 +2,7 @@
 
 Controllers and triggers are registered by name (entry-point groups
 ``auv_mujoco.controllers`` and ``auv_mujoco.triggers``).  Each declares a
-frozen ``Params`` dataclass (built with :func:`auv_mujoco.params.param`)
+frozen ``Params`` dataclass (built with :func:`auv_mujoco.base.params.param`)
 that the scenario's ``[controller]`` / ``[trigger]`` table is validated
 against, and is constructed as ``cls(params, scenario)``.
 
@@ -10,8 +10,8 @@ A component says whether it has a compiled kernel through
 :meth:`Controller.kernel_spec` / :meth:`Trigger.kernel_spec`: a
 :class:`ControllerKernelSpec` / :class:`TriggerKernelSpec`, or None.  The
 engine picks the loop from that answer alone: with kernels, the compiled
-closed loop (``auv_mujoco.kernel``, instantiated for these kernels by
-``auv_mujoco.loops``) calls them directly; without, the Python loop calls
+closed loop (``auv_mujoco.engine.kernel``, instantiated for these kernels by
+``auv_mujoco.engine.loops``) calls them directly; without, the Python loop calls
 ``compute`` / ``update``.  The built-in components and a plugin use the
 same interface, so a plugin that brings a numba kernel runs as fast as a
 built-in.  A subclass that overrides ``compute`` (``update``) without
@@ -27,7 +27,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from auv_mujoco.errors import SimulationFailure
+from auv_mujoco.base.errors import SimulationFailure
 
 CHANNELS = ("u", "q", "r")
 
@@ -58,7 +58,7 @@ class ControllerKernelSpec(NamedTuple):
     """A controller's compiled kernel: what the compiled loop calls at every sample.
 
     ``step(params, state, t, eta, nu, reference, saturated, out) -> (code, channel)`` is a numba-compiled
-    function defined at the top level of an importable module (``auv_mujoco.jit.compiled`` or
+    function defined at the top level of an importable module (``auv_mujoco.core.jit.compiled`` or
     ``numba.njit``), called with
 
     * ``params``: :attr:`params` (any value numba can type: a NamedTuple of floats and tuples);
@@ -180,7 +180,7 @@ class KernelController(Controller):
         return self.kernel()
 
     def reset(self) -> None:
-        from auv_mujoco.jit import Entry  # here: the interfaces are imported by the CLI, which needs no numba
+        from auv_mujoco.core.jit import Entry  # here: the interfaces are imported by the CLI, which needs no numba
 
         spec = self.kernel()
         self._spec = spec
@@ -230,7 +230,7 @@ class KernelTrigger(Trigger):
         return self.kernel()
 
     def reset(self) -> None:
-        from auv_mujoco.jit import Entry  # here: the interfaces are imported by the CLI, which needs no numba
+        from auv_mujoco.core.jit import Entry  # here: the interfaces are imported by the CLI, which needs no numba
 
         spec = self.kernel()
         self._spec = spec

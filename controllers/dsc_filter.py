@@ -10,7 +10,7 @@ Euler over one sampling period.
 
 from __future__ import annotations
 
-from auv_mujoco.jit import compiled
+from auv_mujoco.core.jit import compiled
 
 from .predefined_time import k_term
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from auv_mujoco.jit import compiled
+from auv_mujoco.core.jit import compiled
 
 
 class AlongTrack(NamedTuple):

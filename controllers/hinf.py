@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from auv_mujoco.jit import compiled
+from auv_mujoco.core.jit import compiled
 
 from .predefined_time import k_term
 

@@ -7,7 +7,7 @@
 
 The trigger (48)-(51) and the saturation (6) follow in the closed loop.
 :func:`paper_control` is the compiled block diagram for one sample (what
-the compiled loop ``auv_mujoco.kernel`` runs), one compiled function per
+the compiled loop ``auv_mujoco.engine.kernel`` runs), one compiled function per
 block; :class:`PaperController` puts it behind the
 :class:`~.base.Controller` interface for the Python loop.  Every reading the
 paper leaves open (NOTES.md) and every repair (``docs/diagnosis.md``) is a
@@ -27,9 +27,9 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
-from auv_mujoco.errors import ScenarioError, SimulationFailure
-from auv_mujoco.jit import Entry, compiled, compiled_inline
-from auv_mujoco.params import param, table, with_defaults
+from auv_mujoco.base.errors import ScenarioError, SimulationFailure
+from auv_mujoco.base.params import param, table, with_defaults
+from auv_mujoco.core.jit import Entry, compiled, compiled_inline
 
 from .base import Controller, ControllerKernelSpec, ControlOutput
 from .dsc_filter import filter_rate

@@ -41,7 +41,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from auv_mujoco.params import param
+from auv_mujoco.base.params import param
 
 from .paper import PaperController, PaperParams
 from .predefined_time import EXPONENTIAL, PI, KTerm, k_term

@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from auv_mujoco.jit import compiled
+from auv_mujoco.core.jit import compiled
 
 PREDEFINED, FIXED, PI, EXPONENTIAL = 0, 1, 2, 3
 

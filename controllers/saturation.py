@@ -7,7 +7,7 @@ the next sample.
 
 from __future__ import annotations
 
-from auv_mujoco.jit import compiled
+from auv_mujoco.core.jit import compiled
 
 from .virtual_control import clip
 

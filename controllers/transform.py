@@ -13,7 +13,7 @@
 
 from __future__ import annotations
 
-from auv_mujoco.jit import compiled
+from auv_mujoco.core.jit import compiled
 
 
 @compiled

@@ -59,8 +59,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from auv_mujoco.jit import Entry, compiled
-from auv_mujoco.params import param
+from auv_mujoco.base.params import param
+from auv_mujoco.core.jit import Entry, compiled
 
 from .base import Trigger, TriggerKernelSpec
 
@@ -218,7 +218,7 @@ class CompiledTrigger(Trigger):
 
 def check_jbar(prefix, j, j_bar, mu, mu_name):
     """The condition of (48)-(50): jbar > j / (1 - mu) in every channel."""
-    from auv_mujoco.errors import ScenarioError
+    from auv_mujoco.base.errors import ScenarioError
 
     for i, ch in enumerate("uqr"):
         need = j[i] / (1.0 - mu[i])
@@ -277,7 +277,7 @@ _EPS = [3.0, 3.0, 3.0]
 
 
 def _check_mbar(prefix, m, m_bar):
-    from auv_mujoco.errors import ScenarioError
+    from auv_mujoco.base.errors import ScenarioError
 
     for i, ch in enumerate("uqr"):
         if m_bar[i] != 0.0 and not m_bar[i] > m[i]:

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 
-from auv_mujoco.jit import compiled
+from auv_mujoco.core.jit import compiled
 
 TWO_PI = 2.0 * math.pi
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-from auv_mujoco.jit import compiled
+from auv_mujoco.core.jit import compiled
 
 from .guidance import cross_track_ramp
 from .predefined_time import k_term

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -40,7 +40,7 @@ def tracking_rows():
 
 def current_diagnosis(name):
     """Why REMUS loses the helix in a current: 20 s windows of one run (the scenario's own start, ideal actuators)."""
-    from auv_mujoco.robustness import ACTUATORS, CURRENTS
+    from auv_mujoco.studies.robustness import ACTUATORS, CURRENTS
 
     sc = load_scenario("remus100-tracking", CURRENTS[name] + ACTUATORS["ideal"])
     r = simulate(sc)
@@ -70,7 +70,7 @@ def current_diagnosis(name):
 
 def allocation_comparison():
     """The allocation at the measured (ground) speed against the water-relative one, one run per current."""
-    from auv_mujoco.robustness import ACTUATORS, CURRENTS
+    from auv_mujoco.studies.robustness import ACTUATORS, CURRENTS
 
     rows = [
         "| current | allocation_speed | completed | distance to p_h, last half: mean / max (m) |",

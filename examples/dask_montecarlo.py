@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import argparse
 
-from auv_mujoco import montecarlo
-from auv_mujoco.executors import open_executor
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.io.executors import open_executor
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies import montecarlo
 
 
 def comparable(summaries):

@@ -4,7 +4,7 @@
     .venv/bin/python examples/mujoco_callback.py --viewer    # interactive viewer (needs a screen)
 
 The event-triggered, saturated H-infinity controller is installed as
-MuJoCo's control callback (``auv_mujoco.mjcb``): it samples the state every
+MuJoCo's control callback (``auv_mujoco.engine.mjcb``): it samples the state every
 ``simulation.dt``, holds the applied torques in ``data.ctrl`` between
 samples, and applies the hydrodynamic forces at every RK4 stage, so any loop
 that calls ``mujoco.mj_step`` runs the same closed loop as
@@ -19,9 +19,9 @@ import time
 
 import mujoco
 
-from auv_mujoco import mjcb
-from auv_mujoco.plants.mujoco_plant import load_model
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.components.plants.mujoco_plant import load_model
+from auv_mujoco.engine import mjcb
+from auv_mujoco.schema.scenario import load_scenario
 
 
 def main():

@@ -31,11 +31,11 @@ import argparse
 import math
 import statistics
 
-from auv_mujoco import acceptance as acc
-from auv_mujoco import montecarlo as mc
-from auv_mujoco.reference import ReferenceSample
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import make_controller, simulate
+from auv_mujoco.core.reference import ReferenceSample
+from auv_mujoco.engine.simulation import make_controller, simulate
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies import acceptance as acc
+from auv_mujoco.studies import montecarlo as mc
 
 
 def join_weight(x: float) -> tuple[float, float, float]:

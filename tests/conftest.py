@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.schema.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -16,9 +16,9 @@ import sys
 import numpy as np
 import pytest
 
-from auv_mujoco.acceptance import varied_cases
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies.acceptance import varied_cases
 
 
 def check_tracks(r, paper_scenario: bool):
@@ -99,7 +99,7 @@ def _row(completed=True, settle=1.0, violations=0, reverse=0.0, turns=0.0, ref_t
 
 
 def test_envelope_judge_applies_the_issue_targets():
-    from auv_mujoco.acceptance import judge_envelope
+    from auv_mujoco.studies.acceptance import judge_envelope
 
     good = [_row(settle=s) for s in np.linspace(0.0, 9.9, 100)]  # all within 2 T_c = 10 s, median 4.95
     checks = judge_envelope(good, Tc=5.0)
@@ -119,7 +119,7 @@ def test_envelope_judge_applies_the_issue_targets():
 def test_envelope_tier_small_n_never_stops():
     # the Monte-Carlo tier at small N (the 1000-run figures come from `auv-track acceptance`);
     # short runs: the never-stop property concerns every sample, not the settling
-    from auv_mujoco.acceptance import ENVELOPE_DRAWS, judge_envelope, run_envelope
+    from auv_mujoco.studies.acceptance import ENVELOPE_DRAWS, judge_envelope, run_envelope
 
     scenario, table = run_envelope(8, seed=11, duration=3.0, workers=1)
     assert len(table) == 8
@@ -148,7 +148,7 @@ def test_a_set_on_a_pinned_key_moves_the_default_and_not_the_earlier_default():
     """`acceptance --set controller.ell=1.5` changes the default's paper run but not the earlier default's,
     which pins ell = 1 (before the fix the pins came first and the user's value replaced them); a key the
     earlier default does not pin (the actuator limits) reaches both."""
-    from auv_mujoco.acceptance import EARLIER_DEFAULT, paper_baseline_check
+    from auv_mujoco.studies.acceptance import EARLIER_DEFAULT, paper_baseline_check
 
     assert dict(EARLIER_DEFAULT)["controller.ell"] == 1.0
     _, new, old = paper_baseline_check([("controller.ell", 1.5)])

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from auv_mujoco import registry
+from auv_mujoco.base import registry
+from auv_mujoco.base.errors import ScenarioError
 from auv_mujoco.controllers.fixed_time import FixedTimeController, FixedTimeTerm
 from auv_mujoco.controllers.paper import PaperController
 from auv_mujoco.controllers.predefined_pi import (
@@ -22,9 +23,8 @@ from auv_mujoco.controllers.predefined_pi import (
     PiPredefinedTimeTerm,
     PredefinedPiController,
 )
-from auv_mujoco.errors import ScenarioError
-from auv_mujoco.scenario import apply_overrides, build_scenario, load_scenario, read_toml
-from auv_mujoco.simulation import make_plant, make_trigger, simulate
+from auv_mujoco.engine.simulation import make_plant, make_trigger, simulate
+from auv_mujoco.schema.scenario import apply_overrides, build_scenario, load_scenario, read_toml
 
 # A short run of the default (repaired) scenario: 301 samples, enough for
 # every block and trigger to act, cheap enough for 25 pairs.

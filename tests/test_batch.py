@@ -1,8 +1,8 @@
-"""A batch (auv_mujoco.batch) against single runs (simulation.simulate).
+"""A batch (auv_mujoco.engine.batch) against single runs (simulation.simulate).
 
 A batch member must be the single run with the same initial state, seed and
 disturbance phase: the same log bit for bit (both are the compiled kernel
-``auv_mujoco.kernel.run_chunk``, over N runs or over one, so there is no
+``auv_mujoco.engine.kernel.run_chunk``, over N runs or over one, so there is no
 tolerance), the same failure time, channel and message, and the same
 summary (the batch reduces it window by window, in another summation order:
 rel 1e-9).  With numpy's default settings: no environment variable.
@@ -13,13 +13,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from auv_mujoco import metrics
-from auv_mujoco.batch import RunSet, simulate_batch
 from auv_mujoco.controllers.guidance import target_point
-from auv_mujoco.montecarlo import DrawRanges, draw_runs
-from auv_mujoco.results import Results
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine import metrics
+from auv_mujoco.engine.batch import RunSet, simulate_batch
+from auv_mujoco.engine.results import Results
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies.montecarlo import DrawRanges, draw_runs
 
 # The repair options of PaperParams set explicitly (not read from the default
 # scenario, which is being changed): with them some random draws track and
@@ -192,7 +192,7 @@ def test_decimated_log_is_the_full_log_subsampled():
 
 
 def test_batch_rejects_bad_log_every_and_runs_mujoco_members_one_by_one():
-    from auv_mujoco.errors import ScenarioError
+    from auv_mujoco.base.errors import ScenarioError
 
     sc = _scenario(0.01)
     mujoco = sc.with_overrides(["plant.name=mujoco"])
@@ -232,7 +232,7 @@ def test_remus_batch_member_equals_single_run(plant):
 )
 def test_other_triggers_batch_member_equals_single_run(trigger):
     # the other registered triggers through the same kernel
-    from auv_mujoco.scenario import build_scenario
+    from auv_mujoco.schema.scenario import build_scenario
 
     raw = _scenario(0.8).to_dict()
     raw["trigger"] = trigger
@@ -246,7 +246,7 @@ def test_other_triggers_batch_member_equals_single_run(trigger):
 
 
 def test_batch_uncertainty_stream_equals_the_single_runs_streams():
-    from auv_mujoco.uncertainty import UncertaintyStream
+    from auv_mujoco.components.uncertainty import UncertaintyStream
 
     # 600 seeds: the batch draws in windows of 256 samples, a single run in
     # blocks of 4096; numpy's generator makes K draws of 11 equal to K

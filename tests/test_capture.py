@@ -1,4 +1,4 @@
-"""The planned capture (auv_mujoco/capture.py): the plan is what the actuators get, it arrives, and the
+"""The planned capture (auv_mujoco/engine/capture.py): the plan is what the actuators get, it arrives, and the
 handover gives the controller a fresh start.
 
 Every check is against a computation of its own: the distance to p_h from the
@@ -13,10 +13,10 @@ import math
 import numpy as np
 import pytest
 
-from auv_mujoco.capture import CaptureController, CaptureParams
-from auv_mujoco.cli import main
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import make_controller, python_only_stage, simulate
+from auv_mujoco.cli.main import main
+from auv_mujoco.engine.capture import CaptureController, CaptureParams
+from auv_mujoco.engine.simulation import make_controller, python_only_stage, simulate
+from auv_mujoco.schema.scenario import load_scenario
 
 PLANNED = ("capture.mode", "planned")
 # a start 2 m off p_h(0) across and below, turned away by 1 rad
@@ -35,7 +35,7 @@ def calm():
         [PLANNED, START, ("simulation.duration", 8.0), ("uncertainty.delta", CaptureParams().model_delta),
          ("disturbance.scale", 0.0)],
     )  # fmt: skip
-    from auv_mujoco.simulation import loop_components, make_plant, simulate_python
+    from auv_mujoco.engine.simulation import loop_components, make_plant, simulate_python
 
     controller, trigger = loop_components(scenario)  # the capture's wrappers, as simulate builds them
     assert isinstance(controller, CaptureController)
@@ -89,7 +89,7 @@ def test_at_the_handover_the_controller_starts_afresh(calm):
     names = list(fresh.DIAGNOSTICS)
     np.testing.assert_array_equal(results["bound"][k], out.diagnostics[names.index("bound")])
     # the scenario's trigger restarts there: every channel transmits, what a new trigger sends at k = 0
-    from auv_mujoco.simulation import make_trigger
+    from auv_mujoco.engine.simulation import make_trigger
 
     held, fired, _ = make_trigger(scenario).update(0, 0.0, out)
     assert all(fired) and results["triggered"][k].all()
@@ -141,8 +141,8 @@ def test_late_engage_leaves_a_start_the_controller_settles_in_time_to_it():
 def test_an_envelope_start_with_delta_and_the_disturbance_settles_before_t_c():
     """The first start of the acceptance tier (Delta ~ U[0, 0.3] at every sample, the disturbance): the
     default settles at 5.2 s; the capture re-solves its way onto p_h before T_c = 5 s."""
-    from auv_mujoco import acceptance as acc
-    from auv_mujoco import montecarlo as mc
+    from auv_mujoco.studies import acceptance as acc
+    from auv_mujoco.studies import montecarlo as mc
 
     scenario = load_scenario("paper", list(acc.ENVELOPE_OVERRIDES) + [("simulation.duration", 8.0), PLANNED])
     ranges = mc.parse_draws([f"{k}={v!r}" for k, v in acc.ENVELOPE_DRAWS.items()])
@@ -181,8 +181,8 @@ def test_the_capture_is_refused_for_remus(tmp_path, capsys):
 
 
 def test_the_gymnasium_environments_refuse_the_capture():
+    from auv_mujoco.base.errors import ScenarioError
     from auv_mujoco.envs.tracking import load_env_scenario
-    from auv_mujoco.errors import ScenarioError
 
     with pytest.raises(ScenarioError, match="capture.mode"):
         load_env_scenario(None, {"capture.mode": "planned"})

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from auv_mujoco.controllers.virtual_control import capture_floor
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
 
 TC, RAMP, CREEP = 5.0, 1.0, 0.2
 

@@ -190,7 +190,7 @@ def test_start_on_the_los_target_is_refused_before_simulating(run_cli, tmp_path)
 def test_failure_at_the_first_sample_still_gives_valid_json_and_files(run_cli, tmp_path):
     # A surge of 1e300 m/s overflows the H-infinity law at t = 0, before any sample is logged;
     # the summary must still be strict JSON with nulls, and the folder must load again.
-    from auv_mujoco.results import Results
+    from auv_mujoco.engine.results import Results
 
     out = tmp_path / "zero"
     p = run_cli(
@@ -207,7 +207,7 @@ def test_failure_at_the_first_sample_still_gives_valid_json_and_files(run_cli, t
 
 
 def test_a_disk_that_fills_while_writing_exits_5_and_leaves_the_earlier_results(tmp_path, monkeypatch, capsys):
-    from auv_mujoco import cli
+    from auv_mujoco.cli import main as cli
 
     out = tmp_path / "mc"
     args = ["montecarlo", "--runs", "2", "--workers", "1", "--no-progress", "--log-every", "100"]
@@ -241,7 +241,7 @@ def _snapshot(folder):
 
 
 def _exits_5_naming(capsys, args, target):
-    from auv_mujoco import cli
+    from auv_mujoco.cli import main as cli
 
     assert cli.main(args) == 5
     err = capsys.readouterr().err
@@ -250,7 +250,7 @@ def _exits_5_naming(capsys, args, target):
 
 
 def test_run_on_a_disk_that_fills_exits_5_and_leaves_the_earlier_run(tmp_path, monkeypatch, capsys):
-    from auv_mujoco import cli
+    from auv_mujoco.cli import main as cli
 
     out = tmp_path / "run"
     assert cli.main(["run", "--no-progress", *SHORT, "--out", str(out)]) == 0
@@ -266,7 +266,7 @@ def test_run_on_a_disk_that_fills_exits_5_and_leaves_the_earlier_run(tmp_path, m
 def test_openloop_on_a_disk_that_fills_exits_5_and_leaves_the_earlier_trajectory(tmp_path, monkeypatch, capsys):
     from pathlib import Path
 
-    from auv_mujoco import cli
+    from auv_mujoco.cli import main as cli
 
     out, inputs = tmp_path / "o", tmp_path / "in.csv"
     args = ["openloop", "--scenario", "paper", "--inputs", str(inputs), "--out", str(out)]
@@ -293,7 +293,7 @@ def test_openloop_on_a_disk_that_fills_exits_5_and_leaves_the_earlier_trajectory
 def test_robustness_on_a_disk_that_fills_exits_5_and_leaves_all_earlier_files(tmp_path, monkeypatch, capsys):
     import matplotlib.figure
 
-    from auv_mujoco import cli
+    from auv_mujoco.cli import main as cli
 
     out = tmp_path / "rob"
     args = ["robustness", "--starts", "1", "--vehicles", "remus100", "--no-progress", "--out", str(out)]
@@ -311,7 +311,9 @@ def test_robustness_on_a_disk_that_fills_exits_5_and_leaves_all_earlier_files(tm
 
 @pytest.mark.parametrize("command", ["openloop", "robustness"])
 def test_an_out_below_a_file_is_refused_before_simulating(tmp_path, monkeypatch, capsys, command):
-    from auv_mujoco import cli, openloop, simulation
+    from auv_mujoco.cli import main as cli
+    from auv_mujoco.engine import simulation
+    from auv_mujoco.studies import openloop
 
     def never(*a, **k):
         raise AssertionError("simulated before refusing --out")
@@ -335,7 +337,8 @@ def _dies(*args, **kwargs):
 
 
 def test_a_worker_that_dies_exits_5_without_a_traceback_or_outputs(tmp_path, monkeypatch, capsys):
-    from auv_mujoco import cli, montecarlo
+    from auv_mujoco.cli import main as cli
+    from auv_mujoco.studies import montecarlo
 
     out = tmp_path / "mc"
     monkeypatch.setattr(montecarlo, "run_chunk", _dies)  # the pool's workers are forked with it

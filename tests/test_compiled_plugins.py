@@ -5,7 +5,7 @@ installed here as a user's would be found: a distribution's metadata with its
 entry points on ``sys.path``, read by ``importlib.metadata``.  It has two
 implementations of one law: ``pid-los`` in plain Python (the Python loop) and
 ``pid-los-compiled``, whose ``kernel_spec`` names a numba kernel (the compiled
-loop, ``auv_mujoco.loops``).  Checked here:
+loop, ``auv_mujoco.engine.loops``).  Checked here:
 
 * the engine is chosen through the interface (``kernel_spec``), not by type:
   the compiled plugin runs compiled, a subclass that overrides ``compute``
@@ -30,9 +30,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auv_mujoco import registry
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import resolve_engine, simulate
+from auv_mujoco.base import registry
+from auv_mujoco.engine.simulation import resolve_engine, simulate
+from auv_mujoco.schema.scenario import load_scenario
 
 PLUGIN = Path(__file__).resolve().parents[1] / "examples" / "pid_plugin"
 PERIODIC = ("trigger.name", "periodic")  # the PID has no v_e, which the paper's trigger (48) needs
@@ -98,8 +98,8 @@ def test_compiled_plugin_on_mujoco(pid_plugin):
 
 
 def test_batch_members_equal_single_runs(pid_plugin):
-    from auv_mujoco.batch import simulate_batch
-    from auv_mujoco.montecarlo import DrawRanges, draw_runs
+    from auv_mujoco.engine.batch import simulate_batch
+    from auv_mujoco.studies.montecarlo import DrawRanges, draw_runs
 
     sc = scenario("pid-los-compiled", duration=3.0)
     runs = draw_runs(sc, 3, DrawRanges(position=2.0, yaw=1.0), seed=7)
@@ -136,9 +136,9 @@ def test_a_kernel_that_cannot_be_imported_is_bad_input(pid_plugin):
     from auv_pid_los import CompiledPidLosController
     from auv_pid_los.pid import pid_los_step
 
+    from auv_mujoco.base.errors import ScenarioError
     from auv_mujoco.controllers.base import ControllerKernelSpec
-    from auv_mujoco.errors import ScenarioError
-    from auv_mujoco.jit import compiled
+    from auv_mujoco.core.jit import compiled
 
     local = compiled(lambda *args: pid_los_step(*args))
 

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from auv_mujoco.openloop import Inputs, run_openloop
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies.openloop import Inputs, run_openloop
 
 
 @pytest.mark.parametrize("model", ["paper-5dof", "roll-constrained"])

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from auv_mujoco import uncertainty as unc
-from auv_mujoco.simulation import simulate
-from auv_mujoco.uncertainty import N_DELTA, UncertaintyStream
+from auv_mujoco.components import uncertainty as unc
+from auv_mujoco.components.uncertainty import N_DELTA, UncertaintyStream
+from auv_mujoco.engine.simulation import simulate
 
 K = 2 * unc._BLOCK + 37  # cross two block boundaries
 

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from auv_mujoco import cli
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.cli import main as cli
+from auv_mujoco.schema.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted(p.stem for p in (ROOT / "models").glob("*.toml"))

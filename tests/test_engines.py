@@ -27,18 +27,18 @@ from importlib.metadata import EntryPoint
 import numpy as np
 import pytest
 
-from auv_mujoco import registry
+from auv_mujoco.base import registry
+from auv_mujoco.base.params import param
 from auv_mujoco.controllers.base import Controller, ControlOutput
-from auv_mujoco.params import param
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import resolve_engine, simulate
+from auv_mujoco.engine.simulation import resolve_engine, simulate
+from auv_mujoco.schema.scenario import load_scenario
 
 CHILD = textwrap.dedent("""
     import sys
     import numpy as np
-    from auv_mujoco import jit
-    from auv_mujoco.scenario import load_scenario
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.core import jit
+    from auv_mujoco.schema.scenario import load_scenario
+    from auv_mujoco.engine.simulation import simulate
     assert jit.DISABLED
     results = simulate(load_scenario(None, ["simulation.duration=1.0"]), engine="compiled")
     np.save(sys.argv[1], results.log)
@@ -83,7 +83,7 @@ def test_engines_agree_on_the_paper_scenario_summary(both_engines):
 
 
 def test_unknown_engine_is_refused():
-    from auv_mujoco.errors import ScenarioError
+    from auv_mujoco.base.errors import ScenarioError
 
     with pytest.raises(ScenarioError, match="engine"):
         simulate(load_scenario(None, ["simulation.duration=0.01"]), engine="gpu")
@@ -177,8 +177,8 @@ def test_plugin_controller_runs_in_the_python_loop(pursuit_plugin):
 
 
 def test_plugin_controller_in_a_batch_and_the_cli(pursuit_plugin, tmp_path):
-    from auv_mujoco import cli
-    from auv_mujoco.batch import RunSet, simulate_batch
+    from auv_mujoco.cli import main as cli
+    from auv_mujoco.engine.batch import RunSet, simulate_batch
 
     sc = load_scenario(None, pursuit_plugin + ["simulation.duration=0.5"])
     batch = simulate_batch(sc, RunSet.nominal(sc, 2), log_every=1)
@@ -218,7 +218,7 @@ def test_mujoco_plant_engines_agree():
 def test_numba_cache_folder_follows_the_compiled_sources(tmp_path, monkeypatch):
     # numba checks only each cached function's own file; the folder name carries a hash of every
     # module with compiled blocks, so editing a callee (or a constant it reads) starts a new cache
-    from auv_mujoco import jit
+    from auv_mujoco.core import jit
 
     src = tmp_path / "src"
     src.mkdir()

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auv_mujoco.results import Results
+from auv_mujoco.engine.results import Results
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -43,8 +43,8 @@ def test_gym_baselines(tmp_path):
         assert total == pytest.approx(distance + effort + transmit, abs=2e-3)  # printed to 3 decimals
         assert "truncated" in cells
     # the paper policy transmits when its event trigger fires: the CLI run's trigger counts
-    from auv_mujoco.scenario import load_scenario
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
+    from auv_mujoco.schema.scenario import load_scenario
 
     run = simulate(load_scenario(None, ["simulation.duration=2"]))
     counts = "/".join(str(int(x)) for x in run["triggered"][:-1].sum(axis=0))
@@ -106,8 +106,8 @@ def test_the_joining_reference_starts_across_from_the_vehicle_and_joins_p_h():
     are the central differences of r and r' (step 1e-5 s, tolerance 1e-6)."""
     import runpy
 
-    from auv_mujoco.scenario import load_scenario
-    from auv_mujoco.simulation import make_controller
+    from auv_mujoco.engine.simulation import make_controller
+    from auv_mujoco.schema.scenario import load_scenario
 
     module = runpy.run_path(str(EXAMPLES / "reference_shaping.py"))
     scenario = load_scenario("paper")
@@ -145,8 +145,8 @@ def test_the_joining_reference_on_p_h_is_the_default_run():
     """Started on p_h (no offset to close), the wrapper in the Python loop is the compiled default run, bit for bit."""
     import runpy
 
-    from auv_mujoco.scenario import load_scenario
-    from auv_mujoco.simulation import make_controller, simulate
+    from auv_mujoco.engine.simulation import make_controller, simulate
+    from auv_mujoco.schema.scenario import load_scenario
 
     module = runpy.run_path(str(EXAMPLES / "reference_shaping.py"))
     scenario = load_scenario("paper", [("simulation.duration", 1.0)])

@@ -18,8 +18,8 @@ import time
 
 import pytest
 
-from auv_mujoco.errors import ScenarioError
-from auv_mujoco.executors import ExecutorSpec, open_executor, parse_executor
+from auv_mujoco.base.errors import ScenarioError
+from auv_mujoco.io.executors import ExecutorSpec, open_executor, parse_executor
 
 MC = (
     "montecarlo",
@@ -167,8 +167,8 @@ def test_ray():
         reason="ray is not installed: it is the optional extra [ray], which CI does not "
         "install (a large download, and dask already covers the distributed path)",
     )
-    from auv_mujoco import montecarlo as mc
-    from auv_mujoco.scenario import load_scenario
+    from auv_mujoco.schema.scenario import load_scenario
+    from auv_mujoco.studies import montecarlo as mc
 
     scenario = load_scenario(None, ["simulation.duration=0.3"])
     expected = mc.run_montecarlo(scenario, 4, chunk_size=2, workers=1).summaries

@@ -1,4 +1,4 @@
-"""The actuator-limited settling estimate (auv_mujoco.feasibility), against
+"""The actuator-limited settling estimate (auv_mujoco.studies.feasibility), against
 numerical integration of the same single-axis models and against runs.
 
 Tolerances: the closed forms against scipy's solve_ivp at rtol 1e-10 agree
@@ -15,9 +15,9 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from auv_mujoco import feasibility
-from auv_mujoco.batch import RunSet, simulate_batch
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.engine.batch import RunSet, simulate_batch
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies import feasibility
 
 
 @pytest.mark.parametrize("speed0", [0.0, 0.8, 5.0])
@@ -76,7 +76,7 @@ def test_estimate_grows_with_distance_and_vanishes_on_the_path():
 
 def test_no_run_of_the_controller_settles_faster_than_its_estimate():
     # the estimate leaves out every coupling and limit but the torques: the real loop is slower
-    from auv_mujoco import montecarlo as mc
+    from auv_mujoco.studies import montecarlo as mc
 
     sc = load_scenario(None, ["simulation.duration=20"])
     runs = mc.draw_runs(sc, 6, mc.parse_draws(["position=3", "yaw=1"]), seed=7)

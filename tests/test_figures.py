@@ -10,9 +10,9 @@ import json
 import numpy as np
 import pytest
 
-from auv_mujoco import figures
-from auv_mujoco.render import demo_results
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.base import figures
+from auv_mujoco.io.render import demo_results
+from auv_mujoco.schema.scenario import load_scenario
 
 EXPECTED_STEMS = (
     "fig04_trajectory_3d",
@@ -99,7 +99,7 @@ def test_trajectory_figure_draws_the_logged_path(tmp_path):
 
 
 def test_cli_figures_several_run_dirs(runs, tmp_path, capsys):
-    from auv_mujoco.cli import main
+    from auv_mujoco.cli.main import main
 
     dirs = []
     for name in ("proposed", "reference1"):
@@ -114,7 +114,7 @@ def test_cli_figures_several_run_dirs(runs, tmp_path, capsys):
 
 
 def test_cli_figures_bad_input(tmp_path):
-    from auv_mujoco.cli import main
+    from auv_mujoco.cli.main import main
 
     assert main(["figures", str(tmp_path / "missing")]) == 2
     r = demo_results(0.5, dt=0.01)
@@ -125,7 +125,7 @@ def test_cli_figures_bad_input(tmp_path):
 
 def _without_ppc(r):
     """The same run as a controller that logs no PPC diagnostics would save it."""
-    from auv_mujoco.results import Results, column_layout
+    from auv_mujoco.engine.results import Results, column_layout
 
     layout = column_layout(("los",))
     log = np.zeros((r.samples, layout.width))

@@ -20,7 +20,7 @@ from auv_mujoco.controllers.paper import PaperController
 from auv_mujoco.controllers.predefined_time import PredefinedTimeTerm
 from auv_mujoco.controllers.saturation import saturate
 from auv_mujoco.controllers.triggers import DynamicRelativeThresholdParams, DynamicRelativeThresholdTrigger
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine.simulation import simulate
 
 DT = 1e-3
 

@@ -1,6 +1,6 @@
 """Hypothesis fuzz of the command line: scenario TOML documents, ``--set`` values, every command's options.
 
-The contract (docs/cli.md, ``auv_mujoco.errors``): whatever the input, ``auv-track`` exits 0 (done), 2 (bad
+The contract (docs/cli.md, ``auv_mujoco.base.errors``): whatever the input, ``auv-track`` exits 0 (done), 2 (bad
 input) or 3 (the run failed, its results saved), never with a traceback, and writes nothing outside
 ``--out``.  Commands run in this process (``cli.main``) in a fresh working directory; every simulated
 case is at most a few hundredths of a second of simulated time, so the whole module takes tens of
@@ -21,8 +21,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from auv_mujoco import cli
-from auv_mujoco.scenario import dump_toml
+from auv_mujoco.cli import main as cli
+from auv_mujoco.schema.scenario import dump_toml
 
 # a longer local run: AUV_FUZZ_EXAMPLES=500 pytest tests/test_fuzz.py
 FUZZ = settings(

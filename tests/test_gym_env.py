@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 
 import auv_mujoco  # noqa: F401  (registers the ids)
+from auv_mujoco.base.errors import ScenarioError
+from auv_mujoco.engine.results import Results
+from auv_mujoco.engine.simulation import simulate
 from auv_mujoco.envs.policies import PaperPolicy, PDPolicy
 from auv_mujoco.envs.tracking import load_env_scenario
-from auv_mujoco.errors import ScenarioError
-from auv_mujoco.montecarlo import draw_runs
-from auv_mujoco.results import Results
-from auv_mujoco.simulation import simulate
+from auv_mujoco.studies.montecarlo import draw_runs
 
 IDS = ("auv_mujoco/Tracking-v0", "auv_mujoco/TrackingMuJoCo-v0")
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import auv_mujoco  # noqa: F401
+from auv_mujoco.base.errors import ScenarioError
 from auv_mujoco.envs.vector import TrackingVectorEnv
-from auv_mujoco.errors import ScenarioError
 
 
 def make_vec(n, **kwargs):

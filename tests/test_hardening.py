@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auv_mujoco import atomic, registry
-from auv_mujoco.render import demo_results
-from auv_mujoco.results import Results
+from auv_mujoco.base import atomic, registry
+from auv_mujoco.engine.results import Results
+from auv_mujoco.io.render import demo_results
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = ("--set", "simulation.duration=0.05")
@@ -144,7 +144,7 @@ def test_atomic_file_write_interrupted_keeps_the_old_file(tmp_path):
 
 
 def test_an_interrupted_figure_save_keeps_the_old_figure(tmp_path, monkeypatch):
-    from auv_mujoco import figures
+    from auv_mujoco.base import figures
 
     r = demo_results(0.5, dt=0.01)
     figures.write_study_figures({"proposed": r}, tmp_path, formats=("png",))
@@ -349,7 +349,7 @@ def test_readme_and_docs_links_resolve():
 RENDER_INTERRUPTED = """
 import sys
 from pathlib import Path
-from auv_mujoco.render import RenderOptions, demo_results, render_video
+from auv_mujoco.io.render import RenderOptions, demo_results, render_video
 
 out = Path(sys.argv[1])
 def interrupt(done, total):
@@ -386,7 +386,7 @@ def test_errors_survive_a_process_boundary():
     # raised in a montecarlo worker, they must reach the CLI as themselves (exit 2 / 3), not as a broken pool
     import pickle
 
-    from auv_mujoco.errors import ScenarioError, SimulationFailure
+    from auv_mujoco.base.errors import ScenarioError, SimulationFailure
 
     err = pickle.loads(
         pickle.dumps(ScenarioError("controller.guidance.turn_window", [1.0, 9.0], "0 <= h < pi", "x.toml"))

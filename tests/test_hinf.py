@@ -1,4 +1,4 @@
-"""The H-infinity measurement (auv_mujoco/hinf.py, `auv-track hinf`).
+"""The H-infinity measurement (auv_mujoco/studies/hinf.py, `auv-track hinf`).
 
 The L2-gain computation is checked on linear systems whose H-infinity norm
 is known in closed form (simulated here by scipy's lsim, not by our plant);
@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from auv_mujoco import hinf
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies import hinf
 
 
 def lsim_gain(system, fam, horizon, dt=0.002, entry=0):
@@ -99,7 +99,7 @@ def test_step_and_sine_definitions():
     ],
 )
 def test_bad_family_names_the_field(kwargs, field):
-    from auv_mujoco.errors import ScenarioError
+    from auv_mujoco.base.errors import ScenarioError
 
     with pytest.raises(ScenarioError) as err:
         hinf.Family(**kwargs)

@@ -1,4 +1,4 @@
-"""The confidence intervals of the acceptance tier (auv_mujoco/intervals.py).
+"""The confidence intervals of the acceptance tier (auv_mujoco/base/intervals.py).
 
 Checked against independent computations: the Wilson interval is the set of
 p that the score test does not reject, solved here with sympy; the ranks of
@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 import sympy
 
-from auv_mujoco.acceptance import envelope_intervals, envelope_markdown, judge_envelope
-from auv_mujoco.intervals import median_interval, median_ranks, wilson_interval
+from auv_mujoco.base.intervals import median_interval, median_ranks, wilson_interval
+from auv_mujoco.studies.acceptance import envelope_intervals, envelope_markdown, judge_envelope
 
 Z95 = 1.959963984540054
 
@@ -122,7 +122,7 @@ def test_the_envelope_tier_reports_both_intervals():
 def test_pt_study_names_the_fewest_settled_draws_that_confirm_99_percent(n):
     """Wilson's lower end reaches p0 exactly where the score statistic at p0 does:
     k/n - p0 >= z sqrt(p0 (1 - p0) / n), so the fewest k is the ceiling of that bound (None beyond n)."""
-    from auv_mujoco.commands.pt_study import _confirmation, fewest_to_confirm
+    from auv_mujoco.cli.commands.pt_study import _confirmation, fewest_to_confirm
 
     bound = n * (0.99 + Z95 * math.sqrt(0.99 * 0.01 / n))
     expected = math.ceil(bound - 1e-9) if bound <= n else None

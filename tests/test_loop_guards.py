@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 from test_rendezvous import DRAWS
 
-from auv_mujoco import montecarlo as mc
 from auv_mujoco.controllers.predefined_time import PredefinedTimeTerm
 from auv_mujoco.controllers.turn_sense import yaw_branch
 from auv_mujoco.controllers.virtual_control import damped_gain, virtual_control
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies import montecarlo as mc
 
 TWO_PI = 2.0 * math.pi
 W = math.pi + 2.1  # the default window's half-width about c = +-pi

@@ -23,9 +23,9 @@ import math
 import numpy as np
 import pytest
 
+from auv_mujoco.components.plants.ode import plant_kernel, rk4_step
 from auv_mujoco.controllers.guidance import target_point
 from auv_mujoco.controllers.los import los_errors
-from auv_mujoco.plants.ode import plant_kernel, rk4_step
 
 H_INT = 1e-4  # s, RK4 integration step
 STRIDE = 10  # samples per FD step: H = 1e-3 s

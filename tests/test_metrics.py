@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from auv_mujoco.controllers.paper import PaperController
-from auv_mujoco.results import Results, column_layout
+from auv_mujoco.engine.results import Results, column_layout
 
 DT = 0.01
 N = 1001  # t = 0 ... 10 s
@@ -152,7 +152,7 @@ def test_save_load_round_trip(tmp_path, synthetic):
 def test_completed_run_never_leaves_its_bound(repaired):
     # Invariant: the controller stops the run when the transform's margin closes, so a completed
     # (symmetric-reading) run has |delta| < varpi at every logged sample and 0 violations.
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
 
     res = simulate(repaired.with_overrides(["simulation.duration=0.5"]))
     assert res.completed

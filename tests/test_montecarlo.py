@@ -11,11 +11,12 @@ import pytest
 from test_batch import TRACKING
 from test_intervals import Z95
 
-from auv_mujoco import cli, sweep
-from auv_mujoco import montecarlo as mc
-from auv_mujoco.errors import ScenarioError
-from auv_mujoco.intervals import wilson_interval
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.base.errors import ScenarioError
+from auv_mujoco.base.intervals import wilson_interval
+from auv_mujoco.cli import main as cli
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies import montecarlo as mc
+from auv_mujoco.studies import sweep
 
 
 def _scenario(duration, extra=()):
@@ -234,7 +235,7 @@ def test_pt_study_shares_match_its_csv(tmp_path):
 
 
 def test_sweep_with_one_run_per_point_is_auv_track_run_of_each_point():
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
 
     base = _scenario(0.3)
     axes = [sweep.parse_axis("controller.Tc=[0.5, 1.0]")]

@@ -16,8 +16,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from auv_mujoco.plants.mujoco_plant import MujocoPlant, rigid_totals
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.components.plants.mujoco_plant import MujocoPlant, rigid_totals
+from auv_mujoco.schema.scenario import load_scenario
 
 QUIET = ["disturbance.model=none", "uncertainty.mode=none"]
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import pytest
 
-from auv_mujoco import crossval as cv
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies import crossval as cv
 
 
 @pytest.fixture(scope="module")

@@ -10,8 +10,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from auv_mujoco.plants.mujoco_plant import Hydrodynamics, load_model, model_path, qpos_qvel_from_eta_nu, rigid_totals
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.components.plants.mujoco_plant import (
+    Hydrodynamics,
+    load_model,
+    model_path,
+    qpos_qvel_from_eta_nu,
+    rigid_totals,
+)
+from auv_mujoco.schema.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

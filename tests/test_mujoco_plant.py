@@ -12,10 +12,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from auv_mujoco import mjcb
-from auv_mujoco.plants.mujoco_plant import MujocoPlant, eta_nu_from_qpos_qvel, load_model, qpos_qvel_from_eta_nu
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.components.plants.mujoco_plant import (
+    MujocoPlant,
+    eta_nu_from_qpos_qvel,
+    load_model,
+    qpos_qvel_from_eta_nu,
+)
+from auv_mujoco.engine import mjcb
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
 
 SHORT = ["simulation.duration=2.0", "plant.name=mujoco"]
 

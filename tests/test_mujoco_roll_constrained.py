@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import sympy  # a test extra: the independent symbolic derivation
 
-from auv_mujoco.vehicle import paper_model, roll_constrained_dynamics
+from auv_mujoco.core.vehicle import paper_model, roll_constrained_dynamics
 
 M = (25.0, 17.5, 30.0, 22.5, 15.0)
 D = (30.0, 30.0, 30.0, 20.0, 20.0)

@@ -12,7 +12,6 @@ import math
 import numpy as np
 import pytest
 
-from auv_mujoco.batch import RunSet, simulate_batch
 from auv_mujoco.controllers.guidance import (
     AlongTrack,
     along_track_point,
@@ -28,9 +27,10 @@ from auv_mujoco.controllers.virtual_control import (
     turn_first_command,
     turn_first_weight,
 )
-from auv_mujoco.metrics import summarize
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine.batch import RunSet, simulate_batch
+from auv_mujoco.engine.metrics import summarize
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
 
 OFF = [
     ("controller.bound.bound_margin", 1.0),
@@ -159,7 +159,7 @@ def test_batch_runs_the_mechanisms_as_the_single_run_does():
 
 def _state_at(t, eta0, nu):
     """Constant body velocities from eta0: eta(t) by a fine explicit integration of Eq. (4)
-    written out here (independent of auv_mujoco.vehicle)."""
+    written out here (independent of auv_mujoco.core.vehicle)."""
     x, y, z, th, ps = eta0
     u, v, w, q, r = nu
     n = 2000

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from auv_mujoco.openloop import TRAJECTORY_COLUMNS
+from auv_mujoco.studies.openloop import TRAJECTORY_COLUMNS
 
 
 def write(path, text):

@@ -88,12 +88,12 @@ def test_distributions_hold_the_data_files(dists):
         "auv_mujoco/models/auv/scene.xml",
         "auv_mujoco/models/auv/auv.xml",
         "auv_mujoco/controllers/paper.py",
-        "auv_mujoco/commands/run.py",
+        "auv_mujoco/cli/commands/run.py",
     ):
         assert needed in names, needed
     assert not any(n.startswith(("tests/", "benchmarks/")) for n in names)
     assert re.search(rf"^Version: {re.escape(version)}$", meta, re.MULTILINE)
-    assert "auv-track = auv_mujoco.cli:main" in entry_points
+    assert "auv-track = auv_mujoco.cli.main:main" in entry_points
     with tarfile.open(sdist) as tf:
         members = {m.name.split("/", 1)[1] for m in tf.getmembers() if "/" in m.name}
     for needed in (
@@ -152,7 +152,7 @@ def test_fresh_install_resolves_everything_from_the_wheel(fresh_env):
 import json, importlib.metadata as md
 from packaging.requirements import Requirement
 import auv_mujoco, auv_mujoco.controllers, auv_mujoco.models
-from auv_mujoco.scenario import embedded_path
+from auv_mujoco.schema.scenario import embedded_path
 missing = []
 for text in md.requires("auv-mujoco") or []:
     req = Requirement(text)
@@ -206,9 +206,9 @@ def test_fresh_install_runs_the_cli_outside_the_source_tree(fresh_env):
     "code, heavy",
     [
         # what `auv-track run --help` imports: the parser of every command (no compiler either)
-        ("from auv_mujoco import cli; cli.build_parser()", ("matplotlib", "imageio", "mujoco", "numba")),
+        ("from auv_mujoco.cli import main as cli; cli.build_parser()", ("matplotlib", "imageio", "mujoco", "numba")),
         # what a Monte-Carlo worker imports to run a chunk (numba: the chunk is the compiled loop)
-        ("from auv_mujoco.montecarlo import run_chunk", ("matplotlib", "imageio", "mujoco")),
+        ("from auv_mujoco.studies.montecarlo import run_chunk", ("matplotlib", "imageio", "mujoco")),
     ],
 )
 def test_light_imports(code, heavy):

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import dataclasses
 
-from auv_mujoco import registry
-from auv_mujoco.commands.params import markdown
+from auv_mujoco.base import registry
+from auv_mujoco.cli.commands.params import markdown
 
 
 def test_every_field_of_every_component_is_listed_with_a_reason():

@@ -2,7 +2,7 @@
 
 The reference right-hand side is written here from the paper's (2), (4) and
 (5) with numpy (J(eta) as a matrix, M, C(nu), D as matrices), independently
-of ``auv_mujoco.vehicle``; the parameters are the scenario's with Eq. (8)'s
+of ``auv_mujoco.core.vehicle``; the parameters are the scenario's with Eq. (8)'s
 uncertainty m(1+Dm), d(1+Dd), G(1+Dg).  Torques are piecewise constant
 (changed every second, held in between: the plant's zero-order hold), so
 solve_ivp integrates each hold interval separately.
@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from auv_mujoco.errors import SimulationFailure
-from auv_mujoco.plants.ode import AnalyticPlant
-from auv_mujoco.uncertainty import UncertaintyStream
+from auv_mujoco.base.errors import SimulationFailure
+from auv_mujoco.components.plants.ode import AnalyticPlant
+from auv_mujoco.components.uncertainty import UncertaintyStream
 
 
 def omega_paper(t):
@@ -171,7 +171,7 @@ def test_energy_is_conserved_without_damping_and_inputs(paper, restoring):
 def test_advance_many_equals_one_plant_at_a_time(paper):
     # N plants by one sampling period in one compiled call (vector environments) against N
     # AnalyticPlant.advance calls: the same compiled RK4 on the same inputs, so equal to the bit
-    from auv_mujoco.plants.ode import OK, advance_many, plant_kernel
+    from auv_mujoco.components.plants.ode import OK, advance_many, plant_kernel
 
     rng = np.random.default_rng(7)
     n = 4

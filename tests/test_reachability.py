@@ -1,4 +1,4 @@
-"""The earliest arrival on p_h found by ``auv_mujoco/reachability.py``, checked against independent computations.
+"""The earliest arrival on p_h found by ``auv_mujoco/engine/reachability.py``, checked against independent computations.
 
 * On a straight line, a start behind p_h on it and aligned with it can only
   catch up in surge: the minimum time is that of the bang-bang surge
@@ -23,9 +23,9 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from auv_mujoco.cli import main
-from auv_mujoco.reachability import ReachParams, ReachProblem
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.cli.main import main
+from auv_mujoco.engine.reachability import ReachParams, ReachProblem
+from auv_mujoco.schema.scenario import load_scenario
 
 LINE = [
     ("reference.x", {"offset": 0.0, "rate": 0.5, "terms": []}),
@@ -96,7 +96,7 @@ def test_with_the_surge_limit_it_is_between_the_free_and_the_straight_capped_opt
 
 
 def paper_rates(t, s, tau):
-    """Eqs (4)-(5) of the paper, written out here independently of auv_mujoco.vehicle."""
+    """Eqs (4)-(5) of the paper, written out here independently of auv_mujoco.core.vehicle."""
     x, y, z, theta, psi, u, v, w, q, r = s
     m11, m22, m33, m55, m66 = M
     d11, d22, d33, d55, d66 = D

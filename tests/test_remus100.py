@@ -18,8 +18,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
-from auv_mujoco.openloop import Inputs, run_openloop
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies.openloop import Inputs, run_openloop
 
 RHO, G = 1026.0, 9.81
 L, DIAM = 1.6, 0.19
@@ -292,7 +292,7 @@ def test_top_speed_is_the_published_one():
 
 def test_gauss_markov_speed_statistics():
     """Stationary std sigma and one-step correlation exp(-mu dt) of the speed deviation (3 sigma of the estimators)."""
-    from auv_mujoco.current import CurrentParams, CurrentProcess
+    from auv_mujoco.components.current import CurrentParams, CurrentProcess
 
     p = CurrentParams(speed=1.0, variation="gauss-markov", mu=0.5, sigma=0.1, speed_min=0.0, speed_max=10.0)
     proc = CurrentProcess(p, dt=0.1, seed=3)

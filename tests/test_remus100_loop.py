@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from auv_mujoco.actuators import RemusAllocation, TorqueLag
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.components.actuators import RemusAllocation, TorqueLag
+from auv_mujoco.schema.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +70,7 @@ def test_torque_lag_is_the_exact_first_order_step(paper):
 
 
 def test_tracking_run_logs_roll_and_actuators(remus):
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
 
     r = simulate(remus.with_overrides([("simulation.duration", 5.0)]))
     assert r.completed, r.failure
@@ -142,13 +142,13 @@ def test_render_pose_of_the_free_body(remus):
     import mujoco
     from scipy.spatial.transform import Rotation
 
-    from auv_mujoco.render import RunRenderer, default_scene_path, ned_to_world_map
+    from auv_mujoco.io.render import RunRenderer, default_scene_path, ned_to_world_map
 
     model = mujoco.MjModel.from_xml_path(str(default_scene_path("remus100")))
     pose = ned_to_world_map(model)
     assert pose.free >= 0
 
-    from auv_mujoco.results import Layout, Results
+    from auv_mujoco.engine.results import Layout, Results
 
     # one logged sample: eta = (x, y, z, theta, psi), roll = (phi, p)
     layout = Layout((("eta", 0, 5), ("roll", 5, 2)))
@@ -168,7 +168,7 @@ def test_render_pose_of_the_free_body(remus):
 def test_water_speed_allocation_sees_the_current(remus):
     """With a 0.5 m/s current from astern (flowing north, vehicle heading north at 1.5 m/s) the fins feel 1 m/s:
     the water-speed allocation asks (1.5 / 1.0)^2 the rudder angle that the measured-speed one does."""
-    from auv_mujoco.current import CurrentProcess
+    from auv_mujoco.components.current import CurrentProcess
 
     sc = remus.with_overrides([("current.speed", 0.5), ("current.direction", 0.0)])
     current = CurrentProcess(sc.current, sc.simulation.dt, 0)
@@ -186,7 +186,7 @@ def test_water_speed_allocation_sees_the_current(remus):
 def test_compiled_remus_loop_equals_the_python_loop(remus, overrides):
     """kernel.remus_chunk (compiled: controller, trigger, allocation, plant) against the Python loop over the same
     blocks: the same log bit for bit (also with a Gauss-Markov current drawn per sample)."""
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
 
     sc = remus.with_overrides([("simulation.duration", 10.0)] + overrides)
     a, b = simulate(sc, engine="compiled"), simulate(sc, engine="python")
@@ -198,7 +198,7 @@ def test_compiled_remus_loop_equals_the_python_loop(remus, overrides):
 def test_compiled_remus_failure_is_reported_like_the_python_loop(remus):
     """A start at 200 m/s (nonsense on purpose) makes the controller fail at once: the same failure (time,
     channel, reason) and the same log on both engines."""
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
 
     sc = remus.with_overrides([("initial.nu", [200.0, 0, 0, 0, 0]), ("simulation.duration", 5.0)])
     a, b = simulate(sc, engine="compiled"), simulate(sc, engine="python")
@@ -211,7 +211,7 @@ def test_compiled_remus_plant_failure_is_reported_like_the_python_loop(remus):
     """Pitching up at 10 rad/s from theta = 1.565 rad: the plant reaches |theta| = pi/2 over the first period
     (kernel.remus_chunk's status code 100 + plants.ode.PITCH_LIMIT): the same failure at dt, with sample 0 logged,
     and the same log on both engines."""
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
 
     sc = remus.with_overrides(
         [

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from auv_mujoco.openloop import Inputs, run_openloop
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies.openloop import Inputs, run_openloop
 
 DEG = math.pi / 180
 
@@ -69,7 +69,7 @@ def test_mujoco_mass_matrix_is_rigid_body_plus_added_mass():
     """MuJoCo's own rigid body from the patched MJCF is M_RB of the model (CG 2 cm below the CO)."""
     import mujoco
 
-    from auv_mujoco.plants.remus_mujoco import load_model
+    from auv_mujoco.components.plants.remus_mujoco import load_model
 
     sc = load_scenario("remus100")
     model, vm = load_model(sc)
@@ -99,7 +99,7 @@ def test_plants_agree_at_rest_water_from_astern(speed, w0):
 
 def test_ned_state_zero_is_positive_zero():
     """MuJoCo's state at rest, level (qvel = +0.0): every NED entry is +0.0, as in the analytic plant."""
-    from auv_mujoco.plants.remus_mujoco import ned_state
+    from auv_mujoco.components.plants.remus_mujoco import ned_state
 
     s = np.full(15, np.nan)
     ned_state(np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), np.zeros(6), np.zeros(3), s)

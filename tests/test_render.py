@@ -24,7 +24,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from auv_mujoco.render import GL_BACKENDS, default_scene_path, frame_times, probe_gl_backend, sample_indices
+from auv_mujoco.io.render import GL_BACKENDS, default_scene_path, frame_times, probe_gl_backend, sample_indices
 
 # A stand-in vehicle scene (same joints, frames and camera names as
 # models/auv/scene.xml), used only where that file is not installed.
@@ -90,7 +90,7 @@ def _run(script, *args, env=None, timeout=240):
 # ---------------------------------------------------------------- frames
 FRAMES_SCRIPT = """
 import json, sys, numpy as np
-from auv_mujoco.render import RenderOptions, RunRenderer, demo_results, default_scene_path
+from auv_mujoco.io.render import RenderOptions, RunRenderer, demo_results, default_scene_path
 import os
 scene, out = sys.argv[1], sys.argv[2]
 results = demo_results(3.0, dt=0.01)
@@ -277,7 +277,7 @@ def test_vehicle_colour_at_its_projected_position(frames):
 # ---------------------------------------------------------------- video
 VIDEO_SCRIPT = """
 import sys, json
-from auv_mujoco.render import RenderOptions, demo_results, render_video
+from auv_mujoco.io.render import RenderOptions, demo_results, render_video
 scene, out, fail = sys.argv[1], sys.argv[2], sys.argv[3] == "1"
 results = demo_results(1.0, dt=0.001, fail_at=0.5 if fail else None)
 opts = RenderOptions.from_dict({"width": 160, "height": 120, "fps": 12})
@@ -305,7 +305,7 @@ def test_mp4_decodes_with_expected_frames(tmp_path, scene_path, fail):
 
 
 def test_frame_times_and_nearest_samples():
-    from auv_mujoco.render import demo_results
+    from auv_mujoco.io.render import demo_results
 
     r = demo_results(40.0, dt=0.001)
     times = frame_times(r, 30.0)
@@ -319,7 +319,7 @@ def test_ned_to_world_map_matches_the_documented_frames(scene_path):
     """World x north, y west, z up: NED (x, y, z) maps to (x, -y, -z)."""
     import mujoco
 
-    from auv_mujoco.render import ned_to_world_map
+    from auv_mujoco.io.render import ned_to_world_map
 
     model = mujoco.MjModel.from_xml_path(str(scene_path))
     pose = ned_to_world_map(model)
@@ -337,7 +337,7 @@ def test_missing_backend_error_names_what_to_install(tmp_path):
     if broken is None:
         pytest.skip("every GL backend works here: no broken backend to point MUJOCO_GL at")
     run = tmp_path / "run"
-    from auv_mujoco.render import demo_results
+    from auv_mujoco.io.render import demo_results
 
     demo_results(0.1, dt=0.01).save(run)
     env = dict(os.environ, MUJOCO_GL=broken)
@@ -355,7 +355,7 @@ def test_missing_backend_error_names_what_to_install(tmp_path):
 
 
 def test_bad_run_dir_is_bad_input(tmp_path):
-    from auv_mujoco.cli import main
+    from auv_mujoco.cli.main import main
 
     assert main(["render", str(tmp_path / "nothing"), "--out", str(tmp_path / "x.mp4")]) == 2
 
@@ -363,8 +363,8 @@ def test_bad_run_dir_is_bad_input(tmp_path):
 def test_panel_reveals_only_the_past():
     """The strip charts show the error up to the frame's time and nothing after
     it (no GL: the panel is numpy and matplotlib)."""
-    from auv_mujoco.render import demo_results
-    from auv_mujoco.render_overlay import ERROR_RGB, Panel
+    from auv_mujoco.io.render import demo_results
+    from auv_mujoco.io.render_overlay import ERROR_RGB, Panel
 
     r = demo_results(4.0, dt=0.01)
     panel = Panel(r, 480, 144)
@@ -383,9 +383,9 @@ def test_panel_reveals_only_the_past():
 
 def test_panel_without_bounds(tmp_path):
     """A run without a PPC bound (a baseline controller) still gets a panel."""
-    from auv_mujoco.render import demo_results
-    from auv_mujoco.render_overlay import Panel
-    from auv_mujoco.results import Results, column_layout
+    from auv_mujoco.engine.results import Results, column_layout
+    from auv_mujoco.io.render import demo_results
+    from auv_mujoco.io.render_overlay import Panel
 
     r = demo_results(1.0, dt=0.01)
     layout = column_layout(("los",))

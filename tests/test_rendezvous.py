@@ -17,10 +17,10 @@ import pytest
 
 from auv_mujoco.controllers.guidance import reference_lead
 from auv_mujoco.controllers.virtual_control import feasible_climb_weight, rendezvous_floor
-from auv_mujoco.montecarlo import draw_runs, parse_draws
-from auv_mujoco.reference import ReferenceSample
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.core.reference import ReferenceSample
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies.montecarlo import draw_runs, parse_draws
 
 BIG = 1e9  # no alpha limit in the geometric tests
 
@@ -189,7 +189,7 @@ def test_rendezvous_off_is_the_default_and_the_paper_run_is_unchanged_inside_the
 
 
 def test_rendezvous_band_needs_the_along_track_floor():
-    from auv_mujoco.errors import ScenarioError
+    from auv_mujoco.base.errors import ScenarioError
 
     with pytest.raises(ScenarioError, match="surge_rendezvous_band"):
         load_scenario(

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from collections import Counter
 
-from auv_mujoco.repairs import NEW, REPAIRS, controller_values
-from auv_mujoco.scenario import load_scenario
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies.repairs import NEW, REPAIRS, controller_values
 
 
 def controller_table(name):
@@ -47,7 +47,7 @@ def test_every_repair_is_switched_off_in_the_literal_reading():
 def test_every_ablation_run_is_a_valid_scenario():
     # "only: X" switches on what X needs, and what that needs in turn: a repair whose requirement has a
     # requirement of its own (branch release -> turn sense -> target-ahead LOS) is otherwise refused at load
-    from auv_mujoco.repairs import ablation_runs
+    from auv_mujoco.studies.repairs import ablation_runs
 
     runs = ablation_runs()
     assert len(runs) == 2 + 2 * len(REPAIRS)

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 from test_never_stop import along_track_in_time
 
+from auv_mujoco.base.errors import ScenarioError
 from auv_mujoco.controllers.guidance import AlongTrack, along_track_point, reverse_mirror
-from auv_mujoco.errors import ScenarioError
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
 
 
 def test_the_mirror_is_off_forwards_and_complete_beyond_the_band():

@@ -12,8 +12,8 @@ import math
 
 import pytest
 
-from auv_mujoco.errors import ScenarioError
-from auv_mujoco.scenario import dump_toml, load_scenario
+from auv_mujoco.base.errors import ScenarioError
+from auv_mujoco.schema.scenario import dump_toml, load_scenario
 
 
 def bad(overrides, source="paper"):

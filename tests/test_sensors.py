@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from auv_mujoco.sensors import SensorParams, Sensors
-from auv_mujoco.simulation import simulate
+from auv_mujoco.components.sensors import SensorParams, Sensors
+from auv_mujoco.engine.simulation import simulate
 
 
 def test_delay_bias_and_noise_statistics():

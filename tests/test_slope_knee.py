@@ -15,8 +15,8 @@ import pytest
 from test_never_stop import along_track_in_time
 
 from auv_mujoco.controllers.guidance import AlongTrack, along_track_point
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
 
 C, KNEE, FAR = 0.25, 1.0, 0.15
 L0 = 0.6

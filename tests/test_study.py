@@ -12,11 +12,12 @@ import re
 import numpy as np
 import pytest
 
-from auv_mujoco import cli, study
-from auv_mujoco.params import flat_table
-from auv_mujoco.results import Results
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.base.params import flat_table
+from auv_mujoco.cli import main as cli
+from auv_mujoco.engine.results import Results
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies import study
 
 BY_NAME = {r.name: r for r in study.RUNS}
 
@@ -287,9 +288,9 @@ def test_figures_hook_gets_every_saved_run(short_study, tmp_path, monkeypatch):
 
     _, _, doc = short_study
     seen = {}
-    fake = types.ModuleType("auv_mujoco.figures")
+    fake = types.ModuleType("auv_mujoco.base.figures")
     fake.write_study_figures = lambda runs, out_dir: seen.update(runs=runs, out_dir=out_dir)
-    monkeypatch.setitem(sys.modules, "auv_mujoco.figures", fake)
+    monkeypatch.setitem(sys.modules, "auv_mujoco.base.figures", fake)
     status = study.write_figures(tmp_path, doc["runs"])
     assert status.startswith("written")
     # one loaded Results per run, keyed by the study's run names, as saved

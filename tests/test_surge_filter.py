@@ -13,8 +13,8 @@ import pytest
 
 from auv_mujoco.controllers.dsc_filter import filter_rate
 from auv_mujoco.controllers.predefined_time import PredefinedTimeTerm, k_term
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
 
 TC = 5.0
 
@@ -88,7 +88,7 @@ def test_the_filter_trails_a_falling_alpha_by_its_steady_lag(kappa):
 
 
 def test_the_literal_reading_and_the_earlier_default_keep_table_3():
-    from auv_mujoco.acceptance import EARLIER_DEFAULT
+    from auv_mujoco.studies.acceptance import EARLIER_DEFAULT
 
     assert list(load_scenario("paper-literal").controller.params.kappa_filter) == [0.1, 0.1, 0.1]
     assert dict(EARLIER_DEFAULT)["controller.kappa_filter"] == [0.1, 0.1, 0.1]

@@ -43,7 +43,7 @@ def test_symmetric_transform_is_singular_exactly_at_the_bound(bound):
     assert math.isfinite(xi(inside, bound)) and math.isfinite(xi(-inside, bound))
     assert abs(xi(inside, bound)) > 1e10 * bound  # diverges as the margin closes
     # at |delta| = varpi the margin (which the controller's failure check reads) is exactly 0 and
-    # xi is infinite (IEEE division, as compiled: auv_mujoco.jit)
+    # xi is infinite (IEEE division, as compiled: auv_mujoco.core.jit)
     for d in (bound, -bound):
         value, _, _, margin = transform(d, bound, True)
         assert margin == 0.0 and math.isinf(value)
@@ -217,7 +217,7 @@ def test_pitch_guard_interval():
 
 def test_scaled_initial_bound_literal_reading():
     from auv_mujoco.controllers.paper import PaperController
-    from auv_mujoco.scenario import load_scenario
+    from auv_mujoco.schema.scenario import load_scenario
 
     sc = load_scenario("paper-literal", ['controller.bound.bound_init="scaled"'])
     p = sc.controller.params

@@ -1,4 +1,4 @@
-"""The trigger's price (auv_mujoco/trigger_price.py, `auv-track triggers`) and the paper trigger's
+"""The trigger's price (auv_mujoco/studies/trigger_price.py, `auv-track triggers`) and the paper trigger's
 ``transmit = "command"`` option.
 
 The Pareto extraction is checked against a brute-force dominance test
@@ -16,10 +16,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from auv_mujoco import trigger_price as tp
+from auv_mujoco.base.params import from_table
 from auv_mujoco.controllers.base import ControlOutput
 from auv_mujoco.controllers.triggers import DynamicRelativeThresholdParams, DynamicRelativeThresholdTrigger
-from auv_mujoco.params import from_table
+from auv_mujoco.studies import trigger_price as tp
 
 DT = 0.001
 SCENARIO = SimpleNamespace(simulation=SimpleNamespace(dt=DT))
@@ -136,8 +136,8 @@ def test_paper_reading_is_eq_48_computed_here():
 
 def test_command_variant_compiled_and_python_engines_agree():
     """The option lives in the compiled trigger kernel; the Python loop calls the same update."""
-    from auv_mujoco.scenario import load_scenario
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
+    from auv_mujoco.schema.scenario import load_scenario
 
     scen = load_scenario("paper", [("simulation.duration", 1.0), ("trigger.transmit", "command")])
     a, b = simulate(scen, engine="compiled"), simulate(scen, engine="python")
@@ -145,7 +145,7 @@ def test_command_variant_compiled_and_python_engines_agree():
 
 
 def test_bad_transmit_value_names_the_field():
-    from auv_mujoco.errors import ScenarioError
+    from auv_mujoco.base.errors import ScenarioError
 
     with pytest.raises(ScenarioError) as err:
         from_table(DynamicRelativeThresholdParams, {"transmit": "tau"}, "trigger")
@@ -153,8 +153,8 @@ def test_bad_transmit_value_names_the_field():
 
 
 def test_command_variant_in_the_closed_loop_sends_the_law_command():
-    from auv_mujoco.scenario import load_scenario
-    from auv_mujoco.simulation import simulate
+    from auv_mujoco.engine.simulation import simulate
+    from auv_mujoco.schema.scenario import load_scenario
 
     res = simulate(load_scenario("paper", [("simulation.duration", 2.0), ("trigger.transmit", "command")]))
     fired = res["triggered"] > 0.5
@@ -170,7 +170,7 @@ def test_command_variant_in_the_closed_loop_sends_the_law_command():
 
 # ------------------------------------------------------------------ grid and rows
 def test_grid_has_the_untriggered_point_first_and_exactly_one_paper_point():
-    from auv_mujoco.scenario import load_scenario
+    from auv_mujoco.schema.scenario import load_scenario
 
     pts = tp.grid_points(tp.FULL, tp.table3(load_scenario("paper")))
     assert pts[0].table == {"name": "periodic", "every": 1}

@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from auv_mujoco.base.errors import ScenarioError
+from auv_mujoco.base.params import from_table
 from auv_mujoco.controllers.base import ControlOutput
 from auv_mujoco.controllers.triggers import (
     DynamicRelativeThresholdParams,
@@ -25,8 +27,6 @@ from auv_mujoco.controllers.triggers import (
     RelativeThresholdParams,
     RelativeThresholdTrigger,
 )
-from auv_mujoco.errors import ScenarioError
-from auv_mujoco.params import from_table
 
 DT = 0.001
 SCENARIO = SimpleNamespace(simulation=SimpleNamespace(dt=DT))

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from auv_mujoco.controllers.turn_sense import heading_offset, unwrap_to, window_centre, yaw_branch
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
 
 TWO_PI = 2.0 * math.pi
 W = math.pi + 1.2  # a half-width used below

@@ -15,13 +15,13 @@ import sys
 import numpy as np
 import pytest
 
-from auv_mujoco import registry
+from auv_mujoco.base import registry
+from auv_mujoco.base.errors import ScenarioError
+from auv_mujoco.base.params import to_table
 from auv_mujoco.controllers.paper import GROUPS, MOVED, PaperParams
 from auv_mujoco.controllers.versions import DEFAULT, VERSIONS
-from auv_mujoco.errors import ScenarioError
-from auv_mujoco.params import to_table
-from auv_mujoco.scenario import load_scenario
-from auv_mujoco.simulation import simulate
+from auv_mujoco.engine.simulation import simulate
+from auv_mujoco.schema.scenario import load_scenario
 
 inf = math.inf
 
@@ -172,7 +172,7 @@ def test_saved_scenario_round_trips_with_its_tables(tmp_path):
     sc = load_scenario("paper", [("simulation.duration", 0.01)])
     again = sc.with_overrides([])
     assert again.controller == sc.controller
-    from auv_mujoco.scenario import dump_toml
+    from auv_mujoco.schema.scenario import dump_toml
 
     text = dump_toml(sc.to_dict())
     assert "[controller.guidance]" in text and "[controller.surge]" in text

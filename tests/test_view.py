@@ -16,9 +16,9 @@ import pytest
 def test_overlay_draws_path_trail_target_and_line_of_sight():
     import mujoco
 
-    from auv_mujoco.commands.view import PATH_POINTS, Overlay
-    from auv_mujoco.plants.mujoco_plant import load_model
-    from auv_mujoco.render import ned_to_world_map
+    from auv_mujoco.cli.commands.view import PATH_POINTS, Overlay
+    from auv_mujoco.components.plants.mujoco_plant import load_model
+    from auv_mujoco.io.render import ned_to_world_map
 
     model = load_model(None)
     pose = ned_to_world_map(model)

@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import math
 
+from ..components.plants.ode import advance_row, state_row
 from ..controllers.guidance import AlongTrack, along_track_point, target_point
 from ..controllers.los import los_errors
 from ..controllers.performance import transient
-from ..jit import compiled
-from ..plants.ode import advance_row, state_row
-from ..reference import ReferenceSample
+from ..core.jit import compiled
+from ..core.reference import ReferenceSample
 
 
 @compiled

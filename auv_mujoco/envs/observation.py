@@ -46,8 +46,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ScenarioError
-from ..params import from_table, param
+from ..base.errors import ScenarioError
+from ..base.params import from_table, param
 
 OBSERVATION_NAMES = (
     "delta.u",

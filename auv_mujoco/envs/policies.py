@@ -22,7 +22,7 @@ class PaperPolicy:
     """The scenario's controller and trigger as a policy (normalised held, saturated torques)."""
 
     def __init__(self, scenario):
-        from ..simulation import make_controller, make_trigger
+        from ..engine.simulation import make_controller, make_trigger
 
         self.scenario = getattr(scenario, "unwrapped", scenario)
         self.scenario = getattr(self.scenario, "scenario", self.scenario)
@@ -38,8 +38,8 @@ class PaperPolicy:
         self.failure = None
 
     def __call__(self, observation, info) -> np.ndarray:
-        from ..errors import SimulationFailure
-        from ..simulation import control_sample
+        from ..base.errors import SimulationFailure
+        from ..engine.simulation import control_sample
 
         k = int(info["step"])
         if k == 0:

@@ -26,7 +26,7 @@
 ``info`` holds the raw state (``t``, ``eta``, ``nu``, ``reference``), which
 the baseline policies (``policies.py``) read, the step's ``transmissions``
 and the ``failure`` that ended the episode, if any.  ``episode_results()``
-returns the episode so far as a :class:`~auv_mujoco.results.Results`, which
+returns the episode so far as a :class:`~auv_mujoco.engine.results.Results`, which
 ``save``, ``auv-track render`` and ``auv-track figures`` take.
 """
 
@@ -40,9 +40,9 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from ..errors import ScenarioError, SimulationFailure
-from ..results import Results, column_layout
-from ..uncertainty import UncertaintyStream
+from ..base.errors import ScenarioError, SimulationFailure
+from ..components.uncertainty import UncertaintyStream
+from ..engine.results import Results, column_layout
 from .observation import OBS_SIZE, Observer, reward_params
 
 LAYOUT = column_layout(("delta", "bound"))
@@ -73,7 +73,7 @@ def load_env_scenario(scenario=None, overrides=None, plant: str = "ode"):
     """A validated scenario from a Scenario, a file or embedded name, or None
     (the embedded default), with ``overrides`` ({key: value} or ``--set``
     strings) and ``plant.name`` set to ``plant``."""
-    from ..scenario import Scenario, load_scenario
+    from ..schema.scenario import Scenario, load_scenario
 
     if isinstance(overrides, dict):
         items = list(overrides.items())
@@ -107,9 +107,9 @@ class TrackingEnv(gymnasium.Env):
         render_mode: str | None = None,
         render_options=None,
     ):
-        from ..montecarlo import parse_draws
-        from ..params import from_table
-        from ..render import RenderOptions
+        from ..base.params import from_table
+        from ..io.render import RenderOptions
+        from ..studies.montecarlo import parse_draws
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ScenarioError(
@@ -137,7 +137,7 @@ class TrackingEnv(gymnasium.Env):
 
     @staticmethod
     def _ranges(draw, parse_draws, from_table):
-        from ..montecarlo import DrawRanges
+        from ..studies.montecarlo import DrawRanges
 
         if draw is None or isinstance(draw, DrawRanges):
             return draw or DrawRanges()
@@ -147,9 +147,9 @@ class TrackingEnv(gymnasium.Env):
 
     # ------------------------------------------------------------------ episode
     def reset(self, *, seed=None, options=None):
-        from ..montecarlo import draw_runs
-        from ..params import from_table
-        from ..simulation import make_plant
+        from ..base.params import from_table
+        from ..engine.simulation import make_plant
+        from ..studies.montecarlo import draw_runs
 
         super().reset(seed=seed)
         options = dict(options or {})
@@ -334,7 +334,7 @@ class TrackingEnv(gymnasium.Env):
         if self._rows <= self._k:  # the current sample, with no action yet
             self._log_row(self._k, self._state, (0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 3, (0.0,) * 11)
         if self._renderer is None:
-            from ..render import RunRenderer
+            from ..io.render import RunRenderer
 
             # rows not yet run hold the reference, so that the overview frames the whole path
             ahead = self.observer.table[self._rows :]

@@ -32,13 +32,13 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector.utils import batch_space
 
-from ..batch import RunSet
-from ..errors import ScenarioError
-from ..jit import Entry
-from ..montecarlo import DrawRanges, draw_runs
-from ..params import from_table
-from ..plants.ode import failure_reason, plant_kernel
-from ..uncertainty import UncertaintyStream
+from ..base.errors import ScenarioError
+from ..base.params import from_table
+from ..components.plants.ode import failure_reason, plant_kernel
+from ..components.uncertainty import UncertaintyStream
+from ..core.jit import Entry
+from ..engine.batch import RunSet
+from ..studies.montecarlo import DrawRanges, draw_runs
 from .kernels import advance_envs, observe_envs
 from .observation import OBS_SIZE, Observer, reward_params
 from .tracking import TrackingEnv, load_env_scenario

@@ -12,7 +12,7 @@
   Rigid body: a neutrally buoyant solid ellipsoid of sea water (rho = 1025
   kg/m^3, semi-axes 0.6 x 0.0763 x 0.0763 m): mass 15 kg, inertia
   m(b^2+c^2)/5 and m(a^2+b^2)/5.  Table 2's m_jj are totals (rigid body plus
-  added mass); auv_mujoco.plants.mujoco_plant applies the difference as
+  added mass); auv_mujoco.components.plants.mujoco_plant applies the difference as
   added mass, solved within each integration stage.  Gravity is off: weight
   and buoyancy cancel; the restoring pitch moment rho g BG W sin(theta) of
   the centre of buoyancy (site `cob`, BG above the CG) is applied as a

@@ -4,7 +4,7 @@
   Frames as models/auv: the MJCF world is x north, y west, z up (z = -depth); the body frame of `remus100`
   is x forward, y port, z up, with its origin at the CO (Fossen's body frame x forward, y starboard, z down,
   turned 180 degrees about x). The free joint's qpos is the CO's position and the body's orientation in that
-  world; auv_mujoco.plants.remus_mujoco converts to and from NED eta, nu.
+  world; auv_mujoco.components.plants.remus_mujoco converts to and from NED eta, nu.
 
   Rigid body: PythonVehicleSimulator's spheroid of sea water (L = 1.6 m, D = 0.19 m, rho = 1026 kg/m^3):
   mass 31.03 kg with its CG 2 cm below the CO (pos z = -0.02 here, z up). The plant patches mass, CG and

@@ -21,11 +21,11 @@ from typing import NamedTuple
 
 import numpy as np
 
+from auv_mujoco.base.params import param
 from auv_mujoco.controllers.base import Controller, ControllerKernelSpec, ControlOutput, KernelController
 from auv_mujoco.controllers.guidance import target_point
 from auv_mujoco.controllers.los import los_errors
-from auv_mujoco.jit import compiled
-from auv_mujoco.params import param
+from auv_mujoco.core.jit import compiled
 
 SIGN = (1.0, -1.0, 1.0)  # tau = SIGN (kp e + ki I) + kd rate, per channel (u, q, r)
 
@@ -134,7 +134,7 @@ class PidLosController(Controller):
                 self.integral[i] += p.dt * error[i]
             command.append(SIGN[i] * (p.kp[i] * error[i] + p.ki[i] * self.integral[i]) + p.kd[i] * rate[i])
         if not all(np.isfinite(command)):
-            from auv_mujoco.errors import SimulationFailure
+            from auv_mujoco.base.errors import SimulationFailure
 
             raise SimulationFailure("u", failure_reason(1))
         return ControlOutput(tuple(command), (0.0, 0.0, 0.0), (los, tuple(self.integral)), target)

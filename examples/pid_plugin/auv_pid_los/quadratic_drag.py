@@ -19,11 +19,11 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from auv_mujoco.disturbance import MODELS, disturbance
-from auv_mujoco.jit import compiled
-from auv_mujoco.plants.base import PlantKernelSpec
-from auv_mujoco.plants.ode import AnalyticPlant, axpy, failure_reason, rk4_combine, state_check
-from auv_mujoco.vehicle import effective_parameters, paper_model
+from auv_mujoco.components.plants.base import PlantKernelSpec
+from auv_mujoco.components.plants.ode import AnalyticPlant, axpy, failure_reason, rk4_combine, state_check
+from auv_mujoco.core.disturbance import MODELS, disturbance
+from auv_mujoco.core.jit import compiled
+from auv_mujoco.core.vehicle import effective_parameters, paper_model
 
 
 class QuadraticDragKernel(NamedTuple):

@@ -15,9 +15,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from auv_mujoco.base.params import param
 from auv_mujoco.controllers.base import KernelTrigger, TriggerKernelSpec
-from auv_mujoco.jit import compiled
-from auv_mujoco.params import param
+from auv_mujoco.core.jit import compiled
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,380 @@
+"""The paper's figures (Figs 4-12 of Section V) drawn from saved results.
+
+Every function reads :class:`~auv_mujoco.engine.results.Results` objects and
+never re-simulates.  Comparison figures take several labelled runs
+(``{"Proposed": r1, "Reference 1": r2}``); the others take one run.
+
+=========  =====================================================  ==========================
+file       content                                                paper
+=========  =====================================================  ==========================
+fig04      3-D trajectories of p_h and of each method             Fig. 4 (and Fig. 7)
+fig05      x, y, z against time, each method and p_h              Fig. 5
+fig06      LOS errors rho_e, theta_e, phi_e (13)-(14) per method  Fig. 6, Table 4
+fig07      3-D trajectory of the primary run                      Fig. 7
+fig08      the model-uncertainty draws Delta (8)                  Fig. 8
+fig09      controlled errors inside the self-adjusting bound (23) Fig. 9
+fig10      a fixed-bound run (kappa_c1 = 0) and its failure       Fig. 10
+fig11      tau_a, held tau_bar (48), applied tau_s (6), limits    Fig. 11
+fig12      trigger instants and inter-event intervals (48)-(51)   Fig. 12, Table 5
+=========  =====================================================  ==========================
+
+A failed run is drawn up to its failure, marked with a cross and a
+vertical line.  z is depth (NED, positive down): the 3-D plots turn the z
+axis so that down is down.  Everything uses matplotlib's object API with
+the Agg canvas (no pyplot state, nothing opens a window).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+LOS_LABELS = (r"$\rho_e$ (m)", r"$\theta_e$ (rad)", r"$\varphi_e$ (rad)")
+DELTA_LABELS = (r"$\delta_u=\rho_e-\rho_d$ (m)", r"$\delta_q=\theta_e$ (rad)", r"$\delta_r=\varphi_e$ (rad)")
+INPUT_LABELS = (r"$\tau_u$ (N)", r"$\tau_q$ (N m)", r"$\tau_r$ (N m)")
+DELTA_NAMES = (
+    tuple(f"$\\Delta_{{m{j}}}$" for j in (1, 2, 3, 5, 6))
+    + tuple(f"$\\Delta_{{d{j}}}$" for j in (1, 2, 3, 5, 6))
+    + (r"$\Delta_g$",)
+)
+FORMATS = ("png", "pdf")
+
+
+def _figure(w=7.0, h=4.5):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(w, h), dpi=110, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig, out_dir: Path, stem: str, formats=FORMATS) -> list[Path]:
+    from .atomic import replacing
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in formats:
+        p = out_dir / f"{stem}.{ext}"
+        with replacing(p) as tmp:  # an interrupted save leaves the earlier figure, not half a file
+            fig.savefig(tmp, format=ext)
+        paths.append(p)
+    return paths
+
+
+def _valid(r) -> int:
+    """Samples to draw: up to the first non-finite pose (a failed run's tail)."""
+    eta = r["eta"]
+    ok = np.all(np.isfinite(eta), axis=1)
+    bad = np.nonzero(~ok)[0]
+    return int(bad[0]) if len(bad) else len(eta)
+
+
+def _mark_failure(ax, r, x=None, y=None):
+    if r.failure is None or r.failure.get("time") is None:
+        return
+    t = float(r.failure["time"])
+    ax.axvline(t, color="red", lw=0.8, ls=":")
+    if x is not None and y is not None:
+        ax.plot([x], [y], "x", color="red", ms=8, mew=2)
+
+
+def _label(name, r):
+    if r.failure is not None and r.failure.get("time") is not None:
+        return f"{name} (failed at {float(r.failure['time']):.2f} s)"
+    return name
+
+
+def _has(r, name) -> bool:
+    return name in r.layout.names
+
+
+def is_fixed_bound(r) -> bool:
+    """True for a run whose bound cannot widen (kappa_c1 = 0 in (23))."""
+    k = r.scenario.get("controller", {}).get("kappa_c1")
+    if k is None:
+        return False
+    k = k if isinstance(k, (list, tuple)) else [k]
+    return all(float(v) == 0.0 for v in k)
+
+
+def _colors(n):
+    base = ["tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange", "tab:brown", "tab:pink"]
+    return [base[i % len(base)] for i in range(n)]
+
+
+def _reference_of(runs):
+    """p_h of the longest run (every method tracks the same reference)."""
+    r = max(runs.values(), key=lambda x: x.samples)
+    return r.time, r["reference"]
+
+
+# ---------------------------------------------------------------- comparison figures
+def trajectory_3d(runs: dict, out_dir, stem="fig04_trajectory_3d", title="3-D trajectory tracking", formats=FORMATS):
+    fig = _figure(6.5, 5.5)
+    ax = fig.add_subplot(projection="3d")
+    t, ref = _reference_of(runs)
+    ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "k--", lw=1.2, label="reference $p_h$")
+    for (name, r), c in zip(runs.items(), _colors(len(runs))):
+        n = _valid(r)
+        p = r["eta"][:n, :3]
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], color=c, lw=1.0, label=_label(name, r))
+        ax.plot([p[0, 0]], [p[0, 1]], [p[0, 2]], "o", color=c, ms=4)
+        if r.failure is not None:
+            ax.plot([p[-1, 0]], [p[-1, 1]], [p[-1, 2]], "x", color="red", ms=8, mew=2)
+    ax.set_xlabel("x (m, north)")
+    ax.set_ylabel("y (m, east)")
+    ax.set_zlabel("z (m, depth)")
+    ax.invert_zaxis()  # NED: depth grows downwards
+    ax.set_title(title)
+    ax.legend(loc="upper left", fontsize=8)
+    return _save(fig, Path(out_dir), stem, formats)
+
+
+def positions_vs_time(runs: dict, out_dir, stem="fig05_xyz", formats=FORMATS):
+    fig = _figure(7.0, 6.5)
+    axes = fig.subplots(3, 1, sharex=True)
+    t, ref = _reference_of(runs)
+    for i, (ax, name) in enumerate(zip(axes, ("x (m)", "y (m)", "z (m, depth)"))):
+        ax.plot(t, ref[:, i], "k--", lw=1.2, label="reference")
+        for (label, r), c in zip(runs.items(), _colors(len(runs))):
+            n = _valid(r)
+            ax.plot(r.time[:n], r["eta"][:n, i], color=c, lw=1.0, label=_label(label, r))
+            _mark_failure(ax, r, r.time[n - 1], r["eta"][n - 1, i])
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=2)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle("Three-directional trajectory tracking")
+    return _save(fig, Path(out_dir), stem, formats)
+
+
+def _errors(r):
+    try:
+        return r["los"], LOS_LABELS
+    except KeyError:
+        return r["delta"], DELTA_LABELS
+
+
+def los_errors(runs: dict, out_dir, stem="fig06_los_errors", formats=FORMATS):
+    fig = _figure(7.0, 6.5)
+    axes = fig.subplots(3, 1, sharex=True)
+    for (name, r), c in zip(runs.items(), _colors(len(runs))):
+        e, labels = _errors(r)
+        n = _valid(r)
+        for i, ax in enumerate(axes):
+            ax.plot(r.time[:n], e[:n, i], color=c, lw=1.0, label=_label(name, r))
+            _mark_failure(ax, r, r.time[n - 1], e[n - 1, i])
+            ax.set_ylabel(labels[i])
+    for ax in axes:
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle("LOS error comparison")
+    return _save(fig, Path(out_dir), stem, formats)
+
+
+# ---------------------------------------------------------------- one-run figures
+def uncertainty(r, out_dir, stem="fig08_uncertainty", max_points=4000, formats=FORMATS):
+    fig = _figure(7.0, 4.0)
+    ax = fig.add_subplot()
+    n = _valid(r)
+    step = max(1, n // max_points)  # random draws change every sample: thin for a readable plot
+    d = r["uncertainty"][:n:step]
+    t = r.time[:n:step]
+    for j in range(d.shape[1]):
+        ax.plot(t, d[:, j], ".", ms=1.0, alpha=0.5, label=DELTA_NAMES[j] if j < len(DELTA_NAMES) else None)
+    mode = r.scenario.get("uncertainty", {}).get("mode", "")
+    shown = "every sample" if step == 1 else f"one sample in {step} shown"
+    ax.set_title(f"Model uncertainty $\\Delta$ ({mode}; {shown})")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(r"$\Delta$")
+    ax.legend(fontsize=6, ncol=6, markerscale=6, loc="upper right")
+    _mark_failure(ax, r)
+    return _save(fig, Path(out_dir), stem, formats)
+
+
+def _bound_axes(r, axes, title_note=""):
+    n = _valid(r)
+    t = r.time[:n]
+    delta, bound = r["delta"][:n], r["bound"][:n]
+    try:
+        base = bound - r["widening"][:n]  # the bound before self-adjustment
+    except KeyError:
+        base = None
+    for i, ax in enumerate(axes):
+        ax.plot(t, delta[:, i], color="tab:red", lw=1.0, label=r"error $\delta$")
+        ax.plot(t, bound[:, i], color="tab:blue", lw=1.0, label=r"bound $\pm\varpi$")
+        ax.plot(t, -bound[:, i], color="tab:blue", lw=1.0)
+        if base is not None and np.any(np.abs(base[:, i] - bound[:, i]) > 1e-12):
+            ax.plot(t, base[:, i], "g--", lw=0.8, label="bound without widening")
+            ax.plot(t, -base[:, i], "g--", lw=0.8)
+        # the error sets the scale; the bound's transient and its widening
+        # spikes (up to 1e4 under saturation) run off the axes
+        finite_b = np.abs(bound[:, i][np.isfinite(bound[:, i])])
+        typical_b = float(np.median(finite_b)) if len(finite_b) else 0.0
+        lim = 1.3 * max(np.nanmax(np.abs(delta[:, i])), typical_b, 1e-3)
+        if math.isfinite(lim):
+            ax.set_ylim(-lim, lim)
+        ax.set_ylabel(DELTA_LABELS[i])
+        ax.grid(alpha=0.3)
+        _mark_failure(ax, r, t[-1], delta[-1, i])
+    axes[0].legend(fontsize=8, ncol=3)
+    axes[-1].set_xlabel("t (s)")
+
+
+def bounds(r, out_dir, stem="fig09_bounds", formats=FORMATS):
+    fig = _figure(7.0, 6.5)
+    _bound_axes(r, fig.subplots(3, 1, sharex=True))
+    fig.suptitle("Errors inside the self-adjusting bounds (23)")
+    return _save(fig, Path(out_dir), stem, formats)
+
+
+def fixed_bound(r, out_dir, stem="fig10_fixed_bound", formats=FORMATS):
+    fig = _figure(7.0, 6.5)
+    _bound_axes(r, fig.subplots(3, 1, sharex=True))
+    note = ""
+    if r.failure is not None and r.failure.get("time") is not None:
+        note = (
+            f"\nstops at t = {float(r.failure['time']):.3f} s, channel {r.failure.get('channel')}: "
+            f"{r.failure.get('reason', '')}"
+        )
+    fig.suptitle("Non-adjustable (fixed) bound" + note, fontsize=9)
+    return _save(fig, Path(out_dir), stem, formats)
+
+
+def control_inputs(r, out_dir, stem="fig11_control_inputs", formats=FORMATS):
+    fig = _figure(7.0, 6.5)
+    axes = fig.subplots(3, 1, sharex=True)
+    n = _valid(r)
+    t = r.time[:n]
+    limits = r.scenario.get("actuators", {}).get("limits", [math.inf] * 3)
+    cmd, held, applied = r["command"][:n], r["held"][:n], r["applied"][:n]
+    for i, ax in enumerate(axes):
+        ax.plot(t, cmd[:, i], color="0.6", lw=0.6, label=r"command $\tau_a$")
+        ax.step(t, held[:, i], where="post", color="tab:orange", lw=0.8, label=r"held $\bar\tau$ (event-triggered)")
+        ax.plot(t, applied[:, i], color="tab:blue", lw=0.9, ls="--", label=r"applied $\tau_s$ (saturated)")
+        lim = float(limits[i])
+        if math.isfinite(lim):
+            ax.axhline(lim, color="k", ls="--", lw=0.8, label="saturation limits")
+            ax.axhline(-lim, color="k", ls="--", lw=0.8)
+            ax.set_ylim(-1.3 * lim, 1.3 * lim)
+        ax.set_ylabel(INPUT_LABELS[i])
+        ax.grid(alpha=0.3)
+        _mark_failure(ax, r)
+    axes[0].legend(fontsize=7, ncol=2)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle("Control inputs")
+    return _save(fig, Path(out_dir), stem, formats)
+
+
+def triggers(r, out_dir, stem="fig12_triggers", formats=FORMATS):
+    fig = _figure(7.0, 6.5)
+    axes = fig.subplots(3, 1, sharex=True)
+    n = _valid(r)
+    for i, ax in enumerate(axes):
+        ti = r.time[:n][r["triggered"][:n, i] > 0.5]
+        if len(ti) > 1:
+            intervals = np.diff(ti)
+            floor = 0.5 * float(np.min(intervals))  # a log axis has no 0: stems start below the shortest interval
+            ax.vlines(ti[1:], floor, intervals, color="tab:blue", lw=0.6)
+            ax.plot(ti[1:], intervals, ".", color="tab:blue", ms=2)
+        saved = 1.0 - len(ti) / max(n, 1)
+        ax.set_ylabel(f"interval {INPUT_LABELS[i].split(' ')[0]} (s)")
+        ax.set_title(
+            f"{INPUT_LABELS[i].split(' ')[0]}: {len(ti)} triggers in {n} samples, {saved:.2%} saved", fontsize=8
+        )
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3, which="both")
+        _mark_failure(ax, r)
+    axes[-1].set_xlabel("trigger time (s)")
+    fig.suptitle("Trigger instants and inter-event intervals")
+    return _save(fig, Path(out_dir), stem, formats)
+
+
+# ---------------------------------------------------------------- all of them
+# The run names of `auv-track reproduce` (auv_mujoco.studies.study.RUNS): Figs 4-6
+# compare the paper's three methods; Figs 7-12 show its random-Delta study.
+STUDY_COMPARISON = ("proposed", "reference-1", "reference-2")
+STUDY_PRIMARY = "random"
+STUDY_LABELS = {"proposed": "Proposed", "reference-1": "Reference 1", "reference-2": "Reference 2"}
+FIXED_SUFFIX = "-fixed-bound"
+
+
+def primary_label(runs: dict) -> str:
+    """The run the one-run figures show: the first labelled 'proposed', else the first."""
+    for name in runs:
+        if "proposed" in name.lower():
+            return name
+    return next(iter(runs))
+
+
+def _relabel(runs: dict) -> dict:
+    return {STUDY_LABELS.get(k, k): v for k, v in runs.items()}
+
+
+def write_study_figures(runs: dict, out_dir, primary: str | None = None, compare=None, formats=FORMATS) -> list[Path]:
+    """Write Figs 4-12 for labelled runs; return the files written.
+
+    ``compare`` (the runs of Figs 4-6) defaults to the study's
+    ``proposed``/``reference-1``/``reference-2`` where present, else every
+    run without a fixed bound.  ``primary`` (the run of Figs 7-9, 11, 12)
+    defaults to the study's ``random`` run (the paper's Figs 7-12 are its
+    random-Delta study), else :func:`primary_label` of the compared runs.
+    Each fixed-bound run (kappa_c1 = 0) gets a fig10; where the study also
+    holds its self-adjusting twin (``X`` for ``X-fixed-bound``), that twin
+    gets its own fig09 beside it.  A figure with nothing to show (fig10
+    without a fixed-bound run; fig09 for a controller that logs no PPC
+    bound) is not written.  ``formats``: file types (matplotlib's names).
+    """
+    if not runs:
+        raise ValueError("no runs to plot")
+    out_dir = Path(out_dir)
+    fixed = {k: v for k, v in runs.items() if is_fixed_bound(v)}
+    if compare is None:
+        compare = [k for k in STUDY_COMPARISON if k in runs] or [k for k in runs if k not in fixed] or list(runs)
+    missing = [k for k in compare if k not in runs]
+    if missing:
+        raise KeyError(f"no run named {missing[0]!r}; have: {', '.join(runs)}")
+    compared = {k: runs[k] for k in compare}
+    if primary is None:
+        primary = STUDY_PRIMARY if STUDY_PRIMARY in runs else primary_label(compared)
+    r = runs[primary]
+    written = []
+    written += trajectory_3d(_relabel(compared), out_dir, formats=formats)
+    written += positions_vs_time(_relabel(compared), out_dir, formats=formats)
+    written += los_errors(_relabel(compared), out_dir, formats=formats)
+    written += trajectory_3d(
+        {primary: r}, out_dir, stem="fig07_trajectory_3d", title=f"3-D trajectory tracking: {primary}", formats=formats
+    )
+    written += uncertainty(r, out_dir, formats=formats)
+    has_bound = {k: _has(v, "bound") and _has(v, "delta") for k, v in runs.items()}
+    if has_bound[primary]:
+        written += bounds(r, out_dir, formats=formats)
+    for i, name in enumerate(k for k in fixed if has_bound[k]):
+        stem = "fig10_fixed_bound" + (f"_{name}" if i else "")
+        written += fixed_bound(fixed[name], out_dir, stem=stem, formats=formats)
+        twin = name[: -len(FIXED_SUFFIX)] if name.endswith(FIXED_SUFFIX) else None
+        if twin in runs and twin != primary and has_bound[twin]:
+            written += bounds(runs[twin], out_dir, stem=f"fig09_bounds_{twin}", formats=formats)
+    written += control_inputs(r, out_dir, formats=formats)
+    written += triggers(r, out_dir, formats=formats)
+    return written
+
+
+__all__ = [
+    "write_study_figures",
+    "trajectory_3d",
+    "positions_vs_time",
+    "los_errors",
+    "uncertainty",
+    "bounds",
+    "fixed_bound",
+    "control_inputs",
+    "triggers",
+    "is_fixed_bound",
+    "primary_label",
+]

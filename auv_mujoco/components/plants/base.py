@@ -1,0 +1,88 @@
+"""The plant interface shared by the analytic and the MuJoCo plants.
+
+A plant advances the vehicle over one sampling period with the applied
+torques held constant (zero-order hold), the disturbance omega(t) and the
+model uncertainty Delta of that period.  It reports its state; it knows
+nothing about controllers.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+
+class PlantState(NamedTuple):
+    """Time (s), eta = (x, y, z, theta, psi) and nu = (u, v, w, q, r);
+    ``full``: a 6-DOF plant's whole state (``plants.remus_ode``), else empty."""
+
+    t: float
+    eta: tuple
+    nu: tuple
+    full: tuple = ()
+
+
+class PlantKernelSpec(NamedTuple):
+    """A 5-DOF plant's compiled kernel: what the compiled loop's 5-DOF stage (``kernel.run_chunk``) calls.
+
+    ``advance(params, s, t0, k, tau, delta, phase) -> (s_next, code)`` is a numba-compiled top-level function
+    of an importable module: ``params`` is :attr:`params` (any value numba can type), ``s`` the state
+    (x, y, z, theta, psi, u, v, w, q, r) at sample k (time t0 + k dt), ``tau`` the three torques held over
+    the period, ``delta`` the 11 uncertainty values of Eq. (8), ``phase`` the disturbance phase; it returns the
+    state at sample k + 1 and 0, or a code 1 ... 49 that stops the run (``failure_reason(code, state)`` is
+    its message).  ``plants.ode.advance`` is the built-in one.
+    """
+
+    advance: Any
+    params: Any
+    failure_reason: Callable[[int, Any], str]
+
+
+class Plant(ABC):
+    """One sampling period at a time.
+
+    Subclasses are constructed as ``Plant(scenario)``; ``dt`` is
+    the scenario's sampling period.  ``advance`` raises
+    :class:`~auv_mujoco.base.errors.SimulationFailure` (channel ``"plant"``) on a
+    non-finite state or a physics-engine warning.
+    """
+
+    dt: float
+
+    LOOPS = ("analytic-5dof", "mujoco-5dof", "remus100-analytic")
+    """The compiled loop's plant stages (``auv_mujoco.engine.kernel``: run_chunk, run_mujoco_chunk, remus_chunk)."""
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if "advance" in cls.__dict__ and "compiled_loop" not in cls.__dict__:
+            cls.compiled_loop = Plant.compiled_loop  # a new advance is a new plant: no kernel
+
+    @classmethod
+    def compiled_loop(cls, scenario) -> str | None:
+        """Which of :data:`LOOPS` computes what :meth:`advance` does for ``scenario``, or None (the
+        Python loop).  A class method: the engine asks before building the plant (a MuJoCo model)."""
+        return None
+
+    @classmethod
+    def kernel_spec(cls, scenario) -> PlantKernelSpec | None:
+        """The compiled kernel of a plant whose :meth:`compiled_loop` is "analytic-5dof" (the 5-DOF stage
+        calls it), or None; the MuJoCo and REMUS 100 stages have their plant built in."""
+        return None
+
+    @abstractmethod
+    def reset(self, eta, nu, t: float = 0.0) -> PlantState:
+        """Set the state; return it."""
+
+    @abstractmethod
+    def advance(self, tau, delta) -> PlantState:
+        """Integrate one sampling period with ``tau = (tau_u, tau_q, tau_r)``
+        held and the 11 uncertainty values ``delta``; return the new state."""
+
+    @property
+    @abstractmethod
+    def state(self) -> PlantState:
+        """The current state."""
+
+    def close(self) -> None:
+        """Release resources (a renderer, a model)."""

@@ -1,0 +1,235 @@
+"""A planned capture (``[capture]``, issue 10): fly a witnessed trajectory onto p_h, then hand over.
+
+The paper's guidance pursues a point on or near p_h. Near the path the last of
+the cross-track error then decays at u / L, and L must stay beyond the pivot
+point m11 u / d22, so the rate stays below d22 / m11 ~ 1.2 /s at any speed
+(docs/diagnosis.md, limit 2). That is why the envelope's median distance
+settling stays near 6.5 s. The hull itself can be on p_h at a median of
+2.4 s (``reachability.py``, docs/reach.md), but only by a trajectory that does
+not pursue: it runs at up to the alpha limit and cuts across to p_h on a timed
+manoeuvre.
+
+With ``mode = "planned"`` the loop flies such a trajectory first, where it is
+needed (``engage = "late"``, the default): the controller alone is flown at
+t = 0 on the model hull (the compiled loop, about 0.1 s), and a start it puts
+on p_h by the latest arrival a plan may have (min(``max_horizon``, T_c)) is
+left to it, on the compiled loop, bit for bit the run with ``mode = "off"``
+(the paper's start is one: 3.5 s against T_c = 5 s).  Elsewhere
+(``engage = "always"``: everywhere):
+
+* at t = 0, ``reachability.ReachProblem.earliest`` finds piecewise-constant
+  torques that put the model hull on p_h, moving with it, at the earliest
+  horizon T it can reach (the model: the nominal hull with ``model_delta``,
+  calm water);
+* every ``replan_every`` seconds the torques are solved again from the
+  measured state for the time left to T (receding horizon, warm-started from
+  the current plan), which corrects what Delta and the disturbance did to the
+  flight; below ``min_horizon`` left the last plan is flown to T;
+* the plan's torques go to the actuators as they change (the event trigger
+  is bypassed: it would transmit −(1 + mu)(|tau| + j_bar) sign(v_e) instead);
+* at T (or at once where |theta| passes ``abort_pitch``) the scenario's
+  controller and trigger take over, both reset and on a clock started at T,
+  so that the transient bound starts from the errors they take over and the
+  trigger's first sample transmits.
+
+A plan ends on the tangent's yaw nearest the yaw at t = 0
+(``ReachProblem.free_turns = False``, ``turn_origin``), re-solves included,
+so it cannot loop; a re-solve is flown only where it reaches p_h (a path
+limit the measured state already exceeds counted from there), else it may
+put T off by ``slip``, else the current plan is flown on.
+
+The scenario's controller runs beside the plan from t = 0, so that its LOS
+errors and bound are logged throughout; it is reset at the handover. A start
+whose earliest horizon exceeds ``max_horizon`` or the controller's T_c (or
+for which none is found) is left to the controller from t = 0, and no
+re-solve puts the arrival past either.
+
+A capture runs on the Python loop (the search is
+``scipy.optimize.least_squares``): a 20-s envelope run takes about 4 s on
+one core, most of it the search. The default, ``mode = "off"``, is the
+paper's loop; the measurements are in docs/diagnosis.md, mode 23.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..base.errors import ScenarioError
+from ..controllers.base import ControlOutput
+from ..schema.scenario import CaptureParams
+from .reachability import ReachParams, ReachProblem
+
+
+def latest_arrival(scenario, params: CaptureParams | None = None) -> float:
+    """s: the latest a plan may arrive (and hand over): min(max_horizon, the controller's T_c)."""
+    p = params or scenario.capture
+    return min(p.max_horizon, float(getattr(scenario.controller.params, "Tc", math.inf)))
+
+
+def settling_alone(
+    scenario, controller=None, eta=None, nu=None, params: CaptureParams | None = None, *, simulate
+) -> float:
+    """engage = "late"'s prediction: the distance settling of the controller alone (a fresh copy of
+    ``controller``, else the scenario's; the scenario's trigger), flown from (eta, nu) (default: the
+    scenario's start) at t = 0 on the model hull (Delta = model_delta) in calm water for the scenario's
+    duration; inf where it is not on p_h by then or stops.  The compiled loop: a few tens of ms.  ``simulate``:
+    ``simulation.simulate``, handed in by the engine that runs the capture (the capture is a layer below
+    the engine and does not import it: pyproject.toml's [tool.importlinter])."""
+    import copy
+
+    p = params or scenario.capture
+    overrides = [("capture.mode", "off"), ("disturbance.scale", 0.0), ("uncertainty.mode", "constant"),
+                 ("uncertainty.delta", p.model_delta)]  # fmt: skip
+    if eta is not None:
+        overrides += [("initial.eta", [float(x) for x in eta]), ("initial.nu", [float(x) for x in nu])]
+    alone = None
+    if controller is not None:
+        alone = copy.deepcopy(controller)
+        alone.reset()
+    try:
+        model = scenario.with_overrides(overrides)
+    except ScenarioError:  # a measured start the scenario's checks refuse (on the LOS target): plan instead
+        return math.inf
+    results = simulate(model, controller=alone)
+    settling = results.summary()["distance_to_reference"]["settling_time"]
+    return float(settling) if results.completed and settling is not None else math.inf
+
+
+def capture_record(engage, alone, planned_arrival=None, handover=None, solves=()) -> dict:
+    """results.extra["capture"]: ``engage``; with engage = "late" the controller alone's predicted distance
+    settling (None: not predicted, or not on p_h by the end of the run, or it stopped); the first plan's arrival
+    (None: none found by the latest arrival, or not searched); the handover time (None: never); the re-solves
+    ((t, horizon, largest scaled residual) each) and how many of them reached p_h."""
+    return {
+        "engage": engage,
+        "controller_alone": alone if alone is not None and math.isfinite(alone) else None,
+        "planned_arrival": planned_arrival,
+        "handover": handover,
+        "solves": len(solves),
+        "reached": sum(1 for _, _, err in solves if err <= 1.0),
+    }
+
+
+class CaptureController:
+    """The scenario's controller behind a planned capture (the module docstring); the controller interface."""
+
+    def __init__(self, inner, scenario, params: CaptureParams | None = None, alone: float | None = None, *, simulate):
+        self.inner = inner
+        self.simulate = simulate  # the engine's simulate, for engage = "late"'s prediction (settling_alone)
+        self.p = params or scenario.capture
+        self.DIAGNOSTICS = inner.DIAGNOSTICS
+        search = ReachParams(restarts=self.p.restarts)
+        model = scenario.with_overrides([("uncertainty.mode", "constant"), ("uncertainty.delta", self.p.model_delta)])
+        self.problem = ReachProblem(model, search)
+        self.problem.free_turns = False  # a plan ends on the tangent's yaw nearest the start's: no loops
+        self.problem.limits_from_start = True  # re-solves start from where the real hull is
+        self.knots = search.knots
+        self.scenario = scenario
+        self.deadline = latest_arrival(scenario, self.p)  # the latest planned arrival (and handover)
+        self.known_alone = alone  # engage = "late": the prediction, if the caller has made it already
+        self.reset()
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self.plan: tuple[float, float, np.ndarray] | None = None  # (start, horizon, torques knots x 3)
+        self.end = -math.inf  # T: the planned arrival, and the handover
+        self.handover: float | None = None
+        self.next_solve = 0.0
+        self.active = False
+        self.solves: list[tuple[float, float, float]] = []  # (t, horizon, largest scaled residual)
+        self.searched = False
+        self.first_horizon = math.inf
+        self.alone: float | None = None  # engage = "late": the controller alone's predicted distance settling
+
+    def record(self) -> dict:
+        """What the capture did (saved in results.extra["capture"]; :func:`capture_record`)."""
+        first = self.first_horizon if self.first_horizon <= self.deadline else None
+        return capture_record(self.p.engage, self.alone, first, self.handover, self.solves)
+
+    def planned_torque(self, t) -> tuple[float, float, float]:
+        start, horizon, torques = self.plan  # type: ignore[misc]
+        i = min(self.knots - 1, max(0, int((t - start) * self.knots / horizon)))
+        return (float(torques[i, 0]), float(torques[i, 1]), float(torques[i, 2]))
+
+    def _update_plan(self, t, eta, nu):
+        state = np.concatenate([np.asarray(eta, float), np.asarray(nu, float)])
+        if not self.searched:  # the first sample: the earliest arrival the search finds
+            self.searched = True
+            if self.p.engage == "late":
+                known = self.known_alone is not None and t == 0.0
+                self.alone = (
+                    self.known_alone
+                    if known
+                    else settling_alone(self.scenario, self.inner, eta, nu, self.p, simulate=self.simulate)
+                )
+                if self.alone <= self.deadline:  # the controller is on p_h in time by itself: no capture
+                    return
+            self.problem.turn_origin = float(eta[4])  # every plan ends within pi of the yaw at t = 0
+            arrival = self.problem.earliest(eta, nu)
+            self.first_horizon = arrival.time
+            if arrival.time <= self.deadline:
+                self.plan = (t, arrival.time, arrival.commands)
+                self.solves.append((t, arrival.time, arrival.error))
+                self.end = t + arrival.time
+                self.next_solve = t + self.p.replan_every
+            return
+        left = self.end - t
+        flying = self.plan is not None and self.handover is None  # no re-solve once the controller has taken over
+        if flying and t >= self.next_solve - 1e-9 and left > self.p.min_horizon:
+            self.next_solve += self.p.replan_every
+            middles = t + (np.arange(self.knots) + 0.5) * left / self.knots
+            x0 = np.clip((np.array([self.planned_torque(s) for s in middles]) / self.problem.limits).ravel(), -1, 1)
+            for slip in (0.0, *self.p.slip):
+                horizon = min(left * (1.0 + slip), self.deadline - t)
+                if slip > 0.0 and horizon <= left:
+                    break  # the deadline leaves no room to put T off
+                x, err = self.problem.solve(state, horizon, x0, start=t, max_evaluations=self.p.max_evaluations)
+                self.solves.append((t, horizon, err))
+                if err <= 1.0:  # reached: fly it, and arrive at t + horizon
+                    self.plan = (t, horizon, x.reshape(-1, 3) * self.problem.limits)
+                    self.end = t + horizon
+                    break
+
+    def compute(self, t, eta, nu, reference, saturated):
+        self._update_plan(t, eta, nu)
+        pitched_over = abs(eta[3]) > self.p.abort_pitch
+        if self.handover is None and self.plan is not None and (t >= self.end or pitched_over):
+            self.handover = t  # the controller takes over, reset, on its own clock from here
+            self.inner.reset()
+        clock = t - self.handover if self.handover is not None else t
+        out = self.inner.compute(clock, eta, nu, reference, saturated)
+        self.active = self.plan is not None and self.handover is None
+        if self.active:
+            return ControlOutput(self.planned_torque(t), out.velocity_error, out.diagnostics, out.target)
+        return out
+
+
+class CaptureTrigger:
+    """The scenario's trigger, bypassed while the capture flies its plan: the plan's torque is held and
+    transmitted on each channel where it changes (the trigger interface).  At the handover the trigger is
+    reset and runs on the controller's clock, so its first sample transmits."""
+
+    def __init__(self, inner, capture: CaptureController):
+        self.inner, self.capture = inner, capture
+        self.reset()
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self.previous: tuple | None = None
+        self.handover_sample: int | None = None
+
+    def update(self, k, t, output):
+        if self.capture.active:
+            command = tuple(float(c) for c in output.command)
+            fired = tuple(self.previous is None or command[i] != self.previous[i] for i in range(3))
+            self.previous = command
+            return command, fired, (0.0, 0.0, 0.0)
+        handover = self.capture.handover
+        if handover is None:  # no plan: the scenario's trigger from t = 0
+            return self.inner.update(k, t, output)
+        if self.handover_sample is None:
+            self.inner.reset()
+            self.handover_sample = k
+        return self.inner.update(k - self.handover_sample, t - handover, output)

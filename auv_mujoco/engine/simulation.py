@@ -1,0 +1,310 @@
+"""The closed loop of the paper's Fig. 2: one run, by the compiled kernel or by the Python loop.
+
+    ┌──────────── reference p_h(t), p_h', p_h'' ────────────┐
+    │                                                        v
+    │   ┌────────┐  eta, nu   ┌─────────────────────────────────────────┐ command tau_a, v_e
+    │   │ plant  │ ─────────> │ controller: LOS -> PPC bound -> transform│ ──────────┐
+    │   │ (ODE / │            │  -> virtual control -> DSC filter -> H∞  │           │
+    │   │ MuJoCo)│            └─────────────────────────────────────────┘           v
+    │   │        │ <── applied tau_s ── saturation (6) <── held tau_bar ── event trigger (48)-(51)
+    │   └────────┘                          │ saturated? (judgment mechanism, next sample)
+    └───────────────────────────────────────┘
+
+At each sample t_k = k dt (k = 0 ... N, N = duration / dt): the controller
+runs, the trigger decides whether the held command changes, saturation acts
+on the held value, and the plant advances one period with that value held.
+
+Two engines run this loop:
+
+* ``"compiled"`` (default): ``auv_mujoco.engine.kernel``, the compiled loop, whose
+  plant stages are the analytic 5-DOF plant, MuJoCo (``mj_step`` from
+  compiled code) and REMUS 100 on the analytic plant.  It calls the
+  controller's and the trigger's kernels directly: the built-in ones, or a
+  plugin's (``auv_mujoco.engine.loops`` instantiates the loop for them);
+* ``"python"``: the loop below over the component interfaces (``Plant``,
+  ``Controller``, ``Trigger``); the readable specification, and the loop
+  for any component without a compiled kernel (a plain-Python plugin, the
+  REMUS 100 MuJoCo plant, sensors, the planned capture).
+
+The engine is picked through the interfaces alone (:func:`compiled_loop`):
+``Plant.compiled_loop(scenario)``, ``Controller.kernel_spec()`` and
+``Trigger.kernel_spec()`` say whether a compiled kernel computes what the
+component's Python method does (``docs/plugins.md``).
+
+The built-in components put the same compiled blocks behind their
+interfaces, so the two engines compute the same numbers.  A failure
+(singular transform, non-finite value, physics warning) ends the run
+cleanly: the results hold every completed sample and the failure's time,
+channel and reason.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ..base import registry
+from ..base.errors import ScenarioError, SimulationFailure
+from ..components.actuators import RemusAllocation, TorqueLag
+from ..components.sensors import Sensors
+from ..components.uncertainty import UncertaintyStream
+from ..controllers.saturation import saturate
+from ..core.layout import REMUS_SERIES, column_layout
+from .capture import CaptureController, CaptureTrigger, capture_record, latest_arrival, settling_alone
+from .driver import run_single
+from .results import Results
+
+ENGINES = ("compiled", "python")
+
+
+def make_plant(scenario, name: str | None = None):
+    cls = registry.load("plants", name or scenario.plant.name, field="plant.name")
+    return cls(scenario)
+
+
+def make_controller(scenario):
+    cls = registry.load("controllers", scenario.controller.name, field="controller.name")
+    return cls(scenario.controller.params, scenario)
+
+
+def make_trigger(scenario):
+    cls = registry.load("triggers", scenario.trigger.name, field="trigger.name")
+    return cls(scenario.trigger.params, scenario)
+
+
+def scenario_classes(scenario):
+    return (
+        registry.load("plants", scenario.plant.name, field="plant.name"),
+        registry.load("controllers", scenario.controller.name, field="controller.name"),
+        registry.load("triggers", scenario.trigger.name, field="trigger.name"),
+    )
+
+
+def python_only_stage(scenario) -> str | None:
+    """The stage of ``scenario`` that the compiled loop does not have (it runs on the Python loop), or None:
+    sensors, the paper vehicle's actuator lag, and the planned capture (its search runs in Python)."""
+    a = scenario.actuators
+    if scenario.sensors.active:
+        return "sensors"
+    if scenario.capture.mode != "off":
+        return "capture"
+    if scenario.vehicle_model != "remus100" and a.dynamics == "lagged" and a.torque_time_constant > 0:
+        return "actuator lag"
+    return None
+
+
+def kernel_spec(component):
+    """The component's compiled kernel spec, or None (a component without the method has none)."""
+    method = getattr(component, "kernel_spec", None)
+    return method() if callable(method) else None
+
+
+class CompiledRun(NamedTuple):
+    """What the compiled loop runs: the plant stage (``Plant.LOOPS``) and the components' kernel specs
+    (``plant``: the 5-DOF plant's kernel on that stage, else None)."""
+
+    loop: str
+    controller: Any
+    trigger: Any
+    plant: Any = None
+
+
+def compiled_loop(scenario, plant_cls, controller, trigger) -> CompiledRun | None:
+    """The compiled run when every component of the run declares a compiled kernel and the scenario has no
+    stage the compiled loop lacks; else None (the Python loop).  Asked through the components' interfaces
+    only: ``Plant.compiled_loop`` and ``Plant.kernel_spec``, ``Controller.kernel_spec``, ``Trigger.kernel_spec``."""
+    if python_only_stage(scenario) is not None:
+        return None
+    loop = plant_cls.compiled_loop(scenario) if hasattr(plant_cls, "compiled_loop") else None
+    controller_spec, trigger_spec = kernel_spec(controller), kernel_spec(trigger)
+    if loop is None or controller_spec is None or trigger_spec is None:
+        return None
+    plant_spec = None
+    if loop == "analytic-5dof":
+        plant_spec = plant_cls.kernel_spec(scenario) if hasattr(plant_cls, "kernel_spec") else None
+        if plant_spec is None:
+            return None
+    return CompiledRun(loop, controller_spec, trigger_spec, plant_spec)
+
+
+def resolve_engine(scenario, engine: str = "compiled") -> str:
+    """The engine that will run ``scenario``: ``engine``, or "python" where a
+    component has no compiled kernel."""
+    if engine not in ENGINES:
+        raise ScenarioError("--engine", engine, "one of " + ", ".join(ENGINES))
+    if engine == "compiled":
+        plant_cls = registry.load("plants", scenario.plant.name, field="plant.name")
+        if compiled_loop(scenario, plant_cls, *loop_components(scenario)) is None:
+            return "python"
+    return engine
+
+
+def control_sample(controller, trigger, limits, k, t, eta, nu, reference, saturated):
+    """Fig. 2 from measurement to actuator for sample k at time t (the Python loop).
+
+    The controller computes its command, the trigger decides what is held,
+    saturation (6) clips the held value.  Returns ``(output, held, fired,
+    trigger_internal, applied, saturated)``; ``saturated`` feeds the
+    judgment mechanism at the next sample.  Shared by :func:`simulate` and
+    the MuJoCo control callback (``auv_mujoco.engine.mjcb``).
+    """
+    out = controller.compute(t, eta, nu, reference, saturated)
+    held, fired, internal = trigger.update(k, t, out)
+    clipped = [saturate(float(h), lim) for h, lim in zip(held, limits)]
+    applied = tuple(a for a, _ in clipped)
+    return out, tuple(held), tuple(fired), tuple(internal), applied, tuple(bool(c) for _, c in clipped)
+
+
+def simulate(scenario, plant=None, controller=None, trigger=None, progress=None, engine: str = "compiled") -> Results:
+    """Run the scenario's closed loop; return a :class:`Results` (never raises
+    :class:`SimulationFailure`: it is recorded in ``results.failure``).
+
+    ``engine``: "compiled" (the default; falls back to "python" for a
+    component without a compiled kernel) or "python".  ``results.extra
+    ["engine"]`` says which one ran.
+    """
+    if engine not in ENGINES:
+        raise ScenarioError("--engine", engine, "one of " + ", ".join(ENGINES))
+    alone = None
+    if scenario.capture.mode == "planned" and scenario.capture.engage == "late":
+        alone = settling_alone(scenario, controller, simulate=simulate)
+        if alone <= latest_arrival(scenario):  # the controller alone is on p_h in time: the loop without capture
+            results = simulate(
+                scenario.with_overrides([("capture.mode", "off")]), plant, controller, trigger, progress, engine
+            )
+            results.scenario = scenario.to_dict()
+            results.extra["capture"] = capture_record("late", alone)
+            return results
+    controller, trigger = loop_components(scenario, controller, trigger, alone)
+    plant_cls = type(plant) if plant is not None else registry.load("plants", scenario.plant.name, field="plant.name")
+    chosen = compiled_loop(scenario, plant_cls, controller, trigger) if engine == "compiled" else None
+    if chosen is not None:
+        module = loop_for(controller, chosen, scenario)
+        if chosen.loop == "mujoco-5dof":
+            plant = plant if plant is not None else make_plant(scenario)
+        return run_single(chosen, scenario, module, controller, plant, progress)
+    plant = plant if plant is not None else make_plant(scenario)
+    results = simulate_python(scenario, plant, controller, trigger, progress)
+    if scenario.capture.mode == "planned":  # when the capture handed over, and its solves
+        results.extra["capture"] = controller.record()
+    return results
+
+
+def loop_for(controller, chosen: CompiledRun, scenario):
+    """The compiled loop (``loops.loop_module``) for the run's kernels; a spec it cannot call is bad input
+    (exit 2) naming the components."""
+    from .loops import KernelSpecError, loop_module
+
+    try:
+        return loop_module(chosen.controller, chosen.trigger, controller.DIAGNOSTICS, chosen.plant)
+    except KernelSpecError as err:
+        raise ScenarioError(
+            "controller.name / trigger.name / plant.name",
+            f"{scenario.controller.name} / {scenario.trigger.name} / {scenario.plant.name}",
+            f"components whose kernel_spec names top-level compiled functions ({err})",
+        ) from err
+
+
+def loop_components(scenario, controller=None, trigger=None, alone=None):
+    """The controller and trigger a Python loop runs: the given ones or the scenario's, behind the planned
+    capture where ``capture.mode = "planned"`` (``capture.py``; ``alone``: its engage = "late" prediction
+    for the scenario's start, if already made)."""
+    controller = controller if controller is not None else make_controller(scenario)
+    trigger = trigger if trigger is not None else make_trigger(scenario)
+    if scenario.capture.mode == "planned":
+        controller = CaptureController(controller, scenario, alone=alone, simulate=simulate)
+        trigger = CaptureTrigger(trigger, controller)
+    return controller, trigger
+
+
+def simulate_python(scenario, plant, controller, trigger, progress=None) -> Results:
+    """One run by the Python loop over the component interfaces."""
+    sim = scenario.simulation
+    dt, n = sim.dt, sim.n_steps
+    limits = scenario.actuators.limits
+    uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
+    reference = scenario.reference
+    # REMUS: the held torques are allocated to propeller and fins, which saturate physically
+    allocation = (
+        RemusAllocation(scenario, getattr(plant, "current", None))
+        if getattr(plant, "inputs", None) == ("delta_r", "delta_s", "n")
+        else None
+    )
+    sensors = Sensors(scenario.sensors, sim.seed) if scenario.sensors.active else None
+    lag = (
+        TorqueLag(scenario)
+        if (
+            allocation is None
+            and scenario.actuators.dynamics == "lagged"
+            and scenario.actuators.torque_time_constant > 0
+        )
+        else None
+    )
+    layout = column_layout(controller.DIAGNOSTICS, REMUS_SERIES if allocation is not None else ())
+    log = np.zeros((n + 1, layout.width))
+    state = plant.reset(scenario.initial.eta, scenario.initial.nu, 0.0)
+    controller.reset()
+    trigger.reset()
+    saturated = (False, False, False)
+    failure = None
+    done = 0
+    start = _time.perf_counter()
+    tick = max(1, (n + 1) // 100)
+    k = 0
+    try:
+        for k in range(n + 1):
+            t = k * dt
+            ref = reference.sample(t)
+            eta_m, nu_m = (state.eta, state.nu) if sensors is None else sensors.measure(state.eta, state.nu)
+            out, held, fired, internal, applied, saturated = control_sample(
+                controller, trigger, limits, k, t, eta_m, nu_m, ref, saturated
+            )
+            delta = uncertainty.draw(k)
+            extra = ()
+            if lag is not None:
+                applied = lag(applied)
+            if allocation is not None:
+                command, applied, physical = allocation(applied, nu_m, state.full)
+                saturated = tuple(a or b for a, b in zip(saturated, physical))
+                s = state.full
+                extra = (s[3], s[9]) + command + s[12:15]
+            log[k] = (
+                (t,)
+                + tuple(state.eta)
+                + tuple(state.nu)
+                + ref.p
+                + tuple(out.target)
+                + sum((tuple(d) for d in out.diagnostics), ())
+                + tuple(out.command)
+                + held
+                + applied
+                + fired
+                + internal
+                + saturated
+                + delta
+                + extra
+            )
+            done = k + 1
+            if k < n:
+                state = plant.advance(applied if allocation is None else command, delta)
+            if progress is not None and k % tick == 0:
+                progress(k + 1, n + 1)
+    except SimulationFailure as err:
+        err.time = k * dt if err.channel != "plant" else (k + 1) * dt
+        failure = err.as_dict()
+    except (ArithmeticError, ValueError) as err:
+        failure = {"time": k * dt, "channel": "plant", "reason": f"{type(err).__name__}: {err}"}
+    wall = _time.perf_counter() - start
+    if progress is not None:
+        progress(done, n + 1)
+    return Results(
+        log=log[:done],
+        layout=layout,
+        scenario=scenario.to_dict(),
+        failure=failure,
+        wall_time_s=wall,
+        plant=type(plant).__name__,
+        extra={"engine": "python"},
+    )

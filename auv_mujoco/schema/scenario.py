@@ -1,0 +1,804 @@
+"""Scenario files: frozen, validated dataclasses loaded from TOML.
+
+A scenario is one TOML file under ``models/`` (or anywhere): simulation
+settings, initial state, vehicle (Table 2), reference trajectory,
+uncertainty, disturbance, actuator limits, controller and trigger (Table 3),
+and summary-metric settings.  The ``[controller]`` and ``[trigger]`` tables
+are validated against the parameter dataclass of the component their
+``name`` selects from the registry, so a plugin brings its own parameters.
+
+Frames and units: NED (x north, y east, z depth positive down), metres,
+radians, seconds, newtons.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from ..base import registry
+from ..base.errors import ScenarioError
+from ..base.params import coerce, from_table, nearest, param, reject_unknown, to_table
+from ..components.current import CurrentParams
+from ..components.sensors import SensorParams
+from ..components.vehicles.remus100 import Remus100Params
+from ..components.vehicles.remus100 import check_params as _check_remus
+from ..core.layout import column_layout
+from ..core.reference import AxisSeries, Reference
+
+SECTIONS = (
+    "simulation",
+    "initial",
+    "vehicle",
+    "reference",
+    "uncertainty",
+    "disturbance",
+    "actuators",
+    "controller",
+    "trigger",
+    "metrics",
+    "plant",
+    "current",
+    "sensors",
+    "remus100",
+    "capture",
+)
+EMBEDDED = ("paper", "paper-random", "paper-literal", "remus100", "remus100-tracking")
+VEHICLE_MODELS = ("paper-5dof", "roll-constrained", "remus100")
+COMPONENTS = ("controller", "trigger")  # tables validated against the component their name selects
+DEFAULT_SCENARIO = "paper"
+MAX_STEPS = 10**8  # sampling intervals per run: ~64 GB of log at 80 columns, far past any real run
+# Plant integration steps per run (duration / dt x substeps): ~1e8 is tens of minutes of the analytic
+# plant on one core; more is refused up front with the count it would need rather than left to run for hours.
+MAX_PLANT_STEPS = 10**8
+# Share of this machine's memory that one run's preallocated log may take.
+LOG_MEMORY_SHARE = 0.5
+# Angles (rad) and time shifts (s) beyond this lose the resolution of one step in float64 (ulp(1e6) ~ 1e-10):
+# psi(0) = 1e300 never changed and read as zero turns; a disturbance phase of 1e300 froze the disturbance.
+MAX_ANGLE = 1.0e6
+MAX_PHASE = 1.0e6
+MAX_TERMS = 1000  # sinusoids per reference axis: 200,000 took 105 s for 2 s of simulation
+# Masses (kg, kg m^2): a tiny or ill-conditioned mass matrix hung MuJoCo's mj_factorM (m = 1e-20).
+MIN_MASS = 1.0e-3
+MAX_MASS_RATIO = 1.0e6
+
+
+@dataclass(frozen=True)
+class SimulationParams:
+    duration: float = param(40.0, gt=0, doc="simulated time (s); Section V: 40 s")
+    dt: float = param(0.001, gt=0, doc="control sampling period (s); NOTES 14: 1 ms gives Table 5's 40001 samples")
+    seed: int = param(0, kind="int", ge=0, doc="seed of every random draw (uncertainty, Monte-Carlo)")
+    substeps: int = param(1, kind="int", ge=1, doc="plant integration steps per sampling period")
+
+    def check(self, prefix):
+        if not self.dt <= self.duration:
+            raise ScenarioError(f"{prefix}.duration", self.duration, f"at least simulation.dt = {self.dt}")
+        n = self.duration / self.dt
+        if n < 1.0 - 1e-9:
+            raise ScenarioError(f"{prefix}.duration", self.duration, f"at least simulation.dt = {self.dt}")
+        if n > MAX_STEPS:
+            raise ScenarioError(
+                f"{prefix}.dt", self.dt, f"duration / dt at most {MAX_STEPS:.0e} samples (the log is preallocated)"
+            )
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            raise ScenarioError(
+                f"{prefix}.duration", self.duration, f"an integer multiple of simulation.dt = {self.dt}"
+            )
+        steps = round(n) * self.substeps
+        if steps > MAX_PLANT_STEPS:
+            raise ScenarioError(
+                f"{prefix}.substeps",
+                self.substeps,
+                f"duration / dt x substeps at most {MAX_PLANT_STEPS:.0e} plant steps "
+                f"(this would be {steps:.3g}, hours of computing)",
+            )
+
+    @property
+    def n_steps(self) -> int:
+        """Sampling intervals; the run has n_steps + 1 samples (t = 0 ... duration)."""
+        return int(round(self.duration / self.dt))
+
+
+@dataclass(frozen=True)
+class InitialParams:
+    eta: tuple = param(
+        [1.5, 9.5, 9.5, 0.0, 0.0], kind="floats", length=5, doc="[x, y, z, theta, psi] (m, rad); Section V"
+    )
+    nu: tuple = param([0.0] * 5, kind="floats", length=5, doc="[u, v, w, q, r] (m/s, rad/s); Section V")
+    roll: tuple = param(
+        [0.0, 0.0],
+        kind="floats",
+        length=2,
+        doc="[phi, p] (rad, rad/s), used by the 6-DOF vehicle.model = 'remus100' only",
+    )
+    actuators: tuple = param(
+        [0.0, 0.0, 0.0],
+        kind="floats",
+        length=3,
+        doc="REMUS [delta_r, delta_s (rad), n (rpm)] at the start (vehicle.model = 'remus100')",
+    )
+
+    def check(self, prefix):
+        if not abs(self.eta[3]) < math.pi / 2:
+            raise ScenarioError(f"{prefix}.eta[3]", self.eta[3], "|theta(0)| < pi/2 (Assumption 4)")
+        if not abs(self.eta[4]) <= MAX_ANGLE:
+            raise ScenarioError(
+                f"{prefix}.eta[4]",
+                self.eta[4],
+                f"|psi(0)| <= {MAX_ANGLE:g} rad (beyond, float64 cannot resolve one step's turn)",
+            )
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    model: str = param(
+        "paper-5dof",
+        kind="str",
+        choices=VEHICLE_MODELS,
+        doc="the plant's vehicle: 'paper-5dof' is Eq. (5); 'roll-constrained' Fossen's 6-DOF rigid "
+        "body held at roll 0; 'remus100' the 6-DOF REMUS 100 with fins and propeller "
+        "(models/remus100/README.md). m, d, restoring stay the controller's nominal model",
+    )
+    m: tuple = param(
+        [25.0, 17.5, 30.0, 22.5, 15.0],
+        kind="floats",
+        length=5,
+        gt=0,
+        doc="[m11, m22, m33, m55, m66] (kg, kg m^2), rigid body plus added mass; Table 2",
+    )
+    d: tuple = param(
+        [30.0, 30.0, 30.0, 20.0, 20.0],
+        kind="floats",
+        length=5,
+        ge=0,
+        doc="[d11, d22, d33, d55, d66] linear damping; Table 2",
+    )
+    restoring: float = param(5.0, ge=0, doc="rho g Delta GM_L (N m): pitch restoring G = restoring sin(theta); Table 2")
+
+    def check(self, prefix):
+        low, high = min(self.m), max(self.m)
+        if low < MIN_MASS or high / low > MAX_MASS_RATIO:
+            raise ScenarioError(
+                f"{prefix}.m",
+                list(self.m),
+                f"every mass >= {MIN_MASS:g} and max / min <= {MAX_MASS_RATIO:g} (a positive, "
+                "well-conditioned mass matrix; MuJoCo cannot factorise a degenerate one)",
+            )
+
+
+@dataclass(frozen=True)
+class UncertaintyParams:
+    mode: str = param(
+        "constant",
+        kind="str",
+        choices=("none", "constant", "random"),
+        doc="NOTES 12: how the plant's parameters depart from the nominal model",
+    )
+    delta: float = param(
+        0.1, ge=0, le=10, doc="constant Delta, or the upper end of U[0, delta] for random; Table 2: 0.1"
+    )
+
+
+@dataclass(frozen=True)
+class DisturbanceParams:
+    model: str = param("paper", kind="str", choices=("none", "paper"), doc="Section V disturbance (NOTES 5)")
+    scale: float = param(1.0, ge=0, doc="multiplies every disturbance channel")
+    phase: float = param(
+        0.0,
+        ge=-MAX_PHASE,
+        le=MAX_PHASE,
+        doc="time shift of the disturbance (s); Monte-Carlo draws it; bounded so that "
+        "t + phase still resolves one sampling period in float64",
+    )
+
+
+@dataclass(frozen=True)
+class ActuatorParams:
+    limits: tuple = param(
+        [200.0, 240.0, 240.0],
+        kind="floats",
+        length=3,
+        gt=0,
+        doc="[tau_u (N), tau_q (N m), tau_r (N m)] symmetric saturation (6); Section V",
+    )
+    dynamics: str = param(
+        "lagged",
+        kind="str",
+        choices=("lagged", "ideal"),
+        doc="'lagged': first-order actuators with the time constants below; 'ideal': "
+        "commands act at once (time constants ignored)",
+    )
+    fin_limit: float = param(
+        0.2617993877991494,
+        gt=0,
+        le=1.5,
+        doc="REMUS rudder and stern-plane angle limit (rad); PythonVehicleSimulator: 15 deg",
+    )
+    rpm_limit: float = param(1525.0, gt=0, doc="REMUS propeller limit (rpm); PythonVehicleSimulator: 1525")
+    fin_time_constant: float = param(0.1, ge=0, doc="REMUS fin time constant T_delta (s); PythonVehicleSimulator")
+    rpm_time_constant: float = param(1.0, ge=0, doc="REMUS propeller time constant T_n (s); PythonVehicleSimulator")
+    torque_time_constant: float = param(
+        0.0,
+        ge=0,
+        doc="the paper vehicle's actuators with dynamics = 'lagged': "
+        "a first-order lag (s) on the applied torques, per sample; "
+        "0: the paper's torques act at once",
+    )
+    allocation_speed: str = param(
+        "measured",
+        kind="str",
+        choices=("measured", "water"),
+        doc="REMUS allocation: invert the fin and thrust maps at the measured velocity "
+        "('measured', what the controller sees: ground-relative) or at the "
+        "water-relative one ('water', as a DVL in water-track mode would give it; "
+        "the true current is subtracted)",
+    )
+    allocation_min_speed: float = param(
+        0.1,
+        gt=0,
+        doc="REMUS allocation: the fins' effectiveness is taken at "
+        "no less than this speed (m/s), so that at rest the "
+        "inversion stays finite (and saturates)",
+    )
+
+
+@dataclass(frozen=True)
+class MetricsParams:
+    settle_band: tuple = param(
+        [0.1, 0.05, 0.05],
+        kind="floats",
+        length=3,
+        gt=0,
+        doc="[rho (m), theta, phi (rad)]: settling time is the last time |error| exceeds it",
+    )
+    distance_band: float = param(
+        0.1,
+        gt=0,
+        doc="distance (m) to p_h: distance_to_reference.settling_time is the "
+        "last time |p - p_h| exceeds it (issue 10: 0.1 m)",
+    )
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    name: str = param("ode", kind="str", doc="plant backend: 'ode' (analytic, Eqs 4-5) or 'mujoco'")
+    model: str = param(
+        "paper-5dof",
+        kind="str",
+        choices=("paper-5dof", "roll-constrained"),
+        doc="the earlier name of vehicle.model for the paper's vehicle (used when vehicle.model "
+        "is left at 'paper-5dof'): 'paper-5dof' is Eq. (5) (roll rate dropped); "
+        "'roll-constrained' is Fossen's 6-DOF rigid body held at roll 0 (p = -r tan(theta) kept)",
+    )
+    m44: float = param(
+        5.0,
+        gt=0,
+        doc="roll inertia incl. added mass (kg m^2), used only by 'roll-constrained' "
+        "(not in Table 2; of the order of m55 / 4 for a slender hull)",
+    )
+
+
+# [capture]: flown by auv_mujoco/engine/capture.py, described here with the other sections (the schema imports
+# no controller wrapper)
+CAPTURE_MODES = ("off", "planned")
+CAPTURE_ENGAGE = ("always", "late")
+
+
+@dataclass(frozen=True)
+class CaptureParams:
+    mode: str = param(
+        "off",
+        kind="str",
+        choices=CAPTURE_MODES,
+        doc="'off': the scenario's controller from t = 0 (the paper's loop); 'planned': a witnessed trajectory "
+        "onto p_h first, re-solved every replan_every s, then the controller (auv_mujoco/engine/capture.py)",
+    )
+    engage: str = param(
+        "late",
+        kind="str",
+        choices=CAPTURE_ENGAGE,
+        doc="'late': plan only where the controller alone, flown at t = 0 on the model hull (model_delta, calm "
+        "water) from the measured start, would not be on p_h by the latest arrival (min(max_horizon, T_c)); "
+        "elsewhere the controller runs from t = 0 as with mode = 'off' (a start it settles in time keeps the "
+        "paper's loop; docs/diagnosis.md, mode 23); 'always': plan at every start",
+    )
+    replan_every: float = param(
+        0.25,
+        gt=0,
+        le=100,
+        doc="s between re-solves of the plan from the measured state (receding horizon), each warm-started "
+        "from the last: about ten over a 3-s capture (the value measured in docs/diagnosis.md, mode 23; not tuned)",
+    )
+    min_horizon: float = param(
+        0.6,
+        ge=0,
+        le=100,
+        doc="s: no re-solve when less than this is left to T; the last plan is flown to T (below 0.6 s the "
+        "search's 12 intervals are shorter than 0.05 s)",
+    )
+    max_horizon: float = param(
+        6.0,
+        gt=0,
+        le=1000,
+        doc="s: a start whose earliest horizon found is later, or later than the controller's T_c, is left to the "
+        "controller from t = 0, and no re-solve puts T beyond either (the default's median distance settling on "
+        "the envelope is about 6.6 s; and reversing belongs to the capture, which the controller allows only "
+        "before T_c)",
+    )
+    slip: tuple = param(
+        [0.1, 0.3],
+        kind="floats",
+        ge=0,
+        le=10,
+        doc="shares by which a re-solve that does not reach p_h by T may put T off, tried in order (Delta and "
+        "the disturbance can leave the plan's T out of reach); where none reaches, the last plan is flown on",
+    )
+    abort_pitch: float = param(
+        1.45,
+        gt=0,
+        lt=math.pi / 2,
+        doc="rad: beyond this |theta| the controller takes over at once (its pitch guard acts on alpha_q; the "
+        "plans keep |theta| <= 1.35 on the model hull, and the real one can pitch past it)",
+    )
+    model_delta: float = param(
+        0.15,
+        ge=0,
+        lt=1,
+        doc="Delta of the model hull the plans are solved on: 0.15, the mean of the envelope's U[0, 0.3]",
+    )
+    max_evaluations: int = param(
+        200,
+        kind="int",
+        ge=10,
+        le=100000,
+        doc="residual evaluations per re-solve (the first plan's search keeps its own 80 per solve): a re-solve "
+        "starts near its answer, and more evaluations bring it the rest of the way",
+    )
+    restarts: int = param(
+        4,
+        kind="int",
+        ge=0,
+        le=1000,
+        doc="random starting commands per horizon of the first plan's search (reach's default is 12: here the "
+        "search is paid in every run)",
+    )
+
+
+@dataclass(frozen=True)
+class Component:
+    """A registry component: its name and its validated parameters."""
+
+    name: str
+    params: object
+
+
+@dataclass(frozen=True)
+class Scenario:
+    simulation: SimulationParams
+    initial: InitialParams
+    vehicle: VehicleParams
+    reference: Reference
+    uncertainty: UncertaintyParams
+    disturbance: DisturbanceParams
+    actuators: ActuatorParams
+    controller: Component
+    trigger: Component
+    metrics: MetricsParams = field(default_factory=MetricsParams)
+    plant: PlantParams = field(default_factory=PlantParams)
+    current: CurrentParams = field(default_factory=CurrentParams)
+    sensors: SensorParams = field(default_factory=SensorParams)
+    remus100: Remus100Params = field(default_factory=Remus100Params)
+    capture: CaptureParams = field(default_factory=CaptureParams)
+    source: str = "<defaults>"
+
+    @property
+    def vehicle_model(self) -> str:
+        """vehicle.model, or the older plant.model when vehicle.model is left at its default."""
+        return self.vehicle.model if self.vehicle.model != "paper-5dof" else self.plant.model
+
+    def to_dict(self) -> dict:
+        out: dict[str, Any] = {}
+        for name in SECTIONS:
+            value = getattr(self, name)
+            if name == "reference":
+                out[name] = {
+                    ax: {"offset": s.offset, "rate": s.rate, "terms": [list(t) for t in s.terms]}
+                    for ax, s in (("x", value.x), ("y", value.y), ("z", value.z))
+                }
+            elif isinstance(value, Component):
+                out[name] = {"name": value.name, **to_table(value.params)}
+            else:
+                out[name] = to_table(value)
+        return out
+
+    def with_overrides(self, overrides) -> "Scenario":
+        raw = self.to_dict()
+        apply_overrides(raw, overrides)
+        return build_scenario(raw, source=self.source)
+
+
+def _axis(raw, name, source):
+    if not isinstance(raw, dict):
+        raise ScenarioError(name, raw, "a table {offset, rate, terms}", source)
+    reject_unknown(raw, ("offset", "rate", "terms"), name, source)
+    num = {"kind": "float", "gt": None, "ge": None, "lt": None, "le": None, "choices": None, "length": None}
+    offset = coerce(f"{name}.offset", raw.get("offset", 0.0), num, source)
+    rate = coerce(f"{name}.rate", raw.get("rate", 0.0), num, source)
+    terms = raw.get("terms", [])
+    if not isinstance(terms, list):
+        raise ScenarioError(f"{name}.terms", terms, "a list of [amplitude, omega, phase]", source)
+    if len(terms) > MAX_TERMS:
+        raise ScenarioError(f"{name}.terms", f"<{len(terms)} terms>", f"at most {MAX_TERMS} terms per axis", source)
+    parsed = []
+    for i, term in enumerate(terms):
+        if (
+            not isinstance(term, list)
+            or len(term) != 3
+            or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) for x in term)
+        ):
+            raise ScenarioError(f"{name}.terms[{i}]", term, "[amplitude, omega, phase], three finite numbers", source)
+        if not abs(term[2]) <= MAX_PHASE:
+            raise ScenarioError(f"{name}.terms[{i}]", term, f"a phase within +-{MAX_PHASE:g} rad", source)
+        parsed.append(tuple(float(x) for x in term))
+    return AxisSeries(offset, rate, tuple(parsed))
+
+
+def _component(raw, section, kind, source):
+    if raw is not None and not isinstance(raw, dict):
+        raise ScenarioError(section, raw, "a table with a name, e.g. [" + section + '] name = "paper"', source)
+    raw = dict(raw or {})
+    if "name" not in raw:
+        raise ScenarioError(f"{section}.name", None, "required: one of " + ", ".join(registry.names(kind)), source)
+    name = raw.pop("name")
+    cls = registry.load(kind, name, field=f"{section}.name", source=source)
+    return Component(name, from_table(cls.Params, raw, section, source))
+
+
+def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
+    """Validate a raw scenario dict (as parsed from TOML) into a Scenario."""
+    if not isinstance(raw, dict):
+        raise ScenarioError("<scenario>", raw, "a TOML document", source)
+    reject_unknown(raw, SECTIONS, "", source)
+    ref_raw = raw.get("reference")
+    if not isinstance(ref_raw, dict):
+        raise ScenarioError("reference", ref_raw, "required: tables reference.x, reference.y, reference.z", source)
+    reject_unknown(ref_raw, ("x", "y", "z"), "reference", source)
+    for ax in "xyz":
+        if ax not in ref_raw:
+            raise ScenarioError(f"reference.{ax}", None, "required: a table {offset, rate, terms}", source)
+    reference = Reference(*(_axis(ref_raw[ax], f"reference.{ax}", source) for ax in "xyz"))
+    scenario = Scenario(
+        simulation=from_table(SimulationParams, raw.get("simulation"), "simulation", source),
+        initial=from_table(InitialParams, raw.get("initial"), "initial", source),
+        vehicle=from_table(VehicleParams, raw.get("vehicle"), "vehicle", source),
+        reference=reference,
+        uncertainty=from_table(UncertaintyParams, raw.get("uncertainty"), "uncertainty", source),
+        disturbance=from_table(DisturbanceParams, raw.get("disturbance"), "disturbance", source),
+        actuators=from_table(ActuatorParams, raw.get("actuators"), "actuators", source),
+        controller=_component(raw.get("controller"), "controller", "controllers", source),
+        trigger=_component(raw.get("trigger"), "trigger", "triggers", source),
+        metrics=from_table(MetricsParams, raw.get("metrics"), "metrics", source),
+        plant=from_table(PlantParams, raw.get("plant"), "plant", source),
+        current=from_table(CurrentParams, raw.get("current"), "current", source),
+        sensors=from_table(SensorParams, raw.get("sensors"), "sensors", source),
+        remus100=from_table(Remus100Params, raw.get("remus100"), "remus100", source),
+        capture=from_table(CaptureParams, raw.get("capture"), "capture", source),
+        source=source,
+    )
+    if (
+        scenario.vehicle.model != "paper-5dof"
+        and scenario.plant.model != "paper-5dof"
+        and scenario.vehicle.model != scenario.plant.model
+    ):
+        raise ScenarioError(
+            "plant.model",
+            scenario.plant.model,
+            f"the same as vehicle.model = {scenario.vehicle.model!r} (or left at 'paper-5dof')",
+            source,
+        )
+    if scenario.vehicle_model == "remus100":
+        check_remus(scenario.remus100, "remus100", source)
+        if scenario.capture.mode != "off":  # the capture's search solves the paper vehicle's Eq. (5)
+            raise ScenarioError(
+                "capture.mode",
+                scenario.capture.mode,
+                "'off' for vehicle.model = 'remus100' (paper-5dof or roll-constrained only)",
+                source,
+            )
+    if scenario.plant.name not in registry.plant_names():
+        raise ScenarioError("plant.name", scenario.plant.name, "one of " + ", ".join(registry.plant_names()), source)
+    check_reference_sampling(scenario, source)
+    check_moving_reference(scenario, source)
+    check_log_memory(scenario, source)
+    # Components may check themselves against the whole scenario (e.g. a
+    # trigger period that must be a multiple of dt).
+    for comp, section in ((scenario.controller, "controller"), (scenario.trigger, "trigger")):
+        check = getattr(comp.params, "check_scenario", None)
+        if check is not None:
+            check(scenario, section)
+    return scenario
+
+
+def check_remus(params, prefix, source):
+    try:
+        _check_remus(params, prefix)
+    except ScenarioError as err:
+        raise ScenarioError(err.field, err.value, err.allowed, source) from None
+
+
+def check_reference_sampling(scenario: Scenario, source) -> None:
+    """A reference sinusoid faster than the sampling's Nyquist frequency (pi / dt) cannot be tracked or logged."""
+    nyquist = math.pi / scenario.simulation.dt
+    for ax in "xyz":
+        for i, (_, omega, _) in enumerate(getattr(scenario.reference, ax).terms):
+            if abs(omega) > nyquist:
+                raise ScenarioError(
+                    f"reference.{ax}.terms[{i}]",
+                    omega,
+                    f"|omega| <= pi / simulation.dt = {nyquist:.4g} rad/s (the Nyquist frequency of the sampling)",
+                    source,
+                )
+
+
+def check_moving_reference(scenario: Scenario, source) -> None:
+    """Refuse station keeping (a reference that never moves) and a start on the LOS target.
+
+    The LOS guidance of Eq. (12) steers towards the target point: its angles
+    are undefined where the vehicle is on it (rho_e = 0), and a look-ahead
+    point needs the path's tangent p_h' / |p_h'|.  A fixed reference (zero
+    velocity throughout) is station keeping, which the paper's controller
+    does not address: refused here with that reason rather than ending in a
+    division by zero at t = 0.
+    """
+    ref = scenario.reference
+    static = all(axis.rate == 0 and all(a == 0 or w == 0 for a, w, _ in axis.terms) for axis in (ref.x, ref.y, ref.z))
+    if static:
+        raise ScenarioError(
+            "reference",
+            "a fixed point (zero velocity)",
+            "a moving reference: station keeping is not supported (the along-track and lookahead "
+            "guidance need the path's direction p_h' / |p_h'|, undefined at rest, and pursuing a "
+            "fixed point drives rho_e to 0, where the LOS angles of Eq. (12) and the gains "
+            "~ 1/rho_e are singular); give one axis a rate or a sinusoid, e.g. "
+            "reference.x.rate = 0.1",
+            source,
+        )
+    # p_h(0) and p_h'(0), from the series' definition (reference.py): offset + rate t + sum A sin(w t + phase)
+    axes = (ref.x, ref.y, ref.z)
+    p0 = tuple(a.offset + sum(amp * math.sin(ph) for amp, _, ph in a.terms) for a in axes)
+    v0 = tuple(a.rate + sum(amp * w * math.cos(ph) for amp, w, ph in a.terms) for a in axes)
+    params = scenario.controller.params  # the paper's controller keeps L(0) in [controller.guidance]
+    look = getattr(getattr(params, "guidance", params), "lookahead", 0.0) or 0.0
+    speed = math.sqrt(sum(v * v for v in v0))
+    target = tuple(p + look * v / speed for p, v in zip(p0, v0)) if speed > 0 else p0
+    gap = math.dist(scenario.initial.eta[:3], target)
+    if gap <= 1e-9 * max(1.0, max(abs(x) for x in target)):
+        raise ScenarioError(
+            "initial.eta",
+            list(scenario.initial.eta),
+            f"a start off the LOS target point {list(target)} at t = 0 (on it, rho_e = 0 and the "
+            "LOS angles of Eq. (12) are undefined)",
+            source,
+        )
+
+
+def log_bytes(scenario: Scenario) -> int:
+    """Bytes of the run's preallocated log (samples x columns x 8)."""
+    cls = registry.load("controllers", scenario.controller.name)
+    width = column_layout(getattr(cls, "DIAGNOSTICS", ())).width
+    return (scenario.simulation.n_steps + 1) * width * 8
+
+
+def _physical_memory() -> int | None:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_log_memory(scenario: Scenario, source) -> None:
+    """Refuse up front a run whose log cannot fit in memory, saying how much it would need."""
+    need, have = log_bytes(scenario), _physical_memory()
+    if have is not None and need > LOG_MEMORY_SHARE * have:
+        sim = scenario.simulation
+        raise ScenarioError(
+            "simulation.duration",
+            sim.duration,
+            f"a run whose log fits in memory: {sim.n_steps + 1} samples need "
+            f"{need / 2**30:.1f} GiB, more than {LOG_MEMORY_SHARE:.0%} of this machine's "
+            f"{have / 2**30:.1f} GiB (shorten the run or raise simulation.dt)",
+            source,
+        )
+
+
+def parse_value(text: str):
+    """A --set value parsed as TOML; a bare word is taken as a string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        if text and all(c.isalnum() or c in "-_./" for c in text):
+            return text
+        raise ScenarioError("--set", text, "a TOML value (number, string, boolean, list)") from None
+
+
+def apply_overrides(raw: dict, overrides) -> dict:
+    """Apply ``section.key=value`` strings (or (key, value) pairs) in place.
+
+    Setting a component's ``name`` (``trigger.name=periodic``) to another
+    component drops the old one's parameters, which the new one would reject
+    as unknown keys; keys set earlier in the same call are kept.
+    """
+    set_here: dict[str, list] = {}
+    for item in overrides or ():
+        if isinstance(item, str):
+            if "=" not in item:
+                raise ScenarioError("--set", item, "section.key=value")
+            key, text = item.split("=", 1)
+            value = parse_value(text.strip())
+        else:
+            key, value = item
+        path = key.strip().split(".")
+        if len(path) < 2 or not all(path):
+            raise ScenarioError("--set", item, "section.key=value, e.g. controller.Tc=2")
+        if path[0] not in SECTIONS:
+            raise ScenarioError(key, value, "unknown section" + nearest(path[0], SECTIONS))
+        if len(path) == 2 and path[0] in COMPONENTS and path[1] == "name":
+            table = raw.get(path[0])
+            if isinstance(table, dict) and table.get("name") != value:
+                raw[path[0]] = {}
+                for earlier, v in set_here.get(path[0], ()):  # keys set here, nested tables included
+                    _set(raw[path[0]], earlier, v, key)
+        set_here.setdefault(path[0], []).append((path[1:], value))
+        _set(raw, path, value, key)
+    return raw
+
+
+def _set(node: dict, path, value, key) -> None:
+    """node[path[0]][path[1]]... = value, making the tables on the way."""
+    for part in path[:-1]:
+        nxt = node.setdefault(part, {})
+        if not isinstance(nxt, dict):
+            raise ScenarioError(key, value, f"{part} is not a table")
+        node = nxt
+    node[path[-1]] = value
+
+
+def embedded_path(name: str):
+    return resources.files("auv_mujoco.models").joinpath(f"{name}.toml")
+
+
+def read_toml(source, depth: int = 0, chain: tuple = ()) -> tuple[dict, str]:
+    """Parse a scenario source: None (the default), an embedded name or a path.
+
+    ``chain``: the files already being read through ``extends`` (a cycle is reported as one).
+    """
+    if source is None:
+        source = DEFAULT_SCENARIO
+    text_source = str(source)
+    path = Path(text_source)
+    # is_file, not exists: a directory named "paper" in the working directory must not shadow
+    # the embedded scenario (read_text on it raised IsADirectoryError, a traceback)
+    if not path.is_file() and text_source.removesuffix(".toml") in EMBEDDED:
+        ref = embedded_path(text_source.removesuffix(".toml"))
+        label = f"<embedded {text_source.removesuffix('.toml')}.toml>"
+        text = ref.read_text()
+    else:
+        if not path.is_file():
+            raise ScenarioError(
+                "--scenario",
+                text_source,
+                "an existing TOML file or one of the embedded scenarios: " + ", ".join(EMBEDDED),
+            )
+        label = str(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise ScenarioError("--scenario", text_source, f"a readable UTF-8 TOML file ({err})") from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        message = str(err)
+        if "end of document" in message:  # tomllib names no line there (an unclosed [ or "); we do
+            message += f" (line {text.count(chr(10)) + (not text.endswith(chr(10)))}, the last)"
+        raise ScenarioError("<toml>", label, f"malformed TOML: {message}") from None
+    base = raw.pop("extends", None)
+    if base is not None:
+        # ``extends = "paper"``: start from that scenario (embedded name or a
+        # path relative to this file) and overlay this file's tables.
+        if not isinstance(base, str):
+            raise ScenarioError("extends", base, "the name or path of a base scenario", label)
+        embedded = base.removesuffix(".toml") in EMBEDDED and not (path.parent / base).is_file()
+        if not embedded and not base.endswith(".toml"):
+            # extends reads only scenario files: not any file on the machine
+            raise ScenarioError(
+                "extends",
+                base,
+                "an embedded scenario (" + ", ".join(EMBEDDED) + ") or the path of a .toml scenario file",
+                label,
+            )
+        base_path = base if embedded else str(path.parent / base)
+        key = f"<embedded {base.removesuffix('.toml')}.toml>" if embedded else str(Path(base_path).resolve())
+        here = label if label.startswith("<") else str(path.resolve())
+        if key in chain + (here,):
+            cycle = " -> ".join((*chain, here, key))
+            raise ScenarioError(
+                "extends", base, f"a base that does not extend this file again (a cycle: {cycle})", label
+            )
+        if depth > 8:
+            raise ScenarioError("extends", base, "at most 8 levels of extends", label)
+        parent, _ = read_toml(base_path, depth + 1, chain + (here,))
+        raw = deep_merge(parent, raw)
+    return raw, label
+
+
+def deep_merge(base: dict, top: dict) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in top.items():
+        if (
+            key in COMPONENTS
+            and isinstance(value, dict)
+            and isinstance(out.get(key), dict)
+            and "name" in value
+            and value["name"] != out[key].get("name")
+        ):
+            # another component than the base's: the base's parameters are not its own
+            out[key] = copy.deepcopy(value)
+        elif isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def load_scenario(source=None, overrides=()) -> Scenario:
+    """Load, override and validate a scenario (None: the embedded default)."""
+    raw, label = read_toml(source)
+    raw = copy.deepcopy(raw)
+    apply_overrides(raw, overrides)
+    return build_scenario(raw, source=label)
+
+
+def dump_toml(data: dict) -> str:
+    """Serialise a scenario dict (tables of scalars and lists) as TOML."""
+
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, int):
+            return str(v)
+        if isinstance(v, float):
+            if math.isinf(v):
+                return "inf" if v > 0 else "-inf"
+            if math.isnan(v):
+                return "nan"
+            return repr(v)
+        if isinstance(v, str):
+            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        raise TypeError(type(v))
+
+    lines = []
+
+    def table(name, d):
+        scalars = {k: v for k, v in d.items() if not isinstance(v, dict)}
+        subs = {k: v for k, v in d.items() if isinstance(v, dict)}
+        if scalars or not subs:
+            lines.append(f"[{name}]")
+            lines.extend(f"{k} = {value(v)}" for k, v in scalars.items())
+            lines.append("")
+        for k, v in subs.items():
+            table(f"{name}.{k}", v)
+
+    for name, d in data.items():
+        table(name, d)
+    return "\n".join(lines)
+
+
+__all__ = ["Scenario", "Component", "load_scenario", "build_scenario", "apply_overrides", "dump_toml", "read_toml"]

@@ -1,1 +1,0 @@
-"""Vehicle models other than the paper's Eq. (5) (which lives in ``auv_mujoco.vehicle``)."""
