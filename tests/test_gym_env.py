@@ -92,7 +92,7 @@ def test_reset_seed_draws_montecarlo_runs_and_the_paper_policy_reproduces_them()
     policy = PaperPolicy(env)
     for i in range(3):
         observations, infos, rewards, terminated, truncated = rollout(env, policy, seed=11 if i == 0 else None)
-        assert infos[0]["episode"] == i
+        assert infos[0]["episode_index"] == i
         np.testing.assert_array_equal(infos[0]["eta"], runs.eta0[i])
         np.testing.assert_array_equal(infos[0]["nu"], runs.nu0[i])
         assert infos[0]["uncertainty_seed"] == runs.seed[i]
@@ -226,3 +226,31 @@ def test_mujoco_env_follows_the_mujoco_plant():
     reference = simulate(load_env_scenario(None, overrides, plant="mujoco"))
     assert truncated and reference.plant == "MujocoPlant"
     np.testing.assert_array_equal(np.array([i["eta"] for i in infos]), reference["eta"])
+
+
+def test_record_episode_statistics_single_and_vector():
+    # issue 30: the env's own info["episode"] took the key that Gymnasium's RecordEpisodeStatistics writes, and
+    # the wrapper failed (single and vector). The wrapper's statistics are checked against the rewards summed here.
+    import gymnasium
+    from gymnasium.wrappers import RecordEpisodeStatistics
+    from gymnasium.wrappers.vector import RecordEpisodeStatistics as VectorRecordEpisodeStatistics
+
+    env = RecordEpisodeStatistics(gymnasium.make("auv_mujoco/Tracking-v0", max_episode_steps=50))
+    obs, info = env.reset(seed=3)
+    total, steps, done = 0.0, 0, False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(np.zeros(3, dtype=env.action_space.dtype))
+        total, steps, done = total + float(reward), steps + 1, terminated or truncated
+    assert info["episode"]["l"] == steps == 50
+    assert info["episode"]["r"] == pytest.approx(total, rel=1e-6)
+    assert info["episode_index"] == 0
+    env.close()
+
+    venv = VectorRecordEpisodeStatistics(
+        gymnasium.make_vec("auv_mujoco/Tracking-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    )
+    venv.reset(seed=3)
+    for _ in range(5):
+        _, _, _, _, info = venv.step(np.zeros((2, 3), dtype=venv.action_space.dtype))
+    assert list(info["episode_index"]) == [0, 1]
+    venv.close()

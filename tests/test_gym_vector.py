@@ -66,7 +66,7 @@ def test_next_step_autoreset_draws_the_next_runs():
     assert truncated.all() and list(info["step"]) == [10] * n
     obs, reward, terminated, truncated, info = vec.step(np.ones((n, 3)))  # the action is ignored
     assert not (terminated.any() or truncated.any()) and np.all(reward == 0.0)
-    assert list(info["step"]) == [0] * n and list(info["episode"]) == list(range(n, 2 * n))
+    assert list(info["step"]) == [0] * n and list(info["episode_index"]) == list(range(n, 2 * n))
     single = gym.make("auv_mujoco/Tracking-v0", overrides=overrides)
     single.reset(seed=9)
     for j in range(2 * n):

@@ -98,3 +98,53 @@ def test_replay_and_live_under_xvfb(xvfb, run_cli, tmp_path):
     # a live run that fails says where, and exits 3 once the window has closed
     proc = _view(xvfb, tmp_path, "--scenario", "paper-literal", "--seconds", "3")
     assert proc.returncode == 3 and "the run stopped at t =" in proc.stderr, proc.stderr
+
+
+REPLAY_FRAMES = """
+import json, sys
+import mujoco, numpy as np
+from auv_mujoco.cli.commands.view import Replay
+from auv_mujoco.components.plants.mujoco_plant import load_model
+from auv_mujoco.io.render import demo_results, ned_to_world_map
+
+results = demo_results(6.0, dt=0.01)
+model = load_model(None)
+data = mujoco.MjData(model)
+pose = ned_to_world_map(model)
+replay = Replay(results, model, data, pose, 0.5)
+renderer = mujoco.Renderer(model, 120, 160)
+cam = mujoco.MjvCamera()  # the viewer's camera: tracking the vehicle's body
+cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+cam.trackbodyid, cam.distance, cam.elevation = pose.body, 4.0, -20.0
+vehicle = {g for g in range(model.ngeom) if model.geom_bodyid[g] == pose.body}
+frames, hits = [], []
+for t in (1.0, 5.0):
+    replay.t = t
+    replay.state()
+    renderer.update_scene(data, camera=cam)
+    frames.append(renderer.render().astype(float))
+    renderer.enable_segmentation_rendering()
+    renderer.update_scene(data, camera=cam)
+    seg = renderer.render()[..., 0]
+    renderer.disable_segmentation_rendering()
+    hits.append(int(np.isin(seg, list(vehicle)).sum()))
+print(json.dumps({"diff": float(np.abs(frames[0] - frames[1]).mean()), "vehicle_pixels": hits,
+                  "moved": float(np.linalg.norm(results["eta"][500, :3] - results["eta"][100, :3]))}))
+"""
+
+
+def test_replay_frames_follow_the_vehicle(tmp_path):
+    # issue 30: the replay showed one frozen, empty frame (the tracking camera follows subtree_com, which
+    # mj_kinematics alone does not update). Two frames 4 s apart of a moving vehicle differ, and the vehicle
+    # is in both: its geoms cover pixels of the segmentation image.
+    env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+    proc = subprocess.run([sys.executable, "-c", REPLAY_FRAMES], capture_output=True, text=True, env=env, timeout=300)
+    if proc.returncode != 0 and ("EGL" in proc.stderr or "OpenGL" in proc.stderr or "GLFW" in proc.stderr):
+        pytest.skip(f"no GL backend for offscreen rendering: {proc.stderr.strip().splitlines()[-1]}")
+    assert proc.returncode == 0, proc.stderr
+    import json
+
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out["moved"] > 0.5  # the run does move: a frozen frame would be a bug, not a still vehicle
+    assert out["diff"] > 1.0, out  # mean |difference| of 0-255 channels between the two frames
+    assert min(out["vehicle_pixels"]) >= 50, out

@@ -210,7 +210,7 @@ class TrackingEnv(gymnasium.Env):
             "reference": self.observer.reference(k),
             "transmissions": transmissions,
             "failure": self.failure,
-            "episode": self.episode_index,
+            "episode_index": self.episode_index,
             "uncertainty_seed": self.member.simulation.seed,
             "disturbance_phase": float(self.member.disturbance.phase),
         }

@@ -20,7 +20,8 @@ Each sub-environment has its own time (its step count since its reset):
   (terminated or truncated), its next ``step`` ignores the action, resets it
   and returns its first observation with reward 0.
 
-``info`` holds ``step`` and ``episode`` (arrays over the sub-environments)
+``info`` holds ``step`` and ``episode_index`` (arrays over the sub-environments; ``episode`` is left to
+Gymnasium's ``RecordEpisodeStatistics``)
 and, on a step where some sub-environment failed, ``failure`` (an object
 array of the failure dicts; ``_failure`` marks which).
 """
@@ -157,7 +158,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         self._codes = np.zeros(N, np.int64)
         self._start(np.arange(N), self._draw(N))
         self._observe()
-        return self._obs.copy(), {"step": self._k.copy(), "episode": self._episode.copy()}
+        return self._obs.copy(), {"step": self._k.copy(), "episode_index": self._episode.copy()}
 
     # ------------------------------------------------------------------ step
     def _observe(self):
@@ -220,7 +221,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             outside = ~failed & (np.abs(delta) >= bound).any(axis=1)
             terminated |= outside
         truncated = (self._k >= self.n_steps) & ~terminated
-        info = {"step": self._k.copy(), "episode": self._episode.copy()}
+        info = {"step": self._k.copy(), "episode_index": self._episode.copy()}
         ended = failed | outside
         if restarting:
             ended &= ~restart
@@ -256,7 +257,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
             terminated[idx] = False
             truncated[idx] = False
             info["step"][idx] = 0
-            info["episode"][idx] = self._episode[idx]
+            info["episode_index"][idx] = self._episode[idx]
         self._autoreset = terminated | truncated
         return self._obs.copy(), reward, terminated, truncated, info
 

@@ -154,7 +154,10 @@ class Replay:
         k = min(int(np.searchsorted(self.time, self.t, side="right")) - 1, self.n - 1)
         k = max(k, 0)
         self.pose.set_qpos(self.model, self.data.qpos, self.eta[k])
+        # the body poses and the subtree centres of mass: the tracking camera follows subtree_com, which
+        # mj_kinematics alone leaves where it was (the replay showed a frozen, empty scene)
         mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
         return self.eta[k][:3], self.eta[: k + 1 : self.trail_every, :3], self.target[k]
 
     @property
