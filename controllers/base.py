@@ -13,8 +13,8 @@ engine picks the loop from that answer alone: with kernels, the compiled
 closed loop (``auv_mujoco.engine.kernel``, instantiated for these kernels by
 ``auv_mujoco.engine.loops``) calls them directly; without, the Python loop calls
 ``compute`` / ``update``.  The built-in components and a plugin use the
-same interface, so a plugin that brings a numba kernel runs as fast as a
-built-in.  A subclass that overrides ``compute`` (``update``) without
+same interface, so a plugin that brings a numba kernel runs in the same
+compiled loop as a built-in.  A subclass that overrides ``compute`` (``update``) without
 overriding ``kernel_spec`` is a new component: it has no kernel until it
 declares one.  ``docs/plugins.md`` has both kinds of plugin.
 """

@@ -3,7 +3,7 @@
 Two implementations of one law: :class:`PidLosController` in plain Python
 (it runs on the Python loop) and :class:`CompiledPidLosController`, which
 declares a numba kernel and so runs on the compiled loop, on both plants,
-in batches, at a built-in's speed; :class:`SendOnDeltaTrigger` is a compiled trigger plugin and
+in batches, at close to a built-in's speed (benchmarks/bench_plugin.py); :class:`SendOnDeltaTrigger` is a compiled trigger plugin and
 :class:`QuadraticDragPlant` a compiled plant plugin.
 """
 
