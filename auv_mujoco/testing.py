@@ -34,6 +34,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from .engine.metrics import last_exceedance, scenario_tc
+
 CHANNELS = ("u", "q", "r")
 
 
@@ -45,10 +47,6 @@ def _name(results) -> str:
     return f"{controller} on {results.plant}{start}"
 
 
-def _tc(results) -> float:
-    return float((results.scenario or {}).get("controller", {}).get("Tc", 5.0))
-
-
 def _after(results, after) -> float:
     """A time: a number (s), or "k Tc" / "kTc" / "Tc" in units of the run's T_c."""
     if isinstance(after, str):
@@ -56,7 +54,7 @@ def _after(results, after) -> float:
         if not text.endswith("Tc"):
             raise ValueError(f"after = {after!r}: a time in s, or a multiple of Tc such as '2Tc'")
         factor = text[:-2]
-        return (float(factor) if factor else 1.0) * _tc(results)
+        return (float(factor) if factor else 1.0) * scenario_tc(results.scenario or {})
     return float(after)
 
 
@@ -91,14 +89,14 @@ def assert_tracks(results, distance_band: float = 0.1, after="2Tc") -> None:
 
 
 def assert_settles_within(results, within=None, distance_band: float = 0.1) -> None:
-    """On p_h to stay (|p - p_h| <= ``distance_band`` from then on) by ``within`` (default: the run's T_c)."""
+    """On p_h to stay by ``within`` (default: the run's T_c): the distance settling time of the summary
+    (``metrics.last_exceedance``: the last time |p - p_h| > ``distance_band``) is at most ``within``."""
     _completed(results)
-    limit = _tc(results) if within is None else _after(results, within)
+    limit = scenario_tc(results.scenario or {}) if within is None else _after(results, within)
     t, d = results.time, _distance(results)
-    outside = np.nonzero(d > distance_band)[0]
-    settled = 0.0 if outside.size == 0 else (None if outside[-1] == len(t) - 1 else float(t[outside[-1] + 1]))
+    settled = last_exceedance(t, d, distance_band)
     if settled is None or settled > limit:
-        k = int(outside[-1])
+        k = int(np.nonzero(d > distance_band)[0][-1])
         when = "never settles" if settled is None else f"settles at t = {settled:.4g} s"
         pytest.fail(
             f"run {_name(results)} {when}, later than {limit:.4g} s: distance to p_h {d[k]:.4g} m > "
@@ -150,7 +148,7 @@ def _overrides(controller, trigger, plant, duration, overrides):
     return out
 
 
-def _components(scenario, controller, trigger):
+def _components(controller, trigger):
     objects = {}
     if controller is not None and not isinstance(controller, str):
         objects["controller"] = controller
@@ -167,7 +165,7 @@ def auv_run():
 
     def run(scenario="paper", controller=None, trigger=None, plant=None, duration=None, overrides=()):
         sc = load_scenario(scenario, _overrides(controller, trigger, plant, duration, overrides))
-        return simulate(sc, **_components(sc, controller, trigger))
+        return simulate(sc, **_components(controller, trigger))
 
     return run
 
@@ -185,6 +183,6 @@ def auv_envelope():
         sc = load_scenario(scenario, extra)
         draws = mc.parse_draws([f"{k}={v!r}" for k, v in acceptance.ENVELOPE_DRAWS.items()])
         starts = mc.draw_runs(sc, int(n), draws, seed)
-        return [simulate(starts.member_scenario(sc, i), **_components(sc, controller, trigger)) for i in range(n)]
+        return [simulate(starts.member_scenario(sc, i), **_components(controller, trigger)) for i in range(n)]
 
     return runs

@@ -45,15 +45,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..base import registry
 from ..base.errors import ScenarioError
 from ..components.uncertainty import UncertaintyStream
 from ..core.jit import compiled
 from .driver import AnalyticStage, drive
-from .metrics import build_summary, path_turns
+from .metrics import build_summary, literal_transform, path_turns, scenario_tc
 from .metrics import json_float as _f
 from .results import Results, column_layout
-from .simulation import compiled_loop, loop_components, loop_for, resolve_engine, simulate
+from .simulation import check_engine, compiled_loop, loop_components, loop_for, plant_class, simulate
 
 WINDOW = 256
 """Samples per kernel call and reduction window."""
@@ -389,15 +388,15 @@ class BatchRecorder:
     def __init__(self, scenario, runs: RunSet, layout, log_every: int | None):
         sim = scenario.simulation
         n = sim.n_steps
-        controller = scenario.to_dict().get("controller", {})
+        scenario_dict = scenario.to_dict()
         self.reductions = _Reductions(
             runs.n,
             n + 1,
             sim.dt,
-            float(controller.get("Tc", 5.0)),
+            scenario_tc(scenario_dict),
             scenario.metrics.settle_band,
             runs.eta0,
-            controller.get("bound", {}).get("transform") == "literal",
+            literal_transform(scenario_dict),
             layout,
             scenario.metrics.distance_band,
         )
@@ -437,14 +436,13 @@ def simulate_batch(
     """
     _check(scenario, log_every)
     runs = runs if runs is not None else RunSet.nominal(scenario, 1)
-    engine = resolve_engine(scenario, engine)
+    check_engine(engine)
     controller, trigger = loop_components(scenario)
-    plant_cls = registry.load("plants", scenario.plant.name, field="plant.name")
-    chosen = compiled_loop(scenario, plant_cls, controller, trigger) if engine == "compiled" else None
+    chosen = compiled_loop(scenario, plant_class(scenario), controller, trigger) if engine == "compiled" else None
     # N runs in one call on the analytic 5-DOF plant; MuJoCo (one mjData) and REMUS 100 (one 15-state run)
-    # step one run at a time, each the single run's loop
+    # step one run at a time, each the single run's loop; without kernels, the Python loop
     if chosen is None or chosen.loop != "analytic-5dof":
-        return _batch_members(scenario, runs, log_every, progress, engine)
+        return _batch_members(scenario, runs, log_every, progress, "python" if chosen is None else "compiled")
     controller_spec, trigger_spec = chosen.controller, chosen.trigger
     module = loop_for(controller, chosen, scenario)
 

@@ -52,8 +52,9 @@ class Stage:
         raise NotImplementedError
 
     def done(self, n_samples: int) -> np.ndarray:
-        """Samples logged per run."""
-        raise NotImplementedError
+        """Samples logged per run: all, k for a controller failure at k, k + 1 for a plant failure (code >= 100)."""
+        code, k = self.status[:, 0], self.status[:, 1]
+        return np.where(code == 0, n_samples, np.where(code >= 100, k + 1, k)).astype(np.int64)
 
     def failure(self, r: int, dt: float) -> dict | None:
         """Run r's failure as ``Results.failure`` (None if it has not failed)."""
@@ -74,9 +75,6 @@ class AnalyticStage(Stage):
 
     def run(self, k0, k1, deltas, rows):
         self.state.run(self.lk, k0, k1, deltas, rows)
-
-    def done(self, n_samples):
-        return self.state.done(n_samples)
 
     def failure(self, r, dt):
         return self.state.failure(r, dt)
@@ -185,10 +183,6 @@ class RemusStage(Stage):
             self.h,
             self.substeps,
         )
-
-    def done(self, n_samples):
-        code, k = int(self.status[0, 0]), int(self.status[0, 1])
-        return np.array([n_samples if code == 0 else (k + 1 if code >= 100 else k)], dtype=np.int64)
 
     def failure(self, r, dt):
         code, k, channel = (int(x) for x in self.status[0])

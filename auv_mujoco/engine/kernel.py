@@ -336,11 +336,6 @@ class LoopState:
     def n(self) -> int:
         return self.phases.shape[0]
 
-    def done(self, n_samples: int) -> np.ndarray:
-        """Samples logged per run: all, k for a controller failure at k, k + 1 for a plant failure."""
-        code, k = self.status[:, CODE], self.status[:, SAMPLE]
-        return np.where(code == 0, n_samples, np.where(code >= 100, k + 1, k)).astype(np.int64)
-
     def failure(self, r: int, dt: float):
         """Run r's failure as ``Results.failure`` (None if it has not failed)."""
         code, k, channel = (int(x) for x in self.status[r])

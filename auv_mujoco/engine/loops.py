@@ -1,8 +1,8 @@
-"""The compiled loop for a given pair of kernels: ``auv_mujoco.engine.kernel``, instantiated.
+"""The compiled loop for given kernels: ``auv_mujoco.engine.kernel``, instantiated.
 
-``kernel.py`` calls the controller's and the trigger's kernels as the
-globals ``controller_step`` and ``trigger_step``, which its ``bindings``
-block imports.  numba compiles a call to a global compiled function as a
+``kernel.py`` calls the controller's, the trigger's and the 5-DOF plant's
+kernels as the globals ``controller_step``, ``trigger_step`` and
+``plant_step``, which its ``bindings`` block imports.  numba compiles a call to a global compiled function as a
 direct call (inlined where LLVM sees fit) and caches the result on disk by
 the module's source file, so the way to give a plugin's kernel the built-in
 loop's speed *and* its cache is a module whose bindings name that kernel:
@@ -17,8 +17,9 @@ from process to process, so such a loop is compiled anew in every process
 same problem (its cache key includes the closure's cells).  Both were
 measured to miss the cache on every start.
 
-The built-in kernels (``paper_control``, ``trigger_update``) with the
-paper's output layout get ``auv_mujoco.engine.kernel`` itself.  A generated module
+The built-in kernels (``paper_control``, ``trigger_update``,
+``plants.ode.advance``) with the paper's output layout get
+``auv_mujoco.engine.kernel`` itself.  A generated module
 is named by a hash of its source and of the source files of the kernels'
 modules, so an edited plugin gets a new module (its other source files are
 not hashed: numba's own cache has the same limit).

@@ -59,9 +59,13 @@ from .results import Results
 ENGINES = ("compiled", "python")
 
 
+def plant_class(scenario, name: str | None = None):
+    """The registered plant class of ``scenario`` (or of ``name``)."""
+    return registry.load("plants", name or scenario.plant.name, field="plant.name")
+
+
 def make_plant(scenario, name: str | None = None):
-    cls = registry.load("plants", name or scenario.plant.name, field="plant.name")
-    return cls(scenario)
+    return plant_class(scenario, name)(scenario)
 
 
 def make_controller(scenario):
@@ -72,14 +76,6 @@ def make_controller(scenario):
 def make_trigger(scenario):
     cls = registry.load("triggers", scenario.trigger.name, field="trigger.name")
     return cls(scenario.trigger.params, scenario)
-
-
-def scenario_classes(scenario):
-    return (
-        registry.load("plants", scenario.plant.name, field="plant.name"),
-        registry.load("controllers", scenario.controller.name, field="controller.name"),
-        registry.load("triggers", scenario.trigger.name, field="trigger.name"),
-    )
 
 
 def python_only_stage(scenario) -> str | None:
@@ -129,15 +125,17 @@ def compiled_loop(scenario, plant_cls, controller, trigger) -> CompiledRun | Non
     return CompiledRun(loop, controller_spec, trigger_spec, plant_spec)
 
 
+def check_engine(engine) -> None:
+    if engine not in ENGINES:
+        raise ScenarioError("--engine", engine, "one of " + ", ".join(ENGINES))
+
+
 def resolve_engine(scenario, engine: str = "compiled") -> str:
     """The engine that will run ``scenario``: ``engine``, or "python" where a
     component has no compiled kernel."""
-    if engine not in ENGINES:
-        raise ScenarioError("--engine", engine, "one of " + ", ".join(ENGINES))
-    if engine == "compiled":
-        plant_cls = registry.load("plants", scenario.plant.name, field="plant.name")
-        if compiled_loop(scenario, plant_cls, *loop_components(scenario)) is None:
-            return "python"
+    check_engine(engine)
+    if engine == "compiled" and compiled_loop(scenario, plant_class(scenario), *loop_components(scenario)) is None:
+        return "python"
     return engine
 
 
@@ -165,8 +163,7 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     component without a compiled kernel) or "python".  ``results.extra
     ["engine"]`` says which one ran.
     """
-    if engine not in ENGINES:
-        raise ScenarioError("--engine", engine, "one of " + ", ".join(ENGINES))
+    check_engine(engine)
     alone = None
     if scenario.capture.mode == "planned" and scenario.capture.engage == "late":
         alone = settling_alone(scenario, controller, simulate=simulate)
@@ -178,7 +175,7 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
             results.extra["capture"] = capture_record("late", alone)
             return results
     controller, trigger = loop_components(scenario, controller, trigger, alone)
-    plant_cls = type(plant) if plant is not None else registry.load("plants", scenario.plant.name, field="plant.name")
+    plant_cls = type(plant) if plant is not None else plant_class(scenario)
     chosen = compiled_loop(scenario, plant_cls, controller, trigger) if engine == "compiled" else None
     if chosen is not None:
         module = loop_for(controller, chosen, scenario)
