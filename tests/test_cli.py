@@ -256,7 +256,9 @@ def test_run_on_a_disk_that_fills_exits_5_and_leaves_the_earlier_run(tmp_path, m
     assert cli.main(["run", "--no-progress", *SHORT, "--out", str(out)]) == 0
     before = _snapshot(out)
     capsys.readouterr()
-    monkeypatch.setattr(np, "savez", _fills_the_disk)
+    from auv_mujoco.engine import results
+
+    monkeypatch.setattr(results, "write_npz", _fills_the_disk)  # what Results.save writes results.npz with
     args = ["run", "--no-progress", "--set", "simulation.duration=0.4", "--out", str(out)]
     _exits_5_naming(capsys, args, out)  # the folder is written as a unit: the full disk names it
     assert _snapshot(out) == before
@@ -272,7 +274,6 @@ def test_openloop_on_a_disk_that_fills_exits_5_and_leaves_the_earlier_trajectory
     args = ["openloop", "--scenario", "paper", "--inputs", str(inputs), "--out", str(out)]
     inputs.write_text("t,tau_u,tau_q,tau_r\n0,60,0,0\n0.5,0,0,0\n")
     assert cli.main(args) == 0
-    (out / "notes.txt").write_text("the user's own")  # a folder written file by file: anything else stays too
     before = _snapshot(out)
     capsys.readouterr()
     inputs.write_text("t,tau_u,tau_q,tau_r\n0,30,0,0\n0.5,0,0,0\n")  # another trajectory
@@ -298,7 +299,6 @@ def test_robustness_on_a_disk_that_fills_exits_5_and_leaves_all_earlier_files(tm
     out = tmp_path / "rob"
     args = ["robustness", "--starts", "1", "--vehicles", "remus100", "--no-progress", "--out", str(out)]
     assert cli.main([*args, "--duration", "remus100=0.5"]) == 0
-    (out / "notes.txt").write_text("the user's own")
     before = _snapshot(out)
     capsys.readouterr()
     # the last of the three files: the table and the CSV are written by then, and must not replace the

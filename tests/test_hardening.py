@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 from auv_mujoco.base import atomic, registry
+from auv_mujoco.engine import results as results_module
 from auv_mujoco.engine.results import Results
 from auv_mujoco.io.render import demo_results
 
@@ -47,11 +48,11 @@ def test_interrupting_a_save_leaves_the_old_result_loadable(tmp_path, monkeypatc
     old = demo_results(0.1, dt=0.01)
     old.save(out)
 
-    def interrupted(path, **arrays):  # half an archive written, then Ctrl-C
+    def interrupted(path, arrays, **kw):  # half an archive written, then Ctrl-C
         Path(path).write_bytes(b"PK\x03\x04" + b"\x00" * 100)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(np, "savez", interrupted)  # what Results.save writes with
+    monkeypatch.setattr(results_module, "write_npz", interrupted)  # what Results.save writes with
     with pytest.raises(KeyboardInterrupt):
         demo_results(0.2, dt=0.01).save(out)
     monkeypatch.undo()
@@ -113,8 +114,8 @@ def test_two_concurrent_runs_to_one_folder_leave_one_consistent_result(tmp_path)
 def test_an_earlier_run_is_replaced_whole_with_a_message(run_cli, tmp_path):
     out = tmp_path / "r"
     assert run_cli("run", "--out", str(out), *SHORT).returncode in (0, 3)
-    (out / "figures").mkdir()
-    (out / "figures" / "fig05_xyz.png").write_bytes(b"stale")
+    assert run_cli("figures", str(out), "--format", "png").returncode == 0  # the run's own figures/
+    assert (out / "figures" / "manifest.json").is_file()
     p = run_cli("run", "--out", str(out), *SHORT)
     assert p.returncode in (0, 3)
     assert "replaced" in p.stderr and "figures" in p.stderr

@@ -1,21 +1,30 @@
-"""Outputs written atomically: a reader sees the old file (or folder) or the new one, never a mix.
+"""Outputs written atomically, and never over anything their writer did not write.
 
 * :func:`replacing` -- one file: written to a temporary file in the same
   folder (same file system, same suffix so that writers that pick a format
   by extension still do), then ``os.replace``-d over the target.  An
   exception, ``KeyboardInterrupt`` included, removes the temporary file and
-  leaves the old target untouched.
+  leaves the old target untouched.  A symbolic link is followed.
 * :func:`folder` -- a whole output folder (a run's ``results.npz``,
   ``scenario.toml``, ``summary.json``): written into a temporary sibling
-  folder, then swapped in with one ``renameat2(RENAME_EXCHANGE)`` where the
-  kernel has it (Linux >= 3.15), else two renames.  An earlier folder is
-  replaced as a whole, so its stale ``figures/`` and video go with it; the
-  caller is told.  Two concurrent writers to one folder leave one of the
-  two complete results.
+  folder with a ``manifest.json`` naming its writer's kind and every file, then
+  swapped in with one ``renameat2(RENAME_EXCHANGE)`` where the kernel has it
+  (Linux >= 3.15), else two renames.  An earlier folder of the same kind is
+  replaced as a whole (with the outputs derived from it, :data:`DERIVED_KINDS`:
+  a run's ``figures/`` and video); the caller is told.  Two concurrent writers
+  to one folder leave one of the two complete results.
+* :func:`record` / :func:`note` -- a folder written file by file (``reproduce``,
+  ``openloop``, ``robustness``): each name goes into its manifest before the
+  file is written, so a writer killed half-way leaves nothing unnamed.
 * :func:`check_output_folder` / :func:`check_output_file` -- run before
-  anything is simulated: the path is usable (a folder, not a file; its
-  parent writable; an existing folder holds only what the command itself
-  writes), else :class:`~auv_mujoco.base.errors.ScenarioError` (exit 2).
+  anything is simulated: the path is usable (a folder, not a file; writable;
+  names the file system can hold; a symbolic link that leads somewhere), and an
+  existing folder holds only what writers of the command's kind wrote there
+  (:func:`foreign_entries`, its sub-folders with manifests of their own
+  included), else :class:`~auv_mujoco.base.errors.ScenarioError` /
+  :class:`~auv_mujoco.base.errors.OutputFolderError` (exit 2).  :func:`folder`
+  checks again on entry and just before the swap, so the library's ``save()``
+  keeps the rule too.
 
 An :class:`OSError` raised while writing (the disk filled) is re-raised naming
 the target (``DIR/results.npz``), not the temporary path that is gone by
@@ -24,7 +33,8 @@ then; the CLI reports it with exit 5 (:func:`auv_mujoco.cli.main.main`).
 A process killed with SIGKILL mid-write may leave a hidden
 ``.NAME.partial-*`` sibling; it is never read, and a later write of the same
 target removes it once it is an hour old (a younger one may be a concurrent
-writer's).
+writer's).  Inside a folder such a file counts as foreign (its name could be
+anyone's): the folder is refused until it is removed.
 """
 
 from __future__ import annotations
@@ -33,13 +43,14 @@ import contextlib
 import ctypes
 import ctypes.util
 import errno
+import json
 import os
 import shutil
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
-from .errors import ScenarioError
+from .errors import OutputFolderError, ScenarioError
 
 PARTIAL = ".partial-"
 
@@ -71,8 +82,9 @@ def _inside(name, tmp: Path, target: Path) -> Path | None:
 
 @contextlib.contextmanager
 def replacing(path, mode: int = 0o644) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; on success move it over ``path``."""
-    target = Path(path)
+    """Yield a temporary path beside ``path``; on success move it over ``path`` (a symbolic link is
+    followed: the file it names is replaced, the link stays)."""
+    target = _real_target(Path(path), "path")
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=_temp_name(target), suffix=target.suffix, dir=target.parent)
     os.close(fd)
@@ -137,25 +149,42 @@ def _remove_stale_partials(target: Path) -> None:
 
 
 @contextlib.contextmanager
-def folder(path, report: Callable[[str], None] | None = None) -> Iterator[Path]:
-    """Yield a temporary sibling folder; on success it becomes ``path`` as a unit.
+def folder(
+    path,
+    report: Callable[[str], None] | None = None,
+    *,
+    kind: str,
+    command: str | None = None,
+    field: str = "directory",
+    legacy: Legacy = (),
+) -> Iterator[Path]:
+    """Yield a temporary sibling folder; on success it becomes ``path`` as a unit, with a manifest naming
+    ``kind`` (``command``: the command that wrote it, default ``kind``) and every file written.
 
-    ``report`` (if given) is called with a message when an earlier folder
-    is replaced.
+    An existing folder holding anything a ``kind`` writer did not write (:func:`check_output_folder`) is
+    refused with :class:`~auv_mujoco.base.errors.OutputFolderError` before anything is written, and again
+    just before it would be replaced (what appeared meanwhile is not deleted either).  A symbolic link is
+    followed: the folder it names is replaced, the link stays.  ``report`` (if given) is called with a
+    message when an earlier folder is replaced.
     """
-    target = Path(path)
+    target = _real_target(Path(path), field)
+    check_output_folder(target, kind, field, legacy)
     target.parent.mkdir(parents=True, exist_ok=True)
     _remove_stale_partials(target)
     tmp = Path(tempfile.mkdtemp(prefix=_temp_name(target), dir=target.parent))
     try:
         with _naming_target(tmp, target):
             yield tmp
+            (tmp / MANIFEST).write_text(_manifest_doc(kind, command, _files_written(tmp, kind)), encoding="utf-8")
         os.chmod(tmp, 0o755)
+        if target.is_dir():
+            check_output_folder(target, kind, field, legacy)
+        note(target, kind, is_folder=True)  # a run's figures/ in the run's folder: named in its manifest
         replaced = _swap_in(tmp, target)
         if replaced is not None and report is not None:
             gone = sorted(p.name for p in replaced.iterdir() if p.name not in {q.name for q in target.iterdir()})
-            note = f" (removed its stale {', '.join(gone)})" if gone else ""
-            report(f"replaced the earlier results in {target}/{note}")
+            note_text = f" (removed its stale {', '.join(gone)})" if gone else ""
+            report(f"replaced the earlier results in {target}/{note_text}")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -192,8 +221,186 @@ def _swap_in(tmp: Path, target: Path) -> Path | None:
     raise OSError(errno.EBUSY, "could not replace the folder (too many concurrent writers)", str(target))
 
 
+# ------------------------------------------------------------------ the output-folder policy
+MANIFEST = "manifest.json"
+MANIFEST_FORMAT = "auv-mujoco output folder"
+MANIFEST_VERSION = 1
+# A folder of the key's kind may also hold the outputs of these kinds, derived from its own data: a run
+# folder its figures/ and its video (stale once the run is replaced, so they go with it, and the message
+# says so); a study folder its runs' folders and its figures.  Anything else is another command's.
+DERIVED_KINDS: dict[str, tuple[str, ...]] = {
+    "run": ("figures", "render"),
+    "reproduce": ("run", "figures"),
+}
+# room a name needs beyond itself: the temporary sibling ".NAME.partial-XXXXXXXX" (+ a suffix of up to 8)
+_TEMP_ROOM = 1 + len(PARTIAL) + 8 + 8
+
+
+class _Invalid:
+    """A ``manifest.json`` that is not ours: a foreign file like any other."""
+
+
+_INVALID = _Invalid()
+
+
+def _allowed(kind: str) -> set[str]:
+    return {kind, *DERIVED_KINDS.get(kind, ())}
+
+
+def read_manifest(directory) -> dict | None:
+    """The folder's manifest ({"format", "version", "kind", "command", "files": {relative name: kind}}),
+    or None where it has none or one that is not ours."""
+    m = _manifest(Path(directory))
+    return m if isinstance(m, dict) else None
+
+
+def _manifest(d: Path) -> dict | _Invalid | None:
+    f = d / MANIFEST
+    try:
+        if f.is_symlink() or (f.exists() and not f.is_file()):
+            return _INVALID
+        if not f.exists():
+            return None
+        m = json.loads(f.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return _INVALID
+    files = m.get("files") if isinstance(m, dict) else None
+    if not (
+        isinstance(m, dict)
+        and m.get("format") == MANIFEST_FORMAT
+        and isinstance(m.get("kind"), str)
+        and isinstance(files, dict)
+        and all(isinstance(k, str) and isinstance(v, str) for k, v in files.items())
+    ):
+        return _INVALID
+    return m
+
+
+def _command(m: dict) -> str:
+    return str(m.get("command") or f"auv-track {m['kind']}")
+
+
+Legacy = Iterable[str] | Callable[[str], bool]
+
+
+def _legacy_test(legacy: Legacy) -> Callable[[str], bool]:
+    return legacy if callable(legacy) else frozenset(legacy).__contains__
+
+
+def foreign_entries(directory, kind: str, legacy: Legacy = ()) -> list[str]:
+    """What folder ``directory`` holds that a writer of ``kind`` did not write (relative names, ``/`` after a
+    folder's; a folder written by another command is one entry).  ``legacy``: the names (or a test of a
+    relative name) that a folder without a manifest, written before manifests existed, may hold."""
+    d = Path(directory)
+    m = _manifest(d)
+    found: list[str] = []
+    if isinstance(m, dict) and m["kind"] != kind:
+        return [f"(the results of `{_command(m)}`)"]
+    if m is _INVALID:
+        found.append(MANIFEST + " (not an auv-track manifest)")
+    files: dict[str, str] = m["files"] if isinstance(m, dict) else {}
+    is_legacy = _legacy_test(legacy) if m is None else (lambda name: False)
+    allowed = _allowed(kind)
+
+    def owned(rel: str) -> bool:
+        return files.get(rel) in allowed or is_legacy(rel)
+
+    def walk(sub: Path, rel: str) -> None:
+        try:
+            entries = sorted(os.scandir(sub), key=lambda e: e.name)
+        except OSError as err:
+            found.append(f"{rel or '.'} (unreadable: {err.strerror})")
+            return
+        if not entries and rel and not owned(rel):
+            found.append(rel)
+        for e in entries:
+            r = rel + e.name
+            if r == MANIFEST:  # a killed writer's .NAME.partial-* is refused too: its name could be anyone's
+                continue
+            if e.is_dir(follow_symlinks=False):
+                own = _manifest(Path(e.path))
+                if own is not None:  # a folder of its own (a study's run): checked by its own manifest
+                    owner = files.get(r + "/")
+                    if owner is None and is_legacy(r + "/") and isinstance(own, dict):
+                        owner = own["kind"]
+                    if owner not in allowed:
+                        found.append(r + "/")
+                    else:
+                        found.extend(r + "/" + x for x in foreign_entries(e.path, owner))
+                elif files.get(r + "/") in allowed and not os.listdir(e.path):
+                    continue  # an empty folder it wrote
+                else:
+                    walk(Path(e.path), r + "/")
+            elif not owned(r):
+                found.append(r)
+
+    walk(d, "")
+    return found
+
+
+def _manifest_doc(kind: str, command: str | None, files: dict[str, str]) -> str:
+    doc = {
+        "format": MANIFEST_FORMAT,
+        "version": MANIFEST_VERSION,
+        "kind": kind,
+        "command": command or kind,
+        "files": dict(sorted(files.items())),
+    }
+    return json.dumps(doc, indent=2) + "\n"
+
+
+def _files_written(d: Path, kind: str) -> dict[str, str]:
+    """Every file a writer put in ``d`` (relative names), a folder with a manifest of its own as one entry."""
+    files: dict[str, str] = {}
+    for sub, dirs, names in os.walk(d):
+        rel = Path(sub).relative_to(d).as_posix()
+        rel = "" if rel == "." else rel + "/"
+        for name in list(dirs):
+            own = _manifest(Path(sub) / name)
+            if isinstance(own, dict):
+                files[rel + name + "/"] = own["kind"]
+                dirs.remove(name)
+            elif not os.listdir(Path(sub) / name):
+                files[rel + name + "/"] = kind
+        files.update({rel + name: kind for name in names if rel + name != MANIFEST})
+    return files
+
+
+def record(directory, names: Iterable[str], kind: str, command: str | None = None) -> None:
+    """Add ``names`` (relative; a folder's ending in ``/``) to the folder's manifest as written by ``kind``,
+    before they are written, so that a writer killed half-way leaves no file the manifest does not name.
+    Creates the folder and its manifest where there is none; refuses (OutputFolderError) a folder whose
+    manifest is another command's."""
+    d = _real_target(Path(directory), "directory")
+    d.mkdir(parents=True, exist_ok=True)
+    m = _manifest(d)
+    if m is _INVALID or (isinstance(m, dict) and kind not in _allowed(m["kind"])):
+        raise OutputFolderError(
+            "directory",
+            str(directory),
+            f"a folder {kind} results may be written into (its {MANIFEST} is another command's)",
+        )
+    owner, files = (m["kind"], m["files"]) if isinstance(m, dict) else (kind, {})
+    new = {n: kind for n in names if n not in files}
+    if m is None or new:
+        files.update(new)
+        cmd = m.get("command") if isinstance(m, dict) else command
+        write_text(d / MANIFEST, _manifest_doc(owner, cmd, files))
+
+
+def note(path, kind: str, is_folder: bool = False) -> None:
+    """Record the file (or folder) ``path`` in its folder's manifest where that folder is a results folder
+    that ``kind``'s outputs belong in (a video of a run in the run's folder); elsewhere nothing."""
+    p = Path(path)
+    m = _manifest(p.parent)
+    if isinstance(m, dict) and kind in _allowed(m["kind"]):
+        record(p.parent, [p.name + ("/" if is_folder else "")], kind)
+
+
 def _writable_dir(d: Path) -> str | None:
     """None if files can be created in ``d``, else the reason."""
+    if not os.access(d, os.W_OK | os.X_OK):
+        return "not writable (permission denied)"
     try:
         fd, probe = tempfile.mkstemp(prefix=".auv-write-check-", dir=d)
     except OSError as err:
@@ -205,49 +412,98 @@ def _writable_dir(d: Path) -> str | None:
 
 def _existing_ancestor(p: Path) -> Path:
     p = p.absolute()
-    while not p.exists():
+    while not (p.exists() or p.is_symlink()):
         p = p.parent
     return p
 
 
-def check_output_folder(path, field: str = "--out", known: Iterable[str] | None = ()) -> Path:
-    """Refuse (exit 2) an output folder that cannot be written as a unit.
+def _name_max(d: Path) -> tuple[int, int]:
+    try:
+        return os.pathconf(d, "PC_NAME_MAX"), os.pathconf(d, "PC_PATH_MAX")
+    except (OSError, ValueError):
+        return 255, 4096
 
-    ``known``: the names the command writes there; an existing folder may
-    hold only those (and an earlier run's ``figures/`` and videos), so that
-    replacing it never deletes anything the command did not write.  None:
-    the folder is written file by file (not replaced), anything may be there.
+
+def _check_names(text: str, field: str, what: str) -> None:
+    """Exit 2 for a name the file system cannot hold (checked before any other look at the path: a look
+    at a too-long name raises)."""
+    p = Path(text).absolute()
+    anc = Path(p.anchor)
+    for part in p.parts[1:]:  # the deepest ancestor that exists, found without touching too-long names
+        if len(os.fsencode(part)) > 255:
+            break
+        try:
+            if not (anc / part).is_dir():
+                break
+        except OSError:
+            break
+        anc = anc / part
+    name_max, path_max = _name_max(anc)
+    for part in p.parts[1:]:
+        if len(os.fsencode(part)) > name_max - _TEMP_ROOM:
+            raise ScenarioError(
+                field,
+                text,
+                f"a {what} whose names are at most {name_max - _TEMP_ROOM} bytes each (the file system allows "
+                f"{name_max}; a temporary sibling's name needs {_TEMP_ROOM} more)",
+            )
+    if len(os.fsencode(str(p))) > path_max - 2 * name_max:
+        raise ScenarioError(field, text, f"a {what} path of at most {path_max - 2 * name_max} bytes")
+
+
+def _real_target(p: Path, field: str) -> Path:
+    """Follow a symbolic link (never replace it): the folder it names; a dangling one is refused."""
+    if p.is_symlink():
+        if not p.exists():
+            raise ScenarioError(
+                field,
+                str(p),
+                f"an existing folder or a new path (this is a link to {os.readlink(p)}, which does not exist)",
+            )
+        return p.resolve()
+    return p
+
+
+def check_output_folder(path, kind: str, field: str = "--out", legacy: Legacy = ()) -> Path:
+    """Refuse (exit 2), before any work, an output folder that cannot be written, or that holds anything a
+    writer of ``kind`` did not write; return the path.
+
+    The rule (docs/cli.md, "Output folders"): each folder the commands write holds a ``manifest.json``
+    naming the command and the files it wrote.  An existing folder is accepted only if everything in it
+    is named there, by this kind or a kind whose outputs belong with it (:data:`DERIVED_KINDS`); its
+    folders with a manifest of their own (a study's runs) are checked by theirs.  A folder without a
+    manifest may hold only ``legacy`` names (the files an earlier version of the command wrote).  A
+    symbolic link is followed; a dangling one is refused.  Nothing is changed here.
     """
     text = str(path)
     if not text.strip():
         raise ScenarioError(field, text, "a folder path (an empty path is not one)")
+    _check_names(text, field, "folder")
     p = Path(text)
-    if p.exists() and not p.is_dir():
+    real = _real_target(p, field)
+    if real.exists() and not real.is_dir():
         raise ScenarioError(field, text, "a folder (this path is a file)")
-    if known is not None and p.exists() and p.resolve() in (Path.cwd().resolve(), *Path.cwd().resolve().parents):
+    if real.exists() and real.resolve() in (Path.cwd().resolve(), *Path.cwd().resolve().parents):
         raise ScenarioError(
             field, text, "a folder of its own (not the working directory or one above it); it is replaced as a whole"
         )
-    anc = _existing_ancestor(p if not p.exists() else p.parent)
+    anc = _existing_ancestor(real.parent if real.exists() else real)
     if not anc.is_dir():
         raise ScenarioError(field, text, f"a path under a folder ({anc} is a file)")
-    why = _writable_dir(anc)
-    if why:
-        raise ScenarioError(field, text, f"a writable location ({anc}: {why})")
-    if p.is_dir() and known is not None:
-        allowed = set(known) | {"figures"}
-        other = sorted(
-            q.name
-            for q in p.iterdir()
-            if q.name not in allowed and not q.name.endswith(".mp4") and PARTIAL not in q.name
-        )
+    for d in (anc, real) if real.is_dir() else (anc,):
+        why = _writable_dir(d)
+        if why:
+            raise ScenarioError(field, text, f"a writable location ({d}: {why})")
+    if real.is_dir():
+        other = foreign_entries(real, kind, legacy)
         if other:
-            shown = ", ".join(other[:5]) + (", ..." if len(other) > 5 else "")
-            raise ScenarioError(
+            other = [x[1:-1] if x.startswith("(") else x.replace("/(", "/ (") for x in other]
+            shown = ", ".join(other[:5]) + (f", ... ({len(other)} in all)" if len(other) > 5 else "")
+            raise OutputFolderError(
                 field,
                 text,
-                "a new or empty folder, or one this command wrote earlier "
-                f"(it holds {shown}, which replacing it would delete)",
+                f"a new or empty folder, or one `auv-track` wrote {kind} results into (it holds {shown}, "
+                "which this command did not write; nothing in it was changed)",
             )
     return p
 
@@ -257,7 +513,12 @@ def check_output_file(path, field: str = "--out", suffixes: Iterable[str] | None
     text = str(path)
     if not text.strip():
         raise ScenarioError(field, text, "a file path (an empty path is not one)")
+    _check_names(text, field, "file")
     p = Path(text)
+    if p.is_symlink() and not p.exists():
+        raise ScenarioError(field, text, f"a file path (this is a link to {os.readlink(p)}, which does not exist)")
+    if p.exists() and not (p.is_file() or p.is_dir()):
+        raise ScenarioError(field, text, "a regular file path (this is a device, pipe or socket)")
     if p.is_dir() or text.endswith(("/", os.sep)):
         raise ScenarioError(field, text, "a file path (this is a folder)")
     if suffixes is not None:
@@ -273,4 +534,16 @@ def check_output_file(path, field: str = "--out", suffixes: Iterable[str] | None
     return p
 
 
-__all__ = ["replacing", "write_text", "write_bytes", "folder", "check_output_folder", "check_output_file"]
+__all__ = [
+    "replacing",
+    "write_text",
+    "write_bytes",
+    "folder",
+    "check_output_folder",
+    "check_output_file",
+    "record",
+    "note",
+    "read_manifest",
+    "foreign_entries",
+    "MANIFEST",
+]

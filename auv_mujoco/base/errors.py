@@ -1,23 +1,29 @@
 """Exceptions that the CLI turns into clean messages and exit codes.
 
-Exit codes (documented in docs/cli.md):
+Exit codes (documented in docs/cli.md; no other leaves ``auv-track``):
 
 * 0 -- the run completed;
+* 1 -- an unexpected error (a bug, ours or a plugin's, a plugin's ``sys.exit()`` included);
 * 2 -- bad input (:class:`ScenarioError`): nothing was simulated;
 * 3 -- the run stopped at a failure (:class:`SimulationFailure`): a singular
   transform, a singular LOS gain, a non-finite value, a MuJoCo warning; the
   results up to that sample are still saved;
 * 5 -- an operating-system error while working (the disk filled, the output
-  folder became unwritable): outputs are written atomically, so any earlier
-  results are left as they were.
+  folder became unwritable): outputs are written atomically, so the file or
+  folder being written is left as it was;
+* 4 -- no OpenGL backend (``render``, ``view``);
+* 130 -- interrupted (SIGINT or SIGTERM).
 """
 
 from __future__ import annotations
 
 EXIT_OK = 0
+EXIT_INTERNAL = 1  # an unexpected error: a bug (ours, or a plugin's), never bad input
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
+EXIT_NO_GL = 4  # render / view: no OpenGL backend (or display) that works; the message names what to install
 EXIT_OS_ERROR = 5
+EXIT_INTERRUPTED = 130  # SIGINT or SIGTERM
 
 
 class ScenarioError(ValueError):
@@ -40,6 +46,11 @@ class ScenarioError(ValueError):
         # picklable with its fields, so that one raised in a worker process reaches the CLI as itself
         # (exit 2) instead of breaking the pool
         return (type(self), (self.field, self.value, self.allowed, self.source))
+
+
+class OutputFolderError(ScenarioError):
+    """An output folder holds files that the writer did not write (its manifest does not name them, or names
+    another command): refused before anything is written, and nothing in it is changed."""
 
 
 class SimulationFailure(Exception):

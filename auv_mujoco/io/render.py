@@ -30,8 +30,10 @@ install when neither works.
 
 from __future__ import annotations
 
+import errno
 import math
 import os
+import re
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -40,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..base.atomic import replacing
+from ..base.atomic import note, replacing
 from ..base.errors import ScenarioError
 from ..base.params import from_table, param
 
@@ -719,6 +721,37 @@ def _writer(path, width, height, fps, options: RenderOptions):
     return w
 
 
+def check_video(path, frames: int) -> None:
+    """Raise OSError unless the video at ``path`` is complete, with ``frames`` frames.
+
+    imageio-ffmpeg's writer does not look at ffmpeg's exit status: when ffmpeg fails while writing the
+    trailer (the disk filled: "No space left on device"), ``close()`` returns as if all were well and the
+    MP4 has no moov atom.  So the written file is read back: ffmpeg demuxes it (``-c copy``, no decoding:
+    a few milliseconds per second of video) and counts its packets.
+    """
+    import subprocess
+
+    import imageio_ffmpeg
+
+    cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-nostdin", "-v", "error", "-stats", "-i", str(path)]
+    cmd += ["-map", "0:v:0", "-c", "copy", "-f", "null", "-"]
+    try:
+        done = subprocess.run(cmd, capture_output=True, timeout=600)
+    except (OSError, subprocess.TimeoutExpired) as err:
+        raise OSError(errno.EIO, f"the video could not be read back to check it ({err})", str(path)) from None
+    text = done.stderr.decode(errors="replace")
+    found = re.findall(r"frame=\s*(\d+)", text)
+    got = int(found[-1]) if found else 0
+    if done.returncode != 0 or got != frames:
+        why = text.strip().splitlines()[0] if text.strip() else f"ffmpeg exit status {done.returncode}"
+        raise OSError(
+            errno.EIO,
+            f"the video writer failed: the file holds {got} of {frames} frames, unreadable ({why}); the disk may "
+            "be full",
+            str(path),
+        )
+
+
 def render_video(results, out, options: RenderOptions | None = None, model_path=None, progress=None) -> dict:
     """Write the run as an H.264 MP4; returns {frames, seconds, path, ...}."""
     import time as _time
@@ -726,6 +759,7 @@ def render_video(results, out, options: RenderOptions | None = None, model_path=
     options = options or RenderOptions()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    note(out, "render")  # a run's video in the run's folder: named in its manifest, before it is written
     start = _time.perf_counter()
     rr = RunRenderer(results, options, model_path)
     times = frame_times(results, options.fps)
@@ -752,8 +786,9 @@ def render_video(results, out, options: RenderOptions | None = None, model_path=
                     writer.send(frame)
                     n_frames += 1
         finally:
-            writer.close()
+            writer.close()  # imageio-ffmpeg's close ignores ffmpeg's exit status: check_video reads it back
             rr.close()
+        check_video(tmp, n_frames)  # before it replaces the earlier video: a failed one is discarded
     total = _time.perf_counter() - start
     return {
         "path": str(out),
@@ -784,6 +819,7 @@ def render_still(
     finally:
         rr.close()
     out = Path(out)
+    note(out, "render")
     with replacing(out) as tmp:
         iio.imwrite(tmp, img, extension=out.suffix or ".png")
     return out

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..base.atomic import replacing
+from ..base.atomic import note, replacing
 from ..engine.simulation import simulate
 from ..schema.scenario import load_scenario
 
@@ -49,7 +49,9 @@ def _label(name):
     return scen + ("" if not ov else " + " + ", ".join(f"{k.split('.')[-1]}={v}" for k, v in ov))
 
 
-def write_figures(out_dir, runs=None) -> list[Path]:
+def write_figures(out_dir, runs=None, kind: str | None = None) -> list[Path]:
+    """The diagnosis figures as PNGs in ``out_dir``, each written atomically; ``kind``: the writer's name
+    in the folder's manifest, each figure named there before it is written."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -63,6 +65,8 @@ def write_figures(out_dir, runs=None) -> list[Path]:
     def save(fig, name):
         fig.tight_layout()
         path = out / f"{name}.png"
+        if kind is not None:
+            note(path, kind)
         with replacing(path) as tmp:
             fig.savefig(tmp, dpi=90, format="png")
         plt.close(fig)

@@ -514,12 +514,25 @@ def markdown(stats: dict, title: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def save_outputs(directory, table, stats, title, log=None, log_samples=None, layout=None, dt=None, report=None) -> dict:
+def save_outputs(
+    directory,
+    table,
+    stats,
+    title,
+    log=None,
+    log_samples=None,
+    layout=None,
+    dt=None,
+    report=None,
+    command: str = "montecarlo.save_outputs",
+) -> dict:
     """runs.csv, summary.json, summary.md (and logs.npz if a log was kept)."""
     from pathlib import Path
 
     out = Path(directory)
-    with folder(out, report) as tmp:  # the folder as a unit: an earlier study's or this one's, never a mix
+    legacy = ("runs.csv", "summary.json", "summary.md", "logs.npz")
+    # the folder as a unit: an earlier study's or this one's, never a mix
+    with folder(out, report, kind="montecarlo", command=command, legacy=legacy) as tmp:
         write_csv(tmp / "runs.csv", table)
         (tmp / "summary.json").write_text(json.dumps(stats, indent=2, allow_nan=False) + "\n")
         (tmp / "summary.md").write_text(markdown(stats, title) if "metrics" in stats else stats.get("markdown", ""))

@@ -29,13 +29,14 @@ import csv
 import io
 import json
 import math
+import re
 import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from ..base.atomic import write_text
+from ..base.atomic import folder, note, write_text
 from ..controllers.base import CHANNELS
 from ..engine.results import Results
 from ..engine.simulation import simulate
@@ -167,6 +168,18 @@ def run_scenario(run: StudyRun, plant: str | None = None, overrides=()):
     return build_scenario(raw, source=label)
 
 
+KIND = "reproduce"  # the study folder's kind in its manifest.json (base.atomic)
+_LEGACY = re.compile(
+    r"(tables\.md|study\.json|[\w.-]+\.csv|runs/|runs/[\w.-]+/|runs/[\w.-]+/(results\.npz|scenario\.toml|summary\.json)"
+    r"|figures/|figures/fig\d\d[\w.-]*\.(png|pdf|svg))"
+)
+
+
+def legacy_name(name: str) -> bool:
+    """What `reproduce` wrote into its folder before folders had a manifest (relative names)."""
+    return _LEGACY.fullmatch(name) is not None
+
+
 _PROGRESS_QUEUE = None  # set in each worker process by _init_worker
 
 
@@ -184,7 +197,7 @@ def _execute(run: StudyRun, plant, overrides, out_dir) -> dict:
         scenario = run_scenario(run, plant, overrides)
         results = simulate(scenario, progress=report)
         folder = Path(out_dir) / "runs" / run.name
-        results.save(folder)
+        results.save(folder, command="auv-track reproduce")
         summary = results.summary()
         return {
             "name": run.name,
@@ -618,11 +631,15 @@ def write_outputs(out_dir, records, tables, extra=None) -> dict:
     """tables.md, one <key>.csv per table and study.json (every number)."""
     out_dir = Path(out_dir)
     md = "\n".join(t.markdown() for t in tables)
+    # each named in the folder's manifest (where it has one, the CLI's) before it is written
+    note(out_dir / "tables.md", KIND)
     write_text(out_dir / "tables.md", md)
     for t in tables:
+        note(out_dir / f"{t.key}.csv", KIND)
         write_text(out_dir / f"{t.key}.csv", t.csv())
     doc = {"paper": PAPER, "runs": records, "tables": {t.key: t.as_dict() for t in tables}, **(extra or {})}
     doc = _jsonable(doc)
+    note(out_dir / "study.json", KIND)
     write_text(out_dir / "study.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
     return doc
 
@@ -635,7 +652,9 @@ def write_figures(out_dir, records) -> str:
         return "skipped (auv_mujoco.base.figures not available)"
     runs = {name: Results.load(rec["results_dir"]) for name, rec in records.items() if rec.get("results_dir")}
     try:
-        write_study_figures(runs, Path(out_dir) / "figures")
+        # figures/ as a unit (its own manifest; named in the study's): an earlier study's figures or these
+        with folder(Path(out_dir) / "figures", kind="figures", command="auv-track reproduce") as tmp:
+            write_study_figures(runs, tmp)
     except Exception as err:  # figures must not lose the tables
         return f"failed: {type(err).__name__}: {err}"
     return f"written to {Path(out_dir) / 'figures'}"

@@ -172,12 +172,16 @@ def markdown(stats: dict, title: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def save_outputs(directory, result: SweepResult, stats: dict, title: str, report=None) -> dict:
+def save_outputs(
+    directory, result: SweepResult, stats: dict, title: str, report=None, command: str = "sweep.save_outputs"
+) -> dict:
     import json
     from pathlib import Path
 
     out = Path(directory)
-    with folder(out, report) as tmp:  # the folder as a unit: an earlier sweep's or this one's, never a mix
+    legacy = ("runs.csv", "summary.json", "summary.md", "logs.npz")
+    # the folder as a unit: an earlier sweep's or this one's, never a mix
+    with folder(out, report, kind="sweep", command=command, legacy=legacy) as tmp:
         mc.write_csv(tmp / "runs.csv", result.table)
         (tmp / "summary.json").write_text(json.dumps(stats, indent=2, allow_nan=False) + "\n")
         (tmp / "summary.md").write_text(markdown(stats, title))

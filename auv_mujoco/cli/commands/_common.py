@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 
 from ...base import registry
 
@@ -51,6 +52,17 @@ def scenario_from_args(args):
     if getattr(args, "plant", None):
         overrides.append(("plant.name", args.plant))
     return load_scenario(args.scenario, overrides)
+
+
+def scenario_stem(scenario) -> str:
+    """The scenario's name: its file's stem, or the embedded scenario's name."""
+    return Path(scenario.source.strip("<>").replace("embedded ", "")).stem
+
+
+def default_run_folder(scenario) -> str:
+    """runs/<scenario>-<plant>: one folder per scenario and plant, so that `run --plant mujoco` never
+    replaces the analytic plant's run of the same scenario (issue 30)."""
+    return str(Path("runs") / f"{scenario_stem(scenario)}-{scenario.plant.name}")
 
 
 def print_json(obj):

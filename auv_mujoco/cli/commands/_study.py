@@ -10,11 +10,14 @@ from ...base.errors import ScenarioError
 from ._common import add_engine_argument
 
 MAX_RUNS = 10**6
-# what montecarlo, sweep, pt-study and reach write into their folder (an existing one may hold only these)
-STUDY_FILES = (
-    "runs.csv", "summary.json", "summary.md", "logs.npz", "pt_study.json", "pt_study.md", "pt_study.png",
-    "reach.csv", "reach.json", "reach.md", "reach.png",
-)  # fmt: skip
+# what each command wrote into its folder before folders had a manifest: a folder without one that holds
+# only these names is that command's earlier output (base.atomic.check_output_folder's ``legacy``)
+LEGACY_FILES = {
+    "montecarlo": ("runs.csv", "summary.json", "summary.md", "logs.npz"),
+    "sweep": ("runs.csv", "summary.json", "summary.md", "logs.npz"),
+    "pt-study": ("runs.csv", "pt_study.json", "pt_study.md", "pt_study.png"),
+    "reach": ("reach.csv", "reach.json", "reach.md", "reach.png"),
+}
 
 
 def add_study_arguments(p, runs_default: int, runs_help: str, logs: bool = True):
@@ -82,7 +85,7 @@ def check_study_args(args):
         raise ScenarioError("--runs", args.runs, f"at most {MAX_RUNS} (every run's summary row is held in memory)")
     check_seed(args.seed)
     if args.out is not None:
-        check_output_folder(args.out, known=STUDY_FILES)
+        check_output_folder(args.out, args.command, legacy=LEGACY_FILES.get(args.command, ()))
 
 
 def batch_options(args, executor, progress) -> dict:
@@ -99,14 +102,19 @@ def batch_options(args, executor, progress) -> dict:
 
 
 def check_seed(seed, field="--seed"):
-    """numpy's generators take seeds >= 0 (a negative one raised ValueError after the options were read)."""
-    if seed is not None and seed < 0:
-        raise ScenarioError(field, seed, "an integer >= 0")
+    """numpy's generators take seeds >= 0 (a negative one raised ValueError after the options were read);
+    at most simulation.seed's 2^63 - 1 (TOML's largest integer: the seed may be saved in a scenario.toml)."""
+    from ...schema.scenario import MAX_SEED
+
+    if seed is not None and not 0 <= seed <= MAX_SEED:
+        raise ScenarioError(field, seed, f"an integer 0 ... {MAX_SEED} (2^63 - 1)")
 
 
 def study_out(args, default: str) -> Path:
     """The output folder, checked before anything is simulated."""
-    return check_output_folder(default if args.out is None else args.out, known=STUDY_FILES)
+    return check_output_folder(
+        default if args.out is None else args.out, args.command, legacy=LEGACY_FILES.get(args.command, ())
+    )
 
 
 def report(message: str) -> None:

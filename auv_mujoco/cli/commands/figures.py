@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import re
+import sys
 from pathlib import Path
 
-from ...base.atomic import check_output_folder
+from ...base.atomic import check_output_folder, folder
 from ...base.errors import EXIT_OK, ScenarioError
 from ._common import print_json
 
@@ -51,6 +53,15 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print the files written as JSON")
 
 
+def figure_legacy(name: str) -> bool:
+    """What `figures` wrote before folders had a manifest: its fig*.png/pdf/svg."""
+    return re.fullmatch(r"fig\d\d[\w.-]*\.(png|pdf|svg)", name) is not None
+
+
+def report(message: str) -> None:
+    print(message, file=sys.stderr)
+
+
 def load_runs(run_dirs, labels=()) -> dict:
     from ...engine.results import Results
 
@@ -86,13 +97,17 @@ def main(args) -> int:
         if args.out is not None
         else str(Path(args.run_dirs[0]) / "figures" if len(runs) == 1 else Path("figures"))
     )
-    out = check_output_folder(out_text, known=None)  # written figure by figure, each atomically
+    # the folder may hold only what an earlier `figures` wrote (its manifest.json names it); it is written
+    # as a unit, so stale figures of an earlier call go with it
+    out = check_output_folder(out_text, NAME, legacy=figure_legacy)
     for name in args.compare or ():
         if name not in runs:
             raise ScenarioError("--compare", name, "one of " + ", ".join(runs))
-    written = write_study_figures(
-        runs, out, primary=args.primary, compare=args.compare, formats=tuple(args.formats or ("png", "pdf"))
-    )
+    with folder(out, report, kind=NAME, command=f"auv-track {NAME}", field="--out", legacy=figure_legacy) as tmp:
+        drawn = write_study_figures(
+            runs, tmp, primary=args.primary, compare=args.compare, formats=tuple(args.formats or ("png", "pdf"))
+        )
+    written = [out / p.relative_to(tmp) for p in drawn]
     if args.json:
         print_json({"out": str(out), "files": [str(p) for p in written]})
     else:

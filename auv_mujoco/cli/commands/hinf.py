@@ -67,7 +67,7 @@ def main(args) -> int:
 
     scenario = scenario_from_args(args)
     check_args(args, scenario)
-    out = check_output_folder(args.out or "runs/hinf", known=FILES)
+    out = check_output_folder(args.out or "runs/hinf", NAME, legacy=FILES)
     grid = hinf.QUICK_GRID if args.quick else hinf.Grid()
     duration = args.duration or (hinf.QUICK_DURATION if args.quick else DEFAULT_DURATION)
     progress = None if (args.json or args.no_progress) else ProgressBar("hinf")
@@ -96,7 +96,9 @@ def main(args) -> int:
         "verdict": verdicts,
         "runs": rows,
     }
-    with folder(out, report_replaced) as tmp:  # the folder as a unit
+    with folder(
+        out, report_replaced, kind=NAME, command=f"auv-track {NAME}", legacy=FILES
+    ) as tmp:  # the folder as a unit
         write_csv(tmp / "hinf.csv", table)
         (tmp / "hinf.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
         (tmp / "hinf.md").write_text(md)

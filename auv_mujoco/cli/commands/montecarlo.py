@@ -57,6 +57,7 @@ def main(args) -> int:
         study.layout,
         scenario.simulation.dt,
         report=report,
+        command="auv-track montecarlo",
     )
     if args.json:
         print_json(stats)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ...base.atomic import check_output_folder
+from ...base.atomic import check_output_folder, record
 from ...base.errors import EXIT_OK, EXIT_RUN_FAILED
 from ._common import add_scenario_arguments
 
@@ -26,13 +26,14 @@ def main(args) -> int:
     from ._common import scenario_from_args
 
     scenario = scenario_from_args(args)
-    # before simulating: exit 2 promises that nothing was simulated (known=None: written file by file, the
-    # folder may hold anything else)
-    out = check_output_folder(args.out, known=None)
+    # before simulating: exit 2 promises that nothing was simulated; the folder may hold only what an
+    # earlier openloop wrote (its manifest.json names it)
+    out = check_output_folder(args.out, NAME, legacy=("trajectory.csv",))
     inputs = read_inputs(args.inputs, scenario)
     result = run_openloop(scenario, inputs)
     # after simulating, an OSError (the disk filled) is not bad input: cli.main exits 5, and an earlier
     # trajectory.csv stays as it was (written beside it, renamed into place)
+    record(out, ["trajectory.csv"], NAME, f"auv-track {NAME}")  # named before it is written
     write_csv_atomic(out / "trajectory.csv", TRAJECTORY_COLUMNS, result.trajectory)
     rows = result.trajectory.shape[0]
     if result.completed:

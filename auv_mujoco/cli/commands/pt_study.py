@@ -34,7 +34,7 @@ from ...base.intervals import DEFAULT_LEVEL, wilson_interval
 from ...base.params import to_table
 from ...studies.feasibility import settling_estimates
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
-from ._study import add_study_arguments, batch_options, check_study_args, scenario_name, study_out
+from ._study import LEGACY_FILES, add_study_arguments, batch_options, check_study_args, scenario_name, study_out
 from ._study import report as report_replaced
 
 NAME = "pt-study"
@@ -265,7 +265,9 @@ def main(args) -> int:
         "fastest_settling_estimate": {q: (x if math.isfinite(x) else None) for q, x in estimate.items()},
     }
     md = markdown(rows, title, note)
-    with folder(out, report_replaced) as tmp:  # the folder as a unit
+    with folder(
+        out, report_replaced, kind=NAME, command=f"auv-track {NAME}", legacy=LEGACY_FILES[NAME]
+    ) as tmp:  # the folder as a unit
         mc.write_csv(tmp / "runs.csv", result.table)
         (tmp / "pt_study.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
         (tmp / "pt_study.md").write_text(md)

@@ -324,7 +324,7 @@ def main(args) -> int:
     ]
     title = "How soon could the vehicle be on p_h? (auv-track reach)"
     md = markdown(stats, title, note)
-    with folder(out, report_replaced) as tmp:
+    with folder(out, report_replaced, kind=NAME, command=f"auv-track {NAME}", legacy=FILES) as tmp:
         mc.write_csv(tmp / "reach.csv", table)
         (tmp / "reach.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
         (tmp / "reach.md").write_text(md)

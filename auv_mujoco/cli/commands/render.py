@@ -12,13 +12,12 @@ import sys
 from pathlib import Path
 
 from ...base.atomic import check_output_file, check_output_folder
-from ...base.errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
-from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
-from .run import RUN_FILES
+from ...base.errors import EXIT_NO_GL, EXIT_OK, EXIT_RUN_FAILED, ScenarioError
+from ...engine.results import RUN_FILES
+from ._common import ProgressBar, add_scenario_arguments, default_run_folder, print_json, scenario_from_args
 
 NAME = "render"
 HELP = "render a saved run (or a run made first) as an MP4 video or a PNG still, headless"
-EXIT_NO_GL = 4
 
 
 def add_arguments(p):
@@ -29,7 +28,9 @@ def add_arguments(p):
         help="a results folder written by `auv-track run` (omit to run --scenario first)",
     )
     add_scenario_arguments(p)
-    p.add_argument("--out", metavar="FILE.mp4", help="the video (default: RUN_DIR/run.mp4, or runs/<name>.mp4)")
+    p.add_argument(
+        "--out", metavar="FILE.mp4", help="the video (default: RUN_DIR/run.mp4, or runs/<scenario>-<plant>.mp4)"
+    )
     p.add_argument("--still", metavar="FILE.png", help="write one frame as a PNG instead of a video")
     p.add_argument("--still-time", type=float, metavar="T", help="time of the still (s; default: the last sample)")
     p.add_argument("--save-run", metavar="DIR", help="when running first: also save the results here")
@@ -99,7 +100,7 @@ def _check_outputs(args):
     if args.save_run is not None:
         if args.run_dir:
             raise ScenarioError("--save-run", args.save_run, "only when running first (without RUN_DIR)")
-        check_output_folder(args.save_run, "--save-run", known=RUN_FILES)
+        check_output_folder(args.save_run, "run", "--save-run", legacy=RUN_FILES)
     if args.model is not None:
         from ...io.render import check_mjcf
 
@@ -132,10 +133,10 @@ def _results(args):
         )
     progress = None if (args.json or args.no_progress) else ProgressBar("simulating")
     results = simulate(scenario, progress=progress)
-    name = Path(scenario.source.strip("<>").replace("embedded ", "")).stem
     if args.save_run:
-        results.save(args.save_run, report=lambda message: print(message, file=sys.stderr))
-    return results, True, Path("runs") / name
+        results.save(args.save_run, report=lambda message: print(message, file=sys.stderr), command="auv-track render")
+        print(f"results saved to {args.save_run}/", file=sys.stderr)
+    return results, True, Path(default_run_folder(scenario))
 
 
 def main(args) -> int:

@@ -5,11 +5,18 @@ from __future__ import annotations
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
-from ...base.atomic import check_output_file, check_output_folder, write_text
+from ...base.atomic import check_output_file, check_output_folder, record, write_text
 from ...base.errors import ScenarioError
 from ._common import ProgressBar, print_json
 
 NAME = "repairs"
+
+
+def diagnosis_legacy(name: str) -> bool:
+    """What `repairs --figures` wrote before folders had a manifest: its PNGs."""
+    return "/" not in name and name.endswith(".png")
+
+
 HELP = "measure each repair of the paper's controller alone and left out (the table in docs/diagnosis.md)"
 
 
@@ -61,10 +68,13 @@ def main(args) -> int:
         raise ScenarioError("--workers", args.workers, "an integer >= 1")
     if args.varied < 0:
         raise ScenarioError("--varied", args.varied, "an integer >= 0 (0: no varied starts)")
+    if args.envelope is not None and args.envelope < 0:  # else acceptance's own check named its --runs
+        raise ScenarioError("--envelope", args.envelope, "an integer >= 0 (0: no envelope tier)")
     if args.out is not None:
         check_output_file(args.out, "--out", (".md",))
     if args.figures is not None:
-        check_output_folder(args.figures, "--figures", known=None)  # written file by file
+        # written file by file; the folder may hold only what an earlier `repairs --figures` wrote
+        check_output_folder(args.figures, NAME, "--figures", legacy=diagnosis_legacy)
     overrides = []
     for item in args.overrides:
         if "=" not in item:
@@ -113,7 +123,8 @@ def main(args) -> int:
     if args.figures:
         from ...studies.diagnosis import write_figures
 
-        for path in write_figures(args.figures):
+        record(args.figures, [], NAME, f"auv-track {NAME} --figures")  # each figure is named before it is written
+        for path in write_figures(args.figures, kind=NAME):
             print(f"wrote {path}", file=sys.stderr)
     if args.json:
         print_json({label: s for label, s in rows})

@@ -12,7 +12,7 @@ from __future__ import annotations
 import sys
 import time
 
-from ...base.atomic import check_output_folder
+from ...base.atomic import check_output_folder, record
 from ...base.errors import EXIT_OK, ScenarioError
 from ._common import ProgressBar
 
@@ -70,7 +70,11 @@ def main(args) -> int:
     overrides = list(args.overrides)
     for run in runs:  # a bad scenario or override is bad input, caught before the pool starts
         study.run_scenario(run, args.plant, overrides)
-    out = check_output_folder(args.out, known=None)  # before any run: written file by file, each atomically
+    # before any run: the folder, its runs/<name>/ and figures/ included, may hold only what an earlier
+    # reproduce wrote (their manifest.json files name it); written file by file, each atomically
+    out = check_output_folder(args.out, NAME, legacy=study.legacy_name)
+    record(out, [], NAME, f"auv-track {NAME}")
+    record(out, [f"runs/{run.name}/" for run in runs], "run")  # each run's folder named before it is written
     progress = None if args.no_progress else ProgressBar("study runs")
     if progress is not None and not progress.enabled:  # not a terminal: no bar, no progress queue
         progress = None

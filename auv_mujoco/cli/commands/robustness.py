@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import contextlib
 
-from ...base.atomic import check_output_folder, replacing
+from ...base.atomic import check_output_folder, record, replacing
 from ...base.errors import EXIT_OK, ScenarioError
 from ._common import ProgressBar
 
@@ -65,9 +65,9 @@ def main(args) -> int:
             durations[v] = -1.0
         if v not in VEHICLES or not durations[v] > 0:
             raise ScenarioError("--duration", item, "VEHICLE=SECONDS with VEHICLE in " + ",".join(VEHICLES))
-    # before simulating: exit 2 promises that nothing was simulated (known=None: the three files are written
-    # into it, the folder may hold anything else)
-    out = check_output_folder(args.out, known=None)
+    # before simulating: exit 2 promises that nothing was simulated; the folder may hold only what an
+    # earlier robustness study wrote (its manifest.json names it)
+    out = check_output_folder(args.out, NAME, legacy=OUT_FILES)
     settings = StudySettings(
         starts=args.starts,
         start_radius=args.radius,
@@ -81,6 +81,7 @@ def main(args) -> int:
     # All three or none: each is written beside its target and renamed into place only once all three are
     # written.  After simulating, an OSError (the disk filled) is not bad input: cli.main exits 5, the
     # temporary files are removed and earlier results are left as they were.
+    record(out, OUT_FILES, NAME, f"auv-track {NAME}")  # named before they are written
     with contextlib.ExitStack() as stack:
         md, csv, png = (stack.enter_context(replacing(out / name)) for name in OUT_FILES)
         md.write_text(table + "\n", encoding="utf-8")

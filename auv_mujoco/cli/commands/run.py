@@ -3,20 +3,32 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from ...base.atomic import check_output_folder
 from ...base.errors import EXIT_OK, EXIT_RUN_FAILED
-from ._common import ProgressBar, add_engine_argument, add_scenario_arguments, print_json, scenario_from_args
+from ...engine.results import RUN_FILES
+from ._common import (
+    ProgressBar,
+    add_engine_argument,
+    add_scenario_arguments,
+    default_run_folder,
+    print_json,
+    scenario_from_args,
+)
 
 NAME = "run"
 HELP = "run one scenario (default: the embedded paper scenario) and save its results"
-RUN_FILES = ("results.npz", "scenario.toml", "summary.json")
 
 
 def add_arguments(p):
     add_scenario_arguments(p)
-    p.add_argument("--out", metavar="DIR", default=None, help="results folder (default: runs/<scenario name>)")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="results folder (default: runs/<scenario name>-<plant>, e.g. runs/paper-ode: a run on another plant "
+        "or scenario never replaces this one)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_engine_argument(p)
@@ -70,18 +82,17 @@ def main(args) -> int:
     from ...engine.simulation import simulate
 
     scenario = scenario_from_args(args)
-    name = Path(scenario.source.strip("<>").replace("embedded ", "")).stem
     # before simulating: exit 2 promises that nothing was simulated
-    out = check_output_folder(str(Path("runs") / name) if args.out is None else args.out, known=RUN_FILES)
+    out = check_output_folder(default_run_folder(scenario) if args.out is None else args.out, "run", legacy=RUN_FILES)
     progress = None if (args.json or args.no_progress) else ProgressBar("simulating")
     results = simulate(scenario, progress=progress, engine=args.engine)
     # after simulating, an OSError (the disk filled) is not bad input: cli.main exits 5, and the folder is
     # written as a unit (atomic.folder), so an earlier run's stays as it was
-    results.save(out, report=lambda message: print(message, file=sys.stderr))
+    results.save(out, report=lambda message: print(message, file=sys.stderr), command="auv-track run")
     summary = results.summary()
     if args.json:
         print_json(summary)
     else:
         print(format_summary(summary))
-        print(f"\nresults saved to {out}/ (results.npz, scenario.toml, summary.json)")
+        print(f"\nresults saved to {out}/ (results.npz, scenario.toml, summary.json, manifest.json)")
     return EXIT_OK if results.completed else EXIT_RUN_FAILED

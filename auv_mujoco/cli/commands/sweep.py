@@ -63,7 +63,7 @@ def main(args) -> int:
         "seed": scenario.simulation.seed if args.seed is None else args.seed,
     }
     title = f"Sweep of {', '.join(a.key for a in axes)} ({args.runs} run(s) per point, {scenario.source})"
-    paths = sweep.save_outputs(out, result, stats, title, report=report)
+    paths = sweep.save_outputs(out, result, stats, title, report=report, command="auv-track sweep")
     if args.json:
         print_json(stats)
     else:

@@ -84,7 +84,7 @@ def main(args) -> int:
         raise ScenarioError("plant.name", scenario.plant.name, "'ode' (the Monte-Carlo batches need it)")
     ranges = mc.parse_draws(args.draw)
     check_seed(args.seed)
-    out = check_output_folder(args.out or "runs/triggers", known=FILES)
+    out = check_output_folder(args.out or "runs/triggers", NAME, legacy=FILES)
     spec, mc_spec = (tp.QUICK, tp.QUICK) if args.quick else (tp.FULL, tp.MC_GRID)
     progress = None if (args.json or args.no_progress) else ProgressBar("triggers")
     results = tp.run(
@@ -131,7 +131,9 @@ def main(args) -> int:
         "verdict": verdicts,
         "points": results,
     }
-    with folder(out, report_replaced) as tmp:  # the folder as a unit
+    with folder(
+        out, report_replaced, kind=NAME, command=f"auv-track {NAME}", legacy=FILES
+    ) as tmp:  # the folder as a unit
         mc.write_csv(tmp / "triggers.csv", flat)
         (tmp / "triggers.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
         (tmp / "triggers.md").write_text(md)
