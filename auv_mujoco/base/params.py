@@ -100,9 +100,17 @@ def describe_range(meta: Mapping[str, Any]) -> str:
     if meta["choices"]:
         return "one of " + ", ".join(repr(c) for c in meta["choices"])
     parts = []
-    lo = ("> %g" % meta["gt"]) if meta["gt"] is not None else ("≥ %g" % meta["ge"]) if meta["ge"] is not None else None
-    hi = ("< %g" % meta["lt"]) if meta["lt"] is not None else ("≤ %g" % meta["le"]) if meta["le"] is not None else None
     kind = meta["kind"]
+
+    def num(v) -> str:  # an integer bound in full (2^63 - 1, not 9.22337e+18)
+        return str(v) if kind == "int" and isinstance(v, int) else "%g" % v
+
+    lo = (
+        f"> {num(meta['gt'])}" if meta["gt"] is not None else f"≥ {num(meta['ge'])}" if meta["ge"] is not None else None
+    )
+    hi = (
+        f"< {num(meta['lt'])}" if meta["lt"] is not None else f"≤ {num(meta['le'])}" if meta["le"] is not None else None
+    )
     noun = {
         "float": "a number",
         "int": "an integer",
@@ -125,6 +133,7 @@ def _check_number(name: str, x, meta: Mapping[str, Any], source, shown=None):
     shown = x if shown is None else shown
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         raise ScenarioError(name, shown, describe_range(meta), source)
+    exact = x  # the bounds compare an integer exactly (2^63 - 1 is no float)
     x = float(x)
     if math.isnan(x):
         raise ScenarioError(name, shown, describe_range(meta), source)
@@ -134,11 +143,12 @@ def _check_number(name: str, x, meta: Mapping[str, Any], source, shown=None):
             describe_range(meta).replace("a number", "a finite number", 1).replace(" numbers", " finite numbers", 1)
         )
         raise ScenarioError(name, shown, allowed, source)
+    v = exact if isinstance(exact, int) else x
     bad = (
-        (meta["gt"] is not None and not x > meta["gt"])
-        or (meta["ge"] is not None and not x >= meta["ge"])
-        or (meta["lt"] is not None and not x < meta["lt"])
-        or (meta["le"] is not None and not x <= meta["le"])
+        (meta["gt"] is not None and not v > meta["gt"])
+        or (meta["ge"] is not None and not v >= meta["ge"])
+        or (meta["lt"] is not None and not v < meta["lt"])
+        or (meta["le"] is not None and not v <= meta["le"])
     )
     if bad:
         raise ScenarioError(name, shown, describe_range(meta), source)

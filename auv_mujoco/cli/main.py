@@ -4,23 +4,37 @@ Each subcommand is a module in ``auv_mujoco/cli/commands/`` exposing ``NAME``,
 ``HELP``, ``add_arguments(parser)`` and ``main(args) -> int``; they are
 found by listing that package, so adding a command touches no other file.
 
-Exit codes: 0 completed, 2 bad input (no traceback; found before anything is
-simulated or written), 3 a run stopped at a failure (its results are still
-saved), 5 an operating-system error while working (an OSError from any
-command, after simulating too: the disk filled), 130 interrupted.  See
-:mod:`auv_mujoco.base.errors`.
+Exit codes (:mod:`auv_mujoco.base.errors`; docs/cli.md lists them for users): 0 completed; 1 an
+unexpected error (a bug: the message says where to report it); 2 bad input (no traceback; found before
+anything is simulated or written); 3 a run stopped at a failure (its results are still saved); 4 no
+OpenGL backend (render, view); 5 an operating-system error while working (an OSError from any command,
+after simulating too: the disk filled; the file being written is left as it was); 130 interrupted
+(SIGINT, and SIGTERM, handled the same way: temporary files are removed).  No other code leaves: a
+plugin's ``sys.exit(7)`` is reported as the plugin's error, exit 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import pkgutil
 import sys
 from concurrent.futures import BrokenExecutor
 
 from .. import __version__
-from ..base.errors import EXIT_BAD_INPUT, EXIT_OS_ERROR, ScenarioError
+from ..base.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERNAL,
+    EXIT_INTERRUPTED,
+    EXIT_NO_GL,
+    EXIT_OK,
+    EXIT_OS_ERROR,
+    EXIT_RUN_FAILED,
+    ScenarioError,
+)
+
+EXIT_CODES = (EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_RUN_FAILED, EXIT_NO_GL, EXIT_OS_ERROR, EXIT_INTERRUPTED)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -57,25 +71,76 @@ def build_parser():
     return parser
 
 
+_MAIN_PID: list[int] = []  # the process that installed the handler (a forked worker inherits it)
+
+
+def _terminate(signum, frame):
+    """SIGTERM (``kill``, a batch system's time limit) as SIGINT: the same cleanup, no ``.partial-*`` left.
+    In a forked worker process, which inherits the handler, SIGTERM is what it always was: the end."""
+    import os
+    import signal
+
+    if _MAIN_PID and os.getpid() != _MAIN_PID[-1]:
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+        return
+    raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _sigterm_as_sigint():
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():  # main() called from a thread: as it is
+        yield
+        return
+    import os
+
+    _MAIN_PID.append(os.getpid())
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        _MAIN_PID.pop()
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "_main", None):
         parser.print_help()
         return EXIT_BAD_INPUT
+    with _sigterm_as_sigint():
+        return _run(args)
+
+
+def _run(args) -> int:
     try:
-        return int(args._main(args) or 0)
+        code = int(args._main(args) or 0)
+        if code not in EXIT_CODES:  # a command's own code outside the documented set: a bug of ours
+            print(f"auv-track {args.command}: internal error: exit code {code}", file=sys.stderr)
+            return EXIT_INTERNAL
+        return code
+    except SystemExit as err:  # sys.exit() in a plugin (or a library) mid-command: its code means nothing here
+        print(
+            f"auv-track {args.command}: something it called (a plugin?) called sys.exit({err.code!r}) before the "
+            f"command was done; reported as exit {EXIT_INTERNAL} (an unexpected error)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
     except ScenarioError as err:
         print(f"auv-track {args.command}: bad input: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenExecutor as err:  # a worker process died: the system killed it (out of memory, say)
         print(
             f"auv-track {args.command}: a worker process died before its runs were done ({err}); the operating "
             "system may have killed it (out of memory: try fewer --workers or a smaller --chunk). Not bad input; "
-            "outputs are written atomically, so any earlier results there are unchanged",
+            "the outputs it was working towards were not written, and what was there before is as it was",
             file=sys.stderr,
         )
         return EXIT_OS_ERROR
@@ -85,10 +150,16 @@ def main(argv=None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except OSError as err:  # after BrokenPipeError, its subclass: e.g. the disk filled while the results were written
+        # only what was being written is known to be unchanged: a command may have saved other outputs first
+        # (render --save-run, a study's runs), and said so
+        kept = (
+            f"{err.filename} was not written; what was there before is as it was"
+            if err.filename
+            else "the output being written was not; what was there before is as it was"
+        )
         where = f": {err.filename}" if err.filename else ""
         print(
-            f"auv-track {args.command}: operating-system error: {err.strerror or err}{where} (not bad input; "
-            "outputs are written atomically, so any earlier results there are unchanged)",
+            f"auv-track {args.command}: operating-system error: {err.strerror or err}{where} (not bad input; {kept})",
             file=sys.stderr,
         )
         return EXIT_OS_ERROR

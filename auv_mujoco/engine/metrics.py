@@ -118,7 +118,11 @@ def summarize(results) -> dict:
     eta, nu = results["eta"], results["nu"]
     pos = eta[:, :3]
     ref = results["reference"]
-    dist = np.linalg.norm(pos - ref, axis=1) if n else np.zeros(0)
+    # |p - p_h| and its sums as the batch reduction (engine.batch) forms them: sqrt(dx dx + dy dy + dz dz),
+    # summed sample by sample (np.cumsum, not np.mean's pairwise sum), so that a run's
+    # distance_to_reference agrees to the last bit however it was run (--chunk, --engine python)
+    d = pos - ref
+    dist = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]) if n else np.zeros(0)
     applied = results["applied"]
     fired = results["triggered"]
     dt = float(results.scenario["simulation"]["dt"])
@@ -152,8 +156,8 @@ def summarize(results) -> dict:
         net_yaw=_f((eta[-1, 4] - eta[0, 4]) / (2 * np.pi)) if n else 0.0,
         reference_turns=path_turns(results),
         distance=(
-            _f(dist.mean()) if n else None,
-            _f(dist[after].mean()) if after.any() else None,
+            _f(sequential_sum(dist) / n) if n else None,
+            _f(sequential_sum(dist[after]) / int(after.sum())) if after.any() else None,
             _f(dist[after].max()) if after.any() else None,
             last_exceedance(t, dist, distance_band) if n else None,
         ),
@@ -165,6 +169,11 @@ def summarize(results) -> dict:
         wall_time_s=results.wall_time_s,
         plant=results.plant,
     )
+
+
+def sequential_sum(x: np.ndarray) -> float:
+    """x[0] + x[1] + ... in that order (as a running sum in a compiled loop adds), not pairwise."""
+    return float(np.cumsum(x)[-1]) if x.size else 0.0
 
 
 def build_summary(

@@ -69,11 +69,22 @@ MIN_MASS = 1.0e-3
 MAX_MASS_RATIO = 1.0e6
 
 
+# TOML's largest integer (a signed 64-bit one): a run's scenario.toml must hold its seed
+MAX_SEED = 2**63 - 1
+
+
 @dataclass(frozen=True)
 class SimulationParams:
     duration: float = param(40.0, gt=0, doc="simulated time (s); Section V: 40 s")
     dt: float = param(0.001, gt=0, doc="control sampling period (s); NOTES 14: 1 ms gives Table 5's 40001 samples")
-    seed: int = param(0, kind="int", ge=0, doc="seed of every random draw (uncertainty, Monte-Carlo)")
+    seed: int = param(
+        0,
+        kind="int",
+        ge=0,
+        le=MAX_SEED,
+        doc="seed of every random draw (uncertainty, Monte-Carlo); at most 2^63 - 1, TOML's largest integer "
+        "(a run saves its scenario as TOML)",
+    )
     substeps: int = param(1, kind="int", ge=1, doc="plant integration steps per sampling period")
 
     def check(self, prefix):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ...base.errors import EXIT_OK, EXIT_RUN_FAILED, SimulationFailure
+from ...base.errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError, SimulationFailure
 from ._common import add_scenario_arguments, print_json, scenario_from_args
 
 NAME = "crossval"
@@ -23,6 +23,13 @@ def main(args) -> int:
     from ...studies.crossval import crossval, format_report
 
     scenario = scenario_from_args(args)
+    if scenario.vehicle_model != "paper-5dof":  # its cases set plant.model: name what the user did set
+        raise ScenarioError(
+            "vehicle.model",
+            scenario.vehicle_model,
+            "'paper-5dof' (crossval compares the paper vehicle's MuJoCo model with its analytic 5-DOF and "
+            "roll-constrained models; there is no such comparison for this vehicle)",
+        )
 
     def progress(name):
         if not args.json and sys.stderr.isatty():

@@ -1,8 +1,8 @@
 """``auv-track view``: a run in MuJoCo's interactive viewer, replayed or live.
 
-    auv-track view runs/paper                  # replay a saved run (either plant)
+    auv-track view runs/paper-ode              # replay a saved run (either plant)
     auv-track view --scenario paper-random     # run one live: the closed loop as MuJoCo's control callback
-    auv-track view runs/paper --seconds 10     # close by itself after 10 s
+    auv-track view runs/paper-ode --seconds 10  # close by itself after 10 s
 
 The reference path p_h (green), the vehicle's trail (orange) and the target
 (red: the LOS target point of a saved run; p_h(t) live), with a line from the
@@ -15,7 +15,8 @@ machine allows.
 
 The viewer needs a display: without one (no DISPLAY or WAYLAND_DISPLAY)
 this is bad input (exit 2) and nothing is simulated; on a headless machine
-use ``auv-track render``, or ``xvfb-run auv-track view ...``.  A live run
+use ``auv-track render``, or ``xvfb-run auv-track view ...``.  A display that is set but dead (no X
+server there) is exit 4, as render's missing OpenGL backend, before anything is loaded.  A live run
 that fails (a singular transform, a MuJoCo warning) stops, says so, and the
 command exits 3 when the window closes.
 """
@@ -29,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...base.errors import EXIT_OK, EXIT_RUN_FAILED, ScenarioError
+from ...base.errors import EXIT_NO_GL, EXIT_OK, EXIT_RUN_FAILED, ScenarioError
 from ._common import add_scenario_arguments, scenario_from_args
 
 NAME = "view"
@@ -227,8 +228,34 @@ class Live:
         self.control.uninstall()
 
 
+def display_problem() -> str | None:
+    """None if GLFW can open a window on the display, else why not.  Asked before the viewer starts: its
+    thread ends the whole process with exit 1 ("could not initialize GLFW") where the display is dead."""
+    import warnings
+
+    try:
+        import glfw
+    except ImportError as err:  # pragma: no cover - mujoco depends on glfw
+        return f"the glfw package is missing ({err})"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ok = glfw.init()
+    if ok:
+        glfw.terminate()
+        return None
+    return "; ".join(str(w.message) for w in caught) or "glfw.init() failed"
+
+
 def main(args) -> int:
     _check(args)  # before anything is loaded or simulated
+    problem = display_problem()
+    if problem is not None:
+        print(
+            f"auv-track view: no window can be opened on this display ({problem}); check DISPLAY, or use "
+            "`auv-track render` (headless) or `xvfb-run auv-track view ...`",
+            file=sys.stderr,
+        )
+        return EXIT_NO_GL
     import mujoco
     from mujoco import viewer as mujoco_viewer
 
