@@ -3,7 +3,7 @@
 Each case runs ``python -m auv_mujoco.cli ARGS`` in a fresh temporary working
 directory (with a timeout) and is classified:
 
-* ``crash``: a traceback on stderr, or an exit code other than 0, 2, 3, 4, 130;
+* ``crash``: a traceback on stderr, or an exit code other than 0, 2, 3, 4, 5, 130;
 * ``hang``: no exit within the timeout;
 * ``wrong``: the exit code is not the one the case expects (e.g. 0 for a
   negative seed, which should be refused with exit 2);
@@ -12,13 +12,18 @@ directory (with a timeout) and is classified:
   unloadable or mixed result;
 * ``ok``: none of these.
 
-Usage: ``python benchmarks/probe_cli.py [--jobs 2] [--timeout 40] [--only SUBSTR] [--json FILE]``.
+Issue 31's classes 1 (output folders), 2 (writers' close), 4 (damaged data) and 8 (contracts) are
+probes of their own (``output_folder_probes`` ... ``contract_probes``): each sets a folder up, runs a
+command and judges what it left (``bad``: a problem it names).
+
+Usage: ``python benchmarks/probe_cli.py [--jobs 2] [--timeout 40] [--only SUBSTR] [--group SUBSTR] [--json FILE]``.
 Prints one line per case that is not ``ok`` and the counts per class.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import shutil
@@ -780,7 +785,7 @@ def run_case(case, timeout):
         wrote = outside(before, snapshot(cwd), case["out"])
         if rc is None:
             klass = "hang"
-        elif "Traceback (most recent call last)" in stderr or rc not in (0, 2, 3, 4, 130):
+        elif "Traceback (most recent call last)" in stderr or rc not in (0, 2, 3, 4, 5, 130):
             klass = "crash"
         elif rc not in case["expect"]:
             klass = "wrong"
@@ -893,8 +898,8 @@ def lost_cases():
     def stale_figures(cwd):
         base = [sys.executable, "-m", "auv_mujoco.cli"]
         subprocess.run(base + ["run", "--no-progress", "--out", "r", *Q], cwd=cwd, capture_output=True, env=_env())
-        (cwd / "r" / "figures").mkdir()
-        (cwd / "r" / "figures" / "fig05_xyz.png").write_bytes(b"old")
+        # the run's own figures (auv-track figures: named in the run's manifest) go with the run
+        subprocess.run(base + ["figures", "r", "--format", "png"], cwd=cwd, capture_output=True, env=_env())
         subprocess.run(base + ["run", "--no-progress", "--out", "r", *Q], cwd=cwd, capture_output=True, env=_env())
         if (cwd / "r" / "figures").exists():
             return "stale figures/ of the earlier run kept beside the new results"
@@ -942,6 +947,405 @@ def lost_cases():
     ]
 
 
+# ---------------------------------------------------------------- issue 31, classes 1, 2, 4 and 8
+# Each group is a function returning (name, probe) pairs; a probe(cwd) returns a problem (text) or None.
+# They run in a fresh temporary folder each, like the data-loss probes; main() counts them by class.
+CLI = [sys.executable, "-m", "auv_mujoco.cli"]
+
+
+def _cli(cwd, *args, timeout=180):
+    return subprocess.run([*CLI, *args], cwd=cwd, capture_output=True, text=True, env=_env(), timeout=timeout)
+
+
+def _py(cwd, code, *args, timeout=180):
+    return subprocess.run(
+        [sys.executable, "-c", code, *args], cwd=cwd, capture_output=True, text=True, env=_env(), timeout=timeout
+    )
+
+
+def _tree(d: Path) -> dict:
+    """Every entry under d: bytes for files, the target for links."""
+    out = {}
+    for p in sorted(d.rglob("*")):
+        rel = p.relative_to(d).as_posix()
+        out[rel] = ("link", os.readlink(p)) if p.is_symlink() else "dir" if p.is_dir() else p.read_bytes()
+    return out
+
+
+def _refused_untouched(cwd, d: Path, args, expect=2) -> str | None:
+    """Run args against folder d: exit ``expect``, no traceback, d byte for byte as it was, no partial."""
+    before = _tree(d) if d.exists() else None
+    partials = {q for q in d.parent.rglob("*") if ".partial-" in q.name}  # the user's own, if any
+    p = _cli(cwd, *args)
+    if "Traceback" in p.stderr:
+        return "traceback: " + p.stderr.strip().splitlines()[-1][:200]
+    if p.returncode != expect:
+        return f"exit {p.returncode}, expected {expect}: {(p.stderr.strip().splitlines() or [''])[-1][:200]}"
+    if before is not None and _tree(d) != before:
+        return f"{d.name} changed"
+    partial = [q.name for q in d.parent.rglob("*") if ".partial-" in q.name and q not in partials]
+    if partial:
+        return f"left {partial[:2]}"
+    return None
+
+
+SHORT = [*Q, "--no-progress"]
+# every folder-writing command, with arguments that would do real work if the folder check came late
+FOLDER_COMMANDS = {
+    "run": ["run", *SHORT, "--out"],
+    "montecarlo": ["montecarlo", "--runs", "2", "--workers", "1", *SHORT, "--out"],
+    "sweep": ["sweep", "--grid", "controller.Tc=[2,3]", "--runs", "1", "--workers", "1", *SHORT, "--out"],
+    "pt-study": ["pt-study", "--runs", "1", "--workers", "1", *SHORT, "--out"],
+    "reach": ["reach", "--runs", "1", "--workers", "1", *SHORT, "--out"],
+    "hinf": ["hinf", "--quick", "--workers", "1", "--no-progress", "--out"],
+    "triggers": ["triggers", "--quick", "--workers", "1", "--no-progress", "--out"],
+    "reproduce": ["reproduce", "--only", "proposed", "--workers", "1", *SHORT, "--out"],
+    "robustness": ["robustness", "--starts", "1", "--no-progress", "--out"],
+    "render --save-run": ["render", *Q, "--no-progress", "--still", "s.png", "--save-run"],
+    "repairs --figures": ["repairs", "--workers", "1", "--json", "--figures"],
+}
+FOREIGN = ["figures/chapter3.tex", "holiday.mp4", ".notes.partial-1", "notes.md", "manifest.json"]
+
+
+def output_folder_probes():
+    """Class 1: a folder holding anything the command did not write is refused (exit 2) before work,
+    untouched, whoever writes it (each command, reproduce's run folders, the library's save())."""
+    probes = []
+    for command, args in FOLDER_COMMANDS.items():
+        for foreign in FOREIGN:
+
+            def probe(cwd, args=args, foreign=foreign):
+                d = cwd / "D"
+                (d / foreign).parent.mkdir(parents=True, exist_ok=True)
+                (d / foreign).write_text("the user's own")
+                return _refused_untouched(cwd, d, [*args, "D"])
+
+            probes.append((f"foreign {foreign} in {command}'s folder", probe))
+
+    def another_commands(cwd):  # montecarlo's folder is refused by every other command
+        if _cli(cwd, *FOLDER_COMMANDS["montecarlo"], "D").returncode != 0:
+            return "montecarlo did not run"
+        problems = [
+            f"{c}: {why}"
+            for c, a in FOLDER_COMMANDS.items()
+            if c != "montecarlo" and (why := _refused_untouched(cwd, cwd / "D", [*a, "D"]))
+        ]
+        return "; ".join(problems) or None
+
+    def reproduce_subfolder(cwd):
+        if _cli(cwd, *FOLDER_COMMANDS["reproduce"], "D", "--no-figures").returncode != 0:
+            return "reproduce did not run"
+        (cwd / "D" / "runs" / "proposed" / "notes.md").write_text("mine")
+        return _refused_untouched(cwd, cwd / "D", [*FOLDER_COMMANDS["reproduce"], "D"])
+
+    def library_save(cwd):  # the Gymnasium env's episode_results().save and Results.save
+        (cwd / "D").mkdir()
+        (cwd / "D" / "thesis.tex").write_text("mine")
+        code = (
+            "import sys\nfrom auv_mujoco.base.errors import OutputFolderError\nfrom auv_mujoco.envs.tracking import TrackingEnv\n"
+            "env = TrackingEnv(record=True)\nenv.reset(seed=1)\nenv.step(env.action_space.sample())\n"
+            "try:\n    env.episode_results().save('D')\nexcept OutputFolderError as err:\n    print('refused', err)\n"
+        )
+        p = _py(cwd, code)
+        if "refused" not in p.stdout:
+            return f"not refused: {p.stdout[-200:]} {p.stderr.strip()[-200:]}"
+        return None if (cwd / "D" / "thesis.tex").read_text() == "mine" else "thesis.tex changed"
+
+    def symlinked_out(cwd):
+        (cwd / "real").mkdir()
+        (cwd / "link").symlink_to("real")
+        for _ in range(2):
+            if _cli(cwd, *FOLDER_COMMANDS["run"], "link").returncode not in (0, 3):
+                return "run through a link failed"
+        if not (cwd / "link").is_symlink() or not (cwd / "real" / "results.npz").is_file():
+            return "the link was replaced"
+        left = [q.name for q in cwd.iterdir() if ".partial-" in q.name]
+        return f"left {left}" if left else None
+
+    def dangling(cwd):
+        (cwd / "dangling").symlink_to("nowhere")
+        return _refused_untouched(cwd, cwd / "dangling", [*FOLDER_COMMANDS["run"], "dangling"])
+
+    def too_long(cwd):
+        return _refused_untouched(cwd, cwd / ("n" * 250), [*FOLDER_COMMANDS["run"], "n" * 250]) or _refused_untouched(
+            cwd, cwd / "x", [*FOLDER_COMMANDS["run"], "/".join(["d" * 100] * 45)]
+        )
+
+    def read_only(cwd):
+        if os.geteuid() == 0:
+            return None  # root writes into read-only folders: nothing to probe
+        (cwd / "ro").mkdir()
+        (cwd / "ro").chmod(0o555)
+        return _refused_untouched(cwd, cwd / "ro", [*FOLDER_COMMANDS["run"], "ro/run"])
+
+    probes += [
+        ("another command's folder", another_commands),
+        ("reproduce's run folder with a note", reproduce_subfolder),
+        ("the library's save()", library_save),
+        ("symlinked --out", symlinked_out),
+        ("dangling symlink --out", dangling),
+        ("too-long --out names", too_long),
+        ("read-only --out", read_only),
+    ]
+    return probes
+
+
+FAILING_WRITER = r"""
+import errno, sys
+from pathlib import Path
+import auv_mujoco.io.render as render
+from auv_mujoco.cli.main import main
+how = sys.argv[1]
+real = render._writer
+def trailer_fails(path, *a, **k):
+    w = real(path, *a, **k)
+    class Writer:
+        def send(self, frame):
+            return w.send(frame)
+        def close(self):  # ffmpeg: "No space left on device" writing the moov atom; close() returns anyway
+            w.close()
+            data = Path(path).read_bytes()
+            Path(path).write_bytes(data[: len(data) // 3])
+    return Writer()
+def no_space(*a, **k):
+    raise OSError(errno.ENOSPC, "No space left on device")
+if how == "video":
+    render._writer = trailer_fails
+elif how == "still":
+    import imageio.v3
+    imageio.v3.imwrite = no_space
+elif how == "results":
+    import auv_mujoco.engine.results as results
+    results.write_npz = no_space
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+def writer_close_probes():
+    """Class 2: a writer that fails (a full disk) is exit 5, the earlier file kept, never "wrote"."""
+
+    def case(how, target, args):
+        def probe(cwd):
+            if _cli(cwd, "run", *SHORT, "--out", "r").returncode not in (0, 3):
+                return "run failed"
+            t = cwd / target
+            if how != "results":
+                gl = _cli(cwd, "render", "r", "--still", "probe.png", "--width", "64", "--height", "48", "--no-panel")
+                if gl.returncode == 4:
+                    return None  # no GL here: nothing to probe
+                t.write_bytes(b"the earlier, good file")
+            before = _tree(cwd / "r")
+            earlier = t.read_bytes()
+            p = _py(cwd, FAILING_WRITER, how, *args)
+            if "Traceback" in p.stderr:
+                return "traceback"
+            if p.returncode != 5:
+                return f"exit {p.returncode}, expected 5"
+            if "wrote" in p.stdout or "saved to" in p.stdout:
+                return "said it wrote"
+            if "unchanged" in p.stderr and how != "results":
+                return "claims every earlier result unchanged"
+            if t.read_bytes() != earlier or (how == "results" and _tree(cwd / "r") != before):
+                return "the earlier file was replaced"
+            return None
+
+        return probe
+
+    small = ["--width", "64", "--height", "48", "--no-panel", "--no-progress"]
+    return [
+        ("video trailer on a full disk", case("video", "r/run.mp4", ["render", "r", *small])),
+        ("still on a full disk", case("still", "s.png", ["render", "r", "--still", "s.png", *small])),
+        ("results on a full disk", case("results", "r/results.npz", ["run", *SHORT, "--out", "r"])),
+        (
+            "video after --save-run on a full disk",
+            case("video", "v.mp4", ["render", *Q, "--save-run", "saved", "--out", "v.mp4", *small]),
+        ),
+    ]
+
+
+DAMAGE = r"""
+import io, json, struct, sys, zipfile
+import numpy as np
+path, how = sys.argv[1], sys.argv[2]
+with zipfile.ZipFile(path) as zf:
+    entries = {i.filename: zf.read(i) for i in zf.infolist()}
+def npy(a):
+    b = io.BytesIO(); np.lib.format.write_array(b, np.asarray(a), allow_pickle=True); return b.getvalue()
+def load(name):
+    return np.load(io.BytesIO(entries[name]), allow_pickle=False)
+meta = json.loads(str(load("_meta.npy")))
+if how == "huge-header":  # claims 3.6 TiB
+    h = repr({"descr": "<f8", "fortran_order": False, "shape": (2**39, 900)}).encode()
+    h += b" " * (-(len(h) + 11) % 64) + b"\n"
+    entries["eta.npy"] = b"\x93NUMPY\x01\x00" + struct.pack("<H", len(h)) + h
+elif how == "bomb":  # a small file that inflates to gigabytes
+    entries["eta.npy"] = npy(np.zeros((10**9 // 5, 5)))  # deflated below: ~8 GB of zeros
+elif how == "complex":
+    entries["eta.npy"] = npy(load("eta.npy").astype(complex))
+elif how == "string-eta":
+    entries["eta.npy"] = npy(load("eta.npy").astype(str))
+elif how == "failure-type":
+    meta["failure"] = "it broke"; entries["_meta.npy"] = npy(np.array(json.dumps(meta)))
+elif how == "wall-type":
+    meta["wall_time_s"] = "1 s"; entries["_meta.npy"] = npy(np.array(json.dumps(meta)))
+elif how == "nan-time":
+    t = load("time.npy").copy(); t[3] = np.nan; entries["time.npy"] = npy(t)
+elif how == "reversed-time":
+    entries["time.npy"] = npy(load("time.npy")[::-1].copy())
+with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
+    for name, raw in entries.items():
+        zf.writestr(name, raw)
+"""
+DAMAGES = ("huge-header", "complex", "string-eta", "failure-type", "wall-type", "nan-time", "reversed-time")
+
+
+def damaged_data_probes():
+    """Class 4: damaged saved data is exit 2 naming the file (and the field), for every reader."""
+    readers = {
+        "render --still": ["render", "r", "--still", "s.png", "--width", "64", "--height", "48", "--no-panel"],
+        "figures": ["figures", "r", "--format", "png"],
+        "view": ["view", "r", "--seconds", "0.1"],
+    }
+    probes = []
+    for how in DAMAGES:
+        for reader, args in readers.items():
+
+            def probe(cwd, how=how, args=args):
+                if _cli(cwd, "run", *SHORT, "--out", "r").returncode not in (0, 3):
+                    return "run failed"
+                _py(cwd, DAMAGE, "r/results.npz", how)
+                p = _cli(cwd, *args, timeout=120)
+                if "Traceback" in p.stderr or "MemoryError" in p.stderr:
+                    return "traceback"
+                if p.returncode == 4 or (args[0] == "view" and "DISPLAY" in p.stderr):
+                    return None  # no GL or display here: the reader never opened the run
+                if p.returncode != 2 or "results.npz" not in p.stderr:
+                    return f"exit {p.returncode}: {(p.stderr.strip().splitlines() or [''])[-1][:160]}"
+                return None
+
+            probes.append((f"{how} results.npz read by {reader}", probe))
+    return probes
+
+
+PLUGIN_EXIT = r"""
+import sys
+from auv_mujoco.cli import main as cli
+from auv_mujoco.cli.commands import params
+def plugin(args):
+    sys.exit(7)
+params.main = plugin
+sys.exit(cli.main(["params"]))
+"""
+SIGTERM_SAVE = r"""
+import os, signal, sys
+import auv_mujoco.engine.results as results
+from auv_mujoco.cli.main import main
+real = results.write_npz
+def terminated(path, arrays, **k):
+    real(path, arrays, **k)
+    os.kill(os.getpid(), signal.SIGTERM)
+results.write_npz = terminated
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def contract_probes():
+    """Class 8: exit codes, SIGTERM, the messages, seeds, the distance mean's reduction order."""
+
+    def documented(cwd):
+        from auv_mujoco.cli.main import EXIT_CODES
+
+        root = Path(__file__).resolve().parents[1]
+        text = (root / "docs" / "cli.md").read_text()
+        para = text[text.index("Exit codes:") :].split("\n\n")[0]
+        import re
+
+        codes = {int(n) for n in re.findall(r"\*\*(\d+)\*\*", para)}
+        return None if codes == set(EXIT_CODES) else f"documented {sorted(codes)}, used {sorted(EXIT_CODES)}"
+
+    def plugin_exit(cwd):
+        p = _py(cwd, PLUGIN_EXIT)
+        return None if p.returncode == 1 and "sys.exit" in p.stderr else f"exit {p.returncode}"
+
+    def sigterm(cwd):
+        if _cli(cwd, "run", *SHORT, "--out", "r").returncode not in (0, 3):
+            return "run failed"
+        before = _tree(cwd / "r")
+        p = _py(cwd, SIGTERM_SAVE, "run", *SHORT, "--out", "r")
+        if p.returncode != 130:
+            return f"exit {p.returncode}"
+        left = [q.name for q in cwd.iterdir() if ".partial-" in q.name]
+        return f"left {left}" if left else (None if _tree(cwd / "r") == before else "r changed")
+
+    def names(args, field):
+        def probe(cwd):
+            p = _cli(cwd, *args)
+            return (
+                None if p.returncode == 2 and f"{field} = " in p.stderr else f"exit {p.returncode}: {p.stderr[-160:]}"
+            )
+
+        return probe
+
+    def reduction(cwd):
+        import csv
+
+        means = []
+        for extra in ([], ["--chunk", "1"], ["--engine", "python"]):
+            out = f"mc{len(means)}"
+            args = ["montecarlo", "--runs", "3", "--workers", "1", "--set", "simulation.duration=2", "--no-progress"]
+            if _cli(cwd, *args, *extra, "--out", out).returncode != 0:
+                return "montecarlo failed"
+            with open(cwd / out / "runs.csv", newline="") as f:
+                means.append([row["distance_to_reference.mean"] for row in csv.DictReader(f)])
+        return None if means[0] == means[1] == means[2] else f"differ: {means}"
+
+    return [
+        ("every exit code documented", documented),
+        ("a plugin's sys.exit(7)", plugin_exit),
+        ("SIGTERM while saving", sigterm),
+        ("repairs --envelope -1 names --envelope", names(["repairs", "--envelope", "-1"], "--envelope")),
+        (
+            "crossval on REMUS names vehicle.model",
+            names(["crossval", "--scenario", "remus100-tracking"], "vehicle.model"),
+        ),
+        ("a seed above 2^64 (--set)", names(["run", *SHORT, "--set", f"simulation.seed={2**64}"], "simulation.seed")),
+        ("a seed above 2^64 (--seed)", names(["montecarlo", "--seed", str(2**64)], "--seed")),
+        ("--chunk 1 / --engine python distance mean", reduction),
+    ]
+
+
+PROBE_GROUPS = {
+    "output folders (31.1)": output_folder_probes,
+    "writers' close (31.2)": writer_close_probes,
+    "damaged data (31.4)": damaged_data_probes,
+    "contracts (31.8)": contract_probes,
+}
+
+
+def run_probe(group, name, fn):
+    cwd = Path(tempfile.mkdtemp(prefix="probe-31-"))
+    try:
+        problem = fn(cwd)
+    except subprocess.TimeoutExpired:
+        problem = "hang"
+    except Exception as err:  # noqa: BLE001
+        problem = f"probe error: {err!r}"
+    finally:
+        for q in cwd.rglob("*"):
+            with contextlib.suppress(OSError):
+                os.chmod(q, 0o755, follow_symlinks=False) if not q.is_symlink() else None
+        shutil.rmtree(cwd, ignore_errors=True)
+    return {
+        "case": f"{group}: {name}",
+        "args": [],
+        "rc": None,
+        "class": "bad" if problem else "ok",
+        "wall": 0,
+        "outside": [],
+        "stderr_tail": problem or "",
+    }
+
+
 def run_lost(name, fn):
     cwd = Path(tempfile.mkdtemp(prefix="probe-lost-"))
     try:
@@ -968,11 +1372,20 @@ def main(argv=None):
     ap.add_argument("--only", default=None)
     ap.add_argument("--no-lost", action="store_true")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--group", default=None, help="only the issue-31 probes whose group contains this")
     a = ap.parse_args(argv)
-    todo = [c for c in cases() if a.only is None or a.only in c["klass"]]
+    todo = [c for c in cases() if a.only is None or a.only in c["klass"]] if a.group is None else []
     with ThreadPoolExecutor(a.jobs) as ex:
         results = list(ex.map(lambda c: run_case(c, a.timeout), todo))
-    if not a.no_lost and a.only is None:
+        probes = [
+            (group, name, fn)
+            for group, make in PROBE_GROUPS.items()
+            if a.group is None or a.group in group
+            for name, fn in make()
+            if a.only is None or a.only in name
+        ]
+        results += list(ex.map(lambda p: run_probe(*p), probes))
+    if not a.no_lost and a.only is None and a.group is None:
         results += [run_lost(n, f) for n, f in lost_cases()]
     counts: dict[str, int] = {}
     for r in results:
