@@ -1,6 +1,6 @@
 """Load a run's results.npz into pandas, without auv-mujoco installed.
 
-    python examples/results_to_pandas.py runs/paper          # after `auv-track run`
+    python examples/results_to_pandas.py runs/paper-ode          # after `auv-track run`
 
 ``results.npz`` holds one array per series (``time``, ``eta`` (N, 5),
 ``delta`` (N, 3), ...; names and widths in ``docs`` and in the file's own
