@@ -491,3 +491,14 @@ def test_distance_mean_is_the_same_however_the_batch_is_cut():
         for c, e in ((3, "compiled"), (1, "compiled"), (3, "python"))
     ]
     assert tables[0] == tables[1] == tables[2]  # bit for bit: one reduction order
+
+
+@pytest.mark.parametrize("height", [16, 48, 96, 118])
+def test_a_frame_too_short_for_the_panel_is_bad_input(height):
+    from auv_mujoco.io.render import MIN_PANEL_PX, RenderOptions
+
+    with pytest.raises(ScenarioError, match="render.height"):  # was: matplotlib's ValueError, a traceback
+        RenderOptions.from_dict({"width": 64, "height": height})
+    RenderOptions.from_dict({"width": 64, "height": height, "panel": False})  # no panel: any even height
+    assert round(120 * 0.3) >= MIN_PANEL_PX
+    RenderOptions.from_dict({"width": 64, "height": 120})

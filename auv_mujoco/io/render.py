@@ -114,6 +114,9 @@ def _import_mujoco():
 
 
 # ---------------------------------------------------------------- options
+MIN_PANEL_PX = 36  # render_overlay.Panel: 8-pt text (x 1.9) + 14 px of tick labels in 84 % of it
+
+
 @dataclass(frozen=True)
 class RenderOptions:
     width: int = param(640, kind="int", ge=16, le=4096, doc="frame width (px), even (H.264 4:2:0)")
@@ -160,6 +163,16 @@ class RenderOptions:
         for name in ("width", "height"):
             if getattr(self, name) % 2:
                 raise ScenarioError(f"{prefix}.{name}", getattr(self, name), "an even number (H.264 4:2:0)")
+        # the panel's plots need room for their text and tick labels (render_overlay.Panel: below
+        # MIN_PANEL_PX matplotlib was handed a negative axes height, a traceback)
+        if self.panel and int(round(self.height * self.panel_fraction)) // 2 * 2 < MIN_PANEL_PX:
+            least = math.ceil(MIN_PANEL_PX / self.panel_fraction / 2) * 2
+            raise ScenarioError(
+                f"{prefix}.height",
+                self.height,
+                f"at least {least} px with the panel (its {self.panel_fraction:g} of the frame must be "
+                f"{MIN_PANEL_PX} px or more), or no panel (--no-panel)",
+            )
 
     @classmethod
     def from_dict(cls, table: dict | None = None) -> "RenderOptions":
