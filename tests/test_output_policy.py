@@ -502,3 +502,17 @@ def test_a_frame_too_short_for_the_panel_is_bad_input(height):
     RenderOptions.from_dict({"width": 64, "height": height, "panel": False})  # no panel: any even height
     assert round(120 * 0.3) >= MIN_PANEL_PX
     RenderOptions.from_dict({"width": 64, "height": 120})
+
+
+def test_a_folder_from_before_manifests_is_adopted_when_claimed(tmp_path):
+    from auv_mujoco.studies import study
+
+    d = tmp_path / "study"
+    (d / "runs" / "random").mkdir(parents=True)
+    for name in ("tables.md", "study.json", "runs/random/results.npz", "runs/random/summary.json"):
+        (d / name).write_text("an earlier version's")
+    atomic.check_output_folder(d, "reproduce", legacy=study.legacy_name)
+    atomic.record(d, [], "reproduce", "auv-track reproduce")  # what reproduce --only proposed does first
+    atomic.record(d, ["runs/proposed/"], "run")
+    atomic.check_output_folder(d, "reproduce", legacy=study.legacy_name)  # runs/random/ is named now
+    assert "runs/random/results.npz" in atomic.read_manifest(d)["files"]

@@ -380,7 +380,9 @@ def record(directory, names: Iterable[str], kind: str, command: str | None = Non
             str(directory),
             f"a folder {kind} results may be written into (its {MANIFEST} is another command's)",
         )
-    owner, files = (m["kind"], m["files"]) if isinstance(m, dict) else (kind, {})
+    # a folder without a manifest has passed check_output_folder (its files are an earlier version's of
+    # this command): they are adopted, so that the next check finds them named
+    owner, files = (m["kind"], m["files"]) if isinstance(m, dict) else (kind, _files_written(d, kind))
     new = {n: kind for n in names if n not in files}
     if m is None or new:
         files.update(new)
