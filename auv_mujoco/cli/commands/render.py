@@ -95,6 +95,8 @@ def _check_outputs(args):
         if args.still:
             raise ScenarioError("--out", args.out, "not with --still (the still is written to the --still path)")
         check_output_file(args.out, "--out", VIDEO_SUFFIXES)
+    elif not args.still and args.run_dir:  # the default video, RUN_DIR/run.mp4, checked as one given
+        check_output_file(Path(args.run_dir) / "run.mp4", "--out", VIDEO_SUFFIXES)
     if args.still_time is not None and not (math.isfinite(args.still_time) and args.still_time >= 0):
         raise ScenarioError("--still-time", args.still_time, "a time >= 0 (s) within the run")
     if args.save_run is not None:
@@ -131,6 +133,8 @@ def _results(args):
         raise ScenarioError(
             "--still-time", args.still_time, f"a time within the run, 0 ... {scenario.simulation.duration:g} s"
         )
+    if not args.still and args.out is None:  # the default video, checked before simulating
+        check_output_file(Path(default_run_folder(scenario)).with_suffix(".mp4"), "--out", VIDEO_SUFFIXES)
     progress = None if (args.json or args.no_progress) else ProgressBar("simulating")
     results = simulate(scenario, progress=progress)
     if args.save_run:
