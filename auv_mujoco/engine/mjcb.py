@@ -34,7 +34,7 @@ import mujoco
 from ..base.errors import SimulationFailure
 from ..components.plants.mujoco_plant import Hydrodynamics, eta_nu_from_qpos_qvel, qpos_qvel_from_eta_nu
 from ..components.uncertainty import UncertaintyStream
-from .simulation import control_sample, loop_components
+from .simulation import component_failure, control_sample, loop_components
 
 
 class ControlCallback:
@@ -93,10 +93,12 @@ class ControlCallback:
         if first and self.failure is None and t >= self.t0 + self.k * self.dt - self._eps:
             try:
                 self._sample(data)
-            except (SimulationFailure, ArithmeticError, ValueError) as err:
-                channel = getattr(err, "channel", "plant")
-                reason = getattr(err, "reason", f"{type(err).__name__}: {err}")
-                self.failure = {"time": self.t0 + self.k * self.dt, "channel": channel, "reason": reason}
+            except SimulationFailure as err:
+                self.failure = {"time": self.t0 + self.k * self.dt, "channel": err.channel, "reason": err.reason}
+                self._ctrl[:] = 0.0
+            except (Exception, SystemExit) as err:  # raised through MuJoCo's C caller it would be lost: named here
+                t_k = self.t0 + self.k * self.dt
+                self.failure = component_failure(err, self.scenario, t_k, self.controller, self.trigger, None)
                 self._ctrl[:] = 0.0
         self.hydro(model, data)
 

@@ -52,6 +52,7 @@ from ..components.sensors import Sensors
 from ..components.uncertainty import UncertaintyStream
 from ..controllers.saturation import saturate
 from ..core.layout import REMUS_SERIES, column_layout
+from . import plugins
 from .capture import CaptureController, CaptureTrigger, capture_record, latest_arrival, settling_alone
 from .driver import run_single
 from .results import Results
@@ -60,22 +61,34 @@ ENGINES = ("compiled", "python")
 
 
 def plant_class(scenario, name: str | None = None):
-    """The registered plant class of ``scenario`` (or of ``name``)."""
-    return registry.load("plants", name or scenario.plant.name, field="plant.name")
+    """The registered plant class of ``scenario`` (or of ``name``); a plant plugin is probed once
+    (``plugins.probe_plant_class``: bad input if it cannot advance one period)."""
+    cls = registry.load("plants", name or scenario.plant.name, field="plant.name")
+    if name is None or name == scenario.plant.name:
+        plugins.probe_plant_class(scenario, cls)
+    return cls
 
 
 def make_plant(scenario, name: str | None = None):
-    return plant_class(scenario, name)(scenario)
+    cls = plant_class(scenario, name)
+    return plugins.build("plants", name or scenario.plant.name, lambda: cls(scenario), field="plant.name")
 
 
 def make_controller(scenario):
+    """The scenario's controller, built and (a plugin) probed: ``auv_mujoco.engine.plugins``."""
     cls = registry.load("controllers", scenario.controller.name, field="controller.name")
-    return cls(scenario.controller.params, scenario)
+    params = scenario.controller.params
+    controller = plugins.build("controllers", scenario.controller.name, lambda: cls(params, scenario))
+    plugins.probe_controller(scenario, controller)
+    return controller
 
 
 def make_trigger(scenario):
     cls = registry.load("triggers", scenario.trigger.name, field="trigger.name")
-    return cls(scenario.trigger.params, scenario)
+    params = scenario.trigger.params
+    trigger = plugins.build("triggers", scenario.trigger.name, lambda: cls(params, scenario))
+    plugins.probe_trigger(scenario, trigger)
+    return trigger
 
 
 def python_only_stage(scenario) -> str | None:
@@ -139,17 +152,23 @@ def resolve_engine(scenario, engine: str = "compiled") -> str:
     return engine
 
 
-def control_sample(controller, trigger, limits, k, t, eta, nu, reference, saturated):
+def control_sample(controller, trigger, limits, k, t, eta, nu, reference, saturated, check=False):
     """Fig. 2 from measurement to actuator for sample k at time t (the Python loop).
 
     The controller computes its command, the trigger decides what is held,
     saturation (6) clips the held value.  Returns ``(output, held, fired,
     trigger_internal, applied, saturated)``; ``saturated`` feeds the
     judgment mechanism at the next sample.  Shared by :func:`simulate` and
-    the MuJoCo control callback (``auv_mujoco.engine.mjcb``).
+    the MuJoCo control callback (``auv_mujoco.engine.mjcb``).  ``check``: check the controller's and the
+    trigger's answers (a plugin's: ``plugins.WrongAnswer`` names the one that is wrong).
     """
     out = controller.compute(t, eta, nu, reference, saturated)
-    held, fired, internal = trigger.update(k, t, out)
+    if check:
+        plugins.check_answer("controller", plugins.control_output_problem(out, controller.DIAGNOSTICS))
+    answer = trigger.update(k, t, out)
+    if check:
+        plugins.check_answer("trigger", plugins.trigger_output_problem(answer))
+    held, fired, internal = answer
     clipped = [saturate(float(h), lim) for h, lim in zip(held, limits)]
     applied = tuple(a for a, _ in clipped)
     return out, tuple(held), tuple(fired), tuple(internal), applied, tuple(bool(c) for _, c in clipped)
@@ -245,6 +264,11 @@ def simulate_python(scenario, plant, controller, trigger, progress=None) -> Resu
     controller.reset()
     trigger.reset()
     saturated = (False, False, False)
+    # a plugin's answers are checked at every sample (a wrong one is named, not a crash of the loop)
+    check = plugins.is_plugin("controllers", scenario.controller.name) or plugins.is_plugin(
+        "triggers", scenario.trigger.name
+    )
+    check_plant = plugins.is_plugin("plants", scenario.plant.name)
     failure = None
     done = 0
     start = _time.perf_counter()
@@ -256,7 +280,7 @@ def simulate_python(scenario, plant, controller, trigger, progress=None) -> Resu
             ref = reference.sample(t)
             eta_m, nu_m = (state.eta, state.nu) if sensors is None else sensors.measure(state.eta, state.nu)
             out, held, fired, internal, applied, saturated = control_sample(
-                controller, trigger, limits, k, t, eta_m, nu_m, ref, saturated
+                controller, trigger, limits, k, t, eta_m, nu_m, ref, saturated, check
             )
             delta = uncertainty.draw(k)
             extra = ()
@@ -286,13 +310,15 @@ def simulate_python(scenario, plant, controller, trigger, progress=None) -> Resu
             done = k + 1
             if k < n:
                 state = plant.advance(applied if allocation is None else command, delta)
+                if check_plant:
+                    plugins.check_answer("plant", plugins.plant_state_problem(state, "advance"))
             if progress is not None and k % tick == 0:
                 progress(k + 1, n + 1)
     except SimulationFailure as err:
         err.time = k * dt if err.channel != "plant" else (k + 1) * dt
         failure = err.as_dict()
-    except (ArithmeticError, ValueError) as err:
-        failure = {"time": k * dt, "channel": "plant", "reason": f"{type(err).__name__}: {err}"}
+    except (Exception, SystemExit) as err:  # a component's own error (a plugin's SystemExit too): exit 3, named
+        failure = component_failure(err, scenario, k * dt, controller, trigger, plant)
     wall = _time.perf_counter() - start
     if progress is not None:
         progress(done, n + 1)
@@ -305,3 +331,22 @@ def simulate_python(scenario, plant, controller, trigger, progress=None) -> Resu
         plant=type(plant).__name__,
         extra={"engine": "python"},
     )
+
+
+def component_failure(err, scenario, t, controller, trigger, plant) -> dict:
+    """The failure record of an exception in the Python loop, naming the component whose code raised it
+    (``plugins.blame``) or whose answer was wrong (``plugins.WrongAnswer``); an arithmetic error of the
+    loop's own code stays the plant's, as before."""
+    components = {"controller": controller, "trigger": trigger, "plant": plant}
+    role: str | None
+    if isinstance(err, plugins.WrongAnswer):
+        role, what = err.role, f"answered wrongly: {err.problem}"
+    else:
+        role, what = plugins.blame(err, components), f"raised {registry.raised(err)}"
+    if role is None and isinstance(err, (ArithmeticError, ValueError)):
+        return {"time": t, "channel": "plant", "reason": f"{type(err).__name__}: {err}"}
+    if role is None:
+        return {"time": t, "channel": "loop", "reason": f"the Python loop {what}"}
+    kinds = {"controller": "controllers", "trigger": "triggers", "plant": "plants"}
+    name = getattr(scenario, role).name
+    return {"time": t, "channel": role, "reason": f"{plugins.describe(kinds[role], name, components[role])} {what}"}

@@ -80,7 +80,11 @@ def markdown() -> str:
     ):
         parts.append(table(title, cls))
     for kind, section in (("controllers", "controller"), ("triggers", "trigger")):
+        broken = registry.broken(kind)  # one broken plugin must not hide the others: a line for it instead
         for name in registry.names(kind):
+            if name in broken:
+                parts.append(f'### [{section}] name = "{name}"\n\nNot usable: {broken[name].allowed}.\n')
+                continue
             cls = registry.load(kind, name)
             own = getattr(cls, "NAME", name)  # a version's own name; another name is its alias
             base = getattr(cls, "VERSION_OF", None)
@@ -94,7 +98,7 @@ def markdown() -> str:
                     table(
                         f'[{section}] name = "{name}"',
                         cls.Params,
-                        only=registry.load(kind, base).Params,
+                        only=registry.load(kind, base).Params,  # a version of a built-in
                         note=f'The keys of `name = "{base}"` (docs/versions.md); only the defaults that differ.',
                     )
                 )
