@@ -18,11 +18,16 @@ Choices:
   (:func:`cache_directory`: the modules that hold compiled blocks, whose
   constants compiled code reads too), and any change to them starts a new
   one.  The
-  folder is ``NUMBA_CACHE_DIR`` if that is set, else the package's own
-  ``__pycache__`` if it is writable (a source checkout, a virtual
-  environment), else the per-user cache folder (``$XDG_CACHE_HOME`` or
-  ``~/.cache``, for a read-only system install); where none is writable the
-  blocks are compiled in every process.
+  folder is ``NUMBA_CACHE_DIR`` if that is set, else the user's cache folder
+  (``platformdirs.user_cache_dir("auv-mujoco")``: ``~/.cache/auv-mujoco``
+  on Linux, ``~/Library/Caches`` on macOS, ``%LOCALAPPDATA%`` on Windows),
+  never the installed package's own folder, so ``pip uninstall`` leaves
+  nothing behind in site-packages; where it is not writable the blocks are
+  compiled in every process.  A cache file that cannot be read (truncated,
+  damaged, from a numba that pickled it otherwise) or written (a full disk,
+  a folder made read-only) is a warning (:class:`CacheWarning`), and the
+  block is compiled anew: the damaged entry is removed, so the next process
+  caches it again (:func:`tolerate_cache_faults`).
 * ``error_model="numpy"``: a division by zero gives inf/NaN as IEEE
   arithmetic does, instead of a Python exception.  The closed loop checks
   finiteness where the paper's blocks can be singular and reports a
@@ -42,11 +47,14 @@ Choices:
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
+import warnings
 from pathlib import Path
 
 import numba
+from numba.core import caching
 
 DISABLED = bool(int(os.environ.get("NUMBA_DISABLE_JIT", "0") or "0"))
 PACKAGE = Path(__file__).resolve().parents[1]  # the package's folder (auv_mujoco/)
@@ -83,24 +91,82 @@ def _writable(folder: Path) -> bool:
         return False
 
 
+APP = "auv-mujoco"  # the per-user cache folder's name (platformdirs)
+
+
+def user_cache_root() -> Path:
+    """Where this package's compiled code is cached when ``NUMBA_CACHE_DIR`` is not set."""
+    import platformdirs
+
+    return Path(platformdirs.user_cache_dir(APP, appauthor=False)) / "numba"
+
+
 def cache_directory():
     """Where compiled blocks are cached (None: nowhere writable); see the module docstring."""
     name = f"auv_mujoco-{sources_hash()}"
-    candidates = []
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        candidates.append(Path(os.environ["NUMBA_CACHE_DIR"]) / name)
-    else:
-        candidates.append(PACKAGE / "__pycache__" / "numba" / name)
-        user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-        candidates.append(user / "auv_mujoco" / "numba" / name)
-    for folder in candidates:
-        if _writable(folder):
-            return folder
-    return None
+    override = os.environ.get("NUMBA_CACHE_DIR")
+    folder = (Path(override) if override else user_cache_root()) / name
+    return folder if _writable(folder) else None
+
+
+class CacheWarning(UserWarning):
+    """A compiled-code cache file could not be read or written: the block is compiled anew."""
+
+
+def _warn(what: str, path, err: BaseException) -> None:
+    warnings.warn(
+        f"the compiled-code cache {what} {path} ({type(err).__name__}: {err}); compiling anew "
+        f"(the cache folder is {CACHE}, NUMBA_CACHE_DIR moves it)",
+        CacheWarning,
+        stacklevel=3,
+    )
+
+
+def tolerate_cache_faults() -> None:
+    """Make numba's on-disk cache fall back to compiling on a file it cannot read or write.
+
+    numba unpickles its index (.nbi) and data (.nbc) files as they are: a truncated one raises
+    ``UnpicklingError`` (or EOFError, ValueError ...) at every later start.  ``Cache.load_overload``
+    is wrapped so that such a file is a :class:`CacheWarning`, the entry's index is removed (the next
+    compilation writes it anew) and the block compiled; ``Cache.save_overload``, so that a cache that
+    cannot be written (a full disk, a read-only folder) is a warning and the compiled code is used
+    uncached.  numba has no option for either (0.58 ... 0.62), hence the wrap; done once.
+    """
+    cache = caching.Cache
+    if getattr(cache.load_overload, "_auv_tolerant", False):
+        return
+    load, save = cache.load_overload, cache.save_overload
+
+    @functools.wraps(load)
+    def load_overload(self, sig, target_context):
+        try:
+            return load(self, sig, target_context)
+        except Exception as err:  # any way a damaged file can fail to unpickle
+            index = getattr(getattr(self, "_cache_file", None), "_index_path", None)
+            _warn("file for " + str(getattr(self, "_name", "a block")) + " is damaged, in", self._cache_path, err)
+            if index:
+                try:
+                    os.unlink(index)
+                except OSError:
+                    pass
+            return None
+
+    @functools.wraps(save)
+    def save_overload(self, sig, data):
+        try:
+            return save(self, sig, data)
+        except Exception as err:  # OSError (full, read-only), or an index the load above could not remove
+            _warn("cannot be written, in", self._cache_path, err)
+            return None
+
+    load_overload._auv_tolerant = True  # type: ignore[attr-defined]
+    setattr(cache, "load_overload", load_overload)
+    setattr(cache, "save_overload", save_overload)
 
 
 CACHE = None if DISABLED else cache_directory()
 if CACHE is not None:
+    tolerate_cache_faults()
     setattr(numba.config, "CACHE_DIR", str(CACHE))  # read when each cached function is decorated, below
 
 
