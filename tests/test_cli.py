@@ -336,14 +336,16 @@ def _dies(*args, **kwargs):
     os._exit(9)  # what a worker killed by the kernel's out-of-memory killer looks like to the pool
 
 
-def test_a_worker_that_dies_exits_5_without_a_traceback_or_outputs(tmp_path, monkeypatch, capsys):
+def test_a_worker_that_dies_exits_3_without_a_traceback_or_outputs(tmp_path, monkeypatch, capsys):
+    # a study whose workers die stops part-way: exit 3 (issue 31; it was 5), keeping what finished (nothing
+    # here: every chunk dies, so no output folder; tests/test_robust.py keeps and resumes finished chunks)
     from auv_mujoco.cli import main as cli
     from auv_mujoco.studies import montecarlo
 
     out = tmp_path / "mc"
     monkeypatch.setattr(montecarlo, "run_chunk", _dies)  # the pool's workers are forked with it
     args = ["montecarlo", "--runs", "2", "--workers", "2", "--chunk", "1", "--no-progress", *SHORT, "--out", str(out)]
-    assert cli.main(args) == 5
+    assert cli.main(args) == 3
     err = capsys.readouterr().err
-    assert "a worker process died" in err and "Traceback" not in err and "bad input:" not in err, err
+    assert "a worker was lost" in err and "Traceback" not in err and "bad input:" not in err, err
     assert not out.exists()

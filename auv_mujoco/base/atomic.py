@@ -39,7 +39,7 @@ import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
-from .errors import ScenarioError
+from .errors import ScenarioError, check_not_interrupted
 
 PARTIAL = ".partial-"
 
@@ -80,6 +80,7 @@ def replacing(path, mode: int = 0o644) -> Iterator[Path]:
     try:
         with _naming_target(tmp_path, target):
             yield tmp_path
+        check_not_interrupted()  # an interrupt that something swallowed still keeps the earlier file
         os.chmod(tmp_path, mode)
         os.replace(tmp_path, target)
     finally:
@@ -150,6 +151,7 @@ def folder(path, report: Callable[[str], None] | None = None) -> Iterator[Path]:
     try:
         with _naming_target(tmp, target):
             yield tmp
+        check_not_interrupted()  # an interrupt that something swallowed still keeps the earlier folder
         os.chmod(tmp, 0o755)
         replaced = _swap_in(tmp, target)
         if replaced is not None and report is not None:

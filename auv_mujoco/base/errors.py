@@ -7,12 +7,18 @@ Exit codes (documented in docs/cli.md):
 * 3 -- the run stopped at a failure (:class:`SimulationFailure`): a singular
   transform, a singular LOS gain, a non-finite value, a MuJoCo warning; the
   results up to that sample are still saved;
+  a study whose worker or scheduler was lost, or that was interrupted, stops
+  with exit 3 too (:class:`WorkLost`): its finished chunks are kept, and
+  rerunning the same command finishes it;
 * 5 -- an operating-system error while working (the disk filled, the output
   folder became unwritable): outputs are written atomically, so any earlier
   results are left as they were.
 """
 
 from __future__ import annotations
+
+import threading
+from pathlib import Path
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -60,3 +66,34 @@ class SimulationFailure(Exception):
 
     def as_dict(self) -> dict:
         return {"time": self.time, "channel": self.channel, "reason": self.reason}
+
+
+class WorkLost(RuntimeError):
+    """A study stopped before all its chunks were done (a worker or the scheduler was lost, or the work
+    was interrupted): ``done`` of ``total`` chunks are kept in ``folder`` for a rerun."""
+
+    def __init__(self, why: str, done: int, total: int, folder: Path | None):
+        self.why, self.done, self.total, self.folder = why, done, total, folder
+        kept = (
+            f"the {done} finished chunk(s) of {total} are kept in {folder}/: rerun the same command to finish "
+            "the study without redoing them"
+            if folder is not None and done
+            else f"{done} of {total} chunks had finished"
+        )
+        super().__init__(f"{why}; {kept}")
+
+    def __reduce__(self):
+        return (type(self), (self.why, self.done, self.total, self.folder))
+
+
+INTERRUPTED = threading.Event()
+"""Set by the CLI's SIGINT handler (:func:`auv_mujoco.cli.main.main`) when Ctrl-C arrives, before it raises
+KeyboardInterrupt: if that exception is swallowed on its way up (a library that catches it while it
+compiles or inside a C callback), the interrupt is still known, and the atomic writers refuse to replace
+earlier results after it (:func:`check_not_interrupted`)."""
+
+
+def check_not_interrupted() -> None:
+    """Raise KeyboardInterrupt if an interrupt arrived (exit 130; nothing is replaced)."""
+    if INTERRUPTED.is_set():
+        raise KeyboardInterrupt

@@ -151,8 +151,8 @@ class Results:
         )
         try:
             scenario = tomllib.loads(toml.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
-            raise bad(toml, f"not readable TOML ({err})") from None
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError) as err:
+            raise bad(toml, f"not readable TOML ({type(err).__name__}: {err})") from None
         check_saved_scenario(scenario, str(toml))
         return cls(
             log=log, layout=layout, scenario=scenario, failure=failure, wall_time_s=wall, plant=plant, extra=extra

@@ -27,7 +27,8 @@ import os
 from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import dataclass
 
-from ..base.errors import ScenarioError
+from ..base.errors import ScenarioError, WorkLost
+from ..base.limits import WORKERLESS_SECONDS
 
 KINDS = ("process", "thread", "dask", "ray")
 HELP = (
@@ -90,6 +91,94 @@ class RayExecutor(Executor):
             self._started = False
 
 
+class WatchedExecutor(Executor):
+    """A dask ``ClientExecutor`` that gives up when the cluster is gone, instead of waiting forever.
+
+    dask keeps a task waiting while no worker is there to run it (the only worker was killed, a machine
+    left): a study would hang.  A thread asks the scheduler every :data:`POLL_SECONDS` how many workers it
+    has; with none, or no scheduler, for ``limits.WORKERLESS_SECONDS`` (default 60 s), every pending future
+    fails with :class:`~auv_mujoco.base.errors.WorkLost`, which the study turns into exit 3 with its
+    finished chunks kept.  ``shutdown`` does not wait for running tasks (Ctrl-C stops at once: the
+    ``with`` form of ``Client.get_executor`` waited for every submitted task, over 70 s).
+    """
+
+    POLL_SECONDS = 1.0
+
+    def __init__(self, client, patience: float):
+        import threading
+        import weakref
+
+        self._client = client
+        self._inner = client.get_executor()
+        self._patience = patience
+        self._pending: weakref.WeakSet = weakref.WeakSet()
+        self._stop = threading.Event()
+        self._watcher = threading.Thread(target=self._watch, name="auv-dask-watch", daemon=True)
+        self._watcher.start()
+
+    def submit(self, fn, /, *args, **kwargs):
+        future = self._inner.submit(fn, *args, **kwargs)
+        self._pending.add(future)
+        return future
+
+    def _workers(self) -> int | None:
+        """Workers the scheduler has (None: the scheduler cannot be reached)."""
+        try:
+            if self._client.status not in ("running", "connecting", "newly-created"):
+                return None
+            return len(self._client.scheduler_info(n_workers=-1).get("workers", {}))
+        except Exception:  # a dead scheduler shows as OSError, CommClosedError, TimeoutError ...
+            return None
+
+    def _watch(self) -> None:
+        import time
+
+        since = None
+        while not self._stop.wait(self.POLL_SECONDS):
+            workers = self._workers()
+            if workers:
+                since = None
+                continue
+            since = since if since is not None else time.monotonic()
+            if time.monotonic() - since >= self._patience:
+                why = (
+                    "the dask scheduler could not be reached"
+                    if workers is None
+                    else "the dask cluster had no worker left"
+                ) + f" for {self._patience:g} s ({WORKERLESS_SECONDS.variable} sets how long)"
+                for future in list(self._pending):
+                    if not future.done():
+                        try:
+                            future.set_exception(WorkLost(why, 0, 0, None))
+                        except Exception:  # it finished meanwhile
+                            pass
+                since = None
+
+    def shutdown(self, wait=True, *, cancel_futures=False):
+        self._stop.set()
+        self._inner.shutdown(wait=False)  # cancels what is still queued: nothing is waited for
+
+
+_DASK_SCHEMES = ("tcp", "ws", "wss", "ucx")  # tls:// needs certificates, which --executor cannot pass
+
+
+def check_dask_address(text: str, spec) -> str:
+    """``scheme://host:port`` (or ``host:port``, tcp), else bad input naming what is allowed."""
+    import re
+
+    allowed = (
+        "a scheduler address scheme://host:port with scheme " + ", ".join(_DASK_SCHEMES) + " (or host:port for "
+        "tcp), e.g. dask=tcp://10.0.0.1:8786; tls:// needs certificates (a dask Client in Python: "
+        "docs/montecarlo.md); inproc:// is only within one process"
+    )
+    scheme, sep, rest = text.rpartition("://")
+    scheme = scheme if sep else "tcp"
+    match = re.fullmatch(r"(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})", rest)
+    if scheme not in _DASK_SCHEMES or match is None or not 0 < int(match.group(2)) < 65536:
+        raise ScenarioError("--executor", str(spec), allowed)
+    return f"{scheme}://{rest}"
+
+
 def _missing(kind, err):
     return ScenarioError(
         "--executor", kind, f"the {kind} package (pip install 'auv-mujoco[{kind}]'; importing it failed: {err})"
@@ -114,9 +203,11 @@ def open_executor(spec: ExecutorSpec | str | None, workers: int | None = None):
             from distributed import Client, LocalCluster
         except ImportError as err:
             raise _missing("dask", err) from None
+        address = None if spec.address is None else check_dask_address(spec.address, spec)
+        patience = WORKERLESS_SECONDS.value()
         cluster = None
         try:
-            if spec.address is None:
+            if address is None:
                 cluster = LocalCluster(
                     n_workers=workers,
                     threads_per_worker=1,
@@ -126,18 +217,22 @@ def open_executor(spec: ExecutorSpec | str | None, workers: int | None = None):
                 )
                 client = Client(cluster)
             else:
-                client = Client(spec.address, timeout="5s")
-        except (OSError, TimeoutError) as err:
+                client = Client(address, timeout="5s")
+        except (OSError, TimeoutError, ValueError, TypeError) as err:  # unreachable, or an address dask refuses
             if cluster is not None:
                 cluster.close()
             raise ScenarioError("--executor", str(spec), f"a reachable dask scheduler ({err})") from None
+        watched = WatchedExecutor(client, patience)
         try:
-            with client.get_executor() as executor:
-                yield executor
+            yield watched
         finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            watched.shutdown(wait=False)
+            for closing in (client, cluster):  # bounded: a dead scheduler must not hold the exit
+                if closing is not None:
+                    try:
+                        closing.close(timeout=5)
+                    except Exception:  # already gone: nothing left to close
+                        pass
     else:
         try:
             import ray  # noqa: F401

@@ -617,10 +617,44 @@ def check_log_memory(scenario: Scenario, source) -> None:
         )
 
 
+STUDY_LOG_COPIES = 2
+"""A study's logs are held twice at the end: the chunks' arrays and the gathered (runs, samples, width) one."""
+
+
+def study_log_bytes(scenario: Scenario, runs: int, log_every: int | None) -> int:
+    """Bytes a study of ``runs`` runs keeps of its logs (every ``log_every``-th sample; None: no logs)."""
+    if not log_every:
+        return 0
+    cls = registry.load("controllers", scenario.controller.name)
+    width = column_layout(getattr(cls, "DIAGNOSTICS", ())).width
+    return STUDY_LOG_COPIES * runs * (scenario.simulation.n_steps // int(log_every) + 1) * width * 8
+
+
+def check_study_log_memory(need: int, log_every, source=None) -> None:
+    """Refuse up front a study whose logs (``need`` bytes, :func:`study_log_bytes`) cannot fit in memory,
+    as :func:`check_log_memory` does for one run (``montecarlo --runs 3000 --log-every 1`` took 8 GB in
+    30 s before this)."""
+    have = _physical_memory()
+    if have is not None and need > LOG_MEMORY_SHARE * have:
+        raise ScenarioError(
+            "--log-every",
+            log_every,
+            f"a study whose logs fit in memory: they need {need / 2**30:.1f} GiB, more than "
+            f"{LOG_MEMORY_SHARE:.0%} of this machine's {have / 2**30:.1f} GiB (log every more samples, "
+            "or fewer --runs)",
+            source,
+        )
+
+
+NESTING = "nested less deeply (arrays and tables nested hundreds deep exhaust the parser's recursion)"
+
+
 def parse_value(text: str):
     """A --set value parsed as TOML; a bare word is taken as a string."""
     try:
         return tomllib.loads(f"v = {text}")["v"]
+    except RecursionError:  # tomllib parses nested arrays and tables by recursion
+        raise ScenarioError("--set", text[:80] + ("..." if len(text) > 80 else ""), NESTING) from None
     except tomllib.TOMLDecodeError:
         if text and all(c.isalnum() or c in "-_./" for c in text):
             return text
@@ -702,6 +736,8 @@ def read_toml(source, depth: int = 0, chain: tuple = ()) -> tuple[dict, str]:
             raise ScenarioError("--scenario", text_source, f"a readable UTF-8 TOML file ({err})") from None
     try:
         raw = tomllib.loads(text)
+    except RecursionError:  # tomllib parses nested arrays and tables by recursion
+        raise ScenarioError("<toml>", label, f"TOML {NESTING}") from None
     except tomllib.TOMLDecodeError as err:
         message = str(err)
         if "end of document" in message:  # tomllib names no line there (an unclosed [ or "); we do

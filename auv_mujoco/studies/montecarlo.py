@@ -34,20 +34,21 @@ import csv
 import json
 import math
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import BrokenExecutor, CancelledError, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..base.atomic import folder
-from ..base.errors import ScenarioError
+from ..base.errors import ScenarioError, WorkLost
 from ..base.intervals import DEFAULT_LEVEL, median_interval, wilson_interval
 from ..base.params import from_table, param
 from ..engine.batch import RunSet, simulate_batch
 from ..engine.metrics import json_float
 from ..engine.results import column_layout
 from ..engine.simulation import make_controller, simulate
-from ..schema.scenario import build_scenario, parse_value
+from ..schema.scenario import build_scenario, check_study_log_memory, parse_value, study_log_bytes
+from .resume import Store
 
 DEFAULT_CHUNK = 500
 """Runs per batch: large enough that numpy's per-call overhead is amortised."""
@@ -187,7 +188,7 @@ def _chunk_runs(task) -> int:
     return len(task["runs"]["seed"])
 
 
-def execute(tasks, executor=None, workers: int | None = None, progress=None, work=None, size=None) -> list:
+def execute(tasks, executor=None, workers: int | None = None, progress=None, work=None, size=None, resume=None) -> list:
     """Run the chunks; return their results in task order.
 
     ``executor``: any ``concurrent.futures.Executor`` (not shut down here).
@@ -197,39 +198,75 @@ def execute(tasks, executor=None, workers: int | None = None, progress=None, wor
     ``work(task, progress)`` runs one chunk (default :func:`run_chunk`; a
     module-level function, so that a process pool can ship it) and
     ``size(task)`` counts its runs (default: its ``runs.seed``).
+    ``resume``: a folder where each finished chunk is kept (``resume.Store``) and found again by a rerun;
+    a lost worker or scheduler, or an interrupt, raises :class:`~auv_mujoco.studies.resume.WorkLost`
+    saying how many chunks are kept there.
     """
     work = work or run_chunk
     size = size or _chunk_runs
+    store = resume if isinstance(resume, Store) else Store(resume)
     total = sum(size(t) for t in tasks)
-    results = [None] * len(tasks)
-    done = 0
+    results: list = [store.load(task) for task in tasks]  # the chunks a stopped run of the same study finished
+    done = sum(size(t) for t, r in zip(tasks, results) if r is not None)
+    todo = [i for i, r in enumerate(results) if r is None]
     if progress is not None:
-        progress(0, total)
+        progress(done, total)
+
+    def lost(why: str):
+        finished = sum(r is not None for r in results)
+        return WorkLost(why, finished, len(tasks), store.folder if finished else None)
+
     if executor is None:
-        workers = workers or min(os.cpu_count() or 1, max(1, len(tasks)))
-        if workers == 1 or len(tasks) == 1:
-            for i, task in enumerate(tasks):
-                runs = size(task)
-                inner = None
-                if progress is not None:
+        workers = workers or min(os.cpu_count() or 1, max(1, len(todo)))
+        if workers == 1 or len(todo) <= 1:
+            try:
+                for i in todo:
+                    task = tasks[i]
+                    runs = size(task)
+                    inner = None
+                    if progress is not None:
 
-                    def inner(k, n, _base=done, _size=runs):
-                        progress(_base + (_size * k) // n, total)
+                        def inner(k, n, _base=done, _size=runs):
+                            progress(_base + (_size * k) // n, total)
 
-                results[i] = work(task, inner)
-                done += runs
-                if progress is not None:
-                    progress(done, total)
+                    results[i] = store.keep(task, work(task, inner))
+                    done += runs
+                    if progress is not None:
+                        progress(done, total)
+            except KeyboardInterrupt:
+                if store.folder is not None and any(r is not None for r in results):
+                    raise lost("interrupted") from None
+                raise
+            store.clear()
             return results
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            return execute(tasks, pool, progress=progress, work=work, size=size)
-    futures = {executor.submit(work, task): i for i, task in enumerate(tasks)}
-    for future in as_completed(futures):
-        i = futures[future]
-        results[i] = future.result()
-        done += size(tasks[i])
-        if progress is not None:
-            progress(done, total)
+            return execute(tasks, pool, progress=progress, work=work, size=size, resume=store)
+    futures = {executor.submit(work, tasks[i]): i for i in todo}
+    try:
+        for future in as_completed(futures):
+            i = futures[future]
+            results[i] = store.keep(tasks[i], future.result())
+            done += size(tasks[i])
+            if progress is not None:
+                progress(done, total)
+    except (BrokenExecutor, CancelledError, WorkLost) as err:  # a worker, or the scheduler, is gone
+        for future in futures:
+            future.cancel()
+        why = err.why if isinstance(err, WorkLost) else f"a worker was lost ({type(err).__name__}: {err})"
+        raise lost(why) from None
+    except KeyboardInterrupt:
+        for future in futures:
+            future.cancel()
+        if store.folder is not None and any(r is not None for r in results):
+            raise lost("interrupted") from None
+        raise
+    except Exception as err:
+        if type(err).__name__ == "KilledWorker":  # dask's: the task's workers died (its module is optional)
+            for future in futures:
+                future.cancel()
+            raise lost(f"the workers running a chunk died ({err})") from None
+        raise
+    store.clear()
     return results
 
 
@@ -285,17 +322,19 @@ def run_montecarlo(
     log_every: int | None = None,
     progress=None,
     engine: str = "compiled",
+    resume=None,
 ) -> Study:
     """N random runs of ``scenario`` (draws per the module docstring); ``engine``
-    as for ``simulation.simulate``."""
+    as for ``simulation.simulate``; ``resume``: a folder that keeps the finished chunks (:func:`execute`)."""
     if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
         raise ScenarioError("--runs", n_runs, "an integer >= 1")
     chunk_size = int(chunk_size or DEFAULT_CHUNK)
     if chunk_size < 1:
         raise ScenarioError("--chunk", chunk_size, "an integer >= 1")
+    check_study_log_memory(study_log_bytes(scenario, n_runs, log_every), log_every)
     runs = draw_runs(scenario, n_runs, ranges, seed)
     tasks = make_tasks(scenario, runs, chunk_size, log_every, engine=engine)
-    results = execute(tasks, executor, workers, progress)
+    results = execute(tasks, executor, workers, progress, resume=resume)
     return gather(scenario, runs, results, chunk_size)
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..base.atomic import replacing
 from ..base.errors import ScenarioError, SimulationFailure
+from ..base.limits import OPENLOOP_STEPS
 from ..components.uncertainty import UncertaintyStream
 
 REMUS_COLUMNS = ("t", "delta_r", "delta_s", "n")
@@ -95,8 +96,8 @@ def read_inputs(path, scenario) -> Inputs:
                 float(t[i + 1]),
                 f"later than the previous row ({t[i]}) by a whole number of simulation.dt = {dt}",
             )
-    if steps.sum() > 10**8:
-        raise ScenarioError(label, str(path), "at most 1e8 sampling periods in all")
+    # the Python loop's work, refused before it starts (a last time of 1e5 s would be 1e8 periods, hours)
+    OPENLOOP_STEPS.check(int(steps.sum()), label, str(path), f"sampling periods of simulation.dt = {dt} s in all")
     return Inputs(t=t, u=data[:, 1:], steps=np.append(steps, 0).astype(np.int64))
 
 

@@ -23,6 +23,7 @@ batches poorly: prefer several runs per point, or few points.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,8 +31,9 @@ import numpy as np
 from ..base.atomic import folder
 from ..base.errors import ScenarioError
 from ..base.intervals import DEFAULT_LEVEL
+from ..base.limits import GRID_POINTS
 from ..engine.batch import RunSet
-from ..schema.scenario import parse_value
+from ..schema.scenario import check_study_log_memory, parse_value, study_log_bytes
 from . import montecarlo as mc
 
 
@@ -62,6 +64,8 @@ def points(axes) -> list[dict]:
     """The Cartesian product of the axes, as {key: value} dicts (first axis slowest)."""
     if len({a.key for a in axes}) != len(axes):
         raise ScenarioError("--grid", [a.key for a in axes], "each key at most once")
+    size = math.prod(len(a.values) for a in axes)  # counted before the product is built
+    GRID_POINTS.check(size, "--grid", " x ".join(f"{a.key} ({len(a.values)})" for a in axes), "grid points")
     return [dict(zip((a.key for a in axes), combo)) for combo in itertools.product(*(a.values for a in axes))]
 
 
@@ -94,11 +98,14 @@ def run_sweep(
     log_every=None,
     progress=None,
     engine: str = "compiled",
+    resume=None,
 ) -> SweepResult:
     if isinstance(runs_per_point, bool) or not isinstance(runs_per_point, int) or runs_per_point < 1:
         raise ScenarioError("--runs", runs_per_point, "an integer >= 1 (runs per grid point)")
     grid = points(axes)
     scenarios = point_scenarios(base, axes)
+    need = sum(study_log_bytes(scen, runs_per_point, log_every) for scen in scenarios)
+    check_study_log_memory(need, log_every)
     chunk_size = int(chunk_size or mc.DEFAULT_CHUNK)
     tasks, run_sets, owners = [], [], []
     for p, scen in enumerate(scenarios):
@@ -110,7 +117,7 @@ def run_sweep(
         new = mc.make_tasks(scen, runs, chunk_size, log_every, first_id=len(tasks), tag=p, engine=engine)
         tasks.extend(new)
         owners.extend([p] * len(new))
-    results = mc.execute(tasks, executor, workers, progress)
+    results = mc.execute(tasks, executor, workers, progress, resume=resume)
     studies, table = [], []
     for p, scen in enumerate(scenarios):
         mine = [r for r, o in zip(results, owners) if o == p]

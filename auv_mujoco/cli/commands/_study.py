@@ -10,10 +10,12 @@ from ...base.errors import ScenarioError
 from ._common import add_engine_argument
 
 MAX_RUNS = 10**6
+RESUME = ".resume"  # studies.resume.FOLDER (the cli imports no numpy before it must)
 # what montecarlo, sweep, pt-study and reach write into their folder (an existing one may hold only these)
 STUDY_FILES = (
     "runs.csv", "summary.json", "summary.md", "logs.npz", "pt_study.json", "pt_study.md", "pt_study.png",
     "reach.csv", "reach.json", "reach.md", "reach.png",
+    ".resume",  # the finished chunks of a stopped study (studies/resume.py), removed when the outputs are saved
 )  # fmt: skip
 
 
@@ -85,10 +87,12 @@ def check_study_args(args):
         check_output_folder(args.out, known=STUDY_FILES)
 
 
-def batch_options(args, executor, progress) -> dict:
+def batch_options(args, executor, progress, out=None) -> dict:
     """The keyword arguments that ``add_study_arguments``'s options give
-    ``montecarlo.run_montecarlo`` and ``sweep.run_sweep``."""
+    ``montecarlo.run_montecarlo`` and ``sweep.run_sweep``; ``out``: the output folder, whose ``.resume/``
+    keeps the finished chunks until the outputs are saved (``studies/resume.py``)."""
     return dict(
+        resume=None if out is None else Path(out) / RESUME,
         executor=executor,
         workers=args.workers,
         chunk_size=args.chunk,

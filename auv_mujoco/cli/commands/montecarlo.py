@@ -33,7 +33,7 @@ def main(args) -> int:
             args.runs,
             ranges,
             args.seed,
-            **batch_options(args, executor, progress),
+            **batch_options(args, executor, progress, out),
         )
     table = mc.rows(study.runs, study.summaries)
     stats = mc.statistics(table)

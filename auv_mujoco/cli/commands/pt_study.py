@@ -223,7 +223,7 @@ def main(args) -> int:
             args.runs,
             ranges,
             args.seed,
-            **batch_options(args, executor, progress),
+            **batch_options(args, executor, progress, out),
         )
     rows = settling_table(result.table, tcs)
     draws = result.studies[0].runs  # every T_c runs the same draws

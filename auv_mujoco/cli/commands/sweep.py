@@ -51,7 +51,7 @@ def main(args) -> int:
             args.runs,
             ranges,
             args.seed,
-            **batch_options(args, executor, progress),
+            **batch_options(args, executor, progress, out),
         )
     stats = sweep.statistics(result)
     stats["study"] = {

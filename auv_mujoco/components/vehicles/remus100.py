@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...base.errors import ScenarioError
+from ...base.limits import CROSSFLOW_STRIPS
 from ...base.params import param
 from ...core.jit import compiled
 
@@ -260,6 +261,8 @@ def build_model(p: Remus100Params, actuators) -> Remus100Model:
 
 
 def check_params(p: Remus100Params, prefix="remus100"):
+    # work per right-hand side grows with the strips: a named limit (auv_mujoco.base.limits), not a param range
+    CROSSFLOW_STRIPS.check(p.crossflow_strips, f"{prefix}.crossflow_strips", p.crossflow_strips, "strips")
     if not p.length > p.diameter:
         raise ScenarioError(
             f"{prefix}.diameter", p.diameter, f"less than remus100.length = {p.length} (prolate spheroid)"
