@@ -179,6 +179,24 @@ def check_dask_address(text: str, spec) -> str:
     return f"{scheme}://{rest}"
 
 
+@contextlib.contextmanager
+def _workers_ignore_interrupts():
+    """Start worker processes with SIGINT ignored (they inherit it, and Python and asyncio then install no
+    handler of their own): Ctrl-C reaches the whole process group, and the command, not each worker,
+    stops the study; without this every worker printed its own KeyboardInterrupt traceback."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _missing(kind, err):
     return ScenarioError(
         "--executor", kind, f"the {kind} package (pip install 'auv-mujoco[{kind}]'; importing it failed: {err})"
@@ -208,13 +226,14 @@ def open_executor(spec: ExecutorSpec | str | None, workers: int | None = None):
         cluster = None
         try:
             if address is None:
-                cluster = LocalCluster(
-                    n_workers=workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=logging.ERROR,
-                )
+                with _workers_ignore_interrupts():
+                    cluster = LocalCluster(
+                        n_workers=workers,
+                        threads_per_worker=1,
+                        processes=True,
+                        dashboard_address=None,
+                        silence_logs=logging.ERROR,
+                    )
                 client = Client(cluster)
             else:
                 client = Client(address, timeout="5s")
