@@ -143,7 +143,8 @@ def tolerate_cache_faults() -> None:
             return load(self, sig, target_context)
         except Exception as err:  # any way a damaged file can fail to unpickle
             index = getattr(getattr(self, "_cache_file", None), "_index_path", None)
-            _warn("file for " + str(getattr(self, "_name", "a block")) + " is damaged, in", self._cache_path, err)
+            block = getattr(getattr(self, "_py_func", None), "__qualname__", "a block")
+            _warn(f"file for {block} is damaged, in", self._cache_path, err)
             if index:
                 try:
                     os.unlink(index)
