@@ -50,7 +50,7 @@ import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
-from .errors import OutputFolderError, ScenarioError
+from .errors import OutputFolderError, ScenarioError, check_not_interrupted
 
 PARTIAL = ".partial-"
 
@@ -92,6 +92,7 @@ def replacing(path, mode: int = 0o644) -> Iterator[Path]:
     try:
         with _naming_target(tmp_path, target):
             yield tmp_path
+        check_not_interrupted()  # an interrupt that something swallowed still keeps the earlier file
         os.chmod(tmp_path, mode)
         os.replace(tmp_path, target)
     finally:
@@ -176,6 +177,7 @@ def folder(
         with _naming_target(tmp, target):
             yield tmp
             (tmp / MANIFEST).write_text(_manifest_doc(kind, command, _files_written(tmp, kind)), encoding="utf-8")
+        check_not_interrupted()  # an interrupt that something swallowed still keeps the earlier folder
         os.chmod(tmp, 0o755)
         if target.is_dir():
             check_output_folder(target, kind, field, legacy)
@@ -223,6 +225,10 @@ def _swap_in(tmp: Path, target: Path) -> Path | None:
 
 # ------------------------------------------------------------------ the output-folder policy
 MANIFEST = "manifest.json"
+# a command's scratch folder inside its output folder (a stopped study's finished chunks, studies/resume.py):
+# named in the manifest before it is made, everything in it is the command's own (its files come and go as
+# chunks finish, a killed writer's partials included), and it goes with the folder when the outputs are saved
+SCRATCH = ".resume"
 MANIFEST_FORMAT = "auv-mujoco output folder"
 MANIFEST_VERSION = 1
 # A folder of the key's kind may also hold the outputs of these kinds, derived from its own data: a run
@@ -316,6 +322,8 @@ def foreign_entries(directory, kind: str, legacy: Legacy = ()) -> list[str]:
         for e in entries:
             r = rel + e.name
             if r == MANIFEST:  # a killed writer's .NAME.partial-* is refused too: its name could be anyone's
+                continue
+            if r == SCRATCH and e.is_dir(follow_symlinks=False) and owned(r + "/"):
                 continue
             if e.is_dir(follow_symlinks=False):
                 own = _manifest(Path(e.path))

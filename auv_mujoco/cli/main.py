@@ -10,7 +10,8 @@ anything is simulated or written); 3 a run stopped at a failure (its results are
 OpenGL backend (render, view); 5 an operating-system error while working (an OSError from any command,
 after simulating too: the disk filled; the file being written is left as it was); 130 interrupted
 (SIGINT, and SIGTERM, handled the same way: temporary files are removed).  No other code leaves: a
-plugin's ``sys.exit(7)`` is reported as the plugin's error, exit 1.
+plugin's ``sys.exit(7)`` is reported as the plugin's error, exit 1.  A study whose worker or
+scheduler was lost stops with exit 3 and keeps its finished chunks: the same command finishes it.
 """
 
 from __future__ import annotations
@@ -31,7 +32,9 @@ from ..base.errors import (
     EXIT_OK,
     EXIT_OS_ERROR,
     EXIT_RUN_FAILED,
+    INTERRUPTED,
     ScenarioError,
+    WorkLost,
 )
 
 EXIT_CODES = (EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_RUN_FAILED, EXIT_NO_GL, EXIT_OS_ERROR, EXIT_INTERRUPTED)
@@ -71,6 +74,39 @@ def build_parser():
     return parser
 
 
+def _tolerant_streams() -> None:
+    """Print what the terminal's encoding cannot show as escapes (``PYTHONIOENCODING=ascii``, a C locale)
+    instead of failing on the first non-ASCII character of a table (UnicodeEncodeError)."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            try:
+                reconfigure(errors="backslashreplace")
+            except (ValueError, OSError):  # a closed or unusual stream: leave it
+                pass
+
+
+def check_environment() -> None:
+    """Environment variables that numba reads as it is imported, checked first: a bad one made the import
+    raise (``NUMBA_NUM_THREADS=0``: ValueError) in whatever command imported it first, with a traceback."""
+    import os
+
+    threads = os.environ.get("NUMBA_NUM_THREADS", "").strip()
+    if threads and not (threads.isdigit() and int(threads) >= 1):
+        raise ScenarioError("NUMBA_NUM_THREADS", threads, "an integer >= 1 (numba's threads), or unset")
+    disabled = os.environ.get("NUMBA_DISABLE_JIT", "").strip()
+    if disabled and disabled not in ("0", "1"):
+        raise ScenarioError("NUMBA_DISABLE_JIT", disabled, "0 or 1 (1: run the compiled blocks as Python), or unset")
+
+
+def _on_interrupt(signum, frame):
+    """Ctrl-C: remembered (``errors.INTERRUPTED``), then raised as Python does.  Remembered because a
+    library may swallow the KeyboardInterrupt (numba compiling the MuJoCo callback did: the run then
+    finished and replaced the earlier results with exit 0); the writers check the flag."""
+    INTERRUPTED.set()
+    raise KeyboardInterrupt
+
+
 _MAIN_PID: list[int] = []  # the process that installed the handler (a forked worker inherits it)
 
 
@@ -84,6 +120,7 @@ def _terminate(signum, frame):
         signal.signal(signum, signal.SIG_DFL)
         os.kill(os.getpid(), signum)
         return
+    INTERRUPTED.set()
     raise KeyboardInterrupt
 
 
@@ -107,6 +144,26 @@ def _sigterm_as_sigint():
 
 
 def main(argv=None) -> int:
+    import signal
+    import threading
+
+    _tolerant_streams()
+    previous = None
+    if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) in (
+        signal.default_int_handler,
+        _on_interrupt,
+    ):
+        INTERRUPTED.clear()
+        previous = signal.signal(signal.SIGINT, _on_interrupt)
+    try:
+        return _main(argv)
+    finally:
+        if previous is not None:  # called in-process (a test, a script): leave Python's handler as it was
+            signal.signal(signal.SIGINT, previous)
+            INTERRUPTED.clear()
+
+
+def _main(argv) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "_main", None):
@@ -118,7 +175,10 @@ def main(argv=None) -> int:
 
 def _run(args) -> int:
     try:
+        check_environment()
         code = int(args._main(args) or 0)
+        if INTERRUPTED.is_set():  # an interrupt swallowed after the last write: still an interrupted command
+            raise KeyboardInterrupt
         if code not in EXIT_CODES:  # a command's own code outside the documented set: a bug of ours
             print(f"auv-track {args.command}: internal error: exit code {code}", file=sys.stderr)
             return EXIT_INTERNAL
@@ -136,6 +196,9 @@ def _run(args) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except WorkLost as err:  # a study's worker or scheduler was lost, or it was interrupted: what finished is kept
+        print(f"auv-track {args.command}: stopped: {err}", file=sys.stderr)
+        return EXIT_INTERRUPTED if err.why == "interrupted" else EXIT_RUN_FAILED
     except BrokenExecutor as err:  # a worker process died: the system killed it (out of memory, say)
         print(
             f"auv-track {args.command}: a worker process died before its runs were done ({err}); the operating "

@@ -10,6 +10,7 @@ from ...base.errors import ScenarioError
 from ._common import add_engine_argument
 
 MAX_RUNS = 10**6
+RESUME = ".resume"  # studies.resume.FOLDER, base.atomic.SCRATCH (the cli imports no numpy before it must)
 # what each command wrote into its folder before folders had a manifest: a folder without one that holds
 # only these names is that command's earlier output (base.atomic.check_output_folder's ``legacy``)
 LEGACY_FILES = {
@@ -88,10 +89,14 @@ def check_study_args(args):
         check_output_folder(args.out, args.command, legacy=LEGACY_FILES.get(args.command, ()))
 
 
-def batch_options(args, executor, progress) -> dict:
+def batch_options(args, executor, progress, out=None) -> dict:
     """The keyword arguments that ``add_study_arguments``'s options give
-    ``montecarlo.run_montecarlo`` and ``sweep.run_sweep``."""
+    ``montecarlo.run_montecarlo`` and ``sweep.run_sweep``; ``out``: the output folder, whose ``.resume/``
+    keeps the finished chunks until the outputs are saved (``studies/resume.py``)."""
+    from ...studies.resume import Store
+
     return dict(
+        resume=None if out is None else Store(Path(out) / RESUME, kind=args.command),
         executor=executor,
         workers=args.workers,
         chunk_size=args.chunk,
