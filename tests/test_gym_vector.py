@@ -1,6 +1,6 @@
 """The vector environment: N sub-environments that are the single environment
-(bit for bit: the same compiled blocks), Monte-Carlo starts, next-step
-autoreset, and per-run failures."""
+(bit for bit: the same compiled blocks and the reward summed in one order), Monte-Carlo starts,
+next-step autoreset, and per-run failures."""
 
 from __future__ import annotations
 
@@ -50,7 +50,7 @@ def test_sub_environments_are_single_environments(scenario):
         for j, env in enumerate(singles):
             o, r, te, tr, _ = env.step(actions[j])
             np.testing.assert_array_equal(obs[j], o)
-            assert reward[j] == pytest.approx(r, rel=1e-12, abs=1e-15)  # summed in another order
+            assert reward[j] == r  # summed in the same order: bit for bit
             assert (terminated[j], truncated[j]) == (te, tr)
     assert truncated.all()
 

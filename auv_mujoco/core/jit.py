@@ -149,3 +149,11 @@ class Entry:
 
     def __call__(self, *args):
         return self.call(*args)
+
+    def __getstate__(self):
+        # the looked-up overload is a compiled closure, which does not pickle: a copy looks it up again
+        return {"fn": self.fn}
+
+    def __setstate__(self, state):
+        self.fn = state["fn"]
+        self.call = self._first

@@ -20,11 +20,12 @@ from ..core.reference import ReferenceSample
 
 
 @compiled
-def advance_envs(pp, states, ks, taus, deltas, phases, codes):
-    """Advance sub-environment r from sample ks[r] to ks[r] + 1, in place
-    (``plants.ode.advance_many`` with a sample index per run)."""
+def advance_envs(pp, states, ks, taus, deltas, phases, codes, active):
+    """Advance sub-environment r from sample ks[r] to ks[r] + 1, in place, where ``active[r]``
+    (``plants.ode.advance_many`` with a sample index per run); the others keep their state and code."""
     for r in range(states.shape[0]):
-        advance_row(pp, states, r, 0.0, ks[r], taus, deltas, phases, codes)
+        if active[r]:
+            advance_row(pp, states, r, 0.0, ks[r], taus, deltas, phases, codes)
 
 
 @compiled

@@ -1,6 +1,8 @@
 """What a Gymnasium agent sees and is paid: observation, reward and termination.
 
-One step is one sampling period dt.  At sample k (t = k dt) of an episode:
+One step is ``frame_skip`` sampling periods dt (1 by default), the action held
+over them; a step's reward is the sum of its periods' rewards.  At sample k
+(t = k dt) of an episode:
 
 observation (17 floats, ``OBSERVATION_NAMES``)
     * ``delta`` (3): the LOS errors the paper's controller regulates,
@@ -101,6 +103,18 @@ class RewardParams:
 
     def check(self, prefix):
         pass
+
+
+def effort_reward(rp: RewardParams, dt, a0, a1, a2, n_tx):
+    """-dt w_u |a|^2 - w_tx n_tx of one sample: floats (the single env) or arrays over the sub-environments
+    (the vector env), computed in the same order, so that the two agree bit for bit."""
+    return -dt * rp.effort * ((a0 * a0 + a1 * a1) + a2 * a2) - rp.transmission * n_tx
+
+
+def tracking_cost(rp: RewardParams, dt, distance, d0, d1, d2):
+    """dt (w_d |p - p_h| + sum_i w_e,i |delta_i|) of one sample (floats or arrays, one order: see ``effort_reward``)."""
+    w = rp.error
+    return dt * (rp.distance * distance + ((w[0] * abs(d0) + w[1] * abs(d1)) + w[2] * abs(d2)))
 
 
 def reward_params(table) -> RewardParams:

@@ -1,4 +1,4 @@
-"""Gymnasium environments: the paper's tracking task, one sampling period a step.
+"""Gymnasium environments: the paper's tracking task, ``frame_skip`` sampling periods a step.
 
 ``auv_mujoco/Tracking-v0`` drives the analytic plant (Eqs 4-5, RK4),
 ``auv_mujoco/TrackingMuJoCo-v0`` the MuJoCo plant; both read a scenario::
@@ -13,6 +13,9 @@
 * action: the three torques (tau_u, tau_q, tau_r) normalised by
   ``actuators.limits`` to [-1, 1] (values outside are clipped: that is the
   saturation (6)), held over the step (ZOH), as the paper's loop holds them;
+  ``frame_skip=F`` (default 1) holds it for F sampling periods, a step's
+  reward the sum of theirs, ``metadata["render_fps"]`` = 1 / (F dt);
+  ``dtype="float32"`` gives float32 spaces;
 * observation, reward, termination, truncation: ``observation.py``
   (``docs/gymnasium.md`` has the table);
 * ``reset(seed=S)`` starts a study of seed S: episode i after it draws the
@@ -43,9 +46,64 @@ from gymnasium import spaces
 from ..base.errors import ScenarioError, SimulationFailure
 from ..components.uncertainty import UncertaintyStream
 from ..engine.results import Results, column_layout
-from .observation import OBS_SIZE, Observer, reward_params
+from . import DEFAULT_EPISODE_STEPS, IDS
+from .observation import OBS_SIZE, Observer, effort_reward, reward_params, tracking_cost
 
 LAYOUT = column_layout(("delta", "bound"))
+DTYPES = {"float64": np.float64, "float32": np.float32}
+RESET_OPTIONS = "keys 'nominal' (a bool) and 'draw' (a table of --draw ranges, e.g. {'position': 1.0})"
+
+
+def check_frame_skip(frame_skip, n_steps):
+    """The number of sampling periods one step holds the action for: an int in [1, n_steps]."""
+    if isinstance(frame_skip, bool) or not isinstance(frame_skip, (int, np.integer)) or not 1 <= frame_skip <= n_steps:
+        raise ScenarioError(
+            "frame_skip", frame_skip, f"an integer in [1, {n_steps}] (sampling periods per step; 1 = the paper's loop)"
+        )
+    return int(frame_skip)
+
+
+def check_dtype(dtype):
+    """'float64' or 'float32' (a numpy dtype or its name): the spaces' and the observations' dtype."""
+    try:
+        name = np.dtype(dtype).name if not isinstance(dtype, str) else dtype
+    except TypeError:
+        name = None
+    if name not in DTYPES:
+        raise ScenarioError("dtype", dtype, "'float64' (the default) or 'float32' (what most RL libraries use)")
+    return DTYPES[name]
+
+
+def real_array(value, field, shape, allowed):
+    """``value`` as a float64 array of ``shape`` with finite entries, or ScenarioError naming ``field``:
+    complex, boolean, string and object values are refused (numpy would drop an imaginary part silently)."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.dtype.kind not in "iuf" or arr.shape != shape:
+        described = f"shape {arr.shape}, dtype {arr.dtype}" if arr is not None else type(value).__name__
+        raise ScenarioError(field, described, allowed)
+    arr = arr.astype(np.float64)
+    if not np.all(np.isfinite(arr)):
+        raise ScenarioError(field, value, allowed)
+    return arr
+
+
+def check_draw(draw, field):
+    """Draw ranges from None, a DrawRanges, a table {key: value} or a list of 'key=value' strings."""
+    from ..base.params import from_table
+    from ..studies.montecarlo import DrawRanges, parse_draws
+
+    if draw is None or isinstance(draw, DrawRanges):
+        return draw or DrawRanges()
+    if isinstance(draw, dict):
+        return from_table(DrawRanges, draw, field)
+    if isinstance(draw, (list, tuple)) and all(isinstance(x, str) for x in draw):
+        return parse_draws(draw)
+    raise ScenarioError(
+        field, draw, "a table of draw ranges {'position': 1.0, ...} (the keys of --draw) or a list of 'key=value'"
+    )
 
 
 class TorqueAction(np.ndarray):
@@ -93,7 +151,7 @@ def load_env_scenario(scenario=None, overrides=None, plant: str = "ode"):
 class TrackingEnv(gymnasium.Env):
     """The closed loop of Fig. 2 with the agent in place of controller and trigger."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 1000}
     PLANT = "ode"
 
     def __init__(
@@ -106,62 +164,102 @@ class TrackingEnv(gymnasium.Env):
         record: bool = True,
         render_mode: str | None = None,
         render_options=None,
+        frame_skip: int = 1,
+        dtype="float64",
     ):
-        from ..base.params import from_table
         from ..io.render import RenderOptions
-        from ..studies.montecarlo import parse_draws
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ScenarioError(
                 "render_mode", render_mode, "None or one of " + ", ".join(self.metadata["render_modes"])
             )
         self.scenario = load_env_scenario(scenario, overrides, self.PLANT)
+        if not isinstance(randomize, (bool, np.bool_)):
+            raise ScenarioError("randomize", randomize, "True (Monte-Carlo starts) or False (the scenario's own start)")
         self.randomize = bool(randomize)
-        self.ranges = self._ranges(draw, parse_draws, from_table)
+        self.ranges = check_draw(draw, "draw")
         self.reward_params = reward_params(reward)
         self.record = bool(record)
         self.render_mode = render_mode
         self.render_options = RenderOptions.from_dict({"panel": False, **(render_options or {})})
         sim = self.scenario.simulation
         self.dt, self.n_steps = sim.dt, sim.n_steps
+        self.frame_skip = check_frame_skip(frame_skip, self.n_steps)
+        # steps in an episode (the last one holds the action for fewer periods when frame_skip does not divide)
+        self.episode_steps = -(-self.n_steps // self.frame_skip)
+        # one step is frame_skip sampling periods: a video of one frame a step plays in simulated time
+        self.metadata = dict(self.metadata, render_fps=1.0 / (self.dt * self.frame_skip))
+        self.dtype = check_dtype(dtype)
         self.limits = tuple(float(x) for x in self.scenario.actuators.limits)
         self.observer = Observer(self.scenario)
-        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float64)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), self.dtype)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), self.dtype)
         self._study_seed = None
         self._episode = 0
+        self.log = None
         self.plant = None
         self.member = None
         self._k = None
         self._renderer = None
+        self._closed = False
+        self._steps = 0
+        self.episode_index = None
 
-    @staticmethod
-    def _ranges(draw, parse_draws, from_table):
-        from ..studies.montecarlo import DrawRanges
+    def __getstate__(self):
+        """What ``copy.deepcopy`` and ``pickle`` keep: everything but the renderer and viewer (GL contexts,
+        threads: a copy makes its own when it renders) and the plant (compiled code, MuJoCo's data), which
+        the copy rebuilds by replaying the episode's torques (``_replay_plant``): the same state, bit for bit."""
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        if "_viewer" in state:
+            state["_viewer"] = None
+        state["plant"] = None
+        state["_replay"] = self.plant is not None
+        return state
 
-        if draw is None or isinstance(draw, DrawRanges):
-            return draw or DrawRanges()
-        if isinstance(draw, dict):
-            return from_table(DrawRanges, draw, "draw")
-        return parse_draws(draw)
+    def __setstate__(self, state):
+        replay = state.pop("_replay", False)
+        self.__dict__.update(state)
+        if replay:
+            self._replay_plant()
+
+    def _replay_plant(self):
+        from ..engine.simulation import make_plant
+
+        member = self.member
+        self.plant = make_plant(member)
+        self.plant.reset(member.initial.eta, member.initial.nu, 0.0)
+        stream = UncertaintyStream(member.uncertainty.mode, member.uncertainty.delta, member.simulation.seed)
+        for k, tau in enumerate(self._torques):
+            self.plant.advance(tau, stream.draw(k))
 
     # ------------------------------------------------------------------ episode
     def reset(self, *, seed=None, options=None):
-        from ..base.params import from_table
         from ..engine.simulation import make_plant
         from ..studies.montecarlo import draw_runs
 
-        super().reset(seed=seed)
+        if seed is not None and (isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer))):
+            raise ScenarioError("seed", seed, "an integer >= 0 (the study seed) or None")
+        if seed is not None and seed < 0:
+            raise ScenarioError("seed", seed, "an integer >= 0 (the study seed) or None")
+        if options is not None and not isinstance(options, dict):
+            raise ScenarioError("options", options, "None or a dict with " + RESET_OPTIONS)
         options = dict(options or {})
-        unknown = set(options) - {"nominal", "draw"}
+        unknown = [k for k in options if k not in ("nominal", "draw")]
         if unknown:
-            raise ScenarioError("options", sorted(unknown), "keys 'nominal' (bool) and 'draw' (a table of ranges)")
+            raise ScenarioError("options", sorted(map(str, unknown)), RESET_OPTIONS)
+        nominal = options.get("nominal", not self.randomize)
+        if not isinstance(nominal, (bool, np.bool_)):
+            raise ScenarioError(
+                "options.nominal", nominal, "True (the scenario's own start) or False (a Monte-Carlo start)"
+            )
+        ranges = self.ranges if "draw" not in options else check_draw(options["draw"], "options.draw")
+        self._warn_if_cut_short()
+        super().reset(seed=None if seed is None else int(seed))
         if seed is not None:
             self._study_seed, self._episode = int(seed), 0
         elif self._study_seed is None:
             self._study_seed = int(self.np_random.integers(0, 2**31 - 1))
-        ranges = self.ranges if "draw" not in options else self._ranges(options["draw"], None, from_table)
-        nominal = bool(options.get("nominal", not self.randomize))
         if nominal:
             member = self.scenario
         else:
@@ -173,11 +271,16 @@ class TrackingEnv(gymnasium.Env):
             self.plant.close()
         self._close_renderer()
         self.member = member
+        self._closed = False
+        self._steps = 0
+        self._state_failed = False
         self.plant = make_plant(member)
+        self._plant_name = type(self.plant).__name__
         state = self.plant.reset(member.initial.eta, member.initial.nu, 0.0)
         self.uncertainty = UncertaintyStream(member.uncertainty.mode, member.uncertainty.delta, member.simulation.seed)
         self._k = 0
         self._state = state
+        self._torques = []  # the torques of every sample the plant has advanced over (a copy replays them)
         self._previous = None
         self.failure = None
         self.log = np.zeros((self.n_steps + 1, LAYOUT.width)) if self.record else None
@@ -198,8 +301,10 @@ class TrackingEnv(gymnasium.Env):
         ref = self.observer.reference(k)
         eta, nu = state.eta, state.nu
         pos = (eta[0] - ref[0], eta[1] - ref[1], eta[2] - ref[2])
-        obs = np.array(delta + bound + tuple(nu) + pos + (eta[3], math.sin(eta[4]), math.cos(eta[4])), np.float64)
-        return obs, math.sqrt(pos[0] ** 2 + pos[1] ** 2 + pos[2] ** 2), target, delta, bound
+        obs = np.array(delta + bound + tuple(nu) + pos + (eta[3], math.sin(eta[4]), math.cos(eta[4])), self.dtype)
+        # x * x, as the compiled kernel (envs.kernels.observe_envs) computes it: Python's x ** 2 differs from it
+        # in the last bit for about 1 in 1,000 values
+        return obs, math.sqrt(pos[0] * pos[0] + pos[1] * pos[1] + pos[2] * pos[2]), target, delta, bound
 
     def _info(self, k, state, transmissions):
         return {
@@ -238,17 +343,14 @@ class TrackingEnv(gymnasium.Env):
         self._rows = k + 1
 
     def step(self, action):
+        if self._closed:
+            raise gymnasium.error.ResetNeeded("the environment was closed: call reset() to start a new episode")
         if self._k is None:
             raise gymnasium.error.ResetNeeded("call reset() before step()")
         if self._k >= self.n_steps or self.failure is not None:
             raise gymnasium.error.ResetNeeded("the episode has ended: call reset()")
-        try:
-            a = [float(x) for x in np.asarray(action, dtype=np.float64).reshape(-1)]
-        except (TypeError, ValueError):
-            a = None
-        if a is None or len(a) != 3 or not all(math.isfinite(x) for x in a):
-            raise ScenarioError("action", action, "three finite numbers (normalised torques, clipped to [-1, 1])")
-        a = [1.0 if x > 1.0 else (max(x, -1.0)) for x in a]  # the saturation (6)
+        a = real_array(action, "action", (3,), "three finite real numbers (normalised torques, clipped to [-1, 1])")
+        a = [1.0 if x > 1.0 else (max(x, -1.0)) for x in a.tolist()]  # the saturation (6)
         lim = self.limits
         tau = (a[0] * lim[0], a[1] * lim[1], a[2] * lim[2])
         exact = getattr(action, "torque", None)
@@ -262,13 +364,36 @@ class TrackingEnv(gymnasium.Env):
         )
         self._previous = a
         saturated = (float(abs(a[0]) >= 1.0), float(abs(a[1]) >= 1.0), float(abs(a[2]) >= 1.0))
+        n_tx = transmissions = int(sum(fired))
+        self._steps += 1
+        # the action is held for frame_skip sampling periods (fewer at the episode's end); the rewards of the
+        # periods are summed in order (the vector env sums them in the same order)
+        reward, terminated = 0.0, False
+        for _ in range(min(self.frame_skip, self.n_steps - self._k)):
+            r, terminated = self._sample(a, tau, fired, saturated, n_tx)
+            reward = reward + r
+            fired, n_tx = (0.0, 0.0, 0.0), 0  # the action is sent once: the later periods transmit nothing
+            if terminated:
+                break
+        k = self._k
+        if self._state_failed:  # the last finite state, at the sample before the failure
+            info = self._info(k - 1, self._state, transmissions)
+            info["t"] = k * self.dt
+        else:
+            info = self._info(k, self._state, transmissions)
+        truncated = k >= self.n_steps and not terminated
+        if self.render_mode == "human":
+            self._human_frame()
+        return self._obs.copy(), float(reward), terminated, truncated, info
+
+    def _sample(self, a, tau, fired, saturated, n_tx):
+        """One sampling period with the torques ``tau`` held: (reward, terminated)."""
         k = self._k
         delta_unc = self.uncertainty.draw(k)
         self._log_row(k, self._state, tau, fired, saturated, delta_unc)
         rp = self.reward_params
-        n_tx = int(sum(fired))
-        reward = -self.dt * rp.effort * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]) - rp.transmission * n_tx
-        terminated = False
+        reward = effort_reward(rp, self.dt, a[0], a[1], a[2], n_tx)
+        self._state_failed = False
         try:
             state = self.plant.advance(tau, delta_unc)
             obs, distance, target, delta, bound = self._observe(k + 1, state)
@@ -281,16 +406,14 @@ class TrackingEnv(gymnasium.Env):
                 "reason": f"LOS errors (10)-(16): {type(err).__name__}: {err}",
             }
         self._k = k + 1
-        if self.failure is not None:
-            terminated = True
-            obs = self._obs  # the last finite observation
-            reward -= rp.failure
-            info = self._info(k, self._state, n_tx)
-            info["t"] = (k + 1) * self.dt
-            return obs, float(reward), True, False, info
+        if self.failure is not None:  # the observation and the state stay the last finite ones
+            self._state_failed = True
+            return reward - rp.failure, True
         self._state, self._obs = state, obs
+        self._torques.append(tau)
         self._target, self._delta, self._bound = target, delta, bound
-        reward -= self.dt * (rp.distance * distance + sum(rp.error[i] * abs(delta[i]) for i in range(3)))
+        reward = reward - tracking_cost(rp, self.dt, distance, delta[0], delta[1], delta[2])
+        terminated = False
         if rp.terminate_outside_bound:
             outside = [i for i in range(3) if not abs(delta[i]) < bound[i]]
             if outside:
@@ -301,24 +424,40 @@ class TrackingEnv(gymnasium.Env):
                     "reason": "the error reached the bound (transform (24) singular)",
                 }
                 terminated = True
-        truncated = self._k >= self.n_steps and not terminated
-        if truncated or terminated:  # the last sample: logged with the action held
+        if self._k >= self.n_steps or terminated:  # the last sample: logged with the action held
             self._log_row(self._k, state, tau, (0.0, 0.0, 0.0), saturated, delta_unc)
-        if self.render_mode == "human":
-            self._human_frame()
-        return obs, float(reward), terminated, truncated, self._info(self._k, state, n_tx)
+        return reward, terminated
+
+    def _warn_if_cut_short(self):
+        """The registration's TimeLimit cuts an episode longer than the default's without a word: say so."""
+        k = self._k
+        if k is None or self.failure is not None or k >= self.n_steps or self._steps != DEFAULT_EPISODE_STEPS:
+            return
+        spec = getattr(self, "spec", None)
+        if spec is None or spec.id not in IDS:
+            return
+        import warnings
+
+        warnings.warn(
+            f"the episode was cut at step {self._steps} (t = {k * self.dt:g} s of simulation.duration = "
+            f"{self.n_steps * self.dt:g} s) by the registration's max_episode_steps = {DEFAULT_EPISODE_STEPS}: "
+            f"pass max_episode_steps={self.episode_steps} to gymnasium.make for whole episodes",
+            stacklevel=3,
+        )
 
     # ------------------------------------------------------------------ outputs
     def episode_results(self) -> Results:
         """The episode so far (every sample logged when ``record=True``)."""
-        if self.log is None or self.member is None:
-            raise ScenarioError("record", self.record, "record=True and a reset() episode to have results")
+        if self.member is None:
+            raise gymnasium.error.ResetNeeded("episode_results(): no episode yet, call reset() first")
+        if self.log is None:
+            raise ScenarioError("record", self.record, "record=True (the default) to keep the episode's samples")
         return Results(
             log=self.log[: self._rows].copy(),
             layout=LAYOUT,
             scenario=self.member.to_dict(),
             failure=self.failure,
-            plant=type(self.plant).__name__,
+            plant=self._plant_name,
             extra={"source": "gymnasium", "episode": self.episode_index},
         )
 
@@ -342,7 +481,7 @@ class TrackingEnv(gymnasium.Env):
             self.log[self._rows :, LAYOUT.slice("reference")] = ahead[:, 0:3]
             self.log[self._rows :, LAYOUT.slice("target")] = ahead[:, 0:3]
             self.log[self._rows :, 0] = np.arange(self._rows, self.n_steps + 1) * self.dt
-            live = Results(log=self.log, layout=LAYOUT, scenario=self.member.to_dict(), plant=type(self.plant).__name__)
+            live = Results(log=self.log, layout=LAYOUT, scenario=self.member.to_dict(), plant=self._plant_name)
             self._renderer = RunRenderer(live, self.render_options)
             self._drawn = self._rows
         self._renderer.update_samples(self._drawn - 1, self._rows)
@@ -358,10 +497,12 @@ class TrackingEnv(gymnasium.Env):
         pass
 
     def close(self):
+        """Release the plant and the renderer; a later reset() starts a new episode."""
         self._close_renderer()
         if self.plant is not None:
             self.plant.close()
             self.plant = None
+        self._closed = True
 
 
 def has_display() -> bool:
@@ -371,7 +512,8 @@ def has_display() -> bool:
 class TrackingMuJoCoEnv(TrackingEnv):
     """The same task on the MuJoCo plant; ``render_mode="human"`` opens mujoco's viewer."""
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 1000}
+    VIEWER_FPS = 30.0  # how often the human viewer redraws (wall seconds), whatever the step
     PLANT = "mujoco"
 
     def __init__(self, *args, render_mode=None, **kwargs):
@@ -395,7 +537,7 @@ class TrackingMuJoCoEnv(TrackingEnv):
             self._viewer = mujoco_viewer.launch_passive(self.plant.model, self.plant.data)
             self._wall0, self._frame = _time.perf_counter(), 0
         t = self._k * self.dt
-        if t + 1e-12 >= self._frame / self.metadata["render_fps"] and self._viewer.is_running():
+        if t + 1e-12 >= self._frame / self.VIEWER_FPS and self._viewer.is_running():
             self._viewer.sync()
             self._frame += 1
             lag = t - (_time.perf_counter() - self._wall0)
