@@ -8,6 +8,8 @@ import os
 import shutil
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -148,3 +150,79 @@ def test_replay_frames_follow_the_vehicle(tmp_path):
     assert out["moved"] > 0.5  # the run does move: a frozen frame would be a bug, not a still vehicle
     assert out["diff"] > 1.0, out  # mean |difference| of 0-255 channels between the two frames
     assert min(out["vehicle_pixels"]) >= 50, out
+
+
+def _read_xwd(path):
+    """The RGB pixels of an XWD image (what Xvfb -fbdir keeps of its screen, updated as it draws)."""
+    raw = Path(path).read_bytes()
+    header = np.frombuffer(raw[:100], ">u4")
+    header_size, width, height, bytes_per_line, ncolors = (int(header[i]) for i in (0, 4, 5, 12, 19))
+    start = header_size + 12 * ncolors
+    rows = np.frombuffer(raw[start : start + bytes_per_line * height], np.uint8).reshape(height, bytes_per_line)
+    return rows[:, : 4 * width].reshape(height, width, 4)[..., [2, 1, 0]].astype(float)  # 32-bit BGRX
+
+
+def _hull_pixels(frame):
+    """Pixels of the vehicle's yellow hull (material hull_yellow, rgba 0.98 0.78 0.05, under the viewer's
+    lights): nothing else in the scene is that saturated a yellow but the thin trail line."""
+    r, g, b = frame[..., 0], frame[..., 1], frame[..., 2]
+    return int(((r > 150) & (g > 110) & (b < 0.45 * g) & (r - b > 110)).sum())
+
+
+def test_view_run_dir_shows_the_vehicle_moving(run_cli, tmp_path):
+    """issue 30: `auv-track view RUN_DIR` showed a frozen, empty scene.  Under Xvfb (its screen kept as
+    a file, -fbdir), two frames of the viewer's window 3 s apart differ and both show the hull."""
+    binary = shutil.which("Xvfb")
+    if binary is None:
+        pytest.skip("Xvfb is not installed (Debian package xvfb; ./test --setup-only installs it)")
+    assert run_cli("run", "--set", "simulation.duration=6", "--out", "r", "--json", timeout=300).returncode == 0
+    fbdir = tmp_path / "fb"
+    fbdir.mkdir()
+    read, write = os.pipe()
+    xvfb = subprocess.Popen(
+        [binary, "-displayfd", str(write), "-screen", "0", "1024x768x24", "-nolisten", "tcp", "-fbdir", str(fbdir)],
+        pass_fds=(write,),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    os.close(write)
+    with os.fdopen(read) as fh:
+        display = f":{fh.readline().strip()}"
+    env = dict(os.environ, DISPLAY=display, MUJOCO_GL="egl", PYTHONWARNINGS="ignore")
+    env.pop("WAYLAND_DISPLAY", None)
+    # a quarter of real time: the 6 s run plays for 24 s, the vehicle moving all along
+    view = subprocess.Popen(
+        [sys.executable, "-m", "auv_mujoco.cli", "view", "r", "--seconds", "60", "--speed", "0.25"],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    frames = []
+    try:
+        deadline = time.monotonic() + 120
+        shown = None
+        while time.monotonic() < deadline and view.poll() is None and len(frames) < 2:
+            frame = _read_xwd(fbdir / "Xvfb_screen0")
+            if shown is None and frame.std() > 20:  # the window has drawn its first scene
+                shown = time.monotonic()
+            # skip the first 2 s (the window's first frames, before the replay's camera is set), then 3 s apart
+            if shown is not None and time.monotonic() - shown >= 2 + 3 * len(frames):
+                frames.append(frame)
+            time.sleep(0.2)
+    finally:
+        view.terminate()
+        try:
+            _, stderr = view.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            view.kill()
+            _, stderr = view.communicate()
+        xvfb.terminate()
+        xvfb.wait(timeout=20)
+    assert len(frames) == 2, f"the viewer drew no scene within 120 s: {stderr[-2000:]}"
+    assert "replaying r" in stderr and "Traceback" not in stderr, stderr
+    difference = float(np.abs(frames[0] - frames[1]).mean())
+    assert difference > 2.0, difference  # mean |difference| of the 0-255 channels over the screen
+    hull = [_hull_pixels(f) for f in frames]
+    assert min(hull) >= 1000, hull  # the hull covers thousands of pixels at the camera's 4 m; the trail ~100
