@@ -29,7 +29,7 @@ def run_example(name, *args, cwd=None, timeout=300, prelude=""):
 
 def test_every_example_is_tested():
     tested = {"gym_baselines.py", "dask_montecarlo.py", "mujoco_callback.py", "results_to_pandas.py"}
-    tested |= {"reference_shaping.py"}
+    tested |= {"reference_shaping.py", "train_ppo.py"}
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
 
 
@@ -49,6 +49,21 @@ def test_gym_baselines(tmp_path):
     run = simulate(load_scenario(None, ["simulation.duration=2"]))
     counts = "/".join(str(int(x)) for x in run["triggered"][:-1].sum(axis=0))
     assert rows["paper"][6] == counts
+
+
+def test_train_ppo(tmp_path):
+    pytest.importorskip("stable_baselines3", reason="stable-baselines3 is the optional extra 'rl' (not installed)")
+    args = ("--timesteps", "512", "--num-envs", "2", "--duration", "1", "--eval-runs", "2", "--out", "m", "--json")
+    proc = run_example("train_ppo.py", *args, cwd=tmp_path, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    import json
+
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out["steps"] >= 512 and set(out["table"]) == {"PPO", "random", "zero", "paper"}
+    assert (tmp_path / "m" / "ppo.zip").is_file() and (tmp_path / "m" / "vecnormalize.pkl").is_file()
+    # the table's verdict is the one its numbers give
+    t = out["table"]
+    assert out["beats"] == (t["PPO"]["mean"] > t["random"]["mean"] and t["PPO"]["mean"] > t["zero"]["mean"])
 
 
 def test_dask_montecarlo(tmp_path):
