@@ -314,3 +314,23 @@ def test_sb3_ppo_learns_a_few_steps():
     model = PPO("MlpPolicy", venv, n_steps=16, batch_size=16, n_epochs=1, device="cpu", seed=0)
     model.learn(64)
     assert model.num_timesteps >= 64 and len(model.ep_info_buffer) >= 2  # episodes of 10 steps ended
+
+
+def test_a_time_limit_cutting_an_episode_short_is_said(monkeypatch):
+    """The registration's TimeLimit (40,000 steps) would end a longer episode early without a word: the env
+    says so at the next reset. Stood in for here by a limit of 5 steps taken as the registration's."""
+    import auv_mujoco.envs.tracking as tracking
+
+    env = gym.make("auv_mujoco/Tracking-v0", overrides=SHORT, max_episode_steps=5)
+    env.reset(seed=0)
+    for _ in range(5):
+        truncated = env.step(np.zeros(3))[3]
+    assert truncated  # by TimeLimit, at 5 of the episode's 50 steps
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env.reset()  # a limit the caller chose (not the registration's): nothing to say
+    monkeypatch.setattr(tracking, "DEFAULT_EPISODE_STEPS", 5)
+    for _ in range(5):
+        env.step(np.zeros(3))
+    with pytest.warns(UserWarning, match="max_episode_steps=50"):
+        env.reset()
