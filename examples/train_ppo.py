@@ -40,8 +40,8 @@ import auv_mujoco  # noqa: F401  (registers the environments)
 from auv_mujoco.envs.policies import PaperPolicy
 
 FRAME_SKIP = 50  # 50 ms control period: 800 steps per 40 s episode
-PPO_PARAMS = {  # SB3's defaults but for a batch of 8 x 256 steps and a smaller initial action spread
-    "n_steps": 256,
+PPO_PARAMS = {  # SB3's defaults but for a rollout of 32 envs x 64 steps and a smaller initial action spread
+    "n_steps": 64,
     "batch_size": 256,
     "gamma": 0.99,
     "gae_lambda": 0.95,
@@ -128,7 +128,9 @@ def main(argv=None):
     )
     ap.add_argument("--timesteps", type=int, default=2_000_000, help="PPO's budget in env steps")
     ap.add_argument("--minutes", type=float, default=10.0, help="stop training after this much wall time")
-    ap.add_argument("--num-envs", type=int, default=8)
+    # 32: the vector env's step has a fixed cost of Python around its compiled loops; at 32 sub-environments it
+    # gives ~3x the env-steps per CPU second of 8 (7,500 against 2,400 at frame_skip 50, measured under load)
+    ap.add_argument("--num-envs", type=int, default=32)
     ap.add_argument("--frame-skip", type=int, default=FRAME_SKIP)
     ap.add_argument("--seed", type=int, default=0, help="training studies: seeds SEED ... SEED + num_envs - 1")
     ap.add_argument("--eval-seed", type=int, default=10_000, help="the held-out study of the evaluation starts")
