@@ -66,7 +66,7 @@ _AUTORESET = getattr(gymnasium.vector, "AutoresetMode", None)
 AUTORESET_MODES = ("NextStep", "SameStep", "Disabled")
 
 
-def autoreset_mode(value):
+def autoreset_value(value):
     """The mode's value ('NextStep', 'SameStep' or 'Disabled') from the enum or its value."""
     name = getattr(value, "value", value)
     if not isinstance(name, str) or name not in AUTORESET_MODES:
@@ -121,7 +121,7 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         self.frame_skip = check_frame_skip(frame_skip, self.n_steps)
         self.dtype = check_dtype(dtype)
         mode = autoreset_mode if autoreset_mode is not None else "NextStep"
-        self.autoreset_mode = autoreset_mode_value = globals()["autoreset_mode"](mode)
+        self.autoreset_mode = autoreset_mode_value = autoreset_value(mode)
         if _AUTORESET is None and autoreset_mode_value != "NextStep":
             raise ScenarioError("autoreset_mode", mode, "'NextStep' with gymnasium < 1.1 (no AutoresetMode)")
         self.metadata = dict(
