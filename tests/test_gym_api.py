@@ -334,3 +334,11 @@ def test_a_time_limit_cutting_an_episode_short_is_said(monkeypatch):
         env.step(np.zeros(3))
     with pytest.warns(UserWarning, match="max_episode_steps=50"):
         env.reset()
+
+
+def test_paper_policy_needs_the_papers_sampling_period():
+    from auv_mujoco.envs.policies import PaperPolicy, PDPolicy
+
+    with pytest.raises(ScenarioError, match="frame_skip"):
+        PaperPolicy(gym.make("auv_mujoco/Tracking-v0", overrides=SHORT, frame_skip=5))
+    assert PDPolicy(gym.make("auv_mujoco/Tracking-v0", overrides=SHORT, frame_skip=5)).dt == pytest.approx(0.005)

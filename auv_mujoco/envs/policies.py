@@ -22,10 +22,15 @@ class PaperPolicy:
     """The scenario's controller and trigger as a policy (normalised held, saturated torques)."""
 
     def __init__(self, scenario):
+        from ..base.errors import ScenarioError
         from ..engine.simulation import make_controller, make_trigger
 
-        self.scenario = getattr(scenario, "unwrapped", scenario)
-        self.scenario = getattr(self.scenario, "scenario", self.scenario)
+        base = getattr(scenario, "unwrapped", scenario)
+        # the controller's filters and trigger advance one sampling period a call: a step of several would be
+        # another, slower loop than the paper's, silently
+        if getattr(base, "frame_skip", 1) != 1:
+            raise ScenarioError("frame_skip", base.frame_skip, "1 for PaperPolicy (the paper's loop samples every dt)")
+        self.scenario = getattr(base, "scenario", base)
         self.controller = make_controller(self.scenario)
         self.trigger = make_trigger(self.scenario)
         self.limits = tuple(float(x) for x in self.scenario.actuators.limits)
@@ -71,7 +76,8 @@ class PDPolicy:
     """a = clip(s (K_p e + K_d e')) per channel on the observation's LOS errors.
 
     e = delta (the range error for surge, the LOS pitch and yaw angles for
-    tau_q and tau_r); e' is its backward difference over one step.  The
+    tau_q and tau_r); e' is its backward difference over one step (frame_skip
+    sampling periods).  The
     signs s = -sign(L) make each channel a damped second-order loop near the
     desired attitude, where the input gains of (13)-(16) are L_u = +-1 (the
     LOS convention; +1 for the along-track error), L_q = 1, L_r = -1.  Gains are per unit of normalised
@@ -83,7 +89,7 @@ class PDPolicy:
         base = env.unwrapped
         self.kp = np.asarray(kp, float)
         self.kd = np.asarray(kd, float)
-        self.dt = float(base.dt)
+        self.dt = float(base.dt) * getattr(base, "frame_skip", 1)  # the time between two observations
         # surge: along-track guidance regulates s with input gain +1 (heading along the path);
         # the pursuit's rho_e has L_u = +-1 by the LOS convention
         surge = -1.0 if base.observer.along_track else -base.observer.sign
