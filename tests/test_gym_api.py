@@ -342,3 +342,19 @@ def test_paper_policy_needs_the_papers_sampling_period():
     with pytest.raises(ScenarioError, match="frame_skip"):
         PaperPolicy(gym.make("auv_mujoco/Tracking-v0", overrides=SHORT, frame_skip=5))
     assert PDPolicy(gym.make("auv_mujoco/Tracking-v0", overrides=SHORT, frame_skip=5)).dt == pytest.approx(0.005)
+
+
+def test_sb3_make_vec_env_with_the_registered_id():
+    # issue 30: SB3's PPO through make_vec_env crashed at its first log line (the env's info["episode"])
+    pytest.importorskip("stable_baselines3", reason="stable-baselines3 is the optional extra 'rl' (not installed)")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+
+    venv = make_vec_env(
+        "auv_mujoco/Tracking-v0",
+        n_envs=2,
+        env_kwargs={"overrides": {"simulation.duration": 0.5}, "frame_skip": 50, "dtype": "float32"},
+    )
+    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=16, n_epochs=1, device="cpu", seed=0, verbose=1)
+    model.learn(48)
+    assert len(model.ep_info_buffer) >= 2 and all(info["l"] == 10 for info in model.ep_info_buffer)

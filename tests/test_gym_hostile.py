@@ -209,3 +209,17 @@ def test_copies_go_on_exactly_as_the_original(env_id, how):
         vec.reset(seed=1)
         vtwin = copy.deepcopy(vec) if how == "deepcopy" else pickle.loads(pickle.dumps(vec))
         np.testing.assert_array_equal(vec.step(np.full((2, 3), 0.3))[0], vtwin.step(np.full((2, 3), 0.3))[0])
+
+
+@HYPOTHESIS
+@given(options=st.none() | anything | st.dictionaries(st.sampled_from(["reset_mask", "nominal", "x"]), anything))
+def test_vector_reset_options_of_any_shape(vec, options):
+    vec.reset(seed=0)
+    try:
+        vec.reset(options=options)
+    except ScenarioError as err:
+        assert err.field in ("options", "options.reset_mask"), err
+        if isinstance(options, dict) and set(options) - {"reset_mask"}:
+            assert err.field == "options" and "reset_mask" in err.allowed
+    else:
+        assert not options  # None or {}: a numpy bool mask is not among what the strategy draws
