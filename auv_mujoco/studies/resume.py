@@ -110,11 +110,13 @@ class Store:
 
     def _write(self, task, arrays: dict, text: str) -> None:
         arrays_path, rest_path = self._paths(task)
+        folder = self.folder
+        assert folder is not None
         try:
-            if not self.folder.parent.exists():
+            if not folder.parent.exists():
                 self._created_parent = True
-            record(self.folder.parent, [self.folder.name + "/"], self.kind)
-            self.folder.mkdir(parents=True, exist_ok=True)
+            record(folder.parent, [folder.name + "/"], self.kind)
+            folder.mkdir(parents=True, exist_ok=True)
             for path, write in (
                 (arrays_path, lambda f: np.savez(f, **arrays)),
                 (rest_path, lambda f: f.write(text.encode())),
