@@ -12,7 +12,10 @@ directory (with a timeout) and is classified:
   unloadable or mixed result;
 * ``ok``: none of these.
 
-Usage: ``python benchmarks/probe_cli.py [--jobs 2] [--timeout 40] [--only SUBSTR] [--json FILE]``.
+Usage: ``python benchmarks/probe_cli.py [--jobs 2] [--timeout 40] [--only SUBSTR] [--group G] [--json FILE]``;
+``--group plugins|resources|robust``: issue 31's classes 3 and 6 alone (hostile plugins; work over a limit,
+the environment, TOML, dask addresses) and its probes of the numba cache, dask (killed worker, killed
+scheduler, Ctrl-C) and interrupts while the MuJoCo callback compiles.
 Prints one line per case that is not ``ok`` and the counts per class.
 """
 
@@ -143,16 +146,7 @@ def cases():
     c = []
 
     def add(klass, args, expect, setup=None, out=("out",), timeout=None):
-        c.append(
-            {
-                "klass": klass,
-                "args": list(args),
-                "expect": set(expect),
-                "setup": setup,
-                "out": list(out),
-                "timeout": timeout,
-            }
-        )
+        c.append(case(klass, args, expect, setup, out, timeout))
 
     run = ["run", "--no-progress", "--out", "out"]
     # values that are legal input: any clean exit (0 completed, 2 refused, 3 failed and saved) is right
@@ -731,6 +725,223 @@ def cases():
     return c
 
 
+# ---------------------------------------------------------------- issue 31, classes 3, 5, 6
+def case(klass, args, expect, setup=None, out=("out",), timeout=None, env=None):
+    """One case as ``cases()`` builds them; ``env``: extra environment variables ({cwd}: the case's folder)."""
+    return {
+        "klass": klass,
+        "args": list(args),
+        "expect": set(expect),
+        "setup": setup,
+        "out": list(out),
+        "timeout": timeout,
+        "env": dict(env or {}),
+    }
+
+
+PLUGIN_BASES = {
+    "controllers": ("auv_mujoco.controllers.versions", "PaperV1Controller", "compute", "controller"),
+    "triggers": ("auv_mujoco.controllers.triggers", "PeriodicTrigger", "update", "trigger"),
+    "plants": ("auv_mujoco.components.plants.ode", "AnalyticPlant", "advance", "plant"),
+}
+PLUGIN_FAULTS = {  # fault -> (module text, class body, entry-point attribute, expected exit)
+    "raises on import": ("raise RuntimeError('broken on import')", "", "Broken", BAD),
+    "sys.exit(7) on import": ("raise SystemExit(7)", "", "Broken", BAD),
+    "no such attribute": ("", "", "Absent", BAD),
+    "not a class": ("", "", "NOT_A_CLASS", BAD),
+    "malformed entry point": ("", "", ":Broken", BAD),
+    "no Params": ("", "    Params = None\n", "Broken", BAD),
+    "wrong __init__": ("", "    def __init__(self):\n        pass\n", "Broken", BAD),
+    "answers None": ("", "ANSWER None", "Broken", BAD),
+    "answers strings": ("", "ANSWER STRINGS", "Broken", BAD),
+    "answers NaN": ("", "ANSWER NAN", "Broken", BAD),
+    "raises mid-run": ("", "LATE raise ZeroDivisionError('mid-run')", "Broken", FAIL),
+    "sys.exit(7) mid-run": ("", "LATE raise SystemExit(7)", "Broken", FAIL),
+}
+ANSWERS = {
+    "controllers": {
+        "None": "None",
+        "STRINGS": "type(out)(('a', 'b', 'c'), out.velocity_error, out.diagnostics, out.target)",
+        "NAN": "type(out)((float('nan'),) * 3, out.velocity_error, out.diagnostics, out.target)",
+    },
+    "triggers": {
+        "None": "None",
+        "STRINGS": "(('a',) * 3, out[1], out[2])",
+        "NAN": "((float('nan'),) * 3, out[1], out[2])",
+    },
+    "plants": {
+        "None": "None",
+        "STRINGS": "type(out)(out.t, ('a',) * 5, out.nu)",
+        "NAN": "type(out)(out.t, (float('nan'),) * 5, out.nu)",
+    },
+}
+
+
+def plugin_source(kind, fault) -> str:
+    module, base, method, _ = PLUGIN_BASES[kind]
+    top, body, _, _ = PLUGIN_FAULTS[fault]
+    sig = {"compute": "t, eta, nu, reference, saturated", "update": "k, t, output", "advance": "tau, delta"}[method]
+    now = "self.state.t" if kind == "plants" else "t"
+    call = f"    def {method}(self, {sig}):\n        out = super().{method}({sig})\n"
+    if body.startswith("ANSWER"):
+        body = call + f"        return {ANSWERS[kind][body.split()[1]]}\n"
+    elif body.startswith("LATE"):
+        body = call + f"        if {now} >= 0.02 - 1e-9:\n            {body[5:]}\n        return out\n"
+    return (
+        f"from {module} import {base} as Base\nNOT_A_CLASS = 42\n{top}\n\n\nclass Broken(Base):\n{body or '    pass'}\n"
+    )
+
+
+def install_plugin(kind, fault, name="hostile"):
+    """A setup that installs one hostile plugin as ``name`` into ./site (a dist-info and its module)."""
+
+    def setup(cwd: Path):
+        site = cwd / "site"
+        module = f"hostile_{kind}"
+        info = site / f"{module}-1.0.dist-info"
+        info.mkdir(parents=True, exist_ok=True)
+        (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {module}\nVersion: 1.0\n")
+        group = "auv_mujoco." + kind
+        attr = PLUGIN_FAULTS[fault][2]
+        target = f"{module}:{attr}" if not attr.startswith(":") else f"{module}:{attr}"
+        (info / "entry_points.txt").write_text(f"[{group}]\n{name} = {target}\n")
+        (site / f"{module}.py").write_text(plugin_source(kind, fault))
+
+    return setup
+
+
+def plugin_cases():
+    """Class 3: each hostile plugin of each kind, used (exit 2 before simulating, or 3 mid-run), and not used."""
+    c = []
+    short = sets("simulation.duration=0.03", 'trigger.name="periodic"')
+    site = {"PYTHONPATH": "{cwd}/site"}
+    for kind, (_, _, _, section) in PLUGIN_BASES.items():
+        for fault, (_, _, _, expect) in PLUGIN_FAULTS.items():
+            if kind == "plants" and fault == "no Params":
+                continue
+            args = ["run", "--no-progress", "--out", "out", *short, "--set", f'{section}.name="hostile"']
+            c.append(case(f"plugin {section} {fault}", args, expect, install_plugin(kind, fault), env=site))
+        # a broken plugin never takes down what does not use it
+        broken = install_plugin(kind, "raises on import")
+        c.append(case(f"params with a broken {section}", ["params"], OK, broken, out=(), env=site))
+        c.append(
+            case(
+                f"run beside a broken {section}", ["run", "--no-progress", "--out", "out", *short], OK, broken, env=site
+            )
+        )
+    return c
+
+
+def _inputs_csv(t_last):
+    return file_setup("in.csv", f"t,tau_u,tau_q,tau_r\n0,1,0,0\n{t_last:g},0,0,0\n")
+
+
+def resource_cases():
+    """Class 6: work over a named limit, logs over memory, and the other tracebacks (environment, TOML)."""
+    c = []
+    grid = "[" + ",".join(str(i + 1) for i in range(1000)) + "]"
+    seeds = "[" + ",".join(str(i) for i in range(1000)) + "]"
+    c.append(case("openloop 1e5 s CSV", ["openloop", "--inputs", "in.csv", "--out", "out"], BAD, _inputs_csv(1e5)))
+    c.append(
+        case(
+            "remus100 crossflow_strips 1e9",
+            ["run", "--no-progress", "--scenario", "remus100", "--out", "out"]
+            + sets("remus100.crossflow_strips=1000000000"),
+            BAD,
+        )
+    )
+    c.append(
+        case(
+            "sweep 1e6 grid",
+            [
+                "sweep",
+                "--no-progress",
+                "--out",
+                "out",
+                "--grid",
+                f"controller.Tc={grid}",
+                "--grid",
+                f"simulation.seed={seeds}",
+            ],
+            BAD,
+            timeout=60,
+        )
+    )
+    c.append(
+        case(
+            "montecarlo 3000 runs log every 1",
+            ["montecarlo", "--no-progress", "--runs", "3000", "--log-every", "1", "--out", "out"],
+            BAD,
+        )
+    )
+    c.append(
+        case(
+            "sweep logs over memory",
+            [
+                "sweep",
+                "--no-progress",
+                "--out",
+                "out",
+                "--runs",
+                "1500",
+                "--log-every",
+                "1",
+                "--grid",
+                "controller.Tc=[2,5]",
+            ],
+            BAD,
+        )
+    )
+    deep = "[" * 3000 + "]" * 3000
+    c.append(
+        case(
+            "deeply nested TOML file",
+            ["run", "--no-progress", "--scenario", "deep.toml", "--out", "out"],
+            BAD,
+            file_setup("deep.toml", f"[controller]\nname = {deep}\n"),
+        )
+    )
+    c.append(
+        case("deeply nested --set", ["run", "--no-progress", "--out", "out", "--set", f"controller.Tc={deep}"], BAD)
+    )
+    c.append(
+        case(
+            "MUJOCO_GL=bogus --plant mujoco",
+            ["run", "--no-progress", "--plant", "mujoco", "--out", "out", *Q],
+            BAD,
+            env={"MUJOCO_GL": "bogus"},
+        )
+    )
+    c.append(
+        case("NUMBA_NUM_THREADS=0", ["run", "--no-progress", "--out", "out", *Q], BAD, env={"NUMBA_NUM_THREADS": "0"})
+    )
+    c.append(
+        case(
+            "NUMBA_DISABLE_JIT=yes", ["run", "--no-progress", "--out", "out", *Q], BAD, env={"NUMBA_DISABLE_JIT": "yes"}
+        )
+    )
+    c.append(case("PYTHONIOENCODING=ascii params", ["params"], OK, out=(), env={"PYTHONIOENCODING": "ascii"}))
+    c.append(
+        case(
+            "limit variable 0",
+            ["openloop", "--inputs", "in.csv", "--out", "out"],
+            BAD,
+            _inputs_csv(1.0),
+            env={"AUV_MUJOCO_OPENLOOP_STEPS": "0"},
+        )
+    )
+    for address in ("127.0.0.1", "not a url", "inproc://", "tls://", "tls://10.0.0.1:8786", "tcp://:8786"):
+        c.append(
+            case(
+                f"dask address {address!r}",
+                ["montecarlo", "--no-progress", "--runs", "2", "--executor", f"dask={address}", "--out", "out", *Q],
+                BAD,
+                timeout=60,
+            )
+        )
+    return c
+
+
 def _env():
     return dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"), PYTHONWARNINGS="ignore")
 
@@ -766,8 +977,9 @@ def run_case(case, timeout):
         before = snapshot(cwd)
         t0 = time.perf_counter()
         cmd = [sys.executable, "-m", "auv_mujoco.cli", *case["args"]]
+        env = dict(_env(), **{k: v.replace("{cwd}", str(cwd)) for k, v in case.get("env", {}).items()})
         proc = subprocess.Popen(
-            cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(), start_new_session=True
+            cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True
         )
         try:
             stdout, stderr = proc.communicate(timeout=case["timeout"] or timeout)
@@ -942,6 +1154,167 @@ def lost_cases():
     ]
 
 
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def _dask_cluster(cwd, workers=1, address=None):
+    """A dask scheduler (None if ``address`` names a running one) and ``workers`` worker processes (no
+    nanny: a killed worker stays dead); (address, scheduler, workers)."""
+    bin_dir = Path(sys.executable).parent
+    quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=cwd, env=_env(), start_new_session=True)
+    scheduler = None
+    if address is None:
+        port = _free_port()
+        address = f"tcp://127.0.0.1:{port}"
+        scheduler = subprocess.Popen(
+            [str(bin_dir / "dask"), "scheduler", "--port", str(port), "--no-dashboard"], **quiet
+        )
+        time.sleep(4.0)
+    procs = [
+        subprocess.Popen(
+            [str(bin_dir / "dask"), "worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard"], **quiet
+        )
+        for _ in range(workers)
+    ]
+    time.sleep(6.0)
+    return address, scheduler, procs
+
+
+def _stop(*procs):
+    for p in procs:
+        if p is None:
+            continue
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+        p.wait()
+
+
+def robust_cases():
+    """(name, function(cwd) -> problem or None) for the cache, the dask executor and interrupts."""
+    study = ["montecarlo", "--no-progress", "--runs", "8", "--chunk", "1", "--out", "mc"] + sets(
+        "simulation.duration=3"
+    )
+    base = [sys.executable, "-m", "auv_mujoco.cli"]
+
+    def damaged_cache(cwd):
+        from auv_mujoco.core import jit
+
+        if jit.CACHE is None:
+            return None
+        copy = cwd / "cache" / Path(jit.CACHE).name
+        shutil.copytree(jit.CACHE, copy)
+        files = sorted(copy.rglob("kernel.run_chunk-*.nbc"), key=lambda p: p.stat().st_size)
+        if not files:
+            return None
+        victim = files[-1]  # the compiled closed loop's 5-DOF stage, which every paper run loads
+        victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 2])
+        env = dict(_env(), NUMBA_CACHE_DIR=str(cwd / "cache"), PYTHONWARNINGS="default")
+        p = subprocess.run(
+            base + ["run", "--no-progress", "--out", "r", *Q],
+            cwd=cwd,
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=900,
+        )
+        if "Traceback" in p.stderr or p.returncode != 0:
+            return f"rc={p.returncode}: {p.stderr.strip().splitlines()[-1:]}"
+        if "compiling anew" not in p.stderr:
+            return f"no warning for the damaged {victim.name}"
+        ok, why = _load_ok(cwd / "r")
+        return None if ok else f"results after the damaged cache: {why}"
+
+    def sabotaged(cwd, args, sabotage, patience, what, env=None, allowed=(0, 3)):
+        """Start ``args``, wait until it works, ``sabotage()``, and give it ``patience`` s to stop:
+        (problem or None, exit code)."""
+        p = subprocess.Popen(
+            base + args, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env or _env()
+        )
+        time.sleep(25.0)
+        sabotage(p)
+        t0 = time.perf_counter()
+        try:
+            _, err = p.communicate(timeout=patience)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.communicate()
+            return f"hang: still running {patience:g} s after {what}", None
+        if "Traceback" in err or p.returncode not in allowed:
+            last = err.strip().splitlines()[-1:]
+            return f"rc={p.returncode} {time.perf_counter() - t0:.0f} s after {what}: {last}", p.returncode
+        return None, p.returncode
+
+    def killed_only_worker(cwd):
+        address, scheduler, workers = _dask_cluster(cwd)
+        try:
+            env = dict(_env(), AUV_MUJOCO_WORKERLESS_SECONDS="10")
+            args = study + ["--executor", f"dask={address}"]
+            problem, rc = sabotaged(cwd, args, lambda p: _stop(*workers), 90, "its only worker was killed", env)
+            if problem or rc != 3:
+                return problem
+            kept = len(list((cwd / "mc" / ".resume").glob("chunk-*.json")))
+            _, _, workers = _dask_cluster(cwd, address=address)
+            again = subprocess.run(base + args, cwd=cwd, capture_output=True, text=True, env=env, timeout=300)
+            if again.returncode != 0:
+                return f"rerun after the lost worker: rc={again.returncode} {again.stderr.strip().splitlines()[-1:]}"
+            if (cwd / "mc" / ".resume").exists():
+                return "the rerun completed but left .resume/"
+            return None if kept else "no finished chunk was kept"
+        finally:
+            _stop(scheduler, *workers)
+
+    def killed_scheduler(cwd):
+        address, scheduler, workers = _dask_cluster(cwd, workers=2)
+        try:
+            args = study + ["--executor", f"dask={address}"]
+            return sabotaged(cwd, args, lambda p: _stop(scheduler), 120, "the scheduler was killed")[0]
+        finally:
+            _stop(scheduler, *workers)
+
+    def interrupt_dask(cwd):
+        args = study + ["--executor", "dask", "--workers", "2"]
+        return sabotaged(cwd, args, lambda p: p.send_signal(signal.SIGINT), 30, "Ctrl-C", allowed=(0, 130))[0]
+
+    def interrupt_mujoco_compile(cwd):
+        run = base + ["run", "--no-progress", "--plant", "mujoco", "--out", "r", *Q]
+        subprocess.run(run, cwd=cwd, capture_output=True, env=_env(), timeout=300)
+        if not (cwd / "r" / "results.npz").exists():
+            return None
+        good = (cwd / "r" / "results.npz").read_bytes()
+        problems = []
+        for delay in (1.0, 2.0, 3.0, 4.0, 5.0, 6.0):
+            p = subprocess.Popen(run, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=_env())
+            time.sleep(delay)
+            interrupted = p.poll() is None
+            p.send_signal(signal.SIGINT)
+            sent = time.perf_counter()
+            _, err = p.communicate(timeout=120)
+            late = time.perf_counter() - sent  # an interrupt that was honoured stops the run at once
+            replaced = (cwd / "r" / "results.npz").read_bytes() != good
+            if interrupted and p.returncode == 0 and late > 2.0:
+                problems.append(f"SIGINT at {delay:g} s ignored: exit 0 {late:.1f} s later")
+            if p.returncode == 130 and replaced:
+                problems.append(f"SIGINT at {delay:g} s: exit 130, but the earlier results were replaced")
+            if replaced:
+                good = (cwd / "r" / "results.npz").read_bytes()  # the run finished first: the new baseline
+            if "Traceback" in err:
+                problems.append(f"SIGINT at {delay:g} s: traceback")
+        return "; ".join(problems) or None
+
+    return [
+        ("damaged numba cache", damaged_cache),
+        ("dask: the only worker killed", killed_only_worker),
+        ("dask: the scheduler killed", killed_scheduler),
+        ("dask: Ctrl-C with 2 workers", interrupt_dask),
+        ("SIGINT while the MuJoCo callback compiles", interrupt_mujoco_compile),
+    ]
+
+
 def run_lost(name, fn):
     cwd = Path(tempfile.mkdtemp(prefix="probe-lost-"))
     try:
@@ -954,7 +1327,7 @@ def run_lost(name, fn):
         "case": name,
         "args": [],
         "rc": None,
-        "class": "lost" if problem else "ok",
+        "class": ("hang" if problem.startswith("hang") else "lost") if problem else "ok",
         "wall": 0,
         "outside": [],
         "stderr_tail": problem or "",
@@ -962,18 +1335,37 @@ def run_lost(name, fn):
 
 
 def main(argv=None):
+    # a process started in the background by a non-interactive shell (`python probe_cli.py &`) has SIGINT
+    # ignored, and its children inherit that: the interrupt probes would then measure nothing.  A handler
+    # here makes every child start with SIGINT at its default (exec resets handled signals, not ignored ones).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--timeout", type=float, default=40.0)
     ap.add_argument("--only", default=None)
+    ap.add_argument(
+        "--group",
+        choices=("all", "plugins", "resources", "robust"),
+        default="all",
+        help="issue 31's classes alone: plugins (3), resources (6), robust (the cache, dask and interrupt probes)",
+    )
     ap.add_argument("--no-lost", action="store_true")
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
-    todo = [c for c in cases() if a.only is None or a.only in c["klass"]]
+    groups = {
+        "all": cases() + plugin_cases() + resource_cases(),
+        "plugins": plugin_cases(),
+        "resources": resource_cases(),
+        "robust": [],
+    }
+    todo = [c for c in groups[a.group] if a.only is None or a.only in c["klass"]]
     with ThreadPoolExecutor(a.jobs) as ex:
         results = list(ex.map(lambda c: run_case(c, a.timeout), todo))
-    if not a.no_lost and a.only is None:
-        results += [run_lost(n, f) for n, f in lost_cases()]
+    if not a.no_lost:
+        probes = ([] if a.only is not None or a.group != "all" else lost_cases()) + (
+            robust_cases() if a.group in ("all", "robust") else []
+        )
+        results += [run_lost(n, f) for n, f in probes if a.only is None or a.only in n]
     counts: dict[str, int] = {}
     for r in results:
         counts[r["class"]] = counts.get(r["class"], 0) + 1

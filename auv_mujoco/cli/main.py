@@ -119,10 +119,8 @@ def _main(argv) -> int:
         return EXIT_BAD_INPUT
     try:
         check_environment()
-        code = int(args._main(args) or 0)
-        if INTERRUPTED.is_set():  # an interrupt swallowed after the last write: still an interrupted command
-            raise KeyboardInterrupt
-        return code
+        # an interrupt after the last write finds the work done: exit 0 (exit 130 promises the earlier results)
+        return int(args._main(args) or 0)
     except ScenarioError as err:
         print(f"auv-track {args.command}: bad input: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
