@@ -176,6 +176,7 @@ def _main(argv) -> int:
 def _run(args) -> int:
     try:
         check_environment()
+<<<<<<< HEAD
         code = int(args._main(args) or 0)
         if INTERRUPTED.is_set():  # an interrupt swallowed after the last write: still an interrupted command
             raise KeyboardInterrupt
@@ -190,6 +191,10 @@ def _run(args) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERNAL
+=======
+        # an interrupt after the last write finds the work done: exit 0 (exit 130 promises the earlier results)
+        return int(args._main(args) or 0)
+>>>>>>> robust
     except ScenarioError as err:
         print(f"auv-track {args.command}: bad input: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
