@@ -176,10 +176,8 @@ def _main(argv) -> int:
 def _run(args) -> int:
     try:
         check_environment()
-<<<<<<< HEAD
+        # an interrupt after the last write finds the work done: exit 0 (exit 130 promises the earlier results)
         code = int(args._main(args) or 0)
-        if INTERRUPTED.is_set():  # an interrupt swallowed after the last write: still an interrupted command
-            raise KeyboardInterrupt
         if code not in EXIT_CODES:  # a command's own code outside the documented set: a bug of ours
             print(f"auv-track {args.command}: internal error: exit code {code}", file=sys.stderr)
             return EXIT_INTERNAL
@@ -191,10 +189,6 @@ def _run(args) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERNAL
-=======
-        # an interrupt after the last write finds the work done: exit 0 (exit 130 promises the earlier results)
-        return int(args._main(args) or 0)
->>>>>>> robust
     except ScenarioError as err:
         print(f"auv-track {args.command}: bad input: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
