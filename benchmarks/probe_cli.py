@@ -1287,7 +1287,9 @@ def robust_cases():
             return None
         good = (cwd / "r" / "results.npz").read_bytes()
         problems = []
-        for delay in (1.0, 2.0, 3.0, 4.0, 5.0, 6.0):
+        # from 2 s: earlier, the interpreter is still importing the package (gymnasium's registration in
+        # auv_mujoco/__init__.py), where Python's own KeyboardInterrupt traceback is all there is (issue 31, open)
+        for delay in (2.0, 3.0, 4.0, 5.0, 6.0, 8.0):
             p = subprocess.Popen(run, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=_env())
             time.sleep(delay)
             interrupted = p.poll() is None
