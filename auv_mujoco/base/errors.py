@@ -80,7 +80,7 @@ class WorkLost(RuntimeError):
             if folder is not None and done
             else f"{done} of {total} chunks had finished"
         )
-        super().__init__(f"{why}; {kept}")
+        super().__init__(f"{why}; {kept}" if total else why)
 
     def __reduce__(self):
         return (type(self), (self.why, self.done, self.total, self.folder))

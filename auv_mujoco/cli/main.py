@@ -18,7 +18,7 @@ import argparse
 import importlib
 import pkgutil
 import sys
-from concurrent.futures import BrokenExecutor
+from concurrent.futures import BrokenExecutor, CancelledError
 
 from .. import __version__
 from ..base.errors import EXIT_BAD_INPUT, EXIT_OS_ERROR, EXIT_RUN_FAILED, INTERRUPTED, ScenarioError, WorkLost
@@ -130,6 +130,12 @@ def _main(argv) -> int:
     except WorkLost as err:  # a study's worker or scheduler was lost, or it was interrupted: what finished is kept
         print(f"auv-track {args.command}: stopped: {err}", file=sys.stderr)
         return 130 if err.why == "interrupted" else EXIT_RUN_FAILED
+    except CancelledError as err:  # a study without resume (reproduce) whose dask scheduler went: its tasks
+        print(
+            f"auv-track {args.command}: stopped: the executor cancelled its tasks ({err or 'scheduler lost'})",
+            file=sys.stderr,
+        )
+        return EXIT_RUN_FAILED
     except BrokenExecutor as err:  # a worker process died: the system killed it (out of memory, say)
         print(
             f"auv-track {args.command}: a worker process died before its runs were done ({err}); the operating "
