@@ -226,8 +226,9 @@ def _swap_in(tmp: Path, target: Path) -> Path | None:
 # ------------------------------------------------------------------ the output-folder policy
 MANIFEST = "manifest.json"
 # a command's scratch folder inside its output folder (a stopped study's finished chunks, studies/resume.py):
-# named in the manifest before it is made, everything in it is the command's own (its files come and go as
-# chunks finish, a killed writer's partials included), and it goes with the folder when the outputs are saved
+# made with a manifest of its own naming the command, everything in it is that command's (its files come
+# and go as chunks finish, a killed writer's partials included), and it goes with the folder when the
+# outputs are saved; the output folder's own manifest is not touched until then
 SCRATCH = ".resume"
 MANIFEST_FORMAT = "auv-mujoco output folder"
 MANIFEST_VERSION = 1
@@ -323,8 +324,10 @@ def foreign_entries(directory, kind: str, legacy: Legacy = ()) -> list[str]:
             r = rel + e.name
             if r == MANIFEST:  # a killed writer's .NAME.partial-* is refused too: its name could be anyone's
                 continue
-            if r == SCRATCH and e.is_dir(follow_symlinks=False) and owned(r + "/"):
-                continue
+            if r == SCRATCH and e.is_dir(follow_symlinks=False):
+                own = _manifest(Path(e.path))
+                if isinstance(own, dict) and own["kind"] in allowed:
+                    continue
             if e.is_dir(follow_symlinks=False):
                 own = _manifest(Path(e.path))
                 if own is not None:  # a folder of its own (a study's run): checked by its own manifest

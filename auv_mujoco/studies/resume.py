@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..base.atomic import MANIFEST, SCRATCH, record
+from ..base.atomic import SCRATCH, record
 from ..base.errors import WorkLost  # noqa: F401  (raised by montecarlo.execute with this folder)
 
 FOLDER = SCRATCH  # the output folder's scratch folder (base.atomic: named in its manifest, all the command's)
@@ -54,8 +54,9 @@ def task_key(task) -> str:
 
 class Store:
     """The finished chunks of one study in ``folder`` (None: nothing kept); ``kind``: the command whose
-    output folder holds it (named in that folder's manifest before anything is written, so that the next
-    check of the folder finds it the command's own)."""
+    output folder holds it (the folder's own manifest names it, so that the next check of the output
+    folder finds it the command's own; the output folder's manifest, and its earlier results, are left
+    as they were until the outputs are saved)."""
 
     def __init__(self, folder, kind: str = "montecarlo"):
         self.folder = None if folder is None else Path(folder)
@@ -115,8 +116,7 @@ class Store:
         try:
             if not folder.parent.exists():
                 self._created_parent = True
-            record(folder.parent, [folder.name + "/"], self.kind)
-            folder.mkdir(parents=True, exist_ok=True)
+            record(folder, [], self.kind)  # the folder with a manifest of its own: this command's scratch
             for path, write in (
                 (arrays_path, lambda f: np.savez(f, **arrays)),
                 (rest_path, lambda f: f.write(text.encode())),
@@ -137,8 +137,6 @@ class Store:
         shutil.rmtree(self.folder, ignore_errors=True)
         if self._created_parent:
             with contextlib.suppress(OSError):
-                if {p.name for p in self.folder.parent.iterdir()} == {MANIFEST}:
-                    (self.folder.parent / MANIFEST).unlink()  # the manifest record() wrote for it
                 self.folder.parent.rmdir()  # only if empty
 
     def count(self) -> int:
