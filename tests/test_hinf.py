@@ -208,7 +208,7 @@ def test_quick_command_writes_its_outputs_and_only_them(run_cli, tmp_path):
         "hinf", "--quick", "--duration", "1.5", "--workers", "1", "--no-progress", "--out", str(out), timeout=600
     )
     assert p.returncode == 0, p.stderr
-    assert sorted(x.name for x in out.iterdir()) == ["hinf.csv", "hinf.json", "hinf.md", "hinf.png"]
+    assert sorted(x.name for x in out.iterdir()) == ["hinf.csv", "hinf.json", "hinf.md", "hinf.png", "manifest.json"]
     report = json.loads((out / "hinf.json").read_text())
     runs = report["runs"]
     # every disturbed run has its gains (none of the quick runs fails); the quick step starts at 2 s,

@@ -198,7 +198,12 @@ def test_fresh_install_runs_the_cli_outside_the_source_tree(fresh_env):
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
     assert summary["completed"] and summary["samples"] == 501
-    assert sorted(p.name for p in (work / "out").iterdir()) == ["results.npz", "scenario.toml", "summary.json"]
+    assert sorted(p.name for p in (work / "out").iterdir()) == [
+        "manifest.json",
+        "results.npz",
+        "scenario.toml",
+        "summary.json",
+    ]
     assert sorted(p.name for p in work.iterdir()) == ["out"]  # nothing written beside --out
 
 

@@ -185,7 +185,13 @@ def test_reach_writes_its_table_report_and_figure(tmp_path, capsys):
     argv = ["reach", "--runs", "2", "--workers", "1", "--seed", "3", "--set", "simulation.duration=8"]
     argv += ["--reach", "restarts=2", "--out", str(out), "--no-progress"]
     assert main(argv) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["reach.csv", "reach.json", "reach.md", "reach.png"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "manifest.json",
+        "reach.csv",
+        "reach.json",
+        "reach.md",
+        "reach.png",
+    ]
     report = json.loads((out / "reach.json").read_text())
     assert report["stats"]["runs"] == 2 and report["study"]["reach"]["restarts"] == 2
     header = (out / "reach.csv").read_text().splitlines()[0].split(",")

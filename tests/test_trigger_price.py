@@ -248,7 +248,13 @@ def test_quick_command_writes_its_outputs_and_only_them(run_cli, tmp_path):
         timeout=600,
     )
     assert p.returncode == 0, p.stderr
-    assert sorted(x.name for x in out.iterdir()) == ["triggers.csv", "triggers.json", "triggers.md", "triggers.png"]
+    assert sorted(x.name for x in out.iterdir()) == [
+        "manifest.json",
+        "triggers.csv",
+        "triggers.json",
+        "triggers.md",
+        "triggers.png",
+    ]
     report = json.loads((out / "triggers.json").read_text())
     for study in ("paper", "montecarlo"):
         rows = report["points"][study]
