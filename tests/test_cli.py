@@ -8,6 +8,7 @@ NaN; bad input and failures never print a traceback.  Runs are 0.5 s.
 from __future__ import annotations
 
 import errno
+import io
 import json
 import os
 
@@ -146,7 +147,7 @@ BAD = [
     (["--set", "nosuch.key=1"], "nosuch.key"),
     (["--set", "controller.Tc"], "--set"),
     (["--scenario", "/nonexistent.toml"], "--scenario"),
-    (["--plant", "nosuch"], "invalid choice"),
+    (["--plant", "nosuch"], "argument --plant: invalid choice"),
     (["--frobnicate"], "unrecognized arguments"),
 ]
 
@@ -347,3 +348,49 @@ def test_a_worker_that_dies_exits_5_without_a_traceback_or_outputs(tmp_path, mon
     err = capsys.readouterr().err
     assert "a worker process died" in err and "Traceback" not in err and "bad input:" not in err, err
     assert not out.exists()
+
+
+def test_help_names_no_docs_page():
+    """The wheel ships no docs/ folder: no --help may send a user there."""
+    import argparse
+
+    from auv_mujoco.cli import main as cli
+
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    texts = {"auv-track": parser.format_help()} | {name: p.format_help() for name, p in sub.choices.items()}
+    assert [name for name, text in texts.items() if "docs/" in text] == []
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_is_a_line_per_tenth_off_a_terminal_and_a_bar_on_one():
+    from auv_mujoco.cli.commands._common import ProgressBar
+
+    log = io.StringIO()
+    bar = ProgressBar("montecarlo", stream=log)
+    for k in range(0, 251):
+        bar(k, 250, f"{k} runs")
+    lines = log.getvalue().splitlines()
+    assert len(lines) == 10 and "\r" not in log.getvalue()  # a line per 25 of 250, nothing redrawn
+    for i, line in enumerate(lines, 1):
+        assert line.startswith("montecarlo") and f"{25 * i}/250" in line and "it/s" in line, line
+    assert "100%" in lines[-1] and "250 runs" in lines[-1]
+    for k in range(0, 11):  # a second loop on the same bar starts its lines anew
+        bar(k, 10)
+    assert len(log.getvalue().splitlines()) == 20
+
+    quiet = io.StringIO()
+    off = ProgressBar("x", enabled=False, stream=quiet)
+    for k in range(11):
+        off(k, 10)
+    assert quiet.getvalue() == ""
+
+    term = _Terminal()
+    drawn = ProgressBar("run", stream=term)
+    for k in range(0, 101):
+        drawn(k, 100)
+    assert "\r" in term.getvalue() and "100/100" in term.getvalue() and term.getvalue().endswith("\n")

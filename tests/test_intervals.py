@@ -8,6 +8,7 @@ intervals' coverage by simulation.  The envelope tier reports them.
 
 from __future__ import annotations
 
+import functools
 import math
 from fractions import Fraction
 
@@ -44,6 +45,11 @@ def test_wilson_at_the_ends_and_without_runs():
         wilson_interval(1, 10, level=1.0)
 
 
+@functools.cache
+def _wilson(k, n):  # each interval once for all p (scipy's binomtest computes a p-value too: ~2 ms each)
+    return wilson_interval(k, n)
+
+
 @pytest.mark.parametrize("p", [0.5, 0.9, 0.984, 0.99, 0.995])
 def test_wilson_covers_the_share_about_95_percent_of_the_time(p):
     """The exact coverage sum_k P(k) [p in CI(k)] (binomial weights from log-gamma), and a simulation."""
@@ -52,7 +58,8 @@ def test_wilson_covers_the_share_about_95_percent_of_the_time(p):
         math.lgamma(n + 1) - math.lgamma(k + 1) - math.lgamma(n - k + 1) + k * math.log(p) + (n - k) * math.log1p(-p)
         for k in range(n + 1)
     ]
-    inside = [wilson_interval(k, n)[0] <= p <= wilson_interval(k, n)[1] for k in range(n + 1)]
+    # the counts of weight below e^-60 (1e-26) add nothing to the sums below: their intervals are not computed
+    inside = [w > -60 and _wilson(k, n)[0] <= p <= _wilson(k, n)[1] for k, w in enumerate(log_pmf)]
     exact = sum(math.exp(w) for w, hit in zip(log_pmf, inside) if hit)
     # Wilson's coverage oscillates about the nominal level with k's lattice: within 2 points at n = 1000
     assert abs(exact - 0.95) <= 0.02

@@ -11,7 +11,9 @@ reader needs to tell "missed by noise" from "missed":
   that a two-sided score test at level 1 - ``level`` does not reject,
   |k/n - p| <= z sqrt(p (1 - p) / n).  Unlike the normal ("Wald") interval it
   stays inside [0, 1] and keeps its coverage near 0 and 1, where the
-  acceptance targets (99 %, 0 runs) sit.
+  acceptance targets (99 %, 0 runs) sit.  scipy.stats computes it
+  (``binomtest(k, n).proportion_ci(method="wilson")``; scipy is a runtime
+  dependency for ``auv-track reach``'s search).
 * :func:`median_interval`: the distribution-free interval
   [X_(j), X_(k)] of order statistics for the median: the number of samples
   below the median is Binomial(n, 1/2), so P(X_(j) <= m <= X_(k)) =
@@ -19,8 +21,8 @@ reader needs to tell "missed by noise" from "missed":
   narrowest symmetric pair with at least ``level``.  Unsettled runs (inf)
   are valid samples: they only move the upper end.
 
-Both are closed forms of a few lines; written here rather than adding scipy
-or statsmodels as a runtime dependency for them.
+The median's interval stays written here: scipy has no order-statistic
+interval for a quantile that keeps unsettled runs (inf) as samples.
 """
 
 from __future__ import annotations
@@ -45,14 +47,13 @@ def wilson_interval(successes: int, n: int, level: float = DEFAULT_LEVEL) -> tup
         return 0.0, 1.0
     if not 0 <= successes <= n:
         raise ValueError(f"successes must lie in [0, n = {n}], got {successes!r}")
-    z = _z(level)
-    p = successes / n
-    scale = 1.0 + z * z / n
-    centre = (p + z * z / (2.0 * n)) / scale
-    half = z * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / scale
-    # at k = 0 or n one end is exactly 0 or 1 (centre -/+ half there, up to rounding)
-    low = 0.0 if successes == 0 else max(0.0, centre - half)
-    high = 1.0 if successes == n else min(1.0, centre + half)
+    _z(level)  # validates the level: scipy takes 0 and 1 too
+    from scipy.stats import binomtest  # on use: a Monte-Carlo worker does not import scipy
+
+    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=level, method="wilson")
+    # at k = 0 or n one end is exactly 0 or 1 (scipy's closed form gives it up to rounding)
+    low = 0.0 if successes == 0 else max(0.0, float(ci.low))
+    high = 1.0 if successes == n else min(1.0, float(ci.high))
     return low, high
 
 

@@ -23,12 +23,6 @@ from .. import __version__
 from ..base.errors import EXIT_BAD_INPUT, EXIT_OS_ERROR, ScenarioError
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # argparse's own usage errors are bad input too: exit 2
-        self.print_usage(sys.stderr)
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
-
-
 def commands():
     from . import commands as pkg
 
@@ -44,12 +38,14 @@ def commands():
 
 
 def build_parser():
-    parser = _Parser(
+    # argparse's own usage errors (an unknown option, a bad choice) exit with status 2 and name the option:
+    # EXIT_BAD_INPUT, which tests/test_cli.py checks stays so
+    parser = argparse.ArgumentParser(
         prog="auv-track",
         description="Event-triggered predefined-time H-infinity AUV tracking (analytic and MuJoCo plants).",
     )
     parser.add_argument("--version", action="version", version=f"auv-mujoco {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in commands():
         p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
         module.add_arguments(p)

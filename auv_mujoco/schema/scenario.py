@@ -765,40 +765,15 @@ def load_scenario(source=None, overrides=()) -> Scenario:
 
 
 def dump_toml(data: dict) -> str:
-    """Serialise a scenario dict (tables of scalars and lists) as TOML."""
+    """Serialise a scenario dict (tables of scalars and lists) as TOML, keys in their order.
 
-    def value(v):
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, int):
-            return str(v)
-        if isinstance(v, float):
-            if math.isinf(v):
-                return "inf" if v > 0 else "-inf"
-            if math.isnan(v):
-                return "nan"
-            return repr(v)
-        if isinstance(v, str):
-            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-        if isinstance(v, (list, tuple)):
-            return "[" + ", ".join(value(x) for x in v) + "]"
-        raise TypeError(type(v))
+    tomli-w writes it: the TOML writer made for tomllib's reader, which escapes every string TOML requires
+    (the hand-written writer before it passed a newline or a control character through as invalid TOML) and
+    writes inf and nan.  It puts each array element on a line of its own.
+    """
+    import tomli_w  # on use: results load without it
 
-    lines = []
-
-    def table(name, d):
-        scalars = {k: v for k, v in d.items() if not isinstance(v, dict)}
-        subs = {k: v for k, v in d.items() if isinstance(v, dict)}
-        if scalars or not subs:
-            lines.append(f"[{name}]")
-            lines.extend(f"{k} = {value(v)}" for k, v in scalars.items())
-            lines.append("")
-        for k, v in subs.items():
-            table(f"{name}.{k}", v)
-
-    for name, d in data.items():
-        table(name, d)
-    return "\n".join(lines)
+    return tomli_w.dumps(data)
 
 
 __all__ = ["Scenario", "Component", "load_scenario", "build_scenario", "apply_overrides", "dump_toml", "read_toml"]

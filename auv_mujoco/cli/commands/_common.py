@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import sys
+import time
+from typing import Any
 
 from ...base import registry
 
@@ -59,24 +61,46 @@ def print_json(obj):
 
 
 class ProgressBar:
-    """A one-line progress bar on stderr, drawn only on a terminal."""
+    """Progress on stderr, drawn by tqdm: its rate and ETA.
 
-    def __init__(self, label: str, enabled: bool | None = None, stream=None):
+    On a terminal, one bar redrawn in place; elsewhere (a log file, CI, a pipe) a line per tenth of the
+    work (``lines``), with the same counts, rate and ETA, so that a long study's log shows it moving without
+    filling with carriage returns.  Called as ``progress(done, total, note)``, the callback the engine and
+    the studies take; ``enabled=False`` draws nothing (``--no-progress``, ``--json``).
+    """
+
+    def __init__(self, label: str, enabled: bool = True, stream=None, lines: int = 10):
         self.stream = stream or sys.stderr
-        self.enabled = self.stream.isatty() if enabled is None else enabled
+        self.enabled = enabled
         self.label = label
-        self._last = -1
+        self.lines = lines
+        self.interactive = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._bar: Any = None  # tqdm's bar on a terminal
+        self._start = 0.0
+        self._line = -1  # the last tenth written as a line
 
     def __call__(self, done: int, total: int, note: str = ""):
         if not self.enabled or total <= 0:
             return
-        pct = int(100 * done / total)
-        if pct == self._last and done != total:
+        from tqdm import tqdm  # on use: `auv-track --help` imports no more than the parser
+
+        if self.interactive:
+            bar = self._bar
+            if bar is None or bar.total != total or bar.disable:
+                bar = self._bar = tqdm(total=total, desc=self.label, file=self.stream, dynamic_ncols=True, leave=True)
+            bar.set_postfix_str(note, refresh=False)
+            bar.update(max(0, done - bar.n))
+            if done >= total:
+                bar.close()
             return
-        self._last = pct
-        width = 30
-        fill = int(width * done / total)
-        self.stream.write(f"\r{self.label} [{'#' * fill}{'.' * (width - fill)}] {pct:3d}% {note}")
-        if done >= total:
-            self.stream.write("\n")
-        self.stream.flush()
+        now = time.monotonic()
+        if self._line < 0 or done < self._line * total / self.lines:  # the first call, or a new loop
+            self._start, self._line = now, 0
+        tenth = self.lines if done >= total else int(self.lines * done / total)
+        if tenth > self._line:
+            self._line = tenth
+            meter = tqdm.format_meter(done, total, now - self._start, prefix=self.label, postfix=note or None)
+            self.stream.write(meter + "\n")
+            self.stream.flush()
+            if done >= total:
+                self._line = -1  # the next call starts a new loop

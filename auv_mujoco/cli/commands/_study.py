@@ -25,8 +25,10 @@ def add_study_arguments(p, runs_default: int, runs_help: str, logs: bool = True)
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="range of a random draw (repeatable): position (m), pitch, yaw (rad), velocity, "
-        "phase (s); see docs/montecarlo.md",
+        # self-contained: the installed package ships no docs/ page to point at
+        help="a random draw's range (repeatable): position (m), pitch, yaw (rad) and velocity (m/s, rad/s) are "
+        "half-widths of uniform draws around the scenario's initial state, phase (s) the width of the "
+        "disturbance phase's draw [0, phase); e.g. --draw position=1 --draw yaw=0.2",
     )
     p.add_argument(
         "--seed",

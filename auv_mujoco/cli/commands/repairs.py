@@ -10,7 +10,7 @@ from ...base.errors import ScenarioError
 from ._common import ProgressBar, print_json
 
 NAME = "repairs"
-HELP = "measure each repair of the paper's controller alone and left out (the table in docs/diagnosis.md)"
+HELP = "measure each repair of the paper's controller alone and left out (the ablation table)"
 
 
 def add_arguments(p):
@@ -40,7 +40,7 @@ def add_arguments(p):
         help="also measure the issue-10 mechanisms alone and left out on N Monte-Carlo starts of the "
         "acceptance envelope (acceptance.run_envelope)",
     )
-    p.add_argument("--figures", metavar="DIR", help="also write the diagnosis figures (docs/diagnosis.md) here")
+    p.add_argument("--figures", metavar="DIR", help="also write the diagnosis figures here")
 
 
 def main(args) -> int:
