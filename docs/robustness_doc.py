@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from auv_mujoco.base.tables import markdown_table
 from auv_mujoco.engine.simulation import simulate
 from auv_mujoco.schema.scenario import load_scenario
 
@@ -17,25 +18,33 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def tracking_rows():
-    rows = [
-        "| plant | completed | distance to p_h, mean / max after T_c (m) | mean abs error rho (m) / theta / phi (rad) "
-        "| transmissions saved u / q / r | saturated u / q / r | max abs roll (rad) |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    cells = []
     for plant in ("ode", "mujoco"):
         r = simulate(load_scenario("remus100-tracking", [("plant.name", plant)]))
         s = r.summary()
         d, e, sv, sat = s["distance_to_reference"], s["mean_abs_error"], s["saved"], s["saturated_fraction"]
         roll = float(np.abs(r["roll"][:, 0]).max())
-        rows.append(
-            f"| {plant} | {r.completed} | {d['mean_after_tc']:.3f} / {d['max_after_tc']:.3f} | "
-            f"{e['rho']:.3f} / {e['theta']:.4f} / {e['phi']:.4f} | "
-            + " / ".join(f"{sv[c]:.1%}" for c in "uqr")
-            + " | "
-            + " / ".join(f"{sat[c]:.0%}" for c in "uqr")
-            + f" | {roll:.4f} |"
+        cells.append(
+            [
+                plant,
+                r.completed,
+                f"{d['mean_after_tc']:.3f} / {d['max_after_tc']:.3f}",
+                f"{e['rho']:.3f} / {e['theta']:.4f} / {e['phi']:.4f}",
+                " / ".join(f"{sv[c]:.1%}" for c in "uqr"),
+                " / ".join(f"{sat[c]:.0%}" for c in "uqr"),
+                f"{roll:.4f}",
+            ]
         )
-    return "\n".join(rows)
+    header = [
+        "plant",
+        "completed",
+        "distance to p_h, mean / max after T_c (m)",
+        "mean abs error rho (m) / theta / phi (rad)",
+        "transmissions saved u / q / r",
+        "saturated u / q / r",
+        "max abs roll (rad)",
+    ]
+    return "\n".join(markdown_table(header, cells))
 
 
 def current_diagnosis(name):
@@ -52,30 +61,41 @@ def current_diagnosis(name):
     rows = [
         f"**{name}** ({'completed' if r.completed else 'failed'}):",
         "",
-        "| window (s) | distance to p_h (m) | ground speed u (m/s) | water speed u_r, mean / min (m/s) | "
-        "fin authority (u_r / 1.5)^2 | saturated u / q / r | propeller (rpm) | abs LOS yaw error (rad) |",
-        "|---|---|---|---|---|---|---|---|",
     ]
+    cells = []
     for lo in range(0, int(sc.simulation.duration), 20):
         m = (t >= lo) & (t < lo + 20)
         sat = r["saturated"][m].mean(axis=0)
-        rows.append(
-            f"| {lo}-{lo + 20} | {d[m].mean():.2f} | {nu[m, 0].mean():.2f} | {u_r[m].mean():.2f} / "
-            f"{u_r[m].min():.2f} | {(u_r[m].mean() / 1.5) ** 2:.0%} | "
-            + " / ".join(f"{x:.0%}" for x in sat)
-            + f" | {r['actuator_actual'][m, 2].mean():.0f} | {np.abs(r['los'][m, 2]).mean():.2f} |"
+        cells.append(
+            [
+                f"{lo}-{lo + 20}",
+                f"{d[m].mean():.2f}",
+                f"{nu[m, 0].mean():.2f}",
+                f"{u_r[m].mean():.2f} / {u_r[m].min():.2f}",
+                f"{(u_r[m].mean() / 1.5) ** 2:.0%}",
+                " / ".join(f"{x:.0%}" for x in sat),
+                f"{r['actuator_actual'][m, 2].mean():.0f}",
+                f"{np.abs(r['los'][m, 2]).mean():.2f}",
+            ]
         )
-    return "\n".join(rows)
+    header = [
+        "window (s)",
+        "distance to p_h (m)",
+        "ground speed u (m/s)",
+        "water speed u_r, mean / min (m/s)",
+        "fin authority (u_r / 1.5)^2",
+        "saturated u / q / r",
+        "propeller (rpm)",
+        "abs LOS yaw error (rad)",
+    ]
+    return "\n".join(rows + markdown_table(header, cells))
 
 
 def allocation_comparison():
     """The allocation at the measured (ground) speed against the water-relative one, one run per current."""
     from auv_mujoco.studies.robustness import ACTUATORS, CURRENTS
 
-    rows = [
-        "| current | allocation_speed | completed | distance to p_h, last half: mean / max (m) |",
-        "|---|---|---|---|",
-    ]
+    cells = []
     for name in ("0.3 const", "0.6 GM"):
         for speed in ("measured", "water"):
             sc = load_scenario(
@@ -83,17 +103,14 @@ def allocation_comparison():
             )
             r = simulate(sc)
             d = np.linalg.norm(r["eta"][:, :3] - r["reference"], axis=1)[r.time >= 0.5 * sc.simulation.duration]
-            rows.append(f"| {name} | {speed} | {r.completed} | {d.mean():.2f} / {d.max():.2f} |")
-    return "\n".join(rows)
+            cells.append([name, speed, r.completed, f"{d.mean():.2f} / {d.max():.2f}"])
+    header = ["current", "allocation_speed", "completed", "distance to p_h, last half: mean / max (m)"]
+    return "\n".join(markdown_table(header, cells))
 
 
 def helix_radius_rows():
     """The tracking scenario on helices of other radii at the same 1.5 m/s."""
-    rows = [
-        "| helix radius (m) | yaw rate (rad/s) | completed | distance to p_h, last half: mean / max (m) | "
-        "rudder saturated |",
-        "|---|---|---|---|---|",
-    ]
+    cells = []
     for radius in (30.0, 20.0, 10.0):
         w = 1.5 / radius
         sc = load_scenario(
@@ -106,11 +123,23 @@ def helix_radius_rows():
         )
         r = simulate(sc)
         d = np.linalg.norm(r["eta"][:, :3] - r["reference"], axis=1)[r.time >= 0.5 * sc.simulation.duration]
-        rows.append(
-            f"| {radius:.0f} | {w:.3f} | {r.completed} | {d.mean():.2f} / {d.max():.2f} | "
-            f"{r['saturated'][:, 2].mean():.0%} |"
+        cells.append(
+            [
+                f"{radius:.0f}",
+                f"{w:.3f}",
+                r.completed,
+                f"{d.mean():.2f} / {d.max():.2f}",
+                f"{r['saturated'][:, 2].mean():.0%}",
+            ]
         )
-    return "\n".join(rows)
+    header = [
+        "helix radius (m)",
+        "yaw rate (rad/s)",
+        "completed",
+        "distance to p_h, last half: mean / max (m)",
+        "rudder saturated",
+    ]
+    return "\n".join(markdown_table(header, cells))
 
 
 def main():

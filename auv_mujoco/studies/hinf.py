@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from ..base.errors import ScenarioError, SimulationFailure
+from ..base.tables import markdown_table
 from ..components.plants.ode import OK, AnalyticPlant, axpy, failure_reason, rhs, rk4_combine, state_check
 from ..core.disturbance import paper_disturbance
 from ..core.vehicle import effective_parameters
@@ -595,38 +596,85 @@ def markdown(rows, verdicts, note: str) -> str:
             "",
             "### Largest gain over the disturbed runs, against Υ",
             "",
-            "| trigger | start | runs | failed | Υ | max raw ‖Z‖/‖ω‖ | < Υ | max incremental ‖Z−Z⁰‖/‖ω‖ | < Υ "
-            "| at | max lumped ‖Z‖/‖f‖ | < Υ | max per-channel ‖Z_v‖/‖f_v‖ | < Υ |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
-    )
-    for v in verdicts:
-        lines.append(
-            f"| {v['config']} | {v['start']} | {v['runs']} | {v['failed']} | {v['upsilon']:g} "
-            f"| {_num(v['gain_raw'])} | {_yes(v['gain_raw_below_upsilon'])} "
-            f"| {_num(v['gain_incremental'])} | {_yes(v['gain_incremental_below_upsilon'])} "
-            f"| {v['gain_incremental_at'] or '–'} "
-            f"| {_num(v['gain_lumped'])} | {_yes(v['gain_lumped_below_upsilon'])} "
-            f"| {_num(v['gain_lumped_channel_max'])} | {_yes(v['gain_lumped_channel_max_below_upsilon'])} |"
+        + markdown_table(
+            [
+                "trigger",
+                "start",
+                "runs",
+                "failed",
+                "Υ",
+                "max raw ‖Z‖/‖ω‖",
+                "< Υ",
+                "max incremental ‖Z−Z⁰‖/‖ω‖",
+                "< Υ",
+                "at",
+                "max lumped ‖Z‖/‖f‖",
+                "< Υ",
+                "max per-channel ‖Z_v‖/‖f_v‖",
+                "< Υ",
+            ],
+            (
+                [
+                    v["config"],
+                    v["start"],
+                    v["runs"],
+                    v["failed"],
+                    f"{v['upsilon']:g}",
+                    _num(v["gain_raw"]),
+                    _yes(v["gain_raw_below_upsilon"]),
+                    _num(v["gain_incremental"]),
+                    _yes(v["gain_incremental_below_upsilon"]),
+                    v["gain_incremental_at"] or "–",
+                    _num(v["gain_lumped"]),
+                    _yes(v["gain_lumped_below_upsilon"]),
+                    _num(v["gain_lumped_channel_max"]),
+                    _yes(v["gain_lumped_channel_max_below_upsilon"]),
+                ]
+                for v in verdicts
+            ),
         )
-    lines += [
-        "",
-        "### Every run",
-        "",
-        "| disturbance | trigger | start | Υ | status | ‖ω‖₂ | ‖Z‖₂ | ‖f‖₂ | raw | incremental | lumped "
-        "| lumped u / q / r | saturated u / q / r | mean \\|p − p_h\\| (m) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    )
+    lines += ["", "### Every run", ""]
+    header = [
+        "disturbance",
+        "trigger",
+        "start",
+        "Υ",
+        "status",
+        "‖ω‖₂",
+        "‖Z‖₂",
+        "‖f‖₂",
+        "raw",
+        "incremental",
+        "lumped",
+        "lumped u / q / r",
+        "saturated u / q / r",
+        "mean \\|p − p_h\\| (m)",
     ]
+    cells = []
     for r in rows:
         per = " / ".join(_num(r[f"gain_lumped_{c}"]) for c in CHANNELS)
         sat = " / ".join("–" if r[f"saturated_{c}"] is None else f"{100 * r[f'saturated_{c}']:.1f} %" for c in CHANNELS)
-        lines.append(
-            f"| {r['label']} | {r['config']} | {r['start']} | {r['upsilon']:g} | {r['status']} "
-            f"| {_num(r['norm_omega'])} "
-            f"| {_num(r['norm_z'])} | {_num(r['norm_f'])} | {_num(r['gain_raw'])} "
-            f"| {_num(r['gain_incremental'])} | {_num(r['gain_lumped'])} | {per} | {sat} "
-            f"| {_num(r['distance_mean'])} |"
+        cells.append(
+            [
+                r["label"],
+                r["config"],
+                r["start"],
+                f"{r['upsilon']:g}",
+                r["status"],
+                _num(r["norm_omega"]),
+                _num(r["norm_z"]),
+                _num(r["norm_f"]),
+                _num(r["gain_raw"]),
+                _num(r["gain_incremental"]),
+                _num(r["gain_lumped"]),
+                per,
+                sat,
+                _num(r["distance_mean"]),
+            ]
         )
+    lines += markdown_table(header, cells)
     return "\n".join(lines) + "\n"
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..base.params import flat_table
+from ..base.tables import markdown_table
 from ..engine.simulation import simulate
 from ..schema.scenario import load_scenario
 from .acceptance import EARLIER_DEFAULT, judge_envelope, run_cases, run_envelope, varied_cases
@@ -295,11 +296,7 @@ def markdown(rows) -> str:
     def f(x, spec=".3g"):
         return "–" if x is None else format(x, spec)
 
-    lines = [
-        "| configuration | outcome | mean \\|δρ\\| / \\|θe\\| / \\|φe\\| | mean dist to p_h (m) | "
-        "reversing after T_c | net yaw turns | min saved |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    cells = []
     for label, s in rows:
         if s["completed"]:
             outcome = "completes"
@@ -308,21 +305,36 @@ def markdown(rows) -> str:
             outcome = f"fails at t = {fl['time']:.3f} s ({fl['channel']}): {fl['reason']}"
         m = s["mean_abs_error"]
         saved = min((s["saved"][c] or 0.0) for c in "uqr")
-        lines.append(
-            f"| {label} | {outcome} | {f(m['rho'])} / {f(m['theta'])} / {f(m['phi'])} | "
-            f"{f(s['distance_to_reference']['mean'])} | {f(s['reverse_fraction_after_tc'], '.1%')} | "
-            f"{f(s['net_yaw_turns'], '+.2f')} | {saved:.1%} |"
+        cells.append(
+            [
+                label,
+                outcome,
+                f"{f(m['rho'])} / {f(m['theta'])} / {f(m['phi'])}",
+                f(s["distance_to_reference"]["mean"]),
+                f(s["reverse_fraction_after_tc"], ".1%"),
+                f(s["net_yaw_turns"], "+.2f"),
+                f"{saved:.1%}",
+            ]
         )
-    return "\n".join(lines)
+    header = [
+        "configuration",
+        "outcome",
+        "mean \\|δρ\\| / \\|θe\\| / \\|φe\\|",
+        "mean dist to p_h (m)",
+        "reversing after T_c",
+        "net yaw turns",
+        "min saved",
+    ]
+    return "\n".join(markdown_table(header, cells))
 
 
 def repairs_markdown() -> str:
-    lines = ["| repair | keys (off → on) | departs from | why |", "|---|---|---|---|"]
     lit, on = controller_values("paper-literal"), controller_values("paper")
-    for rep in REPAIRS:
-        keys = "; ".join(f"`{k}`: {lit[k]} → {on[k]}" for k in rep.keys)
-        lines.append(f"| {rep.name} | {keys} | {rep.departs_from} | {rep.reason} |")
-    return "\n".join(lines)
+    cells = (
+        [rep.name, "; ".join(f"`{k}`: {lit[k]} → {on[k]}" for k in rep.keys), rep.departs_from, rep.reason]
+        for rep in REPAIRS
+    )
+    return "\n".join(markdown_table(["repair", "keys (off → on)", "departs from", "why"], cells))
 
 
 def leave_one_out_varied(n_per_reference=6, seed=2026, duration=20.0, executor=None, progress=None):
@@ -345,7 +357,7 @@ def leave_one_out_varied(n_per_reference=6, seed=2026, duration=20.0, executor=N
 
 
 def varied_markdown(rows) -> str:
-    lines = ["| configuration | varied starts passing | failing cases (criteria missed) |", "|---|---|---|"]
+    cells = []
     for label, verdicts in rows:
         ok = sum(v.passed for v in verdicts)
         bad = "; ".join(
@@ -353,8 +365,10 @@ def varied_markdown(rows) -> str:
             for v in verdicts
             if not v.passed
         )
-        lines.append(f"| {label} | {ok} / {len(verdicts)} | {bad or '–'} |")
-    return "\n".join(lines)
+        cells.append([label, f"{ok} / {len(verdicts)}", bad or "–"])
+    return "\n".join(
+        markdown_table(["configuration", "varied starts passing", "failing cases (criteria missed)"], cells)
+    )
 
 
 PAPER_TABLE4 = {"rho": 0.236180, "theta": 0.124622, "phi": 0.093847}  # Table 4, proposed method
@@ -376,34 +390,46 @@ def paper_comparison_markdown(rows) -> str:
             return f"fails at t = {f['time']:.3f} s ({f['channel']})"
         return value
 
-    lines = [
-        "| quantity (paper scenario, Δ = 0.1) | paper | ours, literal reading | ours, repaired default |",
-        "|---|---|---|---|",
-    ]
+    cells = []
     for key, label, unit in (("rho", "mean ρ_e error", "m"), ("theta", "mean θ_e", "rad"), ("phi", "mean φ_e", "rad")):
-        lines.append(
-            f"| {label} ({unit}) | {PAPER_TABLE4[key]:.6f} | "
-            f"{cell(literal, num(literal['mean_abs_error'][key], '.4g'))} | "
-            f"{cell(repaired, num(repaired['mean_abs_error'][key], '.4g'))} |"
+        cells.append(
+            [
+                f"{label} ({unit})",
+                f"{PAPER_TABLE4[key]:.6f}",
+                cell(literal, num(literal["mean_abs_error"][key], ".4g")),
+                cell(repaired, num(repaired["mean_abs_error"][key], ".4g")),
+            ]
         )
     for ch in "uqr":
         ours = f"{repaired['triggers'][ch]} ({num(repaired['saved'][ch], '.2%')})"
-        lines.append(
-            f"| triggers τ_{ch} of {repaired['samples']} (saved) | {PAPER_TABLE5[ch]} "
-            f"({1 - PAPER_TABLE5[ch] / 40001:.2%}) | {cell(literal, str(literal['triggers'][ch]))} | "
-            f"{cell(repaired, ours)} |"
+        cells.append(
+            [
+                f"triggers τ_{ch} of {repaired['samples']} (saved)",
+                f"{PAPER_TABLE5[ch]} ({1 - PAPER_TABLE5[ch] / 40001:.2%})",
+                cell(literal, str(literal["triggers"][ch])),
+                cell(repaired, ours),
+            ]
         )
     d = repaired["distance_to_reference"]
-    lines.append(
-        f"| mean distance to p_h (m) | – | "
-        f"{cell(literal, num(literal['distance_to_reference']['mean'], '.3g'))} | "
-        f"{cell(repaired, num(d['mean'], '.3g'))} |"
+    cells.append(
+        [
+            "mean distance to p_h (m)",
+            "–",
+            cell(literal, num(literal["distance_to_reference"]["mean"], ".3g")),
+            cell(repaired, num(d["mean"], ".3g")),
+        ]
     )
-    lines.append(
-        f"| reversing after T_c / net yaw turns | – | – | {num(repaired['reverse_fraction_after_tc'], '.1%')} / "
-        f"{num(repaired['net_yaw_turns'], '+.2f')} (path {num(repaired['reference_turns'], '+.2f')}) |"
+    cells.append(
+        [
+            "reversing after T_c / net yaw turns",
+            "–",
+            "–",
+            f"{num(repaired['reverse_fraction_after_tc'], '.1%')} / {num(repaired['net_yaw_turns'], '+.2f')} "
+            f"(path {num(repaired['reference_turns'], '+.2f')})",
+        ]
     )
-    return "\n".join(lines)
+    header = ["quantity (paper scenario, Δ = 0.1)", "paper", "ours, literal reading", "ours, repaired default"]
+    return "\n".join(markdown_table(header, cells))
 
 
 def envelope_ablation(n_runs=100, seed=2026, duration=20.0, workers=None, progress=None):
@@ -443,13 +469,18 @@ def envelope_ablation(n_runs=100, seed=2026, duration=20.0, workers=None, progre
 
 
 def envelope_ablation_markdown(rows, n_runs) -> str:
-    lines = [
-        f"| configuration ({n_runs} envelope starts) | runs stopped | within 0.1 m for t >= 2 T_c | "
-        "median distance settling (s) | bound violations | max reversing after T_c | max extra yaw turns |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    cells = []
     for label, c in rows:
         v = [c[k][1] for k in c]
         med = "∞" if v[2] == float("inf") else f"{v[2]:.3g}"
-        lines.append(f"| {label} | {v[0]} | {100 * v[1]:.1f} % | {med} | {v[3]} | {100 * v[4]:.1f} % | {v[5]:.2f} |")
-    return "\n".join(lines)
+        cells.append([label, v[0], f"{100 * v[1]:.1f} %", med, v[3], f"{100 * v[4]:.1f} %", f"{v[5]:.2f}"])
+    header = [
+        f"configuration ({n_runs} envelope starts)",
+        "runs stopped",
+        "within 0.1 m for t >= 2 T_c",
+        "median distance settling (s)",
+        "bound violations",
+        "max reversing after T_c",
+        "max extra yaw turns",
+    ]
+    return "\n".join(markdown_table(header, cells))

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..base.tables import markdown_table
 from ..engine.metrics import summarize
 
 VEHICLES = {"paper": "paper", "remus100": "remus100-tracking"}
@@ -178,21 +179,38 @@ def table_markdown(points) -> str:
     def f(x, spec):
         return "-" if x is None else format(x, spec)
 
-    lines = [
-        "| vehicle | current | noise | actuators | success | distance (m) | mean abs error rho (m) / theta / "
-        "phi (rad) | saved | effort | saturated | failures |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+    header = [
+        "vehicle",
+        "current",
+        "noise",
+        "actuators",
+        "success",
+        "distance (m)",
+        "mean abs error rho (m) / theta / phi (rad)",
+        "saved",
+        "effort",
+        "saturated",
+        "failures",
     ]
+    cells = []
     for p in points:
         r = p.row()
-        lines.append(
-            f"| {r['vehicle']} | {r['current']} | {r['noise']} | {r['actuators']} | "
-            f"{r['success']:.0%} ({r['runs']}) | {f(r['distance'], '.3f')} | "
-            f"{f(r['err_rho'], '.3f')} / {f(r['err_theta'], '.3f')} / {f(r['err_phi'], '.3f')} | "
-            f"{f(r['saved'], '.1%')} | {f(r['effort'], '.2f')} | {f(r['saturated'], '.0%')} | "
-            f"{r['failures'] or '-'} |"
+        cells.append(
+            [
+                r["vehicle"],
+                r["current"],
+                r["noise"],
+                r["actuators"],
+                f"{r['success']:.0%} ({r['runs']})",
+                f(r["distance"], ".3f"),
+                f"{f(r['err_rho'], '.3f')} / {f(r['err_theta'], '.3f')} / {f(r['err_phi'], '.3f')}",
+                f(r["saved"], ".1%"),
+                f(r["effort"], ".2f"),
+                f(r["saturated"], ".0%"),
+                r["failures"] or "-",
+            ]
         )
-    return "\n".join(lines)
+    return "\n".join(markdown_table(header, cells))
 
 
 def write_csv(points, path):

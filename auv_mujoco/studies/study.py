@@ -36,6 +36,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from ..base.atomic import write_text
+from ..base.tables import escape, markdown_table
 from ..controllers.base import CHANNELS
 from ..engine.results import Results
 from ..engine.simulation import simulate
@@ -310,17 +311,10 @@ class Table:
                 return format(v, spec)
             return str(v)
 
-        def esc(text):  # a literal | would split the Markdown cell
-            return text.replace("|", "\\|")
-
-        lines = [
-            f"### {self.title}",
-            "",
-            "| " + " | ".join(esc(c) for c in self.columns) + " |",
-            "|" + "|".join("---" for _ in self.columns) + "|",
-        ]
-        for row in self.rows:
-            lines.append("| " + " | ".join(esc(cell(c, v)) for c, v in zip(self.columns, row)) + " |")
+        lines = [f"### {self.title}", ""] + markdown_table(
+            [escape(c) for c in self.columns],  # a literal | would split the Markdown cell
+            ([escape(cell(c, v)) for c, v in zip(self.columns, row)] for row in self.rows),
+        )
         if self.notes:
             lines.append("")
             lines.extend(f"- {n}" for n in self.notes)

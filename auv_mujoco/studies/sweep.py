@@ -30,6 +30,7 @@ import numpy as np
 from ..base.atomic import folder
 from ..base.errors import ScenarioError
 from ..base.intervals import DEFAULT_LEVEL
+from ..base.tables import markdown_table
 from ..engine.batch import RunSet
 from ..schema.scenario import parse_value
 from . import montecarlo as mc
@@ -160,15 +161,15 @@ def markdown(stats: dict, title: str) -> str:
         "",
     ]
     head = keys + ["runs", "success"] + [f"{h} mean (p95)" for h in HEADLINE]
-    lines.append("| " + " | ".join(head) + " |")
-    lines.append("|" + "---|" * len(head))
+    rows = []
     for pt in stats["points"]:
         cells = [mc._cell(pt["values"][k]) for k in keys]
         cells += [str(pt["runs"]), f"{100 * (pt['success_rate'] or 0):.1f} %{_success_bounds(pt)}"]
         for h in HEADLINE:
             m = pt["metrics"].get(h, {})
             cells.append(f"{mc._fmt(m.get('mean'))} ({mc._fmt(m.get('p95'))})" if m.get("count") else "-")
-        lines.append("| " + " | ".join(cells) + " |")
+        rows.append(cells)
+    lines += markdown_table(head, rows)
     return "\n".join(lines) + "\n"
 
 

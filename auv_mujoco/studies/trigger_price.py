@@ -27,6 +27,7 @@ import numpy as np
 
 from ..base.errors import ScenarioError
 from ..base.params import to_table
+from ..base.tables import markdown_table
 
 CHANNELS = ("u", "q", "r")
 ERRORS = ("rho", "theta", "phi")
@@ -330,22 +331,38 @@ def markdown(results: dict, notes: dict) -> str:
         lines += [f"### {titles[study]}", "", notes[study], ""]
         lines += verdict_lines(rows)
         lines += [""] + equal_tracking_lines(rows)
-        lines += [
-            "",
-            "| trigger | runs | failed | saved (mean u, q, r) | saved u / q / r | ITAE / untriggered "
-            "| ITAE ratio ρ / θ / φ | mean \\|p − p_h\\| after T_c (m) | on ITAE front | ITAE excess "
-            "| on distance front | distance excess |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        header = [
+            "trigger",
+            "runs",
+            "failed",
+            "saved (mean u, q, r)",
+            "saved u / q / r",
+            "ITAE / untriggered",
+            "ITAE ratio ρ / θ / φ",
+            "mean \\|p − p_h\\| after T_c (m)",
+            "on ITAE front",
+            "ITAE excess",
+            "on distance front",
+            "distance excess",
         ]
-        for r in rows:
-            name = f"**{r['label']}** (paper's)" if r["paper"] else r["label"]
-            lines.append(
-                f"| {name} | {r['runs']} | {r['failed']} | {_pct(r['saved'])} "
-                f"| {' / '.join(_pct(r[f'saved_{c}']) for c in CHANNELS)} | {_num(r['itae_ratio'])} "
-                f"| {' / '.join(_num(r[f'itae_ratio_{e}']) for e in ERRORS)} | {_num(r['distance'], '.4f')} "
-                f"| {'yes' if r['front_itae_ratio'] else 'no'} | {_num(r['excess_itae_ratio'])} "
-                f"| {'yes' if r['front_distance'] else 'no'} | {_num(r['excess_distance'])} |"
-            )
+        cells = [
+            [
+                f"**{r['label']}** (paper's)" if r["paper"] else r["label"],
+                r["runs"],
+                r["failed"],
+                _pct(r["saved"]),
+                " / ".join(_pct(r[f"saved_{c}"]) for c in CHANNELS),
+                _num(r["itae_ratio"]),
+                " / ".join(_num(r[f"itae_ratio_{e}"]) for e in ERRORS),
+                _num(r["distance"], ".4f"),
+                "yes" if r["front_itae_ratio"] else "no",
+                _num(r["excess_itae_ratio"]),
+                "yes" if r["front_distance"] else "no",
+                _num(r["excess_distance"]),
+            ]
+            for r in rows
+        ]
+        lines += [""] + markdown_table(header, cells)
         lines.append("")
     return "\n".join(lines) + "\n"
 
@@ -384,15 +401,13 @@ def equal_tracking_lines(rows, caps=EQUAL_TRACKING) -> list[str]:
     lines = [
         "Best saving of each family at equal tracking (ITAE ratio at most the cap):",
         "",
-        "| family | " + " | ".join(f"ITAE ratio ≤ {c:g}" for c in caps) + " |",
-        "|---|" + "---|" * len(caps),
     ]
-    for e in equal_tracking(rows, caps):
-        if not any(r["family"] == e["family"] for r in rows):
-            continue
-        cells = ["–" if e[c] is None else f"{_pct(e[c]['saved'])} ({e[c]['label']})" for c in caps]
-        lines.append(f"| {e['family']} | " + " | ".join(cells) + " |")
-    return lines
+    cells = [
+        [e["family"]] + ["–" if e[c] is None else f"{_pct(e[c]['saved'])} ({e[c]['label']})" for c in caps]
+        for e in equal_tracking(rows, caps)
+        if any(r["family"] == e["family"] for r in rows)
+    ]
+    return lines + markdown_table(["family"] + [f"ITAE ratio ≤ {c:g}" for c in caps], cells)
 
 
 def verdict(rows) -> dict:

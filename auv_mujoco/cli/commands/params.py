@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ...base.atomic import check_output_file, write_text
+from ...base.tables import markdown_table
 
 NAME = "params"
 HELP = "list every scenario parameter with its default, allowed range and documented reason (Markdown)"
@@ -34,19 +35,20 @@ def markdown() -> str:
         """The Markdown table of ``cls``, then one per nested table (``[controller.guidance]``);
         ``only``: the rows whose default differs from this dataclass's (a version's changes)."""
         rows = [f"### {title}", ""] + ([note, ""] if note else [])
-        rows += ["| key | default | allowed | meaning and reason |", "|---|---|---|---|"]
+        cells = []
         nested = []
         base = {} if only is None else dict((name, default) for name, default, _, _ in field_docs(only))
         for name, default, allowed, doc in field_docs(cls):
             if allowed == "a table":
                 nested.append((name, default, base.get(name)))
                 if only is None:
-                    rows.append(f"| `{name}` | the table below | a table | {doc.replace('|', '/')} |")
+                    cells.append([f"`{name}`", "the table below", "a table", doc.replace("|", "/")])
                 continue
             if only is not None and base.get(name) == default:
                 continue
             shown = list(default) if isinstance(default, tuple) else default
-            rows.append(f"| `{name}` | `{shown}` | {allowed} | {doc.replace('|', '/')} |")
+            cells.append([f"`{name}`", f"`{shown}`", allowed, doc.replace("|", "/")])
+        rows += markdown_table(["key", "default", "allowed", "meaning and reason"], cells)
         parts = ["\n".join(rows) + "\n"]
         section = title.split("]")[0].lstrip("[")
         for name, sub, sub_base in nested:

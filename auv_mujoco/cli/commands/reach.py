@@ -25,6 +25,7 @@ import numpy as np
 from ...base.atomic import folder
 from ...base.errors import EXIT_OK, ScenarioError
 from ...base.params import to_table
+from ...base.tables import markdown_table
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 from ._study import add_study_arguments, batch_options, check_study_args, scenario_name, study_out
 from ._study import report as report_replaced
@@ -139,19 +140,14 @@ def markdown(stats, title, note) -> str:
         "",
         note,
         "",
-        f"| time to be on p_h (s), {stats['runs']} starts | p10 | p50 | p90 | {head} |"
-        + "".join(f" within {e['time']:g} s |" for e in others),
-        "|---|---|---|---|---|" + "---|" * len(others),
     ]
+    cells = []
     for label, key in rows:
         e = stats[key]
-        shares = "".join(
-            " – |" if key not in w else f" {100 * w[key]:.1f} % |" for w in others
-        )  # the controller ran at its own T_c only
-        lines.append(
-            f"| {label} | {s(e['p10'])} | {s(e['p50'])} | {s(e['p90'])} | {100 * stats['within_tc'][key]:.1f} % |"
-            + shares
-        )
+        shares = ["–" if key not in w else f"{100 * w[key]:.1f} %" for w in others]  # the controller: its own T_c only
+        cells.append([label, s(e["p10"]), s(e["p50"]), s(e["p90"]), f"{100 * stats['within_tc'][key]:.1f} %"] + shares)
+    header = [f"time to be on p_h (s), {stats['runs']} starts", "p10", "p50", "p90", head]
+    lines += markdown_table(header + [f"within {e['time']:g} s" for e in others], cells)
     ratio, faster = stats["ratio_controller_to_found_p50"], stats["controller_faster_than_found"]
     lines += [
         "",
