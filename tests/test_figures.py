@@ -173,3 +173,19 @@ def test_study_run_names_select_the_papers_figures(tmp_path):
     line = [ln for ln in by_stem["fig07_trajectory_3d"].axes[0].get_lines() if ln.get_label() == "random"][0]
     assert len(line.get_data_3d()[0]) == study["random"].samples
     assert {"fig10_fixed_bound", "fig10_fixed_bound_literal-fixed-bound", "fig09_bounds_literal"} <= set(by_stem)
+
+
+def test_study_distribution_figures_draw_their_data(tmp_path):
+    """settling_distribution and success_by_geometry (Monte-Carlo and pt-study) write a PNG with curves, an
+    unsettled run (None or inf) included and nothing else written."""
+    rng = np.random.default_rng(3)
+    times = list(rng.uniform(1.0, 9.0, 40)) + [None, float("inf")]
+    written = figures.settling_distribution({"": (times, 5.0), "T_c = 2 s": (times[::2], 2.0)}, tmp_path, 20.0)
+    ok = rng.random(42) < 0.8
+    written += figures.success_by_geometry(
+        {"distance (m)": rng.uniform(0, 8, 42), "angle (rad)": rng.uniform(0, 3, 42)}, {"": ok}, tmp_path
+    )
+    assert sorted(p.name for p in written) == ["settling_time.png", "success_geometry.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["settling_time.png", "success_geometry.png"]
+    for p in written:
+        assert (_png_content(p).min(axis=2) < 200).mean() > 0.01, p.name

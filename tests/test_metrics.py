@@ -166,3 +166,42 @@ def test_completed_run_never_leaves_its_bound(repaired):
         assert gaps.size == 0 or gaps.min() >= dt * (1 - 1e-9)
         iet = s["inter_event_time"][ch]["min"]
         assert iet is None or math.isclose(iet, gaps.min(), rel_tol=1e-12)
+
+
+def test_keys_columns_and_dataframe(synthetic):
+    """keys() are the series; to_dataframe has a column per log column but time (the index), named
+    series.component, each equal to the series' column; a REMUS layout's extra series are named too."""
+    pd = pytest.importorskip("pandas", reason="pandas is the optional extra [pandas]")
+    res, data = synthetic
+    assert res.keys() == res.layout.names and res.keys()[:3] == ("time", "eta", "nu")
+    frame = res.to_dataframe()
+    assert frame.shape == (N, res.layout.width - 1) and frame.index.name == "time"
+    np.testing.assert_array_equal(frame.index.to_numpy(), data["t"])
+    for i, part in enumerate(("x", "y", "z", "theta", "psi")):
+        np.testing.assert_array_equal(frame[f"eta.{part}"].to_numpy(), data["eta"][:, i])
+    for i, ch in enumerate("uqr"):
+        np.testing.assert_array_equal(frame[f"delta.{ch}"].to_numpy(), data["delta"][:, i])
+        np.testing.assert_array_equal(frame[f"triggered.{ch}"].to_numpy(), data["fired"][:, i].astype(float))
+    assert frame.columns[-1] == "uncertainty.g" and frame.attrs["failure"] is None and frame.attrs["Tc"] == 4.0
+    assert isinstance(frame, pd.DataFrame)
+    from auv_mujoco.engine.results import REMUS_SERIES
+
+    names = column_layout(PaperController.DIAGNOSTICS, REMUS_SERIES).column_names()
+    assert len(names) == len(set(names)) == column_layout(PaperController.DIAGNOSTICS, REMUS_SERIES).width
+    assert names[-6:] == tuple(f"actuator_{k}.{p}" for k in ("command", "actual") for p in ("delta_r", "delta_s", "n"))
+
+
+def test_every_column_name_is_documented():
+    """docs/results.md names the series and the components of every column of the paper and REMUS layouts."""
+    from pathlib import Path
+
+    from auv_mujoco.core.layout import COMPONENTS
+    from auv_mujoco.engine.results import REMUS_SERIES
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "results.md").read_text()
+    section = text.split("## The Python API: series and columns", 1)[1].split("\n## ", 1)[0]
+    for name in column_layout(PaperController.DIAGNOSTICS, REMUS_SERIES).names:
+        assert f"`{name}`" in section, name
+    for name, parts in COMPONENTS.items():
+        for part in parts:
+            assert f"`{name}.{part}`" in section or f"`.{part}`" in section, (name, part)

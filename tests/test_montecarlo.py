@@ -97,6 +97,8 @@ def test_montecarlo_cli_summary_matches_its_csv(tmp_path, capsys):
     rows = _read_csv(out / "runs.csv")
     stats = json.loads((out / "summary.json").read_text())
     assert len(rows) == 6 == stats["runs"]
+    for figure in ("settling_time.png", "success_geometry.png"):  # drawn into --out with the tables
+        assert (out / figure).stat().st_size > 10_000, figure
     completed = [r for r in rows if r["completed"] == "true"]
     assert stats["completed"] == len(completed)
     assert stats["success_rate"] == pytest.approx(len(completed) / 6, abs=0)
@@ -218,7 +220,8 @@ def test_pt_study_shares_match_its_csv(tmp_path):
     assert rc == 0
     rows = _read_csv(out / "runs.csv")
     report = json.loads((out / "pt_study.json").read_text())
-    assert (out / "pt_study.png").stat().st_size > 10_000
+    for figure in ("pt_study.png", "settling_time.png", "success_geometry.png"):
+        assert (out / figure).stat().st_size > 10_000, figure
     for entry in report["table"]:
         tc = entry["Tc"]
         mine = [r for r in rows if float(r["grid.controller.Tc"]) == tc]
@@ -321,3 +324,22 @@ def test_sweep_table_brackets_each_points_success_interval():
     lo, hi = wilson_interval(9, 10)
     assert (round(100 * lo), round(100 * hi)) == (60, 98)  # 0.5958 and 0.9821, from the closed form
     assert "| 5.0 | 10 | 90.0 % (60–98) |" in md
+
+
+def test_initial_geometry_of_known_starts():
+    """A start d behind p_h(0) on the path's tangent, nose along the tangent: distance d, along-track offset
+    -d, angle 0; turned about the vertical by a from there, the angle to p_h(0) is a (a level tangent)."""
+    sc = _scenario(0.1)
+    ref = sc.reference.sample(0.0)
+    tangent = np.array(ref.dp) / np.linalg.norm(ref.dp)
+    for d in (0.5, 3.0):
+        p = np.array(ref.p) - d * tangent
+        psi = float(np.arctan2(tangent[1], tangent[0]))
+        theta = float(-np.arcsin(tangent[2]))
+        row = {"eta0.x": p[0], "eta0.y": p[1], "eta0.z": p[2], "eta0.theta": theta, "eta0.psi": psi}
+        dist, along, angle = mc.initial_geometry(row, sc)
+        assert dist == pytest.approx(d, rel=1e-12) and along == pytest.approx(-d, rel=1e-12)
+        assert angle == pytest.approx(0.0, abs=1e-6)
+        if abs(tangent[2]) < 1e-12:
+            row["eta0.psi"] = psi + 0.7
+            assert mc.initial_geometry(row, sc)[2] == pytest.approx(0.7, abs=1e-9)

@@ -365,8 +365,154 @@ def write_study_figures(runs: dict, out_dir, primary: str | None = None, compare
     return written
 
 
+# ---------------------------------------------------------------- study figures (many runs)
+# Monte-Carlo and pt-study draw these into their --out folder, as PNG only (a study's folder is compared
+# byte for byte in tests; matplotlib's PDF carries its creation date).
+STUDY_FORMATS = ("png",)
+
+
+def _finite(values) -> np.ndarray:
+    """The values as floats, None (not computable: never settled, a failed run) as inf."""
+    return np.array([math.inf if v is None else float(v) for v in values], float)
+
+
+def settling_distribution(
+    groups: dict,
+    out_dir,
+    duration: float,
+    stem="settling_time",
+    what="distance to p_h settled (s)",
+    title="",
+    formats=STUDY_FORMATS,
+) -> list[Path]:
+    """A histogram and the ECDF of each group's settling times: ``groups`` maps a label to
+    ``(times, Tc)``, a time per run (None or inf: not settled within the run, a failed run included).
+
+    The ECDF is over every run of the group, so it levels off at the share that settled; T_c and 2 T_c
+    are marked (dashed, dotted)."""
+    fig = _figure(11.0, 4.2)
+    hist, ecdf = fig.subplots(1, 2)
+    colors = _colors(len(groups))
+    finite_all = np.concatenate([t[np.isfinite(t)] for t in (_finite(v[0]) for v in groups.values())] + [[0.0]])
+    top = max(float(finite_all.max()), *(2.0 * float(tc) for _, tc in groups.values()))
+    right = min(float(duration), 1.1 * top) if top > 0 else float(duration)
+    edges = np.histogram_bin_edges(finite_all[finite_all <= right], bins=30, range=(0.0, right))
+    for (label, (times, tc)), c in zip(groups.items(), colors):
+        t = np.sort(_finite(times))
+        n, settled = t.size, t[np.isfinite(t)]
+        name = f"{label}: {settled.size} of {n} settled" if label else f"{settled.size} of {n} runs settled"
+        hist.hist(settled, bins=edges, color=c, alpha=0.55 if len(groups) > 1 else 0.8, label=name)
+        x = np.concatenate([[0.0], settled, [right]])
+        y = np.concatenate([[0.0], np.arange(1, settled.size + 1) / max(n, 1), [settled.size / max(n, 1)]])
+        ecdf.step(x, y, where="post", color=c, label=name)
+        for ax in (hist, ecdf):
+            ax.axvline(float(tc), color=c, ls="--", lw=1)
+            ax.axvline(2.0 * float(tc), color=c, ls=":", lw=1)
+    hist.set_xlabel(what)
+    hist.set_ylabel("runs")
+    hist.set_title("histogram (dashed: T_c, dotted: 2 T_c)")
+    hist.legend(fontsize=8)
+    ecdf.set_xlim(0.0, right)
+    ecdf.set_ylim(0.0, 1.02)
+    ecdf.set_xlabel(what)
+    ecdf.set_ylabel("share of the runs settled")
+    ecdf.set_title("ECDF over every run (unsettled runs keep it below 1)")
+    ecdf.legend(loc="lower right", fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return _save(fig, Path(out_dir), stem, formats)
+
+
+def success_by_geometry(
+    geometry: dict,
+    success: dict,
+    out_dir,
+    stem="success_geometry",
+    what="success",
+    title="",
+    bins: int = 8,
+    formats=STUDY_FORMATS,
+) -> list[Path]:
+    """Success against the start's geometry: a panel per coordinate of ``geometry`` (label -> one value per
+    run), each run a tick at 1 (success) or 0, and the share of successes in ``bins`` bins of equal counts
+    for each labelled success array of ``success`` (label -> one bool per run)."""
+    fig = _figure(4.0 * len(geometry), 3.8)
+    axes = np.atleast_1d(fig.subplots(1, len(geometry)))
+    colors = _colors(len(success))
+    for ax, (name, values) in zip(axes, geometry.items()):
+        x = np.asarray(values, float)
+        order = np.argsort(x, kind="stable")
+        groups = [g for g in np.array_split(order, min(bins, x.size)) if g.size]
+        for k, ((label, ok), c) in enumerate(zip(success.items(), colors)):
+            ok = np.asarray(ok, bool)
+            offset = 0.03 * k  # the ticks of several labels side by side, not on top of each other
+            ax.plot(x[ok], np.full(ok.sum(), 1.0 + offset), "|", color=c, alpha=0.5, ms=8)
+            ax.plot(x[~ok], np.full((~ok).sum(), 0.0 - offset), "|", color=c, alpha=0.5, ms=8)
+            centres = [float(np.median(x[g])) for g in groups]
+            shares = [float(np.mean(ok[g])) for g in groups]
+            ax.plot(centres, shares, "o-", color=c, ms=4, label=label or "share per bin (bins of equal counts)")
+        ax.set_xlabel(name)
+        ax.set_ylim(-0.1, 1.1 + 0.03 * len(success))
+    axes[0].set_ylabel(f"{what} (1) or not (0)")
+    axes[0].legend(fontsize=8, loc="lower left")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return _save(fig, Path(out_dir), stem, formats)
+
+
+def settled_within_tc(
+    settling: dict,
+    shares: list[dict],
+    out_dir,
+    duration: float,
+    stem="pt_study",
+    title="",
+    formats=STUDY_FORMATS,
+) -> list[Path]:
+    """pt-study's figure: the ECDF of the run settling time (max over channels) per T_c, ``settling``
+    mapping T_c to one time per run (inf: not settled), and the shares settled within T_c (``shares``:
+    one dict per T_c with ``Tc``, ``runs``, ``settled_within_tc`` and ``within_tc.rho|theta|phi``)."""
+    fig = _figure(11.0, 4.2)
+    ax1, ax2 = fig.subplots(1, 2)
+    tcs = list(settling)
+    for tc, col in zip(tcs, _colors(len(tcs))):
+        ts = np.sort(_finite(settling[tc]))
+        n, finite = ts.size, ts[np.isfinite(ts)]
+        if finite.size:
+            x = np.concatenate([[0.0], finite, [duration]])
+            y = np.concatenate([[0.0], np.arange(1, finite.size + 1) / n, [finite.size / n]])
+            ax1.step(x, y, where="post", color=col, label=f"T_c = {tc:g} s")
+        else:
+            ax1.plot([0, duration], [0, 0], color=col, label=f"T_c = {tc:g} s (none settled)")
+        ax1.axvline(tc, color=col, ls="--", lw=1)
+    longest = max((float(t) for ts in settling.values() for t in _finite(ts) if math.isfinite(t)), default=0.0)
+    ax1.set_xlim(0, min(duration, 1.2 * max(2.0 * max(tcs), longest)))
+    ax1.set_ylim(0, 1.02)
+    ax1.set_xlabel("run settling time: max over rho, theta, phi (s)")
+    ax1.set_ylabel("share of runs settled")
+    ax1.set_title("ECDF of the settling time (dashed: T_c)")
+    ax1.legend(loc="lower right", fontsize=8)
+    width = 0.2
+    keys = {"all": "settled_within_tc", "rho": "within_tc.rho", "theta": "within_tc.theta", "phi": "within_tc.phi"}
+    x = np.arange(len(shares))
+    for j, (lab, key) in enumerate(keys.items()):
+        ax2.bar(x + (j - 1.5) * width, [e[key] or 0.0 for e in shares], width, label=lab)
+    ax2.set_xticks(x, [f"{e['Tc']:g}" for e in shares])
+    ax2.set_xlabel("T_c (s)")
+    ax2.set_ylabel("share settled within T_c")
+    ax2.set_ylim(0, 1.05)
+    ax2.set_title(f"{shares[0]['runs']} random initial conditions per T_c")
+    ax2.legend(fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return _save(fig, Path(out_dir), stem, formats)
+
+
 __all__ = [
     "write_study_figures",
+    "settling_distribution",
+    "success_by_geometry",
+    "settled_within_tc",
     "trajectory_3d",
     "positions_vs_time",
     "los_errors",

@@ -42,8 +42,35 @@ class Layout:
     def names(self):
         return tuple(n for n, _, _ in self.columns)
 
+    def column_names(self) -> tuple[str, ...]:
+        """One name per column of the log: ``"time"``, then ``series.component`` (``"eta.x"``,
+        ``"delta.u"``, ``"uncertainty.m1"``, ...; :data:`COMPONENTS`); a series of width 3 that is not
+        listed there is per channel (u, q, r), any other is numbered (``"name.0"``)."""
+        out = []
+        for name, _, width in self.columns:
+            if width == 1:
+                out.append(name)
+                continue
+            parts = COMPONENTS.get(name) or (CHANNELS if width == 3 else tuple(str(i) for i in range(width)))
+            out.extend(f"{name}.{part}" for part in parts)
+        return tuple(out)
+
 
 REMUS_SERIES = (("roll", 2), ("actuator_command", 3), ("actuator_actual", 3))  # phi, p; delta_r, delta_s, n
+
+CHANNELS = ("u", "q", "r")  # the controlled channels: surge force, pitch and yaw torques
+# the components of the series that are not per channel (Layout.column_names)
+COMPONENTS = {
+    "eta": ("x", "y", "z", "theta", "psi"),  # NED position (m) and pitch, yaw (rad)
+    "nu": ("u", "v", "w", "q", "r"),  # body velocities (m/s, rad/s)
+    "reference": ("x", "y", "z"),  # p_h
+    "target": ("x", "y", "z"),  # the LOS target point
+    # Delta of Eq. (8), the order of components/uncertainty.py
+    "uncertainty": ("m1", "m2", "m3", "m5", "m6", "d1", "d2", "d3", "d5", "d6", "g"),
+    "roll": ("phi", "p"),
+    "actuator_command": ("delta_r", "delta_s", "n"),  # rudder, stern plane (rad), propeller (rpm)
+    "actuator_actual": ("delta_r", "delta_s", "n"),
+}
 
 
 def column_layout(diagnostics, extra=()) -> Layout:

@@ -67,6 +67,29 @@ class Results:
     def trigger_instants(self, channel: int) -> np.ndarray:
         return self.time[self["triggered"][:, channel] > 0.5]
 
+    def keys(self) -> tuple[str, ...]:
+        """The series' names, in the log's order (``results[name]`` reads one): ``time``, ``eta``, ``nu``,
+        ``reference``, ``target``, the controller's diagnostics, ``command`` ... ``uncertainty``."""
+        return self.layout.names
+
+    def columns(self) -> tuple[str, ...]:
+        """The name of every column of the log (``eta.x``, ``delta.u``, ...; :meth:`Layout.column_names`)."""
+        return self.layout.column_names()
+
+    def to_dataframe(self):
+        """The log as a pandas DataFrame: a row per sample indexed by ``time`` (s), a column per component
+        (:meth:`columns`, without ``time``).  ``attrs`` holds the failure, the plant and T_c.
+
+        pandas is the optional extra ``pandas`` (``pip install 'auv-mujoco[pandas]'``).
+        """
+        try:
+            import pandas as pd
+        except ImportError as err:
+            raise ImportError(f"Results.to_dataframe needs pandas: pip install 'auv-mujoco[pandas]' ({err})") from None
+        frame = pd.DataFrame(self.log[:, 1:], columns=list(self.columns()[1:]), index=pd.Index(self.time, name="time"))
+        frame.attrs.update(failure=self.failure, plant=self.plant, Tc=self.Tc)
+        return frame
+
     # ------------------------------------------------------------------ summary
     def summary(self) -> dict:
         """Every summary metric of the run, JSON-safe (no NaN)."""

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..base.intervals import DEFAULT_LEVEL, median_interval, wilson_interval
+from ..base.tables import markdown_table
 from ..engine.simulation import simulate
 from ..schema.scenario import load_scenario
 from . import montecarlo as mc
@@ -188,11 +189,7 @@ def markdown(verdicts) -> str:
     def fmt(x, spec=".3g"):
         return "–" if x is None else format(x, spec)
 
-    lines = [
-        "| case | pass | max |δρ| / |θe| / |φe| after T_c | mean dist (m) | reverse | yaw turns (path) | "
-        "min saved | notes |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
+    cells = []
     for v in verdicts:
         s = v.summary
         a = s["max_abs_error_after_tc"]
@@ -201,12 +198,29 @@ def markdown(verdicts) -> str:
             f = s["failure"]
             status += f" (t = {f['time']:.3f} s, channel {f['channel']}: {f['reason']})"
         saved = min((s["saved"][c] or 0.0) for c in "uqr")
-        lines.append(
-            f"| {v.case.name} | {status} | {fmt(a['rho'])} / {fmt(a['theta'])} / {fmt(a['phi'])} | "
-            f"{fmt(s['distance_to_reference']['mean'])} | {fmt(s['reverse_fraction_after_tc'], '.1%')} | "
-            f"{fmt(s['net_yaw_turns'], '+.2f')} ({fmt(s['reference_turns'], '+.2f')}) | {saved:.1%} | "
-            f"{v.case.notes} |"
+        cells.append(
+            [
+                v.case.name,
+                status,
+                f"{fmt(a['rho'])} / {fmt(a['theta'])} / {fmt(a['phi'])}",
+                fmt(s["distance_to_reference"]["mean"]),
+                fmt(s["reverse_fraction_after_tc"], ".1%"),
+                f"{fmt(s['net_yaw_turns'], '+.2f')} ({fmt(s['reference_turns'], '+.2f')})",
+                f"{saved:.1%}",
+                v.case.notes,
+            ]
         )
+    header = [
+        "case",
+        "pass",
+        "max |δρ| / |θe| / |φe| after T_c",
+        "mean dist (m)",
+        "reverse",
+        "yaw turns (path)",
+        "min saved",
+        "notes",
+    ]
+    lines = markdown_table(header, cells)
     n = len(verdicts)
     ok = sum(v.passed for v in verdicts)
     lines.append("")
@@ -326,19 +340,6 @@ def judge_envelope(table, Tc: float) -> dict:
     }
 
 
-def _initial_geometry(row, scenario):
-    """|p(0) - p_h(0)|, the along-track offset s(0) and the angle between the nose and p_h(0) - p(0)."""
-    ref = scenario.reference.sample(0.0)
-    p = np.array([row["eta0.x"], row["eta0.y"], row["eta0.z"]], float)
-    e = np.array(ref.p) - p
-    t = np.array(ref.dp) / np.linalg.norm(ref.dp)
-    th, ps = row["eta0.theta"], row["eta0.psi"]
-    nose = np.array([math.cos(ps) * math.cos(th), math.sin(ps) * math.cos(th), -math.sin(th)])
-    dist = float(np.linalg.norm(e))
-    angle = float(math.acos(max(-1.0, min(1.0, float(nose @ e) / dist)))) if dist > 0 else 0.0
-    return dist, float(-e @ t), angle
-
-
 def fastest_settling(table, scenario) -> np.ndarray:
     """Each start's actuator-limited estimate of the fastest possible settling (``feasibility``)."""
 
@@ -353,8 +354,8 @@ def envelope_boundary(table, scenario, Tc: float) -> list[dict]:
     """Share of runs meeting the distance criterion by initial distance, along-track offset, nose angle
     and the start's fastest possible settling time at the actuator limits (:func:`fastest_settling`)."""
     fastest = np.minimum(fastest_settling(table, scenario), 999.0)  # inf: out of reach within the run
-    geo = [(*_initial_geometry(r, scenario), f) for r, f in zip(table, fastest)]
-    ok = [r["completed"] and _num(r["distance_to_reference.settling_time"]) <= 2.0 * Tc for r in table]
+    geo = [(*mc.initial_geometry(r, scenario), f) for r, f in zip(table, fastest)]
+    ok = [mc.distance_settled(r, Tc) for r in table]
     out = []
     for name, k, edges in (
         ("initial distance |p(0) - p_h(0)| (m)", 0, (0, 2, 4, 6, 8, 10)),
@@ -385,7 +386,7 @@ def envelope_markdown(checks, boundary, n_runs, Tc, stopped_channels=None, inter
 
     intervals = intervals or {}
     level = f"{100 * DEFAULT_LEVEL:g} % interval"
-    lines = [f"| criterion ({n_runs} random starts) | target | measured | {level} | met |", "|---|---|---|---|---|"]
+    cells = []
     for name, (ok, value, target) in checks.items():
         is_share = "share" in name or name.startswith("|p")
         shown = percent(value) if is_share else val(value)
@@ -395,7 +396,8 @@ def envelope_markdown(checks, boundary, n_runs, Tc, stopped_channels=None, inter
         if name in intervals:
             lo, hi = intervals[name]
             span = f"{percent(lo)} – {percent(hi)}" if is_share else f"{val(lo)} – {val(hi)}"
-        lines.append(f"| {name} | {target} | {shown} | {span} | {'yes' if ok else '**no**'} |")
+        cells.append([name, target, shown, span, "yes" if ok else "**no**"])
+    lines = markdown_table([f"criterion ({n_runs} random starts)", "target", "measured", level, "met"], cells)
     if intervals:
         lines += [
             "",
@@ -410,12 +412,19 @@ def envelope_markdown(checks, boundary, n_runs, Tc, stopped_channels=None, inter
         f"Where the distance criterion (|p - p_h| <= 0.1 m for all t >= 2 T_c = {2 * Tc:g} s) is met, by the "
         "start's geometry:",
         "",
-        "| start | range | runs | share meeting it |",
-        "|---|---|---|---|",
     ]
-    for b in boundary:
-        share = "–" if b["share"] is None else f"{100 * b['share']:.1f} %"
-        lines.append(f"| {b['by']} | [{b['range'][0]:g}, {b['range'][1]:g}) | {b['runs']} | {share} |")
+    lines += markdown_table(
+        ["start", "range", "runs", "share meeting it"],
+        (
+            [
+                b["by"],
+                f"[{b['range'][0]:g}, {b['range'][1]:g})",
+                b["runs"],
+                "–" if b["share"] is None else f"{100 * b['share']:.1f} %",
+            ]
+            for b in boundary
+        ),
+    )
     return "\n".join(lines)
 
 
@@ -438,13 +447,15 @@ def paper_baseline_check(extra_overrides=()) -> tuple[dict, dict, dict]:
 
 
 def paper_baseline_markdown(checks) -> str:
-    lines = [
-        "| paper scenario (Δ = 0.1) | default | earlier default (pursuit, no never-stop mechanism) | "
-        "at least as good |",
-        "|---|---|---|---|",
-    ]
+    cells = []
     for name, (ok, a, b) in checks.items():
         fa = "–" if a is None else (f"{a:.2%}" if "saved" in name else f"{a:.4g}")
         fb = "–" if b is None else (f"{b:.2%}" if "saved" in name else f"{b:.4g}")
-        lines.append(f"| {name} | {fa} | {fb} | {'yes' if ok else '**no**'} |")
-    return "\n".join(lines)
+        cells.append([name, fa, fb, "yes" if ok else "**no**"])
+    header = [
+        "paper scenario (Δ = 0.1)",
+        "default",
+        "earlier default (pursuit, no never-stop mechanism)",
+        "at least as good",
+    ]
+    return "\n".join(markdown_table(header, cells))

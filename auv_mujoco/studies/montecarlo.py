@@ -43,6 +43,7 @@ from ..base.atomic import folder
 from ..base.errors import ScenarioError
 from ..base.intervals import DEFAULT_LEVEL, median_interval, wilson_interval
 from ..base.params import from_table, param
+from ..base.tables import markdown_table
 from ..engine.batch import RunSet, simulate_batch
 from ..engine.metrics import json_float
 from ..engine.results import column_layout
@@ -502,20 +503,81 @@ def markdown(stats: dict, title: str) -> str:
         + [f"p{q}" for q in PERCENTILES]
         + [f"p50 {level} interval", "max", "max run"]
     )
-    lines.append("| " + " | ".join(head) + " |")
-    lines.append("|" + "---|" * len(head))
+    cells = []
     for name, m in stats["metrics"].items():
         if not m.get("count"):
-            lines.append(f"| {name} | 0 |" + " - |" * (len(head) - 2))
+            cells.append([name, "0"] + ["-"] * (len(head) - 2))
             continue
         vals = [m["count"], m["mean"], m["std"], m["min"]] + [m[f"p{q}"] for q in PERCENTILES]
-        cells = [_fmt(v) for v in vals] + [_range(m.get("p50_interval"))] + [_fmt(m["max"]), _fmt(m["max_run"])]
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        cells.append(
+            [name] + [_fmt(v) for v in vals] + [_range(m.get("p50_interval")), _fmt(m["max"]), _fmt(m["max_run"])]
+        )
+    lines += markdown_table(head, cells)
     return "\n".join(lines) + "\n"
 
 
-def save_outputs(directory, table, stats, title, log=None, log_samples=None, layout=None, dt=None, report=None) -> dict:
-    """runs.csv, summary.json, summary.md (and logs.npz if a log was kept)."""
+def initial_geometry(row, scenario) -> tuple[float, float, float]:
+    """A run's start (a row of :func:`rows`) against p_h(0): the distance |p(0) - p_h(0)|, the along-track
+    offset s(0) (> 0 ahead of p_h) and the angle between the nose and p_h(0) - p(0)."""
+    ref = scenario.reference.sample(0.0)
+    p = np.array([row["eta0.x"], row["eta0.y"], row["eta0.z"]], float)
+    e = np.array(ref.p) - p
+    t = np.array(ref.dp) / np.linalg.norm(ref.dp)
+    th, ps = row["eta0.theta"], row["eta0.psi"]
+    nose = np.array([math.cos(ps) * math.cos(th), math.sin(ps) * math.cos(th), -math.sin(th)])
+    dist = float(np.linalg.norm(e))
+    angle = float(math.acos(max(-1.0, min(1.0, float(nose @ e) / dist)))) if dist > 0 else 0.0
+    return dist, float(-e @ t), angle
+
+
+GEOMETRY_LABELS = (
+    "initial distance |p(0) - p_h(0)| (m)",
+    "initial along-track offset s(0) (m)",
+    "initial angle between the nose and p_h(0) (rad)",
+)
+
+
+def distance_settled(row, Tc: float) -> bool:
+    """The envelope's distance criterion (acceptance): the run completed and stays within the distance band
+    of p_h from 2 T_c on."""
+    t = row["distance_to_reference.settling_time"]
+    return bool(row["completed"]) and t is not None and t <= 2.0 * Tc
+
+
+def study_figures(directory, table, scenario, title: str) -> list:
+    """The Monte-Carlo figures (base/figures.py): ``settling_time.png``, the histogram and ECDF of the
+    distance-settling time, and ``success_geometry.png``, the distance criterion against the start."""
+    from ..base import figures
+    from ..engine.metrics import scenario_tc
+
+    if not table:
+        return []
+    Tc = scenario_tc(scenario.to_dict())
+    times = [r["distance_to_reference.settling_time"] if r["completed"] else None for r in table]
+    band = scenario.metrics.distance_band
+    written = figures.settling_distribution(
+        {"": (times, Tc)},
+        directory,
+        scenario.simulation.duration,
+        what=f"time from which |p - p_h| <= {band:g} m (s)",
+        title=title,
+    )
+    geometry = np.array([initial_geometry(r, scenario) for r in table], float).reshape(-1, 3)
+    written += figures.success_by_geometry(
+        dict(zip(GEOMETRY_LABELS, geometry.T)),
+        {"": [distance_settled(r, Tc) for r in table]},
+        directory,
+        what=f"within {band:g} m from 2 T_c on",
+        title=title,
+    )
+    return written
+
+
+def save_outputs(
+    directory, table, stats, title, log=None, log_samples=None, layout=None, dt=None, report=None, scenario=None
+) -> dict:
+    """runs.csv, summary.json, summary.md (and logs.npz if a log was kept; the figures of
+    :func:`study_figures` if ``scenario`` is given)."""
     from pathlib import Path
 
     out = Path(directory)
@@ -524,6 +586,9 @@ def save_outputs(directory, table, stats, title, log=None, log_samples=None, lay
         (tmp / "summary.json").write_text(json.dumps(stats, indent=2, allow_nan=False) + "\n")
         (tmp / "summary.md").write_text(markdown(stats, title) if "metrics" in stats else stats.get("markdown", ""))
         paths = {"csv": out / "runs.csv", "json": out / "summary.json", "md": out / "summary.md"}
+        if scenario is not None:
+            for f in study_figures(tmp, table, scenario, title):
+                paths[f.stem] = out / f.name
         if log is not None:
             with np.errstate(over="ignore"):  # beyond float32 (a run blowing up) -> inf
                 log32 = log.astype(np.float32)

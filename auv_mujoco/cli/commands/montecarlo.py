@@ -10,7 +10,10 @@ from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_f
 from ._study import add_study_arguments, batch_options, check_study_args, report, scenario_name, study_out
 
 NAME = "montecarlo"
-HELP = "Monte-Carlo study: N random runs of a scenario; runs.csv, summary.json, summary.md"
+HELP = (
+    "Monte-Carlo study: N random runs of a scenario; runs.csv, summary.json, summary.md and the figures "
+    "settling_time.png, success_geometry.png"
+)
 
 
 def add_arguments(p):
@@ -57,6 +60,7 @@ def main(args) -> int:
         study.layout,
         scenario.simulation.dt,
         report=report,
+        scenario=scenario,
     )
     if args.json:
         print_json(stats)

@@ -15,13 +15,16 @@ T_c) at each T_c in ``--tc`` (default 2, 5, 10 s) and reports, per T_c:
   T_c: percentiles, and the share within 2 T_c.
 
 Outputs: ``runs.csv`` (one row per run and T_c), ``pt_study.json``,
-``pt_study.md`` (the table) and ``pt_study.png`` (ECDFs of the settling
-time with T_c marked, and the shares).  The result is reported as it comes
+``pt_study.md`` (the table) and the figures: ``pt_study.png`` (ECDFs of the
+settling time with T_c marked, and the shares), ``settling_time.png`` (the
+histogram and ECDF of the distance-settling time per T_c) and
+``success_geometry.png`` (settled within T_c against the start's geometry).  The result is reported as it comes
 out, whatever it says about the claim.
 """
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 from pathlib import Path
@@ -32,6 +35,7 @@ from ...base.atomic import folder
 from ...base.errors import EXIT_OK, ScenarioError
 from ...base.intervals import DEFAULT_LEVEL, wilson_interval
 from ...base.params import to_table
+from ...base.tables import markdown_table
 from ...studies.feasibility import settling_estimates
 from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_from_args
 from ._study import add_study_arguments, batch_options, check_study_args, scenario_name, study_out
@@ -108,20 +112,48 @@ def markdown(table_rows, title, note) -> str:
         "",
         note,
         "",
-        f"| T_c (s) | runs | completed | settled within T_c | {level} | rho | theta | phi | within 2 T_c "
-        "| settling p50 (s) | p90 | p95 | max | p50 / T_c | feasible within T_c |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    cells = []
     for e in table_rows:
         span = e.get("settled_within_tc_interval")
         span = "-" if span is None else f"{pct(span[0])} – {pct(span[1])}"
-        lines.append(
-            f"| {e['Tc']:g} | {e['runs']} | {e['completed']} | {pct(e['settled_within_tc'])} | {span} "
-            f"| {pct(e['within_tc.rho'])} | {pct(e['within_tc.theta'])} | {pct(e['within_tc.phi'])} "
-            f"| {pct(e['settled_within_2tc'])} | {num(e['settling_p50'])} | {num(e['settling_p90'])} "
-            f"| {num(e['settling_p95'])} | {num(e['settling_max'])} | {num(e['settling_p50_over_tc'])} "
-            f"| {pct(e.get('feasible_within_tc'))} |"
+        cells.append(
+            [
+                f"{e['Tc']:g}",
+                e["runs"],
+                e["completed"],
+                pct(e["settled_within_tc"]),
+                span,
+                pct(e["within_tc.rho"]),
+                pct(e["within_tc.theta"]),
+                pct(e["within_tc.phi"]),
+                pct(e["settled_within_2tc"]),
+                num(e["settling_p50"]),
+                num(e["settling_p90"]),
+                num(e["settling_p95"]),
+                num(e["settling_max"]),
+                num(e["settling_p50_over_tc"]),
+                pct(e.get("feasible_within_tc")),
+            ]
         )
+    header = [
+        "T_c (s)",
+        "runs",
+        "completed",
+        "settled within T_c",
+        level,
+        "rho",
+        "theta",
+        "phi",
+        "within 2 T_c",
+        "settling p50 (s)",
+        "p90",
+        "p95",
+        "max",
+        "p50 / T_c",
+        "feasible within T_c",
+    ]
+    lines += markdown_table(header, cells)
     runs = sorted({e["runs"] for e in table_rows if e["runs"]})
     if runs:
         lines += [
@@ -134,8 +166,10 @@ def markdown(table_rows, title, note) -> str:
 
 def fewest_to_confirm(n: int, share: float = 0.99) -> int | None:
     """The fewest of ``n`` draws settling whose Wilson interval lies at or above ``share``; None if even n of n
-    does not (the lower end grows with the count, so the first count that reaches it is the answer)."""
-    return next((k for k in range(n + 1) if wilson_interval(k, n)[0] >= share), None)
+    does not (the lower end grows with the count, so the first count that reaches it is the answer: found by
+    bisection, a dozen intervals rather than n)."""
+    k = bisect.bisect_left(range(n + 1), True, key=lambda k: wilson_interval(k, n)[0] >= share)
+    return k if k <= n else None
 
 
 def _confirmation(n: int) -> str:
@@ -151,50 +185,46 @@ def _confirmation(n: int) -> str:
     )
 
 
-def figure(path, table, tcs, table_rows, duration, title):
-    import matplotlib
+def figures(directory, table, tcs, table_rows, scenario, title) -> list[Path]:
+    """pt_study.png (the ECDFs of the run settling time and the shares within T_c), settling_time.png (the
+    histogram and ECDF of the distance-settling time per T_c) and success_geometry.png (settled within T_c
+    against the start), drawn by base/figures.py."""
+    from ...base import figures as fig
+    from ...studies import montecarlo as mc
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for c, tc in enumerate(tcs):
-        ts = np.sort([run_settling(r) for r in table if r["grid.controller.Tc"] == tc])
-        n = ts.size
-        finite = ts[np.isfinite(ts)]
-        col = colors[c % len(colors)]
-        if finite.size:
-            x = np.concatenate([[0.0], finite, [duration]])
-            y = np.concatenate([[0.0], np.arange(1, finite.size + 1) / n, [finite.size / n]])
-            ax1.step(x, y, where="post", color=col, label=f"T_c = {tc:g} s")
-        else:
-            ax1.plot([0, duration], [0, 0], color=col, label=f"T_c = {tc:g} s (none settled)")
-        ax1.axvline(tc, color=col, ls="--", lw=1)
-    settled = [run_settling(r) for r in table]
-    longest = max([t for t in settled if math.isfinite(t)], default=0.0)
-    ax1.set_xlim(0, min(duration, 1.2 * max(2.0 * max(tcs), longest)))
-    ax1.set_ylim(0, 1.02)
-    ax1.set_xlabel("run settling time: max over rho, theta, phi (s)")
-    ax1.set_ylabel("share of runs settled")
-    ax1.set_title("ECDF of the settling time (dashed: T_c)")
-    ax1.legend(loc="lower right", fontsize=8)
-    width = 0.2
-    labels = ["all", "rho", "theta", "phi"]
-    keys = ["settled_within_tc"] + [f"within_tc.{k}" for k in CHANNEL_KEYS]
-    x = np.arange(len(tcs))
-    for j, (lab, key) in enumerate(zip(labels, keys)):
-        ax2.bar(x + (j - 1.5) * width, [e[key] or 0.0 for e in table_rows], width, label=lab)
-    ax2.set_xticks(x, [f"{tc:g}" for tc in tcs])
-    ax2.set_xlabel("T_c (s)")
-    ax2.set_ylabel("share settled within T_c")
-    ax2.set_ylim(0, 1.05)
-    ax2.set_title(f"{table_rows[0]['runs']} random initial conditions per T_c")
-    ax2.legend(fontsize=8)
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    per_tc = {tc: [r for r in table if r["grid.controller.Tc"] == tc] for tc in tcs}
+    duration = scenario.simulation.duration
+    written = fig.settled_within_tc(
+        {tc: [run_settling(r) for r in rows] for tc, rows in per_tc.items()},
+        table_rows,
+        directory,
+        duration,
+        title=title,
+    )
+    band = scenario.metrics.distance_band
+    written += fig.settling_distribution(
+        {
+            f"T_c = {tc:g} s": (
+                [r["distance_to_reference.settling_time"] if r["completed"] else None for r in rows],
+                tc,
+            )
+            for tc, rows in per_tc.items()
+        },
+        directory,
+        duration,
+        what=f"time from which |p - p_h| <= {band:g} m (s)",
+        title=title,
+    )
+    first = per_tc[tcs[0]]  # every T_c runs the same draws
+    geometry = np.array([mc.initial_geometry(r, scenario) for r in first], float).reshape(-1, 3)
+    written += fig.success_by_geometry(
+        dict(zip(mc.GEOMETRY_LABELS, geometry.T)),
+        {f"T_c = {tc:g} s": [run_settling(r) <= tc for r in rows] for tc, rows in per_tc.items()},
+        directory,
+        what="settled within T_c",
+        title=title,
+    )
+    return written
 
 
 def main(args) -> int:
@@ -269,10 +299,10 @@ def main(args) -> int:
         mc.write_csv(tmp / "runs.csv", result.table)
         (tmp / "pt_study.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
         (tmp / "pt_study.md").write_text(md)
-        figure(tmp / "pt_study.png", result.table, tcs, rows, scenario.simulation.duration, title)
+        written = figures(tmp, result.table, tcs, rows, scenario, title)
     if args.json:
         print_json(report)
     else:
         print(md)
-        print(f"saved to {out}/ (runs.csv, pt_study.json, pt_study.md, pt_study.png)")
+        print(f"saved to {out}/ (runs.csv, pt_study.json, pt_study.md, {', '.join(f.name for f in written)})")
     return EXIT_OK
