@@ -96,9 +96,12 @@ def test_distributions_hold_the_data_files(dists):
     assert "auv-track = auv_mujoco.cli.main:main" in entry_points
     with tarfile.open(sdist) as tf:
         members = {m.name.split("/", 1)[1] for m in tf.getmembers() if "/" in m.name}
+    # no tests: they read the repository's docs/, examples/, benchmarks/ and .ci/ (MANIFEST.in)
+    assert not any(m.startswith("tests/") for m in members), sorted(m for m in members if m.startswith("tests"))
     for needed in (
         "pyproject.toml",
         "README.md",
+        "README.pypi.md",
         "CHANGELOG.md",
         "models/paper.toml",
         "models/auv/scene.xml",
@@ -215,3 +218,19 @@ def test_light_imports(code, heavy):
     probe = code + f"; import sys, json; print(json.dumps([m for m in {heavy!r} if m in sys.modules]))"
     loaded = json.loads(subprocess.check_output([sys.executable, "-c", probe], text=True, env=_clean_env()))
     assert loaded == [], f"{code!r} imported {loaded}"
+
+
+def test_the_package_index_readme_is_current_and_has_no_relative_link():
+    """README.pypi.md (pyproject's readme) is tools/index_readme.py's copy of today's README.md, and the package
+    index, which has no docs/ beside it, finds no relative link or image in it."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        import index_readme
+    finally:
+        sys.path.pop(0)
+    text = (ROOT / "README.pypi.md").read_text()
+    assert text == index_readme.index_readme((ROOT / "README.md").read_text(), index_readme.repository_url())
+    outside_code = re.sub(r"```.*?```", "", text, flags=re.S)
+    relative = [t for t in re.findall(r"\]\(([^)\s]+)\)", outside_code) if not re.match(r"[a-z]+:", t)]
+    assert relative == []
+    assert "docs/cli.md" in text  # the pages are still named
