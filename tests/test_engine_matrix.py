@@ -26,7 +26,11 @@ OUTPUTS = {
     "run": ("results.npz", "scenario.toml", "summary.json"),
     "montecarlo": ("runs.csv", "summary.json", "summary.md"),
     "sweep": ("runs.csv", "summary.json", "summary.md"),
-    "pt-study": ("runs.csv", "pt_study.json", "pt_study.md", "pt_study.png"),
+    "pt-study": ("runs.csv", "pt_study.json", "pt_study.md"),
+}
+FIGURES = {
+    "montecarlo": ("settling_time.png", "success_geometry.png"),
+    "pt-study": ("pt_study.png", "settling_time.png", "success_geometry.png"),
 }
 ARGS = {
     "run": [],
@@ -48,12 +52,15 @@ def test_every_scenario_runs_on_every_plant_in_every_command(scenario, plant, co
     out = tmp_path / "out"
     args = [command, "--scenario", scenario, "--set", f"simulation.duration={DURATION}", "--no-progress"]
     args += ["--set", f'plant.name="{plant}"', "--out", str(out)] + ARGS[command]
+    figures = FIGURES.get(command, ()) if plant == "ode" else ()
+    if command in FIGURES and not figures:
+        args.append("--no-figures")  # the figures read the runs' table, not the plant: drawn once per scenario
     rc = cli.main(args)
     captured = capsys.readouterr()
     assert "Traceback" not in captured.out + captured.err
     expected = STOPS.get(scenario, 0) if command == "run" else 0
     assert rc == expected, captured.err
-    for name in OUTPUTS[command]:
+    for name in OUTPUTS[command] + figures:
         assert (out / name).stat().st_size > 0, name
     n = load_scenario(scenario, [("simulation.duration", DURATION)]).simulation.n_steps
     if command == "run":

@@ -32,6 +32,7 @@ MC = (
     "--set",
     "simulation.duration=0.4",
     "--no-progress",
+    "--no-figures",  # the figures are montecarlo's own business (test_montecarlo); ~2 s of CPU a run
 )
 
 
@@ -72,6 +73,7 @@ def test_missing_dask_names_the_extra(monkeypatch):
 def _csv(run_cli, tmp_path, name, *extra):
     proc = run_cli(*MC, "--out", name, *extra, timeout=300)
     assert proc.returncode == 0, proc.stderr
+    assert not list((tmp_path / name).glob("*.png"))  # --no-figures
     return (tmp_path / name / "runs.csv").read_bytes()
 
 
@@ -144,7 +146,7 @@ def test_sweep_and_pt_study_on_threads_equal_the_pool(run_cli, tmp_path):
     for name, extra in (("sw-proc", ()), ("sw-thread", ("--executor", "thread"))):
         assert run_cli(*sweep, "--out", name, *extra, timeout=300).returncode == 0
     assert (tmp_path / "sw-proc" / "runs.csv").read_bytes() == (tmp_path / "sw-thread" / "runs.csv").read_bytes()
-    pt = ("pt-study", "--tc", "[2]", "--runs", "2", "--set", "simulation.duration=0.3", "--no-progress")
+    pt = ("pt-study", "--tc", "[2]", "--runs", "2", "--set", "simulation.duration=0.3", "--no-progress", "--no-figures")
     for name, extra in (("pt-proc", ()), ("pt-thread", ("--executor", "thread"))):
         assert run_cli(*pt, "--out", name, *extra, timeout=300).returncode == 0
     assert (tmp_path / "pt-proc" / "runs.csv").read_bytes() == (tmp_path / "pt-thread" / "runs.csv").read_bytes()

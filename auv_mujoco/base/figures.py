@@ -406,8 +406,11 @@ def settling_distribution(
         y = np.concatenate([[0.0], np.arange(1, settled.size + 1) / max(n, 1), [settled.size / max(n, 1)]])
         ecdf.step(x, y, where="post", color=c, label=name)
         for ax in (hist, ecdf):
-            ax.axvline(float(tc), color=c, ls="--", lw=1)
-            ax.axvline(2.0 * float(tc), color=c, ls=":", lw=1)
+            for mark, ls in ((float(tc), "--"), (2.0 * float(tc), ":")):
+                if mark <= right:  # a T_c beyond the run is not drawn outside the axes' range
+                    ax.axvline(mark, color=c, ls=ls, lw=1)
+    hist.set_xlim(0.0, right)
+    hist.set_ylim(bottom=0.0, top=None if finite_all.size > 1 else 1.0)  # no run settled: an empty 0-1 axis
     hist.set_xlabel(what)
     hist.set_ylabel("runs")
     hist.set_title("histogram (dashed: T_c, dotted: 2 T_c)")

@@ -320,6 +320,13 @@ SKIP = ("settle_band", "plant", "wall_time_s")  # constants of the study or of t
 
 
 def flatten(d: dict, prefix: str = "") -> dict:
+    """A run's summary as one level of ``a.b.c`` keys, the columns of runs.csv.
+
+    Written here, not taken from a library: pandas.json_normalize(sep=".") flattens the same way but would
+    make pandas (an optional extra) a dependency of every Monte-Carlo worker for a dozen lines, and the
+    two rules that matter are the study's own: the constants of the study (``SKIP``) are left out, and a
+    completed run's failure is written as null columns, so that every row has the same columns.
+    """
     out = {}
     for k, v in d.items():
         if k in SKIP and not prefix:

@@ -14,6 +14,7 @@ MAX_RUNS = 10**6
 STUDY_FILES = (
     "runs.csv", "summary.json", "summary.md", "logs.npz", "pt_study.json", "pt_study.md", "pt_study.png",
     "reach.csv", "reach.json", "reach.md", "reach.png",
+    "settling_time.png", "success_geometry.png",  # montecarlo's and pt-study's figures (base/figures.py)
 )  # fmt: skip
 
 

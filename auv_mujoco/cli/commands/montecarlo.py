@@ -19,6 +19,7 @@ HELP = (
 def add_arguments(p):
     add_scenario_arguments(p, plant=False)
     add_study_arguments(p, 100, "number of runs (default 100)")
+    p.add_argument("--no-figures", action="store_true", help="do not draw the figures (the tables only)")
 
 
 def main(args) -> int:
@@ -60,7 +61,7 @@ def main(args) -> int:
         study.layout,
         scenario.simulation.dt,
         report=report,
-        scenario=scenario,
+        scenario=None if args.no_figures else scenario,
     )
     if args.json:
         print_json(stats)

@@ -58,6 +58,7 @@ def add_arguments(p):
     # 1000: every draw settling then bounds the share below by 99.6 %, so a 99 % claim can be confirmed
     # (at 200 draws even 200 of 200 bound it only by 98.1 %)
     add_study_arguments(p, 1000, "random initial conditions per T_c (default 1000, enough to confirm 99 %%)")
+    p.add_argument("--no-figures", action="store_true", help="do not draw the figures (the tables only)")
 
 
 def run_settling(row) -> float:
@@ -299,10 +300,12 @@ def main(args) -> int:
         mc.write_csv(tmp / "runs.csv", result.table)
         (tmp / "pt_study.json").write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
         (tmp / "pt_study.md").write_text(md)
-        written = figures(tmp, result.table, tcs, rows, scenario, title)
+        written = [] if args.no_figures else figures(tmp, result.table, tcs, rows, scenario, title)
     if args.json:
         print_json(report)
     else:
         print(md)
-        print(f"saved to {out}/ (runs.csv, pt_study.json, pt_study.md, {', '.join(f.name for f in written)})")
+        print(
+            f"saved to {out}/ ({', '.join(['runs.csv', 'pt_study.json', 'pt_study.md'] + [f.name for f in written])})"
+        )
     return EXIT_OK
