@@ -10,12 +10,16 @@ from ._common import ProgressBar, add_scenario_arguments, print_json, scenario_f
 from ._study import add_study_arguments, batch_options, check_study_args, report, scenario_name, study_out
 
 NAME = "montecarlo"
-HELP = "Monte-Carlo study: N random runs of a scenario; runs.csv, summary.json, summary.md"
+HELP = (
+    "Monte-Carlo study: N random runs of a scenario; runs.csv, summary.json, summary.md and the figures "
+    "settling_time.png, success_geometry.png"
+)
 
 
 def add_arguments(p):
     add_scenario_arguments(p, plant=False)
     add_study_arguments(p, 100, "number of runs (default 100)")
+    p.add_argument("--no-figures", action="store_true", help="do not draw the figures (the tables only)")
 
 
 def main(args) -> int:
@@ -58,6 +62,7 @@ def main(args) -> int:
         scenario.simulation.dt,
         report=report,
         command="auv-track montecarlo",
+        scenario=None if args.no_figures else scenario,
     )
     if args.json:
         print_json(stats)

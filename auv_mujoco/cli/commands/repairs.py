@@ -17,7 +17,7 @@ def diagnosis_legacy(name: str) -> bool:
     return "/" not in name and name.endswith(".png")
 
 
-HELP = "measure each repair of the paper's controller alone and left out (the table in docs/diagnosis.md)"
+HELP = "measure each repair of the paper's controller alone and left out (the ablation table)"
 
 
 def add_arguments(p):
@@ -47,7 +47,7 @@ def add_arguments(p):
         help="also measure the issue-10 mechanisms alone and left out on N Monte-Carlo starts of the "
         "acceptance envelope (acceptance.run_envelope)",
     )
-    p.add_argument("--figures", metavar="DIR", help="also write the diagnosis figures (docs/diagnosis.md) here")
+    p.add_argument("--figures", metavar="DIR", help="also write the diagnosis figures here")
 
 
 def main(args) -> int:
