@@ -60,6 +60,7 @@ def build_parser():
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    args._argv = list(sys.argv[1:] if argv is None else argv)  # the command as typed (tune writes it down)
     if not getattr(args, "_main", None):
         parser.print_help()
         return EXIT_BAD_INPUT

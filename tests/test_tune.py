@@ -1,0 +1,277 @@
+"""``auv-track tune`` (docs/tune.md): the optimiser, its storage, its inputs and its tuned scenario.
+
+Budgets are small: a synthetic objective through the same plumbing (space, objective, storage, sampler,
+executor) for the known optimum; the CLI on 2-s runs of a few starts for the rest.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from auv_mujoco.base.errors import ScenarioError
+from auv_mujoco.cli.main import main as cli_main
+from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.studies import montecarlo as mc
+from auv_mujoco.studies import tune
+
+pytest.importorskip("optuna")
+
+# ---------------------------------------------------------------- a known optimum
+TC_BEST, ELL_BEST = 3.3, 1.2
+
+
+def synthetic_chunk(task):
+    """A stand-in for run_chunk: every start's 'distance' is a bowl with its minimum at Tc = 3.3,
+    ell = 1.2 (the scale of ell is log), shifted per start by its initial x so that the starts matter
+    but not the minimiser."""
+    c = task["scenario"]["controller"]
+    bowl = (c["Tc"] - TC_BEST) ** 2 + (math.log(c["ell"] / ELL_BEST)) ** 2
+    summaries = []
+    for x in task["runs"]["eta0"][:, 0]:
+        summaries.append(
+            {
+                "completed": True,
+                "distance_to_reference": {"mean": bowl + 0.01 * float(x) ** 2},
+                "itae": {"rho": 1.0, "theta": 0.0, "phi": 0.0},
+                "control_energy": {"u": 1.0, "q": 0.0, "r": 0.0},
+                "saturated_fraction": {"u": 0.0, "q": 0.0, "r": 0.0},
+                "saved": {"u": 0.9, "q": 0.9, "r": 0.9},
+            }
+        )
+    return {"summaries": summaries}
+
+
+def _config(scenario, space, objective=None, n_starts=3, seed=0, **kw):
+    return tune.TuneConfig(
+        scenario=scenario.to_dict(),
+        dims=tune.parse_space(space, scenario),
+        objective=tune.parse_objective(objective),
+        ranges=mc.DrawRanges(),
+        n_starts=n_starts,
+        seed=seed,
+        source=scenario.source,
+        **kw,
+    )
+
+
+@pytest.mark.parametrize("sampler", ["cmaes", "tpe"])
+def test_tuner_finds_a_known_optimum(tmp_path, sampler):
+    """The bowl's minimiser within 0.15 in Tc (of a 2-8 range) and 10 % in ell (of 0.5-5) after 64 trials."""
+    scenario = load_scenario("paper")
+    space = {"controller.Tc": {"low": 2.0, "high": 8.0}, "controller.ell": {"low": 0.5, "high": 5.0, "scale": "log"}}
+    config = _config(scenario, space, sampler=sampler)
+    result = tune.run_tune(config, 64, f"sqlite:///{tmp_path / 'study.db'}", work=synthetic_chunk)
+    best = result.study.best_trial.params
+    assert abs(best["controller.Tc"] - TC_BEST) < 0.15
+    assert abs(math.log(best["controller.ell"] / ELL_BEST)) < 0.1
+    assert len(tune.complete_trials(result.study)) == 64
+
+
+def test_objective_aggregates_by_hand():
+    """mean, CVaR and worst of the weighted per-start cost, computed here from the summaries."""
+    summaries = synthetic_chunk(
+        {"scenario": {"controller": {"Tc": 4.0, "ell": 1.0}}, "runs": {"eta0": np.arange(10.0)[:, None] * np.ones(5)}}
+    )["summaries"]
+    summaries[3] = dict(summaries[3], completed=False)
+    cost = np.array([s["distance_to_reference"]["mean"] + 0.5 * 1.0 for s in summaries])
+    cost[3] = 7.0 * (1 + 0.5)  # a stopped run: the penalty in every metric
+    for aggregate, expect in (("mean", cost.mean()), ("worst", cost.max()), ("cvar", np.sort(cost)[-3:].mean())):
+        obj = tune.parse_objective(
+            {
+                "weights": {"distance": 1.0, "itae.rho": 0.5},
+                "aggregate": aggregate,
+                "cvar_level": 0.3,
+                "failure_penalty": 7.0,
+            }
+        )
+        (value,), attrs = obj.values(summaries)
+        assert value == pytest.approx(expect, rel=1e-12)
+        assert attrs["stops"] == 1
+
+
+# ---------------------------------------------------------------- bad input
+SPACE_OK = '"controller.Tc" = {low = 2.0, high = 6.0}\n'
+
+
+@pytest.mark.parametrize(
+    "space, objective, key",
+    [
+        ('"controller.lambdaX" = {low = 1, high = 2}', "", "space.controller.lambdaX"),
+        ('"controller.lambda2[3]" = {low = 0.1, high = 2}', "", "space.controller.lambda2[3]"),
+        ('"controller.Tc[0]" = {low = 1, high = 2}', "", "space.controller.Tc[0]"),
+        ('"controller.Tc" = {low = 3, high = 2}', "", "space.controller.Tc.high"),
+        ('"controller.Tc" = {low = 0, high = 2, scale = "log"}', "", "space.controller.Tc.low"),
+        ('"controller.Tc" = {low = 1, high = 2, scale = "cubic"}', "", "space.controller.Tc.scale"),
+        ('"controller.Tc" = {low = 1, high = 2, step = 1}', "", "space.controller.Tc.step"),
+        ('"controller.Tc" = {low = -1, high = 2}', "", "space.controller.Tc.low"),  # the scenario refuses T_c <= 0
+        ('"controller.lambda1[0]" = {low = 0.5, high = 1.5}', "", "space.controller.lambda1[0].high"),  # < 1
+        ('"controller.name" = {low = 1, high = 2}', "", "space.controller.name"),  # not a number
+        ('"simulation.dt" = {low = 0.001, high = 0.01}', "", "space.simulation.dt"),
+        (SPACE_OK, "weights = {distanse = 1.0}", "objective.weights.distanse"),
+        (SPACE_OK, "weights = {itae.psi = 1.0}", "objective.weights.itae.psi"),
+        (SPACE_OK, "weights = {distance = -1.0}", "objective.weights.distance"),
+        (SPACE_OK, "weights = {distance = 0.0}", "objective.weights"),
+        (SPACE_OK, 'aggregate = "median"', "objective.aggregate"),
+        (SPACE_OK, "cvar_level = 1.5", "objective.cvar_level"),
+        (SPACE_OK, 'mode = "pareto"', "objective.weights"),
+        (SPACE_OK, 'mode = "lexicographic"', "objective.mode"),
+        (SPACE_OK, "budget = 3", "objective.budget"),
+    ],
+)
+def test_bad_space_or_objective_is_exit_2_naming_the_key(tmp_path, capsys, space, objective, key):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f"[space]\n{space}\n\n[objective]\n{objective}\n")
+    out = tmp_path / "out"
+    code = cli_main(
+        ["tune", "--space", str(spec), "--objective", str(spec), "--trials", "2", "--out", str(out), "--no-progress"]
+    )
+    err = capsys.readouterr().err
+    assert code == 2
+    assert f"bad input: {key} = " in err
+    assert not out.exists()  # nothing written
+
+
+def test_dotted_metric_names_in_toml():
+    """TOML reads ``itae.rho = 1`` as a nested table; the objective reads it back as the metric itae.rho."""
+    assert tune.parse_objective({"weights": {"itae": {"rho": 1.0}, "distance": 2.0}}).weights == (
+        ("itae.rho", 1.0),
+        ("distance", 2.0),
+    )
+    with pytest.raises(ScenarioError, match="objective.weights.itae.psi"):
+        tune.parse_objective({"weights": {"itae": {"psi": 1.0}}})
+
+
+# ---------------------------------------------------------------- storage: kill, resume, executors
+TUNE = ("tune", "--trials", "16", "--batch", "4", "--starts", "3", "--duration", "1", "--holdout", "0", "--no-progress")
+SPACE = """[space]
+"controller.ell" = {low = 0.5, high = 4.0}
+"controller.lambda_z2" = {low = 0.3, high = 3.0, scale = "log"}
+
+[objective]
+weights = {distance = 1.0, itae = 0.01}
+"""
+
+
+def _trials(db):
+    with sqlite3.connect(db) as con:
+        rows = con.execute("SELECT trial_id, number, state FROM trials ORDER BY number").fetchall()
+        params = con.execute("SELECT trial_id, param_name, param_value FROM trial_params").fetchall()
+        values = con.execute("SELECT trial_id, value FROM trial_values").fetchall()
+    by_id = {tid: {"number": n, "state": st, "params": {}, "value": None} for tid, n, st in rows}
+    for tid, name, v in params:
+        by_id[tid]["params"][name] = v
+    for tid, v in values:
+        by_id[tid]["value"] = v
+    return sorted(by_id.values(), key=lambda t: t["number"])
+
+
+def _env():
+    return dict(os.environ, MUJOCO_GL="egl", PYTHONWARNINGS="ignore")
+
+
+def test_resume_after_sigkill_finishes_the_study_and_round_trip(tmp_path, run_cli):
+    """SIGKILL with trials running and some finished; the same command again: 16 finished trials, each
+    once, those finished before the kill unchanged, and the same trials as an uninterrupted tune. Then
+    tuned.toml loads (as `run --scenario` loads it) and gives the best trial's objective again on the tuning starts."""
+    (tmp_path / "space.toml").write_text(SPACE)
+    args = [*TUNE, "--space", "space.toml", "--objective", "space.toml", "--workers", "1"]
+    db = tmp_path / "killed" / "study.db"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "auv_mujoco.cli", *args, "--out", "killed"],
+        cwd=tmp_path,
+        env=_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    before = None
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if db.exists():
+                try:
+                    trials = _trials(db)
+                except sqlite3.OperationalError:  # tables not made yet, or locked
+                    trials = []
+                done = [t for t in trials if t["state"] == "COMPLETE"]
+                if len(done) >= 5 and any(t["state"] == "RUNNING" for t in trials):
+                    os.kill(proc.pid, signal.SIGKILL)
+                    proc.wait()
+                    before = _trials(db)
+                    break
+            time.sleep(0.02)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert before is not None, "the tune finished before it could be killed mid-trial"
+    assert proc.returncode == -signal.SIGKILL
+    assert any(t["state"] == "RUNNING" for t in before)
+    resumed = run_cli(*args, "--out", "killed", timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    after = _trials(db)
+    assert [t["number"] for t in after] == list(range(16))
+    assert all(t["state"] == "COMPLETE" for t in after)
+    for t in before:
+        if t["state"] == "COMPLETE":
+            assert after[t["number"]] == t
+    whole = run_cli(*args, "--out", "whole", timeout=300)
+    assert whole.returncode == 0, whole.stderr
+    assert _trials(tmp_path / "whole" / "study.db") == after
+
+    # round trip: tuned.toml is a scenario `run` takes, and it reproduces the best trial's objective
+    report = json.loads((tmp_path / "killed" / "tune.json").read_text())
+    scenario = load_scenario(str(tmp_path / "killed" / "tuned.toml"))
+    best = report["best"]
+    assert scenario.controller.params.ell == best["params"]["controller.ell"]
+    runs = mc.draw_runs(scenario, 3, mc.DrawRanges(), scenario.simulation.seed)
+    summaries = mc.run_chunk(mc.make_tasks(scenario, runs, 3, None)[0])["summaries"]
+    (value,), _ = tune.parse_objective({"weights": {"distance": 1.0, "itae": 0.01}}).values(summaries)
+    assert value == pytest.approx(best["values"][0], rel=1e-12)
+    assert min(t["value"] for t in after) == pytest.approx(value, rel=1e-12)
+
+
+def test_same_seed_same_trials_on_process_and_dask(tmp_path, run_cli):
+    pytest.importorskip("distributed")
+    (tmp_path / "space.toml").write_text(SPACE)
+    args = [
+        *TUNE,
+        "--trials",
+        "8",
+        "--space",
+        "space.toml",
+        "--objective",
+        "space.toml",
+        "--workers",
+        "2",
+        "--seed",
+        "3",
+    ]
+    a = run_cli(*args, "--executor", "process", "--out", "process", timeout=300)
+    assert a.returncode == 0, a.stderr
+    b = run_cli(*args, "--executor", "dask", "--out", "dask", timeout=300)
+    assert b.returncode == 0, b.stderr
+    ta, tb = _trials(tmp_path / "process" / "study.db"), _trials(tmp_path / "dask" / "study.db")
+    assert len(ta) == 8 and ta == tb
+    assert len({json.dumps(t["params"], sort_keys=True) for t in ta}) == 8  # eight distinct trials
+
+
+def test_a_different_tune_on_the_same_study_is_bad_input(tmp_path):
+    """Resuming checks the stored configuration: another seed on the same study names what differs."""
+    scenario = load_scenario("paper")
+    space = {"controller.Tc": {"low": 2.0, "high": 8.0}}
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    tune.run_tune(_config(scenario, space, batch=2), 2, url, work=synthetic_chunk)
+    with pytest.raises(ScenarioError, match="--study-name = 'tune'.*another seed"):
+        tune.run_tune(_config(scenario, space, batch=2, seed=9), 2, url, work=synthetic_chunk)
+    result = tune.run_tune(_config(scenario, space, batch=2), 4, url, work=synthetic_chunk)  # the same: it goes on
+    assert result.trials_run == 2 and len(tune.complete_trials(result.study)) == 4
