@@ -208,18 +208,33 @@ def parse_space(table, scenario) -> list[Dimension]:
             raise ScenarioError(f"space.{key}.scale", scale, "one of " + ", ".join(SCALES))
         if scale == "log" and not low > 0:
             raise ScenarioError(f"space.{key}.low", low, "> 0 (a log scale)")
-        dim = Dimension(key, path, index, low, high, scale)
-        for end, v in (("low", low), ("high", high)):  # the scenario's own validation, at both ends
-            trial = copy.deepcopy(raw)
-            set_value(trial, dim, v)
-            try:
-                build_scenario(trial, source="<space>")
-            except ScenarioError as err:
-                raise ScenarioError(
-                    f"space.{key}.{end}", v, f"a value the scenario takes ({err.field}: {err.allowed})"
-                ) from None
-        dims.append(dim)
+        dims.append(Dimension(key, path, index, low, high, scale))
+    for dim in dims:  # the scenario's own validation, at both ends of every range
+        others = [d for d in dims if d is not dim]
+        for end, v in (("low", dim.low), ("high", dim.high)):
+            _check_end(raw, dim, end, v, others)
     return dims
+
+
+def _check_end(raw, dim: Dimension, end: str, value: float, others) -> None:
+    """Refuse a range end the scenario refuses with the other tuned keys as they are, at their lows and at
+    their highs: keys that constrain each other (trigger.j and j_bar) may make some points invalid, which
+    the tune then records as refused trials; a value invalid whatever the others are is bad input."""
+    first = None
+    for context in (None, "low", "high"):
+        trial = copy.deepcopy(raw)
+        for other in others if context else ():
+            set_value(trial, other, other.low if context == "low" else other.high)
+        set_value(trial, dim, value)
+        try:
+            build_scenario(trial, source="<space>")
+            return
+        except ScenarioError as err:
+            first = first or err
+    assert first is not None
+    raise ScenarioError(
+        f"space.{dim.key}.{end}", value, f"a value the scenario takes ({first.field}: {first.allowed})"
+    ) from None
 
 
 def apply_params(raw: dict, dims, params: dict) -> dict:

@@ -37,7 +37,7 @@ DEFAULT_STARTS = 20
 DEFAULT_HOLDOUT = 50
 
 
-def add_arguments(p):
+def add_arguments(p, study_name: bool = True):
     add_scenario_arguments(p)
     p.add_argument("--space", metavar="FILE", required=True, help="TOML file with the [space] table (docs/tune.md)")
     p.add_argument(
@@ -88,7 +88,8 @@ def add_arguments(p):
         default=None,
         help="SQLAlchemy URL of the study's database (default sqlite:///OUT/study.db)",
     )
-    p.add_argument("--study-name", default="tune", help="the study's name in the database (default 'tune')")
+    if study_name:
+        p.add_argument("--study-name", default="tune", help="the study's name in the database (default 'tune')")
     p.add_argument("--out", metavar="DIR", default=None, help="output folder (default runs/tune-SCENARIO)")
     add_engine_argument(p)
     p.add_argument("--json", action="store_true", help="print the report JSON on stdout")

@@ -1,0 +1,111 @@
+"""``auv-track compare``: the proposed controller, Reference 1 and Reference 2, each tuned with the same
+space, objective, budget and starts, on held-out starts beside the hand-tuned set (docs/tune.md).
+
+Takes ``auv-track tune``'s options; writes ``study.db`` (one optuna study per method), ``compare.md``
+and ``compare.json`` into ``--out``.  Rerunning the same command resumes it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+
+from ...base.atomic import check_output_folder, write_text
+from ...base.errors import EXIT_OK, ScenarioError
+from ._common import print_json, scenario_from_args
+from ._study import scenario_name
+from .tune import FILES as TUNE_FILES
+from .tune import add_arguments as add_tune_arguments
+from .tune import build_config, check_args
+
+NAME = "compare"
+HELP = "tune the proposed controller and References 1 and 2 alike; Tables 4-6 on held-out starts, hand-tuned beside"
+FILES = TUNE_FILES + ("compare.md", "compare.json")
+
+
+def add_arguments(p):
+    add_tune_arguments(p, study_name=False)
+
+
+def _bar(disabled: bool):
+    if disabled:
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bars: dict = {}
+
+    def progress(method, done, total):
+        bar = bars.get(method)
+        if bar is None:
+            for other in bars.values():
+                other.close()
+            bar = bars[method] = tqdm(total=total, initial=done, unit="trial", desc=method, file=sys.stderr)
+        bar.update(done - bar.n)
+
+    return progress, lambda: [b.close() for b in bars.values()]
+
+
+def main(args) -> int:
+    from ...io.executors import open_executor
+    from ...studies import compare, tune
+
+    check_args(args)
+    try:
+        import optuna  # noqa: F401
+    except ImportError as err:
+        raise ScenarioError(
+            "compare", "optuna", f"the optuna package (pip install 'auv-mujoco[tune]'; {err})"
+        ) from None
+    if args.holdout < 1:
+        raise ScenarioError("--holdout", args.holdout, "an integer >= 1 (the tables are on held-out starts)")
+    if args.duration is not None:
+        args.overrides.append(("simulation.duration", args.duration))
+    scenario = scenario_from_args(args)
+    if scenario.controller.name not in ("paper", "paper-v0", "paper-v1"):
+        raise ScenarioError(
+            "controller.name", scenario.controller.name, "the proposed controller (paper, paper-v0, paper-v1)"
+        )
+    out = check_output_folder(args.out or str(Path("runs") / f"compare-{scenario_name(scenario)}"), known=FILES)
+    config = build_config(args, scenario)
+    for _, controller, _ in compare.METHODS:  # every method's scenario is valid before anything runs
+        tune.parse_space(
+            {d.key: {"low": d.low, "high": d.high, "scale": d.scale} for d in config.dims},
+            _scenario(compare.method_config(config, controller)),
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    storage = tune.open_storage(args.storage or f"sqlite:///{(out / 'study.db').resolve()}")
+    for name, controller, _ in compare.METHODS:
+        tune.open_study(compare.method_config(config, controller), storage, name)
+    progress, close = _bar(args.json or args.no_progress)
+    workers = args.workers or os.cpu_count() or 1
+    with open_executor(args.executor, workers) as executor:
+        pool = executor
+        if pool is None and workers > 1:
+            from concurrent.futures import ProcessPoolExecutor
+
+            pool = ProcessPoolExecutor(max_workers=workers)
+        try:
+            rep = compare.run_compare(config, args.trials, storage, args.holdout, pool, progress)
+            close()
+        finally:
+            if pool is not executor and pool is not None:
+                pool.shutdown()
+    rep["study"] = {**config.fingerprint(), "trials": args.trials, "command": getattr(args, "_argv", None)}
+    title = f"Tuned comparison: {args.trials} trials per method on {args.starts} starts of {scenario.source}"
+    md = compare.markdown(rep, title)
+    write_text(out / "compare.json", json.dumps(rep, indent=2, allow_nan=False) + "\n")
+    write_text(out / "compare.md", md)
+    if args.json:
+        print_json(rep)
+    else:
+        print(md)
+        print(f"saved to {out}/ (study.db, compare.md, compare.json)", file=sys.stderr)
+    return EXIT_OK
+
+
+def _scenario(config):
+    from ...schema.scenario import build_scenario
+
+    return build_scenario(config.scenario, source=config.source)
