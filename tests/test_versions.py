@@ -66,6 +66,16 @@ EARLIER_DEFAULTS = [("controller.bound.transform", "symmetric")]
 # The last state [x, y, z, theta, psi] of runs on main (89dc9bf), before the versions and blocks.
 FINAL_PAPER_40S = (10.018336569334812, 6.965299879818358, 7.685809255997112, 0.7258208251786015, -1.740772458811258)
 FINAL_REMUS_20S = (25.4626225311411, -13.670015655616686, 6.972113372495891, -0.08313830846131699, -1.0681298775016357)
+# remus100-tracking's gains and trigger as they were then (Table 3's), before `auv-track tune` (issue 29)
+HAND_REMUS = [
+    ("controller.upsilon", 1.0),
+    ("controller.lambda_z2", 1.0),
+    ("controller.zeta", 1.0),
+    ("controller.ell", 1.0),
+    ("trigger.j", [2.5, 10.5, 10.5]),
+    ("trigger.j_bar", [12.5, 20.5, 20.5]),
+    ("trigger.epsilon", [3.0, 3.0, 3.0]),
+]
 
 
 def moved(flat: dict) -> list:
@@ -118,7 +128,7 @@ def test_versions_run_the_earlier_scenarios_bit_for_bit():
     literal = simulate(load_scenario("paper-literal"))
     assert literal.failure == {"time": 0.003, "channel": "u", "reason": "non-finite value in the bound (23)"}
     assert np.array_equal(simulate(load_scenario("paper", bare("paper-v0"))).log, literal.log)
-    remus = simulate(load_scenario("remus100-tracking", [("simulation.duration", 20.0)]))
+    remus = simulate(load_scenario("remus100-tracking", [("simulation.duration", 20.0), *HAND_REMUS]))
     assert tuple(remus.log[-1, 1:6].tolist()) == FINAL_REMUS_20S
 
 
