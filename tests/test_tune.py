@@ -20,7 +20,7 @@ import pytest
 
 from auv_mujoco.base.errors import ScenarioError
 from auv_mujoco.cli.main import main as cli_main
-from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.schema.scenario import build_scenario, load_scenario
 from auv_mujoco.studies import montecarlo as mc
 from auv_mujoco.studies import tune
 
@@ -277,3 +277,31 @@ def test_a_different_tune_on_the_same_study_is_bad_input(tmp_path):
         tune.run_tune(_config(scenario, space, batch=2, seed=9), 2, url, work=synthetic_chunk)
     result = tune.run_tune(_config(scenario, space, batch=2), 4, url, work=synthetic_chunk)  # the same: it goes on
     assert result.trials_run == 2 and len(tune.complete_trials(result.study)) == 4
+
+
+# ---------------------------------------------------------------- the tuned comparison
+def test_compare_tunes_every_method_alike_and_measures_the_held_out_starts(tmp_path):
+    """Three studies of the same budget over the same keys; each method's hand-tuned row is its own
+    scenario run here on the held-out starts (draw indices 2, 3 of the same seed)."""
+    from auv_mujoco.studies import compare
+
+    scenario = load_scenario("paper", [("simulation.duration", 0.5)])
+    space = {"controller.upsilon": {"low": 0.5, "high": 2.0, "scale": "log"}}
+    config = _config(scenario, space, n_starts=2, batch=2)
+    rep = compare.run_compare(config, 2, f"sqlite:///{tmp_path / 'study.db'}", 2)
+    assert list(rep["methods"]) == ["proposed", "reference-1", "reference-2"]
+    held = mc.draw_runs(scenario, 2, mc.DrawRanges(), 0, start=2)
+    for name, controller in (("proposed", "paper"), ("reference-1", "fixed-time"), ("reference-2", "predefined-pi")):
+        m = rep["methods"][name]
+        assert m["controller"] == controller and m["trials_complete"] == 2
+        assert set(m["params"]) == {"controller.upsilon"}
+        raw = scenario.to_dict()
+        raw["controller"]["name"] = controller  # the [controller] table kept, as the comparison study keeps it
+        own = build_scenario(raw)
+        summaries = mc.run_chunk(mc.make_tasks(own, held, 2, None)[0])["summaries"]
+        assert m["hand"]["distance"] == pytest.approx(
+            np.mean([s["distance_to_reference"]["mean"] for s in summaries]), rel=1e-12
+        )
+        assert m["hand"]["saved"]["r"] == pytest.approx(np.mean([s["saved"]["r"] for s in summaries]), rel=1e-12)
+    md = compare.markdown(rep, "t")
+    assert "Table 4" in md and "Table 5" in md and "Table 6" in md
