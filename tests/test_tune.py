@@ -43,7 +43,7 @@ def synthetic_chunk(task):
                 "completed": True,
                 "distance_to_reference": {"mean": bowl + 0.01 * float(x) ** 2},
                 "itae": {"rho": 1.0, "theta": 0.0, "phi": 0.0},
-                "control_energy": {"u": 1.0, "q": 0.0, "r": 0.0},
+                "control_energy": {"u": 1.0 / c["ell"], "q": 0.0, "r": 0.0},
                 "saturated_fraction": {"u": 0.0, "q": 0.0, "r": 0.0},
                 "saved": {"u": 0.9, "q": 0.9, "r": 0.9},
             }
@@ -77,6 +77,21 @@ def test_tuner_finds_a_known_optimum(tmp_path, sampler):
     assert abs(best["controller.Tc"] - TC_BEST) < 0.25
     assert abs(math.log(best["controller.ell"] / ELL_BEST)) < 0.1
     assert len(tune.complete_trials(result.study)) == 64
+
+
+def test_no_worse_picks_the_best_trial_no_worse_than_the_given_scenario(tmp_path):
+    """energy = 1 / ell in the synthetic runs: no worse than the paper's ell = 2 means ell >= 2, which
+    excludes the bowl's minimum (1.2); the tuned trial is the least value among the trials with ell >= 2."""
+    scenario = load_scenario("paper")
+    space = {"controller.Tc": {"low": 2.0, "high": 8.0}, "controller.ell": {"low": 0.5, "high": 5.0, "scale": "log"}}
+    config = _config(scenario, space, {"weights": {"distance": 1.0}, "no_worse": ["energy"]})
+    result = tune.run_tune(config, 16, f"sqlite:///{tmp_path / 'study.db'}", work=synthetic_chunk)
+    rep = tune.report(result, 0, work=synthetic_chunk)
+    assert rep["given_on_tuning_starts"] == {"energy": pytest.approx(0.5, rel=1e-12)}
+    within = [t for t in tune.complete_trials(result.study) if t.params["controller.ell"] >= 2.0]
+    assert within and rep["best"]["number"] == min(within, key=lambda t: t.values[0]).number
+    assert result.study.best_trial.params["controller.ell"] < 2.0  # the constraint mattered
+    assert "controller.ell = " in tune.tuned_toml(result, rep, None)
 
 
 def test_objective_aggregates_by_hand():
@@ -128,6 +143,7 @@ SPACE_OK = '"controller.Tc" = {low = 2.0, high = 6.0}\n'
         (SPACE_OK, 'mode = "pareto"', "objective.weights"),
         (SPACE_OK, 'mode = "lexicographic"', "objective.mode"),
         (SPACE_OK, "budget = 3", "objective.budget"),
+        (SPACE_OK, 'no_worse = ["transmision"]', "objective.no_worse"),
     ],
 )
 def test_bad_space_or_objective_is_exit_2_naming_the_key(tmp_path, capsys, space, objective, key):

@@ -73,7 +73,8 @@ def run_compare(config, n_trials, storage, n_holdout, executor=None, progress=No
         cfg = method_config(config, controller)
         report = None if progress is None else (lambda d, t, _n=name: progress(_n, d, t))
         result = tune.run_tune(cfg, n_trials, storage, name, executor, report, work)
-        best = tune.best_trial(result.study, cfg.objective)
+        given = tune.given_on_tuning_starts(cfg, executor, work) if cfg.objective.no_worse else None
+        best = tune.best_trial(result.study, cfg.objective, given)
         hand = tune.evaluate(cfg, cfg.scenario, runs, executor, work)
         tuned = tune.evaluate(cfg, tune.apply_params(cfg.scenario, cfg.dims, best.params), runs, executor, work)
         out["methods"][name] = {

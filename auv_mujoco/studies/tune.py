@@ -52,7 +52,7 @@ SAMPLERS = ("auto", "cmaes", "tpe", "random")
 AGGREGATES = ("mean", "cvar", "worst")
 MODES = ("weighted", "pareto")
 SPACE_KEYS = ("low", "high", "scale")
-OBJECTIVE_KEYS = ("weights", "mode", "aggregate", "cvar_level", "failure_penalty")
+OBJECTIVE_KEYS = ("weights", "mode", "aggregate", "cvar_level", "failure_penalty", "no_worse")
 CHANNEL_KEYS = {"itae": ("rho", "theta", "phi"), "transmissions": ("u", "q", "r"), "saturated": ("u", "q", "r")}
 CHANNEL_KEYS["energy"] = CHANNEL_KEYS["transmissions"]
 DISTANCE_KEYS = ("mean", "mean_after_tc", "max_after_tc")
@@ -255,6 +255,7 @@ class Objective:
     aggregate: str = "mean"
     cvar_level: float = DEFAULT_CVAR_LEVEL
     failure_penalty: float = DEFAULT_FAILURE_PENALTY
+    no_worse: tuple = ()  # metrics the tuned trial may not do worse in than the scenario as given
 
     @property
     def metrics(self) -> tuple:
@@ -265,6 +266,7 @@ class Objective:
         return 1 if self.mode == "weighted" else len(self.weights)
 
     def table(self) -> dict:
+        """What the trials depend on (``no_worse`` only picks the tuned one among them)."""
         return {
             "weights": dict(self.weights),
             "mode": self.mode,
@@ -364,7 +366,12 @@ def parse_objective(table) -> Objective:
     penalty = table.get("failure_penalty", DEFAULT_FAILURE_PENALTY)
     if isinstance(penalty, bool) or not isinstance(penalty, (int, float)) or not math.isfinite(penalty) or penalty < 0:
         raise ScenarioError("objective.failure_penalty", penalty, "a finite number >= 0")
-    return Objective(tuple(pairs), mode, aggregate, float(level), float(penalty))
+    no_worse = table.get("no_worse", [])
+    if not isinstance(no_worse, list):
+        raise ScenarioError("objective.no_worse", no_worse, 'a list of metric names, e.g. ["transmissions"]')
+    for name in no_worse:
+        check_metric(name, "objective.no_worse")
+    return Objective(tuple(pairs), mode, aggregate, float(level), float(penalty), tuple(no_worse))
 
 
 # ---------------------------------------------------------------- a tune
@@ -604,13 +611,47 @@ def complete_trials(study):
     return [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
 
 
-def best_trial(study, objective: Objective):
+def best_trial(study, objective: Objective, given: dict | None = None):
     """The tuned trial: the least value (weighted); on a Pareto front, the front's trial with the least
-    weighted sum of its objectives (the weights pick one point of the front)."""
-    if objective.mode == "weighted":
-        return study.best_trial
+    weighted sum of its objectives (the weights pick one point of the front).  With ``objective.no_worse``
+    and ``given`` (the scenario as given: metric -> aggregate on the tuning starts), among the trials no
+    worse than it in those metrics (all trials if none is)."""
     weights = np.array([w for _, w in objective.weights])
-    return min(study.best_trials, key=lambda t: float(np.dot(weights, t.values)))
+    score = (lambda t: t.values[0]) if objective.mode == "weighted" else (lambda t: float(np.dot(weights, t.values)))
+    trials = complete_trials(study)
+    if objective.no_worse and given is not None:
+        within = [t for t in trials if all(_agg(t, objective, m) <= given[m] for m in objective.no_worse)]
+        trials = within or trials
+    elif objective.mode == "pareto":
+        trials = study.best_trials
+    return min(trials, key=score)
+
+
+def _agg(trial, objective: Objective, name: str) -> float:
+    """A trial's aggregate of one metric over the tuning starts (recomputed from the per-metric means
+    when the metric is not one of the objective's)."""
+    metrics = trial.user_attrs.get("metrics", {})
+    if name in metrics.get("aggregate", {}):
+        return float(metrics["aggregate"][name])
+    value = metrics.get("mean", {}).get(name)
+    return math.inf if value is None else float(value)
+
+
+def given_on_tuning_starts(config: "TuneConfig", executor=None, work=None) -> dict:
+    """The scenario as given on the tuning starts: its aggregate of every metric ``no_worse`` names."""
+    objective = config.objective
+    runs = mc.draw_runs(
+        build_scenario(config.scenario, source=config.source), config.n_starts, config.ranges, config.seed
+    )
+    check = evaluate(config, config.scenario, runs, executor, work)
+    per_run = Objective(
+        tuple((m, 1.0) for m in objective.no_worse),
+        "weighted",
+        objective.aggregate,
+        objective.cvar_level,
+        objective.failure_penalty,
+    ).per_run(check["summaries"])
+    return {m: objective.reduce(per_run[:, j]) for j, m in enumerate(objective.no_worse)}
 
 
 def pareto_mask(points: np.ndarray) -> np.ndarray:
@@ -728,7 +769,8 @@ def report(result: TuneResult, n_holdout: int, executor=None, work=None, top: in
     against the tuned one on ``n_holdout`` starts the tuning never saw)."""
     study, config = result.study, result.config
     objective = config.objective
-    best = best_trial(study, objective)
+    given = given_on_tuning_starts(config, executor, work) if objective.no_worse else None
+    best = best_trial(study, objective, given)
     trials = complete_trials(study)
     if objective.mode == "weighted":
         ranked = sorted(trials, key=lambda t: t.values[0])[:top]
@@ -745,6 +787,8 @@ def report(result: TuneResult, n_holdout: int, executor=None, work=None, top: in
         "objective": objective.table(),
         "space": [{"key": d.key, "low": d.low, "high": d.high, "scale": d.scale} for d in config.dims],
         "best": _trial_row(best),
+        "no_worse": list(objective.no_worse),
+        "given_on_tuning_starts": given,
         "top": [_trial_row(t) for t in ranked],
         "importances": importances(study, objective),
         "pareto_axes": list(figure_axes(objective)),
@@ -768,7 +812,7 @@ def tuned_toml(result: TuneResult, rep: dict, command: str | None) -> str:
     from ..schema.scenario import dump_toml
 
     config = result.config
-    best = best_trial(result.study, config.objective)
+    best = result.study.trials[rep["best"]["number"]]
     raw = apply_params(config.scenario, config.dims, best.params)
     lines = [
         f"# Tuned by auv-track tune from {config.source}: trial {best.number} of {rep['study']['trials_complete']},",
@@ -801,6 +845,16 @@ def markdown(rep: dict) -> str:
         f"- objective: {what}, {agg} over {st['starts']} starts (draw seed {st['seed']}); "
         f"a stopped run scores {obj['failure_penalty']:g} in every metric",
         f"- sampler: {st['sampler']}, {st['batch']} trials per generation",
+        *(
+            [
+                f"- tuned trial: the best of those no worse than the scenario as given in {', '.join(rep['no_worse'])} "
+                f"(given, on the tuning starts: "
+                + ", ".join(f"{k} = {v:.5g}" for k, v in (rep.get("given_on_tuning_starts") or {}).items())
+                + ")"
+            ]
+            if rep.get("no_worse")
+            else []
+        ),
         "- space: " + ", ".join(f"{d['key']} in [{d['low']:g}, {d['high']:g}] ({d['scale']})" for d in rep["space"]),
         "",
         "## Best trials" if obj["mode"] == "weighted" else "## The Pareto front",

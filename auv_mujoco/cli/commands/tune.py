@@ -202,7 +202,7 @@ def main(args) -> int:
     write_text(out / "tune.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
     write_text(out / "tune.md", tune.markdown(report))
     with replacing(out / "pareto.png") as tmp:
-        tune.pareto_figure(tmp, result.study, config.objective, tune.best_trial(result.study, config.objective))
+        tune.pareto_figure(tmp, result.study, config.objective, result.study.trials[report["best"]["number"]])
     if args.json:
         print_json(report)
     else:
