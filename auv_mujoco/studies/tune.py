@@ -36,6 +36,7 @@ import json
 import math
 import re
 import time
+import warnings
 from concurrent.futures import Executor, Future, as_completed
 from dataclasses import dataclass, field
 from typing import Any
@@ -427,9 +428,11 @@ def make_sampler(config: TuneConfig, generation_seed: int):
             seed=generation_seed, popsize=max(4, config.batch), warn_independent_sampling=False
         )
     if kind == "tpe":
-        return optuna.samplers.TPESampler(
-            seed=generation_seed, multivariate=True, n_startup_trials=max(10, config.batch)
-        )
+        with warnings.catch_warnings():  # multivariate TPE: "experimental" in optuna 3.6, no warning in 5.1
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            return optuna.samplers.TPESampler(
+                seed=generation_seed, multivariate=True, n_startup_trials=max(10, config.batch)
+            )
     return optuna.samplers.RandomSampler(seed=generation_seed)
 
 
