@@ -321,3 +321,15 @@ def test_compare_tunes_every_method_alike_and_measures_the_held_out_starts(tmp_p
         assert m["hand"]["saved"]["r"] == pytest.approx(np.mean([s["saved"]["r"] for s in summaries]), rel=1e-12)
     md = compare.markdown(rep, "t")
     assert "Table 4" in md and "Table 5" in md and "Table 6" in md
+
+
+def test_cmaes_on_a_pareto_objective_is_bad_input_before_anything_is_written(tmp_path, capsys):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(
+        f'[space]\n{SPACE_OK}\n[objective]\nweights = {{itae = 1.0, transmissions = 1.0}}\nmode = "pareto"\n'
+    )
+    out = tmp_path / "out"
+    argv = ["tune", "--space", str(spec), "--objective", str(spec), "--sampler", "cmaes", "--out", str(out)]
+    assert cli_main(argv) == 2
+    assert "bad input: --sampler = 'cmaes'" in capsys.readouterr().err
+    assert not out.exists()

@@ -391,6 +391,16 @@ class TuneConfig:
     engine: str = "compiled"
     source: str = "<tune>"
 
+    def __post_init__(self):
+        if self.sampler not in SAMPLERS:
+            raise ScenarioError("--sampler", self.sampler, "one of " + ", ".join(SAMPLERS))
+        if self.sampler == "cmaes" and self.objective.mode == "pareto":
+            raise ScenarioError(
+                "--sampler", "cmaes", "tpe, random or auto for objective.mode = 'pareto' (CMA-ES has one objective)"
+            )
+        if self.batch < 1:
+            raise ScenarioError("--batch", self.batch, "an integer >= 1")
+
     def fingerprint(self) -> dict:
         from ..base.params import to_table
 
@@ -726,10 +736,12 @@ def importances(study, objective: Objective) -> dict | str:
     )
     try:
         evaluator = optuna.importance.PedAnovaImportanceEvaluator()
-        return {
-            k: float(v)
-            for k, v in optuna.importance.get_param_importances(study, evaluator=evaluator, target=target).items()
-        }
+        with warnings.catch_warnings():  # its reminder that it ranks for low values: ours are minimised
+            warnings.simplefilter("ignore", UserWarning)
+            return {
+                k: float(v)
+                for k, v in optuna.importance.get_param_importances(study, evaluator=evaluator, target=target).items()
+            }
     except (ValueError, RuntimeError) as err:
         return f"not computed: {err}"
 
