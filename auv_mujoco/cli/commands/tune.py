@@ -39,7 +39,12 @@ DEFAULT_HOLDOUT = 50
 
 def add_arguments(p, study_name: bool = True):
     add_scenario_arguments(p)
-    p.add_argument("--space", metavar="FILE", required=True, help="TOML file with the [space] table (docs/tune.md)")
+    p.add_argument(
+        "--space",
+        metavar="FILE",
+        required=True,
+        help="TOML file with the [space] table (examples: examples/tune/*.toml)",
+    )
     p.add_argument(
         "--objective",
         metavar="FILE",
@@ -75,7 +80,7 @@ def add_arguments(p, study_name: bool = True):
         "--sampler",
         choices=("auto", "cmaes", "tpe", "random"),
         default="auto",
-        help="optuna sampler (auto: multivariate TPE, chosen by benchmarks/compare_samplers.py; docs/tune.md)",
+        help="optuna sampler (auto: multivariate TPE, chosen by measurement: benchmarks/compare_samplers.py)",
     )
     p.add_argument("--batch", type=int, default=None, help="trials per generation (default 8); the trials depend on it")
     p.add_argument(
