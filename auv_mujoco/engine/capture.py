@@ -17,10 +17,12 @@ left to it, on the compiled loop, bit for bit the run with ``mode = "off"``
 (the paper's start is one: 3.5 s against T_c = 5 s).  Elsewhere
 (``engage = "always"``: everywhere):
 
-* at t = 0, ``reachability.ReachProblem.earliest`` finds piecewise-constant
-  torques that put the model hull on p_h, moving with it, at the earliest
-  horizon T it can reach (the model: the nominal hull with ``model_delta``,
-  calm water);
+* at t = 0, the compiled planner (``planner.py``: a bounded Gauss-Newton
+  solver of ``reachability.ReachProblem``'s arrival residuals) finds
+  piecewise-constant torques that put the model hull on p_h, moving with
+  it, at the earliest horizon T it reaches by the latest arrival (the model:
+  the nominal hull with ``model_delta``, calm water); a plan counts only
+  where ``ReachProblem``'s own check passes;
 * every ``replan_every`` seconds the torques are solved again from the
   measured state for the time left to T (receding horizon, warm-started from
   the current plan), which corrects what Delta and the disturbance did to the
@@ -44,10 +46,11 @@ whose earliest horizon exceeds ``max_horizon`` or the controller's T_c (or
 for which none is found) is left to the controller from t = 0, and no
 re-solve puts the arrival past either.
 
-A capture runs on the Python loop (the search is
-``scipy.optimize.least_squares``): a 20-s envelope run takes about 4 s on
-one core, most of it the search. The default, ``mode = "off"``, is the
-paper's loop; the measurements are in docs/diagnosis.md, mode 23.
+A capture runs on the Python loop: a 20-s envelope run takes about 1.2 s of
+CPU, most of it the Python loop (``benchmarks/bench_capture.py``; it was
+5.6 s with ``scipy.optimize.least_squares`` as the search).  The default,
+``mode = "off"``, is the paper's loop; the measurements are in
+docs/diagnosis.md, mode 23.
 """
 
 from __future__ import annotations
@@ -59,6 +62,7 @@ import numpy as np
 from ..base.errors import ScenarioError
 from ..controllers.base import ControlOutput
 from ..schema.scenario import CaptureParams
+from .planner import Planner
 from .reachability import ReachParams, ReachProblem
 
 
@@ -125,6 +129,8 @@ class CaptureController:
         self.problem = ReachProblem(model, search)
         self.problem.free_turns = False  # a plan ends on the tangent's yaw nearest the start's: no loops
         self.problem.limits_from_start = True  # re-solves start from where the real hull is
+        self.planner = Planner(self.problem, target=self.p.arrival_box, restarts=self.p.restarts,
+                               budget=self.p.max_evaluations)  # fmt: skip
         self.knots = search.knots
         self.scenario = scenario
         self.deadline = latest_arrival(scenario, self.p)  # the latest planned arrival (and handover)
@@ -167,12 +173,12 @@ class CaptureController:
                 if self.alone <= self.deadline:  # the controller is on p_h in time by itself: no capture
                     return
             self.problem.turn_origin = float(eta[4])  # every plan ends within pi of the yaw at t = 0
-            arrival = self.problem.earliest(eta, nu)
-            self.first_horizon = arrival.time
-            if arrival.time <= self.deadline:
-                self.plan = (t, arrival.time, arrival.commands)
-                self.solves.append((t, arrival.time, arrival.error))
-                self.end = t + arrival.time
+            horizon, commands, err = self.planner.earliest(state, self.deadline, start=t)
+            self.first_horizon = horizon
+            if horizon <= self.deadline:
+                self.plan = (t, horizon, commands)
+                self.solves.append((t, horizon, err))
+                self.end = t + horizon
                 self.next_solve = t + self.p.replan_every
             return
         left = self.end - t
@@ -185,10 +191,10 @@ class CaptureController:
                 horizon = min(left * (1.0 + slip), self.deadline - t)
                 if slip > 0.0 and horizon <= left:
                     break  # the deadline leaves no room to put T off
-                x, err = self.problem.solve(state, horizon, x0, start=t, max_evaluations=self.p.max_evaluations)
+                x, err = self.planner.resolve(state, horizon, x0, start=t, budget=self.p.resolve_evaluations)
                 self.solves.append((t, horizon, err))
                 if err <= 1.0:  # reached: fly it, and arrive at t + horizon
-                    self.plan = (t, horizon, x.reshape(-1, 3) * self.problem.limits)
+                    self.plan = (t, horizon, x * self.problem.limits)
                     self.end = t + horizon
                     break
 

@@ -353,20 +353,37 @@ class CaptureParams:
         doc="Delta of the model hull the plans are solved on: 0.15, the mean of the envelope's U[0, 0.3]",
     )
     max_evaluations: int = param(
-        200,
+        4000,
         kind="int",
         ge=10,
-        le=100000,
-        doc="residual evaluations per re-solve (the first plan's search keeps its own 80 per solve): a re-solve "
-        "starts near its answer, and more evaluations bring it the rest of the way",
+        le=1000000,
+        doc="the first plan's watchdog (auv_mujoco/engine/planner.py): residual evaluations, a Jacobian counted "
+        "as half a flight per interval; about 0.1 ms each, so 4000 bound the plan at about 0.4 s of CPU (the "
+        "envelope's median plan takes about 800, its largest about 1600: docs/diagnosis.md, mode 23). An "
+        "evaluation budget rather than a wall-time limit, so that a plan is the same on every machine and executor",
+    )
+    resolve_evaluations: int = param(
+        300,
+        kind="int",
+        ge=10,
+        le=1000000,
+        doc="a re-solve's watchdog, as max_evaluations: a re-solve starts from the flown plan and is done in a "
+        "few Jacobians where it reaches p_h at all",
+    )
+    arrival_box: float = param(
+        0.8,
+        gt=0,
+        le=1,
+        doc="a solve stops once every arrival residual is within this share of its tolerance (reach's check "
+        "accepts 1): the margin left for Delta and the disturbance (the issue-28 prototype's 0.8; not tuned)",
     )
     restarts: int = param(
-        4,
+        2,
         kind="int",
         ge=0,
         le=1000,
-        doc="random starting commands per horizon of the first plan's search (reach's default is 12: here the "
-        "search is paid in every run)",
+        doc="random starting commands tried at the latest arrival after zero torque, where zero torque reaches "
+        "nothing (fixed seed: the same plan on every executor)",
     )
 
 

@@ -1,0 +1,345 @@
+"""The capture's planner (issue 28): the earliest arrival on p_h, by a compiled Gauss-Newton solver.
+
+``reachability.ReachProblem.earliest`` finds the earliest horizon T that a
+piecewise-constant command reaches with ``scipy.optimize.least_squares``:
+tens of solves, each run to scipy's tolerances, with Python between every
+evaluation.  That costs about 1.6 s per start, 4 s per captured run with the
+re-solves.  This module solves the same problem (the same residuals and the
+same Jacobian: :func:`reachability.arrival_residuals`,
+:func:`reachability.arrival_jacobian`, so a plan is accepted by
+``ReachProblem``'s own check) in compiled code:
+
+* **one solve** is a bounded Levenberg-Marquardt iteration in its
+  minimum-norm form.  The arrival has 13 residuals and 3 x ``knots``
+  commands, so the step dx = -J^T (J J^T + lambda I)^-1 r needs a 13 x 13
+  Cholesky, not a 36 x 36 one; a command at its bound whose descent points
+  outward is frozen for the step, and the step is clipped into [-1, 1]
+  (the actuator limits).  It stops as soon as every arrival residual is
+  within ``target`` of its tolerance (0.8: the prototype's arrival box) and
+  no path limit's peak exceeds its own, not at a least-squares optimum:
+  that is what makes a solve take a few iterations rather than 80
+  evaluations;
+* **the earliest horizon** starts at the latest arrival the capture allows
+  (min(max_horizon, T_c)) from zero torque, then from ``restarts`` random
+  commands (a fixed seed: the same plan on every executor), and shortens a
+  reached horizon by steps that grow by half after each reached one and
+  halve after each miss, warm-started from the last reached commands (the
+  knots are fractions of the horizon, so they carry over), down to a step
+  of ``resolution``.
+
+There is no wall clock in compiled code, and a time limit would make a plan
+depend on the machine's load; the solver's watchdog is a budget of
+residual evaluations per plan (``budget``), which bounds its time and keeps
+the plan the same on every executor.  A plan past the budget is the last
+reached one (or none).
+
+Why not CasADi's IPOPT (the issue's prototype: 0.165 s median per first
+plan, 40 intervals, direct multiple shooting)?  It is measured beside this
+solver by ``benchmarks/bench_capture.py`` where casadi is installed; casadi
+is 277 MB and would become a runtime dependency of the default, and a
+dynamics model written a second time in its symbolic language.  This solver
+reuses the compiled plant of ``reachability`` and adds no dependency.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..core.jit import compiled
+from ..core.reference import reference_sample
+from .reachability import arrival_jacobian, arrival_residuals
+
+REACHED, NOT_REACHED, BUDGET = 0, 1, 2
+
+
+@compiled
+def plan_error(res, start_excess):
+    """The largest scaled arrival residual of :func:`arrival_residuals`' ``res`` (16), the path limits'
+    peaks counted from ``start_excess`` (3, scaled: what the start itself already exceeds them by, or
+    zeros): ``ReachProblem.error``."""
+    worst = 0.0
+    for k in range(10):
+        worst = max(worst, abs(res[k]))
+    for k in range(3):
+        worst = max(worst, res[13 + k] - start_excess[k])
+    return worst
+
+
+@compiled
+def cholesky_solve(a, b, n):
+    """The solution of a x = b for the symmetric positive definite n x n ``a`` (overwritten by its
+    Cholesky factor); False if ``a`` is not positive definite."""
+    for j in range(n):
+        s = a[j, j]
+        for k in range(j):
+            s -= a[j, k] * a[j, k]
+        if not s > 0.0:
+            return False
+        a[j, j] = math.sqrt(s)
+        for i in range(j + 1, n):
+            s = a[i, j]
+            for k in range(j):
+                s -= a[i, k] * a[j, k]
+            a[i, j] = s / a[j, j]
+    for i in range(n):  # forward: L y = b
+        s = b[i]
+        for k in range(i):
+            s -= a[i, k] * b[k]
+        b[i] = s / a[i, i]
+    for i in range(n - 1, -1, -1):  # back: L^T x = y
+        s = b[i]
+        for k in range(i + 1, n):
+            s -= a[k, i] * b[k]
+        b[i] = s / a[i, i]
+    return True
+
+
+@compiled
+def lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, start_excess,
+             target, max_iterations, counter):  # fmt: skip
+    """One bounded minimum-norm Levenberg-Marquardt solve on ``horizon`` from the scaled commands ``x``
+    (knots x 3 in [-1, 1], improved in place).  Returns the final :func:`plan_error`; stops where it is
+    <= ``target``, after ``max_iterations`` Jacobians, or when ``counter[0]`` (residual evaluations, added
+    to) reaches ``counter[1]`` (the plan's budget)."""
+    n_vars = x.shape[0] * 3
+    res = np.empty(16)
+    trial_res = np.empty(16)
+    jac = np.empty((13, n_vars))
+    a = np.empty((13, 13))
+    jjt = np.empty((13, 13))
+    y = np.empty(13)
+    step = np.empty(x.shape)
+    trial = np.empty(x.shape)
+    free = np.empty(n_vars, dtype=np.bool_)
+    arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, res)
+    counter[0] += 1
+    err = plan_error(res, start_excess)
+    cost = 0.0
+    for k in range(13):
+        cost += res[k] * res[k]
+    lam = -1.0
+    for _ in range(max_iterations):
+        if err <= target or counter[0] >= counter[1]:
+            break
+        arrival_jacobian(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, jac)
+        counter[0] += 1 + x.shape[0] // 2  # a Jacobian costs about half a flight per command interval
+        # a command at its bound whose descent (-J^T r) points outward stays there for this step
+        for c in range(n_vars):
+            g = 0.0
+            for k in range(13):
+                g += jac[k, c] * res[k]
+            v = x[c // 3, c % 3]
+            free[c] = not ((v >= 1.0 and g < 0.0) or (v <= -1.0 and g > 0.0))
+        jjt_trace = 0.0
+        for i in range(13):
+            for j in range(i + 1):
+                s = 0.0
+                for c in range(n_vars):
+                    if free[c]:
+                        s += jac[i, c] * jac[j, c]
+                jjt[i, j] = s
+                jjt[j, i] = s
+            jjt_trace += jjt[i, i]
+        if lam < 0.0:
+            lam = 1e-6 * jjt_trace / 13.0 + 1e-12
+        improved = False
+        while not improved and counter[0] < counter[1] and lam < 1e12 * (jjt_trace + 1.0):
+            # (J J^T + lambda I) y = r, on a copy of J J^T (the solve overwrites it)
+            for i in range(13):
+                for j in range(13):
+                    a[i, j] = jjt[i, j]
+                a[i, i] += lam
+                y[i] = res[i]
+            if not cholesky_solve(a, y, 13):
+                lam *= 4.0
+                continue
+            for c in range(n_vars):
+                s = 0.0
+                if free[c]:
+                    for k in range(13):
+                        s += jac[k, c] * y[k]
+                step[c // 3, c % 3] = -s
+            for i in range(x.shape[0]):
+                for j in range(3):
+                    trial[i, j] = min(1.0, max(-1.0, x[i, j] + step[i, j]))
+            arrival_residuals(pp, s0, trial, limits, horizon, substeps, m, d, G, goal, scale, path_limits,
+                              limit_tol, trial_res)  # fmt: skip
+            counter[0] += 1
+            trial_cost = 0.0
+            for k in range(13):
+                trial_cost += trial_res[k] * trial_res[k]
+            if trial_cost < cost:
+                improved = True
+                for i in range(x.shape[0]):
+                    for j in range(3):
+                        x[i, j] = trial[i, j]
+                for k in range(16):
+                    res[k] = trial_res[k]
+                cost = trial_cost
+                err = plan_error(res, start_excess)
+                lam = max(lam / 3.0, 1e-12)
+            else:
+                lam *= 4.0
+        if not improved:
+            break
+    return err
+
+
+@compiled
+def goal_at(rk, t, psi_origin, free_turns, out):
+    """Into ``out``: ``ReachProblem._arguments``' goal at time ``t`` (p_h(t), p_h'(t), the tangent's pitch and
+    yaw, the yaw's mode), from the compiled reference; the yaw on the branch nearest ``psi_origin`` unless
+    ``free_turns``."""
+    ref = reference_sample(rk, t)
+    v = ref.dp
+    theta_path = -math.atan2(v[2], math.hypot(v[0], v[1]))
+    psi_path = math.atan2(v[1], v[0])
+    if not free_turns:
+        psi_path = psi_origin + (psi_path - psi_origin + math.pi) % (2.0 * math.pi) - math.pi
+    for k in range(3):
+        out[k] = ref.p[k]
+        out[3 + k] = v[k]
+    out[6] = theta_path
+    out[7] = psi_path
+    out[8] = 1.0 if free_turns else 0.0
+
+
+@compiled
+def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, psi_origin, free_turns, scale,
+                  path_limits, limit_tol, start_excess, target, max_iterations, shorten_iterations, restarts, first_step,
+                  resolution, seed, budget, out_x):  # fmt: skip
+    """The earliest horizon <= ``latest`` reached from ``s0`` at time ``start`` (module docstring), its scaled
+    commands in ``out_x`` (knots x 3); returns (horizon, error, residual evaluations), horizon = inf where
+    none is reached within the budget."""
+    counter = np.zeros(2, dtype=np.int64)
+    counter[1] = budget
+    x = np.zeros((knots, 3))
+    goal = np.empty(9)
+    np.random.seed(seed)
+    best_t = math.inf
+    best_err = math.inf
+    horizon = latest
+    for attempt in range(restarts + 1):
+        if attempt == 0:
+            x[:, :] = 0.0
+        else:
+            for i in range(knots):
+                for j in range(3):
+                    x[i, j] = np.random.uniform(-1.0, 1.0)
+        goal_at(rk, start + horizon, psi_origin, free_turns, goal)
+        err = lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol,
+                       start_excess, target, max_iterations, counter)  # fmt: skip
+        if err <= target:
+            best_t, best_err = horizon, err
+            out_x[:, :] = x
+            break
+        if counter[0] >= counter[1]:
+            break
+    if not math.isfinite(best_t):
+        return best_t, best_err, counter[0]
+    dt = first_step * best_t
+    trial = np.empty((knots, 3))
+    while dt >= resolution and counter[0] < counter[1]:
+        horizon = best_t - dt
+        if horizon <= resolution:
+            dt *= 0.5
+            continue
+        trial[:, :] = out_x
+        goal_at(rk, start + horizon, psi_origin, free_turns, goal)
+        err = lm_solve(pp, s0, trial, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol,
+                       start_excess, target, shorten_iterations, counter)  # fmt: skip
+        if err <= target:
+            best_t, best_err = horizon, err
+            out_x[:, :] = trial
+            dt *= 1.5
+        else:
+            dt *= 0.5
+    return best_t, best_err, counter[0]
+
+
+@compiled
+def fixed_plan(pp, rk, start, s0, x, limits, horizon, substeps, m, d, G, psi_origin, free_turns, scale,
+               path_limits, limit_tol, start_excess, target, max_iterations, budget):  # fmt: skip
+    """A re-solve on a fixed ``horizon`` from ``s0`` at time ``start``, warm-started from ``x`` (improved in
+    place); returns (error, residual evaluations)."""
+    counter = np.zeros(2, dtype=np.int64)
+    counter[1] = budget
+    goal = np.empty(9)
+    goal_at(rk, start + horizon, psi_origin, free_turns, goal)
+    err = lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol,
+                   start_excess, target, max_iterations, counter)  # fmt: skip
+    return err, counter[0]
+
+
+class Planner:
+    """The compiled planner for one :class:`reachability.ReachProblem` (its hull, limits, tolerances, knots and
+    yaw branch); ``target``: the arrival box as a share of the tolerances; ``budget``: residual evaluations
+    per plan (the watchdog)."""
+
+    def __init__(self, problem, target=0.8, max_iterations=30, shorten_iterations=8, restarts=2, first_step=0.2, resolution=0.05,
+                 budget=4000, seed=0):  # fmt: skip
+        self.problem = problem
+        self.target, self.max_iterations, self.restarts = float(target), int(max_iterations), int(restarts)
+        self.shorten_iterations = int(shorten_iterations)
+        self.first_step, self.resolution, self.budget, self.seed = (
+            float(first_step),
+            float(resolution),
+            int(budget),
+            int(seed),
+        )
+        self.evaluations = 0  # residual evaluations of the last call
+
+    def _common(self, state0):
+        pr = self.problem
+        p = pr.params
+        psi_origin = float(state0[4]) if pr.turn_origin is None else float(pr.turn_origin)
+        return pr, p, psi_origin
+
+    def start_excess(self, state0) -> np.ndarray:
+        """What the start already exceeds the path limits by, scaled (``ReachProblem.limits_from_start``)."""
+        pr = self.problem
+        if not pr.limits_from_start:
+            return np.zeros(3)
+        already = (abs(state0[3]), abs(state0[5]), max(abs(state0[8]), abs(state0[9])))
+        return np.array([max(a - lim, 0.0) / pr.params.limit_tol for a, lim in zip(already, pr.path_limits)])
+
+    def check(self, state0, horizon, x, start=0.0) -> float:
+        """``ReachProblem``'s own check of the scaled commands ``x`` on ``horizon``: its largest scaled residual."""
+        pr = self.problem
+        return pr.error(pr.all_residuals(np.ravel(x), pr._arguments(state0, horizon, start)), state0)
+
+    def earliest(self, state0, latest, start=0.0):
+        """(T, commands knots x 3 in N / N m, error by ReachProblem's check); T = inf where no plan reaches p_h by
+        ``latest`` (or its check fails)."""
+        pr, p, psi_origin = self._common(state0)
+        s0 = np.ascontiguousarray(state0, float)
+        x = np.zeros((p.knots, 3))
+        horizon, _, used = earliest_plan(
+            pr.pp, pr.scenario.reference.kernel, float(start), s0, pr.limits, float(latest), p.knots, p.substeps,
+            pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol,
+            self.start_excess(s0), self.target, self.max_iterations, self.shorten_iterations, self.restarts,
+            self.first_step,
+            self.resolution, self.seed, self.budget, x,
+        )  # fmt: skip
+        self.evaluations = int(used)
+        if not math.isfinite(horizon):
+            return math.inf, np.zeros((p.knots, 3)), math.inf
+        err = self.check(s0, horizon, x, start)
+        if err > 1.0:
+            return math.inf, np.zeros((p.knots, 3)), err
+        return float(horizon), x * pr.limits, err
+
+    def resolve(self, state0, horizon, x0, start=0.0, budget=None):
+        """(scaled commands, error by ReachProblem's check) of one re-solve on ``horizon`` from ``x0``."""
+        pr, p, psi_origin = self._common(state0)
+        s0 = np.ascontiguousarray(state0, float)
+        x = np.clip(np.array(x0, float).reshape(p.knots, 3), -1.0, 1.0)
+        _, used = fixed_plan(
+            pr.pp, pr.scenario.reference.kernel, float(start), s0, x, pr.limits, float(horizon), p.substeps,
+            pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol,
+            self.start_excess(s0), self.target, self.max_iterations, int(budget or self.budget),
+        )  # fmt: skip
+        self.evaluations = int(used)
+        return x, self.check(s0, horizon, x, start)
