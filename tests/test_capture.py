@@ -96,14 +96,26 @@ def test_at_the_handover_the_controller_starts_afresh(calm):
     np.testing.assert_array_equal(results["held"][k], held)
 
 
+def test_after_the_handover_the_compiled_loop_continues_the_python_one_bit_for_bit(calm):
+    """simulate flies the capture on the Python loop up to the handover and the rest on the compiled loop (the
+    controller and trigger on a clock started there): the same log as the Python loop all the way."""
+    scenario, controller, results = calm
+    hybrid = simulate(scenario)
+    assert hybrid.extra["engine"] == "compiled"
+    assert hybrid.extra["capture"]["handover"] == controller.handover
+    assert hybrid.extra["capture"]["flight_samples"] == int(round(controller.handover / scenario.simulation.dt))
+    np.testing.assert_array_equal(hybrid.log, results.log)
+
+
 def test_without_a_plan_it_is_the_default_run_bit_for_bit():
     """A start whose earliest horizon exceeds max_horizon is left to the controller from t = 0: the same
     numbers as the compiled loop's."""
     overrides = [START, ("simulation.duration", 1.0)]
     scenario = load_scenario("paper", overrides + [PLANNED, ("capture.max_horizon", 0.1)])
     planned = simulate(scenario)
-    assert planned.extra["engine"] == "python"
+    assert planned.extra["engine"] == "compiled"  # the fallback: the mode = "off" run, reported as such
     assert planned.extra["capture"]["planned_arrival"] is None and planned.extra["capture"]["handover"] is None
+    assert planned.extra["capture"]["flight_samples"] == 1  # only sample 0 asked the planner
     default = simulate(load_scenario("paper", overrides))
     assert default.extra["engine"] == "compiled"
     np.testing.assert_array_equal(planned.log, default.log)
@@ -135,7 +147,7 @@ def test_late_engage_leaves_a_start_the_controller_settles_in_time_to_it():
     assert late.extra["capture"]["controller_alone"] == pytest.approx(predicted, abs=1.5e-3)
     assert predicted < 5.0
     always = simulate(load_scenario("paper", overrides + [PLANNED, ("capture.engage", "always")]))
-    assert always.extra["engine"] == "python" and always.extra["capture"]["handover"] is not None
+    assert always.extra["capture"]["flight_samples"] > 0 and always.extra["capture"]["handover"] is not None
 
 
 def test_an_envelope_start_with_delta_and_the_disturbance_settles_before_t_c():

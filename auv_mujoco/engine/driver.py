@@ -233,12 +233,12 @@ class FullLog:
         pass
 
 
-def drive(stage: Stage, uncertainty, n_samples: int, recorder, window: int, progress=None) -> float:
-    """Samples 0 ... n_samples - 1 of the stage's runs, ``window`` at a time, each window's rows handed to
-    ``recorder``; returns the loop's wall time (s)."""
+def drive(stage: Stage, uncertainty, n_samples: int, recorder, window: int, progress=None, first: int = 0) -> float:
+    """Samples ``first`` ... n_samples - 1 of the stage's runs, ``window`` at a time, each window's rows handed
+    to ``recorder``; returns the loop's wall time (s)."""
     start = _time.perf_counter()
     with stage.session():
-        for k0 in range(0, n_samples, window):
+        for k0 in range(first, n_samples, window):
             k1 = min(n_samples, k0 + window)
             rows = recorder.buffer(k0, k1)
             stage.run(k0, k1, uncertainty.rows(k0, k1), rows)
@@ -250,16 +250,31 @@ def drive(stage: Stage, uncertainty, n_samples: int, recorder, window: int, prog
     return _time.perf_counter() - start
 
 
-def run_single(chosen, scenario, module, controller, plant=None, progress=None):
+def run_single(chosen, scenario, module, controller, plant=None, progress=None, handover=None):
     """One run of ``scenario`` on the compiled loop ``module`` as ``chosen`` (``simulation.CompiledRun``)
-    says: its full log."""
+    says: its full log.  ``handover`` = (k, state, head): the rest of a planned capture's run on the analytic
+    5-DOF stage, samples k ... N from the plant ``state`` (10) at k, the controller and the trigger fresh on a
+    clock started there (``kernel.loop_kernel``'s ``clock_start``), after the rows ``head`` that the Python
+    loop logged for samples 0 ... k - 1 (the capture's flight; ``simulation.simulate_capture``)."""
     sim = scenario.simulation
     n_samples, dt = sim.n_steps + 1, sim.dt
-    stage = single_run_stage(chosen, scenario, module, plant)
+    first = 0
+    if handover is None:
+        stage = single_run_stage(chosen, scenario, module, plant)
+    else:
+        first, state, head = handover
+        lk = module.loop_kernel(scenario, chosen.controller, chosen.trigger, plant=chosen.plant.params,
+                                clock_start=first)  # fmt: skip
+        state = np.asarray(state, float)
+        stage = AnalyticStage(module, lk, chosen.controller, chosen.trigger, [state[:5]], [state[5:]],
+                              [float(scenario.disturbance.phase)], chosen.plant)  # fmt: skip
     layout = column_layout(controller.DIAGNOSTICS, stage.extra_series)
     recorder = FullLog(n_samples, layout.width)
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
-    wall = drive(stage, uncertainty, n_samples, recorder, CHUNK, progress)
+    if first > 0:
+        recorder.log[0, :first] = head[:first]
+        uncertainty.rows(0, first)  # the flight's draws, passed over: random Delta is drawn in sample order
+    wall = drive(stage, uncertainty, n_samples, recorder, CHUNK, progress, first=first)
     done = int(stage.done(n_samples)[0])
     if progress is not None:
         progress(done, n_samples)

@@ -91,11 +91,15 @@ class LoopKernel(NamedTuple):
     limits: tuple
     dt: float
     n_steps: int
+    clock_start: int  # the sample the controller's and trigger's clock starts at (0; a capture's handover)
 
 
-def loop_kernel(scenario, controller_spec, trigger_spec, plant=None) -> LoopKernel:
+def loop_kernel(scenario, controller_spec, trigger_spec, plant=None, clock_start: int = 0) -> LoopKernel:
     """The kernel parameters of a scenario from its components' kernel specs (``plant``: the 5-DOF
-    plant's parameters, by default the scenario's; a plant with its own kernel leaves them unread)."""
+    plant's parameters, by default the scenario's; a plant with its own kernel leaves them unread).
+    ``clock_start``: the controller and the trigger run on a clock started at this sample (the planned
+    capture's handover, ``simulation.simulate_capture``); the reference, the plant, the disturbance and
+    Delta keep the run's time."""
     sim = scenario.simulation
     return LoopKernel(
         controller_spec.params,
@@ -105,6 +109,7 @@ def loop_kernel(scenario, controller_spec, trigger_spec, plant=None) -> LoopKern
         tuple(float(x) for x in scenario.actuators.limits),
         float(sim.dt),
         int(sim.n_steps),
+        int(clock_start),
     )
 
 
@@ -116,11 +121,14 @@ def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
     uncertainty over the sample.  Returns (code, channel); a controller
     failure leaves ``row`` unfinished (the sample is not logged)."""
     t = k * lk.dt
+    # the controller's clock: t itself (t - 0.0) unless a capture handed over at clock_start (the Python
+    # loop's t - handover, the same two products)
+    clock = t - lk.clock_start * lk.dt
     ref = reference_sample(lk.reference, t)
     code, channel = controller_step(
         lk.controller,
         cs,
-        t,
+        clock,
         eta,
         nu,
         ref,
@@ -134,7 +142,7 @@ def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
         velocity_error = (row[VELOCITY_ERROR], row[VELOCITY_ERROR + 1], row[VELOCITY_ERROR + 2])
     else:
         velocity_error = (0.0, 0.0, 0.0)
-    held, fired, internal = trigger_step(lk.trigger, ts, k, t, command, velocity_error)
+    held, fired, internal = trigger_step(lk.trigger, ts, k - lk.clock_start, clock, command, velocity_error)
     row[TIME] = t
     for i in range(5):
         row[ETA + i] = eta[i]

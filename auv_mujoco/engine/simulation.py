@@ -176,6 +176,11 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
             return results
     controller, trigger = loop_components(scenario, controller, trigger, alone)
     plant_cls = type(plant) if plant is not None else plant_class(scenario)
+    if scenario.capture.mode == "planned" and engine == "compiled":
+        off = scenario.with_overrides([("capture.mode", "off")])
+        after = compiled_loop(off, plant_cls, controller.inner, trigger.inner)
+        if after is not None and after.loop == "analytic-5dof":
+            return simulate_capture(scenario, off, after, plant, controller, trigger, progress)
     chosen = compiled_loop(scenario, plant_cls, controller, trigger) if engine == "compiled" else None
     if chosen is not None:
         module = loop_for(controller, chosen, scenario)
@@ -186,6 +191,38 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     results = simulate_python(scenario, plant, controller, trigger, progress)
     if scenario.capture.mode == "planned":  # when the capture handed over, and its solves
         results.extra["capture"] = controller.record()
+    return results
+
+
+def simulate_capture(scenario, off, after: CompiledRun, plant, capture, trigger, progress=None) -> Results:
+    """A planned capture whose controller, trigger and plant have compiled kernels (``after``, on the analytic
+    5-DOF stage): the capture's flight on the Python loop up to the handover (the plan's torques, the
+    controller beside them for its log), then the rest of the run on the compiled loop, the controller and the
+    trigger fresh on a clock started at the handover, as the Python loop has them (``kernel.loop_kernel``'s
+    ``clock_start``).  A start with no plan is the compiled ``mode = "off"`` run (the capture leaves such a
+    start to the controller from t = 0), reported in ``extra["capture"]``."""
+    plant = plant if plant is not None else make_plant(scenario)
+
+    def handover_due(k, t, eta):
+        if capture.plan is None:
+            return k >= 1  # no plan at t = 0: the controller alone from t = 0, the mode = "off" run
+        return capture.handover is None and (t >= capture.end or abs(eta[3]) > capture.p.abort_pitch)
+
+    head = simulate_python(scenario, plant, capture, trigger, until=handover_due)
+    stopped = head.extra.get("stopped")
+    module = loop_for(capture.inner, after, scenario)
+    if stopped is None or head.failure is not None:  # the run ended (or failed) during the flight
+        results = head
+    elif capture.plan is None:
+        results = run_single(after, off, module, capture.inner, None, progress)
+    else:
+        k, state = stopped
+        capture.handover = k * scenario.simulation.dt
+        results = run_single(after, scenario, module, capture.inner, None, progress, handover=(k, state, head.log))
+        results.wall_time_s += head.wall_time_s
+    results.scenario = scenario.to_dict()
+    results.extra["capture"] = capture.record()
+    results.extra["capture"]["flight_samples"] = int(stopped[0]) if stopped is not None else len(head.log)
     return results
 
 
@@ -216,8 +253,10 @@ def loop_components(scenario, controller=None, trigger=None, alone=None):
     return controller, trigger
 
 
-def simulate_python(scenario, plant, controller, trigger, progress=None) -> Results:
-    """One run by the Python loop over the component interfaces."""
+def simulate_python(scenario, plant, controller, trigger, progress=None, until=None) -> Results:
+    """One run by the Python loop over the component interfaces.  ``until(k, t, eta)``: asked before sample k;
+    True stops the loop there, with samples 0 ... k - 1 logged and ``extra["stopped"]`` = (k, the plant's
+    state at k (10))."""
     sim = scenario.simulation
     dt, n = sim.dt, sim.n_steps
     limits = scenario.actuators.limits
@@ -250,9 +289,13 @@ def simulate_python(scenario, plant, controller, trigger, progress=None) -> Resu
     start = _time.perf_counter()
     tick = max(1, (n + 1) // 100)
     k = 0
+    stopped = None
     try:
         for k in range(n + 1):
             t = k * dt
+            if until is not None and until(k, t, state.eta):
+                stopped = (k, tuple(state.eta) + tuple(state.nu))
+                break
             ref = reference.sample(t)
             eta_m, nu_m = (state.eta, state.nu) if sensors is None else sensors.measure(state.eta, state.nu)
             out, held, fired, internal, applied, saturated = control_sample(
@@ -303,5 +346,5 @@ def simulate_python(scenario, plant, controller, trigger, progress=None) -> Resu
         failure=failure,
         wall_time_s=wall,
         plant=type(plant).__name__,
-        extra={"engine": "python"},
+        extra={"engine": "python"} if stopped is None else {"engine": "python", "stopped": stopped},
     )
