@@ -115,7 +115,8 @@ def test_without_a_plan_it_is_the_default_run_bit_for_bit():
     planned = simulate(scenario)
     assert planned.extra["engine"] == "compiled"  # the fallback: the mode = "off" run, reported as such
     assert planned.extra["capture"]["planned_arrival"] is None and planned.extra["capture"]["handover"] is None
-    assert planned.extra["capture"]["flight_samples"] == 1  # only sample 0 asked the planner
+    assert planned.extra["capture"]["flight_samples"] == 0  # nothing flown on the Python loop
+    assert planned.summary()["capture"] == planned.extra["capture"]  # and the run's summary says so
     default = simulate(load_scenario("paper", overrides))
     assert default.extra["engine"] == "compiled"
     np.testing.assert_array_equal(planned.log, default.log)

@@ -437,6 +437,8 @@ def simulate_batch(
     _check(scenario, log_every)
     runs = runs if runs is not None else RunSet.nominal(scenario, 1)
     check_engine(engine)
+    if scenario.capture.mode == "planned" and engine == "compiled":
+        return _captured_batch(scenario, runs, log_every, progress)
     controller, trigger = loop_components(scenario)
     chosen = compiled_loop(scenario, plant_class(scenario), controller, trigger) if engine == "compiled" else None
     # N runs in one call on the analytic 5-DOF plant; MuJoCo (one mjData) and REMUS 100 (one 15-state run)
@@ -473,6 +475,49 @@ def simulate_batch(
         log_every=None if log_every is None else int(log_every),
         wall_time_s=wall,
     )
+
+
+def _captured_batch(scenario, runs, log_every, progress):
+    """A batch with the planned capture: the batch without it on the compiled loop (N runs per call), then each
+    member the capture engages (engage = "late": the controller alone, flown as one compiled batch on the model
+    hull, is not on p_h by the latest arrival; "always": every member) run again by ``simulate``, one by one,
+    in its place.  So a member equals its single run, and a start the controller settles in time costs a
+    compiled batch member, not a single run of its own.  Every member's summary carries its capture record."""
+    from .capture import capture_record, latest_arrival
+
+    off = scenario.with_overrides([("capture.mode", "off")])
+    controller, trigger = loop_components(off)
+    chosen = compiled_loop(off, plant_class(off), controller, trigger)
+    if chosen is None or chosen.loop != "analytic-5dof":
+        return _batch_members(scenario, runs, log_every, progress, "compiled")
+    p = scenario.capture
+    alone = [math.inf] * runs.n
+    if p.engage == "late":
+        model = off.with_overrides([("disturbance.scale", 0.0), ("uncertainty.mode", "constant"),
+                                    ("uncertainty.delta", p.model_delta)])  # fmt: skip
+        predicted = simulate_batch(model, runs, log_every=None)
+        alone = [
+            float(s["distance_to_reference"]["settling_time"])
+            if s["completed"] and s["distance_to_reference"]["settling_time"] is not None
+            else math.inf
+            for s in predicted.summaries
+        ]
+    batch = simulate_batch(off, runs, log_every, progress)
+    batch.scenario = scenario.to_dict()
+    latest = latest_arrival(scenario)
+    for i in range(runs.n):
+        if alone[i] <= latest:  # the controller alone in time: the member as it is, bit for bit
+            batch.summaries[i]["capture"] = capture_record(p.engage, alone[i])
+            continue
+        member = simulate(runs.member_scenario(scenario, i))
+        batch.summaries[i] = member.summary()
+        batch.failures[i] = member.failure
+        batch.done[i] = member.samples
+        if batch.log is not None:
+            rows = member.log[:: int(log_every)]
+            batch.log[:, :, i] = 0.0
+            batch.log[: rows.shape[0], :, i] = rows
+    return batch
 
 
 def _batch_members(scenario, runs, log_every, progress, engine):

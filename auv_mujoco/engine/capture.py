@@ -63,7 +63,7 @@ from ..base.errors import ScenarioError
 from ..controllers.base import ControlOutput
 from ..schema.scenario import CaptureParams
 from .planner import Planner
-from .reachability import ReachParams, ReachProblem
+from .reachability import NO_LOS, ReachParams, ReachProblem
 
 
 def latest_arrival(scenario, params: CaptureParams | None = None) -> float:
@@ -101,11 +101,12 @@ def settling_alone(
     return float(settling) if results.completed and settling is not None else math.inf
 
 
-def capture_record(engage, alone, planned_arrival=None, handover=None, solves=()) -> dict:
-    """results.extra["capture"]: ``engage``; with engage = "late" the controller alone's predicted distance
-    settling (None: not predicted, or not on p_h by the end of the run, or it stopped); the first plan's arrival
-    (None: none found by the latest arrival, or not searched); the handover time (None: never); the re-solves
-    ((t, horizon, largest scaled residual) each) and how many of them reached p_h."""
+def capture_record(engage, alone, planned_arrival=None, handover=None, solves=(), flight_samples=0) -> dict:
+    """results.extra["capture"] (and the run's summary): ``engage``; with engage = "late" the controller alone's
+    predicted distance settling (None: not predicted, or not on p_h by the end of the run, or it stopped); the
+    first plan's arrival (None: none found by the latest arrival, or not searched); the handover time (None:
+    never); the re-solves ((t, horizon, largest scaled residual) each) and how many of them reached p_h; the
+    samples flown on the Python loop before the compiled loop took over (0: none)."""
     return {
         "engage": engage,
         "controller_alone": alone if alone is not None and math.isfinite(alone) else None,
@@ -113,7 +114,24 @@ def capture_record(engage, alone, planned_arrival=None, handover=None, solves=()
         "handover": handover,
         "solves": len(solves),
         "reached": sum(1 for _, _, err in solves if err <= 1.0),
+        "flight_samples": int(flight_samples),
     }
+
+
+def handover_los_parameters(controller, scenario) -> tuple:
+    """``reachability.handover_los``'s parameters for the controller the capture hands over to: its along-track
+    guidance (the kernel spec's ``params.guidance``, asked through the interface), the lookahead it holds while
+    tracking (its base L plus the speed gain times |p_h'(0)|: alpha_c,u is about the path's speed then) and
+    ``metrics.settle_band``'s theta and phi; NO_LOS for a controller without such guidance."""
+    method = getattr(controller, "kernel_spec", None)
+    spec = method() if callable(method) else None
+    guidance = getattr(getattr(spec, "params", None), "guidance", None)
+    if guidance is None or not getattr(guidance, "along_track", False):
+        return NO_LOS
+    speed = float(np.linalg.norm(scenario.reference.sample(0.0).dp))
+    lookahead = float(guidance.lookahead) + float(guidance.lookahead_speed_gain) * speed
+    band = scenario.metrics.settle_band
+    return (1.0, lookahead, float(guidance.sign), float(band[1]), float(band[2]), tuple(float(v) for v in guidance.aim))
 
 
 class CaptureController:
@@ -129,6 +147,7 @@ class CaptureController:
         self.problem = ReachProblem(model, search)
         self.problem.free_turns = False  # a plan ends on the tangent's yaw nearest the start's: no loops
         self.problem.limits_from_start = True  # re-solves start from where the real hull is
+        self.problem.los = handover_los_parameters(inner, scenario) if self.p.handover_los else NO_LOS
         self.planner = Planner(self.problem, target=self.p.arrival_box, restarts=self.p.restarts,
                                budget=self.p.max_evaluations)  # fmt: skip
         self.knots = search.knots
@@ -149,10 +168,10 @@ class CaptureController:
         self.first_horizon = math.inf
         self.alone: float | None = None  # engage = "late": the controller alone's predicted distance settling
 
-    def record(self) -> dict:
+    def record(self, flight_samples: int = 0) -> dict:
         """What the capture did (saved in results.extra["capture"]; :func:`capture_record`)."""
         first = self.first_horizon if self.first_horizon <= self.deadline else None
-        return capture_record(self.p.engage, self.alone, first, self.handover, self.solves)
+        return capture_record(self.p.engage, self.alone, first, self.handover, self.solves, flight_samples)
 
     def planned_torque(self, t) -> tuple[float, float, float]:
         start, horizon, torques = self.plan  # type: ignore[misc]

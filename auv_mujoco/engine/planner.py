@@ -49,21 +49,23 @@ import numpy as np
 
 from ..core.jit import compiled
 from ..core.reference import reference_sample
-from .reachability import arrival_jacobian, arrival_residuals
+from .reachability import LOS, N_MINIMISED, N_RESIDUALS, PEAKS, arrival_jacobian, arrival_residuals
 
 REACHED, NOT_REACHED, BUDGET = 0, 1, 2
 
 
 @compiled
 def plan_error(res, start_excess):
-    """The largest scaled arrival residual of :func:`arrival_residuals`' ``res`` (16), the path limits'
-    peaks counted from ``start_excess`` (3, scaled: what the start itself already exceeds them by, or
-    zeros): ``ReachProblem.error``."""
+    """The largest scaled arrival residual of :func:`arrival_residuals`' ``res`` (the arrival, the LOS rows), the
+    path limits' peaks counted from ``start_excess`` (3, scaled: what the start itself already exceeds them
+    by, or zeros): ``ReachProblem.error``."""
     worst = 0.0
     for k in range(10):
         worst = max(worst, abs(res[k]))
+    for k in range(LOS, PEAKS):
+        worst = max(worst, abs(res[k]))
     for k in range(3):
-        worst = max(worst, res[13 + k] - start_excess[k])
+        worst = max(worst, res[PEAKS + k] - start_excess[k])
     return worst
 
 
@@ -97,43 +99,44 @@ def cholesky_solve(a, b, n):
 
 
 @compiled
-def lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, start_excess,
+def lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, los, start_excess,
              target, max_iterations, counter):  # fmt: skip
     """One bounded minimum-norm Levenberg-Marquardt solve on ``horizon`` from the scaled commands ``x``
     (knots x 3 in [-1, 1], improved in place).  Returns the final :func:`plan_error`; stops where it is
     <= ``target``, after ``max_iterations`` Jacobians, or when ``counter[0]`` (residual evaluations, added
     to) reaches ``counter[1]`` (the plan's budget)."""
     n_vars = x.shape[0] * 3
-    res = np.empty(16)
-    trial_res = np.empty(16)
-    jac = np.empty((13, n_vars))
-    a = np.empty((13, 13))
-    jjt = np.empty((13, 13))
-    y = np.empty(13)
+    rows = N_MINIMISED
+    res = np.empty(N_RESIDUALS)
+    trial_res = np.empty(N_RESIDUALS)
+    jac = np.empty((rows, n_vars))
+    a = np.empty((rows, rows))
+    jjt = np.empty((rows, rows))
+    y = np.empty(rows)
     step = np.empty(x.shape)
     trial = np.empty(x.shape)
     free = np.empty(n_vars, dtype=np.bool_)
-    arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, res)
+    arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, los, res)
     counter[0] += 1
     err = plan_error(res, start_excess)
     cost = 0.0
-    for k in range(13):
+    for k in range(rows):
         cost += res[k] * res[k]
     lam = -1.0
     for _ in range(max_iterations):
         if err <= target or counter[0] >= counter[1]:
             break
-        arrival_jacobian(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, jac)
+        arrival_jacobian(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, los, jac)
         counter[0] += 1 + x.shape[0] // 2  # a Jacobian costs about half a flight per command interval
         # a command at its bound whose descent (-J^T r) points outward stays there for this step
         for c in range(n_vars):
             g = 0.0
-            for k in range(13):
+            for k in range(rows):
                 g += jac[k, c] * res[k]
             v = x[c // 3, c % 3]
             free[c] = not ((v >= 1.0 and g < 0.0) or (v <= -1.0 and g > 0.0))
         jjt_trace = 0.0
-        for i in range(13):
+        for i in range(rows):
             for j in range(i + 1):
                 s = 0.0
                 for c in range(n_vars):
@@ -143,39 +146,39 @@ def lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_li
                 jjt[j, i] = s
             jjt_trace += jjt[i, i]
         if lam < 0.0:
-            lam = 1e-6 * jjt_trace / 13.0 + 1e-12
+            lam = 1e-6 * jjt_trace / rows + 1e-12
         improved = False
         while not improved and counter[0] < counter[1] and lam < 1e12 * (jjt_trace + 1.0):
             # (J J^T + lambda I) y = r, on a copy of J J^T (the solve overwrites it)
-            for i in range(13):
-                for j in range(13):
+            for i in range(rows):
+                for j in range(rows):
                     a[i, j] = jjt[i, j]
                 a[i, i] += lam
                 y[i] = res[i]
-            if not cholesky_solve(a, y, 13):
+            if not cholesky_solve(a, y, rows):
                 lam *= 4.0
                 continue
             for c in range(n_vars):
                 s = 0.0
                 if free[c]:
-                    for k in range(13):
+                    for k in range(rows):
                         s += jac[k, c] * y[k]
                 step[c // 3, c % 3] = -s
             for i in range(x.shape[0]):
                 for j in range(3):
                     trial[i, j] = min(1.0, max(-1.0, x[i, j] + step[i, j]))
             arrival_residuals(pp, s0, trial, limits, horizon, substeps, m, d, G, goal, scale, path_limits,
-                              limit_tol, trial_res)  # fmt: skip
+                              limit_tol, los, trial_res)  # fmt: skip
             counter[0] += 1
             trial_cost = 0.0
-            for k in range(13):
+            for k in range(rows):
                 trial_cost += trial_res[k] * trial_res[k]
             if trial_cost < cost:
                 improved = True
                 for i in range(x.shape[0]):
                     for j in range(3):
                         x[i, j] = trial[i, j]
-                for k in range(16):
+                for k in range(N_RESIDUALS):
                     res[k] = trial_res[k]
                 cost = trial_cost
                 err = plan_error(res, start_excess)
@@ -201,6 +204,7 @@ def goal_at(rk, t, psi_origin, free_turns, out):
     for k in range(3):
         out[k] = ref.p[k]
         out[3 + k] = v[k]
+        out[9 + k] = ref.ddp[k]
     out[6] = theta_path
     out[7] = psi_path
     out[8] = 1.0 if free_turns else 0.0
@@ -208,15 +212,16 @@ def goal_at(rk, t, psi_origin, free_turns, out):
 
 @compiled
 def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, psi_origin, free_turns, scale,
-                  path_limits, limit_tol, start_excess, target, max_iterations, shorten_iterations, restarts, first_step,
+                  path_limits, limit_tol, los, start_excess, target, max_iterations, shorten_iterations, restarts, first_step,
                   resolution, seed, budget, out_x):  # fmt: skip
     """The earliest horizon <= ``latest`` reached from ``s0`` at time ``start`` (module docstring), its scaled
     commands in ``out_x`` (knots x 3); returns (horizon, error, residual evaluations), horizon = inf where
     none is reached within the budget."""
     counter = np.zeros(2, dtype=np.int64)
     counter[1] = budget
+    arrival_only = (0.0, los[1], los[2], los[3], los[4], los[5])
     x = np.zeros((knots, 3))
-    goal = np.empty(9)
+    goal = np.empty(12)
     np.random.seed(seed)
     best_t = math.inf
     best_err = math.inf
@@ -229,8 +234,11 @@ def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, p
                 for j in range(3):
                     x[i, j] = np.random.uniform(-1.0, 1.0)
         goal_at(rk, start + horizon, psi_origin, free_turns, goal)
+        if los[0] > 0.5:  # the arrival alone first: the LOS rows are steep far from it (atan of e_perp / L)
+            lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, arrival_only,
+                     start_excess, target, max_iterations, counter)  # fmt: skip
         err = lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol,
-                       start_excess, target, max_iterations, counter)  # fmt: skip
+                       los, start_excess, target, max_iterations, counter)  # fmt: skip
         if err <= target:
             best_t, best_err = horizon, err
             out_x[:, :] = x
@@ -249,7 +257,7 @@ def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, p
         trial[:, :] = out_x
         goal_at(rk, start + horizon, psi_origin, free_turns, goal)
         err = lm_solve(pp, s0, trial, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol,
-                       start_excess, target, shorten_iterations, counter)  # fmt: skip
+                       los, start_excess, target, shorten_iterations, counter)  # fmt: skip
         if err <= target:
             best_t, best_err = horizon, err
             out_x[:, :] = trial
@@ -261,15 +269,15 @@ def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, p
 
 @compiled
 def fixed_plan(pp, rk, start, s0, x, limits, horizon, substeps, m, d, G, psi_origin, free_turns, scale,
-               path_limits, limit_tol, start_excess, target, max_iterations, budget):  # fmt: skip
+               path_limits, limit_tol, los, start_excess, target, max_iterations, budget):  # fmt: skip
     """A re-solve on a fixed ``horizon`` from ``s0`` at time ``start``, warm-started from ``x`` (improved in
     place); returns (error, residual evaluations)."""
     counter = np.zeros(2, dtype=np.int64)
     counter[1] = budget
-    goal = np.empty(9)
+    goal = np.empty(12)
     goal_at(rk, start + horizon, psi_origin, free_turns, goal)
     err = lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol,
-                   start_excess, target, max_iterations, counter)  # fmt: skip
+                   los, start_excess, target, max_iterations, counter)  # fmt: skip
     return err, counter[0]
 
 
@@ -318,7 +326,7 @@ class Planner:
         x = np.zeros((p.knots, 3))
         horizon, _, used = earliest_plan(
             pr.pp, pr.scenario.reference.kernel, float(start), s0, pr.limits, float(latest), p.knots, p.substeps,
-            pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol,
+            pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol, pr.los,
             self.start_excess(s0), self.target, self.max_iterations, self.shorten_iterations, self.restarts,
             self.first_step,
             self.resolution, self.seed, self.budget, x,
@@ -338,7 +346,7 @@ class Planner:
         x = np.clip(np.array(x0, float).reshape(p.knots, 3), -1.0, 1.0)
         _, used = fixed_plan(
             pr.pp, pr.scenario.reference.kernel, float(start), s0, x, pr.limits, float(horizon), p.substeps,
-            pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol,
+            pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol, pr.los,
             self.start_excess(s0), self.target, self.max_iterations, int(budget or self.budget),
         )  # fmt: skip
         self.evaluations = int(used)

@@ -53,7 +53,10 @@ import numpy as np
 from ..base.errors import ScenarioError
 from ..base.params import from_table, param
 from ..components.plants.ode import plant_kernel, rk4_step
+from ..controllers.guidance import AlongTrack, along_track_point
+from ..controllers.los import los_errors
 from ..core.jit import compiled
+from ..core.reference import ReferenceSample
 from ..core.vehicle import effective_parameters, kinematics
 from ..schema.scenario import build_scenario
 
@@ -157,8 +160,31 @@ def excess_rms(sums, horizon):
     return (math.sqrt(sums[0] / horizon), math.sqrt(sums[1] / horizon), math.sqrt(sums[2] / horizon))
 
 
+# the residual layout: 10 arrival errors, 3 root-mean-square path-limit excesses, 2 LOS errors at the handover
+# (zero unless asked for), then the 3 path-limit peaks (accepted by, not minimised)
+N_MINIMISED = 15
+LOS = 13
+PEAKS = 15
+N_RESIDUALS = 18
+NO_LOS = (0.0, 0.0, 1.0, 1.0, 1.0, tuple(float(v) for v in AlongTrack()))
+"""``los`` of :func:`scaled_errors` when the LOS errors are not part of the arrival (reach's own search)."""
+
+
 @compiled
-def scaled_errors(s, peaks, excess, goal, scale, path_limits, limit_tol, out):
+def handover_los(s, goal, los):
+    """(theta_e, phi_e) that the guidance computes at the final state ``s`` towards p_h(T) (``goal``), with
+    ``los`` = (1, lookahead L, the LOS sign, theta_e's band, phi_e's band, the along-track aim): the
+    controller's own functions (``controllers.guidance.along_track_point``, ``controllers.los.los_errors``)."""
+    eta = (s[0], s[1], s[2], s[3], s[4])
+    nu = (s[5], s[6], s[7], s[8], s[9])
+    reference = ReferenceSample((goal[0], goal[1], goal[2]), (goal[3], goal[4], goal[5]), (goal[9], goal[10], goal[11]))
+    target, target_velocity, _, _, _, _ = along_track_point(reference, eta, nu, los[1], 0.0, los[5], 1.0)
+    errors, _, _ = los_errors(eta, nu, target, target_velocity, los[2])
+    return errors[1], (errors[2] + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@compiled
+def scaled_errors(s, peaks, excess, goal, scale, path_limits, limit_tol, los, out):
     """Into ``out``: the arrival errors of the final state ``s`` (:func:`arrival_residuals`' layout)."""
     theta, psi = s[3], s[4]
     velocity = kinematics(theta, psi, s[5], s[6], s[7], s[8], s[9])  # Eq. (4); the NED velocity is its first three
@@ -177,8 +203,14 @@ def scaled_errors(s, peaks, excess, goal, scale, path_limits, limit_tol, out):
         out[k] /= scale[k]
     for k in range(3):
         out[10 + k] = excess[k] / limit_tol
-        out[13 + k] = max(peaks[k] - path_limits[k], 0.0) / limit_tol
-    for k in range(16):
+        out[PEAKS + k] = max(peaks[k] - path_limits[k], 0.0) / limit_tol
+    out[LOS] = 0.0
+    out[LOS + 1] = 0.0
+    if los[0] > 0.5:
+        theta_e, phi_e = handover_los(s, goal, los)
+        out[LOS] = theta_e / los[3]
+        out[LOS + 1] = phi_e / los[4]
+    for k in range(N_RESIDUALS):
         if not math.isfinite(out[k]):
             out[k] = 1e6
 
@@ -193,18 +225,19 @@ def scaled_commands(x, limits):
 
 
 @compiled
-def arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, out):
+def arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, los, out):
     """Into ``out``: the arrival errors of the commands ``x * limits`` (x: knots x 3 in [-1, 1]) scaled by
     their tolerances (position, NED velocity (4), q, r, pitch and yaw off the tangent's), then the path
     limits' excess (|theta|, |u|, max(|q|, |r|)) scaled by ``limit_tol``: first its root mean square in time (what
     the search minimises: smooth), then its peak (what it accepts by; not minimised, :func:`arrival_jacobian`
-    leaves it out).  ``goal`` = (p_h(T), p_h'(T), theta, psi, 1 if psi is taken modulo 2 pi else 0)."""
+    leaves it out); the LOS errors at the handover (``los``: :func:`handover_los`, or :data:`NO_LOS`) sit between
+    the two.  ``goal`` = (p_h(T), p_h'(T), theta, psi, 1 if psi is taken modulo 2 pi else 0, p_h''(T))."""
     s, peaks, excess = arrival_state(pp, s0, scaled_commands(x, limits), horizon, substeps, m, d, G, path_limits)
-    scaled_errors(s, peaks, excess, goal, scale, path_limits, limit_tol, out)
+    scaled_errors(s, peaks, excess, goal, scale, path_limits, limit_tol, los, out)
 
 
 @compiled
-def arrival_jacobian(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, jac):
+def arrival_jacobian(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, los, jac):
     """Forward differences of :func:`arrival_residuals` in each command (backward at the bound +1).  A change
     in interval i's command leaves the flight before it as it was, so each difference is integrated from
     interval i's start, kept from the unperturbed flight (the same numbers as a flight from 0, in half the
@@ -229,9 +262,9 @@ def arrival_jacobian(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale,
         if i < n:
             s, t, peaks, sums = arrival_intervals(pp, s, t, peaks, sums, commands[i : i + 1], 0, h, substeps, m, d,
                                                   G, path_limits)  # fmt: skip
-    base = np.empty(16)
-    moved = np.empty(16)
-    scaled_errors(s, peaks, excess_rms(sums, horizon), goal, scale, path_limits, limit_tol, base)
+    base = np.empty(N_RESIDUALS)
+    moved = np.empty(N_RESIDUALS)
+    scaled_errors(s, peaks, excess_rms(sums, horizon), goal, scale, path_limits, limit_tol, los, base)
     col = 0
     for i in range(n):
         row = states[i]
@@ -243,8 +276,8 @@ def arrival_jacobian(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale,
             commands[i, j] = (x[i, j] + step) * limits[j]
             s, _, peaks, sums = arrival_intervals(pp, start, times[i], peaks0, sums0, commands, i, h, substeps, m, d,
                                                   G, path_limits)  # fmt: skip
-            scaled_errors(s, peaks, excess_rms(sums, horizon), goal, scale, path_limits, limit_tol, moved)
-            for k in range(13):
+            scaled_errors(s, peaks, excess_rms(sums, horizon), goal, scale, path_limits, limit_tol, los, moved)
+            for k in range(N_MINIMISED):
                 jac[k, col] = (moved[k] - base[k]) / step
             commands[i, j] = x[i, j] * limits[j]
             col += 1
@@ -284,6 +317,8 @@ class ReachProblem:
         # start's value (the capture re-solves from a measured state the real hull may have pitched past the
         # model's limit with, and no plan from there could otherwise be accepted)
         self.limits_from_start = False
+        # the LOS errors at the handover as arrival residuals (the capture's planner sets them: handover_los)
+        self.los = NO_LOS
         self.scale = np.array([p.position_tol] * 3 + [p.velocity_tol] * 3 + [p.rate_tol] * 2 + [p.angle_tol] * 2)
 
     def target(self, horizon: float):
@@ -297,26 +332,32 @@ class ReachProblem:
         if not self.free_turns:  # the tangent's yaw on the branch nearest turn_origin's: no full turn on the way
             psi0 = float(state0[4]) if self.turn_origin is None else self.turn_origin
             psi_path = psi0 + (psi_path - psi0 + math.pi) % (2.0 * math.pi) - math.pi
-        goal = np.array([*p, *v, theta_path, psi_path, 1.0 if self.free_turns else 0.0])
+        a = self.scenario.reference.series(np.array([start + horizon]))[0][2]
+        goal = np.array([*p, *v, theta_path, psi_path, 1.0 if self.free_turns else 0.0, *a])
         return (self.pp, state0, self.limits, float(horizon), self.params.substeps, self.m, self.d, self.G,
-                goal, self.scale, self.path_limits, self.params.limit_tol)  # fmt: skip
+                goal, self.scale, self.path_limits, self.params.limit_tol, self.los)  # fmt: skip
+
+    @property
+    def minimised(self) -> int:
+        """How many residuals the least squares minimise: the 13 before the LOS rows, or with them."""
+        return N_MINIMISED if self.los[0] > 0.5 else LOS
 
     def all_residuals(self, x, args):
         """The scaled residuals of :func:`arrival_residuals` for the flat scaled commands ``x``."""
-        out = np.empty(16)
+        out = np.empty(N_RESIDUALS)
         pp, s0, limits, *rest = args
         arrival_residuals(pp, s0, x.reshape(-1, 3), limits, *rest, out)
         return out
 
     def residuals(self, x, args):
         """What the least squares minimise: all but the peaks."""
-        return self.all_residuals(x, args)[:13]
+        return self.all_residuals(x, args)[: self.minimised]
 
     def jacobian(self, x, args):
-        jac = np.empty((13, x.size))
+        jac = np.empty((N_MINIMISED, x.size))
         pp, s0, limits, *rest = args
         arrival_jacobian(pp, s0, x.reshape(-1, 3), limits, *rest, jac)
-        return jac
+        return jac[: self.minimised]
 
     def solve(self, state0, horizon, x0, start=0.0, max_evaluations=None):
         """(scaled commands, largest scaled residual) of one least-squares solve on ``horizon``, from
@@ -338,8 +379,8 @@ class ReachProblem:
         tol = self.params.limit_tol
         already = (abs(state0[3]), abs(state0[5]), max(abs(state0[8]), abs(state0[9])))
         start = [max(a - lim, 0.0) / tol for a, lim in zip(already, self.path_limits)]
-        peaks = [max(residuals[13 + k] - start[k], 0.0) for k in range(3)]
-        return float(max(np.max(np.abs(residuals[:10])), *peaks))
+        peaks = [max(residuals[PEAKS + k] - start[k], 0.0) for k in range(3)]
+        return float(max(np.max(np.abs(residuals[:10])), np.max(np.abs(residuals[LOS:PEAKS])), *peaks))
 
     def earliest(self, eta0, nu0, warm=None) -> Arrival:
         """The search of the module docstring for one start.  ``warm`` = (T, commands (knots x 3)): a horizon

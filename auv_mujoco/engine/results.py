@@ -69,8 +69,12 @@ class Results:
 
     # ------------------------------------------------------------------ summary
     def summary(self) -> dict:
-        """Every summary metric of the run, JSON-safe (no NaN)."""
-        return summarize(self)
+        """Every summary metric of the run, JSON-safe (no NaN); with a planned capture, what it did
+        (``capture.capture_record``: a start without a plan says so there)."""
+        summary = summarize(self)
+        if "capture" in self.extra:
+            summary["capture"] = dict(self.extra["capture"])
+        return summary
 
     # ------------------------------------------------------------------ files
     def save(self, directory, report=None) -> Path:

@@ -190,7 +190,7 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     plant = plant if plant is not None else make_plant(scenario)
     results = simulate_python(scenario, plant, controller, trigger, progress)
     if scenario.capture.mode == "planned":  # when the capture handed over, and its solves
-        results.extra["capture"] = controller.record()
+        results.extra["capture"] = controller.record(results.samples)
     return results
 
 
@@ -221,8 +221,8 @@ def simulate_capture(scenario, off, after: CompiledRun, plant, capture, trigger,
         results = run_single(after, scenario, module, capture.inner, None, progress, handover=(k, state, head.log))
         results.wall_time_s += head.wall_time_s
     results.scenario = scenario.to_dict()
-    results.extra["capture"] = capture.record()
-    results.extra["capture"]["flight_samples"] = int(stopped[0]) if stopped is not None else len(head.log)
+    flown = 0 if capture.plan is None else int(stopped[0]) if stopped is not None else len(head.log)
+    results.extra["capture"] = capture.record(flown)
     return results
 
 

@@ -377,6 +377,13 @@ class CaptureParams:
         doc="a solve stops once every arrival residual is within this share of its tolerance (reach's check "
         "accepts 1): the margin left for Delta and the disturbance (the issue-28 prototype's 0.8; not tuned)",
     )
+    handover_los: bool = param(
+        True,
+        kind="bool",
+        doc="the controller's own LOS errors theta_e, phi_e at the handover are arrival residuals too, scaled by "
+        "metrics.settle_band (so the controller takes over inside its settling band); false: the arrival's "
+        "position, velocity and attitude alone (before issue 28: about 0.1 rad at the handover)",
+    )
     restarts: int = param(
         2,
         kind="int",

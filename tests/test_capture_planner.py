@@ -1,0 +1,139 @@
+"""The capture's compiled planner (auv_mujoco/engine/planner.py, issue 28): its plans respect the actuator limits,
+the model hull flying them arrives within reach's tolerances (integrated here by scipy's solve_ivp, not the
+project's RK4), and the handover residuals are the guidance's own LOS errors (the fallback without a plan:
+tests/test_capture.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from auv_mujoco.core.vehicle import paper_model
+from auv_mujoco.engine.capture import handover_los_parameters
+from auv_mujoco.engine.planner import Planner
+from auv_mujoco.engine.reachability import LOS, ReachParams, ReachProblem, handover_los
+from auv_mujoco.engine.simulation import make_controller, simulate
+from auv_mujoco.schema.scenario import load_scenario
+
+# a start 2 m off p_h(0) across and below, turned away by 1 rad (tests/test_capture.py's)
+START = ("initial.eta", [1.0, 12.0, 11.0, 0.1, 1.0])
+
+
+@pytest.fixture(scope="module")
+def planned():
+    scenario = load_scenario("paper", [START, ("uncertainty.delta", 0.15), ("disturbance.scale", 0.0)])
+    problem = ReachProblem(scenario, ReachParams())
+    problem.free_turns = False
+    problem.los = handover_los_parameters(make_controller(scenario), scenario)
+    state = np.array(scenario.initial.eta + scenario.initial.nu, float)
+    T, commands, err = Planner(problem).earliest(state, 5.0)
+    return scenario, problem, state, T, commands, err
+
+
+def test_the_plan_respects_the_actuator_limits(planned):
+    scenario, _, _, T, commands, err = planned
+    assert math.isfinite(T) and 0.5 < T <= 5.0 and err <= 1.0
+    assert commands.shape == (ReachParams().knots, 3)
+    assert np.all(np.abs(commands) <= np.array(scenario.actuators.limits) * (1 + 1e-12))
+
+
+def test_the_model_hull_flying_the_plan_arrives_within_the_tolerances(planned):
+    """Integrated by solve_ivp (RK45, tight tolerances) interval by interval: the arrival within reach's
+    per-axis tolerances (0.05 m, 0.05 m/s, 0.05 rad) plus 1 mm / 1 mrad for the integrators' difference."""
+    scenario, problem, state, T, commands, _ = planned
+    m, d, G = problem.m, problem.d, problem.G
+    s = state.copy()
+    edges = np.linspace(0.0, T, len(commands) + 1)
+    peak_pitch = abs(s[3])
+    for (a, b), tau in zip(zip(edges[:-1], edges[1:]), commands):
+        sol = solve_ivp(lambda t, y, tau=tuple(tau): paper_model(tuple(y), tau, (0.0,) * 5, m, d, G), (a, b), s,
+                        rtol=1e-10, atol=1e-12, max_step=0.01)  # fmt: skip
+        s = sol.y[:, -1]
+        peak_pitch = max(peak_pitch, np.max(np.abs(sol.y[3])))
+    p, v, theta_path, psi_path = problem.target(T)
+    rates = paper_model(tuple(s), (0.0, 0.0, 0.0), (0.0,) * 5, (1.0,) * 5, (0.0,) * 5, 0.0)
+    slack = 1e-3
+    assert np.all(np.abs(s[:3] - p) <= 0.05 + slack)
+    assert np.all(np.abs(np.array(rates[:3]) - v) <= 0.05 + slack)
+    assert abs(s[3] - theta_path) <= 0.05 + slack
+    assert abs((s[4] - psi_path + math.pi) % (2 * math.pi) - math.pi) <= 0.05 + slack
+    assert abs(s[8]) <= 0.05 + slack and abs(s[9]) <= 0.05 + slack
+    assert peak_pitch <= problem.params.pitch_limit + problem.params.limit_tol
+
+
+def test_the_handover_residuals_are_the_guidance_own_los_errors():
+    """With a constant lookahead (no speed scheduling), the LOS rows are what a fresh paper controller computes
+    at that state and time: its logged theta_e, phi_e over the settle band."""
+    scenario = load_scenario("paper", [START, ("controller.guidance.lookahead_speed_gain", 0.0)])
+    controller = make_controller(scenario)
+    los = handover_los_parameters(controller, scenario)
+    assert los[0] == 1.0 and los[1] == scenario.controller.params.guidance.lookahead
+    problem = ReachProblem(scenario)
+    problem.los = los
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        t = float(rng.uniform(0.0, 10.0))
+        ref = scenario.reference.sample(t)
+        eta = tuple(np.array(ref.p + (0.0, 0.0)) + rng.uniform(-0.3, 0.3, 5))
+        nu = tuple(rng.uniform(-0.2, 0.2, 5) + np.array([0.5, 0, 0, 0, 0]))
+        controller.reset()
+        out = controller.compute(0.0, eta, nu, ref, (False, False, False))
+        theta_e, phi_e = out.diagnostics[list(controller.DIAGNOSTICS).index("los")][1:]
+        goal = np.array([*ref.p, *ref.dp, 0.0, 0.0, 0.0, *ref.ddp])
+        assert handover_los(np.array(eta + nu), goal, los) == pytest.approx((theta_e, phi_e), abs=1e-12)
+        residuals = problem.all_residuals(
+            np.zeros(3 * problem.params.knots), problem._arguments(np.array(eta + nu), 1.0)
+        )
+        assert residuals.shape == (18,) and np.all(np.isfinite(residuals[LOS : LOS + 2]))
+
+
+@pytest.fixture(scope="module")
+def envelope_members():
+    from auv_mujoco.studies import montecarlo as mc
+
+    scenario = load_scenario(
+        "paper", [("capture.mode", "planned"), ("simulation.duration", 6.0), ("uncertainty.mode", "random"),
+                  ("uncertainty.delta", 0.3)],
+    )  # fmt: skip
+    ranges = mc.parse_draws(["position=5.0", "yaw=3.14", "pitch=0.3", "velocity=0.3"])
+    return scenario, ranges, mc.draw_runs(scenario, 3, ranges, 2026)
+
+
+def _without_wall_time(summary):
+    return {k: v for k, v in summary.items() if k != "wall_time_s"}
+
+
+def test_a_batch_with_the_capture_equals_its_members_single_runs(envelope_members):
+    """Each member of a captured batch is its single run: the same summary (capture record included) and the
+    same decimated log, whether the capture engaged or not."""
+    from auv_mujoco.engine.batch import simulate_batch
+
+    scenario, _, runs = envelope_members
+    batch = simulate_batch(scenario, runs, log_every=10)
+    engaged = 0
+    for i in range(runs.n):
+        single = simulate(runs.member_scenario(scenario, i))
+        assert _without_wall_time(batch.summaries[i]) == _without_wall_time(single.summary())
+        rows = single.log[::10]
+        np.testing.assert_array_equal(batch.log[: rows.shape[0], :, i], rows)
+        engaged += single.extra["capture"]["handover"] is not None
+    assert engaged >= 1  # at least one member flew a plan (else this checks only the uncaptured path)
+
+
+def test_the_capture_gives_the_same_result_through_every_executor(envelope_members):
+    """montecarlo in this process and on a thread pool (the process pool and dask ship the same plain-data
+    chunks to the same montecarlo.run_chunk)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from auv_mujoco.studies import montecarlo as mc
+
+    scenario, ranges, _ = envelope_members
+    serial = mc.run_montecarlo(scenario, 3, ranges, 2026, workers=1, chunk_size=2)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        threaded = mc.run_montecarlo(scenario, 3, ranges, 2026, executor=pool, chunk_size=2)
+    assert [_without_wall_time(s) for s in serial.summaries] == [_without_wall_time(s) for s in threaded.summaries]
+    assert all("capture" in s for s in serial.summaries)
