@@ -11,13 +11,10 @@ other processes.  The starts are the acceptance envelope's first draws
 (``acceptance.ENVELOPE_DRAWS``, seed 2026, ``montecarlo.draw_runs``).
 
 ``--search`` also times ``ReachProblem.earliest`` (the scipy search that
-capture.py used before; 4 restarts as the capture had it).  ``--casadi``
-times the issue's prototype formulation (CasADi IPOPT, direct multiple
-shooting, 40 intervals of one RK4 step, minimum time, the arrival box at
-0.8 of the tolerances, a straight-line guess with zero torque) where casadi
-is installed; it is not a dependency of the project.  Every plan counts only
-where ``ReachProblem``'s own residual check (the project's compiled RK4,
-the exact target) passes.
+capture.py used before issue 28; 4 restarts as the capture had it).  Every
+plan counts only where ``ReachProblem``'s own residual check (the project's
+compiled RK4, the exact target) passes.  CasADi's IPOPT (the issue's
+prototype) is not timed here: casadi is not a dependency of the project.
 
 ``--runs N``: N 20-s envelope runs (Delta ~ U[0, 0.3], the disturbance) with
 ``capture.mode = "planned"`` against ``"off"``, each member by
@@ -107,7 +104,8 @@ def whole_runs(scenario, runs, n: int) -> None:
     from auv_mujoco.engine.simulation import simulate
 
     on_cpu, off_cpu, engaged, handed = [], [], 0, 0
-    simulate(runs.member_scenario(scenario, 0).with_overrides([("simulation.duration", 1.0)]))
+    for mode in ("off", "planned"):  # compile (or load) everything first
+        simulate(runs.member_scenario(scenario, 0).with_overrides([("capture.mode", mode)]))
     for i in range(n):
         member = runs.member_scenario(scenario, i)
         planned = member.with_overrides([("capture.mode", "planned")])
