@@ -6,7 +6,7 @@ set -euo pipefail
 auv-track repairs --varied 6 --envelope 100 --figures renders/diagnosis --out docs/repairs.md > /dev/null
 auv-track acceptance --mc-runs 1000 --out docs/acceptance.md > /dev/null || true   # exit 3 if a criterion fails; the table says which
 auv-track reproduce --out results/study --no-progress > /dev/null
-auv-track pt-study --runs 1000 --out results/pt-study --no-progress > /dev/null
+auv-track pt-study --runs 1000 --estimate-margin 0.5 --out results/pt-study --no-progress > /dev/null
 cp results/pt-study/pt_study.png renders/pt_study.png
 cp results/pt-study/pt_study.md docs/pt-study.md
 # the default run's printed summary, for docs/cli.md's run block (docs/update_readme.py reads docs/ only)

@@ -137,3 +137,28 @@ def test_the_capture_gives_the_same_result_through_every_executor(envelope_membe
         threaded = mc.run_montecarlo(scenario, 3, ranges, 2026, executor=pool, chunk_size=2)
     assert [_without_wall_time(s) for s in serial.summaries] == [_without_wall_time(s) for s in threaded.summaries]
     assert all("capture" in s for s in serial.summaries)
+
+
+def test_pt_study_adds_a_tc_row_at_the_estimate_p99_plus_the_margin(tmp_path):
+    """--estimate-margin 0.5: a T_c row at the fastest-settling estimate's p99 over the study's own draws + 0.5 s,
+    beside the --tc rows, each with its Wilson interval and the estimate's reachable share."""
+    import json
+
+    from auv_mujoco.cli.main import main
+    from auv_mujoco.studies import montecarlo as mc
+    from auv_mujoco.studies.feasibility import settling_estimates
+
+    out = tmp_path / "pt"
+    args = ["pt-study", "--runs", "2", "--tc", "[1]", "--estimate-margin", "0.5", "--workers", "1",
+            "--set", "simulation.duration=3", "--no-progress", "--json", "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    report = json.loads((out / "pt_study.json").read_text())
+    scenario = load_scenario("paper", [("simulation.duration", 3.0)])
+    draws = mc.draw_runs(scenario, 2, mc.parse_draws([]), None)
+    expected = round(
+        float(np.percentile(settling_estimates(scenario, draws.eta0, draws.nu0), 99, method="lower")) + 0.5, 3
+    )
+    rows = report["table"]
+    assert [r["Tc"] for r in rows] == sorted([1, expected])
+    for r in rows:
+        assert r["runs"] == 2 and len(r["settled_within_tc_interval"]) == 2 and "feasible_within_tc" in r

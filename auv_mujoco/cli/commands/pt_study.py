@@ -51,6 +51,14 @@ def add_arguments(p):
         metavar="LIST",
         help="TOML list of predefined times T_c (s) to test (default [2, 5, 10])",
     )
+    p.add_argument(
+        "--estimate-margin",
+        type=float,
+        default=None,
+        metavar="S",
+        help="also test T_c = the fastest-settling estimate's p99 over the draws + S seconds (issue 28: 0.5), "
+        "the T_c a controller at the actuator limits could just meet; default: off",
+    )
     # 1000: every draw settling then bounds the share below by 99.6 %, so a 99 % claim can be confirmed
     # (at 200 draws even 200 of 200 bound it only by 98.1 %)
     add_study_arguments(p, 1000, "random initial conditions per T_c (default 1000, enough to confirm 99 %%)")
@@ -213,6 +221,14 @@ def main(args) -> int:
     if "Tc" not in scenario.to_dict()["controller"]:
         raise ScenarioError("controller.name", scenario.controller.name, "a controller with a Tc parameter")
     ranges = mc.parse_draws(args.draw)
+    if args.estimate_margin is not None:
+        if not (math.isfinite(args.estimate_margin) and args.estimate_margin >= 0):
+            raise ScenarioError("--estimate-margin", args.estimate_margin, "a number of seconds >= 0")
+        draws = mc.draw_runs(scenario, args.runs, ranges, args.seed)  # the sweep's own draws (same seed)
+        p99 = float(np.percentile(settling_estimates(scenario, draws.eta0, draws.nu0), 99, method="lower"))
+        at_estimate = round(p99 + args.estimate_margin, 3)
+        if math.isfinite(at_estimate) and at_estimate not in tcs:
+            tcs = sorted([*tcs, at_estimate])
     axes = [sweep.GridAxis("controller.Tc", tuple(tcs))]
     sweep.point_scenarios(scenario, axes)
     progress = None if (args.json or args.no_progress) else ProgressBar("pt-study")
