@@ -162,3 +162,20 @@ def test_pt_study_adds_a_tc_row_at_the_estimate_p99_plus_the_margin(tmp_path):
     assert [r["Tc"] for r in rows] == sorted([1, expected])
     for r in rows:
         assert r["runs"] == 2 and len(r["settled_within_tc_interval"]) == 2 and "feasible_within_tc" in r
+
+
+def test_the_capture_flies_on_mujoco_planned_on_the_model_hull():
+    """--plant mujoco: planned on the analytic model hull, flown on MuJoCo (the Python loop), handed over near
+    p_h: within 0.2 m of it, from 2.4 m.  The plan's own tolerance is 0.087 m on the model hull; the re-solves
+    from MuJoCo's measured state close only part of MuJoCo's departure from the model (0.15 m measured, against
+    0.06 m on the analytic plant with the same Delta and disturbance).  Issue 28 asks more of MuJoCo (the
+    envelope's criteria on 100 starts); this checks that the capture runs there and arrives."""
+    pytest.importorskip("mujoco")
+    scenario = load_scenario("paper", [START, ("capture.mode", "planned"), ("simulation.duration", 3.0),
+                                       ("plant.name", "mujoco")])  # fmt: skip
+    results = simulate(scenario)
+    record = results.extra["capture"]
+    assert results.completed and results.plant == "MujocoPlant" and record["handover"] is not None
+    k = int(round(record["handover"] / scenario.simulation.dt))
+    distance = np.linalg.norm(results["eta"][:, :3] - results["reference"], axis=1)
+    assert distance[0] > 2.0 and distance[k] < 0.2

@@ -84,8 +84,9 @@ def settling_alone(
     import copy
 
     p = params or scenario.capture
+    # the model hull is the analytic plant's (the plans' own), whatever plant the run flies
     overrides = [("capture.mode", "off"), ("disturbance.scale", 0.0), ("uncertainty.mode", "constant"),
-                 ("uncertainty.delta", p.model_delta)]  # fmt: skip
+                 ("uncertainty.delta", p.model_delta), ("plant.name", "ode")]  # fmt: skip
     if eta is not None:
         overrides += [("initial.eta", [float(x) for x in eta]), ("initial.nu", [float(x) for x in nu])]
     alone = None
