@@ -67,7 +67,7 @@ def first_plans(scenario, etas, nus, search: bool) -> None:
     from auv_mujoco.engine.planner import Planner
 
     problem, latest = model_problem(scenario)
-    planner = Planner(problem)
+    planner = Planner(problem, first_horizon=scenario.capture.max_horizon)  # as capture.CaptureController has it
     state = np.concatenate([etas[0], nus[0]])
     problem.turn_origin = float(state[4])
     planner.earliest(state, latest)  # compile

@@ -150,6 +150,7 @@ class CaptureController:
         self.problem.limits_from_start = True  # re-solves start from where the real hull is
         self.problem.los = handover_los_parameters(inner, scenario) if self.p.handover_los else NO_LOS
         self.planner = Planner(self.problem, target=self.p.arrival_box, restarts=self.p.restarts,
+                               first_horizon=self.p.max_horizon,
                                budget=self.p.max_evaluations)  # fmt: skip
         self.knots = search.knots
         self.scenario = scenario

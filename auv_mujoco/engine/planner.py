@@ -19,13 +19,16 @@ same Jacobian: :func:`reachability.arrival_residuals`,
   no path limit's peak exceeds its own, not at a least-squares optimum:
   that is what makes a solve take a few iterations rather than 80
   evaluations;
-* **the earliest horizon** starts at the latest arrival the capture allows
-  (min(max_horizon, T_c)) from zero torque, then from ``restarts`` random
-  commands (a fixed seed: the same plan on every executor), and shortens a
+* **the earliest horizon** starts at ``first_horizon`` (the capture's
+  max_horizon, 6 s) or the latest arrival the capture allows (min(max_horizon,
+  T_c)), whichever is longer, from zero torque, then from ``restarts`` random
+  commands (a fixed seed: the same plan on every executor); a longer horizon
+  is easier to reach from zero torque (at T_c = 2 s, starting at 2 s left 22 of
+  40 pt-study draws without a plan, starting at 6 s 13).  It shortens a
   reached horizon by steps that grow by half after each reached one and
   halve after each miss, warm-started from the last reached commands (the
   knots are fractions of the horizon, so they carry over), down to a step
-  of ``resolution``.
+  of ``resolution``; a plan not shortened to the latest arrival is none.
 
 There is no wall clock in compiled code, and a time limit would make a plan
 depend on the machine's load; the solver's watchdog is a budget of
@@ -212,7 +215,7 @@ def goal_at(rk, t, psi_origin, free_turns, out):
 
 @compiled
 def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, psi_origin, free_turns, scale,
-                  path_limits, limit_tol, los, start_excess, target, max_iterations, shorten_iterations, restarts, first_step,
+                  path_limits, limit_tol, los, start_excess, target, max_iterations, shorten_iterations, restarts, first_horizon, first_step,
                   resolution, seed, budget, out_x):  # fmt: skip
     """The earliest horizon <= ``latest`` reached from ``s0`` at time ``start`` (module docstring), its scaled
     commands in ``out_x`` (knots x 3); returns (horizon, error, residual evaluations), horizon = inf where
@@ -225,7 +228,7 @@ def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, p
     np.random.seed(seed)
     best_t = math.inf
     best_err = math.inf
-    horizon = latest
+    horizon = max(latest, first_horizon)  # a longer horizon is easier from zero torque; shortened from there
     for attempt in range(restarts + 1):
         if attempt == 0:
             x[:, :] = 0.0
@@ -264,6 +267,8 @@ def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, p
             dt *= 1.5
         else:
             dt *= 0.5
+    if best_t > latest:  # not shortened to the latest arrival: no plan
+        return math.inf, best_err, counter[0]
     return best_t, best_err, counter[0]
 
 
@@ -286,11 +291,11 @@ class Planner:
     yaw branch); ``target``: the arrival box as a share of the tolerances; ``budget``: residual evaluations
     per plan (the watchdog)."""
 
-    def __init__(self, problem, target=0.8, max_iterations=30, shorten_iterations=8, restarts=2, first_step=0.2, resolution=0.05,
+    def __init__(self, problem, target=0.8, max_iterations=30, shorten_iterations=8, restarts=2, first_horizon=0.0, first_step=0.2, resolution=0.05,
                  budget=4000, seed=0):  # fmt: skip
         self.problem = problem
         self.target, self.max_iterations, self.restarts = float(target), int(max_iterations), int(restarts)
-        self.shorten_iterations = int(shorten_iterations)
+        self.shorten_iterations, self.first_horizon = int(shorten_iterations), float(first_horizon)
         self.first_step, self.resolution, self.budget, self.seed = (
             float(first_step),
             float(resolution),
@@ -328,7 +333,7 @@ class Planner:
             pr.pp, pr.scenario.reference.kernel, float(start), s0, pr.limits, float(latest), p.knots, p.substeps,
             pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol, pr.los,
             self.start_excess(s0), self.target, self.max_iterations, self.shorten_iterations, self.restarts,
-            self.first_step,
+            self.first_horizon, self.first_step,
             self.resolution, self.seed, self.budget, x,
         )  # fmt: skip
         self.evaluations = int(used)
