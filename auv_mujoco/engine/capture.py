@@ -17,10 +17,12 @@ left to it, on the compiled loop, bit for bit the run with ``mode = "off"``
 (the paper's start is one: 3.5 s against T_c = 5 s).  Elsewhere
 (``engage = "always"``: everywhere):
 
-* at t = 0, ``reachability.ReachProblem.earliest`` finds piecewise-constant
-  torques that put the model hull on p_h, moving with it, at the earliest
-  horizon T it can reach (the model: the nominal hull with ``model_delta``,
-  calm water);
+* at t = 0, the compiled planner (``planner.py``: a bounded Gauss-Newton
+  solver of ``reachability.ReachProblem``'s arrival residuals) finds
+  piecewise-constant torques that put the model hull on p_h, moving with
+  it, at the earliest horizon T it reaches by the latest arrival (the model:
+  the nominal hull with ``model_delta``, calm water); a plan counts only
+  where ``ReachProblem``'s own check passes;
 * every ``replan_every`` seconds the torques are solved again from the
   measured state for the time left to T (receding horizon, warm-started from
   the current plan), which corrects what Delta and the disturbance did to the
@@ -44,10 +46,11 @@ whose earliest horizon exceeds ``max_horizon`` or the controller's T_c (or
 for which none is found) is left to the controller from t = 0, and no
 re-solve puts the arrival past either.
 
-A capture runs on the Python loop (the search is
-``scipy.optimize.least_squares``): a 20-s envelope run takes about 4 s on
-one core, most of it the search. The default, ``mode = "off"``, is the
-paper's loop; the measurements are in docs/diagnosis.md, mode 23.
+A capture runs on the Python loop: a 20-s envelope run takes about 1.2 s of
+CPU, most of it the Python loop (``benchmarks/bench_capture.py``; it was
+5.6 s with ``scipy.optimize.least_squares`` as the search).  The default,
+``mode = "off"``, is the paper's loop; the measurements are in
+docs/diagnosis.md, mode 23.
 """
 
 from __future__ import annotations
@@ -59,7 +62,8 @@ import numpy as np
 from ..base.errors import ScenarioError
 from ..controllers.base import ControlOutput
 from ..schema.scenario import CaptureParams
-from .reachability import ReachParams, ReachProblem
+from .planner import Planner
+from .reachability import NO_LOS, ReachParams, ReachProblem
 
 
 def latest_arrival(scenario, params: CaptureParams | None = None) -> float:
@@ -80,8 +84,9 @@ def settling_alone(
     import copy
 
     p = params or scenario.capture
+    # the model hull is the analytic plant's (the plans' own), whatever plant the run flies
     overrides = [("capture.mode", "off"), ("disturbance.scale", 0.0), ("uncertainty.mode", "constant"),
-                 ("uncertainty.delta", p.model_delta)]  # fmt: skip
+                 ("uncertainty.delta", p.model_delta), ("plant.name", "ode")]  # fmt: skip
     if eta is not None:
         overrides += [("initial.eta", [float(x) for x in eta]), ("initial.nu", [float(x) for x in nu])]
     alone = None
@@ -97,11 +102,12 @@ def settling_alone(
     return float(settling) if results.completed and settling is not None else math.inf
 
 
-def capture_record(engage, alone, planned_arrival=None, handover=None, solves=()) -> dict:
-    """results.extra["capture"]: ``engage``; with engage = "late" the controller alone's predicted distance
-    settling (None: not predicted, or not on p_h by the end of the run, or it stopped); the first plan's arrival
-    (None: none found by the latest arrival, or not searched); the handover time (None: never); the re-solves
-    ((t, horizon, largest scaled residual) each) and how many of them reached p_h."""
+def capture_record(engage, alone, planned_arrival=None, handover=None, solves=(), flight_samples=0) -> dict:
+    """results.extra["capture"] (and the run's summary): ``engage``; with engage = "late" the controller alone's
+    predicted distance settling (None: not predicted, or not on p_h by the end of the run, or it stopped); the
+    first plan's arrival (None: none found by the latest arrival, or not searched); the handover time (None:
+    never); the re-solves ((t, horizon, largest scaled residual) each) and how many of them reached p_h; the
+    samples flown on the Python loop before the compiled loop took over (0: none)."""
     return {
         "engage": engage,
         "controller_alone": alone if alone is not None and math.isfinite(alone) else None,
@@ -109,7 +115,24 @@ def capture_record(engage, alone, planned_arrival=None, handover=None, solves=()
         "handover": handover,
         "solves": len(solves),
         "reached": sum(1 for _, _, err in solves if err <= 1.0),
+        "flight_samples": int(flight_samples),
     }
+
+
+def handover_los_parameters(controller, scenario) -> tuple:
+    """``reachability.handover_los``'s parameters for the controller the capture hands over to: its along-track
+    guidance (the kernel spec's ``params.guidance``, asked through the interface), the lookahead it holds while
+    tracking (its base L plus the speed gain times |p_h'(0)|: alpha_c,u is about the path's speed then) and
+    ``metrics.settle_band``'s theta and phi; NO_LOS for a controller without such guidance."""
+    method = getattr(controller, "kernel_spec", None)
+    spec = method() if callable(method) else None
+    guidance = getattr(getattr(spec, "params", None), "guidance", None)
+    if guidance is None or not getattr(guidance, "along_track", False):
+        return NO_LOS
+    speed = float(np.linalg.norm(scenario.reference.sample(0.0).dp))
+    lookahead = float(guidance.lookahead) + float(guidance.lookahead_speed_gain) * speed
+    band = scenario.metrics.settle_band
+    return (1.0, lookahead, float(guidance.sign), float(band[1]), float(band[2]), tuple(float(v) for v in guidance.aim))
 
 
 class CaptureController:
@@ -125,6 +148,10 @@ class CaptureController:
         self.problem = ReachProblem(model, search)
         self.problem.free_turns = False  # a plan ends on the tangent's yaw nearest the start's: no loops
         self.problem.limits_from_start = True  # re-solves start from where the real hull is
+        self.problem.los = handover_los_parameters(inner, scenario) if self.p.handover_los else NO_LOS
+        self.planner = Planner(self.problem, target=self.p.arrival_box, restarts=self.p.restarts,
+                               first_horizon=self.p.max_horizon,
+                               budget=self.p.max_evaluations)  # fmt: skip
         self.knots = search.knots
         self.scenario = scenario
         self.deadline = latest_arrival(scenario, self.p)  # the latest planned arrival (and handover)
@@ -143,10 +170,10 @@ class CaptureController:
         self.first_horizon = math.inf
         self.alone: float | None = None  # engage = "late": the controller alone's predicted distance settling
 
-    def record(self) -> dict:
+    def record(self, flight_samples: int = 0) -> dict:
         """What the capture did (saved in results.extra["capture"]; :func:`capture_record`)."""
         first = self.first_horizon if self.first_horizon <= self.deadline else None
-        return capture_record(self.p.engage, self.alone, first, self.handover, self.solves)
+        return capture_record(self.p.engage, self.alone, first, self.handover, self.solves, flight_samples)
 
     def planned_torque(self, t) -> tuple[float, float, float]:
         start, horizon, torques = self.plan  # type: ignore[misc]
@@ -167,12 +194,12 @@ class CaptureController:
                 if self.alone <= self.deadline:  # the controller is on p_h in time by itself: no capture
                     return
             self.problem.turn_origin = float(eta[4])  # every plan ends within pi of the yaw at t = 0
-            arrival = self.problem.earliest(eta, nu)
-            self.first_horizon = arrival.time
-            if arrival.time <= self.deadline:
-                self.plan = (t, arrival.time, arrival.commands)
-                self.solves.append((t, arrival.time, arrival.error))
-                self.end = t + arrival.time
+            horizon, commands, err = self.planner.earliest(state, self.deadline, start=t)
+            self.first_horizon = horizon
+            if horizon <= self.deadline:
+                self.plan = (t, horizon, commands)
+                self.solves.append((t, horizon, err))
+                self.end = t + horizon
                 self.next_solve = t + self.p.replan_every
             return
         left = self.end - t
@@ -185,10 +212,10 @@ class CaptureController:
                 horizon = min(left * (1.0 + slip), self.deadline - t)
                 if slip > 0.0 and horizon <= left:
                     break  # the deadline leaves no room to put T off
-                x, err = self.problem.solve(state, horizon, x0, start=t, max_evaluations=self.p.max_evaluations)
+                x, err = self.planner.resolve(state, horizon, x0, start=t, budget=self.p.resolve_evaluations)
                 self.solves.append((t, horizon, err))
                 if err <= 1.0:  # reached: fly it, and arrive at t + horizon
-                    self.plan = (t, horizon, x.reshape(-1, 3) * self.problem.limits)
+                    self.plan = (t, horizon, x * self.problem.limits)
                     self.end = t + horizon
                     break
 
