@@ -24,7 +24,9 @@ def run(pytester, body):
     return pytester.runpytest_subprocess("-p", "no:cacheprovider", "-p", "no:xdist")
 
 
-def test_the_default_controller_passes_every_assertion(pytester):
+def test_the_default_controller_passes_and_failures_name_the_run_time_channel_and_value(pytester):
+    """One user session (one pytest process: its start-up, numba's cache included, is most of the cost):
+    the paper run passes every assertion; each failing case fails, naming what it must."""
     result = run(
         pytester,
         """
@@ -35,15 +37,7 @@ def test_paper(auv_run):
     assert_settles_within(res)
     assert_bound_respected(res)
     assert_transmissions_saved(res, 0.99)
-""",
-    )
-    result.assert_outcomes(passed=1)
 
-
-def test_failures_name_the_run_time_channel_and_value(pytester):
-    result = run(
-        pytester,
-        """
 def test_tight_band(auv_run):
     assert_tracks(auv_run("paper", duration=8.0), distance_band=0.01, after="Tc")
 
@@ -54,8 +48,10 @@ def test_never_settles(auv_run):
     assert_settles_within(auv_run("paper", duration=8.0), within=1.0)
 """,
     )
-    result.assert_outcomes(failed=3)
+    result.assert_outcomes(passed=1, failed=3)
     text = result.stdout.str()
+    for name in ("test_tight_band", "test_stopped_run", "test_never_settles"):
+        assert f"FAILED test_user.py::{name}" in text
     assert "distance to p_h" in text and "> 0.01 m at t = " in text and "required for t >= 5 s" in text
     assert "stopped at t = 0.003 s, channel u" in text
     assert "settles at t = 3.4" in text and "later than 1 s" in text
