@@ -1612,11 +1612,14 @@ def robust_cases():
             return None
         copy = cwd / "cache" / Path(jit.CACHE).name
         shutil.copytree(jit.CACHE, copy)
-        files = sorted(copy.rglob("kernel.run_chunk-*.nbc"), key=lambda p: p.stat().st_size)
+        # every copy of the compiled closed loop's 5-DOF stage, which every paper run loads: the cache folder
+        # holds one sub-folder per source path (each checkout or install of the same sources), and the one
+        # this run loads is not the largest file's in general
+        files = sorted(copy.rglob("kernel.run_chunk-*.nbc"))
         if not files:
             return None
-        victim = files[-1]  # the compiled closed loop's 5-DOF stage, which every paper run loads
-        victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 2])
+        for victim in files:
+            victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 2])
         env = dict(_env(), NUMBA_CACHE_DIR=str(cwd / "cache"), PYTHONWARNINGS="default")
         p = subprocess.run(
             base + ["run", "--no-progress", "--out", "r", *Q],
@@ -1629,7 +1632,7 @@ def robust_cases():
         if "Traceback" in p.stderr or p.returncode != 0:
             return f"rc={p.returncode}: {p.stderr.strip().splitlines()[-1:]}"
         if "compiling anew" not in p.stderr:
-            return f"no warning for the damaged {victim.name}"
+            return f"no warning for the damaged {', '.join(sorted({f.name for f in files}))}"
         ok, why = _load_ok(cwd / "r")
         return None if ok else f"results after the damaged cache: {why}"
 
