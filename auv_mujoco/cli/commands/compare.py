@@ -14,11 +14,11 @@ from pathlib import Path
 
 from ...base.atomic import check_output_folder, record, write_text
 from ...base.errors import EXIT_OK, ScenarioError
-from ._common import print_json, scenario_from_args
+from ._common import ProgressBar, print_json, scenario_from_args
 from ._study import scenario_name
 from .tune import FILES as TUNE_FILES
 from .tune import add_arguments as add_tune_arguments
-from .tune import build_config, check_args
+from .tune import build_config, check_args, trial_pool
 
 NAME = "compare"
 HELP = "tune the proposed controller and References 1 and 2 alike; Tables 4-6 on held-out starts, hand-tuned beside"
@@ -30,25 +30,19 @@ def add_arguments(p):
 
 
 def _bar(disabled: bool):
+    """The commands' progress (``_common.ProgressBar``) over each method's trials in turn, as a
+    ``progress(method, done, total)`` callable."""
     if disabled:
-        return None, lambda: None
-    from tqdm import tqdm
-
+        return None
     bars: dict = {}
 
     def progress(method, done, total):
-        bar = bars.get(method)
-        if bar is None:
-            for other in bars.values():
-                other.close()
-            bar = bars[method] = tqdm(total=total, initial=done, unit="trial", desc=method, file=sys.stderr)
-        bar.update(done - bar.n)
+        bars.setdefault(method, ProgressBar(method))(done, total)
 
-    return progress, lambda: [b.close() for b in bars.values()]
+    return progress
 
 
 def main(args) -> int:
-    from ...io.executors import open_executor
     from ...studies import compare, tune
 
     check_args(args)
@@ -80,20 +74,9 @@ def main(args) -> int:
     storage = tune.open_storage(args.storage or f"sqlite:///{(out / 'study.db').resolve()}")
     for name, controller, _ in compare.METHODS:
         tune.open_study(compare.method_config(config, controller), storage, name)
-    progress, close = _bar(args.json or args.no_progress)
-    workers = args.workers or os.cpu_count() or 1
-    with open_executor(args.executor, workers) as executor:
-        pool = executor
-        if pool is None and workers > 1:
-            from concurrent.futures import ProcessPoolExecutor
-
-            pool = ProcessPoolExecutor(max_workers=workers)
-        try:
-            rep = compare.run_compare(config, args.trials, storage, args.holdout, pool, progress)
-            close()
-        finally:
-            if pool is not executor and pool is not None:
-                pool.shutdown()
+    progress = _bar(args.json or args.no_progress)
+    with trial_pool(args.executor, args.workers or os.cpu_count() or 1) as pool:
+        rep = compare.run_compare(config, args.trials, storage, args.holdout, pool, progress)
     rep["study"] = {**config.fingerprint(), "trials": args.trials, "command": getattr(args, "_argv", None)}
     title = f"Tuned comparison: {args.trials} trials per method on {args.starts} starts of {scenario.source}"
     md = compare.markdown(rep, title)

@@ -8,6 +8,7 @@ database), ``tuned.toml`` (the scenario with the tuned values, for ``auv-track r
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shlex
@@ -116,10 +117,20 @@ def _read_table(path, table: str, field: str):
     return doc[table]
 
 
-def _bar(disabled: bool):
-    """The commands' progress (``_common.ProgressBar``: tqdm's rate and ETA) over trials, as a
-    ``progress(done, total)`` callable and a close (nothing to close: the bar ends at the last trial)."""
-    return (None if disabled else ProgressBar("tune")), lambda: None
+@contextlib.contextmanager
+def trial_pool(executor_spec, workers: int):
+    """What the trials run on: ``--executor``'s executor, or without one a local process pool of
+    ``workers`` (a generation's trials in parallel), shut down with the command; one worker: this process."""
+    from ...io.executors import open_executor
+
+    with open_executor(executor_spec, workers) as executor:
+        if executor is not None or workers <= 1:
+            yield executor
+            return
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            yield pool
 
 
 def check_args(args):
@@ -159,7 +170,6 @@ def build_config(args, scenario):
 
 
 def main(args) -> int:
-    from ...io.executors import open_executor
     from ...studies import tune
 
     check_args(args)
@@ -177,21 +187,10 @@ def main(args) -> int:
     record(out, [f for f in FILES if args.storage is None or not f.startswith("study.db")], NAME)
     storage = tune.open_storage(args.storage or f"sqlite:///{(out / 'study.db').resolve()}")
     tune.open_study(config, storage, args.study_name)  # another tune's study there is bad input, before running
-    progress, close = _bar(args.json or args.no_progress)
-    workers = args.workers or os.cpu_count() or 1
-    with open_executor(args.executor, workers) as executor:
-        pool = executor
-        if pool is None and workers > 1:
-            from concurrent.futures import ProcessPoolExecutor
-
-            pool = ProcessPoolExecutor(max_workers=workers)
-        try:
-            result = tune.run_tune(config, args.trials, storage, args.study_name, pool, progress)
-            close()
-            report = tune.report(result, args.holdout, pool)
-        finally:
-            if pool is not executor and pool is not None:
-                pool.shutdown()
+    progress = None if (args.json or args.no_progress) else ProgressBar("tune")  # tqdm's rate and ETA per trial
+    with trial_pool(args.executor, args.workers or os.cpu_count() or 1) as pool:
+        result = tune.run_tune(config, args.trials, storage, args.study_name, pool, progress)
+        report = tune.report(result, args.holdout, pool)
     argv = getattr(args, "_argv", None)
     command = None if argv is None else "auv-track " + shlex.join(str(a) for a in argv)
     write_text(out / "tuned.toml", tune.tuned_toml(result, report, command))
