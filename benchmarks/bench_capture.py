@@ -64,10 +64,10 @@ def model_problem(scenario):
 
 
 def first_plans(scenario, etas, nus, search: bool) -> None:
-    from auv_mujoco.engine.planner import Planner
+    from auv_mujoco.engine.capture import capture_planner
 
     problem, latest = model_problem(scenario)
-    planner = Planner(problem, first_horizon=scenario.capture.max_horizon)  # as capture.CaptureController has it
+    planner = capture_planner(problem, scenario.capture)  # as capture.CaptureController has it
     state = np.concatenate([etas[0], nus[0]])
     problem.turn_origin = float(state[4])
     planner.earliest(state, latest)  # compile

@@ -97,14 +97,34 @@ def test_at_the_handover_the_controller_starts_afresh(calm):
 
 
 def test_after_the_handover_the_compiled_loop_continues_the_python_one_bit_for_bit(calm):
-    """simulate flies the capture on the Python loop up to the handover and the rest on the compiled loop (the
-    controller and trigger on a clock started there): the same log as the Python loop all the way."""
+    """simulate flies the capture on the compiled loop, re-solves between chunks, and runs the rest on the
+    compiled loop (the controller and trigger on a clock started at the handover): the same log as the Python
+    loop all the way."""
     scenario, controller, results = calm
     hybrid = simulate(scenario)
     assert hybrid.extra["engine"] == "compiled"
     assert hybrid.extra["capture"]["handover"] == controller.handover
     assert hybrid.extra["capture"]["flight_samples"] == int(round(controller.handover / scenario.simulation.dt))
     np.testing.assert_array_equal(hybrid.log, results.log)
+
+
+@pytest.mark.parametrize("abort_pitch", [1.45, 0.2])
+def test_the_compiled_flight_is_the_python_loop_bit_for_bit_under_random_delta(abort_pitch):
+    """The envelope's conditions (Delta redrawn in U[0, 0.3] at every sample, the disturbance on): the compiled
+    flight draws Delta in sample order across its chunks and re-solves at the Python loop's samples; with a
+    low abort_pitch the handover comes from the pitch, mid-chunk.  Every logged number equals the Python
+    loop's, and so does the capture's record."""
+    overrides = [PLANNED, START, ("capture.engage", "always"), ("capture.abort_pitch", abort_pitch),
+                 ("simulation.duration", 6.0), ("uncertainty.mode", "random"), ("uncertainty.delta", 0.3),
+                 ("simulation.seed", 7)]  # fmt: skip
+    scenario = load_scenario("paper", overrides)
+    compiled = simulate(scenario)
+    python = simulate(scenario, engine="python")
+    assert compiled.extra["engine"] == "compiled" and python.extra["engine"] == "python"
+    record = compiled.extra["capture"]
+    assert record["handover"] is not None and record["solves"] >= 2  # flown in more than one chunk
+    assert record == python.extra["capture"]
+    np.testing.assert_array_equal(compiled.log, python.log)
 
 
 def test_without_a_plan_it_is_the_default_run_bit_for_bit():
@@ -115,7 +135,7 @@ def test_without_a_plan_it_is_the_default_run_bit_for_bit():
     planned = simulate(scenario)
     assert planned.extra["engine"] == "compiled"  # the fallback: the mode = "off" run, reported as such
     assert planned.extra["capture"]["planned_arrival"] is None and planned.extra["capture"]["handover"] is None
-    assert planned.extra["capture"]["flight_samples"] == 0  # nothing flown on the Python loop
+    assert planned.extra["capture"]["flight_samples"] == 0  # nothing flown on the plan
     assert planned.summary()["capture"] == planned.extra["capture"]  # and the run's summary says so
     default = simulate(load_scenario("paper", overrides))
     assert default.extra["engine"] == "compiled"

@@ -107,7 +107,7 @@ def capture_record(engage, alone, planned_arrival=None, handover=None, solves=()
     predicted distance settling (None: not predicted, or not on p_h by the end of the run, or it stopped); the
     first plan's arrival (None: none found by the latest arrival, or not searched); the handover time (None:
     never); the re-solves ((t, horizon, largest scaled residual) each) and how many of them reached p_h; the
-    samples flown on the Python loop before the compiled loop took over (0: none)."""
+    samples flown on the plan before the handover (0: none; on either loop)."""
     return {
         "engage": engage,
         "controller_alone": alone if alone is not None and math.isfinite(alone) else None,
@@ -135,6 +135,13 @@ def handover_los_parameters(controller, scenario) -> tuple:
     return (1.0, lookahead, float(guidance.sign), float(band[1]), float(band[2]), tuple(float(v) for v in guidance.aim))
 
 
+def capture_planner(problem, p: CaptureParams) -> Planner:
+    """The compiled planner of ``problem`` with the capture's settings (``[capture]``)."""
+    return Planner(problem, target=p.arrival_box, restarts=p.restarts, first_horizon=p.max_horizon,
+                   budget=p.max_evaluations, horizon_growth=p.horizon_growth,
+                   shorten_iterations=p.shorten_iterations)  # fmt: skip
+
+
 class CaptureController:
     """The scenario's controller behind a planned capture (the module docstring); the controller interface."""
 
@@ -149,9 +156,7 @@ class CaptureController:
         self.problem.free_turns = False  # a plan ends on the tangent's yaw nearest the start's: no loops
         self.problem.limits_from_start = True  # re-solves start from where the real hull is
         self.problem.los = handover_los_parameters(inner, scenario) if self.p.handover_los else NO_LOS
-        self.planner = Planner(self.problem, target=self.p.arrival_box, restarts=self.p.restarts,
-                               first_horizon=self.p.max_horizon,
-                               budget=self.p.max_evaluations)  # fmt: skip
+        self.planner = capture_planner(self.problem, self.p)
         self.knots = search.knots
         self.scenario = scenario
         self.deadline = latest_arrival(scenario, self.p)  # the latest planned arrival (and handover)
@@ -171,7 +176,8 @@ class CaptureController:
         self.alone: float | None = None  # engage = "late": the controller alone's predicted distance settling
 
     def record(self, flight_samples: int = 0) -> dict:
-        """What the capture did (saved in results.extra["capture"]; :func:`capture_record`)."""
+        """What the capture did (saved in results.extra["capture"]; :func:`capture_record`): ``flight_samples``
+        the samples flown on the plan (the run's, where it ended before a handover)."""
         first = self.first_horizon if self.first_horizon <= self.deadline else None
         return capture_record(self.p.engage, self.alone, first, self.handover, self.solves, flight_samples)
 
@@ -180,7 +186,10 @@ class CaptureController:
         i = min(self.knots - 1, max(0, int((t - start) * self.knots / horizon)))
         return (float(torques[i, 0]), float(torques[i, 1]), float(torques[i, 2]))
 
-    def _update_plan(self, t, eta, nu):
+    def update_plan(self, t, eta, nu):
+        """The plan at sample time t from the measured (eta, nu): the first search at the first call (with
+        engage = "late" only where the controller alone is late), a re-solve where one is due (the module
+        docstring); called before each sample is computed (``compute``, ``simulation.fly_capture``)."""
         state = np.concatenate([np.asarray(eta, float), np.asarray(nu, float)])
         if not self.searched:  # the first sample: the earliest arrival the search finds
             self.searched = True
@@ -220,7 +229,7 @@ class CaptureController:
                     break
 
     def compute(self, t, eta, nu, reference, saturated):
-        self._update_plan(t, eta, nu)
+        self.update_plan(t, eta, nu)
         pitched_over = abs(eta[3]) > self.p.abort_pitch
         if self.handover is None and self.plan is not None and (t >= self.end or pitched_over):
             self.handover = t  # the controller takes over, reset, on its own clock from here

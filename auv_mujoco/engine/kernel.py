@@ -114,16 +114,9 @@ def loop_kernel(scenario, controller_spec, trigger_spec, plant=None, clock_start
 
 
 @compiled_inline
-def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
-    """Sample k of one run from measurement to actuator: controller, trigger,
-    saturation (6), log row.  ``saturated`` (3) holds the previous sample's
-    clipping flags and becomes this sample's; ``delta`` (11) is the
-    uncertainty over the sample.  Returns (code, channel); a controller
-    failure leaves ``row`` unfinished (the sample is not logged)."""
-    t = k * lk.dt
-    # the controller's clock: t itself (t - 0.0) unless a capture handed over at clock_start (the Python
-    # loop's t - handover, the same two products)
-    clock = t - lk.clock_start * lk.dt
+def controller_sample(lk, cs, t, clock, eta, nu, saturated, row):
+    """The controller's kernel at time t on its own ``clock``: (p_h(t) and its derivatives, code, channel), its
+    output written into ``row``'s controller columns."""
     ref = reference_sample(lk.reference, t)
     code, channel = controller_step(
         lk.controller,
@@ -135,6 +128,21 @@ def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
         (saturated[0], saturated[1], saturated[2]),
         row[CONTROLLER : CONTROLLER + CONTROLLER_WIDTH],
     )
+    return ref, code, channel
+
+
+@compiled_inline
+def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
+    """Sample k of one run from measurement to actuator: controller, trigger,
+    saturation (6), log row.  ``saturated`` (3) holds the previous sample's
+    clipping flags and becomes this sample's; ``delta`` (11) is the
+    uncertainty over the sample.  Returns (code, channel); a controller
+    failure leaves ``row`` unfinished (the sample is not logged)."""
+    t = k * lk.dt
+    # the controller's clock: t itself (t - 0.0) unless a capture handed over at clock_start (the Python
+    # loop's t - handover, the same two products)
+    clock = t - lk.clock_start * lk.dt
+    ref, code, channel = controller_sample(lk, cs, t, clock, eta, nu, saturated, row)
     if code != OK:
         return code, channel
     command = (row[COMMAND], row[COMMAND + 1], row[COMMAND + 2])
@@ -222,6 +230,70 @@ def run_chunk(lk, k0, k1, states, controller_states, trigger_states, saturated, 
                 status[r, SAMPLE] = k
                 status[r, CHANNEL] = channel
                 break
+
+
+@compiled_inline
+def planned_torque(plan, start, horizon, t, i):
+    """Channel i of a capture plan's piecewise-constant torques at time t (``capture.CaptureController
+    .planned_torque``, the same arithmetic): knot int((t - start) K / horizon), held at the ends."""
+    knots = plan.shape[0]
+    j = min(knots - 1, max(0, int((t - start) * knots / horizon)))
+    return plan[j, i]
+
+
+@compiled
+def flight_chunk(lk, plan, start, horizon, abort_pitch, k0, k1, s, cs, saturated, phase, deltas, status, rows):
+    """Samples k0 ... k1 - 1 of a planned capture's flight on the analytic 5-DOF plant (one run): the
+    controller's kernel runs beside the plan for its log (its command replaced by the plan's torque, as
+    ``capture.CaptureController.compute`` has it), the trigger is bypassed (each channel transmits where the
+    held torque changes: ``capture.CaptureTrigger``; the trigger's own state is untouched, as at a reset),
+    then saturation (6) and the plant.  ``plan`` (K x 3, N / N m) starts at ``start`` and lasts ``horizon`` s.
+    The previous sample's held torque is row k0 - 1's where k0 > 0 (``rows[0]`` then holds that row; the log
+    rows of k0 ... k1 - 1 follow it), none at k0 = 0.  Returns the sample the flight stopped before: k1, or
+    the first k with |theta| > ``abort_pitch`` (the handover is due there), or a failure's (``status``)."""
+    constant = deltas.shape[0] == 1
+    offset = 1 if k0 > 0 else 0
+    for k in range(k0, k1):
+        if abs(s[3]) > abort_pitch:
+            return k
+        row = rows[k - k0 + offset]
+        previous = rows[k - k0 + offset - 1]
+        delta = deltas[0] if constant else deltas[k - k0]
+        t = k * lk.dt
+        eta = (s[0], s[1], s[2], s[3], s[4])
+        nu = (s[5], s[6], s[7], s[8], s[9])
+        ref, code, channel = controller_sample(lk, cs, t, t, eta, nu, saturated, row)
+        if code != OK:
+            status[CODE], status[SAMPLE], status[CHANNEL] = code, k, channel
+            return k
+        row[TIME] = t
+        for i in range(5):
+            row[ETA + i] = eta[i]
+            row[NU + i] = nu[i]
+        for i in range(3):
+            held = planned_torque(plan, start, horizon, t, i)
+            fired = k == 0 or held != previous[HELD + i]
+            tau_s, clipped = saturate(held, lk.limits[i])
+            saturated[i] = clipped
+            row[COMMAND + i] = held
+            row[REFERENCE + i] = ref.p[i]
+            row[HELD + i] = held
+            row[APPLIED + i] = tau_s
+            row[TRIGGERED + i] = 1.0 if fired else 0.0
+            row[MU + i] = 0.0
+            row[SATURATED + i] = 1.0 if clipped else 0.0
+        for i in range(11):
+            row[UNCERTAINTY + i] = delta[i]
+        if k >= lk.n_steps:
+            continue
+        tau, delta_k = logged_inputs(row)
+        new, plant_code = plant_step(lk.plant, eta + nu, 0.0, k, tau, delta_k, phase)
+        for i in range(10):
+            s[i] = new[i]
+        if plant_code != ode.OK:
+            status[CODE], status[SAMPLE], status[CHANNEL] = 100 + plant_code, k, PLANT_CHANNEL
+            return k + 1
+    return k1
 
 
 @compiled

@@ -22,9 +22,12 @@ same Jacobian: :func:`reachability.arrival_residuals`,
 * **the earliest horizon** starts at ``first_horizon`` (the capture's
   max_horizon, 6 s) or the latest arrival the capture allows (min(max_horizon,
   T_c)), whichever is longer, from zero torque, then from ``restarts`` random
-  commands (a fixed seed: the same plan on every executor); a longer horizon
-  is easier to reach from zero torque (at T_c = 2 s, starting at 2 s left 22 of
-  40 pt-study draws without a plan, starting at 6 s 13).  It shortens a
+  commands (a fixed seed: the same plan on every executor), and where none
+  reaches it, the same on longer horizons (``horizon_growth``: 1.5 and 2 times
+  it, as reach's 6, 9, 12 s); a longer horizon is easier to reach from zero
+  torque (at T_c = 2 s, starting at 2 s left 22 of 40 pt-study draws without a
+  plan, starting at 6 s 13; on the envelope, 52 of 60 starts are reached from
+  6 s alone, 59 with 9 and 12 s too).  It shortens a
   reached horizon by steps that grow by half after each reached one and
   halve after each miss, warm-started from the last reached commands (the
   knots are fractions of the horizon, so they carry over), down to a step
@@ -216,7 +219,7 @@ def goal_at(rk, t, psi_origin, free_turns, out):
 @compiled
 def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, psi_origin, free_turns, scale,
                   path_limits, limit_tol, los, start_excess, target, max_iterations, shorten_iterations, restarts, first_horizon, first_step,
-                  resolution, seed, budget, out_x):  # fmt: skip
+                  resolution, seed, budget, out_x, horizon_growth):  # fmt: skip
     """The earliest horizon <= ``latest`` reached from ``s0`` at time ``start`` (module docstring), its scaled
     commands in ``out_x`` (knots x 3); returns (horizon, error, residual evaluations), horizon = inf where
     none is reached within the budget."""
@@ -228,25 +231,29 @@ def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, p
     np.random.seed(seed)
     best_t = math.inf
     best_err = math.inf
-    horizon = max(latest, first_horizon)  # a longer horizon is easier from zero torque; shortened from there
-    for attempt in range(restarts + 1):
-        if attempt == 0:
-            x[:, :] = 0.0
-        else:
-            for i in range(knots):
-                for j in range(3):
-                    x[i, j] = np.random.uniform(-1.0, 1.0)
-        goal_at(rk, start + horizon, psi_origin, free_turns, goal)
-        if los[0] > 0.5:  # the arrival alone first: the LOS rows are steep far from it (atan of e_perp / L)
-            lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol, arrival_only,
-                     start_excess, target, max_iterations, counter)  # fmt: skip
-        err = lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol,
-                       los, start_excess, target, max_iterations, counter)  # fmt: skip
-        if err <= target:
-            best_t, best_err = horizon, err
-            out_x[:, :] = x
-            break
-        if counter[0] >= counter[1]:
+    first = max(latest, first_horizon)  # a longer horizon is easier from zero torque; shortened from there
+    for growth in horizon_growth:
+        horizon = first * growth
+        for attempt in range(restarts + 1):
+            if attempt == 0:
+                x[:, :] = 0.0
+            else:
+                for i in range(knots):
+                    for j in range(3):
+                        x[i, j] = np.random.uniform(-1.0, 1.0)
+            goal_at(rk, start + horizon, psi_origin, free_turns, goal)
+            if los[0] > 0.5:  # the arrival alone first: the LOS rows are steep far from it (atan of e_perp / L)
+                lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol,
+                         arrival_only, start_excess, target, max_iterations, counter)  # fmt: skip
+            err = lm_solve(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale, path_limits, limit_tol,
+                           los, start_excess, target, max_iterations, counter)  # fmt: skip
+            if err <= target:
+                best_t, best_err = horizon, err
+                out_x[:, :] = x
+                break
+            if counter[0] >= counter[1]:
+                break
+        if math.isfinite(best_t) or counter[0] >= counter[1]:
             break
     if not math.isfinite(best_t):
         return best_t, best_err, counter[0]
@@ -292,7 +299,7 @@ class Planner:
     per plan (the watchdog)."""
 
     def __init__(self, problem, target=0.8, max_iterations=30, shorten_iterations=8, restarts=2, first_horizon=0.0, first_step=0.2, resolution=0.05,
-                 budget=4000, seed=0):  # fmt: skip
+                 budget=4000, seed=0, horizon_growth=(1.0,)):  # fmt: skip
         self.problem = problem
         self.target, self.max_iterations, self.restarts = float(target), int(max_iterations), int(restarts)
         self.shorten_iterations, self.first_horizon = int(shorten_iterations), float(first_horizon)
@@ -302,6 +309,7 @@ class Planner:
             int(budget),
             int(seed),
         )
+        self.horizon_growth = np.asarray(horizon_growth, float)
         self.evaluations = 0  # residual evaluations of the last call
 
     def _common(self, state0):
@@ -334,7 +342,7 @@ class Planner:
             pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol, pr.los,
             self.start_excess(s0), self.target, self.max_iterations, self.shorten_iterations, self.restarts,
             self.first_horizon, self.first_step,
-            self.resolution, self.seed, self.budget, x,
+            self.resolution, self.seed, self.budget, x, self.horizon_growth,
         )  # fmt: skip
         self.evaluations = int(used)
         if not math.isfinite(horizon):

@@ -40,6 +40,7 @@ channel and reason.
 
 from __future__ import annotations
 
+import math
 import time as _time
 from typing import Any, NamedTuple
 
@@ -199,7 +200,7 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
         off = scenario.with_overrides([("capture.mode", "off")])
         after = compiled_loop(off, plant_cls, controller.inner, trigger.inner)
         if after is not None and after.loop == "analytic-5dof":
-            return simulate_capture(scenario, off, after, plant, controller, trigger, progress)
+            return simulate_capture(scenario, off, after, controller, progress)
     chosen = compiled_loop(scenario, plant_cls, controller, trigger) if engine == "compiled" else None
     if chosen is not None:
         module = loop_for(controller, chosen, scenario)
@@ -209,40 +210,96 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     plant = plant if plant is not None else make_plant(scenario)
     results = simulate_python(scenario, plant, controller, trigger, progress)
     if scenario.capture.mode == "planned":  # when the capture handed over, and its solves
-        results.extra["capture"] = controller.record(results.samples)
+        flown = 0 if controller.plan is None else results.samples
+        if controller.handover is not None:
+            flown = first_sample_at(controller.handover, scenario.simulation.dt, 0)
+        results.extra["capture"] = controller.record(flown)
     return results
 
 
-def simulate_capture(scenario, off, after: CompiledRun, plant, capture, trigger, progress=None) -> Results:
+def simulate_capture(scenario, off, after: CompiledRun, capture, progress=None) -> Results:
     """A planned capture whose controller, trigger and plant have compiled kernels (``after``, on the analytic
-    5-DOF stage): the capture's flight on the Python loop up to the handover (the plan's torques, the
-    controller beside them for its log), then the rest of the run on the compiled loop, the controller and the
-    trigger fresh on a clock started at the handover, as the Python loop has them (``kernel.loop_kernel``'s
-    ``clock_start``).  A start with no plan is the compiled ``mode = "off"`` run (the capture leaves such a
-    start to the controller from t = 0), reported in ``extra["capture"]``."""
-    plant = plant if plant is not None else make_plant(scenario)
-
-    def handover_due(k, t, eta):
-        if capture.plan is None:
-            return k >= 1  # no plan at t = 0: the controller alone from t = 0, the mode = "off" run
-        return capture.handover is None and (t >= capture.end or abs(eta[3]) > capture.p.abort_pitch)
-
-    head = simulate_python(scenario, plant, capture, trigger, until=handover_due)
-    stopped = head.extra.get("stopped")
+    5-DOF stage): the capture's flight on the compiled loop up to the handover (:func:`fly_capture`: the
+    plan's torques, the controller beside them for its log), then the rest of the run on the compiled loop,
+    the controller and the trigger fresh on a clock started at the handover, as the Python loop has them
+    (``kernel.loop_kernel``'s ``clock_start``).  A start with no plan is the compiled ``mode = "off"`` run (the
+    capture leaves such a start to the controller from t = 0), reported in ``extra["capture"]``.  Bit for bit
+    the Python loop's run (``engine = "python"``; tests/test_capture.py)."""
     module = loop_for(capture.inner, after, scenario)
-    if stopped is None or head.failure is not None:  # the run ended (or failed) during the flight
-        results = head
-    elif capture.plan is None:
+    flown = fly_capture(scenario, after, module, capture, progress)
+    if flown is None:  # no plan: the controller from t = 0
         results = run_single(after, off, module, capture.inner, None, progress)
+        flight = 0
+    elif isinstance(flown, Results):  # the run ended (or failed) during the flight
+        results, flight = flown, len(flown.log)
     else:
-        k, state = stopped
+        k, state, head, wall = flown
         capture.handover = k * scenario.simulation.dt
-        results = run_single(after, scenario, module, capture.inner, None, progress, handover=(k, state, head.log))
-        results.wall_time_s += head.wall_time_s
+        results = run_single(after, scenario, module, capture.inner, None, progress, handover=(k, state, head))
+        results.wall_time_s += wall
+        flight = k
     results.scenario = scenario.to_dict()
-    flown = 0 if capture.plan is None else int(stopped[0]) if stopped is not None else len(head.log)
-    results.extra["capture"] = capture.record(flown)
+    results.extra["capture"] = capture.record(flight)
     return results
+
+
+def first_sample_at(t: float, dt: float, k: int) -> int:
+    """The first sample k' >= k whose time k' dt (the loop's own product) is at least t."""
+    if not math.isfinite(t):
+        return 1 << 62
+    k1 = max(k, int(t / dt) - 2)
+    while k1 * dt < t:
+        k1 += 1
+    return k1
+
+
+def fly_capture(scenario, after: CompiledRun, module, capture, progress=None):
+    """The capture's flight on the compiled loop (``kernel.flight_chunk``), from t = 0 to the handover: the
+    plan is flown in chunks between re-solves, each re-solve made in Python (``capture.update_plan``, the
+    compiled planner) from the state where it is due, as the Python loop makes it sample by sample.  Returns
+    None where the capture has no plan at t = 0; the Results where the run ended or failed during the flight;
+    else (k, the plant's state at k (10), the log rows of samples 0 ... k - 1, the loop's wall time), the
+    handover due at sample k."""
+    sim = scenario.simulation
+    dt, n_samples = sim.dt, sim.n_steps + 1
+    eta0, nu0 = scenario.initial.eta, scenario.initial.nu
+    capture.reset()
+    capture.update_plan(0.0, eta0, nu0)
+    if capture.plan is None:
+        return None
+    start = _time.perf_counter()
+    lk = module.loop_kernel(scenario, after.controller, after.trigger, plant=after.plant.params)
+    run = module.LoopState(after.controller, after.trigger, [eta0], [nu0], [float(scenario.disturbance.phase)],
+                           after.plant.failure_reason)  # fmt: skip
+    layout = column_layout(capture.inner.DIAGNOSTICS)
+    log = np.zeros((n_samples, layout.width))
+    uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
+    p = capture.p
+    k, resolving = 0, True
+    while True:
+        plan_start, horizon, torques = capture.plan
+        end = first_sample_at(capture.end, dt, k)  # the handover: t >= T
+        solve = first_sample_at(capture.next_solve - 1e-9, dt, k + 1) if resolving else n_samples
+        k1 = min(end, solve, n_samples)
+        rows = log[k - 1 : k1] if k > 0 else log[:k1]
+        stop = module.flight_chunk(lk, np.ascontiguousarray(torques, float), float(plan_start), float(horizon),
+                                   float(p.abort_pitch), k, k1, run.states[0], run.controller[0],
+                                   run.saturated[0], float(run.phases[0]), uncertainty.rows(k, k1)[0],
+                                   run.status[0], rows)  # fmt: skip
+        if progress is not None:
+            progress(stop, n_samples)
+        s = run.states[0]
+        failed = run.status[0, 0] != 0
+        if failed or (stop == k1 == n_samples):  # the run failed, or ended, during the flight
+            return Results(log=log[:stop], layout=layout, scenario=scenario.to_dict(),
+                           failure=run.failure(0, dt), wall_time_s=_time.perf_counter() - start,
+                           plant="AnalyticPlant", extra={"engine": "compiled"})  # fmt: skip
+        if stop < k1 or stop == end or abs(s[3]) > p.abort_pitch:  # the handover is due (T, or pitched over)
+            return stop, tuple(float(x) for x in s), log, _time.perf_counter() - start
+        scheduled = capture.next_solve
+        capture.update_plan(stop * dt, tuple(s[:5]), tuple(s[5:]))
+        resolving = capture.next_solve != scheduled  # none was due: none will be (less than min_horizon left)
+        k = stop
 
 
 def loop_for(controller, chosen: CompiledRun, scenario):

@@ -403,6 +403,25 @@ class CaptureParams:
         doc="random starting commands tried at the latest arrival after zero torque, where zero torque reaches "
         "nothing (fixed seed: the same plan on every executor)",
     )
+    horizon_growth: tuple = param(
+        [1.0, 1.5, 2.0],
+        kind="floats",
+        ge=1,
+        le=100,
+        doc="the first plan's horizons, as multiples of max_horizon, tried in order until one is reached "
+        "and then shortened (reach's horizons 6, 9, 12 s): a start that 6 s does not reach from zero torque is "
+        "often reached on 9 s and shortened below T_c from there (52 of 60 envelope starts with [1] alone, 59 "
+        "with [1, 1.5, 2]: benchmarks/bench_capture.py)",
+    )
+    shorten_iterations: int = param(
+        15,
+        kind="int",
+        ge=1,
+        le=1000,
+        doc="Jacobians per solve while the first plan's horizon is shortened, each warm-started from the last "
+        "reached plan: 8 leaves the arrival about 0.14 s later on the envelope's median (2.74 s against 2.60 s) "
+        "for 0.05 s less CPU (benchmarks/bench_capture.py)",
+    )
 
 
 @dataclass(frozen=True)
