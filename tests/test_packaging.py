@@ -189,13 +189,16 @@ def test_fresh_install_runs_the_cli_outside_the_source_tree(fresh_env):
         check=False, args=[exe, "--version"], cwd=work, capture_output=True, text=True, env=_clean_env()
     )
     assert version.returncode == 0 and version.stdout.strip() == f"auv-mujoco {_version_in_source()}"
+    # NUMBA_DISABLE_JIT: the new install's loop would be compiled anew (about 60 s of the suite's CPU); what
+    # this test checks is the install (entry point, embedded models, nothing written beside --out), and the
+    # compiled loop of an installed (non-editable) package is tested by CI's minimum-versions step (pytest -P)
     proc = subprocess.run(
         check=False,
         args=[exe, "run", "--set", "simulation.duration=0.5", "--out", "out", "--json"],
         cwd=work,
         capture_output=True,
         text=True,
-        env=_clean_env(),
+        env=_clean_env(NUMBA_DISABLE_JIT="1"),
         timeout=300,
     )
     assert proc.returncode == 0, proc.stderr

@@ -46,10 +46,16 @@ whose earliest horizon exceeds ``max_horizon`` or the controller's T_c (or
 for which none is found) is left to the controller from t = 0, and no
 re-solve puts the arrival past either.
 
-A capture runs on the Python loop: a 20-s envelope run takes about 1.2 s of
-CPU, most of it the Python loop (``benchmarks/bench_capture.py``; it was
-5.6 s with ``scipy.optimize.least_squares`` as the search).  The default,
-``mode = "off"``, is the paper's loop; the measurements are in
+Where the controller, trigger and plant have compiled kernels (the analytic
+5-DOF stage), the flight is flown on the compiled loop too
+(``simulation.fly_capture``, ``kernel.flight_chunk``: the plan between
+re-solves, each re-solve made here by :meth:`CaptureController.update_plan`),
+and the rest of the run after the handover; elsewhere (MuJoCo, sensors, a
+plugin without a kernel) on the Python loop, through this class's
+``compute``.  The capture costs about 0.2 s of CPU per engaged 20-s envelope
+run (median; ``benchmarks/bench_capture.py --runs 100``; it was 5.6 s with
+``scipy.optimize.least_squares`` as the search and the Python loop).  The
+default, ``mode = "off"``, is the paper's loop; the measurements are in
 docs/diagnosis.md, mode 23.
 """
 

@@ -10,8 +10,8 @@ same Jacobian: :func:`reachability.arrival_residuals`,
 ``ReachProblem``'s own check) in compiled code:
 
 * **one solve** is a bounded Levenberg-Marquardt iteration in its
-  minimum-norm form.  The arrival has 13 residuals and 3 x ``knots``
-  commands, so the step dx = -J^T (J J^T + lambda I)^-1 r needs a 13 x 13
+  minimum-norm form.  The arrival has 13 residuals (15 with the LOS rows) and 3 x ``knots``
+  commands, so the step dx = -J^T (J J^T + lambda I)^-1 r needs a 15 x 15
   Cholesky, not a 36 x 36 one; a command at its bound whose descent points
   outward is frozen for the step, and the step is clipped into [-1, 1]
   (the actuator limits).  It stops as soon as every arrival residual is

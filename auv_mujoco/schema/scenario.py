@@ -327,11 +327,14 @@ class CaptureParams:
         "from the last: about ten over a 3-s capture (the value measured in docs/diagnosis.md, mode 23; not tuned)",
     )
     min_horizon: float = param(
-        0.6,
+        0.1,
         ge=0,
         le=100,
-        doc="s: no re-solve when less than this is left to T; the last plan is flown to T (below 0.6 s the "
-        "search's 12 intervals are shorter than 0.05 s)",
+        doc="s: no re-solve when less than this is left to T; the last plan is flown to T.  The last 0.6 s flown "
+        "open loop (the value before issue 28's measurement) left the real hull about 0.04 m ahead of p_h at the "
+        "handover under Delta, where the fresh controller brakes (surge's alpha_u 0.05 m/s against the path's "
+        "0.40) and theta_e, phi_e leave their band for about 0.5 s: pt-study, T_c = 2 s, first 100 draws: 42 % "
+        "settled within T_c at 0.6 s, 67 % at 0.25 s, 70 % at 0.1 s (docs/diagnosis.md, mode 23)",
     )
     max_horizon: float = param(
         6.0,
