@@ -52,7 +52,15 @@ from .driver import AnalyticStage, drive
 from .metrics import build_summary, literal_transform, path_turns, scenario_tc
 from .metrics import json_float as _f
 from .results import Results, column_layout
-from .simulation import check_engine, compiled_loop, loop_components, loop_for, plant_class, simulate
+from .simulation import (
+    check_engine,
+    compiled_loop,
+    loop_components,
+    loop_for,
+    plant_class,
+    simulate,
+    simulate_predicted,
+)
 
 WINDOW = 256
 """Samples per kernel call and reduction window."""
@@ -509,7 +517,7 @@ def _captured_batch(scenario, runs, log_every, progress):
         if alone[i] <= latest:  # the controller alone in time: the member as it is, bit for bit
             batch.summaries[i]["capture"] = capture_record(p.engage, alone[i])
             continue
-        member = simulate(runs.member_scenario(scenario, i))
+        member = simulate_predicted(runs.member_scenario(scenario, i), alone[i] if p.engage == "late" else None)
         batch.summaries[i] = member.summary()
         batch.failures[i] = member.failure
         batch.done[i] = member.samples

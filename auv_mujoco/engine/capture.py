@@ -68,6 +68,7 @@ import numpy as np
 from ..base.errors import ScenarioError
 from ..controllers.base import ControlOutput
 from ..schema.scenario import CaptureParams
+from .metrics import distance_settling
 from .planner import Planner
 from .reachability import NO_LOS, ReachParams, ReachProblem
 
@@ -104,7 +105,7 @@ def settling_alone(
     except ScenarioError:  # a measured start the scenario's checks refuse (on the LOS target): plan instead
         return math.inf
     results = simulate(model, controller=alone)
-    settling = results.summary()["distance_to_reference"]["settling_time"]
+    settling = distance_settling(results)
     return float(settling) if results.completed and settling is not None else math.inf
 
 

@@ -75,6 +75,21 @@ def last_exceedance(t, x, band):
     return float(t[np.nonzero(outside)[0][-1]])
 
 
+def path_distance(position, reference) -> np.ndarray:
+    """|p - p_h| per sample (rows of ``position`` and ``reference``)."""
+    d = position - reference
+    return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]) if len(d) else np.zeros(0)
+
+
+def distance_settling(results):
+    """The summary's ``distance_to_reference.settling_time`` alone (:func:`summarize` computes it the same way):
+    the last time |p - p_h| > metrics.distance_band, None if still outside at the end or nothing was logged."""
+    if not results.samples:
+        return None
+    dist = path_distance(results["eta"][:, :3], results["reference"])
+    return last_exceedance(results.time, dist, scenario_distance_band(results.scenario))
+
+
 def literal_transform(scenario: dict) -> bool:
     """Whether the run's controller reads (22)-(24) literally: ``[controller.bound] transform = "literal"``
     (or the flat ``transform`` of a run saved before the tables, read from its scenario.toml)."""
@@ -121,8 +136,7 @@ def summarize(results) -> dict:
     # |p - p_h| and its sums as the batch reduction (engine.batch) forms them: sqrt(dx dx + dy dy + dz dz),
     # summed sample by sample (np.cumsum, not np.mean's pairwise sum), so that a run's
     # distance_to_reference agrees to the last bit however it was run (--chunk, --engine python)
-    d = pos - ref
-    dist = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]) if n else np.zeros(0)
+    dist = path_distance(pos, ref)
     applied = results["applied"]
     fired = results["triggered"]
     dt = float(results.scenario["simulation"]["dt"])

@@ -194,6 +194,15 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
             results.scenario = scenario.to_dict()
             results.extra["capture"] = capture_record("late", alone)
             return results
+    return simulate_predicted(scenario, alone, plant, controller, trigger, progress, engine)
+
+
+def simulate_predicted(scenario, alone, plant=None, controller=None, trigger=None, progress=None,
+                       engine: str = "compiled") -> Results:  # fmt: skip
+    """:func:`simulate` of a scenario whose engage = "late" prediction ``alone`` (``capture.settling_alone``) is
+    known and late, or None (not asked: no capture, or engage = "always"); a batch's engaged members, whose
+    prediction the batch made for all of them at once (``batch._captured_batch``)."""
+    check_engine(engine)
     controller, trigger = loop_components(scenario, controller, trigger, alone)
     plant_cls = type(plant) if plant is not None else plant_class(scenario)
     if scenario.capture.mode == "planned" and engine == "compiled":
