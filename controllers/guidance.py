@@ -119,6 +119,49 @@ def capture_lookahead(pivot, pivot_rate, cross2, cross_cross_rate, minimum):
 
 
 @compiled
+def sideslip_aim(eta, nu, target, target_velocity, gain, limit):
+    """(p_t, p_t'): the LOS target turned about the vehicle by -k beta, beta = atan2(v, u) (sideslip compensation).
+
+    The LOS errors (10)-(16) steer the nose (the heading psi) at p_t, but the
+    vehicle moves along its course psi + beta: a vehicle that slips sideways
+    in a turn (v = -m11 u r / d22 of the nominal model, or the drift of a
+    current in the measured ground velocity) settles with its nose on the LOS
+    and its course off it, a cross-track offset of about L tan(beta) from the
+    path (docs/remus100.md: 0.26 m for REMUS 100 at L = 2.5 m, beta = 0.09
+    rad).  Turning the target by -k beta in the horizontal plane about the
+    vehicle's position p,
+
+        p_t,xy  <- p_xy  + R(-k beta) (p_t,xy  - p_xy)
+        p_t',xy <- p'_xy + R(-k beta) (p_t',xy - p'_xy),   p' = R nu_lin (Eq. 4)
+
+    puts the course on the LOS instead (k = 1), the sideslip compensation of
+    LOS guidance (Fossen, Handbook of Marine Craft Hydrodynamics and Motion
+    Control, 2nd ed. 2021, Section 12.4: psi_d = chi_d - beta).  beta is the
+    measured one, taken as quasi-static (its rate is left out of p_t', which
+    would need v'), and clipped to +-``limit``; u <= 0 counts as u = 0, so a
+    vehicle that is not moving forward gets beta = +-limit by the sign of v
+    (the compensation is meant for vehicles under way).  The range rho_e is
+    unchanged.  ``gain`` = 0 returns the target as it is (off).
+    """
+    if gain == 0.0:
+        return target, target_velocity
+    x, y, z, theta, psi = eta
+    u, v, w = nu[0], nu[1], nu[2]
+    beta = min(max(math.atan2(v, max(u, 0.0)), -limit), limit)
+    c, s = math.cos(gain * beta), math.sin(gain * beta)
+    ct, st, cp, sp = math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+    px = u * cp * ct - v * sp + w * cp * st
+    py = u * sp * ct + v * cp + w * sp * st
+    dx, dy = target[0] - x, target[1] - y
+    vx, vy = target_velocity[0] - px, target_velocity[1] - py
+    # R(-a) (dx, dy) in NED's (north, east): the bearing atan2(dy, dx) decreases by a
+    return (
+        (x + c * dx + s * dy, y - s * dx + c * dy, target[2]),
+        (px + c * vx + s * vy, py - s * vx + c * vy, target_velocity[2]),
+    )
+
+
+@compiled
 def reverse_mirror(surge, band):
     """c = clip(1 + 2 u / band, -1, 1) for u < 0, else 1: the cross-track sense of the aim (``along_track_point``).
 

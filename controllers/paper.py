@@ -41,6 +41,7 @@ from .guidance import (
     reference_lead,
     reference_speed,
     reverse_mirror,
+    sideslip_aim,
     speed_scheduled_lookahead,
     target_point,
 )
@@ -162,6 +163,24 @@ class GuidanceParams:
         "c = clip(1 + 2 u / band, -1, 1) for u < 0, u the measured surge), so that reversing closes the "
         "cross-track error instead of growing it at about |u| / L (controllers/guidance.py, reverse_mirror; "
         "docs/diagnosis.md, mode 19); inf: off (c = 1, the along-track law of mode 10)",
+    )
+    sideslip_gain: float = param(
+        0.0,
+        ge=0,
+        le=1,
+        doc="k of the sideslip compensation: the LOS target turned about the vehicle by -k beta, "
+        "beta = atan2(v, u) the measured sideslip (with a current in the ground velocity, its drift "
+        "too), so that the course, not the nose, points at it; without it a vehicle slipping sideways "
+        "settles about L tan(beta) off the path (controllers/guidance.py, sideslip_aim; "
+        "docs/remus100.md); 0: off (the nose at the target, the paper's LOS)",
+    )
+    sideslip_limit: float = param(
+        0.5,
+        gt=0,
+        lt=math.pi / 2,
+        doc="|beta| (rad) is clipped to this in the sideslip compensation: on remus100-tracking's helix REMUS "
+        "100's beta stays within 0.09 rad in still water and 0.30 rad in a 0.3 m/s current (the ground "
+        "velocity's), so the clip only acts on a vehicle far from steady motion (sideways or barely moving)",
     )
     turn_window: tuple = param(
         [INF, INF],
@@ -401,11 +420,13 @@ GROUPS = {
     "surge": SurgeParams,
 }
 """The repairs' tables, by their place in Fig. 2."""
+NESTED_ONLY = frozenset({"sideslip_gain", "sideslip_limit"})
+"""Keys added after the split into nested tables: they never were flat keys, so none of them "moved"."""
 MOVED = {
     name: (f"{group}.{name}", "")
     for group, cls in GROUPS.items()
     for name in (f.name for f in dataclasses.fields(cls))
-    if name != "along_track"
+    if name != "along_track" and name not in NESTED_ONLY
 }
 MOVED["guidance"] = ("guidance.along_track", "guidance = 'along-track' is along_track = true, 'pursuit' is false")
 """The flat keys of the earlier single table: old key -> (new dotted key, note)."""
@@ -568,6 +589,8 @@ class GuidanceKernel(NamedTuple):
     lookahead_tau: float
     lookahead_speed_gain: float
     reverse_los_band: float  # mirror the cross-track aim when u < 0 (inf: off)
+    sideslip_gain: float  # turn the LOS target by -k beta: the course at it, not the nose (0: off)
+    sideslip_limit: float
     turn_sense: bool  # issue 10: the yaw error on the branch that keeps |Delta + phi_r - c| <= pi + h
     turn_window: tuple  # the half-widths pi + h_0, pi + h_pi
     turn_window_band: float
@@ -676,6 +699,8 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         lookahead_tau=float(g.lookahead_tau),
         lookahead_speed_gain=float(g.lookahead_speed_gain),
         reverse_los_band=float(g.reverse_los_band),
+        sideslip_gain=float(g.sideslip_gain),
+        sideslip_limit=float(g.sideslip_limit),
         turn_sense=math.isfinite(g.turn_window[0]),
         turn_window=(math.pi + float(g.turn_window[0]), math.pi + float(g.turn_window[1])),
         turn_window_band=float(g.turn_window_band),
@@ -849,6 +874,8 @@ def guidance_block(pg, cs, t, eta, nu, reference, first):
     else:
         target, target_velocity, speed = target_point(reference, look, look_rate)
         s_along, L_along, Phi_along, cross = 0.0, 0.0, 0.0, 0.0
+    if pg.sideslip_gain > 0.0:  # the course at the target, not the nose (sideslip compensation)
+        target, target_velocity = sideslip_aim(eta, nu, target, target_velocity, pg.sideslip_gain, pg.sideslip_limit)
     los, L, Phi = los_errors(eta, nu, target, target_velocity, pg.sign)
     cos_nose = pg.sign * L[0]
     if pg.along_track:
