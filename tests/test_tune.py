@@ -169,6 +169,56 @@ def test_dotted_metric_names_in_toml():
         tune.parse_objective({"weights": {"itae": {"psi": 1.0}}})
 
 
+ELL_STILL, ELL_CURRENT = 1.2, 2.4
+
+
+def current_bowl_chunk(task):
+    """Every start's 'distance' is a bowl in log(ell) whose minimum moves with the case's current: 1.2 in
+    still water, 2.4 at 0.3 m/s; a tune over the two cases must find the minimiser of their mean, the
+    geometric mean sqrt(1.2 * 2.4) (the two bowls have the same curvature in log(ell))."""
+    c = task["scenario"]["controller"]
+    best = ELL_CURRENT if task["scenario"]["current"]["speed"] > 0 else ELL_STILL
+    bowl = math.log(c["ell"] / best) ** 2
+    out = synthetic_chunk({"scenario": {"controller": {"Tc": TC_BEST, "ell": c["ell"]}}, "runs": task["runs"]})
+    for x, summary in zip(task["runs"]["eta0"][:, 0], out["summaries"]):
+        summary["distance_to_reference"]["mean"] = bowl + 0.01 * float(x) ** 2
+    return out
+
+
+def test_an_objective_over_cases_tunes_their_mean(tmp_path):
+    """cases = [{}, {current.speed = 0.3}]: every trial runs every start in both (2 x 3 summaries), and
+    the best ell is within 10 % of the analytic minimiser of the mean, away from either case's own."""
+    scenario = load_scenario("paper")
+    space = {"controller.ell": {"low": 0.5, "high": 5.0, "scale": "log"}}
+    objective = {"weights": {"distance": 1.0}, "cases": [{}, {"current": {"speed": 0.3}}]}
+    config = _config(scenario, space, objective)
+    assert config.objective.cases == ((), (("current.speed", 0.3),))
+    seen = []
+
+    def counted(task):  # in-process (no executor): the work function is called per case
+        seen.append(task["scenario"]["current"]["speed"])
+        return current_bowl_chunk(task)
+
+    result = tune.run_tune(config, 24, f"sqlite:///{tmp_path / 'study.db'}", work=counted)
+    assert seen[:2] == [0.0, 0.3] and len(seen) == 2 * 24
+    best = result.study.best_trial
+    ell = best.params["controller.ell"]
+    assert abs(math.log(ell / math.sqrt(ELL_STILL * ELL_CURRENT))) < 0.1
+    # the value is the mean of the two cases' bowls, recomputed here
+    x2 = 0.01 * np.mean(mc.draw_runs(scenario, 3, mc.DrawRanges(), 0).eta0[:, 0] ** 2)
+    expected = 0.5 * (math.log(ell / ELL_STILL) ** 2 + math.log(ell / ELL_CURRENT) ** 2) + x2
+    assert best.values[0] == pytest.approx(expected, rel=1e-9)
+
+
+def test_a_bad_case_is_exit_2_naming_the_case_and_key():
+    scenario = load_scenario("paper")
+    for case, key in (({"current.sped": 0.3}, "objective.cases[1].current.sped"), ([1], "objective.cases")):
+        with pytest.raises(ScenarioError) as err:
+            cases = [{}, case] if isinstance(case, dict) else case
+            _config(scenario, {"controller.ell": {"low": 0.5, "high": 5.0}}, {"cases": cases})
+        assert err.value.field == key
+
+
 # ---------------------------------------------------------------- storage: kill, resume, executors
 TUNE = ("tune", "--trials", "16", "--batch", "4", "--starts", "3", "--duration", "1", "--holdout", "0", "--no-progress")
 SPACE = """[space]

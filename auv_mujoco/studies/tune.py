@@ -11,7 +11,9 @@ A tune is an optuna study.  Its three inputs, each validated before anything run
 * the **objective** (:class:`Objective`), a weighted sum or a multi-objective (``mode = "pareto"``) of
   the per-run metrics of :data:`METRICS` (``distance``, ``itae``, ``transmissions``, ``saturated``,
   ``energy``; ``itae.rho`` etc. for one channel), taken over the starts as a mean, a CVaR (the mean of
-  the worst ``cvar_level`` share of them) or the worst case;
+  the worst ``cvar_level`` share of them) or the worst case; with ``cases`` (a list of override tables,
+  e.g. ``[{}, {"current.speed" = 0.3}]``) every trial runs every start once per case, and the aggregate is
+  taken over all of those runs (the mean is then the mean of the cases' means);
 * the **starts**: ``n_starts`` Monte-Carlo starts of ``montecarlo.draw_runs`` (indices 0 ... n - 1 of
   the draw seed); the held-out check uses the next ``n_holdout`` indices of the same draws, which the
   tuning never saw.
@@ -31,6 +33,7 @@ kept, and the remaining generations follow as in an uninterrupted tune.
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import json
 import math
@@ -45,7 +48,7 @@ import numpy as np
 
 from ..base.errors import ScenarioError
 from ..base.params import nearest
-from ..schema.scenario import build_scenario
+from ..schema.scenario import apply_overrides, build_scenario
 from . import montecarlo as mc
 
 SCALES = ("linear", "log")
@@ -53,7 +56,7 @@ SAMPLERS = ("auto", "cmaes", "tpe", "random")
 AGGREGATES = ("mean", "cvar", "worst")
 MODES = ("weighted", "pareto")
 SPACE_KEYS = ("low", "high", "scale")
-OBJECTIVE_KEYS = ("weights", "mode", "aggregate", "cvar_level", "failure_penalty", "no_worse")
+OBJECTIVE_KEYS = ("weights", "mode", "aggregate", "cvar_level", "failure_penalty", "no_worse", "cases")
 CHANNEL_KEYS = {"itae": ("rho", "theta", "phi"), "transmissions": ("u", "q", "r"), "saturated": ("u", "q", "r")}
 CHANNEL_KEYS["energy"] = CHANNEL_KEYS["transmissions"]
 DISTANCE_KEYS = ("mean", "mean_after_tc", "max_after_tc")
@@ -257,6 +260,7 @@ class Objective:
     cvar_level: float = DEFAULT_CVAR_LEVEL
     failure_penalty: float = DEFAULT_FAILURE_PENALTY
     no_worse: tuple = ()  # metrics the tuned trial may not do worse in than the scenario as given
+    cases: tuple = ()  # override sets ((key, value), ...) each start runs under (empty: the scenario as given)
 
     @property
     def metrics(self) -> tuple:
@@ -267,14 +271,29 @@ class Objective:
         return 1 if self.mode == "weighted" else len(self.weights)
 
     def table(self) -> dict:
-        """What the trials depend on (``no_worse`` only picks the tuned one among them)."""
-        return {
+        """What the trials depend on (``no_worse`` only picks the tuned one among them); ``cases`` only
+        when there are some, so that a study stored before they existed resumes."""
+        out = {
             "weights": dict(self.weights),
             "mode": self.mode,
             "aggregate": self.aggregate,
             "cvar_level": self.cvar_level,
             "failure_penalty": self.failure_penalty,
         }
+        if self.cases:
+            out["cases"] = [dict(case) for case in self.cases]
+        return out
+
+    def case_scenarios(self, raw: dict) -> list[dict]:
+        """The scenario ``raw`` once per case, the case's overrides applied (no cases: ``[raw]``)."""
+        if not self.cases:
+            return [raw]
+        out = []
+        for case in self.cases:
+            r = copy.deepcopy(raw)
+            apply_overrides(r, list(case))
+            out.append(r)
+        return out
 
     def per_run(self, summaries) -> np.ndarray:
         """(runs, metrics): every run's metrics; a stopped run's are the failure penalty."""
@@ -372,7 +391,36 @@ def parse_objective(table) -> Objective:
         raise ScenarioError("objective.no_worse", no_worse, 'a list of metric names, e.g. ["transmissions"]')
     for name in no_worse:
         check_metric(name, "objective.no_worse")
-    return Objective(tuple(pairs), mode, aggregate, float(level), float(penalty), tuple(no_worse))
+    cases = table.get("cases", [])
+    if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
+        raise ScenarioError(
+            "objective.cases",
+            cases,
+            'a list of override tables, e.g. [{}, {"current.speed" = 0.3}] ({} is the scenario as given)',
+        )
+    cases = tuple(tuple(_flatten_case(c)) for c in cases)
+    return Objective(tuple(pairs), mode, aggregate, float(level), float(penalty), tuple(no_worse), cases)
+
+
+def _flatten_case(case: dict, prefix: str = ""):
+    """A case table to (dotted key, value) pairs: TOML reads ``{current.speed = 0.3}`` as nested tables, a
+    quoted ``{"current.speed" = 0.3}`` as one dotted key; both are the override ``current.speed``."""
+    for key, value in case.items():
+        if isinstance(value, dict):
+            yield from _flatten_case(value, f"{prefix}{key}.")
+        else:
+            yield f"{prefix}{key}", value
+
+
+def check_cases(objective: Objective, raw: dict, source: str) -> None:
+    """Every case builds a valid scenario; else exit 2 naming the case and the key."""
+    for i, case in enumerate(objective.cases):
+        try:
+            r = copy.deepcopy(raw)
+            apply_overrides(r, list(case))
+            build_scenario(r, source=source)
+        except ScenarioError as err:
+            raise ScenarioError(f"objective.cases[{i}].{err.field}", err.value, err.allowed) from None
 
 
 # ---------------------------------------------------------------- a tune
@@ -400,6 +448,7 @@ class TuneConfig:
             )
         if self.batch < 1:
             raise ScenarioError("--batch", self.batch, "an integer >= 1")
+        check_cases(self.objective, self.scenario, self.source)
 
     def fingerprint(self) -> dict:
         from ..base.params import to_table
@@ -447,11 +496,24 @@ def make_sampler(config: TuneConfig, generation_seed: int):
 
 
 def trial_task(config: TuneConfig, params: dict, runs, number: int) -> dict:
-    """A trial as one chunk of ``montecarlo.run_chunk``: the trial's scenario over all the starts."""
+    """A trial as one chunk of ``montecarlo.run_chunk``: the trial's scenario over all the starts; with
+    ``objective.cases``, ``{"id", "cases": [one such chunk per case]}`` (:func:`run_trial_task` runs it)."""
     raw = apply_params(config.scenario, config.dims, params)
-    scenario = build_scenario(raw, source=config.source)
-    task = mc.make_tasks(scenario, runs, runs.n, None, first_id=number, engine=config.engine)[0]
-    return task
+    tasks = [
+        mc.make_tasks(
+            build_scenario(r, source=config.source), runs, runs.n, None, first_id=number, engine=config.engine
+        )[0]
+        for r in config.objective.case_scenarios(raw)
+    ]
+    return tasks[0] if not config.objective.cases else {"id": number, "cases": tasks}
+
+
+def run_trial_task(task: dict, work=mc.run_chunk) -> dict:
+    """A trial's task (:func:`trial_task`): one chunk, or one per case with their summaries joined in case order."""
+    if "cases" not in task:
+        return work(task)
+    results = [work(t) for t in task["cases"]]
+    return {"id": task["id"], "summaries": [s for r in results for s in r["summaries"]]}
 
 
 def _distribution(dim: Dimension):
@@ -539,12 +601,13 @@ def run_tune(
     """Run (or resume) the tune until the study holds ``n_trials`` finished trials.
 
     ``executor``: any ``concurrent.futures.Executor`` (None: in this process).  ``work(task)`` runs one
-    trial's chunk (default ``montecarlo.run_chunk``; a module-level function, picklable).
+    chunk (default ``montecarlo.run_chunk``; a module-level function, picklable): a trial's, or each of
+    its cases' (:func:`run_trial_task`).
     ``progress(done, total)`` after every finished trial.
     """
     from optuna.trial import TrialState
 
-    work = work or _run_trial_chunk
+    work = functools.partial(run_trial_task, work=work or mc.run_chunk)
     storage = open_storage(storage) if isinstance(storage, str) else storage
     study = open_study(config, storage, study_name)
     runs = mc.draw_runs(
@@ -601,10 +664,6 @@ def _refuse(study, storage, number: int, err: ScenarioError) -> None:
     trial_id = storage.get_trial_id_from_study_id_trial_number(storage.get_study_id_from_name(study.study_name), number)
     storage.set_trial_user_attr(trial_id, "refused", str(err))
     study.tell(number, state=TrialState.FAIL)
-
-
-def _run_trial_chunk(task):
-    return mc.run_chunk(task)
 
 
 def _tell(study, storage, config: TuneConfig, number: int, result: dict) -> int:
@@ -748,9 +807,12 @@ def importances(study, objective: Objective) -> dict | str:
 
 def evaluate(config: TuneConfig, raw: dict, runs, executor=None, work=None, chunk: int = 50) -> dict:
     """The objective and the metrics of scenario ``raw`` on ``runs`` (the held-out check, the round trip)."""
-    work = work or _run_trial_chunk
-    scenario = build_scenario(raw, source=config.source)
-    tasks = mc.make_tasks(scenario, runs, chunk, None, engine=config.engine)
+    work = work or mc.run_chunk
+    tasks = [
+        t
+        for r in config.objective.case_scenarios(raw)
+        for t in mc.make_tasks(build_scenario(r, source=config.source), runs, chunk, None, engine=config.engine)
+    ]
     if executor is None:
         results = [work(t) for t in tasks]
     else:
