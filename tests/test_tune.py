@@ -208,6 +208,9 @@ def test_an_objective_over_cases_tunes_their_mean(tmp_path):
     x2 = 0.01 * np.mean(mc.draw_runs(scenario, 3, mc.DrawRanges(), 0).eta0[:, 0] ** 2)
     expected = 0.5 * (math.log(ell / ELL_STILL) ** 2 + math.log(ell / ELL_CURRENT) ** 2) + x2
     assert best.values[0] == pytest.approx(expected, rel=1e-9)
+    rep = tune.report(result, 0, work=current_bowl_chunk)
+    assert "- cases: every start once in each of as given; current.speed = 0.3" in tune.markdown(rep)
+    assert "each in 2 cases (as given; current.speed = 0.3)." in tune.tuned_toml(result, rep, None)
 
 
 def test_a_bad_case_is_exit_2_naming_the_case_and_key():

@@ -412,6 +412,14 @@ def _flatten_case(case: dict, prefix: str = ""):
             yield f"{prefix}{key}", value
 
 
+def describe_cases(cases) -> str:
+    """The cases for a report: ``as given; current.speed = 0.3, current.direction = 1.571``."""
+    items = [case.items() if isinstance(case, dict) else case for case in cases]
+    return "; ".join(
+        ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in c) or "as given" for c in items
+    )
+
+
 def check_cases(objective: Objective, raw: dict, source: str) -> None:
     """Every case builds a valid scenario; else exit 2 naming the case and the key."""
     for i, case in enumerate(objective.cases):
@@ -894,7 +902,12 @@ def tuned_toml(result: TuneResult, rep: dict, command: str | None) -> str:
     lines = [
         f"# Tuned by auv-track tune from {config.source}: trial {best.number} of {rep['study']['trials_complete']},",
         f"# objective {config.objective.mode} {config.objective.aggregate} = {', '.join(f'{v:.6g}' for v in best.values)}"
-        f" on {config.n_starts} starts (draw seed {config.seed}).",
+        f" on {config.n_starts} starts (draw seed {config.seed})"
+        + (
+            f", each in {len(config.objective.cases)} cases ({describe_cases(config.objective.cases)})."
+            if config.objective.cases
+            else "."
+        ),
     ]
     if command:
         lines.append(f"# Command: {command}")
@@ -922,6 +935,7 @@ def markdown(rep: dict) -> str:
         f"- objective: {what}, {agg} over {st['starts']} starts (draw seed {st['seed']}); "
         f"a stopped run scores {obj['failure_penalty']:g} in every metric",
         f"- sampler: {st['sampler']}, {st['batch']} trials per generation",
+        *([f"- cases: every start once in each of {describe_cases(obj['cases'])}"] if obj.get("cases") else []),
         *(
             [
                 f"- tuned trial: the best of those no worse than the scenario as given in {', '.join(rep['no_worse'])} "
