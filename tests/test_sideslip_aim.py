@@ -94,15 +94,15 @@ def _cross_track(res):
 def test_remus_settles_L_tan_beta_outside_the_helix_without_it_and_close_to_it_with_it():
     offsets = {}
     for gain in (0.0, 1.0):
-        res = simulate(
-            load_scenario(
-                "remus100-tracking", [("simulation.duration", 60.0), ("controller.guidance.sideslip_gain", gain)]
-            )
+        scenario = load_scenario(
+            "remus100-tracking", [("simulation.duration", 60.0), ("controller.guidance.sideslip_gain", gain)]
         )
+        res = simulate(scenario)
         late = res.time >= 30.0
         nu = res["nu"][late]
         beta = float(np.mean(np.arctan2(nu[:, 1], nu[:, 0])))
-        lookahead = 1.0 + 1.0 * float(np.mean(np.abs(res["alpha_c"][late, 0])))  # L = 1 m + 1 s |alpha_c,u|
+        g = scenario.controller.params.guidance  # L = L(t) + k |alpha_c,u| (L(t) constant here)
+        lookahead = g.lookahead + g.lookahead_speed_gain * float(np.mean(np.abs(res["alpha_c"][late, 0])))
         offsets[gain] = (float(np.mean(_cross_track(res)[late])), lookahead * math.tan(beta))
     off, expected = offsets[0.0]
     assert expected > 0.15  # the helix makes REMUS slip outward noticeably

@@ -75,9 +75,12 @@ HAND_REMUS = [
     ("trigger.j", [2.5, 10.5, 10.5]),
     ("trigger.j_bar", [12.5, 20.5, 20.5]),
     ("trigger.epsilon", [3.0, 3.0, 3.0]),
-    # and as they were before the sideslip compensation, the surge thresholds and the fin-limit clip (issue 29)
+    # and as they were before the sideslip compensation, the fin-limit clip, the lookahead and surge_min (issue 29)
     ("controller.guidance.sideslip_gain", 0.0),
     ("actuators.limits", [70.0, 2.0, 1.6]),
+    ("controller.guidance.lookahead", 1.0),
+    ("controller.guidance.lookahead_final", 1.0),
+    ("controller.surge.surge_min", 0.8),
 ]
 
 
