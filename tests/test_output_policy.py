@@ -25,13 +25,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from auv_mujoco.base import atomic
 from auv_mujoco.base.errors import OutputFolderError, ScenarioError
 from auv_mujoco.base.npz import DamagedArchive, read_npz, write_npz
-from auv_mujoco.engine.results import Results
+from auv_mujoco.engine.results import RUN_FILES, Results
 from auv_mujoco.io.render import demo_results
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -74,6 +74,7 @@ def plant_tree(d: Path, paths) -> int:
 
 @FAST
 @given(paths=foreign_trees, earlier=st.booleans())
+@example(paths=["results.npz"], earlier=False)  # a run's own name alone: an earlier version's folder, accepted
 def test_any_foreign_file_refuses_the_folder_and_nothing_changes(tmp_path_factory, paths, earlier):
     d = tmp_path_factory.mktemp("out") / "run"
     if earlier:  # an earlier run's folder, with a manifest, and the user's files added to it
@@ -82,9 +83,11 @@ def test_any_foreign_file_refuses_the_folder_and_nothing_changes(tmp_path_factor
         d.mkdir()
     if not plant_tree(d, paths):
         return  # every name fell on the run's own files: nothing foreign
+    if not earlier and not atomic.foreign_entries(d, "run", RUN_FILES):
+        return  # only a run's own names, no manifest: a folder an earlier version wrote (accepted, replaced)
     before = snapshot(d)
     with pytest.raises(OutputFolderError):
-        atomic.check_output_folder(d, "run")
+        atomic.check_output_folder(d, "run", legacy=RUN_FILES)  # as `auv-track run` and Results.save check it
     with pytest.raises(OutputFolderError):
         demo_results(0.05, dt=0.01).save(d)  # the library obeys the same rule
     assert snapshot(d) == before
