@@ -179,3 +179,38 @@ def test_the_capture_flies_on_mujoco_planned_on_the_model_hull():
     k = int(round(record["handover"] / scenario.simulation.dt))
     distance = np.linalg.norm(results["eta"][:, :3] - results["reference"], axis=1)
     assert distance[0] > 2.0 and distance[k] < 0.2
+
+
+def test_the_retry_only_adds_plans_the_first_search_missed():
+    """retry_horizon: a start whose search from max_horizon ends beyond the latest arrival (2 s) is searched once
+    more from 1.25 x 2 s. Where the first search found a plan, the retry changes nothing (the same horizon and
+    commands, bit for bit); pt draw 29 of seed 0 is found only by the retry, and its plan passes ReachProblem's
+    own check."""
+    import dataclasses
+
+    from auv_mujoco.engine.capture import capture_planner
+    from auv_mujoco.studies import montecarlo as mc
+
+    scenario = load_scenario("paper", [("controller.Tc", 2.0)])
+    runs = mc.draw_runs(scenario, 31, mc.parse_draws(["position=2.0", "pitch=0.1", "yaw=0.5"]), 0)
+    p = scenario.capture
+    model = scenario.with_overrides([("uncertainty.mode", "constant"), ("uncertainty.delta", p.model_delta)])
+    problem = ReachProblem(model, ReachParams())
+    problem.free_turns, problem.limits_from_start = False, True
+    problem.los = handover_los_parameters(make_controller(scenario), scenario)
+    without, with_retry = (
+        capture_planner(problem, dataclasses.replace(p, retry_horizon=0.0)),
+        capture_planner(problem, p),
+    )
+    found = {}
+    for k in (27, 28, 29, 30):
+        state = np.concatenate([runs.eta0[k], runs.nu0[k]])
+        problem.turn_origin = float(state[4])
+        found[k] = (without.earliest(state, 2.0), with_retry.earliest(state, 2.0), state)
+    for k, ((ta, xa, _), (tb, xb, _), _) in found.items():
+        if math.isfinite(ta):
+            assert tb == ta and np.array_equal(xa, xb), k
+    (ta, _, _), (tb, xb, err), state = found[29]
+    assert math.isinf(ta) and tb <= 2.0
+    problem.turn_origin = float(state[4])
+    assert err <= 1.0 and with_retry.check(state, tb, xb / problem.limits) <= 1.0

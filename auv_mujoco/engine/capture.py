@@ -146,7 +146,7 @@ def capture_planner(problem, p: CaptureParams) -> Planner:
     """The compiled planner of ``problem`` with the capture's settings (``[capture]``)."""
     return Planner(problem, target=p.arrival_box, restarts=p.restarts, first_horizon=p.max_horizon,
                    budget=p.max_evaluations, horizon_growth=p.horizon_growth,
-                   shorten_iterations=p.shorten_iterations)  # fmt: skip
+                   shorten_iterations=p.shorten_iterations, retry=p.retry_horizon)  # fmt: skip
 
 
 class CaptureController:

@@ -219,19 +219,43 @@ def goal_at(rk, t, psi_origin, free_turns, out):
 @compiled
 def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, psi_origin, free_turns, scale,
                   path_limits, limit_tol, los, start_excess, target, max_iterations, shorten_iterations, restarts, first_horizon, first_step,
-                  resolution, seed, budget, out_x, horizon_growth):  # fmt: skip
+                  resolution, seed, budget, out_x, horizon_growth, retry):  # fmt: skip
     """The earliest horizon <= ``latest`` reached from ``s0`` at time ``start`` (module docstring), its scaled
     commands in ``out_x`` (knots x 3); returns (horizon, error, residual evaluations), horizon = inf where
-    none is reached within the budget."""
+    none is reached within the budget.  Where the search from ``first_horizon`` finds none by ``latest``, it
+    is made once more from ``retry`` times ``latest`` (0: not)."""
     counter = np.zeros(2, dtype=np.int64)
     counter[1] = budget
+    np.random.seed(seed)
+    first = max(latest, first_horizon)  # a longer horizon is easier from zero torque; shortened from there
+    best_t, best_err = search_and_shorten(pp, rk, start, s0, limits, knots, substeps, m, d, G, psi_origin,
+                                          free_turns, scale, path_limits, limit_tol, los, start_excess, target,
+                                          max_iterations, shorten_iterations, restarts, first, first_step,
+                                          resolution, counter, out_x, horizon_growth)  # fmt: skip
+    if best_t > latest and retry > 0.0 and counter[0] < counter[1]:
+        # a start the long first horizon leaves beyond the latest arrival: once more from just beyond it
+        # (the shortening's warm start then stays close to the arrivals that matter)
+        best_t, best_err = search_and_shorten(pp, rk, start, s0, limits, knots, substeps, m, d, G, psi_origin,
+                                              free_turns, scale, path_limits, limit_tol, los, start_excess, target,
+                                              max_iterations, shorten_iterations, restarts, retry * latest,
+                                              first_step, resolution, counter, out_x, np.ones(1))  # fmt: skip
+    if best_t > latest:  # not shortened to the latest arrival: no plan
+        return math.inf, best_err, counter[0]
+    return best_t, best_err, counter[0]
+
+
+@compiled
+def search_and_shorten(pp, rk, start, s0, limits, knots, substeps, m, d, G, psi_origin, free_turns, scale,
+                       path_limits, limit_tol, los, start_excess, target, max_iterations, shorten_iterations,
+                       restarts, first, first_step, resolution, counter, out_x, horizon_growth):  # fmt: skip
+    """:func:`earliest_plan`'s search from ``first`` (times each of ``horizon_growth``, until one is reached),
+    then its shortening; returns (the shortest horizon reached (inf: none), its error), its commands in
+    ``out_x``."""
     arrival_only = (0.0, los[1], los[2], los[3], los[4], los[5])
     x = np.zeros((knots, 3))
     goal = np.empty(12)
-    np.random.seed(seed)
     best_t = math.inf
     best_err = math.inf
-    first = max(latest, first_horizon)  # a longer horizon is easier from zero torque; shortened from there
     for growth in horizon_growth:
         horizon = first * growth
         for attempt in range(restarts + 1):
@@ -256,7 +280,7 @@ def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, p
         if math.isfinite(best_t) or counter[0] >= counter[1]:
             break
     if not math.isfinite(best_t):
-        return best_t, best_err, counter[0]
+        return best_t, best_err
     dt = first_step * best_t
     trial = np.empty((knots, 3))
     while dt >= resolution and counter[0] < counter[1]:
@@ -274,9 +298,7 @@ def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, p
             dt *= 1.5
         else:
             dt *= 0.5
-    if best_t > latest:  # not shortened to the latest arrival: no plan
-        return math.inf, best_err, counter[0]
-    return best_t, best_err, counter[0]
+    return best_t, best_err
 
 
 @compiled
@@ -299,7 +321,7 @@ class Planner:
     per plan (the watchdog)."""
 
     def __init__(self, problem, target=0.8, max_iterations=30, shorten_iterations=8, restarts=2, first_horizon=0.0, first_step=0.2, resolution=0.05,
-                 budget=4000, seed=0, horizon_growth=(1.0,)):  # fmt: skip
+                 budget=4000, seed=0, horizon_growth=(1.0,), retry=0.0):  # fmt: skip
         self.problem = problem
         self.target, self.max_iterations, self.restarts = float(target), int(max_iterations), int(restarts)
         self.shorten_iterations, self.first_horizon = int(shorten_iterations), float(first_horizon)
@@ -310,6 +332,7 @@ class Planner:
             int(seed),
         )
         self.horizon_growth = np.asarray(horizon_growth, float)
+        self.retry = float(retry)
         self.evaluations = 0  # residual evaluations of the last call
 
     def _common(self, state0):
@@ -342,7 +365,7 @@ class Planner:
             pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol, pr.los,
             self.start_excess(s0), self.target, self.max_iterations, self.shorten_iterations, self.restarts,
             self.first_horizon, self.first_step,
-            self.resolution, self.seed, self.budget, x, self.horizon_growth,
+            self.resolution, self.seed, self.budget, x, self.horizon_growth, self.retry,
         )  # fmt: skip
         self.evaluations = int(used)
         if not math.isfinite(horizon):

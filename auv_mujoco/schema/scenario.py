@@ -406,6 +406,13 @@ class CaptureParams:
         doc="random starting commands tried at the latest arrival after zero torque, where zero torque reaches "
         "nothing (fixed seed: the same plan on every executor)",
     )
+    retry_horizon: float = param(
+        1.25,
+        ge=0,
+        le=100,
+        doc="where the first plan's search from max_horizon ends beyond the latest arrival, it is made once more "
+        "from this times the latest arrival (0: not): shortening from 6 s to 2 s loses its warm start on the way",
+    )
     horizon_growth: tuple = param(
         [1.0, 1.5, 2.0],
         kind="floats",
