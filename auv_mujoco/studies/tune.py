@@ -341,13 +341,15 @@ def _mean_completed(summaries, name) -> float | None:
     return float(np.mean(vals)) if vals else None
 
 
-def _flatten(weights: dict, prefix: str = ""):
-    """TOML reads ``itae.rho = 1`` as ``{itae = {rho = 1}}``: back to dotted metric names."""
-    for name, w in weights.items():
-        if isinstance(w, dict):
-            yield from _flatten(w, f"{prefix}{name}.")
+def _flatten(table: dict, prefix: str = ""):
+    """A TOML table back to (dotted key, value) pairs: TOML reads ``itae.rho = 1`` as ``{itae = {rho = 1}}``
+    and ``{current.speed = 0.3}`` as nested tables, a quoted ``{"current.speed" = 0.3}`` as one dotted key;
+    each is the dotted name (a metric's, or a case's override key)."""
+    for name, value in table.items():
+        if isinstance(value, dict):
+            yield from _flatten(value, f"{prefix}{name}.")
         else:
-            yield f"{prefix}{name}", w
+            yield f"{prefix}{name}", value
 
 
 def parse_objective(table) -> Objective:
@@ -398,18 +400,8 @@ def parse_objective(table) -> Objective:
             cases,
             'a list of override tables, e.g. [{}, {"current.speed" = 0.3}] ({} is the scenario as given)',
         )
-    cases = tuple(tuple(_flatten_case(c)) for c in cases)
+    cases = tuple(tuple(_flatten(c)) for c in cases)
     return Objective(tuple(pairs), mode, aggregate, float(level), float(penalty), tuple(no_worse), cases)
-
-
-def _flatten_case(case: dict, prefix: str = ""):
-    """A case table to (dotted key, value) pairs: TOML reads ``{current.speed = 0.3}`` as nested tables, a
-    quoted ``{"current.speed" = 0.3}`` as one dotted key; both are the override ``current.speed``."""
-    for key, value in case.items():
-        if isinstance(value, dict):
-            yield from _flatten_case(value, f"{prefix}{key}.")
-        else:
-            yield f"{prefix}{key}", value
 
 
 def describe_cases(cases) -> str:
