@@ -338,10 +338,8 @@ def loop_components(scenario, controller=None, trigger=None, alone=None):
     return controller, trigger
 
 
-def simulate_python(scenario, plant, controller, trigger, progress=None, until=None) -> Results:
-    """One run by the Python loop over the component interfaces.  ``until(k, t, eta)``: asked before sample k;
-    True stops the loop there, with samples 0 ... k - 1 logged and ``extra["stopped"]`` = (k, the plant's
-    state at k (10))."""
+def simulate_python(scenario, plant, controller, trigger, progress=None) -> Results:
+    """One run by the Python loop over the component interfaces."""
     sim = scenario.simulation
     dt, n = sim.dt, sim.n_steps
     limits = scenario.actuators.limits
@@ -379,13 +377,9 @@ def simulate_python(scenario, plant, controller, trigger, progress=None, until=N
     start = _time.perf_counter()
     tick = max(1, (n + 1) // 100)
     k = 0
-    stopped = None
     try:
         for k in range(n + 1):
             t = k * dt
-            if until is not None and until(k, t, state.eta):
-                stopped = (k, tuple(state.eta) + tuple(state.nu))
-                break
             ref = reference.sample(t)
             eta_m, nu_m = (state.eta, state.nu) if sensors is None else sensors.measure(state.eta, state.nu)
             out, held, fired, internal, applied, saturated = control_sample(
@@ -438,7 +432,7 @@ def simulate_python(scenario, plant, controller, trigger, progress=None, until=N
         failure=failure,
         wall_time_s=wall,
         plant=type(plant).__name__,
-        extra={"engine": "python"} if stopped is None else {"engine": "python", "stopped": stopped},
+        extra={"engine": "python"},
     )
 
 
