@@ -151,6 +151,15 @@ def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
     else:
         velocity_error = (0.0, 0.0, 0.0)
     held, fired, internal = trigger_step(lk.trigger, ts, k - lk.clock_start, clock, command, velocity_error)
+    log_sample(lk, t, eta, nu, ref, held, fired, internal, saturated, delta, row)
+    return OK, 0
+
+
+@compiled_inline
+def log_sample(lk, t, eta, nu, ref, held, fired, internal, saturated, delta, row):
+    """The rest of a sample's log row after the controller's columns: time, state, p_h, the held torques and
+    their saturation (6) into the applied ones, the trigger's flags and values, the clipping flags
+    (``saturated`` (3) becomes this sample's), Delta."""
     row[TIME] = t
     for i in range(5):
         row[ETA + i] = eta[i]
@@ -166,7 +175,17 @@ def control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row):
         row[SATURATED + i] = 1.0 if clipped else 0.0
     for i in range(11):
         row[UNCERTAINTY + i] = delta[i]
-    return OK, 0
+
+
+@compiled_inline
+def plant_sample(lk, k, s, eta, nu, phase, row):
+    """The analytic plant from sample k to k + 1 under the logged row's applied torques and Delta (``s`` (10)
+    updated in place); returns the plant's code (``ode.OK``: none)."""
+    tau, delta_k = logged_inputs(row)
+    new, plant_code = plant_step(lk.plant, eta + nu, 0.0, k, tau, delta_k, phase)
+    for i in range(10):
+        s[i] = new[i]
+    return plant_code
 
 
 @compiled_inline
@@ -187,10 +206,7 @@ def closed_loop_sample(lk, k, s, cs, ts, saturated, phase, delta, row):
     code, channel = control_sample(lk, k, eta, nu, cs, ts, saturated, delta, row)
     if code != OK or k >= lk.n_steps:
         return code, channel
-    tau, delta_k = logged_inputs(row)
-    new, plant_code = plant_step(lk.plant, eta + nu, 0.0, k, tau, delta_k, phase)
-    for i in range(10):
-        s[i] = new[i]
+    plant_code = plant_sample(lk, k, s, eta, nu, phase, row)
     if plant_code != ode.OK:
         return 100 + plant_code, PLANT_CHANNEL
     return OK, 0
@@ -266,30 +282,19 @@ def flight_chunk(lk, plan, start, horizon, abort_pitch, k0, k1, s, cs, saturated
         if code != OK:
             status[CODE], status[SAMPLE], status[CHANNEL] = code, k, channel
             return k
-        row[TIME] = t
-        for i in range(5):
-            row[ETA + i] = eta[i]
-            row[NU + i] = nu[i]
+        held = (
+            planned_torque(plan, start, horizon, t, 0),
+            planned_torque(plan, start, horizon, t, 1),
+            planned_torque(plan, start, horizon, t, 2),
+        )
+        fired = (k == 0 or held[0] != previous[HELD], k == 0 or held[1] != previous[HELD + 1],
+                 k == 0 or held[2] != previous[HELD + 2])  # fmt: skip
         for i in range(3):
-            held = planned_torque(plan, start, horizon, t, i)
-            fired = k == 0 or held != previous[HELD + i]
-            tau_s, clipped = saturate(held, lk.limits[i])
-            saturated[i] = clipped
-            row[COMMAND + i] = held
-            row[REFERENCE + i] = ref.p[i]
-            row[HELD + i] = held
-            row[APPLIED + i] = tau_s
-            row[TRIGGERED + i] = 1.0 if fired else 0.0
-            row[MU + i] = 0.0
-            row[SATURATED + i] = 1.0 if clipped else 0.0
-        for i in range(11):
-            row[UNCERTAINTY + i] = delta[i]
+            row[COMMAND + i] = held[i]
+        log_sample(lk, t, eta, nu, ref, held, fired, (0.0, 0.0, 0.0), saturated, delta, row)
         if k >= lk.n_steps:
             continue
-        tau, delta_k = logged_inputs(row)
-        new, plant_code = plant_step(lk.plant, eta + nu, 0.0, k, tau, delta_k, phase)
-        for i in range(10):
-            s[i] = new[i]
+        plant_code = plant_sample(lk, k, s, eta, nu, phase, row)
         if plant_code != ode.OK:
             status[CODE], status[SAMPLE], status[CHANNEL] = 100 + plant_code, k, PLANT_CHANNEL
             return k + 1
