@@ -50,17 +50,10 @@ def quantiles(values) -> str:
 
 
 def model_problem(scenario):
-    from auv_mujoco.engine.capture import handover_los_parameters, latest_arrival
-    from auv_mujoco.engine.reachability import ReachParams, ReachProblem
+    from auv_mujoco.engine.capture import capture_problem, latest_arrival
     from auv_mujoco.engine.simulation import make_controller
 
-    p = scenario.capture
-    model = scenario.with_overrides([("uncertainty.mode", "constant"), ("uncertainty.delta", p.model_delta)])
-    problem = ReachProblem(model, ReachParams(restarts=p.restarts))
-    problem.free_turns = False
-    if p.handover_los:  # as capture.CaptureController sets it
-        problem.los = handover_los_parameters(make_controller(scenario), scenario)
-    return problem, latest_arrival(scenario)
+    return capture_problem(scenario, make_controller(scenario)), latest_arrival(scenario)  # as the capture has it
 
 
 def first_plans(scenario, etas, nus, search: bool) -> None:

@@ -188,16 +188,13 @@ def test_the_retry_only_adds_plans_the_first_search_missed():
     own check."""
     import dataclasses
 
-    from auv_mujoco.engine.capture import capture_planner
+    from auv_mujoco.engine.capture import capture_planner, capture_problem
     from auv_mujoco.studies import montecarlo as mc
 
     scenario = load_scenario("paper", [("controller.Tc", 2.0)])
     runs = mc.draw_runs(scenario, 31, mc.parse_draws(["position=2.0", "pitch=0.1", "yaw=0.5"]), 0)
     p = scenario.capture
-    model = scenario.with_overrides([("uncertainty.mode", "constant"), ("uncertainty.delta", p.model_delta)])
-    problem = ReachProblem(model, ReachParams())
-    problem.free_turns, problem.limits_from_start = False, True
-    problem.los = handover_los_parameters(make_controller(scenario), scenario)
+    problem = capture_problem(scenario, make_controller(scenario), p)
     without, with_retry = (
         capture_planner(problem, dataclasses.replace(p, retry_horizon=0.0)),
         capture_planner(problem, p),

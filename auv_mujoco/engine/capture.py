@@ -142,6 +142,20 @@ def handover_los_parameters(controller, scenario) -> tuple:
     return (1.0, lookahead, float(guidance.sign), float(band[1]), float(band[2]), tuple(float(v) for v in guidance.aim))
 
 
+def capture_problem(scenario, controller, p: CaptureParams | None = None) -> ReachProblem:
+    """The arrival problem the capture plans on: the model hull (Delta = model_delta, constant; calm water,
+    as every ``ReachProblem``), ending on the tangent's yaw nearest the start's (no loops), path limits counted
+    from the measured state (re-solves start from where the real hull is), and, with handover_los, the LOS
+    errors of ``controller`` (the one handed over to) at the arrival."""
+    p = p or scenario.capture
+    model = scenario.with_overrides([("uncertainty.mode", "constant"), ("uncertainty.delta", p.model_delta)])
+    problem = ReachProblem(model, ReachParams(restarts=p.restarts))
+    problem.free_turns = False
+    problem.limits_from_start = True
+    problem.los = handover_los_parameters(controller, scenario) if p.handover_los else NO_LOS
+    return problem
+
+
 def capture_planner(problem, p: CaptureParams) -> Planner:
     """The compiled planner of ``problem`` with the capture's settings (``[capture]``)."""
     return Planner(problem, target=p.arrival_box, restarts=p.restarts, first_horizon=p.max_horizon,
@@ -157,14 +171,9 @@ class CaptureController:
         self.simulate = simulate  # the engine's simulate, for engage = "late"'s prediction (settling_alone)
         self.p = params or scenario.capture
         self.DIAGNOSTICS = inner.DIAGNOSTICS
-        search = ReachParams(restarts=self.p.restarts)
-        model = scenario.with_overrides([("uncertainty.mode", "constant"), ("uncertainty.delta", self.p.model_delta)])
-        self.problem = ReachProblem(model, search)
-        self.problem.free_turns = False  # a plan ends on the tangent's yaw nearest the start's: no loops
-        self.problem.limits_from_start = True  # re-solves start from where the real hull is
-        self.problem.los = handover_los_parameters(inner, scenario) if self.p.handover_los else NO_LOS
+        self.problem = capture_problem(scenario, inner, self.p)
         self.planner = capture_planner(self.problem, self.p)
-        self.knots = search.knots
+        self.knots = self.problem.params.knots
         self.scenario = scenario
         self.deadline = latest_arrival(scenario, self.p)  # the latest planned arrival (and handover)
         self.known_alone = alone  # engage = "late": the prediction, if the caller has made it already
