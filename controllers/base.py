@@ -99,6 +99,10 @@ class Controller(ABC):
 
     Params: type
     DIAGNOSTICS: tuple[str, ...] = ()
+    CAPTURE: str = "off"
+    """What ``[capture] mode = "auto"`` (the default) means in front of this controller: "off", or "planned" for
+    a controller version that carries the planned capture (``paper-v2``; ``auv_mujoco/engine/capture.py``).
+    A plugin or a baseline runs from t = 0 unless its scenario asks for the capture."""
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)

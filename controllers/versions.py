@@ -22,13 +22,25 @@ class PaperV0Controller(PaperController):
 
 
 class PaperV1Controller(PaperController):
-    """``paper-v1``: the repaired controller (models/paper.toml), the default."""
+    """``paper-v1``: the repaired controller, from t = 0 at every start."""
 
     Params = PaperV1Params
     NAME = "paper-v1"
     VERSION_OF = "paper-v0"  # the same keys, other defaults (docs/versions.md)
 
 
-VERSIONS = {"paper-v0": PaperV0Controller, "paper-v1": PaperV1Controller}
-DEFAULT = "paper-v1"
+class PaperV2Controller(PaperV1Controller):
+    """``paper-v2``: ``paper-v1`` behind the planned capture (models/paper.toml), the default.  Where the
+    controller alone, predicted on the model hull, would not be on p_h by min(T_c, max_horizon), a witnessed
+    plan brings the vehicle onto p_h first and hands over to ``paper-v1`` (docs/diagnosis.md, mode 23); every
+    other start is ``paper-v1``'s run, bit for bit.  The controller's keys and defaults are ``paper-v1``'s; the
+    capture's are the scenario's ``[capture]`` table."""
+
+    NAME = "paper-v2"
+    VERSION_OF = "paper-v1"
+    CAPTURE = "planned"
+
+
+VERSIONS = {"paper-v0": PaperV0Controller, "paper-v1": PaperV1Controller, "paper-v2": PaperV2Controller}
+DEFAULT = "paper-v2"
 """The version that ``paper`` names."""

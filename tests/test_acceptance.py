@@ -135,9 +135,12 @@ def test_envelope_tier_small_n_never_stops():
 
 
 def test_acceptance_json_writes_null_for_a_median_that_never_settles(run_cli):
-    # 2 s envelope runs: no start comes within 0.1 m of p_h, so the tier's median settling time (and the
+    # 0.5 s envelope runs: no start comes within 0.1 m of p_h (the capture's plans arrive after about 0.9 s at
+    # the median even at the actuator limits: docs/reach.md), so the tier's median settling time (and the
     # upper end of its interval) is infinite; JSON has no inf, and allow_nan=False used to raise here
-    proc = run_cli("acceptance", "--per-reference", "1", "--mc-runs", "3", "--mc-duration", "2", "--json", timeout=300)
+    proc = run_cli(
+        "acceptance", "--per-reference", "1", "--mc-runs", "3", "--mc-duration", "0.5", "--json", timeout=300
+    )
     assert proc.returncode == 3, proc.stderr  # a criterion fails: exit 3, not a traceback
     assert "Traceback" not in proc.stderr
     median = json.loads(proc.stdout)["envelope"]["checks"]["median distance settling time <= T_c"]

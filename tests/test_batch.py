@@ -161,7 +161,7 @@ def test_streamed_summaries_equal_summarize_of_full_log():
     # same batch's full-rate log (log_every = 1) is an independent computation.
     # T_c = 0.4 s so that the "after T_c" metrics are defined within 1.2 s;
     # WINDOW = 256 samples, so several windows and a partial one are reduced.
-    sc = _scenario(1.2, ["controller.Tc=0.4"])
+    sc = _scenario(1.2, ["controller.Tc=0.4", 'capture.mode="off"'])  # the compiled batch's own reductions
     runs = _concat(_runs(sc, 5), _abeam_run(sc), _pitch_run(sc))
     batch = simulate_batch(sc, runs, log_every=1)
     assert any(f is None for f in batch.failures) and any(f is not None for f in batch.failures)

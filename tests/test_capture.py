@@ -44,8 +44,15 @@ def calm():
 
 
 def test_off_is_the_compiled_loop_and_planned_the_python_one():
-    assert python_only_stage(load_scenario("paper")) is None
-    assert python_only_stage(load_scenario("paper", [PLANNED])) == "capture"
+    from auv_mujoco.engine.simulation import compiled_loop, loop_components, plant_class
+
+    for overrides, wrapped in (([("capture.mode", "off")], False), ([PLANNED], True)):
+        scenario = load_scenario("paper", overrides)
+        assert python_only_stage(scenario) is None
+        controller, trigger = loop_components(scenario)
+        assert isinstance(controller, CaptureController) is wrapped
+        # the wrapper has no kernel: the compiled loop is refused on the components' own answer
+        assert (compiled_loop(scenario, plant_class(scenario), controller, trigger) is None) is wrapped
     assert simulate(load_scenario("paper", [("simulation.duration", 0.01)])).extra["engine"] == "compiled"
 
 
@@ -137,7 +144,7 @@ def test_without_a_plan_it_is_the_default_run_bit_for_bit():
     assert planned.extra["capture"]["planned_arrival"] is None and planned.extra["capture"]["handover"] is None
     assert planned.extra["capture"]["flight_samples"] == 0  # nothing flown on the plan
     assert planned.summary()["capture"] == planned.extra["capture"]  # and the run's summary says so
-    default = simulate(load_scenario("paper", overrides))
+    default = simulate(load_scenario("paper", overrides + [("capture.mode", "off")]))
     assert default.extra["engine"] == "compiled"
     np.testing.assert_array_equal(planned.log, default.log)
 

@@ -13,7 +13,7 @@ import pytest
 
 from auv_mujoco.controllers.virtual_control import capture_floor
 from auv_mujoco.engine.simulation import simulate
-from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.schema.scenario import CONTROLLER_ALONE, load_scenario
 
 TC, RAMP, CREEP = 5.0, 1.0, 0.2
 
@@ -67,6 +67,7 @@ AHEAD += [
     ("controller.guidance.lookahead", 0.2),
     ("controller.guidance.lookahead_final", 0.2),
 ]
+AHEAD += list(CONTROLLER_ALONE)  # paper-v1's mechanism: no plan in front of it
 
 
 @pytest.fixture(scope="module")

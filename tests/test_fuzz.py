@@ -305,6 +305,9 @@ def command_lines(draw):
             draw(st.sampled_from(["1", "0"])),
             "--per-reference",
             draw(st.sampled_from(["1", "0", "-3"])),
+            # a small envelope tier: 1000 starts would each be predicted (and about half planned) by the capture
+            "--mc-runs",
+            draw(st.sampled_from(["3", "0", "-1"])),
             "--seed",
             draw(st.sampled_from(["1", "-1"])),
             "--out",

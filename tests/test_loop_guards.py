@@ -18,7 +18,7 @@ from auv_mujoco.controllers.predefined_time import PredefinedTimeTerm
 from auv_mujoco.controllers.turn_sense import yaw_branch
 from auv_mujoco.controllers.virtual_control import damped_gain, virtual_control
 from auv_mujoco.engine.simulation import simulate
-from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.schema.scenario import CONTROLLER_ALONE, load_scenario
 from auv_mujoco.studies import montecarlo as mc
 
 TWO_PI = 2.0 * math.pi
@@ -124,6 +124,7 @@ def test_damped_virtual_control_shrinks_with_l_instead_of_growing():
 # --draw pitch=0.3 --draw velocity=0.3 --draw phase=1000` (the commands of docs/diagnosis.md, mode 22), drawn
 # exactly as the study draws them (DRAWS: test_rendezvous's, the same envelope draws).
 ENVELOPE = [("uncertainty.mode", "random"), ("uncertainty.delta", 0.3), ("simulation.duration", 12.0)]
+ENVELOPE += list(CONTROLLER_ALONE)  # paper-v1's mechanism: no plan in front of it
 MODE_22_OFF = [
     ("controller.guidance.turn_window_release", 0.0),
     ("controller.virtual_control.gain_damping", [0.0, 0.0, 0.0]),

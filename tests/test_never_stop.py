@@ -30,7 +30,7 @@ from auv_mujoco.controllers.virtual_control import (
 from auv_mujoco.engine.batch import RunSet, simulate_batch
 from auv_mujoco.engine.metrics import summarize
 from auv_mujoco.engine.simulation import simulate
-from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.schema.scenario import CONTROLLER_ALONE, load_scenario
 
 OFF = [
     ("controller.bound.bound_margin", 1.0),
@@ -51,6 +51,7 @@ PURSUIT = [
 # Facing away from the LOS target (yaw 2.66 rad, the target ~2.3 rad off the nose), 0.1 rad nose-up:
 # with the mechanisms off, pitching at theta_e with L_q = cos(phi_e) < 0 drives theta_e into its bound.
 BEHIND = [("initial.eta", [2.17, 14.35, 6.85, 0.1, 2.66]), ("simulation.duration", 4.0)] + PURSUIT
+BEHIND += list(CONTROLLER_ALONE)  # paper-v1's mechanism: no plan in front of it
 
 
 @pytest.fixture(scope="module")
@@ -329,6 +330,7 @@ def test_over_the_top_target_is_ahead_in_the_body_frame_and_behind_horizontally(
 
 # Below the path by 3 m, pitched up 1.1 rad and heading back along it: the target is "over the top".
 OVER_THE_TOP = [("initial.eta", [0.5, 10.0, 13.0, 1.1, 3.14159]), ("simulation.duration", 15.0)]
+OVER_THE_TOP += list(CONTROLLER_ALONE)  # paper-v1's mechanism: no plan in front of it
 
 
 def test_over_the_top_start_stalls_at_the_pitch_guard_with_body_cosines_and_lands_with_horizontal():

@@ -19,7 +19,7 @@ from auv_mujoco.controllers.guidance import reference_lead
 from auv_mujoco.controllers.virtual_control import feasible_climb_weight, rendezvous_floor
 from auv_mujoco.core.reference import ReferenceSample
 from auv_mujoco.engine.simulation import simulate
-from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.schema.scenario import CONTROLLER_ALONE, load_scenario
 from auv_mujoco.studies.montecarlo import draw_runs, parse_draws
 
 BIG = 1e9  # no alpha limit in the geometric tests
@@ -141,6 +141,7 @@ ENVELOPE = [
     ("uncertainty.delta", 0.3),
     ("simulation.duration", 20.0),
 ]
+ENVELOPE += list(CONTROLLER_ALONE)  # paper-v1's mechanism: no plan in front of it
 DRAWS = ["position=5", "yaw=3.14159", "pitch=0.3", "velocity=0.3", "phase=1000"]
 
 

@@ -20,7 +20,7 @@ from test_never_stop import along_track_in_time
 from auv_mujoco.base.errors import ScenarioError
 from auv_mujoco.controllers.guidance import AlongTrack, along_track_point, reverse_mirror
 from auv_mujoco.engine.simulation import simulate
-from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.schema.scenario import CONTROLLER_ALONE, load_scenario
 
 
 def test_the_mirror_is_off_forwards_and_complete_beyond_the_band():
@@ -111,6 +111,7 @@ AHEAD = [
     ("controller.guidance.lookahead", 0.2),
     ("controller.guidance.lookahead_final", 0.2),
 ]
+AHEAD += list(CONTROLLER_ALONE)  # paper-v1's mechanism: no plan in front of it
 
 
 @pytest.fixture(scope="module")

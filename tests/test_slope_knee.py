@@ -16,7 +16,7 @@ from test_never_stop import along_track_in_time
 
 from auv_mujoco.controllers.guidance import AlongTrack, along_track_point
 from auv_mujoco.engine.simulation import simulate
-from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.schema.scenario import CONTROLLER_ALONE, load_scenario
 
 C, KNEE, FAR = 0.25, 1.0, 0.15
 L0 = 0.6
@@ -116,6 +116,7 @@ ABOVE = [
     ("simulation.seed", 744820796),
     ("simulation.duration", 20.0),
 ]
+ABOVE += list(CONTROLLER_ALONE)  # paper-v1's mechanism: no plan in front of it
 
 
 def _distance(result):

@@ -16,7 +16,7 @@ from auv_mujoco.base.params import flat_table
 from auv_mujoco.cli import main as cli
 from auv_mujoco.engine.results import Results
 from auv_mujoco.engine.simulation import simulate
-from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.schema.scenario import controller_alone, load_scenario
 from auv_mujoco.studies import study
 
 BY_NAME = {r.name: r for r in study.RUNS}
@@ -51,7 +51,8 @@ def number(text):
 # --------------------------------------------------------------------------- definition
 def test_study_reads_the_scenarios_as_they_are():
     # the proposed run is the embedded default, untouched
-    assert study.run_scenario(BY_NAME["proposed"]).to_dict() == load_scenario("paper").to_dict()
+    # the paper's study runs the controller alone (controller_alone: no capture in front of it)
+    assert study.run_scenario(BY_NAME["proposed"]).to_dict() == controller_alone(load_scenario("paper")).to_dict()
     # the baselines keep the whole controller table; only the name (and its own gains) differ
     paper = load_scenario("paper").to_dict()["controller"]
     r1 = study.run_scenario(BY_NAME["reference-1"]).to_dict()["controller"]

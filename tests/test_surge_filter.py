@@ -14,7 +14,7 @@ import pytest
 from auv_mujoco.controllers.dsc_filter import filter_rate
 from auv_mujoco.controllers.predefined_time import PredefinedTimeTerm, k_term
 from auv_mujoco.engine.simulation import simulate
-from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.schema.scenario import CONTROLLER_ALONE, load_scenario
 
 TC = 5.0
 
@@ -35,6 +35,7 @@ SLIDING = [
     ("controller.guidance.lookahead", 0.2),
     ("controller.guidance.lookahead_final", 0.2),
 ]
+SLIDING += list(CONTROLLER_ALONE)  # paper-v1's mechanism: no plan in front of it
 TABLE_3 = [("controller.kappa_filter", [0.1, 0.1, 0.1])]
 
 

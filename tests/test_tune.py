@@ -20,7 +20,7 @@ import pytest
 
 from auv_mujoco.base.errors import ScenarioError
 from auv_mujoco.cli.main import main as cli_main
-from auv_mujoco.schema.scenario import build_scenario, load_scenario
+from auv_mujoco.schema.scenario import build_scenario, controller_alone, load_scenario
 from auv_mujoco.studies import montecarlo as mc
 from auv_mujoco.studies import tune
 
@@ -364,7 +364,7 @@ def test_compare_tunes_every_method_alike_and_measures_the_held_out_starts(tmp_p
         m = rep["methods"][name]
         assert m["controller"] == controller and m["trials_complete"] == 2
         assert set(m["params"]) == {"controller.upsilon"}
-        raw = scenario.to_dict()
+        raw = controller_alone(scenario).to_dict()  # a tune measures the controller alone (TuneConfig)
         raw["controller"]["name"] = controller  # the [controller] table kept, as the comparison study keeps it
         own = build_scenario(raw)
         summaries = mc.run_chunk(mc.make_tasks(own, held, 2, None)[0])["summaries"]

@@ -100,7 +100,7 @@ def bare(version: str, extra=()) -> list:
 
 def test_paper_is_the_alias_of_the_default_version():
     names = registry.names("controllers")
-    assert {"paper", "paper-v0", "paper-v1"} <= set(names)
+    assert {"paper", "paper-v0", "paper-v1", "paper-v2"} <= set(names)
     assert registry.load("controllers", "paper") is VERSIONS[DEFAULT]
     for name, cls in VERSIONS.items():
         assert registry.load("controllers", name) is cls and cls.NAME == name

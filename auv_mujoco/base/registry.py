@@ -39,9 +39,10 @@ GROUPS = {"controllers": "auv_mujoco.controllers", "triggers": "auv_mujoco.trigg
 BUILTIN = {
     "controllers": {
         # "paper" is the alias of the current default version (controllers/versions.py, docs/versions.md)
-        "paper": "auv_mujoco.controllers.versions:PaperV1Controller",
+        "paper": "auv_mujoco.controllers.versions:PaperV2Controller",
         "paper-v0": "auv_mujoco.controllers.versions:PaperV0Controller",
         "paper-v1": "auv_mujoco.controllers.versions:PaperV1Controller",
+        "paper-v2": "auv_mujoco.controllers.versions:PaperV2Controller",
         "fixed-time": "auv_mujoco.controllers.fixed_time:FixedTimeController",
         "predefined-pi": "auv_mujoco.controllers.predefined_pi:PredefinedPiController",
     },

@@ -53,6 +53,7 @@ from .metrics import build_summary, literal_transform, path_turns, scenario_tc
 from .metrics import json_float as _f
 from .results import Results, column_layout
 from .simulation import (
+    capture_mode,
     check_engine,
     compiled_loop,
     loop_components,
@@ -445,7 +446,7 @@ def simulate_batch(
     _check(scenario, log_every)
     runs = runs if runs is not None else RunSet.nominal(scenario, 1)
     check_engine(engine)
-    if scenario.capture.mode == "planned" and engine == "compiled":
+    if capture_mode(scenario) == "planned" and engine == "compiled":
         return _captured_batch(scenario, runs, log_every, progress)
     controller, trigger = loop_components(scenario)
     chosen = compiled_loop(scenario, plant_class(scenario), controller, trigger) if engine == "compiled" else None
@@ -491,7 +492,7 @@ def _captured_batch(scenario, runs, log_every, progress):
     hull, is not on p_h by the latest arrival; "always": every member) run again by ``simulate``, one by one,
     in its place.  So a member equals its single run, and a start the controller settles in time costs a
     compiled batch member, not a single run of its own.  Every member's summary carries its capture record."""
-    from .capture import capture_record, latest_arrival
+    from .capture import capture_record, latest_arrival, prediction_duration
 
     off = scenario.with_overrides([("capture.mode", "off")])
     controller, trigger = loop_components(off)
@@ -502,7 +503,8 @@ def _captured_batch(scenario, runs, log_every, progress):
     alone = [math.inf] * runs.n
     if p.engage == "late":
         model = off.with_overrides([("disturbance.scale", 0.0), ("uncertainty.mode", "constant"),
-                                    ("uncertainty.delta", p.model_delta)])  # fmt: skip
+                                    ("uncertainty.delta", p.model_delta),
+                                    ("simulation.duration", prediction_duration(scenario, p))])  # fmt: skip
         predicted = simulate_batch(model, runs, log_every=None)
         alone = [
             float(s["distance_to_reference"]["settling_time"])

@@ -72,6 +72,9 @@ from .metrics import distance_settling
 from .planner import Planner
 from .reachability import NO_LOS, ReachParams, ReachProblem
 
+COMPONENT_FAULTS = ("controller", "trigger", "loop")
+"""Failure channels of a component's own fault (``simulation.component_failure``), not of the vehicle."""
+
 
 def latest_arrival(scenario, params: CaptureParams | None = None) -> float:
     """s: the latest a plan may arrive (and hand over): min(max_horizon, the controller's T_c)."""
@@ -79,21 +82,32 @@ def latest_arrival(scenario, params: CaptureParams | None = None) -> float:
     return min(p.max_horizon, float(getattr(scenario.controller.params, "Tc", math.inf)))
 
 
+def prediction_duration(scenario, params: CaptureParams | None = None) -> float:
+    """s: how long engage = "late"'s prediction flies: the run's duration, at least prediction_window times
+    the latest arrival."""
+    p = params or scenario.capture
+    return max(scenario.simulation.duration, p.prediction_window * latest_arrival(scenario, p))
+
+
 def settling_alone(
     scenario, controller=None, eta=None, nu=None, params: CaptureParams | None = None, *, simulate
 ) -> float:
     """engage = "late"'s prediction: the distance settling of the controller alone (a fresh copy of
     ``controller``, else the scenario's; the scenario's trigger), flown from (eta, nu) (default: the
-    scenario's start) at t = 0 on the model hull (Delta = model_delta) in calm water for the scenario's
-    duration; inf where it is not on p_h by then or stops.  The compiled loop: a few tens of ms.  ``simulate``:
-    ``simulation.simulate``, handed in by the engine that runs the capture (the capture is a layer below
-    the engine and does not import it: pyproject.toml's [tool.importlinter])."""
+    scenario's start) at t = 0 on the model hull (Delta = model_delta) in calm water for
+    :func:`prediction_duration`; inf where it is not on p_h by then or the vehicle stops (the plant, or the
+    controller's own failure on a channel u, q, r); -inf where a component's fault ended it (a plugin that
+    raised or answered wrongly: channel controller, trigger or loop), which is no reason to plan: the run goes
+    as without the capture and reports the fault where it happens.  The compiled loop: a few tens of ms.
+    ``simulate``: ``simulation.simulate``, handed in by the engine that runs the capture (the capture is a
+    layer below the engine and does not import it: pyproject.toml's [tool.importlinter])."""
     import copy
 
     p = params or scenario.capture
     # the model hull is the analytic plant's (the plans' own), whatever plant the run flies
     overrides = [("capture.mode", "off"), ("disturbance.scale", 0.0), ("uncertainty.mode", "constant"),
-                 ("uncertainty.delta", p.model_delta), ("plant.name", "ode")]  # fmt: skip
+                 ("uncertainty.delta", p.model_delta), ("plant.name", "ode"),
+                 ("simulation.duration", prediction_duration(scenario, p))]  # fmt: skip
     if eta is not None:
         overrides += [("initial.eta", [float(x) for x in eta]), ("initial.nu", [float(x) for x in nu])]
     alone = None
@@ -105,14 +119,16 @@ def settling_alone(
     except ScenarioError:  # a measured start the scenario's checks refuse (on the LOS target): plan instead
         return math.inf
     results = simulate(model, controller=alone)
+    if results.failure is not None and results.failure["channel"] in COMPONENT_FAULTS:
+        return -math.inf
     settling = distance_settling(results)
     return float(settling) if results.completed and settling is not None else math.inf
 
 
 def capture_record(engage, alone, planned_arrival=None, handover=None, solves=(), flight_samples=0) -> dict:
     """results.extra["capture"] (and the run's summary): ``engage``; with engage = "late" the controller alone's
-    predicted distance settling (None: not predicted, or not on p_h by the end of the run, or it stopped); the
-    first plan's arrival (None: none found by the latest arrival, or not searched); the handover time (None:
+    predicted distance settling (None: not predicted, or not on p_h by the end of the prediction, or it stopped,
+    or a component's fault ended it); the first plan's arrival (None: none found by the latest arrival, or not searched); the handover time (None:
     never); the re-solves ((t, horizon, largest scaled residual) each) and how many of them reached p_h; the
     samples flown on the plan before the handover (0: none; on either loop)."""
     return {

@@ -94,15 +94,33 @@ def make_trigger(scenario):
 
 def python_only_stage(scenario) -> str | None:
     """The stage of ``scenario`` that the compiled loop does not have (it runs on the Python loop), or None:
-    sensors, the paper vehicle's actuator lag, and the planned capture (its search runs in Python)."""
+    sensors and the paper vehicle's actuator lag.  (The planned capture's controller is a Python wrapper
+    without a kernel, so :func:`compiled_loop` leaves it to the Python loop on its own answer;
+    ``simulate_predicted`` flies it on the compiled loop through :func:`fly_capture` instead.)"""
     a = scenario.actuators
     if scenario.sensors.active:
         return "sensors"
-    if scenario.capture.mode != "off":
-        return "capture"
     if scenario.vehicle_model != "remus100" and a.dynamics == "lagged" and a.torque_time_constant > 0:
         return "actuator lag"
     return None
+
+
+def capture_mode(scenario, plant_cls=None, controller_cls=None) -> str:
+    """``[capture] mode`` as the run flies it, "off" or "planned".  "auto" (the default) is "planned" where
+    the controller declares it (``Controller.CAPTURE``: ``paper-v2``) and the plant says the plans' model hull
+    is its own (``Plant.capture_hull``), with no sensors or actuator lag between them (the capture was measured
+    on neither); "off" elsewhere, so a baseline or a plugin never gets a plan in front of it unasked.  Asked of
+    the components' classes (the given ones: a run handed its own controller or plant asks theirs), not of
+    their names."""
+    mode = scenario.capture.mode
+    if mode != "auto":
+        return mode
+    cls = controller_cls or registry.load("controllers", scenario.controller.name, field="controller.name")
+    if getattr(cls, "CAPTURE", "off") != "planned" or python_only_stage(scenario) is not None:
+        return "off"
+    plant_cls = plant_cls if plant_cls is not None else plant_class(scenario)
+    hull = getattr(plant_cls, "capture_hull", None)
+    return "planned" if callable(hull) and hull(scenario) else "off"
 
 
 def kernel_spec(component):
@@ -185,7 +203,8 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     """
     check_engine(engine)
     alone = None
-    if scenario.capture.mode == "planned" and scenario.capture.engage == "late":
+    classes = (None if plant is None else type(plant), None if controller is None else type(controller))
+    if capture_mode(scenario, *classes) == "planned" and scenario.capture.engage == "late":
         alone = settling_alone(scenario, controller, simulate=simulate)
         if alone <= latest_arrival(scenario):  # the controller alone is on p_h in time: the loop without capture
             results = simulate(
@@ -203,9 +222,10 @@ def simulate_predicted(scenario, alone, plant=None, controller=None, trigger=Non
     known and late, or None (not asked: no capture, or engage = "always"); a batch's engaged members, whose
     prediction the batch made for all of them at once (``batch._captured_batch``)."""
     check_engine(engine)
-    controller, trigger = loop_components(scenario, controller, trigger, alone)
     plant_cls = type(plant) if plant is not None else plant_class(scenario)
-    if scenario.capture.mode == "planned" and engine == "compiled":
+    planned = capture_mode(scenario, plant_cls, None if controller is None else type(controller)) == "planned"
+    controller, trigger = loop_components(scenario, controller, trigger, alone, planned)
+    if planned and engine == "compiled":
         off = scenario.with_overrides([("capture.mode", "off")])
         after = compiled_loop(off, plant_cls, controller.inner, trigger.inner)
         if after is not None and after.loop == "analytic-5dof":
@@ -218,7 +238,7 @@ def simulate_predicted(scenario, alone, plant=None, controller=None, trigger=Non
         return run_single(chosen, scenario, module, controller, plant, progress)
     plant = plant if plant is not None else make_plant(scenario)
     results = simulate_python(scenario, plant, controller, trigger, progress)
-    if scenario.capture.mode == "planned":  # when the capture handed over, and its solves
+    if planned:  # when the capture handed over, and its solves
         flown = 0 if controller.plan is None else results.samples
         if controller.handover is not None:
             flown = first_sample_at(controller.handover, scenario.simulation.dt, 0)
@@ -326,13 +346,15 @@ def loop_for(controller, chosen: CompiledRun, scenario):
         ) from err
 
 
-def loop_components(scenario, controller=None, trigger=None, alone=None):
+def loop_components(scenario, controller=None, trigger=None, alone=None, planned=None):
     """The controller and trigger a Python loop runs: the given ones or the scenario's, behind the planned
-    capture where ``capture.mode = "planned"`` (``capture.py``; ``alone``: its engage = "late" prediction
-    for the scenario's start, if already made)."""
+    capture where :func:`capture_mode` is "planned" (``planned``: already asked; ``capture.py``; ``alone``:
+    its engage = "late" prediction for the scenario's start, if already made)."""
+    if planned is None:
+        planned = capture_mode(scenario, None, None if controller is None else type(controller)) == "planned"
     controller = controller if controller is not None else make_controller(scenario)
     trigger = trigger if trigger is not None else make_trigger(scenario)
-    if scenario.capture.mode == "planned":
+    if planned:
         controller = CaptureController(controller, scenario, alone=alone, simulate=simulate)
         trigger = CaptureTrigger(trigger, controller)
     return controller, trigger

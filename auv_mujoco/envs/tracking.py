@@ -131,7 +131,7 @@ def load_env_scenario(scenario=None, overrides=None, plant: str = "ode"):
     """A validated scenario from a Scenario, a file or embedded name, or None
     (the embedded default), with ``overrides`` ({key: value} or ``--set``
     strings) and ``plant.name`` set to ``plant``."""
-    from ..schema.scenario import Scenario, load_scenario
+    from ..schema.scenario import Scenario, controller_alone, load_scenario
 
     if isinstance(overrides, dict):
         items = list(overrides.items())
@@ -143,9 +143,9 @@ def load_env_scenario(scenario=None, overrides=None, plant: str = "ode"):
         raise ScenarioError("overrides", overrides, "a dict {'section.key': value} or a list of 'section.key=value'")
     items.append(("plant.name", plant))
     loaded = scenario.with_overrides(items) if isinstance(scenario, Scenario) else load_scenario(scenario, items)
-    if loaded.capture.mode != "off":  # the agent is in the controller's place: nothing to hand over to
-        raise ScenarioError("capture.mode", loaded.capture.mode, "'off' in the Gymnasium environments")
-    return loaded
+    if loaded.capture.mode == "planned":  # the agent is in the controller's place: nothing to hand over to
+        raise ScenarioError("capture.mode", loaded.capture.mode, "'off' or 'auto' in the Gymnasium environments")
+    return controller_alone(loaded)  # the scenario the agent flies: "auto" is "off" here
 
 
 class TrackingEnv(gymnasium.Env):

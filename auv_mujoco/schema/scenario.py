@@ -297,18 +297,39 @@ class PlantParams:
 
 # [capture]: flown by auv_mujoco/engine/capture.py, described here with the other sections (the schema imports
 # no controller wrapper)
-CAPTURE_MODES = ("off", "planned")
+CAPTURE_MODES = ("auto", "off", "planned")
 CAPTURE_ENGAGE = ("always", "late")
+CONTROLLER_ALONE = (("capture.mode", "off"),)
+"""The override that runs the scenario's controller from t = 0, without the planned capture in front of it."""
+
+
+def controller_alone(scenario: "Scenario") -> "Scenario":
+    """``scenario`` with ``[capture] mode = "auto"`` read as "off" (an explicit "planned" is kept): for the
+    studies that measure the controller itself (its repairs, gains, triggers, the plants' agreement, the
+    paper's study), where a plan flown in front of it would hide what they measure and exist for one of the
+    controllers compared only (paper-v2 carries the capture, the baselines do not)."""
+    return scenario if scenario.capture.mode != "auto" else scenario.with_overrides(CONTROLLER_ALONE)
+
+
+def raw_controller_alone(raw: dict) -> dict:
+    """:func:`controller_alone` of a raw scenario table (in place; returned)."""
+    if raw.get("capture", {}).get("mode", "auto") == "auto":
+        apply_overrides(raw, CONTROLLER_ALONE)
+    return raw
 
 
 @dataclass(frozen=True)
 class CaptureParams:
     mode: str = param(
-        "off",
+        "auto",
         kind="str",
         choices=CAPTURE_MODES,
         doc="'off': the scenario's controller from t = 0 (the paper's loop); 'planned': a witnessed trajectory "
-        "onto p_h first, re-solved every replan_every s, then the controller (auv_mujoco/engine/capture.py)",
+        "onto p_h first, re-solved every replan_every s, then the controller (auv_mujoco/engine/capture.py); "
+        "'auto': 'planned' in front of a controller version that carries the capture (paper-v2, the default: "
+        "Controller.CAPTURE) on a plant whose hull is the plans' model hull (Plant.capture_hull: the analytic "
+        "paper vehicle in calm water, without sensors or actuator lag), else 'off' (baselines, plugins, "
+        "paper-v0/v1, MuJoCo, REMUS 100)",
     )
     engage: str = param(
         "late",
@@ -318,6 +339,15 @@ class CaptureParams:
         "water) from the measured start, would not be on p_h by the latest arrival (min(max_horizon, T_c)); "
         "elsewhere the controller runs from t = 0 as with mode = 'off' (a start it settles in time keeps the "
         "paper's loop; docs/diagnosis.md, mode 23); 'always': plan at every start",
+    )
+    prediction_window: float = param(
+        2.0,
+        ge=1,
+        le=100,
+        doc="engage = 'late''s prediction flies the controller alone for at least this times the latest arrival "
+        "(min(max_horizon, T_c)), however short the run: a run shorter than its settling otherwise engages the "
+        "capture where the full run would not (a 2-s run of the paper's start, which settles at 3.5 s).  2: the "
+        "acceptance criterion's 'on p_h for t >= 2 T_c'; a run at least this long predicts over its own duration",
     )
     replan_every: float = param(
         0.25,
@@ -568,11 +598,11 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
         )
     if scenario.vehicle_model == "remus100":
         check_remus(scenario.remus100, "remus100", source)
-        if scenario.capture.mode != "off":  # the capture's search solves the paper vehicle's Eq. (5)
+        if scenario.capture.mode == "planned":  # the capture's search solves the paper vehicle's Eq. (5)
             raise ScenarioError(
                 "capture.mode",
                 scenario.capture.mode,
-                "'off' for vehicle.model = 'remus100' (paper-5dof or roll-constrained only)",
+                "'off' or 'auto' for vehicle.model = 'remus100' (paper-5dof or roll-constrained only)",
                 source,
             )
     if scenario.plant.name not in registry.plant_names():

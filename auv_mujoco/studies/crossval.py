@@ -40,6 +40,7 @@ from ..components.plants.mujoco_plant import MujocoPlant
 from ..components.plants.ode import AnalyticPlant
 from ..components.uncertainty import UncertaintyStream
 from ..engine.simulation import simulate
+from ..schema.scenario import controller_alone
 
 POSITION_TOL = 1e-3  # m over 20 s at the default step (issue 4)
 ATTITUDE_TOL = 1e-3  # rad, the same bound in angle
@@ -205,7 +206,9 @@ def _close(a, b):
 
 def closed_loop(scenario, analytic_model=None, progress=None):
     """The scenario's closed loop on both plants; summaries compared."""
-    base = scenario if analytic_model is None else scenario.with_overrides([("plant.model", analytic_model)])
+    # one controller on both plants: auto would fly the capture on the analytic plant only (capture_hull)
+    base = controller_alone(scenario)
+    base = base if analytic_model is None else base.with_overrides([("plant.model", analytic_model)])
     runs = {}
     for name in ("ode", "mujoco"):
         sc = base.with_overrides([("plant.name", name)])

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..base.atomic import note, replacing
 from ..engine.simulation import simulate
-from ..schema.scenario import load_scenario
+from ..schema.scenario import controller_alone, load_scenario
 
 GENTLE: list[tuple[str, Any]] = [
     ("controller.bound.transform", "symmetric"),
@@ -41,7 +41,7 @@ DIAGNOSIS_RUNS: dict[str, tuple[str, list[tuple[str, Any]]]] = {
 
 
 def run_all():
-    return {name: simulate(load_scenario(scen, ov)) for name, (scen, ov) in DIAGNOSIS_RUNS.items()}
+    return {name: simulate(controller_alone(load_scenario(scen, ov))) for name, (scen, ov) in DIAGNOSIS_RUNS.items()}
 
 
 def _label(name):

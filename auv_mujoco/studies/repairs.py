@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from ..base.params import flat_table
 from ..base.tables import markdown_table
 from ..engine.simulation import simulate
-from ..schema.scenario import load_scenario
+from ..schema.scenario import CONTROLLER_ALONE, controller_alone, load_scenario
 from .acceptance import EARLIER_DEFAULT, judge_envelope, run_cases, run_envelope, varied_cases
 
 
@@ -278,7 +278,7 @@ def ablation_runs(scenario_overrides=()):
 
 def _run(args):
     label, name, overrides = args
-    return label, simulate(load_scenario(name, list(overrides))).summary()
+    return label, simulate(controller_alone(load_scenario(name, list(overrides)))).summary()
 
 
 def ablation(scenario_overrides=(), executor=None, progress=None):
@@ -349,7 +349,9 @@ def leave_one_out_varied(n_per_reference=6, seed=2026, duration=20.0, executor=N
     configs += [_all_but(rep) for rep in REPAIRS]
     rows = []
     for i, (label, overrides) in enumerate(configs):
-        verdicts = run_cases(cases, overrides + [("simulation.duration", duration)], executor=executor)
+        verdicts = run_cases(
+            cases, overrides + [("simulation.duration", duration)] + list(CONTROLLER_ALONE), executor=executor
+        )
         rows.append((label, verdicts))
         if progress:
             progress(i + 1, len(configs), label)
@@ -461,7 +463,7 @@ def envelope_ablation(n_runs=100, seed=2026, duration=20.0, workers=None, progre
         configs.append((f"all but: {name}", [(k, off[k]) for k in keys] + extra))
     rows = []
     for i, (label, overrides) in enumerate(configs):
-        scenario, table = run_envelope(n_runs, seed, overrides, duration, workers=workers)
+        scenario, table = run_envelope(n_runs, seed, overrides + list(CONTROLLER_ALONE), duration, workers=workers)
         rows.append((label, judge_envelope(table, scenario.controller.params.Tc)))
         if progress:
             progress(i + 1, len(configs), label)

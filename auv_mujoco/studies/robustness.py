@@ -139,12 +139,13 @@ def run_metrics(results, success_distance) -> dict:
 
 def run_study(settings: StudySettings, progress=None):
     from ..engine.simulation import simulate
-    from ..schema.scenario import load_scenario
+    from ..schema.scenario import controller_alone, load_scenario
 
     points = []
     grid = [(v, c, n, a) for v in settings.vehicles for c in CURRENTS for n in NOISE for a in ACTUATORS]
     for i, (v, c, n, a) in enumerate(grid):
-        base = load_scenario(VEHICLES[v], CURRENTS[c] + NOISE[n] + ACTUATORS[a])
+        # the controller alone in every cell: auto flies the capture only in calm, noise-free water
+        base = controller_alone(load_scenario(VEHICLES[v], CURRENTS[c] + NOISE[n] + ACTUATORS[a]))
         if v in settings.duration:
             base = base.with_overrides([("simulation.duration", settings.duration[v])])
         runs = []

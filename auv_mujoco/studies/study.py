@@ -41,7 +41,7 @@ from ..base.tables import escape, markdown_table
 from ..controllers.base import CHANNELS
 from ..engine.results import Results
 from ..engine.simulation import simulate
-from ..schema.scenario import apply_overrides, build_scenario, read_toml
+from ..schema.scenario import apply_overrides, build_scenario, raw_controller_alone, read_toml
 
 ERRORS = ("rho", "theta", "phi")
 
@@ -166,7 +166,8 @@ def run_scenario(run: StudyRun, plant: str | None = None, overrides=()):
     apply_overrides(raw, list(run.overrides) + list(overrides))
     if plant:
         apply_overrides(raw, [("plant.name", plant)])
-    return build_scenario(raw, source=label)
+    # the paper's study measures the paper's controller: no plan in front of it (controller_alone)
+    return build_scenario(raw_controller_alone(raw), source=label)
 
 
 KIND = "reproduce"  # the study folder's kind in its manifest.json (base.atomic)

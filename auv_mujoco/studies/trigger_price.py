@@ -201,9 +201,9 @@ SINGLE_RUNS_UP_TO = 8
 
 
 def point_scenario(scenario, point: Point, duration: float):
-    from ..schema.scenario import apply_overrides, build_scenario
+    from ..schema.scenario import apply_overrides, build_scenario, raw_controller_alone
 
-    raw = scenario.to_dict()
+    raw = raw_controller_alone(scenario.to_dict())  # the capture bypasses the trigger it would be priced on
     raw["trigger"] = dict(point.table)
     apply_overrides(raw, [("simulation.duration", float(duration))])
     return build_scenario(raw, source=scenario.source)

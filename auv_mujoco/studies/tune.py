@@ -48,7 +48,7 @@ import numpy as np
 
 from ..base.errors import ScenarioError
 from ..base.params import nearest
-from ..schema.scenario import apply_overrides, build_scenario
+from ..schema.scenario import apply_overrides, build_scenario, raw_controller_alone
 from . import montecarlo as mc
 
 SCALES = ("linear", "log")
@@ -448,6 +448,9 @@ class TuneConfig:
             )
         if self.batch < 1:
             raise ScenarioError("--batch", self.batch, "an integer >= 1")
+        # a tune measures the controller's gains: no plan in front of it (paper-v2's capture would hide the gains
+        # on the starts it engages, cost about 0.2 s of CPU each, and fly for the proposed controller only)
+        raw_controller_alone(self.scenario)
         check_cases(self.objective, self.scenario, self.source)
 
     def fingerprint(self) -> dict:

@@ -57,12 +57,21 @@ class Plant(ABC):
         super().__init_subclass__(**kwargs)
         if "advance" in cls.__dict__ and "compiled_loop" not in cls.__dict__:
             cls.compiled_loop = Plant.compiled_loop  # a new advance is a new plant: no kernel
+        if "advance" in cls.__dict__ and "capture_hull" not in cls.__dict__:
+            cls.capture_hull = Plant.capture_hull  # nor the model hull's dynamics
 
     @classmethod
     def compiled_loop(cls, scenario) -> str | None:
         """Which of :data:`LOOPS` computes what :meth:`advance` does for ``scenario``, or None (the
         Python loop).  A class method: the engine asks before building the plant (a MuJoCo model)."""
         return None
+
+    @classmethod
+    def capture_hull(cls, scenario) -> bool:
+        """Whether the planned capture's model hull (the paper vehicle's Eqs (4)-(5), calm water,
+        ``engine/capture.py``) is this plant's hull for ``scenario``, so that a plan flown on it arrives where
+        it was solved: ``[capture] mode = "auto"`` flies the capture only then.  False unless a plant says so."""
+        return False
 
     @classmethod
     def kernel_spec(cls, scenario) -> PlantKernelSpec | None:

@@ -204,6 +204,14 @@ class MujocoPlant(Plant):
         loop yet."""
         return None if scenario.vehicle_model == "remus100" else "mujoco-5dof"
 
+    @classmethod
+    def capture_hull(cls, scenario) -> bool:
+        """False: the MJCF hull rolls and the capture's 5-DOF model hull cannot, so in closed loop the two
+        drift 0.08-0.24 m apart; with the capture forced on, 100 envelope starts gave 2 stops, 97 % on p_h and
+        a median distance settling of 5.48 s (docs/diagnosis.md, mode 23).  ``mode =
+        "planned"`` still flies it here."""
+        return False
+
     def __init__(self, scenario):
         if scenario.current.active:
             raise ScenarioError(

@@ -156,6 +156,12 @@ class AnalyticPlant(Plant):
         return None if scenario.current.active else "analytic-5dof"
 
     @classmethod
+    def capture_hull(cls, scenario) -> bool:
+        """The paper vehicle on the 5-DOF loop: the capture's model hull is this plant's Eq. (5) (Delta aside);
+        not REMUS 100, the roll-constrained hull or a current (plans are solved in calm water)."""
+        return scenario.vehicle_model == "paper-5dof" and cls.compiled_loop(scenario) == "analytic-5dof"
+
+    @classmethod
     def kernel_spec(cls, scenario) -> PlantKernelSpec:
         """:func:`advance` with the scenario's :func:`plant_kernel` (a subclass may bring another kernel)."""
         return PlantKernelSpec(advance, plant_kernel(scenario), failure_reason)

@@ -1,0 +1,110 @@
+"""The planned capture by default (issue 28): ``paper-v2`` carries it, ``[capture] mode = "auto"`` flies it only
+in front of a controller that declares it and on a plant whose hull is the plans' model hull, and the studies
+that measure the controller itself read "auto" as "off"."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from auv_mujoco.base import registry
+from auv_mujoco.engine.capture import capture_record, latest_arrival, prediction_duration, settling_alone
+from auv_mujoco.engine.simulation import capture_mode, simulate
+from auv_mujoco.schema.scenario import controller_alone, load_scenario, raw_controller_alone
+
+PLANNED = ("capture.mode", "planned")
+
+
+def test_paper_names_the_version_that_carries_the_capture():
+    assert registry.load("controllers", "paper") is registry.load("controllers", "paper-v2")
+    assert registry.load("controllers", "paper-v2").CAPTURE == "planned"
+    for name in ("paper-v0", "paper-v1", "fixed-time", "predefined-pi"):
+        assert registry.load("controllers", name).CAPTURE == "off", name
+    paper = load_scenario("paper")
+    assert paper.capture.mode == "auto" and capture_mode(paper) == "planned"
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        [("controller.name", "paper-v1")],
+        [("controller.name", "fixed-time")],  # the baselines: no plan in front of them unasked
+        [("controller.name", "predefined-pi")],
+        [("plant.name", "mujoco")],  # its hull rolls; the plans' cannot
+        [("current.speed", 0.2)],  # plans are solved in calm water
+        [("sensors.eta_noise", [0.01] * 5)],
+        [("actuators.dynamics", "lagged"), ("actuators.torque_time_constant", 0.05)],
+    ],
+)
+def test_auto_is_off_where_the_capture_is_not_the_controllers_or_the_hull_not_the_plans(overrides):
+    assert capture_mode(load_scenario("paper", overrides)) == "off"
+    # an explicit mode is kept, whatever the components say
+    assert capture_mode(load_scenario("paper", overrides + [("capture.mode", "off")])) == "off"
+
+
+def test_an_explicit_mode_is_kept_and_a_plugin_without_the_attribute_gets_none():
+    baseline = load_scenario("paper", [("controller.name", "fixed-time"), PLANNED])
+    assert capture_mode(baseline) == "planned"
+
+    class Plugin:  # a plugin controller class that never heard of the capture
+        pass
+
+    assert capture_mode(load_scenario("paper"), controller_cls=Plugin) == "off"
+    assert capture_mode(load_scenario("remus100-tracking")) == "off"
+    assert capture_mode(load_scenario("paper-literal")) == "off"
+
+
+def test_controller_alone_reads_auto_as_off_and_keeps_planned():
+    assert controller_alone(load_scenario("paper")).capture.mode == "off"
+    assert controller_alone(load_scenario("paper", [PLANNED])).capture.mode == "planned"
+    raw = load_scenario("paper").to_dict()
+    assert raw_controller_alone(raw)["capture"]["mode"] == "off"
+    raw = load_scenario("paper", [PLANNED]).to_dict()
+    assert raw_controller_alone(raw)["capture"]["mode"] == "planned"
+    from auv_mujoco.envs.tracking import load_env_scenario
+
+    assert load_env_scenario(None, None).capture.mode == "off"  # the agent is in the controller's place
+
+
+def test_a_short_run_predicts_as_the_full_run_and_is_its_prefix():
+    full = load_scenario("paper", [("simulation.duration", 12.0)])
+    short = load_scenario("paper", [("simulation.duration", 2.0)])
+    assert prediction_duration(short) == pytest.approx(2.0 * latest_arrival(short)) == pytest.approx(10.0)
+    assert prediction_duration(full) == 12.0
+    a, b = settling_alone(short, simulate=simulate), settling_alone(full, simulate=simulate)
+    assert a == b and a < latest_arrival(full)  # the paper start settles alone (about 3.5 s): no capture
+    runs = simulate(short), simulate(full)
+    assert runs[0].extra["capture"]["handover"] is None and runs[0].extra["capture"]["controller_alone"] == a
+    np.testing.assert_array_equal(runs[0].log, runs[1].log[: len(runs[0].log)])
+
+
+def test_a_component_fault_in_the_prediction_is_no_reason_to_plan():
+    def faulty(model, controller=None):
+        return SimpleNamespace(failure={"time": 0.02, "channel": "trigger", "reason": "raised"}, completed=False)
+
+    alone = settling_alone(load_scenario("paper"), simulate=faulty)
+    assert alone == -math.inf and alone <= latest_arrival(load_scenario("paper"))  # the run without the capture
+    assert capture_record("late", alone)["controller_alone"] is None
+
+
+def test_a_late_start_is_captured_and_lands_sooner_than_paper_v1_alone():
+    from auv_mujoco.studies import montecarlo as mc
+    from auv_mujoco.studies.acceptance import ENVELOPE_DRAWS, ENVELOPE_OVERRIDES
+
+    scenario = load_scenario("paper", list(ENVELOPE_OVERRIDES) + [("simulation.duration", 12.0)])
+    runs = mc.draw_runs(scenario, 12, mc.parse_draws([f"{k}={v!r}" for k, v in ENVELOPE_DRAWS.items()]), 2026)
+    members = (runs.member_scenario(scenario, i) for i in range(runs.n))
+    # the first envelope start the controller alone reaches late (about half of them are)
+    member = next(m for m in members if settling_alone(m, simulate=simulate) > latest_arrival(m))
+    v2 = simulate(member)
+    v1 = simulate(member.with_overrides([("controller.name", "paper-v1")]))
+    record = v2.extra["capture"]
+    assert record["handover"] is not None and record["flight_samples"] > 0
+    assert "capture" not in v1.extra
+    s2 = v2.summary()["distance_to_reference"]["settling_time"]
+    s1 = v1.summary()["distance_to_reference"]["settling_time"]
+    # on p_h by the latest arrival, give or take the handover's settling (the envelope's criterion is 2 T_c)
+    assert s2 is not None and s2 <= latest_arrival(member) + 1.0 and (s1 is None or s2 < s1)
