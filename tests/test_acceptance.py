@@ -160,6 +160,6 @@ def test_a_set_on_a_pinned_key_moves_the_default_and_not_the_earlier_default():
     assert new["mean_abs_error"] != base_new["mean_abs_error"]
     limits = [("actuators.limits", [150.0, 240.0, 240.0])]
     _, _, old_limited = paper_baseline_check(limits)
-    expected = simulate(load_scenario("paper", limits + list(EARLIER_DEFAULT))).summary()
+    expected = simulate(load_scenario("paper", limits + list(EARLIER_DEFAULT) + [("capture.mode", "off")])).summary()
     assert old_limited["mean_abs_error"] == expected["mean_abs_error"]
     assert old_limited["mean_abs_error"] != base_old["mean_abs_error"]

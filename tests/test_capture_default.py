@@ -108,3 +108,13 @@ def test_a_late_start_is_captured_and_lands_sooner_than_paper_v1_alone():
     s1 = v1.summary()["distance_to_reference"]["settling_time"]
     # on p_h by the latest arrival, give or take the handover's settling (the envelope's criterion is 2 T_c)
     assert s2 is not None and s2 <= latest_arrival(member) + 1.0 and (s1 is None or s2 < s1)
+
+
+def test_the_run_summary_says_what_the_capture_did():
+    from auv_mujoco.cli.commands.run import capture_line
+
+    flown = capture_record("late", 6.2, planned_arrival=2.5, handover=2.6, solves=[(0, 2.5, 0.5)], flight_samples=9)
+    assert capture_line(flown, 5.0).startswith("planned capture: flown until the handover at 2.600 s")
+    assert "not needed" in capture_line(capture_record("late", 3.5), 5.0)
+    assert "no plan by the latest arrival" in capture_line(capture_record("late", 6.2), 5.0)
+    assert "no plan by the latest arrival" in capture_line(capture_record("late", None), 5.0)

@@ -39,7 +39,7 @@ import numpy as np
 from ..base.intervals import DEFAULT_LEVEL, median_interval, wilson_interval
 from ..base.tables import markdown_table
 from ..engine.simulation import simulate
-from ..schema.scenario import load_scenario
+from ..schema.scenario import controller_alone, load_scenario
 from . import montecarlo as mc
 from .feasibility import settling_estimates
 from .montecarlo import RUN_COLUMNS
@@ -431,8 +431,10 @@ def envelope_markdown(checks, boundary, n_runs, Tc, stopped_channels=None, inter
 def paper_baseline_check(extra_overrides=()) -> tuple[dict, dict, dict]:
     """The paper scenario with the default and with the earlier default; criterion -> (passed, ours, earlier)."""
     new = simulate(load_scenario("paper", list(extra_overrides))).summary()
-    # the pins last: the user's --set reaches both runs, but never moves the earlier default's own options
-    old = simulate(load_scenario("paper", list(extra_overrides) + list(EARLIER_DEFAULT))).summary()
+    # the pins last: the user's --set reaches both runs, but never moves the earlier default's own options;
+    # the earlier default is a controller, run alone (behind paper-v2's capture it stops at 0.42 s: without the
+    # margin guard its bound check, computed beside the plan, fails during the flight; docs/diagnosis.md, mode 23)
+    old = simulate(controller_alone(load_scenario("paper", list(extra_overrides) + list(EARLIER_DEFAULT)))).summary()
     checks = {}
     for key in ("rho", "theta", "phi"):
         a, b = new["mean_abs_error"][key], old["mean_abs_error"][key]

@@ -248,7 +248,7 @@ def closed_loop_and_warm_starts(scenario, args, ranges, params, options):
 def main(args) -> int:
     from ...engine.reachability import ReachProblem
     from ...io.executors import open_executor
-    from ...schema.scenario import parse_value
+    from ...schema.scenario import controller_alone, parse_value
     from ...studies import montecarlo as mc
     from ...studies.feasibility import settling_estimates
 
@@ -265,7 +265,9 @@ def main(args) -> int:
         args.draw = [f"{k}={v!r}" for k, v in ENVELOPE_DRAWS.items()] + list(args.draw)
         args.overrides = [*ENVELOPE_OVERRIDES, ("simulation.duration", ENVELOPE_DURATION), *args.overrides]
         args.seed = 2026 if args.seed is None else args.seed
-    scenario = scenario_from_args(args)
+    # the controller alone beside the hull's reach: the question is how far the controller is from it (and its
+    # torques are the search's warm starts), not what a plan flown in front of it does
+    scenario = controller_alone(scenario_from_args(args))
     overrides = [o if isinstance(o, str) else f"{o[0]}={o[1]!r}" for o in args.overrides]
     ReachProblem(scenario, params)  # a vehicle it cannot search for is bad input, before anything runs
     out = study_out(args, str(Path("runs") / f"reach-{scenario_name(scenario)}"))

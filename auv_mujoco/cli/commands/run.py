@@ -34,7 +34,7 @@ def add_arguments(p):
     add_engine_argument(p)
 
 
-def format_summary(s: dict) -> str:
+def format_summary(s: dict, latest_arrival: float | None = None) -> str:
     def f(x, spec=".4g"):
         return "-" if x is None else format(x, spec)
 
@@ -75,7 +75,26 @@ def format_summary(s: dict) -> str:
         f"{f(s['reverse_fraction_after_tc'], '.2%')}   net yaw turns: {f(s['net_yaw_turns'], '.3f')} "
         f"(reference turns {f(s['reference_turns'], '.3f')})"
     )
+    if s.get("capture") is not None:
+        lines.append(capture_line(s["capture"], latest_arrival))
     return "\n".join(lines)
+
+
+def capture_line(c: dict, latest_arrival: float | None) -> str:
+    """What the planned capture did (the summary's capture record, engine/capture.py; ``latest_arrival``:
+    ``capture.latest_arrival`` of the run's scenario)."""
+    alone = c["controller_alone"]
+    predicted = "never" if alone is None else f"at {alone:.3f} s"
+    if c["handover"] is not None or c["flight_samples"]:
+        until = "to the end of the run" if c["handover"] is None else f"until the handover at {c['handover']:.3f} s"
+        return (
+            f"planned capture: flown {until} ({c['solves']} solves, {c['reached']} on p_h); the controller alone "
+            f"was predicted on p_h {predicted}"
+        )
+    in_time = alone is not None and latest_arrival is not None and alone <= latest_arrival
+    if c["engage"] == "late" and in_time and c["planned_arrival"] is None:
+        return f"planned capture: not needed, the controller alone is predicted on p_h {predicted}"
+    return f"planned capture: no plan by the latest arrival; the controller from t = 0 (alone: on p_h {predicted})"
 
 
 def main(args) -> int:
@@ -93,6 +112,8 @@ def main(args) -> int:
     if args.json:
         print_json(summary)
     else:
-        print(format_summary(summary))
+        from ...engine.capture import latest_arrival
+
+        print(format_summary(summary, latest_arrival(scenario)))
         print(f"\nresults saved to {out}/ (results.npz, scenario.toml, summary.json, manifest.json)")
     return EXIT_OK if results.completed else EXIT_RUN_FAILED
