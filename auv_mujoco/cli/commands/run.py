@@ -93,7 +93,7 @@ def capture_line(c: dict, latest_arrival: float | None) -> str:
         )
     in_time = alone is not None and latest_arrival is not None and alone <= latest_arrival
     if c["engage"] == "late" and in_time and c["planned_arrival"] is None:
-        return f"planned capture: not needed, the controller alone is predicted on p_h {predicted}"
+        return f"planned capture: not needed, the controller alone is predicted on p_h {predicted} (by {latest_arrival:g} s)"
     return f"planned capture: no plan by the latest arrival; the controller from t = 0 (alone: on p_h {predicted})"
 
 
