@@ -94,6 +94,27 @@ def test_no_worse_picks_the_best_trial_no_worse_than_the_given_scenario(tmp_path
     assert "controller.ell = " in tune.tuned_toml(result, rep, None)
 
 
+def test_constraints_bound_the_tuned_trial_by_the_scenario_as_given(tmp_path):
+    """constraints = ["energy"]: energy = 1 / ell, so no worse than the paper's ell = 2 (0.5, computed
+    here) means ell >= 2; the bound is the scenario as given on the tuning starts, the tuned trial the
+    least value among the trials that meet it, and the report says how many do; CMA-ES takes no
+    constraints (bad input)."""
+    scenario = load_scenario("paper")
+    space = {"controller.Tc": {"low": 2.0, "high": 8.0}, "controller.ell": {"low": 0.5, "high": 5.0, "scale": "log"}}
+    objective = {"weights": {"distance": 1.0}, "constraints": ["energy"]}
+    config = tune.set_bounds(_config(scenario, space, objective), work=synthetic_chunk)
+    assert config.bounds == (("energy", pytest.approx(0.5, rel=1e-12)),)
+    result = tune.run_tune(config, 16, f"sqlite:///{tmp_path / 'study.db'}", work=synthetic_chunk)
+    rep = tune.report(result, 0, work=synthetic_chunk)
+    within = [t for t in tune.complete_trials(result.study) if t.params["controller.ell"] >= 2.0]
+    assert within and rep["best"]["number"] == min(within, key=lambda t: t.values[0]).number
+    assert rep["constraints"] == {"bounds": {"energy": 0.5}, "feasible_trials": len(within), "tuned_feasible": True}
+    least = min(tune.complete_trials(result.study), key=lambda t: t.values[0])
+    assert least.params["controller.ell"] < 2.0  # the constraint mattered
+    with pytest.raises(ScenarioError, match="--sampler = 'cmaes'"):
+        _config(scenario, space, objective, sampler="cmaes")
+
+
 def test_objective_aggregates_by_hand():
     """mean, CVaR and worst of the weighted per-start cost, computed here from the summaries."""
     summaries = synthetic_chunk(
@@ -144,6 +165,8 @@ SPACE_OK = '"controller.Tc" = {low = 2.0, high = 6.0}\n'
         (SPACE_OK, 'mode = "lexicographic"', "objective.mode"),
         (SPACE_OK, "budget = 3", "objective.budget"),
         (SPACE_OK, 'no_worse = ["transmision"]', "objective.no_worse"),
+        (SPACE_OK, 'constraints = ["itae.psi"]', "objective.constraints"),
+        (SPACE_OK, 'constraints = "itae"', "objective.constraints"),
     ],
 )
 def test_bad_space_or_objective_is_exit_2_naming_the_key(tmp_path, capsys, space, objective, key):

@@ -25,7 +25,11 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..base.errors import ScenarioError
+from ..base.params import nearest
 from ..controllers.base import CHANNELS
+from ..schema.scenario import build_scenario
+from . import montecarlo as mc
 from . import tune
 
 METHODS = (
@@ -135,3 +139,256 @@ def markdown(rep: dict, title: str) -> str:
         vals = ", ".join(f"{k} = {v:.5g}" for k, v in m["params"].items())
         lines.append(f"- {m['label']} (trial {m['best_trial']} of {m['trials_complete']}): {vals}")
     return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------- Table 6: the triggers tuned alike
+FAMILIES = (
+    ("paper", "Proposed: dynamic relative threshold (48)-(51)"),
+    ("fixed-threshold", "Fixed threshold (ref. [32]; Xing et al. 2017)"),
+    ("dynamic-threshold", "Dynamic threshold (ref. [33]; Girard 2015)"),
+)
+"""Table 6's trigger families (``controllers/triggers.py``; docs/baselines.md), each a study named
+``trigger-<family>`` in the comparison's database."""
+REFERENCE_FAMILY = "paper"
+
+
+def family_scenario(raw: dict, family: str) -> dict:
+    """The scenario with trigger ``family``: the trigger as given for the paper's family (the hand-set
+    reference), another family at its registered defaults (Table 3's j and j̄ as its m and m̄), every
+    key resolved so that a space can name it."""
+    if raw["trigger"]["name"] == family:
+        return copy.deepcopy(raw)
+    out = copy.deepcopy(raw)
+    out["trigger"] = {"name": family}
+    return build_scenario(out, source="<trigger family>").to_dict()
+
+
+def _reprefix(err: ScenarioError, family: str) -> ScenarioError:
+    name = err.field
+    name = f"space.{family}.{name[len('space.') :]}" if name.startswith("space.") else f"space.{family}.{name}"
+    return ScenarioError(name, err.value, err.allowed)
+
+
+def parse_trigger_spaces(table, scenario) -> dict:
+    """Validate the trigger comparison's ``[space]`` table: one sub-table per family of :data:`FAMILIES`
+    (``[space.fixed-threshold]``), each of that family's ``trigger.`` keys with their ranges, checked
+    against the family's scenario as :func:`tune.parse_space` checks a tune's; family -> dimensions."""
+    names = [f for f, _ in FAMILIES]
+    example = '[space.fixed-threshold] "trigger.m[1]" = {low = 2, high = 16, scale = "log"}'
+    if not isinstance(table, dict) or not table:
+        raise ScenarioError("space", table, f"one table per trigger family ({', '.join(names)}), e.g. {example}")
+    raw = scenario.to_dict()
+    out = {}
+    for family, sub in table.items():
+        if family not in names:
+            raise ScenarioError(
+                f"space.{family}", family, "a trigger family: " + ", ".join(names) + nearest(family, names)
+            )
+        if not isinstance(sub, dict) or not sub:
+            raise ScenarioError(f"space.{family}", sub, f"a table of that family's trigger keys, e.g. {example}")
+        for key in sub:
+            if not key.startswith("trigger."):
+                raise ScenarioError(
+                    f"space.{family}.{key}",
+                    key,
+                    "a [trigger] key, e.g. trigger.j[1] (the trigger comparison tunes thresholds; the gains stay "
+                    "the scenario's)",
+                )
+        fam_raw = family_scenario(raw, family)
+        try:
+            out[family] = tune.parse_space(sub, build_scenario(fam_raw, source=scenario.source))
+        except ScenarioError as err:
+            raise _reprefix(err, family) from None
+    return {f: out[f] for f in names if f in out}  # Table 6's order
+
+
+def _vehicle(summaries) -> dict:
+    """What the vehicle does: the mean distance after T_c over the completed runs, the worst start's
+    largest distance after T_c."""
+    done = [s for s in summaries if s["completed"]]
+    after = [s["distance_to_reference"]["mean_after_tc"] for s in done]
+    worst = [s["distance_to_reference"]["max_after_tc"] for s in done]
+    after, worst = [v for v in after if v is not None], [v for v in worst if v is not None]  # runs shorter than T_c
+    return {
+        "distance_after_tc": float(np.mean(after)) if after else None,
+        "worst_max_after_tc": float(np.max(worst)) if worst else None,
+    }
+
+
+def _measured(check: dict) -> dict:
+    return {
+        "objective": check["values"],
+        "aggregate": check["aggregate"],
+        **_means(check["summaries"]),
+        **_vehicle(check["summaries"]),
+    }
+
+
+def run_compare_triggers(config, spaces: dict, n_trials, storage, n_holdout, executor=None, progress=None, work=None):
+    """Tune every family of ``spaces`` (``progress(family, done, total)``) with ``config``'s objective,
+    budget, starts and seed, its constraints bounded by the hand-set paper trigger on the tuning starts
+    (the same bounds for every family); then each family hand-set and tuned on the held-out starts."""
+    from optuna.trial import TrialState
+
+    if config.scenario["trigger"]["name"] != REFERENCE_FAMILY:
+        raise ScenarioError(
+            "trigger.name", config.scenario["trigger"]["name"], "paper (the hand-set reference of the comparison)"
+        )
+    storage = tune.open_storage(storage) if isinstance(storage, str) else storage
+    tuning = mc.draw_runs(
+        build_scenario(config.scenario, source=config.source), config.n_starts, config.ranges, config.seed
+    )
+    held = tune.holdout_runs(config, n_holdout)
+    reference = replace(config, dims=[])
+    bounds = tune.set_bounds(reference, executor=executor, work=work).bounds
+    # no_worse (which only picks the tuned trial) against the same reference
+    given = tune.given_on_tuning_starts(reference, executor, work) if config.objective.no_worse else None
+    ref_held = tune.evaluate(reference, reference.scenario, held, executor, work)
+    out: dict = {
+        "reference": REFERENCE_FAMILY,
+        "objective": config.objective.table(),
+        "bounds": dict(bounds),
+        "families": {},
+        "tuning": {"starts": config.n_starts, "first_index": 0},
+        "holdout": {"starts": n_holdout, "first_index": config.n_starts},
+        "reference_holdout": _measured(ref_held),
+    }
+    for family, label in FAMILIES:
+        if family not in spaces:
+            continue
+        cfg = replace(config, scenario=family_scenario(config.scenario, family), dims=spaces[family], bounds=bounds)
+        report = None if progress is None else (lambda d, t, _n=family: progress(_n, d, t))
+        result = tune.run_tune(cfg, n_trials, storage, f"trigger-{family}", executor, report, work)
+        best = tune.best_trial(result.study, cfg.objective, given, cfg)
+        trials = tune.complete_trials(result.study)
+        hand_tuning = tune.evaluate(cfg, cfg.scenario, tuning, executor, work)
+        hand = ref_held if family == REFERENCE_FAMILY else tune.evaluate(cfg, cfg.scenario, held, executor, work)
+        tuned = tune.evaluate(cfg, tune.apply_params(cfg.scenario, cfg.dims, best.params), held, executor, work)
+        out["families"][family] = {
+            "label": label,
+            "space": [{"key": d.key, "low": d.low, "high": d.high, "scale": d.scale} for d in cfg.dims],
+            "best_trial": best.number,
+            "best_values": list(best.values),
+            "params": dict(best.params),
+            "tuned_feasible": tune.feasible(best, cfg),
+            "trials_complete": len(trials),
+            "trials_refused": len(result.study.get_trials(deepcopy=False, states=(TrialState.FAIL,))),
+            "trials_feasible": sum(tune.feasible(t, cfg) for t in trials),
+            "trials": [
+                {
+                    "number": t.number,
+                    "aggregate": t.user_attrs.get("metrics", {}).get("aggregate", {}),
+                    "feasible": tune.feasible(t, cfg),
+                }
+                for t in trials
+            ],
+            "hand_on_tuning_starts": {"aggregate": hand_tuning["aggregate"], "stops": hand_tuning["stops"]},
+            "hand": _measured(hand),
+            "tuned": _measured(tuned),
+        }
+    ref = out["reference_holdout"]["aggregate"]
+    for fam in out["families"].values():  # the constraints on the held-out starts, against the reference there
+        for kind in ("hand", "tuned"):
+            c = fam[kind]
+            c["within_reference"] = {m: bool(c["aggregate"][m] <= ref[m]) for m in config.objective.constraints}
+    return out
+
+
+def _pct(x):
+    return "–" if x is None else f"{100 * x:.2f} %"
+
+
+def triggers_markdown(rep: dict, title: str) -> str:
+    """Table 6, hand-set and tuned, on the held-out starts, with the tracking beside the saving."""
+    ho, tu = rep["holdout"], rep["tuning"]
+    obj = rep.get("objective", {})
+    cons = obj.get("constraints", [])
+    bounds = ", ".join(f"{m} ≤ {b:.5g}" for m, b in rep["bounds"].items()) or "none"
+    weights = " + ".join(f"{w:g} {m}" for m, w in obj.get("weights", {}).items())
+    lines = [
+        f"# {title}",
+        "",
+        f"Every family tuned on the same {tu['starts']} starts (draw indices 0–{tu['starts'] - 1}), seed, budget "
+        f"and objective: minimise {weights} ({obj.get('aggregate', 'mean')} over the starts)"
+        + (
+            f" subject to {', '.join(cons)} no worse than the hand-set paper trigger's there ({bounds})."
+            if cons
+            else "."
+        ),
+        f"Held-out starts: {ho['starts']} (draw indices {ho['first_index']}–{ho['first_index'] + ho['starts'] - 1}), "
+        "never seen by the tuning. Means over the completed runs; ITAE summed over ρ, θ, φ; distance = |p − p_h|.",
+        "",
+        "### Table 6 — saved share of transmissions, with the tracking it costs (held-out starts)",
+        "",
+        "| Trigger | thresholds | saved τ_u | saved τ_q | saved τ_r | saved, mean | ITAE | distance (m) "
+        "| after T_c (m) | worst max after T_c (m) | stops |"
+        + (" within the hand-set paper's " + " / ".join(cons) + " |" if cons else ""),
+        "|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if cons else ""),
+    ]
+    for fam in rep["families"].values():
+        for kind, name in (("hand", "hand-set"), ("tuned", "tuned")):
+            c = fam[kind]
+            saved = [c["saved"][ch] for ch in CHANNELS]
+            mean_saved = None if any(v is None for v in saved) else float(np.mean(saved))
+            cells = [fam["label"], name, *(_pct(v) for v in saved), _pct(mean_saved), _f(c["itae"]), _f(c["distance"])]
+            cells += [_f(c["distance_after_tc"]), _f(c["worst_max_after_tc"]), str(c["stops"])]
+            if "within_reference" in c:
+                cells.append(" / ".join("yes" if c["within_reference"][m] else "no" for m in cons))
+            lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "### The tunes (tuning starts)", ""]
+    lines += [
+        "| Trigger | trials complete | refused | meeting the constraints | tuned trial | its objective | tuned values |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for fam in rep["families"].values():
+        vals = ", ".join(f"{k} = {v:.4g}" for k, v in fam["params"].items())
+        met = "" if fam["tuned_feasible"] else " (misses the constraints: the nearest trial)"
+        lines.append(
+            f"| {fam['label']} | {fam['trials_complete']} | {fam['trials_refused']} | {fam['trials_feasible']} | "
+            f"{fam['best_trial']}{met} | {', '.join(f'{v:.5g}' for v in fam['best_values'])} | {vals} |"
+        )
+    lines += [
+        "",
+        "Figure: triggers.png (every trial of every family: transmissions against ITAE on the tuning starts).",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def triggers_figure(path, rep: dict, x: str = "transmissions", y: str = "itae") -> None:
+    """Every family's trials in the plane (x, y) of their aggregates on the tuning starts, each family's
+    non-dominated trials joined, the hand-set point (a cross) and the tuned one (a star); the bounds as
+    dashed lines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.0, 5.0))
+    for i, fam in enumerate(rep["families"].values()):
+        colour = f"C{i}"
+        pts = [(t["aggregate"].get(x), t["aggregate"].get(y), t["number"]) for t in fam["trials"]]
+        pts = [p for p in pts if p[0] is not None and p[1] is not None and p[1] < tune.DEFAULT_FAILURE_PENALTY]
+        if pts:
+            xy = np.array([(p[0], p[1]) for p in pts], float)
+            mask = tune.pareto_mask(xy)
+            ax.scatter(xy[:, 0], xy[:, 1], s=8, c=colour, alpha=0.3)
+            order = np.argsort(xy[mask, 0])
+            ax.plot(xy[mask, 0][order], xy[mask, 1][order], "-", c=colour, label=f"{fam['label']}: front")
+            best = [p for p in pts if p[2] == fam["best_trial"]]
+            if best:
+                ax.scatter([best[0][0]], [best[0][1]], s=140, marker="*", c=colour, edgecolors="k", zorder=5)
+        hand = fam["hand_on_tuning_starts"]["aggregate"]
+        if x in hand and y in hand:
+            ax.scatter([hand[x]], [hand[y]], s=70, marker="X", c=colour, edgecolors="k", zorder=5)
+    for name, line in ((x, ax.axvline), (y, ax.axhline)):
+        if name in rep["bounds"]:
+            line(rep["bounds"][name], ls="--", c="0.4", lw=1)
+    ax.set_xlabel(f"{x} (share of samples that transmit, mean over u, q, r)" if x == "transmissions" else x)
+    ax.set_ylabel(f"{y} (sum over ρ, θ, φ)" if y == "itae" else y)
+    ax.set_title("Triggers tuned alike: X hand-set, ★ tuned, dashed: the hand-set paper trigger's bound")
+    ax.set_yscale("log")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -41,7 +41,7 @@ import re
 import time
 import warnings
 from concurrent.futures import Executor, Future, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -56,7 +56,7 @@ SAMPLERS = ("auto", "cmaes", "tpe", "random")
 AGGREGATES = ("mean", "cvar", "worst")
 MODES = ("weighted", "pareto")
 SPACE_KEYS = ("low", "high", "scale")
-OBJECTIVE_KEYS = ("weights", "mode", "aggregate", "cvar_level", "failure_penalty", "no_worse", "cases")
+OBJECTIVE_KEYS = ("weights", "mode", "aggregate", "cvar_level", "failure_penalty", "no_worse", "cases", "constraints")
 CHANNEL_KEYS = {"itae": ("rho", "theta", "phi"), "transmissions": ("u", "q", "r"), "saturated": ("u", "q", "r")}
 CHANNEL_KEYS["energy"] = CHANNEL_KEYS["transmissions"]
 DISTANCE_KEYS = ("mean", "mean_after_tc", "max_after_tc")
@@ -261,6 +261,9 @@ class Objective:
     failure_penalty: float = DEFAULT_FAILURE_PENALTY
     no_worse: tuple = ()  # metrics the tuned trial may not do worse in than the scenario as given
     cases: tuple = ()  # override sets ((key, value), ...) each start runs under (empty: the scenario as given)
+    # metrics whose aggregate may not exceed a reference's (TuneConfig.bounds): the sampler learns them
+    # (optuna's constrained TPE) and the tuned trial is the best that meets them
+    constraints: tuple = ()
 
     @property
     def metrics(self) -> tuple:
@@ -282,6 +285,8 @@ class Objective:
         }
         if self.cases:
             out["cases"] = [dict(case) for case in self.cases]
+        if self.constraints:
+            out["constraints"] = list(self.constraints)
         return out
 
     def case_scenarios(self, raw: dict) -> list[dict]:
@@ -295,11 +300,12 @@ class Objective:
             out.append(r)
         return out
 
-    def per_run(self, summaries) -> np.ndarray:
-        """(runs, metrics): every run's metrics; a stopped run's are the failure penalty."""
-        out = np.empty((len(summaries), len(self.weights)))
+    def per_run(self, summaries, metrics=None) -> np.ndarray:
+        """(runs, metrics): every run's metrics (default the objective's); a stopped run's are the failure penalty."""
+        metrics = self.metrics if metrics is None else tuple(metrics)
+        out = np.empty((len(summaries), len(metrics)))
         for r, s in enumerate(summaries):
-            for j, name in enumerate(self.metrics):
+            for j, name in enumerate(metrics):
                 value = _metric(s, name) if s["completed"] else None
                 out[r, j] = self.failure_penalty if value is None or not math.isfinite(value) else value
         return out
@@ -324,10 +330,15 @@ class Objective:
         else:
             values = [self.reduce(per_run[:, j]) for j in range(per_run.shape[1])]
         completed = [s["completed"] for s in summaries]
+        aggregate = {m: self.reduce(per_run[:, j]) for j, m in enumerate(self.metrics)}
+        extra = [m for m in self.constraints if m not in aggregate]
+        if extra:  # a constraint's aggregate counts stops as the objective's metrics do (failure_penalty)
+            per_extra = self.per_run(summaries, extra)
+            aggregate.update({m: self.reduce(per_extra[:, j]) for j, m in enumerate(extra)})
         attrs = {
             "stops": int(len(completed) - sum(completed)),
             "mean": {m: _mean_completed(summaries, m) for m in ALL_METRICS},
-            "aggregate": {m: self.reduce(per_run[:, j]) for j, m in enumerate(self.metrics)},
+            "aggregate": aggregate,
         }
         return values, attrs
 
@@ -401,7 +412,14 @@ def parse_objective(table) -> Objective:
             'a list of override tables, e.g. [{}, {"current.speed" = 0.3}] ({} is the scenario as given)',
         )
     cases = tuple(tuple(_flatten(c)) for c in cases)
-    return Objective(tuple(pairs), mode, aggregate, float(level), float(penalty), tuple(no_worse), cases)
+    constraints = table.get("constraints", [])
+    if not isinstance(constraints, list):
+        raise ScenarioError("objective.constraints", constraints, 'a list of metric names, e.g. ["itae", "distance"]')
+    for name in constraints:
+        check_metric(name, "objective.constraints")
+    return Objective(
+        tuple(pairs), mode, aggregate, float(level), float(penalty), tuple(no_worse), cases, tuple(constraints)
+    )
 
 
 def describe_cases(cases) -> str:
@@ -438,6 +456,9 @@ class TuneConfig:
     batch: int = DEFAULT_BATCH
     engine: str = "compiled"
     source: str = "<tune>"
+    # (metric, bound) per objective.constraints: the reference's aggregate on the tuning starts (the
+    # scenario as given for a tune, the hand-set paper trigger for the trigger comparison; set_bounds)
+    bounds: tuple = ()
 
     def __post_init__(self):
         if self.sampler not in SAMPLERS:
@@ -448,12 +469,16 @@ class TuneConfig:
             )
         if self.batch < 1:
             raise ScenarioError("--batch", self.batch, "an integer >= 1")
+        if self.objective.constraints and self.resolved_sampler() == "cmaes":
+            raise ScenarioError(
+                "--sampler", "cmaes", "tpe, random or auto with objective.constraints (optuna's CMA-ES takes none)"
+            )
         check_cases(self.objective, self.scenario, self.source)
 
     def fingerprint(self) -> dict:
         from ..base.params import to_table
 
-        return {
+        out = {
             "scenario": hashlib.sha256(json.dumps(self.scenario, sort_keys=True).encode()).hexdigest()[:16],
             "space": [[d.key, d.low, d.high, d.scale] for d in self.dims],
             "objective": self.objective.table(),
@@ -464,6 +489,9 @@ class TuneConfig:
             "batch": self.batch,
             "engine": self.engine,
         }
+        if self.bounds:  # only when set, so that a study stored before constraints existed resumes
+            out["bounds"] = [[m, b] for m, b in self.bounds]
+        return out
 
     def resolved_sampler(self) -> str:
         """``auto`` is multivariate TPE: on the paper scenario's 5-key tune (benchmarks/compare_samplers.py)
@@ -490,9 +518,51 @@ def make_sampler(config: TuneConfig, generation_seed: int):
         with warnings.catch_warnings():  # multivariate TPE: "experimental" in optuna 3.6, no warning in 5.1
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             return optuna.samplers.TPESampler(
-                seed=generation_seed, multivariate=True, n_startup_trials=max(10, config.batch)
+                seed=generation_seed,
+                multivariate=True,
+                n_startup_trials=max(10, config.batch),
+                constraints_func=(
+                    functools.partial(constraint_values, config)
+                    if config.objective.constraints and not _sets_constraints()
+                    else None
+                ),
             )
     return optuna.samplers.RandomSampler(seed=generation_seed)
+
+
+@functools.cache
+def _sets_constraints() -> bool:
+    """optuna >= 5 takes a trial's constraints from the trial (``Trial.set_constraint``, before it is
+    told; its TPE reads them whenever a trial has some) and deprecates the sampler's ``constraints_func``,
+    which optuna 3.6 and 4 need."""
+    try:
+        from optuna.trial import Trial
+    except ImportError:  # no optuna: no tune runs
+        return False
+    return hasattr(Trial, "set_constraint")
+
+
+def constraint_values(config: TuneConfig, trial) -> list:
+    """optuna's constraints of a told trial: aggregate - bound per constraint (<= 0: met); a trial without
+    metrics (none recorded) violates every one."""
+    bounds = dict(config.bounds)
+    return [_agg(trial, config.objective, m) - bounds[m] for m in config.objective.constraints]
+
+
+def set_bounds(config: TuneConfig, reference: "TuneConfig | None" = None, executor=None, work=None) -> "TuneConfig":
+    """``config`` with the bounds of its constraints: the aggregates of ``reference``'s scenario as given
+    (default ``config``'s own) on ``config``'s tuning starts.  No constraints: ``config`` unchanged."""
+    metrics = config.objective.constraints
+    if not metrics:
+        return config
+    ref = config if reference is None else replace(reference, n_starts=config.n_starts, seed=config.seed)
+    given = given_on_tuning_starts(ref, executor, work, metrics)
+    return replace(config, bounds=tuple((m, given[m]) for m in metrics))
+
+
+def feasible(trial, config: TuneConfig) -> bool:
+    """The trial meets every constraint (none: True)."""
+    return all(v <= 0.0 for v in constraint_values(config, trial)) if config.objective.constraints else True
 
 
 def trial_task(config: TuneConfig, params: dict, runs, number: int) -> dict:
@@ -672,6 +742,14 @@ def _tell(study, storage, config: TuneConfig, number: int, result: dict) -> int:
     values, attrs = config.objective.values(result["summaries"])
     trial_id = storage.get_trial_id_from_study_id_trial_number(storage.get_study_id_from_name(study.study_name), number)
     storage.set_trial_user_attr(trial_id, "metrics", attrs)
+    if config.objective.constraints and _sets_constraints():  # before the tell, which the sampler learns from
+        from optuna.trial import Trial
+
+        trial = Trial(study, trial_id)
+        frozen = storage.get_trial(trial_id)
+        for metric, value in zip(config.objective.constraints, constraint_values(config, frozen), strict=True):
+            if f"constraints:{metric}" not in frozen.system_attrs:  # a resumed trial may have them already
+                trial.set_constraint(metric, value)
     study.tell(number, values)
     return 1
 
@@ -683,18 +761,30 @@ def complete_trials(study):
     return [t for t in study.get_trials(deepcopy=False) if t.state == TrialState.COMPLETE]
 
 
-def best_trial(study, objective: Objective, given: dict | None = None):
+def best_trial(study, objective: Objective, given: dict | None = None, config: TuneConfig | None = None):
     """The tuned trial: the least value (weighted); on a Pareto front, the front's trial with the least
     weighted sum of its objectives (the weights pick one point of the front).  With ``objective.no_worse``
     and ``given`` (the scenario as given: metric -> aggregate on the tuning starts), among the trials no
-    worse than it in those metrics (all trials if none is)."""
+    worse than it in those metrics (all trials if none is).  With ``objective.constraints`` and
+    ``config`` (its bounds), among the trials that meet them; if none does, the one that misses them
+    least (the sum of its relative excesses; :func:`feasible` tells which)."""
     weights = np.array([w for _, w in objective.weights])
     score = (lambda t: t.values[0]) if objective.mode == "weighted" else (lambda t: float(np.dot(weights, t.values)))
     trials = complete_trials(study)
+    if objective.constraints and config is not None and trials:
+        met = [t for t in trials if feasible(t, config)]
+        if not met:
+            bounds = dict(config.bounds)
+            excess = lambda t: sum(  # noqa: E731
+                max(0.0, v) / max(abs(bounds[m]), 1e-12)
+                for m, v in zip(objective.constraints, constraint_values(config, t), strict=True)
+            )
+            return min(trials, key=excess)
+        trials = met
     if objective.no_worse and given is not None:
         within = [t for t in trials if all(_agg(t, objective, m) <= given[m] for m in objective.no_worse)]
         trials = within or trials
-    elif objective.mode == "pareto":
+    elif objective.mode == "pareto" and not objective.constraints:
         trials = study.best_trials
     return min(trials, key=score)
 
@@ -709,21 +799,17 @@ def _agg(trial, objective: Objective, name: str) -> float:
     return math.inf if value is None else float(value)
 
 
-def given_on_tuning_starts(config: "TuneConfig", executor=None, work=None) -> dict:
-    """The scenario as given on the tuning starts: its aggregate of every metric ``no_worse`` names."""
+def given_on_tuning_starts(config: "TuneConfig", executor=None, work=None, metrics=None) -> dict:
+    """The scenario as given on the tuning starts: its aggregate of every metric ``no_worse`` names (or
+    of ``metrics``)."""
     objective = config.objective
+    names = tuple(objective.no_worse if metrics is None else metrics)
     runs = mc.draw_runs(
         build_scenario(config.scenario, source=config.source), config.n_starts, config.ranges, config.seed
     )
     check = evaluate(config, config.scenario, runs, executor, work)
-    per_run = Objective(
-        tuple((m, 1.0) for m in objective.no_worse),
-        "weighted",
-        objective.aggregate,
-        objective.cvar_level,
-        objective.failure_penalty,
-    ).per_run(check["summaries"])
-    return {m: objective.reduce(per_run[:, j]) for j, m in enumerate(objective.no_worse)}
+    per_run = objective.per_run(check["summaries"], names)
+    return {m: objective.reduce(per_run[:, j]) for j, m in enumerate(names)}
 
 
 def pareto_mask(points: np.ndarray) -> np.ndarray:
@@ -828,6 +914,18 @@ def holdout_runs(config: TuneConfig, n: int):
     return mc.draw_runs(scenario, n, config.ranges, config.seed, start=config.n_starts)
 
 
+def constraint_report(study, config: TuneConfig, best) -> dict | None:
+    """The constraints' bounds, how many complete trials met them, and whether the tuned one does."""
+    if not config.objective.constraints:
+        return None
+    trials = complete_trials(study)
+    return {
+        "bounds": dict(config.bounds),
+        "feasible_trials": sum(feasible(t, config) for t in trials),
+        "tuned_feasible": feasible(best, config),
+    }
+
+
 def _trial_row(trial) -> dict:
     return {
         "number": trial.number,
@@ -847,7 +945,7 @@ def report(result: TuneResult, n_holdout: int, executor=None, work=None, top: in
     study, config = result.study, result.config
     objective = config.objective
     given = given_on_tuning_starts(config, executor, work) if objective.no_worse else None
-    best = best_trial(study, objective, given)
+    best = best_trial(study, objective, given, config)
     trials = complete_trials(study)
     if objective.mode == "weighted":
         ranked = sorted(trials, key=lambda t: t.values[0])[:top]
@@ -866,6 +964,7 @@ def report(result: TuneResult, n_holdout: int, executor=None, work=None, top: in
         "best": _trial_row(best),
         "no_worse": list(objective.no_worse),
         "given_on_tuning_starts": given,
+        "constraints": constraint_report(study, config, best),
         "top": [_trial_row(t) for t in ranked],
         "importances": importances(study, objective),
         "pareto_axes": list(figure_axes(objective)),
@@ -915,6 +1014,15 @@ def _fmt(x, spec=".4g"):
     return str(x)
 
 
+def constraint_line(con: dict) -> str:
+    bounds = ", ".join(f"{m} <= {b:.5g}" for m, b in con["bounds"].items())
+    verdict = "meets them" if con["tuned_feasible"] else "meets none of them: the trial nearest to them"
+    return (
+        f"- constraints (on the tuning starts, the sampler's and the tuned trial's): {bounds}; "
+        f"{con['feasible_trials']} trials meet them, the tuned one {verdict}"
+    )
+
+
 def markdown(rep: dict) -> str:
     st = rep["study"]
     obj = rep["objective"]
@@ -938,6 +1046,7 @@ def markdown(rep: dict) -> str:
             if rep.get("no_worse")
             else []
         ),
+        *([constraint_line(rep["constraints"])] if rep.get("constraints") else []),
         "- space: " + ", ".join(f"{d['key']} in [{d['low']:g}, {d['high']:g}] ({d['scale']})" for d in rep["space"]),
         "",
         "## Best trials" if obj["mode"] == "weighted" else "## The Pareto front",

@@ -3,6 +3,13 @@ space, objective, budget and starts, on held-out starts beside the hand-tuned se
 
 Takes ``auv-track tune``'s options; writes ``study.db`` (one optuna study per method), ``compare.md``
 and ``compare.json`` into ``--out``.  Rerunning the same command resumes it.
+
+``--what triggers`` compares Table 6's trigger families instead (the proposed controller with the
+scenario's gains): the ``--space`` file has one table per family (``[space.paper]``,
+``[space.fixed-threshold]``, ``[space.dynamic-threshold]``, each of its own ``trigger.`` keys), every
+family is tuned with the same objective, budget, starts and seed, the objective's ``constraints``
+bounded by the hand-set paper trigger; writes ``study.db`` (a study ``trigger-<family>`` each),
+``triggers.md``, ``triggers.json`` and ``triggers.png``.
 """
 
 from __future__ import annotations
@@ -12,7 +19,7 @@ import os
 import sys
 from pathlib import Path
 
-from ...base.atomic import check_output_folder, record, write_text
+from ...base.atomic import check_output_folder, record, replacing, write_text
 from ...base.errors import EXIT_OK, ScenarioError
 from ._common import ProgressBar, print_json, scenario_from_args
 from ._study import scenario_name
@@ -23,10 +30,23 @@ from .tune import build_config, check_args, trial_pool
 NAME = "compare"
 HELP = "tune the proposed controller and References 1 and 2 alike; Tables 4-6 on held-out starts, hand-tuned beside"
 FILES = TUNE_FILES + ("compare.md", "compare.json")
+TRIGGER_FILES = tuple(f for f in TUNE_FILES if f.startswith("study.db")) + (
+    "triggers.md",
+    "triggers.json",
+    "triggers.png",
+)
+WHAT = ("gains", "triggers")
 
 
 def add_arguments(p):
     add_tune_arguments(p, study_name=False)
+    p.add_argument(
+        "--what",
+        choices=WHAT,
+        default="gains",
+        help="gains: the three controllers' gains (Tables 4-6); triggers: Table 6's trigger families' thresholds "
+        "(--space has one table per family: examples/tune/triggers.toml)",
+    )
 
 
 def _bar(disabled: bool):
@@ -61,6 +81,8 @@ def main(args) -> int:
         raise ScenarioError(
             "controller.name", scenario.controller.name, "the proposed controller (paper, paper-v0, paper-v1)"
         )
+    if args.what == "triggers":
+        return _triggers(args, scenario)
     out = check_output_folder(args.out or str(Path("runs") / f"compare-{scenario_name(scenario)}"), NAME)
     config = build_config(args, scenario)
     for _, controller, _ in compare.METHODS:  # every method's scenario is valid before anything runs
@@ -82,11 +104,16 @@ def main(args) -> int:
     md = compare.markdown(rep, title)
     write_text(out / "compare.json", json.dumps(rep, indent=2, allow_nan=False) + "\n")
     write_text(out / "compare.md", md)
+    return _printed(args, rep, md, out, "study.db, compare.md, compare.json")
+
+
+def _printed(args, rep: dict, md: str, out, files: str) -> int:
+    """The report on stdout (its JSON with --json, else its markdown), where it was saved on stderr."""
     if args.json:
         print_json(rep)
     else:
         print(md)
-        print(f"saved to {out}/ (study.db, compare.md, compare.json)", file=sys.stderr)
+        print(f"saved to {out}/ ({files})", file=sys.stderr)
     return EXIT_OK
 
 
@@ -94,3 +121,31 @@ def _scenario(config):
     from ...schema.scenario import build_scenario
 
     return build_scenario(config.scenario, source=config.source)
+
+
+def _triggers(args, scenario) -> int:
+    """``--what triggers``: every input checked before anything runs, then the families in turn."""
+    from ...studies import compare, tune
+    from .tune import _read_table
+
+    if scenario.trigger.name != compare.REFERENCE_FAMILY:
+        raise ScenarioError(
+            "trigger.name", scenario.trigger.name, "paper (the hand-set reference the trigger families are held to)"
+        )
+    spaces = compare.parse_trigger_spaces(_read_table(args.space, "space", "--space"), scenario)
+    out = check_output_folder(args.out or str(Path("runs") / f"compare-triggers-{scenario_name(scenario)}"), NAME)
+    config = build_config(args, scenario, dims=[])
+    record(out, [f for f in TRIGGER_FILES if args.storage is None or not f.startswith("study.db")], NAME)
+    storage = tune.open_storage(args.storage or f"sqlite:///{(out / 'study.db').resolve()}")
+    progress = _bar(args.json or args.no_progress)
+    with trial_pool(args.executor, args.workers or os.cpu_count() or 1) as pool:
+        rep = compare.run_compare_triggers(config, spaces, args.trials, storage, args.holdout, pool, progress)
+    argv = getattr(args, "_argv", None)
+    rep["study"] = {**config.fingerprint(), "trials": args.trials, "command": argv}
+    title = f"Triggers tuned alike: {args.trials} trials per family on {args.starts} starts of {scenario.source}"
+    md = compare.triggers_markdown(rep, title)
+    write_text(out / "triggers.json", json.dumps(rep, indent=2, allow_nan=False) + "\n")
+    write_text(out / "triggers.md", md)
+    with replacing(out / "triggers.png") as tmp:
+        compare.triggers_figure(tmp, rep)
+    return _printed(args, rep, md, out, "study.db, triggers.md, triggers.json, triggers.png")

@@ -146,11 +146,14 @@ def check_args(args):
         raise ScenarioError("--duration", args.duration, "a horizon > 0 s")
 
 
-def build_config(args, scenario):
+def build_config(args, scenario, dims=None):
+    """The tune's configuration from the options; ``dims`` given (the trigger comparison's families each
+    have their own): the --space file is not read here."""
     from ...studies import montecarlo as mc
     from ...studies import tune
 
-    dims = tune.parse_space(_read_table(args.space, "space", "--space"), scenario)
+    if dims is None:
+        dims = tune.parse_space(_read_table(args.space, "space", "--space"), scenario)
     objective = tune.parse_objective(_read_table(args.objective, "objective", "--objective"))
     ranges = mc.parse_draws(args.draw)
     seed = scenario.simulation.seed if args.seed is None else args.seed
@@ -186,9 +189,10 @@ def main(args) -> int:
     # mid-trial leaves a folder the same command resumes in, and nothing the manifest does not name
     record(out, [f for f in FILES if args.storage is None or not f.startswith("study.db")], NAME)
     storage = tune.open_storage(args.storage or f"sqlite:///{(out / 'study.db').resolve()}")
-    tune.open_study(config, storage, args.study_name)  # another tune's study there is bad input, before running
     progress = None if (args.json or args.no_progress) else ProgressBar("tune")  # tqdm's rate and ETA per trial
     with trial_pool(args.executor, args.workers or os.cpu_count() or 1) as pool:
+        config = tune.set_bounds(config, executor=pool)  # the constraints' bounds: the scenario as given
+        tune.open_study(config, storage, args.study_name)  # another tune's study there is bad input, before running
         result = tune.run_tune(config, args.trials, storage, args.study_name, pool, progress)
         report = tune.report(result, args.holdout, pool)
     argv = getattr(args, "_argv", None)
