@@ -304,7 +304,7 @@ def triggers_markdown(rep: dict, title: str) -> str:
     obj = rep.get("objective", {})
     cons = obj.get("constraints", [])
     bounds = ", ".join(f"{m} ≤ {b:.5g}" for m, b in rep["bounds"].items()) or "none"
-    weights = " + ".join(f"{w:g} {m}" for m, w in obj.get("weights", {}).items())
+    weights = " + ".join(m if w == 1 else f"{w:g} {m}" for m, w in obj.get("weights", {}).items())
     lines = [
         f"# {title}",
         "",
@@ -373,7 +373,7 @@ def triggers_figure(path, rep: dict, x: str = "transmissions", y: str = "itae") 
             mask = tune.pareto_mask(xy)
             ax.scatter(xy[:, 0], xy[:, 1], s=8, c=colour, alpha=0.3)
             order = np.argsort(xy[mask, 0])
-            ax.plot(xy[mask, 0][order], xy[mask, 1][order], "-", c=colour, label=f"{fam['label']}: front")
+            ax.plot(xy[mask, 0][order], xy[mask, 1][order], "o-", ms=3, c=colour, label=f"{fam['label']}: front")
             best = [p for p in pts if p[2] == fam["best_trial"]]
             if best:
                 ax.scatter([best[0][0]], [best[0][1]], s=140, marker="*", c=colour, edgecolors="k", zorder=5)
@@ -385,8 +385,12 @@ def triggers_figure(path, rep: dict, x: str = "transmissions", y: str = "itae") 
             line(rep["bounds"][name], ls="--", c="0.4", lw=1)
     ax.set_xlabel(f"{x} (share of samples that transmit, mean over u, q, r)" if x == "transmissions" else x)
     ax.set_ylabel(f"{y} (sum over ρ, θ, φ)" if y == "itae" else y)
-    ax.set_title("Triggers tuned alike: X hand-set, ★ tuned, dashed: the hand-set paper trigger's bound")
-    ax.set_yscale("log")
+    ax.set_title(
+        "Triggers tuned alike (tuning starts): × hand-set, ★ tuned,\ndashed: the hand-set paper trigger's bound"
+    )
+    lows, highs = ax.get_ylim()
+    if lows > 0 and highs / lows > 20:  # a tail of poor trials: a log scale keeps the front readable
+        ax.set_yscale("log")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()

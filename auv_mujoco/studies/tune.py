@@ -1016,7 +1016,7 @@ def _fmt(x, spec=".4g"):
 
 def constraint_line(con: dict) -> str:
     bounds = ", ".join(f"{m} <= {b:.5g}" for m, b in con["bounds"].items())
-    verdict = "meets them" if con["tuned_feasible"] else "meets none of them: the trial nearest to them"
+    verdict = "meets them" if con["tuned_feasible"] else "misses them too: it is the trial nearest to them"
     return (
         f"- constraints (on the tuning starts, the sampler's and the tuned trial's): {bounds}; "
         f"{con['feasible_trials']} trials meet them, the tuned one {verdict}"
