@@ -25,10 +25,12 @@ SEEN: list = []  # the starts of every chunk the synthetic work ran (in this pro
 
 def threshold_chunk(task):
     """A stand-in for run_chunk on a trigger's pitch threshold thr (the paper's j[1], the baselines'
-    m[1]): the share of samples that transmit 0.5 / (1 + thr) falls with it and the ITAE of rho, thr / 4
-    plus a start's 0.01 x0^2, grows with it; the distance is the same for every threshold."""
+    m[1]): the share of samples that transmit 0.5 / (1 + thr) falls with it and the ITAE of rho,
+    thr / 4 (the paper's) or thr / 5 (the baselines') plus a start's 0.01 x0^2, grows with it; the distance
+    is the same for every threshold."""
     trig = task["scenario"]["trigger"]
     thr = float((trig["j"] if "j" in trig else trig["m"])[1])
+    slope = 4.0 if "j" in trig else 5.0
     eta0 = np.asarray(task["runs"]["eta0"])
     SEEN.append(eta0.copy())
     send = 0.5 / (1.0 + thr)
@@ -39,7 +41,7 @@ def threshold_chunk(task):
                 "completed": True,
                 "distance_to_reference": {"mean": 0.3, "mean_after_tc": 0.2, "max_after_tc": 0.4},
                 "mean_abs_error": {"rho": 0.1, "theta": 0.0, "phi": 0.0},
-                "itae": {"rho": thr / 4.0 + 0.01 * float(x) ** 2, "theta": 0.0, "phi": 0.0},
+                "itae": {"rho": thr / slope + 0.01 * float(x) ** 2, "theta": 0.0, "phi": 0.0},
                 "control_energy": {"u": 1.0, "q": 0.0, "r": 0.0},
                 "saturated_fraction": {"u": 0.0, "q": 0.0, "r": 0.0},
                 "saved": {"u": 1.0 - send, "q": 1.0 - send, "r": 1.0 - send},
@@ -63,11 +65,12 @@ def _config(scenario, objective, n_starts=3, batch=4):
 
 def test_a_family_saves_most_within_the_hand_set_paper_triggers_tracking(tmp_path):
     """transmissions fall and ITAE grows with the threshold: within the hand-set paper trigger's ITAE
-    (its j[1] = 10.5, so m[1] <= 10.5, computed here) the optimum is m[1] = 10.5, while the unconstrained
-    one is the top of the range (20).  The tuned trial meets the bound, is the least-transmitting of the
-    trials that do, and lies within 10 % below 10.5 after 32 trials (seeds 0-2 gave 9.9-10.2; the test is
-    of the plumbing, not of the sampler: a random search of 32 would land there about two times in
-    three); every trial's constraint values are stored where the sampler reads them."""
+    (its j[1] = 10.5 at slope 4, so m[1] <= 13.125 at the baselines' slope 5, computed here) the optimum is
+    m[1] = 13.125, while the unconstrained one is the top of the range (20) and the hand-set m[1] = 10.5 (trial
+    0).  The tuned trial meets the bound, is the least-transmitting of the trials that do, and lies within
+    10 % below 13.125 after 32 trials (the test is of the plumbing, not of the sampler: a random search
+    would land there about two times in three); every trial's constraint values are stored where the
+    sampler reads them.  The second reading, within the family's own hand-set tracking, is m[1] <= 10.5."""
     import optuna
     from optuna.trial import TrialState
 
@@ -85,19 +88,22 @@ def test_a_family_saves_most_within_the_hand_set_paper_triggers_tracking(tmp_pat
     trials = optuna.load_study(study_name="trigger-fixed-threshold", storage=url).get_trials(
         states=(TrialState.COMPLETE,)
     )
-    key = "trigger.m[1]"
+    key, best = "trigger.m[1]", 10.5 * 5.0 / 4.0
     assert len(trials) == 32 and fam["trials_complete"] == 32
-    feasible = [t for t in trials if t.params[key] <= 10.5]
-    assert any(t.params[key] > 10.5 for t in trials)  # the constraint mattered
-    assert fam["tuned_feasible"] and fam["params"][key] <= 10.5
+    assert trials[0].params == {key: 10.5} and fam["hand_enqueued"]  # the hand-set is trial 0
+    feasible = [t for t in trials if t.params[key] <= best]
+    assert any(t.params[key] > best for t in trials)  # the constraint mattered
+    assert fam["tuned_feasible"] and fam["params"][key] <= best
     assert fam["best_trial"] == min(feasible, key=lambda t: t.values[0]).number
-    assert fam["params"][key] > 10.5 * 0.9
+    assert fam["params"][key] > best * 0.9
     # optuna >= 5: one system attribute per constraint; 3.6 and 4: a list under "constraints"
     stored = [t.system_attrs.get("constraints:itae", (t.system_attrs.get("constraints") or [None])[0]) for t in trials]
     assert all(c is not None for c in stored)
     for t, c in zip(trials, stored, strict=True):
-        assert (c <= 0) == (t.params[key] <= 10.5)
-    assert fam["hand"]["within_reference"] == {"itae": True, "distance": True}  # m[1] = 10.5 = the paper's j[1]
+        assert (c <= 1e-12) == (t.params[key] <= best + 1e-9)
+    own = [t for t in trials if t.params[key] <= 10.5]
+    assert fam["own"]["trial"] == min(own, key=lambda t: t.values[0]).number and fam["own"]["params"][key] <= 10.5
+    assert fam["hand"]["within_reference"] == {"itae": True, "distance": True}  # 10.5 / 5 < 10.5 / 4
 
 
 def test_held_out_starts_are_disjoint_from_the_tuning_starts_which_every_family_shares(tmp_path):
@@ -118,8 +124,9 @@ def test_held_out_starts_are_disjoint_from_the_tuning_starts_which_every_family_
     tuning = [s for s in SEEN if s.shape[0] == 3]
     held = [s for s in SEEN if s.shape[0] == 4]
     # the reference's bound, then per family 2 trials and the hand-set on the tuning starts; held out: the
-    # reference (the paper family's hand-set), and each family's tuned and the baselines' hand-set
-    assert len(tuning) == 1 + 3 * 3 and len(held) == 1 + 3 + 2
+    # reference (the paper family's hand-set), each family's tuned, the baselines' hand-set, and the
+    # baselines' trial at their own tracking where it is not the tuned one
+    assert len(tuning) == 1 + 3 * 3 and 1 + 3 + 2 <= len(held) <= 1 + 3 + 2 + 2
     assert all(np.array_equal(s, tuning[0]) for s in tuning)
     assert all(np.array_equal(s, held[0]) for s in held)
     assert not any(np.allclose(a, b) for a in tuning[0] for b in held[0])
@@ -151,7 +158,8 @@ def test_a_bad_trigger_space_is_exit_2_naming_the_key(tmp_path, capsys, space, o
 
 
 def test_the_cli_writes_table_6_and_the_figure(tmp_path, capsys):
-    """Two families, two trials each on 1-s runs: the report names both, hand-set and tuned."""
+    """Two families, two trials each on 1-s runs: the report names both, hand-set and tuned, and the
+    baseline also at its own hand-set tracking."""
     spec = tmp_path / "spec.toml"
     spec.write_text(
         '[space.paper]\n"trigger.j[1]" = {low = 2.0, high = 12.0}\n'
@@ -166,5 +174,6 @@ def test_the_cli_writes_table_6_and_the_figure(tmp_path, capsys):
     assert list(rep["families"]) == ["paper", "fixed-threshold"]
     assert rep["holdout"] == {"starts": 2, "first_index": 2}
     md = (out / "triggers.md").read_text()
-    assert md.count("| hand-set |") == 2 and md.count("| tuned |") == 2
+    assert md.count("| hand-set |") == 2 and md.count("| tuned at the paper's tracking |") == 2
+    assert md.count("| tuned at its own hand-set tracking |") == 1  # the baseline's: the paper's is the same
     assert (out / "triggers.png").stat().st_size > 0

@@ -224,6 +224,32 @@ def _measured(check: dict) -> dict:
     }
 
 
+def _own_reading(cfg, trials, hand_tuning, tuned_pair, held, executor, work) -> dict | None:
+    """The second reading: of the same trials (nothing more is tuned), the one that transmits least while
+    tracking no worse than the family's own hand-set on the tuning starts, measured on the held-out starts
+    (``tuned_pair``: the tuned trial and its held-out check, reused if it is the same trial)."""
+    own_bounds = tuple((m, hand_tuning["aggregate"][m]) for m in cfg.objective.constraints)
+    own_cfg = replace(cfg, bounds=own_bounds)
+    within = [t for t in trials if tune.feasible(t, own_cfg)] if own_bounds else []
+    if not within:
+        return None
+    pick = min(within, key=lambda t: t.values[0])
+    best, tuned = tuned_pair
+    check = (
+        tuned
+        if pick.number == best.number
+        else tune.evaluate(cfg, tune.apply_params(cfg.scenario, cfg.dims, pick.params), held, executor, work)
+    )
+    return {
+        "bounds": dict(own_bounds),
+        "trial": pick.number,
+        "value": pick.values[0],
+        "params": dict(pick.params),
+        "trials_within": len(within),
+        **_measured(check),
+    }
+
+
 def run_compare_triggers(config, spaces: dict, n_trials, storage, n_holdout, executor=None, progress=None, work=None):
     """Tune every family of ``spaces`` (``progress(family, done, total)``) with ``config``'s objective,
     budget, starts and seed, its constraints bounded by the hand-set paper trigger on the tuning starts
@@ -258,7 +284,14 @@ def run_compare_triggers(config, spaces: dict, n_trials, storage, n_holdout, exe
             continue
         cfg = replace(config, scenario=family_scenario(config.scenario, family), dims=spaces[family], bounds=bounds)
         report = None if progress is None else (lambda d, t, _n=family: progress(_n, d, t))
-        result = tune.run_tune(cfg, n_trials, storage, f"trigger-{family}", executor, report, work)
+        name = f"trigger-{family}"
+        hand_params = tune.given_params(cfg.scenario, cfg.dims)
+        study = tune.open_study(cfg, storage, name)
+        if hand_params is not None and not study.trials:
+            # the family's hand-set thresholds are its first trial: its tuned point is then no worse than
+            # its hand-set on the tuning starts wherever the hand-set meets the bounds
+            study.enqueue_trial(hand_params)
+        result = tune.run_tune(cfg, n_trials, storage, name, executor, report, work)
         best = tune.best_trial(result.study, cfg.objective, given, cfg)
         trials = tune.complete_trials(result.study)
         hand_tuning = tune.evaluate(cfg, cfg.scenario, tuning, executor, work)
@@ -283,13 +316,17 @@ def run_compare_triggers(config, spaces: dict, n_trials, storage, n_holdout, exe
                 for t in trials
             ],
             "hand_on_tuning_starts": {"aggregate": hand_tuning["aggregate"], "stops": hand_tuning["stops"]},
+            "hand_enqueued": hand_params is not None,
             "hand": _measured(hand),
             "tuned": _measured(tuned),
+            "own": _own_reading(cfg, trials, hand_tuning, (best, tuned), held, executor, work),
         }
     ref = out["reference_holdout"]["aggregate"]
     for fam in out["families"].values():  # the constraints on the held-out starts, against the reference there
-        for kind in ("hand", "tuned"):
+        for kind in ("hand", "tuned", "own"):
             c = fam[kind]
+            if c is None:
+                continue
             c["within_reference"] = {m: bool(c["aggregate"][m] <= ref[m]) for m in config.objective.constraints}
     return out
 
@@ -325,8 +362,11 @@ def triggers_markdown(rep: dict, title: str) -> str:
         + (" within the hand-set paper's " + " / ".join(cons) + " |" if cons else ""),
         "|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if cons else ""),
     ]
-    for fam in rep["families"].values():
-        for kind, name in (("hand", "hand-set"), ("tuned", "tuned")):
+    for family, fam in rep["families"].items():
+        kinds = [("hand", "hand-set"), ("tuned", "tuned at the paper's tracking" if cons else "tuned")]
+        if family != REFERENCE_FAMILY and fam.get("own") is not None:
+            kinds.append(("own", "tuned at its own hand-set tracking"))
+        for kind, name in kinds:
             c = fam[kind]
             saved = [c["saved"][ch] for ch in CHANNELS]
             mean_saved = None if any(v is None for v in saved) else float(np.mean(saved))
@@ -337,16 +377,37 @@ def triggers_markdown(rep: dict, title: str) -> str:
             lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "### The tunes (tuning starts)", ""]
     lines += [
-        "| Trigger | trials complete | refused | meeting the constraints | tuned trial | its objective | tuned values |",
-        "|---|---|---|---|---|---|---|",
+        "| Trigger | trials complete | refused | meeting the constraints | tuned trial | its objective | tuned values "
+        "| within its own hand-set tracking | that tuned trial | its objective | its values |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for fam in rep["families"].values():
         vals = ", ".join(f"{k} = {v:.4g}" for k, v in fam["params"].items())
         met = "" if fam["tuned_feasible"] else " (misses the constraints: the nearest trial)"
+        own = fam.get("own")
+        own_cells = (
+            ["–", "–", "–", "–"]
+            if own is None
+            else [
+                str(own["trials_within"]),
+                str(own["trial"]),
+                f"{own['value']:.5g}",
+                ", ".join(f"{k} = {v:.4g}" for k, v in own["params"].items()),
+            ]
+        )
         lines.append(
             f"| {fam['label']} | {fam['trials_complete']} | {fam['trials_refused']} | {fam['trials_feasible']} | "
-            f"{fam['best_trial']}{met} | {', '.join(f'{v:.5g}' for v in fam['best_values'])} | {vals} |"
+            f"{fam['best_trial']}{met} | {', '.join(f'{v:.5g}' for v in fam['best_values'])} | {vals} | "
+            + " | ".join(own_cells)
+            + " |"
         )
+    lines += [
+        "",
+        "Trial 0 of every family is its hand-set thresholds (where they lie in its space). "
+        "'Tuned at its own hand-set tracking': of the same trials, the one that transmits least with "
+        + (" and ".join(cons) or "the tracking")
+        + " no worse than the family's own hand-set's on the tuning starts.",
+    ]
     lines += [
         "",
         "Figure: triggers.png (every trial of every family: transmissions against ITAE on the tuning starts).",

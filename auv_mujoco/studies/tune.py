@@ -241,6 +241,23 @@ def _check_end(raw, dim: Dimension, end: str, value: float, others) -> None:
     ) from None
 
 
+def given_params(raw: dict, dims) -> dict | None:
+    """The scenario's own value of every dimension (a list key without an index: its one shared value), or
+    None if one lies outside its range or a list key's elements differ (then there is no such point)."""
+    out = {}
+    for dim in dims:
+        value = _node(raw, dim.path, dim.key)
+        if isinstance(value, (list, tuple)):
+            items = [value[dim.index]] if dim.index is not None else list(value)
+            if any(v != items[0] for v in items):
+                return None
+            value = items[0]
+        if not dim.low <= float(value) <= dim.high:
+            return None
+        out[dim.key] = float(value)
+    return out
+
+
 def apply_params(raw: dict, dims, params: dict) -> dict:
     """A copy of the scenario dict with each dimension set to ``params[key]``."""
     out = copy.deepcopy(raw)
