@@ -204,14 +204,32 @@ def parse_trigger_spaces(table, scenario) -> dict:
 
 def _vehicle(summaries) -> dict:
     """What the vehicle does: the mean distance after T_c over the completed runs, the worst start's
-    largest distance after T_c."""
+    largest distance after T_c, the mean share of the time after T_c it moves backwards (surge u < 0), and
+    the mean number of yaw turns it makes beyond the reference's (|net yaw turns - the path's|)."""
     done = [s for s in summaries if s["completed"]]
+
+    def mean_of(values):
+        values = [v for v in values if v is not None and np.isfinite(v)]
+        return float(np.mean(values)) if values else None
+
+    extra = {
+        "reversing_after_tc": mean_of([s.get("reverse_fraction_after_tc") for s in done]),
+        "extra_turns": mean_of(
+            [
+                abs(s["net_yaw_turns"] - s["reference_turns"])
+                if s.get("net_yaw_turns") is not None and s.get("reference_turns") is not None
+                else None
+                for s in done
+            ]
+        ),
+    }
     after = [s["distance_to_reference"]["mean_after_tc"] for s in done]
     worst = [s["distance_to_reference"]["max_after_tc"] for s in done]
     after, worst = [v for v in after if v is not None], [v for v in worst if v is not None]  # runs shorter than T_c
     return {
         "distance_after_tc": float(np.mean(after)) if after else None,
         "worst_max_after_tc": float(np.max(worst)) if worst else None,
+        **extra,
     }
 
 
@@ -358,9 +376,9 @@ def triggers_markdown(rep: dict, title: str) -> str:
         "### Table 6 — saved share of transmissions, with the tracking it costs (held-out starts)",
         "",
         "| Trigger | thresholds | saved τ_u | saved τ_q | saved τ_r | saved, mean | ITAE | distance (m) "
-        "| after T_c (m) | worst max after T_c (m) | stops |"
+        "| after T_c (m) | worst max after T_c (m) | reversing after T_c | extra yaw turns | stops |"
         + (" within the hand-set paper's " + " / ".join(cons) + " |" if cons else ""),
-        "|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if cons else ""),
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if cons else ""),
     ]
     for family, fam in rep["families"].items():
         kinds = [("hand", "hand-set"), ("tuned", "tuned at the paper's tracking" if cons else "tuned")]
@@ -371,7 +389,8 @@ def triggers_markdown(rep: dict, title: str) -> str:
             saved = [c["saved"][ch] for ch in CHANNELS]
             mean_saved = None if any(v is None for v in saved) else float(np.mean(saved))
             cells = [fam["label"], name, *(_pct(v) for v in saved), _pct(mean_saved), _f(c["itae"]), _f(c["distance"])]
-            cells += [_f(c["distance_after_tc"]), _f(c["worst_max_after_tc"]), str(c["stops"])]
+            cells += [_f(c["distance_after_tc"]), _f(c["worst_max_after_tc"])]
+            cells += [_pct(c.get("reversing_after_tc")), _f(c.get("extra_turns"), ".3f"), str(c["stops"])]
             if "within_reference" in c:
                 cells.append(" / ".join("yes" if c["within_reference"][m] else "no" for m in cons))
             lines.append("| " + " | ".join(cells) + " |")
