@@ -177,3 +177,14 @@ def test_the_cli_writes_table_6_and_the_figure(tmp_path, capsys):
     assert md.count("| hand-set |") == 2 and md.count("| tuned at the paper's tracking |") == 2
     assert md.count("| tuned at its own hand-set tracking |") == 1  # the baseline's: the paper's is the same
     assert (out / "triggers.png").stat().st_size > 0
+
+
+def test_dominated_by_matches_a_brute_force_check():
+    rng = np.random.default_rng(3)
+    points, others = rng.integers(0, 4, (40, 3)).astype(float), rng.integers(0, 4, (25, 3)).astype(float)
+
+    def dominated(p):
+        return any(all(o <= p) and any(o < p) for o in others)
+
+    assert compare.dominated_by(points, others).tolist() == [dominated(p) for p in points]
+    assert not compare.dominated_by(points, points[:0]).any()

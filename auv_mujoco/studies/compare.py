@@ -420,6 +420,7 @@ def triggers_markdown(rep: dict, title: str) -> str:
             + " | ".join(own_cells)
             + " |"
         )
+    lines += dominance_lines(rep)
     lines += [
         "",
         "Trial 0 of every family is its hand-set thresholds (where they lie in its space). "
@@ -432,6 +433,41 @@ def triggers_markdown(rep: dict, title: str) -> str:
         "Figure: triggers.png (every trial of every family: transmissions against ITAE on the tuning starts).",
     ]
     return "\n".join(lines) + "\n"
+
+
+def dominated_by(points: np.ndarray, others: np.ndarray) -> np.ndarray:
+    """Which of ``points`` (n, k) some row of ``others`` (m, k) dominates (no worse in every column, better
+    in one; all minimised)."""
+    if not len(others) or not len(points):
+        return np.zeros(len(points), bool)
+    no_worse = np.all(others[None, :, :] <= points[:, None, :], axis=2)
+    better = np.any(others[None, :, :] < points[:, None, :], axis=2)
+    return np.any(no_worse & better, axis=1)
+
+
+def dominance_lines(rep: dict, metrics=("transmissions", "itae", "distance")) -> list:
+    """How many of each baseline's trials the paper family's trials dominate in ``metrics`` on the tuning
+    starts, and the reverse: whether either family's whole search reaches the other's region."""
+    fams = rep["families"]
+    if REFERENCE_FAMILY not in fams or len(fams) < 2:
+        return []
+
+    def points(fam):
+        rows = [[t["aggregate"].get(m) for m in metrics] for t in fam["trials"]]
+        return np.array([r for r in rows if None not in r], float).reshape(-1, len(metrics))
+
+    paper = points(fams[REFERENCE_FAMILY])
+    out = ["", f"Dominance on the tuning starts ({', '.join(metrics)}, all minimised):", ""]
+    for family, fam in fams.items():
+        if family == REFERENCE_FAMILY:
+            continue
+        mine = points(fam)
+        out.append(
+            f"- {fam['label']}: {int(dominated_by(mine, paper).sum())} of its {len(mine)} trials are dominated by "
+            f"a trial of the paper's family; {int(dominated_by(paper, mine).sum())} of the paper family's "
+            f"{len(paper)} by one of its."
+        )
+    return out
 
 
 def triggers_figure(path, rep: dict, x: str = "transmissions", y: str = "itae") -> None:
