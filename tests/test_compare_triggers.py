@@ -174,7 +174,8 @@ def test_the_cli_writes_table_6_and_the_figure(tmp_path, capsys):
     assert list(rep["families"]) == ["paper", "fixed-threshold"]
     assert rep["holdout"] == {"starts": 2, "first_index": 2}
     md = (out / "triggers.md").read_text()
-    assert md.count("| hand-set |") == 2 and md.count("| tuned at the paper's tracking |") == 2
+    tuned = md.count("| tuned at the paper's tracking |") + md.count("| tuned: the nearest to the paper's tracking |")
+    assert md.count("| hand-set |") == 2 and tuned == 2
     assert md.count("| tuned at its own hand-set tracking |") == 1  # the baseline's: the paper's is the same
     assert (out / "triggers.png").stat().st_size > 0
 

@@ -329,6 +329,7 @@ def run_compare_triggers(config, spaces: dict, n_trials, storage, n_holdout, exe
                 {
                     "number": t.number,
                     "aggregate": t.user_attrs.get("metrics", {}).get("aggregate", {}),
+                    "stops": t.user_attrs.get("metrics", {}).get("stops"),
                     "feasible": tune.feasible(t, cfg),
                 }
                 for t in trials
@@ -381,7 +382,10 @@ def triggers_markdown(rep: dict, title: str) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if cons else ""),
     ]
     for family, fam in rep["families"].items():
-        kinds = [("hand", "hand-set"), ("tuned", "tuned at the paper's tracking" if cons else "tuned")]
+        tuned_name = "tuned" if not cons else "tuned at the paper's tracking"
+        if cons and not fam["tuned_feasible"]:  # no trial met the bounds: the nearest one
+            tuned_name = "tuned: the nearest to the paper's tracking"
+        kinds = [("hand", "hand-set"), ("tuned", tuned_name)]
         if family != REFERENCE_FAMILY and fam.get("own") is not None:
             kinds.append(("own", "tuned at its own hand-set tracking"))
         for kind, name in kinds:
@@ -396,9 +400,9 @@ def triggers_markdown(rep: dict, title: str) -> str:
             lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "### The tunes (tuning starts)", ""]
     lines += [
-        "| Trigger | trials complete | refused | meeting the constraints | tuned trial | its objective | tuned values "
+        "| Trigger | trials complete | refused | with a stopped run | meeting the constraints | tuned trial | its objective | tuned values "
         "| within its own hand-set tracking | that tuned trial | its objective | its values |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for fam in rep["families"].values():
         vals = ", ".join(f"{k} = {v:.4g}" for k, v in fam["params"].items())
@@ -415,7 +419,8 @@ def triggers_markdown(rep: dict, title: str) -> str:
             ]
         )
         lines.append(
-            f"| {fam['label']} | {fam['trials_complete']} | {fam['trials_refused']} | {fam['trials_feasible']} | "
+            f"| {fam['label']} | {fam['trials_complete']} | {fam['trials_refused']} | "
+            f"{sum(1 for t in fam['trials'] if t.get('stops'))} | {fam['trials_feasible']} | "
             f"{fam['best_trial']}{met} | {', '.join(f'{v:.5g}' for v in fam['best_values'])} | {vals} | "
             + " | ".join(own_cells)
             + " |"
@@ -482,14 +487,17 @@ def triggers_figure(path, rep: dict, x: str = "transmissions", y: str = "itae") 
     fig, ax = plt.subplots(figsize=(7.0, 5.0))
     for i, fam in enumerate(rep["families"].values()):
         colour = f"C{i}"
-        pts = [(t["aggregate"].get(x), t["aggregate"].get(y), t["number"]) for t in fam["trials"]]
-        pts = [p for p in pts if p[0] is not None and p[1] is not None and p[1] < tune.DEFAULT_FAILURE_PENALTY]
+        # a trial with a stopped run is left out: its metrics carry the failure penalty, off any scale
+        pts = [(t["aggregate"].get(x), t["aggregate"].get(y), t["number"]) for t in fam["trials"] if not t.get("stops")]
+        pts = [p for p in pts if p[0] is not None and p[1] is not None]
+        left_out = len(fam["trials"]) - len(pts)
         if pts:
             xy = np.array([(p[0], p[1]) for p in pts], float)
             mask = tune.pareto_mask(xy)
             ax.scatter(xy[:, 0], xy[:, 1], s=8, c=colour, alpha=0.3)
             order = np.argsort(xy[mask, 0])
-            ax.plot(xy[mask, 0][order], xy[mask, 1][order], "o-", ms=3, c=colour, label=f"{fam['label']}: front")
+            note = f" ({left_out} with a stop left out)" if left_out else ""
+            ax.plot(xy[mask, 0][order], xy[mask, 1][order], "o-", ms=3, c=colour, label=f"{fam['label']}: front{note}")
             best = [p for p in pts if p[2] == fam["best_trial"]]
             if best:
                 ax.scatter([best[0][0]], [best[0][1]], s=140, marker="*", c=colour, edgecolors="k", zorder=5)
@@ -504,9 +512,10 @@ def triggers_figure(path, rep: dict, x: str = "transmissions", y: str = "itae") 
     ax.set_title(
         "Triggers tuned alike (tuning starts): × hand-set, ★ tuned,\ndashed: the hand-set paper trigger's bound"
     )
-    lows, highs = ax.get_ylim()
-    if lows > 0 and highs / lows > 20:  # a tail of poor trials: a log scale keeps the front readable
-        ax.set_yscale("log")
+    for get, scale in ((ax.get_xlim, ax.set_xscale), (ax.get_ylim, ax.set_yscale)):
+        low, high = get()
+        if low > 0 and high / low > 5:  # a spread of several times: a log scale keeps the fronts readable
+            scale("log")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
