@@ -189,3 +189,24 @@ def test_dominated_by_matches_a_brute_force_check():
 
     assert compare.dominated_by(points, others).tolist() == [dominated(p) for p in points]
     assert not compare.dominated_by(points, points[:0]).any()
+
+
+def test_another_reference_family_bounds_every_family_by_its_hand_set(tmp_path, capsys):
+    """--reference fixed-threshold: the bound is the fixed threshold's hand-set ITAE (m[1] = 10.5 at slope
+    5, computed here), and the paper family's tuned trial meets it; --reference without --what triggers
+    is bad input."""
+    scenario = load_scenario("paper", [("simulation.duration", 1.0)])
+    spaces = compare.parse_trigger_spaces({"paper": {"trigger.j[1]": {"low": 1.0, "high": 20.0}}}, scenario)
+    config = _config(scenario, {"weights": {"transmissions": 1.0}, "constraints": ["itae"]}, batch=4)
+    url = f"sqlite:///{tmp_path / 'study.db'}"
+    rep = compare.run_compare_triggers(
+        config, spaces, 8, url, 2, work=threshold_chunk, reference_family="fixed-threshold"
+    )
+    starts = mc.draw_runs(scenario, 3, mc.DrawRanges(), 0).eta0[:, 0]
+    assert rep["reference"] == "fixed-threshold"
+    assert rep["bounds"]["itae"] == pytest.approx(np.mean(10.5 / 5.0 + 0.01 * starts**2), rel=1e-12)
+    fam = rep["families"]["paper"]
+    assert fam["tuned_feasible"] and fam["params"]["trigger.j[1]"] <= 10.5 * 4.0 / 5.0
+    argv = ["compare", "--space", "x.toml", "--reference", "paper", "--out", str(tmp_path / "out")]
+    assert cli_main(argv) == 2
+    assert "bad input: --reference = 'paper'" in capsys.readouterr().err

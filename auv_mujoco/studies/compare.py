@@ -149,7 +149,9 @@ FAMILIES = (
 )
 """Table 6's trigger families (``controllers/triggers.py``; docs/baselines.md), each a study named
 ``trigger-<family>`` in the comparison's database."""
-REFERENCE_FAMILY = "paper"
+PROPOSED_FAMILY = "paper"
+REFERENCE_FAMILY = PROPOSED_FAMILY
+"""The default reference of the bounds: Table 6's proposed trigger, hand-set (``--reference`` names another)."""
 
 
 def family_scenario(raw: dict, family: str) -> dict:
@@ -268,13 +270,27 @@ def _own_reading(cfg, trials, hand_tuning, tuned_pair, held, executor, work) -> 
     }
 
 
-def run_compare_triggers(config, spaces: dict, n_trials, storage, n_holdout, executor=None, progress=None, work=None):
+def run_compare_triggers(
+    config,
+    spaces: dict,
+    n_trials,
+    storage,
+    n_holdout,
+    executor=None,
+    progress=None,
+    work=None,
+    reference_family: str = REFERENCE_FAMILY,
+):
     """Tune every family of ``spaces`` (``progress(family, done, total)``) with ``config``'s objective,
-    budget, starts and seed, its constraints bounded by the hand-set paper trigger on the tuning starts
-    (the same bounds for every family); then each family hand-set and tuned on the held-out starts."""
+    budget, starts and seed, its constraints bounded by the hand-set ``reference_family`` (default the
+    paper's trigger) on the tuning starts, the same bounds for every family; then each family hand-set and
+    tuned on the held-out starts."""
     from optuna.trial import TrialState
 
-    if config.scenario["trigger"]["name"] != REFERENCE_FAMILY:
+    names = [f for f, _ in FAMILIES]
+    if reference_family not in names:
+        raise ScenarioError("--reference", reference_family, "a trigger family: " + ", ".join(names))
+    if config.scenario["trigger"]["name"] != PROPOSED_FAMILY:
         raise ScenarioError(
             "trigger.name", config.scenario["trigger"]["name"], "paper (the hand-set reference of the comparison)"
         )
@@ -283,13 +299,13 @@ def run_compare_triggers(config, spaces: dict, n_trials, storage, n_holdout, exe
         build_scenario(config.scenario, source=config.source), config.n_starts, config.ranges, config.seed
     )
     held = tune.holdout_runs(config, n_holdout)
-    reference = replace(config, dims=[])
+    reference = replace(config, scenario=family_scenario(config.scenario, reference_family), dims=[])
     bounds = tune.set_bounds(reference, executor=executor, work=work).bounds
     # no_worse (which only picks the tuned trial) against the same reference
     given = tune.given_on_tuning_starts(reference, executor, work) if config.objective.no_worse else None
     ref_held = tune.evaluate(reference, reference.scenario, held, executor, work)
     out: dict = {
-        "reference": REFERENCE_FAMILY,
+        "reference": reference_family,
         "objective": config.objective.table(),
         "bounds": dict(bounds),
         "families": {},
@@ -313,7 +329,7 @@ def run_compare_triggers(config, spaces: dict, n_trials, storage, n_holdout, exe
         best = tune.best_trial(result.study, cfg.objective, given, cfg)
         trials = tune.complete_trials(result.study)
         hand_tuning = tune.evaluate(cfg, cfg.scenario, tuning, executor, work)
-        hand = ref_held if family == REFERENCE_FAMILY else tune.evaluate(cfg, cfg.scenario, held, executor, work)
+        hand = ref_held if family == reference_family else tune.evaluate(cfg, cfg.scenario, held, executor, work)
         tuned = tune.evaluate(cfg, tune.apply_params(cfg.scenario, cfg.dims, best.params), held, executor, work)
         out["families"][family] = {
             "label": label,
@@ -360,6 +376,7 @@ def triggers_markdown(rep: dict, title: str) -> str:
     obj = rep.get("objective", {})
     cons = obj.get("constraints", [])
     bounds = ", ".join(f"{m} ≤ {b:.5g}" for m, b in rep["bounds"].items()) or "none"
+    ref = rep.get("reference", REFERENCE_FAMILY)
     weights = " + ".join(m if w == 1 else f"{w:g} {m}" for m, w in obj.get("weights", {}).items())
     lines = [
         f"# {title}",
@@ -367,7 +384,7 @@ def triggers_markdown(rep: dict, title: str) -> str:
         f"Every family tuned on the same {tu['starts']} starts (draw indices 0–{tu['starts'] - 1}), seed, budget "
         f"and objective: minimise {weights} ({obj.get('aggregate', 'mean')} over the starts)"
         + (
-            f" subject to {', '.join(cons)} no worse than the hand-set paper trigger's there ({bounds})."
+            f" subject to {', '.join(cons)} no worse than the hand-set {ref} trigger's there ({bounds})."
             if cons
             else "."
         ),
@@ -378,15 +395,15 @@ def triggers_markdown(rep: dict, title: str) -> str:
         "",
         "| Trigger | thresholds | saved τ_u | saved τ_q | saved τ_r | saved, mean | ITAE | distance (m) "
         "| after T_c (m) | worst max after T_c (m) | reversing after T_c | extra yaw turns | stops |"
-        + (" within the hand-set paper's " + " / ".join(cons) + " |" if cons else ""),
+        + (f" within the hand-set {ref}'s " + " / ".join(cons) + " |" if cons else ""),
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if cons else ""),
     ]
     for family, fam in rep["families"].items():
-        tuned_name = "tuned" if not cons else "tuned at the paper's tracking"
+        tuned_name = "tuned" if not cons else f"tuned at the {ref}'s tracking"
         if cons and not fam["tuned_feasible"]:  # no trial met the bounds: the nearest one
-            tuned_name = "tuned: the nearest to the paper's tracking"
+            tuned_name = f"tuned: the nearest to the {ref}'s tracking"
         kinds = [("hand", "hand-set"), ("tuned", tuned_name)]
-        if family != REFERENCE_FAMILY and fam.get("own") is not None:
+        if family != ref and fam.get("own") is not None:
             kinds.append(("own", "tuned at its own hand-set tracking"))
         for kind, name in kinds:
             c = fam[kind]
@@ -454,17 +471,17 @@ def dominance_lines(rep: dict, metrics=("transmissions", "itae", "distance")) ->
     """How many of each baseline's trials the paper family's trials dominate in ``metrics`` on the tuning
     starts, and the reverse: whether either family's whole search reaches the other's region."""
     fams = rep["families"]
-    if REFERENCE_FAMILY not in fams or len(fams) < 2:
+    if PROPOSED_FAMILY not in fams or len(fams) < 2:
         return []
 
     def points(fam):
         rows = [[t["aggregate"].get(m) for m in metrics] for t in fam["trials"]]
         return np.array([r for r in rows if None not in r], float).reshape(-1, len(metrics))
 
-    paper = points(fams[REFERENCE_FAMILY])
+    paper = points(fams[PROPOSED_FAMILY])
     out = ["", f"Dominance on the tuning starts ({', '.join(metrics)}, all minimised):", ""]
     for family, fam in fams.items():
-        if family == REFERENCE_FAMILY:
+        if family == PROPOSED_FAMILY:
             continue
         mine = points(fam)
         out.append(
@@ -510,7 +527,8 @@ def triggers_figure(path, rep: dict, x: str = "transmissions", y: str = "itae") 
     ax.set_xlabel(f"{x} (share of samples that transmit, mean over u, q, r)" if x == "transmissions" else x)
     ax.set_ylabel(f"{y} (sum over ρ, θ, φ)" if y == "itae" else y)
     ax.set_title(
-        "Triggers tuned alike (tuning starts): × hand-set, ★ tuned,\ndashed: the hand-set paper trigger's bound"
+        "Triggers tuned alike (tuning starts): × hand-set, ★ tuned,\n"
+        f"dashed: the hand-set {rep.get('reference', REFERENCE_FAMILY)} trigger's bound"
     )
     for get, scale in ((ax.get_xlim, ax.set_xscale), (ax.get_ylim, ax.set_yscale)):
         low, high = get()

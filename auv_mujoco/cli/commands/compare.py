@@ -47,6 +47,13 @@ def add_arguments(p):
         help="gains: the three controllers' gains (Tables 4-6); triggers: Table 6's trigger families' thresholds "
         "(--space has one table per family: examples/tune/triggers.toml)",
     )
+    p.add_argument(
+        "--reference",
+        choices=("paper", "fixed-threshold", "dynamic-threshold"),
+        default=None,
+        help="--what triggers: the hand-set family whose tracking bounds the objective's constraints "
+        "(default paper, Table 6's proposed trigger)",
+    )
 
 
 def _bar(disabled: bool):
@@ -83,6 +90,8 @@ def main(args) -> int:
         )
     if args.what == "triggers":
         return _triggers(args, scenario)
+    if args.reference is not None:
+        raise ScenarioError("--reference", args.reference, "only with --what triggers")
     out = check_output_folder(args.out or str(Path("runs") / f"compare-{scenario_name(scenario)}"), NAME)
     config = build_config(args, scenario)
     for _, controller, _ in compare.METHODS:  # every method's scenario is valid before anything runs
@@ -139,7 +148,16 @@ def _triggers(args, scenario) -> int:
     storage = tune.open_storage(args.storage or f"sqlite:///{(out / 'study.db').resolve()}")
     progress = _bar(args.json or args.no_progress)
     with trial_pool(args.executor, args.workers or os.cpu_count() or 1) as pool:
-        rep = compare.run_compare_triggers(config, spaces, args.trials, storage, args.holdout, pool, progress)
+        rep = compare.run_compare_triggers(
+            config,
+            spaces,
+            args.trials,
+            storage,
+            args.holdout,
+            pool,
+            progress,
+            reference_family=args.reference or compare.REFERENCE_FAMILY,
+        )
     argv = getattr(args, "_argv", None)
     rep["study"] = {**config.fingerprint(), "trials": args.trials, "command": argv}
     title = f"Triggers tuned alike: {args.trials} trials per family on {args.starts} starts of {scenario.source}"
