@@ -111,6 +111,10 @@ def test_constraints_bound_the_tuned_trial_by_the_scenario_as_given(tmp_path):
     assert rep["constraints"] == {"bounds": {"energy": 0.5}, "feasible_trials": len(within), "tuned_feasible": True}
     least = min(tune.complete_trials(result.study), key=lambda t: t.values[0])
     assert least.params["controller.ell"] < 2.0  # the constraint mattered
+    unbounded = tune.run_tune(
+        _config(scenario, space, objective), 2, f"sqlite:///{tmp_path / 'b.db'}", work=synthetic_chunk
+    )
+    assert unbounded.config.bounds == config.bounds  # a tune given none bounds them by the scenario as given
     with pytest.raises(ScenarioError, match="--sampler = 'cmaes'"):
         _config(scenario, space, objective, sampler="cmaes")
 

@@ -16,6 +16,12 @@ Tables on the held-out starts (means over the runs that completed; stops counted
 * Table 5: the proposed trigger's saved share per channel, hand-tuned and tuned;
 * Table 6: the saved share per channel of every method, hand-tuned and tuned (each with the paper trigger,
   its thresholds tuned with the gains where the space names them).
+
+:func:`run_compare_triggers` is Table 6 proper (``auv-track compare --what triggers``): the trigger
+families of :data:`FAMILIES` on the proposed controller, each over its own thresholds, with the same
+objective, budget, starts and seed; the objective's ``constraints`` bounded by one family's hand-set
+tracking (default the paper's), the same bounds for every family; each family's hand-set thresholds are
+its trial 0; then hand-set and tuned on the held-out starts, with what the vehicle does beside the saving.
 """
 
 from __future__ import annotations

@@ -694,6 +694,8 @@ def run_tune(
     """
     from optuna.trial import TrialState
 
+    if config.objective.constraints and not config.bounds:  # the scenario as given bounds them
+        config = set_bounds(config, executor=executor, work=work)
     work = functools.partial(run_trial_task, work=work or mc.run_chunk)
     storage = open_storage(storage) if isinstance(storage, str) else storage
     study = open_study(config, storage, study_name)
@@ -792,10 +794,13 @@ def best_trial(study, objective: Objective, given: dict | None = None, config: T
         met = [t for t in trials if feasible(t, config)]
         if not met:
             bounds = dict(config.bounds)
-            excess = lambda t: sum(  # noqa: E731
-                max(0.0, v) / max(abs(bounds[m]), 1e-12)
-                for m, v in zip(objective.constraints, constraint_values(config, t), strict=True)
-            )
+
+            def excess(t):
+                return sum(
+                    max(0.0, v) / max(abs(bounds[m]), 1e-12)
+                    for m, v in zip(objective.constraints, constraint_values(config, t), strict=True)
+                )
+
             return min(trials, key=excess)
         trials = met
     if objective.no_worse and given is not None:
