@@ -118,3 +118,21 @@ def test_the_run_summary_says_what_the_capture_did():
     assert "not needed" in capture_line(capture_record("late", 3.5), 5.0)
     assert "no plan by the latest arrival" in capture_line(capture_record("late", 6.2), 5.0)
     assert "no plan by the latest arrival" in capture_line(capture_record("late", None), 5.0)
+
+
+def test_a_controller_check_that_fails_beside_the_plan_hands_over_there_on_both_loops():
+    """The earlier default of issue 10 (no margin guard) behind the capture: its bound check, computed beside
+    the plan, fails at 0.421 s on the paper's start. The controller then takes over at that sample, reset (as
+    at the pitch abort), instead of the run stopping; the compiled and the Python loop agree bit for bit."""
+    from auv_mujoco.studies.acceptance import EARLIER_DEFAULT
+
+    scenario = load_scenario("paper", list(EARLIER_DEFAULT) + [("simulation.duration", 1.0)])
+    compiled, python = simulate(scenario), simulate(scenario, engine="python")
+    assert compiled.extra["engine"] == "compiled" and compiled.completed and python.completed
+    record = compiled.extra["capture"]
+    assert record["handover"] is not None and record["handover"] < record["planned_arrival"]
+    assert record["flight_samples"] == round(record["handover"] / scenario.simulation.dt)
+    assert python.extra["capture"] == record
+    np.testing.assert_array_equal(compiled.log, python.log)
+    # alone, the same controller completes too (no plan, no beside-the-plan check)
+    assert simulate(controller_alone(scenario)).completed

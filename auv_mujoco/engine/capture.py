@@ -65,7 +65,7 @@ import math
 
 import numpy as np
 
-from ..base.errors import ScenarioError
+from ..base.errors import ScenarioError, SimulationFailure
 from ..controllers.base import ControlOutput
 from ..schema.scenario import CaptureParams
 from .metrics import distance_settling
@@ -267,7 +267,16 @@ class CaptureController:
             self.handover = t  # the controller takes over, reset, on its own clock from here
             self.inner.reset()
         clock = t - self.handover if self.handover is not None else t
-        out = self.inner.compute(clock, eta, nu, reference, saturated)
+        try:
+            out = self.inner.compute(clock, eta, nu, reference, saturated)
+        except SimulationFailure:
+            if self.handover is not None or self.plan is None:
+                raise  # the controller's own failure while it is in control
+            # its check failed beside the plan (its bound is not what flies the hull): it takes over at once,
+            # reset, as at T or the pitch abort (kernel.flight_chunk hands over at the same sample)
+            self.handover = t
+            self.inner.reset()
+            out = self.inner.compute(0.0, eta, nu, reference, saturated)
         self.active = self.plan is not None and self.handover is None
         if self.active:
             return ControlOutput(self.planned_torque(t), out.velocity_error, out.diagnostics, out.target)

@@ -266,7 +266,8 @@ def flight_chunk(lk, plan, start, horizon, abort_pitch, k0, k1, s, cs, saturated
     then saturation (6) and the plant.  ``plan`` (K x 3, N / N m) starts at ``start`` and lasts ``horizon`` s.
     The previous sample's held torque is row k0 - 1's where k0 > 0 (``rows[0]`` then holds that row; the log
     rows of k0 ... k1 - 1 follow it), none at k0 = 0.  Returns the sample the flight stopped before: k1, or
-    the first k with |theta| > ``abort_pitch`` (the handover is due there), or a failure's (``status``)."""
+    the first k with |theta| > ``abort_pitch`` or where the controller's kernel fails beside the plan (the
+    handover is due there), or the plant's failure's (``status``)."""
     constant = deltas.shape[0] == 1
     offset = 1 if k0 > 0 else 0
     for k in range(k0, k1):
@@ -279,9 +280,8 @@ def flight_chunk(lk, plan, start, horizon, abort_pitch, k0, k1, s, cs, saturated
         eta = (s[0], s[1], s[2], s[3], s[4])
         nu = (s[5], s[6], s[7], s[8], s[9])
         ref, code, channel = controller_sample(lk, cs, t, t, eta, nu, saturated, row)
-        if code != OK:
-            status[CODE], status[SAMPLE], status[CHANNEL] = code, k, channel
-            return k
+        if code != OK:  # the controller's check failed beside the plan: the handover is due here, as at the
+            return k  # pitch abort (capture.CaptureController.compute); the controller is fresh from sample k
         held = (
             planned_torque(plan, start, horizon, t, 0),
             planned_torque(plan, start, horizon, t, 1),

@@ -432,8 +432,8 @@ def paper_baseline_check(extra_overrides=()) -> tuple[dict, dict, dict]:
     """The paper scenario with the default and with the earlier default; criterion -> (passed, ours, earlier)."""
     new = simulate(load_scenario("paper", list(extra_overrides))).summary()
     # the pins last: the user's --set reaches both runs, but never moves the earlier default's own options;
-    # the earlier default is a controller, run alone (behind paper-v2's capture it stops at 0.42 s: without the
-    # margin guard its bound check, computed beside the plan, fails during the flight; docs/diagnosis.md, mode 23)
+    # the earlier default is a controller configuration: run alone, as it was measured (behind paper-v2's
+    # capture its bound check fails beside the plan at 0.42 s and it takes over there; docs/diagnosis.md, mode 23)
     old = simulate(controller_alone(load_scenario("paper", list(extra_overrides) + list(EARLIER_DEFAULT)))).summary()
     checks = {}
     for key in ("rho", "theta", "phi"):
