@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Regenerate every generated document and figure of the repository (≈ 12–17 min on 2 cores: the 1000-start
-# acceptance tier, hinf, triggers and reach take most of it).
+# Regenerate every generated document and figure of the repository (≈ 24 min on 2 cores since the planned
+# capture is the default: the pt-study's 1000 captured draws, the 1000-start acceptance tier, hinf, triggers
+# and reach take most of it).
 # Run from the repository root with the package installed.
 set -euo pipefail
 auv-track repairs --varied 6 --envelope 100 --figures renders/diagnosis --out docs/repairs.md > /dev/null
