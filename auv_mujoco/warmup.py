@@ -3,7 +3,7 @@
 numba compiles a block at its first call and caches it (``auv_mujoco.core.jit``).
 An install step (or CI, before the tests) runs this so that the first
 ``auv-track`` command and every test find the cache filled: tiny runs of
-both engines on both plants and a batch of two.
+both engines on both plants, a batch of two and a planned capture.
 """
 
 from __future__ import annotations
@@ -26,6 +26,9 @@ def main() -> int:
             simulate(scenario, engine=engine)
     scenario = load_scenario(None, ["simulation.duration=0.3"])  # > one window: full and partial ones
     simulate_batch(scenario, RunSet.nominal(scenario, 2), log_every=1)
+    # the planned capture (the default's, where the controller alone is late): its planner, its first plan and
+    # a re-solve, and its flight on the compiled loop; else every process that first engages it compiles them
+    simulate(load_scenario(None, ["simulation.duration=0.3", 'capture.mode="planned"', 'capture.engage="always"']))
     print(f"compiled blocks cached in {jit.CACHE} ({time.perf_counter() - start:.1f} s)")
     return 0
 
