@@ -492,7 +492,7 @@ def _captured_batch(scenario, runs, log_every, progress):
     hull, is not on p_h by the latest arrival; "always": every member) run again by ``simulate``, one by one,
     in its place.  So a member equals its single run, and a start the controller settles in time costs a
     compiled batch member, not a single run of its own.  Every member's summary carries its capture record."""
-    from .capture import capture_record, latest_arrival, prediction_duration
+    from .capture import capture_record, latest_arrival, predicted_settling, prediction_overrides
 
     off = scenario.with_overrides([("capture.mode", "off")])
     controller, trigger = loop_components(off)
@@ -502,14 +502,9 @@ def _captured_batch(scenario, runs, log_every, progress):
     p = scenario.capture
     alone = [math.inf] * runs.n
     if p.engage == "late":
-        model = off.with_overrides([("disturbance.scale", 0.0), ("uncertainty.mode", "constant"),
-                                    ("uncertainty.delta", p.model_delta),
-                                    ("simulation.duration", prediction_duration(scenario, p))])  # fmt: skip
-        predicted = simulate_batch(model, runs, log_every=None)
+        predicted = simulate_batch(scenario.with_overrides(prediction_overrides(scenario, p)), runs, log_every=None)
         alone = [
-            float(s["distance_to_reference"]["settling_time"])
-            if s["completed"] and s["distance_to_reference"]["settling_time"] is not None
-            else math.inf
+            predicted_settling(s["completed"], s["failure"], s["distance_to_reference"]["settling_time"])
             for s in predicted.summaries
         ]
     batch = simulate_batch(off, runs, log_every, progress)

@@ -104,10 +104,7 @@ def settling_alone(
     import copy
 
     p = params or scenario.capture
-    # the model hull is the analytic plant's (the plans' own), whatever plant the run flies
-    overrides = [("capture.mode", "off"), ("disturbance.scale", 0.0), ("uncertainty.mode", "constant"),
-                 ("uncertainty.delta", p.model_delta), ("plant.name", "ode"),
-                 ("simulation.duration", prediction_duration(scenario, p))]  # fmt: skip
+    overrides = prediction_overrides(scenario, p)
     if eta is not None:
         overrides += [("initial.eta", [float(x) for x in eta]), ("initial.nu", [float(x) for x in nu])]
     alone = None
@@ -119,10 +116,27 @@ def settling_alone(
     except ScenarioError:  # a measured start the scenario's checks refuse (on the LOS target): plan instead
         return math.inf
     results = simulate(model, controller=alone)
-    if results.failure is not None and results.failure["channel"] in COMPONENT_FAULTS:
+    settling = distance_settling(results) if results.completed else None  # a stopped run's is not read
+    return predicted_settling(results.completed, results.failure, settling)
+
+
+def prediction_overrides(scenario, params: CaptureParams | None = None) -> list:
+    """The prediction's scenario, as overrides of ``scenario``: the controller alone on the model hull (the
+    analytic plant's, the plans' own, whatever plant the run flies; Delta = model_delta, constant) in calm
+    water, for :func:`prediction_duration`.  One list for a single run's prediction (:func:`settling_alone`)
+    and a batch's (``batch._captured_batch``), so that a member's equals its single run's."""
+    p = params or scenario.capture
+    return [("capture.mode", "off"), ("disturbance.scale", 0.0), ("uncertainty.mode", "constant"),
+            ("uncertainty.delta", p.model_delta), ("plant.name", "ode"),
+            ("simulation.duration", prediction_duration(scenario, p))]  # fmt: skip
+
+
+def predicted_settling(completed: bool, failure: dict | None, settling: float | None) -> float:
+    """:func:`settling_alone`'s answer from the prediction's outcome: its distance settling; inf where it is
+    not on p_h by the end or the vehicle stopped; -inf where a component's fault ended it."""
+    if failure is not None and failure["channel"] in COMPONENT_FAULTS:
         return -math.inf
-    settling = distance_settling(results)
-    return float(settling) if results.completed and settling is not None else math.inf
+    return float(settling) if completed and settling is not None else math.inf
 
 
 def capture_record(engage, alone, planned_arrival=None, handover=None, solves=(), flight_samples=0) -> dict:
