@@ -112,6 +112,32 @@ def test_a_folder_another_command_wrote_is_refused(tmp_path, first):
     assert snapshot(d) == before
 
 
+def test_a_concurrent_commands_write_probe_is_not_a_foreign_file(tmp_path, monkeypatch):
+    """Two commands checking one folder at once: each sees the other's write probe (an empty file that lives
+    between its creation and its removal), which is not a file the user put there; a non-empty file of that
+    name is. And a probe removed under its command (the folder replaced by the other) is no error."""
+    d = tmp_path / "d"
+    with atomic.folder(d, kind="run", command="auv-track run") as tmp:
+        (tmp / "out.txt").write_text("run")
+    probe = d / (atomic.WRITE_PROBE + "x1y2")
+    probe.touch()
+    atomic.check_output_folder(d, "run")
+    probe.write_text("not empty: not a probe")
+    with pytest.raises(OutputFolderError, match=re.escape(probe.name)):
+        atomic.check_output_folder(d, "run")
+    probe.unlink()
+
+    made = atomic.tempfile.mkstemp
+
+    def made_then_removed(**kw):
+        fd, name = made(**kw)
+        os.unlink(name)  # the other command's swap took the folder, probe and all
+        return fd, name
+
+    monkeypatch.setattr(atomic.tempfile, "mkstemp", made_then_removed)
+    assert atomic.check_output_folder(d, "run") == d
+
+
 def test_a_runs_derived_outputs_go_with_it_others_do_not(tmp_path):
     run = tmp_path / "r"
     demo_results(0.05, dt=0.01).save(run)

@@ -322,8 +322,8 @@ def foreign_entries(directory, kind: str, legacy: Legacy = ()) -> list[str]:
             found.append(rel)
         for e in entries:
             r = rel + e.name
-            if r == MANIFEST:  # a killed writer's .NAME.partial-* is refused too: its name could be anyone's
-                continue
+            if r == MANIFEST or _is_write_probe(e):  # a killed writer's .NAME.partial-* is refused too: its name
+                continue  # could be anyone's
             if r == SCRATCH and e.is_dir(follow_symlinks=False):
                 own = _manifest(Path(e.path))
                 if isinstance(own, dict) and own["kind"] in allowed:
@@ -410,16 +410,30 @@ def note(path, kind: str, is_folder: bool = False) -> None:
         record(p.parent, [p.name + ("/" if is_folder else "")], kind)
 
 
+WRITE_PROBE = ".auv-write-check-"
+
+
+def _is_write_probe(entry: os.DirEntry) -> bool:
+    """``entry`` is another command's :func:`_writable_dir` probe: an empty file of that name, there for the
+    instant between its creation and its removal (two commands checking one folder at once see each other's),
+    or left by a command killed in that instant."""
+    try:
+        return entry.name.startswith(WRITE_PROBE) and entry.is_file(follow_symlinks=False) and not entry.stat().st_size
+    except OSError:
+        return True  # removed while looked at: it was one
+
+
 def _writable_dir(d: Path) -> str | None:
     """None if files can be created in ``d``, else the reason."""
     if not os.access(d, os.W_OK | os.X_OK):
         return "not writable (permission denied)"
     try:
-        fd, probe = tempfile.mkstemp(prefix=".auv-write-check-", dir=d)
+        fd, probe = tempfile.mkstemp(prefix=WRITE_PROBE, dir=d)
     except OSError as err:
         return err.strerror or str(err)
     os.close(fd)
-    os.unlink(probe)
+    with contextlib.suppress(FileNotFoundError):  # a concurrent command replaced the folder, probe and all
+        os.unlink(probe)
     return None
 
 
