@@ -143,6 +143,7 @@ def test_cli_run_with_mujoco_plant(tmp_path):
         capture_output=True,
         text=True,
         check=False,
+        cwd=tmp_path,  # the installed package, as a user's shell finds it (in the checkout, -m would import its own)
     )
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout)

@@ -11,12 +11,22 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from auv_mujoco.core import jit
+
 pytest_plugins = ["pytester"]
 
 IMPORTS = (
     "from auv_mujoco.testing import assert_bound_respected, assert_settles_within, assert_tracks, "
     "assert_transmissions_saved\n"
 )
+
+
+@pytest.fixture(autouse=True)
+def installed_cache(monkeypatch):
+    """pytester gives its session a HOME of its own, so the user's cache folder would be a new, empty one and the
+    session would compile every block again (30 s): the session finds the install's cache, as a user's does."""
+    if jit.CACHE is not None:
+        monkeypatch.setenv("NUMBA_CACHE_DIR", str(jit.CACHE.parent))
 
 
 def run(pytester, body):
