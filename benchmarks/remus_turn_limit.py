@@ -29,9 +29,9 @@ RPMS = (600, 750, 896, 1100, 1300, 1525)
 DURATION = 150.0  # s: the yaw and sway settle in a few tens of seconds (time constants of seconds)
 
 
-def steady_turn(source, plant, rpm):
-    """(U, r, R) of the steady full-rudder turn at ``rpm``, from the open-loop run on ``plant``."""
-    sc = load_scenario(
+def open_water(source, plant, rpm):
+    """``source`` on ``plant`` in still water, level at 10 m depth, under way at 1.5 m/s, propeller at ``rpm``."""
+    return load_scenario(
         source,
         [
             ("plant.name", plant),
@@ -41,6 +41,11 @@ def steady_turn(source, plant, rpm):
             ("initial.actuators", [0.0, 0.0, float(rpm)]),
         ],
     )
+
+
+def steady_turn(source, plant, rpm):
+    """(U, r, R) of the steady full-rudder turn at ``rpm``, from the open-loop run on ``plant``."""
+    sc = open_water(source, plant, rpm)
     dt = sc.simulation.dt
     rows = int(round(DURATION))  # one row a second, each held for 1 s
     per = int(round(1.0 / dt))
