@@ -95,7 +95,15 @@ def test_remus_settles_L_tan_beta_outside_the_helix_without_it_and_close_to_it_w
     offsets = {}
     for gain in (0.0, 1.0):
         scenario = load_scenario(
-            "remus100-tracking", [("simulation.duration", 60.0), ("controller.guidance.sideslip_gain", gain)]
+            "remus100-tracking",
+            [
+                ("simulation.duration", 60.0),
+                ("controller.guidance.sideslip_gain", gain),
+                # a constant lookahead of 2 m (the model file's before its schedule), so that L tan(beta) is fixed
+                ("controller.guidance.lookahead", 2.0),
+                ("controller.guidance.lookahead_final", 2.0),
+                ("controller.guidance.lookahead_tau", math.inf),
+            ],
         )
         res = simulate(scenario)
         late = res.time >= 30.0

@@ -80,6 +80,7 @@ HAND_REMUS = [
     ("actuators.limits", [70.0, 2.0, 1.6]),
     ("controller.guidance.lookahead", 1.0),
     ("controller.guidance.lookahead_final", 1.0),
+    ("controller.guidance.lookahead_tau", math.inf),  # and before the lookahead schedule
     ("controller.surge.surge_min", 0.8),
 ]
 
