@@ -4,6 +4,8 @@
     .venv/bin/python benchmarks/bench_capture.py                 # first plans on 30 envelope starts
     .venv/bin/python benchmarks/bench_capture.py --starts 100 --search   # also today's scipy search
     .venv/bin/python benchmarks/bench_capture.py --runs 30       # whole runs: capture on against off
+    .venv/bin/python benchmarks/bench_capture.py --starts 0 --pt 200   # pt-study draws at T_c = 2 s: IPOPT
+    .venv/bin/python benchmarks/bench_capture.py --starts 0 --pt 60 --pt-runs   # and the misses' whole runs
 
 CPU time (``time.process_time``) of this process, after a warm-up that
 compiles everything: the machine is shared, so wall time would measure the
@@ -13,8 +15,16 @@ other processes.  The starts are the acceptance envelope's first draws
 ``--search`` also times ``ReachProblem.earliest`` (the scipy search that
 capture.py used before issue 28; 4 restarts as the capture had it).  Every
 plan counts only where ``ReachProblem``'s own residual check (the project's
-compiled RK4, the exact target) passes.  CasADi's IPOPT (the issue's
-prototype) is not timed here: casadi is not a dependency of the project.
+compiled RK4, the exact target) passes.  Where casadi is installed (the
+``[ipopt]`` extra), the first plans are also timed with CasADi's IPOPT
+(``ipopt_planner.IpoptPlanner``, the same problem and commands).
+
+``--pt N``: the pt-study's first N draws (``auv-track pt-study``'s: the paper
+scenario, its seed, ``montecarlo.draw_runs``) at T_c = ``--tc`` (2 s): which
+draws engage the capture (``capture.settling_alone`` later than T_c), which
+of those the compiled planner finds no plan for by T_c, and how many of
+those IPOPT serves (a plan by T_c that passes ``ReachProblem``'s check);
+IPOPT's CPU time per first plan over the engaged draws.
 
 ``--runs N``: N 20-s envelope runs (Delta ~ U[0, 0.3], the disturbance) with
 ``capture.mode = "planned"`` against ``"off"``, each member by
@@ -56,24 +66,28 @@ def model_problem(scenario):
     return capture_problem(scenario, make_controller(scenario)), latest_arrival(scenario)  # as the capture has it
 
 
+def timed_first_plans(planner, problem, latest, etas, nus):
+    """(CPU s, arrival, planner.evaluations) of each start's first plan, after one untimed plan that compiles
+    (or builds) the planner."""
+    problem.turn_origin = float(etas[0][4])
+    planner.earliest(np.concatenate([etas[0], nus[0]]), latest)
+    cpu, arrivals, evals = [], [], []
+    for eta, nu in zip(etas, nus):
+        problem.turn_origin = float(eta[4])
+        t0 = time.process_time()
+        T, _, _ = planner.earliest(np.concatenate([eta, nu]), latest)
+        cpu.append(time.process_time() - t0)
+        arrivals.append(T)
+        evals.append(planner.evaluations)
+    return cpu, arrivals, evals
+
+
 def first_plans(scenario, etas, nus, search: bool) -> None:
     from auv_mujoco.engine.capture import capture_planner
 
     problem, latest = model_problem(scenario)
     planner = capture_planner(problem, scenario.capture)  # as capture.CaptureController has it
-    state = np.concatenate([etas[0], nus[0]])
-    problem.turn_origin = float(state[4])
-    planner.earliest(state, latest)  # compile
-    cpu, arrivals, evals, errors = [], [], [], []
-    for eta, nu in zip(etas, nus):
-        state = np.concatenate([eta, nu])
-        problem.turn_origin = float(eta[4])
-        t0 = time.process_time()
-        T, _, err = planner.earliest(state, latest)
-        cpu.append(time.process_time() - t0)
-        arrivals.append(T)
-        errors.append(err)
-        evals.append(planner.evaluations)
+    cpu, arrivals, evals = timed_first_plans(planner, problem, latest, etas, nus)
     reached = sum(math.isfinite(T) for T in arrivals)
     print(f"compiled planner, first plan on {len(cpu)} starts (latest arrival {latest} s): {quantiles(cpu)} CPU")
     print(f"  reached {reached}/{len(cpu)} (ReachProblem's check <= 1); arrival {quantiles(arrivals)}; "
@@ -91,6 +105,94 @@ def first_plans(scenario, etas, nus, search: bool) -> None:
         print(f"  reached by {latest} s: {sum(math.isfinite(t) for t in arrivals_s)}/{len(cpu_s)}; arrival "
               f"{quantiles(arrivals_s)}; compiled minus search, median over both reached: "
               f"{np.median([a - b for a, b in both]) if both else float('nan'):+.3f} s")  # fmt: skip
+
+
+def ipopt_first_plans(scenario, etas, nus) -> None:
+    from auv_mujoco.engine.ipopt_planner import IpoptPlanner, casadi_available
+
+    if not casadi_available():
+        print("IPOPT planner: casadi is not installed (pip install auv-mujoco[ipopt]); not timed")
+        return
+    problem, latest = model_problem(scenario)
+    planner = IpoptPlanner(problem, target=scenario.capture.arrival_box)
+    cpu, arrivals, iters = timed_first_plans(planner, problem, latest, etas, nus)  # the NLP built once, untimed
+    reached = sum(math.isfinite(T) for T in arrivals)
+    print(f"IPOPT planner, first plan on {len(cpu)} starts (latest arrival {latest} s): {quantiles(cpu)} CPU")
+    print(f"  reached {reached}/{len(cpu)} (ReachProblem's check <= 1); arrival {quantiles(arrivals)}; "
+          f"IPOPT iterations median {int(np.median(iters))}, max {max(iters)}")  # fmt: skip
+
+
+def pt_draws(n: int, tc: float, whole: bool = False) -> None:
+    """The pt-study's first ``n`` draws at T_c = ``tc``: engaged, compiled misses, and IPOPT on the engaged;
+    ``whole``: also each compiled miss's whole run with planner = "compiled+ipopt" against "compiled" (CPU)."""
+    from auv_mujoco.engine.capture import capture_planner, capture_problem, latest_arrival, settling_alone
+    from auv_mujoco.engine.ipopt_planner import IpoptPlanner, casadi_available
+    from auv_mujoco.engine.simulation import make_controller, simulate
+    from auv_mujoco.schema.scenario import load_scenario
+    from auv_mujoco.studies import montecarlo as mc
+
+    scenario = load_scenario("paper", [("controller.Tc", float(tc))])
+    runs = mc.draw_runs(scenario, n, mc.parse_draws([]), None)  # pt-study's draws (the scenario's seed)
+    with_ipopt = casadi_available()
+    rows = []
+    for i in range(n):
+        member = runs.member_scenario(scenario, i)
+        latest = latest_arrival(member)
+        alone = settling_alone(member, simulate=simulate)
+        if alone <= latest:
+            rows.append((i, False, None, None, None, None))
+            continue
+        problem = capture_problem(member, make_controller(member))
+        state = np.array(member.initial.eta + member.initial.nu, float)
+        problem.turn_origin = float(state[4])
+        compiled = capture_planner(problem, member.capture)
+        t0 = time.process_time()
+        T_c, _, _ = compiled.earliest(state, latest)
+        cpu_c = time.process_time() - t0
+        T_i = cpu_i = None
+        if with_ipopt:
+            planner = IpoptPlanner(problem, target=member.capture.arrival_box)
+            planner._solver()  # built once, outside the timing (kept for the other draws)
+            t0 = time.process_time()
+            T_i, _, _ = planner.earliest(state, latest)
+            cpu_i = time.process_time() - t0
+        rows.append((i, True, T_c, cpu_c, T_i, cpu_i))
+    engaged = [r for r in rows if r[1]]
+    missed = [r for r in engaged if not math.isfinite(r[2])]
+    print(f"pt-study draws 0-{n - 1} at T_c = {tc:g} s: {len(engaged)} engage the capture (the controller alone "
+          f"later than {latest:g} s on the model hull); the compiled planner finds no plan by {latest:g} s for "
+          f"{len(missed)}: {[r[0] for r in missed]}")  # fmt: skip
+    print(f"  compiled planner, first plan over the engaged: {quantiles([r[3] for r in engaged])} CPU")
+    if not with_ipopt:
+        print("  IPOPT: casadi is not installed (pip install auv-mujoco[ipopt]); not measured")
+        return
+    served = [r for r in missed if math.isfinite(r[4])]
+    print(f"  IPOPT serves {len(served)} of the {len(missed)} misses (plan by {latest:g} s passing ReachProblem's "
+          f"check); misses IPOPT does not serve: {[r[0] for r in missed if not math.isfinite(r[4])]}")  # fmt: skip
+    print(
+        f"  IPOPT over all {len(engaged)} engaged: reached {sum(math.isfinite(r[4]) for r in engaged)}; "
+        f"first plan {quantiles([r[5] for r in engaged])} CPU; on the misses {quantiles([r[5] for r in missed])}"
+    )
+    if whole:
+        extra, settled = [], 0
+        for r in missed:
+            member = runs.member_scenario(scenario, r[0])
+            t0 = time.process_time()
+            simulate(member)
+            off = time.process_time() - t0
+            t0 = time.process_time()
+            result = simulate(member.with_overrides([("capture.planner", "compiled+ipopt")]))
+            extra.append(time.process_time() - t0 - off)
+            st = result.summary()["settling_time"]
+            settled += result.completed and all(v is not None and v <= tc for v in st.values())
+        print(f"  whole runs of the {len(missed)} misses with the fallback: {settled} settle within T_c; CPU added "
+              f"per run by the fallback: {quantiles(extra)}")  # fmt: skip
+    both = [r[4] - r[2] for r in engaged if math.isfinite(r[2]) and math.isfinite(r[4])]
+    if both:
+        print(
+            f"  arrival IPOPT minus compiled where both plan: median {np.median(both):+.3f} s "
+            f"(min {min(both):+.3f}, max {max(both):+.3f})"
+        )
 
 
 def whole_runs(scenario, runs, n: int) -> None:
@@ -122,10 +224,16 @@ def main() -> None:
     ap.add_argument("--starts", type=int, default=30, help="envelope starts for the first plan")
     ap.add_argument("--search", action="store_true", help="also time today's scipy search")
     ap.add_argument("--runs", type=int, default=0, help="whole runs, capture on against off")
+    ap.add_argument("--pt", type=int, default=0, help="pt-study draws at --tc: compiled misses, IPOPT on them")
+    ap.add_argument("--tc", type=float, default=2.0, help="T_c of --pt (s)")
+    ap.add_argument("--pt-runs", action="store_true", help="with --pt: the misses' whole runs with the fallback")
     args = ap.parse_args()
-    scenario, runs = envelope_starts(max(args.starts, args.runs))
+    scenario, runs = envelope_starts(max(args.starts, args.runs, 1))
     if args.starts:
         first_plans(scenario, runs.eta0[: args.starts], runs.nu0[: args.starts], args.search)
+        ipopt_first_plans(scenario, runs.eta0[: args.starts], runs.nu0[: args.starts])
+    if args.pt:
+        pt_draws(args.pt, args.tc, args.pt_runs)
     if args.runs:
         whole_runs(scenario, runs, args.runs)
 

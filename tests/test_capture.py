@@ -204,12 +204,27 @@ def test_an_envelope_start_with_delta_and_the_disturbance_settles_before_t_c():
         ("capture.model_delta=1", "capture.model_delta"),
         ("capture.max_evaluations=5", "capture.max_evaluations"),
         ('capture.engage="sometimes"', "capture.engage"),
+        ('capture.planner="scipy"', "capture.planner"),
     ],
 )
 def test_bad_capture_values_exit_2_naming_the_field(tmp_path, capsys, override, field):
     out = tmp_path / "out"
     assert main(["run", "--set", override, "--out", str(out)]) == 2
     assert field in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_the_ipopt_planner_without_casadi_exits_2_naming_the_field(tmp_path, capsys, monkeypatch):
+    """capture.planner = "compiled+ipopt" where casadi cannot be found (hidden here, whether installed or not):
+    exit 2 naming the field, the value and what is allowed, before anything is simulated or written."""
+    import importlib.util
+
+    find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "casadi" else find_spec(name, *a))
+    out = tmp_path / "out"
+    assert main(["run", "--set", 'capture.planner="compiled+ipopt"', "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "capture.planner" in err and "compiled+ipopt" in err and "'compiled'" in err and "casadi" in err
     assert not out.exists()
 
 

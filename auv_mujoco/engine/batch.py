@@ -492,7 +492,7 @@ def _captured_batch(scenario, runs, log_every, progress):
     hull, is not on p_h by the latest arrival; "always": every member) run again by ``simulate``, one by one,
     in its place.  So a member equals its single run, and a start the controller settles in time costs a
     compiled batch member, not a single run of its own.  Every member's summary carries its capture record."""
-    from .capture import capture_record, latest_arrival, predicted_settling, prediction_overrides
+    from .capture import capture_record, latest_arrival, predicted_settling, prediction_overrides, unplanned_by
 
     off = scenario.with_overrides([("capture.mode", "off")])
     controller, trigger = loop_components(off)
@@ -512,7 +512,7 @@ def _captured_batch(scenario, runs, log_every, progress):
     latest = latest_arrival(scenario)
     for i in range(runs.n):
         if alone[i] <= latest:  # the controller alone in time: the member as it is, bit for bit
-            batch.summaries[i]["capture"] = capture_record(p.engage, alone[i])
+            batch.summaries[i]["capture"] = capture_record(p.engage, alone[i], planned_by=unplanned_by(p))
             continue
         member = simulate_predicted(runs.member_scenario(scenario, i), alone[i] if p.engage == "late" else None)
         batch.summaries[i] = member.summary()

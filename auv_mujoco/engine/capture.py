@@ -22,7 +22,11 @@ left to it, on the compiled loop, bit for bit the run with ``mode = "off"``
   piecewise-constant torques that put the model hull on p_h, moving with
   it, at the earliest horizon T it reaches by the latest arrival (the model:
   the nominal hull with ``model_delta``, calm water); a plan counts only
-  where ``ReachProblem``'s own check passes;
+  where ``ReachProblem``'s own check passes.  With ``planner =
+  "compiled+ipopt"``, a start it finds no plan for by the latest arrival is
+  planned by CasADi's IPOPT instead (``ipopt_planner.py``: the same problem
+  for minimum time; the ``[ipopt]`` extra), whose runs re-solve by IPOPT
+  where the compiled re-solve does not reach p_h;
 * every ``replan_every`` seconds the torques are solved again from the
   measured state for the time left to T (receding horizon, warm-started from
   the current plan), which corrects what Delta and the disturbance did to the
@@ -139,13 +143,15 @@ def predicted_settling(completed: bool, failure: dict | None, settling: float | 
     return float(settling) if completed and settling is not None else math.inf
 
 
-def capture_record(engage, alone, planned_arrival=None, handover=None, solves=(), flight_samples=0) -> dict:
+def capture_record(engage, alone, planned_arrival=None, handover=None, solves=(), flight_samples=0,
+                   planned_by=None) -> dict:  # fmt: skip
     """results.extra["capture"] (and the run's summary): ``engage``; with engage = "late" the controller alone's
     predicted distance settling (None: not predicted, or not on p_h by the end of the prediction, or it stopped,
     or a component's fault ended it); the first plan's arrival (None: none found by the latest arrival, or not searched); the handover time (None:
     never); the re-solves ((t, horizon, largest scaled residual) each) and how many of them reached p_h; the
-    samples flown on the plan before the handover (0: none; on either loop)."""
-    return {
+    samples flown on the plan before the handover (0: none; on either loop); with ``planned_by`` (``[capture]
+    planner = "compiled+ipopt"``: "compiled", "ipopt" or "none") also which planner made the first plan."""
+    record = {
         "engage": engage,
         "controller_alone": alone if alone is not None and math.isfinite(alone) else None,
         "planned_arrival": planned_arrival,
@@ -154,6 +160,15 @@ def capture_record(engage, alone, planned_arrival=None, handover=None, solves=()
         "reached": sum(1 for _, _, err in solves if err <= 1.0),
         "flight_samples": int(flight_samples),
     }
+    if planned_by is not None:
+        record["planned_by"] = planned_by
+    return record
+
+
+def unplanned_by(p: CaptureParams) -> str | None:
+    """:func:`capture_record`'s ``planned_by`` of a run without a plan: "none" with planner = "compiled+ipopt",
+    None (not recorded) with the compiled default."""
+    return None if p.planner == "compiled" else "none"
 
 
 def handover_los_parameters(controller, scenario) -> tuple:
@@ -186,11 +201,18 @@ def capture_problem(scenario, controller, p: CaptureParams | None = None) -> Rea
     return problem
 
 
-def capture_planner(problem, p: CaptureParams) -> Planner:
-    """The compiled planner of ``problem`` with the capture's settings (``[capture]``)."""
-    return Planner(problem, target=p.arrival_box, restarts=p.restarts, first_horizon=p.max_horizon,
-                   budget=p.max_evaluations, horizon_growth=p.horizon_growth,
-                   shorten_iterations=p.shorten_iterations, retry=p.retry_horizon)  # fmt: skip
+def capture_planner(problem, p: CaptureParams):
+    """The planner of ``problem`` with the capture's settings (``[capture]``): the compiled one
+    (``planner.Planner``), and with ``planner = "compiled+ipopt"`` IPOPT behind it where it finds no first plan
+    (``ipopt_planner.FallbackPlanner``)."""
+    compiled = Planner(problem, target=p.arrival_box, restarts=p.restarts, first_horizon=p.max_horizon,
+                       budget=p.max_evaluations, horizon_growth=p.horizon_growth,
+                       shorten_iterations=p.shorten_iterations, retry=p.retry_horizon)  # fmt: skip
+    if p.planner == "compiled":
+        return compiled
+    from .ipopt_planner import FallbackPlanner, IpoptPlanner
+
+    return FallbackPlanner(compiled, IpoptPlanner(problem, target=p.arrival_box))
 
 
 class CaptureController:
@@ -225,7 +247,10 @@ class CaptureController:
         """What the capture did (saved in results.extra["capture"]; :func:`capture_record`): ``flight_samples``
         the samples flown on the plan (the run's, where it ended before a handover)."""
         first = self.first_horizon if self.first_horizon <= self.deadline else None
-        return capture_record(self.p.engage, self.alone, first, self.handover, self.solves, flight_samples)
+        by = unplanned_by(self.p)  # the compiled default's record stays as it was
+        if by is not None and first is not None:
+            by = getattr(self.planner, "planned_by", None) or "none"
+        return capture_record(self.p.engage, self.alone, first, self.handover, self.solves, flight_samples, by)
 
     def planned_torque(self, t) -> tuple[float, float, float]:
         start, horizon, torques = self.plan  # type: ignore[misc]

@@ -39,12 +39,19 @@ residual evaluations per plan (``budget``), which bounds its time and keeps
 the plan the same on every executor.  A plan past the budget is the last
 reached one (or none).
 
-Why not CasADi's IPOPT (the issue's prototype: 0.165 s median per first
-plan, 40 intervals, direct multiple shooting)?  It is measured beside this
-solver by ``benchmarks/bench_capture.py`` where casadi is installed; casadi
-is 277 MB and would become a runtime dependency of the default, and a
-dynamics model written a second time in its symbolic language.  This solver
-reuses the compiled plant of ``reachability`` and adds no dependency.
+Why not CasADi's IPOPT as the planner (the issue's prototype: 0.165 s median
+per first plan, 40 intervals, direct multiple shooting)?  Measured in this
+project (``ipopt_planner.py``, the same problem, knots and RK4 substeps, and
+``benchmarks/bench_capture.py --pt 200``, CPU time): its first plan takes
+0.45 s median, 0.88 s p90 and 1.9 s max on the pt-study's engaged draws at
+T_c = 2 s, three times this solver's 0.14 s; casadi is 277 MB and would
+become a runtime dependency of the default.  But this solver is local: it
+finds no plan by 2 s for 41 of those 200 draws, and IPOPT serves 35 of the
+41 (all 41 with its second and third guesses).  So IPOPT stands behind it
+where it fails (``[capture] planner = "compiled+ipopt"``, the ``[ipopt]``
+extra; docs/diagnosis.md, mode 23), and this solver, which reuses the
+compiled plant of ``reachability`` and adds no dependency, makes every plan
+it can.
 """
 
 from __future__ import annotations

@@ -54,7 +54,7 @@ from ..components.uncertainty import UncertaintyStream
 from ..controllers.saturation import saturate
 from ..core.layout import REMUS_SERIES, column_layout
 from . import plugins
-from .capture import CaptureController, CaptureTrigger, capture_record, latest_arrival, settling_alone
+from .capture import CaptureController, CaptureTrigger, capture_record, latest_arrival, settling_alone, unplanned_by
 from .driver import run_single
 from .results import Results
 
@@ -211,7 +211,7 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
                 scenario.with_overrides([("capture.mode", "off")]), plant, controller, trigger, progress, engine
             )
             results.scenario = scenario.to_dict()
-            results.extra["capture"] = capture_record("late", alone)
+            results.extra["capture"] = capture_record("late", alone, planned_by=unplanned_by(scenario.capture))
             return results
     return simulate_predicted(scenario, alone, plant, controller, trigger, progress, engine)
 

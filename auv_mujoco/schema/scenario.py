@@ -299,6 +299,7 @@ class PlantParams:
 # no controller wrapper)
 CAPTURE_MODES = ("auto", "off", "planned")
 CAPTURE_ENGAGE = ("always", "late")
+CAPTURE_PLANNERS = ("compiled", "compiled+ipopt")
 CONTROLLER_ALONE = (("capture.mode", "off"),)
 """The override that runs the scenario's controller from t = 0, without the planned capture in front of it."""
 
@@ -442,6 +443,18 @@ class CaptureParams:
         le=100,
         doc="where the first plan's search from max_horizon ends beyond the latest arrival, it is made once more "
         "from this times the latest arrival (0: not): shortening from 6 s to 2 s loses its warm start on the way",
+    )
+    planner: str = param(
+        "compiled",
+        kind="str",
+        choices=CAPTURE_PLANNERS,
+        doc="'compiled': the first plan and every re-solve by the compiled planner (auv_mujoco/engine/planner.py, "
+        "no dependency); 'compiled+ipopt': where the compiled planner finds no first plan by the latest arrival, "
+        "CasADi's IPOPT solves the same problem for minimum time (auv_mujoco/engine/ipopt_planner.py; needs the "
+        "[ipopt] extra, casadi), and that run's re-solves fall back to IPOPT where the compiled one does not "
+        "reach p_h; every start the compiled planner serves flies as with 'compiled', bit for bit.  'compiled' "
+        "by default: casadi is 277 MB and an optional extra, and a change of the default is a new controller "
+        "version (docs/diagnosis.md, mode 23, has the measurement)",
     )
     horizon_growth: tuple = param(
         [1.0, 1.5, 2.0],
@@ -607,6 +620,7 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
             )
     if scenario.plant.name not in registry.plant_names():
         raise ScenarioError("plant.name", scenario.plant.name, "one of " + ", ".join(registry.plant_names()), source)
+    check_capture_planner(scenario, source)
     check_reference_sampling(scenario, source)
     check_moving_reference(scenario, source)
     check_log_memory(scenario, source)
@@ -617,6 +631,30 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
         if check is not None:
             check(scenario, section)
     return scenario
+
+
+def check_capture_planner(scenario, source) -> None:
+    """``capture.planner = "compiled+ipopt"`` needs casadi (the [ipopt] extra) and the paper vehicle's Eq. (5),
+    the model the IPOPT planner writes in CasADi: bad input, before anything is simulated."""
+    value = scenario.capture.planner
+    if value == "compiled":
+        return
+    from importlib.util import find_spec
+
+    if find_spec("casadi") is None:
+        raise ScenarioError(
+            "capture.planner",
+            value,
+            "'compiled' (casadi is not installed; 'compiled+ipopt' needs `pip install 'auv-mujoco[ipopt]'`)",
+            source,
+        )
+    if scenario.vehicle_model != "paper-5dof":
+        raise ScenarioError(
+            "capture.planner",
+            value,
+            f"'compiled' for vehicle.model = {scenario.vehicle_model!r} (the IPOPT planner solves paper-5dof's Eq. (5))",
+            source,
+        )
 
 
 def check_remus(params, prefix, source):

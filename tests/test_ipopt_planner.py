@@ -1,0 +1,146 @@
+"""The capture's IPOPT planner (auv_mujoco/engine/ipopt_planner.py, issue 28): its model hull, reference and
+handover LOS errors, written a second time in CasADi, are the compiled ones' (reachability's RK4 flight,
+core.reference, reachability.handover_los) on random states and commands, to 1e-10; its plan respects the
+actuator limits and passes ReachProblem's own check.  Skipped where casadi is not installed (an optional
+extra, [ipopt])."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+ca = pytest.importorskip("casadi")
+
+from auv_mujoco.core.reference import reference_sample  # noqa: E402
+from auv_mujoco.engine.capture import capture_problem  # noqa: E402
+from auv_mujoco.engine.ipopt_planner import (  # noqa: E402
+    casadi_handover_los,
+    casadi_reference,
+    casadi_rhs,
+    casadi_rk4,
+)
+from auv_mujoco.engine.reachability import arrival_intervals, handover_los  # noqa: E402
+from auv_mujoco.engine.simulation import make_controller  # noqa: E402
+from auv_mujoco.schema.scenario import load_scenario  # noqa: E402
+
+START = ("initial.eta", [1.0, 12.0, 11.0, 0.1, 1.0])  # tests/test_capture_planner.py's start
+
+
+@pytest.fixture(scope="module")
+def problem():
+    scenario = load_scenario("paper", [START])
+    pr = capture_problem(scenario, make_controller(scenario))
+    pr.turn_origin = float(scenario.initial.eta[4])
+    return pr
+
+
+def random_states(rng, n):
+    """Random states within the hull's envelope: positions near the path, |theta| < 1.3, speeds up to 3."""
+    s = np.empty((n, 10))
+    s[:, :3] = rng.uniform(-3.0, 13.0, (n, 3))
+    s[:, 3] = rng.uniform(-1.3, 1.3, n)
+    s[:, 4] = rng.uniform(-4.0, 4.0, n)
+    s[:, 5:8] = rng.uniform(-3.0, 3.0, (n, 3))
+    s[:, 8:] = rng.uniform(-3.0, 3.0, (n, 2))
+    return s
+
+
+def test_the_casadi_interval_is_the_compiled_flight(problem):
+    """One command interval of 6 RK4 steps, CasADi against reachability.arrival_intervals (the compiled
+    planner's and ReachProblem's flight): equal to 1e-10 (a relative 1e-12 of the state's size: rounding)."""
+    p = problem.params
+    x, tau, h = ca.SX.sym("x", 10), ca.SX.sym("tau", 3), ca.SX.sym("h")
+    f = ca.Function("rate", [x, tau], [casadi_rhs(ca, x, tau, problem.m, problem.d, problem.G)])
+    s = x
+    for _ in range(p.substeps):
+        s = casadi_rk4(ca, f, s, tau, h)
+    interval = ca.Function("interval", [x, tau, h], [s])
+    rng = np.random.default_rng(7)
+    for state in random_states(rng, 20):
+        command = rng.uniform(-1.0, 1.0, 3) * problem.limits
+        step = float(rng.uniform(0.005, 0.05))
+        ours = np.asarray(interval(state, command, step), float).ravel()
+        compiled, _, _, _ = arrival_intervals(problem.pp, tuple(state), 0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+                                              command[None, :], 0, step, p.substeps, problem.m, problem.d,
+                                              problem.G, problem.path_limits)  # fmt: skip
+        assert np.max(np.abs(ours - np.array(compiled))) <= 1e-10
+
+
+def test_the_casadi_reference_and_handover_los_are_the_compiled_ones(problem):
+    """p_h(t), p_h'(t) against core.reference.reference_sample, and (theta_e, phi_e) against
+    reachability.handover_los (the guidance's own functions), at random times and states near p_h: 1e-10."""
+    rk = problem.scenario.reference.kernel
+    t, s = ca.SX.sym("t"), ca.SX.sym("s", 10)
+    p, dp = casadi_reference(ca, rk, t)
+    ref = ca.Function("ref", [t], [ca.vertcat(*p, *dp)])
+    los = ca.Function("los", [s, t], [ca.vertcat(*casadi_handover_los(ca, s, p, dp, problem.los))])
+    rng = np.random.default_rng(8)
+    for time, state in zip(rng.uniform(0.0, 40.0, 20), random_states(rng, 20)):
+        sample = reference_sample(rk, float(time))
+        assert np.max(np.abs(np.asarray(ref(time), float).ravel() - np.array([*sample.p, *sample.dp]))) <= 1e-10
+        state[:3] = np.array(sample.p) + rng.normal(0.0, 1.0, 3)  # near the path and away from it (the ramps)
+        goal = np.array([*sample.p, *sample.dp, 0.0, 0.0, 0.0, *sample.ddp])
+        expected = handover_los(tuple(state), goal, problem.los)
+        assert np.max(np.abs(np.asarray(los(state, time), float).ravel() - np.array(expected))) <= 1e-10
+
+
+def pt_draw_zero():
+    """The pt-study's draw 0 at T_c = 2 s (auv-track pt-study's draws): the compiled planner has no plan by 2 s."""
+    from auv_mujoco.studies import montecarlo as mc
+
+    scenario = load_scenario("paper", [("controller.Tc", 2.0), ("simulation.duration", 6.0)])
+    return mc.draw_runs(scenario, 1, mc.parse_draws([]), None).member_scenario(scenario, 0)
+
+
+def test_the_ipopt_plan_respects_the_limits_and_passes_reach_check():
+    """On a start the compiled planner misses by 2 s (pt draw 0), the capture's planner with the fallback
+    returns IPOPT's plan: T <= 2 s, |tau| within the actuator limits, and ReachProblem's own check (the
+    compiled flight) <= 1, recomputed here."""
+    from auv_mujoco.engine.capture import capture_planner
+
+    member = pt_draw_zero()
+    pr = capture_problem(member, make_controller(member))
+    state = np.array(member.initial.eta + member.initial.nu, float)
+    pr.turn_origin = float(state[4])
+    planner = capture_planner(pr, dataclasses.replace(member.capture, planner="compiled+ipopt"))
+    assert math.isinf(planner.compiled.earliest(state, 2.0)[0])  # the compiled planner alone: no plan
+    T, commands, err = planner.earliest(state, 2.0)
+    assert planner.planned_by == "ipopt" and math.isfinite(T) and 0.5 < T <= 2.0
+    assert np.all(np.abs(commands) <= pr.limits * (1 + 1e-12))
+    residuals = pr.all_residuals(np.ravel(commands / pr.limits), pr._arguments(state, T))
+    assert pr.error(residuals, state) <= 1.0 and abs(pr.error(residuals, state) - err) <= 1e-12
+
+
+def test_a_run_the_compiled_planner_serves_is_bit_for_bit_the_same_with_the_fallback():
+    """planner = "compiled+ipopt" calls IPOPT only where the compiled planner has no first plan: a start it
+    serves flies the same log (np.array_equal) and the same record, which says who planned."""
+    from auv_mujoco.engine.simulation import simulate
+
+    base = [START, ("simulation.duration", 6.0)]
+    compiled = simulate(load_scenario("paper", base))
+    fallback = simulate(load_scenario("paper", [*base, ("capture.planner", "compiled+ipopt")]))
+    assert compiled.extra["capture"]["planned_arrival"] is not None  # the compiled planner served it
+    assert np.array_equal(compiled.log, fallback.log)
+    record = dict(fallback.extra["capture"])
+    assert record.pop("planned_by") == "compiled" and record == compiled.extra["capture"]
+
+
+def test_the_capture_reports_which_planner_made_the_plan():
+    """The capture's record names the planner: "ipopt" where the fallback planned a start the compiled planner
+    misses (pt draw 0), and no such key with the compiled default (whose record is as it was)."""
+    from auv_mujoco.engine.capture import CaptureController
+    from auv_mujoco.engine.simulation import simulate
+
+    member = pt_draw_zero()
+    eta, nu = member.initial.eta, member.initial.nu
+    records = {}
+    for planner in ("compiled", "compiled+ipopt"):
+        scenario = member.with_overrides([("capture.planner", planner)])
+        capture = CaptureController(make_controller(scenario), scenario, simulate=simulate)
+        capture.update_plan(0.0, eta, nu)
+        records[planner] = capture.record()
+    assert records["compiled"]["planned_arrival"] is None and "planned_by" not in records["compiled"]
+    assert records["compiled+ipopt"]["planned_by"] == "ipopt" and records["compiled+ipopt"]["planned_arrival"] <= 2.0
