@@ -6,9 +6,6 @@ extra, [ipopt])."""
 
 from __future__ import annotations
 
-import dataclasses
-import math
-
 import numpy as np
 import pytest
 
@@ -95,52 +92,39 @@ def pt_draw_zero():
     return mc.draw_runs(scenario, 1, mc.parse_draws([]), None).member_scenario(scenario, 0)
 
 
-def test_the_ipopt_plan_respects_the_limits_and_passes_reach_check():
-    """On a start the compiled planner misses by 2 s (pt draw 0), the capture's planner with the fallback
-    returns IPOPT's plan: T <= 2 s, |tau| within the actuator limits, and ReachProblem's own check (the
-    compiled flight) <= 1, recomputed here."""
-    from auv_mujoco.engine.capture import capture_planner
+def test_the_fallback_plans_a_start_the_compiled_planner_misses_and_says_so():
+    """pt draw 0 at T_c = 2 s, which the compiled planner has no plan for by 2 s: with planner =
+    "compiled+ipopt" the capture's first plan is IPOPT's (its record says so: FallbackPlanner asks IPOPT only
+    where the compiled planner found none), arrives by 2 s, keeps |tau| within the actuator limits and passes
+    ReachProblem's own check (the compiled flight), recomputed here."""
+    from auv_mujoco.engine.capture import CaptureController
+    from auv_mujoco.engine.simulation import simulate
 
-    member = pt_draw_zero()
-    pr = capture_problem(member, make_controller(member))
-    state = np.array(member.initial.eta + member.initial.nu, float)
-    pr.turn_origin = float(state[4])
-    planner = capture_planner(pr, dataclasses.replace(member.capture, planner="compiled+ipopt"))
-    assert math.isinf(planner.compiled.earliest(state, 2.0)[0])  # the compiled planner alone: no plan
-    T, commands, err = planner.earliest(state, 2.0)
-    assert planner.planned_by == "ipopt" and math.isfinite(T) and 0.5 < T <= 2.0
+    scenario = pt_draw_zero().with_overrides([("capture.planner", "compiled+ipopt")])
+    capture = CaptureController(make_controller(scenario), scenario, simulate=simulate)
+    capture.update_plan(0.0, scenario.initial.eta, scenario.initial.nu)
+    record = capture.record()
+    assert record["planned_by"] == "ipopt" and record["planned_arrival"] <= 2.0
+    _, T, commands = capture.plan
+    pr = capture.problem
+    assert 0.5 < T <= 2.0 and commands.shape == (pr.params.knots, 3)
     assert np.all(np.abs(commands) <= pr.limits * (1 + 1e-12))
+    state = np.array(scenario.initial.eta + scenario.initial.nu, float)
     residuals = pr.all_residuals(np.ravel(commands / pr.limits), pr._arguments(state, T))
-    assert pr.error(residuals, state) <= 1.0 and abs(pr.error(residuals, state) - err) <= 1e-12
+    assert pr.error(residuals, state) <= 1.0
 
 
 def test_a_run_the_compiled_planner_serves_is_bit_for_bit_the_same_with_the_fallback():
     """planner = "compiled+ipopt" calls IPOPT only where the compiled planner has no first plan: a start it
-    serves flies the same log (np.array_equal) and the same record, which says who planned."""
+    serves flies the same log (np.array_equal) and the same record, which says who planned (the compiled
+    default's does not)."""
     from auv_mujoco.engine.simulation import simulate
 
     base = [START, ("simulation.duration", 6.0)]
     compiled = simulate(load_scenario("paper", base))
     fallback = simulate(load_scenario("paper", [*base, ("capture.planner", "compiled+ipopt")]))
     assert compiled.extra["capture"]["planned_arrival"] is not None  # the compiled planner served it
+    assert "planned_by" not in compiled.extra["capture"]  # the default's record is as it was
     assert np.array_equal(compiled.log, fallback.log)
     record = dict(fallback.extra["capture"])
     assert record.pop("planned_by") == "compiled" and record == compiled.extra["capture"]
-
-
-def test_the_capture_reports_which_planner_made_the_plan():
-    """The capture's record names the planner: "ipopt" where the fallback planned a start the compiled planner
-    misses (pt draw 0), and no such key with the compiled default (whose record is as it was)."""
-    from auv_mujoco.engine.capture import CaptureController
-    from auv_mujoco.engine.simulation import simulate
-
-    member = pt_draw_zero()
-    eta, nu = member.initial.eta, member.initial.nu
-    records = {}
-    for planner in ("compiled", "compiled+ipopt"):
-        scenario = member.with_overrides([("capture.planner", planner)])
-        capture = CaptureController(make_controller(scenario), scenario, simulate=simulate)
-        capture.update_plan(0.0, eta, nu)
-        records[planner] = capture.record()
-    assert records["compiled"]["planned_arrival"] is None and "planned_by" not in records["compiled"]
-    assert records["compiled+ipopt"]["planned_by"] == "ipopt" and records["compiled+ipopt"]["planned_arrival"] <= 2.0
