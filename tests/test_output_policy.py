@@ -392,6 +392,22 @@ def test_a_damaged_archive_is_named_never_another_exception(tmp_path_factory, da
     assert r.log.dtype == np.float64
 
 
+@pytest.mark.parametrize("where", ["central", "local"])
+@pytest.mark.parametrize("field", ["version", "method"])
+def test_a_zip_version_or_method_zipfile_cannot_read_is_a_damaged_archive(tmp_path, where, field):
+    """One damaged byte can claim a zip version (the central directory's "needed to extract", 10.9 here: the
+    case Hypothesis found) or a compression method (99) that zipfile does not implement: zipfile raises
+    NotImplementedError, which must come out as the damaged archive, named."""
+    data = bytearray(valid_archive())
+    signature, offset = (b"PK\x01\x02", {"version": 6, "method": 10}) if where == "central" else (
+        b"PK\x03\x04", {"version": 4, "method": 8})  # fmt: skip
+    at = data.rfind(signature)  # the last entry's header
+    data[at + offset[field] : at + offset[field] + 2] = struct.pack("<H", 109 if field == "version" else 99)
+    (tmp_path / "x.npz").write_bytes(bytes(data))
+    with pytest.raises(DamagedArchive, match="x.npz"):
+        read_npz(tmp_path / "x.npz")
+
+
 def test_a_header_claiming_terabytes_is_refused_before_reading(tmp_path):
     entries = members(valid_archive())
     entries["eta.npy"] = forged_header((2**40, 5)) + b"\x00" * 64

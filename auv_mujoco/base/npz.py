@@ -88,7 +88,8 @@ def read_npz(
     out: dict[str, np.ndarray] = {}
     try:
         zf = zipfile.ZipFile(p)
-    except (OSError, zipfile.BadZipFile, ValueError, EOFError) as err:
+    except (OSError, zipfile.BadZipFile, ValueError, EOFError, NotImplementedError) as err:  # NotImplemented:
+        # a zip version or compression method zipfile does not read (a damaged byte can claim either)
         raise DamagedArchive(p, None, f"not a readable zip archive ({type(err).__name__}: {err})") from None
     with zf:
         infos = zf.infolist()
@@ -110,7 +111,15 @@ def read_npz(
                     else:
                         raise ValueError(f"unknown .npy format version {version}")
                     header_len = f.tell()
-            except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, SyntaxError) as err:
+            except (
+                OSError,
+                ValueError,
+                EOFError,
+                zipfile.BadZipFile,
+                zlib.error,
+                SyntaxError,
+                NotImplementedError,
+            ) as err:
                 raise DamagedArchive(p, name, f"a damaged .npy header ({type(err).__name__}: {err})") from None
             allowed = kinds.get(name, default_kinds)
             if dtype.hasobject or dtype.kind not in allowed or dtype.fields is not None:
@@ -148,7 +157,7 @@ def read_npz(
                 with zf.open(info) as f:
                     f.seek(header_len) if f.seekable() else f.read(header_len)
                     data = f.read(count_bytes(shape, dtype))
-            except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as err:
+            except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError) as err:
                 raise DamagedArchive(p, name, f"damaged data ({type(err).__name__}: {err})") from None
             if len(data) != count_bytes(shape, dtype):
                 raise DamagedArchive(p, name, "truncated data")
