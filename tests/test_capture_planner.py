@@ -210,4 +210,4 @@ def test_the_retry_only_adds_plans_the_first_search_missed():
     (ta, _, _), (tb, xb, err), state = found[29]
     assert math.isinf(ta) and tb <= 2.0
     problem.turn_origin = float(state[4])
-    assert err <= 1.0 and with_retry.check(state, tb, xb / problem.limits) <= 1.0
+    assert err <= 1.0 and problem.check(state, tb, xb / problem.limits) <= 1.0

@@ -51,28 +51,16 @@ import math
 
 import numpy as np
 
-from ..base.errors import ScenarioError
+from ..schema.scenario import check_ipopt_planner
 
 TWO_PI = 2.0 * math.pi
 
 
 def casadi_available() -> bool:
-    """True where casadi can be imported."""
-    try:
-        import casadi  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    """True where casadi is installed (the benchmark's test; a planner checks it with the scenario's check)."""
+    from importlib.util import find_spec
 
-
-def require_casadi(field: str = "capture.planner", value: str = "compiled+ipopt") -> None:
-    """Bad input (exit 2) where the IPOPT planner is asked for without casadi installed."""
-    if not casadi_available():
-        raise ScenarioError(
-            field,
-            value,
-            "'compiled' (casadi is not installed; the IPOPT planner needs `pip install auv-mujoco[ipopt]`)",
-        )
+    return find_spec("casadi") is not None
 
 
 def wrap(ca, a):
@@ -180,9 +168,7 @@ class IpoptPlanner:
 
     def __init__(self, problem, target=0.8, max_iter=300, max_wall_time=5.0, regularisation=1e-4,
                  shortest=0.05, guesses=(1.0, 0.6, 0.2)):  # fmt: skip
-        require_casadi()
-        if problem.scenario.vehicle_model != "paper-5dof":
-            raise ScenarioError("vehicle.model", problem.scenario.vehicle_model, "paper-5dof for the IPOPT planner")
+        check_ipopt_planner(problem.scenario.vehicle_model)
         self.problem = problem
         self.target, self.max_iter, self.max_wall_time = float(target), int(max_iter), float(max_wall_time)
         self.regularisation, self.shortest = float(regularisation), float(shortest)
@@ -276,8 +262,7 @@ class IpoptPlanner:
         built = self._solver()
         lim = np.array(pr.path_limits, float)
         if pr.limits_from_start:  # a limit the start already exceeds counts from the start's value
-            already = np.array([abs(state0[3]), abs(state0[5]), max(abs(state0[8]), abs(state0[9]))])
-            lim = np.maximum(lim, already)
+            lim = np.maximum(lim, pr.start_peaks(state0))
         lbx = np.concatenate([[t_lo], -np.ones(3 * n), np.full(10 * n, -np.inf)])
         ubx = np.concatenate([[t_hi], np.ones(3 * n), np.full(10 * n, np.inf)])
         pitch = 1 + 3 * n + 3 + 10 * np.arange(n)  # the knots' theta: their rates' r / cos(theta) stays finite
@@ -326,11 +311,6 @@ class IpoptPlanner:
         w = np.asarray(sol["x"], float).ravel()
         return float(w[0]), np.clip(w[1 : 1 + 3 * n].reshape(n, 3), -1.0, 1.0)
 
-    def check(self, state0, horizon, x, start=0.0) -> float:
-        """``ReachProblem``'s own check of the scaled commands ``x`` on ``horizon``: its largest scaled residual."""
-        pr = self.problem
-        return pr.error(pr.all_residuals(np.ravel(x), pr._arguments(state0, horizon, start)), state0)
-
     def earliest(self, state0, latest, start=0.0):
         """(T, commands knots x 3 in N / N m, error by ReachProblem's check); T = inf where IPOPT finds no plan
         by ``latest`` or its plan fails the check."""
@@ -346,7 +326,7 @@ class IpoptPlanner:
                                np.zeros((n, 3)))  # fmt: skip
             iterations += self.evaluations
             if math.isfinite(T) and T <= latest:
-                err = self.check(s0, T, x, start)
+                err = pr.check(s0, T, x, start)
                 if err <= 1.0:
                     self.evaluations = iterations
                     return T, x * pr.limits, err
@@ -369,7 +349,7 @@ class IpoptPlanner:
         if not np.all(np.isfinite(X)):
             X = self.straight_guess(s0, float(horizon), float(start), self._bounds(s0, horizon, horizon)[4])
         _, x = self._solve(s0, float(start), float(horizon), float(horizon), float(horizon), U, X, U)
-        return x, self.check(s0, horizon, x, start)
+        return x, pr.check(s0, horizon, x, start)
 
 
 class FallbackPlanner:

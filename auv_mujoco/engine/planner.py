@@ -353,13 +353,8 @@ class Planner:
         pr = self.problem
         if not pr.limits_from_start:
             return np.zeros(3)
-        already = (abs(state0[3]), abs(state0[5]), max(abs(state0[8]), abs(state0[9])))
-        return np.array([max(a - lim, 0.0) / pr.params.limit_tol for a, lim in zip(already, pr.path_limits)])
-
-    def check(self, state0, horizon, x, start=0.0) -> float:
-        """``ReachProblem``'s own check of the scaled commands ``x`` on ``horizon``: its largest scaled residual."""
-        pr = self.problem
-        return pr.error(pr.all_residuals(np.ravel(x), pr._arguments(state0, horizon, start)), state0)
+        tol = pr.params.limit_tol
+        return np.array([max(a - lim, 0.0) / tol for a, lim in zip(pr.start_peaks(state0), pr.path_limits)])
 
     def earliest(self, state0, latest, start=0.0):
         """(T, commands knots x 3 in N / N m, error by ReachProblem's check); T = inf where no plan reaches p_h by
@@ -377,7 +372,7 @@ class Planner:
         self.evaluations = int(used)
         if not math.isfinite(horizon):
             return math.inf, np.zeros((p.knots, 3)), math.inf
-        err = self.check(s0, horizon, x, start)
+        err = pr.check(s0, horizon, x, start)
         if err > 1.0:
             return math.inf, np.zeros((p.knots, 3)), err
         return float(horizon), x * pr.limits, err
@@ -393,4 +388,4 @@ class Planner:
             self.start_excess(s0), self.target, self.max_iterations, int(budget or self.budget),
         )  # fmt: skip
         self.evaluations = int(used)
-        return x, self.check(s0, horizon, x, start)
+        return x, pr.check(s0, horizon, x, start)

@@ -371,14 +371,23 @@ class ReachProblem:
         )  # fmt: skip
         return sol.x, self.error(self.all_residuals(sol.x, args), state0)
 
+    @staticmethod
+    def start_peaks(state0) -> tuple[float, float, float]:
+        """What the start itself holds of the path limits' quantities: |theta|, |u| and max(|q|, |r|)."""
+        return abs(state0[3]), abs(state0[5]), max(abs(state0[8]), abs(state0[9]))
+
+    def check(self, state0, horizon, x, start=0.0) -> float:
+        """This problem's own check of the scaled commands ``x`` flown on ``horizon`` from ``state0`` at time
+        ``start``: the largest scaled residual (<= 1: reached), whichever planner made them."""
+        return self.error(self.all_residuals(np.ravel(x), self._arguments(state0, horizon, start)), state0)
+
     def error(self, residuals, state0) -> float:
         """The largest scaled residual of :func:`arrival_residuals` (<= 1: reached), with ``limits_from_start``
         the path limits' peaks counted from the start's own excess over them."""
         if not self.limits_from_start:
             return float(np.max(np.abs(residuals)))
         tol = self.params.limit_tol
-        already = (abs(state0[3]), abs(state0[5]), max(abs(state0[8]), abs(state0[9])))
-        start = [max(a - lim, 0.0) / tol for a, lim in zip(already, self.path_limits)]
+        start = [max(a - lim, 0.0) / tol for a, lim in zip(self.start_peaks(state0), self.path_limits)]
         peaks = [max(residuals[PEAKS + k] - start[k], 0.0) for k in range(3)]
         return float(max(np.max(np.abs(residuals[:10])), np.max(np.abs(residuals[LOS:PEAKS])), *peaks))
 

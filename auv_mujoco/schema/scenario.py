@@ -634,11 +634,14 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
 
 
 def check_capture_planner(scenario, source) -> None:
-    """``capture.planner = "compiled+ipopt"`` needs casadi (the [ipopt] extra) and the paper vehicle's Eq. (5),
-    the model the IPOPT planner writes in CasADi: bad input, before anything is simulated."""
-    value = scenario.capture.planner
-    if value == "compiled":
-        return
+    """``capture.planner = "compiled+ipopt"``: :func:`check_ipopt_planner`, before anything is simulated."""
+    if scenario.capture.planner != "compiled":
+        check_ipopt_planner(scenario.vehicle_model, scenario.capture.planner, source)
+
+
+def check_ipopt_planner(vehicle_model: str, value: str = "compiled+ipopt", source: str | None = None) -> None:
+    """The IPOPT planner needs casadi (the [ipopt] extra) and the paper vehicle's Eq. (5), the model it writes
+    in CasADi: bad input naming ``capture.planner`` otherwise (the scenario's check, and the planner's own)."""
     from importlib.util import find_spec
 
     if find_spec("casadi") is None:
@@ -648,11 +651,11 @@ def check_capture_planner(scenario, source) -> None:
             "'compiled' (casadi is not installed; 'compiled+ipopt' needs `pip install 'auv-mujoco[ipopt]'`)",
             source,
         )
-    if scenario.vehicle_model != "paper-5dof":
+    if vehicle_model != "paper-5dof":
         raise ScenarioError(
             "capture.planner",
             value,
-            f"'compiled' for vehicle.model = {scenario.vehicle_model!r} (the IPOPT planner solves paper-5dof's Eq. (5))",
+            f"'compiled' for vehicle.model = {vehicle_model!r} (the IPOPT planner solves paper-5dof's Eq. (5))",
             source,
         )
 
