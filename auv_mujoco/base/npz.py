@@ -69,6 +69,11 @@ def _available_bytes() -> int:
         return DEFAULT_MAX_BYTES
 
 
+# what reading a damaged archive raises: NotImplementedError for a zip version or compression method zipfile
+# does not implement (one damaged byte can claim either)
+READ_ERRORS = (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError)
+
+
 def read_npz(
     path,
     kinds: Mapping[str, str] | None = None,
@@ -88,8 +93,7 @@ def read_npz(
     out: dict[str, np.ndarray] = {}
     try:
         zf = zipfile.ZipFile(p)
-    except (OSError, zipfile.BadZipFile, ValueError, EOFError, NotImplementedError) as err:  # NotImplemented:
-        # a zip version or compression method zipfile does not read (a damaged byte can claim either)
+    except READ_ERRORS as err:
         raise DamagedArchive(p, None, f"not a readable zip archive ({type(err).__name__}: {err})") from None
     with zf:
         infos = zf.infolist()
@@ -111,15 +115,7 @@ def read_npz(
                     else:
                         raise ValueError(f"unknown .npy format version {version}")
                     header_len = f.tell()
-            except (
-                OSError,
-                ValueError,
-                EOFError,
-                zipfile.BadZipFile,
-                zlib.error,
-                SyntaxError,
-                NotImplementedError,
-            ) as err:
+            except (*READ_ERRORS, SyntaxError) as err:  # SyntaxError: a header's dict literal
                 raise DamagedArchive(p, name, f"a damaged .npy header ({type(err).__name__}: {err})") from None
             allowed = kinds.get(name, default_kinds)
             if dtype.hasobject or dtype.kind not in allowed or dtype.fields is not None:
@@ -157,7 +153,7 @@ def read_npz(
                 with zf.open(info) as f:
                     f.seek(header_len) if f.seekable() else f.read(header_len)
                     data = f.read(count_bytes(shape, dtype))
-            except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError) as err:
+            except READ_ERRORS as err:
                 raise DamagedArchive(p, name, f"damaged data ({type(err).__name__}: {err})") from None
             if len(data) != count_bytes(shape, dtype):
                 raise DamagedArchive(p, name, "truncated data")
