@@ -4,6 +4,7 @@
     .venv/bin/python benchmarks/bench_capture.py                 # first plans on 30 envelope starts
     .venv/bin/python benchmarks/bench_capture.py --starts 100 --search   # also today's scipy search
     .venv/bin/python benchmarks/bench_capture.py --runs 30       # whole runs: capture on against off
+    .venv/bin/python benchmarks/bench_capture.py --starts 0 --runs 30 --plant mujoco   # the same on MuJoCo
     .venv/bin/python benchmarks/bench_capture.py --starts 0 --pt 200   # pt-study draws at T_c = 2 s: IPOPT
     .venv/bin/python benchmarks/bench_capture.py --starts 0 --pt 60 --pt-runs   # and the misses' whole runs
 
@@ -29,6 +30,9 @@ IPOPT's CPU time per first plan over the engaged draws.
 ``--runs N``: N 20-s envelope runs (Delta ~ U[0, 0.3], the disturbance) with
 ``capture.mode = "planned"`` against ``"off"``, each member by
 ``simulation.simulate``; prints the per-run overhead (median, p90, p99, max).
+``--plant mujoco``: the envelope on MuJoCo, the plans solved on its
+roll-constrained hull (``MujocoPlant.capture_hull``), the flight on the
+Python loop.
 """
 
 from __future__ import annotations
@@ -40,12 +44,12 @@ import time
 import numpy as np
 
 
-def envelope_starts(n: int, seed: int = 2026):
+def envelope_starts(n: int, seed: int = 2026, plant: str = "ode"):
     from auv_mujoco.schema.scenario import load_scenario
     from auv_mujoco.studies import montecarlo as mc
     from auv_mujoco.studies.acceptance import ENVELOPE_DRAWS, ENVELOPE_DURATION, ENVELOPE_OVERRIDES
 
-    overrides = list(ENVELOPE_OVERRIDES) + [("simulation.duration", ENVELOPE_DURATION)]
+    overrides = list(ENVELOPE_OVERRIDES) + [("simulation.duration", ENVELOPE_DURATION), ("plant.name", plant)]
     scenario = load_scenario("paper", overrides)
     ranges = mc.parse_draws([f"{k}={v!r}" for k, v in ENVELOPE_DRAWS.items()])
     return scenario, mc.draw_runs(scenario, n, ranges, seed)
@@ -61,9 +65,10 @@ def quantiles(values) -> str:
 
 def model_problem(scenario):
     from auv_mujoco.engine.capture import capture_problem, latest_arrival
-    from auv_mujoco.engine.simulation import make_controller
+    from auv_mujoco.engine.simulation import capture_hull, make_controller
 
-    return capture_problem(scenario, make_controller(scenario)), latest_arrival(scenario)  # as the capture has it
+    # as the capture has it: on the model that is the plant's hull
+    return capture_problem(scenario, make_controller(scenario), hull=capture_hull(scenario)), latest_arrival(scenario)
 
 
 def timed_first_plans(planner, problem, latest, etas, nus):
@@ -227,8 +232,11 @@ def main() -> None:
     ap.add_argument("--pt", type=int, default=0, help="pt-study draws at --tc: compiled misses, IPOPT on them")
     ap.add_argument("--tc", type=float, default=2.0, help="T_c of --pt (s)")
     ap.add_argument("--pt-runs", action="store_true", help="with --pt: the misses' whole runs with the fallback")
+    ap.add_argument(
+        "--plant", default="ode", choices=("ode", "mujoco"), help="the envelope's plant (first plans, runs)"
+    )
     args = ap.parse_args()
-    scenario, runs = envelope_starts(max(args.starts, args.runs, 1))
+    scenario, runs = envelope_starts(max(args.starts, args.runs, 1), plant=args.plant)
     if args.starts:
         first_plans(scenario, runs.eta0[: args.starts], runs.nu0[: args.starts], args.search)
         ipopt_first_plans(scenario, runs.eta0[: args.starts], runs.nu0[: args.starts])

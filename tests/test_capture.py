@@ -228,6 +228,18 @@ def test_the_ipopt_planner_without_casadi_exits_2_naming_the_field(tmp_path, cap
     assert not out.exists()
 
 
+def test_the_ipopt_planner_on_mujoco_exits_2_naming_the_field(tmp_path, capsys):
+    """MuJoCo's capture plans on the roll-constrained hull, which the IPOPT planner does not write (it solves
+    Eq. (5)): exit 2 naming capture.planner, before anything is simulated or written."""
+    pytest.importorskip("casadi")
+    out = tmp_path / "out"
+    args = ["run", "--plant", "mujoco", "--set", 'capture.planner="compiled+ipopt"', "--out", str(out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "capture.planner" in err and "'compiled'" in err and "roll-constrained" in err
+    assert not out.exists()
+
+
 def test_the_capture_is_refused_for_remus(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", "--scenario", "remus100", "--set", 'capture.mode="planned"', "--out", str(out)]) == 2

@@ -33,8 +33,8 @@ def test_paper_names_the_version_that_carries_the_capture():
         [("controller.name", "paper-v1")],
         [("controller.name", "fixed-time")],  # the baselines: no plan in front of them unasked
         [("controller.name", "predefined-pi")],
-        [("plant.name", "mujoco")],  # its hull rolls; the plans' cannot
         [("current.speed", 0.2)],  # plans are solved in calm water
+        [("plant.name", "mujoco"), ("current.speed", 0.2)],
         [("sensors.eta_noise", [0.01] * 5)],
         [("actuators.dynamics", "lagged"), ("actuators.torque_time_constant", 0.05)],
     ],
@@ -43,6 +43,24 @@ def test_auto_is_off_where_the_capture_is_not_the_controllers_or_the_hull_not_th
     assert capture_mode(load_scenario("paper", overrides)) == "off"
     # an explicit mode is kept, whatever the components say
     assert capture_mode(load_scenario("paper", overrides + [("capture.mode", "off")])) == "off"
+
+
+def test_auto_plans_on_the_model_that_is_the_plants_hull():
+    """The analytic plant names its own model; MuJoCo, whose hull is the roll-constrained body, names that one, and
+    the capture's prediction and plans are made on it; a plant that names none (REMUS 100) gets no capture."""
+    from auv_mujoco.engine.capture import capture_problem, prediction_overrides
+    from auv_mujoco.engine.simulation import capture_hull, make_controller
+
+    for overrides, hull in (([], "paper-5dof"), ([("plant.model", "roll-constrained")], "roll-constrained"),
+                            ([("plant.name", "mujoco")], "roll-constrained")):  # fmt: skip
+        scenario = load_scenario("paper", overrides)
+        assert capture_mode(scenario) == "planned" and capture_hull(scenario) == hull
+        model = scenario.with_overrides(prediction_overrides(scenario, hull=hull))
+        assert model.plant.name == "ode" and model.vehicle_model == hull
+        problem = capture_problem(scenario, make_controller(scenario), hull=hull)
+        assert problem.scenario.plant.name == "ode" and problem.scenario.vehicle_model == hull
+    assert capture_hull(load_scenario("paper", [("plant.name", "mujoco")])) == "roll-constrained"
+    assert capture_mode(load_scenario("remus100-tracking", [("plant.name", "mujoco")])) == "off"
 
 
 def test_an_explicit_mode_is_kept_and_a_plugin_without_the_attribute_gets_none():

@@ -164,21 +164,30 @@ def test_pt_study_adds_a_tc_row_at_the_estimate_p99_plus_the_margin(tmp_path):
         assert r["runs"] == 2 and len(r["settled_within_tc_interval"]) == 2 and "feasible_within_tc" in r
 
 
-def test_the_capture_flies_on_mujoco_planned_on_the_model_hull():
-    """--plant mujoco: planned on the analytic model hull, flown on MuJoCo (the Python loop), handed over near
-    p_h: within 0.2 m of it, from 2.4 m.  The plan's own tolerance is 0.087 m on the model hull; the re-solves
-    from MuJoCo's measured state close only part of MuJoCo's departure from the model (0.15 m measured, against
-    0.06 m on the analytic plant with the same Delta and disturbance).  Issue 28 asks more of MuJoCo (the
-    envelope's criteria on 100 starts); this checks that the capture runs there and arrives."""
+def test_the_capture_flies_on_mujoco_planned_on_its_roll_constrained_hull():
+    """--plant mujoco: planned on the analytic roll-constrained model (MuJoCo's hull: ``MujocoPlant.capture_hull``),
+    flown on MuJoCo (the Python loop).  It arrives as the model says: the handover is within the plan's 0.087 m
+    of p_h (from 2.4 m), and the flight up to it equals the same capture on the analytic roll-constrained plant
+    (the compiled loop, a second integrator of the same body) to 1e-6 m (1.3e-7 m measured: the re-solves stop
+    at thresholds, which amplify the plants' 1e-13 m), the 1.4 s of tracking after it to 1e-5 m (3.5e-6 m
+    measured).  Planned on Eq. (5), as before, MuJoCo handed over 0.15 m off."""
     pytest.importorskip("mujoco")
-    scenario = load_scenario("paper", [START, ("capture.mode", "planned"), ("simulation.duration", 3.0),
-                                       ("plant.name", "mujoco")])  # fmt: skip
-    results = simulate(scenario)
-    record = results.extra["capture"]
-    assert results.completed and results.plant == "MujocoPlant" and record["handover"] is not None
-    k = int(round(record["handover"] / scenario.simulation.dt))
-    distance = np.linalg.norm(results["eta"][:, :3] - results["reference"], axis=1)
-    assert distance[0] > 2.0 and distance[k] < 0.2
+    flights = {}
+    for plant in (("plant.name", "mujoco"), ("plant.model", "roll-constrained")):
+        scenario = load_scenario("paper", [START, ("capture.mode", "planned"), ("capture.engage", "always"),
+                                           ("simulation.duration", 3.0), plant])  # fmt: skip
+        results = simulate(scenario)
+        record = results.extra["capture"]
+        assert results.completed and record["handover"] is not None and record["reached"] == record["solves"]
+        k = int(round(record["handover"] / scenario.simulation.dt))
+        distance = np.linalg.norm(results["eta"][:, :3] - results["reference"], axis=1)
+        assert distance[0] > 2.0 and distance[k] < 0.087
+        flights[results.plant] = results["eta"][:, :3], k
+    assert set(flights) == {"MujocoPlant", "AnalyticPlant"}
+    (mujoco, k), (analytic, k_analytic) = flights["MujocoPlant"], flights["AnalyticPlant"]
+    assert k == k_analytic
+    np.testing.assert_allclose(mujoco[: k + 1], analytic[: k + 1], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(mujoco, analytic, rtol=0, atol=1e-5)
 
 
 def test_the_retry_only_adds_plans_the_first_search_missed():

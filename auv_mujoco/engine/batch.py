@@ -53,6 +53,7 @@ from .metrics import build_summary, literal_transform, path_turns, scenario_tc
 from .metrics import json_float as _f
 from .results import Results, column_layout
 from .simulation import (
+    capture_hull,
     capture_mode,
     check_engine,
     compiled_loop,
@@ -502,7 +503,10 @@ def _captured_batch(scenario, runs, log_every, progress):
     p = scenario.capture
     alone = [math.inf] * runs.n
     if p.engage == "late":
-        predicted = simulate_batch(scenario.with_overrides(prediction_overrides(scenario, p)), runs, log_every=None)
+        hull = capture_hull(scenario, plant_class(scenario))
+        predicted = simulate_batch(
+            scenario.with_overrides(prediction_overrides(scenario, p, hull)), runs, log_every=None
+        )
         alone = [
             predicted_settling(s["completed"], s["failure"], s["distance_to_reference"]["settling_time"])
             for s in predicted.summaries

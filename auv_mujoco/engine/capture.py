@@ -94,7 +94,7 @@ def prediction_duration(scenario, params: CaptureParams | None = None) -> float:
 
 
 def settling_alone(
-    scenario, controller=None, eta=None, nu=None, params: CaptureParams | None = None, *, simulate
+    scenario, controller=None, eta=None, nu=None, params: CaptureParams | None = None, hull=None, *, simulate
 ) -> float:
     """engage = "late"'s prediction: the distance settling of the controller alone (a fresh copy of
     ``controller``, else the scenario's; the scenario's trigger), flown from (eta, nu) (default: the
@@ -103,12 +103,13 @@ def settling_alone(
     controller's own failure on a channel u, q, r); -inf where a component's fault ended it (a plugin that
     raised or answered wrongly: channel controller, trigger or loop), which is no reason to plan: the run goes
     as without the capture and reports the fault where it happens.  The compiled loop: a few tens of ms.
+    ``hull``: the analytic model the capture plans on (``simulation.capture_hull``; None: the scenario's own).
     ``simulate``: ``simulation.simulate``, handed in by the engine that runs the capture (the capture is a
     layer below the engine and does not import it: pyproject.toml's [tool.importlinter])."""
     import copy
 
     p = params or scenario.capture
-    overrides = prediction_overrides(scenario, p)
+    overrides = prediction_overrides(scenario, p, hull)
     if eta is not None:
         overrides += [("initial.eta", [float(x) for x in eta]), ("initial.nu", [float(x) for x in nu])]
     alone = None
@@ -124,15 +125,25 @@ def settling_alone(
     return predicted_settling(results.completed, results.failure, settling)
 
 
-def prediction_overrides(scenario, params: CaptureParams | None = None) -> list:
+def prediction_overrides(scenario, params: CaptureParams | None = None, hull: str | None = None) -> list:
     """The prediction's scenario, as overrides of ``scenario``: the controller alone on the model hull (the
-    analytic plant's, the plans' own, whatever plant the run flies; Delta = model_delta, constant) in calm
-    water, for :func:`prediction_duration`.  One list for a single run's prediction (:func:`settling_alone`)
-    and a batch's (``batch._captured_batch``), so that a member's equals its single run's."""
+    analytic plant of the model ``hull`` the plans are solved on, whatever plant the run flies, :func:`hull_overrides`;
+    Delta = model_delta, constant) in calm water, for :func:`prediction_duration`.  One list for a single run's
+    prediction (:func:`settling_alone`) and a batch's (``batch._captured_batch``), so that a member's equals its
+    single run's."""
     p = params or scenario.capture
     return [("capture.mode", "off"), ("disturbance.scale", 0.0), ("uncertainty.mode", "constant"),
-            ("uncertainty.delta", p.model_delta), ("plant.name", "ode"),
+            ("uncertainty.delta", p.model_delta), ("plant.name", "ode"), *hull_overrides(scenario, hull),
             ("simulation.duration", prediction_duration(scenario, p))]  # fmt: skip
+
+
+def hull_overrides(scenario, hull: str | None) -> list:
+    """The overrides that make the analytic plant integrate the model ``hull`` (``vehicle.model``), none where it
+    is the scenario's own already (or None): MuJoCo's hull is the roll-constrained body, the paper's Eq. (5)
+    is the scenario's default."""
+    if hull is None or hull == scenario.vehicle_model:
+        return []
+    return [("vehicle.model", hull), ("plant.model", hull)]
 
 
 def predicted_settling(completed: bool, failure: dict | None, settling: float | None) -> float:
@@ -187,13 +198,17 @@ def handover_los_parameters(controller, scenario) -> tuple:
     return (1.0, lookahead, float(guidance.sign), float(band[1]), float(band[2]), tuple(float(v) for v in guidance.aim))
 
 
-def capture_problem(scenario, controller, p: CaptureParams | None = None) -> ReachProblem:
-    """The arrival problem the capture plans on: the model hull (Delta = model_delta, constant; calm water,
-    as every ``ReachProblem``), ending on the tangent's yaw nearest the start's (no loops), path limits counted
-    from the measured state (re-solves start from where the real hull is), and, with handover_los, the LOS
-    errors of ``controller`` (the one handed over to) at the arrival."""
+def capture_problem(scenario, controller, p: CaptureParams | None = None, hull: str | None = None) -> ReachProblem:
+    """The arrival problem the capture plans on: the model hull (the analytic model ``hull``, None: the
+    scenario's own; Delta = model_delta, constant; calm water, as every ``ReachProblem``), ending on the
+    tangent's yaw nearest the start's (no loops), path limits counted from the measured state (re-solves start
+    from where the real hull is), and, with handover_los, the LOS errors of ``controller`` (the one handed
+    over to) at the arrival."""
     p = p or scenario.capture
-    model = scenario.with_overrides([("uncertainty.mode", "constant"), ("uncertainty.delta", p.model_delta)])
+    overrides = [("uncertainty.mode", "constant"), ("uncertainty.delta", p.model_delta)]
+    if hull_overrides(scenario, hull):  # another model than the run's plant: the analytic plant integrates it
+        overrides += [("plant.name", "ode"), *hull_overrides(scenario, hull)]
+    model = scenario.with_overrides(overrides)
     problem = ReachProblem(model, ReachParams(restarts=p.restarts))
     problem.free_turns = False
     problem.limits_from_start = True
@@ -218,12 +233,14 @@ def capture_planner(problem, p: CaptureParams):
 class CaptureController:
     """The scenario's controller behind a planned capture (the module docstring); the controller interface."""
 
-    def __init__(self, inner, scenario, params: CaptureParams | None = None, alone: float | None = None, *, simulate):
+    def __init__(self, inner, scenario, params: CaptureParams | None = None, alone: float | None = None,
+                 hull: str | None = None, *, simulate):  # fmt: skip
         self.inner = inner
         self.simulate = simulate  # the engine's simulate, for engage = "late"'s prediction (settling_alone)
         self.p = params or scenario.capture
         self.DIAGNOSTICS = inner.DIAGNOSTICS
-        self.problem = capture_problem(scenario, inner, self.p)
+        self.hull = hull  # the analytic model the plans are solved on (simulation.capture_hull; None: the scenario's)
+        self.problem = capture_problem(scenario, inner, self.p, hull)
         self.planner = capture_planner(self.problem, self.p)
         self.knots = self.problem.params.knots
         self.scenario = scenario
@@ -269,7 +286,7 @@ class CaptureController:
                 self.alone = (
                     self.known_alone
                     if known
-                    else settling_alone(self.scenario, self.inner, eta, nu, self.p, simulate=self.simulate)
+                    else settling_alone(self.scenario, self.inner, eta, nu, self.p, self.hull, simulate=self.simulate)
                 )
                 if self.alone <= self.deadline:  # the controller is on p_h in time by itself: no capture
                     return

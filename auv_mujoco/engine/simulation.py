@@ -107,20 +107,32 @@ def python_only_stage(scenario) -> str | None:
 
 def capture_mode(scenario, plant_cls=None, controller_cls=None) -> str:
     """``[capture] mode`` as the run flies it, "off" or "planned".  "auto" (the default) is "planned" where
-    the controller declares it (``Controller.CAPTURE``: ``paper-v2``) and the plant says the plans' model hull
-    is its own (``Plant.capture_hull``), with no sensors or actuator lag between them (the capture was measured
-    on neither); "off" elsewhere, so a baseline or a plugin never gets a plan in front of it unasked.  Asked of
-    the components' classes (the given ones: a run handed its own controller or plant asks theirs), not of
-    their names."""
+    the controller declares it (``Controller.CAPTURE``: ``paper-v2``) and the plant names an analytic model
+    that is its hull (``Plant.capture_hull``: the plans' model hull, :func:`capture_hull`), with no sensors or
+    actuator lag between them (the capture was measured on neither); "off" elsewhere, so a baseline or a
+    plugin never gets a plan in front of it unasked.  Asked of the components' classes (the given ones: a run
+    handed its own controller or plant asks theirs), not of their names."""
     mode = scenario.capture.mode
     if mode != "auto":
         return mode
     cls = controller_cls or registry.load("controllers", scenario.controller.name, field="controller.name")
     if getattr(cls, "CAPTURE", "off") != "planned" or python_only_stage(scenario) is not None:
         return "off"
+    return "planned" if plant_hull(scenario, plant_cls) is not None else "off"
+
+
+def plant_hull(scenario, plant_cls=None) -> str | None:
+    """The plant's answer to ``Plant.capture_hull`` (None: it has none, or no such method)."""
     plant_cls = plant_cls if plant_cls is not None else plant_class(scenario)
-    hull = getattr(plant_cls, "capture_hull", None)
-    return "planned" if callable(hull) and hull(scenario) else "off"
+    method = getattr(plant_cls, "capture_hull", None)
+    hull = method(scenario) if callable(method) else None
+    return hull if isinstance(hull, str) else None  # only a model's name: an older plugin's True is not one
+
+
+def capture_hull(scenario, plant_cls=None) -> str:
+    """The analytic model the capture plans on: the plant's hull (:func:`plant_hull`), else (``mode =
+    "planned"`` asked of a plant that names none) the scenario's own ``vehicle.model``."""
+    return plant_hull(scenario, plant_cls) or scenario.vehicle_model
 
 
 def kernel_spec(component):
@@ -205,7 +217,7 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
     alone = None
     classes = (None if plant is None else type(plant), None if controller is None else type(controller))
     if capture_mode(scenario, *classes) == "planned" and scenario.capture.engage == "late":
-        alone = settling_alone(scenario, controller, simulate=simulate)
+        alone = settling_alone(scenario, controller, hull=capture_hull(scenario, classes[0]), simulate=simulate)
         if alone <= latest_arrival(scenario):  # the controller alone is on p_h in time: the loop without capture
             results = simulate(
                 scenario.with_overrides([("capture.mode", "off")]), plant, controller, trigger, progress, engine
@@ -224,7 +236,8 @@ def simulate_predicted(scenario, alone, plant=None, controller=None, trigger=Non
     check_engine(engine)
     plant_cls = type(plant) if plant is not None else plant_class(scenario)
     planned = capture_mode(scenario, plant_cls, None if controller is None else type(controller)) == "planned"
-    controller, trigger = loop_components(scenario, controller, trigger, alone, planned)
+    hull = capture_hull(scenario, plant_cls) if planned else None
+    controller, trigger = loop_components(scenario, controller, trigger, alone, planned, hull)
     if planned and engine == "compiled":
         off = scenario.with_overrides([("capture.mode", "off")])
         after = compiled_loop(off, plant_cls, controller.inner, trigger.inner)
@@ -346,16 +359,18 @@ def loop_for(controller, chosen: CompiledRun, scenario):
         ) from err
 
 
-def loop_components(scenario, controller=None, trigger=None, alone=None, planned=None):
+def loop_components(scenario, controller=None, trigger=None, alone=None, planned=None, hull=None):
     """The controller and trigger a Python loop runs: the given ones or the scenario's, behind the planned
     capture where :func:`capture_mode` is "planned" (``planned``: already asked; ``capture.py``; ``alone``:
-    its engage = "late" prediction for the scenario's start, if already made)."""
+    its engage = "late" prediction for the scenario's start, if already made; ``hull``: the model it plans
+    on, :func:`capture_hull`, if already asked)."""
     if planned is None:
         planned = capture_mode(scenario, None, None if controller is None else type(controller)) == "planned"
     controller = controller if controller is not None else make_controller(scenario)
     trigger = trigger if trigger is not None else make_trigger(scenario)
     if planned:
-        controller = CaptureController(controller, scenario, alone=alone, simulate=simulate)
+        hull = hull or capture_hull(scenario)
+        controller = CaptureController(controller, scenario, alone=alone, hull=hull, simulate=simulate)
         trigger = CaptureTrigger(trigger, controller)
     return controller, trigger
 

@@ -328,9 +328,10 @@ class CaptureParams:
         doc="'off': the scenario's controller from t = 0 (the paper's loop); 'planned': a witnessed trajectory "
         "onto p_h first, re-solved every replan_every s, then the controller (auv_mujoco/engine/capture.py); "
         "'auto': 'planned' in front of a controller version that carries the capture (paper-v2, the default: "
-        "Controller.CAPTURE) on a plant whose hull is the plans' model hull (Plant.capture_hull: the analytic "
-        "paper vehicle in calm water, without sensors or actuator lag), else 'off' (baselines, plugins, "
-        "paper-v0/v1, MuJoCo, REMUS 100)",
+        "Controller.CAPTURE) on a plant that names an analytic model as its hull, which the plans are solved on "
+        "(Plant.capture_hull: the paper vehicle in calm water on the analytic plant, its own model, or on MuJoCo, "
+        "the roll-constrained one; without sensors or actuator lag), else 'off' (baselines, plugins, "
+        "paper-v0/v1, REMUS 100, a current)",
     )
     engage: str = param(
         "late",
@@ -636,7 +637,9 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
 def check_capture_planner(scenario, source) -> None:
     """``capture.planner = "compiled+ipopt"``: :func:`check_ipopt_planner`, before anything is simulated."""
     if scenario.capture.planner != "compiled":
-        check_ipopt_planner(scenario.vehicle_model, scenario.capture.planner, source)
+        # MuJoCo's capture plans on its roll-constrained hull (MujocoPlant.capture_hull), which IPOPT's does not write
+        model = "roll-constrained" if scenario.plant.name == "mujoco" else scenario.vehicle_model
+        check_ipopt_planner(model, scenario.capture.planner, source)
 
 
 def check_ipopt_planner(vehicle_model: str, value: str = "compiled+ipopt", source: str | None = None) -> None:
@@ -655,7 +658,8 @@ def check_ipopt_planner(vehicle_model: str, value: str = "compiled+ipopt", sourc
         raise ScenarioError(
             "capture.planner",
             value,
-            f"'compiled' for vehicle.model = {vehicle_model!r} (the IPOPT planner solves paper-5dof's Eq. (5))",
+            f"'compiled' for a capture planned on the {vehicle_model!r} hull (vehicle.model, or MuJoCo's "
+            "roll-constrained one: the IPOPT planner solves paper-5dof's Eq. (5))",
             source,
         )
 

@@ -206,7 +206,7 @@ def _close(a, b):
 
 def closed_loop(scenario, analytic_model=None, progress=None):
     """The scenario's closed loop on both plants; summaries compared."""
-    # one controller on both plants: auto would fly the capture on the analytic plant only (capture_hull)
+    # the controller alone on both plants: the comparison is of the plants, not of plans flown in front of it
     base = controller_alone(scenario)
     base = base if analytic_model is None else base.with_overrides([("plant.model", analytic_model)])
     runs = {}

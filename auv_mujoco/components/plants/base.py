@@ -39,6 +39,10 @@ class PlantKernelSpec(NamedTuple):
     failure_reason: Callable[[int, Any], str]
 
 
+PAPER_HULLS = ("paper-5dof", "roll-constrained")
+"""The analytic models of the paper vehicle that a capture plans on (:meth:`Plant.capture_hull`)."""
+
+
 class Plant(ABC):
     """One sampling period at a time.
 
@@ -67,11 +71,13 @@ class Plant(ABC):
         return None
 
     @classmethod
-    def capture_hull(cls, scenario) -> bool:
-        """Whether the planned capture's model hull (the paper vehicle's Eqs (4)-(5), calm water,
-        ``engine/capture.py``) is this plant's hull for ``scenario``, so that a plan flown on it arrives where
-        it was solved: ``[capture] mode = "auto"`` flies the capture only then.  False unless a plant says so."""
-        return False
+    def capture_hull(cls, scenario) -> str | None:
+        """The analytic model whose dynamics are this plant's hull for ``scenario`` (``vehicle.model``:
+        ``"paper-5dof"``, Eqs (4)-(5), or ``"roll-constrained"``), so that the planned capture's plans, solved
+        on that model hull in calm water (``engine/capture.py``), arrive where they were solved when this plant
+        flies them; None where there is none.  ``[capture] mode = "auto"`` flies the capture only where there
+        is one, and plans on it.  None unless a plant says so."""
+        return None
 
     @classmethod
     def kernel_spec(cls, scenario) -> PlantKernelSpec | None:

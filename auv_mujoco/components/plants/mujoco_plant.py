@@ -205,12 +205,15 @@ class MujocoPlant(Plant):
         return None if scenario.vehicle_model == "remus100" else "mujoco-5dof"
 
     @classmethod
-    def capture_hull(cls, scenario) -> bool:
-        """False: the MJCF hull rolls and the capture's 5-DOF model hull cannot, so in closed loop the two
-        drift 0.08-0.24 m apart; with the capture forced on, 100 envelope starts gave 2 stops, 97 % on p_h and
-        a median distance settling of 5.48 s (docs/diagnosis.md, mode 23).  ``mode =
-        "planned"`` still flies it here."""
-        return False
+    def capture_hull(cls, scenario) -> str | None:
+        """``"roll-constrained"`` for the paper vehicle in calm water: the MJCF hull is Fossen's rigid body held
+        at roll 0, which the analytic roll-constrained model integrates to 1e-13 m (``auv-track crossval``), so
+        the capture plans on it.  Eq. (5), the plans' hull before, parts from this one by 0.08-0.24 m in closed
+        loop; plans solved on it failed the envelope here (docs/diagnosis.md, mode 23).  None for REMUS 100 and
+        a current."""
+        if scenario.vehicle_model == "remus100" or scenario.current.active:
+            return None
+        return "roll-constrained"
 
     def __init__(self, scenario):
         if scenario.current.active:

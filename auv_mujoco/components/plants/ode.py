@@ -20,7 +20,7 @@ from ...core.disturbance import disturbance
 from ...core.jit import Entry, compiled
 from ...core.ode_model import DIVERGED, OK, PITCH_LIMIT, PlantKernel, failure_reason, plant_kernel, rhs, state_check
 from ...core.vehicle import effective_parameters
-from .base import Plant, PlantKernelSpec, PlantState
+from .base import PAPER_HULLS, Plant, PlantKernelSpec, PlantState
 from .paper_current import PaperCurrentPlant
 from .remus_ode import RemusAnalyticPlant
 
@@ -156,10 +156,12 @@ class AnalyticPlant(Plant):
         return None if scenario.current.active else "analytic-5dof"
 
     @classmethod
-    def capture_hull(cls, scenario) -> bool:
-        """The paper vehicle on the 5-DOF loop: the capture's model hull is this plant's Eq. (5) (Delta aside);
-        not REMUS 100, the roll-constrained hull or a current (plans are solved in calm water)."""
-        return scenario.vehicle_model == "paper-5dof" and cls.compiled_loop(scenario) == "analytic-5dof"
+    def capture_hull(cls, scenario) -> str | None:
+        """The paper vehicle on the 5-DOF loop: this plant's own model (Eq. (5), or the roll-constrained body;
+        Delta aside); none for REMUS 100 or a current (plans are solved in calm water)."""
+        if scenario.vehicle_model in PAPER_HULLS and cls.compiled_loop(scenario) == "analytic-5dof":
+            return scenario.vehicle_model
+        return None
 
     @classmethod
     def kernel_spec(cls, scenario) -> PlantKernelSpec:
