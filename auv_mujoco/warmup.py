@@ -36,7 +36,9 @@ def main(argv: list[str] | None = None) -> int:
     simulate_batch(scenario, RunSet.nominal(scenario, 2), log_every=1)
     # the planned capture (the default's, where the controller alone is late): its planner, its first plan and
     # a re-solve, and its flight on the compiled loop; else every process that first engages it compiles them
-    simulate(load_scenario(None, ["simulation.duration=0.3", 'capture.mode="planned"', 'capture.engage="always"']))
+    for plant in ("ode", "mujoco"):  # MuJoCo's flight is a chunk of its own (kernel.mujoco_flight_chunk)
+        simulate(load_scenario(None, ["simulation.duration=0.3", 'capture.mode="planned"', 'capture.engage="always"',
+                                      f"plant.name={plant}"]))  # fmt: skip
     print(f"compiled blocks cached in {jit.CACHE} ({time.perf_counter() - start:.1f} s)")
     return 0
 

@@ -116,21 +116,43 @@ def test_after_the_handover_the_compiled_loop_continues_the_python_one_bit_for_b
 
 
 @pytest.mark.parametrize("abort_pitch", [1.45, 0.2])
-def test_the_compiled_flight_is_the_python_loop_bit_for_bit_under_random_delta(abort_pitch):
+@pytest.mark.parametrize("plant", ["ode", "mujoco"])
+def test_the_compiled_flight_is_the_python_loop_bit_for_bit_under_random_delta(abort_pitch, plant):
     """The envelope's conditions (Delta redrawn in U[0, 0.3] at every sample, the disturbance on): the compiled
     flight draws Delta in sample order across its chunks and re-solves at the Python loop's samples; with a
     low abort_pitch the handover comes from the pitch, mid-chunk.  Every logged number equals the Python
-    loop's, and so does the capture's record."""
+    loop's, and so does the capture's record, on the analytic plant and on MuJoCo (its flight
+    ``kernel.mujoco_flight_chunk``, the run after the handover on MuJoCo's compiled stage from the mjData the
+    flight left)."""
     overrides = [PLANNED, START, ("capture.engage", "always"), ("capture.abort_pitch", abort_pitch),
                  ("simulation.duration", 6.0), ("uncertainty.mode", "random"), ("uncertainty.delta", 0.3),
-                 ("simulation.seed", 7)]  # fmt: skip
+                 ("simulation.seed", 7), ("plant.name", plant)]  # fmt: skip
     scenario = load_scenario("paper", overrides)
     compiled = simulate(scenario)
     python = simulate(scenario, engine="python")
     assert compiled.extra["engine"] == "compiled" and python.extra["engine"] == "python"
+    assert compiled.plant == python.plant == ("MujocoPlant" if plant == "mujoco" else "AnalyticPlant")
     record = compiled.extra["capture"]
     assert record["handover"] is not None and record["solves"] >= 2  # flown in more than one chunk
     assert record == python.extra["capture"]
+    np.testing.assert_array_equal(compiled.log, python.log)
+
+
+def test_on_mujoco_the_flight_starts_from_mujocos_own_reading_of_the_start():
+    """An envelope start with a drawn velocity, whose (qpos, qvel) read back differ from the scenario's nu in the
+    last bit: the compiled flight plans from MuJoCo's own reading, as the Python loop does, so the two runs
+    are equal bit for bit (planned from the scenario's numbers, the first plan differed and the handover
+    came 0.05 s later)."""
+    from auv_mujoco.studies import acceptance as acc
+    from auv_mujoco.studies import montecarlo as mc
+
+    overrides = [*acc.ENVELOPE_OVERRIDES, ("simulation.duration", 4.0), ("plant.name", "mujoco")]
+    scenario = load_scenario("paper", overrides)
+    runs = mc.draw_runs(scenario, 3, mc.parse_draws([f"{k}={v!r}" for k, v in acc.ENVELOPE_DRAWS.items()]), 2026)
+    member = runs.member_scenario(scenario, 2)
+    compiled, python = simulate(member), simulate(member, engine="python")
+    assert compiled.extra["engine"] == "compiled" and compiled.extra["capture"]["handover"] is not None
+    assert compiled.extra["capture"] == python.extra["capture"]
     np.testing.assert_array_equal(compiled.log, python.log)
 
 

@@ -166,7 +166,7 @@ def test_pt_study_adds_a_tc_row_at_the_estimate_p99_plus_the_margin(tmp_path):
 
 def test_the_capture_flies_on_mujoco_planned_on_its_roll_constrained_hull():
     """--plant mujoco: planned on the analytic roll-constrained model (MuJoCo's hull: ``MujocoPlant.capture_hull``),
-    flown on MuJoCo (the Python loop).  It arrives as the model says: the handover is within the plan's 0.087 m
+    flown on MuJoCo (its compiled stage).  It arrives as the model says: the handover is within the plan's 0.087 m
     of p_h (from 2.4 m), and the flight up to it equals the same capture on the analytic roll-constrained plant
     (the compiled loop, a second integrator of the same body) to 1e-6 m (1.3e-7 m measured: the re-solves stop
     at thresholds, which amplify the plants' 1e-13 m), the 1.4 s of tracking after it to 1e-5 m (3.5e-6 m

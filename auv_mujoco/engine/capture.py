@@ -51,12 +51,13 @@ for which none is found) is left to the controller from t = 0, and no
 re-solve puts the arrival past either.
 
 Where the controller, trigger and plant have compiled kernels (the analytic
-5-DOF stage), the flight is flown on the compiled loop too
-(``simulation.fly_capture``, ``kernel.flight_chunk``: the plan between
-re-solves, each re-solve made here by :meth:`CaptureController.update_plan`),
-and the rest of the run after the handover; elsewhere (MuJoCo, sensors, a
-plugin without a kernel) on the Python loop, through this class's
-``compute``.  The capture costs about 0.2 s of CPU per engaged 20-s envelope
+5-DOF stage and MuJoCo's), the flight is flown on the compiled loop too
+(``simulation.fly_capture``, ``kernel.flight_chunk`` and
+``mujoco_flight_chunk``: the plan between re-solves, each re-solve made here
+by :meth:`CaptureController.update_plan`), and the rest of the run after the
+handover; elsewhere (sensors, a plugin without a kernel) on the Python loop,
+through this class's ``compute``.  The model hull is the one the plant names
+(``Plant.capture_hull``: MuJoCo's is the roll-constrained body).  The capture costs about 0.2 s of CPU per engaged 20-s envelope
 run (median; ``benchmarks/bench_capture.py --runs 100``; it was 5.6 s with
 ``scipy.optimize.least_squares`` as the search and the Python loop).  The
 default, ``mode = "off"``, is the paper's loop; the measurements are in

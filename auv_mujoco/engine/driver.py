@@ -86,19 +86,17 @@ class MujocoStage(AnalyticStage):
 
     plant_label = "MujocoPlant"
 
-    def __init__(self, module, lk, controller_spec, trigger_spec, scenario, plant):
-        super().__init__(
-            module,
-            lk,
-            controller_spec,
-            trigger_spec,
-            [scenario.initial.eta],
-            [scenario.initial.nu],
-            [float(scenario.disturbance.phase)],
-        )
+    def __init__(self, module, lk, controller_spec, trigger_spec, scenario, plant, state=None):
+        """``state``: None, the run from the scenario's start (the plant reset there); else the plant's state
+        (10) at the sample the run goes on from, the plant's mjData left as it is (a planned capture's
+        handover: ``simulation.simulate_capture``)."""
+        initial = scenario.initial
+        eta0, nu0 = (initial.eta, initial.nu) if state is None else (state[:5], state[5:])
+        super().__init__(module, lk, controller_spec, trigger_spec, [eta0], [nu0], [float(scenario.disturbance.phase)])
         self.module = module
         self.plant = plant
-        plant.reset(scenario.initial.eta, scenario.initial.nu, 0.0)
+        if state is None:
+            plant.reset(initial.eta, initial.nu, 0.0)
 
     def session(self):
         return self.plant.hooks()
@@ -253,9 +251,10 @@ def drive(stage: Stage, uncertainty, n_samples: int, recorder, window: int, prog
 def run_single(chosen, scenario, module, controller, plant=None, progress=None, handover=None):
     """One run of ``scenario`` on the compiled loop ``module`` as ``chosen`` (``simulation.CompiledRun``)
     says: its full log.  ``handover`` = (k, state, head): the rest of a planned capture's run on the analytic
-    5-DOF stage, samples k ... N from the plant ``state`` (10) at k, the controller and the trigger fresh on a
-    clock started there (``kernel.loop_kernel``'s ``clock_start``), after the rows ``head`` that the Python
-    loop logged for samples 0 ... k - 1 (the capture's flight; ``simulation.simulate_capture``)."""
+    5-DOF or the MuJoCo stage, samples k ... N from the plant ``state`` (10) at k (MuJoCo: ``plant``'s mjData
+    as the flight left it), the controller and the trigger fresh on a clock started there
+    (``kernel.loop_kernel``'s ``clock_start``), after the rows ``head`` logged for samples 0 ... k - 1 (the
+    capture's flight; ``simulation.simulate_capture``)."""
     sim = scenario.simulation
     n_samples, dt = sim.n_steps + 1, sim.dt
     first = 0
@@ -263,11 +262,15 @@ def run_single(chosen, scenario, module, controller, plant=None, progress=None, 
         stage = single_run_stage(chosen, scenario, module, plant)
     else:
         first, state, head = handover
-        lk = module.loop_kernel(scenario, chosen.controller, chosen.trigger, plant=chosen.plant.params,
-                                clock_start=first)  # fmt: skip
         state = np.asarray(state, float)
-        stage = AnalyticStage(module, lk, chosen.controller, chosen.trigger, [state[:5]], [state[5:]],
-                              [float(scenario.disturbance.phase)], chosen.plant)  # fmt: skip
+        if chosen.loop == "mujoco-5dof":
+            lk = module.loop_kernel(scenario, chosen.controller, chosen.trigger, clock_start=first)
+            stage = MujocoStage(module, lk, chosen.controller, chosen.trigger, scenario, plant, state)
+        else:
+            lk = module.loop_kernel(scenario, chosen.controller, chosen.trigger, plant=chosen.plant.params,
+                                    clock_start=first)  # fmt: skip
+            stage = AnalyticStage(module, lk, chosen.controller, chosen.trigger, [state[:5]], [state[5:]],
+                                  [float(scenario.disturbance.phase)], chosen.plant)  # fmt: skip
     layout = column_layout(controller.DIAGNOSTICS, stage.extra_series)
     recorder = FullLog(n_samples, layout.width)
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)

@@ -257,47 +257,83 @@ def planned_torque(plan, start, horizon, t, i):
     return plan[j, i]
 
 
+FLY, HAND_OVER, LAST_SAMPLE = 0, 1, 2
+"""What :func:`flight_sample` leaves to its chunk: the plant's step, the handover at k, or nothing (the last sample)."""
+
+
+@compiled_inline
+def flight_sample(lk, plan, start, horizon, abort_pitch, k, k0, s, cs, saturated, deltas, rows):
+    """Sample k of a planned capture's flight (one run), up to the plant: the controller's kernel runs beside
+    the plan for its log (its command replaced by the plan's torque, as ``capture.CaptureController.compute``
+    has it), the trigger is bypassed (each channel transmits where the held torque changes:
+    ``capture.CaptureTrigger``; the trigger's own state is untouched, as at a reset), then saturation (6) into
+    the sample's logged row.  ``plan`` (K x 3, N / N m) starts at ``start`` and lasts ``horizon`` s; ``rows``
+    and ``deltas`` are the chunk's, which starts at k0 (rows[0] is sample k0 - 1's row where k0 > 0: its held
+    torque is the one before).  Returns :data:`HAND_OVER` where |theta| > ``abort_pitch`` or the controller's
+    kernel fails beside the plan (the handover is due at k; the controller is fresh from sample k),
+    :data:`LAST_SAMPLE` at the run's last sample, else :data:`FLY`."""
+    if abs(s[3]) > abort_pitch:
+        return HAND_OVER
+    offset = 1 if k0 > 0 else 0
+    row, previous = rows[k - k0 + offset], rows[k - k0 + offset - 1]
+    delta = deltas[0] if deltas.shape[0] == 1 else deltas[k - k0]
+    t = k * lk.dt
+    eta = (s[0], s[1], s[2], s[3], s[4])
+    nu = (s[5], s[6], s[7], s[8], s[9])
+    ref, code, channel = controller_sample(lk, cs, t, t, eta, nu, saturated, row)
+    if code != OK:
+        return HAND_OVER
+    held = (
+        planned_torque(plan, start, horizon, t, 0),
+        planned_torque(plan, start, horizon, t, 1),
+        planned_torque(plan, start, horizon, t, 2),
+    )
+    fired = (k == 0 or held[0] != previous[HELD], k == 0 or held[1] != previous[HELD + 1],
+             k == 0 or held[2] != previous[HELD + 2])  # fmt: skip
+    for i in range(3):
+        row[COMMAND + i] = held[i]
+    log_sample(lk, t, eta, nu, ref, held, fired, (0.0, 0.0, 0.0), saturated, delta, row)
+    return LAST_SAMPLE if k >= lk.n_steps else FLY
+
+
 @compiled
 def flight_chunk(lk, plan, start, horizon, abort_pitch, k0, k1, s, cs, saturated, phase, deltas, status, rows):
-    """Samples k0 ... k1 - 1 of a planned capture's flight on the analytic 5-DOF plant (one run): the
-    controller's kernel runs beside the plan for its log (its command replaced by the plan's torque, as
-    ``capture.CaptureController.compute`` has it), the trigger is bypassed (each channel transmits where the
-    held torque changes: ``capture.CaptureTrigger``; the trigger's own state is untouched, as at a reset),
-    then saturation (6) and the plant.  ``plan`` (K x 3, N / N m) starts at ``start`` and lasts ``horizon`` s.
-    The previous sample's held torque is row k0 - 1's where k0 > 0 (``rows[0]`` then holds that row; the log
-    rows of k0 ... k1 - 1 follow it), none at k0 = 0.  Returns the sample the flight stopped before: k1, or
-    the first k with |theta| > ``abort_pitch`` or where the controller's kernel fails beside the plan (the
-    handover is due there), or the plant's failure's (``status``)."""
-    constant = deltas.shape[0] == 1
-    offset = 1 if k0 > 0 else 0
+    """Samples k0 ... k1 - 1 of a planned capture's flight on the analytic 5-DOF plant: :func:`flight_sample`,
+    then the plant.  Returns the sample the flight stopped before: k1, or the first k where the handover is
+    due, or the plant's failure's (``status``)."""
     for k in range(k0, k1):
-        if abs(s[3]) > abort_pitch:
+        due = flight_sample(lk, plan, start, horizon, abort_pitch, k, k0, s, cs, saturated, deltas, rows)
+        if due == HAND_OVER:
             return k
-        row = rows[k - k0 + offset]
-        previous = rows[k - k0 + offset - 1]
-        delta = deltas[0] if constant else deltas[k - k0]
-        t = k * lk.dt
-        eta = (s[0], s[1], s[2], s[3], s[4])
-        nu = (s[5], s[6], s[7], s[8], s[9])
-        ref, code, channel = controller_sample(lk, cs, t, t, eta, nu, saturated, row)
-        if code != OK:  # the controller's check failed beside the plan: the handover is due here, as at the
-            return k  # pitch abort (capture.CaptureController.compute); the controller is fresh from sample k
-        held = (
-            planned_torque(plan, start, horizon, t, 0),
-            planned_torque(plan, start, horizon, t, 1),
-            planned_torque(plan, start, horizon, t, 2),
-        )
-        fired = (k == 0 or held[0] != previous[HELD], k == 0 or held[1] != previous[HELD + 1],
-                 k == 0 or held[2] != previous[HELD + 2])  # fmt: skip
-        for i in range(3):
-            row[COMMAND + i] = held[i]
-        log_sample(lk, t, eta, nu, ref, held, fired, (0.0, 0.0, 0.0), saturated, delta, row)
-        if k >= lk.n_steps:
-            continue
-        plant_code = plant_sample(lk, k, s, eta, nu, phase, row)
-        if plant_code != ode.OK:
-            status[CODE], status[SAMPLE], status[CHANNEL] = 100 + plant_code, k, PLANT_CHANNEL
-            return k + 1
+        if due == FLY:
+            row = rows[k - k0 + (1 if k0 > 0 else 0)]
+            plant_code = plant_sample(lk, k, s, (s[0], s[1], s[2], s[3], s[4]), (s[5], s[6], s[7], s[8], s[9]),
+                                      phase, row)  # fmt: skip
+            if plant_code != ode.OK:
+                status[CODE], status[SAMPLE], status[CHANNEL] = 100 + plant_code, k, PLANT_CHANNEL
+                return k + 1
+    return k1
+
+
+@compiled
+def mujoco_flight_chunk(lk, mk, mj_step, hp, plan, start, horizon, abort_pitch, k0, k1, s, cs, saturated, deltas,
+                        status, rows):  # fmt: skip
+    """:func:`flight_chunk` on the MuJoCo plant (``plants.mujoco_kernel.advance``, as :func:`run_mujoco_chunk`
+    steps it): the capture flown on MuJoCo, planned on its roll-constrained hull."""
+    for k in range(k0, k1):
+        due = flight_sample(lk, plan, start, horizon, abort_pitch, k, k0, s, cs, saturated, deltas, rows)
+        if due == HAND_OVER:
+            return k
+        if due == FLY:
+            tau, delta_k = logged_inputs(rows[k - k0 + (1 if k0 > 0 else 0)])
+            new, warned = mujoco_advance(mk, mj_step, hp, k, tau, delta_k)
+            for i in range(10):
+                s[i] = new[i]
+            plant_code = ode.state_check(new)
+            if warned or plant_code != ode.OK:
+                status[CODE] = MUJOCO_WARNING if warned else 100 + plant_code
+                status[SAMPLE], status[CHANNEL] = k, PLANT_CHANNEL
+                return k + 1
     return k1
 
 

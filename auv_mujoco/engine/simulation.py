@@ -241,8 +241,10 @@ def simulate_predicted(scenario, alone, plant=None, controller=None, trigger=Non
     if planned and engine == "compiled":
         off = scenario.with_overrides([("capture.mode", "off")])
         after = compiled_loop(off, plant_cls, controller.inner, trigger.inner)
-        if after is not None and after.loop == "analytic-5dof":
-            return simulate_capture(scenario, off, after, controller, progress)
+        if after is not None and after.loop in FLIGHT_LOOPS:
+            if after.loop == "mujoco-5dof":
+                plant = plant if plant is not None else make_plant(scenario)
+            return simulate_capture(scenario, off, after, controller, plant, progress)
     chosen = compiled_loop(scenario, plant_cls, controller, trigger) if engine == "compiled" else None
     if chosen is not None:
         module = loop_for(controller, chosen, scenario)
@@ -259,25 +261,30 @@ def simulate_predicted(scenario, alone, plant=None, controller=None, trigger=Non
     return results
 
 
-def simulate_capture(scenario, off, after: CompiledRun, capture, progress=None) -> Results:
-    """A planned capture whose controller, trigger and plant have compiled kernels (``after``, on the analytic
-    5-DOF stage): the capture's flight on the compiled loop up to the handover (:func:`fly_capture`: the
+FLIGHT_LOOPS = ("analytic-5dof", "mujoco-5dof")
+"""The compiled loop's plant stages that fly a planned capture (``kernel.flight_chunk``, ``mujoco_flight_chunk``)."""
+
+
+def simulate_capture(scenario, off, after: CompiledRun, capture, plant=None, progress=None) -> Results:
+    """A planned capture whose controller, trigger and plant have compiled kernels (``after``, on a stage of
+    :data:`FLIGHT_LOOPS`; ``plant``: the MuJoCo stage's plant): the capture's flight on the compiled loop up
+    to the handover (:func:`fly_capture`: the
     plan's torques, the controller beside them for its log), then the rest of the run on the compiled loop,
     the controller and the trigger fresh on a clock started at the handover, as the Python loop has them
     (``kernel.loop_kernel``'s ``clock_start``).  A start with no plan is the compiled ``mode = "off"`` run (the
     capture leaves such a start to the controller from t = 0), reported in ``extra["capture"]``.  Bit for bit
     the Python loop's run (``engine = "python"``; tests/test_capture.py)."""
     module = loop_for(capture.inner, after, scenario)
-    flown = fly_capture(scenario, after, module, capture, progress)
+    flown = fly_capture(scenario, after, module, capture, plant, progress)
     if flown is None:  # no plan: the controller from t = 0
-        results = run_single(after, off, module, capture.inner, None, progress)
+        results = run_single(after, off, module, capture.inner, plant, progress)
         flight = 0
     elif isinstance(flown, Results):  # the run ended (or failed) during the flight
         results, flight = flown, len(flown.log)
     else:
         k, state, head, wall = flown
         capture.handover = k * scenario.simulation.dt
-        results = run_single(after, scenario, module, capture.inner, None, progress, handover=(k, state, head))
+        results = run_single(after, scenario, module, capture.inner, plant, progress, handover=(k, state, head))
         results.wall_time_s += wall
         flight = k
     results.scenario = scenario.to_dict()
@@ -295,24 +302,39 @@ def first_sample_at(t: float, dt: float, k: int) -> int:
     return k1
 
 
-def fly_capture(scenario, after: CompiledRun, module, capture, progress=None):
-    """The capture's flight on the compiled loop (``kernel.flight_chunk``), from t = 0 to the handover: the
-    plan is flown in chunks between re-solves, each re-solve made in Python (``capture.update_plan``, the
-    compiled planner) from the state where it is due, as the Python loop makes it sample by sample.  Returns
-    None where the capture has no plan at t = 0; the Results where the run ended or failed during the flight;
-    else (k, the plant's state at k (10), the log rows of samples 0 ... k - 1, the loop's wall time), the
-    handover due at sample k."""
-    sim = scenario.simulation
-    dt, n_samples = sim.dt, sim.n_steps + 1
+def fly_capture(scenario, after: CompiledRun, module, capture, plant=None, progress=None):
+    """The capture's flight on the compiled loop (``kernel.flight_chunk``, on MuJoCo
+    ``kernel.mujoco_flight_chunk`` with ``plant``'s mjData), from t = 0 to the handover: the plan is flown in
+    chunks between re-solves, each re-solve made in Python (``capture.update_plan``, the compiled planner) from
+    the state where it is due, as the Python loop makes it sample by sample.  Returns None where the capture
+    has no plan at t = 0; the Results where the run ended or failed during the flight; else (k, the plant's
+    state at k (10), the log rows of samples 0 ... k - 1, the loop's wall time), the handover due at sample k."""
     eta0, nu0 = scenario.initial.eta, scenario.initial.nu
+    if after.loop == "mujoco-5dof":  # the start as the Python loop has it: MuJoCo's own (qpos, qvel) read back
+        state = plant.reset(eta0, nu0, 0.0)
+        eta0, nu0 = tuple(state.eta), tuple(state.nu)
     capture.reset()
     capture.update_plan(0.0, eta0, nu0)
     if capture.plan is None:
         return None
+    if after.loop == "mujoco-5dof":
+        with plant.hooks():
+            return _fly(scenario, after, module, capture, eta0, nu0, progress, plant)
+    return _fly(scenario, after, module, capture, eta0, nu0, progress)
+
+
+def _fly(scenario, after: CompiledRun, module, capture, eta0, nu0, progress, plant=None):
+    """:func:`fly_capture`'s chunks from (eta0, nu0), on the analytic stage or (``plant``) MuJoCo's."""
+    sim = scenario.simulation
+    dt, n_samples = sim.dt, sim.n_steps + 1
     start = _time.perf_counter()
-    lk = module.loop_kernel(scenario, after.controller, after.trigger, plant=after.plant.params)
-    run = module.LoopState(after.controller, after.trigger, [eta0], [nu0], [float(scenario.disturbance.phase)],
-                           after.plant.failure_reason)  # fmt: skip
+    if plant is None:
+        lk = module.loop_kernel(scenario, after.controller, after.trigger, plant=after.plant.params)
+        run = module.LoopState(after.controller, after.trigger, [eta0], [nu0], [float(scenario.disturbance.phase)],
+                               after.plant.failure_reason)  # fmt: skip
+    else:
+        lk = module.loop_kernel(scenario, after.controller, after.trigger)
+        run = module.LoopState(after.controller, after.trigger, [eta0], [nu0], [float(scenario.disturbance.phase)])
     layout = column_layout(capture.inner.DIAGNOSTICS)
     log = np.zeros((n_samples, layout.width))
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, sim.seed)
@@ -324,10 +346,15 @@ def fly_capture(scenario, after: CompiledRun, module, capture, progress=None):
         solve = first_sample_at(capture.next_solve - 1e-9, dt, k + 1) if resolving else n_samples
         k1 = min(end, solve, n_samples)
         rows = log[k - 1 : k1] if k > 0 else log[:k1]
-        stop = module.flight_chunk(lk, np.ascontiguousarray(torques, float), float(plan_start), float(horizon),
-                                   float(p.abort_pitch), k, k1, run.states[0], run.controller[0],
-                                   run.saturated[0], float(run.phases[0]), uncertainty.rows(k, k1)[0],
-                                   run.status[0], rows)  # fmt: skip
+        plan = np.ascontiguousarray(torques, float), float(plan_start), float(horizon), float(p.abort_pitch), k, k1
+        if plant is None:
+            stop = module.flight_chunk(lk, *plan, run.states[0], run.controller[0], run.saturated[0],
+                                       float(run.phases[0]), uncertainty.rows(k, k1)[0], run.status[0], rows)  # fmt: skip
+        else:
+            stepper = plant.stepper
+            stop = module.mujoco_flight_chunk(lk, stepper.kernel, stepper.mj_step, stepper.hp, *plan,
+                                              run.states[0], run.controller[0], run.saturated[0],
+                                              uncertainty.rows(k, k1)[0], run.status[0], rows)  # fmt: skip
         if progress is not None:
             progress(stop, n_samples)
         s = run.states[0]
@@ -335,7 +362,8 @@ def fly_capture(scenario, after: CompiledRun, module, capture, progress=None):
         if failed or (stop == k1 == n_samples):  # the run failed, or ended, during the flight
             return Results(log=log[:stop], layout=layout, scenario=scenario.to_dict(),
                            failure=run.failure(0, dt), wall_time_s=_time.perf_counter() - start,
-                           plant="AnalyticPlant", extra={"engine": "compiled"})  # fmt: skip
+                           plant="AnalyticPlant" if plant is None else "MujocoPlant",
+                           extra={"engine": "compiled"})  # fmt: skip
         if stop < k1 or stop == end or abs(s[3]) > p.abort_pitch:  # the handover is due (T, or pitched over)
             return stop, tuple(float(x) for x in s), log, _time.perf_counter() - start
         scheduled = capture.next_solve
