@@ -190,6 +190,47 @@ def test_the_capture_flies_on_mujoco_planned_on_its_roll_constrained_hull():
     np.testing.assert_allclose(mujoco, analytic, rtol=0, atol=1e-5)
 
 
+def test_the_deadline_guesses_only_add_plans_the_earlier_stages_missed():
+    """surge_switches: where neither the search from max_horizon nor its retry finds a plan by the latest arrival
+    (2 s), the search is made at 2 s itself from bang-bang surge guesses. A start the earlier stages serve gets
+    the same plan, bit for bit; pt draw 0 (2 m ahead of p_h, which must back off first) has no plan without
+    them and one by 2 s with them, within the actuator limits and passing ReachProblem's own check."""
+    import dataclasses
+
+    from auv_mujoco.engine.capture import capture_planner, capture_problem
+    from auv_mujoco.engine.planner import deadline_guesses
+    from auv_mujoco.studies import montecarlo as mc
+
+    guesses = deadline_guesses(12, (0.5,))
+    assert guesses.shape == (3, 12, 3) and not guesses[0].any()
+    assert list(guesses[1, :, 0]) == [-1.0] * 6 + [1.0] * 6 and not guesses[1, :, 1:].any()
+    assert np.array_equal(guesses[2], -guesses[1])
+
+    scenario = load_scenario("paper", [("controller.Tc", 2.0)])
+    runs = mc.draw_runs(scenario, 4, mc.parse_draws([]), None)  # auv-track pt-study's draws
+    p = scenario.capture
+    problem = capture_problem(scenario, make_controller(scenario), p)
+    without, with_guesses = (
+        capture_planner(problem, dataclasses.replace(p, surge_switches=())),
+        capture_planner(problem, p),
+    )
+    found = {}
+    for k in range(4):
+        state = np.concatenate([runs.eta0[k], runs.nu0[k]])
+        problem.turn_origin = float(state[4])
+        found[k] = (without.earliest(state, 2.0), with_guesses.earliest(state, 2.0), state)
+    served = [k for k, ((ta, _, _), _, _) in found.items() if math.isfinite(ta)]
+    assert served  # draws 1 and 2 are served by the earlier stages
+    for k in served:
+        (ta, xa, _), (tb, xb, _), _ = found[k]
+        assert tb == ta and np.array_equal(xa, xb), k
+    (ta, _, _), (tb, xb, err), state = found[0]
+    assert math.isinf(ta) and tb <= 2.0
+    assert np.all(np.abs(xb) <= problem.limits * (1 + 1e-12))
+    problem.turn_origin = float(state[4])
+    assert err <= 1.0 and problem.check(state, tb, xb / problem.limits) <= 1.0
+
+
 def test_the_retry_only_adds_plans_the_first_search_missed():
     """retry_horizon: a start whose search from max_horizon ends beyond the latest arrival (2 s) is searched once
     more from 1.25 x 2 s. Where the first search found a plan, the retry changes nothing (the same horizon and
@@ -202,7 +243,7 @@ def test_the_retry_only_adds_plans_the_first_search_missed():
 
     scenario = load_scenario("paper", [("controller.Tc", 2.0)])
     runs = mc.draw_runs(scenario, 31, mc.parse_draws(["position=2.0", "pitch=0.1", "yaw=0.5"]), 0)
-    p = scenario.capture
+    p = dataclasses.replace(scenario.capture, surge_switches=())  # the retry alone, without the deadline guesses
     problem = capture_problem(scenario, make_controller(scenario), p)
     without, with_retry = (
         capture_planner(problem, dataclasses.replace(p, retry_horizon=0.0)),

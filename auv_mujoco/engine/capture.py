@@ -223,7 +223,8 @@ def capture_planner(problem, p: CaptureParams):
     (``ipopt_planner.FallbackPlanner``)."""
     compiled = Planner(problem, target=p.arrival_box, restarts=p.restarts, first_horizon=p.max_horizon,
                        budget=p.max_evaluations, horizon_growth=p.horizon_growth,
-                       shorten_iterations=p.shorten_iterations, retry=p.retry_horizon)  # fmt: skip
+                       shorten_iterations=p.shorten_iterations, retry=p.retry_horizon,
+                       surge_switches=p.surge_switches)  # fmt: skip
     if p.planner == "compiled":
         return compiled
     from .ipopt_planner import FallbackPlanner, IpoptPlanner

@@ -31,7 +31,15 @@ same Jacobian: :func:`reachability.arrival_residuals`,
   reached horizon by steps that grow by half after each reached one and
   halve after each miss, warm-started from the last reached commands (the
   knots are fractions of the horizon, so they carry over), down to a step
-  of ``resolution``; a plan not shortened to the latest arrival is none.
+  of ``resolution``.  Where that ends beyond the latest arrival, the search
+  is made once more from 1.25 times it (``retry``), and where that fails too,
+  at the latest arrival itself from structured guesses (``surge_switches``:
+  zero torque, then bang-bang surge commands that back off first or go first,
+  each switching at a share of the horizon), with a budget of its own.  A
+  start ahead of p_h must back off before it can meet it, which a plan
+  shortened from 6 s never does: at T_c = 2 s this stage plans 32 of the 35
+  of the pt-study's first 200 draws the earlier stages left without a plan.
+  A plan not shortened to the latest arrival is none.
 
 There is no wall clock in compiled code, and a time limit would make a plan
 depend on the machine's load; the solver's watchdog is a budget of
@@ -226,47 +234,64 @@ def goal_at(rk, t, psi_origin, free_turns, out):
 @compiled
 def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, psi_origin, free_turns, scale,
                   path_limits, limit_tol, los, start_excess, target, max_iterations, shorten_iterations, restarts, first_horizon, first_step,
-                  resolution, seed, budget, out_x, horizon_growth, retry):  # fmt: skip
+                  resolution, seed, budget, out_x, horizon_growth, retry, guesses):  # fmt: skip
     """The earliest horizon <= ``latest`` reached from ``s0`` at time ``start`` (module docstring), its scaled
     commands in ``out_x`` (knots x 3); returns (horizon, error, residual evaluations), horizon = inf where
     none is reached within the budget.  Where the search from ``first_horizon`` finds none by ``latest``, it
-    is made once more from ``retry`` times ``latest`` (0: not)."""
+    is made once more from ``retry`` times ``latest`` (0: not), and where that finds none either, from
+    ``latest`` itself, starting from each of ``guesses`` (n x knots x 3 scaled commands; n = 0: not) with a
+    budget of its own."""
     counter = np.zeros(2, dtype=np.int64)
     counter[1] = budget
     np.random.seed(seed)
     first = max(latest, first_horizon)  # a longer horizon is easier from zero torque; shortened from there
+    none = np.zeros((0, knots, 3))
     best_t, best_err = search_and_shorten(pp, rk, start, s0, limits, knots, substeps, m, d, G, psi_origin,
                                           free_turns, scale, path_limits, limit_tol, los, start_excess, target,
                                           max_iterations, shorten_iterations, restarts, first, first_step,
-                                          resolution, counter, out_x, horizon_growth)  # fmt: skip
+                                          resolution, counter, out_x, horizon_growth, none)  # fmt: skip
     if best_t > latest and retry > 0.0 and counter[0] < counter[1]:
         # a start the long first horizon leaves beyond the latest arrival: once more from just beyond it
         # (the shortening's warm start then stays close to the arrivals that matter)
         best_t, best_err = search_and_shorten(pp, rk, start, s0, limits, knots, substeps, m, d, G, psi_origin,
                                               free_turns, scale, path_limits, limit_tol, los, start_excess, target,
                                               max_iterations, shorten_iterations, restarts, retry * latest,
-                                              first_step, resolution, counter, out_x, np.ones(1))  # fmt: skip
+                                              first_step, resolution, counter, out_x, np.ones(1), none)  # fmt: skip
+    used = counter[0]
+    if best_t > latest and guesses.shape[0] > 0:
+        # a start neither finds, typically one ahead of p_h that must back off first, which no plan shortened
+        # from a longer horizon does: at the latest arrival itself, from the structured guesses
+        counter[0] = 0
+        best_t, best_err = search_and_shorten(pp, rk, start, s0, limits, knots, substeps, m, d, G, psi_origin,
+                                              free_turns, scale, path_limits, limit_tol, los, start_excess, target,
+                                              max_iterations, shorten_iterations, restarts, latest, first_step,
+                                              resolution, counter, out_x, np.ones(1), guesses)  # fmt: skip
+        used += counter[0]
     if best_t > latest:  # not shortened to the latest arrival: no plan
-        return math.inf, best_err, counter[0]
-    return best_t, best_err, counter[0]
+        return math.inf, best_err, used
+    return best_t, best_err, used
 
 
 @compiled
 def search_and_shorten(pp, rk, start, s0, limits, knots, substeps, m, d, G, psi_origin, free_turns, scale,
                        path_limits, limit_tol, los, start_excess, target, max_iterations, shorten_iterations,
-                       restarts, first, first_step, resolution, counter, out_x, horizon_growth):  # fmt: skip
+                       restarts, first, first_step, resolution, counter, out_x, horizon_growth, guesses):  # fmt: skip
     """:func:`earliest_plan`'s search from ``first`` (times each of ``horizon_growth``, until one is reached),
-    then its shortening; returns (the shortest horizon reached (inf: none), its error), its commands in
-    ``out_x``."""
+    each horizon from zero torque, then ``restarts`` random commands (or from each of ``guesses`` where there
+    are any), then its shortening; returns (the shortest horizon reached (inf: none), its error), its commands
+    in ``out_x``."""
     arrival_only = (0.0, los[1], los[2], los[3], los[4], los[5])
     x = np.zeros((knots, 3))
     goal = np.empty(12)
     best_t = math.inf
     best_err = math.inf
+    attempts = restarts + 1 if guesses.shape[0] == 0 else guesses.shape[0]
     for growth in horizon_growth:
         horizon = first * growth
-        for attempt in range(restarts + 1):
-            if attempt == 0:
+        for attempt in range(attempts):
+            if guesses.shape[0] > 0:
+                x[:, :] = guesses[attempt]
+            elif attempt == 0:
                 x[:, :] = 0.0
             else:
                 for i in range(knots):
@@ -322,13 +347,30 @@ def fixed_plan(pp, rk, start, s0, x, limits, horizon, substeps, m, d, G, psi_ori
     return err, counter[0]
 
 
+def deadline_guesses(knots: int, switches) -> np.ndarray:
+    """The first guesses tried at the latest arrival where the search finds no plan by it (``[capture]
+    surge_switches``; none where empty): zero torque, then for each share s of ``switches`` the surge command
+    at -1 up to s of the horizon and +1 after it (backing off first: a start ahead of p_h), then the same
+    with +1 first; pitch and yaw at zero.  Scaled commands (knots x 3 in [-1, 1]), n x knots x 3."""
+    if not len(switches):
+        return np.zeros((0, knots, 3))
+    guesses = [np.zeros((knots, 3))]
+    for first in (-1.0, 1.0):
+        for share in switches:
+            x = np.zeros((knots, 3))
+            k = int(round(share * knots))
+            x[:k, 0], x[k:, 0] = first, -first
+            guesses.append(x)
+    return np.ascontiguousarray(guesses)
+
+
 class Planner:
     """The compiled planner for one :class:`reachability.ReachProblem` (its hull, limits, tolerances, knots and
     yaw branch); ``target``: the arrival box as a share of the tolerances; ``budget``: residual evaluations
     per plan (the watchdog)."""
 
     def __init__(self, problem, target=0.8, max_iterations=30, shorten_iterations=8, restarts=2, first_horizon=0.0, first_step=0.2, resolution=0.05,
-                 budget=4000, seed=0, horizon_growth=(1.0,), retry=0.0):  # fmt: skip
+                 budget=4000, seed=0, horizon_growth=(1.0,), retry=0.0, surge_switches=()):  # fmt: skip
         self.problem = problem
         self.target, self.max_iterations, self.restarts = float(target), int(max_iterations), int(restarts)
         self.shorten_iterations, self.first_horizon = int(shorten_iterations), float(first_horizon)
@@ -340,6 +382,7 @@ class Planner:
         )
         self.horizon_growth = np.asarray(horizon_growth, float)
         self.retry = float(retry)
+        self.guesses = deadline_guesses(problem.params.knots, surge_switches)
         self.evaluations = 0  # residual evaluations of the last call
 
     def _common(self, state0):
@@ -367,7 +410,7 @@ class Planner:
             pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol, pr.los,
             self.start_excess(s0), self.target, self.max_iterations, self.shorten_iterations, self.restarts,
             self.first_horizon, self.first_step,
-            self.resolution, self.seed, self.budget, x, self.horizon_growth, self.retry,
+            self.resolution, self.seed, self.budget, x, self.horizon_growth, self.retry, self.guesses,
         )  # fmt: skip
         self.evaluations = int(used)
         if not math.isfinite(horizon):

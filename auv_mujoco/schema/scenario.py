@@ -445,6 +445,19 @@ class CaptureParams:
         doc="where the first plan's search from max_horizon ends beyond the latest arrival, it is made once more "
         "from this times the latest arrival (0: not): shortening from 6 s to 2 s loses its warm start on the way",
     )
+    surge_switches: tuple = param(
+        [0.6, 0.4, 0.25],
+        kind="floats",
+        gt=0,
+        lt=1,
+        doc="where neither the search from max_horizon nor its retry finds a first plan by the latest arrival, "
+        "it is searched once more at the latest arrival itself (a budget of max_evaluations of its own), from "
+        "zero torque and from bang-bang surge guesses: -1 up to each of these shares of the horizon and +1 "
+        "after, then +1 first (pitch and yaw at zero); [] : not.  A start ahead of p_h must back off first, "
+        "which no plan shortened from a longer horizon does: of the 35 pt-study draws of 200 the compiled "
+        "planner left without a plan at T_c = 2 s, zero torque at 2 s itself reached 10, these guesses 31 "
+        "(docs/diagnosis.md, mode 23).  Every start the earlier stages serve flies as before",
+    )
     planner: str = param(
         "compiled",
         kind="str",
