@@ -53,8 +53,8 @@ project (``ipopt_planner.py``, the same problem, knots and RK4 substeps, and
 ``benchmarks/bench_capture.py --pt 200``, CPU time): its first plan takes
 0.45 s median, 0.88 s p90 and 1.9 s max on the pt-study's engaged draws at
 T_c = 2 s, three times this solver's 0.14 s; casadi is 277 MB and would
-become a runtime dependency of the default.  But this solver is local: it
-finds no plan by 2 s for 41 of those 200 draws, and IPOPT serves 35 of the
+become a runtime dependency of the default.  But this solver is local: before
+its deadline guesses it found no plan by 2 s for 41 of those 200 draws, and IPOPT serves 35 of the
 41 from one guess, all 41 with its second and third guesses.  So IPOPT stands behind it
 where it fails (``[capture] planner = "compiled+ipopt"``, the ``[ipopt]``
 extra; docs/diagnosis.md, mode 23), and this solver, which reuses the
