@@ -1,56 +1,63 @@
-"""A trajectory-level lower bound on REMUS 100's envelope mean |rho - R_h| in still water (issue 29), by dynamic
-programming over the whole run: what no controller beats, for one path per start (not one path per instant).
+"""A trajectory-level lower bound on the envelope mean |rho - R_h| in still water (issue 29) of the relaxed vehicle
+of ``remus_capture_bound.py``, by dynamic programming over the whole run: one path per start, not one path
+per instant.
 
 ``remus_capture_bound.py`` bounds |rho - R_h| pointwise in time: at every instant the least over all paths, a
-different one for each instant, so its time mean is loose. Here the same relaxed vehicle (horizontal curvature
-<= 1 / r_min, r_min the steady full-rudder radius at the band's top speed divided by the transient overshoot,
-both measured on the plant; speed in a band; along-track and depth left out) has to fly ONE path, and the least
-of its whole cost
+different one for each instant. Here the same relaxed vehicle (horizontal curvature <= 1 / r_min, r_min the
+steady full-rudder radius at the band's top speed divided by the open-loop transient overshoot, both measured
+on the plant; speed in a band; along-track and depth left out) has to fly ONE path, and the least of its
+whole cost
 
     J(x0) = min over paths of  integral_0^S |rho(s) - R_h| ds,    rho' = sin(gamma),
-            gamma' = kappa - cos(gamma) / rho,  |kappa| <= 1 / r_min          (s: arc length, gamma: the course
-                                                                                 against the circle's tangent)
+            gamma' = cos(gamma) / rho - kappa,  |kappa| <= 1 / r_min
 
-is bounded from below by a backward dynamic programme on a grid of cells in (e = rho - R_h, gamma), gamma over
+(s: arc length; gamma: the angle from the course to the circle's tangent, positive out of the turn; kappa:
+the path's curvature, positive into the turn; a straight path from the tangent drifts out, gamma' > 0) is
+bounded from below by a backward dynamic programme on a grid of cells in (e = rho - R_h, gamma), gamma over
 the whole circle. **Speed bands**: in time, the cost is integral |e| dt = integral |e| / v ds >= (1 / v_hi)
 integral_0^{S} |e| ds with S >= v_lo T the path's length, and |e| >= 0, so the run's mean is at least
 J(x0; S = v_lo T) / (v_hi T): for a constant speed (v_lo = v_hi = V) exactly the run's mean in arc length.
 
-**Why the DP is a lower bound** (a conservative abstraction). The arc length is cut into steps of D; a step is
-split at its middle: the course at D / 2 (gamma_m), then the radial move, then the course at D. For a cell of
+Whether this vehicle is more capable than REMUS is the relaxation's premise, not a theorem: in the
+controller's own runs REMUS's path bends up to ~1.5 times tighter than its steady full-rudder turn while its
+sideslip builds up (``--measured`` prints it; docs/remus100.md), so this bounds the relaxed vehicle only.
+
+**Why the DP is a lower bound** (a conservative abstraction on a staggered grid). The arc length is cut into
+steps of D; the state is e at a step s_n and the course gamma_m at its middle s_n + D / 2. For a cell of such
 states every set below contains everything reachable from ANY point of the cell, whatever kappa(s) does
 (measurable, not piecewise constant), with rho's and gamma's own bounds over the step:
 
-* gamma_m in gamma_0 + (D / 2) [w_min, w_max], w the rate gamma' = kappa - cos(gamma) / rho, its bounds over
-  every rho within D / 2 of the cell and every gamma within reach (|gamma'| <= 1 / r_min + 1 / rho_min);
-* e_1 - e_0 = integral_0^D sin(gamma) in [Delta_min, Delta_max]: gamma(s) lies between gamma_m -+ |s - D / 2|
-  times the rate bounds (it reached gamma_m and goes on from it), and where sin is monotone over that hull the
-  extreme paths' integrals bound it (Taylor with the remainder |sin''| <= 1 subtracted: exact bounds, no
-  cancellation), elsewhere D times sin's extremes over the hull;
-* gamma_1 in gamma_m + (D / 2) [w_min, w_max] (rates from the cell of e_1);
-* the step's cost integral_0^D |e| >= |integral_0^D e| = |D e_0 + integral_0^D (D - s) sin(gamma(s)) ds|, the
-  least over the cell the same way (0 where the bounds of integral_0^D e straddle 0).
+* e_{n+1} - e_n = integral over the step of sin(gamma) in [Delta_min, Delta_max]: gamma(s) lies within
+  |s - D / 2| times the rate bounds of gamma_m (it reached gamma_m and goes on from it; w = gamma' bounded over
+  every rho within D of the cell and every gamma within reach, |gamma'| <= 1 / r_min + 1 / rho_min); where sin
+  is monotone over that hull the extreme courses' integrals bound it (Taylor with the remainder |sin''| <= 1
+  taken off: rigorous, no cancellation), elsewhere D times sin's extremes over the hull;
+* the next middle course in gamma_m + D [w_min, w_max] (rates with rho within D / 2 of e_{n+1}'s cell);
+* the step's cost integral |e| >= |integral e| = |D e_n + integral_0^D (D - s) sin(gamma(s)) ds|, the least
+  over the cell the same way (0 where the bounds of integral e straddle 0).
 
 Every cell met by one of those intervals is a successor (a point on an edge counts for both cells), so by
-induction from J_N = 0 the cell's value V_n <= the cost-to-go of every path from every point of it: V_n(cell) =
-C(cell) + min over gamma_m's cells of min over e_1's cells of min over gamma_1's cells of V_{n+1}. A path may
-leave the e-grid (|e| >= E_max): its cost-to-go is then at least integral_0^H max(0, E_max - s) ds
-(|rho'| <= 1), which is what such a successor is worth. gamma wraps round (no escape in gamma). The bound is
-loose by what the cells forget each step (a cell's width of e and of gamma per step: the abstract vehicle may
-turn ~h_gamma / D faster and close ~h_e / D faster than the real one) and by the middle split (the radial move
-knows gamma_m, not the whole step's course: ~ D / (4 r_min) of course): both fall with the grid, so the
-script prints the bound at the resolution asked for and the finer one is the better bound.
+induction from V_N = 0 a cell's value V_n <= the cost-to-go of every path from every point of it: V_n(cell) =
+C(cell) + min over e_{n+1}'s cells of min over the next course's cells of V_{n+1}. From a start point the
+first half step's courses are taken from the point itself. A path may leave the e-grid (|e| >= E): its
+cost-to-go is then at least integral_0^H max(0, E - s) ds (|rho'| <= 1), which is what such a successor is
+worth. gamma wraps round (no escape in gamma). The bound is loose by what the cells forget each step (a
+cell's width of e and of gamma: the abstract vehicle may turn ~h_gamma / D faster and close ~h_e / D faster
+than the real one) and by the staggering (the radial move knows the course at the step's middle only: ~ D /
+(4 r_min) of course): both fall with the grid, so the finer grid gives the better bound.
 
 **How tight** (upper estimates of the relaxed optimum, feasible paths of the same relaxed vehicle): the DP's
-own policy rolled out on the exact kinematics (kappa from 41 levels, the one whose next cell is worth least),
-then refined by scipy's L-BFGS-B over a piecewise-constant kappa(s) (a smoothed |e| as objective; the path's
-cost integrated exactly on arcs). The relaxed optimum lies between the DP bound and that.
+own policy rolled out on the exact kinematics (kappa from 41 levels and 1 / R_h, the one whose step cost plus
+next value is least), then refined by scipy's L-BFGS-B over a piecewise-constant kappa(s) (a smoothed |e| as
+objective; the path's cost integrated on exact arcs). The relaxed optimum lies between the bound and that.
+In a band with v_lo < v_hi both estimate J(v_lo T) / (v_hi T), the same relaxation as the bound.
 
 **REMUS's own** radial part: the controller's runs of ``remus_targets.py`` (still water, same starts), their
-mean |rho - R_h| over the run, both plants (``--measured``; the ODE plant alone with ``--plants ode``).
+mean |rho - R_h| over the run, the path's largest curvature and its speeds (``--measured``, both plants or
+``--plants ode``; ``--bands none`` for that alone).
 
-    nice -n 10 .venv/bin/python benchmarks/remus_trajectory_bound.py [--starts 100] [--he 0.002]
-        [--hgamma 0.0005] [--step 0.5] [--measured] [--plants ode,mujoco]
+    nice -n 10 .venv/bin/python benchmarks/remus_trajectory_bound.py [--starts 100] [--he 0.0025]
+        [--hgamma 0.00025] [--step 0.5] [--bands 0,1,2,3] [--direct 100] [--measured] [--save FILE.npz]
 """
 
 from __future__ import annotations
