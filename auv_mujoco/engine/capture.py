@@ -268,7 +268,7 @@ class CaptureController:
         first = self.first_horizon if self.first_horizon <= self.deadline else None
         by = unplanned_by(self.p)  # the compiled default's record stays as it was
         if by is not None and first is not None:
-            by = getattr(self.planner, "planned_by", None) or "none"
+            by = self.planner.planned_by or "none"
         return capture_record(self.p.engage, self.alone, first, self.handover, self.solves, flight_samples, by)
 
     def planned_torque(self, t) -> tuple[float, float, float]:

@@ -52,6 +52,7 @@ import math
 import numpy as np
 
 from ..schema.scenario import check_ipopt_planner
+from .reachability import nearest_branch
 
 TWO_PI = 2.0 * math.pi
 
@@ -284,11 +285,7 @@ class IpoptPlanner:
         pr = self.problem
         n = pr.params.knots
         p_goal, v_goal, theta_goal, psi_goal = pr.target(start + horizon)
-        psi0 = self._psi_origin(state0)
-        if not pr.free_turns:
-            psi_goal = psi0 + (psi_goal - psi0 + math.pi) % TWO_PI - math.pi
-        else:
-            psi_goal = state0[4] + (psi_goal - state0[4] + math.pi) % TWO_PI - math.pi
+        psi_goal = nearest_branch(psi_goal, self._psi_origin(state0) if not pr.free_turns else float(state0[4]))
         goal = np.array([*p_goal, theta_goal, psi_goal, float(np.linalg.norm(v_goal)), 0.0, 0.0, 0.0, 0.0])
         share = (np.arange(n) + 1.0) / n
         X = np.asarray(state0, float)[None, :] + share[:, None] * (goal - np.asarray(state0, float))[None, :]

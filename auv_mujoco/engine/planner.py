@@ -384,6 +384,7 @@ class Planner:
         self.retry = float(retry)
         self.guesses = deadline_guesses(problem.params.knots, surge_switches)
         self.evaluations = 0  # residual evaluations of the last call
+        self.planned_by = "compiled"  # who makes its first plans (FallbackPlanner's says which one did)
 
     def _common(self, state0):
         pr = self.problem

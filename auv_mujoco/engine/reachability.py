@@ -283,6 +283,11 @@ def arrival_jacobian(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale,
             col += 1
 
 
+def nearest_branch(angle: float, origin: float) -> float:
+    """``angle`` plus the whole turns that put it within pi of ``origin`` (a yaw on the branch nearest it)."""
+    return origin + (angle - origin + math.pi) % (2.0 * math.pi) - math.pi
+
+
 class ReachProblem:
     """One scenario's arrival problem: the plant, its limits and the reference."""
 
@@ -330,8 +335,7 @@ class ReachProblem:
     def _arguments(self, state0, horizon, start=0.0):
         p, v, theta_path, psi_path = self.target(start + horizon)
         if not self.free_turns:  # the tangent's yaw on the branch nearest turn_origin's: no full turn on the way
-            psi0 = float(state0[4]) if self.turn_origin is None else self.turn_origin
-            psi_path = psi0 + (psi_path - psi0 + math.pi) % (2.0 * math.pi) - math.pi
+            psi_path = nearest_branch(psi_path, float(state0[4]) if self.turn_origin is None else self.turn_origin)
         a = self.scenario.reference.series(np.array([start + horizon]))[0][2]
         goal = np.array([*p, *v, theta_path, psi_path, 1.0 if self.free_turns else 0.0, *a])
         return (self.pp, state0, self.limits, float(horizon), self.params.substeps, self.m, self.d, self.G,
