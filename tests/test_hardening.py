@@ -401,3 +401,36 @@ def test_errors_survive_a_process_boundary():
     assert str(err) == "controller.guidance.turn_window = [1.0, 9.0] in x.toml: 0 <= h < pi"
     fail = pickle.loads(pickle.dumps(SimulationFailure("q", "transform (24) singular", 2.5)))
     assert (fail.channel, fail.reason, fail.time) == ("q", "transform (24) singular", 2.5)
+
+
+def test_the_process_pools_race_on_cancelled_futures_prints_no_traceback():
+    """CPython 3.11's process pool (gh-107219, fixed in 3.12): a worker that dies while futures are cancelled
+    makes the pool's manager thread raise InvalidStateError, which threading.excepthook prints as a traceback
+    after the command has reported what it kept. The CLI's hook drops exactly that one: the same error from any
+    other thread, and any other error from the manager thread, still reach the previous hook; and main()
+    leaves threading.excepthook as it found it."""
+    import threading
+    from concurrent.futures import InvalidStateError
+    from types import SimpleNamespace
+
+    from auv_mujoco.cli.main import main, pool_race_hook
+
+    class _ExecutorManagerThread(threading.Thread):  # the name of concurrent.futures.process's thread class
+        pass
+
+    seen = []
+    hook = pool_race_hook(seen.append)
+    manager, other = _ExecutorManagerThread(), threading.Thread()
+    race = SimpleNamespace(exc_type=InvalidStateError, exc_value=InvalidStateError("CANCELLED"), thread=manager)
+    hook(race)
+    assert seen == []
+    for args in (
+        SimpleNamespace(exc_type=InvalidStateError, exc_value=InvalidStateError("x"), thread=other),
+        SimpleNamespace(exc_type=ValueError, exc_value=ValueError("x"), thread=manager),
+    ):
+        hook(args)
+    assert len(seen) == 2
+    before = threading.excepthook
+    with pytest.raises(SystemExit):  # argparse's --version exits; the hook is put back on the way out
+        main(["--version"])
+    assert threading.excepthook is before

@@ -139,11 +139,38 @@ def _sigterm_as_sigint():
         _MAIN_PID.pop()
 
 
+def pool_race_hook(previous):
+    """``threading.excepthook`` less CPython's process-pool race (gh-107219, fixed in 3.12): when a worker dies
+    with futures already cancelled (a study interrupted, its workers killed), the pool's manager thread sets
+    an exception on a cancelled future and prints InvalidStateError's traceback, after the command has said
+    what it kept.  That one is dropped; every other thread's exception goes to ``previous``."""
+
+    def hook(args):
+        from concurrent.futures import InvalidStateError
+
+        if isinstance(args.exc_value, InvalidStateError) and type(args.thread).__name__ == "_ExecutorManagerThread":
+            return
+        previous(args)
+
+    return hook
+
+
 def main(argv=None) -> int:
-    import signal
     import threading
 
     _tolerant_streams()
+    excepthook = threading.excepthook
+    threading.excepthook = pool_race_hook(excepthook)
+    try:
+        return _interruptible(argv)
+    finally:
+        threading.excepthook = excepthook
+
+
+def _interruptible(argv) -> int:
+    import signal
+    import threading
+
     previous = None
     if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) in (
         signal.default_int_handler,
