@@ -139,17 +139,20 @@ def test_the_compiled_flight_is_the_python_loop_bit_for_bit_under_random_delta(a
 
 
 def test_on_mujoco_the_flight_starts_from_mujocos_own_reading_of_the_start():
-    """An envelope start with a drawn velocity, whose (qpos, qvel) read back differ from the scenario's nu in the
-    last bit: the compiled flight plans from MuJoCo's own reading, as the Python loop does, so the two runs
-    are equal bit for bit (planned from the scenario's numbers, the first plan differed and the handover
-    came 0.05 s later)."""
+    """An envelope start with a drawn velocity, whose (qpos, qvel) read back differ from the scenario's numbers in
+    the last bit: the compiled flight plans from MuJoCo's own reading, as the Python loop does, so the two runs
+    are equal bit for bit.  (Planned from the scenario's numbers, 22 of 100 envelope starts settled otherwise
+    than on the Python loop: the planner's thresholds amplify the last bit.)"""
+    from auv_mujoco.engine.simulation import make_plant
     from auv_mujoco.studies import acceptance as acc
     from auv_mujoco.studies import montecarlo as mc
 
     overrides = [*acc.ENVELOPE_OVERRIDES, ("simulation.duration", 4.0), ("plant.name", "mujoco")]
     scenario = load_scenario("paper", overrides)
-    runs = mc.draw_runs(scenario, 3, mc.parse_draws([f"{k}={v!r}" for k, v in acc.ENVELOPE_DRAWS.items()]), 2026)
-    member = runs.member_scenario(scenario, 2)
+    runs = mc.draw_runs(scenario, 6, mc.parse_draws([f"{k}={v!r}" for k, v in acc.ENVELOPE_DRAWS.items()]), 2026)
+    member = runs.member_scenario(scenario, 5)
+    read = make_plant(member).reset(member.initial.eta, member.initial.nu, 0.0)
+    assert tuple(read.nu) != tuple(member.initial.nu)  # the case this test is about
     compiled, python = simulate(member), simulate(member, engine="python")
     assert compiled.extra["engine"] == "compiled" and compiled.extra["capture"]["handover"] is not None
     assert compiled.extra["capture"] == python.extra["capture"]

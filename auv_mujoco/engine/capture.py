@@ -196,7 +196,16 @@ def handover_los_parameters(controller, scenario) -> tuple:
     speed = float(np.linalg.norm(scenario.reference.sample(0.0).dp))
     lookahead = float(guidance.lookahead) + float(guidance.lookahead_speed_gain) * speed
     band = scenario.metrics.settle_band
-    return (1.0, lookahead, float(guidance.sign), float(band[1]), float(band[2]), tuple(float(v) for v in guidance.aim))
+    aim = tuple(float(v) for v in guidance.aim)
+    return (
+        1.0,
+        lookahead,
+        float(guidance.sign),
+        float(band[1]),
+        float(band[2]),
+        aim,
+        float(scenario.capture.handover_ahead),
+    )
 
 
 def capture_problem(scenario, controller, p: CaptureParams | None = None, hull: str | None = None) -> ReachProblem:

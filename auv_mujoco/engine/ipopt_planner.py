@@ -116,10 +116,10 @@ def casadi_reference(ca, rk, t):
 
 
 def casadi_handover_los(ca, s, p, dp, los):
-    """(theta_e, phi_e) of ``reachability.handover_los`` at the state ``s`` towards p_h = ``p`` moving at ``dp``:
-    ``guidance.along_track_point``'s target (lookahead rate 0, mirror 1: only its position matters for the two
-    angles) and ``los.los_errors``' angles, on CasADi symbols."""
-    _, lookahead, sign, _, _, aim = los
+    """(theta_e, phi_e, s_along) of ``reachability.handover_los`` at the state ``s`` towards p_h = ``p`` moving at
+    ``dp``: ``guidance.along_track_point``'s target (lookahead rate 0, mirror 1: only its position matters for
+    the two angles) and along-track error, and ``los.los_errors``' angles, on CasADi symbols."""
+    _, lookahead, sign, _, _, aim, _ = los
     cap, slope_cot, capture_min, cap_inner, cap_outer, slope_knee, slope_cot_far = aim
     speed = ca.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
     t = [dp[k] / speed for k in range(3)]
@@ -156,7 +156,7 @@ def casadi_handover_los(ca, s, p, dp, los):
     ye = -dx * sp + dy * cp
     ze = dx * cp * st + dy * sp * st + dz * ct
     theta_e = ca.atan2(ze, ca.sqrt(xe * xe + ye * ye))
-    return theta_e, wrap(ca, ca.atan2(ye, xe))
+    return theta_e, wrap(ca, ca.atan2(ye, xe)), along
 
 
 _SOLVERS: dict = {}  # the built NLPs, by problem key (a pt-study builds one per T_c, not one per run)
@@ -182,7 +182,7 @@ class IpoptPlanner:
         p = pr.params
         rk = pr.scenario.reference.kernel
         return (pr.m, pr.d, pr.G, tuple(pr.limits), tuple(pr.scale), p.knots, p.substeps, bool(pr.free_turns),
-                tuple(pr.los[:5]) + tuple(pr.los[5]), rk.offset, rk.rate, rk.factors.tobytes(), rk.n_terms,
+                tuple(pr.los[:5]) + tuple(pr.los[5]) + (pr.los[6],), rk.offset, rk.rate, rk.factors.tobytes(), rk.n_terms,
                 self.target, self.max_iter, self.max_wall_time, self.regularisation)  # fmt: skip
 
     def _solver(self):
@@ -237,9 +237,13 @@ class IpoptPlanner:
         errors = [final[k] - pos[k] for k in range(3)] + [ned[k] - dp[k] for k in range(3)]
         errors += [final[8], final[9], theta - theta_path, yaw]
         arrival = [errors[k] / float(pr.scale[k]) for k in range(10)]
+        one_sided = 0  # trailing arrival rows bounded above only (the handover's ahead row: behind p_h is free)
         if pr.los[0] > 0.5:
-            theta_e, phi_e = casadi_handover_los(ca, final, pos, dp, pr.los)
+            theta_e, phi_e, along = casadi_handover_los(ca, final, pos, dp, pr.los)
             arrival += [theta_e / float(pr.los[3]), phi_e / float(pr.los[4])]
+            if math.isfinite(pr.los[6]):
+                arrival.append(along / float(pr.los[6]))
+                one_sided = 1
         w_all = ca.vertcat(T, ca.vec(U), ca.vec(X))
         g = ca.vertcat(*continuity, *paths, *arrival)
         objective = T + self.regularisation * ca.sumsqr(U - U0)
@@ -252,7 +256,8 @@ class IpoptPlanner:
             "ipopt.max_wall_time": self.max_wall_time,
         }
         solver = ca.nlpsol("capture_ipopt", "ipopt", nlp, options)
-        return {"solver": solver, "interval": interval, "n_path": 4 * sub * n, "n_arrival": len(arrival)}
+        return {"solver": solver, "interval": interval, "n_path": 4 * sub * n, "n_arrival": len(arrival),
+                "one_sided": one_sided}  # fmt: skip
 
     def _bounds(self, state0, t_lo, t_hi):
         """(lbx, ubx, lbg, ubg) for a start: T in [t_lo, t_hi], commands in [-1, 1], the knots' pitch inside
@@ -271,7 +276,9 @@ class IpoptPlanner:
         step = np.array([lim[0], lim[1], lim[2], lim[2]])
         path = np.tile(step, sub * n)
         arrival = np.full(built["n_arrival"], self.target)
-        lbg = np.concatenate([np.zeros(10 * n), -path, -arrival])
+        lower = -arrival
+        lower[built["n_arrival"] - built["one_sided"] :] = -np.inf
+        lbg = np.concatenate([np.zeros(10 * n), -path, lower])
         ubg = np.concatenate([np.zeros(10 * n), path, arrival])
         return lbx, ubx, lbg, ubg, lim
 

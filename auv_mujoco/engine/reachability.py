@@ -160,27 +160,30 @@ def excess_rms(sums, horizon):
     return (math.sqrt(sums[0] / horizon), math.sqrt(sums[1] / horizon), math.sqrt(sums[2] / horizon))
 
 
-# the residual layout: 10 arrival errors, 3 root-mean-square path-limit excesses, 2 LOS errors at the handover
-# (zero unless asked for), then the 3 path-limit peaks (accepted by, not minimised)
-N_MINIMISED = 15
+# the residual layout: 10 arrival errors, 3 root-mean-square path-limit excesses, the handover's 2 LOS errors and
+# how far ahead of p_h along the path it is (zero unless asked for), then the 3 path-limit peaks (accepted by, not
+# minimised)
+N_MINIMISED = 16
 LOS = 13
-PEAKS = 15
-N_RESIDUALS = 18
-NO_LOS = (0.0, 0.0, 1.0, 1.0, 1.0, tuple(float(v) for v in AlongTrack()))
+AHEAD = 15
+PEAKS = 16
+N_RESIDUALS = 19
+NO_LOS = (0.0, 0.0, 1.0, 1.0, 1.0, tuple(float(v) for v in AlongTrack()), math.inf)
 """``los`` of :func:`scaled_errors` when the LOS errors are not part of the arrival (reach's own search)."""
 
 
 @compiled
 def handover_los(s, goal, los):
-    """(theta_e, phi_e) that the guidance computes at the final state ``s`` towards p_h(T) (``goal``), with
-    ``los`` = (1, lookahead L, the LOS sign, theta_e's band, phi_e's band, the along-track aim): the
-    controller's own functions (``controllers.guidance.along_track_point``, ``controllers.los.los_errors``)."""
+    """(theta_e, phi_e, s_along) that the guidance computes at the final state ``s`` towards p_h(T) (``goal``),
+    with ``los`` = (1, lookahead L, the LOS sign, theta_e's band, phi_e's band, the along-track aim, the ahead
+    tolerance): the controller's own functions (``controllers.guidance.along_track_point``, whose s_along is the
+    along-track error, > 0 ahead of p_h, and ``controllers.los.los_errors``)."""
     eta = (s[0], s[1], s[2], s[3], s[4])
     nu = (s[5], s[6], s[7], s[8], s[9])
     reference = ReferenceSample((goal[0], goal[1], goal[2]), (goal[3], goal[4], goal[5]), (goal[9], goal[10], goal[11]))
-    target, target_velocity, _, _, _, _ = along_track_point(reference, eta, nu, los[1], 0.0, los[5], 1.0)
+    target, target_velocity, along, _, _, _ = along_track_point(reference, eta, nu, los[1], 0.0, los[5], 1.0)
     errors, _, _ = los_errors(eta, nu, target, target_velocity, los[2])
-    return errors[1], (errors[2] + math.pi) % (2.0 * math.pi) - math.pi
+    return errors[1], (errors[2] + math.pi) % (2.0 * math.pi) - math.pi, along
 
 
 @compiled
@@ -206,10 +209,14 @@ def scaled_errors(s, peaks, excess, goal, scale, path_limits, limit_tol, los, ou
         out[PEAKS + k] = max(peaks[k] - path_limits[k], 0.0) / limit_tol
     out[LOS] = 0.0
     out[LOS + 1] = 0.0
+    out[AHEAD] = 0.0
     if los[0] > 0.5:
-        theta_e, phi_e = handover_los(s, goal, los)
+        theta_e, phi_e, along = handover_los(s, goal, los)
         out[LOS] = theta_e / los[3]
         out[LOS + 1] = phi_e / los[4]
+        # one-sided: ahead of p_h the controller brakes, and its speed-scheduled lookahead shrinks with its
+        # surge command (CaptureParams.handover_ahead); behind it, it speeds up and the lookahead grows
+        out[AHEAD] = max(along, 0.0) / los[6]
     for k in range(N_RESIDUALS):
         if not math.isfinite(out[k]):
             out[k] = 1e6
@@ -230,8 +237,8 @@ def arrival_residuals(pp, s0, x, limits, horizon, substeps, m, d, G, goal, scale
     their tolerances (position, NED velocity (4), q, r, pitch and yaw off the tangent's), then the path
     limits' excess (|theta|, |u|, max(|q|, |r|)) scaled by ``limit_tol``: first its root mean square in time (what
     the search minimises: smooth), then its peak (what it accepts by; not minimised, :func:`arrival_jacobian`
-    leaves it out); the LOS errors at the handover (``los``: :func:`handover_los`, or :data:`NO_LOS`) sit between
-    the two.  ``goal`` = (p_h(T), p_h'(T), theta, psi, 1 if psi is taken modulo 2 pi else 0, p_h''(T))."""
+    leaves it out); the LOS errors at the handover and how far it is ahead of p_h along the path (``los``:
+    :func:`handover_los`, or :data:`NO_LOS`) sit between the two.  ``goal`` = (p_h(T), p_h'(T), theta, psi, 1 if psi is taken modulo 2 pi else 0, p_h''(T))."""
     s, peaks, excess = arrival_state(pp, s0, scaled_commands(x, limits), horizon, substeps, m, d, G, path_limits)
     scaled_errors(s, peaks, excess, goal, scale, path_limits, limit_tol, los, out)
 
@@ -343,7 +350,7 @@ class ReachProblem:
 
     @property
     def minimised(self) -> int:
-        """How many residuals the least squares minimise: the 13 before the LOS rows, or with them."""
+        """How many residuals the least squares minimise: the 13 before the handover's rows, or with them."""
         return N_MINIMISED if self.los[0] > 0.5 else LOS
 
     def all_residuals(self, x, args):

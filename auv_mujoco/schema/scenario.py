@@ -430,6 +430,16 @@ class CaptureParams:
         "metrics.settle_band (so the controller takes over inside its settling band); false: the arrival's "
         "position, velocity and attitude alone (before issue 28: about 0.1 rad at the handover)",
     )
+    handover_ahead: float = param(
+        0.0125,
+        gt=0,
+        doc="m: with handover_los, the handover is at most this (times arrival_box: 0.01 m) ahead of p_h along the "
+        "path, a one-sided arrival residual ('inf': none).  Ahead of p_h the controller's surge law brakes hard (0.14 "
+        "m/s commanded at 0.02 m ahead, p_h at 0.40 m/s), its speed-scheduled lookahead shrinks with that command "
+        "(0.53 -> 0.26 m), and the LOS errors the arrival had inside their band leave it: at T_c = 2 s all 34 of "
+        "1000 pt-study draws that handed over by T_c and settled late were 0.019-0.034 m ahead (docs/diagnosis.md, "
+        "mode 23)",
+    )
     restarts: int = param(
         2,
         kind="int",
