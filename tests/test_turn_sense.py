@@ -16,7 +16,7 @@ import pytest
 
 from auv_mujoco.controllers.turn_sense import heading_offset, unwrap_to, window_centre, yaw_branch
 from auv_mujoco.engine.simulation import simulate
-from auv_mujoco.schema.scenario import load_scenario
+from auv_mujoco.schema.scenario import CONTROLLER_ALONE, load_scenario
 
 TWO_PI = 2.0 * math.pi
 W = math.pi + 1.2  # a half-width used below
@@ -118,6 +118,7 @@ def test_heading_offset_unwraps_across_the_path_heading_wrap():
 # 4 m ahead of p_h on its tangent, aligned with the path up to 0.05 rad, 2 m above it: the vehicle turns
 # back and loops onto the path (a full turn) unless the window makes the second half-turn the other way.
 AHEAD = [("initial.eta", [4.0, 10.0, 8.0, 0.0, 0.05]), ("simulation.duration", 20.0)]
+AHEAD += list(CONTROLLER_ALONE)  # paper-v1's mechanism: no plan in front of it (the planner now plans this start)
 
 
 def _excess(summary):
