@@ -57,8 +57,9 @@ Where the controller, trigger and plant have compiled kernels (the analytic
 by :meth:`CaptureController.update_plan`), and the rest of the run after the
 handover; elsewhere (sensors, a plugin without a kernel) on the Python loop,
 through this class's ``compute``.  The model hull is the one the plant names
-(``Plant.capture_hull``: MuJoCo's is the roll-constrained body).  The capture costs about 0.2 s of CPU per engaged 20-s envelope
-run (median; ``benchmarks/bench_capture.py --runs 100``; it was 5.6 s with
+(``Plant.capture_hull``: MuJoCo's is the roll-constrained body).  The capture
+costs about 0.2 s of CPU per engaged 20-s envelope run on either plant
+(median; ``benchmarks/bench_capture.py --runs 100``; it was 5.6 s with
 ``scipy.optimize.least_squares`` as the search and the Python loop).  The
 default, ``mode = "off"``, is the paper's loop; the measurements are in
 docs/diagnosis.md, mode 23.
@@ -183,11 +184,12 @@ def unplanned_by(p: CaptureParams) -> str | None:
     return None if p.planner == "compiled" else "none"
 
 
-def handover_los_parameters(controller, scenario) -> tuple:
+def handover_los_parameters(controller, scenario, p: CaptureParams | None = None) -> tuple:
     """``reachability.handover_los``'s parameters for the controller the capture hands over to: its along-track
     guidance (the kernel spec's ``params.guidance``, asked through the interface), the lookahead it holds while
-    tracking (its base L plus the speed gain times |p_h'(0)|: alpha_c,u is about the path's speed then) and
-    ``metrics.settle_band``'s theta and phi; NO_LOS for a controller without such guidance."""
+    tracking (its base L plus the speed gain times |p_h'(0)|: alpha_c,u is about the path's speed then),
+    ``metrics.settle_band``'s theta and phi, and ``p``'s (default: the scenario's ``[capture]``)
+    handover_ahead; NO_LOS for a controller without such guidance."""
     method = getattr(controller, "kernel_spec", None)
     spec = method() if callable(method) else None
     guidance = getattr(getattr(spec, "params", None), "guidance", None)
@@ -204,7 +206,7 @@ def handover_los_parameters(controller, scenario) -> tuple:
         float(band[1]),
         float(band[2]),
         aim,
-        float(scenario.capture.handover_ahead),
+        float((p or scenario.capture).handover_ahead),
     )
 
 
@@ -216,13 +218,14 @@ def capture_problem(scenario, controller, p: CaptureParams | None = None, hull: 
     over to) at the arrival."""
     p = p or scenario.capture
     overrides = [("uncertainty.mode", "constant"), ("uncertainty.delta", p.model_delta)]
-    if hull_overrides(scenario, hull):  # another model than the run's plant: the analytic plant integrates it
-        overrides += [("plant.name", "ode"), *hull_overrides(scenario, hull)]
+    other = hull_overrides(scenario, hull)
+    if other:  # another model than the run's plant: the analytic plant integrates it
+        overrides += [("plant.name", "ode"), *other]
     model = scenario.with_overrides(overrides)
     problem = ReachProblem(model, ReachParams(restarts=p.restarts))
     problem.free_turns = False
     problem.limits_from_start = True
-    problem.los = handover_los_parameters(controller, scenario) if p.handover_los else NO_LOS
+    problem.los = handover_los_parameters(controller, scenario, p) if p.handover_los else NO_LOS
     return problem
 
 

@@ -49,6 +49,7 @@ import numpy as np
 from ..base import registry
 from ..base.errors import ScenarioError, SimulationFailure
 from ..components.actuators import RemusAllocation, TorqueLag
+from ..components.plants.base import capture_model
 from ..components.sensors import Sensors
 from ..components.uncertainty import UncertaintyStream
 from ..controllers.saturation import saturate
@@ -122,11 +123,8 @@ def capture_mode(scenario, plant_cls=None, controller_cls=None) -> str:
 
 
 def plant_hull(scenario, plant_cls=None) -> str | None:
-    """The plant's answer to ``Plant.capture_hull`` (None: it has none, or no such method)."""
-    plant_cls = plant_cls if plant_cls is not None else plant_class(scenario)
-    method = getattr(plant_cls, "capture_hull", None)
-    hull = method(scenario) if callable(method) else None
-    return hull if isinstance(hull, str) else None  # only a model's name: an older plugin's True is not one
+    """The plant's answer to ``Plant.capture_hull`` (``plants.base.capture_model``; None: it names none)."""
+    return capture_model(plant_cls if plant_cls is not None else plant_class(scenario), scenario)
 
 
 def capture_hull(scenario, plant_cls=None) -> str:

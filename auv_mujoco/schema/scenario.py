@@ -26,6 +26,7 @@ from ..base import registry
 from ..base.errors import ScenarioError
 from ..base.params import coerce, from_table, nearest, param, reject_unknown, to_table
 from ..components.current import CurrentParams
+from ..components.plants.base import capture_model
 from ..components.sensors import SensorParams
 from ..components.vehicles.remus100 import Remus100Params
 from ..components.vehicles.remus100 import check_params as _check_remus
@@ -660,8 +661,10 @@ def build_scenario(raw: dict, source: str = "<dict>") -> Scenario:
 def check_capture_planner(scenario, source) -> None:
     """``capture.planner = "compiled+ipopt"``: :func:`check_ipopt_planner`, before anything is simulated."""
     if scenario.capture.planner != "compiled":
-        # MuJoCo's capture plans on its roll-constrained hull (MujocoPlant.capture_hull), which IPOPT's does not write
-        model = "roll-constrained" if scenario.plant.name == "mujoco" else scenario.vehicle_model
+        # the model the capture plans on, as the engine resolves it (simulation.capture_hull): the plant's hull
+        # (MuJoCo's is the roll-constrained body, which IPOPT's does not write), else the scenario's own
+        plant_cls = registry.load("plants", scenario.plant.name, field="plant.name", source=source)
+        model = capture_model(plant_cls, scenario) or scenario.vehicle_model
         check_ipopt_planner(model, scenario.capture.planner, source)
 
 

@@ -43,6 +43,15 @@ PAPER_HULLS = ("paper-5dof", "roll-constrained")
 """The analytic models of the paper vehicle that a capture plans on (:meth:`Plant.capture_hull`)."""
 
 
+def capture_model(plant_cls, scenario) -> str | None:
+    """``plant_cls.capture_hull(scenario)`` where it names a model (None: it names none, or the class has no such
+    method; an older plugin's True is not a name): the one reading of the answer, for the engine's capture and
+    the scenario's own check of ``capture.planner``."""
+    method = getattr(plant_cls, "capture_hull", None)
+    hull = method(scenario) if callable(method) else None
+    return hull if isinstance(hull, str) else None
+
+
 class Plant(ABC):
     """One sampling period at a time.
 
