@@ -99,8 +99,53 @@ def test_a_short_run_predicts_as_the_full_run_and_is_its_prefix():
     np.testing.assert_array_equal(runs[0].log, runs[1].log[: len(runs[0].log)])
 
 
+@pytest.mark.parametrize("tc", [2.0, 5.0])
+def test_the_prediction_stopped_off_p_h_after_the_latest_arrival_answers_as_the_full_prediction(tc):
+    """settling_alone stops a prediction once it is off p_h after the latest arrival (driver.OffPathAfter): on
+    starts it settles in time and starts it does not, its answer is the full prediction's (its distance
+    settling by the latest arrival, else late: inf), computed here from the full run with metrics'
+    distance settling; a late one is stopped before its end, an in-time one flies to it; and a batch's
+    prediction (the N-runs loop, stopped per member at the end of its 256-sample window) decides alike."""
+    from auv_mujoco.engine.batch import RunSet, simulate_batch
+    from auv_mujoco.engine.capture import prediction_overrides
+    from auv_mujoco.engine.metrics import distance_settling
+
+    scenario = load_scenario("paper", [("controller.Tc", tc), ("simulation.duration", 12.0)])
+    latest = latest_arrival(scenario)
+    starts = [
+        scenario.initial.eta,
+        (1.5, 9.5, 8.0, 0.0, 0.4),
+        (3.0, 11.0, 11.0, 0.05, -0.5),
+        (0.0, 10.0, 10.0, 0.0, 0.0),
+    ]
+    answers, late = [], 0
+    for eta in starts:
+        s = scenario.with_overrides([("initial.eta", list(eta))])
+        model = s.with_overrides(prediction_overrides(s))
+        full = simulate(model)
+        settled = distance_settling(full)
+        expected = settled if full.completed and settled is not None and settled <= latest else math.inf
+        answers.append(settling_alone(s, simulate=simulate))
+        assert answers[-1] == expected
+        stopped = simulate(model, stop_off_path_after=latest)
+        if math.isinf(expected):
+            late += 1
+            assert stopped.failure["channel"] == "engine" and stopped.samples < full.samples
+            np.testing.assert_array_equal(stopped.log, full.log[: stopped.samples])  # a prefix of the full run
+        else:
+            np.testing.assert_array_equal(stopped.log, full.log)
+    assert 1 <= late < len(starts)  # both kinds
+    runs = RunSet(np.array(starts, float), np.zeros((len(starts), 5)), np.zeros(len(starts), np.int64),
+                  np.zeros(len(starts)), np.arange(len(starts)))  # fmt: skip
+    model = scenario.with_overrides(prediction_overrides(scenario))
+    batch = simulate_batch(model, runs, log_every=None, stop_off_path_after=latest)
+    for i, answer in enumerate(answers):
+        settled = batch.summaries[i]["distance_to_reference"]["settling_time"]
+        assert (batch.failures[i] is None and settled <= latest) == math.isfinite(answer)
+
+
 def test_a_component_fault_in_the_prediction_is_no_reason_to_plan():
-    def faulty(model, controller=None):
+    def faulty(model, controller=None, **_):
         return SimpleNamespace(failure={"time": 0.02, "channel": "trigger", "reason": "raised"}, completed=False)
 
     alone = settling_alone(load_scenario("paper"), simulate=faulty)

@@ -127,6 +127,30 @@ def test_a_batch_with_the_capture_equals_its_members_single_runs(envelope_member
     assert engaged >= 1  # at least one member flew a plan (else this checks only the uncaptured path)
 
 
+@pytest.mark.parametrize("members", ["mixed", "in time", "engaged"])
+def test_a_captured_batch_flies_only_its_members_in_time_as_one_batch(envelope_members, members):
+    """The members the controller settles in time are flown as one batch of their own, the engaged ones alone:
+    with both kinds, with in-time members only and with engaged members only, every member is its single run
+    (summary and decimated log), and the run counts say which path each took."""
+    from auv_mujoco.engine.batch import RunSet, simulate_batch
+
+    scenario, _, runs = envelope_members
+    nominal = RunSet.nominal(scenario, 2, start=10)  # the paper's start: the controller alone settles in time
+    mixed = RunSet(*(np.concatenate([getattr(nominal, f)[:1], getattr(runs, f), getattr(nominal, f)[1:]])
+                     for f in ("eta0", "nu0", "seed", "phase", "index")))  # fmt: skip
+    chosen = {"mixed": mixed, "in time": nominal, "engaged": runs}[members]
+    batch = simulate_batch(scenario, chosen, log_every=25)
+    planned = []
+    for i in range(chosen.n):
+        single = simulate(chosen.member_scenario(scenario, i))
+        assert _without_wall_time(batch.summaries[i]) == _without_wall_time(single.summary())
+        np.testing.assert_array_equal(batch.log[: single.log[::25].shape[0], :, i], single.log[::25])
+        assert batch.done[i] == single.samples and batch.failures[i] == single.failure
+        planned.append(single.extra["capture"]["planned_arrival"] is not None)
+    expected = {"mixed": [False, True, True, True, False], "in time": [False, False], "engaged": [True] * 3}
+    assert planned == expected[members]
+
+
 def test_the_capture_gives_the_same_result_through_every_executor(envelope_members):
     """montecarlo in this process and on a thread pool (the process pool and dask ship the same plain-data
     chunks to the same montecarlo.run_chunk)."""

@@ -48,7 +48,7 @@ import numpy as np
 from ..base.errors import ScenarioError
 from ..components.uncertainty import UncertaintyStream
 from ..core.jit import compiled
-from .driver import AnalyticStage, drive
+from .driver import AnalyticStage, OffPathAfter, drive
 from .metrics import build_summary, literal_transform, path_turns, scenario_tc
 from .metrics import json_float as _f
 from .results import Results, column_layout
@@ -434,7 +434,12 @@ def _check(scenario, log_every):
 
 
 def simulate_batch(
-    scenario, runs: RunSet | None = None, log_every: int | None = 100, progress=None, engine: str = "compiled"
+    scenario,
+    runs: RunSet | None = None,
+    log_every: int | None = 100,
+    progress=None,
+    engine: str = "compiled",
+    stop_off_path_after: float | None = None,
 ) -> BatchResults:
     """Run the batch ``runs`` (default: one nominal run) of ``scenario``.
 
@@ -442,7 +447,9 @@ def simulate_batch(
     sample, as ``simulate`` does; None: no log, summaries only).  ``engine``
     as for :func:`~auv_mujoco.engine.simulation.simulate`.  Never raises
     :class:`~auv_mujoco.base.errors.SimulationFailure`: each run's failure is in
-    ``failures[i]`` (the dict of ``Results.failure``).
+    ``failures[i]`` (the dict of ``Results.failure``).  ``stop_off_path_after``
+    as for ``simulate`` (the N-runs-per-call loop; a member stops at the end
+    of its window, :data:`WINDOW`).
     """
     _check(scenario, log_every)
     runs = runs if runs is not None else RunSet.nominal(scenario, 1)
@@ -468,7 +475,10 @@ def simulate_batch(
     phases = runs.phase.astype(float)
     state = AnalyticStage(module, lk, controller_spec, trigger_spec, runs.eta0, runs.nu0, phases, chosen.plant)
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, [int(s) for s in runs.seed])
-    wall = drive(state, uncertainty, n + 1, recorder, WINDOW, progress)
+    stop = None
+    if stop_off_path_after is not None:
+        stop = OffPathAfter(stop_off_path_after, scenario.metrics.distance_band, layout)
+    wall = drive(state, uncertainty, n + 1, recorder, WINDOW, progress, stop=stop)
     done = state.done(n + 1)
     red, log, log_samples = recorder.reductions, recorder.log, recorder.log_samples
     failures = [state.failure(r, dt) for r in range(N)]
@@ -488,12 +498,21 @@ def simulate_batch(
 
 
 def _captured_batch(scenario, runs, log_every, progress):
-    """A batch with the planned capture: the batch without it on the compiled loop (N runs per call), then each
-    member the capture engages (engage = "late": the controller alone, flown as one compiled batch on the model
-    hull, is not on p_h by the latest arrival; "always": every member) run again by ``simulate``, one by one,
-    in its place.  So a member equals its single run, and a start the controller settles in time costs a
-    compiled batch member, not a single run of its own.  Every member's summary carries its capture record."""
-    from .capture import capture_record, latest_arrival, predicted_settling, prediction_overrides, unplanned_by
+    """A batch with the planned capture: each member the capture engages (engage = "late": the controller alone,
+    flown as one compiled batch on the model hull, is not on p_h by the latest arrival; "always": every member)
+    run by ``simulate``, one by one, and the others as one batch without the capture on the compiled loop (N
+    runs per call).  So a member equals its single run, and a start the controller settles in time costs a
+    compiled batch member, not a single run of its own; an engaged member is not flown in that batch too (its
+    result would be replaced: at T_c = 2 s that was 97 % of the pt-study's batch).  Every member's summary
+    carries its capture record."""
+    from .capture import (
+        capture_record,
+        in_time_or_late,
+        latest_arrival,
+        predicted_settling,
+        prediction_overrides,
+        unplanned_by,
+    )
 
     off = scenario.with_overrides([("capture.mode", "off")])
     controller, trigger = loop_components(off)
@@ -501,21 +520,23 @@ def _captured_batch(scenario, runs, log_every, progress):
     if chosen is None or chosen.loop != "analytic-5dof":
         return _batch_members(scenario, runs, log_every, progress, "compiled")
     p = scenario.capture
+    latest = latest_arrival(scenario)
     alone = [math.inf] * runs.n
     if p.engage == "late":
         hull = capture_hull(scenario, plant_class(scenario))
-        predicted = simulate_batch(
-            scenario.with_overrides(prediction_overrides(scenario, p, hull)), runs, log_every=None
-        )
+        model = scenario.with_overrides(prediction_overrides(scenario, p, hull))
+        predicted = simulate_batch(model, runs, log_every=None, stop_off_path_after=latest)
         alone = [
-            predicted_settling(s["completed"], s["failure"], s["distance_to_reference"]["settling_time"])
+            in_time_or_late(
+                predicted_settling(s["completed"], s["failure"], s["distance_to_reference"]["settling_time"]), latest
+            )
             for s in predicted.summaries
         ]
-    batch = simulate_batch(off, runs, log_every, progress)
+    in_time = np.array([a <= latest for a in alone], dtype=bool)
+    batch = _members_batch(off, runs, in_time, log_every, progress)
     batch.scenario = scenario.to_dict()
-    latest = latest_arrival(scenario)
     for i in range(runs.n):
-        if alone[i] <= latest:  # the controller alone in time: the member as it is, bit for bit
+        if in_time[i]:  # the controller alone in time: the member as it is, bit for bit
             batch.summaries[i]["capture"] = capture_record(p.engage, alone[i], planned_by=unplanned_by(p))
             continue
         member = simulate_predicted(runs.member_scenario(scenario, i), alone[i] if p.engage == "late" else None)
@@ -527,6 +548,41 @@ def _captured_batch(scenario, runs, log_every, progress):
             batch.log[:, :, i] = 0.0
             batch.log[: rows.shape[0], :, i] = rows
     return batch
+
+
+def _members_batch(scenario, runs: RunSet, keep: np.ndarray, log_every, progress) -> BatchResults:
+    """:func:`simulate_batch` of the members ``keep`` (a mask over ``runs``) as one compiled batch, returned
+    as a batch of all ``runs.n`` members whose others are empty places (summary None, no samples) for the
+    caller to fill: a batch member does not depend on the batch it is in (the module docstring)."""
+    index = np.flatnonzero(keep)
+    if index.size == runs.n:
+        return simulate_batch(scenario, runs, log_every, progress)
+    if index.size:
+        part = simulate_batch(scenario, runs.take(index), log_every, progress)
+        layout, wall, scenario_dict = part.layout, part.wall_time_s, part.scenario
+    else:
+        part, layout, wall, scenario_dict = (
+            None,
+            column_layout(loop_components(scenario)[0].DIAGNOSTICS),
+            0.0,
+            scenario.to_dict(),
+        )
+    summaries: list = [None] * runs.n
+    failures: list = [None] * runs.n
+    done = np.zeros(runs.n, dtype=np.int64)
+    log = log_samples = None
+    if log_every is not None:
+        log_samples = np.arange(0, scenario.simulation.n_steps + 1, int(log_every))
+        log = np.zeros((log_samples.size, layout.width, runs.n))
+    if part is not None:
+        for j, i in enumerate(index):
+            summaries[i], failures[i] = part.summaries[j], part.failures[j]
+        done[index] = part.done
+        if log is not None:
+            log[:, :, index] = part.log
+    return BatchResults(runs=runs, summaries=summaries, failures=failures, done=done, log=log,
+                        log_samples=log_samples, layout=layout, scenario=scenario_dict,
+                        log_every=None if log_every is None else int(log_every), wall_time_s=wall)  # fmt: skip
 
 
 def _batch_members(scenario, runs, log_every, progress, engine):

@@ -101,7 +101,8 @@ def settling_alone(
     """engage = "late"'s prediction: the distance settling of the controller alone (a fresh copy of
     ``controller``, else the scenario's; the scenario's trigger), flown from (eta, nu) (default: the
     scenario's start) at t = 0 on the model hull (Delta = model_delta) in calm water for
-    :func:`prediction_duration`; inf where it is not on p_h by then or the vehicle stops (the plant, or the
+    :func:`prediction_duration`, and stopped once it is off p_h after the latest arrival (``driver.OffPathAfter``,
+    the compiled loop); inf where it is not on p_h by the latest arrival or the vehicle stops (the plant, or the
     controller's own failure on a channel u, q, r); -inf where a component's fault ended it (a plugin that
     raised or answered wrongly: channel controller, trigger or loop), which is no reason to plan: the run goes
     as without the capture and reports the fault where it happens.  The compiled loop: a few tens of ms.
@@ -122,9 +123,19 @@ def settling_alone(
         model = scenario.with_overrides(overrides)
     except ScenarioError:  # a measured start the scenario's checks refuse (on the LOS target): plan instead
         return math.inf
-    results = simulate(model, controller=alone)
+    # stopped once it is off p_h after the latest arrival: it is late then, whatever follows (on the compiled
+    # loop: a 40-s prediction of a start it does not settle by T_c = 2 s is flown for 4 s)
+    latest = latest_arrival(scenario, p)
+    results = simulate(model, controller=alone, stop_off_path_after=latest)
     settling = distance_settling(results) if results.completed else None  # a stopped run's is not read
-    return predicted_settling(results.completed, results.failure, settling)
+    return in_time_or_late(predicted_settling(results.completed, results.failure, settling), latest)
+
+
+def in_time_or_late(alone: float, latest: float) -> float:
+    """The prediction's answer as every loop gives it: its distance settling where that is by the latest
+    arrival, else inf (late; a prediction stopped there, ``driver.OffPathAfter``, knows no more), and -inf
+    (a component's fault) as it is."""
+    return alone if alone <= latest else math.inf
 
 
 def prediction_overrides(scenario, params: CaptureParams | None = None, hull: str | None = None) -> list:
@@ -159,7 +170,7 @@ def predicted_settling(completed: bool, failure: dict | None, settling: float | 
 def capture_record(engage, alone, planned_arrival=None, handover=None, solves=(), flight_samples=0,
                    planned_by=None) -> dict:  # fmt: skip
     """results.extra["capture"] (and the run's summary): ``engage``; with engage = "late" the controller alone's
-    predicted distance settling (None: not predicted, or not on p_h by the end of the prediction, or it stopped,
+    predicted distance settling (None: not predicted, or not on p_h by the latest arrival, or it stopped,
     or a component's fault ended it); the first plan's arrival (None: none found by the latest arrival, or not searched); the handover time (None:
     never); the re-solves ((t, horizon, largest scaled residual) each) and how many of them reached p_h; the
     samples flown on the plan before the handover (0: none; on either loop); with ``planned_by`` (``[capture]

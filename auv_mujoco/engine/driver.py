@@ -30,6 +30,7 @@ from ..base.errors import SimulationFailure
 from ..components.current import CurrentProcess
 from ..components.uncertainty import UncertaintyStream
 from ..core.layout import REMUS_SERIES, column_layout
+from .kernel import STOPPED
 from .results import Results
 
 CHUNK = 4096
@@ -231,15 +232,41 @@ class FullLog:
         pass
 
 
-def drive(stage: Stage, uncertainty, n_samples: int, recorder, window: int, progress=None, first: int = 0) -> float:
+class OffPathAfter:
+    """A stop rule for :func:`drive`: a run farther than ``band`` from p_h at a logged time after ``t`` is
+    stopped at the end of that window (status ``kernel.STOPPED``, its samples up to there logged).  The capture's
+    prediction (``capture.settling_alone``) asks only whether the controller alone is on p_h by the latest arrival
+    ``t``: its distance settling, the last time it is off p_h (``metrics.last_exceedance``, the same distance,
+    computed alike), is then later than ``t`` whatever follows, and the rest of a 40-s run is not flown."""
+
+    def __init__(self, t: float, band: float, layout):
+        self.t, self.band = float(t), float(band)
+        self.time, self.eta, self.ref = (layout.slice(name) for name in ("time", "eta", "reference"))
+
+    def __call__(self, stage: Stage, k_end: int, rows) -> None:
+        """After the window of ``rows`` (runs, K, columns), which ends before sample ``k_end``."""
+        times = rows[:, :, self.time].reshape(rows.shape[0], -1)
+        if not (times > self.t).any():
+            return
+        p, ref = rows[:, :, self.eta], rows[:, :, self.ref]
+        dx, dy, dz = p[:, :, 0] - ref[:, :, 0], p[:, :, 1] - ref[:, :, 1], p[:, :, 2] - ref[:, :, 2]
+        off = ((np.sqrt(dx * dx + dy * dy + dz * dz) > self.band) & (times > self.t)).any(axis=1)
+        for r in np.flatnonzero(off & (stage.status[:, 0] == 0)):  # a run failed in this window keeps its failure
+            stage.status[r] = (STOPPED, k_end, 0)
+
+
+def drive(stage: Stage, uncertainty, n_samples: int, recorder, window: int, progress=None, first: int = 0,
+          stop: OffPathAfter | None = None) -> float:  # fmt: skip
     """Samples ``first`` ... n_samples - 1 of the stage's runs, ``window`` at a time, each window's rows handed
-    to ``recorder``; returns the loop's wall time (s)."""
+    to ``recorder`` (and to ``stop``, which may stop runs); returns the loop's wall time (s)."""
     start = _time.perf_counter()
     with stage.session():
         for k0 in range(first, n_samples, window):
             k1 = min(n_samples, k0 + window)
             rows = recorder.buffer(k0, k1)
             stage.run(k0, k1, uncertainty.rows(k0, k1), rows)
+            if stop is not None:  # before the recorder, which is told how many samples each run logged
+                stop(stage, k1, rows[:, : k1 - k0])
             recorder.add(k0, rows[:, : k1 - k0], stage.done(n_samples))
             if progress is not None:
                 progress(k1, n_samples)
@@ -248,13 +275,16 @@ def drive(stage: Stage, uncertainty, n_samples: int, recorder, window: int, prog
     return _time.perf_counter() - start
 
 
-def run_single(chosen, scenario, module, controller, plant=None, progress=None, handover=None):
+def run_single(
+    chosen, scenario, module, controller, plant=None, progress=None, handover=None, stop_off_path_after=None
+):
     """One run of ``scenario`` on the compiled loop ``module`` as ``chosen`` (``simulation.CompiledRun``)
     says: its full log.  ``handover`` = (k, state, head): the rest of a planned capture's run on the analytic
     5-DOF or the MuJoCo stage, samples k ... N from the plant ``state`` (10) at k (MuJoCo: ``plant``'s mjData
     as the flight left it), the controller and the trigger fresh on a clock started there
     (``kernel.loop_kernel``'s ``clock_start``), after the rows ``head`` logged for samples 0 ... k - 1 (the
-    capture's flight; ``simulation.simulate_capture``)."""
+    capture's flight; ``simulation.simulate_capture``).  ``stop_off_path_after``: :class:`OffPathAfter` at this
+    time (s), with the scenario's distance band."""
     sim = scenario.simulation
     n_samples, dt = sim.n_steps + 1, sim.dt
     first = 0
@@ -277,7 +307,10 @@ def run_single(chosen, scenario, module, controller, plant=None, progress=None, 
     if first > 0:
         recorder.log[0, :first] = head[:first]
         uncertainty.rows(0, first)  # the flight's draws, passed over: random Delta is drawn in sample order
-    wall = drive(stage, uncertainty, n_samples, recorder, CHUNK, progress, first=first)
+    stop = None
+    if stop_off_path_after is not None:
+        stop = OffPathAfter(stop_off_path_after, scenario.metrics.distance_band, layout)
+    wall = drive(stage, uncertainty, n_samples, recorder, CHUNK, progress, first=first, stop=stop)
     done = int(stage.done(n_samples)[0])
     if progress is not None:
         progress(done, n_samples)

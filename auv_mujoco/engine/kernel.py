@@ -74,10 +74,13 @@ VELOCITY_ERROR = CONTROLLER + CONTROLLER_VELOCITY_ERROR  # < CONTROLLER: the con
 
 # status columns and the failure codes: a controller's own are 1 ... 99 (0 is OK), the plant's 100 + its code
 OK = 0
+STOPPED = -1  # set by the engine, never by a component (a component's failure codes are 1 to 99, docs/plugins.md):
+# the run was stopped once its question was answered (driver.OffPathAfter, the capture's prediction)
 CODE, SAMPLE, CHANNEL = 0, 1, 2
 MUJOCO_WARNING, ARITHMETIC = 150, 200
 REMUS_DIVERGED, REMUS_PITCH = 100 + ode.DIVERGED, 100 + ode.PITCH_LIMIT  # the same meanings as the 5-DOF plant's
 PLANT_CHANNEL = 3
+STOPPED_REASON = "stopped by the engine: off p_h after the time the run was asked about"
 HALF_PI = 0.5 * math.pi
 
 
@@ -462,6 +465,8 @@ class LoopState:
         code, k, channel = (int(x) for x in self.status[r])
         if code == 0:
             return None
+        if code == STOPPED:
+            return {"time": k * dt, "channel": "engine", "reason": STOPPED_REASON}
         if code == ARITHMETIC:
             return {
                 "time": k * dt,

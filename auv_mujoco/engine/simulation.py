@@ -203,13 +203,18 @@ def control_sample(controller, trigger, limits, k, t, eta, nu, reference, satura
     return out, tuple(held), tuple(fired), tuple(internal), applied, tuple(bool(c) for _, c in clipped)
 
 
-def simulate(scenario, plant=None, controller=None, trigger=None, progress=None, engine: str = "compiled") -> Results:
+def simulate(scenario, plant=None, controller=None, trigger=None, progress=None, engine: str = "compiled",
+             stop_off_path_after: float | None = None) -> Results:  # fmt: skip
     """Run the scenario's closed loop; return a :class:`Results` (never raises
     :class:`SimulationFailure`: it is recorded in ``results.failure``).
 
     ``engine``: "compiled" (the default; falls back to "python" for a
     component without a compiled kernel) or "python".  ``results.extra
-    ["engine"]`` says which one ran.
+    ["engine"]`` says which one ran.  ``stop_off_path_after`` (s; the
+    compiled loop of a run without the capture): the run is stopped once it
+    is off p_h (``metrics.distance_band``) after this time, its failure
+    then on channel "engine" (``driver.OffPathAfter``: the capture's
+    prediction, which asks only whether it is on p_h by then).
     """
     check_engine(engine)
     alone = None
@@ -223,11 +228,11 @@ def simulate(scenario, plant=None, controller=None, trigger=None, progress=None,
             results.scenario = scenario.to_dict()
             results.extra["capture"] = capture_record("late", alone, planned_by=unplanned_by(scenario.capture))
             return results
-    return simulate_predicted(scenario, alone, plant, controller, trigger, progress, engine)
+    return simulate_predicted(scenario, alone, plant, controller, trigger, progress, engine, stop_off_path_after)
 
 
 def simulate_predicted(scenario, alone, plant=None, controller=None, trigger=None, progress=None,
-                       engine: str = "compiled") -> Results:  # fmt: skip
+                       engine: str = "compiled", stop_off_path_after: float | None = None) -> Results:  # fmt: skip
     """:func:`simulate` of a scenario whose engage = "late" prediction ``alone`` (``capture.settling_alone``) is
     known and late, or None (not asked: no capture, or engage = "always"); a batch's engaged members, whose
     prediction the batch made for all of them at once (``batch._captured_batch``)."""
@@ -248,7 +253,9 @@ def simulate_predicted(scenario, alone, plant=None, controller=None, trigger=Non
         module = loop_for(controller, chosen, scenario)
         if chosen.loop == "mujoco-5dof":
             plant = plant if plant is not None else make_plant(scenario)
-        return run_single(chosen, scenario, module, controller, plant, progress)
+        return run_single(
+            chosen, scenario, module, controller, plant, progress, stop_off_path_after=stop_off_path_after
+        )
     plant = plant if plant is not None else make_plant(scenario)
     results = simulate_python(scenario, plant, controller, trigger, progress)
     if planned:  # when the capture handed over, and its solves

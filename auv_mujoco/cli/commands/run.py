@@ -84,7 +84,9 @@ def capture_line(c: dict, latest_arrival: float | None) -> str:
     """What the planned capture did (the summary's capture record, engine/capture.py; ``latest_arrival``:
     ``capture.latest_arrival`` of the run's scenario)."""
     alone = c["controller_alone"]
-    predicted = "never" if alone is None else f"at {alone:.3f} s"
+    # None: later than the latest arrival (the prediction stops there) or never
+    later = "never" if latest_arrival is None else f"later than {latest_arrival:g} s"
+    predicted = later if alone is None else f"at {alone:.3f} s"
     if c["handover"] is not None or c["flight_samples"]:
         until = "to the end of the run" if c["handover"] is None else f"until the handover at {c['handover']:.3f} s"
         return (
