@@ -29,6 +29,8 @@ class AlongTrack(NamedTuple):
     cap_outer: float = -1.0  # (< 0: off)
     slope_knee: float = math.inf  # |h| (m) beyond which the lengthening grows with slope_cot_far (inf: off)
     slope_cot_far: float = 0.0
+    approach_curvature: float = 0.0  # kappa (1/m) of the braking-curve lookahead (0: off)
+    approach_curvature_min: float = 0.002  # the least k (1/m) it assumes (> 0: L_eff finite)
 
 
 @compiled
@@ -116,6 +118,44 @@ def capture_lookahead(pivot, pivot_rate, cross2, cross_cross_rate, minimum):
     L = math.sqrt(minimum * minimum + (p2 - minimum * minimum) * g)
     rate = g * (pivot * pivot_rate + share * (cross2 * pivot_rate / pivot - cross_cross_rate)) / L
     return L, rate
+
+
+@compiled
+def braking_lookahead(lookahead, lookahead_rate, qx, qy, qx_rate, qy_rate, kx, ky, curvature, least):
+    """L_eff = max(L, x / sqrt(2 k x - k^2 L^2)) and its rate: the LOS's approach to the path on a braking curve.
+
+    x = |e_perp,h| is the horizontal cross-track distance, (kx, ky) the path's
+    horizontal curvature vector dt/ds (towards the centre of its turn), and
+    k = kappa - (e_perp,h . (kx, ky)) / x the curvature the vehicle has left
+    to turn back with on its side of the path: a vehicle outside the turn
+    eases the turn (kappa + |kappa_path|), one inside it tightens it (only
+    kappa - |kappa_path|); k is kept >= ``least`` > 0 so that L_eff stays finite.
+    The LOS meets the path at tan(chi) = x / L_eff: x / L within k L^2 of the
+    path (the LOS unchanged), sqrt(2 k x - k^2 L^2) beyond, the course of a
+    vehicle that turns back onto the path at curvature k relative to it and
+    arrives along it (the switching curve of the time-optimal capture of a
+    double integrator, e'' = k V^2: the approach rate V sin(chi) it can still
+    brake from x), matched to the LOS with value and slope at x = k L^2
+    (L_eff is C^1 there).  A lookahead shrinking in time approaches at
+    tan(chi) = x / L(t): too steep while L is short (the overshoot), too
+    shallow while it is long (the slow tail); the braking curve approaches as
+    fast as the turn back allows at every x (docs/remus100.md).  With
+    S = sqrt(2 k x - k^2 L^2), k taken as quasi-static,
+
+        L_eff' = k (x - k L^2) x' / S^3 + k^2 x L L' / S^3,   x' = e_perp,h . e_perp,h' / x.
+    """
+    x2 = qx * qx + qy * qy
+    if x2 == 0.0:
+        return lookahead, lookahead_rate
+    x = math.sqrt(x2)
+    k = max(curvature - (qx * kx + qy * ky) / x, least)
+    if x <= k * lookahead * lookahead:
+        return lookahead, lookahead_rate
+    s2 = 2.0 * k * x - k * k * lookahead * lookahead
+    s3 = s2 * math.sqrt(s2)
+    x_rate = (qx * qx_rate + qy * qy_rate) / x
+    rate = (k * (x - k * lookahead * lookahead) * x_rate + k * k * x * lookahead * lookahead_rate) / s3
+    return x / math.sqrt(s2), rate
 
 
 @compiled
@@ -254,6 +294,10 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, aim, mirror
     speed-scheduled L) far from the path (:func:`capture_lookahead`), before
     the slope lengthening; 0: off (L = P).
 
+    ``approach_curvature`` = kappa > 0 lengthens the lookahead so that the LOS
+    approaches the path on a braking curve (:func:`braking_lookahead`), after
+    the capture lookahead and before the slope lengthening; 0: off.
+
     ``cap_outer`` > ``cap_inner`` >= 0 shrinks the cap with the cross-track
     distance, cap_eff = cap clip((outer - |e_perp|) / (outer - inner), 0, 1)
     (rate -cap |e_perp|' / (outer - inner) on the ramp, |e_perp|' =
@@ -271,7 +315,7 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, aim, mirror
     brings the tail onto it at the same rate.
     Returns ``(p_t, p_t', s, L_s, Phi_s, |e_perp|)``.
     """
-    cap, slope_cot, capture_min, cap_inner, cap_outer, slope_knee, slope_cot_far = aim
+    cap, slope_cot, capture_min, cap_inner, cap_outer, slope_knee, slope_cot_far, brake, brake_min = aim
     p, dp, ddp = reference.p, reference.dp, reference.ddp
     x, y, z, theta, psi = eta
     u, v, w = nu[0], nu[1], nu[2]
@@ -303,6 +347,11 @@ def along_track_point(reference, eta, nu, lookahead, lookahead_rate, aim, mirror
             )
         if cap_outer >= 0.0:
             cap, cap_rate = cross_track_cap(cap, math.sqrt(cross2), cross_cross_rate, cap_inner, cap_outer)
+    if brake > 0.0:  # approach_curvature: the braking curve
+        kx, ky = dtx / speed, dty / speed
+        lookahead, lookahead_rate = braking_lookahead(
+            lookahead, lookahead_rate, qx, qy, qx_rate, qy_rate, kx, ky, brake, brake_min
+        )
     if slope_cot > 0.0:
         c2 = slope_cot * slope_cot
         if abs(qz) <= slope_knee:

@@ -155,6 +155,24 @@ class GuidanceParams:
         ">= P (pivot-safe) while far from the path the LOS meets it almost at right "
         "angles (controllers/guidance.py, capture_lookahead); 0: off (L = P)",
     )
+    approach_curvature: float = param(
+        0.0,
+        ge=0,
+        doc="along_track, 1/m: kappa of the braking-curve lookahead: beyond k L^2 of the path the lookahead is "
+        "lengthened to x / sqrt(2 k x - k^2 L^2) (x the horizontal cross-track distance, k = kappa -+ the "
+        "path's curvature on the vehicle's side of the turn), so that the LOS approaches the path as steeply "
+        "as a turn back at curvature k allows and no steeper (controllers/guidance.py, braking_lookahead; "
+        "docs/remus100.md); 0: off (the lookahead L)",
+    )
+    approach_curvature_min: float = param(
+        0.002,
+        gt=0,
+        doc="along_track, 1/m: the least k the braking-curve lookahead assumes, where approach_curvature minus "
+        "the path's curvature leaves less (inside a turn at least as tight as approach_curvature): keeps the "
+        "lookahead finite, x / sqrt(2 k x - k^2 L^2) <= sqrt(x / k) for x >= 2 k L^2 (used only with "
+        "approach_curvature > 0); the default is a tenth of remus100-tracking's approach_curvature, which "
+        "itself takes 0.003 by measurement (docs/remus100.md)",
+    )
     reverse_los_band: float = param(
         INF,
         gt=0,
@@ -420,7 +438,7 @@ GROUPS = {
     "surge": SurgeParams,
 }
 """The repairs' tables, by their place in Fig. 2."""
-NESTED_ONLY = frozenset({"sideslip_gain", "sideslip_limit"})
+NESTED_ONLY = frozenset({"sideslip_gain", "sideslip_limit", "approach_curvature", "approach_curvature_min"})
 """Keys added after the split into nested tables: they never were flat keys, so none of them "moved"."""
 MOVED = {
     name: (f"{group}.{name}", "")
@@ -691,6 +709,8 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
             cap_outer=float(g.along_track_cap_band[1]) if math.isfinite(g.along_track_cap_band[1]) else -1.0,
             slope_knee=float(g.along_track_slope_knee),
             slope_cot_far=float(g.along_track_slope_far),
+            approach_curvature=float(g.approach_curvature),
+            approach_curvature_min=float(g.approach_curvature_min),
         ),
         range_lookahead=g.range_reference == "lookahead",
         rho_d=float(g.rho_d),

@@ -81,6 +81,7 @@ HAND_REMUS = [
     ("controller.guidance.lookahead", 1.0),
     ("controller.guidance.lookahead_final", 1.0),
     ("controller.guidance.lookahead_tau", math.inf),  # and before the lookahead schedule
+    ("controller.guidance.approach_curvature", 0.0),  # and before the braking curve
     ("controller.surge.surge_min", 0.8),
 ]
 

@@ -120,7 +120,9 @@ def casadi_handover_los(ca, s, p, dp, los):
     ``dp``: ``guidance.along_track_point``'s target (lookahead rate 0, mirror 1: only its position matters for
     the two angles) and along-track error, and ``los.los_errors``' angles, on CasADi symbols."""
     _, lookahead, sign, _, _, aim, _ = los
-    cap, slope_cot, capture_min, cap_inner, cap_outer, slope_knee, slope_cot_far = aim
+    # approach_curvature (the braking-curve lookahead) is not written here: schema.check_capture_planner refuses
+    # this planner with it on
+    cap, slope_cot, capture_min, cap_inner, cap_outer, slope_knee, slope_cot_far, _, _ = aim
     speed = ca.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
     t = [dp[k] / speed for k in range(3)]
     e = [s[k] - p[k] for k in range(3)]

@@ -665,6 +665,16 @@ def check_capture_planner(scenario, source) -> None:
         # (MuJoCo's is the roll-constrained body, which IPOPT's does not write), else the scenario's own
         plant_cls = registry.load("plants", scenario.plant.name, field="plant.name", source=source)
         model = capture_model(plant_cls, scenario) or scenario.vehicle_model
+        guidance = getattr(scenario.controller.params, "guidance", None)
+        if getattr(guidance, "approach_curvature", 0.0) > 0.0:
+            # casadi_handover_los writes the along-track aim without the braking-curve lookahead
+            raise ScenarioError(
+                "capture.planner",
+                scenario.capture.planner,
+                "'compiled' with controller.guidance.approach_curvature > 0 (the IPOPT planner's handover does "
+                "not write the braking-curve lookahead)",
+                source,
+            )
         check_ipopt_planner(model, scenario.capture.planner, source)
 
 
