@@ -8,7 +8,7 @@ Targets: mean distance <= 0.1 m, fins at their limits in <= 10 % of the samples 
 The starts are montecarlo's draws with REMUS's envelope: position +- 1 m, yaw +- 0.3 rad, pitch +- 0.05
 rad (the robustness study's ball of 2 m and +- 0.3 rad, a little tighter in position).
 
-    nice -n 10 .venv/bin/python benchmarks/remus_targets.py [--scenario FILE] [--starts 100] [--plants ode,mujoco]
+    nice -n 10 .venv/bin/python benchmarks/remus_targets.py [--scenario FILE] [--starts 100] [--first 0] [--plants ode,mujoco]
 """
 
 from __future__ import annotations
@@ -53,6 +53,7 @@ def main():
     ap.add_argument("--plants", default="ode,mujoco")
     ap.add_argument("--mujoco-starts", type=int, default=None, help="fewer starts on MuJoCo (its loop is Python)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--first", type=int, default=0, help="the index of the first start (held-out sets)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--settled", type=float, default=30.0, help="s: the last column's mean starts here")
@@ -68,7 +69,8 @@ def main():
             n = args.mujoco_starts if (plant == "mujoco" and args.mujoco_starts) else args.starts
             for cname, cur in CURRENTS.items():
                 overrides = list(args.overrides) + cur + [("plant.name", plant)]
-                jobs = [(args.scenario, overrides, k, args.seed, args.settled) for k in range(n)]
+                ks = range(args.first, args.first + n)
+                jobs = [(args.scenario, overrides, k, args.seed, args.settled) for k in ks]
                 rows = list(pool.map(one, jobs))
                 ok = [r for r in rows if r[0]]
                 mean = lambda i: float(np.mean([r[i] for r in ok])) if ok else math.nan  # noqa: E731
