@@ -42,7 +42,9 @@ def guidance_errors(
     L, L_rate = table_row[9], table_row[10]
     s_along = 0.0
     if along_track:
-        aim = AlongTrack(cap, slope, capture, cap_inner, cap_outer, knee, far)
+        # the braking-curve lookahead (approach_curvature: REMUS 100's) is left out, as observation.py leaves
+        # out the speed-scheduled lookahead and the sideslip aim; numba's NamedTuple takes every field
+        aim = AlongTrack(cap, slope, capture, cap_inner, cap_outer, knee, far, 0.0, 1.0)
         target, velocity, s_along, _, _, _ = along_track_point(ref, eta, nu, L, L_rate, aim)
     else:
         target, velocity, _ = target_point(ref, L, L_rate)
