@@ -5,6 +5,7 @@
     .venv/bin/python benchmarks/bench_capture.py --starts 100 --search   # also today's scipy search
     .venv/bin/python benchmarks/bench_capture.py --runs 30       # whole runs: capture on against off
     .venv/bin/python benchmarks/bench_capture.py --starts 0 --runs 30 --plant mujoco   # the same on MuJoCo
+    .venv/bin/python benchmarks/bench_capture.py --starts 0 --runs 100 --set capture.shorten_resolution=0.05
     .venv/bin/python benchmarks/bench_capture.py --starts 0 --pt 200   # pt-study draws at T_c = 2 s: IPOPT
     .venv/bin/python benchmarks/bench_capture.py --starts 0 --pt 60 --pt-runs   # and the misses' whole runs
 
@@ -44,12 +45,14 @@ import time
 import numpy as np
 
 
-def envelope_starts(n: int, seed: int = 2026, plant: str = "ode"):
+def envelope_starts(n: int, seed: int = 2026, plant: str = "ode", overrides=()):
     from auv_mujoco.schema.scenario import load_scenario
     from auv_mujoco.studies import montecarlo as mc
     from auv_mujoco.studies.acceptance import ENVELOPE_DRAWS, ENVELOPE_DURATION, ENVELOPE_OVERRIDES
 
-    overrides = list(ENVELOPE_OVERRIDES) + [("simulation.duration", ENVELOPE_DURATION), ("plant.name", plant)]
+    overrides = (
+        list(ENVELOPE_OVERRIDES) + [("simulation.duration", ENVELOPE_DURATION), ("plant.name", plant)] + list(overrides)
+    )
     scenario = load_scenario("paper", overrides)
     ranges = mc.parse_draws([f"{k}={v!r}" for k, v in ENVELOPE_DRAWS.items()])
     return scenario, mc.draw_runs(scenario, n, ranges, seed)
@@ -127,7 +130,7 @@ def ipopt_first_plans(scenario, etas, nus) -> None:
           f"IPOPT iterations median {int(np.median(iters))}, max {max(iters)}")  # fmt: skip
 
 
-def pt_draws(n: int, tc: float, whole: bool = False) -> None:
+def pt_draws(n: int, tc: float, whole: bool = False, overrides=()) -> None:
     """The pt-study's first ``n`` draws at T_c = ``tc``: engaged, compiled misses, and IPOPT on the engaged;
     ``whole``: also each compiled miss's whole run with planner = "compiled+ipopt" against "compiled" (CPU)."""
     from auv_mujoco.engine.capture import capture_planner, capture_problem, latest_arrival, settling_alone
@@ -136,7 +139,7 @@ def pt_draws(n: int, tc: float, whole: bool = False) -> None:
     from auv_mujoco.schema.scenario import load_scenario
     from auv_mujoco.studies import montecarlo as mc
 
-    scenario = load_scenario("paper", [("controller.Tc", float(tc))])
+    scenario = load_scenario("paper", [("controller.Tc", float(tc)), *overrides])
     runs = mc.draw_runs(scenario, n, mc.parse_draws([]), None)  # pt-study's draws (the scenario's seed)
     with_ipopt = casadi_available()
     rows = []
@@ -235,13 +238,29 @@ def main() -> None:
     ap.add_argument(
         "--plant", default="ode", choices=("ode", "mujoco"), help="the envelope's plant (first plans, runs)"
     )
+    ap.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override of every scenario (e.g. capture.shorten_resolution=0.02), to measure a variant",
+    )
     args = ap.parse_args()
-    scenario, runs = envelope_starts(max(args.starts, args.runs, 1), plant=args.plant)
+    from auv_mujoco.schema.scenario import parse_value
+
+    overrides = []
+    for item in args.overrides:
+        key, sep, text = item.partition("=")
+        if not sep:
+            ap.error(f"--set {item!r}: expected section.key=value")
+        overrides.append((key.strip(), parse_value(text.strip())))
+    scenario, runs = envelope_starts(max(args.starts, args.runs, 1), plant=args.plant, overrides=overrides)
     if args.starts:
         first_plans(scenario, runs.eta0[: args.starts], runs.nu0[: args.starts], args.search)
         ipopt_first_plans(scenario, runs.eta0[: args.starts], runs.nu0[: args.starts])
     if args.pt:
-        pt_draws(args.pt, args.tc, args.pt_runs)
+        pt_draws(args.pt, args.tc, args.pt_runs, overrides)
     if args.runs:
         whole_runs(scenario, runs, args.runs)
 

@@ -247,6 +247,7 @@ def capture_planner(problem, p: CaptureParams):
     compiled = Planner(problem, target=p.arrival_box, restarts=p.restarts, first_horizon=p.max_horizon,
                        budget=p.max_evaluations, horizon_growth=p.horizon_growth,
                        shorten_iterations=p.shorten_iterations, retry=p.retry_horizon,
+                       first_step=p.shorten_first_step, resolution=p.shorten_resolution,
                        surge_switches=p.surge_switches)  # fmt: skip
     if p.planner == "compiled":
         return compiled

@@ -441,6 +441,24 @@ class CaptureParams:
         "1000 pt-study draws that handed over by T_c and settled late were 0.019-0.034 m ahead (docs/diagnosis.md, "
         "mode 23)",
     )
+    shorten_first_step: float = param(
+        0.1,
+        gt=0,
+        lt=1,
+        doc="the first plan's shortening: its first step, as a share of the horizon reached (auv_mujoco/engine/"
+        "planner.py: a step grows by half after each shorter horizon reached and halves after each miss); 0.2 "
+        "overshot: with shorten_resolution 0.05 and shorten_iterations 15 the envelope tier's median distance "
+        "settling was 2.56 s, with 0.1, 0.01 and 18 it is 2.49 s (auv-track acceptance, 1000 starts)",
+    )
+    shorten_resolution: float = param(
+        0.01,
+        gt=0,
+        le=1,
+        doc="s: the first plan's shortening stops once its step is below this: the arrival is at most about "
+        "this later than the shortest horizon the warm-started solves reach; 0.01 against 0.05 (first step 0.1) moved the "
+        "envelope's first 200 starts from 2.64 to 2.56 s of median distance settling for 0.05 s more CPU per "
+        "run, 0.005 gained nothing more (2.50 against 2.49 s on the 1000)",
+    )
     restarts: int = param(
         2,
         kind="int",
@@ -492,13 +510,14 @@ class CaptureParams:
         "with [1, 1.5, 2]: benchmarks/bench_capture.py)",
     )
     shorten_iterations: int = param(
-        15,
+        18,
         kind="int",
         ge=1,
         le=1000,
         doc="Jacobians per solve while the first plan's horizon is shortened, each warm-started from the last "
         "reached plan: 8 leaves the arrival about 0.14 s later on the envelope's median (2.74 s against 2.60 s) "
-        "for 0.05 s less CPU (benchmarks/bench_capture.py)",
+        "for 0.05 s less CPU (benchmarks/bench_capture.py); 18 against 15, with the finer shortening, 2.49 "
+        "against 2.51 s on the envelope tier's 1000 starts",
     )
 
 
