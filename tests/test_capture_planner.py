@@ -220,8 +220,9 @@ def test_the_capture_flies_on_mujoco_planned_on_its_roll_constrained_hull():
 def test_the_deadline_guesses_only_add_plans_the_earlier_stages_missed():
     """surge_switches: where neither the search from max_horizon nor its retry finds a plan by the latest arrival
     (2 s), the search is made at 2 s itself from bang-bang surge guesses. A start the earlier stages serve gets
-    the same plan, bit for bit; pt draw 3 (3 m ahead of p_h, which must back off first) has no plan without
-    them and one by 2 s with them, within the actuator limits and passing ReachProblem's own check."""
+    the same plan, bit for bit; pt draw 4 (ahead of p_h, which must back off first; draw 3 was such a start
+    too, until the finer shortening served it) has no plan without them and one by 2 s with them, within the
+    actuator limits and passing ReachProblem's own check."""
     import dataclasses
 
     from auv_mujoco.engine.capture import capture_planner, capture_problem
@@ -234,7 +235,7 @@ def test_the_deadline_guesses_only_add_plans_the_earlier_stages_missed():
     assert np.array_equal(guesses[2], -guesses[1])
 
     scenario = load_scenario("paper", [("controller.Tc", 2.0)])
-    runs = mc.draw_runs(scenario, 4, mc.parse_draws([]), None)  # auv-track pt-study's draws
+    runs = mc.draw_runs(scenario, 5, mc.parse_draws([]), None)  # auv-track pt-study's draws
     p = scenario.capture
     problem = capture_problem(scenario, make_controller(scenario), p)
     without, with_guesses = (
@@ -242,16 +243,16 @@ def test_the_deadline_guesses_only_add_plans_the_earlier_stages_missed():
         capture_planner(problem, p),
     )
     found = {}
-    for k in range(4):
+    for k in range(5):
         state = np.concatenate([runs.eta0[k], runs.nu0[k]])
         problem.turn_origin = float(state[4])
         found[k] = (without.earliest(state, 2.0), with_guesses.earliest(state, 2.0), state)
     served = [k for k, ((ta, _, _), _, _) in found.items() if math.isfinite(ta)]
-    assert served  # draws 1 and 2 are served by the earlier stages
+    assert served  # draws 1, 2 and 3 are served by the earlier stages
     for k in served:
         (ta, xa, _), (tb, xb, _), _ = found[k]
         assert tb == ta and np.array_equal(xa, xb), k
-    (ta, _, _), (tb, xb, err), state = found[3]
+    (ta, _, _), (tb, xb, err), state = found[4]
     assert math.isinf(ta) and tb <= 2.0
     assert np.all(np.abs(xb) <= problem.limits * (1 + 1e-12))
     problem.turn_origin = float(state[4])
