@@ -236,7 +236,7 @@ def test_the_deadline_guesses_only_add_plans_the_earlier_stages_missed():
 
     scenario = load_scenario("paper", [("controller.Tc", 2.0)])
     runs = mc.draw_runs(scenario, 5, mc.parse_draws([]), None)  # auv-track pt-study's draws
-    p = scenario.capture
+    p = dataclasses.replace(scenario.capture, dive_guesses=False)  # the surge guesses alone
     problem = capture_problem(scenario, make_controller(scenario), p)
     without, with_guesses = (
         capture_planner(problem, dataclasses.replace(p, surge_switches=())),
@@ -259,6 +259,48 @@ def test_the_deadline_guesses_only_add_plans_the_earlier_stages_missed():
     assert err <= 1.0 and problem.check(state, tb, xb / problem.limits) <= 1.0
 
 
+def test_the_dive_guesses_only_add_plans_the_earlier_stages_missed():
+    """dive_guesses: where the surge guesses find no plan by the latest arrival (2 s) either, the search is made
+    at 2 s from the dive guesses (IPOPT's mean dive plan and its bang-bang form, each mirrored). A start the
+    earlier stages serve gets the same plan, bit for bit; pt draw 163 (2.3 m above p_h(0), which must dive) has
+    no plan without them and one by 2 s with them, within the actuator limits and passing ReachProblem's own
+    check."""
+    import dataclasses
+
+    from auv_mujoco.engine.capture import capture_planner, capture_problem
+    from auv_mujoco.engine.planner import dive_guesses
+    from auv_mujoco.studies import montecarlo as mc
+
+    guesses = dive_guesses(12)
+    assert guesses.shape == (4, 12, 3) and not guesses[:, :, 2].any() and np.all(np.abs(guesses) <= 1.0)
+    assert np.array_equal(guesses[1], -guesses[0]) and np.array_equal(guesses[3], -guesses[2])
+    assert guesses[0, 0, 1] == -1.0 and guesses[0, -1, 1] == -1.0  # nose-down first, level-off at the arrival
+    assert dive_guesses(24).shape == (4, 24, 3)  # share-based: any number of knots
+
+    scenario = load_scenario("paper", [("controller.Tc", 2.0)])
+    runs = mc.draw_runs(scenario, 164, mc.parse_draws([]), None)  # auv-track pt-study's draws
+    p = scenario.capture
+    problem = capture_problem(scenario, make_controller(scenario), p)
+    without, with_dives = (
+        capture_planner(problem, dataclasses.replace(p, dive_guesses=False)),
+        capture_planner(problem, p),
+    )
+    found = {}
+    for k in (1, 4, 163):
+        state = np.concatenate([runs.eta0[k], runs.nu0[k]])
+        problem.turn_origin = float(state[4])
+        found[k] = (without.earliest(state, 2.0), with_dives.earliest(state, 2.0), state)
+    for k in (1, 4):  # served by the search and by the surge guesses
+        (ta, xa, _), (tb, xb, _), _ = found[k]
+        assert math.isfinite(ta) and tb == ta and np.array_equal(xa, xb), k
+    (ta, _, _), (tb, xb, err), state = found[163]
+    assert state[2] < 10.0 - 1.5  # well above p_h(0), at a depth of 10 m
+    assert math.isinf(ta) and tb <= 2.0
+    assert np.all(np.abs(xb) <= problem.limits * (1 + 1e-12))
+    problem.turn_origin = float(state[4])
+    assert err <= 1.0 and problem.check(state, tb, xb / problem.limits) <= 1.0
+
+
 def test_the_retry_only_adds_plans_the_first_search_missed():
     """retry_horizon: a start whose search from max_horizon ends beyond the latest arrival (2 s) is searched once
     more from 1.25 x 2 s. Where the first search found a plan, the retry changes nothing (the same horizon and
@@ -271,7 +313,8 @@ def test_the_retry_only_adds_plans_the_first_search_missed():
 
     scenario = load_scenario("paper", [("controller.Tc", 2.0)])
     runs = mc.draw_runs(scenario, 31, mc.parse_draws(["position=2.0", "pitch=0.1", "yaw=0.5"]), 0)
-    p = dataclasses.replace(scenario.capture, surge_switches=())  # the retry alone, without the deadline guesses
+    # the retry alone, without the deadline and dive guesses
+    p = dataclasses.replace(scenario.capture, surge_switches=(), dive_guesses=False)
     problem = capture_problem(scenario, make_controller(scenario), p)
     without, with_retry = (
         capture_planner(problem, dataclasses.replace(p, retry_horizon=0.0)),

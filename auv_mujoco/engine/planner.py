@@ -39,6 +39,11 @@ same Jacobian: :func:`reachability.arrival_residuals`,
   start ahead of p_h must back off before it can meet it, which a plan
   shortened from 6 s never does: at T_c = 2 s this stage plans 32 of the 35
   of the pt-study's first 200 draws the earlier stages left without a plan.
+  Where that fails as well, once more at the latest arrival from dive guesses
+  (``dive_guesses``, :func:`dive_guesses`): a start well above p_h must pitch
+  nose-down, dive and pitch back, which none of the earlier guesses does (at
+  T_c = 2 s every start of the pt-study's 1000 draws the earlier stages leave
+  without a plan starts 1.6-2.5 m above p_h(0); this stage plans 10 of the 24).
   A plan not shortened to the latest arrival is none.
 
 There is no wall clock in compiled code, and a time limit would make a plan
@@ -234,13 +239,13 @@ def goal_at(rk, t, psi_origin, free_turns, out):
 @compiled
 def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, psi_origin, free_turns, scale,
                   path_limits, limit_tol, los, start_excess, target, max_iterations, shorten_iterations, restarts, first_horizon, first_step,
-                  resolution, seed, budget, out_x, horizon_growth, retry, guesses):  # fmt: skip
+                  resolution, seed, budget, out_x, horizon_growth, retry, guesses, dives):  # fmt: skip
     """The earliest horizon <= ``latest`` reached from ``s0`` at time ``start`` (module docstring), its scaled
     commands in ``out_x`` (knots x 3); returns (horizon, error, residual evaluations), horizon = inf where
     none is reached within the budget.  Where the search from ``first_horizon`` finds none by ``latest``, it
     is made once more from ``retry`` times ``latest`` (0: not), and where that finds none either, from
     ``latest`` itself, starting from each of ``guesses`` (n x knots x 3 scaled commands; n = 0: not) with a
-    budget of its own."""
+    budget of its own, and where that finds none, the same from each of ``dives``."""
     counter = np.zeros(2, dtype=np.int64)
     counter[1] = budget
     np.random.seed(seed)
@@ -258,14 +263,20 @@ def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, p
                                               max_iterations, shorten_iterations, restarts, retry * latest,
                                               first_step, resolution, counter, out_x, np.ones(1), none)  # fmt: skip
     used = counter[0]
-    if best_t > latest and guesses.shape[0] > 0:
-        # a start neither finds, typically one ahead of p_h that must back off first, which no plan shortened
-        # from a longer horizon does: at the latest arrival itself, from the structured guesses
+    # the guess stages, each at the latest arrival itself with a budget of its own, only where every stage before
+    # found nothing (so a start an earlier stage serves keeps its plan): first the surge guesses, for a start
+    # ahead of p_h that must back off first, which no plan shortened from a longer horizon does; then the dive
+    # guesses, for a start well above p_h that must pitch nose-down, dive and pitch back (or the mirror)
+    for stage in (guesses, dives):
+        if best_t <= latest:
+            break
+        if stage.shape[0] == 0:
+            continue
         counter[0] = 0
         best_t, best_err = search_and_shorten(pp, rk, start, s0, limits, knots, substeps, m, d, G, psi_origin,
                                               free_turns, scale, path_limits, limit_tol, los, start_excess, target,
                                               max_iterations, shorten_iterations, restarts, latest, first_step,
-                                              resolution, counter, out_x, np.ones(1), guesses)  # fmt: skip
+                                              resolution, counter, out_x, np.ones(1), stage)  # fmt: skip
         used += counter[0]
     if best_t > latest:  # not shortened to the latest arrival: no plan
         return math.inf, best_err, used
@@ -364,13 +375,53 @@ def deadline_guesses(knots: int, switches) -> np.ndarray:
     return np.ascontiguousarray(guesses)
 
 
+# The surge and pitch commands (scaled, 12 knots over the horizon) of the mean of CasADi's IPOPT plans
+# (ipopt_planner.py, minimum time) for pt draws 0, 163, 298 and 333 at T_c = 2 s: starts 1.8-2.5 m above
+# p_h that the compiled planner's earlier stages left without a plan; rounded, with surge's first knot at -1
+# (mean -0.82) and pitch's seventh at 0 (mean -0.29, draw 0's -1 alone).  Surge: a short back-off, full ahead,
+# easing, braking, a last push; pitch: nose-down, then back, then the level-off at the arrival.
+_DIVE_SURGE = np.array([-1.0, 1.0, 1.0, 1.0, 1.0, 0.85, 0.6, 0.3, -1.0, -1.0, -0.35, 1.0])
+_DIVE_PITCH = np.array([-1.0, -1.0, -0.45, 0.95, 0.9, 0.0, 0.0, 0.75, 0.95, 0.75, -0.65, -1.0])
+# the same as bang-bang segments (end as a share of the horizon, value), which IPOPT's plans approach
+_DIVE_SURGE_BANG = ((0.67, 1.0), (0.92, -1.0), (1.0, 1.0))
+_DIVE_PITCH_BANG = ((0.25, -1.0), (0.42, 1.0), (0.58, 0.0), (0.83, 1.0), (1.0, -1.0))
+
+
+def _segments(knots: int, pieces) -> np.ndarray:
+    """A piecewise-constant command on ``knots`` knots from (end share, value) pieces."""
+    v, begin = np.zeros(knots), 0
+    for end, value in pieces:
+        k = int(round(end * knots))
+        v[begin:k], begin = value, k
+    return v
+
+
+def dive_guesses(knots: int) -> np.ndarray:
+    """The planner's last guesses (``[capture] dive_guesses``): IPOPT's mean dive plan (``_DIVE_SURGE``,
+    ``_DIVE_PITCH``, resampled onto ``knots`` by the knots' share of the horizon) and its bang-bang form,
+    each also mirrored (surge and pitch negated: backing off nose-up, which reaches the same depth); yaw at
+    zero.  Scaled commands, 4 x knots x 3."""
+    share = (np.arange(knots) + 0.5) / knots
+    template = (np.arange(12) + 0.5) / 12
+    guesses = []
+    for surge, pitch in (
+        (np.interp(share, template, _DIVE_SURGE), np.interp(share, template, _DIVE_PITCH)),
+        (_segments(knots, _DIVE_SURGE_BANG), _segments(knots, _DIVE_PITCH_BANG)),
+    ):
+        for sign in (1.0, -1.0):
+            x = np.zeros((knots, 3))
+            x[:, 0], x[:, 1] = sign * surge, sign * pitch
+            guesses.append(x)
+    return np.ascontiguousarray(guesses)
+
+
 class Planner:
     """The compiled planner for one :class:`reachability.ReachProblem` (its hull, limits, tolerances, knots and
     yaw branch); ``target``: the arrival box as a share of the tolerances; ``budget``: residual evaluations
     per plan (the watchdog)."""
 
     def __init__(self, problem, target=0.8, max_iterations=30, shorten_iterations=8, restarts=2, first_horizon=0.0, first_step=0.2, resolution=0.05,
-                 budget=4000, seed=0, horizon_growth=(1.0,), retry=0.0, surge_switches=()):  # fmt: skip
+                 budget=4000, seed=0, horizon_growth=(1.0,), retry=0.0, surge_switches=(), dives=False):  # fmt: skip
         self.problem = problem
         self.target, self.max_iterations, self.restarts = float(target), int(max_iterations), int(restarts)
         self.shorten_iterations, self.first_horizon = int(shorten_iterations), float(first_horizon)
@@ -383,6 +434,8 @@ class Planner:
         self.horizon_growth = np.asarray(horizon_growth, float)
         self.retry = float(retry)
         self.guesses = deadline_guesses(problem.params.knots, surge_switches)
+        knots = problem.params.knots
+        self.dives = dive_guesses(knots) if dives else np.zeros((0, knots, 3))
         self.evaluations = 0  # residual evaluations of the last call
         self.planned_by = "compiled"  # who makes its first plans (FallbackPlanner's says which one did)
 
@@ -411,7 +464,7 @@ class Planner:
             pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol, pr.los,
             self.start_excess(s0), self.target, self.max_iterations, self.shorten_iterations, self.restarts,
             self.first_horizon, self.first_step,
-            self.resolution, self.seed, self.budget, x, self.horizon_growth, self.retry, self.guesses,
+            self.resolution, self.seed, self.budget, x, self.horizon_growth, self.retry, self.guesses, self.dives,
         )  # fmt: skip
         self.evaluations = int(used)
         if not math.isfinite(horizon):

@@ -487,6 +487,17 @@ class CaptureParams:
         "planner left without a plan at T_c = 2 s, zero torque at 2 s itself reached 10, these guesses 31 "
         "(docs/diagnosis.md, mode 23).  Every start the earlier stages serve flies as before",
     )
+    dive_guesses: bool = param(
+        True,
+        kind="bool",
+        doc="where the surge guesses find no first plan by the latest arrival either, it is searched once more "
+        "there (a budget of max_evaluations of its own) from dive guesses: the mean of IPOPT's plans for four "
+        "starts 1.8-2.5 m above p_h (nose-down, dive, pitch back) and its bang-bang form, each also mirrored "
+        "(auv_mujoco/engine/planner.py, dive_guesses).  At T_c = 2 s all 24 pt-study draws of 1000 the "
+        "earlier stages left without a plan start 1.6-2.5 m above p_h(0); this stage plans 10 of them and 9 "
+        "then settle by 2 s (docs/diagnosis.md, mode 23).  false: not.  Every start the earlier stages serve "
+        "flies as before",
+    )
     planner: str = param(
         "compiled",
         kind="str",
