@@ -84,24 +84,24 @@ def test_the_casadi_reference_and_handover_los_are_the_compiled_ones(problem):
         assert np.max(np.abs(np.asarray(los(state, time), float).ravel() - np.array(expected))) <= 1e-10
 
 
-def pt_draw_56():
-    """The pt-study's draw 56 at T_c = 2 s (auv-track pt-study's draws): the compiled planner has no plan by 2 s,
-    its deadline guesses included (draw 0, the earlier choice here, is now served by them)."""
+def pt_draw_298():
+    """The pt-study's draw 298 at T_c = 2 s (auv-track pt-study's draws): the compiled planner has no plan by 2 s,
+    its deadline and dive guesses included (draws 0 and 56, the earlier choices here, are now served by them)."""
     from auv_mujoco.studies import montecarlo as mc
 
     scenario = load_scenario("paper", [("controller.Tc", 2.0), ("simulation.duration", 6.0)])
-    return mc.draw_runs(scenario, 57, mc.parse_draws([]), None).member_scenario(scenario, 56)
+    return mc.draw_runs(scenario, 299, mc.parse_draws([]), None).member_scenario(scenario, 298)
 
 
 def test_the_fallback_plans_a_start_the_compiled_planner_misses_and_says_so():
-    """pt draw 56 at T_c = 2 s, which the compiled planner has no plan for by 2 s: with planner =
+    """pt draw 298 at T_c = 2 s, which the compiled planner has no plan for by 2 s: with planner =
     "compiled+ipopt" the capture's first plan is IPOPT's (its record says so: FallbackPlanner asks IPOPT only
     where the compiled planner found none), arrives by 2 s, keeps |tau| within the actuator limits and passes
     ReachProblem's own check (the compiled flight), recomputed here."""
     from auv_mujoco.engine.capture import CaptureController
     from auv_mujoco.engine.simulation import simulate
 
-    scenario = pt_draw_56().with_overrides([("capture.planner", "compiled+ipopt")])
+    scenario = pt_draw_298().with_overrides([("capture.planner", "compiled+ipopt")])
     capture = CaptureController(make_controller(scenario), scenario, simulate=simulate)
     capture.update_plan(0.0, scenario.initial.eta, scenario.initial.nu)
     record = capture.record()
