@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 import pytest
-from test_never_stop import along_track_in_time
+from test_never_stop import along_track_in_time, assert_target_rate_matches_central_differences
 
 from auv_mujoco.base.errors import ScenarioError
 from auv_mujoco.controllers.guidance import AlongTrack, along_track_point
@@ -155,11 +155,7 @@ def test_target_rate_matches_central_differences(sideways, offset):
     ref = helix()
     eta0 = start_off_the_path(ref, T0, offset, sideways)
     at = along_track_in_time(ref, eta0, NU, aim(), t0=T0)
-    h = 1e-4
-    velocity0 = at(0.0)[1]
-    plus, minus = at(h), at(-h)
-    for k in range(3):
-        assert (plus[0][k] - minus[0][k]) / (2 * h) == pytest.approx(velocity0[k], rel=1e-5, abs=1e-6)
+    assert_target_rate_matches_central_differences(at, 1e-4)
 
 
 def test_remus_outside_the_turn_reaches_the_helix_sooner_than_with_the_shrinking_lookahead_alone():

@@ -189,6 +189,15 @@ def along_track_in_time(ref, eta0, nu, aim, mirror=1.0, t0=3.0, L=0.6, L_rate=-0
     return at
 
 
+def assert_target_rate_matches_central_differences(at, h):
+    """p_t' of along_track_point (the docstring's) against the central difference of p_t over +-``h`` of
+    :func:`along_track_in_time`'s ``at`` (rel 1e-5, abs 1e-6 per axis); returns (at(0), at(h), at(-h))."""
+    now, plus, minus = at(0.0), at(h), at(-h)
+    for k in range(3):
+        assert (plus[0][k] - minus[0][k]) / (2 * h) == pytest.approx(now[1][k], rel=1e-5, abs=1e-6)
+    return now, plus, minus
+
+
 @pytest.mark.parametrize(
     "cap, slope, capture, band",
     [
@@ -210,14 +219,10 @@ def test_along_track_rates_match_finite_differences(cap, slope, capture, band, n
     nu = (1.1, -0.2, 0.15, 0.3, -0.4)
     h = 1e-3
     at = along_track_in_time(ref, eta0, nu, AlongTrack(cap, slope, capture, *band))
-    _, velocity0, _, gain0, drift0, _ = at(0.0)
-    plus, minus = at(h), at(-h)
+    (_, _, _, gain0, drift0, _), plus, minus = assert_target_rate_matches_central_differences(at, h)
     s_rate_fd = (plus[2] - minus[2]) / (2 * h)
     # s' = u L_s + Phi_s
     assert s_rate_fd == pytest.approx(nu[0] * gain0 + drift0, rel=1e-5, abs=1e-7)
-    for k in range(3):
-        fd = (plus[0][k] - minus[0][k]) / (2 * h)
-        assert fd == pytest.approx(velocity0[k], rel=1e-5, abs=1e-6)  # p_t' of the docstring
 
 
 def _reference_heading(t):

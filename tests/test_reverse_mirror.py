@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 import pytest
-from test_never_stop import along_track_in_time
+from test_never_stop import along_track_in_time, assert_target_rate_matches_central_differences
 
 from auv_mujoco.base.errors import ScenarioError
 from auv_mujoco.controllers.guidance import AlongTrack, along_track_point, reverse_mirror
@@ -73,10 +73,7 @@ def test_the_mirrored_targets_rate_matches_finite_differences(c, near):
     nu = (-0.6, -0.2, 0.15, 0.3, -0.4)  # backing up
     h = 1e-3
     at = along_track_in_time(ref, eta0, nu, AlongTrack(2.0, 0.25, 0.5, 0.5, 1.5), c)
-    velocity = at(0.0)[1]
-    plus, minus = at(h), at(-h)
-    for k in range(3):
-        assert (plus[0][k] - minus[0][k]) / (2 * h) == pytest.approx(velocity[k], rel=1e-5, abs=1e-6)
+    assert_target_rate_matches_central_differences(at, h)
 
 
 class _Straight(NamedTuple):

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from test_never_stop import along_track_in_time
+from test_never_stop import along_track_in_time, assert_target_rate_matches_central_differences
 
 from auv_mujoco.controllers.guidance import AlongTrack, along_track_point
 from auv_mujoco.engine.simulation import simulate
@@ -76,11 +76,7 @@ def test_target_rate_matches_central_differences_on_either_side_of_the_knee(dept
     eta0 = (1.6, 10.5, depth, 0.2, 0.7)
     assert abs(abs(vertical_offset(ref.sample(3.0), eta0)) - KNEE) > 0.05  # not astride the knee
     at = along_track_in_time(ref, eta0, NU, AlongTrack(math.inf, C, 0.0, 0.0, -1.0, KNEE, FAR))
-    h = 1e-4
-    velocity0 = at(0.0)[1]
-    plus, minus = at(h), at(-h)
-    for k in range(3):
-        assert (plus[0][k] - minus[0][k]) / (2 * h) == pytest.approx(velocity0[k], rel=1e-5, abs=1e-6)
+    assert_target_rate_matches_central_differences(at, 1e-4)
 
 
 def test_lookahead_is_continuous_across_the_knee_and_shorter_beyond_it():

@@ -475,9 +475,7 @@ def simulate_batch(
     phases = runs.phase.astype(float)
     state = AnalyticStage(module, lk, controller_spec, trigger_spec, runs.eta0, runs.nu0, phases, chosen.plant)
     uncertainty = UncertaintyStream(scenario.uncertainty.mode, scenario.uncertainty.delta, [int(s) for s in runs.seed])
-    stop = None
-    if stop_off_path_after is not None:
-        stop = OffPathAfter(stop_off_path_after, scenario.metrics.distance_band, layout)
+    stop = OffPathAfter.at(stop_off_path_after, scenario, layout)
     wall = drive(state, uncertainty, n + 1, recorder, WINDOW, progress, stop=stop)
     done = state.done(n + 1)
     red, log, log_samples = recorder.reductions, recorder.log, recorder.log_samples

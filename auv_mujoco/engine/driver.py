@@ -31,6 +31,7 @@ from ..components.current import CurrentProcess
 from ..components.uncertainty import UncertaintyStream
 from ..core.layout import REMUS_SERIES, column_layout
 from .kernel import STOPPED
+from .metrics import path_distance
 from .results import Results
 
 CHUNK = 4096
@@ -243,14 +244,20 @@ class OffPathAfter:
         self.t, self.band = float(t), float(band)
         self.time, self.eta, self.ref = (layout.slice(name) for name in ("time", "eta", "reference"))
 
+    @classmethod
+    def at(cls, t: float | None, scenario, layout) -> OffPathAfter | None:
+        """The rule at ``t`` (s) with the scenario's ``metrics.distance_band``; None where ``t`` is None."""
+        return None if t is None else cls(t, scenario.metrics.distance_band, layout)
+
     def __call__(self, stage: Stage, k_end: int, rows) -> None:
         """After the window of ``rows`` (runs, K, columns), which ends before sample ``k_end``."""
         times = rows[:, :, self.time].reshape(rows.shape[0], -1)
         if not (times > self.t).any():
             return
-        p, ref = rows[:, :, self.eta], rows[:, :, self.ref]
-        dx, dy, dz = p[:, :, 0] - ref[:, :, 0], p[:, :, 1] - ref[:, :, 1], p[:, :, 2] - ref[:, :, 2]
-        off = ((np.sqrt(dx * dx + dy * dy + dz * dz) > self.band) & (times > self.t)).any(axis=1)
+        runs, window = rows.shape[0], rows.shape[1]
+        position, ref = rows[:, :, self.eta][:, :, :3], rows[:, :, self.ref][:, :, :3]
+        distance = path_distance(position.reshape(-1, 3), ref.reshape(-1, 3)).reshape(runs, window)
+        off = ((distance > self.band) & (times > self.t)).any(axis=1)
         for r in np.flatnonzero(off & (stage.status[:, 0] == 0)):  # a run failed in this window keeps its failure
             stage.status[r] = (STOPPED, k_end, 0)
 
@@ -307,9 +314,7 @@ def run_single(
     if first > 0:
         recorder.log[0, :first] = head[:first]
         uncertainty.rows(0, first)  # the flight's draws, passed over: random Delta is drawn in sample order
-    stop = None
-    if stop_off_path_after is not None:
-        stop = OffPathAfter(stop_off_path_after, scenario.metrics.distance_band, layout)
+    stop = OffPathAfter.at(stop_off_path_after, scenario, layout)
     wall = drive(stage, uncertainty, n_samples, recorder, CHUNK, progress, first=first, stop=stop)
     done = int(stage.done(n_samples)[0])
     if progress is not None:

@@ -433,8 +433,8 @@ class Planner:
         )
         self.horizon_growth = np.asarray(horizon_growth, float)
         self.retry = float(retry)
-        self.guesses = deadline_guesses(problem.params.knots, surge_switches)
         knots = problem.params.knots
+        self.guesses = deadline_guesses(knots, surge_switches)
         self.dives = dive_guesses(knots) if dives else np.zeros((0, knots, 3))
         self.evaluations = 0  # residual evaluations of the last call
         self.planned_by = "compiled"  # who makes its first plans (FallbackPlanner's says which one did)
