@@ -247,14 +247,14 @@ def main() -> None:
         help="override of every scenario (e.g. capture.shorten_resolution=0.02), to measure a variant",
     )
     args = ap.parse_args()
-    from auv_mujoco.schema.scenario import parse_value
+    from auv_mujoco.base.errors import ScenarioError
+    from auv_mujoco.schema.scenario import apply_overrides
 
-    overrides = []
-    for item in args.overrides:
-        key, sep, text = item.partition("=")
-        if not sep:
-            ap.error(f"--set {item!r}: expected section.key=value")
-        overrides.append((key.strip(), parse_value(text.strip())))
+    overrides = list(args.overrides)  # "section.key=value" strings, which load_scenario parses itself
+    try:
+        apply_overrides({}, overrides)  # their form, before anything is timed
+    except ScenarioError as error:
+        ap.error(str(error))
     scenario, runs = envelope_starts(max(args.starts, args.runs, 1), plant=args.plant, overrides=overrides)
     if args.starts:
         first_plans(scenario, runs.eta0[: args.starts], runs.nu0[: args.starts], args.search)
