@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate every generated document and figure of the repository (≈ 16 min on 2 cores, 15.7 and 16.2 measured on idle cores: since the planned
+# Regenerate every generated document and figure of the repository (≈ 11–19 min on 2 cores, 11.3 and 18.8 measured on idle cores: since the planned
 # capture is the default: the pt-study's 1000 captured draws, the 1000-start acceptance tier, hinf, triggers
 # and reach take most of it).
 # Run from the repository root with the package installed.

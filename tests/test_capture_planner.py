@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 from auv_mujoco.core.vehicle import paper_model
 from auv_mujoco.engine.capture import handover_los_parameters
 from auv_mujoco.engine.planner import Planner
-from auv_mujoco.engine.reachability import LOS, ReachParams, ReachProblem, handover_los
+from auv_mujoco.engine.reachability import LOS, ReachParams, ReachProblem, handover_los, scaled_errors
 from auv_mujoco.engine.simulation import make_controller, simulate
 from auv_mujoco.schema.scenario import load_scenario
 
@@ -45,15 +45,7 @@ def test_the_model_hull_flying_the_plan_arrives_within_the_tolerances(planned):
     """Integrated by solve_ivp (RK45, tight tolerances) interval by interval: the arrival within reach's
     per-axis tolerances (0.05 m, 0.05 m/s, 0.05 rad) plus 1 mm / 1 mrad for the integrators' difference."""
     scenario, problem, state, T, commands, _ = planned
-    m, d, G = problem.m, problem.d, problem.G
-    s = state.copy()
-    edges = np.linspace(0.0, T, len(commands) + 1)
-    peak_pitch = abs(s[3])
-    for (a, b), tau in zip(zip(edges[:-1], edges[1:]), commands):
-        sol = solve_ivp(lambda t, y, tau=tuple(tau): paper_model(tuple(y), tau, (0.0,) * 5, m, d, G), (a, b), s,
-                        rtol=1e-10, atol=1e-12, max_step=0.01)  # fmt: skip
-        s = sol.y[:, -1]
-        peak_pitch = max(peak_pitch, np.max(np.abs(sol.y[3])))
+    s, peak_pitch = fly_model_hull(problem, state, T, commands)
     p, v, theta_path, psi_path = problem.target(T)
     rates = paper_model(tuple(s), (0.0, 0.0, 0.0), (0.0,) * 5, (1.0,) * 5, (0.0,) * 5, 0.0)
     slack = 1e-3
@@ -68,7 +60,7 @@ def test_the_model_hull_flying_the_plan_arrives_within_the_tolerances(planned):
 def test_the_handover_residuals_are_the_guidance_own_los_errors():
     """With a constant lookahead (no speed scheduling), the handover's rows are what a fresh paper controller
     computes at that state and time: its logged theta_e, phi_e over the settle band, and its along-track error
-    s (delta_u, > 0 ahead of p_h), counted only ahead, over handover_ahead."""
+    s (delta_u, > 0 ahead of p_h), counted only ahead (of handover_behind behind p_h), over handover_ahead."""
     scenario = load_scenario("paper", [START, ("controller.guidance.lookahead_speed_gain", 0.0)])
     controller = make_controller(scenario)
     los = handover_los_parameters(controller, scenario)
@@ -91,7 +83,47 @@ def test_the_handover_residuals_are_the_guidance_own_los_errors():
             np.zeros(3 * problem.params.knots), problem._arguments(np.array(eta + nu), 1.0)
         )
         assert residuals.shape == (19,) and np.all(np.isfinite(residuals[LOS : LOS + 3]))
-        assert los[6] == scenario.capture.handover_ahead and residuals[LOS + 2] >= 0.0
+        assert los[6] == scenario.capture.handover_ahead and los[7] == 0.0  # the capture's re-solves add the margin
+        for behind in (0.0, 0.01):  # handover_behind: the row counts from that far behind p_h
+            rows = np.empty(19)
+            scaled_errors(np.array(eta + nu), np.zeros(3), np.zeros(3), goal, problem.scale, problem.path_limits,
+                          problem.params.limit_tol, (*los[:7], behind), rows)  # fmt: skip
+            assert rows[LOS + 2] == pytest.approx(max(along + behind, 0.0) / los[6], abs=1e-9)
+
+
+def fly_model_hull(problem, state, horizon, commands):
+    """The model hull's state at ``horizon`` flying the piecewise-constant ``commands`` (N, N m), integrated by
+    solve_ivp (RK45, tight tolerances) interval by interval, and the largest |theta| on the way."""
+    m, d, G = problem.m, problem.d, problem.G
+    s = np.array(state, float)
+    edges = np.linspace(0.0, horizon, len(commands) + 1)
+    peak_pitch = abs(s[3])
+    for (a, b), tau in zip(zip(edges[:-1], edges[1:]), commands):
+        sol = solve_ivp(lambda t, y, tau=tuple(tau): paper_model(tuple(y), tau, (0.0,) * 5, m, d, G), (a, b), s,
+                        rtol=1e-10, atol=1e-12, max_step=0.01)  # fmt: skip
+        s = sol.y[:, -1]
+        peak_pitch = max(peak_pitch, np.max(np.abs(sol.y[3])))
+    return s, peak_pitch
+
+
+def test_a_resolve_with_the_behind_margin_hands_over_at_or_behind_p_h(planned):
+    """handover_behind = 0.01 m (handover_ahead 0.0125 m times the arrival box 0.8 is 0.01 m): a re-solve of the
+    plan's own horizon from its start hands the model hull over at or behind p_h, the along-track error
+    (p - p_h) . t computed here from the solve_ivp flight, within 1 mm for the integrators' difference, while
+    the other arrival residuals stay within the box."""
+    scenario, problem, state, T, commands, _ = planned
+    los = problem.los
+    try:
+        problem.los = (*los[:7], 0.01)
+        x, err = Planner(problem).resolve(state, T, (commands / problem.limits).ravel())
+    finally:
+        problem.los = los
+    assert err <= 1.0
+    s, _ = fly_model_hull(problem, state, T, x * problem.limits)
+    p, v, _, _ = problem.target(T)
+    along = float(np.dot(s[:3] - p, v / np.linalg.norm(v)))
+    assert along <= 0.0 + 1e-3
+    assert np.all(np.abs(s[:3] - p) <= 0.05 + 1e-3)
 
 
 @pytest.fixture(scope="module")
@@ -332,3 +364,21 @@ def test_the_retry_only_adds_plans_the_first_search_missed():
     assert math.isinf(ta) and tb <= 2.0
     problem.turn_origin = float(state[4])
     assert err <= 1.0 and problem.check(state, tb, xb / problem.limits) <= 1.0
+
+
+def test_the_behind_margin_leaves_the_first_plan_as_it_was():
+    """handover_behind acts on the re-solves only: the first plan, whose horizon is the arrival time, is the same
+    bit for bit with and without it, and the re-solves' problem counts the along-track row from the margin."""
+    from auv_mujoco.engine.capture import CaptureController
+
+    plans = []
+    for behind in (0.0, 0.01):
+        scenario = load_scenario("paper", [START, ("capture.mode", "planned"), ("capture.engage", "always"),
+                                           ("capture.handover_behind", behind)])  # fmt: skip
+        capture = CaptureController(make_controller(scenario), scenario, simulate=simulate)
+        capture.update_plan(0.0, scenario.initial.eta, scenario.initial.nu)
+        assert capture.first_los[7] == 0.0 and capture.resolve_los == (*capture.first_los[:7], behind)
+        assert capture.problem.los == capture.resolve_los  # what the re-solves see after the first plan
+        plans.append(capture.plan)
+    assert plans[0] is not None and plans[0][:2] == plans[1][:2]
+    np.testing.assert_array_equal(plans[0][2], plans[1][2])

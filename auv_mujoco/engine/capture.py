@@ -30,7 +30,11 @@ left to it, on the compiled loop, bit for bit the run with ``mode = "off"``
 * every ``replan_every`` seconds the torques are solved again from the
   measured state for the time left to T (receding horizon, warm-started from
   the current plan), which corrects what Delta and the disturbance did to the
-  flight; below ``min_horizon`` left the last plan is flown to T;
+  flight; below ``min_horizon`` left the last plan is flown to T.  The
+  re-solves count the handover's along-track row from ``handover_behind``
+  behind p_h (the real hull ended up to 0.024 m further ahead than the
+  plan, where the fresh controller brakes and its lookahead halves), try
+  the same horizon without it where they miss, and put T off without it;
 * the plan's torques go to the actuators as they change (the event trigger
   is bypassed: it would transmit −(1 + mu)(|tau| + j_bar) sign(v_e) instead);
 * at T (or at once where |theta| passes ``abort_pitch``) the scenario's
@@ -200,7 +204,8 @@ def handover_los_parameters(controller, scenario, p: CaptureParams | None = None
     guidance (the kernel spec's ``params.guidance``, asked through the interface), the lookahead it holds while
     tracking (its base L plus the speed gain times |p_h'(0)|: alpha_c,u is about the path's speed then),
     ``metrics.settle_band``'s theta and phi, and ``p``'s (default: the scenario's ``[capture]``)
-    handover_ahead; NO_LOS for a controller without such guidance."""
+    handover_ahead (the row counting from p_h: :class:`CaptureController`'s re-solves count from handover_behind
+    behind it); NO_LOS for a controller without such guidance."""
     method = getattr(controller, "kernel_spec", None)
     spec = method() if callable(method) else None
     guidance = getattr(getattr(spec, "params", None), "guidance", None)
@@ -218,6 +223,7 @@ def handover_los_parameters(controller, scenario, p: CaptureParams | None = None
         float(band[2]),
         aim,
         float((p or scenario.capture).handover_ahead),
+        0.0,  # the along-track row counts from p_h itself; the capture's re-solves add handover_behind
     )
 
 
@@ -267,6 +273,10 @@ class CaptureController:
         self.DIAGNOSTICS = inner.DIAGNOSTICS
         self.hull = hull  # the analytic model the plans are solved on (simulation.capture_hull; None: the scenario's)
         self.problem = capture_problem(scenario, inner, self.p, hull)
+        # the re-solves hand over from handover_behind behind p_h; the first plan counts from p_h itself, so
+        # that its horizon, the arrival time, is the one it would be without the margin
+        self.first_los = self.problem.los
+        self.resolve_los = (*self.first_los[:7], self.p.handover_behind) if self.first_los[0] > 0.5 else self.first_los
         self.planner = capture_planner(self.problem, self.p)
         self.knots = self.problem.params.knots
         self.scenario = scenario
@@ -318,6 +328,7 @@ class CaptureController:
                     return
             self.problem.turn_origin = float(eta[4])  # every plan ends within pi of the yaw at t = 0
             horizon, commands, err = self.planner.earliest(state, self.deadline, start=t)
+            self.problem.los = self.resolve_los
             self.first_horizon = horizon
             if horizon <= self.deadline:
                 self.plan = (t, horizon, commands)
@@ -331,12 +342,24 @@ class CaptureController:
             self.next_solve += self.p.replan_every
             middles = t + (np.arange(self.knots) + 0.5) * left / self.knots
             x0 = np.clip((np.array([self.planned_torque(s) for s in middles]) / self.problem.limits).ravel(), -1, 1)
+            # the margin behind p_h is a preference, the arrival time is not: where a re-solve with it does not
+            # reach, the same horizon is tried without it, warm from where that try ended, and T is put off
+            # without it (trying both at every slip, each from the same guess, cost 0.17 s more at the p99 and
+            # settled no more draws)
+            margins = (self.resolve_los,) if self.resolve_los == self.first_los else (self.resolve_los, self.first_los)
             for slip in (0.0, *self.p.slip):
                 horizon = min(left * (1.0 + slip), self.deadline - t)
                 if slip > 0.0 and horizon <= left:
                     break  # the deadline leaves no room to put T off
-                x, err = self.planner.resolve(state, horizon, x0, start=t, budget=self.p.resolve_evaluations)
-                self.solves.append((t, horizon, err))
+                x_from = x0
+                for los in margins if slip == 0.0 else margins[-1:]:
+                    self.problem.los = los
+                    x, err = self.planner.resolve(state, horizon, x_from, start=t, budget=self.p.resolve_evaluations)
+                    x_from = x
+                    self.solves.append((t, horizon, err))
+                    if err <= 1.0:
+                        break
+                self.problem.los = self.resolve_los
                 if err <= 1.0:  # reached: fly it, and arrive at t + horizon
                     self.plan = (t, horizon, x * self.problem.limits)
                     self.end = t + horizon

@@ -119,7 +119,7 @@ def casadi_handover_los(ca, s, p, dp, los):
     """(theta_e, phi_e, s_along) of ``reachability.handover_los`` at the state ``s`` towards p_h = ``p`` moving at
     ``dp``: ``guidance.along_track_point``'s target (lookahead rate 0, mirror 1: only its position matters for
     the two angles) and along-track error, and ``los.los_errors``' angles, on CasADi symbols."""
-    _, lookahead, sign, _, _, aim, _ = los
+    _, lookahead, sign, _, _, aim, _, _ = los
     # approach_curvature (the braking-curve lookahead) is not written here: schema.check_capture_planner refuses
     # this planner with it on
     cap, slope_cot, capture_min, cap_inner, cap_outer, slope_knee, slope_cot_far, _, _ = aim
@@ -184,7 +184,7 @@ class IpoptPlanner:
         p = pr.params
         rk = pr.scenario.reference.kernel
         return (pr.m, pr.d, pr.G, tuple(pr.limits), tuple(pr.scale), p.knots, p.substeps, bool(pr.free_turns),
-                tuple(pr.los[:5]) + tuple(pr.los[5]) + (pr.los[6],), rk.offset, rk.rate, rk.factors.tobytes(), rk.n_terms,
+                tuple(pr.los[:5]) + tuple(pr.los[5]) + tuple(pr.los[6:]), rk.offset, rk.rate, rk.factors.tobytes(), rk.n_terms,
                 self.target, self.max_iter, self.max_wall_time, self.regularisation)  # fmt: skip
 
     def _solver(self):
@@ -244,7 +244,7 @@ class IpoptPlanner:
             theta_e, phi_e, along = casadi_handover_los(ca, final, pos, dp, pr.los)
             arrival += [theta_e / float(pr.los[3]), phi_e / float(pr.los[4])]
             if math.isfinite(pr.los[6]):
-                arrival.append(along / float(pr.los[6]))
+                arrival.append((along + float(pr.los[7])) / float(pr.los[6]))
                 one_sided = 1
         w_all = ca.vertcat(T, ca.vec(U), ca.vec(X))
         g = ca.vertcat(*continuity, *paths, *arrival)

@@ -291,7 +291,7 @@ def search_and_shorten(pp, rk, start, s0, limits, knots, substeps, m, d, G, psi_
     each horizon from zero torque, then ``restarts`` random commands (or from each of ``guesses`` where there
     are any), then its shortening; returns (the shortest horizon reached (inf: none), its error), its commands
     in ``out_x``."""
-    arrival_only = (0.0, los[1], los[2], los[3], los[4], los[5], los[6])
+    arrival_only = (0.0, los[1], los[2], los[3], los[4], los[5], los[6], los[7])
     x = np.zeros((knots, 3))
     goal = np.empty(12)
     best_t = math.inf

@@ -168,7 +168,7 @@ LOS = 13
 AHEAD = 15
 PEAKS = 16
 N_RESIDUALS = 19
-NO_LOS = (0.0, 0.0, 1.0, 1.0, 1.0, tuple(float(v) for v in AlongTrack()), math.inf)
+NO_LOS = (0.0, 0.0, 1.0, 1.0, 1.0, tuple(float(v) for v in AlongTrack()), math.inf, 0.0)
 """``los`` of :func:`scaled_errors` when the LOS errors are not part of the arrival (reach's own search)."""
 
 
@@ -176,7 +176,7 @@ NO_LOS = (0.0, 0.0, 1.0, 1.0, 1.0, tuple(float(v) for v in AlongTrack()), math.i
 def handover_los(s, goal, los):
     """(theta_e, phi_e, s_along) that the guidance computes at the final state ``s`` towards p_h(T) (``goal``),
     with ``los`` = (1, lookahead L, the LOS sign, theta_e's band, phi_e's band, the along-track aim, the ahead
-    tolerance): the controller's own functions (``controllers.guidance.along_track_point``, whose s_along is the
+    tolerance, the behind margin): the controller's own functions (``controllers.guidance.along_track_point``, whose s_along is the
     along-track error, > 0 ahead of p_h, and ``controllers.los.los_errors``)."""
     eta = (s[0], s[1], s[2], s[3], s[4])
     nu = (s[5], s[6], s[7], s[8], s[9])
@@ -216,7 +216,8 @@ def scaled_errors(s, peaks, excess, goal, scale, path_limits, limit_tol, los, ou
         out[LOS + 1] = phi_e / los[4]
         # one-sided: ahead of p_h the controller brakes, and its speed-scheduled lookahead shrinks with its
         # surge command (CaptureParams.handover_ahead); behind it, it speeds up and the lookahead grows
-        out[AHEAD] = max(along, 0.0) / los[6]
+        # (CaptureParams.handover_behind: counted from that far behind p_h)
+        out[AHEAD] = max(along + los[7], 0.0) / los[6]
     for k in range(N_RESIDUALS):
         if not math.isfinite(out[k]):
             out[k] = 1e6

@@ -441,6 +441,21 @@ class CaptureParams:
         "1000 pt-study draws that handed over by T_c and settled late were 0.019-0.034 m ahead (docs/diagnosis.md, "
         "mode 23)",
     )
+    handover_behind: float = param(
+        0.01,
+        ge=0,
+        le=0.04,
+        doc="m: with handover_los, the re-solves' one-sided along-track row counts from this far behind p_h: they "
+        "hand the model hull over at most handover_ahead * arrival_box - handover_behind ahead of p_h (0.01 - 0.01: "
+        "at or behind it; 0: at most 0.01 m ahead). A re-solve that does not reach with the margin is tried "
+        "once more without it, from where it ended, and T is put off without it; the first plan counts from p_h, "
+        "so the arrival time stays as without it. The real hull under Delta and the disturbance handed over 0.01-0.024 m further ahead than the plan, "
+        "where the surge law brakes (alpha_u 0.12-0.21 m/s, p_h at 0.40) and the lookahead, 0.125 m + |alpha_u|, "
+        "shrinks to half, so theta_e, phi_e left their band: 6 of the 8 late handovers at T_c = 2 s. pt-study, "
+        "T_c = 2 s, 1000 draws: 97.8 % settled within T_c at 0, 98.6 % at 0.01 (8 more, none lost; seed 1: 96.6 -> "
+        "97.0 %); 0.02 and 0.03 gained fewer (docs/diagnosis.md, mode 23). At most 0.04 m, the arrival box's "
+        "along-track reach (position_tol 0.05 m times 0.8)",
+    )
     shorten_first_step: float = param(
         0.1,
         gt=0,
