@@ -342,17 +342,12 @@ class CaptureController:
             self.next_solve += self.p.replan_every
             middles = t + (np.arange(self.knots) + 0.5) * left / self.knots
             x0 = np.clip((np.array([self.planned_torque(s) for s in middles]) / self.problem.limits).ravel(), -1, 1)
-            # the margin behind p_h is a preference, the arrival time is not: where a re-solve with it does not
-            # reach, the same horizon is tried without it, warm from where that try ended, and T is put off
-            # without it (trying both at every slip, each from the same guess, cost 0.17 s more at the p99 and
-            # settled no more draws)
-            margins = (self.resolve_los,) if self.resolve_los == self.first_los else (self.resolve_los, self.first_los)
             for slip in (0.0, *self.p.slip):
                 horizon = min(left * (1.0 + slip), self.deadline - t)
                 if slip > 0.0 and horizon <= left:
                     break  # the deadline leaves no room to put T off
                 x_from = x0
-                for los in margins if slip == 0.0 else margins[-1:]:
+                for los in self.resolve_rows(slip):
                     self.problem.los = los
                     x, err = self.planner.resolve(state, horizon, x_from, start=t, budget=self.p.resolve_evaluations)
                     x_from = x
@@ -364,6 +359,15 @@ class CaptureController:
                     self.plan = (t, horizon, x * self.problem.limits)
                     self.end = t + horizon
                     break
+
+    def resolve_rows(self, slip: float) -> tuple:
+        """The handover rows a re-solve tries, in order, at ``slip``: the margin behind p_h is a preference, the
+        arrival time is not, so where the re-solve with it does not reach, the same horizon is tried without it
+        (warm from where that try ended), and T is put off without it (trying both at every slip, each from the
+        same guess, cost 0.17 s more at the p99 and settled no more draws)."""
+        if slip > 0.0 or self.resolve_los == self.first_los:
+            return (self.first_los,)
+        return (self.resolve_los, self.first_los)
 
     def compute(self, t, eta, nu, reference, saturated):
         self.update_plan(t, eta, nu)
