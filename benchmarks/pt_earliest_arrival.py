@@ -36,6 +36,7 @@ import csv
 import math
 import time
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 
 import numpy as np
 
@@ -44,7 +45,7 @@ def earliest_arrivals(task: dict) -> list[tuple[int, float, int, float]]:
     """(draw, the earliest witnessed arrival (inf: none by ``latest``), plans found, CPU s) of each draw."""
     from auv_mujoco.engine.capture import capture_problem
     from auv_mujoco.engine.ipopt_planner import IpoptPlanner
-    from auv_mujoco.engine.reachability import NO_LOS, ReachParams, ReachProblem
+    from auv_mujoco.engine.reachability import ReachParams
     from auv_mujoco.engine.simulation import make_controller
     from auv_mujoco.schema.scenario import load_scenario
     from auv_mujoco.studies import montecarlo as mc
@@ -56,11 +57,9 @@ def earliest_arrivals(task: dict) -> list[tuple[int, float, int, float]]:
     for i in task["draws"]:
         member = runs.member_scenario(scenario, i)
         delta = member.capture.model_delta if task["delta"] is None else task["delta"]
-        los = capture_problem(member, make_controller(member)).los  # the handover's LOS rows, as the capture has them
-        model = member.with_overrides([("uncertainty.mode", "constant"), ("uncertainty.delta", delta)])
-        problem = ReachProblem(model, ReachParams(restarts=member.capture.restarts, knots=knots, substeps=substeps))
-        problem.free_turns, problem.limits_from_start = False, True
-        problem.los = los if task["los"] else NO_LOS
+        p = replace(member.capture, model_delta=delta, handover_los=task["los"] and member.capture.handover_los)
+        params = ReachParams(restarts=p.restarts, knots=knots, substeps=substeps)
+        problem = capture_problem(member, make_controller(member), p, params=params)  # the capture's own problem
         state = np.array(member.initial.eta + member.initial.nu, float)
         problem.turn_origin = float(state[4])
         planner = IpoptPlanner(problem, target=member.capture.arrival_box, max_iter=1000, max_wall_time=30.0)

@@ -227,19 +227,21 @@ def handover_los_parameters(controller, scenario, p: CaptureParams | None = None
     )
 
 
-def capture_problem(scenario, controller, p: CaptureParams | None = None, hull: str | None = None) -> ReachProblem:
+def capture_problem(
+    scenario, controller, p: CaptureParams | None = None, hull: str | None = None, params: ReachParams | None = None
+) -> ReachProblem:
     """The arrival problem the capture plans on: the model hull (the analytic model ``hull``, None: the
     scenario's own; Delta = model_delta, constant; calm water, as every ``ReachProblem``), ending on the
     tangent's yaw nearest the start's (no loops), path limits counted from the measured state (re-solves start
     from where the real hull is), and, with handover_los, the LOS errors of ``controller`` (the one handed
-    over to) at the arrival."""
+    over to) at the arrival; ``params``: its discretisation (None: reach's, with ``p``'s restarts)."""
     p = p or scenario.capture
     overrides = [("uncertainty.mode", "constant"), ("uncertainty.delta", p.model_delta)]
     other = hull_overrides(scenario, hull)
     if other:  # another model than the run's plant: the analytic plant integrates it
         overrides += [("plant.name", "ode"), *other]
     model = scenario.with_overrides(overrides)
-    problem = ReachProblem(model, ReachParams(restarts=p.restarts))
+    problem = ReachProblem(model, params or ReachParams(restarts=p.restarts))
     problem.free_turns = False
     problem.limits_from_start = True
     problem.los = handover_los_parameters(controller, scenario, p) if p.handover_los else NO_LOS
