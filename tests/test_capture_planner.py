@@ -382,3 +382,37 @@ def test_the_behind_margin_leaves_the_first_plan_as_it_was():
         plans.append(capture.plan)
     assert plans[0] is not None and plans[0][:2] == plans[1][:2]
     np.testing.assert_array_equal(plans[0][2], plans[1][2])
+
+
+def test_the_arrival_grace_serves_only_starts_without_a_plan_by_the_latest_arrival():
+    """arrival_grace: pt draw 104 of seed 2026 at T_c = 2 s (2.3 m above p_h(0)) has no first plan by 2 s; with
+    the grace it has one by 2 + grace, which the model hull flown by ReachProblem's own check puts on p_h, and
+    its re-solves may put T off up to that deadline.  Draw 1, planned by 2 s, has the same first plan bit for bit
+    with and without the grace, and its re-solves keep the 2-s deadline."""
+    from auv_mujoco.engine.capture import CaptureController
+    from auv_mujoco.studies import montecarlo as mc
+
+    base = load_scenario("paper", [("controller.Tc", 2.0), ("capture.engage", "always")])
+    runs = mc.draw_runs(base, 105, mc.parse_draws([]), None)
+    plans = {}
+    for grace in (0.0, 0.05):
+        scenario = base.with_overrides([("capture.arrival_grace", grace)])
+        for k in (1, 104):
+            member = runs.member_scenario(scenario, k)
+            capture = CaptureController(make_controller(member), member, simulate=simulate)
+            capture.update_plan(0.0, member.initial.eta, member.initial.nu)
+            plans[grace, k] = (capture.plan, capture.deadline, capture.first_horizon, capture)
+    (plan0, deadline0, _, _), (plan1, deadline1, _, _) = plans[0.0, 1], plans[0.05, 1]
+    assert plan0 is not None and plan0[1] <= 2.0 and deadline0 == deadline1 == 2.0
+    assert plan0[:2] == plan1[:2]
+    np.testing.assert_array_equal(plan0[2], plan1[2])
+    assert plans[0.0, 104][0] is None and math.isinf(plans[0.0, 104][2])  # no plan by 2 s without the grace
+    plan, deadline, horizon, capture = plans[0.05, 104]
+    assert plan is not None and 2.0 < horizon <= 2.05 and deadline == 2.05
+    assert capture.record()["planned_arrival"] == horizon
+    member = runs.member_scenario(base, 104)
+    state = np.array(member.initial.eta + member.initial.nu, float)
+    problem = capture.problem
+    problem.los, problem.turn_origin = capture.first_los, float(state[4])
+    assert np.all(np.abs(plan[2]) <= problem.limits * (1 + 1e-12))
+    assert problem.check(state, horizon, plan[2] / problem.limits) <= 1.0

@@ -26,7 +26,11 @@ left to it, on the compiled loop, bit for bit the run with ``mode = "off"``
   "compiled+ipopt"``, a start it finds no plan for by the latest arrival is
   planned by CasADi's IPOPT instead (``ipopt_planner.py``: the same problem
   for minimum time; the ``[ipopt]`` extra), whose runs re-solve by IPOPT
-  where the compiled re-solve does not reach p_h;
+  where the compiled re-solve does not reach p_h.  Where no plan reaches p_h
+  by the latest arrival, the search is made once more for the latest
+  arrival plus ``arrival_grace`` (0.05 s): the claim is settled by T_c, and
+  the errors enter their bands about 0.08 s before the handover (median),
+  so a plan handed over just after T_c is still settled by it;
 * every ``replan_every`` seconds the torques are solved again from the
   measured state for the time left to T (receding horizon, warm-started from
   the current plan), which corrects what Delta and the disturbance did to the
@@ -50,9 +54,10 @@ put T off by ``slip``, else the current plan is flown on.
 
 The scenario's controller runs beside the plan from t = 0, so that its LOS
 errors and bound are logged throughout; it is reset at the handover. A start
-whose earliest horizon exceeds ``max_horizon`` or the controller's T_c (or
-for which none is found) is left to the controller from t = 0, and no
-re-solve puts the arrival past either.
+whose earliest horizon exceeds ``max_horizon`` or the controller's T_c, and
+then their smaller plus ``arrival_grace`` (or for which none is found), is
+left to the controller from t = 0, and no re-solve puts the arrival past
+the deadline its first plan had.
 
 Where the controller, trigger and plant have compiled kernels (the analytic
 5-DOF stage and MuJoCo's), the flight is flown on the compiled loop too
@@ -87,7 +92,8 @@ COMPONENT_FAULTS = ("controller", "trigger", "loop")
 
 
 def latest_arrival(scenario, params: CaptureParams | None = None) -> float:
-    """s: the latest a plan may arrive (and hand over): min(max_horizon, the controller's T_c)."""
+    """s: the latest a plan may arrive (and hand over): min(max_horizon, the controller's T_c); a start with no
+    plan by then may have one by ``arrival_grace`` later (:meth:`CaptureController.update_plan`)."""
     p = params or scenario.capture
     return min(p.max_horizon, float(getattr(scenario.controller.params, "Tc", math.inf)))
 
@@ -282,7 +288,7 @@ class CaptureController:
         self.planner = capture_planner(self.problem, self.p)
         self.knots = self.problem.params.knots
         self.scenario = scenario
-        self.deadline = latest_arrival(scenario, self.p)  # the latest planned arrival (and handover)
+        self.latest = latest_arrival(scenario, self.p)  # the latest arrival; the controller alone in time by then
         self.known_alone = alone  # engage = "late": the prediction, if the caller has made it already
         self.reset()
 
@@ -297,6 +303,7 @@ class CaptureController:
         self.searched = False
         self.first_horizon = math.inf
         self.alone: float | None = None  # engage = "late": the controller alone's predicted distance settling
+        self.deadline = self.latest  # the latest planned arrival (and handover): + arrival_grace where needed
 
     def record(self, flight_samples: int = 0) -> dict:
         """What the capture did (saved in results.extra["capture"]; :func:`capture_record`): ``flight_samples``
@@ -326,10 +333,13 @@ class CaptureController:
                     if known
                     else settling_alone(self.scenario, self.inner, eta, nu, self.p, self.hull, simulate=self.simulate)
                 )
-                if self.alone <= self.deadline:  # the controller is on p_h in time by itself: no capture
+                if self.alone <= self.latest:  # the controller is on p_h in time by itself: no capture
                     return
             self.problem.turn_origin = float(eta[4])  # every plan ends within pi of the yaw at t = 0
-            horizon, commands, err = self.planner.earliest(state, self.deadline, start=t)
+            horizon, commands, err = self.planner.earliest(state, self.latest, start=t)
+            if horizon > self.latest and self.p.arrival_grace > 0.0:  # none in time: settled by it, handed over later
+                self.deadline = self.latest + self.p.arrival_grace
+                horizon, commands, err = self.planner.earliest(state, self.deadline, start=t)
             self.problem.los = self.resolve_los
             self.first_horizon = horizon
             if horizon <= self.deadline:

@@ -373,8 +373,9 @@ class CaptureParams:
         6.0,
         gt=0,
         le=1000,
-        doc="s: a start whose earliest horizon found is later, or later than the controller's T_c, is left to the "
-        "controller from t = 0, and no re-solve puts T beyond either (the default's median distance settling on "
+        doc="s: a start whose earliest horizon found is later, or later than the controller's T_c (and than their "
+        "smaller plus arrival_grace), is left to the controller from t = 0, and no re-solve puts T beyond that "
+        "deadline (the default's median distance settling on "
         "the envelope is about 6.6 s; and reversing belongs to the capture, which the controller allows only "
         "before T_c)",
     )
@@ -455,6 +456,19 @@ class CaptureParams:
         "T_c = 2 s, 1000 draws: 97.8 % settled within T_c at 0, 98.6 % at 0.01 (8 more, none lost; seed 1: 96.6 -> "
         "97.0 %); 0.02 and 0.03 gained fewer (docs/diagnosis.md, mode 23). At most 0.04 m, the arrival box's "
         "along-track reach (position_tol 0.05 m times 0.8)",
+    )
+    arrival_grace: float = param(
+        0.05,
+        ge=0,
+        le=1,
+        doc="s: where the first plan's search finds none by the latest arrival (min(max_horizon, T_c)), it is "
+        "made once more for the latest arrival plus this, and that run's re-solves may put T off up to it.  The "
+        "claim is settled by T_c, not handed over by it: the distance and LOS errors enter their bands a median "
+        "0.08 s before the handover (pt-study, T_c = 2 s).  A start planned by the latest arrival flies as "
+        "without it, and engage = 'late' still asks whether the controller alone is on p_h by the latest arrival "
+        "itself.  pt-study, T_c = 2 s, 1000 draws: 98.6 % settled within T_c at 0, 99.7 % at 0.05 (11 more, none "
+        "lost; seed 1: 97.0 -> 98.0 %); of the 14 draws without a plan at 0, 4 settle at 0.02, 7 at 0.03, 11 at "
+        "0.05, 8 at 0.08, 7 at 0.1: a later deadline finds later plans (docs/diagnosis.md, mode 23)",
     )
     shorten_first_step: float = param(
         0.1,
