@@ -103,6 +103,19 @@ class GuidanceParams:
         "the LOS target ahead of the pivot point m11 u / d22 at every speed; "
         "0: off",
     )
+    first_lookahead: str = param(
+        "base",
+        kind="str",
+        choices=("base", "measured"),
+        doc="the speed-scheduled lookahead at the controller's first sample, which has no alpha_c,u of a sample "
+        "before: 'base', L(t) alone (every version); 'measured': L(t) + k |u| with the measured surge speed, "
+        "the same at a start at rest.  A capture's handover resets the controller at speed, so with 'base' "
+        "its first sample's lookahead is 0.13 m against 0.5-0.7 m on either side and theta_e or phi_e leaves "
+        "its band for that one sample (9 of the 10 held-out pt-study misses at T_c = 2 s that hand over in "
+        "arrival_grace).  pt-study, T_c = 2 s, 1000 draws: 99.7 -> 99.8 % (seed 1: 98.0 -> 98.7 %), none "
+        "lost; the envelope tier unchanged (docs/diagnosis.md, mode 23).  A default for a later version, not "
+        "for the existing ones",
+    )
     range_reference: str = param(
         "constant",
         kind="str",
@@ -606,6 +619,7 @@ class GuidanceKernel(NamedTuple):
     lookahead_final: float
     lookahead_tau: float
     lookahead_speed_gain: float
+    first_lookahead_measured: bool  # the first sample's speed term from the measured surge speed
     reverse_los_band: float  # mirror the cross-track aim when u < 0 (inf: off)
     sideslip_gain: float  # turn the LOS target by -k beta: the course at it, not the nose (0: off)
     sideslip_limit: float
@@ -718,6 +732,7 @@ def paper_kernel(params: PaperParams, scenario, kt: KTerm) -> PaperKernel:
         lookahead_final=float(g.lookahead_final),
         lookahead_tau=float(g.lookahead_tau),
         lookahead_speed_gain=float(g.lookahead_speed_gain),
+        first_lookahead_measured=g.first_lookahead == "measured",
         reverse_los_band=float(g.reverse_los_band),
         sideslip_gain=float(g.sideslip_gain),
         sideslip_limit=float(g.sideslip_limit),
@@ -878,7 +893,8 @@ def guidance_block(pg, cs, t, eta, nu, reference, first):
         rho_e, theta_e, phi_e, L_v, Phi_v    (10)-(16), e = R^T (p - p_t) or R^T (p_t - p) (mode 4)
         delta = (rho_e - rho_d, theta_e, phi_e), or (s, theta_e, phi_e) along-track
 
-    with L speed-scheduled (modes 10 and 20), and phi_e on the branch that keeps
+    with L speed-scheduled (modes 10 and 20; at the first sample on the measured
+    surge speed with ``first_lookahead = "measured"``), and phi_e on the branch that keeps
     the heading within its window (turn sense, modes 14 and 22).
     Returns ``(p_t, (rho_e, theta_e, phi_e), delta, L_v, Phi_v, s, |e_perp|, cos_nose)``;
     cos_nose is the cosine of the LOS off the body x-axis (turn-first's), before along-track replaces L_u.
@@ -886,6 +902,8 @@ def guidance_block(pg, cs, t, eta, nu, reference, first):
     look, look_rate = lookahead_distance(t, pg.lookahead, pg.lookahead_final, pg.lookahead_tau)
     if pg.lookahead_speed_gain > 0.0 and not first:
         look = speed_scheduled_lookahead(look, pg.lookahead_speed_gain, cs[ALPHA_C, 0])
+    elif pg.lookahead_speed_gain > 0.0 and pg.first_lookahead_measured:  # no alpha_c,u yet: the measured u
+        look = speed_scheduled_lookahead(look, pg.lookahead_speed_gain, nu[0])
     if pg.along_track:
         mirror = reverse_mirror(nu[0], pg.reverse_los_band) if pg.reverse_los_band < INF else 1.0
         target, target_velocity, s_along, L_along, Phi_along, cross = along_track_point(

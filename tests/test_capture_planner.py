@@ -385,7 +385,7 @@ def test_the_behind_margin_leaves_the_first_plan_as_it_was():
 
 
 def test_the_arrival_grace_serves_only_starts_without_a_plan_by_the_latest_arrival():
-    """arrival_grace: pt draw 104 of seed 2026 at T_c = 2 s (2.3 m above p_h(0)) has no first plan by 2 s; with
+    """arrival_grace: pt-study draw 104 (its seed, 0) at T_c = 2 s (2.3 m above p_h(0)) has no first plan by 2 s; with
     the grace it has one by 2 + grace, which the model hull flown by ReachProblem's own check puts on p_h, and
     its re-solves may put T off up to that deadline.  Draw 1, planned by 2 s, has the same first plan bit for bit
     with and without the grace, and its re-solves keep the 2-s deadline."""
@@ -416,3 +416,32 @@ def test_the_arrival_grace_serves_only_starts_without_a_plan_by_the_latest_arriv
     problem.los, problem.turn_origin = capture.first_los, float(state[4])
     assert np.all(np.abs(plan[2]) <= problem.limits * (1 + 1e-12))
     assert problem.check(state, horizon, plan[2] / problem.limits) <= 1.0
+
+
+def test_the_measured_first_lookahead_removes_the_handover_sample_spike():
+    """guidance.first_lookahead = "measured": the controller's first sample schedules its lookahead on the
+    measured surge speed (it has no alpha_c,u yet).  At a start at rest that is the base lookahead, so the
+    paper's start runs bit for bit as with "base".  At a capture's handover the controller is reset at speed:
+    pt-study draw 389 of seed 1 at T_c = 2 s hands over at 2.05 s, and with "base" the LOS errors at the
+    handover sample leave the 0.05-rad band while the samples on either side are well inside it; with
+    "measured" that sample is inside the band too."""
+    from auv_mujoco.studies import montecarlo as mc
+
+    rest = load_scenario("paper", [("simulation.duration", 2.0)])
+    a, b = simulate(rest), simulate(rest.with_overrides([("controller.guidance.first_lookahead", "measured")]))
+    for key in a.keys():
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+    base = load_scenario("paper", [("controller.Tc", 2.0), ("simulation.duration", 3.0)])
+    member = mc.draw_runs(base, 390, mc.parse_draws([]), 1).member_scenario(base, 389)
+    worst = {}
+    for first in ("base", "measured"):
+        r = simulate(member.with_overrides([("controller.guidance.first_lookahead", first)]))
+        handover = r.extra["capture"]["handover"]
+        assert handover is not None and 2.0 < handover <= 2.0 + member.capture.arrival_grace + 1e-9
+        k = int(np.argmin(np.abs(r.time - handover)))
+        errors = np.abs(r["los"][:, 1:])  # theta_e, phi_e
+        worst[first] = (errors[k - 1].max(), errors[k].max(), errors[k + 1].max())
+    before, at, after = worst["base"]
+    assert before < 0.05 and after < 0.05 and at > 0.05  # the spike: one sample out of the band
+    assert max(worst["measured"]) < 0.05
