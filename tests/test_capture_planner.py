@@ -378,7 +378,7 @@ def test_the_behind_margin_leaves_the_first_plan_as_it_was():
         capture = CaptureController(make_controller(scenario), scenario, simulate=simulate)
         capture.update_plan(0.0, scenario.initial.eta, scenario.initial.nu)
         assert capture.first_los[7] == 0.0 and capture.resolve_los == (*capture.first_los[:7], behind)
-        assert capture.problem.los == capture.resolve_los  # what the re-solves see after the first plan
+        assert capture.problem.los == capture.first_los  # the re-solves' rows are set only for their solve
         plans.append(capture.plan)
     assert plans[0] is not None and plans[0][:2] == plans[1][:2]
     np.testing.assert_array_equal(plans[0][2], plans[1][2])
@@ -413,7 +413,8 @@ def test_the_arrival_grace_serves_only_starts_without_a_plan_by_the_latest_arriv
     member = runs.member_scenario(base, 104)
     state = np.array(member.initial.eta + member.initial.nu, float)
     problem = capture.problem
-    problem.los, problem.turn_origin = capture.first_los, float(state[4])
+    assert problem.los == capture.first_los
+    problem.turn_origin = float(state[4])
     assert np.all(np.abs(plan[2]) <= problem.limits * (1 + 1e-12))
     assert problem.check(state, horizon, plan[2] / problem.limits) <= 1.0
 

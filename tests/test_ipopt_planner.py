@@ -108,7 +108,7 @@ def test_the_fallback_plans_a_start_the_compiled_planner_misses_and_says_so():
     assert record["planned_by"] == "ipopt" and record["planned_arrival"] <= 2.0
     _, T, commands = capture.plan
     pr = capture.problem
-    pr.los = capture.first_los  # the first plan's rows count from p_h itself (the re-solves add handover_behind)
+    assert pr.los == capture.first_los  # the first plan's rows (the re-solves add handover_behind, for their solve)
     assert 0.5 < T <= 2.0 and commands.shape == (pr.params.knots, 3)
     assert np.all(np.abs(commands) <= pr.limits * (1 + 1e-12))
     state = np.array(scenario.initial.eta + scenario.initial.nu, float)

@@ -340,7 +340,6 @@ class CaptureController:
             if horizon > self.latest and self.p.arrival_grace > 0.0:  # none in time: settled by it, handed over later
                 self.deadline = self.latest + self.p.arrival_grace
                 horizon, commands, err = self.planner.earliest(state, self.deadline, start=t)
-            self.problem.los = self.resolve_los
             self.first_horizon = horizon
             if horizon <= self.deadline:
                 self.plan = (t, horizon, commands)
@@ -360,17 +359,25 @@ class CaptureController:
                     break  # the deadline leaves no room to put T off
                 x_from = x0
                 for los in self.resolve_rows(slip):
-                    self.problem.los = los
-                    x, err = self.planner.resolve(state, horizon, x_from, start=t, budget=self.p.resolve_evaluations)
+                    x, err = self.resolve_with(los, state, horizon, x_from, t)
                     x_from = x
                     self.solves.append((t, horizon, err))
                     if err <= 1.0:
                         break
-                self.problem.los = self.resolve_los
                 if err <= 1.0:  # reached: fly it, and arrive at t + horizon
                     self.plan = (t, horizon, x * self.problem.limits)
                     self.end = t + horizon
                     break
+
+    def resolve_with(self, los, state, horizon, x0, t):
+        """One re-solve (the planner's ``resolve``) with the handover rows ``los``: the problem holds them for
+        that solve only, and the first plan's rows (``first_los``) at every other time, so that a check of the
+        first plan against ``problem`` is the first plan's own."""
+        self.problem.los = los
+        try:
+            return self.planner.resolve(state, horizon, x0, start=t, budget=self.p.resolve_evaluations)
+        finally:
+            self.problem.los = self.first_los
 
     def resolve_rows(self, slip: float) -> tuple:
         """The handover rows a re-solve tries, in order, at ``slip``: the margin behind p_h is a preference, the
