@@ -385,7 +385,7 @@ def test_the_behind_margin_leaves_the_first_plan_as_it_was():
 
 
 def test_the_arrival_grace_serves_only_starts_without_a_plan_by_the_latest_arrival():
-    """arrival_grace: pt-study draw 104 (its seed, 0) at T_c = 2 s (2.3 m above p_h(0)) has no first plan by 2 s; with
+    """arrival_grace: pt-study draw 104 (its seed, 0) at T_c = 2 s (2.47 m above p_h(0)) has no first plan by 2 s; with
     the grace it has one by 2 + grace, which the model hull flown by ReachProblem's own check puts on p_h, and
     its re-solves may put T off up to that deadline.  Draw 1, planned by 2 s, has the same first plan bit for bit
     with and without the grace, and its re-solves keep the 2-s deadline."""
