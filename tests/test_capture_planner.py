@@ -446,3 +446,25 @@ def test_the_measured_first_lookahead_removes_the_handover_sample_spike():
     before, at, after = worst["base"]
     assert before < 0.05 and after < 0.05 and at > 0.05  # the spike: one sample out of the band
     assert max(worst["measured"]) < 0.05
+
+
+def test_the_planner_flights_are_in_calm_water_without_the_disturbance_model():
+    """A ReachProblem flies calm water with the disturbance model off, not only scaled to zero: the same flight,
+    bit for bit, as the scenario's own disturbance model at scale 0 (the paper's omega(t) evaluated at three
+    stages of every RK4 step and multiplied by 0)."""
+    from auv_mujoco.core.disturbance import NONE, PAPER
+    from auv_mujoco.engine.reachability import arrival_state
+
+    scenario = load_scenario("paper", [START])
+    problem = ReachProblem(scenario, ReachParams())
+    assert scenario.disturbance.model == "paper" and problem.pp.disturbance == NONE and problem.pp.scale == 0.0
+    scaled = problem.pp._replace(disturbance=PAPER)
+    state = np.array(scenario.initial.eta + scenario.initial.nu, float)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        commands = rng.uniform(-1, 1, (problem.params.knots, 3)) * problem.limits
+        a = arrival_state(problem.pp, state, commands, 3.0, problem.params.substeps, problem.m, problem.d,
+                          problem.G, problem.path_limits)  # fmt: skip
+        b = arrival_state(scaled, state, commands, 3.0, problem.params.substeps, problem.m, problem.d,
+                          problem.G, problem.path_limits)  # fmt: skip
+        assert a == b

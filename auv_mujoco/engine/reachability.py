@@ -55,6 +55,7 @@ from ..base.params import from_table, param
 from ..components.plants.ode import plant_kernel, rk4_step
 from ..controllers.guidance import AlongTrack, along_track_point
 from ..controllers.los import los_errors
+from ..core.disturbance import NONE as NO_DISTURBANCE
 from ..core.jit import compiled
 from ..core.reference import ReferenceSample
 from ..core.vehicle import effective_parameters, kinematics
@@ -306,7 +307,9 @@ class ReachProblem:
             )
         self.params = params or ReachParams()
         self.scenario = scenario
-        self.pp = plant_kernel(scenario)._replace(scale=0.0)  # calm water
+        # calm water: the disturbance model itself off, not only scaled to zero (a zero scale still evaluated
+        # Section V's omega(t), a dozen sines and cosines, at three stages of every RK4 step of every flight)
+        self.pp = plant_kernel(scenario)._replace(scale=0.0, disturbance=NO_DISTURBANCE)
         delta = scenario.uncertainty.delta if scenario.uncertainty.mode == "constant" else 0.0
         m, d, G = effective_parameters(
             scenario.vehicle.m, scenario.vehicle.d, scenario.vehicle.restoring, (delta,) * 11
