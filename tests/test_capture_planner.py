@@ -448,6 +448,51 @@ def test_the_measured_first_lookahead_removes_the_handover_sample_spike():
     assert max(worst["measured"]) < 0.05
 
 
+def test_the_second_chain_only_moves_a_first_plan_earlier():
+    """second_chain (1.1): where the first shortening, from max_horizon, finds a plan, a second one from zero
+    torque on 1.1 times its arrival may end earlier, and the earlier is kept.  Envelope start 8 (seed 2026)
+    arrives at 2.89 s after the first chain and about 0.8 s earlier after the second; its plan respects the
+    actuator limits and the model hull, flown here by solve_ivp, arrives within reach's per-axis tolerances (1 mm
+    and 1 mrad for the integrators' difference).  Start 1, which the second chain does not better, keeps the
+    first chain's plan bit for bit."""
+    import dataclasses
+
+    from auv_mujoco.engine.capture import capture_planner, capture_problem
+    from auv_mujoco.studies import montecarlo as mc
+    from auv_mujoco.studies.acceptance import ENVELOPE_DRAWS
+
+    scenario = load_scenario("paper")
+    runs = mc.draw_runs(scenario, 9, mc.parse_draws([f"{k}={v!r}" for k, v in ENVELOPE_DRAWS.items()]), 2026)
+    p = scenario.capture
+    assert p.second_chain == 1.1
+    problem = capture_problem(scenario, make_controller(scenario), p)
+    one, two = capture_planner(problem, dataclasses.replace(p, second_chain=0.0)), capture_planner(problem, p)
+    plans = {}
+    for k in (1, 8):
+        state = np.concatenate([runs.eta0[k], runs.nu0[k]])
+        problem.turn_origin = float(state[4])
+        plans[k] = (one.earliest(state, 5.0), two.earliest(state, 5.0), state)
+    (t1, x1, _), (t2, x2, _), _ = plans[1]
+    assert math.isfinite(t1) and t2 == t1
+    np.testing.assert_array_equal(x1, x2)
+    (t1, _, _), (t2, x2, err), state = plans[8]
+    assert 2.5 < t1 <= 5.0 and t2 < t1 - 0.5 and err <= 1.0
+    assert np.all(np.abs(x2) <= problem.limits * (1 + 1e-12))
+    s, peak_pitch = fly_model_hull(problem, state, t2, x2)
+    p_h, v_h, theta_path, psi_path = problem.target(t2)
+    rates = paper_model(tuple(s), (0.0, 0.0, 0.0), (0.0,) * 5, problem.m, problem.d, problem.G)
+    slack = 1e-3
+    assert np.all(np.abs(s[:3] - p_h) <= 0.05 + slack)
+    assert np.all(np.abs(np.array(rates[:3]) - v_h) <= 0.05 + slack)
+    assert abs(s[3] - theta_path) <= 0.05 + slack
+    assert abs(nearest_turn(s[4] - psi_path)) <= 0.05 + slack
+    assert peak_pitch <= problem.params.pitch_limit + problem.params.limit_tol
+
+
+def nearest_turn(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
 def test_the_planner_flights_are_in_calm_water_without_the_disturbance_model():
     """A ReachProblem flies calm water with the disturbance model off, not only scaled to zero: the same flight,
     bit for bit, as the scenario's own disturbance model at scale 0 (the paper's omega(t) evaluated at three

@@ -262,7 +262,7 @@ def capture_planner(problem, p: CaptureParams):
                        budget=p.max_evaluations, horizon_growth=p.horizon_growth,
                        shorten_iterations=p.shorten_iterations, retry=p.retry_horizon,
                        first_step=p.shorten_first_step, resolution=p.shorten_resolution,
-                       surge_switches=p.surge_switches, dives=p.dive_guesses)  # fmt: skip
+                       surge_switches=p.surge_switches, dives=p.dive_guesses, second=p.second_chain)  # fmt: skip
     if p.planner == "compiled":
         return compiled
     from .ipopt_planner import FallbackPlanner, IpoptPlanner

@@ -31,7 +31,15 @@ same Jacobian: :func:`reachability.arrival_residuals`,
   reached horizon by steps that grow by half after each reached one and
   halve after each miss, warm-started from the last reached commands (the
   knots are fractions of the horizon, so they carry over), down to a step
-  of ``resolution``.  Where that ends beyond the latest arrival, the search
+  of ``resolution``.  Where it ends by the latest arrival, a second chain
+  (``second``, the capture's ``second_chain``: 1.1) starts from zero torque
+  on 1.1 times that arrival, with a budget of its own, and the earlier of the
+  two is kept: where a shortening ends depends on the path its first horizon
+  set (on the envelope's first 100 starts, a first horizon of 3.5 to 8 s
+  instead of 6 s moved the arrival by -0.25 to +0.3 s, p10 to p90).  On 100
+  envelope starts of another seed (7) it moved the median arrival from 2.64 to
+  2.54 s on MuJoCo's hull and from 2.62 to 2.55 s on Eq. (5), for about 0.07 s
+  of CPU.  Where the search ends beyond the latest arrival, the search
   is made once more from 1.25 times it (``retry``), and where that fails too,
   at the latest arrival itself from structured guesses (``surge_switches``:
   zero torque, then bang-bang surge commands that back off first or go first,
@@ -239,13 +247,14 @@ def goal_at(rk, t, psi_origin, free_turns, out):
 @compiled
 def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, psi_origin, free_turns, scale,
                   path_limits, limit_tol, los, start_excess, target, max_iterations, shorten_iterations, restarts, first_horizon, first_step,
-                  resolution, seed, budget, out_x, horizon_growth, retry, guesses, dives):  # fmt: skip
+                  resolution, seed, budget, out_x, horizon_growth, retry, guesses, dives, second):  # fmt: skip
     """The earliest horizon <= ``latest`` reached from ``s0`` at time ``start`` (module docstring), its scaled
     commands in ``out_x`` (knots x 3); returns (horizon, error, residual evaluations), horizon = inf where
     none is reached within the budget.  Where the search from ``first_horizon`` finds none by ``latest``, it
     is made once more from ``retry`` times ``latest`` (0: not), and where that finds none either, from
     ``latest`` itself, starting from each of ``guesses`` (n x knots x 3 scaled commands; n = 0: not) with a
-    budget of its own, and where that finds none, the same from each of ``dives``."""
+    budget of its own, and where that finds none, the same from each of ``dives``; where the search from
+    ``first_horizon`` finds one by ``latest``, a second chain from ``second`` times its arrival (0: none)."""
     counter = np.zeros(2, dtype=np.int64)
     counter[1] = budget
     np.random.seed(seed)
@@ -255,6 +264,21 @@ def earliest_plan(pp, rk, start, s0, limits, latest, knots, substeps, m, d, G, p
                                           free_turns, scale, path_limits, limit_tol, los, start_excess, target,
                                           max_iterations, shorten_iterations, restarts, first, first_step,
                                           resolution, counter, out_x, horizon_growth, none)  # fmt: skip
+    if second > 0.0 and best_t <= latest:
+        # a second chain, from zero torque on ``second`` times the first chain's arrival, with a budget of its
+        # own: where a shortening ends depends on the path its first horizon set, and a fresh one from near the
+        # arrival often ends earlier (never later: the earlier of the two is kept)
+        used = counter[0]
+        counter[0] = 0
+        x2 = np.zeros((knots, 3))
+        t2, e2 = search_and_shorten(pp, rk, start, s0, limits, knots, substeps, m, d, G, psi_origin, free_turns,
+                                    scale, path_limits, limit_tol, los, start_excess, target, max_iterations,
+                                    shorten_iterations, restarts, second * best_t, first_step, resolution, counter,
+                                    x2, np.ones(1), none)  # fmt: skip
+        counter[0] += used
+        if t2 < best_t:
+            best_t, best_err = t2, e2
+            out_x[:, :] = x2
     if best_t > latest and retry > 0.0 and counter[0] < counter[1]:
         # a start the long first horizon leaves beyond the latest arrival: once more from just beyond it
         # (the shortening's warm start then stays close to the arrivals that matter)
@@ -421,7 +445,7 @@ class Planner:
     per plan (the watchdog)."""
 
     def __init__(self, problem, target=0.8, max_iterations=30, shorten_iterations=8, restarts=2, first_horizon=0.0, first_step=0.2, resolution=0.05,
-                 budget=4000, seed=0, horizon_growth=(1.0,), retry=0.0, surge_switches=(), dives=False):  # fmt: skip
+                 budget=4000, seed=0, horizon_growth=(1.0,), retry=0.0, surge_switches=(), dives=False, second=0.0):  # fmt: skip
         self.problem = problem
         self.target, self.max_iterations, self.restarts = float(target), int(max_iterations), int(restarts)
         self.shorten_iterations, self.first_horizon = int(shorten_iterations), float(first_horizon)
@@ -433,6 +457,7 @@ class Planner:
         )
         self.horizon_growth = np.asarray(horizon_growth, float)
         self.retry = float(retry)
+        self.second = float(second)
         knots = problem.params.knots
         self.guesses = deadline_guesses(knots, surge_switches)
         self.dives = dive_guesses(knots) if dives else np.zeros((0, knots, 3))
@@ -465,6 +490,7 @@ class Planner:
             self.start_excess(s0), self.target, self.max_iterations, self.shorten_iterations, self.restarts,
             self.first_horizon, self.first_step,
             self.resolution, self.seed, self.budget, x, self.horizon_growth, self.retry, self.guesses, self.dives,
+            self.second,
         )  # fmt: skip
         self.evaluations = int(used)
         if not math.isfinite(horizon):

@@ -406,9 +406,10 @@ class CaptureParams:
         ge=10,
         le=1000000,
         doc="the first plan's watchdog (auv_mujoco/engine/planner.py): residual evaluations, a Jacobian counted "
-        "as half a flight per interval; about 0.1 ms each, so 4000 bound the plan at about 0.4 s of CPU (the "
-        "envelope's median plan takes about 800, its largest about 1600: docs/diagnosis.md, mode 23). An "
-        "evaluation budget rather than a wall-time limit, so that a plan is the same on every machine and executor",
+        "as half a flight per interval; about 0.035 ms each in calm water, so 4000 bound a search stage at about "
+        "0.15 s of CPU (the envelope's first 100 starts: the first chain takes a median 2655, its largest 4006; "
+        "with second_chain, which has a budget of its own, 4463 and 6330 in all: benchmarks/bench_capture.py "
+        "--starts 100). An evaluation budget rather than a wall-time limit, so that a plan is the same on every machine and executor",
     )
     resolve_evaluations: int = param(
         300,
@@ -502,6 +503,15 @@ class CaptureParams:
         le=100,
         doc="where the first plan's search from max_horizon ends beyond the latest arrival, it is made once more "
         "from this times the latest arrival (0: not): shortening from 6 s to 2 s loses its warm start on the way",
+    )
+    second_chain: float = param(
+        1.1,
+        ge=0,
+        le=100,
+        doc="where the first plan's search from max_horizon finds a plan by the latest arrival, a second shortening "
+        "from zero torque on this times its arrival (a budget of max_evaluations of its own; 0: none), and the "
+        "earlier of the two is flown: where a shortening ends depends on the path its first horizon set "
+        "(auv_mujoco/engine/planner.py)",
     )
     surge_switches: tuple = param(
         [0.6, 0.4, 0.25],
