@@ -278,3 +278,40 @@ def test_the_gymnasium_environments_refuse_the_capture():
 
     with pytest.raises(ScenarioError, match="capture.mode"):
         load_env_scenario(None, {"capture.mode": "planned"})
+
+
+def test_a_resolve_that_misses_puts_t_off_by_the_small_slips_first():
+    """[capture] slip (0.01, 0.03, 0.1, 0.3): a re-solve that does not reach p_h by T tries T itself, then the time
+    left times 1.01, 1.03, 1.1 and 1.3 (each within the deadline), in that order, and flies the first that reaches;
+    where none reaches, the plan is flown on.  The planner's re-solve is replaced here by one that misses
+    below a chosen horizon, so that the horizons tried are the capture's own arithmetic, checked against
+    left * (1 + share).  T itself is tried twice, with the handover's margin behind p_h and without it."""
+    scenario = load_scenario("paper", [PLANNED, START, ("capture.engage", "always")])
+    assert scenario.capture.slip == (0.01, 0.03, 0.1, 0.3)
+    capture = CaptureController(make_controller(scenario), scenario, simulate=simulate)
+    capture.update_plan(0.0, scenario.initial.eta, scenario.initial.nu)
+    start, horizon, commands = capture.plan
+    tried = []
+
+    def resolve(state0, horizon, x0, start=0.0, budget=None):
+        tried.append(horizon)
+        x = np.asarray(x0, float).reshape(-1, 3)
+        return x, 0.5 if horizon >= reach else 2.0
+
+    capture.planner.resolve = resolve
+    t = capture.next_solve
+    left = capture.end - t
+    # T itself twice: with the handover's margin behind p_h, then without it (CaptureController.resolve_rows)
+    for reach, shares in ((left * 1.03, (0.0, 0.0, 0.01, 0.03)), (math.inf, (0.0, 0.0, 0.01, 0.03, 0.1, 0.3))):
+        tried.clear()
+        end = capture.end
+        capture.next_solve = t
+        capture.update_plan(t, scenario.initial.eta, scenario.initial.nu)
+        assert len(tried) == len(shares)
+        for h, share in zip(tried, shares):
+            assert h == pytest.approx(min(left * (1.0 + share), capture.deadline - t), rel=1e-12)
+        if math.isfinite(reach):
+            assert capture.end == pytest.approx(t + left * 1.03, rel=1e-12)  # flown: arrives 3 % of the time left later
+            capture.end = end
+        else:
+            assert capture.end == end  # none reached: the plan is flown on

@@ -380,12 +380,16 @@ class CaptureParams:
         "before T_c)",
     )
     slip: tuple = param(
-        [0.1, 0.3],
+        [0.01, 0.03, 0.1, 0.3],
         kind="floats",
         ge=0,
         le=10,
-        doc="shares by which a re-solve that does not reach p_h by T may put T off, tried in order (Delta and "
-        "the disturbance can leave the plan's T out of reach); where none reaches, the last plan is flown on",
+        doc="shares of the time left by which a re-solve that does not reach p_h by T may put T off, tried in "
+        "order (Delta and the disturbance can leave the plan's T out of reach); where none reaches, the last plan "
+        "is flown on.  The small shares first: [0.1, 0.3] put T off by 0.2-0.3 s where less would do (envelope "
+        "seed 7, first 100 starts on MuJoCo: 19 runs handed over more than 0.05 s after their first plan's "
+        "arrival, 6.4 s in all, mean distance settling 2.743 s; with [0.01, 0.03, 0.1, 0.3] 11 runs, 4.1 s, "
+        "2.720 s; [0.03, 0.1, 0.3] 18, 4.9 s, 2.728 s; docs/diagnosis.md, mode 23)",
     )
     abort_pitch: float = param(
         1.45,
