@@ -515,7 +515,9 @@ class CaptureParams:
         doc="where the first plan's search from max_horizon finds a plan by the latest arrival, a second shortening "
         "from zero torque on this times its arrival (a budget of max_evaluations of its own; 0: none), and the "
         "earlier of the two is flown: where a shortening ends depends on the path its first horizon set "
-        "(auv_mujoco/engine/planner.py)",
+        "(auv_mujoco/engine/planner.py).  Chosen on envelope seed 7's first 100 starts: the median first-plan "
+        "arrival 2.64 s without, 2.54 s at 1.1, 2.56-2.60 s at the other factors from 1.02 to 2 (MuJoCo's hull; Eq. (5): 2.62 -> 2.55 s), "
+        "for about 0.07 s of CPU per first plan (docs/diagnosis.md, mode 23)",
     )
     surge_switches: tuple = param(
         [0.6, 0.4, 0.25],
