@@ -160,7 +160,7 @@ def pt_draws(n: int, tc: float, whole: bool = False, overrides=()) -> None:
         T_i = cpu_i = None
         if with_ipopt:
             planner = IpoptPlanner(problem, target=member.capture.arrival_box)
-            planner._solver()  # built once, outside the timing (kept for the other draws)
+            planner.build()  # built once, outside the timing (kept for the other draws)
             t0 = time.process_time()
             T_i, _, _ = planner.earliest(state, latest)
             cpu_i = time.process_time() - t0

@@ -63,15 +63,13 @@ def earliest_arrivals(task: dict) -> list[tuple[int, float, int, float]]:
         state = np.array(member.initial.eta + member.initial.nu, float)
         problem.turn_origin = float(state[4])
         planner = IpoptPlanner(problem, target=member.capture.arrival_box, max_iter=1000, max_wall_time=30.0)
-        limits = planner._bounds(state, planner.shortest, latest)[4]
         rng = np.random.default_rng(i)
         guesses = [(share * tc, False) for share in (0.6, 1.0, 1.5)]
         guesses += [(rng.uniform(0.5 * tc, 1.5 * tc), True) for _ in range(task["random"])]
         best, found, t0 = math.inf, 0, time.process_time()
         for T0, random_torques in guesses:
-            X = planner.straight_guess(state, T0, 0.0, limits)
-            U = rng.uniform(-1.0, 1.0, (knots, 3)) if random_torques else np.zeros((knots, 3))
-            T, x = planner._solve(state, 0.0, planner.shortest, latest, T0, U, X, np.zeros((knots, 3)))
+            U = rng.uniform(-1.0, 1.0, (knots, 3)) if random_torques else None
+            T, x = planner.from_guess(state, latest, T0, U)
             if math.isfinite(T) and T <= latest and problem.check(state, T, x, 0.0) <= 1.0:
                 found += 1
                 best = min(best, T)

@@ -187,6 +187,11 @@ class IpoptPlanner:
                 tuple(pr.los[:5]) + tuple(pr.los[5]) + tuple(pr.los[6:]), rk.offset, rk.rate, rk.factors.tobytes(), rk.n_terms,
                 self.target, self.max_iter, self.max_wall_time, self.regularisation)  # fmt: skip
 
+    def build(self) -> None:
+        """Build this problem's NLP now (it is built on first use otherwise, and kept for every planner of the
+        same problem): a benchmark times the solves apart from the build."""
+        self._solver()
+
     def _solver(self):
         key = self._key()
         if key not in _SOLVERS:
@@ -317,19 +322,28 @@ class IpoptPlanner:
         w = np.asarray(sol["x"], float).ravel()
         return float(w[0]), np.clip(w[1 : 1 + 3 * n].reshape(n, 3), -1.0, 1.0)
 
+    def from_guess(self, state0, latest, T0, commands=None, start=0.0):
+        """(T, scaled commands knots x 3) of one minimum-time solve with T in [shortest, ``latest``], from the
+        straight-line guess on ``T0`` (:meth:`straight_guess`) and ``commands`` (scaled; None: zero torque) as
+        the commands' guess.  Not checked: a plan counts where ``ReachProblem.check`` passes (:meth:`earliest`
+        checks it; ``benchmarks/pt_earliest_arrival.py``'s multistart witness calls this with its own guesses)."""
+        n = self.problem.params.knots
+        s0 = np.asarray(state0, float)
+        lim = self._bounds(s0, self.shortest, float(latest))[4]
+        X = self.straight_guess(s0, float(T0), float(start), lim)
+        U = np.zeros((n, 3)) if commands is None else np.asarray(commands, float).reshape(n, 3)
+        return self._solve(s0, float(start), self.shortest, float(latest), float(T0), U, X, np.zeros((n, 3)))
+
     def earliest(self, state0, latest, start=0.0):
         """(T, commands knots x 3 in N / N m, error by ReachProblem's check); T = inf where IPOPT finds no plan
         by ``latest`` or its plan fails the check."""
         pr = self.problem
         n = pr.params.knots
         s0 = np.asarray(state0, float)
-        lim = self._bounds(s0, self.shortest, float(latest))[4]
         iterations, err = 0, math.inf
         for share in self.guesses:
             T0 = max(self.shortest, share * float(latest))
-            X = self.straight_guess(s0, T0, float(start), lim)
-            T, x = self._solve(s0, float(start), self.shortest, float(latest), T0, np.zeros((n, 3)), X,
-                               np.zeros((n, 3)))  # fmt: skip
+            T, x = self.from_guess(s0, latest, T0, start=start)
             iterations += self.evaluations
             if math.isfinite(T) and T <= latest:
                 err = pr.check(s0, T, x, start)
