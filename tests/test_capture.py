@@ -280,29 +280,37 @@ def test_the_gymnasium_environments_refuse_the_capture():
         load_env_scenario(None, {"capture.mode": "planned"})
 
 
+def planned_with_resolves_reaching_from(overrides):
+    """(scenario, its capture after the first plan, the horizons its re-solves try, [h]): the planner's re-solve
+    replaced by one that reaches p_h (error 0.5) exactly on horizons >= h (set h through the list), else misses
+    (2.0), so that the horizons the capture tries are its own arithmetic."""
+    scenario = load_scenario("paper", [PLANNED, START, ("capture.engage", "always"), *overrides])
+    capture = CaptureController(make_controller(scenario), scenario, simulate=simulate)
+    capture.update_plan(0.0, scenario.initial.eta, scenario.initial.nu)
+    tried: list[float] = []
+    reach = [math.inf]
+
+    def resolve(state0, horizon, x0, start=0.0, budget=None):
+        tried.append(horizon)
+        return np.asarray(x0, float).reshape(-1, 3), 0.5 if horizon >= reach[0] else 2.0
+
+    capture.planner.resolve = resolve
+    return scenario, capture, tried, reach
+
+
 def test_a_resolve_that_misses_puts_t_off_by_the_small_slips_first():
     """[capture] slip (0.01, 0.03, 0.1, 0.3): a re-solve that does not reach p_h by T tries T itself, then the time
     left times 1.01, 1.03, 1.1 and 1.3 (each within the deadline), in that order, and flies the first that reaches;
     where none reaches, the plan is flown on.  The planner's re-solve is replaced here by one that misses
     below a chosen horizon, so that the horizons tried are the capture's own arithmetic, checked against
-    left * (1 + share).  T itself is tried twice, with the handover's margin behind p_h and without it."""
-    scenario = load_scenario("paper", [PLANNED, START, ("capture.engage", "always")])
+    left * (1 + share).  T itself is tried twice, with the handover's margin behind p_h and without it.  The
+    slip's own share is flown here (slip_resolution 100: no bisection, tested below)."""
+    scenario, capture, tried, reach = planned_with_resolves_reaching_from([("capture.slip_resolution", 100.0)])
     assert scenario.capture.slip == (0.01, 0.03, 0.1, 0.3)
-    capture = CaptureController(make_controller(scenario), scenario, simulate=simulate)
-    capture.update_plan(0.0, scenario.initial.eta, scenario.initial.nu)
-    start, horizon, commands = capture.plan
-    tried = []
-
-    def resolve(state0, horizon, x0, start=0.0, budget=None):
-        tried.append(horizon)
-        x = np.asarray(x0, float).reshape(-1, 3)
-        return x, 0.5 if horizon >= reach else 2.0
-
-    capture.planner.resolve = resolve
     t = capture.next_solve
     left = capture.end - t
     # T itself twice: with the handover's margin behind p_h, then without it (CaptureController.resolve_rows)
-    for reach, shares in ((left * 1.03, (0.0, 0.0, 0.01, 0.03)), (math.inf, (0.0, 0.0, 0.01, 0.03, 0.1, 0.3))):
+    for reach[0], shares in ((left * 1.03, (0.0, 0.0, 0.01, 0.03)), (math.inf, (0.0, 0.0, 0.01, 0.03, 0.1, 0.3))):
         tried.clear()
         end = capture.end
         capture.next_solve = t
@@ -310,8 +318,36 @@ def test_a_resolve_that_misses_puts_t_off_by_the_small_slips_first():
         assert len(tried) == len(shares)
         for h, share in zip(tried, shares):
             assert h == pytest.approx(min(left * (1.0 + share), capture.deadline - t), rel=1e-12)
-        if math.isfinite(reach):
+        if math.isfinite(reach[0]):
             assert capture.end == pytest.approx(t + left * 1.03, rel=1e-12)  # flown: arrives 3 % of the time left later
             capture.end = end
         else:
             assert capture.end == end  # none reached: the plan is flown on
+
+
+@pytest.mark.parametrize("share", [0.005, 0.02, 0.07, 0.2, 0.29])
+def test_a_slip_that_reaches_is_shortened_to_the_earliest_horizon_a_resolve_reaches(share):
+    """[capture] slip_resolution (0.02 s): where a slip reaches p_h after a smaller one (or T itself) missed, T is
+    put off by the shortest horizon between the two that a re-solve reaches, within slip_resolution of it.  The
+    planner's re-solve is replaced by one that reaches exactly from left * (1 + share) on, so the earliest horizon
+    is known in closed form; every horizon tried after the reaching slip lies between the longest miss and it,
+    each try halving the interval (bisection)."""
+    scenario, capture, tried, reaching = planned_with_resolves_reaching_from([])
+    resolution = scenario.capture.slip_resolution
+    assert resolution == 0.02
+    t = capture.next_solve
+    left = capture.end - t
+    reach = reaching[0] = left * (1.0 + share)
+    capture.update_plan(t, scenario.initial.eta, scenario.initial.nu)
+    flown = capture.end - t
+    assert reach <= flown <= reach + resolution + 1e-12
+    shares = [0.0, *scenario.capture.slip]
+    slip = next(s for s in shares[1:] if left * (1.0 + s) >= reach)  # the first slip that reaches
+    missed = left * (1.0 + shares[shares.index(slip) - 1])
+    first = tried.index(min(h for h in tried if h == pytest.approx(left * (1.0 + slip), rel=1e-12)))
+    low, high = missed, left * (1.0 + slip)
+    for h in tried[first + 1 :]:
+        assert h == pytest.approx(0.5 * (low + high), rel=1e-12)  # each try halves the interval left
+        low, high = (low, h) if h >= reach else (h, high)
+    assert high - low <= resolution
+    assert flown == pytest.approx(high, rel=1e-12)

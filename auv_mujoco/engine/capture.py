@@ -50,7 +50,8 @@ A plan ends on the tangent's yaw nearest the yaw at t = 0
 (``ReachProblem.free_turns = False``, ``turn_origin``), re-solves included,
 so it cannot loop; a re-solve is flown only where it reaches p_h (a path
 limit the measured state already exceeds counted from there), else it may
-put T off by ``slip``, else the current plan is flown on.
+put T off by ``slip``, then by the least a re-solve reaches within that share
+(bisection down to ``slip_resolution``), else the current plan is flown on.
 
 The scenario's controller runs beside the plan from t = 0, so that its LOS
 errors and bound are logged throughout; it is reset at the handover. A start
@@ -353,6 +354,7 @@ class CaptureController:
             self.next_solve += self.p.replan_every
             middles = t + (np.arange(self.knots) + 0.5) * left / self.knots
             x0 = np.clip((np.array([self.planned_torque(s) for s in middles]) / self.problem.limits).ravel(), -1, 1)
+            missed = left  # the longest horizon a re-solve missed (T itself is the first tried)
             for slip in (0.0, *self.p.slip):
                 horizon = min(left * (1.0 + slip), self.deadline - t)
                 if slip > 0.0 and horizon <= left:
@@ -365,9 +367,27 @@ class CaptureController:
                     if err <= 1.0:
                         break
                 if err <= 1.0:  # reached: fly it, and arrive at t + horizon
+                    if slip > 0.0:
+                        x, horizon = self.earliest_slip(state, missed, horizon, x, t)
                     self.plan = (t, horizon, x * self.problem.limits)
                     self.end = t + horizon
                     break
+                missed = horizon
+
+    def earliest_slip(self, state, missed, reached, x, t):
+        """(scaled commands, horizon): where T is put off, the shortest horizon between the longest one that
+        missed and the one that ``reached`` (with commands ``x``) that a re-solve still reaches, by bisection
+        down to ``slip_resolution`` (each try warm from the last reached commands; the knots are shares of the
+        horizon, so they carry over): a slip puts T off by its share of the time left, where less may do."""
+        while reached - missed > self.p.slip_resolution:
+            middle = 0.5 * (missed + reached)
+            trial, err = self.resolve_with(self.first_los, state, middle, x, t)
+            self.solves.append((t, middle, err))
+            if err <= 1.0:
+                x, reached = trial, middle
+            else:
+                missed = middle
+        return x, reached
 
     def resolve_with(self, los, state, horizon, x0, t):
         """One re-solve (the planner's ``resolve``) with the handover rows ``los``: the problem holds them for

@@ -391,6 +391,19 @@ class CaptureParams:
         "arrival, 6.4 s in all, mean distance settling 2.743 s; with [0.01, 0.03, 0.1, 0.3] 11 runs, 4.1 s, "
         "2.720 s; [0.03, 0.1, 0.3] 18, 4.9 s, 2.728 s; docs/diagnosis.md, mode 23)",
     )
+    slip_resolution: float = param(
+        0.02,
+        gt=0,
+        le=100,
+        doc="s: where a slip reaches p_h after a smaller one (or T itself) missed, T is put off by the shortest "
+        "horizon between the two that a re-solve reaches, found by bisection down to this (each a re-solve warm "
+        "from the last that reached: a few more re-solves, only where T is put off); 100: by the slip's own "
+        "share, as before.  A slip that reaches often does so with room to spare (envelope start 5 on MuJoCo: "
+        "1.03 missed, 1.1 reached at 0.005 of the tolerances; the earliest is near 1.04).  Chosen on envelope "
+        "seed 7, first 100 starts on MuJoCo, by the mean distance settling: 2.720 s without, 2.706 s at 0.05, "
+        "2.699 s at 0.02, 2.702 s at 0.01 (the lateness of the late handovers in all: 4.1 / 2.2 / 1.5 / 1.4 s; "
+        "docs/diagnosis.md, mode 23)",
+    )
     abort_pitch: float = param(
         1.45,
         gt=0,
