@@ -45,6 +45,13 @@ def test_the_model_hull_flying_the_plan_arrives_within_the_tolerances(planned):
     """Integrated by solve_ivp (RK45, tight tolerances) interval by interval: the arrival within reach's
     per-axis tolerances (0.05 m, 0.05 m/s, 0.05 rad) plus 1 mm / 1 mrad for the integrators' difference."""
     scenario, problem, state, T, commands, _ = planned
+    assert_the_model_hull_arrives(problem, state, T, commands)
+
+
+def assert_the_model_hull_arrives(problem, state, T, commands):
+    """The model hull flying ``commands`` from ``state`` (:func:`fly_model_hull`, solve_ivp) arrives at p_h(T)
+    within reach's per-axis tolerances (0.05 m, 0.05 m/s, 0.05 rad, 0.05 rad/s for q and r) plus 1 mm / 1 mrad
+    for the integrators' difference, its peak pitch within the pitch limit."""
     s, peak_pitch = fly_model_hull(problem, state, T, commands)
     p, v, theta_path, psi_path = problem.target(T)
     rates = paper_model(tuple(s), (0.0, 0.0, 0.0), (0.0,) * 5, (1.0,) * 5, (0.0,) * 5, 0.0)
@@ -478,19 +485,7 @@ def test_the_second_chain_only_moves_a_first_plan_earlier():
     (t1, _, _), (t2, x2, err), state = plans[8]
     assert 2.5 < t1 <= 5.0 and t2 < t1 - 0.5 and err <= 1.0
     assert np.all(np.abs(x2) <= problem.limits * (1 + 1e-12))
-    s, peak_pitch = fly_model_hull(problem, state, t2, x2)
-    p_h, v_h, theta_path, psi_path = problem.target(t2)
-    rates = paper_model(tuple(s), (0.0, 0.0, 0.0), (0.0,) * 5, problem.m, problem.d, problem.G)
-    slack = 1e-3
-    assert np.all(np.abs(s[:3] - p_h) <= 0.05 + slack)
-    assert np.all(np.abs(np.array(rates[:3]) - v_h) <= 0.05 + slack)
-    assert abs(s[3] - theta_path) <= 0.05 + slack
-    assert abs(nearest_turn(s[4] - psi_path)) <= 0.05 + slack
-    assert peak_pitch <= problem.params.pitch_limit + problem.params.limit_tol
-
-
-def nearest_turn(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
+    assert_the_model_hull_arrives(problem, state, t2, x2)
 
 
 def test_the_planner_flights_are_in_calm_water_without_the_disturbance_model():

@@ -266,22 +266,13 @@ class IpoptPlanner:
         return {"solver": solver, "interval": interval, "n_path": 4 * sub * n, "n_arrival": len(arrival),
                 "one_sided": one_sided}  # fmt: skip
 
-    def path_limits(self, state0) -> np.ndarray:
-        """The path limits (|theta|, |u|, max(|q|, |r|)) for a start: the problem's, and with
-        ``limits_from_start`` a limit the start already exceeds counted from the start's value."""
-        pr = self.problem
-        lim = np.array(pr.path_limits, float)
-        if pr.limits_from_start:
-            lim = np.maximum(lim, pr.start_peaks(state0))
-        return lim
-
     def _bounds(self, state0, t_lo, t_hi):
         """(lbx, ubx, lbg, ubg) for a start: T in [t_lo, t_hi], commands in [-1, 1], the knots' pitch inside
-        the pitch limit, the path limits (:meth:`path_limits`) after every RK4 step, the arrival box."""
+        the pitch limit, the path limits (``ReachProblem.start_limits``) after every RK4 step, the arrival box."""
         p = self.problem.params
         n, sub = p.knots, p.substeps
         built = self._solver()
-        lim = self.path_limits(state0)
+        lim = self.problem.start_limits(state0)
         lbx = np.concatenate([[t_lo], -np.ones(3 * n), np.full(10 * n, -np.inf)])
         ubx = np.concatenate([[t_hi], np.ones(3 * n), np.full(10 * n, np.inf)])
         pitch = 1 + 3 * n + 3 + 10 * np.arange(n)  # the knots' theta: their rates' r / cos(theta) stays finite
@@ -335,7 +326,7 @@ class IpoptPlanner:
         checks it; ``benchmarks/pt_earliest_arrival.py``'s multistart witness calls this with its own guesses)."""
         n = self.problem.params.knots
         s0 = np.asarray(state0, float)
-        X = self.straight_guess(s0, float(T0), float(start), self.path_limits(s0))
+        X = self.straight_guess(s0, float(T0), float(start), self.problem.start_limits(s0))
         U = np.zeros((n, 3)) if commands is None else np.asarray(commands, float).reshape(n, 3)
         return self._solve(s0, float(start), self.shortest, float(latest), float(T0), U, X, np.zeros((n, 3)))
 
@@ -372,7 +363,7 @@ class IpoptPlanner:
             s = np.asarray(interval(s, U[i] * pr.limits, h)[0], float).ravel()
             X[i] = s
         if not np.all(np.isfinite(X)):
-            X = self.straight_guess(s0, float(horizon), float(start), self.path_limits(s0))
+            X = self.straight_guess(s0, float(horizon), float(start), self.problem.start_limits(s0))
         _, x = self._solve(s0, float(start), float(horizon), float(horizon), float(horizon), U, X, U)
         return x, pr.check(s0, horizon, x, start)
 

@@ -470,14 +470,6 @@ class Planner:
         psi_origin = float(state0[4]) if pr.turn_origin is None else float(pr.turn_origin)
         return pr, p, psi_origin
 
-    def start_excess(self, state0) -> np.ndarray:
-        """What the start already exceeds the path limits by, scaled (``ReachProblem.limits_from_start``)."""
-        pr = self.problem
-        if not pr.limits_from_start:
-            return np.zeros(3)
-        tol = pr.params.limit_tol
-        return np.array([max(a - lim, 0.0) / tol for a, lim in zip(pr.start_peaks(state0), pr.path_limits)])
-
     def earliest(self, state0, latest, start=0.0):
         """(T, commands knots x 3 in N / N m, error by ReachProblem's check); T = inf where no plan reaches p_h by
         ``latest`` (or its check fails)."""
@@ -487,7 +479,7 @@ class Planner:
         horizon, _, used = earliest_plan(
             pr.pp, pr.scenario.reference.kernel, float(start), s0, pr.limits, float(latest), p.knots, p.substeps,
             pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol, pr.los,
-            self.start_excess(s0), self.target, self.max_iterations, self.shorten_iterations, self.restarts,
+            pr.start_excess(s0), self.target, self.max_iterations, self.shorten_iterations, self.restarts,
             self.first_horizon, self.first_step,
             self.resolution, self.seed, self.budget, x, self.horizon_growth, self.retry, self.guesses, self.dives,
             self.second,
@@ -508,7 +500,7 @@ class Planner:
         _, used = fixed_plan(
             pr.pp, pr.scenario.reference.kernel, float(start), s0, x, pr.limits, float(horizon), p.substeps,
             pr.m, pr.d, pr.G, psi_origin, bool(pr.free_turns), pr.scale, pr.path_limits, p.limit_tol, pr.los,
-            self.start_excess(s0), self.target, self.max_iterations, int(budget or self.budget),
+            pr.start_excess(s0), self.target, self.max_iterations, int(budget or self.budget),
         )  # fmt: skip
         self.evaluations = int(used)
         return x, pr.check(s0, horizon, x, start)

@@ -391,6 +391,17 @@ class ReachProblem:
         """What the start itself holds of the path limits' quantities: |theta|, |u| and max(|q|, |r|)."""
         return abs(state0[3]), abs(state0[5]), max(abs(state0[8]), abs(state0[9]))
 
+    def start_limits(self, state0) -> np.ndarray:
+        """The path limits (|theta|, |u|, max(|q|, |r|)) a plan from ``state0`` is held to: ``path_limits``, and with
+        ``limits_from_start`` a limit the start already exceeds counted from the start's own value."""
+        limits = np.array(self.path_limits, float)
+        return np.maximum(limits, self.start_peaks(state0)) if self.limits_from_start else limits
+
+    def start_excess(self, state0) -> np.ndarray:
+        """What the start already exceeds the path limits by, scaled by limit_tol (zeros without
+        ``limits_from_start``): the peaks' residuals count from there (:meth:`error`, the compiled planner)."""
+        return (self.start_limits(state0) - np.array(self.path_limits, float)) / self.params.limit_tol
+
     def check(self, state0, horizon, x, start=0.0) -> float:
         """This problem's own check of the scaled commands ``x`` flown on ``horizon`` from ``state0`` at time
         ``start``: the largest scaled residual (<= 1: reached), whichever planner made them."""
@@ -401,8 +412,7 @@ class ReachProblem:
         the path limits' peaks counted from the start's own excess over them."""
         if not self.limits_from_start:
             return float(np.max(np.abs(residuals)))
-        tol = self.params.limit_tol
-        start = [max(a - lim, 0.0) / tol for a, lim in zip(self.start_peaks(state0), self.path_limits)]
+        start = self.start_excess(state0)
         peaks = [max(residuals[PEAKS + k] - start[k], 0.0) for k in range(3)]
         return float(max(np.max(np.abs(residuals[:10])), np.max(np.abs(residuals[LOS:PEAKS])), *peaks))
 
