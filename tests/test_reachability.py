@@ -228,3 +228,29 @@ def test_the_jacobian_is_the_forward_difference_of_flights_from_zero():
                 # curved first pitch columns (central differences converge to 4 digits for h in 1e-7..1e-5)
                 scale = np.max(np.abs(central[:10]))
                 assert np.allclose(jac[:10, col], central[:10], rtol=1e-2, atol=1e-3 * scale)
+
+
+@pytest.mark.parametrize("speed_limits", [False, True])
+def test_the_start_counts_only_the_limits_it_already_exceeds(speed_limits):
+    """ReachProblem.start_limits and start_excess (limits_from_start): a limit the start exceeds is held at the
+    start's own value and its excess, scaled by limit_tol, is what the start holds beyond it; any other limit is
+    the problem's, excess 0, an infinite one (no speed limits) included (inf - inf would be nan).  Checked against
+    the start's |theta|, |u|, max(|q|, |r|) read off the state directly."""
+    scenario = load_scenario("paper")
+    problem = ReachProblem(scenario, ReachParams(speed_limits=speed_limits))
+    limits = np.array(problem.path_limits, float)
+    assert np.all(np.isinf(limits[1:])) != speed_limits
+    state = np.array([1.0, 12.0, 11.0, 1.5 * limits[0], 1.0, 4.0, 0.1, 0.0, -9.0, 2.0])  # beyond pitch and rates
+    peaks = np.array([abs(state[3]), abs(state[5]), max(abs(state[8]), abs(state[9]))])
+    np.testing.assert_array_equal(problem.start_limits(state), limits)  # not from the start: the problem's own
+    np.testing.assert_array_equal(problem.start_excess(state), np.zeros(3))
+    problem.limits_from_start = True
+    held = problem.start_limits(state)
+    excess = problem.start_excess(state)
+    tol = problem.params.limit_tol
+    for k in range(3):
+        if peaks[k] > limits[k]:
+            assert held[k] == peaks[k] and excess[k] == pytest.approx((peaks[k] - limits[k]) / tol, rel=1e-12)
+        else:
+            assert held[k] == limits[k] and excess[k] == 0.0
+    assert np.all(np.isfinite(excess)) and excess[0] > 0.0

@@ -399,8 +399,12 @@ class ReachProblem:
 
     def start_excess(self, state0) -> np.ndarray:
         """What the start already exceeds the path limits by, scaled by limit_tol (zeros without
-        ``limits_from_start``): the peaks' residuals count from there (:meth:`error`, the compiled planner)."""
-        return (self.start_limits(state0) - np.array(self.path_limits, float)) / self.params.limit_tol
+        ``limits_from_start``): the peaks' residuals count from there (:meth:`error`, the compiled planner).
+        Not start_limits minus the limits: a limit may be inf (none), and inf - inf is nan."""
+        if not self.limits_from_start:
+            return np.zeros(3)
+        excess = np.array(self.start_peaks(state0), float) - np.array(self.path_limits, float)
+        return np.maximum(excess, 0.0) / self.params.limit_tol
 
     def check(self, state0, horizon, x, start=0.0) -> float:
         """This problem's own check of the scaled commands ``x`` flown on ``horizon`` from ``state0`` at time
